@@ -1,0 +1,210 @@
+//! Dense linear algebra for the Jacobian-based computations: SVD (nalgebra for small
+//! problems, faer for large ones) and damped least squares by Cholesky.
+
+use nalgebra::DMatrix;
+
+use crate::error::{Error, Result};
+
+/// From this `min(rows, cols)` on, faer's SVD serves instead of nalgebra's.
+/// Set from `cargo bench --bench core -- svd` (see benches/core.rs and the README).
+pub const FAER_MIN_DIM: usize = 32;
+
+/// A thin SVD `A = U diag(s) Vᵀ`, singular values in non-increasing order.
+#[derive(Debug, Clone)]
+pub struct Svd {
+    /// m×k left singular vectors.
+    pub u: DMatrix<f64>,
+    /// k singular values, non-increasing.
+    pub s: Vec<f64>,
+    /// n×k right singular vectors.
+    pub v: DMatrix<f64>,
+}
+
+fn numerical(what: &str) -> Error {
+    Error::Numerical {
+        message: format!("{what} did not converge"),
+    }
+}
+
+/// Which library computes an SVD of an m×n matrix.
+pub fn uses_faer(m: usize, n: usize) -> bool {
+    m.min(n) >= FAER_MIN_DIM
+}
+
+/// Thin SVD of `a` (m×n), k = min(m, n), with sorted singular values.
+pub fn svd(a: &DMatrix<f64>) -> Result<Svd> {
+    let (m, n) = a.shape();
+    let (u, s, v) = if uses_faer(m, n) {
+        faer_svd(a)?
+    } else {
+        nalgebra_svd(a)?
+    };
+    Ok(sort_svd(u, s, v))
+}
+
+/// Singular values of `a`, non-increasing.
+pub fn singular_values(a: &DMatrix<f64>) -> Result<Vec<f64>> {
+    let (m, n) = a.shape();
+    let mut s: Vec<f64> = if m.min(n) == 0 {
+        Vec::new()
+    } else if uses_faer(m, n) {
+        faer::set_global_parallelism(faer::Par::Seq);
+        let fa = faer::Mat::<f64>::from_fn(m, n, |i, j| a[(i, j)]);
+        fa.singular_values().map_err(|_| numerical("faer SVD"))?
+    } else {
+        a.clone()
+            .try_svd(false, false, f64::EPSILON, 10_000)
+            .ok_or_else(|| numerical("nalgebra SVD"))?
+            .singular_values
+            .iter()
+            .copied()
+            .collect()
+    };
+    s.sort_by(|x, y| y.total_cmp(x));
+    Ok(s)
+}
+
+fn nalgebra_svd(a: &DMatrix<f64>) -> Result<(DMatrix<f64>, Vec<f64>, DMatrix<f64>)> {
+    let svd = a
+        .clone()
+        .try_svd(true, true, f64::EPSILON, 10_000)
+        .ok_or_else(|| numerical("nalgebra SVD"))?;
+    let u = svd.u.ok_or_else(|| numerical("nalgebra SVD (U)"))?;
+    let vt = svd.v_t.ok_or_else(|| numerical("nalgebra SVD (Vᵀ)"))?;
+    Ok((
+        u,
+        svd.singular_values.iter().copied().collect(),
+        vt.transpose(),
+    ))
+}
+
+fn faer_svd(a: &DMatrix<f64>) -> Result<(DMatrix<f64>, Vec<f64>, DMatrix<f64>)> {
+    // Our own pool provides the parallelism; faer runs sequentially inside it.
+    faer::set_global_parallelism(faer::Par::Seq);
+    let (m, n) = a.shape();
+    let fa = faer::Mat::<f64>::from_fn(m, n, |i, j| a[(i, j)]);
+    let svd = fa.thin_svd().map_err(|_| numerical("faer SVD"))?;
+    let (fu, fv) = (svd.U(), svd.V());
+    let fs = svd.S().column_vector();
+    let k = m.min(n);
+    let u = DMatrix::from_fn(m, k, |i, j| fu[(i, j)]);
+    let v = DMatrix::from_fn(n, k, |i, j| fv[(i, j)]);
+    let s = (0..k).map(|i| fs[i]).collect();
+    Ok((u, s, v))
+}
+
+fn sort_svd(u: DMatrix<f64>, s: Vec<f64>, v: DMatrix<f64>) -> Svd {
+    if s.windows(2).all(|w| w[0] >= w[1]) {
+        return Svd { u, s, v };
+    }
+    let mut order: Vec<usize> = (0..s.len()).collect();
+    order.sort_by(|&a, &b| s[b].total_cmp(&s[a]));
+    Svd {
+        u: DMatrix::from_fn(u.nrows(), order.len(), |i, j| u[(i, order[j])]),
+        s: order.iter().map(|&i| s[i]).collect(),
+        v: DMatrix::from_fn(v.nrows(), order.len(), |i, j| v[(i, order[j])]),
+    }
+}
+
+/// Damped least squares `x = Aᵀ (A Aᵀ + λ² I)⁻¹ b` (equivalently
+/// `(AᵀA + λ² I)⁻¹ Aᵀ b`, used when A is tall), by Cholesky. `λ > 0`.
+pub fn damped_least_squares(a: &DMatrix<f64>, b: &[f64], lambda: f64) -> Result<Vec<f64>> {
+    let (m, n) = a.shape();
+    let l2 = lambda * lambda;
+    let bv = nalgebra::DVector::from_column_slice(b);
+    let x = if m <= n {
+        let mut g = a * a.transpose();
+        for i in 0..m {
+            g[(i, i)] += l2;
+        }
+        let ch = g
+            .cholesky()
+            .ok_or_else(|| numerical("Cholesky of J Jᵀ + λ²I"))?;
+        a.transpose() * ch.solve(&bv)
+    } else {
+        let mut g = a.transpose() * a;
+        for i in 0..n {
+            g[(i, i)] += l2;
+        }
+        let ch = g
+            .cholesky()
+            .ok_or_else(|| numerical("Cholesky of JᵀJ + λ²I"))?;
+        ch.solve(&(a.transpose() * bv))
+    };
+    Ok(x.iter().copied().collect())
+}
+
+/// Flips `v` so that its largest-magnitude entry is positive (a deterministic sign
+/// for singular vectors).
+pub fn canonical_sign(v: &mut [f64]) {
+    let mut best = 0.0f64;
+    let mut sign = 1.0;
+    for &x in v.iter() {
+        if x.abs() > best {
+            best = x.abs();
+            sign = x.signum();
+        }
+    }
+    if sign < 0.0 {
+        v.iter_mut().for_each(|x| *x = -*x);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn random(m: usize, n: usize, seed: u64) -> DMatrix<f64> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        DMatrix::from_fn(m, n, |_, _| rng.random_range(-1.0..1.0))
+    }
+
+    #[test]
+    fn svd_reconstructs_for_both_backends() {
+        for (m, n) in [(6, 7), (3, 2), (6, 6), (40, 36), (36, 64), (70, 33)] {
+            let a = random(m, n, (m * 100 + n) as u64);
+            let s = svd(&a).expect("svd");
+            assert_eq!(s.s.len(), m.min(n));
+            assert!(s.s.windows(2).all(|w| w[0] >= w[1]));
+            let rec = &s.u
+                * DMatrix::from_diagonal(&nalgebra::DVector::from_vec(s.s.clone()))
+                * s.v.transpose();
+            assert!((rec - &a).amax() < 1e-12, "{m}x{n}");
+            let sv = singular_values(&a).expect("sv");
+            for (x, y) in sv.iter().zip(&s.s) {
+                assert!((x - y).abs() < 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn backends_agree_on_singular_values() {
+        let a = random(40, 40, 9);
+        let (_, s_faer, _) = faer_svd(&a).expect("faer");
+        let (_, s_na, _) = nalgebra_svd(&a).expect("nalgebra");
+        let mut s_faer = s_faer;
+        let mut s_na = s_na;
+        s_faer.sort_by(|x, y| y.total_cmp(x));
+        s_na.sort_by(|x, y| y.total_cmp(x));
+        for (x, y) in s_faer.iter().zip(&s_na) {
+            assert!((x - y).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn dls_matches_normal_equations_for_wide_and_tall() {
+        for (m, n) in [(6, 7), (6, 3)] {
+            let a = random(m, n, 5);
+            let b: Vec<f64> = (0..m).map(|i| i as f64 - 2.0).collect();
+            let lambda = 0.1;
+            let x = damped_least_squares(&a, &b, lambda).expect("dls");
+            // Normality: (AᵀA + λ²I) x = Aᵀ b.
+            let xv = nalgebra::DVector::from_vec(x);
+            let lhs = (a.transpose() * &a + DMatrix::identity(n, n) * lambda * lambda) * &xv;
+            let rhs = a.transpose() * nalgebra::DVector::from_vec(b);
+            assert!((lhs - rhs).amax() < 1e-12);
+        }
+    }
+}

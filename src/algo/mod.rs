@@ -1,0 +1,14 @@
+//! The computations, as free functions over `(&RobotModel, &mut Workspace, q)`.
+//!
+//! Every entry point that takes a configuration checks its size (and finiteness)
+//! first; the `*_unchecked` variants used by the batch engine assume the caller did.
+
+pub mod fk;
+pub mod jacobian;
+pub mod linalg;
+pub mod singularity;
+pub mod statics;
+pub mod velocity;
+
+pub use fk::{forward_kinematics, frame_pose};
+pub use jacobian::{Reference, RowSet, frame_jacobian};

@@ -1,0 +1,123 @@
+//! Runs one computation over many configurations on a fixed CPU pool, one
+//! [`Workspace`] per worker task, writing straight into a preallocated output.
+//!
+//! Each configuration is computed by the same code as the one-at-a-time path, so a
+//! batched result is bit-identical to computing the configurations one by one.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use rayon::prelude::*;
+
+use crate::error::{Error, Result};
+use crate::model::RobotModel;
+use crate::workspace::Workspace;
+
+/// Configurations per task: large enough to amortise scheduling, small enough to
+/// check a deadline often.
+pub const CHUNK: usize = 64;
+
+/// When to stop a batch early.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Cancel<'a> {
+    /// Stop once this instant has passed.
+    pub deadline: Option<Instant>,
+    /// Stop once this flag is set (e.g. the client went away).
+    pub flag: Option<&'a AtomicBool>,
+}
+
+impl Cancel<'_> {
+    fn stopped(&self) -> bool {
+        self.deadline.is_some_and(|d| Instant::now() >= d)
+            || self.flag.is_some_and(|f| f.load(Ordering::Relaxed))
+    }
+}
+
+/// The CPU pool of the batch engine (a rayon pool of fixed size).
+pub struct Engine {
+    pool: rayon::ThreadPool,
+}
+
+impl std::fmt::Debug for Engine {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Engine")
+            .field("threads", &self.threads())
+            .finish()
+    }
+}
+
+impl Engine {
+    /// A pool of `threads` workers (0 = one per core).
+    pub fn new(threads: usize) -> Result<Self> {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .thread_name(|i| format!("kinserve-cpu-{i}"))
+            .build()
+            .map_err(|e| Error::Unavailable {
+                message: format!("cannot start the CPU pool: {e}"),
+            })?;
+        Ok(Self { pool })
+    }
+
+    /// Number of worker threads.
+    pub fn threads(&self) -> usize {
+        self.pool.current_num_threads()
+    }
+
+    /// Runs `f(workspace, q_b, out_b)` for every configuration b.
+    ///
+    /// * `q` — B·dof values, configuration-major.
+    /// * `out` — B·`stride` values; `out_b` is the b-th `stride`-long slice.
+    ///
+    /// Small batches run on one worker; large ones are split into [`CHUNK`]s over the
+    /// pool. The first error (lowest configuration index within a chunk) is returned,
+    /// or [`Error::DeadlineExceeded`] when `cancel` fires between chunks.
+    pub fn run<F>(
+        &self,
+        model: &RobotModel,
+        q: &[f64],
+        out: &mut [f64],
+        stride: usize,
+        cancel: Cancel<'_>,
+        f: F,
+    ) -> Result<()>
+    where
+        F: Fn(&mut Workspace, &[f64], &mut [f64]) -> Result<()> + Sync,
+    {
+        let n = model.dof();
+        let batch = if n == 0 { 0 } else { q.len() / n };
+        if q.len() != batch * n || out.len() != batch * stride {
+            return Err(Error::SizeMismatch {
+                field: "batch".into(),
+                expected: batch * stride,
+                got: out.len(),
+            });
+        }
+        let done = std::sync::atomic::AtomicUsize::new(0);
+        let chunk_fn = |ws: &mut Workspace, (qs, os): (&[f64], &mut [f64])| -> Result<()> {
+            if cancel.stopped() {
+                return Err(Error::DeadlineExceeded {
+                    done: done.load(Ordering::Relaxed),
+                    total: batch,
+                });
+            }
+            for (qb, ob) in qs.chunks_exact(n).zip(os.chunks_exact_mut(stride.max(1))) {
+                f(ws, qb, ob)?;
+            }
+            done.fetch_add(qs.len() / n, Ordering::Relaxed);
+            Ok(())
+        };
+        self.pool.install(|| {
+            if batch <= CHUNK {
+                let mut ws = Workspace::new(model);
+                q.chunks(n * CHUNK)
+                    .zip(out.chunks_mut(stride.max(1) * CHUNK))
+                    .try_for_each(|c| chunk_fn(&mut ws, c))
+            } else {
+                q.par_chunks(n * CHUNK)
+                    .zip(out.par_chunks_mut(stride.max(1) * CHUNK))
+                    .try_for_each_init(|| Workspace::new(model), chunk_fn)
+            }
+        })
+    }
+}

@@ -1,0 +1,101 @@
+//! The one error type of kinserve. Every variant carries the names and numbers a
+//! client needs to fix its request; each transport maps it exactly once
+//! (`api::http`, `api::grpc`) with an exhaustive match.
+
+use thiserror::Error;
+
+/// Result alias used throughout the crate.
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// Everything that can go wrong, from model parsing to request validation.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum Error {
+    /// The URDF document is not well-formed XML or misses required elements.
+    #[error("invalid URDF: {message}")]
+    InvalidUrdf { message: String },
+    /// The DH table is malformed.
+    #[error("invalid DH table: {message}")]
+    InvalidDh { message: String },
+    /// The kinematic tree is inconsistent (roots, cycles, dangling links, numbers...).
+    #[error("invalid model: {message}")]
+    InvalidModel { message: String },
+    /// A joint type kinserve does not support (floating, planar, ...).
+    #[error(
+        "joint `{joint}` has unsupported type `{kind}` (supported: revolute, continuous, prismatic, fixed)"
+    )]
+    UnsupportedJoint { joint: String, kind: String },
+    /// A vector or batch has the wrong length.
+    #[error("{field}: expected {expected} values, got {got}")]
+    SizeMismatch {
+        field: String,
+        expected: usize,
+        got: usize,
+    },
+    /// A number is NaN or infinite (or beyond the accepted magnitude).
+    #[error("{field}: value {value} is not a finite number")]
+    NonFinite { field: String, value: f64 },
+    /// A request argument is invalid for another reason.
+    #[error("invalid argument `{field}`: {message}")]
+    InvalidArgument { field: String, message: String },
+    /// A frame name the model does not have.
+    #[error("unknown frame `{name}` on robot `{robot}`")]
+    UnknownFrame { robot: String, name: String },
+    /// No frame was given and the model has several tips.
+    #[error("robot `{robot}` has several tips, name a frame: {tips:?}")]
+    AmbiguousFrame { robot: String, tips: Vec<String> },
+    /// A robot name or id that is not cached.
+    #[error("unknown robot `{name}`")]
+    UnknownRobot { name: String },
+    /// A different model is already cached under this name.
+    #[error("robot `{name}` already exists with different content (id {id}); ask to replace it")]
+    AlreadyExists { name: String, id: String },
+    /// The operation is not allowed on this robot (e.g. deleting a bundled robot).
+    #[error("{message}")]
+    FailedPrecondition { message: String },
+    /// A configured limit was exceeded.
+    #[error("{what} exceeds the limit: {got} > {limit}")]
+    LimitExceeded { what: String, limit: u64, got: u64 },
+    /// The server is overloaded and shed this request.
+    #[error("server overloaded: {message}")]
+    Overloaded { message: String },
+    /// The server is shutting down or not ready.
+    #[error("server unavailable: {message}")]
+    Unavailable { message: String },
+    /// The request's deadline passed before the work finished.
+    #[error("deadline exceeded after {done} of {total} configurations")]
+    DeadlineExceeded { done: usize, total: usize },
+    /// The caller is not allowed to change the model cache.
+    #[error("unauthenticated: {message}")]
+    Unauthenticated { message: String },
+    /// A numerical routine failed (should not happen for finite input).
+    #[error("numerical failure: {message}")]
+    Numerical { message: String },
+}
+
+impl Error {
+    /// Shorthand for [`Error::InvalidArgument`].
+    pub fn invalid(field: impl Into<String>, message: impl Into<String>) -> Self {
+        Error::InvalidArgument {
+            field: field.into(),
+            message: message.into(),
+        }
+    }
+
+    /// Shorthand for [`Error::InvalidModel`].
+    pub fn model(message: impl Into<String>) -> Self {
+        Error::InvalidModel {
+            message: message.into(),
+        }
+    }
+}
+
+/// Checks that every value of `values` is finite; the error names `field[index]`.
+pub fn check_finite(field: &str, values: &[f64]) -> Result<()> {
+    match values.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(i) => Err(Error::NonFinite {
+            field: format!("{field}[{i}]"),
+            value: values[i],
+        }),
+    }
+}

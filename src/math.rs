@@ -1,0 +1,281 @@
+//! Small rigid-body helpers: the skew operator and rigid transforms.
+//!
+//! Conventions (see `CONVENTIONS.md`): a [`Pose`] named `a_from_b` maps coordinates
+//! in frame `b` to coordinates in frame `a`; its rotation's columns are `b`'s axes
+//! expressed in `a`, its translation is `b`'s origin expressed in `a`.
+
+use nalgebra::{Matrix3, Matrix4, Rotation3, Unit, UnitQuaternion, Vector3};
+
+/// The skew operator S(v): `skew(a) * b == a.cross(&b)`.
+#[inline]
+pub fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
+}
+
+/// A rigid transform `a_from_b`: `x_a = rot * x_b + pos`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pose {
+    /// 3×3 rotation, columns = frame b's axes expressed in frame a.
+    pub rot: Matrix3<f64>,
+    /// Origin of frame b expressed in frame a (metres).
+    pub pos: Vector3<f64>,
+}
+
+impl Default for Pose {
+    fn default() -> Self {
+        Self::IDENTITY
+    }
+}
+
+impl Pose {
+    /// The identity transform.
+    pub const IDENTITY: Pose = Pose {
+        rot: Matrix3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0),
+        pos: Vector3::new(0.0, 0.0, 0.0),
+    };
+
+    /// Builds a pose from a rotation and a translation.
+    pub fn new(rot: Matrix3<f64>, pos: Vector3<f64>) -> Self {
+        Self { rot, pos }
+    }
+
+    /// A pure translation.
+    pub fn translation(x: f64, y: f64, z: f64) -> Self {
+        Self {
+            rot: Matrix3::identity(),
+            pos: Vector3::new(x, y, z),
+        }
+    }
+
+    /// URDF `<origin xyz rpy>`: R = Rz(yaw) · Ry(pitch) · Rx(roll) (fixed axes x, y, z).
+    pub fn from_xyz_rpy(xyz: [f64; 3], rpy: [f64; 3]) -> Self {
+        let r = Rotation3::from_euler_angles(rpy[0], rpy[1], rpy[2]);
+        Self {
+            rot: *r.matrix(),
+            pos: Vector3::new(xyz[0], xyz[1], xyz[2]),
+        }
+    }
+
+    /// Rotation about x by `a` radians.
+    pub fn rot_x(a: f64) -> Self {
+        let (s, c) = a.sin_cos();
+        Self {
+            rot: Matrix3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c),
+            pos: Vector3::zeros(),
+        }
+    }
+
+    /// Rotation about z by `a` radians.
+    pub fn rot_z(a: f64) -> Self {
+        let (s, c) = a.sin_cos();
+        Self {
+            rot: Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0),
+            pos: Vector3::zeros(),
+        }
+    }
+
+    /// Composition `self * other` (`a_from_b * b_from_c = a_from_c`).
+    #[inline]
+    pub fn mul(&self, other: &Pose) -> Pose {
+        Pose {
+            rot: self.rot * other.rot,
+            pos: self.rot * other.pos + self.pos,
+        }
+    }
+
+    /// Maps a point given in frame b to frame a.
+    #[inline]
+    pub fn transform_point(&self, p: &Vector3<f64>) -> Vector3<f64> {
+        self.rot * p + self.pos
+    }
+
+    /// The inverse transform `b_from_a`.
+    pub fn inverse(&self) -> Pose {
+        let rt = self.rot.transpose();
+        Pose {
+            rot: rt,
+            pos: -(rt * self.pos),
+        }
+    }
+
+    /// The 4×4 homogeneous matrix.
+    pub fn to_matrix(&self) -> Matrix4<f64> {
+        let mut m = Matrix4::identity();
+        m.fixed_view_mut::<3, 3>(0, 0).copy_from(&self.rot);
+        m.fixed_view_mut::<3, 1>(0, 3).copy_from(&self.pos);
+        m
+    }
+
+    /// Writes the 4×4 homogeneous matrix rows first into `out` (16 values).
+    #[inline]
+    pub fn write_row_major(&self, out: &mut [f64]) {
+        for r in 0..3 {
+            out[4 * r] = self.rot[(r, 0)];
+            out[4 * r + 1] = self.rot[(r, 1)];
+            out[4 * r + 2] = self.rot[(r, 2)];
+            out[4 * r + 3] = self.pos[r];
+        }
+        out[12] = 0.0;
+        out[13] = 0.0;
+        out[14] = 0.0;
+        out[15] = 1.0;
+    }
+
+    /// Builds a pose from a 4×4 homogeneous matrix given rows first; `None` unless the
+    /// upper-left block is a rotation (orthonormal, det +1, within `1e-6`) and the last
+    /// row is `[0, 0, 0, 1]`.
+    pub fn from_rows(rows: &[[f64; 4]; 4]) -> Option<Pose> {
+        let rot = Matrix3::new(
+            rows[0][0], rows[0][1], rows[0][2], rows[1][0], rows[1][1], rows[1][2], rows[2][0],
+            rows[2][1], rows[2][2],
+        );
+        let pos = Vector3::new(rows[0][3], rows[1][3], rows[2][3]);
+        let last_ok = rows[3] == [0.0, 0.0, 0.0, 1.0];
+        let ortho = (rot.transpose() * rot - Matrix3::identity()).amax() < 1e-6;
+        let det_ok = (rot.determinant() - 1.0).abs() < 1e-6;
+        (last_ok && ortho && det_ok).then_some(Pose { rot, pos })
+    }
+
+    /// Unit quaternion `[w, x, y, z]` of the rotation, with `w ≥ 0`.
+    pub fn quaternion_wxyz(&self) -> [f64; 4] {
+        let q = UnitQuaternion::from_matrix(&self.rot);
+        let (w, x, y, z) = (q.w, q.i, q.j, q.k);
+        if w < 0.0 {
+            [-w, -x, -y, -z]
+        } else {
+            [w, x, y, z]
+        }
+    }
+}
+
+/// A rotation whose third column is the unit vector `axis` (so that the rotation maps
+/// z onto `axis`). Exactly the identity when `axis` is +z.
+pub fn rotation_aligning_z_to(axis: &Vector3<f64>) -> Matrix3<f64> {
+    let z = Vector3::z();
+    if (axis - z).amax() == 0.0 {
+        return Matrix3::identity();
+    }
+    match Rotation3::rotation_between(&z, axis) {
+        Some(r) => *r.matrix(),
+        // axis = -z: rotate by π about x.
+        None => {
+            *Rotation3::from_axis_angle(&Unit::new_unchecked(Vector3::x()), std::f64::consts::PI)
+                .matrix()
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn rand_vec(rng: &mut ChaCha8Rng) -> Vector3<f64> {
+        Vector3::new(
+            rng.random_range(-2.0..2.0),
+            rng.random_range(-2.0..2.0),
+            rng.random_range(-2.0..2.0),
+        )
+    }
+
+    fn rand_rot(rng: &mut ChaCha8Rng) -> Matrix3<f64> {
+        let axis = Unit::new_normalize(rand_vec(rng) + Vector3::new(1e-3, 0.0, 0.0));
+        *Rotation3::from_axis_angle(&axis, rng.random_range(-3.0..3.0)).matrix()
+    }
+
+    #[test]
+    fn skew_matches_notes() {
+        // S(x̂), S(ŷ), S(ẑ) as written in the lecture notes.
+        assert_eq!(
+            skew(&Vector3::x()),
+            Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 1.0, 0.0)
+        );
+        assert_eq!(
+            skew(&Vector3::y()),
+            Matrix3::new(0.0, 0.0, 1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0)
+        );
+        assert_eq!(
+            skew(&Vector3::z()),
+            Matrix3::new(0.0, -1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        );
+    }
+
+    #[test]
+    fn skew_identities() {
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        for _ in 0..200 {
+            let (a, b) = (rand_vec(&mut rng), rand_vec(&mut rng));
+            let (al, be) = (rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0));
+            let r = rand_rot(&mut rng);
+            let s = skew(&a);
+            assert!((s + s.transpose()).amax() == 0.0, "S + Sᵀ = 0");
+            assert!((s * b - a.cross(&b)).amax() < 1e-14, "S(a)b = a×b");
+            assert!(
+                (skew(&b).transpose() * a - a.cross(&b)).amax() < 1e-14,
+                "S(b)ᵀa = a×b"
+            );
+            assert!(
+                (skew(&(a * al + b * be)) - (skew(&a) * al + skew(&b) * be)).amax() < 1e-13,
+                "linearity"
+            );
+            assert!(
+                ((r * a).cross(&(r * b)) - r * a.cross(&b)).amax() < 1e-13,
+                "R(a×b) = Ra×Rb"
+            );
+            assert!(
+                (r * skew(&a) * r.transpose() - skew(&(r * a))).amax() < 1e-13,
+                "R S(a) Rᵀ = S(Ra)"
+            );
+        }
+    }
+
+    #[test]
+    fn rotation_derivative_is_skew_of_axis() {
+        // dR/dθ = S(ê) R for a rotation about a fixed axis ê (the notes' "rotation about fixed axis").
+        let mut rng = ChaCha8Rng::seed_from_u64(2);
+        for _ in 0..50 {
+            let e = Unit::new_normalize(rand_vec(&mut rng) + Vector3::new(0.0, 1e-3, 0.0));
+            let th: f64 = rng.random_range(-3.0..3.0);
+            let h = 1e-6;
+            let r = |t: f64| *Rotation3::from_axis_angle(&e, t).matrix();
+            let fd = (r(th + h) - r(th - h)) / (2.0 * h);
+            assert!((fd - skew(&e) * r(th)).amax() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn pose_inverse_and_rows_roundtrip() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let p = Pose::new(rand_rot(&mut rng), rand_vec(&mut rng));
+        let id = p.mul(&p.inverse());
+        assert!((id.rot - Matrix3::identity()).amax() < 1e-14 && id.pos.amax() < 1e-14);
+        let mut flat = [0.0; 16];
+        p.write_row_major(&mut flat);
+        let rows = [
+            [flat[0], flat[1], flat[2], flat[3]],
+            [flat[4], flat[5], flat[6], flat[7]],
+            [flat[8], flat[9], flat[10], flat[11]],
+            [flat[12], flat[13], flat[14], flat[15]],
+        ];
+        assert_eq!(Pose::from_rows(&rows), Some(p));
+        assert_eq!(p.to_matrix()[(0, 3)], p.pos.x);
+        let q = p.quaternion_wxyz();
+        assert!(q[0] >= 0.0 && (q.iter().map(|v| v * v).sum::<f64>() - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn aligning_rotation_maps_z_to_axis() {
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        let mut axes = vec![Vector3::z(), -Vector3::z(), Vector3::x(), -Vector3::y()];
+        for _ in 0..20 {
+            axes.push(rand_vec(&mut rng).normalize());
+        }
+        for a in axes {
+            let r = rotation_aligning_z_to(&a);
+            assert!((r * Vector3::z() - a).amax() < 1e-14);
+            assert!((r.transpose() * r - Matrix3::identity()).amax() < 1e-14);
+            assert!((r.determinant() - 1.0).abs() < 1e-14);
+        }
+    }
+}

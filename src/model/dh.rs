@@ -1,0 +1,262 @@
+//! Denavit–Hartenberg tables → [`RobotModel`].
+//!
+//! The JSON form (documented in `robots/README.md` and the main README):
+//!
+//! ```json
+//! { "name": "puma560", "convention": "standard",
+//!   "base": [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]],
+//!   "tool": [[1,0,0,0],[0,1,0,0],[0,0,1,0.1],[0,0,0,1]],
+//!   "joints": [ {"name": "j1", "type": "revolute", "a": 0.0, "alpha": 1.5707963267948966,
+//!                "d": 0.0, "offset": 0.0, "lower": -2.8, "upper": 2.8,
+//!                "link": "link1", "mass": 1.0, "com": [0.0, 0.0, 0.0]} ] }
+//! ```
+//!
+//! * `standard` (Spong/Siciliano): `A_i = Rot_z(θ) Trans_z(d) Trans_x(a) Rot_x(α)`,
+//!   joint i moves about z_{i−1}.
+//! * `modified` (Craig): `A_i = Rot_x(α_{i−1}) Trans_x(a_{i−1}) Rot_z(θ) Trans_z(d)`;
+//!   the `a`, `alpha` of entry i are a_{i−1}, α_{i−1}.
+//!
+//! θ = q + offset for revolute joints (then `theta` must be absent and `d` is the
+//! constant), d = q + offset for prismatic joints (then `d` must be absent and
+//! `theta` is the constant). Frame i (named by `link`, default `link<i>`) is the frame
+//! after A_i; `com` is given in it. `base` maps the base frame to DH frame 0, `tool`
+//! maps frame n to the tool frame. A revolute joint without limits is continuous.
+
+use nalgebra::Vector3;
+use serde::Deserialize;
+
+use super::tree::{JointSpec, JointSpecKind, LinkSpec, build_model};
+use super::{ModelSource, RobotModel};
+use crate::error::{Error, Result};
+use crate::math::Pose;
+
+/// Which DH convention a table uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DhConvention {
+    /// Spong/Siciliano.
+    Standard,
+    /// Craig.
+    Modified,
+}
+
+/// Joint type in a DH table.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DhJointType {
+    /// θ is the joint variable.
+    Revolute,
+    /// d is the joint variable.
+    Prismatic,
+}
+
+/// One row of a DH table.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DhJoint {
+    /// Joint name (default `j<i>`).
+    pub name: Option<String>,
+    /// Joint type.
+    #[serde(rename = "type")]
+    pub jtype: DhJointType,
+    /// Link length a (m).
+    pub a: f64,
+    /// Link twist α (rad).
+    pub alpha: f64,
+    /// Link offset d (m); only for revolute joints.
+    pub d: Option<f64>,
+    /// Joint angle θ (rad); only for prismatic joints.
+    pub theta: Option<f64>,
+    /// Added to q to give the joint variable.
+    #[serde(default)]
+    pub offset: f64,
+    /// Lower limit (rad or m).
+    pub lower: Option<f64>,
+    /// Upper limit (rad or m).
+    pub upper: Option<f64>,
+    /// Name of frame i.
+    pub link: Option<String>,
+    /// Mass of link i (kg).
+    #[serde(default)]
+    pub mass: f64,
+    /// Centre of mass of link i in frame i (m).
+    pub com: Option<[f64; 3]>,
+}
+
+/// A DH table as accepted by kinserve.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DhTable {
+    /// Robot name.
+    pub name: String,
+    /// Free-text provenance of the numbers.
+    #[serde(default)]
+    pub source: Option<String>,
+    /// DH convention.
+    pub convention: DhConvention,
+    /// Name of the base frame (default `base`).
+    pub base_frame: Option<String>,
+    /// base → DH frame 0, 4×4 rows first.
+    pub base: Option<[[f64; 4]; 4]>,
+    /// frame n → tool, 4×4 rows first.
+    pub tool: Option<[[f64; 4]; 4]>,
+    /// Name of the tool frame (default `tool`).
+    pub tool_frame: Option<String>,
+    /// The rows of the table.
+    pub joints: Vec<DhJoint>,
+}
+
+fn dh_err(message: impl Into<String>) -> Error {
+    Error::InvalidDh {
+        message: message.into(),
+    }
+}
+
+fn transform(what: &str, rows: &Option<[[f64; 4]; 4]>) -> Result<Pose> {
+    match rows {
+        None => Ok(Pose::IDENTITY),
+        Some(r) => {
+            if !r.iter().flatten().all(|v| v.is_finite()) {
+                return Err(dh_err(format!("`{what}` has a non-finite number")));
+            }
+            Pose::from_rows(r).ok_or_else(|| {
+                dh_err(format!(
+                    "`{what}` is not a rigid transform (orthonormal rotation, last row [0,0,0,1])"
+                ))
+            })
+        }
+    }
+}
+
+/// Parses the JSON form of a DH table and builds the model.
+pub fn parse_dh_json(text: &str) -> Result<RobotModel> {
+    let table: DhTable = serde_json::from_str(text).map_err(|e| dh_err(e.to_string()))?;
+    build_dh(&table)
+}
+
+/// Builds a model from a DH table.
+pub fn build_dh(t: &DhTable) -> Result<RobotModel> {
+    if t.joints.is_empty() {
+        return Err(dh_err("the table has no joints"));
+    }
+    let base = transform("base", &t.base)?;
+    let tool = transform("tool", &t.tool)?;
+    let base_name = t.base_frame.clone().unwrap_or_else(|| "base".into());
+    let mut links = vec![LinkSpec {
+        name: base_name.clone(),
+        mass: 0.0,
+        com: Vector3::zeros(),
+    }];
+    let mut joints = Vec::with_capacity(t.joints.len() + 1);
+    let mut prev = base_name;
+    for (k, j) in t.joints.iter().enumerate() {
+        let i = k + 1;
+        let name = j.name.clone().unwrap_or_else(|| format!("j{i}"));
+        let what = format!("joint {i} (`{name}`)");
+        let nums = [j.a, j.alpha, j.offset, j.mass];
+        let extra = [j.d, j.theta, j.lower, j.upper];
+        if !nums
+            .iter()
+            .chain(extra.iter().flatten())
+            .all(|v| v.is_finite())
+            || !j.com.iter().flatten().all(|v| v.is_finite())
+        {
+            return Err(dh_err(format!("{what} has a non-finite number")));
+        }
+        if j.mass < 0.0 {
+            return Err(dh_err(format!("{what} has a negative mass {}", j.mass)));
+        }
+        let constant = match j.jtype {
+            DhJointType::Revolute => {
+                if j.theta.is_some() {
+                    return Err(dh_err(format!(
+                        "{what} is revolute: θ is the joint variable, give `offset`, not `theta`"
+                    )));
+                }
+                // Rot_z(offset) Trans_z(d)
+                Pose::rot_z(j.offset).mul(&Pose::translation(0.0, 0.0, j.d.unwrap_or(0.0)))
+            }
+            DhJointType::Prismatic => {
+                if j.d.is_some() {
+                    return Err(dh_err(format!(
+                        "{what} is prismatic: d is the joint variable, give `offset`, not `d`"
+                    )));
+                }
+                Pose::rot_z(j.theta.unwrap_or(0.0)).mul(&Pose::translation(0.0, 0.0, j.offset))
+            }
+        };
+        let twist = Pose::translation(j.a, 0.0, 0.0).mul(&Pose::rot_x(j.alpha));
+        let first = if i == 1 { base } else { Pose::IDENTITY };
+        let (origin, after) = match t.convention {
+            // A_i = Rot_z(q) · [Rot_z(off) Trans_z(d)] · Trans_x(a) Rot_x(α)
+            DhConvention::Standard => (first, constant.mul(&twist)),
+            // A_i = [Rot_x(α) Trans_x(a)] · [Rot_z(off) Trans_z(d)] · Rot_z(q)
+            DhConvention::Modified => (
+                first
+                    .mul(&Pose::rot_x(j.alpha))
+                    .mul(&Pose::translation(j.a, 0.0, 0.0))
+                    .mul(&constant),
+                Pose::IDENTITY,
+            ),
+        };
+        let (kind, lower, upper) = match (j.jtype, j.lower, j.upper) {
+            (DhJointType::Revolute, None, None) => (JointSpecKind::Continuous, 0.0, 0.0),
+            (DhJointType::Revolute, Some(l), Some(u)) => (JointSpecKind::Revolute, l, u),
+            (DhJointType::Prismatic, Some(l), Some(u)) => (JointSpecKind::Prismatic, l, u),
+            (DhJointType::Prismatic, None, None) => {
+                return Err(dh_err(format!(
+                    "{what} is prismatic and needs `lower` and `upper`"
+                )));
+            }
+            _ => {
+                return Err(dh_err(format!(
+                    "{what}: give both `lower` and `upper` or neither"
+                )));
+            }
+        };
+        let link = j.link.clone().unwrap_or_else(|| format!("link{i}"));
+        let com = j.com.unwrap_or([0.0; 3]);
+        links.push(LinkSpec {
+            name: link.clone(),
+            mass: j.mass,
+            com: Vector3::new(com[0], com[1], com[2]),
+        });
+        joints.push(JointSpec {
+            name,
+            kind,
+            parent: prev,
+            child: link.clone(),
+            origin,
+            axis: Vector3::z(),
+            after,
+            lower,
+            upper,
+            mimic: None,
+        });
+        prev = link;
+    }
+    if t.tool.is_some() || t.tool_frame.is_some() {
+        let tool_name = t.tool_frame.clone().unwrap_or_else(|| "tool".into());
+        links.push(LinkSpec {
+            name: tool_name.clone(),
+            mass: 0.0,
+            com: Vector3::zeros(),
+        });
+        joints.push(JointSpec {
+            name: format!("{tool_name}_fixed"),
+            kind: JointSpecKind::Fixed,
+            parent: prev,
+            child: tool_name,
+            origin: tool,
+            axis: Vector3::z(),
+            after: Pose::IDENTITY,
+            lower: 0.0,
+            upper: 0.0,
+            mimic: None,
+        });
+    }
+    build_model(&t.name, ModelSource::Dh, links, joints).map_err(|e| match e {
+        Error::InvalidModel { message } => dh_err(message),
+        other => other,
+    })
+}

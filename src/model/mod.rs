@@ -1,0 +1,242 @@
+//! The immutable robot model: a kinematic tree of moving joints with frames
+//! (links) attached to them, built from URDF ([`urdf`]) or DH tables ([`dh`]).
+//!
+//! Internally every moving joint turns about (or slides along) the **z axis of its
+//! own joint frame**: an arbitrary URDF axis is absorbed into constant placements at
+//! load time, so the per-configuration work is one `sin_cos` and a few fused
+//! multiplications per joint. Fixed joints are folded into constant frame
+//! placements and never become columns.
+
+pub mod dh;
+pub mod tree;
+pub mod urdf;
+
+use std::collections::HashMap;
+
+use nalgebra::Vector3;
+
+use crate::error::{Error, Result};
+use crate::math::Pose;
+
+pub use tree::{JointSpec, JointSpecKind, LinkSpec, MimicSpec, build_model};
+
+/// The joint types of the model description.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum JointType {
+    /// Rotation about an axis, with limits.
+    Revolute,
+    /// Rotation about an axis without limits; one angle in q.
+    Continuous,
+    /// Translation along an axis.
+    Prismatic,
+}
+
+impl JointType {
+    /// The URDF name of the type.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            JointType::Revolute => "revolute",
+            JointType::Continuous => "continuous",
+            JointType::Prismatic => "prismatic",
+        }
+    }
+
+    /// True for revolute and continuous joints.
+    pub fn is_rotational(self) -> bool {
+        !matches!(self, JointType::Prismatic)
+    }
+}
+
+/// A moving joint of the internal tree (actuated or mimic).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Joint {
+    /// Joint name from the source model.
+    pub name: String,
+    /// Revolute/continuous rotate about local z; prismatic slide along local z.
+    pub jtype: JointType,
+    /// Index of the parent moving joint, `None` when attached to the base.
+    pub parent: Option<usize>,
+    /// `parent_from_joint`: from the parent joint's moving frame (or the base) to this
+    /// joint's frame before its motion.
+    pub placement: Pose,
+    /// Column of q that drives this joint.
+    pub q_index: usize,
+    /// Joint value = `multiplier * q[q_index] + offset` (1 and 0 unless mimic).
+    pub multiplier: f64,
+    /// See `multiplier`.
+    pub offset: f64,
+    /// True when the joint mimics another one (it is then not part of q).
+    pub mimic: bool,
+    /// Mass (kg) of the links rigidly attached to this joint's moving frame.
+    pub mass: f64,
+    /// First moment Σ m·c of those links, in this joint's moving frame (kg·m).
+    pub first_moment: Vector3<f64>,
+}
+
+/// An actuated joint as the model description lists it (in q order).
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointInfo {
+    /// Joint name.
+    pub name: String,
+    /// Joint type.
+    pub jtype: JointType,
+    /// Lower limit (rad or m); `-inf` for continuous joints.
+    pub lower: f64,
+    /// Upper limit (rad or m); `+inf` for continuous joints.
+    pub upper: f64,
+}
+
+/// A named frame (a link, or an extra frame such as a DH tool point).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Frame {
+    /// Frame name (the link name).
+    pub name: String,
+    /// Moving joint the frame is rigidly attached to; `None` for the base.
+    pub parent: Option<usize>,
+    /// `joint_from_frame` (or `base_from_frame` when `parent` is `None`).
+    pub placement: Pose,
+}
+
+/// Where a model came from (kept for the description).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ModelSource {
+    /// Built from a URDF document.
+    Urdf,
+    /// Built from a DH table.
+    Dh,
+}
+
+/// An immutable robot model, shared between threads behind an `Arc`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobotModel {
+    /// Robot name.
+    pub name: String,
+    /// Where the model came from.
+    pub source: ModelSource,
+    /// Moving joints in depth-first order (a parent always precedes its children).
+    pub joints: Vec<Joint>,
+    /// Actuated joints in q order.
+    pub actuated: Vec<JointInfo>,
+    /// All frames; frame 0 is the root link (base).
+    pub frames: Vec<Frame>,
+    /// Frame indices of the tips (links without children), in document order.
+    pub tips: Vec<usize>,
+    /// Total mass of all links (kg).
+    pub total_mass: f64,
+    frame_index: HashMap<String, usize>,
+}
+
+impl RobotModel {
+    /// Number of actuated joints (length of q).
+    pub fn dof(&self) -> usize {
+        self.actuated.len()
+    }
+
+    /// Number of moving joints, actuated and mimic.
+    pub fn num_moving_joints(&self) -> usize {
+        self.joints.len()
+    }
+
+    /// Index of the frame named `name`.
+    pub fn frame_id(&self, name: &str) -> Result<usize> {
+        self.frame_index
+            .get(name)
+            .copied()
+            .ok_or_else(|| Error::UnknownFrame {
+                robot: self.name.clone(),
+                name: name.to_string(),
+            })
+    }
+
+    /// The frame used when a request names none: the single tip, or an error naming
+    /// the tips.
+    pub fn default_frame(&self) -> Result<usize> {
+        match self.tips.as_slice() {
+            [one] => Ok(*one),
+            _ => Err(Error::AmbiguousFrame {
+                robot: self.name.clone(),
+                tips: self.tip_names(),
+            }),
+        }
+    }
+
+    /// Names of the tips.
+    pub fn tip_names(&self) -> Vec<String> {
+        self.tips
+            .iter()
+            .map(|&f| self.frames[f].name.clone())
+            .collect()
+    }
+
+    /// Names of the actuated joints in q order (the Jacobian's columns).
+    pub fn joint_names(&self) -> Vec<String> {
+        self.actuated.iter().map(|j| j.name.clone()).collect()
+    }
+
+    /// Names of all frames.
+    pub fn frame_names(&self) -> Vec<String> {
+        self.frames.iter().map(|f| f.name.clone()).collect()
+    }
+
+    /// Moving joints that move `frame` (its ancestors), from the frame towards the base.
+    pub fn support(&self, frame: usize) -> SupportIter<'_> {
+        SupportIter {
+            joints: &self.joints,
+            next: self.frames[frame].parent,
+        }
+    }
+
+    /// Checks a configuration: length `dof` and finite values.
+    pub fn check_q(&self, q: &[f64]) -> Result<()> {
+        if q.len() != self.dof() {
+            return Err(Error::SizeMismatch {
+                field: "q".into(),
+                expected: self.dof(),
+                got: q.len(),
+            });
+        }
+        crate::error::check_finite("q", q)
+    }
+
+    pub(crate) fn new_internal(
+        name: String,
+        source: ModelSource,
+        joints: Vec<Joint>,
+        actuated: Vec<JointInfo>,
+        frames: Vec<Frame>,
+        tips: Vec<usize>,
+        total_mass: f64,
+    ) -> Result<Self> {
+        let mut frame_index = HashMap::with_capacity(frames.len());
+        for (i, f) in frames.iter().enumerate() {
+            if frame_index.insert(f.name.clone(), i).is_some() {
+                return Err(Error::model(format!("duplicate frame name `{}`", f.name)));
+            }
+        }
+        Ok(Self {
+            name,
+            source,
+            joints,
+            actuated,
+            frames,
+            tips,
+            total_mass,
+            frame_index,
+        })
+    }
+}
+
+/// Iterator over the moving joints supporting a frame, nearest first.
+pub struct SupportIter<'a> {
+    joints: &'a [Joint],
+    next: Option<usize>,
+}
+
+impl Iterator for SupportIter<'_> {
+    type Item = usize;
+    fn next(&mut self) -> Option<usize> {
+        let j = self.next?;
+        self.next = self.joints[j].parent;
+        Some(j)
+    }
+}

@@ -1,0 +1,377 @@
+//! Builds a [`RobotModel`] from a URDF-like list of links and joints, validating the
+//! tree (one root, no cycles, no dangling links, one parent per link, finite numbers)
+//! with errors that name the offending joint or link.
+
+use std::collections::HashMap;
+
+use nalgebra::Vector3;
+
+use super::{Frame, Joint, JointInfo, JointType, ModelSource, RobotModel};
+use crate::error::{Error, Result};
+use crate::math::{Pose, rotation_aligning_z_to};
+
+/// A link: a named frame with an optional point mass at its centre of mass.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinkSpec {
+    /// Link (frame) name.
+    pub name: String,
+    /// Mass in kg (0 when the link has no inertial).
+    pub mass: f64,
+    /// Centre of mass in the link frame (m).
+    pub com: Vector3<f64>,
+}
+
+/// Joint kinds accepted by the builder.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JointSpecKind {
+    /// Folded into a constant placement.
+    Fixed,
+    /// Rotation with limits.
+    Revolute,
+    /// Rotation without limits.
+    Continuous,
+    /// Translation with limits.
+    Prismatic,
+}
+
+/// `value = multiplier * value(joint) + offset`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MimicSpec {
+    /// Name of the master joint.
+    pub joint: String,
+    /// Multiplier.
+    pub multiplier: f64,
+    /// Offset (rad or m).
+    pub offset: f64,
+}
+
+/// A joint between two links: `parent_from_child = origin · motion(value) · after`,
+/// where `motion` rotates about / slides along `axis` (given in the origin frame).
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointSpec {
+    /// Joint name.
+    pub name: String,
+    /// Joint kind.
+    pub kind: JointSpecKind,
+    /// Parent link name.
+    pub parent: String,
+    /// Child link name.
+    pub child: String,
+    /// `parent_from_joint` before the motion.
+    pub origin: Pose,
+    /// Motion axis in the joint frame (normalised by the builder; must be non-zero).
+    pub axis: Vector3<f64>,
+    /// Constant transform after the motion (identity for URDF).
+    pub after: Pose,
+    /// Lower limit (ignored for fixed and continuous joints).
+    pub lower: f64,
+    /// Upper limit (ignored for fixed and continuous joints).
+    pub upper: f64,
+    /// Mimic relation, if any.
+    pub mimic: Option<MimicSpec>,
+}
+
+fn check_pose(what: &str, p: &Pose) -> Result<()> {
+    if p.rot.iter().chain(p.pos.iter()).all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(Error::model(format!("{what} has a non-finite number")))
+    }
+}
+
+/// Builds and validates a model. `links` and `joints` are in document order; that
+/// order decides the q order (depth-first from the root, children in document order).
+pub fn build_model(
+    name: &str,
+    source: ModelSource,
+    links: Vec<LinkSpec>,
+    joints: Vec<JointSpec>,
+) -> Result<RobotModel> {
+    if name.trim().is_empty() {
+        return Err(Error::model("the robot has no name"));
+    }
+    if links.is_empty() {
+        return Err(Error::model("the robot has no links"));
+    }
+    let mut link_index = HashMap::with_capacity(links.len());
+    for (i, l) in links.iter().enumerate() {
+        if l.name.is_empty() {
+            return Err(Error::model(format!("link #{i} has an empty name")));
+        }
+        if link_index.insert(l.name.as_str(), i).is_some() {
+            return Err(Error::model(format!("duplicate link `{}`", l.name)));
+        }
+        if !(l.mass.is_finite() && l.mass >= 0.0) {
+            return Err(Error::model(format!(
+                "link `{}` has an invalid mass {} (must be finite and >= 0)",
+                l.name, l.mass
+            )));
+        }
+        if !l.com.iter().all(|v| v.is_finite()) {
+            return Err(Error::model(format!(
+                "link `{}` has a non-finite centre of mass",
+                l.name
+            )));
+        }
+    }
+    let mut joint_index = HashMap::with_capacity(joints.len());
+    let mut parent_joint_of: Vec<Option<usize>> = vec![None; links.len()];
+    let mut children: Vec<Vec<usize>> = vec![Vec::new(); links.len()];
+    for (ji, j) in joints.iter().enumerate() {
+        if j.name.is_empty() {
+            return Err(Error::model(format!("joint #{ji} has an empty name")));
+        }
+        if joint_index.insert(j.name.as_str(), ji).is_some() {
+            return Err(Error::model(format!("duplicate joint `{}`", j.name)));
+        }
+        let p = *link_index.get(j.parent.as_str()).ok_or_else(|| {
+            Error::model(format!(
+                "joint `{}` has parent link `{}`, which does not exist",
+                j.name, j.parent
+            ))
+        })?;
+        let c = *link_index.get(j.child.as_str()).ok_or_else(|| {
+            Error::model(format!(
+                "joint `{}` has child link `{}`, which does not exist",
+                j.name, j.child
+            ))
+        })?;
+        if p == c {
+            return Err(Error::model(format!(
+                "joint `{}` connects link `{}` to itself (a cycle)",
+                j.name, j.parent
+            )));
+        }
+        if let Some(other) = parent_joint_of[c] {
+            return Err(Error::model(format!(
+                "link `{}` has two parents: joints `{}` and `{}`",
+                j.child, joints[other].name, j.name
+            )));
+        }
+        parent_joint_of[c] = Some(ji);
+        children[p].push(ji);
+        check_pose(&format!("joint `{}` origin", j.name), &j.origin)?;
+        check_pose(&format!("joint `{}` transform", j.name), &j.after)?;
+        if j.kind != JointSpecKind::Fixed {
+            if !j.axis.iter().all(|v| v.is_finite()) {
+                return Err(Error::model(format!(
+                    "joint `{}` has a non-finite axis",
+                    j.name
+                )));
+            }
+            if j.axis.norm() < 1e-12 {
+                return Err(Error::model(format!("joint `{}` has a zero axis", j.name)));
+            }
+        }
+        if matches!(j.kind, JointSpecKind::Revolute | JointSpecKind::Prismatic) {
+            if !(j.lower.is_finite() && j.upper.is_finite()) {
+                return Err(Error::model(format!(
+                    "joint `{}` has non-finite limits [{}, {}]",
+                    j.name, j.lower, j.upper
+                )));
+            }
+            if j.lower > j.upper {
+                return Err(Error::model(format!(
+                    "joint `{}` has lower limit {} > upper limit {}",
+                    j.name, j.lower, j.upper
+                )));
+            }
+        }
+        if let Some(m) = &j.mimic
+            && !(m.multiplier.is_finite() && m.offset.is_finite())
+        {
+            return Err(Error::model(format!(
+                "joint `{}` has a non-finite mimic multiplier or offset",
+                j.name
+            )));
+        }
+    }
+    let roots: Vec<usize> = (0..links.len())
+        .filter(|&l| parent_joint_of[l].is_none())
+        .collect();
+    let root = match roots.as_slice() {
+        [r] => *r,
+        [] => {
+            return Err(Error::model(
+                "no root link: every link has a parent joint (the joints form a cycle)",
+            ));
+        }
+        many => {
+            let names: Vec<&str> = many.iter().map(|&l| links[l].name.as_str()).collect();
+            return Err(Error::model(format!(
+                "several root links (links without a parent joint): {}",
+                names.join(", ")
+            )));
+        }
+    };
+
+    // Depth-first walk from the root; children in document order.
+    // attach[link] = (moving joint index, joint_from_link).
+    let mut attach: Vec<Option<(Option<usize>, Pose)>> = vec![None; links.len()];
+    attach[root] = Some((None, Pose::IDENTITY));
+    let mut link_order = Vec::with_capacity(links.len());
+    let mut moving: Vec<Joint> = Vec::new();
+    let mut moving_src: Vec<usize> = Vec::new(); // spec index of each moving joint
+    let mut actuated: Vec<JointInfo> = Vec::new();
+    let mut stack: Vec<(usize, Option<usize>)> = vec![(root, None)];
+    while let Some((l, via)) = stack.pop() {
+        link_order.push(l);
+        if let Some(ji) = via {
+            let j = &joints[ji];
+            let (pj, pplace) = attach[link_index[j.parent.as_str()]]
+                .ok_or_else(|| Error::model("internal: parent link visited after child"))?;
+            let child_attach = match j.kind {
+                JointSpecKind::Fixed => (pj, pplace.mul(&j.origin).mul(&j.after)),
+                kind => {
+                    let axis = j.axis.normalize();
+                    let align = rotation_aligning_z_to(&axis);
+                    let placement = pplace
+                        .mul(&j.origin)
+                        .mul(&Pose::new(align, Vector3::zeros()));
+                    let jtype = match kind {
+                        JointSpecKind::Revolute => JointType::Revolute,
+                        JointSpecKind::Continuous => JointType::Continuous,
+                        _ => JointType::Prismatic,
+                    };
+                    let k = moving.len();
+                    let mimic = j.mimic.is_some();
+                    let q_index = if mimic {
+                        usize::MAX // resolved below
+                    } else {
+                        let (lower, upper) = match jtype {
+                            JointType::Continuous => (f64::NEG_INFINITY, f64::INFINITY),
+                            _ => (j.lower, j.upper),
+                        };
+                        actuated.push(JointInfo {
+                            name: j.name.clone(),
+                            jtype,
+                            lower,
+                            upper,
+                        });
+                        actuated.len() - 1
+                    };
+                    moving.push(Joint {
+                        name: j.name.clone(),
+                        jtype,
+                        parent: pj,
+                        placement,
+                        q_index,
+                        multiplier: 1.0,
+                        offset: 0.0,
+                        mimic,
+                        mass: 0.0,
+                        first_moment: Vector3::zeros(),
+                    });
+                    moving_src.push(ji);
+                    (
+                        Some(k),
+                        Pose::new(align.transpose(), Vector3::zeros()).mul(&j.after),
+                    )
+                }
+            };
+            attach[l] = Some(child_attach);
+        }
+        // Push children in reverse so that the first child in document order is
+        // visited first (pre-order depth-first walk).
+        for &ji in children[l].iter().rev() {
+            stack.push((link_index[joints[ji].child.as_str()], Some(ji)));
+        }
+    }
+    if link_order.len() != links.len() {
+        let unreached: Vec<&str> = (0..links.len())
+            .filter(|&l| attach[l].is_none())
+            .map(|l| links[l].name.as_str())
+            .collect();
+        return Err(Error::model(format!(
+            "links not connected to the root `{}` (a cycle): {}",
+            links[root].name,
+            unreached.join(", ")
+        )));
+    }
+    if actuated.is_empty() {
+        return Err(Error::model("the robot has no actuated joints"));
+    }
+
+    // Resolve mimic joints (transitively) onto actuated masters.
+    let moving_by_name: HashMap<String, usize> = moving
+        .iter()
+        .enumerate()
+        .map(|(i, j)| (j.name.clone(), i))
+        .collect();
+    for k in 0..moving.len() {
+        if !moving[k].mimic {
+            continue;
+        }
+        let (mut mult, mut off) = (1.0, 0.0);
+        let mut cur = k;
+        let mut steps = 0;
+        while moving[cur].mimic {
+            let spec = joints[moving_src[cur]]
+                .mimic
+                .as_ref()
+                .ok_or_else(|| Error::model("internal: mimic without spec"))?;
+            let master = *moving_by_name.get(&spec.joint).ok_or_else(|| {
+                Error::model(format!(
+                    "joint `{}` mimics `{}`, which is not a moving joint of the robot",
+                    moving[cur].name, spec.joint
+                ))
+            })?;
+            // value(cur) = m * value(master) + o
+            off += mult * spec.offset;
+            mult *= spec.multiplier;
+            cur = master;
+            steps += 1;
+            if steps > moving.len() {
+                return Err(Error::model(format!(
+                    "mimic joints form a cycle through `{}`",
+                    moving[k].name
+                )));
+            }
+        }
+        let q_index = moving[cur].q_index;
+        let j = &mut moving[k];
+        j.q_index = q_index;
+        j.multiplier = mult;
+        j.offset = off;
+    }
+
+    // Masses onto the joints their links are attached to.
+    let mut total_mass = 0.0;
+    for (l, spec) in links.iter().enumerate() {
+        total_mass += spec.mass;
+        if spec.mass == 0.0 {
+            continue;
+        }
+        if let Some((Some(j), place)) = attach[l] {
+            moving[j].mass += spec.mass;
+            moving[j].first_moment += place.transform_point(&spec.com) * spec.mass;
+        }
+    }
+
+    let frames: Vec<Frame> = link_order
+        .iter()
+        .map(|&l| {
+            let (parent, placement) = attach[l].unwrap_or((None, Pose::IDENTITY));
+            Frame {
+                name: links[l].name.clone(),
+                parent,
+                placement,
+            }
+        })
+        .collect();
+    let tips: Vec<usize> = link_order
+        .iter()
+        .enumerate()
+        .filter(|(_, l)| children[**l].is_empty())
+        .map(|(f, _)| f)
+        .collect();
+    RobotModel::new_internal(
+        name.to_string(),
+        source,
+        moving,
+        actuated,
+        frames,
+        tips,
+        total_mass,
+    )
+}

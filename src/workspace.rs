@@ -1,0 +1,45 @@
+//! Per-thread scratch space for the algorithms, sized once per model.
+//!
+//! The model is immutable and shared; everything an algorithm writes lives here, so
+//! many threads can compute on one `Arc<RobotModel>` without locks.
+
+use nalgebra::{Matrix6xX, Vector3};
+
+use crate::math::Pose;
+use crate::model::RobotModel;
+
+/// Scratch buffers for one thread. Create with [`Workspace::new`]; [`Workspace::fit`]
+/// resizes (only when the model's sizes differ).
+#[derive(Debug, Clone)]
+pub struct Workspace {
+    /// `base_from_joint[k]`: pose of moving joint k's frame after its motion.
+    pub base_from_joint: Vec<Pose>,
+    /// A 6×dof Jacobian buffer (rows ω then v).
+    pub jacobian: Matrix6xX<f64>,
+    /// Subtree masses (kg), one per moving joint (gravity pass).
+    pub(crate) subtree_mass: Vec<f64>,
+    /// Subtree first moments Σ m·c in the base frame, one per moving joint.
+    pub(crate) subtree_moment: Vec<Vector3<f64>>,
+}
+
+impl Workspace {
+    /// A workspace sized for `model`.
+    pub fn new(model: &RobotModel) -> Self {
+        let nj = model.num_moving_joints();
+        Self {
+            base_from_joint: vec![Pose::IDENTITY; nj],
+            jacobian: Matrix6xX::zeros(model.dof()),
+            subtree_mass: vec![0.0; nj],
+            subtree_moment: vec![Vector3::zeros(); nj],
+        }
+    }
+
+    /// Makes the buffers fit `model` (no allocation when they already do).
+    pub fn fit(&mut self, model: &RobotModel) {
+        if self.base_from_joint.len() != model.num_moving_joints()
+            || self.jacobian.ncols() != model.dof()
+        {
+            *self = Self::new(model);
+        }
+    }
+}
