@@ -4,8 +4,8 @@
   the arm moves in the x-y plane of base_link. Point masses m1 = 2.0 kg at the middle of link 1 and
   m2 = 1.5 kg at the middle of link 2 (inertia 1e-4 kg m^2 on the diagonal, i.e. nearly point masses).
   Frames: link1 rotates with joint 1 (origin on joint 1), link2 with joint 2 (origin at the elbow),
-  tip = end of link 2, elbow = end of link 1 fixed to link1 (= DH frame 1). Same robot as planar_2r.dh.json
-  (shared frames: base_link, elbow, tip).
+  tip = end of link 2 (the only tip, so requests may omit the frame). Same robot as planar_2r.dh.json
+  (shared frames: base_link, tip).
 -->
 <robot name="planar_2r">
   <link name="base_link"/>
@@ -37,12 +37,6 @@
       <inertia ixx="0.0001" ixy="0.0" ixz="0.0" iyy="0.0001" iyz="0.0" izz="0.0001"/>
     </inertial>
   </link>
-  <joint name="elbow_joint" type="fixed">
-    <parent link="link1"/>
-    <child link="elbow"/>
-    <origin xyz="1.0 0.0 0.0" rpy="0.0 0.0 0.0"/>
-  </joint>
-  <link name="elbow"/>
   <joint name="tip_joint" type="fixed">
     <parent link="link2"/>
     <child link="tip"/>

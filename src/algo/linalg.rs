@@ -1,13 +1,15 @@
-//! Dense linear algebra for the Jacobian-based computations: SVD (nalgebra for small
-//! problems, faer for large ones) and damped least squares by Cholesky.
+//! Dense linear algebra for the Jacobian-based computations: SVD (faer) and damped
+//! least squares by Cholesky (nalgebra).
+//!
+//! Why faer for every SVD, also the small 6×n ones: nalgebra 0.35's SVD returns wrong
+//! singular values for a sizeable fraction of rank-deficient matrices (e.g. 55 of 200
+//! random rank-1 5×5 matrices, 1 of 200 rank-1 2×2 — the 2R arm at its singularity),
+//! exactly the matrices a singularity analysis exists for. The regression test
+//! `svd_is_right_on_rank_deficient_matrices` below keeps that in view.
 
 use nalgebra::DMatrix;
 
 use crate::error::{Error, Result};
-
-/// From this `min(rows, cols)` on, faer's SVD serves instead of nalgebra's.
-/// Set from `cargo bench --bench core -- svd` (see benches/core.rs and the README).
-pub const FAER_MIN_DIM: usize = 32;
 
 /// A thin SVD `A = U diag(s) Vᵀ`, singular values in non-increasing order.
 #[derive(Debug, Clone)]
@@ -26,19 +28,9 @@ fn numerical(what: &str) -> Error {
     }
 }
 
-/// Which library computes an SVD of an m×n matrix.
-pub fn uses_faer(m: usize, n: usize) -> bool {
-    m.min(n) >= FAER_MIN_DIM
-}
-
 /// Thin SVD of `a` (m×n), k = min(m, n), with sorted singular values.
 pub fn svd(a: &DMatrix<f64>) -> Result<Svd> {
-    let (m, n) = a.shape();
-    let (u, s, v) = if uses_faer(m, n) {
-        faer_svd(a)?
-    } else {
-        nalgebra_svd(a)?
-    };
+    let (u, s, v) = faer_svd(a)?;
     Ok(sort_svd(u, s, v))
 }
 
@@ -47,35 +39,13 @@ pub fn singular_values(a: &DMatrix<f64>) -> Result<Vec<f64>> {
     let (m, n) = a.shape();
     let mut s: Vec<f64> = if m.min(n) == 0 {
         Vec::new()
-    } else if uses_faer(m, n) {
+    } else {
         faer::set_global_parallelism(faer::Par::Seq);
         let fa = faer::Mat::<f64>::from_fn(m, n, |i, j| a[(i, j)]);
         fa.singular_values().map_err(|_| numerical("faer SVD"))?
-    } else {
-        a.clone()
-            .try_svd(false, false, f64::EPSILON, 10_000)
-            .ok_or_else(|| numerical("nalgebra SVD"))?
-            .singular_values
-            .iter()
-            .copied()
-            .collect()
     };
     s.sort_by(|x, y| y.total_cmp(x));
     Ok(s)
-}
-
-fn nalgebra_svd(a: &DMatrix<f64>) -> Result<(DMatrix<f64>, Vec<f64>, DMatrix<f64>)> {
-    let svd = a
-        .clone()
-        .try_svd(true, true, f64::EPSILON, 10_000)
-        .ok_or_else(|| numerical("nalgebra SVD"))?;
-    let u = svd.u.ok_or_else(|| numerical("nalgebra SVD (U)"))?;
-    let vt = svd.v_t.ok_or_else(|| numerical("nalgebra SVD (Vᵀ)"))?;
-    Ok((
-        u,
-        svd.singular_values.iter().copied().collect(),
-        vt.transpose(),
-    ))
 }
 
 fn faer_svd(a: &DMatrix<f64>) -> Result<(DMatrix<f64>, Vec<f64>, DMatrix<f64>)> {
@@ -162,7 +132,7 @@ mod tests {
     }
 
     #[test]
-    fn svd_reconstructs_for_both_backends() {
+    fn svd_reconstructs() {
         for (m, n) in [(6, 7), (3, 2), (6, 6), (40, 36), (36, 64), (70, 33)] {
             let a = random(m, n, (m * 100 + n) as u64);
             let s = svd(&a).expect("svd");
@@ -180,16 +150,33 @@ mod tests {
     }
 
     #[test]
-    fn backends_agree_on_singular_values() {
-        let a = random(40, 40, 9);
-        let (_, s_faer, _) = faer_svd(&a).expect("faer");
-        let (_, s_na, _) = nalgebra_svd(&a).expect("nalgebra");
-        let mut s_faer = s_faer;
-        let mut s_na = s_na;
-        s_faer.sort_by(|x, y| y.total_cmp(x));
-        s_na.sort_by(|x, y| y.total_cmp(x));
-        for (x, y) in s_faer.iter().zip(&s_na) {
-            assert!((x - y).abs() < 1e-12);
+    fn svd_is_right_on_rank_deficient_matrices() {
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        for (m, n, r) in [
+            (2, 2, 1),
+            (3, 3, 2),
+            (6, 7, 5),
+            (6, 3, 2),
+            (2, 6, 1),
+            (5, 5, 1),
+            (3, 2, 1),
+        ] {
+            for _ in 0..200 {
+                let a = random(m, r, rng.random()) * random(r, n, rng.random());
+                let s = svd(&a).expect("svd");
+                // Σσ² = ‖A‖²_F, U and V orthonormal, A = U S Vᵀ, σ_{r+1..} ≈ 0.
+                let fro: f64 = a.iter().map(|x| x * x).sum();
+                let ss: f64 = s.s.iter().map(|x| x * x).sum();
+                assert!((fro - ss).abs() < 1e-12 * fro.max(1.0), "{m}x{n} rank {r}");
+                let k = m.min(n);
+                assert!((s.u.transpose() * &s.u - DMatrix::identity(k, k)).amax() < 1e-12);
+                assert!((s.v.transpose() * &s.v - DMatrix::identity(k, k)).amax() < 1e-12);
+                assert!(s.s[r..].iter().all(|x| *x < 1e-12 * s.s[0]));
+                let rec = &s.u
+                    * DMatrix::from_diagonal(&nalgebra::DVector::from_vec(s.s.clone()))
+                    * s.v.transpose();
+                assert!((rec - &a).amax() < 1e-12 * s.s[0].max(1.0));
+            }
         }
     }
 

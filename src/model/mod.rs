@@ -240,3 +240,48 @@ impl Iterator for SupportIter<'_> {
         Some(j)
     }
 }
+
+/// The formats a model can be given in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ModelFormat {
+    /// URDF XML.
+    Urdf,
+    /// kinserve's DH table JSON ([`dh`]).
+    Dh,
+}
+
+impl ModelFormat {
+    /// The format of a model file, from its name: `*.urdf`, `*.dh.json`.
+    pub fn from_path(path: &std::path::Path) -> Option<Self> {
+        let name = path.file_name()?.to_str()?;
+        if name.ends_with(".urdf") {
+            Some(ModelFormat::Urdf)
+        } else if name.ends_with(".dh.json") {
+            Some(ModelFormat::Dh)
+        } else {
+            None
+        }
+    }
+}
+
+/// Parses a model from text in the given format.
+pub fn parse_model(format: ModelFormat, text: &str) -> Result<RobotModel> {
+    match format {
+        ModelFormat::Urdf => urdf::parse_urdf(text),
+        ModelFormat::Dh => dh::parse_dh_json(text),
+    }
+}
+
+/// Loads a model file (`*.urdf` or `*.dh.json`). The file itself is the only one
+/// read: nothing it names (meshes, includes) is opened.
+pub fn load_model_file(path: &std::path::Path) -> Result<RobotModel> {
+    let format = ModelFormat::from_path(path).ok_or_else(|| {
+        Error::model(format!(
+            "{}: unknown model file type (expected .urdf or .dh.json)",
+            path.display()
+        ))
+    })?;
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| Error::model(format!("{}: {e}", path.display())))?;
+    parse_model(format, &text)
+}

@@ -1,0 +1,446 @@
+//! Mathematical identities on every bundled robot at random configurations:
+//! Jacobian = finite differences of FK, LOCAL = rotated WORLD, angular-velocity
+//! composition, J J⁺ J = J, DLS → J⁺, nullspace moves nothing, virtual work,
+//! gravity = gradient of the potential, batch = one-at-a-time (bit for bit).
+
+mod common;
+
+use common::{bundled_models, random_q, rng};
+use kinserve::algo::jacobian::{Reference, frame_jacobian};
+use kinserve::algo::singularity::analyze;
+use kinserve::algo::statics::{gravity_torque, wrench_torque};
+use kinserve::algo::velocity::{VelocityOptions, joint_velocity};
+use kinserve::algo::{forward_kinematics, frame_pose};
+use kinserve::batch::{Cancel, Engine};
+use kinserve::math::{Pose, skew};
+use kinserve::{RobotModel, Workspace};
+use nalgebra::{DMatrix, Matrix3, Matrix6xX, Vector3};
+use rand::Rng;
+
+fn pose_at(model: &RobotModel, ws: &mut Workspace, q: &[f64], frame: usize) -> Pose {
+    forward_kinematics(model, ws, q).expect("fk");
+    frame_pose(model, ws, frame)
+}
+
+fn jac(
+    model: &RobotModel,
+    ws: &mut Workspace,
+    q: &[f64],
+    frame: usize,
+    r: Reference,
+) -> Matrix6xX<f64> {
+    forward_kinematics(model, ws, q).expect("fk");
+    let mut j = Matrix6xX::zeros(model.dof());
+    frame_jacobian(model, ws, frame, None, r, &mut j);
+    j
+}
+
+/// vee of a skew matrix.
+fn vee(s: &Matrix3<f64>) -> Vector3<f64> {
+    Vector3::new(
+        s[(2, 1)] - s[(1, 2)],
+        s[(0, 2)] - s[(2, 0)],
+        s[(1, 0)] - s[(0, 1)],
+    ) * 0.5
+}
+
+#[test]
+fn jacobian_equals_finite_differences_of_fk_on_every_robot() {
+    let mut r = rng(11);
+    let h = 1e-6;
+    for (name, model) in bundled_models() {
+        let mut ws = Workspace::new(&model);
+        for _ in 0..4 {
+            let q = random_q(&model, &mut r);
+            for frame in 0..model.frames.len() {
+                let j = jac(&model, &mut ws, &q, frame, Reference::Base);
+                let r0 = pose_at(&model, &mut ws, &q, frame).rot;
+                for c in 0..model.dof() {
+                    let mut qp = q.clone();
+                    let mut qm = q.clone();
+                    qp[c] += h;
+                    qm[c] -= h;
+                    let (pp, pm) = (
+                        pose_at(&model, &mut ws, &qp, frame),
+                        pose_at(&model, &mut ws, &qm, frame),
+                    );
+                    let v = (pp.pos - pm.pos) / (2.0 * h);
+                    // dR/dq · Rᵀ = S(ω)  (the notes: Ṙ = S(ω) R)
+                    let w = vee(&((pp.rot - pm.rot) / (2.0 * h) * r0.transpose()));
+                    for i in 0..3 {
+                        assert!(
+                            (j[(i, c)] - w[i]).abs() < 1e-6,
+                            "{name} frame {} col {c} w{i}: {} vs {}",
+                            model.frames[frame].name,
+                            j[(i, c)],
+                            w[i]
+                        );
+                        assert!(
+                            (j[(3 + i, c)] - v[i]).abs() < 1e-6,
+                            "{name} frame {} col {c} v{i}: {} vs {}",
+                            model.frames[frame].name,
+                            j[(3 + i, c)],
+                            v[i]
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn local_jacobian_is_rotated_base_jacobian_and_point_offset_adds_lever_arm() {
+    let mut r = rng(12);
+    for (name, model) in bundled_models() {
+        let mut ws = Workspace::new(&model);
+        let q = random_q(&model, &mut r);
+        forward_kinematics(&model, &mut ws, &q).expect("fk");
+        for frame in 0..model.frames.len() {
+            let mut jb = Matrix6xX::zeros(model.dof());
+            let mut jf = Matrix6xX::zeros(model.dof());
+            let pose = frame_jacobian(&model, &ws, frame, None, Reference::Base, &mut jb);
+            frame_jacobian(&model, &ws, frame, None, Reference::Frame, &mut jf);
+            let rt = pose.rot.transpose();
+            for c in 0..model.dof() {
+                let w = rt * Vector3::new(jb[(0, c)], jb[(1, c)], jb[(2, c)]);
+                let v = rt * Vector3::new(jb[(3, c)], jb[(4, c)], jb[(5, c)]);
+                for i in 0..3 {
+                    assert!((jf[(i, c)] - w[i]).abs() < 1e-12, "{name}");
+                    assert!((jf[(3 + i, c)] - v[i]).abs() < 1e-12, "{name}");
+                }
+            }
+            // A point offset o (in frame axes): v_point = v + ω × (R o).
+            let o = Vector3::new(0.1, -0.2, 0.05);
+            let mut jp = Matrix6xX::zeros(model.dof());
+            frame_jacobian(&model, &ws, frame, Some(&o), Reference::Base, &mut jp);
+            let ro = pose.rot * o;
+            for c in 0..model.dof() {
+                let w = Vector3::new(jb[(0, c)], jb[(1, c)], jb[(2, c)]);
+                let v = Vector3::new(jb[(3, c)], jb[(4, c)], jb[(5, c)]) + w.cross(&ro);
+                for i in 0..3 {
+                    assert!((jp[(i, c)] - w[i]).abs() < 1e-12, "{name}");
+                    assert!((jp[(3 + i, c)] - v[i]).abs() < 1e-12, "{name}");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn angular_velocity_composes_along_the_tree() {
+    // ω₀₂ = ω₀₁ + R₀₁ ω₁₂ for a frame 2 and its ancestor-attached frame 1, where ω₁₂ (in
+    // frame 1) comes from finite differences of R₁₂ = R₀₁ᵀ R₀₂.
+    let mut r = rng(13);
+    let h = 1e-6;
+    for (name, model) in bundled_models() {
+        let mut ws = Workspace::new(&model);
+        let q = random_q(&model, &mut r);
+        let qdot: Vec<f64> = (0..model.dof())
+            .map(|_| r.random_range(-1.0..1.0))
+            .collect();
+        let qd = nalgebra::DVector::from_vec(qdot.clone());
+        let f2 = model.tips[0];
+        let f1 = (model.frames.len() / 2).min(f2);
+        let w02 = jac(&model, &mut ws, &q, f2, Reference::Base).fixed_rows::<3>(0) * &qd;
+        let w01 = jac(&model, &mut ws, &q, f1, Reference::Base).fixed_rows::<3>(0) * &qd;
+        let mut step = |s: f64| -> Matrix3<f64> {
+            let qs: Vec<f64> = q.iter().zip(&qdot).map(|(a, b)| a + s * b).collect();
+            let p1 = pose_at(&model, &mut ws, &qs, f1);
+            let p2 = pose_at(&model, &mut ws, &qs, f2);
+            p1.rot.transpose() * p2.rot
+        };
+        let r12 = step(0.0);
+        let (rp, rm) = (step(h), step(-h));
+        let w12 = vee(&((rp - rm) / (2.0 * h) * r12.transpose()));
+        let r01 = pose_at(&model, &mut ws, &q, f1).rot;
+        let rhs = w01 + r01 * w12;
+        assert!((w02 - rhs).amax() < 1e-6, "{name}: {w02} vs {rhs}");
+        // and the notes' property R S(a) Rᵀ = S(Ra) on the frame's rotation
+        assert!((r01 * skew(&w12) * r01.transpose() - skew(&(r01 * w12))).amax() < 1e-12);
+    }
+}
+
+#[test]
+fn pseudo_inverse_identities_on_every_robot() {
+    let mut r = rng(14);
+    for (name, model) in bundled_models() {
+        let mut ws = Workspace::new(&model);
+        let n = model.dof();
+        for _ in 0..3 {
+            let q = random_q(&model, &mut r);
+            let frame = model.tips[0];
+            let j6 = jac(&model, &mut ws, &q, frame, Reference::Base);
+            let j = DMatrix::from_fn(6, n, |a, b| j6[(a, b)]);
+            let opts = VelocityOptions::default();
+            // J⁺ column by column: J⁺ e_i.
+            let mut pinv = DMatrix::zeros(n, 6);
+            let mut qd = vec![0.0; n];
+            for i in 0..6 {
+                let mut e = [0.0; 6];
+                e[i] = 1.0;
+                joint_velocity(&j, &e, None, &opts, &mut qd).expect("pinv");
+                pinv.column_mut(i).copy_from_slice(&qd);
+            }
+            let scale = j.amax().max(1.0);
+            assert!(
+                (&j * &pinv * &j - &j).amax() < 1e-9 * scale,
+                "{name}: J J⁺ J = J"
+            );
+            assert!(
+                (&pinv * &j * &pinv - &pinv).amax() < 1e-8 * pinv.amax().max(1.0),
+                "{name}: J⁺ J J⁺ = J⁺"
+            );
+            let xi: Vec<f64> = (0..6).map(|_| r.random_range(-1.0..1.0)).collect();
+            let mut exact = vec![0.0; n];
+            let rep = joint_velocity(&j, &xi, None, &opts, &mut exact).expect("solve");
+            // DLS tends to J⁺ as λ → 0 (full-rank case).
+            if rep.rank == n.min(6) && rep.sigma_min > 1e-3 {
+                let mut damped = vec![0.0; n];
+                let o = VelocityOptions {
+                    damping: 1e-7,
+                    ..opts
+                };
+                let drep = joint_velocity(&j, &xi, None, &o, &mut damped).expect("dls");
+                assert_eq!(drep.damping, 1e-7);
+                let diff = exact
+                    .iter()
+                    .zip(&damped)
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, f64::max);
+                assert!(diff < 1e-6, "{name}: DLS(1e-7) vs J⁺ differ by {diff}");
+            }
+            // The nullspace term moves nothing: J (I − J⁺J) q̇₀ = 0.
+            let q0: Vec<f64> = (0..n).map(|_| r.random_range(-1.0..1.0)).collect();
+            let mut with_ns = vec![0.0; n];
+            let rep2 = joint_velocity(&j, &xi, Some(&q0), &opts, &mut with_ns).expect("ns");
+            let delta =
+                nalgebra::DVector::from_iterator(n, with_ns.iter().zip(&exact).map(|(a, b)| a - b));
+            assert!(
+                (&j * delta).amax() < 1e-9 * scale,
+                "{name}: nullspace term moved the frame"
+            );
+            assert!((rep2.residual - rep.residual).abs() < 1e-9 * scale);
+            // Residual is ‖J q̇ − ξ‖.
+            let res = (&j * nalgebra::DVector::from_vec(exact.clone())
+                - nalgebra::DVector::from_vec(xi.clone()))
+            .norm();
+            assert!((res - rep.residual).abs() < 1e-12 * scale.max(res));
+        }
+    }
+}
+
+#[test]
+fn virtual_work_twist_dot_wrench_equals_qdot_dot_tau() {
+    let mut r = rng(15);
+    for (name, model) in bundled_models() {
+        let mut ws = Workspace::new(&model);
+        let q = random_q(&model, &mut r);
+        for reference in [Reference::Base, Reference::Frame] {
+            let j = jac(&model, &mut ws, &q, model.tips[0], reference);
+            let qdot: Vec<f64> = (0..model.dof())
+                .map(|_| r.random_range(-1.0..1.0))
+                .collect();
+            let mut w = [0.0; 6];
+            w.iter_mut().for_each(|x| *x = r.random_range(-5.0..5.0));
+            let xi = &j * nalgebra::DVector::from_vec(qdot.clone());
+            let mut tau = vec![0.0; model.dof()];
+            wrench_torque(&j, &w, &mut tau);
+            let lhs: f64 = xi.iter().zip(&w).map(|(a, b)| a * b).sum();
+            let rhs: f64 = qdot.iter().zip(&tau).map(|(a, b)| a * b).sum();
+            assert!(
+                (lhs - rhs).abs() < 1e-10 * lhs.abs().max(1.0),
+                "{name}: {lhs} vs {rhs}"
+            );
+        }
+    }
+}
+
+/// Potential energy V = −Σ m g·c, from each moving joint's attached mass.
+fn potential(model: &RobotModel, ws: &mut Workspace, q: &[f64], g: &Vector3<f64>) -> f64 {
+    forward_kinematics(model, ws, q).expect("fk");
+    model
+        .joints
+        .iter()
+        .enumerate()
+        .map(|(k, j)| {
+            let p = &ws.base_from_joint[k];
+            -g.dot(&(p.rot * j.first_moment + p.pos * j.mass))
+        })
+        .sum()
+}
+
+#[test]
+fn gravity_torque_is_the_gradient_of_the_potential() {
+    let mut r = rng(16);
+    let h = 1e-6;
+    for (name, model) in bundled_models() {
+        let mut ws = Workspace::new(&model);
+        for g in [Vector3::new(0.0, 0.0, -9.81), Vector3::new(1.0, -2.0, 3.0)] {
+            let q = random_q(&model, &mut r);
+            let mut tau = vec![0.0; model.dof()];
+            forward_kinematics(&model, &mut ws, &q).expect("fk");
+            gravity_torque(&model, &mut ws, &g, &mut tau);
+            for c in 0..model.dof() {
+                let mut qp = q.clone();
+                let mut qm = q.clone();
+                qp[c] += h;
+                qm[c] -= h;
+                let fd = (potential(&model, &mut ws, &qp, &g)
+                    - potential(&model, &mut ws, &qm, &g))
+                    / (2.0 * h);
+                assert!(
+                    (tau[c] - fd).abs() < 1e-5 * fd.abs().max(1.0),
+                    "{name} joint {c}: {} vs {fd}",
+                    tau[c]
+                );
+            }
+            // τ_g = −Σ J_{v,c}ᵀ m g using per-joint centre-of-mass Jacobians (independent path).
+            let mut slow = vec![0.0; model.dof()];
+            forward_kinematics(&model, &mut ws, &q).expect("fk");
+            for (k, j) in model.joints.iter().enumerate() {
+                if j.mass == 0.0 {
+                    continue;
+                }
+                let pk = ws.base_from_joint[k];
+                let c = pk.rot * (j.first_moment / j.mass) + pk.pos;
+                let mut col = k;
+                loop {
+                    let jj = &model.joints[col];
+                    let pj = &ws.base_from_joint[col];
+                    let z: Vector3<f64> = pj.rot.column(2).into_owned();
+                    let jv = if jj.jtype.is_rotational() {
+                        z.cross(&(c - pj.pos))
+                    } else {
+                        z
+                    };
+                    slow[jj.q_index] -= jj.multiplier * jv.dot(&(g * j.mass));
+                    match jj.parent {
+                        Some(p) => col = p,
+                        None => break,
+                    }
+                }
+            }
+            for c in 0..model.dof() {
+                assert!(
+                    (tau[c] - slow[c]).abs() < 1e-10 * slow[c].abs().max(1.0),
+                    "{name}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn batched_results_are_bit_identical_to_one_at_a_time() {
+    let engine = Engine::new(2).expect("engine");
+    let mut r = rng(17);
+    for (name, model) in bundled_models() {
+        let n = model.dof();
+        let b = 300; // several chunks, so the parallel path runs
+        let qs: Vec<f64> = (0..b).flat_map(|_| random_q(&model, &mut r)).collect();
+        let frame = model.tips[0];
+        let stride = 16 + 6 * n + n;
+        let g = Vector3::new(0.0, 0.0, -9.81);
+        let compute = |ws: &mut Workspace, q: &[f64], out: &mut [f64]| -> kinserve::Result<()> {
+            forward_kinematics(&model, ws, q)?;
+            frame_pose(&model, ws, frame).write_row_major(&mut out[..16]);
+            let mut j = std::mem::take(&mut ws.jacobian);
+            frame_jacobian(&model, ws, frame, None, Reference::Base, &mut j);
+            out[16..16 + 6 * n].copy_from_slice(j.as_slice());
+            ws.jacobian = j;
+            gravity_torque(&model, ws, &g, &mut out[16 + 6 * n..]);
+            Ok(())
+        };
+        let mut batched = vec![0.0; b * stride];
+        engine
+            .run(
+                &model,
+                &qs,
+                &mut batched,
+                stride,
+                Cancel::default(),
+                compute,
+            )
+            .expect("batch");
+        let mut ws = Workspace::new(&model);
+        let mut one = vec![0.0; stride];
+        for i in 0..b {
+            compute(&mut ws, &qs[i * n..(i + 1) * n], &mut one).expect("one");
+            let got = &batched[i * stride..(i + 1) * stride];
+            assert!(
+                got.iter()
+                    .zip(&one)
+                    .all(|(a, b)| a.to_bits() == b.to_bits()),
+                "{name} config {i}"
+            );
+        }
+    }
+}
+
+#[test]
+fn batch_stops_at_its_deadline() {
+    let engine = Engine::new(2).expect("engine");
+    let model = common::bundled("long_chain_32.urdf");
+    let n = model.dof();
+    let qs = vec![0.1; n * 5000];
+    let mut out = vec![0.0; 5000 * 16];
+    let cancel = Cancel {
+        deadline: Some(std::time::Instant::now()),
+        flag: None,
+    };
+    let err = engine
+        .run(&model, &qs, &mut out, 16, cancel, |ws, q, o| {
+            forward_kinematics(&model, ws, q)?;
+            frame_pose(&model, ws, model.tips[0]).write_row_major(o);
+            Ok(())
+        })
+        .expect_err("deadline in the past must stop the batch");
+    assert!(
+        matches!(err, kinserve::Error::DeadlineExceeded { total: 5000, .. }),
+        "{err}"
+    );
+}
+
+#[test]
+fn singularity_report_is_consistent() {
+    let mut r = rng(18);
+    for (name, model) in bundled_models() {
+        let mut ws = Workspace::new(&model);
+        let q = random_q(&model, &mut r);
+        let j6 = jac(&model, &mut ws, &q, model.tips[0], Reference::Base);
+        let n = model.dof();
+        let j = DMatrix::from_fn(6, n, |a, b| j6[(a, b)]);
+        let rep = analyze(&j, 1e-3).expect("analyze");
+        let k = 6.min(n);
+        assert_eq!(rep.singular_values.len(), k);
+        let prod: f64 = rep.singular_values.iter().product();
+        assert!((rep.manipulability - prod).abs() <= 1e-12 * prod.abs().max(1e-300));
+        if n >= 6 {
+            let det = (&j * j.transpose()).determinant().max(0.0).sqrt();
+            assert!(
+                (rep.manipulability - det).abs() < 1e-8 * det.max(1e-12),
+                "{name}: √det(JJᵀ)"
+            );
+        }
+        assert_eq!(rep.null_motion.len(), n);
+        assert_eq!(rep.lost_direction.len(), 6);
+        let nm = nalgebra::DVector::from_vec(rep.null_motion.clone());
+        assert!((nm.norm() - 1.0).abs() < 1e-12);
+        let moved = (&j * &nm).norm();
+        let smin = *rep.singular_values.last().expect("k>0");
+        if n > 6 {
+            assert!(
+                moved < 1e-10,
+                "{name}: null motion moves the frame by {moved}"
+            );
+        } else {
+            assert!((moved - smin).abs() < 1e-9, "{name}: ‖J v‖ = σ_min");
+        }
+        let u = nalgebra::DVector::from_vec(rep.lost_direction.clone());
+        assert!(
+            ((j.transpose() * &u).norm() - smin).abs() < 1e-9,
+            "{name}: ‖Jᵀu‖ = σ_min"
+        );
+    }
+}
