@@ -1,1 +1,370 @@
-fn main() {}
+//! Criterion benchmarks of the core computations, one configuration per iteration
+//! unless stated otherwise.
+//!
+//! * `fk/<robot>` — FK of all joints + pose of the tip frame.
+//! * `fk_jacobian/<robot>` — FK + 6×n Jacobian of the tip (base axes).
+//! * `gravity/<robot>` — FK + gravity torque.
+//! * `dls/<robot>` — FK + Jacobian + damped joint velocity (λ = 0.05).
+//! * `pinv_svd/<robot>` — FK + Jacobian + SVD pseudo-inverse joint velocity (λ = 0).
+//! * `singularity/<robot>` — FK + Jacobian + singularity analysis.
+//! * `svd/<m>x<n>`, `singular_values/<m>x<n>` — kinserve's (faer) SVD of random
+//!   matrices; `svd_nalgebra/<m>x<n>` — nalgebra's own SVD, for comparison only
+//!   (kinserve does not use it: it is wrong on many rank-deficient matrices).
+//! * `batch_fk/panda/<B>` — B tip poses through the batch engine (`Engine::new(0)`),
+//!   throughput in configurations.
+//!
+//! Inputs are random but seeded (ChaCha8), models are loaded once from `robots/`.
+//! Run with `cargo bench --bench core`; the whole run is kept to a few minutes.
+
+use std::hint::black_box;
+use std::path::PathBuf;
+use std::time::Duration;
+
+use criterion::{BenchmarkGroup, Criterion, SamplingMode, Throughput, measurement::WallTime};
+use kinserve::algo::fk::forward_kinematics_unchecked;
+use kinserve::algo::jacobian::{Reference, frame_jacobian};
+use kinserve::algo::linalg::{singular_values, svd};
+use kinserve::algo::singularity::{DEFAULT_THRESHOLD, analyze};
+use kinserve::algo::statics::{DEFAULT_GRAVITY, gravity_torque};
+use kinserve::algo::velocity::{VelocityOptions, joint_velocity};
+use kinserve::algo::{forward_kinematics, frame_pose};
+use kinserve::batch::{Cancel, Engine};
+use kinserve::model::{JointType, load_model_file};
+use kinserve::{RobotModel, Workspace};
+use nalgebra::{DMatrix, Matrix6xX, Vector3};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// Robots benchmarked: (label, file in `robots/`, tip frame).
+const ROBOTS: [(&str, &str, &str); 4] = [
+    ("panda", "panda.urdf", "panda_link8"),
+    ("ur5e", "ur5e.urdf", "tool0"),
+    ("long_chain_32", "long_chain_32.urdf", "tip"),
+    ("iiwa14", "iiwa14.urdf", "iiwa_link_ee"),
+];
+
+/// Distinct random configurations cycled through by the per-configuration benches.
+const NUM_CONFIGS: usize = 256;
+
+/// Batch sizes of `batch_fk`.
+const BATCH_SIZES: [usize; 4] = [1, 64, 1024, 16384];
+
+/// Matrix sizes of `svd`, and of `svd_nalgebra`.
+const SVD_SIZES: [(usize, usize); 6] = [(6, 6), (6, 7), (12, 14), (6, 32), (64, 64), (200, 200)];
+const NALGEBRA_SVD_SIZES: [(usize, usize); 4] = [(6, 7), (12, 14), (64, 64), (200, 200)];
+
+/// A loaded robot with its tip frame and seeded random inputs.
+struct Bench {
+    label: &'static str,
+    model: RobotModel,
+    tip: usize,
+    /// `NUM_CONFIGS` configurations within the joint limits.
+    qs: Vec<Vec<f64>>,
+    /// `NUM_CONFIGS` twists, components in [-1, 1).
+    twists: Vec<[f64; 6]>,
+}
+
+fn rng(seed: u64) -> ChaCha8Rng {
+    ChaCha8Rng::seed_from_u64(seed)
+}
+
+fn robots_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("robots")
+}
+
+/// A random configuration within the joint limits (continuous: [-π, π]; ranges
+/// clipped to [-3.2, 3.2]), as in the integration tests.
+fn random_q(model: &RobotModel, rng: &mut ChaCha8Rng) -> Vec<f64> {
+    model
+        .actuated
+        .iter()
+        .map(|j| {
+            let (lo, hi) = match j.jtype {
+                JointType::Continuous => (-std::f64::consts::PI, std::f64::consts::PI),
+                _ => (j.lower.max(-3.2), j.upper.min(3.2)),
+            };
+            if hi > lo {
+                rng.random_range(lo..hi)
+            } else {
+                lo
+            }
+        })
+        .collect()
+}
+
+fn random_matrix(m: usize, n: usize, rng: &mut ChaCha8Rng) -> DMatrix<f64> {
+    DMatrix::from_fn(m, n, |_, _| rng.random_range(-1.0..1.0))
+}
+
+fn load_robots() -> Vec<Bench> {
+    ROBOTS
+        .iter()
+        .enumerate()
+        .map(|(i, &(label, file, tip))| {
+            let path = robots_dir().join(file);
+            let model = load_model_file(&path).unwrap_or_else(|e| panic!("{file}: {e}"));
+            let tip = model
+                .frame_id(tip)
+                .unwrap_or_else(|e| panic!("{file}: {e}"));
+            let mut r = rng(1000 + i as u64);
+            let qs = (0..NUM_CONFIGS).map(|_| random_q(&model, &mut r)).collect();
+            let twists = (0..NUM_CONFIGS)
+                .map(|_| std::array::from_fn(|_| r.random_range(-1.0..1.0)))
+                .collect();
+            Bench {
+                label,
+                model,
+                tip,
+                qs,
+                twists,
+            }
+        })
+        .collect()
+}
+
+/// Modest settings so that the whole run stays within a few minutes on 2 cores.
+fn configure(g: &mut BenchmarkGroup<'_, WallTime>) {
+    g.warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(2))
+        .sample_size(50);
+}
+
+/// FK + 6×n Jacobian of the tip into `jac`, then the Jacobian as the `DMatrix` the
+/// solvers take (one conversion per configuration, as the service does).
+fn fk_jacobian_dmatrix(
+    b: &Bench,
+    ws: &mut Workspace,
+    jac: &mut Matrix6xX<f64>,
+    q: &[f64],
+) -> DMatrix<f64> {
+    forward_kinematics(&b.model, ws, q).expect("fk");
+    frame_jacobian(&b.model, ws, b.tip, None, Reference::Base, jac);
+    DMatrix::from_column_slice(6, jac.ncols(), jac.as_slice())
+}
+
+fn bench_fk(c: &mut Criterion, robots: &[Bench]) {
+    let mut g = c.benchmark_group("fk");
+    configure(&mut g);
+    for b in robots {
+        let mut ws = Workspace::new(&b.model);
+        let mut i = 0usize;
+        g.bench_function(b.label, |bch| {
+            bch.iter(|| {
+                let q = &b.qs[i % NUM_CONFIGS];
+                i = i.wrapping_add(1);
+                forward_kinematics(&b.model, &mut ws, black_box(q)).expect("fk");
+                black_box(frame_pose(&b.model, &ws, b.tip))
+            })
+        });
+    }
+    g.finish();
+}
+
+fn bench_fk_jacobian(c: &mut Criterion, robots: &[Bench]) {
+    let mut g = c.benchmark_group("fk_jacobian");
+    configure(&mut g);
+    for b in robots {
+        let mut ws = Workspace::new(&b.model);
+        let mut jac = Matrix6xX::zeros(b.model.dof());
+        let mut i = 0usize;
+        g.bench_function(b.label, |bch| {
+            bch.iter(|| {
+                let q = &b.qs[i % NUM_CONFIGS];
+                i = i.wrapping_add(1);
+                forward_kinematics(&b.model, &mut ws, black_box(q)).expect("fk");
+                let pose = frame_jacobian(&b.model, &ws, b.tip, None, Reference::Base, &mut jac);
+                black_box((&pose, &jac));
+            })
+        });
+    }
+    g.finish();
+}
+
+fn bench_gravity(c: &mut Criterion, robots: &[Bench]) {
+    let mut g = c.benchmark_group("gravity");
+    configure(&mut g);
+    let gravity = Vector3::from(DEFAULT_GRAVITY);
+    for b in robots {
+        let mut ws = Workspace::new(&b.model);
+        let mut tau = vec![0.0; b.model.dof()];
+        let mut i = 0usize;
+        g.bench_function(b.label, |bch| {
+            bch.iter(|| {
+                let q = &b.qs[i % NUM_CONFIGS];
+                i = i.wrapping_add(1);
+                forward_kinematics(&b.model, &mut ws, black_box(q)).expect("fk");
+                gravity_torque(&b.model, &mut ws, &gravity, &mut tau);
+                black_box(&tau);
+            })
+        });
+    }
+    g.finish();
+}
+
+/// `dls` (damping > 0) or `pinv_svd` (damping = 0).
+fn bench_velocity(c: &mut Criterion, robots: &[Bench], name: &str, damping: f64) {
+    let mut g = c.benchmark_group(name);
+    configure(&mut g);
+    let opts = VelocityOptions {
+        damping,
+        ..VelocityOptions::default()
+    };
+    for b in robots {
+        let mut ws = Workspace::new(&b.model);
+        let mut jac = Matrix6xX::zeros(b.model.dof());
+        let mut qdot = vec![0.0; b.model.dof()];
+        let mut i = 0usize;
+        g.bench_function(b.label, |bch| {
+            bch.iter(|| {
+                let k = i % NUM_CONFIGS;
+                i = i.wrapping_add(1);
+                let j = fk_jacobian_dmatrix(b, &mut ws, &mut jac, black_box(&b.qs[k]));
+                let report = joint_velocity(&j, black_box(&b.twists[k]), None, &opts, &mut qdot)
+                    .expect("joint velocity");
+                black_box((&qdot, report));
+            })
+        });
+    }
+    g.finish();
+}
+
+fn bench_singularity(c: &mut Criterion, robots: &[Bench]) {
+    let mut g = c.benchmark_group("singularity");
+    configure(&mut g);
+    for b in robots {
+        let mut ws = Workspace::new(&b.model);
+        let mut jac = Matrix6xX::zeros(b.model.dof());
+        let mut i = 0usize;
+        g.bench_function(b.label, |bch| {
+            bch.iter(|| {
+                let q = &b.qs[i % NUM_CONFIGS];
+                i = i.wrapping_add(1);
+                let j = fk_jacobian_dmatrix(b, &mut ws, &mut jac, black_box(q));
+                black_box(analyze(&j, DEFAULT_THRESHOLD).expect("analyze"))
+            })
+        });
+    }
+    g.finish();
+}
+
+/// Four seeded random m×n matrices, cycled through.
+fn matrices(m: usize, n: usize) -> Vec<DMatrix<f64>> {
+    let mut r = rng((m * 1000 + n) as u64);
+    (0..4).map(|_| random_matrix(m, n, &mut r)).collect()
+}
+
+/// Large problems: flat sampling and fewer samples, so they fit the time budget.
+fn configure_size(g: &mut BenchmarkGroup<'_, WallTime>, m: usize, n: usize) {
+    if m * n >= 64 * 64 {
+        g.sampling_mode(SamplingMode::Flat).sample_size(20);
+    } else {
+        g.sampling_mode(SamplingMode::Auto).sample_size(50);
+    }
+}
+
+fn bench_svd(c: &mut Criterion) {
+    let mut g = c.benchmark_group("svd");
+    configure(&mut g);
+    for (m, n) in SVD_SIZES {
+        configure_size(&mut g, m, n);
+        let mats = matrices(m, n);
+        let mut i = 0usize;
+        g.bench_function(format!("{m}x{n}"), |bch| {
+            bch.iter(|| {
+                let a = &mats[i % mats.len()];
+                i = i.wrapping_add(1);
+                black_box(svd(black_box(a)).expect("svd"))
+            })
+        });
+    }
+    g.finish();
+
+    let mut g = c.benchmark_group("singular_values");
+    configure(&mut g);
+    let mats = matrices(6, 7);
+    let mut i = 0usize;
+    g.bench_function("6x7", |bch| {
+        bch.iter(|| {
+            let a = &mats[i % mats.len()];
+            i = i.wrapping_add(1);
+            black_box(singular_values(black_box(a)).expect("singular values"))
+        })
+    });
+    g.finish();
+
+    let mut g = c.benchmark_group("svd_nalgebra");
+    configure(&mut g);
+    for (m, n) in NALGEBRA_SVD_SIZES {
+        configure_size(&mut g, m, n);
+        let mats = matrices(m, n);
+        let mut i = 0usize;
+        g.bench_function(format!("{m}x{n}"), |bch| {
+            bch.iter(|| {
+                let a = &mats[i % mats.len()];
+                i = i.wrapping_add(1);
+                // `svd` consumes its matrix; the copy is part of the cost, as kinserve's
+                // `svd` copies into faer's layout.
+                black_box(black_box(a).clone().svd(true, true))
+            })
+        });
+    }
+    g.finish();
+}
+
+fn bench_batch_fk(c: &mut Criterion, robots: &[Bench]) {
+    let b = robots
+        .iter()
+        .find(|b| b.label == "panda")
+        .expect("panda is benchmarked");
+    let engine = Engine::new(0).expect("CPU pool");
+    let n = b.model.dof();
+    let mut g = c.benchmark_group("batch_fk");
+    configure(&mut g);
+    for batch in BATCH_SIZES {
+        let q: Vec<f64> = (0..batch)
+            .flat_map(|k| b.qs[k % NUM_CONFIGS].iter().copied())
+            .collect();
+        debug_assert_eq!(q.len(), batch * n);
+        let mut out = vec![0.0; batch * 16];
+        g.throughput(Throughput::Elements(batch as u64));
+        if batch >= 1024 {
+            g.sampling_mode(SamplingMode::Flat).sample_size(30);
+        } else {
+            g.sampling_mode(SamplingMode::Auto).sample_size(50);
+        }
+        g.bench_function(format!("panda/{batch}"), |bch| {
+            bch.iter(|| {
+                engine
+                    .run(
+                        &b.model,
+                        black_box(&q),
+                        &mut out,
+                        16,
+                        Cancel::default(),
+                        |ws, qb, ob| {
+                            forward_kinematics_unchecked(&b.model, ws, qb);
+                            frame_pose(&b.model, ws, b.tip).write_row_major(ob);
+                            Ok(())
+                        },
+                    )
+                    .expect("batch");
+                black_box(&out);
+            })
+        });
+    }
+    g.finish();
+}
+
+fn main() {
+    let robots = load_robots();
+    let mut c = Criterion::default().configure_from_args();
+    bench_fk(&mut c, &robots);
+    bench_fk_jacobian(&mut c, &robots);
+    bench_gravity(&mut c, &robots);
+    bench_velocity(&mut c, &robots, "dls", 0.05);
+    bench_velocity(&mut c, &robots, "pinv_svd", 0.0);
+    bench_singularity(&mut c, &robots);
+    bench_svd(&mut c);
+    bench_batch_fk(&mut c, &robots);
+    c.final_summary();
+}

@@ -59,6 +59,12 @@ impl Engine {
         Ok(Self { pool })
     }
 
+    /// Runs `f` on the pool without blocking the caller (the async transports send
+    /// their batches here, never computing on the async workers).
+    pub fn spawn<F: FnOnce() + Send + 'static>(&self, f: F) {
+        self.pool.spawn(f);
+    }
+
     /// Number of worker threads.
     pub fn threads(&self) -> usize {
         self.pool.current_num_threads()
@@ -84,6 +90,23 @@ impl Engine {
     where
         F: Fn(&mut Workspace, &[f64], &mut [f64]) -> Result<()> + Sync,
     {
+        self.run_indexed(model, q, out, stride, cancel, |ws, _, qb, ob| f(ws, qb, ob))
+    }
+
+    /// Like [`Engine::run`], with the configuration index b passed to `f` (for
+    /// per-configuration inputs such as twists or wrenches).
+    pub fn run_indexed<F>(
+        &self,
+        model: &RobotModel,
+        q: &[f64],
+        out: &mut [f64],
+        stride: usize,
+        cancel: Cancel<'_>,
+        f: F,
+    ) -> Result<()>
+    where
+        F: Fn(&mut Workspace, usize, &[f64], &mut [f64]) -> Result<()> + Sync,
+    {
         let n = model.dof();
         let batch = if n == 0 { 0 } else { q.len() / n };
         if q.len() != batch * n || out.len() != batch * stride {
@@ -94,15 +117,15 @@ impl Engine {
             });
         }
         let done = std::sync::atomic::AtomicUsize::new(0);
-        let chunk_fn = |ws: &mut Workspace, (qs, os): (&[f64], &mut [f64])| -> Result<()> {
+        let chunk_fn = |ws: &mut Workspace, (c, (qs, os)): (usize, (&[f64], &mut [f64]))| -> Result<()> {
             if cancel.stopped() {
                 return Err(Error::DeadlineExceeded {
                     done: done.load(Ordering::Relaxed),
                     total: batch,
                 });
             }
-            for (qb, ob) in qs.chunks_exact(n).zip(os.chunks_exact_mut(stride.max(1))) {
-                f(ws, qb, ob)?;
+            for (i, (qb, ob)) in qs.chunks_exact(n).zip(os.chunks_exact_mut(stride.max(1))).enumerate() {
+                f(ws, c * CHUNK + i, qb, ob)?;
             }
             done.fetch_add(qs.len() / n, Ordering::Relaxed);
             Ok(())
@@ -112,10 +135,12 @@ impl Engine {
                 let mut ws = Workspace::new(model);
                 q.chunks(n * CHUNK)
                     .zip(out.chunks_mut(stride.max(1) * CHUNK))
+                    .enumerate()
                     .try_for_each(|c| chunk_fn(&mut ws, c))
             } else {
                 q.par_chunks(n * CHUNK)
                     .zip(out.par_chunks_mut(stride.max(1) * CHUNK))
+                    .enumerate()
                     .try_for_each_init(|| Workspace::new(model), chunk_fn)
             }
         })

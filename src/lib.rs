@@ -44,3 +44,6 @@ pub mod workspace;
 pub use error::{Error, Result};
 pub use model::RobotModel;
 pub use workspace::Workspace;
+pub mod registry;
+pub mod service;
+pub mod api;

@@ -1,0 +1,3 @@
+//! The two transports over [`crate::service`]: HTTP/JSON (axum) and gRPC (tonic).
+
+pub mod http;

@@ -1,0 +1,280 @@
+//! The model cache: compiled models addressed by name or by content id.
+//!
+//! The id is `sha256:` + the SHA-256 of the normalised model (its tree, names and
+//! every number, independent of whitespace, comments or attribute order in the
+//! source), so uploading the same robot twice gives one id. Requests hold the
+//! `Arc` of their entry, so deleting or replacing a model while they compute is safe.
+
+use std::collections::BTreeMap;
+use std::sync::{Arc, RwLock};
+
+use sha2::{Digest, Sha256};
+
+use crate::error::{Error, Result};
+use crate::model::{ModelFormat, RobotModel, parse_model};
+
+/// A cached model.
+#[derive(Debug)]
+pub struct ModelEntry {
+    /// Name the model is cached under.
+    pub name: String,
+    /// Content id, `sha256:<hex>`.
+    pub id: String,
+    /// The compiled model.
+    pub model: Arc<RobotModel>,
+    /// Loaded at start-up from the robots directory (cannot be deleted or replaced).
+    pub bundled: bool,
+    /// Source format.
+    pub format: ModelFormat,
+}
+
+/// What an upload did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum UploadOutcome {
+    /// A new model was cached.
+    Created,
+    /// The same content was already cached under that name.
+    Unchanged,
+    /// Different content replaced the model of that name.
+    Replaced,
+}
+
+/// The cache. Cheap reads (an `RwLock` held only to clone an `Arc`).
+#[derive(Debug)]
+pub struct Registry {
+    models: RwLock<BTreeMap<String, Arc<ModelEntry>>>,
+    max_models: usize,
+    max_model_bytes: usize,
+}
+
+/// The normalised content hash of a model.
+pub fn content_id(model: &RobotModel) -> String {
+    let mut h = Sha256::new();
+    let put_str = |h: &mut Sha256, s: &str| {
+        h.update((s.len() as u64).to_le_bytes());
+        h.update(s.as_bytes());
+    };
+    let put_f = |h: &mut Sha256, v: f64| h.update(v.to_bits().to_le_bytes());
+    put_str(&mut h, &model.name);
+    for j in &model.joints {
+        put_str(&mut h, &j.name);
+        put_str(&mut h, j.jtype.as_str());
+        h.update((j.parent.map_or(u64::MAX, |p| p as u64)).to_le_bytes());
+        h.update((j.q_index as u64).to_le_bytes());
+        for v in j.placement.rot.iter().chain(j.placement.pos.iter()) {
+            put_f(&mut h, *v);
+        }
+        for v in [j.multiplier, j.offset, j.mass] {
+            put_f(&mut h, v);
+        }
+        for v in j.first_moment.iter() {
+            put_f(&mut h, *v);
+        }
+    }
+    for a in &model.actuated {
+        put_str(&mut h, &a.name);
+        put_f(&mut h, a.lower);
+        put_f(&mut h, a.upper);
+    }
+    for f in &model.frames {
+        put_str(&mut h, &f.name);
+        h.update((f.parent.map_or(u64::MAX, |p| p as u64)).to_le_bytes());
+        for v in f.placement.rot.iter().chain(f.placement.pos.iter()) {
+            put_f(&mut h, *v);
+        }
+    }
+    format!("sha256:{}", hex::encode(h.finalize()))
+}
+
+/// Checks a cache name: 1–128 characters of `[A-Za-z0-9_.-]`, not starting with `sha256:`.
+pub fn check_name(name: &str) -> Result<()> {
+    let ok = !name.is_empty()
+        && name.len() <= 128
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'));
+    if ok {
+        Ok(())
+    } else {
+        Err(Error::invalid(
+            "name",
+            format!("`{name}` is not a valid robot name (1-128 characters of A-Z a-z 0-9 _ . -)"),
+        ))
+    }
+}
+
+impl Registry {
+    /// An empty cache with its limits.
+    pub fn new(max_models: usize, max_model_bytes: usize) -> Self {
+        Self {
+            models: RwLock::new(BTreeMap::new()),
+            max_models,
+            max_model_bytes,
+        }
+    }
+
+    /// Largest accepted model document (bytes).
+    pub fn max_model_bytes(&self) -> usize {
+        self.max_model_bytes
+    }
+
+    fn read(&self) -> std::sync::RwLockReadGuard<'_, BTreeMap<String, Arc<ModelEntry>>> {
+        // A panic while holding the lock cannot leave the map torn (every write is a
+        // single insert/remove), so a poisoned lock is still consistent.
+        self.models.read().unwrap_or_else(|e| e.into_inner())
+    }
+
+    fn write(&self) -> std::sync::RwLockWriteGuard<'_, BTreeMap<String, Arc<ModelEntry>>> {
+        self.models.write().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// The model named `key`, or whose id is `key`.
+    pub fn get(&self, key: &str) -> Result<Arc<ModelEntry>> {
+        let models = self.read();
+        if let Some(e) = models.get(key) {
+            return Ok(e.clone());
+        }
+        if key.starts_with("sha256:")
+            && let Some(e) = models.values().find(|e| e.id == key)
+        {
+            return Ok(e.clone());
+        }
+        Err(Error::UnknownRobot {
+            name: key.to_string(),
+        })
+    }
+
+    /// All cached models, by name.
+    pub fn list(&self) -> Vec<Arc<ModelEntry>> {
+        self.read().values().cloned().collect()
+    }
+
+    /// Number of cached models.
+    pub fn len(&self) -> usize {
+        self.read().len()
+    }
+
+    /// True when no model is cached.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Parses and caches a model under `name`.
+    ///
+    /// Same content under the same name → [`UploadOutcome::Unchanged`]; different
+    /// content under an existing name → [`Error::AlreadyExists`] unless `replace`;
+    /// bundled models are never replaced.
+    pub fn upload(
+        &self,
+        name: &str,
+        format: ModelFormat,
+        text: &str,
+        replace: bool,
+        bundled: bool,
+    ) -> Result<(Arc<ModelEntry>, UploadOutcome)> {
+        check_name(name)?;
+        if text.len() > self.max_model_bytes {
+            return Err(Error::LimitExceeded {
+                what: "model document size (bytes)".into(),
+                limit: self.max_model_bytes as u64,
+                got: text.len() as u64,
+            });
+        }
+        // Parse outside the lock: it is the expensive part.
+        let model = parse_model(format, text)?;
+        let id = content_id(&model);
+        let entry = Arc::new(ModelEntry {
+            name: name.to_string(),
+            id,
+            model: Arc::new(model),
+            bundled,
+            format,
+        });
+        let mut models = self.write();
+        let outcome = match models.get(name) {
+            Some(old) if old.id == entry.id => return Ok((old.clone(), UploadOutcome::Unchanged)),
+            Some(old) if old.bundled => {
+                return Err(Error::FailedPrecondition {
+                    message: format!("robot `{name}` is bundled and cannot be replaced; upload under another name"),
+                });
+            }
+            Some(old) if !replace => {
+                return Err(Error::AlreadyExists {
+                    name: name.to_string(),
+                    id: old.id.clone(),
+                });
+            }
+            Some(_) => UploadOutcome::Replaced,
+            None => {
+                if models.len() >= self.max_models {
+                    return Err(Error::LimitExceeded {
+                        what: "number of cached models".into(),
+                        limit: self.max_models as u64,
+                        got: models.len() as u64 + 1,
+                    });
+                }
+                UploadOutcome::Created
+            }
+        };
+        models.insert(name.to_string(), entry.clone());
+        Ok((entry, outcome))
+    }
+
+    /// Removes a model (by name or id). Bundled models are refused.
+    pub fn delete(&self, key: &str) -> Result<Arc<ModelEntry>> {
+        let entry = self.get(key)?;
+        if entry.bundled {
+            return Err(Error::FailedPrecondition {
+                message: format!("robot `{}` is bundled and cannot be deleted", entry.name),
+            });
+        }
+        let mut models = self.write();
+        match models.get(&entry.name) {
+            Some(cur) if Arc::ptr_eq(cur, &entry) => {
+                models.remove(&entry.name);
+                Ok(entry)
+            }
+            // Replaced or deleted concurrently: report what the caller asked for.
+            _ => Err(Error::UnknownRobot {
+                name: key.to_string(),
+            }),
+        }
+    }
+
+    /// Loads every `*.urdf` and `*.dh.json` of `dir` as bundled models, named by the
+    /// file name without its extension (a DH table whose URDF twin exists is named
+    /// `<stem>_dh`). Returns the names loaded.
+    pub fn load_dir(&self, dir: &std::path::Path) -> Result<Vec<String>> {
+        let mut paths: Vec<_> = std::fs::read_dir(dir)
+            .map_err(|e| Error::model(format!("robots dir {}: {e}", dir.display())))?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| ModelFormat::from_path(p).is_some())
+            .collect();
+        paths.sort();
+        let mut names = Vec::new();
+        for p in paths {
+            let Some(format) = ModelFormat::from_path(&p) else {
+                continue;
+            };
+            let file = p.file_name().and_then(|s| s.to_str()).unwrap_or_default();
+            // `x.urdf` → `x`; `x.dh.json` → `x`, or `x_dh` when `x.urdf` exists too.
+            let name = match format {
+                ModelFormat::Urdf => file.trim_end_matches(".urdf").to_string(),
+                ModelFormat::Dh => {
+                    let stem = file.trim_end_matches(".dh.json");
+                    if dir.join(format!("{stem}.urdf")).exists() {
+                        format!("{stem}_dh")
+                    } else {
+                        stem.to_string()
+                    }
+                }
+            };
+            let text = std::fs::read_to_string(&p)
+                .map_err(|e| Error::model(format!("{}: {e}", p.display())))?;
+            self.upload(&name, format, &text, false, true)
+                .map_err(|e| Error::model(format!("{}: {e}", p.display())))?;
+            names.push(name);
+        }
+        Ok(names)
+    }
+}

@@ -1,0 +1,918 @@
+//! The transport-free service layer: validated domain requests → domain results.
+//! Both the HTTP and the gRPC handlers end here, so both transports share every
+//! check, every limit and every number.
+//!
+//! Data flow of a batched request: the transport decodes → [`Service::compute`]
+//! checks what needs no model (batch cap, finiteness) → looks up the cached
+//! `Arc<RobotModel>` → resolves a [`Plan`] against it (frames, rows, dimensions) →
+//! admission control (a bounded number of batches in flight, shared by both
+//! transports; past it the request is shed) → the CPU pool runs one FK pass per
+//! configuration and every requested output from it → results.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use nalgebra::{DMatrix, Vector3};
+use tokio::sync::Semaphore;
+
+use crate::algo::jacobian::{Reference, RowSet, frame_jacobian};
+use crate::algo::singularity::{DEFAULT_THRESHOLD, analyze};
+use crate::algo::statics::{DEFAULT_GRAVITY, gravity_torque, wrench_torque};
+use crate::algo::velocity::{DEFAULT_RANK_TOLERANCE, VelocityOptions, joint_velocity};
+use crate::algo::{fk, frame_pose};
+use crate::batch::{Cancel, Engine};
+use crate::error::{Error, Result};
+use crate::model::RobotModel;
+use crate::registry::{ModelEntry, Registry};
+use crate::workspace::Workspace;
+
+/// Configurable limits.
+#[derive(Debug, Clone)]
+pub struct Limits {
+    /// Most configurations in one request.
+    pub max_batch: usize,
+    /// Most compute requests admitted at once (both transports together).
+    pub max_in_flight: usize,
+    /// Longest a request may compute.
+    pub request_timeout: Duration,
+    /// Most cached models.
+    pub max_models: usize,
+    /// Largest model document (bytes).
+    pub max_model_bytes: usize,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Self {
+            max_batch: 100_000,
+            max_in_flight: 16,
+            request_timeout: Duration::from_secs(30),
+            max_models: 256,
+            max_model_bytes: 8 * 1024 * 1024,
+        }
+    }
+}
+
+/// A row-major matrix of numbers from a request: `rows` × `cols`. `batched` is false
+/// when the client sent a single flat vector (then `rows == 1` and the answer is
+/// unbatched too).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Matrix {
+    /// Row-major values, `rows * cols` of them.
+    pub data: Vec<f64>,
+    /// Number of rows (configurations).
+    pub rows: usize,
+    /// Values per row.
+    pub cols: usize,
+    /// False for a single flat vector.
+    pub batched: bool,
+}
+
+impl Matrix {
+    /// A single vector.
+    pub fn vector(data: Vec<f64>) -> Self {
+        let cols = data.len();
+        Self {
+            data,
+            rows: 1,
+            cols,
+            batched: false,
+        }
+    }
+
+    /// A batch of `rows` rows of `data.len() / rows` values. `rows` must divide the
+    /// length (the transports check shapes before).
+    pub fn batch(data: Vec<f64>, rows: usize) -> Result<Self> {
+        if rows == 0 {
+            return Ok(Self {
+                data,
+                rows: 0,
+                cols: 0,
+                batched: true,
+            });
+        }
+        if data.len() % rows != 0 {
+            return Err(Error::invalid(
+                "batch",
+                format!("{} values do not split into {rows} rows", data.len()),
+            ));
+        }
+        let cols = data.len() / rows;
+        Ok(Self {
+            data,
+            rows,
+            cols,
+            batched: true,
+        })
+    }
+
+    /// Row `r`.
+    pub fn row(&self, r: usize) -> &[f64] {
+        &self.data[r * self.cols..(r + 1) * self.cols]
+    }
+
+    fn check_finite(&self, field: &str) -> Result<()> {
+        match self.data.iter().position(|v| !v.is_finite()) {
+            None => Ok(()),
+            Some(i) => {
+                let (r, c) = (i / self.cols.max(1), i % self.cols.max(1));
+                let field = if self.batched {
+                    format!("{field}[{r}][{c}]")
+                } else {
+                    format!("{field}[{c}]")
+                };
+                Err(Error::NonFinite {
+                    field,
+                    value: self.data[i],
+                })
+            }
+        }
+    }
+
+    /// Checks `cols == expected` and that the number of rows is 1 (broadcast) or `batch`.
+    fn check_per_config(&self, field: &str, expected: usize, batch: usize) -> Result<()> {
+        if self.cols != expected {
+            return Err(Error::SizeMismatch {
+                field: if self.batched { format!("{field}[0]") } else { field.to_string() },
+                expected,
+                got: self.cols,
+            });
+        }
+        if self.batched && self.rows != batch && self.rows != 1 {
+            return Err(Error::SizeMismatch {
+                field: format!("{field} (rows)"),
+                expected: batch,
+                got: self.rows,
+            });
+        }
+        self.check_finite(field)
+    }
+
+    /// Row for configuration b (row 0 when broadcast).
+    fn for_config(&self, b: usize) -> &[f64] {
+        if self.rows == 1 { self.row(0) } else { self.row(b) }
+    }
+}
+
+/// Forward kinematics part of a request.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct FkSpec {
+    /// Frames whose poses to return; `None` = every tip.
+    pub frames: Option<Vec<String>>,
+}
+
+/// Jacobian part.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct JacobianSpec {
+    /// Frame; `None` = the single tip.
+    pub frame: Option<String>,
+    /// `"base"` (default) or `"frame"`.
+    pub reference: Option<String>,
+    /// Row subset in order; `None` = all six.
+    pub rows: Option<Vec<String>>,
+    /// Point offset from the frame origin, in the frame's axes (3 values).
+    pub point: Option<Vec<f64>>,
+}
+
+/// Joint-velocity (pseudo-inverse) part.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VelocitySpec {
+    /// Frames stacked into one task (empty = the single tip).
+    pub frames: Vec<String>,
+    /// Rows kept for every frame.
+    pub rows: Option<Vec<String>>,
+    /// Reference of the twist (`base` default).
+    pub reference: Option<String>,
+    /// ξ: B×m or one m-row broadcast to every configuration.
+    pub twist: Matrix,
+    /// λ ≥ 0.
+    pub damping: Option<f64>,
+    /// Relative rank tolerance of the pseudo-inverse.
+    pub rank_tolerance: Option<f64>,
+    /// q̇₀: B×n or one n-row.
+    pub nullspace: Option<Matrix>,
+}
+
+/// Singularity part.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SingularitySpec {
+    /// Frame; `None` = the single tip.
+    pub frame: Option<String>,
+    /// Row subset.
+    pub rows: Option<Vec<String>>,
+    /// Reference (singular values do not depend on it; directions do).
+    pub reference: Option<String>,
+    /// Relative threshold for `singular`.
+    pub threshold: Option<f64>,
+}
+
+/// Gravity option of the static-torque part.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum GravitySpec {
+    /// Included when no wrench is given.
+    #[default]
+    Auto,
+    /// Not included.
+    Off,
+    /// Included with (0, 0, −9.81).
+    On,
+    /// Included with this gravity vector (base frame, m/s²).
+    Vector([f64; 3]),
+}
+
+/// Static-torque part.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct TorqueSpec {
+    /// w = [n; f]: B×6 or one 6-row.
+    pub wrench: Option<Matrix>,
+    /// Frame where the wrench acts; `None` = the single tip.
+    pub frame: Option<String>,
+    /// Reference of the wrench.
+    pub reference: Option<String>,
+    /// Gravity.
+    pub gravity: GravitySpec,
+}
+
+/// Several outputs over the same configurations; one FK pass per configuration.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ComputeRequest {
+    /// Configurations, B×dof (or one flat dof-vector).
+    pub q: Option<Matrix>,
+    /// Poses.
+    pub fk: Option<FkSpec>,
+    /// Jacobian.
+    pub jacobian: Option<JacobianSpec>,
+    /// Joint velocity.
+    pub inverse_velocity: Option<VelocitySpec>,
+    /// Singularity analysis.
+    pub singularity: Option<SingularitySpec>,
+    /// Static torques.
+    pub static_torque: Option<TorqueSpec>,
+}
+
+/// Poses: `poses` is B×K×16 (each a 4×4 `base_from_frame`, rows first).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FkOut {
+    /// Frame names, K.
+    pub frames: Vec<String>,
+    /// B·K·16 values.
+    pub poses: Vec<f64>,
+}
+
+/// Jacobians: B×m×n, row-major.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JacobianOut {
+    /// Frame name.
+    pub frame: String,
+    /// Reference.
+    pub reference: Reference,
+    /// Row names, m.
+    pub rows: Vec<String>,
+    /// Column (joint) names, n.
+    pub columns: Vec<String>,
+    /// B·m·n values.
+    pub jacobians: Vec<f64>,
+}
+
+/// Joint velocities.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VelocityOut {
+    /// Frames of the task, in stacking order.
+    pub frames: Vec<String>,
+    /// Rows of the stacked task (`<frame>.<row>` when several frames).
+    pub rows: Vec<String>,
+    /// B·n values.
+    pub qdot: Vec<f64>,
+    /// Rank per configuration.
+    pub rank: Vec<u32>,
+    /// σ_min per configuration.
+    pub sigma_min: Vec<f64>,
+    /// λ applied.
+    pub damping: f64,
+    /// ‖J q̇ − ξ‖ per configuration.
+    pub residual: Vec<f64>,
+}
+
+/// Singularity analysis, per configuration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SingularityOut {
+    /// Frame name.
+    pub frame: String,
+    /// Row names, m.
+    pub rows: Vec<String>,
+    /// k = min(m, n) values per configuration.
+    pub k: usize,
+    /// B·k values.
+    pub singular_values: Vec<f64>,
+    /// B values.
+    pub manipulability: Vec<f64>,
+    /// B values; `+inf` when σ_min = 0.
+    pub condition_number: Vec<f64>,
+    /// B values when the (reduced) Jacobian is square.
+    pub determinant: Option<Vec<f64>>,
+    /// B flags.
+    pub singular: Vec<bool>,
+    /// B·m values.
+    pub lost_direction: Vec<f64>,
+    /// B·n values.
+    pub null_motion: Vec<f64>,
+    /// Threshold used.
+    pub threshold: f64,
+}
+
+/// Static torques, B×n each.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TorqueOut {
+    /// Frame of the wrench, if one was given.
+    pub frame: Option<String>,
+    /// Reference of the wrench.
+    pub reference: Reference,
+    /// τ = Jᵀw (+ τ_g when gravity is included), B·n values.
+    pub torque: Vec<f64>,
+    /// τ_g alone, B·n values, when gravity is included.
+    pub gravity_torque: Option<Vec<f64>>,
+    /// Gravity vector used.
+    pub gravity: Option<[f64; 3]>,
+}
+
+/// The answer to a [`ComputeRequest`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ComputeResponse {
+    /// Robot name.
+    pub robot: String,
+    /// Robot id.
+    pub robot_id: String,
+    /// B.
+    pub batch: usize,
+    /// False when q was a single flat vector.
+    pub batched: bool,
+    /// n.
+    pub dof: usize,
+    /// Poses.
+    pub fk: Option<FkOut>,
+    /// Jacobian.
+    pub jacobian: Option<JacobianOut>,
+    /// Joint velocity.
+    pub inverse_velocity: Option<VelocityOut>,
+    /// Singularity.
+    pub singularity: Option<SingularityOut>,
+    /// Static torques.
+    pub static_torque: Option<TorqueOut>,
+}
+
+fn resolve_frame(model: &RobotModel, frame: &Option<String>) -> Result<usize> {
+    match frame {
+        Some(name) => model.frame_id(name),
+        None => model.default_frame(),
+    }
+}
+
+fn resolve_reference(r: &Option<String>) -> Result<Reference> {
+    r.as_deref().map_or(Ok(Reference::Base), Reference::parse)
+}
+
+fn resolve_rows(r: &Option<Vec<String>>) -> Result<RowSet> {
+    r.as_ref().map_or(Ok(RowSet::all()), |names| RowSet::from_names(names))
+}
+
+fn check_scalar(field: &str, v: f64, min: f64) -> Result<f64> {
+    if !v.is_finite() {
+        return Err(Error::NonFinite {
+            field: field.into(),
+            value: v,
+        });
+    }
+    if v < min {
+        return Err(Error::invalid(field, format!("{v} must be >= {min}")));
+    }
+    Ok(v)
+}
+
+struct JacPlan {
+    frame: usize,
+    point: Option<Vector3<f64>>,
+    reference: Reference,
+    rows: RowSet,
+}
+
+struct VelPlan {
+    frames: Vec<usize>,
+    rows: RowSet,
+    reference: Reference,
+    twist: Matrix,
+    nullspace: Option<Matrix>,
+    opts: VelocityOptions,
+}
+
+struct SingPlan {
+    jac: JacPlan,
+    threshold: f64,
+}
+
+struct TorquePlan {
+    wrench: Option<(usize, Reference, Matrix)>,
+    gravity: Option<Vector3<f64>>,
+}
+
+/// A request resolved against a model: frame indices, row sets, strides.
+pub struct Plan {
+    model: Arc<RobotModel>,
+    batch: usize,
+    fk: Option<Vec<usize>>,
+    jac: Option<JacPlan>,
+    vel: Option<VelPlan>,
+    sing: Option<SingPlan>,
+    torque: Option<TorquePlan>,
+    /// Offsets of each part inside a configuration's output row, and the stride.
+    offsets: [usize; 6],
+}
+
+impl Plan {
+    fn stride(&self) -> usize {
+        self.offsets[5]
+    }
+
+    fn sizes(&self) -> [usize; 5] {
+        let n = self.model.dof();
+        let fk = self.fk.as_ref().map_or(0, |f| f.len() * 16);
+        let jac = self.jac.as_ref().map_or(0, |j| j.rows.len() * n);
+        let vel = self.vel.as_ref().map_or(0, |_| n + 3);
+        let sing = self.sing.as_ref().map_or(0, |s| {
+            let m = s.jac.rows.len();
+            m.min(n) + 4 + m + n
+        });
+        let torque = self.torque.as_ref().map_or(0, |t| n * (1 + usize::from(t.gravity.is_some())));
+        [fk, jac, vel, sing, torque]
+    }
+
+    /// Resolves `req` against `model` (checks every name and dimension).
+    pub fn resolve(model: Arc<RobotModel>, req: &ComputeRequest) -> Result<Plan> {
+        let n = model.dof();
+        let q = req.q.as_ref().ok_or_else(|| Error::invalid("q", "missing"))?;
+        if q.rows == 0 {
+            return Err(Error::invalid("q", "the batch is empty"));
+        }
+        if q.cols != n {
+            return Err(Error::SizeMismatch {
+                field: if q.batched { "q[0]".into() } else { "q".into() },
+                expected: n,
+                got: q.cols,
+            });
+        }
+        q.check_finite("q")?;
+        let batch = q.rows;
+        let fk = match &req.fk {
+            None => None,
+            Some(spec) => Some(match &spec.frames {
+                None => model.tips.clone(),
+                Some(names) => {
+                    if names.is_empty() {
+                        return Err(Error::invalid("frames", "give at least one frame (or omit it for the tips)"));
+                    }
+                    let mut ids = Vec::with_capacity(names.len());
+                    for (i, name) in names.iter().enumerate() {
+                        if names[..i].contains(name) {
+                            return Err(Error::invalid(format!("frames[{i}]"), format!("frame `{name}` repeated")));
+                        }
+                        ids.push(model.frame_id(name)?);
+                    }
+                    ids
+                }
+            }),
+        };
+        let jac = match &req.jacobian {
+            None => None,
+            Some(spec) => Some(JacPlan {
+                frame: resolve_frame(&model, &spec.frame)?,
+                point: match &spec.point {
+                    None => None,
+                    Some(p) => {
+                        if p.len() != 3 {
+                            return Err(Error::SizeMismatch { field: "point".into(), expected: 3, got: p.len() });
+                        }
+                        crate::error::check_finite("point", p)?;
+                        Some(Vector3::new(p[0], p[1], p[2]))
+                    }
+                },
+                reference: resolve_reference(&spec.reference)?,
+                rows: resolve_rows(&spec.rows)?,
+            }),
+        };
+        let vel = match &req.inverse_velocity {
+            None => None,
+            Some(spec) => {
+                let frames = if spec.frames.is_empty() {
+                    vec![model.default_frame()?]
+                } else {
+                    let mut ids = Vec::new();
+                    for (i, name) in spec.frames.iter().enumerate() {
+                        if spec.frames[..i].contains(name) {
+                            return Err(Error::invalid(format!("frames[{i}]"), format!("frame `{name}` repeated")));
+                        }
+                        ids.push(model.frame_id(name)?);
+                    }
+                    ids
+                };
+                let rows = resolve_rows(&spec.rows)?;
+                let m = rows.len() * frames.len();
+                spec.twist.check_per_config("twist", m, batch)?;
+                if let Some(ns) = &spec.nullspace {
+                    ns.check_per_config("nullspace", n, batch)?;
+                }
+                let damping = check_scalar("damping", spec.damping.unwrap_or(0.0), 0.0)?;
+                let rank_tolerance =
+                    check_scalar("rank_tolerance", spec.rank_tolerance.unwrap_or(DEFAULT_RANK_TOLERANCE), 0.0)?;
+                Some(VelPlan {
+                    frames,
+                    rows,
+                    reference: resolve_reference(&spec.reference)?,
+                    twist: spec.twist.clone(),
+                    nullspace: spec.nullspace.clone(),
+                    opts: VelocityOptions { damping, rank_tolerance },
+                })
+            }
+        };
+        let sing = match &req.singularity {
+            None => None,
+            Some(spec) => Some(SingPlan {
+                jac: JacPlan {
+                    frame: resolve_frame(&model, &spec.frame)?,
+                    point: None,
+                    reference: resolve_reference(&spec.reference)?,
+                    rows: resolve_rows(&spec.rows)?,
+                },
+                threshold: check_scalar("threshold", spec.threshold.unwrap_or(DEFAULT_THRESHOLD), 0.0)?,
+            }),
+        };
+        let torque = match &req.static_torque {
+            None => None,
+            Some(spec) => {
+                let wrench = match &spec.wrench {
+                    None => None,
+                    Some(w) => {
+                        w.check_per_config("wrench", 6, batch)?;
+                        Some((resolve_frame(&model, &spec.frame)?, resolve_reference(&spec.reference)?, w.clone()))
+                    }
+                };
+                let gravity = match spec.gravity {
+                    GravitySpec::Off => None,
+                    GravitySpec::Auto if wrench.is_some() => None,
+                    GravitySpec::Auto | GravitySpec::On => Some(Vector3::from(DEFAULT_GRAVITY)),
+                    GravitySpec::Vector(g) => {
+                        crate::error::check_finite("gravity", &g)?;
+                        Some(Vector3::from(g))
+                    }
+                };
+                Some(TorquePlan { wrench, gravity })
+            }
+        };
+        if fk.is_none() && jac.is_none() && vel.is_none() && sing.is_none() && torque.is_none() {
+            return Err(Error::invalid(
+                "compute",
+                "ask for at least one of fk, jacobian, inverse_velocity, singularity, static_torque",
+            ));
+        }
+        let mut plan = Plan { model, batch, fk, jac, vel, sing, torque, offsets: [0; 6] };
+        let sizes = plan.sizes();
+        for i in 0..5 {
+            plan.offsets[i + 1] = plan.offsets[i] + sizes[i];
+        }
+        Ok(plan)
+    }
+
+    /// Computes every requested output for configuration `b` into `out` (one stride).
+    fn run_one(&self, ws: &mut Workspace, b: usize, q: &[f64], out: &mut [f64]) -> Result<()> {
+        let model = &*self.model;
+        let n = model.dof();
+        fk::forward_kinematics_unchecked(model, ws, q);
+        let o = &self.offsets;
+        if let Some(frames) = &self.fk {
+            for (k, &f) in frames.iter().enumerate() {
+                frame_pose(model, ws, f).write_row_major(&mut out[o[0] + 16 * k..o[0] + 16 * (k + 1)]);
+            }
+        }
+        let mut j6 = std::mem::take(&mut ws.jacobian);
+        if let Some(jp) = &self.jac {
+            frame_jacobian(model, ws, jp.frame, jp.point.as_ref(), jp.reference, &mut j6);
+            let dst = &mut out[o[1]..o[2]];
+            for (r, &row) in jp.rows.indices().iter().enumerate() {
+                for c in 0..n {
+                    dst[r * n + c] = j6[(row, c)];
+                }
+            }
+        }
+        if let Some(vp) = &self.vel {
+            let m_per = vp.rows.len();
+            let mut j = DMatrix::zeros(m_per * vp.frames.len(), n);
+            for (fi, &f) in vp.frames.iter().enumerate() {
+                frame_jacobian(model, ws, f, None, vp.reference, &mut j6);
+                for (r, &row) in vp.rows.indices().iter().enumerate() {
+                    for c in 0..n {
+                        j[(fi * m_per + r, c)] = j6[(row, c)];
+                    }
+                }
+            }
+            let ns = vp.nullspace.as_ref().map(|m| m.for_config(b));
+            let dst = &mut out[o[2]..o[3]];
+            let (qd, rest) = dst.split_at_mut(n);
+            let rep = joint_velocity(&j, vp.twist.for_config(b), ns, &vp.opts, qd)?;
+            rest[0] = rep.rank as f64;
+            rest[1] = rep.sigma_min;
+            rest[2] = rep.residual;
+        }
+        if let Some(sp) = &self.sing {
+            let jp = &sp.jac;
+            frame_jacobian(model, ws, jp.frame, None, jp.reference, &mut j6);
+            let m = jp.rows.len();
+            let j = DMatrix::from_fn(m, n, |r, c| j6[(jp.rows.indices()[r], c)]);
+            let rep = analyze(&j, sp.threshold)?;
+            let k = rep.singular_values.len();
+            let dst = &mut out[o[3]..o[4]];
+            dst[..k].copy_from_slice(&rep.singular_values);
+            dst[k] = rep.manipulability;
+            dst[k + 1] = rep.condition_number;
+            dst[k + 2] = rep.determinant.unwrap_or(0.0);
+            dst[k + 3] = f64::from(u8::from(rep.singular));
+            dst[k + 4..k + 4 + m].copy_from_slice(&rep.lost_direction);
+            dst[k + 4 + m..].copy_from_slice(&rep.null_motion);
+        }
+        if let Some(tp) = &self.torque {
+            let dst = &mut out[o[4]..o[5]];
+            let (tau, grav) = dst.split_at_mut(n);
+            tau.iter_mut().for_each(|t| *t = 0.0);
+            if let Some((frame, reference, w)) = &tp.wrench {
+                frame_jacobian(model, ws, *frame, None, *reference, &mut j6);
+                let wb = w.for_config(b);
+                let w6 = [wb[0], wb[1], wb[2], wb[3], wb[4], wb[5]];
+                wrench_torque(&j6, &w6, tau);
+            }
+            if let Some(g) = &tp.gravity {
+                gravity_torque(model, ws, g, grav);
+                for (t, gt) in tau.iter_mut().zip(grav.iter()) {
+                    *t += gt;
+                }
+            }
+        }
+        ws.jacobian = j6;
+        Ok(())
+    }
+
+    /// Runs the plan over the whole batch on `engine`.
+    pub fn execute(&self, engine: &Engine, q: &[f64], cancel: Cancel<'_>) -> Result<Vec<f64>> {
+        let mut out = vec![0.0; self.batch * self.stride()];
+        engine.run_indexed(&self.model, q, &mut out, self.stride(), cancel, |ws, b, qb, ob| {
+            self.run_one(ws, b, qb, ob)
+        })?;
+        Ok(out)
+    }
+
+    /// Splits the flat output into the response parts.
+    fn unpack(&self, entry: &ModelEntry, batched: bool, out: &[f64]) -> ComputeResponse {
+        let model = &*self.model;
+        let n = model.dof();
+        let stride = self.stride();
+        let o = self.offsets;
+        let part = |i: usize| -> Vec<f64> {
+            let mut v = Vec::with_capacity(self.batch * (o[i + 1] - o[i]));
+            for row in out.chunks_exact(stride.max(1)) {
+                v.extend_from_slice(&row[o[i]..o[i + 1]]);
+            }
+            v
+        };
+        let names = |ids: &[usize]| -> Vec<String> { ids.iter().map(|&f| model.frames[f].name.clone()).collect() };
+        let fk = self.fk.as_ref().map(|frames| FkOut { frames: names(frames), poses: part(0) });
+        let jacobian = self.jac.as_ref().map(|jp| JacobianOut {
+            frame: model.frames[jp.frame].name.clone(),
+            reference: jp.reference,
+            rows: jp.rows.names(),
+            columns: model.joint_names(),
+            jacobians: part(1),
+        });
+        let inverse_velocity = self.vel.as_ref().map(|vp| {
+            let mut v = VelocityOut {
+                frames: names(&vp.frames),
+                rows: if vp.frames.len() == 1 {
+                    vp.rows.names()
+                } else {
+                    vp.frames
+                        .iter()
+                        .flat_map(|&f| vp.rows.names().into_iter().map(move |r| format!("{}.{r}", model.frames[f].name)))
+                        .collect()
+                },
+                qdot: Vec::with_capacity(self.batch * n),
+                rank: Vec::with_capacity(self.batch),
+                sigma_min: Vec::with_capacity(self.batch),
+                damping: vp.opts.damping,
+                residual: Vec::with_capacity(self.batch),
+            };
+            for row in out.chunks_exact(stride) {
+                let r = &row[o[2]..o[3]];
+                v.qdot.extend_from_slice(&r[..n]);
+                v.rank.push(r[n] as u32);
+                v.sigma_min.push(r[n + 1]);
+                v.residual.push(r[n + 2]);
+            }
+            v
+        });
+        let singularity = self.sing.as_ref().map(|sp| {
+            let m = sp.jac.rows.len();
+            let k = m.min(n);
+            let mut s = SingularityOut {
+                frame: model.frames[sp.jac.frame].name.clone(),
+                rows: sp.jac.rows.names(),
+                k,
+                singular_values: Vec::with_capacity(self.batch * k),
+                manipulability: Vec::with_capacity(self.batch),
+                condition_number: Vec::with_capacity(self.batch),
+                determinant: (m == n).then(|| Vec::with_capacity(self.batch)),
+                singular: Vec::with_capacity(self.batch),
+                lost_direction: Vec::with_capacity(self.batch * m),
+                null_motion: Vec::with_capacity(self.batch * n),
+                threshold: sp.threshold,
+            };
+            for row in out.chunks_exact(stride) {
+                let r = &row[o[3]..o[4]];
+                s.singular_values.extend_from_slice(&r[..k]);
+                s.manipulability.push(r[k]);
+                s.condition_number.push(r[k + 1]);
+                if let Some(d) = s.determinant.as_mut() {
+                    d.push(r[k + 2]);
+                }
+                s.singular.push(r[k + 3] != 0.0);
+                s.lost_direction.extend_from_slice(&r[k + 4..k + 4 + m]);
+                s.null_motion.extend_from_slice(&r[k + 4 + m..]);
+            }
+            s
+        });
+        let static_torque = self.torque.as_ref().map(|tp| {
+            let mut torque = Vec::with_capacity(self.batch * n);
+            let mut grav = tp.gravity.map(|_| Vec::with_capacity(self.batch * n));
+            for row in out.chunks_exact(stride) {
+                let r = &row[o[4]..o[5]];
+                torque.extend_from_slice(&r[..n]);
+                if let Some(g) = grav.as_mut() {
+                    g.extend_from_slice(&r[n..2 * n]);
+                }
+            }
+            TorqueOut {
+                frame: tp.wrench.as_ref().map(|(f, _, _)| model.frames[*f].name.clone()),
+                reference: tp.wrench.as_ref().map_or(Reference::Base, |(_, r, _)| *r),
+                torque,
+                gravity_torque: grav,
+                gravity: tp.gravity.map(|g| [g.x, g.y, g.z]),
+            }
+        });
+        ComputeResponse {
+            robot: entry.name.clone(),
+            robot_id: entry.id.clone(),
+            batch: self.batch,
+            batched,
+            dof: n,
+            fk,
+            jacobian,
+            inverse_velocity,
+            singularity,
+            static_torque,
+        }
+    }
+}
+
+/// The service: model cache, CPU pool, limits, admission control, lifecycle.
+#[derive(Debug)]
+pub struct Service {
+    /// The model cache.
+    pub registry: Registry,
+    engine: Arc<Engine>,
+    /// Limits in force.
+    pub limits: Limits,
+    permits: Arc<Semaphore>,
+    ready: AtomicBool,
+    draining: AtomicBool,
+}
+
+impl Service {
+    /// A service with an empty cache and a CPU pool of `threads` (0 = one per core).
+    pub fn new(limits: Limits, threads: usize) -> Result<Self> {
+        Ok(Self {
+            registry: Registry::new(limits.max_models, limits.max_model_bytes),
+            engine: Arc::new(Engine::new(threads)?),
+            permits: Arc::new(Semaphore::new(limits.max_in_flight.max(1))),
+            limits,
+            ready: AtomicBool::new(false),
+            draining: AtomicBool::new(false),
+        })
+    }
+
+    /// Marks the service ready (bundled robots loaded).
+    pub fn set_ready(&self, ready: bool) {
+        self.ready.store(ready, Ordering::SeqCst);
+    }
+
+    /// Ready and not draining.
+    pub fn is_ready(&self) -> bool {
+        self.ready.load(Ordering::SeqCst) && !self.draining.load(Ordering::SeqCst)
+    }
+
+    /// Starts draining: readiness goes false and new work is refused.
+    pub fn start_draining(&self) {
+        self.draining.store(true, Ordering::SeqCst);
+    }
+
+    /// True once draining started.
+    pub fn is_draining(&self) -> bool {
+        self.draining.load(Ordering::SeqCst)
+    }
+
+    /// Requests computing right now.
+    pub fn in_flight(&self) -> usize {
+        self.limits.max_in_flight.max(1) - self.permits.available_permits()
+    }
+
+    /// The CPU pool.
+    pub fn engine(&self) -> &Engine {
+        &self.engine
+    }
+
+    fn check_accepting(&self) -> Result<()> {
+        if self.is_draining() {
+            return Err(Error::Unavailable {
+                message: "the server is shutting down".into(),
+            });
+        }
+        Ok(())
+    }
+
+    /// Validates, admits and runs a compute request over robot `robot`.
+    ///
+    /// `deadline`: the client's own deadline (gRPC `grpc-timeout`); the server's
+    /// request timeout applies too, whichever is sooner.
+    pub async fn compute(&self, robot: &str, req: ComputeRequest, deadline: Option<Instant>) -> Result<ComputeResponse> {
+        self.check_accepting()?;
+        let q = req.q.as_ref().ok_or_else(|| Error::invalid("q", "missing"))?;
+        if q.rows > self.limits.max_batch {
+            return Err(Error::LimitExceeded {
+                what: "configurations per request".into(),
+                limit: self.limits.max_batch as u64,
+                got: q.rows as u64,
+            });
+        }
+        let entry = self.registry.get(robot)?;
+        let plan = Plan::resolve(entry.model.clone(), &req)?;
+        let permit = self.permits.clone().try_acquire_owned().map_err(|_| Error::Overloaded {
+            message: format!("{} requests are computing already; retry later", self.limits.max_in_flight),
+        })?;
+        let server_deadline = Instant::now() + self.limits.request_timeout;
+        let deadline = Some(deadline.map_or(server_deadline, |d| d.min(server_deadline)));
+        let batched = q.batched;
+        let mut req = req;
+        let qdata = req.q.take().map(|m| m.data).unwrap_or_default();
+        let (tx, rx) = tokio::sync::oneshot::channel();
+        let engine = self.engine.clone();
+        let configs = plan.batch as u64;
+        self.engine.spawn(move || {
+            let cancel = Cancel { deadline, flag: None };
+            let res = plan.execute(&engine, &qdata, cancel).map(|out| (plan, out));
+            drop(permit);
+            // The receiver may be gone (client disconnected): nothing to do then.
+            let _ = tx.send(res);
+        });
+        let (plan, out) = rx.await.map_err(|_| Error::Unavailable {
+            message: "the CPU pool dropped the request".into(),
+        })??;
+        metrics::counter!("kinserve_configurations_total").increment(configs);
+        Ok(plan.unpack(&entry, batched, &out))
+    }
+
+    /// Uploads a model (see [`Registry::upload`]).
+    pub fn upload(
+        &self,
+        name: &str,
+        format: crate::model::ModelFormat,
+        text: &str,
+        replace: bool,
+    ) -> Result<(Arc<ModelEntry>, crate::registry::UploadOutcome)> {
+        self.check_accepting()?;
+        let res = self.registry.upload(name, format, text, replace, false);
+        metrics::gauge!("kinserve_models_cached").set(self.registry.len() as f64);
+        res
+    }
+
+    /// Deletes a model.
+    pub fn delete(&self, key: &str) -> Result<Arc<ModelEntry>> {
+        self.check_accepting()?;
+        let res = self.registry.delete(key);
+        metrics::gauge!("kinserve_models_cached").set(self.registry.len() as f64);
+        res
+    }
+}
+
+/// Records one request's outcome for the metrics (`transport` = "http" | "grpc").
+pub fn record_request(op: &'static str, transport: &'static str, status: &'static str, elapsed: Duration) {
+    metrics::counter!("kinserve_requests_total", "op" => op, "transport" => transport, "status" => status).increment(1);
+    if status != "ok" {
+        metrics::counter!("kinserve_errors_total", "op" => op, "transport" => transport, "status" => status)
+            .increment(1);
+    }
+    metrics::histogram!("kinserve_request_seconds", "op" => op, "transport" => transport).record(elapsed.as_secs_f64());
+}
