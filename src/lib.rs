@@ -47,3 +47,4 @@ pub use workspace::Workspace;
 pub mod registry;
 pub mod service;
 pub mod api;
+pub mod auth;

@@ -1,1 +1,709 @@
-//! HTTP/JSON API (axum).
+//! HTTP/JSON API (axum). Thin handlers: decode JSON → [`crate::service`] → encode.
+//! Errors are mapped once, in [`status_of`], with an exhaustive match.
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use axum::extract::rejection::JsonRejection;
+use axum::extract::{DefaultBodyLimit, FromRequest, Path, Request, State};
+use axum::http::{HeaderMap, StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use axum::routing::{get, post};
+use axum::{Json, Router};
+use serde::{Deserialize, Serialize};
+
+use super::json::{Nested, NumArray, batch_shape};
+use crate::error::Error;
+use crate::model::ModelFormat;
+use crate::registry::{ModelEntry, UploadOutcome};
+use crate::service::{
+    ComputeRequest, ComputeResponse, FkSpec, GravitySpec, JacobianSpec, Service, SingularitySpec, TorqueSpec,
+    VelocitySpec, record_request,
+};
+
+/// Options of the HTTP transport.
+#[derive(Debug, Clone, Default)]
+pub struct HttpOptions {
+    /// Largest request body (bytes).
+    pub max_body_bytes: usize,
+    /// When set, uploads and deletes need `Authorization: Bearer <token>`.
+    pub admin_token: Option<String>,
+}
+
+#[derive(Clone)]
+struct AppState {
+    service: Arc<Service>,
+    opts: Arc<HttpOptions>,
+    metrics: Option<metrics_exporter_prometheus::PrometheusHandle>,
+}
+
+/// An error answer: status + `{"error": {"code", "message"}}`.
+#[derive(Debug)]
+pub struct ApiError {
+    status: StatusCode,
+    code: &'static str,
+    message: String,
+}
+
+/// HTTP status and stable error code of an [`Error`] (the one mapping).
+pub fn status_of(e: &Error) -> (StatusCode, &'static str) {
+    match e {
+        Error::InvalidUrdf { .. } => (StatusCode::BAD_REQUEST, "invalid_urdf"),
+        Error::InvalidDh { .. } => (StatusCode::BAD_REQUEST, "invalid_dh"),
+        Error::InvalidModel { .. } => (StatusCode::BAD_REQUEST, "invalid_model"),
+        Error::UnsupportedJoint { .. } => (StatusCode::BAD_REQUEST, "unsupported_joint"),
+        Error::SizeMismatch { .. } => (StatusCode::BAD_REQUEST, "size_mismatch"),
+        Error::NonFinite { .. } => (StatusCode::BAD_REQUEST, "non_finite"),
+        Error::InvalidArgument { .. } => (StatusCode::BAD_REQUEST, "invalid_argument"),
+        Error::AmbiguousFrame { .. } => (StatusCode::BAD_REQUEST, "frame_required"),
+        Error::UnknownFrame { .. } => (StatusCode::NOT_FOUND, "unknown_frame"),
+        Error::UnknownRobot { .. } => (StatusCode::NOT_FOUND, "unknown_robot"),
+        Error::AlreadyExists { .. } => (StatusCode::CONFLICT, "already_exists"),
+        Error::FailedPrecondition { .. } => (StatusCode::CONFLICT, "failed_precondition"),
+        Error::LimitExceeded { .. } => (StatusCode::PAYLOAD_TOO_LARGE, "limit_exceeded"),
+        Error::Overloaded { .. } => (StatusCode::SERVICE_UNAVAILABLE, "overloaded"),
+        Error::Unavailable { .. } => (StatusCode::SERVICE_UNAVAILABLE, "unavailable"),
+        Error::DeadlineExceeded { .. } => (StatusCode::GATEWAY_TIMEOUT, "deadline_exceeded"),
+        Error::Unauthenticated { .. } => (StatusCode::UNAUTHORIZED, "unauthenticated"),
+        Error::Numerical { .. } => (StatusCode::INTERNAL_SERVER_ERROR, "numerical"),
+    }
+}
+
+impl From<Error> for ApiError {
+    fn from(e: Error) -> Self {
+        let (status, code) = status_of(&e);
+        ApiError {
+            status,
+            code,
+            message: e.to_string(),
+        }
+    }
+}
+
+impl IntoResponse for ApiError {
+    fn into_response(self) -> Response {
+        let body = serde_json::json!({"error": {"code": self.code, "message": self.message}});
+        let mut resp = (self.status, Json(body)).into_response();
+        if self.status == StatusCode::SERVICE_UNAVAILABLE {
+            resp.headers_mut().insert(header::RETRY_AFTER, header::HeaderValue::from_static("1"));
+        }
+        resp
+    }
+}
+
+/// `Json` whose rejection is our error body (400 for malformed JSON, 413 too large).
+pub struct AppJson<T>(pub T);
+
+impl<S: Send + Sync, T: serde::de::DeserializeOwned> FromRequest<S> for AppJson<T> {
+    type Rejection = ApiError;
+    async fn from_request(req: Request, state: &S) -> Result<Self, Self::Rejection> {
+        match Json::<T>::from_request(req, state).await {
+            Ok(Json(v)) => Ok(AppJson(v)),
+            Err(rej) => Err(json_rejection(rej)),
+        }
+    }
+}
+
+fn json_rejection(rej: JsonRejection) -> ApiError {
+    let status = rej.status();
+    let (status, code) = match rej {
+        JsonRejection::MissingJsonContentType(_) => (StatusCode::UNSUPPORTED_MEDIA_TYPE, "unsupported_media_type"),
+        _ if status == StatusCode::PAYLOAD_TOO_LARGE => (status, "limit_exceeded"),
+        _ => (StatusCode::BAD_REQUEST, "invalid_json"),
+    };
+    let message = match status {
+        StatusCode::PAYLOAD_TOO_LARGE => "request body exceeds the limit (--max-body-bytes)".to_string(),
+        _ => rej.body_text(),
+    };
+    ApiError { status, code, message }
+}
+
+// ---------- request bodies ----------
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct UploadBody {
+    name: String,
+    urdf: Option<String>,
+    /// The DH table: a JSON object (or a string holding it).
+    dh: Option<serde_json::Value>,
+    #[serde(default)]
+    replace: bool,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FkBody {
+    q: NumArray,
+    frames: Option<Vec<String>>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct FkPart {
+    frames: Option<Vec<String>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct JacobianBody {
+    q: NumArray,
+    frame: Option<String>,
+    reference: Option<String>,
+    rows: Option<Vec<String>>,
+    point: Option<Vec<f64>>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct JacobianPart {
+    frame: Option<String>,
+    reference: Option<String>,
+    rows: Option<Vec<String>>,
+    point: Option<Vec<f64>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct VelocityBody {
+    q: NumArray,
+    #[serde(flatten)]
+    part: VelocityPart,
+}
+
+#[derive(Deserialize)]
+struct VelocityPart {
+    twist: NumArray,
+    frame: Option<String>,
+    frames: Option<Vec<String>>,
+    rows: Option<Vec<String>>,
+    reference: Option<String>,
+    damping: Option<f64>,
+    rank_tolerance: Option<f64>,
+    nullspace: Option<NumArray>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SingularityBody {
+    q: NumArray,
+    frame: Option<String>,
+    rows: Option<Vec<String>>,
+    reference: Option<String>,
+    threshold: Option<f64>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct SingularityPart {
+    frame: Option<String>,
+    rows: Option<Vec<String>>,
+    reference: Option<String>,
+    threshold: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum GravityJson {
+    Flag(bool),
+    Vector([f64; 3]),
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TorqueBody {
+    q: NumArray,
+    wrench: Option<NumArray>,
+    frame: Option<String>,
+    reference: Option<String>,
+    gravity: Option<GravityJson>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct TorquePart {
+    wrench: Option<NumArray>,
+    frame: Option<String>,
+    reference: Option<String>,
+    gravity: Option<GravityJson>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ComputeBody {
+    q: NumArray,
+    fk: Option<FkPart>,
+    jacobian: Option<JacobianPart>,
+    inverse_velocity: Option<VelocityPart>,
+    singularity: Option<SingularityPart>,
+    static_torque: Option<TorquePart>,
+}
+
+impl From<FkPart> for FkSpec {
+    fn from(p: FkPart) -> Self {
+        FkSpec { frames: p.frames }
+    }
+}
+
+impl From<JacobianPart> for JacobianSpec {
+    fn from(p: JacobianPart) -> Self {
+        JacobianSpec {
+            frame: p.frame,
+            reference: p.reference,
+            rows: p.rows,
+            point: p.point,
+        }
+    }
+}
+
+impl TryFrom<VelocityPart> for VelocitySpec {
+    type Error = Error;
+    fn try_from(p: VelocityPart) -> Result<Self, Error> {
+        let frames = match (p.frame, p.frames) {
+            (Some(_), Some(_)) => return Err(Error::invalid("frames", "give `frame` or `frames`, not both")),
+            (Some(f), None) => vec![f],
+            (None, Some(fs)) if fs.is_empty() => return Err(Error::invalid("frames", "give at least one frame")),
+            (None, Some(fs)) => fs,
+            (None, None) => Vec::new(),
+        };
+        Ok(VelocitySpec {
+            frames,
+            rows: p.rows,
+            reference: p.reference,
+            twist: p.twist.0,
+            damping: p.damping,
+            rank_tolerance: p.rank_tolerance,
+            nullspace: p.nullspace.map(|n| n.0),
+        })
+    }
+}
+
+impl From<SingularityPart> for SingularitySpec {
+    fn from(p: SingularityPart) -> Self {
+        SingularitySpec {
+            frame: p.frame,
+            rows: p.rows,
+            reference: p.reference,
+            threshold: p.threshold,
+        }
+    }
+}
+
+impl From<TorquePart> for TorqueSpec {
+    fn from(p: TorquePart) -> Self {
+        TorqueSpec {
+            wrench: p.wrench.map(|w| w.0),
+            frame: p.frame,
+            reference: p.reference,
+            gravity: match p.gravity {
+                None => GravitySpec::Auto,
+                Some(GravityJson::Flag(true)) => GravitySpec::On,
+                Some(GravityJson::Flag(false)) => GravitySpec::Off,
+                Some(GravityJson::Vector(g)) => GravitySpec::Vector(g),
+            },
+        }
+    }
+}
+
+// ---------- responses ----------
+
+/// A per-configuration scalar list: `[v…]` when batched, `v` when not.
+struct PerConfig<'a, T: Serialize>(&'a [T], bool);
+
+impl<T: Serialize> Serialize for PerConfig<'_, T> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        if self.1 {
+            self.0.serialize(s)
+        } else {
+            match self.0.first() {
+                Some(v) => v.serialize(s),
+                None => s.serialize_none(),
+            }
+        }
+    }
+}
+
+/// Per-configuration f64 values with non-finite numbers as `null`.
+fn finite_or_null(v: &[f64]) -> Vec<Option<f64>> {
+    v.iter().map(|x| x.is_finite().then_some(*x)).collect()
+}
+
+fn description(e: &ModelEntry) -> serde_json::Value {
+    let m = &e.model;
+    let joints: Vec<_> = m
+        .actuated
+        .iter()
+        .map(|j| {
+            serde_json::json!({
+                "name": j.name, "type": j.jtype.as_str(),
+                "lower": j.lower.is_finite().then_some(j.lower),
+                "upper": j.upper.is_finite().then_some(j.upper),
+            })
+        })
+        .collect();
+    serde_json::json!({
+        "id": e.id, "name": e.name, "robot_name": m.name, "dof": m.dof(), "joints": joints,
+        "frames": m.frame_names(), "tips": m.tip_names(), "mass": m.total_mass,
+        "bundled": e.bundled,
+        "format": match e.format { ModelFormat::Urdf => "urdf", ModelFormat::Dh => "dh" },
+    })
+}
+
+fn compute_json(r: &ComputeResponse) -> serde_json::Map<String, serde_json::Value> {
+    let (b, bt, n) = (r.batch, r.batched, r.dof);
+    let to = |v: &dyn erased::Ser| v.to_value();
+    let mut out = serde_json::Map::new();
+    out.insert("robot".into(), r.robot.clone().into());
+    if let Some(fk) = &r.fk {
+        let k = fk.frames.len();
+        out.insert(
+            "fk".into(),
+            serde_json::json!({"frames": fk.frames, "poses": to(&Nested { data: &fk.poses, shape: batch_shape(bt, b, &[k, 4, 4]) })}),
+        );
+    }
+    if let Some(j) = &r.jacobian {
+        out.insert(
+            "jacobian".into(),
+            serde_json::json!({
+                "frame": j.frame, "reference": j.reference.as_str(), "rows": j.rows, "columns": j.columns,
+                "jacobians": to(&Nested { data: &j.jacobians, shape: batch_shape(bt, b, &[j.rows.len(), n]) }),
+            }),
+        );
+    }
+    if let Some(v) = &r.inverse_velocity {
+        out.insert(
+            "inverse_velocity".into(),
+            serde_json::json!({
+                "frames": v.frames, "rows": v.rows,
+                "qdot": to(&Nested { data: &v.qdot, shape: batch_shape(bt, b, &[n]) }),
+                "rank": to(&PerConfig(&v.rank, bt)),
+                "sigma_min": to(&PerConfig(&v.sigma_min, bt)),
+                "damping": v.damping,
+                "residual": to(&PerConfig(&v.residual, bt)),
+            }),
+        );
+    }
+    if let Some(s) = &r.singularity {
+        let m = s.rows.len();
+        let mut o = serde_json::json!({
+            "frame": s.frame, "rows": s.rows, "threshold": s.threshold,
+            "singular_values": to(&Nested { data: &s.singular_values, shape: batch_shape(bt, b, &[s.k]) }),
+            "manipulability": to(&PerConfig(&s.manipulability, bt)),
+            "condition_number": to(&PerConfig(&finite_or_null(&s.condition_number), bt)),
+            "singular": to(&PerConfig(&s.singular, bt)),
+            "lost_direction": to(&Nested { data: &s.lost_direction, shape: batch_shape(bt, b, &[m]) }),
+            "null_motion": to(&Nested { data: &s.null_motion, shape: batch_shape(bt, b, &[n]) }),
+        });
+        if let (Some(d), Some(obj)) = (&s.determinant, o.as_object_mut()) {
+            obj.insert("determinant".into(), to(&PerConfig(d, bt)));
+        }
+        out.insert("singularity".into(), o);
+    }
+    if let Some(t) = &r.static_torque {
+        let mut o = serde_json::json!({
+            "reference": t.reference.as_str(),
+            "torque": to(&Nested { data: &t.torque, shape: batch_shape(bt, b, &[n]) }),
+        });
+        if let Some(obj) = o.as_object_mut() {
+            if let Some(f) = &t.frame {
+                obj.insert("frame".into(), f.clone().into());
+            }
+            if let Some(g) = &t.gravity_torque {
+                obj.insert("gravity_torque".into(), to(&Nested { data: g, shape: batch_shape(bt, b, &[n]) }));
+            }
+            if let Some(g) = t.gravity {
+                obj.insert("gravity".into(), serde_json::json!(g));
+            }
+        }
+        out.insert("static_torque".into(), o);
+    }
+    out
+}
+
+mod erased {
+    /// Serialises anything to a `serde_json::Value` (for building responses).
+    pub trait Ser {
+        fn to_value(&self) -> serde_json::Value;
+    }
+    impl<T: serde::Serialize> Ser for T {
+        fn to_value(&self) -> serde_json::Value {
+            serde_json::to_value(self).unwrap_or(serde_json::Value::Null)
+        }
+    }
+}
+
+// ---------- handlers ----------
+
+fn status_label(r: &Result<Response, ApiError>) -> &'static str {
+    match r {
+        Ok(_) => "ok",
+        Err(e) => e.code,
+    }
+}
+
+async fn observed<F>(op: &'static str, f: F) -> Response
+where
+    F: std::future::Future<Output = Result<Response, ApiError>>,
+{
+    let t = Instant::now();
+    let r = f.await;
+    record_request(op, "http", status_label(&r), t.elapsed());
+    match r {
+        Ok(resp) => resp,
+        Err(e) => e.into_response(),
+    }
+}
+
+fn check_admin(opts: &HttpOptions, headers: &HeaderMap) -> Result<(), ApiError> {
+    let Some(token) = &opts.admin_token else {
+        return Ok(());
+    };
+    let given = headers
+        .get(header::AUTHORIZATION)
+        .and_then(|v| v.to_str().ok())
+        .and_then(|v| v.strip_prefix("Bearer "));
+    match given {
+        Some(g) if crate::auth::constant_time_eq(g.as_bytes(), token.as_bytes()) => Ok(()),
+        Some(_) => Err(Error::Unauthenticated { message: "wrong admin token".into() }.into()),
+        None => Err(Error::Unauthenticated {
+            message: "this server needs `Authorization: Bearer <admin token>` to change the model cache".into(),
+        }
+        .into()),
+    }
+}
+
+async fn upload(State(st): State<AppState>, headers: HeaderMap, body: Result<AppJson<UploadBody>, ApiError>) -> Response {
+    observed("upload", async move {
+        check_admin(&st.opts, &headers)?;
+        let AppJson(body) = body?;
+        let (format, text) = match (body.urdf, body.dh) {
+            (Some(u), None) => (ModelFormat::Urdf, u),
+            (None, Some(serde_json::Value::String(s))) => (ModelFormat::Dh, s),
+            (None, Some(v)) => (ModelFormat::Dh, v.to_string()),
+            (Some(_), Some(_)) => return Err(Error::invalid("urdf", "give `urdf` or `dh`, not both").into()),
+            (None, None) => return Err(Error::invalid("urdf", "give the model as `urdf` (string) or `dh` (object)").into()),
+        };
+        let (entry, outcome) = st.service.upload(&body.name, format, &text, body.replace)?;
+        let status = match outcome {
+            UploadOutcome::Created => StatusCode::CREATED,
+            UploadOutcome::Unchanged | UploadOutcome::Replaced => StatusCode::OK,
+        };
+        let mut d = description(&entry);
+        if let Some(o) = d.as_object_mut() {
+            let s = match outcome {
+                UploadOutcome::Created => "created",
+                UploadOutcome::Unchanged => "unchanged",
+                UploadOutcome::Replaced => "replaced",
+            };
+            o.insert("outcome".into(), s.into());
+        }
+        Ok((status, Json(d)).into_response())
+    })
+    .await
+}
+
+async fn list(State(st): State<AppState>) -> Response {
+    observed("list", async move {
+        let robots: Vec<_> = st.service.registry.list().iter().map(|e| description(e)).collect();
+        Ok(Json(serde_json::json!({ "robots": robots })).into_response())
+    })
+    .await
+}
+
+async fn get_robot(State(st): State<AppState>, Path(robot): Path<String>) -> Response {
+    observed("get", async move {
+        let entry = st.service.registry.get(&robot)?;
+        Ok(Json(description(&entry)).into_response())
+    })
+    .await
+}
+
+async fn delete_robot(State(st): State<AppState>, headers: HeaderMap, Path(robot): Path<String>) -> Response {
+    observed("delete", async move {
+        check_admin(&st.opts, &headers)?;
+        let e = st.service.delete(&robot)?;
+        Ok(Json(serde_json::json!({"deleted": e.name, "id": e.id})).into_response())
+    })
+    .await
+}
+
+/// Runs a compute request and answers with the part `key` (or all parts when None).
+async fn run(st: &AppState, robot: &str, req: ComputeRequest, key: Option<&str>) -> Result<Response, ApiError> {
+    let resp = st.service.compute(robot, req, None).await?;
+    let mut obj = compute_json(&resp);
+    let body = match key {
+        Some(k) => {
+            let mut part = obj.remove(k).unwrap_or(serde_json::Value::Null);
+            if let Some(p) = part.as_object_mut() {
+                p.insert("robot".into(), resp.robot.clone().into());
+            }
+            part
+        }
+        None => serde_json::Value::Object(obj),
+    };
+    Ok(Json(body).into_response())
+}
+
+async fn fk(State(st): State<AppState>, Path(robot): Path<String>, body: Result<AppJson<FkBody>, ApiError>) -> Response {
+    observed("fk", async move {
+        let AppJson(b) = body?;
+        let req = ComputeRequest { q: Some(b.q.0), fk: Some(FkSpec { frames: b.frames }), ..Default::default() };
+        run(&st, &robot, req, Some("fk")).await
+    })
+    .await
+}
+
+async fn jacobian(
+    State(st): State<AppState>,
+    Path(robot): Path<String>,
+    body: Result<AppJson<JacobianBody>, ApiError>,
+) -> Response {
+    observed("jacobian", async move {
+        let AppJson(b) = body?;
+        let part = JacobianPart { frame: b.frame, reference: b.reference, rows: b.rows, point: b.point };
+        let req = ComputeRequest { q: Some(b.q.0), jacobian: Some(part.into()), ..Default::default() };
+        run(&st, &robot, req, Some("jacobian")).await
+    })
+    .await
+}
+
+async fn inverse_velocity(
+    State(st): State<AppState>,
+    Path(robot): Path<String>,
+    body: Result<AppJson<VelocityBody>, ApiError>,
+) -> Response {
+    observed("inverse_velocity", async move {
+        let AppJson(b) = body?;
+        let req = ComputeRequest { q: Some(b.q.0), inverse_velocity: Some(b.part.try_into()?), ..Default::default() };
+        run(&st, &robot, req, Some("inverse_velocity")).await
+    })
+    .await
+}
+
+async fn singularity(
+    State(st): State<AppState>,
+    Path(robot): Path<String>,
+    body: Result<AppJson<SingularityBody>, ApiError>,
+) -> Response {
+    observed("singularity", async move {
+        let AppJson(b) = body?;
+        let part = SingularityPart { frame: b.frame, rows: b.rows, reference: b.reference, threshold: b.threshold };
+        let req = ComputeRequest { q: Some(b.q.0), singularity: Some(part.into()), ..Default::default() };
+        run(&st, &robot, req, Some("singularity")).await
+    })
+    .await
+}
+
+async fn static_torque(
+    State(st): State<AppState>,
+    Path(robot): Path<String>,
+    body: Result<AppJson<TorqueBody>, ApiError>,
+) -> Response {
+    observed("static_torque", async move {
+        let AppJson(b) = body?;
+        let part = TorquePart { wrench: b.wrench, frame: b.frame, reference: b.reference, gravity: b.gravity };
+        let req = ComputeRequest { q: Some(b.q.0), static_torque: Some(part.into()), ..Default::default() };
+        run(&st, &robot, req, Some("static_torque")).await
+    })
+    .await
+}
+
+async fn compute(
+    State(st): State<AppState>,
+    Path(robot): Path<String>,
+    body: Result<AppJson<ComputeBody>, ApiError>,
+) -> Response {
+    observed("compute", async move {
+        let AppJson(b) = body?;
+        let req = ComputeRequest {
+            q: Some(b.q.0),
+            fk: b.fk.map(Into::into),
+            jacobian: b.jacobian.map(Into::into),
+            inverse_velocity: b.inverse_velocity.map(TryInto::try_into).transpose()?,
+            singularity: b.singularity.map(Into::into),
+            static_torque: b.static_torque.map(Into::into),
+        };
+        run(&st, &robot, req, None).await
+    })
+    .await
+}
+
+async fn healthz() -> Response {
+    Json(serde_json::json!({"status": "ok"})).into_response()
+}
+
+async fn readyz(State(st): State<AppState>) -> Response {
+    if st.service.is_ready() {
+        Json(serde_json::json!({"status": "ready", "robots": st.service.registry.len()})).into_response()
+    } else {
+        let status = if st.service.is_draining() { "draining" } else { "starting" };
+        (StatusCode::SERVICE_UNAVAILABLE, Json(serde_json::json!({"status": status}))).into_response()
+    }
+}
+
+async fn metrics_endpoint(State(st): State<AppState>) -> Response {
+    metrics::gauge!("kinserve_models_cached").set(st.service.registry.len() as f64);
+    metrics::gauge!("kinserve_requests_in_flight").set(st.service.in_flight() as f64);
+    match &st.metrics {
+        Some(h) => ([(header::CONTENT_TYPE, "text/plain; version=0.0.4")], h.render()).into_response(),
+        None => (StatusCode::NOT_FOUND, "metrics are not enabled").into_response(),
+    }
+}
+
+async fn not_found() -> Response {
+    ApiError {
+        status: StatusCode::NOT_FOUND,
+        code: "not_found",
+        message: "no such endpoint; see GET /openapi.json".into(),
+    }
+    .into_response()
+}
+
+/// The HTTP router over `service`.
+pub fn router(
+    service: Arc<Service>,
+    opts: HttpOptions,
+    metrics: Option<metrics_exporter_prometheus::PrometheusHandle>,
+) -> Router {
+    let max_body = opts.max_body_bytes.max(1024);
+    let state = AppState { service, opts: Arc::new(opts), metrics };
+    Router::new()
+        .route("/healthz", get(healthz))
+        .route("/readyz", get(readyz))
+        .route("/metrics", get(metrics_endpoint))
+        .route("/openapi.json", get(super::openapi::openapi_json))
+        .route("/v1/robots", post(upload).get(list))
+        .route("/v1/robots/{robot}", get(get_robot).delete(delete_robot))
+        .route("/v1/robots/{robot}/fk", post(fk))
+        .route("/v1/robots/{robot}/jacobian", post(jacobian))
+        .route("/v1/robots/{robot}/inverse-velocity", post(inverse_velocity))
+        .route("/v1/robots/{robot}/singularity", post(singularity))
+        .route("/v1/robots/{robot}/static-torque", post(static_torque))
+        .route("/v1/robots/{robot}/compute", post(compute))
+        .fallback(not_found)
+        .layer(DefaultBodyLimit::max(max_body))
+        .layer(tower_http::catch_panic::CatchPanicLayer::custom(|_| {
+            ApiError {
+                status: StatusCode::INTERNAL_SERVER_ERROR,
+                code: "internal",
+                message: "internal error".into(),
+            }
+            .into_response()
+        }))
+        .with_state(state)
+}
+
+/// Serves `router` on `listener` (TCP_NODELAY on every connection) until `shutdown`
+/// resolves; requests in flight finish first.
+pub async fn serve_http(
+    listener: tokio::net::TcpListener,
+    router: Router,
+    shutdown: impl std::future::Future<Output = ()> + Send + 'static,
+) -> std::io::Result<()> {
+    use axum::serve::ListenerExt;
+    let listener = listener.tap_io(|tcp| {
+        // Best effort: a socket that refuses NODELAY still works, only slower.
+        let _ = tcp.set_nodelay(true);
+    });
+    axum::serve(listener, router).with_graceful_shutdown(shutdown).await
+}

@@ -1,3 +1,5 @@
 //! The two transports over [`crate::service`]: HTTP/JSON (axum) and gRPC (tonic).
 
 pub mod http;
+pub mod json;
+pub mod openapi;

@@ -1,0 +1,179 @@
+//! Starts the whole server — model cache, CPU pool, HTTP and gRPC listeners — and
+//! stops it gracefully. Used by `main.rs` and by the integration tests (which bind
+//! port 0).
+
+use std::net::SocketAddr;
+use std::path::PathBuf;
+use std::sync::{Arc, OnceLock};
+use std::time::Duration;
+
+use tokio::net::TcpListener;
+use tokio::sync::watch;
+use tokio::task::JoinHandle;
+
+use crate::api::http::{HttpOptions, router, serve_http};
+use crate::error::{Error, Result};
+use crate::service::{Limits, Service};
+
+/// Everything needed to start a server.
+#[derive(Debug, Clone)]
+pub struct ServerConfig {
+    /// HTTP/JSON listen address.
+    pub http_addr: SocketAddr,
+    /// gRPC listen address.
+    pub grpc_addr: SocketAddr,
+    /// Directory of bundled robots (`*.urdf`, `*.dh.json`), loaded at start-up.
+    pub robots_dir: Option<PathBuf>,
+    /// CPU pool size (0 = one per core).
+    pub threads: usize,
+    /// Limits.
+    pub limits: Limits,
+    /// Largest HTTP body (bytes).
+    pub max_body_bytes: usize,
+    /// Largest gRPC message (bytes).
+    pub max_grpc_message_bytes: usize,
+    /// Admin token for changing the model cache.
+    pub admin_token: Option<String>,
+    /// Longest a shutdown waits for requests in flight.
+    pub shutdown_grace: Duration,
+}
+
+impl Default for ServerConfig {
+    fn default() -> Self {
+        Self {
+            http_addr: SocketAddr::from(([127, 0, 0, 1], 8080)),
+            grpc_addr: SocketAddr::from(([127, 0, 0, 1], 50051)),
+            robots_dir: Some(PathBuf::from("robots")),
+            threads: 0,
+            limits: Limits::default(),
+            max_body_bytes: 64 * 1024 * 1024,
+            max_grpc_message_bytes: 64 * 1024 * 1024,
+            admin_token: None,
+            shutdown_grace: Duration::from_secs(10),
+        }
+    }
+}
+
+/// The process-wide Prometheus recorder (installed on first use).
+pub fn prometheus() -> Option<metrics_exporter_prometheus::PrometheusHandle> {
+    static HANDLE: OnceLock<Option<metrics_exporter_prometheus::PrometheusHandle>> = OnceLock::new();
+    HANDLE
+        .get_or_init(|| {
+            let recorder = metrics_exporter_prometheus::PrometheusBuilder::new()
+                .set_buckets(&[
+                    0.0001, 0.00025, 0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1.0, 2.5, 5.0,
+                    10.0, 30.0,
+                ])
+                .ok()?
+                .build_recorder();
+            let handle = recorder.handle();
+            metrics::set_global_recorder(recorder).ok()?;
+            Some(handle)
+        })
+        .clone()
+}
+
+/// A running server.
+#[derive(Debug)]
+pub struct Running {
+    /// Bound HTTP address.
+    pub http_addr: SocketAddr,
+    /// Bound gRPC address.
+    pub grpc_addr: SocketAddr,
+    /// The shared service.
+    pub service: Arc<Service>,
+    /// Names of the bundled robots loaded.
+    pub bundled: Vec<String>,
+    shutdown: watch::Sender<bool>,
+    tasks: Vec<JoinHandle<std::result::Result<(), String>>>,
+    grace: Duration,
+}
+
+fn io_err(what: &str, e: impl std::fmt::Display) -> Error {
+    Error::Unavailable {
+        message: format!("{what}: {e}"),
+    }
+}
+
+/// Loads the bundled robots, binds both listeners and starts serving.
+pub async fn start(cfg: ServerConfig) -> Result<Running> {
+    let service = Arc::new(Service::new(cfg.limits.clone(), cfg.threads)?);
+    let bundled = match &cfg.robots_dir {
+        Some(dir) => service.registry.load_dir(dir)?,
+        None => Vec::new(),
+    };
+    metrics::gauge!("kinserve_models_cached").set(service.registry.len() as f64);
+    let http_listener = TcpListener::bind(cfg.http_addr)
+        .await
+        .map_err(|e| io_err(&format!("cannot bind HTTP {}", cfg.http_addr), e))?;
+    let grpc_listener = TcpListener::bind(cfg.grpc_addr)
+        .await
+        .map_err(|e| io_err(&format!("cannot bind gRPC {}", cfg.grpc_addr), e))?;
+    let http_addr = http_listener.local_addr().map_err(|e| io_err("HTTP address", e))?;
+    let grpc_addr = grpc_listener.local_addr().map_err(|e| io_err("gRPC address", e))?;
+    let (tx, rx) = watch::channel(false);
+    let wait = |mut rx: watch::Receiver<bool>| async move {
+        // Resolves once shutdown is signalled (or the sender is gone).
+        let _ = rx.wait_for(|v| *v).await;
+    };
+    let app = router(
+        service.clone(),
+        HttpOptions {
+            max_body_bytes: cfg.max_body_bytes,
+            admin_token: cfg.admin_token.clone(),
+        },
+        prometheus(),
+    );
+    let http_task = tokio::spawn({
+        let shutdown = wait(rx.clone());
+        async move { serve_http(http_listener, app, shutdown).await.map_err(|e| e.to_string()) }
+    });
+    let grpc_task = tokio::spawn({
+        let shutdown = wait(rx.clone());
+        let opts = crate::api::grpc::GrpcOptions {
+            max_message_bytes: cfg.max_grpc_message_bytes,
+            admin_token: cfg.admin_token.clone(),
+        };
+        let service = service.clone();
+        async move {
+            crate::api::grpc::serve_grpc(grpc_listener, service, opts, shutdown)
+                .await
+                .map_err(|e| e.to_string())
+        }
+    });
+    service.set_ready(true);
+    Ok(Running {
+        http_addr,
+        grpc_addr,
+        service,
+        bundled,
+        shutdown: tx,
+        tasks: vec![http_task, grpc_task],
+        grace: cfg.shutdown_grace,
+    })
+}
+
+impl Running {
+    /// Graceful shutdown: readiness goes false and new work is refused at once, the
+    /// listeners stop accepting, requests in flight finish (up to the grace period).
+    pub async fn shutdown(self) -> Result<()> {
+        self.service.start_draining();
+        let _ = self.shutdown.send(true);
+        let all = futures::future::join_all(self.tasks);
+        match tokio::time::timeout(self.grace, all).await {
+            Err(_) => Err(Error::Unavailable {
+                message: format!("requests still in flight after {:?}", self.grace),
+            }),
+            Ok(results) => {
+                for r in results {
+                    match r {
+                        Ok(Ok(())) => {}
+                        Ok(Err(e)) => return Err(io_err("server", e)),
+                        Err(e) => return Err(io_err("server task", e)),
+                    }
+                }
+                Ok(())
+            }
+        }
+    }
+}
