@@ -117,19 +117,24 @@ impl Engine {
             });
         }
         let done = std::sync::atomic::AtomicUsize::new(0);
-        let chunk_fn = |ws: &mut Workspace, (c, (qs, os)): (usize, (&[f64], &mut [f64]))| -> Result<()> {
-            if cancel.stopped() {
-                return Err(Error::DeadlineExceeded {
-                    done: done.load(Ordering::Relaxed),
-                    total: batch,
-                });
-            }
-            for (i, (qb, ob)) in qs.chunks_exact(n).zip(os.chunks_exact_mut(stride.max(1))).enumerate() {
-                f(ws, c * CHUNK + i, qb, ob)?;
-            }
-            done.fetch_add(qs.len() / n, Ordering::Relaxed);
-            Ok(())
-        };
+        let chunk_fn =
+            |ws: &mut Workspace, (c, (qs, os)): (usize, (&[f64], &mut [f64]))| -> Result<()> {
+                if cancel.stopped() {
+                    return Err(Error::DeadlineExceeded {
+                        done: done.load(Ordering::Relaxed),
+                        total: batch,
+                    });
+                }
+                for (i, (qb, ob)) in qs
+                    .chunks_exact(n)
+                    .zip(os.chunks_exact_mut(stride.max(1)))
+                    .enumerate()
+                {
+                    f(ws, c * CHUNK + i, qb, ob)?;
+                }
+                done.fetch_add(qs.len() / n, Ordering::Relaxed);
+                Ok(())
+            };
         self.pool.install(|| {
             if batch <= CHUNK {
                 let mut ws = Workspace::new(model);

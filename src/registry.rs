@@ -195,7 +195,9 @@ impl Registry {
             Some(old) if old.id == entry.id => return Ok((old.clone(), UploadOutcome::Unchanged)),
             Some(old) if old.bundled => {
                 return Err(Error::FailedPrecondition {
-                    message: format!("robot `{name}` is bundled and cannot be replaced; upload under another name"),
+                    message: format!(
+                        "robot `{name}` is bundled and cannot be replaced; upload under another name"
+                    ),
                 });
             }
             Some(old) if !replace => {

@@ -134,7 +134,11 @@ impl Matrix {
     fn check_per_config(&self, field: &str, expected: usize, batch: usize) -> Result<()> {
         if self.cols != expected {
             return Err(Error::SizeMismatch {
-                field: if self.batched { format!("{field}[0]") } else { field.to_string() },
+                field: if self.batched {
+                    format!("{field}[0]")
+                } else {
+                    field.to_string()
+                },
                 expected,
                 got: self.cols,
             });
@@ -151,7 +155,11 @@ impl Matrix {
 
     /// Row for configuration b (row 0 when broadcast).
     fn for_config(&self, b: usize) -> &[f64] {
-        if self.rows == 1 { self.row(0) } else { self.row(b) }
+        if self.rows == 1 {
+            self.row(0)
+        } else {
+            self.row(b)
+        }
     }
 }
 
@@ -373,7 +381,8 @@ fn resolve_reference(r: &Option<String>) -> Result<Reference> {
 }
 
 fn resolve_rows(r: &Option<Vec<String>>) -> Result<RowSet> {
-    r.as_ref().map_or(Ok(RowSet::all()), |names| RowSet::from_names(names))
+    r.as_ref()
+        .map_or(Ok(RowSet::all()), |names| RowSet::from_names(names))
 }
 
 fn check_scalar(field: &str, v: f64, min: f64) -> Result<f64> {
@@ -442,14 +451,20 @@ impl Plan {
             let m = s.jac.rows.len();
             m.min(n) + 4 + m + n
         });
-        let torque = self.torque.as_ref().map_or(0, |t| n * (1 + usize::from(t.gravity.is_some())));
+        let torque = self
+            .torque
+            .as_ref()
+            .map_or(0, |t| n * (1 + usize::from(t.gravity.is_some())));
         [fk, jac, vel, sing, torque]
     }
 
     /// Resolves `req` against `model` (checks every name and dimension).
     pub fn resolve(model: Arc<RobotModel>, req: &ComputeRequest) -> Result<Plan> {
         let n = model.dof();
-        let q = req.q.as_ref().ok_or_else(|| Error::invalid("q", "missing"))?;
+        let q = req
+            .q
+            .as_ref()
+            .ok_or_else(|| Error::invalid("q", "missing"))?;
         if q.rows == 0 {
             return Err(Error::invalid("q", "the batch is empty"));
         }
@@ -468,12 +483,18 @@ impl Plan {
                 None => model.tips.clone(),
                 Some(names) => {
                     if names.is_empty() {
-                        return Err(Error::invalid("frames", "give at least one frame (or omit it for the tips)"));
+                        return Err(Error::invalid(
+                            "frames",
+                            "give at least one frame (or omit it for the tips)",
+                        ));
                     }
                     let mut ids = Vec::with_capacity(names.len());
                     for (i, name) in names.iter().enumerate() {
                         if names[..i].contains(name) {
-                            return Err(Error::invalid(format!("frames[{i}]"), format!("frame `{name}` repeated")));
+                            return Err(Error::invalid(
+                                format!("frames[{i}]"),
+                                format!("frame `{name}` repeated"),
+                            ));
                         }
                         ids.push(model.frame_id(name)?);
                     }
@@ -489,7 +510,11 @@ impl Plan {
                     None => None,
                     Some(p) => {
                         if p.len() != 3 {
-                            return Err(Error::SizeMismatch { field: "point".into(), expected: 3, got: p.len() });
+                            return Err(Error::SizeMismatch {
+                                field: "point".into(),
+                                expected: 3,
+                                got: p.len(),
+                            });
                         }
                         crate::error::check_finite("point", p)?;
                         Some(Vector3::new(p[0], p[1], p[2]))
@@ -508,7 +533,10 @@ impl Plan {
                     let mut ids = Vec::new();
                     for (i, name) in spec.frames.iter().enumerate() {
                         if spec.frames[..i].contains(name) {
-                            return Err(Error::invalid(format!("frames[{i}]"), format!("frame `{name}` repeated")));
+                            return Err(Error::invalid(
+                                format!("frames[{i}]"),
+                                format!("frame `{name}` repeated"),
+                            ));
                         }
                         ids.push(model.frame_id(name)?);
                     }
@@ -521,15 +549,21 @@ impl Plan {
                     ns.check_per_config("nullspace", n, batch)?;
                 }
                 let damping = check_scalar("damping", spec.damping.unwrap_or(0.0), 0.0)?;
-                let rank_tolerance =
-                    check_scalar("rank_tolerance", spec.rank_tolerance.unwrap_or(DEFAULT_RANK_TOLERANCE), 0.0)?;
+                let rank_tolerance = check_scalar(
+                    "rank_tolerance",
+                    spec.rank_tolerance.unwrap_or(DEFAULT_RANK_TOLERANCE),
+                    0.0,
+                )?;
                 Some(VelPlan {
                     frames,
                     rows,
                     reference: resolve_reference(&spec.reference)?,
                     twist: spec.twist.clone(),
                     nullspace: spec.nullspace.clone(),
-                    opts: VelocityOptions { damping, rank_tolerance },
+                    opts: VelocityOptions {
+                        damping,
+                        rank_tolerance,
+                    },
                 })
             }
         };
@@ -542,7 +576,11 @@ impl Plan {
                     reference: resolve_reference(&spec.reference)?,
                     rows: resolve_rows(&spec.rows)?,
                 },
-                threshold: check_scalar("threshold", spec.threshold.unwrap_or(DEFAULT_THRESHOLD), 0.0)?,
+                threshold: check_scalar(
+                    "threshold",
+                    spec.threshold.unwrap_or(DEFAULT_THRESHOLD),
+                    0.0,
+                )?,
             }),
         };
         let torque = match &req.static_torque {
@@ -552,7 +590,11 @@ impl Plan {
                     None => None,
                     Some(w) => {
                         w.check_per_config("wrench", 6, batch)?;
-                        Some((resolve_frame(&model, &spec.frame)?, resolve_reference(&spec.reference)?, w.clone()))
+                        Some((
+                            resolve_frame(&model, &spec.frame)?,
+                            resolve_reference(&spec.reference)?,
+                            w.clone(),
+                        ))
                     }
                 };
                 let gravity = match spec.gravity {
@@ -573,7 +615,16 @@ impl Plan {
                 "ask for at least one of fk, jacobian, inverse_velocity, singularity, static_torque",
             ));
         }
-        let mut plan = Plan { model, batch, fk, jac, vel, sing, torque, offsets: [0; 6] };
+        let mut plan = Plan {
+            model,
+            batch,
+            fk,
+            jac,
+            vel,
+            sing,
+            torque,
+            offsets: [0; 6],
+        };
         let sizes = plan.sizes();
         for i in 0..5 {
             plan.offsets[i + 1] = plan.offsets[i] + sizes[i];
@@ -589,12 +640,20 @@ impl Plan {
         let o = &self.offsets;
         if let Some(frames) = &self.fk {
             for (k, &f) in frames.iter().enumerate() {
-                frame_pose(model, ws, f).write_row_major(&mut out[o[0] + 16 * k..o[0] + 16 * (k + 1)]);
+                frame_pose(model, ws, f)
+                    .write_row_major(&mut out[o[0] + 16 * k..o[0] + 16 * (k + 1)]);
             }
         }
         let mut j6 = std::mem::take(&mut ws.jacobian);
         if let Some(jp) = &self.jac {
-            frame_jacobian(model, ws, jp.frame, jp.point.as_ref(), jp.reference, &mut j6);
+            frame_jacobian(
+                model,
+                ws,
+                jp.frame,
+                jp.point.as_ref(),
+                jp.reference,
+                &mut j6,
+            );
             let dst = &mut out[o[1]..o[2]];
             for (r, &row) in jp.rows.indices().iter().enumerate() {
                 for c in 0..n {
@@ -661,9 +720,14 @@ impl Plan {
     /// Runs the plan over the whole batch on `engine`.
     pub fn execute(&self, engine: &Engine, q: &[f64], cancel: Cancel<'_>) -> Result<Vec<f64>> {
         let mut out = vec![0.0; self.batch * self.stride()];
-        engine.run_indexed(&self.model, q, &mut out, self.stride(), cancel, |ws, b, qb, ob| {
-            self.run_one(ws, b, qb, ob)
-        })?;
+        engine.run_indexed(
+            &self.model,
+            q,
+            &mut out,
+            self.stride(),
+            cancel,
+            |ws, b, qb, ob| self.run_one(ws, b, qb, ob),
+        )?;
         Ok(out)
     }
 
@@ -680,8 +744,13 @@ impl Plan {
             }
             v
         };
-        let names = |ids: &[usize]| -> Vec<String> { ids.iter().map(|&f| model.frames[f].name.clone()).collect() };
-        let fk = self.fk.as_ref().map(|frames| FkOut { frames: names(frames), poses: part(0) });
+        let names = |ids: &[usize]| -> Vec<String> {
+            ids.iter().map(|&f| model.frames[f].name.clone()).collect()
+        };
+        let fk = self.fk.as_ref().map(|frames| FkOut {
+            frames: names(frames),
+            poses: part(0),
+        });
         let jacobian = self.jac.as_ref().map(|jp| JacobianOut {
             frame: model.frames[jp.frame].name.clone(),
             reference: jp.reference,
@@ -697,7 +766,12 @@ impl Plan {
                 } else {
                     vp.frames
                         .iter()
-                        .flat_map(|&f| vp.rows.names().into_iter().map(move |r| format!("{}.{r}", model.frames[f].name)))
+                        .flat_map(|&f| {
+                            vp.rows
+                                .names()
+                                .into_iter()
+                                .map(move |r| format!("{}.{r}", model.frames[f].name))
+                        })
                         .collect()
                 },
                 qdot: Vec::with_capacity(self.batch * n),
@@ -756,7 +830,10 @@ impl Plan {
                 }
             }
             TorqueOut {
-                frame: tp.wrench.as_ref().map(|(f, _, _)| model.frames[*f].name.clone()),
+                frame: tp
+                    .wrench
+                    .as_ref()
+                    .map(|(f, _, _)| model.frames[*f].name.clone()),
                 reference: tp.wrench.as_ref().map_or(Reference::Base, |(_, r, _)| *r),
                 torque,
                 gravity_torque: grav,
@@ -847,9 +924,17 @@ impl Service {
     ///
     /// `deadline`: the client's own deadline (gRPC `grpc-timeout`); the server's
     /// request timeout applies too, whichever is sooner.
-    pub async fn compute(&self, robot: &str, req: ComputeRequest, deadline: Option<Instant>) -> Result<ComputeResponse> {
+    pub async fn compute(
+        &self,
+        robot: &str,
+        req: ComputeRequest,
+        deadline: Option<Instant>,
+    ) -> Result<ComputeResponse> {
         self.check_accepting()?;
-        let q = req.q.as_ref().ok_or_else(|| Error::invalid("q", "missing"))?;
+        let q = req
+            .q
+            .as_ref()
+            .ok_or_else(|| Error::invalid("q", "missing"))?;
         if q.rows > self.limits.max_batch {
             return Err(Error::LimitExceeded {
                 what: "configurations per request".into(),
@@ -859,9 +944,16 @@ impl Service {
         }
         let entry = self.registry.get(robot)?;
         let plan = Plan::resolve(entry.model.clone(), &req)?;
-        let permit = self.permits.clone().try_acquire_owned().map_err(|_| Error::Overloaded {
-            message: format!("{} requests are computing already; retry later", self.limits.max_in_flight),
-        })?;
+        let permit = self
+            .permits
+            .clone()
+            .try_acquire_owned()
+            .map_err(|_| Error::Overloaded {
+                message: format!(
+                    "{} requests are computing already; retry later",
+                    self.limits.max_in_flight
+                ),
+            })?;
         let server_deadline = Instant::now() + self.limits.request_timeout;
         let deadline = Some(deadline.map_or(server_deadline, |d| d.min(server_deadline)));
         let batched = q.batched;
@@ -871,7 +963,10 @@ impl Service {
         let engine = self.engine.clone();
         let configs = plan.batch as u64;
         self.engine.spawn(move || {
-            let cancel = Cancel { deadline, flag: None };
+            let cancel = Cancel {
+                deadline,
+                flag: None,
+            };
             let res = plan.execute(&engine, &qdata, cancel).map(|out| (plan, out));
             drop(permit);
             // The receiver may be gone (client disconnected): nothing to do then.
@@ -908,11 +1003,17 @@ impl Service {
 }
 
 /// Records one request's outcome for the metrics (`transport` = "http" | "grpc").
-pub fn record_request(op: &'static str, transport: &'static str, status: &'static str, elapsed: Duration) {
+pub fn record_request(
+    op: &'static str,
+    transport: &'static str,
+    status: &'static str,
+    elapsed: Duration,
+) {
     metrics::counter!("kinserve_requests_total", "op" => op, "transport" => transport, "status" => status).increment(1);
     if status != "ok" {
         metrics::counter!("kinserve_errors_total", "op" => op, "transport" => transport, "status" => status)
             .increment(1);
     }
-    metrics::histogram!("kinserve_request_seconds", "op" => op, "transport" => transport).record(elapsed.as_secs_f64());
+    metrics::histogram!("kinserve_request_seconds", "op" => op, "transport" => transport)
+        .record(elapsed.as_secs_f64());
 }

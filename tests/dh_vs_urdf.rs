@@ -94,9 +94,7 @@ fn column_map(dh: &RobotModel, urdf: &RobotModel) -> Vec<Option<usize>> {
 
 /// The URDF configuration equal to the DH one (URDF-only joints at `extra`).
 fn urdf_q(map: &[Option<usize>], q_dh: &[f64], extra: f64) -> Vec<f64> {
-    map.iter()
-        .map(|c| c.map_or(extra, |i| q_dh[i]))
-        .collect()
+    map.iter().map(|c| c.map_or(extra, |i| q_dh[i])).collect()
 }
 
 fn shared_frames(dh: &RobotModel, urdf: &RobotModel) -> Vec<String> {
@@ -125,7 +123,11 @@ fn joint_names_types_and_limits_match() {
             p.urdf
         );
         for extra in p.urdf_only_joints {
-            assert!(urdf_names.iter().any(|n| n == extra), "{}: no {extra}", p.urdf);
+            assert!(
+                urdf_names.iter().any(|n| n == extra),
+                "{}: no {extra}",
+                p.urdf
+            );
         }
         let map = column_map(&dh, &urdf);
         for (u, c) in map.iter().enumerate() {
@@ -144,7 +146,11 @@ fn joint_names_types_and_limits_match() {
         // documented optional ones.
         let shared = shared_frames(&dh, &urdf);
         for f in p.shared_frames {
-            assert!(shared.iter().any(|s| s == f), "{}: frame `{f}` not shared", p.dh);
+            assert!(
+                shared.iter().any(|s| s == f),
+                "{}: frame `{f}` not shared",
+                p.dh
+            );
         }
         for f in dh.frame_names() {
             assert!(
@@ -156,7 +162,12 @@ fn joint_names_types_and_limits_match() {
         }
         // The DH default (single tip) frame is shared: the Jacobian test uses it.
         let tip = &dh.frames[dh.default_frame().expect("DH has one tip")].name;
-        assert!(shared.contains(tip), "{}: tip `{tip}` not in {}", p.dh, p.urdf);
+        assert!(
+            shared.contains(tip),
+            "{}: tip `{tip}` not in {}",
+            p.dh,
+            p.urdf
+        );
     }
 }
 
@@ -182,10 +193,7 @@ fn poses_agree_on_every_shared_frame() {
             for (name, &(fd, fu)) in shared.iter().zip(&ids) {
                 let a = frame_pose(&dh, &wd, fd);
                 let b = frame_pose(&urdf, &wu, fu);
-                let d = (a.rot - b.rot)
-                    .abs()
-                    .max()
-                    .max((a.pos - b.pos).abs().max());
+                let d = (a.rot - b.rot).abs().max().max((a.pos - b.pos).abs().max());
                 worst = worst.max(d);
                 assert!(
                     d <= POSE_TOL,
@@ -194,7 +202,11 @@ fn poses_agree_on_every_shared_frame() {
                 );
             }
         }
-        eprintln!("{}: {} shared frames, worst pose difference {worst:e}", p.dh, shared.len());
+        eprintln!(
+            "{}: {} shared frames, worst pose difference {worst:e}",
+            p.dh,
+            shared.len()
+        );
     }
 }
 
@@ -222,7 +234,10 @@ fn jacobians_agree_column_by_joint_name() {
             forward_kinematics(&urdf, &mut wu, &qu).expect("urdf fk");
             // The common tip always, and (cheaply) every other shared frame too.
             for name in std::iter::once(&tip).chain(shared.iter().filter(|n| **n != tip)) {
-                let (fd, fu) = (dh.frame_id(name).expect("dh"), urdf.frame_id(name).expect("urdf"));
+                let (fd, fu) = (
+                    dh.frame_id(name).expect("dh"),
+                    urdf.frame_id(name).expect("urdf"),
+                );
                 for reference in [Reference::Base, Reference::Frame] {
                     let jd = jac(&dh, &wd, fd, reference);
                     let ju = jac(&urdf, &wu, fu, reference);
@@ -394,7 +409,8 @@ fn panda_gravity_agrees_without_the_hand_and_the_hand_explains_the_difference() 
     let dh = bundled(p.dh);
     let full = bundled(p.urdf);
     let text = panda_urdf_text();
-    let arm_only = parse_urdf(&without_inertials(&text, &PANDA_URDF_ONLY_BODIES)).expect("arm-only");
+    let arm_only =
+        parse_urdf(&without_inertials(&text, &PANDA_URDF_ONLY_BODIES)).expect("arm-only");
     assert_eq!(arm_only.joint_names(), full.joint_names());
 
     let bodies: Vec<(&str, f64, Vector3<f64>)> = PANDA_URDF_ONLY_BODIES
@@ -414,7 +430,12 @@ fn panda_gravity_agrees_without_the_hand_and_the_hand_explains_the_difference() 
     assert!((arm_only.total_mass - dh.total_mass).abs() < 1e-12);
 
     // (1) Same masses → same torques.
-    assert_gravity_agrees("panda (URDF without hand/link0 inertials)", &dh, &arm_only, 900);
+    assert_gravity_agrees(
+        "panda (URDF without hand/link0 inertials)",
+        &dh,
+        &arm_only,
+        900,
+    );
 
     // (2) The full URDF = DH + hand. Fingers at random openings this time (they move
     // the finger masses; the finger torque itself has no DH counterpart).
@@ -453,7 +474,10 @@ fn panda_gravity_agrees_without_the_hand_and_the_hand_explains_the_difference() 
                 );
             }
             // The hand is not negligible: at least one arm joint feels it.
-            assert!(hand.iter().any(|t| t.abs() > 1e-3), "hand contribution {hand:?}");
+            assert!(
+                hand.iter().any(|t| t.abs() > 1e-3),
+                "hand contribution {hand:?}"
+            );
         }
     }
     eprintln!("panda full URDF vs DH + hand: worst {worst:e}");

@@ -128,7 +128,8 @@ fn dh_one(row: &str) -> String {
 const DH_ROW: &str = r#"{"name": "j1", "type": "revolute", "a": 0.5, "alpha": 0.0, "d": 0.1}"#;
 
 fn billion_laughs() -> String {
-    let mut s = String::from("<?xml version=\"1.0\"?>\n<!DOCTYPE robot [\n  <!ENTITY lol0 \"lol\">\n");
+    let mut s =
+        String::from("<?xml version=\"1.0\"?>\n<!DOCTYPE robot [\n  <!ENTITY lol0 \"lol\">\n");
     for i in 1..=9 {
         let p = i - 1;
         s += &format!(
@@ -289,24 +290,32 @@ fn cases() -> Vec<Case> {
         ),
         urdf_case(
             "joint whose parent link does not exist",
-            robot(&format!("{base_tip}{}", rev("j1", "ghost_parent", "tip", ""))),
+            robot(&format!(
+                "{base_tip}{}",
+                rev("j1", "ghost_parent", "tip", "")
+            )),
             V::Model,
             &["`j1`", "ghost_parent"],
         ),
         urdf_case(
             "joint whose child link does not exist",
-            robot(&format!("{base_tip}{}", rev("j1", "base", "ghost_child", ""))),
+            robot(&format!(
+                "{base_tip}{}",
+                rev("j1", "base", "ghost_child", "")
+            )),
             V::Model,
             &["`j1`", "ghost_child"],
         ),
         urdf_case(
             "link with two parents",
-            robot(format!(
-                "{base_tip}{}{}{}",
-                link("mid"),
-                rev("j1", "base", "mid", ""),
-                rev("j2", "base", "tip", ""),
-            ) + &rev("j3", "mid", "tip", "")),
+            robot(
+                format!(
+                    "{base_tip}{}{}{}",
+                    link("mid"),
+                    rev("j1", "base", "mid", ""),
+                    rev("j2", "base", "tip", ""),
+                ) + &rev("j3", "mid", "tip", ""),
+            ),
             V::Model,
             &["`tip`", "two parents", "`j2`", "`j3`"],
         ),
@@ -448,7 +457,9 @@ fn cases() -> Vec<Case> {
         ),
         urdf_case(
             "lower > upper",
-            one_joint(r#"<axis xyz="0 0 1"/><limit lower="1" upper="-1" effort="1" velocity="1"/>"#),
+            one_joint(
+                r#"<axis xyz="0 0 1"/><limit lower="1" upper="-1" effort="1" velocity="1"/>"#,
+            ),
             V::Model,
             &["`j1`", "lower", "upper"],
         ),
@@ -474,7 +485,13 @@ fn cases() -> Vec<Case> {
             "prismatic without <limit>",
             robot(&format!(
                 "{base_tip}{}",
-                joint("slide", "prismatic", "base", "tip", r#"<axis xyz="1 0 0"/>"#)
+                joint(
+                    "slide",
+                    "prismatic",
+                    "base",
+                    "tip",
+                    r#"<axis xyz="1 0 0"/>"#
+                )
             )),
             V::Urdf,
             &["`slide`", "prismatic", "<limit>"],
@@ -585,11 +602,10 @@ fn cases() -> Vec<Case> {
         // ---- mimic
         urdf_case(
             "mimic of a nonexistent joint",
-            robot(format!(
-                "{base_tip}{}{}",
-                link("tip2"),
-                rev("j1", "base", "tip", "")
-            ) + &rev("j2", "tip", "tip2", r#"<mimic joint="no_such_joint"/>"#)),
+            robot(
+                format!("{base_tip}{}{}", link("tip2"), rev("j1", "base", "tip", ""))
+                    + &rev("j2", "tip", "tip2", r#"<mimic joint="no_such_joint"/>"#),
+            ),
             V::Model,
             &["`j2`", "no_such_joint"],
         ),
@@ -649,28 +665,41 @@ fn cases() -> Vec<Case> {
         ),
         urdf_case(
             "mimic with NaN multiplier",
-            robot(format!(
-                "{base_tip}{}{}",
-                link("la"),
-                rev("j1", "base", "tip", "")
-            ) + &rev("mim", "tip", "la", r#"<mimic joint="j1" multiplier="nan"/>"#)),
+            robot(
+                format!("{base_tip}{}{}", link("la"), rev("j1", "base", "tip", ""))
+                    + &rev(
+                        "mim",
+                        "tip",
+                        "la",
+                        r#"<mimic joint="j1" multiplier="nan"/>"#,
+                    ),
+            ),
             V::Urdf,
             &["`mim`", "<mimic>", "`multiplier`"],
         ),
         urdf_case(
             "mimic without joint attribute",
-            robot(format!(
-                "{base_tip}{}{}",
-                link("la"),
-                rev("j1", "base", "tip", "")
-            ) + &rev("mim", "tip", "la", r#"<mimic multiplier="2"/>"#)),
+            robot(
+                format!("{base_tip}{}{}", link("la"), rev("j1", "base", "tip", ""))
+                    + &rev("mim", "tip", "la", r#"<mimic multiplier="2"/>"#),
+            ),
             V::Urdf,
             &["`mim`", "<mimic>", "`joint`"],
         ),
         // ---- DH tables
-        dh_case("DH: invalid JSON", r#"{"name": "d", "convention": "#, V::Dh, &["line 1"]),
+        dh_case(
+            "DH: invalid JSON",
+            r#"{"name": "d", "convention": "#,
+            V::Dh,
+            &["line 1"],
+        ),
         dh_case("DH: empty document", "", V::Dh, &["EOF"]),
-        dh_case("DH: a URDF given as DH", one_joint(LIMIT), V::Dh, &["line 1"]),
+        dh_case(
+            "DH: a URDF given as DH",
+            one_joint(LIMIT),
+            V::Dh,
+            &["line 1"],
+        ),
         dh_case(
             "DH: missing `convention`",
             format!(r#"{{"name": "d", "joints": [{DH_ROW}]}}"#),
@@ -800,7 +829,9 @@ fn cases() -> Vec<Case> {
         ),
         dh_case(
             "DH: unknown top-level field (deny_unknown_fields)",
-            format!(r#"{{"name": "d", "convention": "standard", "gravity": 9.81, "joints": [{DH_ROW}]}}"#),
+            format!(
+                r#"{{"name": "d", "convention": "standard", "gravity": 9.81, "joints": [{DH_ROW}]}}"#
+            ),
             V::Dh,
             &["unknown field", "`gravity`"],
         ),
@@ -943,9 +974,7 @@ fn malformed_hostile_and_unsupported_models_are_rejected_with_named_errors() {
         // Huge numbers: either serde's "out of range" or the builder naming the joint / field.
         if case.name.contains("1e999")
             && matches!(case.input, Input::Dh(_))
-            && !(msg.contains("out of range")
-                || msg.contains("`jbig`")
-                || msg.contains("`base`"))
+            && !(msg.contains("out of range") || msg.contains("`jbig`") || msg.contains("`base`"))
         {
             failures.push(format!(
                 "{}: message `{msg}` names neither the number nor the joint",
@@ -964,7 +993,11 @@ fn malformed_hostile_and_unsupported_models_are_rejected_with_named_errors() {
 
 #[test]
 fn unsupported_joint_error_carries_joint_and_type() {
-    for (jtype, jname) in [("floating", "free_j"), ("planar", "plane_j"), ("ball", "ball_j")] {
+    for (jtype, jname) in [
+        ("floating", "free_j"),
+        ("planar", "plane_j"),
+        ("ball", "ball_j"),
+    ] {
         let text = robot(&format!(
             "{}{}{}",
             link("base"),
@@ -1056,7 +1089,10 @@ fn assert_same_frames(a: &RobotModel, qa: &[f64], b: &RobotModel, qb: &[f64], to
             .find(|(n, _)| n == name)
             .unwrap_or_else(|| panic!("frame `{name}` missing"));
         let d = pose_diff(pa, pb);
-        assert!(d <= tol, "frame `{name}`: poses differ by {d:e} at qa={qa:?} qb={qb:?}");
+        assert!(
+            d <= tol,
+            "frame `{name}`: poses differ by {d:e} at qa={qa:?} qb={qb:?}"
+        );
     }
 }
 
@@ -1110,7 +1146,13 @@ fn continuous_joint_has_infinite_limits_and_one_q_entry() {
         "{}{}{}",
         link("base"),
         link("wheel"),
-        joint("spin", "continuous", "base", "wheel", r#"<axis xyz="0 1 0"/>"#)
+        joint(
+            "spin",
+            "continuous",
+            "base",
+            "wheel",
+            r#"<axis xyz="0 1 0"/>"#
+        )
     ));
     let m = parse_urdf(&text).expect("parse without limit");
     assert_eq!(m.actuated[0].jtype, JointType::Continuous);
@@ -1295,7 +1337,11 @@ fn q_order_is_depth_first_with_children_in_document_order() {
     let moving: Vec<&str> = m.joints.iter().map(|j| j.name.as_str()).collect();
     assert_eq!(moving, dfs);
     for (k, j) in m.joints.iter().enumerate() {
-        assert!(j.parent.is_none_or(|p| p < k), "joint {} before its parent", j.name);
+        assert!(
+            j.parent.is_none_or(|p| p < k),
+            "joint {} before its parent",
+            j.name
+        );
         assert_eq!(j.q_index, k);
     }
     // Tips are the leaf links.
@@ -1310,7 +1356,11 @@ fn q_order_is_depth_first_with_children_in_document_order() {
         let nonzero = jb1.column(c).abs().max() > 0.0;
         // Every joint here is about z through the origin: b1's origin lies on the
         // axes, so only ω is nonzero, for j_b and j_b1.
-        assert_eq!(nonzero, *name == "j_b" || *name == "j_b1", "column {c} `{name}`");
+        assert_eq!(
+            nonzero,
+            *name == "j_b" || *name == "j_b1",
+            "column {c} `{name}`"
+        );
     }
 }
 
@@ -1323,9 +1373,21 @@ fn fixed_joints_produce_no_columns() {
         link("l1"),
         link("f2"),
         link("tool"),
-        joint("fix_base", "fixed", "base", "f1", r#"<origin xyz="0 0 0.5"/>"#),
+        joint(
+            "fix_base",
+            "fixed",
+            "base",
+            "f1",
+            r#"<origin xyz="0 0 0.5"/>"#
+        ),
         rev("j1", "f1", "l1", ""),
-        joint("fix_mid", "fixed", "l1", "f2", r#"<origin xyz="1 0 0" rpy="0 0 1"/>"#),
+        joint(
+            "fix_mid",
+            "fixed",
+            "l1",
+            "f2",
+            r#"<origin xyz="1 0 0" rpy="0 0 1"/>"#
+        ),
         joint(
             "slide",
             "prismatic",
@@ -1367,7 +1429,11 @@ fn masses_links_without_inertial_weigh_nothing_and_total_mass_sums_links() {
         link("l4") + &rev("j3", "l3", "l4", ""),
     ));
     let m = parse_urdf(&text).expect("parse");
-    assert!((m.total_mass - (0.5 + 1.5 + 2.25)).abs() < 1e-15, "{}", m.total_mass);
+    assert!(
+        (m.total_mass - (0.5 + 1.5 + 2.25)).abs() < 1e-15,
+        "{}",
+        m.total_mass
+    );
     let by_name = |n: &str| m.joints.iter().find(|j| j.name == n).expect("joint");
     assert_eq!(by_name("j1").mass, 0.0, "l1 has no inertial");
     assert!((by_name("j2").mass - 3.75).abs() < 1e-15, "l2 + l3 (fixed)");
@@ -1416,7 +1482,10 @@ fn tips_are_the_leaf_links() {
     ));
     let m = parse_urdf(&text).expect("chain");
     assert_eq!(m.tip_names(), ["flange"]);
-    assert_eq!(m.default_frame().expect("default"), m.frame_id("flange").expect("flange"));
+    assert_eq!(
+        m.default_frame().expect("default"),
+        m.frame_id("flange").expect("flange")
+    );
 }
 
 #[test]
@@ -1478,7 +1547,8 @@ fn large_urdf_with_meshes_and_package_paths_parses_without_opening_files() {
     }
     // Pad with comments to reach 2 MB.
     while text.len() < 2_000_000 {
-        text += "<!-- padding padding padding padding padding padding padding padding padding -->\n";
+        text +=
+            "<!-- padding padding padding padding padding padding padding padding padding -->\n";
     }
     text += "</robot>\n";
     assert!(text.len() >= 2_000_000);

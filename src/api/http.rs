@@ -17,8 +17,8 @@ use crate::error::Error;
 use crate::model::ModelFormat;
 use crate::registry::{ModelEntry, UploadOutcome};
 use crate::service::{
-    ComputeRequest, ComputeResponse, FkSpec, GravitySpec, JacobianSpec, Service, SingularitySpec, TorqueSpec,
-    VelocitySpec, record_request,
+    ComputeRequest, ComputeResponse, FkSpec, GravitySpec, JacobianSpec, Service, SingularitySpec,
+    TorqueSpec, VelocitySpec, record_request,
 };
 
 /// Options of the HTTP transport.
@@ -85,7 +85,8 @@ impl IntoResponse for ApiError {
         let body = serde_json::json!({"error": {"code": self.code, "message": self.message}});
         let mut resp = (self.status, Json(body)).into_response();
         if self.status == StatusCode::SERVICE_UNAVAILABLE {
-            resp.headers_mut().insert(header::RETRY_AFTER, header::HeaderValue::from_static("1"));
+            resp.headers_mut()
+                .insert(header::RETRY_AFTER, header::HeaderValue::from_static("1"));
         }
         resp
     }
@@ -107,15 +108,23 @@ impl<S: Send + Sync, T: serde::de::DeserializeOwned> FromRequest<S> for AppJson<
 fn json_rejection(rej: JsonRejection) -> ApiError {
     let status = rej.status();
     let (status, code) = match rej {
-        JsonRejection::MissingJsonContentType(_) => (StatusCode::UNSUPPORTED_MEDIA_TYPE, "unsupported_media_type"),
+        JsonRejection::MissingJsonContentType(_) => {
+            (StatusCode::UNSUPPORTED_MEDIA_TYPE, "unsupported_media_type")
+        }
         _ if status == StatusCode::PAYLOAD_TOO_LARGE => (status, "limit_exceeded"),
         _ => (StatusCode::BAD_REQUEST, "invalid_json"),
     };
     let message = match status {
-        StatusCode::PAYLOAD_TOO_LARGE => "request body exceeds the limit (--max-body-bytes)".to_string(),
+        StatusCode::PAYLOAD_TOO_LARGE => {
+            "request body exceeds the limit (--max-body-bytes)".to_string()
+        }
         _ => rej.body_text(),
     };
-    ApiError { status, code, message }
+    ApiError {
+        status,
+        code,
+        message,
+    }
 }
 
 // ---------- request bodies ----------
@@ -260,9 +269,16 @@ impl TryFrom<VelocityPart> for VelocitySpec {
     type Error = Error;
     fn try_from(p: VelocityPart) -> Result<Self, Error> {
         let frames = match (p.frame, p.frames) {
-            (Some(_), Some(_)) => return Err(Error::invalid("frames", "give `frame` or `frames`, not both")),
+            (Some(_), Some(_)) => {
+                return Err(Error::invalid(
+                    "frames",
+                    "give `frame` or `frames`, not both",
+                ));
+            }
             (Some(f), None) => vec![f],
-            (None, Some(fs)) if fs.is_empty() => return Err(Error::invalid("frames", "give at least one frame")),
+            (None, Some(fs)) if fs.is_empty() => {
+                return Err(Error::invalid("frames", "give at least one frame"));
+            }
             (None, Some(fs)) => fs,
             (None, None) => Vec::new(),
         };
@@ -409,7 +425,13 @@ fn compute_json(r: &ComputeResponse) -> serde_json::Map<String, serde_json::Valu
                 obj.insert("frame".into(), f.clone().into());
             }
             if let Some(g) = &t.gravity_torque {
-                obj.insert("gravity_torque".into(), to(&Nested { data: g, shape: batch_shape(bt, b, &[n]) }));
+                obj.insert(
+                    "gravity_torque".into(),
+                    to(&Nested {
+                        data: g,
+                        shape: batch_shape(bt, b, &[n]),
+                    }),
+                );
             }
             if let Some(g) = t.gravity {
                 obj.insert("gravity".into(), serde_json::json!(g));
@@ -464,15 +486,24 @@ fn check_admin(opts: &HttpOptions, headers: &HeaderMap) -> Result<(), ApiError> 
         .and_then(|v| v.strip_prefix("Bearer "));
     match given {
         Some(g) if crate::auth::constant_time_eq(g.as_bytes(), token.as_bytes()) => Ok(()),
-        Some(_) => Err(Error::Unauthenticated { message: "wrong admin token".into() }.into()),
+        Some(_) => Err(Error::Unauthenticated {
+            message: "wrong admin token".into(),
+        }
+        .into()),
         None => Err(Error::Unauthenticated {
-            message: "this server needs `Authorization: Bearer <admin token>` to change the model cache".into(),
+            message:
+                "this server needs `Authorization: Bearer <admin token>` to change the model cache"
+                    .into(),
         }
         .into()),
     }
 }
 
-async fn upload(State(st): State<AppState>, headers: HeaderMap, body: Result<AppJson<UploadBody>, ApiError>) -> Response {
+async fn upload(
+    State(st): State<AppState>,
+    headers: HeaderMap,
+    body: Result<AppJson<UploadBody>, ApiError>,
+) -> Response {
     observed("upload", async move {
         check_admin(&st.opts, &headers)?;
         let AppJson(body) = body?;
@@ -480,8 +511,16 @@ async fn upload(State(st): State<AppState>, headers: HeaderMap, body: Result<App
             (Some(u), None) => (ModelFormat::Urdf, u),
             (None, Some(serde_json::Value::String(s))) => (ModelFormat::Dh, s),
             (None, Some(v)) => (ModelFormat::Dh, v.to_string()),
-            (Some(_), Some(_)) => return Err(Error::invalid("urdf", "give `urdf` or `dh`, not both").into()),
-            (None, None) => return Err(Error::invalid("urdf", "give the model as `urdf` (string) or `dh` (object)").into()),
+            (Some(_), Some(_)) => {
+                return Err(Error::invalid("urdf", "give `urdf` or `dh`, not both").into());
+            }
+            (None, None) => {
+                return Err(Error::invalid(
+                    "urdf",
+                    "give the model as `urdf` (string) or `dh` (object)",
+                )
+                .into());
+            }
         };
         let (entry, outcome) = st.service.upload(&body.name, format, &text, body.replace)?;
         let status = match outcome {
@@ -504,7 +543,13 @@ async fn upload(State(st): State<AppState>, headers: HeaderMap, body: Result<App
 
 async fn list(State(st): State<AppState>) -> Response {
     observed("list", async move {
-        let robots: Vec<_> = st.service.registry.list().iter().map(|e| description(e)).collect();
+        let robots: Vec<_> = st
+            .service
+            .registry
+            .list()
+            .iter()
+            .map(|e| description(e))
+            .collect();
         Ok(Json(serde_json::json!({ "robots": robots })).into_response())
     })
     .await
@@ -518,7 +563,11 @@ async fn get_robot(State(st): State<AppState>, Path(robot): Path<String>) -> Res
     .await
 }
 
-async fn delete_robot(State(st): State<AppState>, headers: HeaderMap, Path(robot): Path<String>) -> Response {
+async fn delete_robot(
+    State(st): State<AppState>,
+    headers: HeaderMap,
+    Path(robot): Path<String>,
+) -> Response {
     observed("delete", async move {
         check_admin(&st.opts, &headers)?;
         let e = st.service.delete(&robot)?;
@@ -528,7 +577,12 @@ async fn delete_robot(State(st): State<AppState>, headers: HeaderMap, Path(robot
 }
 
 /// Runs a compute request and answers with the part `key` (or all parts when None).
-async fn run(st: &AppState, robot: &str, req: ComputeRequest, key: Option<&str>) -> Result<Response, ApiError> {
+async fn run(
+    st: &AppState,
+    robot: &str,
+    req: ComputeRequest,
+    key: Option<&str>,
+) -> Result<Response, ApiError> {
     let resp = st.service.compute(robot, req, None).await?;
     let mut obj = compute_json(&resp);
     let body = match key {
@@ -544,10 +598,18 @@ async fn run(st: &AppState, robot: &str, req: ComputeRequest, key: Option<&str>)
     Ok(Json(body).into_response())
 }
 
-async fn fk(State(st): State<AppState>, Path(robot): Path<String>, body: Result<AppJson<FkBody>, ApiError>) -> Response {
+async fn fk(
+    State(st): State<AppState>,
+    Path(robot): Path<String>,
+    body: Result<AppJson<FkBody>, ApiError>,
+) -> Response {
     observed("fk", async move {
         let AppJson(b) = body?;
-        let req = ComputeRequest { q: Some(b.q.0), fk: Some(FkSpec { frames: b.frames }), ..Default::default() };
+        let req = ComputeRequest {
+            q: Some(b.q.0),
+            fk: Some(FkSpec { frames: b.frames }),
+            ..Default::default()
+        };
         run(&st, &robot, req, Some("fk")).await
     })
     .await
@@ -560,8 +622,17 @@ async fn jacobian(
 ) -> Response {
     observed("jacobian", async move {
         let AppJson(b) = body?;
-        let part = JacobianPart { frame: b.frame, reference: b.reference, rows: b.rows, point: b.point };
-        let req = ComputeRequest { q: Some(b.q.0), jacobian: Some(part.into()), ..Default::default() };
+        let part = JacobianPart {
+            frame: b.frame,
+            reference: b.reference,
+            rows: b.rows,
+            point: b.point,
+        };
+        let req = ComputeRequest {
+            q: Some(b.q.0),
+            jacobian: Some(part.into()),
+            ..Default::default()
+        };
         run(&st, &robot, req, Some("jacobian")).await
     })
     .await
@@ -574,7 +645,11 @@ async fn inverse_velocity(
 ) -> Response {
     observed("inverse_velocity", async move {
         let AppJson(b) = body?;
-        let req = ComputeRequest { q: Some(b.q.0), inverse_velocity: Some(b.part.try_into()?), ..Default::default() };
+        let req = ComputeRequest {
+            q: Some(b.q.0),
+            inverse_velocity: Some(b.part.try_into()?),
+            ..Default::default()
+        };
         run(&st, &robot, req, Some("inverse_velocity")).await
     })
     .await
@@ -587,8 +662,17 @@ async fn singularity(
 ) -> Response {
     observed("singularity", async move {
         let AppJson(b) = body?;
-        let part = SingularityPart { frame: b.frame, rows: b.rows, reference: b.reference, threshold: b.threshold };
-        let req = ComputeRequest { q: Some(b.q.0), singularity: Some(part.into()), ..Default::default() };
+        let part = SingularityPart {
+            frame: b.frame,
+            rows: b.rows,
+            reference: b.reference,
+            threshold: b.threshold,
+        };
+        let req = ComputeRequest {
+            q: Some(b.q.0),
+            singularity: Some(part.into()),
+            ..Default::default()
+        };
         run(&st, &robot, req, Some("singularity")).await
     })
     .await
@@ -601,8 +685,17 @@ async fn static_torque(
 ) -> Response {
     observed("static_torque", async move {
         let AppJson(b) = body?;
-        let part = TorquePart { wrench: b.wrench, frame: b.frame, reference: b.reference, gravity: b.gravity };
-        let req = ComputeRequest { q: Some(b.q.0), static_torque: Some(part.into()), ..Default::default() };
+        let part = TorquePart {
+            wrench: b.wrench,
+            frame: b.frame,
+            reference: b.reference,
+            gravity: b.gravity,
+        };
+        let req = ComputeRequest {
+            q: Some(b.q.0),
+            static_torque: Some(part.into()),
+            ..Default::default()
+        };
         run(&st, &robot, req, Some("static_torque")).await
     })
     .await
@@ -634,10 +727,19 @@ async fn healthz() -> Response {
 
 async fn readyz(State(st): State<AppState>) -> Response {
     if st.service.is_ready() {
-        Json(serde_json::json!({"status": "ready", "robots": st.service.registry.len()})).into_response()
+        Json(serde_json::json!({"status": "ready", "robots": st.service.registry.len()}))
+            .into_response()
     } else {
-        let status = if st.service.is_draining() { "draining" } else { "starting" };
-        (StatusCode::SERVICE_UNAVAILABLE, Json(serde_json::json!({"status": status}))).into_response()
+        let status = if st.service.is_draining() {
+            "draining"
+        } else {
+            "starting"
+        };
+        (
+            StatusCode::SERVICE_UNAVAILABLE,
+            Json(serde_json::json!({"status": status})),
+        )
+            .into_response()
     }
 }
 
@@ -645,7 +747,11 @@ async fn metrics_endpoint(State(st): State<AppState>) -> Response {
     metrics::gauge!("kinserve_models_cached").set(st.service.registry.len() as f64);
     metrics::gauge!("kinserve_requests_in_flight").set(st.service.in_flight() as f64);
     match &st.metrics {
-        Some(h) => ([(header::CONTENT_TYPE, "text/plain; version=0.0.4")], h.render()).into_response(),
+        Some(h) => (
+            [(header::CONTENT_TYPE, "text/plain; version=0.0.4")],
+            h.render(),
+        )
+            .into_response(),
         None => (StatusCode::NOT_FOUND, "metrics are not enabled").into_response(),
     }
 }
@@ -666,7 +772,11 @@ pub fn router(
     metrics: Option<metrics_exporter_prometheus::PrometheusHandle>,
 ) -> Router {
     let max_body = opts.max_body_bytes.max(1024);
-    let state = AppState { service, opts: Arc::new(opts), metrics };
+    let state = AppState {
+        service,
+        opts: Arc::new(opts),
+        metrics,
+    };
     Router::new()
         .route("/healthz", get(healthz))
         .route("/readyz", get(readyz))
@@ -676,7 +786,10 @@ pub fn router(
         .route("/v1/robots/{robot}", get(get_robot).delete(delete_robot))
         .route("/v1/robots/{robot}/fk", post(fk))
         .route("/v1/robots/{robot}/jacobian", post(jacobian))
-        .route("/v1/robots/{robot}/inverse-velocity", post(inverse_velocity))
+        .route(
+            "/v1/robots/{robot}/inverse-velocity",
+            post(inverse_velocity),
+        )
         .route("/v1/robots/{robot}/singularity", post(singularity))
         .route("/v1/robots/{robot}/static-torque", post(static_torque))
         .route("/v1/robots/{robot}/compute", post(compute))
@@ -705,5 +818,7 @@ pub async fn serve_http(
         // Best effort: a socket that refuses NODELAY still works, only slower.
         let _ = tcp.set_nodelay(true);
     });
-    axum::serve(listener, router).with_graceful_shutdown(shutdown).await
+    axum::serve(listener, router)
+        .with_graceful_shutdown(shutdown)
+        .await
 }

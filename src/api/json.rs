@@ -37,9 +37,10 @@ impl<'de> Visitor<'de> for ElemVisitor {
     }
     fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Elem, A::Error> {
         let mut row = Vec::with_capacity(seq.size_hint().unwrap_or(8));
-        while let Some(v) = seq.next_element::<f64>().map_err(|e| {
-            de::Error::custom(format!("[{}]: {e}", row.len()))
-        })? {
+        while let Some(v) = seq
+            .next_element::<f64>()
+            .map_err(|e| de::Error::custom(format!("[{}]: {e}", row.len())))?
+        {
             row.push(v);
         }
         Ok(Elem::Row(row))
@@ -198,9 +199,17 @@ mod tests {
     #[test]
     fn nests_output() {
         let d = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0];
-        let s = serde_json::to_string(&Nested { data: &d, shape: vec![3, 2] }).expect("json");
+        let s = serde_json::to_string(&Nested {
+            data: &d,
+            shape: vec![3, 2],
+        })
+        .expect("json");
         assert_eq!(s, "[[1.0,2.0],[3.0,4.0],[5.0,6.0]]");
-        let s = serde_json::to_string(&Nested { data: &[f64::INFINITY], shape: vec![1] }).expect("json");
+        let s = serde_json::to_string(&Nested {
+            data: &[f64::INFINITY],
+            shape: vec![1],
+        })
+        .expect("json");
         assert_eq!(s, "[null]");
     }
 }

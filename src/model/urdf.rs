@@ -191,10 +191,9 @@ fn parse_joint(node: Node) -> Result<JointSpec> {
     };
     let mimic = match child(node, "mimic") {
         None => None,
+        // urdfdom (and so ROS and Pinocchio) ignore <mimic> on a fixed joint.
+        Some(_) if kind == JointSpecKind::Fixed => None,
         Some(m) => {
-            if kind == JointSpecKind::Fixed {
-                return Err(err(format!("{what} is fixed but has <mimic>")));
-            }
             let w = format!("{what} <mimic>");
             Some(MimicSpec {
                 joint: required_attr(m, "joint", &w)?.to_string(),

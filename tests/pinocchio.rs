@@ -1,0 +1,53 @@
+//! kinserve against Pinocchio on the bundled URDF robots: poses, Jacobians (base and
+//! frame reference) and gravity torques to 1e-10, from fixtures written by
+//! `tools/reference/pinocchio_fixtures.py` (no Python needed here).
+
+use std::path::Path;
+
+use kinserve::conformance::check_fixture;
+
+#[test]
+fn bundled_urdf_robots_agree_with_pinocchio() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = root.join("tests/fixtures/pinocchio");
+    let mut paths: Vec<_> = std::fs::read_dir(&dir)
+        .expect("fixture dir")
+        .map(|e| e.expect("entry").path())
+        .filter(|p| p.extension().is_some_and(|e| e == "json"))
+        .collect();
+    paths.sort();
+    // Every bundled URDF has a fixture.
+    let urdfs = std::fs::read_dir(root.join("robots"))
+        .expect("robots")
+        .filter(|e| {
+            e.as_ref()
+                .is_ok_and(|e| e.path().extension().is_some_and(|x| x == "urdf"))
+        })
+        .count();
+    assert!(
+        paths.len() >= urdfs && urdfs >= 7,
+        "{} fixtures for {urdfs} URDFs",
+        paths.len()
+    );
+    let mut failed = Vec::new();
+    for p in &paths {
+        let r = check_fixture(p, root).unwrap_or_else(|e| panic!("{e}"));
+        assert!(
+            r.samples >= 10 && r.frames > 0,
+            "{}: too few comparisons",
+            r.robot
+        );
+        eprintln!(
+            "{:<16} dof {:>2} samples {:>2} frames {:>4}  max err pose {:.1e} J {:.1e} g {:.1e}",
+            r.robot, r.dof, r.samples, r.frames, r.max_err[0], r.max_err[1], r.max_err[2]
+        );
+        if !r.failures.is_empty() {
+            failed.push(format!("{}: {:#?}", r.robot, r.failures));
+        }
+    }
+    assert!(
+        failed.is_empty(),
+        "disagreements with Pinocchio:\n{}",
+        failed.join("\n")
+    );
+}
