@@ -49,3 +49,4 @@ pub mod auth;
 pub mod conformance;
 pub mod registry;
 pub mod service;
+pub mod telemetry;

@@ -4,7 +4,7 @@
 
 use std::net::SocketAddr;
 use std::path::PathBuf;
-use std::sync::{Arc, OnceLock};
+use std::sync::Arc;
 use std::time::Duration;
 
 use tokio::net::TcpListener;
@@ -52,25 +52,6 @@ impl Default for ServerConfig {
             shutdown_grace: Duration::from_secs(10),
         }
     }
-}
-
-/// The process-wide Prometheus recorder (installed on first use).
-pub fn prometheus() -> Option<metrics_exporter_prometheus::PrometheusHandle> {
-    static HANDLE: OnceLock<Option<metrics_exporter_prometheus::PrometheusHandle>> = OnceLock::new();
-    HANDLE
-        .get_or_init(|| {
-            let recorder = metrics_exporter_prometheus::PrometheusBuilder::new()
-                .set_buckets(&[
-                    0.0001, 0.00025, 0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1.0, 2.5, 5.0,
-                    10.0, 30.0,
-                ])
-                .ok()?
-                .build_recorder();
-            let handle = recorder.handle();
-            metrics::set_global_recorder(recorder).ok()?;
-            Some(handle)
-        })
-        .clone()
 }
 
 /// A running server.
@@ -122,7 +103,7 @@ pub async fn start(cfg: ServerConfig) -> Result<Running> {
             max_body_bytes: cfg.max_body_bytes,
             admin_token: cfg.admin_token.clone(),
         },
-        prometheus(),
+        crate::telemetry::prometheus(),
     );
     let http_task = tokio::spawn({
         let shutdown = wait(rx.clone());

@@ -1,0 +1,553 @@
+//! The HTTP/JSON API over a real socket with a real HTTP client.
+
+mod common;
+
+use std::path::Path;
+use std::sync::Arc;
+
+use kinserve::api::http::{HttpOptions, router, serve_http};
+use kinserve::service::{Limits, Service};
+use serde_json::{Value, json};
+
+struct Server {
+    base: String,
+    client: reqwest::Client,
+    _stop: tokio::sync::oneshot::Sender<()>,
+}
+
+async fn start_with(limits: Limits, admin_token: Option<&str>) -> Server {
+    let service = Arc::new(Service::new(limits, 2).expect("service"));
+    service
+        .registry
+        .load_dir(&Path::new(env!("CARGO_MANIFEST_DIR")).join("robots"))
+        .expect("robots");
+    service.set_ready(true);
+    let listener = tokio::net::TcpListener::bind("127.0.0.1:0")
+        .await
+        .expect("bind");
+    let addr = listener.local_addr().expect("addr");
+    let app = router(
+        service,
+        HttpOptions {
+            max_body_bytes: 1 << 20,
+            admin_token: admin_token.map(str::to_string),
+        },
+        kinserve::telemetry::prometheus(),
+    );
+    let (tx, rx) = tokio::sync::oneshot::channel::<()>();
+    tokio::spawn(serve_http(listener, app, async move {
+        let _ = rx.await;
+    }));
+    Server {
+        base: format!("http://{addr}"),
+        client: reqwest::Client::new(),
+        _stop: tx,
+    }
+}
+
+async fn start() -> Server {
+    start_with(Limits::default(), None).await
+}
+
+impl Server {
+    async fn post(&self, path: &str, body: Value) -> (u16, Value) {
+        let r = self
+            .client
+            .post(format!("{}{path}", self.base))
+            .json(&body)
+            .send()
+            .await
+            .expect("send");
+        let status = r.status().as_u16();
+        (status, r.json().await.unwrap_or(Value::Null))
+    }
+    async fn post_raw(&self, path: &str, body: &str) -> (u16, Value) {
+        let r = self
+            .client
+            .post(format!("{}{path}", self.base))
+            .header("content-type", "application/json")
+            .body(body.to_string())
+            .send()
+            .await
+            .expect("send");
+        let status = r.status().as_u16();
+        (status, r.json().await.unwrap_or(Value::Null))
+    }
+    async fn get(&self, path: &str) -> (u16, String) {
+        let r = self
+            .client
+            .get(format!("{}{path}", self.base))
+            .send()
+            .await
+            .expect("send");
+        (r.status().as_u16(), r.text().await.expect("text"))
+    }
+}
+
+fn f(v: &Value) -> f64 {
+    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn fk_on_the_2r_arm_is_the_closed_form_batched_and_unbatched() {
+    let s = start().await;
+    let (st, b) = s
+        .post(
+            "/v1/robots/planar_2r/fk",
+            json!({"q": [[0.3, -1.1], [0.0, 0.0]]}),
+        )
+        .await;
+    assert_eq!(st, 200, "{b}");
+    assert_eq!(b["frames"], json!(["tip"]));
+    let p = &b["poses"][0][0];
+    let (q1, q2) = (0.3f64, -1.1f64);
+    assert!((f(&p[0][3]) - (q1.cos() + 0.8 * (q1 + q2).cos())).abs() < 1e-15);
+    assert!((f(&p[1][3]) - (q1.sin() + 0.8 * (q1 + q2).sin())).abs() < 1e-15);
+    assert!((f(&b["poses"][1][0][0][3]) - 1.8).abs() < 1e-15);
+    let (st, b) = s
+        .post(
+            "/v1/robots/planar_2r/fk",
+            json!({"q": [0.0, 0.0], "frames": ["base_link", "tip"]}),
+        )
+        .await;
+    assert_eq!(st, 200, "{b}");
+    assert_eq!(
+        b["poses"].as_array().expect("K").len(),
+        2,
+        "unbatched: K×4×4"
+    );
+    assert_eq!(b["poses"][1][3], json!([0.0, 0.0, 0.0, 1.0]));
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn jacobian_singularity_velocity_and_torque_endpoints() {
+    let s = start().await;
+    let (st, b) = s
+        .post(
+            "/v1/robots/planar_2r/jacobian",
+            json!({"q": [[0.3, 0.5]], "rows": ["vx", "vy"], "reference": "base"}),
+        )
+        .await;
+    assert_eq!(st, 200, "{b}");
+    assert_eq!(b["rows"], json!(["vx", "vy"]));
+    assert_eq!(b["columns"], json!(["joint1", "joint2"]));
+    assert_eq!(b["frame"], "tip");
+    let j = &b["jacobians"][0];
+    assert!((f(&j[0][1]) + 0.8 * 0.8f64.sin()).abs() < 1e-15);
+
+    let (st, b) = s
+        .post(
+            "/v1/robots/planar_2r/singularity",
+            json!({"q": [[0.4, 0.0], [0.4, 1.0]], "rows": ["vx", "vy"]}),
+        )
+        .await;
+    assert_eq!(st, 200, "{b}");
+    assert_eq!(b["singular"], json!([true, false]));
+    assert!(f(&b["determinant"][0]).abs() < 1e-15);
+    assert!((f(&b["determinant"][1]) - 0.8 * 1.0f64.sin()).abs() < 1e-14);
+    assert!(b["condition_number"][0].is_null() || f(&b["condition_number"][0]) > 1e12);
+
+    let (st, b) = s
+        .post(
+            "/v1/robots/planar_2r/inverse-velocity",
+            json!({"q": [0.4, 1.0], "twist": [0.1, 0.2], "rows": ["vx", "vy"]}),
+        )
+        .await;
+    assert_eq!(st, 200, "{b}");
+    assert_eq!(b["rank"], 2);
+    assert!(f(&b["residual"]) < 1e-12);
+    assert_eq!(b["qdot"].as_array().expect("n").len(), 2);
+    let (st, b) = s
+        .post(
+            "/v1/robots/planar_2r/inverse-velocity",
+            json!({"q": [[0.4, 0.0]], "twist": [[1.0, 0.0, 0.0, 0.0, 0.0, 0.0]], "damping": 0.1}),
+        )
+        .await;
+    assert_eq!(st, 200, "{b}");
+    assert_eq!(b["damping"], 0.1);
+
+    let (st, b) = s
+        .post(
+            "/v1/robots/planar_2r/static-torque",
+            json!({"q": [0.0, 0.0], "gravity": [0.0, -9.81, 0.0]}),
+        )
+        .await;
+    assert_eq!(st, 200, "{b}");
+    let t1 = 9.81 * ((2.0 * 0.5 + 1.5 * 1.0) + 1.5 * 0.4);
+    assert!((f(&b["torque"][0]) - t1).abs() < 1e-12, "{b}");
+    assert!((f(&b["gravity_torque"][1]) - 9.81 * 1.5 * 0.4).abs() < 1e-12);
+    let (st, b) = s
+        .post(
+            "/v1/robots/planar_2r/static-torque",
+            json!({"q": [0.0, 0.0], "wrench": [0.0, 0.0, 0.0, 0.0, 2.0, 0.0]}),
+        )
+        .await;
+    assert_eq!(st, 200, "{b}");
+    assert!(
+        b.get("gravity_torque").is_none(),
+        "gravity defaults to off with a wrench"
+    );
+    assert!((f(&b["torque"][0]) - 3.6).abs() < 1e-14 && (f(&b["torque"][1]) - 1.6).abs() < 1e-14);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn compute_equals_the_single_endpoints() {
+    let s = start().await;
+    let mut rng = common::rng(3);
+    let model = common::bundled("panda.urdf");
+    let q: Vec<Vec<f64>> = (0..5).map(|_| common::random_q(&model, &mut rng)).collect();
+    let (st, all) = s
+        .post(
+            "/v1/robots/panda/compute",
+            json!({"q": q, "fk": {"frames": ["panda_link8"]}, "jacobian": {"frame": "panda_link8"},
+                   "singularity": {"frame": "panda_link8"}, "static_torque": {}}),
+        )
+        .await;
+    assert_eq!(st, 200, "{all}");
+    let (_, fk) = s
+        .post(
+            "/v1/robots/panda/fk",
+            json!({"q": q, "frames": ["panda_link8"]}),
+        )
+        .await;
+    let (_, jac) = s
+        .post(
+            "/v1/robots/panda/jacobian",
+            json!({"q": q, "frame": "panda_link8"}),
+        )
+        .await;
+    let (_, sing) = s
+        .post(
+            "/v1/robots/panda/singularity",
+            json!({"q": q, "frame": "panda_link8"}),
+        )
+        .await;
+    let (_, tq) = s
+        .post("/v1/robots/panda/static-torque", json!({"q": q}))
+        .await;
+    assert_eq!(all["fk"]["poses"], fk["poses"]);
+    assert_eq!(all["jacobian"]["jacobians"], jac["jacobians"]);
+    assert_eq!(
+        all["singularity"]["singular_values"],
+        sing["singular_values"]
+    );
+    assert_eq!(all["static_torque"]["torque"], tq["torque"]);
+    assert!(tq["gravity_torque"].is_array());
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn robots_cache_upload_get_list_delete() {
+    let s = start().await;
+    let urdf = std::fs::read_to_string(common::robots_dir().join("planar_3r.urdf")).expect("urdf");
+    let (st, b) = s
+        .post("/v1/robots", json!({"name": "my3r", "urdf": urdf}))
+        .await;
+    assert_eq!(st, 201, "{b}");
+    assert_eq!(b["dof"], 3);
+    assert!(b["id"].as_str().expect("id").starts_with("sha256:"));
+    let id = b["id"].clone();
+    let (st, b) = s
+        .post("/v1/robots", json!({"name": "my3r", "urdf": urdf}))
+        .await;
+    assert_eq!((st, &b["id"]), (200, &id), "idempotent");
+    let other = urdf.replace("0.5 0.0 0.0", "0.6 0.0 0.0");
+    assert_ne!(other, urdf);
+    let (st, b) = s
+        .post("/v1/robots", json!({"name": "my3r", "urdf": other}))
+        .await;
+    assert_eq!(st, 409, "{b}");
+    let (st, _) = s
+        .post(
+            "/v1/robots",
+            json!({"name": "my3r", "urdf": other, "replace": true}),
+        )
+        .await;
+    assert_eq!(st, 200);
+    let dh = std::fs::read_to_string(common::robots_dir().join("puma560.dh.json")).expect("dh");
+    let dhv: Value = serde_json::from_str(&dh).expect("json");
+    let (st, b) = s
+        .post("/v1/robots", json!({"name": "puma2", "dh": dhv}))
+        .await;
+    assert_eq!(st, 201, "{b}");
+    let (st, body) = s.get("/v1/robots").await;
+    assert_eq!(st, 200);
+    let list: Value = serde_json::from_str(&body).expect("json");
+    let names: Vec<&str> = list["robots"]
+        .as_array()
+        .expect("robots")
+        .iter()
+        .filter_map(|r| r["name"].as_str())
+        .collect();
+    for n in [
+        "panda",
+        "ur5e",
+        "ur5e_dh",
+        "planar_2r",
+        "my3r",
+        "puma2",
+        "long_chain_32",
+        "dual_arm",
+    ] {
+        assert!(names.contains(&n), "{n} in {names:?}");
+    }
+    // Same content as the bundled planar_3r: the id is shared and finds a model.
+    let (st, body) = s
+        .get(&format!("/v1/robots/{}", id.as_str().expect("id")))
+        .await;
+    assert_eq!(st, 200, "{body}");
+    let (_, body) = s.get("/v1/robots/my3r").await;
+    let now: Value = serde_json::from_str(&body).expect("json");
+    assert_ne!(now["id"], id, "replaced content has a new id");
+    let r = s
+        .client
+        .delete(format!("{}/v1/robots/my3r", s.base))
+        .send()
+        .await
+        .expect("delete");
+    assert_eq!(r.status().as_u16(), 200);
+    let r = s
+        .client
+        .delete(format!("{}/v1/robots/panda", s.base))
+        .send()
+        .await
+        .expect("delete");
+    assert_eq!(r.status().as_u16(), 409, "bundled robots cannot be deleted");
+    let (st, _) = s.get("/v1/robots/my3r").await;
+    assert_eq!(st, 404);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn bad_input_gets_a_clear_error_and_the_server_keeps_serving() {
+    let s = start_with(
+        Limits {
+            max_batch: 50,
+            ..Limits::default()
+        },
+        None,
+    )
+    .await;
+    let cases: Vec<(&str, Value, u16, &str)> = vec![
+        (
+            "/v1/robots/nope/fk",
+            json!({"q": [0.0]}),
+            404,
+            "unknown robot `nope`",
+        ),
+        (
+            "/v1/robots/planar_2r/fk",
+            json!({"q": [0.0]}),
+            400,
+            "expected 2 values, got 1",
+        ),
+        (
+            "/v1/robots/planar_2r/fk",
+            json!({"q": [[0.0, 0.0], [1.0]]}),
+            400,
+            "ragged",
+        ),
+        ("/v1/robots/planar_2r/fk", json!({"q": []}), 400, "empty"),
+        (
+            "/v1/robots/planar_2r/fk",
+            json!({"q": [[0.0, "a"]]}),
+            400,
+            "[0][1]",
+        ),
+        (
+            "/v1/robots/planar_2r/fk",
+            json!({}),
+            400,
+            "missing field `q`",
+        ),
+        (
+            "/v1/robots/planar_2r/fk",
+            json!({"q": [0.0, 0.0], "bogus": 1}),
+            400,
+            "unknown field `bogus`",
+        ),
+        (
+            "/v1/robots/planar_2r/fk",
+            json!({"q": [0.0, 0.0], "frames": ["hand"]}),
+            404,
+            "unknown frame `hand`",
+        ),
+        (
+            "/v1/robots/planar_2r/fk",
+            json!({"q": [0.0, 0.0], "frames": ["tip", "tip"]}),
+            400,
+            "repeated",
+        ),
+        (
+            "/v1/robots/planar_2r/fk",
+            json!({"q": vec![[0.0, 0.0]; 51]}),
+            413,
+            "configurations per request",
+        ),
+        (
+            "/v1/robots/planar_2r/jacobian",
+            json!({"q": [0.0, 0.0], "rows": ["vq"]}),
+            400,
+            "`vq` is not a row name",
+        ),
+        (
+            "/v1/robots/planar_2r/jacobian",
+            json!({"q": [0.0, 0.0], "reference": "world"}),
+            400,
+            "reference",
+        ),
+        (
+            "/v1/robots/planar_2r/jacobian",
+            json!({"q": [0.0, 0.0], "point": [0.0, 1.0]}),
+            400,
+            "point",
+        ),
+        (
+            "/v1/robots/dual_arm/jacobian",
+            json!({"q": vec![0.0; 17]}),
+            400,
+            "several tips",
+        ),
+        (
+            "/v1/robots/planar_2r/inverse-velocity",
+            json!({"q": [0.0, 0.0], "twist": [1.0]}),
+            400,
+            "twist",
+        ),
+        (
+            "/v1/robots/planar_2r/inverse-velocity",
+            json!({"q": [0.0, 0.0], "twist": [1.0, 0.0, 0.0, 0.0, 0.0, 0.0], "damping": -1.0}),
+            400,
+            "damping",
+        ),
+        (
+            "/v1/robots/planar_2r/singularity",
+            json!({"q": [0.0, 0.0], "threshold": -0.1}),
+            400,
+            "threshold",
+        ),
+        (
+            "/v1/robots/planar_2r/static-torque",
+            json!({"q": [0.0, 0.0], "wrench": [1.0, 2.0]}),
+            400,
+            "wrench",
+        ),
+        (
+            "/v1/robots/planar_2r/static-torque",
+            json!({"q": [0.0, 0.0], "gravity": "down"}),
+            400,
+            "gravity",
+        ),
+        (
+            "/v1/robots/planar_2r/compute",
+            json!({"q": [0.0, 0.0]}),
+            400,
+            "at least one",
+        ),
+        (
+            "/v1/robots",
+            json!({"name": "x", "urdf": "<robot"}),
+            400,
+            "invalid URDF",
+        ),
+        (
+            "/v1/robots",
+            json!({"name": "bad name!", "urdf": "<robot/>"}),
+            400,
+            "not a valid robot name",
+        ),
+        (
+            "/v1/robots",
+            json!({"name": "fl", "urdf": "<robot name='r'><link name='a'/><link name='b'/><joint name='j' type='floating'><parent link='a'/><child link='b'/></joint></robot>"}),
+            400,
+            "joint `j` has unsupported type `floating`",
+        ),
+        (
+            "/v1/robots",
+            json!({"name": "d", "dh": {"name": "d", "convention": "weird", "joints": []}}),
+            400,
+            "invalid DH",
+        ),
+    ];
+    for (path, body, status, needle) in &cases {
+        let (st, b) = s.post(path, body.clone()).await;
+        let msg = b["error"]["message"]
+            .as_str()
+            .unwrap_or_default()
+            .to_string();
+        assert_eq!(st, *status, "{path} {body}: {b}");
+        assert!(
+            msg.contains(needle),
+            "{path} {body}: message `{msg}` lacks `{needle}`"
+        );
+        assert!(b["error"]["code"].is_string());
+    }
+    for (raw, needle) in [
+        ("{\"q\": [0.0, 1e999]}", ""),
+        ("{\"q\": [0.0, NaN]}", ""),
+        ("{not json", ""),
+    ] {
+        let (st, b) = s.post_raw("/v1/robots/planar_2r/fk", raw).await;
+        assert_eq!(st, 400, "{raw}: {b}");
+        assert!(
+            b["error"]["message"]
+                .as_str()
+                .unwrap_or_default()
+                .contains(needle)
+        );
+    }
+    let big = format!("{{\"q\": [{}]}}", vec!["0.0"; 400_000].join(","));
+    let (st, b) = s.post_raw("/v1/robots/planar_2r/fk", &big).await;
+    assert_eq!(st, 413, "{b}");
+    let (st, _) = s.get("/healthz").await;
+    assert_eq!(st, 200, "still serving");
+    let (st, b) = s
+        .post("/v1/robots/planar_2r/fk", json!({"q": [0.0, 0.0]}))
+        .await;
+    assert_eq!(st, 200, "{b}");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn admin_token_guards_the_cache_but_not_compute() {
+    let s = start_with(Limits::default(), Some("s3cret")).await;
+    let urdf = std::fs::read_to_string(common::robots_dir().join("planar_3r.urdf")).expect("urdf");
+    let (st, b) = s
+        .post("/v1/robots", json!({"name": "t3r", "urdf": urdf}))
+        .await;
+    assert_eq!(st, 401, "{b}");
+    let r = s
+        .client
+        .post(format!("{}/v1/robots", s.base))
+        .bearer_auth("s3cret")
+        .json(&json!({"name": "t3r", "urdf": urdf}))
+        .send()
+        .await
+        .expect("send");
+    assert_eq!(r.status().as_u16(), 201);
+    let r = s
+        .client
+        .delete(format!("{}/v1/robots/t3r", s.base))
+        .bearer_auth("wrong")
+        .send()
+        .await
+        .expect("send");
+    assert_eq!(r.status().as_u16(), 401);
+    let (st, _) = s
+        .post("/v1/robots/t3r/fk", json!({"q": [0.0, 0.0, 0.0]}))
+        .await;
+    assert_eq!(st, 200);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn health_readiness_and_metrics() {
+    let s = start().await;
+    assert_eq!(s.get("/healthz").await.0, 200);
+    assert_eq!(s.get("/readyz").await.0, 200);
+    let _ = s
+        .post("/v1/robots/planar_2r/fk", json!({"q": [0.0, 0.0]}))
+        .await;
+    let (st, text) = s.get("/metrics").await;
+    assert_eq!(st, 200);
+    assert!(text.contains("kinserve_requests_total"), "{text}");
+    assert!(text.contains("kinserve_configurations_total"));
+    let (st, _) = s.get("/nope").await;
+    assert_eq!(st, 404);
+}
