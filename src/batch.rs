@@ -108,7 +108,7 @@ impl Engine {
         F: Fn(&mut Workspace, usize, &[f64], &mut [f64]) -> Result<()> + Sync,
     {
         let n = model.dof();
-        let batch = if n == 0 { 0 } else { q.len() / n };
+        let batch = q.len().checked_div(n).unwrap_or(0);
         if q.len() != batch * n || out.len() != batch * stride {
             return Err(Error::SizeMismatch {
                 field: "batch".into(),

@@ -92,7 +92,7 @@ impl Matrix {
                 batched: true,
             });
         }
-        if data.len() % rows != 0 {
+        if !data.len().is_multiple_of(rows) {
             return Err(Error::invalid(
                 "batch",
                 format!("{} values do not split into {rows} rows", data.len()),
@@ -626,8 +626,8 @@ impl Plan {
             offsets: [0; 6],
         };
         let sizes = plan.sizes();
-        for i in 0..5 {
-            plan.offsets[i + 1] = plan.offsets[i] + sizes[i];
+        for (i, size) in sizes.iter().enumerate() {
+            plan.offsets[i + 1] = plan.offsets[i] + size;
         }
         Ok(plan)
     }

@@ -287,12 +287,14 @@ fn assert_gravity_agrees(label: &str, dh: &RobotModel, urdf: &RobotModel, seed: 
     let mut r = rng(seed);
     let map = column_map(dh, urdf);
     let mut worst = 0.0f64;
+    let mut largest = 0.0f64;
     for s in 0..SAMPLES {
         let q = random_q(dh, &mut r);
         let qu = urdf_q(&map, &q, 0.0);
         for g in gravities() {
             let td = gravity(dh, &q, &g);
             let tu = gravity(urdf, &qu, &g);
+            largest = td.iter().fold(largest, |a, t| a.max(t.abs()));
             for (u, c) in map.iter().enumerate() {
                 let Some(i) = *c else { continue };
                 let d = (td[i] - tu[u]).abs();
@@ -308,7 +310,12 @@ fn assert_gravity_agrees(label: &str, dh: &RobotModel, urdf: &RobotModel, seed: 
             }
         }
     }
-    eprintln!("{label}: worst gravity difference {worst:e}");
+    // Not vacuous: the torques compared are of the order of the robot's weight × reach.
+    assert!(
+        largest > 1.0,
+        "{label}: largest gravity torque only {largest}"
+    );
+    eprintln!("{label}: worst gravity difference {worst:e} (largest torque {largest:.3})");
 }
 
 #[test]

@@ -1,0 +1,34 @@
+# kinserve: multi-stage build. Needs no network beyond the crate registry (protos are
+# compiled by protox inside build.rs: no protoc download).
+FROM rust:1.89-slim-bookworm AS builder
+WORKDIR /src
+# Build dependencies first so that code changes do not refetch/rebuild them.
+COPY Cargo.toml Cargo.lock build.rs ./
+COPY proto ./proto
+RUN mkdir -p src benches examples \
+    && echo 'fn main() {}' > src/main.rs && echo '' > src/lib.rs \
+    && echo 'fn main() {}' > benches/core.rs && echo 'fn main() {}' > examples/conformance.rs \
+    && cargo build --release --locked --bin kinserve \
+    && rm -rf src benches examples
+COPY src ./src
+COPY benches ./benches
+COPY examples ./examples
+RUN touch src/main.rs src/lib.rs && cargo build --release --locked --bin kinserve \
+    && strip target/release/kinserve
+
+FROM debian:bookworm-slim AS runtime
+RUN apt-get update \
+    && apt-get install -y --no-install-recommends ca-certificates curl \
+    && rm -rf /var/lib/apt/lists/* \
+    && useradd --system --uid 10001 --no-create-home --shell /usr/sbin/nologin kinserve
+COPY --from=builder /src/target/release/kinserve /usr/local/bin/kinserve
+COPY robots /opt/kinserve/robots
+USER 10001:10001
+ENV KINSERVE_HTTP_ADDR=0.0.0.0:8080 \
+    KINSERVE_GRPC_ADDR=0.0.0.0:50051 \
+    KINSERVE_ROBOTS_DIR=/opt/kinserve/robots
+EXPOSE 8080 50051
+HEALTHCHECK --interval=10s --timeout=2s --start-period=5s --retries=3 \
+    CMD curl -fsS http://127.0.0.1:8080/healthz || exit 1
+STOPSIGNAL SIGTERM
+ENTRYPOINT ["/usr/local/bin/kinserve"]

@@ -1,0 +1,1124 @@
+//! gRPC API (tonic): the services `kinserve.v1.Robots` and `kinserve.v1.Kinematics`
+//! of `proto/kinserve/v1/kinserve.proto`, plus `grpc.health.v1.Health` and server
+//! reflection (v1 and v1alpha, so `grpcurl -plaintext HOST:PORT list` works).
+//!
+//! Thin handlers: proto → [`crate::service`] request → proto. Every request becomes a
+//! [`ComputeRequest`] with only the relevant part set and goes through
+//! [`Service::compute`], which validates every number (finiteness, shapes, limits)
+//! and computes on the CPU pool, never on the async workers. Model uploads parse on
+//! a blocking thread. Errors are mapped once, in [`status_from_error`], with an
+//! exhaustive match.
+//!
+//! Deadlines: the `grpc-timeout` of a call, counted from the moment its headers
+//! arrived, becomes the deadline of [`Service::compute`], a little early (a tenth of
+//! the timeout, at most 5 ms) so that the server's own `DEADLINE_EXCEEDED` (with
+//! the number of configurations done) reaches the client before the client's and
+//! tonic's timers fire. A timeout that expires while the request is still being
+//! received and decoded ends as `CANCELLED` ("Timeout expired") from tonic instead.
+
+use std::future::Future;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use tokio::net::TcpListener;
+use tokio::sync::mpsc;
+use tokio_stream::wrappers::ReceiverStream;
+use tonic::service::interceptor::InterceptedService;
+use tonic::transport::server::TcpIncoming;
+use tonic::{Code, Request, Response, Status, Streaming};
+use tonic_health::ServingStatus;
+use tonic_health::server::HealthReporter;
+
+use crate::algo::jacobian::Reference;
+use crate::error::Error;
+use crate::model::{JointType, ModelFormat};
+use crate::registry::{ModelEntry, UploadOutcome};
+use crate::service::{
+    ComputeRequest, ComputeResponse, FkSpec, GravitySpec, JacobianSpec, Matrix, Service,
+    SingularitySpec, TorqueSpec, VelocitySpec, record_request,
+};
+
+/// Messages, clients and servers generated from `proto/kinserve/v1/kinserve.proto`.
+#[allow(missing_docs, clippy::all, clippy::pedantic)]
+pub mod pb {
+    tonic::include_proto!("kinserve.v1");
+
+    /// The encoded `FileDescriptorSet` of the kinserve protos (for reflection).
+    pub const FILE_DESCRIPTOR_SET: &[u8] =
+        tonic::include_file_descriptor_set!("kinserve_descriptor");
+}
+
+use pb::kinematics_server::{Kinematics, KinematicsServer};
+use pb::robots_server::{Robots, RobotsServer};
+
+/// Names the health service reports: the whole server and both kinserve services.
+pub const HEALTH_SERVICES: [&str; 3] = ["", "kinserve.v1.Kinematics", "kinserve.v1.Robots"];
+
+/// How often [`serve_grpc`] mirrors [`Service::is_ready`] into the health service.
+pub const HEALTH_POLL: Duration = Duration::from_millis(200);
+
+/// Options of the gRPC transport.
+#[derive(Debug, Clone)]
+pub struct GrpcOptions {
+    /// Largest decoded request message (bytes).
+    pub max_message_bytes: usize,
+    /// When set, `Robots.Upload` and `Robots.Delete` need the metadata
+    /// `authorization: Bearer <token>` (compared in constant time).
+    pub admin_token: Option<String>,
+}
+
+impl Default for GrpcOptions {
+    fn default() -> Self {
+        Self {
+            max_message_bytes: 64 * 1024 * 1024,
+            admin_token: None,
+        }
+    }
+}
+
+// ---------------------------------------------------------------- errors
+
+/// The gRPC code and the stable metrics label (the same labels as the HTTP API's
+/// error codes) of an [`Error`]: the one mapping of this transport.
+fn code_of(e: &Error) -> (Code, &'static str) {
+    match e {
+        Error::InvalidUrdf { .. } => (Code::InvalidArgument, "invalid_urdf"),
+        Error::InvalidDh { .. } => (Code::InvalidArgument, "invalid_dh"),
+        Error::InvalidModel { .. } => (Code::InvalidArgument, "invalid_model"),
+        Error::UnsupportedJoint { .. } => (Code::InvalidArgument, "unsupported_joint"),
+        Error::SizeMismatch { .. } => (Code::InvalidArgument, "size_mismatch"),
+        Error::NonFinite { .. } => (Code::InvalidArgument, "non_finite"),
+        Error::InvalidArgument { .. } => (Code::InvalidArgument, "invalid_argument"),
+        Error::AmbiguousFrame { .. } => (Code::InvalidArgument, "frame_required"),
+        Error::UnknownFrame { .. } => (Code::NotFound, "unknown_frame"),
+        Error::UnknownRobot { .. } => (Code::NotFound, "unknown_robot"),
+        Error::AlreadyExists { .. } => (Code::AlreadyExists, "already_exists"),
+        Error::FailedPrecondition { .. } => (Code::FailedPrecondition, "failed_precondition"),
+        Error::LimitExceeded { .. } => (Code::OutOfRange, "limit_exceeded"),
+        Error::Overloaded { .. } => (Code::ResourceExhausted, "overloaded"),
+        Error::Unavailable { .. } => (Code::Unavailable, "unavailable"),
+        Error::DeadlineExceeded { .. } => (Code::DeadlineExceeded, "deadline_exceeded"),
+        Error::Unauthenticated { .. } => (Code::Unauthenticated, "unauthenticated"),
+        Error::Numerical { .. } => (Code::Internal, "numerical"),
+    }
+}
+
+/// The gRPC status of an [`Error`]; the message is the error's text, which names
+/// the field and index (e.g. `q[0][2]: value NaN is not a finite number`).
+pub fn status_from_error(e: &Error) -> Status {
+    Status::new(code_of(e).0, e.to_string())
+}
+
+fn log_error(op: &'static str, e: &Error) {
+    match code_of(e).0 {
+        Code::Internal | Code::Unavailable => tracing::warn!(op, error = %e, "grpc request failed"),
+        _ => tracing::debug!(op, error = %e, "grpc request rejected"),
+    }
+}
+
+/// Runs a handler body, records its metrics and maps its error.
+async fn observe<T>(
+    op: &'static str,
+    body: impl Future<Output = Result<T, Error>>,
+) -> Result<Response<T>, Status> {
+    let t = Instant::now();
+    let r = body.await;
+    let label = match &r {
+        Ok(_) => "ok",
+        Err(e) => code_of(e).1,
+    };
+    record_request(op, "grpc", label, t.elapsed());
+    r.map(Response::new).map_err(|e| {
+        log_error(op, &e);
+        status_from_error(&e)
+    })
+}
+
+// ---------------------------------------------------------------- deadlines
+
+/// When the call's headers arrived (stamped by an interceptor, before the body is
+/// decoded, at nearly the instant tonic starts its own `grpc-timeout` timer).
+#[derive(Debug, Clone, Copy)]
+struct Arrival(Instant);
+
+fn stamp_arrival(mut req: Request<()>) -> Result<Request<()>, Status> {
+    req.extensions_mut().insert(Arrival(Instant::now()));
+    Ok(req)
+}
+
+type Stamped<S> = InterceptedService<S, fn(Request<()>) -> Result<Request<()>, Status>>;
+
+fn stamped<S>(svc: S) -> Stamped<S> {
+    InterceptedService::new(svc, stamp_arrival as fn(_) -> _)
+}
+
+/// Parses a `grpc-timeout` value: 1–8 ASCII digits and a unit (H M S m u n).
+fn parse_grpc_timeout(v: &str) -> Option<Duration> {
+    let unit = v.chars().last()?;
+    let digits = &v[..v.len() - unit.len_utf8()];
+    if digits.is_empty() || digits.len() > 8 || !digits.bytes().all(|b| b.is_ascii_digit()) {
+        return None;
+    }
+    let n: u64 = digits.parse().ok()?;
+    Some(match unit {
+        'H' => Duration::from_secs(n * 3600),
+        'M' => Duration::from_secs(n * 60),
+        'S' => Duration::from_secs(n),
+        'm' => Duration::from_millis(n),
+        'u' => Duration::from_micros(n),
+        'n' => Duration::from_nanos(n),
+        _ => return None,
+    })
+}
+
+/// The deadlines of a call with a `grpc-timeout`.
+#[derive(Debug, Clone, Copy)]
+struct Deadline {
+    /// Given to [`Service::compute`]: the CPU pool stops between chunks past it.
+    compute: Instant,
+    /// The handler answers `DEADLINE_EXCEEDED` itself past this one (when the work
+    /// could not even start, e.g. a busy pool); still before the client's deadline.
+    answer: Instant,
+}
+
+fn deadline_of<T>(req: &Request<T>) -> Option<Deadline> {
+    let timeout = req
+        .metadata()
+        .get("grpc-timeout")
+        .and_then(|v| v.to_str().ok())
+        .and_then(parse_grpc_timeout)?;
+    let start = req
+        .extensions()
+        .get::<Arrival>()
+        .map_or_else(Instant::now, |a| a.0);
+    let margin = (timeout / 10).min(Duration::from_millis(5));
+    let end = start.checked_add(timeout)?;
+    Some(Deadline {
+        compute: end.checked_sub(margin)?,
+        answer: end.checked_sub(margin / 2)?,
+    })
+}
+
+/// Runs [`Service::compute`] under the call's deadline.
+async fn compute(
+    service: &Service,
+    robot: &str,
+    req: ComputeRequest,
+    deadline: Option<Deadline>,
+) -> Result<ComputeResponse, Error> {
+    let robot = robot_key(robot)?;
+    match deadline {
+        None => service.compute(robot, req, None).await,
+        Some(d) => {
+            let total = req.q.as_ref().map_or(0, |q| q.rows);
+            tokio::select! {
+                biased;
+                r = service.compute(robot, req, Some(d.compute)) => r,
+                () = tokio::time::sleep_until(d.answer.into()) => {
+                    Err(Error::DeadlineExceeded { done: 0, total })
+                }
+            }
+        }
+    }
+}
+
+// ---------------------------------------------------------------- proto -> domain
+
+fn robot_key(robot: &str) -> Result<&str, Error> {
+    if robot.is_empty() {
+        return Err(Error::invalid("robot", "give a robot name or id"));
+    }
+    Ok(robot)
+}
+
+/// A batch of rows from a packed array: `rows` = 0 means a single unbatched vector.
+fn matrix(field: &str, rows_field: &str, data: Vec<f64>, rows: u32) -> Result<Matrix, Error> {
+    if rows == 0 {
+        return Ok(Matrix::vector(data));
+    }
+    let rows_n = rows as usize;
+    if !data.len().is_multiple_of(rows_n) {
+        return Err(Error::invalid(
+            field,
+            format!(
+                "{} values do not split into {rows_field} = {rows} rows",
+                data.len()
+            ),
+        ));
+    }
+    Matrix::batch(data, rows_n)
+}
+
+/// An optional batch: absent when empty and no row count is given.
+fn optional_matrix(
+    field: &str,
+    rows_field: &str,
+    data: Vec<f64>,
+    rows: u32,
+) -> Result<Option<Matrix>, Error> {
+    if data.is_empty() && rows == 0 {
+        return Ok(None);
+    }
+    matrix(field, rows_field, data, rows).map(Some)
+}
+
+fn non_empty(s: String) -> Option<String> {
+    (!s.is_empty()).then_some(s)
+}
+
+fn non_empty_vec<T>(v: Vec<T>) -> Option<Vec<T>> {
+    (!v.is_empty()).then_some(v)
+}
+
+fn reference(field: &str, v: i32) -> Result<Option<String>, Error> {
+    match pb::Reference::try_from(v) {
+        Ok(pb::Reference::Unspecified) => Ok(None),
+        Ok(pb::Reference::Base) => Ok(Some(Reference::Base.as_str().into())),
+        Ok(pb::Reference::Frame) => Ok(Some(Reference::Frame.as_str().into())),
+        Err(_) => Err(Error::invalid(
+            field,
+            format!("{v} is not a Reference (REFERENCE_BASE = 1, REFERENCE_FRAME = 2)"),
+        )),
+    }
+}
+
+fn fk_spec(o: pb::FkOptions) -> FkSpec {
+    FkSpec {
+        frames: non_empty_vec(o.frames),
+    }
+}
+
+fn jacobian_spec(o: pb::JacobianOptions) -> Result<JacobianSpec, Error> {
+    Ok(JacobianSpec {
+        frame: non_empty(o.frame),
+        reference: reference("reference", o.reference)?,
+        rows: non_empty_vec(o.rows),
+        point: non_empty_vec(o.point),
+    })
+}
+
+fn velocity_spec(o: pb::InverseVelocityOptions) -> Result<VelocitySpec, Error> {
+    let frames = match (o.frame.is_empty(), o.frames.is_empty()) {
+        (false, false) => {
+            return Err(Error::invalid(
+                "frames",
+                "give `frame` or `frames`, not both",
+            ));
+        }
+        (false, true) => vec![o.frame],
+        (true, _) => o.frames,
+    };
+    Ok(VelocitySpec {
+        frames,
+        rows: non_empty_vec(o.rows),
+        reference: reference("reference", o.reference)?,
+        twist: matrix("twist", "twist_rows", o.twist, o.twist_rows)?,
+        damping: o.damping,
+        rank_tolerance: o.rank_tolerance,
+        nullspace: optional_matrix("nullspace", "nullspace_rows", o.nullspace, o.nullspace_rows)?,
+    })
+}
+
+fn singularity_spec(o: pb::SingularityOptions) -> Result<SingularitySpec, Error> {
+    Ok(SingularitySpec {
+        frame: non_empty(o.frame),
+        rows: non_empty_vec(o.rows),
+        reference: reference("reference", o.reference)?,
+        threshold: o.threshold,
+    })
+}
+
+fn gravity_spec(g: Option<pb::Gravity>) -> Result<GravitySpec, Error> {
+    let Some(g) = g else {
+        return Ok(GravitySpec::Auto);
+    };
+    let mode = pb::GravityMode::try_from(g.mode).map_err(|_| {
+        Error::invalid(
+            "gravity.mode",
+            format!(
+                "{} is not a GravityMode (AUTO = 1, OFF = 2, ON = 3)",
+                g.mode
+            ),
+        )
+    })?;
+    if g.vector.is_empty() {
+        return Ok(match mode {
+            pb::GravityMode::Unspecified | pb::GravityMode::Auto => GravitySpec::Auto,
+            pb::GravityMode::Off => GravitySpec::Off,
+            pb::GravityMode::On => GravitySpec::On,
+        });
+    }
+    match mode {
+        pb::GravityMode::Unspecified | pb::GravityMode::On => {}
+        pb::GravityMode::Auto | pb::GravityMode::Off => {
+            return Err(Error::invalid(
+                "gravity.vector",
+                "a gravity vector includes gravity: leave mode unspecified or ON",
+            ));
+        }
+    }
+    match <[f64; 3]>::try_from(g.vector.as_slice()) {
+        // Finiteness is checked by the service (`gravity[i]`).
+        Ok(v) => Ok(GravitySpec::Vector(v)),
+        Err(_) => Err(Error::SizeMismatch {
+            field: "gravity.vector".into(),
+            expected: 3,
+            got: g.vector.len(),
+        }),
+    }
+}
+
+fn torque_spec(o: pb::StaticTorqueOptions) -> Result<TorqueSpec, Error> {
+    Ok(TorqueSpec {
+        wrench: optional_matrix("wrench", "wrench_rows", o.wrench, o.wrench_rows)?,
+        frame: non_empty(o.frame),
+        reference: reference("reference", o.reference)?,
+        gravity: gravity_spec(o.gravity)?,
+    })
+}
+
+/// The parts of a compute request, as proto options.
+#[derive(Default)]
+struct Parts {
+    fk: Option<pb::FkOptions>,
+    jacobian: Option<pb::JacobianOptions>,
+    inverse_velocity: Option<pb::InverseVelocityOptions>,
+    singularity: Option<pb::SingularityOptions>,
+    static_torque: Option<pb::StaticTorqueOptions>,
+}
+
+fn compute_request(q: Vec<f64>, batch_size: u32, parts: Parts) -> Result<ComputeRequest, Error> {
+    Ok(ComputeRequest {
+        q: Some(matrix("q", "batch_size", q, batch_size)?),
+        fk: parts.fk.map(fk_spec),
+        jacobian: parts.jacobian.map(jacobian_spec).transpose()?,
+        inverse_velocity: parts.inverse_velocity.map(velocity_spec).transpose()?,
+        singularity: parts.singularity.map(singularity_spec).transpose()?,
+        static_torque: parts.static_torque.map(torque_spec).transpose()?,
+    })
+}
+
+// ---------------------------------------------------------------- domain -> proto
+
+fn u32_of(n: usize) -> u32 {
+    u32::try_from(n).unwrap_or(u32::MAX)
+}
+
+fn pb_reference(r: Reference) -> i32 {
+    match r {
+        Reference::Base => pb::Reference::Base as i32,
+        Reference::Frame => pb::Reference::Frame as i32,
+    }
+}
+
+fn description(e: &ModelEntry) -> pb::RobotDescription {
+    let m = &e.model;
+    pb::RobotDescription {
+        id: e.id.clone(),
+        name: e.name.clone(),
+        robot_name: m.name.clone(),
+        dof: u32_of(m.dof()),
+        joints: m
+            .actuated
+            .iter()
+            .map(|j| pb::JointDescription {
+                name: j.name.clone(),
+                r#type: match j.jtype {
+                    JointType::Revolute => pb::JointType::Revolute,
+                    JointType::Continuous => pb::JointType::Continuous,
+                    JointType::Prismatic => pb::JointType::Prismatic,
+                } as i32,
+                lower: j.lower.is_finite().then_some(j.lower),
+                upper: j.upper.is_finite().then_some(j.upper),
+            })
+            .collect(),
+        frames: m.frame_names(),
+        tips: m.tip_names(),
+        mass: m.total_mass,
+        bundled: e.bundled,
+        format: match e.format {
+            ModelFormat::Urdf => pb::ModelFormat::Urdf,
+            ModelFormat::Dh => pb::ModelFormat::DhJson,
+        } as i32,
+    }
+}
+
+/// The answer to a compute request, every part converted.
+fn compute_response(r: ComputeResponse) -> pb::ComputeResponse {
+    pb::ComputeResponse {
+        robot: r.robot,
+        robot_id: r.robot_id,
+        batch_size: u32_of(r.batch),
+        batched: r.batched,
+        dof: u32_of(r.dof),
+        fk: r.fk.map(|f| pb::FkResult {
+            frames: f.frames,
+            poses: f.poses,
+        }),
+        jacobian: r.jacobian.map(|j| pb::JacobianResult {
+            frame: j.frame,
+            reference: pb_reference(j.reference),
+            rows: j.rows,
+            columns: j.columns,
+            jacobians: j.jacobians,
+        }),
+        inverse_velocity: r.inverse_velocity.map(|v| pb::InverseVelocityResult {
+            frames: v.frames,
+            rows: v.rows,
+            qdot: v.qdot,
+            rank: v.rank,
+            sigma_min: v.sigma_min,
+            damping: v.damping,
+            residual: v.residual,
+        }),
+        singularity: r.singularity.map(|s| pb::SingularityResult {
+            frame: s.frame,
+            rows: s.rows,
+            k: u32_of(s.k),
+            singular_values: s.singular_values,
+            manipulability: s.manipulability,
+            condition_number: s.condition_number,
+            determinant: s.determinant.unwrap_or_default(),
+            singular: s.singular,
+            lost_direction: s.lost_direction,
+            null_motion: s.null_motion,
+            threshold: s.threshold,
+        }),
+        static_torque: r.static_torque.map(|t| pb::StaticTorqueResult {
+            frame: t.frame,
+            reference: pb_reference(t.reference),
+            torque: t.torque,
+            gravity_torque: t.gravity_torque.unwrap_or_default(),
+            gravity: t.gravity.map(|g| g.to_vec()).unwrap_or_default(),
+        }),
+    }
+}
+
+// ---------------------------------------------------------------- Kinematics
+
+#[derive(Debug, Clone)]
+struct KinematicsApi {
+    service: Arc<Service>,
+}
+
+#[tonic::async_trait]
+impl Kinematics for KinematicsApi {
+    async fn forward_kinematics(
+        &self,
+        req: Request<pb::ForwardKinematicsRequest>,
+    ) -> Result<Response<pb::ForwardKinematicsResponse>, Status> {
+        let deadline = deadline_of(&req);
+        let r = req.into_inner();
+        observe("fk", async {
+            let parts = Parts {
+                fk: Some(pb::FkOptions { frames: r.frames }),
+                ..Parts::default()
+            };
+            let creq = compute_request(r.q, r.batch_size, parts)?;
+            let out = compute_response(compute(&self.service, &r.robot, creq, deadline).await?);
+            Ok(pb::ForwardKinematicsResponse {
+                robot: out.robot,
+                robot_id: out.robot_id,
+                batch_size: out.batch_size,
+                batched: out.batched,
+                dof: out.dof,
+                fk: out.fk,
+            })
+        })
+        .await
+    }
+
+    async fn jacobian(
+        &self,
+        req: Request<pb::JacobianRequest>,
+    ) -> Result<Response<pb::JacobianResponse>, Status> {
+        let deadline = deadline_of(&req);
+        let r = req.into_inner();
+        observe("jacobian", async {
+            let parts = Parts {
+                jacobian: Some(pb::JacobianOptions {
+                    frame: r.frame,
+                    reference: r.reference,
+                    rows: r.rows,
+                    point: r.point,
+                }),
+                ..Parts::default()
+            };
+            let creq = compute_request(r.q, r.batch_size, parts)?;
+            let out = compute_response(compute(&self.service, &r.robot, creq, deadline).await?);
+            Ok(pb::JacobianResponse {
+                robot: out.robot,
+                robot_id: out.robot_id,
+                batch_size: out.batch_size,
+                batched: out.batched,
+                dof: out.dof,
+                jacobian: out.jacobian,
+            })
+        })
+        .await
+    }
+
+    async fn inverse_velocity(
+        &self,
+        req: Request<pb::InverseVelocityRequest>,
+    ) -> Result<Response<pb::InverseVelocityResponse>, Status> {
+        let deadline = deadline_of(&req);
+        let r = req.into_inner();
+        observe("inverse_velocity", async {
+            let parts = Parts {
+                inverse_velocity: Some(pb::InverseVelocityOptions {
+                    frame: r.frame,
+                    frames: r.frames,
+                    rows: r.rows,
+                    reference: r.reference,
+                    twist: r.twist,
+                    twist_rows: r.twist_rows,
+                    damping: r.damping,
+                    rank_tolerance: r.rank_tolerance,
+                    nullspace: r.nullspace,
+                    nullspace_rows: r.nullspace_rows,
+                }),
+                ..Parts::default()
+            };
+            let creq = compute_request(r.q, r.batch_size, parts)?;
+            let out = compute_response(compute(&self.service, &r.robot, creq, deadline).await?);
+            Ok(pb::InverseVelocityResponse {
+                robot: out.robot,
+                robot_id: out.robot_id,
+                batch_size: out.batch_size,
+                batched: out.batched,
+                dof: out.dof,
+                inverse_velocity: out.inverse_velocity,
+            })
+        })
+        .await
+    }
+
+    async fn singularity(
+        &self,
+        req: Request<pb::SingularityRequest>,
+    ) -> Result<Response<pb::SingularityResponse>, Status> {
+        let deadline = deadline_of(&req);
+        let r = req.into_inner();
+        observe("singularity", async {
+            let parts = Parts {
+                singularity: Some(pb::SingularityOptions {
+                    frame: r.frame,
+                    rows: r.rows,
+                    reference: r.reference,
+                    threshold: r.threshold,
+                }),
+                ..Parts::default()
+            };
+            let creq = compute_request(r.q, r.batch_size, parts)?;
+            let out = compute_response(compute(&self.service, &r.robot, creq, deadline).await?);
+            Ok(pb::SingularityResponse {
+                robot: out.robot,
+                robot_id: out.robot_id,
+                batch_size: out.batch_size,
+                batched: out.batched,
+                dof: out.dof,
+                singularity: out.singularity,
+            })
+        })
+        .await
+    }
+
+    async fn static_torque(
+        &self,
+        req: Request<pb::StaticTorqueRequest>,
+    ) -> Result<Response<pb::StaticTorqueResponse>, Status> {
+        let deadline = deadline_of(&req);
+        let r = req.into_inner();
+        observe("static_torque", async {
+            let parts = Parts {
+                static_torque: Some(pb::StaticTorqueOptions {
+                    wrench: r.wrench,
+                    wrench_rows: r.wrench_rows,
+                    frame: r.frame,
+                    reference: r.reference,
+                    gravity: r.gravity,
+                }),
+                ..Parts::default()
+            };
+            let creq = compute_request(r.q, r.batch_size, parts)?;
+            let out = compute_response(compute(&self.service, &r.robot, creq, deadline).await?);
+            Ok(pb::StaticTorqueResponse {
+                robot: out.robot,
+                robot_id: out.robot_id,
+                batch_size: out.batch_size,
+                batched: out.batched,
+                dof: out.dof,
+                static_torque: out.static_torque,
+            })
+        })
+        .await
+    }
+
+    async fn compute(
+        &self,
+        req: Request<pb::ComputeRequest>,
+    ) -> Result<Response<pb::ComputeResponse>, Status> {
+        let deadline = deadline_of(&req);
+        let r = req.into_inner();
+        observe("compute", async {
+            let parts = Parts {
+                fk: r.fk,
+                jacobian: r.jacobian,
+                inverse_velocity: r.inverse_velocity,
+                singularity: r.singularity,
+                static_torque: r.static_torque,
+            };
+            let creq = compute_request(r.q, r.batch_size, parts)?;
+            Ok(compute_response(
+                compute(&self.service, &r.robot, creq, deadline).await?,
+            ))
+        })
+        .await
+    }
+
+    type StreamStream = ReceiverStream<Result<pb::StreamResponse, Status>>;
+
+    async fn stream(
+        &self,
+        req: Request<Streaming<pb::StreamRequest>>,
+    ) -> Result<Response<Self::StreamStream>, Status> {
+        let deadline = deadline_of(&req);
+        let inbound = req.into_inner();
+        // A small buffer: a client that stops reading stops the computing too.
+        let (tx, rx) = mpsc::channel(4);
+        tokio::spawn(run_stream(self.service.clone(), inbound, tx, deadline));
+        Ok(Response::new(ReceiverStream::new(rx)))
+    }
+}
+
+/// Answers the messages of one `Stream` call in order, one after the other.
+async fn run_stream(
+    service: Arc<Service>,
+    mut inbound: Streaming<pb::StreamRequest>,
+    tx: mpsc::Sender<Result<pb::StreamResponse, Status>>,
+    deadline: Option<Deadline>,
+) {
+    let mut settings: Option<pb::StreamSettings> = None;
+    let expired = async {
+        match deadline {
+            Some(d) => tokio::time::sleep_until(d.answer.into()).await,
+            None => std::future::pending().await,
+        }
+    };
+    tokio::pin!(expired);
+    for index in 0u64.. {
+        let next = tokio::select! {
+            m = inbound.message() => m,
+            () = tx.closed() => return,
+            () = &mut expired => {
+                let e = Error::DeadlineExceeded { done: 0, total: 0 };
+                record_request("stream", "grpc", code_of(&e).1, Duration::ZERO);
+                let status = Status::new(
+                    Code::DeadlineExceeded,
+                    format!("the call's deadline passed before stream message {index}"),
+                );
+                let _ = tx.send(Err(status)).await;
+                return;
+            }
+        };
+        let msg = match next {
+            Ok(Some(m)) => m,
+            Ok(None) => return,
+            Err(status) => {
+                let _ = tx.send(Err(status)).await;
+                return;
+            }
+        };
+        let t = Instant::now();
+        let r = stream_one(&service, &mut settings, msg, deadline).await;
+        let label = match &r {
+            Ok(_) => "ok",
+            Err(e) => code_of(e).1,
+        };
+        record_request("stream", "grpc", label, t.elapsed());
+        match r {
+            Ok(resp) => {
+                if tx.send(Ok(resp)).await.is_err() {
+                    return;
+                }
+            }
+            Err(e) => {
+                log_error("stream", &e);
+                let status = Status::new(code_of(&e).0, format!("stream message {index}: {e}"));
+                let _ = tx.send(Err(status)).await;
+                return;
+            }
+        }
+    }
+}
+
+/// One stream message: settings (new or kept) + this message's inputs.
+async fn stream_one(
+    service: &Service,
+    settings: &mut Option<pb::StreamSettings>,
+    msg: pb::StreamRequest,
+    deadline: Option<Deadline>,
+) -> Result<pb::StreamResponse, Error> {
+    if let Some(s) = msg.settings {
+        robot_key(&s.robot)
+            .map_err(|_| Error::invalid("settings.robot", "give a robot name or id"))?;
+        *settings = Some(s);
+    }
+    let Some(s) = settings.as_ref() else {
+        return Err(Error::invalid(
+            "settings",
+            "the first message of a stream must carry the settings (robot and parts)",
+        ));
+    };
+    let mut parts = Parts {
+        fk: s.fk.clone(),
+        jacobian: s.jacobian.clone(),
+        inverse_velocity: s.inverse_velocity.clone(),
+        singularity: s.singularity.clone(),
+        static_torque: s.static_torque.clone(),
+    };
+    let no_part = |field: &str, part: &str| {
+        Error::invalid(
+            field,
+            format!("the stream settings ask for no {part}, so this message cannot give {field}"),
+        )
+    };
+    if !msg.twist.is_empty() || msg.twist_rows != 0 {
+        let v = parts
+            .inverse_velocity
+            .as_mut()
+            .ok_or_else(|| no_part("twist", "inverse_velocity"))?;
+        v.twist = msg.twist;
+        v.twist_rows = msg.twist_rows;
+    }
+    if !msg.nullspace.is_empty() || msg.nullspace_rows != 0 {
+        let v = parts
+            .inverse_velocity
+            .as_mut()
+            .ok_or_else(|| no_part("nullspace", "inverse_velocity"))?;
+        v.nullspace = msg.nullspace;
+        v.nullspace_rows = msg.nullspace_rows;
+    }
+    if !msg.wrench.is_empty() || msg.wrench_rows != 0 {
+        let t = parts
+            .static_torque
+            .as_mut()
+            .ok_or_else(|| no_part("wrench", "static_torque"))?;
+        t.wrench = msg.wrench;
+        t.wrench_rows = msg.wrench_rows;
+    }
+    let creq = compute_request(msg.q, msg.batch_size, parts)?;
+    let out = compute(service, &s.robot, creq, deadline).await?;
+    Ok(pb::StreamResponse {
+        sequence: msg.sequence,
+        result: Some(compute_response(out)),
+    })
+}
+
+// ---------------------------------------------------------------- Robots
+
+#[derive(Debug, Clone)]
+struct RobotsApi {
+    service: Arc<Service>,
+    admin_token: Option<Arc<str>>,
+}
+
+impl RobotsApi {
+    /// Checks `authorization: Bearer <token>` when the server has an admin token.
+    /// The token is never logged.
+    fn check_admin(&self, metadata: &tonic::metadata::MetadataMap) -> Result<(), Error> {
+        let Some(token) = &self.admin_token else {
+            return Ok(());
+        };
+        let given = metadata
+            .get("authorization")
+            .and_then(|v| v.to_str().ok())
+            .and_then(|v| v.strip_prefix("Bearer "));
+        match given {
+            Some(g) if crate::auth::constant_time_eq(g.as_bytes(), token.as_bytes()) => Ok(()),
+            Some(_) => Err(Error::Unauthenticated {
+                message: "wrong admin token".into(),
+            }),
+            None => Err(Error::Unauthenticated {
+                message: "this server needs the metadata `authorization: Bearer <admin token>` \
+                          to change the model cache"
+                    .into(),
+            }),
+        }
+    }
+}
+
+#[tonic::async_trait]
+impl Robots for RobotsApi {
+    async fn upload(
+        &self,
+        req: Request<pb::UploadRequest>,
+    ) -> Result<Response<pb::UploadResponse>, Status> {
+        let auth = self.check_admin(req.metadata());
+        let r = req.into_inner();
+        observe("upload", async {
+            auth?;
+            let (format, text) = match r.model {
+                Some(pb::upload_request::Model::Urdf(t)) => (ModelFormat::Urdf, t),
+                Some(pb::upload_request::Model::DhJson(t)) => (ModelFormat::Dh, t),
+                None => {
+                    return Err(Error::invalid(
+                        "model",
+                        "give the model document as `urdf` or `dh_json`",
+                    ));
+                }
+            };
+            let service = self.service.clone();
+            let name = r.name;
+            let replace = r.replace;
+            // Parsing is CPU work: keep it off the async workers.
+            let (entry, outcome) =
+                tokio::task::spawn_blocking(move || service.upload(&name, format, &text, replace))
+                    .await
+                    .map_err(|e| Error::Unavailable {
+                        message: format!("the model parser task failed: {e}"),
+                    })??;
+            let (outcome, created) = match outcome {
+                UploadOutcome::Created => (pb::UploadOutcome::Created, true),
+                UploadOutcome::Unchanged => (pb::UploadOutcome::Unchanged, false),
+                UploadOutcome::Replaced => (pb::UploadOutcome::Replaced, false),
+            };
+            Ok(pb::UploadResponse {
+                robot: Some(description(&entry)),
+                outcome: outcome as i32,
+                created,
+            })
+        })
+        .await
+    }
+
+    async fn list(
+        &self,
+        _req: Request<pb::ListRequest>,
+    ) -> Result<Response<pb::ListResponse>, Status> {
+        observe("list", async {
+            Ok(pb::ListResponse {
+                robots: self
+                    .service
+                    .registry
+                    .list()
+                    .iter()
+                    .map(|e| description(e))
+                    .collect(),
+            })
+        })
+        .await
+    }
+
+    async fn get(&self, req: Request<pb::GetRequest>) -> Result<Response<pb::GetResponse>, Status> {
+        let r = req.into_inner();
+        observe("get", async {
+            let entry = self.service.registry.get(robot_key(&r.robot)?)?;
+            Ok(pb::GetResponse {
+                robot: Some(description(&entry)),
+            })
+        })
+        .await
+    }
+
+    async fn delete(
+        &self,
+        req: Request<pb::DeleteRequest>,
+    ) -> Result<Response<pb::DeleteResponse>, Status> {
+        let auth = self.check_admin(req.metadata());
+        let r = req.into_inner();
+        observe("delete", async {
+            auth?;
+            let entry = self.service.delete(robot_key(&r.robot)?)?;
+            Ok(pb::DeleteResponse {
+                robot: Some(description(&entry)),
+            })
+        })
+        .await
+    }
+}
+
+// ---------------------------------------------------------------- server
+
+/// Sets every name of [`HEALTH_SERVICES`] to SERVING or NOT_SERVING.
+pub async fn set_health(reporter: &HealthReporter, serving: bool) {
+    let status = if serving {
+        ServingStatus::Serving
+    } else {
+        ServingStatus::NotServing
+    };
+    for name in HEALTH_SERVICES {
+        reporter.set_service_status(name, status).await;
+    }
+}
+
+/// Every service of the gRPC API: `kinserve.v1.Robots`, `kinserve.v1.Kinematics`
+/// (both limited to `options.max_message_bytes` per decoded message), the health
+/// service and reflection v1 + v1alpha; plus the handle of the health service.
+///
+/// The health service starts out reporting the tonic default (SERVING for ""
+/// only): call [`set_health`] (as [`serve_grpc`] does, from
+/// [`Service::is_ready`]) before serving.
+///
+/// # Panics
+/// Only if the descriptor sets compiled into the binary were invalid (a build bug;
+/// the tests cover it).
+pub fn grpc_routes(
+    service: Arc<Service>,
+    options: &GrpcOptions,
+) -> (tonic::service::Routes, HealthReporter) {
+    let (reporter, health) = tonic_health::server::health_reporter();
+    let reflection = || {
+        tonic_reflection::server::Builder::configure()
+            .register_encoded_file_descriptor_set(pb::FILE_DESCRIPTOR_SET)
+            .register_encoded_file_descriptor_set(tonic_health::pb::FILE_DESCRIPTOR_SET)
+    };
+    let reflection_v1 = reflection()
+        .build_v1()
+        .expect("the compiled-in descriptor sets are valid");
+    let reflection_v1alpha = reflection()
+        .build_v1alpha()
+        .expect("the compiled-in descriptor sets are valid");
+    let robots = RobotsServer::new(RobotsApi {
+        service: service.clone(),
+        admin_token: options.admin_token.as_deref().map(Arc::from),
+    })
+    .max_decoding_message_size(options.max_message_bytes);
+    let kinematics = KinematicsServer::new(KinematicsApi { service })
+        .max_decoding_message_size(options.max_message_bytes);
+    let routes = tonic::service::Routes::new(health)
+        .add_service(reflection_v1)
+        .add_service(reflection_v1alpha)
+        .add_service(stamped(robots))
+        .add_service(stamped(kinematics));
+    (routes, reporter)
+}
+
+/// Serves the gRPC API on `listener` (TCP_NODELAY on every connection) until
+/// `shutdown` resolves, then stops accepting and waits for the open calls.
+///
+/// The health service mirrors [`Service::is_ready`] (polled every [`HEALTH_POLL`]):
+/// SERVING for `""`, `kinserve.v1.Kinematics` and `kinserve.v1.Robots` only while
+/// the service is ready and not draining; it turns NOT_SERVING as soon as
+/// `shutdown` resolves.
+pub async fn serve_grpc(
+    listener: TcpListener,
+    service: Arc<Service>,
+    options: GrpcOptions,
+    shutdown: impl Future<Output = ()> + Send + 'static,
+) -> Result<(), tonic::transport::Error> {
+    let (routes, reporter) = grpc_routes(service.clone(), &options);
+    let mut serving = service.is_ready();
+    set_health(&reporter, serving).await;
+    let poller = tokio::spawn({
+        let reporter = reporter.clone();
+        async move {
+            let mut tick = tokio::time::interval(HEALTH_POLL);
+            loop {
+                tick.tick().await;
+                let now = service.is_ready();
+                if now != serving {
+                    serving = now;
+                    set_health(&reporter, now).await;
+                }
+            }
+        }
+    });
+    let signal = {
+        let reporter = reporter.clone();
+        let poller = poller.abort_handle();
+        async move {
+            shutdown.await;
+            poller.abort();
+            set_health(&reporter, false).await;
+        }
+    };
+    let incoming = TcpIncoming::from(listener).with_nodelay(Some(true));
+    let res = tonic::transport::Server::builder()
+        .tcp_nodelay(true)
+        .add_routes(routes)
+        .serve_with_incoming_shutdown(incoming, signal)
+        .await;
+    poller.abort();
+    res
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_grpc_timeout() {
+        assert_eq!(parse_grpc_timeout("1H"), Some(Duration::from_secs(3600)));
+        assert_eq!(parse_grpc_timeout("2M"), Some(Duration::from_secs(120)));
+        assert_eq!(parse_grpc_timeout("3S"), Some(Duration::from_secs(3)));
+        assert_eq!(parse_grpc_timeout("250m"), Some(Duration::from_millis(250)));
+        assert_eq!(
+            parse_grpc_timeout("99999999u"),
+            Some(Duration::from_micros(99_999_999))
+        );
+        assert_eq!(parse_grpc_timeout("7n"), Some(Duration::from_nanos(7)));
+        for bad in ["", "m", "123", "123456789S", "1x", "-1S", "1.5S", "1é"] {
+            assert_eq!(parse_grpc_timeout(bad), None, "{bad}");
+        }
+    }
+
+    #[test]
+    fn every_error_has_a_code() {
+        let cases = [
+            (Error::invalid("q", "x"), Code::InvalidArgument),
+            (Error::UnknownRobot { name: "r".into() }, Code::NotFound),
+            (
+                Error::LimitExceeded {
+                    what: "w".into(),
+                    limit: 1,
+                    got: 2,
+                },
+                Code::OutOfRange,
+            ),
+            (
+                Error::Overloaded {
+                    message: "m".into(),
+                },
+                Code::ResourceExhausted,
+            ),
+            (
+                Error::DeadlineExceeded { done: 1, total: 2 },
+                Code::DeadlineExceeded,
+            ),
+        ];
+        for (e, code) in cases {
+            let s = status_from_error(&e);
+            assert_eq!(s.code(), code);
+            assert_eq!(s.message(), e.to_string());
+        }
+    }
+
+    #[test]
+    fn gravity_forms() {
+        assert_eq!(gravity_spec(None), Ok(GravitySpec::Auto));
+        let g = |mode: pb::GravityMode, vector: Vec<f64>| {
+            gravity_spec(Some(pb::Gravity {
+                mode: mode as i32,
+                vector,
+            }))
+        };
+        assert_eq!(g(pb::GravityMode::Off, vec![]), Ok(GravitySpec::Off));
+        assert_eq!(g(pb::GravityMode::On, vec![]), Ok(GravitySpec::On));
+        assert_eq!(
+            g(pb::GravityMode::Unspecified, vec![0.0, 0.0, -1.0]),
+            Ok(GravitySpec::Vector([0.0, 0.0, -1.0]))
+        );
+        assert!(g(pb::GravityMode::Off, vec![0.0, 0.0, -1.0]).is_err());
+        assert!(g(pb::GravityMode::On, vec![0.0, -1.0]).is_err());
+    }
+
+    #[test]
+    fn descriptor_set_builds_reflection() {
+        let (_routes, _reporter) = grpc_routes(
+            Arc::new(Service::new(crate::service::Limits::default(), 1).expect("service")),
+            &GrpcOptions::default(),
+        );
+    }
+}
