@@ -48,5 +48,6 @@ pub mod api;
 pub mod auth;
 pub mod conformance;
 pub mod registry;
+pub mod server;
 pub mod service;
 pub mod telemetry;

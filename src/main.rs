@@ -1,3 +1,150 @@
-fn main() {
-    eprintln!("kinserve: server wiring in progress");
+//! `kinserve`: the robot kinematics server (HTTP/JSON and gRPC over one service).
+
+use std::net::SocketAddr;
+use std::path::PathBuf;
+use std::time::Duration;
+
+use clap::Parser;
+use kinserve::server::{ServerConfig, start};
+use kinserve::service::Limits;
+
+/// Robot kinematics microservice: batched FK, Jacobians, pseudo-inverse velocities,
+/// singularity analysis and static torques over HTTP/JSON and gRPC.
+///
+/// Every flag can also be set through its environment variable (KINSERVE_…).
+#[derive(Debug, Parser)]
+#[command(name = "kinserve", version, about, long_about = None)]
+struct Args {
+    /// HTTP/JSON listen address.
+    #[arg(long, env = "KINSERVE_HTTP_ADDR", default_value = "127.0.0.1:8080")]
+    http_addr: SocketAddr,
+    /// gRPC listen address.
+    #[arg(long, env = "KINSERVE_GRPC_ADDR", default_value = "127.0.0.1:50051")]
+    grpc_addr: SocketAddr,
+    /// Directory of bundled robots (*.urdf, *.dh.json) loaded at start-up.
+    #[arg(long, env = "KINSERVE_ROBOTS_DIR", default_value = "robots")]
+    robots_dir: PathBuf,
+    /// CPU worker threads for the kinematics (0 = one per core).
+    #[arg(long, env = "KINSERVE_THREADS", default_value_t = 0)]
+    threads: usize,
+    /// Most configurations in one request.
+    #[arg(long, env = "KINSERVE_MAX_BATCH", default_value_t = 100_000)]
+    max_batch: usize,
+    /// Most compute requests admitted at once (both transports); more are shed with
+    /// 503 / RESOURCE_EXHAUSTED.
+    #[arg(long, env = "KINSERVE_MAX_IN_FLIGHT", default_value_t = 16)]
+    max_in_flight: usize,
+    /// Longest a request may compute, in milliseconds (then 504 / DEADLINE_EXCEEDED).
+    #[arg(long, env = "KINSERVE_REQUEST_TIMEOUT_MS", default_value_t = 30_000)]
+    request_timeout_ms: u64,
+    /// Most models in the cache (bundled ones included).
+    #[arg(long, env = "KINSERVE_MAX_MODELS", default_value_t = 256)]
+    max_models: usize,
+    /// Largest URDF / DH document accepted, in bytes.
+    #[arg(long, env = "KINSERVE_MAX_MODEL_BYTES", default_value_t = 8 * 1024 * 1024)]
+    max_model_bytes: usize,
+    /// Largest HTTP request body, in bytes.
+    #[arg(long, env = "KINSERVE_MAX_BODY_BYTES", default_value_t = 64 * 1024 * 1024)]
+    max_body_bytes: usize,
+    /// Largest gRPC message, in bytes.
+    #[arg(long, env = "KINSERVE_MAX_GRPC_MESSAGE_BYTES", default_value_t = 64 * 1024 * 1024)]
+    max_grpc_message_bytes: usize,
+    /// When set, uploading, replacing and deleting models needs this bearer token
+    /// (HTTP `Authorization: Bearer …`, gRPC metadata `authorization`).
+    #[arg(long, env = "KINSERVE_ADMIN_TOKEN", hide_env_values = true)]
+    admin_token: Option<String>,
+    /// Longest a shutdown waits for requests in flight, in milliseconds.
+    #[arg(long, env = "KINSERVE_SHUTDOWN_GRACE_MS", default_value_t = 10_000)]
+    shutdown_grace_ms: u64,
+    /// Log filter (tracing EnvFilter syntax).
+    #[arg(long, env = "KINSERVE_LOG", default_value = "info")]
+    log: String,
+}
+
+async fn shutdown_signal() {
+    let ctrl_c = async {
+        let _ = tokio::signal::ctrl_c().await;
+    };
+    #[cfg(unix)]
+    let term = async {
+        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+            Ok(mut s) => {
+                s.recv().await;
+            }
+            Err(_) => std::future::pending::<()>().await,
+        }
+    };
+    #[cfg(not(unix))]
+    let term = std::future::pending::<()>();
+    tokio::select! {
+        _ = ctrl_c => {},
+        _ = term => {},
+    }
+}
+
+fn main() -> std::process::ExitCode {
+    let args = Args::parse();
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_new(&args.log).unwrap_or_else(|_| "info".into()),
+        )
+        .init();
+    let runtime = match tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()
+    {
+        Ok(rt) => rt,
+        Err(e) => {
+            eprintln!("kinserve: cannot start the runtime: {e}");
+            return std::process::ExitCode::FAILURE;
+        }
+    };
+    runtime.block_on(async move {
+        let cfg = ServerConfig {
+            http_addr: args.http_addr,
+            grpc_addr: args.grpc_addr,
+            robots_dir: Some(args.robots_dir.clone()),
+            threads: args.threads,
+            limits: Limits {
+                max_batch: args.max_batch,
+                max_in_flight: args.max_in_flight,
+                request_timeout: Duration::from_millis(args.request_timeout_ms),
+                max_models: args.max_models,
+                max_model_bytes: args.max_model_bytes,
+            },
+            max_body_bytes: args.max_body_bytes,
+            max_grpc_message_bytes: args.max_grpc_message_bytes,
+            admin_token: args.admin_token.clone(),
+            shutdown_grace: Duration::from_millis(args.shutdown_grace_ms),
+        };
+        let running = match start(cfg).await {
+            Ok(r) => r,
+            Err(e) => {
+                tracing::error!("kinserve failed to start: {e}");
+                return std::process::ExitCode::FAILURE;
+            }
+        };
+        tracing::info!(
+            http = %running.http_addr,
+            grpc = %running.grpc_addr,
+            threads = running.service.engine().threads(),
+            admin_token = args.admin_token.is_some(),
+            "kinserve listening: HTTP/JSON on http://{} , gRPC on {}",
+            running.http_addr,
+            running.grpc_addr
+        );
+        tracing::info!(robots = ?running.bundled, "loaded {} bundled robots from {}", running.bundled.len(), args.robots_dir.display());
+        shutdown_signal().await;
+        tracing::info!("shutting down: refusing new work, finishing requests in flight");
+        match running.shutdown().await {
+            Ok(()) => {
+                tracing::info!("kinserve stopped");
+                std::process::ExitCode::SUCCESS
+            }
+            Err(e) => {
+                tracing::error!("shutdown: {e}");
+                std::process::ExitCode::FAILURE
+            }
+        }
+    })
 }

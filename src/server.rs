@@ -90,8 +90,12 @@ pub async fn start(cfg: ServerConfig) -> Result<Running> {
     let grpc_listener = TcpListener::bind(cfg.grpc_addr)
         .await
         .map_err(|e| io_err(&format!("cannot bind gRPC {}", cfg.grpc_addr), e))?;
-    let http_addr = http_listener.local_addr().map_err(|e| io_err("HTTP address", e))?;
-    let grpc_addr = grpc_listener.local_addr().map_err(|e| io_err("gRPC address", e))?;
+    let http_addr = http_listener
+        .local_addr()
+        .map_err(|e| io_err("HTTP address", e))?;
+    let grpc_addr = grpc_listener
+        .local_addr()
+        .map_err(|e| io_err("gRPC address", e))?;
     let (tx, rx) = watch::channel(false);
     let wait = |mut rx: watch::Receiver<bool>| async move {
         // Resolves once shutdown is signalled (or the sender is gone).
@@ -107,7 +111,11 @@ pub async fn start(cfg: ServerConfig) -> Result<Running> {
     );
     let http_task = tokio::spawn({
         let shutdown = wait(rx.clone());
-        async move { serve_http(http_listener, app, shutdown).await.map_err(|e| e.to_string()) }
+        async move {
+            serve_http(http_listener, app, shutdown)
+                .await
+                .map_err(|e| e.to_string())
+        }
     });
     let grpc_task = tokio::spawn({
         let shutdown = wait(rx.clone());
