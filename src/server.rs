@@ -148,21 +148,22 @@ impl Running {
     pub async fn shutdown(self) -> Result<()> {
         self.service.start_draining();
         let _ = self.shutdown.send(true);
-        let all = futures::future::join_all(self.tasks);
-        match tokio::time::timeout(self.grace, all).await {
-            Err(_) => Err(Error::Unavailable {
-                message: format!("requests still in flight after {:?}", self.grace),
-            }),
-            Ok(results) => {
-                for r in results {
-                    match r {
-                        Ok(Ok(())) => {}
-                        Ok(Err(e)) => return Err(io_err("server", e)),
-                        Err(e) => return Err(io_err("server task", e)),
-                    }
+        let deadline = tokio::time::Instant::now() + self.grace;
+        for (name, task) in ["HTTP", "gRPC"].into_iter().zip(self.tasks) {
+            match tokio::time::timeout_at(deadline, task).await {
+                Err(_) => {
+                    return Err(Error::Unavailable {
+                        message: format!(
+                            "{name} server: requests still in flight after {:?}",
+                            self.grace
+                        ),
+                    });
                 }
-                Ok(())
+                Ok(Ok(Ok(()))) => {}
+                Ok(Ok(Err(e))) => return Err(io_err(&format!("{name} server"), e)),
+                Ok(Err(e)) => return Err(io_err(&format!("{name} server task"), e)),
             }
         }
+        Ok(())
     }
 }

@@ -113,7 +113,7 @@ fn rev(name: &str, parent: &str, child: &str, extra: &str) -> String {
 
 /// base → j1 (revolute, with `extra`) → tip: the smallest valid robot, spoiled by `extra`.
 fn one_joint(extra: &str) -> String {
-    robot(&format!(
+    robot(format!(
         r#"{}{}<joint name="j1" type="revolute"><parent link="base"/><child link="tip"/>{extra}</joint>"#,
         link("base"),
         link("tip")
@@ -238,7 +238,7 @@ fn cases() -> Vec<Case> {
         urdf_case("no links", r#"<robot name="r"/>"#, V::Model, &["no links"]),
         urdf_case(
             "no actuated joints (only fixed)",
-            robot(&format!(
+            robot(format!(
                 "{base_tip}{}",
                 joint("j_fixed", "fixed", "base", "tip", "")
             )),
@@ -247,13 +247,13 @@ fn cases() -> Vec<Case> {
         ),
         urdf_case(
             "no joints, one link",
-            robot(&link("base")),
+            robot(link("base")),
             V::Model,
             &["no actuated joints"],
         ),
         urdf_case(
             "two roots",
-            robot(&format!(
+            robot(format!(
                 "{base_tip}{}{}",
                 link("orphan"),
                 rev("j1", "base", "tip", "")
@@ -263,7 +263,7 @@ fn cases() -> Vec<Case> {
         ),
         urdf_case(
             "2-cycle a -> b -> a, no root",
-            robot(&format!(
+            robot(format!(
                 "{}{}{}{}",
                 link("link_a"),
                 link("link_b"),
@@ -275,7 +275,7 @@ fn cases() -> Vec<Case> {
         ),
         urdf_case(
             "3-cycle a -> b -> c -> a beside a valid root",
-            robot(&format!(
+            robot(format!(
                 "{base_tip}{}{}{}{}{}{}{}",
                 link("cyc_a"),
                 link("cyc_b"),
@@ -290,7 +290,7 @@ fn cases() -> Vec<Case> {
         ),
         urdf_case(
             "joint whose parent link does not exist",
-            robot(&format!(
+            robot(format!(
                 "{base_tip}{}",
                 rev("j1", "ghost_parent", "tip", "")
             )),
@@ -299,7 +299,7 @@ fn cases() -> Vec<Case> {
         ),
         urdf_case(
             "joint whose child link does not exist",
-            robot(&format!(
+            robot(format!(
                 "{base_tip}{}",
                 rev("j1", "base", "ghost_child", "")
             )),
@@ -321,7 +321,7 @@ fn cases() -> Vec<Case> {
         ),
         urdf_case(
             "joint connecting a link to itself",
-            robot(&format!(
+            robot(format!(
                 "{base_tip}{}{}",
                 rev("j1", "base", "tip", ""),
                 rev("j_self", "tip", "tip", "")
@@ -331,7 +331,7 @@ fn cases() -> Vec<Case> {
         ),
         urdf_case(
             "duplicate link names",
-            robot(&format!(
+            robot(format!(
                 "{base_tip}{}{}",
                 link("tip"),
                 rev("j1", "base", "tip", "")
@@ -341,7 +341,7 @@ fn cases() -> Vec<Case> {
         ),
         urdf_case(
             "duplicate joint names",
-            robot(&format!(
+            robot(format!(
                 "{base_tip}{}{}{}",
                 link("tip2"),
                 rev("j1", "base", "tip", ""),
@@ -352,13 +352,13 @@ fn cases() -> Vec<Case> {
         ),
         urdf_case(
             "link without name",
-            robot(&format!("{}<link/>", link("base"))),
+            robot(format!("{}<link/>", link("base"))),
             V::Urdf,
             &["<link>", "`name`"],
         ),
         urdf_case(
             "joint without name",
-            robot(&format!(
+            robot(format!(
                 r#"{base_tip}<joint type="revolute"><parent link="base"/><child link="tip"/>{LIMIT}</joint>"#
             )),
             V::Urdf,
@@ -366,7 +366,7 @@ fn cases() -> Vec<Case> {
         ),
         urdf_case(
             "joint without type",
-            robot(&format!(
+            robot(format!(
                 r#"{base_tip}<joint name="j1"><parent link="base"/><child link="tip"/>{LIMIT}</joint>"#
             )),
             V::Urdf,
@@ -374,7 +374,7 @@ fn cases() -> Vec<Case> {
         ),
         urdf_case(
             "joint without <parent>",
-            robot(&format!(
+            robot(format!(
                 r#"{base_tip}<joint name="j1" type="revolute"><child link="tip"/>{LIMIT}</joint>"#
             )),
             V::Urdf,
@@ -382,7 +382,7 @@ fn cases() -> Vec<Case> {
         ),
         urdf_case(
             "joint with <child> without link attribute",
-            robot(&format!(
+            robot(format!(
                 r#"{base_tip}<joint name="j1" type="revolute"><parent link="base"/><child/>{LIMIT}</joint>"#
             )),
             V::Urdf,
@@ -483,7 +483,7 @@ fn cases() -> Vec<Case> {
         ),
         urdf_case(
             "prismatic without <limit>",
-            robot(&format!(
+            robot(format!(
                 "{base_tip}{}",
                 joint(
                     "slide",
@@ -499,7 +499,7 @@ fn cases() -> Vec<Case> {
         // ---- joint types
         urdf_case(
             "floating joint",
-            robot(&format!(
+            robot(format!(
                 "{base_tip}{}",
                 joint("free_j", "floating", "base", "tip", "")
             )),
@@ -508,7 +508,7 @@ fn cases() -> Vec<Case> {
         ),
         urdf_case(
             "planar joint",
-            robot(&format!(
+            robot(format!(
                 "{base_tip}{}",
                 joint("plane_j", "planar", "base", "tip", r#"<axis xyz="0 0 1"/>"#)
             )),
@@ -517,7 +517,7 @@ fn cases() -> Vec<Case> {
         ),
         urdf_case(
             "unknown joint type \"ball\"",
-            robot(&format!(
+            robot(format!(
                 "{base_tip}{}",
                 joint("ball_j", "ball", "base", "tip", "")
             )),
@@ -526,7 +526,7 @@ fn cases() -> Vec<Case> {
         ),
         urdf_case(
             "floating joint deep in an otherwise valid tree",
-            robot(&format!(
+            robot(format!(
                 "{base_tip}{}{}{}",
                 link("mid"),
                 rev("j1", "base", "mid", ""),
@@ -538,7 +538,7 @@ fn cases() -> Vec<Case> {
         // ---- masses
         urdf_case(
             "negative mass",
-            robot(&format!(
+            robot(format!(
                 "{}{}{}",
                 link("base"),
                 link_with_mass("heavy", "-1.5", "0 0 0"),
@@ -549,7 +549,7 @@ fn cases() -> Vec<Case> {
         ),
         urdf_case(
             "NaN mass",
-            robot(&format!(
+            robot(format!(
                 "{}{}{}",
                 link("base"),
                 link_with_mass("heavy", "NaN", "0 0 0"),
@@ -560,7 +560,7 @@ fn cases() -> Vec<Case> {
         ),
         urdf_case(
             "NaN centre of mass",
-            robot(&format!(
+            robot(format!(
                 "{}{}{}",
                 link("base"),
                 link_with_mass("heavy", "1", "0 nan 0"),
@@ -571,7 +571,7 @@ fn cases() -> Vec<Case> {
         ),
         urdf_case(
             "inertial without <mass>",
-            robot(&format!(
+            robot(format!(
                 r#"{}<link name="heavy"><inertial><origin xyz="0 0 0"/></inertial></link>{}"#,
                 link("base"),
                 rev("j1", "base", "heavy", "")
@@ -581,7 +581,7 @@ fn cases() -> Vec<Case> {
         ),
         urdf_case(
             "<mass> without value",
-            robot(&format!(
+            robot(format!(
                 r#"{}<link name="heavy"><inertial><mass/></inertial></link>{}"#,
                 link("base"),
                 rev("j1", "base", "heavy", "")
@@ -591,7 +591,7 @@ fn cases() -> Vec<Case> {
         ),
         urdf_case(
             "NaN in the inertia tensor",
-            robot(&format!(
+            robot(format!(
                 r#"{}<link name="heavy"><inertial><mass value="1"/><inertia ixx="nan" iyy="1" izz="1"/></inertial></link>{}"#,
                 link("base"),
                 rev("j1", "base", "heavy", "")
@@ -611,7 +611,7 @@ fn cases() -> Vec<Case> {
         ),
         urdf_case(
             "mimic cycle (a mimics b, b mimics a)",
-            robot(&format!(
+            robot(format!(
                 "{base_tip}{}{}{}{}{}",
                 link("la"),
                 link("lb"),
@@ -624,7 +624,7 @@ fn cases() -> Vec<Case> {
         ),
         urdf_case(
             "joint mimicking itself",
-            robot(&format!(
+            robot(format!(
                 "{base_tip}{}{}{}",
                 link("la"),
                 rev("j1", "base", "tip", ""),
@@ -634,25 +634,8 @@ fn cases() -> Vec<Case> {
             &["mimic", "cycle", "`mim_self`"],
         ),
         urdf_case(
-            "mimic on a fixed joint",
-            robot(&format!(
-                "{base_tip}{}{}{}",
-                link("la"),
-                rev("j1", "base", "tip", ""),
-                joint(
-                    "fixed_mim",
-                    "fixed",
-                    "tip",
-                    "la",
-                    r#"<mimic joint="j1" multiplier="2"/>"#
-                )
-            )),
-            V::Urdf,
-            &["`fixed_mim`", "fixed", "<mimic>"],
-        ),
-        urdf_case(
             "mimic whose master is a fixed joint",
-            robot(&format!(
+            robot(format!(
                 "{base_tip}{}{}{}{}{}",
                 link("la"),
                 link("lb"),
@@ -843,11 +826,9 @@ fn cases() -> Vec<Case> {
         ),
         dh_case(
             "DH: duplicate link names",
-            format!(
-                r#"{{"name": "d", "convention": "standard", "joints": [
-                  {{"name": "j1", "type": "revolute", "a": 0.5, "alpha": 0.0, "link": "same"}},
-                  {{"name": "j2", "type": "revolute", "a": 0.5, "alpha": 0.0, "link": "same"}}]}}"#
-            ),
+            r#"{"name": "d", "convention": "standard", "joints": [
+                  {"name": "j1", "type": "revolute", "a": 0.5, "alpha": 0.0, "link": "same"},
+                  {"name": "j2", "type": "revolute", "a": 0.5, "alpha": 0.0, "link": "same"}]}"#,
             V::Dh,
             &["duplicate link", "`same`"],
         ),
@@ -998,7 +979,7 @@ fn unsupported_joint_error_carries_joint_and_type() {
         ("planar", "plane_j"),
         ("ball", "ball_j"),
     ] {
-        let text = robot(&format!(
+        let text = robot(format!(
             "{}{}{}",
             link("base"),
             link("tip"),
@@ -1113,7 +1094,7 @@ fn jacobian(model: &RobotModel, q: &[f64], frame: &str) -> Matrix6xX<f64> {
 
 #[test]
 fn continuous_joint_has_infinite_limits_and_one_q_entry() {
-    let text = robot(&format!(
+    let text = robot(format!(
         "{}{}{}",
         link("base"),
         link("wheel"),
@@ -1142,7 +1123,7 @@ fn continuous_joint_has_infinite_limits_and_one_q_entry() {
     assert!(pose_diff(&p1, &p2) < 1e-14);
     assert!((p1.rot[(1, 0)] - 0.7f64.sin()).abs() < 1e-15);
     // A continuous joint without <limit> at all is fine too (URDF allows it).
-    let text = robot(&format!(
+    let text = robot(format!(
         "{}{}{}",
         link("base"),
         link("wheel"),
@@ -1163,7 +1144,7 @@ fn continuous_joint_has_infinite_limits_and_one_q_entry() {
 /// origins, and masses; and the same robot with j2 written as an actuated joint.
 fn mimic_pair() -> (RobotModel, RobotModel) {
     let body = |j2_extra: &str| {
-        robot(&format!(
+        robot(format!(
             r#"{}{}{}{}
             <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
               <origin xyz="0.1 0.2 0.3" rpy="0.1 -0.2 0.3"/><axis xyz="0 0 1"/>{LIMIT}</joint>
@@ -1223,7 +1204,7 @@ fn mimic_joint_is_not_in_q_and_moves_with_its_master() {
 #[test]
 fn mimic_of_a_mimic_resolves_to_the_actuated_master() {
     // j3 mimics j2 (×-1.5, +0.2), j2 mimics j1 (×2, +0.1) → j3 = -3 q - 0.15 + 0.2.
-    let text = robot(&format!(
+    let text = robot(format!(
         "{}{}{}{}{}{}{}",
         link("base"),
         link("a"),
@@ -1243,7 +1224,7 @@ fn mimic_of_a_mimic_resolves_to_the_actuated_master() {
             r#"<origin xyz="0 1 0"/><mimic joint="j2" multiplier="-1.5" offset="0.2"/>"#
         ),
     ));
-    let explicit = robot(&format!(
+    let explicit = robot(format!(
         "{}{}{}{}{}{}{}",
         link("base"),
         link("a"),
@@ -1263,10 +1244,47 @@ fn mimic_of_a_mimic_resolves_to_the_actuated_master() {
     }
 }
 
+/// `<mimic>` on a fixed joint is ignored, as urdfdom (ROS, Pinocchio) does (commit
+/// f306701 changed this from a rejection): the joint stays fixed, makes no column, and
+/// the model equals the one without the `<mimic>` — even when the named master does not
+/// exist. A mimic that *names* a fixed joint as master is still rejected (table above).
+#[test]
+fn mimic_on_a_fixed_joint_is_ignored_like_urdfdom() {
+    let make = |mimic: &str| {
+        robot(format!(
+            "{}{}{}{}{}",
+            link("base"),
+            link("tip"),
+            link_with_mass("la", "0.7", "0.1 0 0"),
+            rev("j1", "base", "tip", ""),
+            joint(
+                "fixed_mim",
+                "fixed",
+                "tip",
+                "la",
+                &format!(r#"<origin xyz="0.5 0 0.2" rpy="0 0.3 0"/>{mimic}"#)
+            )
+        ))
+    };
+    let plain = parse_urdf(&make("")).expect("plain");
+    for mimic in [
+        r#"<mimic joint="j1" multiplier="2" offset="0.1"/>"#,
+        r#"<mimic joint="no_such_joint"/>"#,
+    ] {
+        let m = parse_urdf(&make(mimic)).unwrap_or_else(|e| panic!("{mimic}: {e}"));
+        assert_eq!(
+            m, plain,
+            "{mimic}: model differs from the one without <mimic>"
+        );
+        assert_eq!(m.joint_names(), ["j1"]);
+        assert_eq!(m.num_moving_joints(), 1);
+    }
+}
+
 #[test]
 fn oblique_axis_is_normalised() {
     let make = |axis: &str, jtype: &str| {
-        robot(&format!(
+        robot(format!(
             r#"{}{}<joint name="j1" type="{jtype}"><parent link="base"/><child link="tip"/>
               <origin xyz="0.2 -0.1 0.4" rpy="0.3 0.1 -0.2"/><axis xyz="{axis}"/>{LIMIT}</joint>
               <joint name="j2" type="fixed"><parent link="tip"/><child link="far"/>
@@ -1316,7 +1334,7 @@ fn q_order_is_depth_first_with_children_in_document_order() {
         .rev()
         .map(|l| link(l))
         .collect::<String>();
-    let text = robot(&format!(
+    let text = robot(format!(
         "{links}{}{}{}{}{}{}{}",
         rev("j_b1", "b", "b1", ""),
         rev("j_a2", "a1", "a2", ""),
@@ -1366,7 +1384,7 @@ fn q_order_is_depth_first_with_children_in_document_order() {
 
 #[test]
 fn fixed_joints_produce_no_columns() {
-    let text = robot(&format!(
+    let text = robot(format!(
         "{}{}{}{}{}{}{}{}{}",
         link("base"),
         link("f1"),
@@ -1417,7 +1435,7 @@ fn fixed_joints_produce_no_columns() {
 
 #[test]
 fn masses_links_without_inertial_weigh_nothing_and_total_mass_sums_links() {
-    let text = robot(&format!(
+    let text = robot(format!(
         "{}{}{}{}{}{}{}{}",
         link_with_mass("base", "0.5", "0 0 0.1"),
         link("l1"),
@@ -1443,7 +1461,7 @@ fn masses_links_without_inertial_weigh_nothing_and_total_mass_sums_links() {
     let expect = Vector3::new(0.2 * 1.5, 0.1 * 2.25, 2.25);
     assert!((fm - expect).norm() < 1e-14, "{fm:?}");
     // A model without any inertial has zero mass and zero gravity torque.
-    let text = robot(&format!(
+    let text = robot(format!(
         "{}{}{}",
         link("base"),
         link("tip"),
@@ -1455,7 +1473,7 @@ fn masses_links_without_inertial_weigh_nothing_and_total_mass_sums_links() {
 
 #[test]
 fn tips_are_the_leaf_links() {
-    let text = robot(&format!(
+    let text = robot(format!(
         "{}{}{}{}{}{}{}{}{}",
         link("base"),
         link("arm"),
@@ -1472,7 +1490,7 @@ fn tips_are_the_leaf_links() {
     tips.sort();
     assert_eq!(tips, ["cam", "finger"]);
     // A single chain has a single tip, which is the default frame.
-    let text = robot(&format!(
+    let text = robot(format!(
         "{}{}{}{}{}",
         link("base"),
         link("l1"),

@@ -660,6 +660,12 @@ impl Kinematics for KinematicsApi {
         req: Request<pb::ComputeRequest>,
     ) -> Result<Response<pb::ComputeResponse>, Status> {
         let deadline = deadline_of(&req);
+        eprintln!(
+            "PROBE handler start: arrival {:?} ago, timeout {:?}, deadline {:?}",
+            req.extensions().get::<Arrival>().map(|a| a.0.elapsed()),
+            req.metadata().get("grpc-timeout"),
+            deadline.map(|d| d.compute.saturating_duration_since(Instant::now()))
+        );
         let r = req.into_inner();
         observe("compute", async {
             let parts = Parts {
@@ -670,9 +676,17 @@ impl Kinematics for KinematicsApi {
                 static_torque: r.static_torque,
             };
             let creq = compute_request(r.q, r.batch_size, parts)?;
-            Ok(compute_response(
-                compute(&self.service, &r.robot, creq, deadline).await?,
-            ))
+            let t = Instant::now();
+            let x = compute(&self.service, &r.robot, creq, deadline).await;
+            eprintln!(
+                "PROBE compute took {:?}: {:?}",
+                t.elapsed(),
+                x.as_ref().err()
+            );
+            let t = Instant::now();
+            let y = compute_response(x?);
+            eprintln!("PROBE convert took {:?}", t.elapsed());
+            Ok(y)
         })
         .await
     }
