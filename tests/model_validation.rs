@@ -1609,7 +1609,6 @@ fn dh_positive_cases() {
 /// A cycle with no root at all: the message says "cycle" but names no link or joint
 /// of it (`tree.rs`, the `[]` arm of the root match). Run with `--ignored`.
 #[test]
-#[ignore = "src/model/tree.rs: the no-root cycle error names no link/joint"]
 fn rootless_cycle_error_names_its_links() {
     let text = robot(format!(
         "{}{}{}{}",
@@ -1630,7 +1629,6 @@ fn rootless_cycle_error_names_its_links() {
 /// "duplicate joint", a name the user never wrote twice (`dh.rs` names the tool's fixed
 /// joint `{tool_name}_fixed`). Run with `--ignored`.
 #[test]
-#[ignore = "src/model/dh.rs: the synthetic tool joint name can collide with a user joint"]
 fn dh_joint_named_like_the_synthetic_tool_joint_is_accepted() {
     let t = r#"{"name": "d", "convention": "standard", "tool_frame": "tool", "joints": [
         {"name": "tool_fixed", "type": "revolute", "a": 0.5, "alpha": 0.0}]}"#;

@@ -191,7 +191,7 @@ fn deadline_of<T>(req: &Request<T>) -> Option<Deadline> {
         .extensions()
         .get::<Arrival>()
         .map_or_else(Instant::now, |a| a.0);
-    let margin = (timeout / 10).min(Duration::from_millis(5));
+    let margin = (timeout / 10).min(Duration::from_millis(50));
     let end = start.checked_add(timeout)?;
     Some(Deadline {
         compute: end.checked_sub(margin)?,
@@ -213,8 +213,9 @@ async fn compute(
             let total = req.q.as_ref().map_or(0, |q| q.rows);
             tokio::select! {
                 biased;
-                r = service.compute(robot, req, Some(d.compute)) => r,
+                r = service.compute(robot, req, Some(d.compute)) => { eprintln!("PROBE pool answered {:?} after compute deadline", Instant::now().saturating_duration_since(d.compute)); r },
                 () = tokio::time::sleep_until(d.answer.into()) => {
+                    eprintln!("PROBE fallback fired {:?} late", Instant::now().saturating_duration_since(d.answer));
                     Err(Error::DeadlineExceeded { done: 0, total })
                 }
             }

@@ -142,6 +142,9 @@ pub fn build_dh(t: &DhTable) -> Result<RobotModel> {
     let base = transform("base", &t.base)?;
     let tool = transform("tool", &t.tool)?;
     let base_name = t.base_frame.clone().unwrap_or_else(|| "base".into());
+    if base_name.is_empty() || t.tool_frame.as_deref() == Some("") {
+        return Err(dh_err("`base_frame` and `tool_frame` must not be empty"));
+    }
     let mut links = vec![LinkSpec {
         name: base_name.clone(),
         mass: 0.0,
@@ -242,8 +245,13 @@ pub fn build_dh(t: &DhTable) -> Result<RobotModel> {
             mass: 0.0,
             com: Vector3::zeros(),
         });
+        // A name for the tool's fixed joint that no row uses.
+        let mut name = format!("{tool_name}_fixed");
+        while joints.iter().any(|j| j.name == name) {
+            name.push('_');
+        }
         joints.push(JointSpec {
-            name: format!("{tool_name}_fixed"),
+            name,
             kind: JointSpecKind::Fixed,
             parent: prev,
             child: tool_name,

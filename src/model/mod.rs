@@ -119,7 +119,7 @@ pub struct RobotModel {
     pub actuated: Vec<JointInfo>,
     /// All frames; frame 0 is the root link (base).
     pub frames: Vec<Frame>,
-    /// Frame indices of the tips (links without children), in document order.
+    /// Frame indices of the tips (links without children), in depth-first order.
     pub tips: Vec<usize>,
     /// Total mass of all links (kg).
     pub total_mass: f64,

@@ -192,9 +192,26 @@ pub fn build_model(
     let root = match roots.as_slice() {
         [r] => *r,
         [] => {
-            return Err(Error::model(
-                "no root link: every link has a parent joint (the joints form a cycle)",
-            ));
+            // Every link has a parent: follow parents from link 0 until one repeats.
+            let mut seen = vec![false; links.len()];
+            let mut l = 0;
+            while !seen[l] {
+                seen[l] = true;
+                l = link_index[joints[parent_joint_of[l].unwrap_or(0)].parent.as_str()];
+            }
+            let start = l;
+            let mut cycle = vec![links[start].name.as_str()];
+            loop {
+                l = link_index[joints[parent_joint_of[l].unwrap_or(0)].parent.as_str()];
+                if l == start {
+                    break;
+                }
+                cycle.push(links[l].name.as_str());
+            }
+            return Err(Error::model(format!(
+                "no root link: every link has a parent joint; the links {} form a cycle",
+                cycle.join(" <- ")
+            )));
         }
         many => {
             let names: Vec<&str> = many.iter().map(|&l| links[l].name.as_str()).collect();
