@@ -50,7 +50,20 @@ const NUM_CONFIGS: usize = 256;
 const BATCH_SIZES: [usize; 4] = [1, 64, 1024, 16384];
 
 /// Matrix sizes of `svd`, and of `svd_nalgebra`.
-const SVD_SIZES: [(usize, usize); 6] = [(6, 6), (6, 7), (12, 14), (6, 32), (64, 64), (200, 200)];
+const SVD_SIZES: [(usize, usize); 8] = [
+    (6, 6),
+    (6, 7),
+    (12, 14),
+    (6, 32),
+    (16, 40),
+    (18, 40),
+    (64, 64),
+    (200, 200),
+];
+/// Sizes where both backends are timed, to place the Jacobi/faer crossover
+/// (`kinserve::algo::jacobi::MAX_K`).
+const BACKEND_SIZES: [(usize, usize); 6] =
+    [(6, 7), (12, 14), (6, 32), (16, 40), (18, 40), (32, 32)];
 const NALGEBRA_SVD_SIZES: [(usize, usize); 4] = [(6, 7), (12, 14), (64, 64), (200, 200)];
 
 /// A loaded robot with its tip frame and seeded random inputs.
@@ -262,6 +275,16 @@ fn configure_size(g: &mut BenchmarkGroup<'_, WallTime>, m: usize, n: usize) {
     }
 }
 
+fn svd_jacobi(a: &DMatrix<f64>) -> f64 {
+    let (u, s, v) = kinserve::algo::jacobi::svd(a).expect("jacobi");
+    u[(0, 0)] + s[0] + v[(0, 0)]
+}
+
+fn svd_faer(a: &DMatrix<f64>) -> f64 {
+    let s = kinserve::algo::linalg::svd_faer(a).expect("faer");
+    s.u[(0, 0)] + s.s[0] + s.v[(0, 0)]
+}
+
 fn bench_svd(c: &mut Criterion) {
     let mut g = c.benchmark_group("svd");
     configure(&mut g);
@@ -291,6 +314,27 @@ fn bench_svd(c: &mut Criterion) {
         })
     });
     g.finish();
+
+    for (name, f) in [
+        ("svd_jacobi", svd_jacobi as fn(&DMatrix<f64>) -> f64),
+        ("svd_faer", svd_faer as fn(&DMatrix<f64>) -> f64),
+    ] {
+        let mut g = c.benchmark_group(name);
+        configure(&mut g);
+        for (m, n) in BACKEND_SIZES {
+            configure_size(&mut g, m, n);
+            let mats = matrices(m, n);
+            let mut i = 0usize;
+            g.bench_function(format!("{m}x{n}"), |bch| {
+                bch.iter(|| {
+                    let a = &mats[i % mats.len()];
+                    i = i.wrapping_add(1);
+                    black_box(f(black_box(a)))
+                })
+            });
+        }
+        g.finish();
+    }
 
     let mut g = c.benchmark_group("svd_nalgebra");
     configure(&mut g);

@@ -1473,10 +1473,110 @@ async fn messages_over_the_size_limit_are_refused() {
     srv.stop().await;
 }
 
-/// A huge batch with every part on the panda: far longer than the deadline.
-fn huge_compute() -> pb::ComputeRequest {
+/// Heavy work per configuration in a small request: joint velocities of the 32-DOF
+/// chain for a task stacking all its 39 moving frames (234 x 32 SVD each).
+fn heavy_velocity(frames: &[String], batch: usize) -> pb::InverseVelocityRequest {
+    pb::InverseVelocityRequest {
+        robot: "long_chain_32".into(),
+        q: (0..batch * 32).map(|i| (i % 13) as f64 * 0.05).collect(),
+        batch_size: batch as u32,
+        frames: frames.to_vec(),
+        twist: vec![0.01; 6 * frames.len()],
+        ..Default::default()
+    }
+}
+
+/// The moving frames of the 32-DOF chain (every frame but the base).
+async fn chain_frames(srv: &Server) -> Vec<String> {
+    let chain = srv
+        .robots()
+        .await
+        .get(pb::GetRequest {
+            robot: "long_chain_32".into(),
+        })
+        .await
+        .expect("get")
+        .into_inner()
+        .robot
+        .expect("d");
+    chain.frames[1..].to_vec()
+}
+
+/// Seconds per configuration of [`heavy_velocity`], measured on a small batch.
+async fn heavy_seconds_per_config(kin: &mut KinematicsClient<Channel>, frames: &[String]) -> f64 {
+    let t = Instant::now();
+    kin.inverse_velocity(heavy_velocity(frames, 8))
+        .await
+        .expect("calibration");
+    t.elapsed().as_secs_f64() / 8.0
+}
+
+/// A deadline that passes while the server computes: the server answers
+/// DEADLINE_EXCEEDED itself, a little before the deadline. The request is small (so
+/// the client's own timer, which started before sending, does not fire first) and
+/// the batch is sized from a measured run so that it takes several times the
+/// timeout, in debug and in release builds.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn deadline_while_computing_is_deadline_exceeded() {
+    let srv = Server::default().await;
+    let mut kin = srv.kin().await;
+    let frames = chain_frames(&srv).await;
+    let per_config = heavy_seconds_per_config(&mut kin, &frames).await;
+    let timeout = Duration::from_millis(400);
+    // About 6 timeouts of work over the 2 CPU workers, at least 3 chunks.
+    let batch = ((12.0 * timeout.as_secs_f64() / per_config) as usize).clamp(130, 20_000);
+    let mut req = Request::new(heavy_velocity(&frames, batch));
+    req.set_timeout(timeout);
+    let t = Instant::now();
+    let s = expect_err(
+        kin.inverse_velocity(req).await,
+        Code::DeadlineExceeded,
+        &format!("of {batch} configurations"),
+    );
+    assert!(t.elapsed() < timeout, "{:?} {s:?}", t.elapsed());
+    // The CPU work stops at the next chunk boundary and releases its permit.
+    let t = Instant::now();
+    while srv.service.in_flight() > 0 {
+        assert!(t.elapsed() < Duration::from_secs(60), "work still running");
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+    srv.stop().await;
+}
+
+/// The server's own request timeout (Limits::request_timeout) inside the batch
+/// loop: DEADLINE_EXCEEDED with the number of configurations done.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn server_request_timeout_is_deadline_exceeded() {
+    let srv = Server::start(
+        Limits {
+            request_timeout: Duration::from_millis(200),
+            ..Limits::default()
+        },
+        GrpcOptions::default(),
+    )
+    .await;
+    let mut kin = srv.kin().await;
+    let frames = chain_frames(&srv).await;
+    let per_config = heavy_seconds_per_config(&mut kin, &frames).await;
+    let batch = ((12.0 * 0.2 / per_config) as usize).clamp(130, 20_000);
+    expect_err(
+        kin.inverse_velocity(heavy_velocity(&frames, batch)).await,
+        Code::DeadlineExceeded,
+        &format!("of {batch} configurations"),
+    );
+    srv.stop().await;
+}
+
+/// A huge request (100 000 panda configurations, 6.4 MB) with a 1 ms deadline: the
+/// deadline passes while the request is still being sent, so tonic's own timer ends
+/// the call with CANCELLED ("Timeout expired") before any kinserve code runs. This
+/// is tonic's behaviour for a client-side timeout, documented in the proto.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn tiny_deadline_on_a_huge_batch_is_cancelled_by_tonic() {
+    let srv = Server::default().await;
+    let mut kin = srv.kin().await;
     let batch = 100_000;
-    pb::ComputeRequest {
+    let mut req = Request::new(pb::ComputeRequest {
         robot: "panda".into(),
         q: (0..batch).flat_map(|b| panda_q(b % 7)).collect(),
         batch_size: batch as u32,
@@ -1485,99 +1585,9 @@ fn huge_compute() -> pb::ComputeRequest {
             frame: "panda_link8".into(),
             ..Default::default()
         }),
-        singularity: Some(pb::SingularityOptions {
-            frame: "panda_link8".into(),
-            ..Default::default()
-        }),
-        inverse_velocity: Some(pb::InverseVelocityOptions {
-            frame: "panda_link8".into(),
-            twist: vec![0.0, 0.0, 0.1, 0.1, 0.0, 0.0],
-            ..Default::default()
-        }),
-        static_torque: None,
-    }
-}
-
-/// A deadline that passes while the server computes: the server answers
-/// DEADLINE_EXCEEDED itself, shortly before the deadline, and stops the CPU work.
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn deadline_while_computing_is_deadline_exceeded() {
-    let srv = Server::default().await;
-    let mut kin = srv.kin().await;
-    let timeout = Duration::from_millis(400);
-    let mut req = Request::new(huge_compute());
-    req.set_timeout(timeout);
-    let t = Instant::now();
-    let s = expect_err(kin.compute(req).await, Code::DeadlineExceeded, "deadline");
-    let elapsed = t.elapsed();
-    assert!(
-        elapsed < timeout + Duration::from_millis(300),
-        "{elapsed:?}"
-    );
-    assert!(
-        s.message().contains("of 100000 configurations"),
-        "{}",
-        s.message()
-    );
-    // The CPU pool stopped: the next request is answered promptly.
-    let t = Instant::now();
-    kin.forward_kinematics(pb::ForwardKinematicsRequest {
-        robot: "planar_2r".into(),
-        q: vec![0.0, 0.0],
         ..Default::default()
-    })
-    .await
-    .expect("fk after the deadline");
-    assert!(t.elapsed() < Duration::from_secs(2));
-    assert_eq!(srv.service.in_flight(), 0);
-    srv.stop().await;
-}
-
-/// A deadline so tiny that it passes while the 6.4 MB request is still being sent:
-/// tonic's own timer ends the call with CANCELLED ("Timeout expired"), before any
-/// kinserve code runs. Documented in the proto.
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn tiny_deadline_is_cancelled_by_tonic() {
-    let srv = Server::default().await;
-    let mut kin = srv.kin().await;
-    let mut req = Request::new(huge_compute());
+    });
     req.set_timeout(Duration::from_millis(1));
     expect_err(kin.compute(req).await, Code::Cancelled, "Timeout expired");
     srv.stop().await;
-}
-
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn zz_timing_probe() {
-    let srv = Server::default().await;
-    let mut kin = srv.kin().await;
-    for timeout in [2000u64, 5000] {
-        let mut req = Request::new(huge_compute());
-        req.set_timeout(Duration::from_millis(timeout));
-        let t = Instant::now();
-        let r = kin.compute(req).await;
-        eprintln!(
-            "timeout {timeout}: {:?} after {:?}",
-            r.as_ref()
-                .map(|_| ())
-                .map_err(|s| (s.code(), s.message().to_string())),
-            t.elapsed()
-        );
-    }
-    let mut req = Request::new(pb::ComputeRequest {
-        fk: Some(pb::FkOptions::default()),
-        jacobian: None,
-        singularity: None,
-        inverse_velocity: None,
-        ..huge_compute()
-    });
-    req.set_timeout(Duration::from_millis(20000));
-    let t = Instant::now();
-    let r = kin.compute(req).await;
-    eprintln!(
-        "fk only: {:?} after {:?}",
-        r.as_ref()
-            .map(|_| ())
-            .map_err(|s| (s.code(), s.message().to_string())),
-        t.elapsed()
-    );
 }

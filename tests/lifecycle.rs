@@ -265,7 +265,11 @@ async fn concurrent_upload_replace_delete_while_computing_is_safe() {
         async move {
             let mut i = 0u32;
             while Instant::now() < deadline {
-                let urdf = if i % 2 == 0 { &urdf_b } else { &urdf_a };
+                let urdf = if i.is_multiple_of(2) {
+                    &urdf_b
+                } else {
+                    &urdf_a
+                };
                 let (st, b) = post(
                     &client,
                     &base,
@@ -275,7 +279,7 @@ async fn concurrent_upload_replace_delete_while_computing_is_safe() {
                 .await
                 .expect("upload");
                 assert!(st == 200 || st == 201, "{st} {b}");
-                if i % 3 == 0 {
+                if i.is_multiple_of(3) {
                     let r = client
                         .delete(format!("{base}/v1/robots/churn"))
                         .send()

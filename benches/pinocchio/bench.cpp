@@ -420,7 +420,7 @@ int main(int argc, char ** argv)
   for (const auto & r : robots)
     bench_robot(o, r, seed++);
   for (const auto & r : robots)
-    if (r.label == "panda" || r.label == "panda_arm7")
+    if (r.label.rfind("panda", 0) == 0)
       for (size_t batch : {1024, 16384})
         bench_batch(o, r, batch, 2000);
   bench_random_svd(o, 6, 7);

@@ -16,6 +16,10 @@ Robots (same URDF and the same tip frame as kinserve's benches/core.rs):
   panda       robots/panda.urdf, mimic=True: 7 arm joints + panda_finger_joint1, with
               panda_finger_joint2 as Pinocchio's mimic joint -> nq = nv = 8, the same
               8 DOF that kinserve loads from this file. Tip panda_link8.
+  panda_nomimic  robots/panda.urdf, mimic=False: panda_finger_joint2 is an independent
+              joint (nq = nv = 9). The same bodies and the same physical work as `panda`;
+              Pinocchio's mimic joint costs time, so this is a second (sometimes faster)
+              Pinocchio baseline for the Panda FK / FK + Jacobian / gravity / batch rows.
   ur5e        robots/ur5e.urdf, 6 DOF. Tip tool0.
   panda_arm7  robots/panda.urdf with both finger joints locked at 0
               (pinocchio.buildReducedModel): the 7-DOF arm, tip panda_link8. Used for the
@@ -62,10 +66,12 @@ def main():
     panda = pin.buildModelFromUrdf(panda_urdf, mimic=True)
     models.append(("panda", "panda.urdf", "panda_link8", panda))
 
+    full = pin.buildModelFromUrdf(panda_urdf, mimic=False)
+    models.append(("panda_nomimic", "panda.urdf (mimic=False)", "panda_link8", full))
+
     ur5e = pin.buildModelFromUrdf(ur5e_urdf)
     models.append(("ur5e", "ur5e.urdf", "tool0", ur5e))
 
-    full = pin.buildModelFromUrdf(panda_urdf, mimic=False)
     lock = [full.getJointId(n) for n in ("panda_finger_joint1", "panda_finger_joint2")]
     arm7 = pin.buildReducedModel(full, lock, pin.neutral(full))
     models.append(("panda_arm7", "panda.urdf (fingers locked at 0)", "panda_link8", arm7))

@@ -1,7 +1,8 @@
-//! Dense linear algebra for the Jacobian-based computations: SVD (faer) and damped
-//! least squares by Cholesky (nalgebra).
+//! Dense linear algebra for the Jacobian-based computations: SVD (a one-sided Jacobi
+//! SVD for small matrices, [`super::jacobi`]; faer for large ones) and damped least
+//! squares by Cholesky (nalgebra).
 //!
-//! Why faer for every SVD, also the small 6×n ones: nalgebra 0.35's SVD returns wrong
+//! Why not nalgebra's SVD, the obvious choice for small fixed sizes: nalgebra 0.35's SVD returns wrong
 //! singular values for a sizeable fraction of rank-deficient matrices (e.g. 55 of 200
 //! random rank-1 5×5 matrices, 1 of 200 rank-1 2×2 — the 2R arm at its singularity),
 //! exactly the matrices a singularity analysis exists for. The regression test
@@ -30,6 +31,18 @@ fn numerical(what: &str) -> Error {
 
 /// Thin SVD of `a` (m×n), k = min(m, n), with sorted singular values.
 pub fn svd(a: &DMatrix<f64>) -> Result<Svd> {
+    let (m, n) = a.shape();
+    if super::jacobi::serves(m, n)
+        && let Some((u, s, v)) = super::jacobi::svd(a)
+    {
+        return Ok(Svd { u, s, v });
+    }
+    let (u, s, v) = faer_svd(a)?;
+    Ok(sort_svd(u, s, v))
+}
+
+/// Thin SVD by faer whatever the size (the large-problem path of [`svd`]).
+pub fn svd_faer(a: &DMatrix<f64>) -> Result<Svd> {
     let (u, s, v) = faer_svd(a)?;
     Ok(sort_svd(u, s, v))
 }
@@ -39,6 +52,11 @@ pub fn singular_values(a: &DMatrix<f64>) -> Result<Vec<f64>> {
     let (m, n) = a.shape();
     let mut s: Vec<f64> = if m.min(n) == 0 {
         Vec::new()
+    } else if let Some((_, s, _)) = super::jacobi::serves(m, n)
+        .then(|| super::jacobi::svd(a))
+        .flatten()
+    {
+        s
     } else {
         faer::set_global_parallelism(faer::Par::Seq);
         let fa = faer::Mat::<f64>::from_fn(m, n, |i, j| a[(i, j)]);
@@ -178,6 +196,61 @@ mod tests {
                 assert!((rec - &a).amax() < 1e-12 * s.s[0].max(1.0));
             }
         }
+    }
+
+    #[test]
+    fn jacobi_and_faer_agree_on_full_and_deficient_rank() {
+        let mut rng = ChaCha8Rng::seed_from_u64(21);
+        for (m, n) in [
+            (6usize, 7usize),
+            (6, 6),
+            (2, 2),
+            (3, 2),
+            (6, 32),
+            (12, 14),
+            (16, 40),
+            (40, 16),
+            (1, 5),
+            (5, 1),
+        ] {
+            for r in [m.min(n), m.min(n).div_ceil(2), 1] {
+                for _ in 0..40 {
+                    let a = random(m, r, rng.random()) * random(r, n, rng.random());
+                    let (ju, js, jv) = crate::algo::jacobi::svd(&a).expect("jacobi");
+                    let (_, fs, _) = faer_svd(&a).expect("faer");
+                    let mut fs = fs;
+                    fs.sort_by(|x, y| y.total_cmp(x));
+                    let k = m.min(n);
+                    for (x, y) in js.iter().zip(&fs) {
+                        assert!(
+                            (x - y).abs() < 1e-13 * fs[0].max(1e-300),
+                            "{m}x{n} r{r}: {js:?} vs {fs:?}"
+                        );
+                    }
+                    assert!(
+                        (ju.transpose() * &ju - DMatrix::identity(k, k)).amax() < 1e-13,
+                        "U orthonormal"
+                    );
+                    assert!(
+                        (jv.transpose() * &jv - DMatrix::identity(k, k)).amax() < 1e-13,
+                        "V orthonormal"
+                    );
+                    let rec = &ju
+                        * DMatrix::from_diagonal(&nalgebra::DVector::from_vec(js.clone()))
+                        * jv.transpose();
+                    assert!(
+                        (rec - &a).amax() < 1e-13 * js[0].max(1.0),
+                        "{m}x{n} r{r} reconstruction"
+                    );
+                }
+            }
+        }
+        // Exactly zero and structurally singular matrices.
+        let z = DMatrix::<f64>::zeros(6, 7);
+        let (u, s, v) = crate::algo::jacobi::svd(&z).expect("zero");
+        assert!(s.iter().all(|x| *x == 0.0));
+        assert!((u.transpose() * &u - DMatrix::identity(6, 6)).amax() < 1e-14);
+        assert!((v.transpose() * &v - DMatrix::identity(6, 6)).amax() < 1e-14);
     }
 
     #[test]

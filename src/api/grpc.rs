@@ -11,10 +11,13 @@
 //!
 //! Deadlines: the `grpc-timeout` of a call, counted from the moment its headers
 //! arrived, becomes the deadline of [`Service::compute`], a little early (a tenth of
-//! the timeout, at most 5 ms) so that the server's own `DEADLINE_EXCEEDED` (with
-//! the number of configurations done) reaches the client before the client's and
-//! tonic's timers fire. A timeout that expires while the request is still being
-//! received and decoded ends as `CANCELLED` ("Timeout expired") from tonic instead.
+//! the timeout, at most 50 ms) so that the server's own `DEADLINE_EXCEEDED` (with
+//! the number of configurations done) can reach the client before the client's
+//! timer fires. The client's timer started before it sent the request, so a client
+//! whose request took longer to send than that margin gives up first: a tonic
+//! client then reports `CANCELLED` ("Timeout expired") by itself (other gRPC
+//! clients report `DEADLINE_EXCEEDED`). The same happens when the timeout expires
+//! while the request is still being received and decoded (tonic's server timer).
 
 use std::future::Future;
 use std::sync::Arc;
@@ -176,8 +179,10 @@ fn parse_grpc_timeout(v: &str) -> Option<Duration> {
 struct Deadline {
     /// Given to [`Service::compute`]: the CPU pool stops between chunks past it.
     compute: Instant,
-    /// The handler answers `DEADLINE_EXCEEDED` itself past this one (when the work
-    /// could not even start, e.g. a busy pool); still before the client's deadline.
+    /// The handler answers `DEADLINE_EXCEEDED` itself past this one, still before the
+    /// client's deadline, when the CPU pool has not answered yet (it checks the
+    /// deadline only between chunks of configurations, or has not started the work
+    /// yet); the answer then says 0 configurations done (the count is unknown).
     answer: Instant,
 }
 
@@ -213,9 +218,8 @@ async fn compute(
             let total = req.q.as_ref().map_or(0, |q| q.rows);
             tokio::select! {
                 biased;
-                r = service.compute(robot, req, Some(d.compute)) => { eprintln!("PROBE pool answered {:?} after compute deadline", Instant::now().saturating_duration_since(d.compute)); r },
+                r = service.compute(robot, req, Some(d.compute)) => r,
                 () = tokio::time::sleep_until(d.answer.into()) => {
-                    eprintln!("PROBE fallback fired {:?} late", Instant::now().saturating_duration_since(d.answer));
                     Err(Error::DeadlineExceeded { done: 0, total })
                 }
             }
@@ -661,12 +665,6 @@ impl Kinematics for KinematicsApi {
         req: Request<pb::ComputeRequest>,
     ) -> Result<Response<pb::ComputeResponse>, Status> {
         let deadline = deadline_of(&req);
-        eprintln!(
-            "PROBE handler start: arrival {:?} ago, timeout {:?}, deadline {:?}",
-            req.extensions().get::<Arrival>().map(|a| a.0.elapsed()),
-            req.metadata().get("grpc-timeout"),
-            deadline.map(|d| d.compute.saturating_duration_since(Instant::now()))
-        );
         let r = req.into_inner();
         observe("compute", async {
             let parts = Parts {
@@ -677,17 +675,9 @@ impl Kinematics for KinematicsApi {
                 static_torque: r.static_torque,
             };
             let creq = compute_request(r.q, r.batch_size, parts)?;
-            let t = Instant::now();
-            let x = compute(&self.service, &r.robot, creq, deadline).await;
-            eprintln!(
-                "PROBE compute took {:?}: {:?}",
-                t.elapsed(),
-                x.as_ref().err()
-            );
-            let t = Instant::now();
-            let y = compute_response(x?);
-            eprintln!("PROBE convert took {:?}", t.elapsed());
-            Ok(y)
+            Ok(compute_response(
+                compute(&self.service, &r.robot, creq, deadline).await?,
+            ))
         })
         .await
     }

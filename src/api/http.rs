@@ -13,6 +13,7 @@ use axum::{Json, Router};
 use serde::{Deserialize, Serialize};
 
 use super::json::{Nested, NumArray, batch_shape};
+use super::openapi as doc;
 use crate::error::Error;
 use crate::model::ModelFormat;
 use crate::registry::{ModelEntry, UploadOutcome};
@@ -128,123 +129,251 @@ fn json_rejection(rej: JsonRejection) -> ApiError {
 }
 
 // ---------- request bodies ----------
+//
+// The `ToSchema` derives and doc comments below are the request schemas of the
+// OpenAPI document (`super::openapi`); `tests/openapi.rs` checks them against the
+// server.
 
-#[derive(Deserialize)]
+/// Uploads a model into the cache: exactly one of `urdf` and `dh`.
+#[derive(Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 struct UploadBody {
+    /// Cache name: 1–128 characters of `A-Z a-z 0-9 _ . -` (so never `sha256:…`, which
+    /// addresses a model by content id).
+    #[schema(min_length = 1, max_length = 128, pattern = "^[A-Za-z0-9_.-]{1,128}$")]
     name: String,
+    /// The model as a URDF document (XML text): `revolute`, `continuous`, `prismatic`,
+    /// `fixed` and `mimic` joints; `<inertial>` masses for gravity. Give `urdf` or `dh`,
+    /// not both.
     urdf: Option<String>,
     /// The DH table: a JSON object (or a string holding it).
+    #[schema(schema_with = super::openapi::dh_table_schema)]
     dh: Option<serde_json::Value>,
+    /// Replace a model with different content already cached under `name` (answer
+    /// `outcome: "replaced"`). Default `false`: different content under an existing name
+    /// is a 409 `already_exists`. Bundled robots are never replaced.
     #[serde(default)]
     replace: bool,
 }
 
-#[derive(Deserialize)]
+/// Forward kinematics: the poses of frames for every configuration.
+#[derive(Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 struct FkBody {
+    /// Joint configurations, B×n, or one n-vector (then the answer is unbatched); n and
+    /// the joint order are those of `GET /v1/robots/{robot}` → `joints`.
     q: NumArray,
+    /// Frames whose poses to return, in this order (no repeats, at least one); default:
+    /// every tip of the model.
+    #[schema(min_items = 1)]
     frames: Option<Vec<String>>,
 }
 
-#[derive(Deserialize, Default)]
+/// The forward-kinematics part of `compute`; `{}` asks for every tip.
+#[derive(Deserialize, Default, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 struct FkPart {
+    /// Frames whose poses to return, in this order (no repeats, at least one); default:
+    /// every tip of the model.
+    #[schema(min_items = 1)]
     frames: Option<Vec<String>>,
 }
 
-#[derive(Deserialize)]
+/// The geometric Jacobian of a frame (or of a point fixed to it).
+#[derive(Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 struct JacobianBody {
+    /// Joint configurations, B×n, or one n-vector (then the answer is unbatched).
     q: NumArray,
+    /// The frame; default: the model's single tip (400 `frame_required` on a tree with
+    /// several tips).
     frame: Option<String>,
+    /// Axes of the Jacobian rows; default `base`.
+    #[schema(value_type = Option<super::openapi::ReferenceName>)]
     reference: Option<String>,
+    /// Rows to keep, in this order (no repeats); default all six, `[wx, wy, wz, vx, vy,
+    /// vz]`.
+    #[schema(value_type = Option<Vec<super::openapi::RowName>>, min_items = 1, max_items = 6)]
     rows: Option<Vec<String>>,
+    /// Offset `[x, y, z]` (m) of the point from the frame origin, in the frame's axes;
+    /// default the origin. The linear rows are then the velocity of that point.
+    #[schema(min_items = 3, max_items = 3)]
     point: Option<Vec<f64>>,
 }
 
-#[derive(Deserialize, Default)]
+/// The Jacobian part of `compute`; `{}` asks for the single tip's full Jacobian.
+#[derive(Deserialize, Default, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 struct JacobianPart {
+    /// The frame; default: the model's single tip (400 `frame_required` on a tree with
+    /// several tips).
     frame: Option<String>,
+    /// Axes of the Jacobian rows; default `base`.
+    #[schema(value_type = Option<super::openapi::ReferenceName>)]
     reference: Option<String>,
+    /// Rows to keep, in this order (no repeats); default all six, `[wx, wy, wz, vx, vy,
+    /// vz]`.
+    #[schema(value_type = Option<Vec<super::openapi::RowName>>, min_items = 1, max_items = 6)]
     rows: Option<Vec<String>>,
+    /// Offset `[x, y, z]` (m) of the point from the frame origin, in the frame's axes;
+    /// default the origin. The linear rows are then the velocity of that point.
+    #[schema(min_items = 3, max_items = 3)]
     point: Option<Vec<f64>>,
 }
 
-#[derive(Deserialize)]
+/// Joint velocities q̇ that realise a twist: q̇ = J⁺ξ (+ (I − J⁺J) q̇₀), or damped
+/// least squares.
+#[derive(Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 struct VelocityBody {
+    /// Joint configurations, B×n, or one n-vector (then the answer is unbatched).
     q: NumArray,
     #[serde(flatten)]
     part: VelocityPart,
 }
 
-#[derive(Deserialize)]
+/// The inverse-velocity part of `compute` (also the body of `inverse-velocity`,
+/// with `q`).
+#[derive(Deserialize, utoipa::ToSchema)]
 struct VelocityPart {
+    /// The task twist ξ = [ω; v] (rad/s, m/s) in `reference` axes: B×m, or one m-vector
+    /// for every configuration. m = len(`rows`) × number of frames, frame by frame.
     twist: NumArray,
+    /// The task frame; default: the model's single tip. Give `frame` or `frames`, not
+    /// both.
     frame: Option<String>,
+    /// Several frames stacked into one task, in this order (no repeats, at least one).
+    /// Give `frame` or `frames`, not both.
+    #[schema(min_items = 1)]
     frames: Option<Vec<String>>,
+    /// Rows of the task kept for every frame, in this order (no repeats); default all
+    /// six.
+    #[schema(value_type = Option<Vec<super::openapi::RowName>>, min_items = 1, max_items = 6)]
     rows: Option<Vec<String>>,
+    /// Axes of the twist; default `base`.
+    #[schema(value_type = Option<super::openapi::ReferenceName>)]
     reference: Option<String>,
+    /// Damping λ ≥ 0. λ > 0: damped least squares q̇ = Jᵀ(JJᵀ + λ²I)⁻¹ξ (Cholesky);
+    /// default 0: the pseudo-inverse by SVD.
+    #[schema(minimum = 0.0)]
     damping: Option<f64>,
+    /// Relative rank tolerance of the pseudo-inverse: singular values below
+    /// `rank_tolerance`·σ₁ count as zero. ≥ 0, default 1e-6.
+    #[schema(minimum = 0.0)]
     rank_tolerance: Option<f64>,
+    /// A joint velocity q̇₀ projected through (I − J⁺J) and added (a motion that does
+    /// not disturb the task): B×n, or one n-vector for every configuration.
     nullspace: Option<NumArray>,
 }
 
-#[derive(Deserialize)]
+/// Singularity analysis of a frame's (reduced) Jacobian.
+#[derive(Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 struct SingularityBody {
+    /// Joint configurations, B×n, or one n-vector (then the answer is unbatched).
     q: NumArray,
+    /// The frame; default: the model's single tip (400 `frame_required` on a tree with
+    /// several tips).
     frame: Option<String>,
+    /// Rows of the Jacobian analysed, in this order (no repeats); default all six.
+    #[schema(value_type = Option<Vec<super::openapi::RowName>>, min_items = 1, max_items = 6)]
     rows: Option<Vec<String>>,
+    /// Axes of the Jacobian; default `base`. Singular values do not depend on it, the
+    /// directions do.
+    #[schema(value_type = Option<super::openapi::ReferenceName>)]
     reference: Option<String>,
+    /// `singular` is σ_min < `threshold`·σ₁. ≥ 0, default 1e-3.
+    #[schema(minimum = 0.0)]
     threshold: Option<f64>,
 }
 
-#[derive(Deserialize, Default)]
+/// The singularity part of `compute`; `{}` analyses the single tip's full Jacobian.
+#[derive(Deserialize, Default, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 struct SingularityPart {
+    /// The frame; default: the model's single tip (400 `frame_required` on a tree with
+    /// several tips).
     frame: Option<String>,
+    /// Rows of the Jacobian analysed, in this order (no repeats); default all six.
+    #[schema(value_type = Option<Vec<super::openapi::RowName>>, min_items = 1, max_items = 6)]
     rows: Option<Vec<String>>,
+    /// Axes of the Jacobian; default `base`. Singular values do not depend on it, the
+    /// directions do.
+    #[schema(value_type = Option<super::openapi::ReferenceName>)]
     reference: Option<String>,
+    /// `singular` is σ_min < `threshold`·σ₁. ≥ 0, default 1e-3.
+    #[schema(minimum = 0.0)]
     threshold: Option<f64>,
 }
 
-#[derive(Deserialize)]
+/// Gravity: `true` (0, 0, −9.81) m/s², `false` (none), or the gravity vector
+/// `[gx, gy, gz]` (m/s², base axes). Default: on without a `wrench`, off with one.
+#[derive(Deserialize, utoipa::ToSchema)]
 #[serde(untagged)]
 enum GravityJson {
+    /// `true`: gravity (0, 0, −9.81) m/s² in the base frame; `false`: no gravity.
     Flag(bool),
+    /// The gravity vector `[gx, gy, gz]` (m/s², base axes).
     Vector([f64; 3]),
 }
 
-#[derive(Deserialize)]
+/// Static joint torques: τ = Jᵀw for a wrench at a frame, plus the gravity-holding
+/// torque τ_g of the link masses.
+#[derive(Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 struct TorqueBody {
+    /// Joint configurations, B×n, or one n-vector (then the answer is unbatched).
     q: NumArray,
+    /// The wrench w = [n; f] (N·m about the frame point, then N) that the robot exerts
+    /// **on** the environment at `frame`, in `reference` axes: B×6, or one 6-vector for
+    /// every configuration. Omitted: no wrench (gravity only).
     wrench: Option<NumArray>,
+    /// Frame where the wrench acts; default: the model's single tip. Used only with
+    /// `wrench`.
     frame: Option<String>,
+    /// Axes of the wrench; default `base`. Used only with `wrench`.
+    #[schema(value_type = Option<super::openapi::ReferenceName>)]
     reference: Option<String>,
+    /// Include τ_g = −Σ J_{v,c}ᵀ m g: `true`, `false` or `[gx, gy, gz]`. Default: on
+    /// without a `wrench`, off with one.
     gravity: Option<GravityJson>,
 }
 
-#[derive(Deserialize, Default)]
+/// The static-torque part of `compute`; `{}` is the gravity torque alone.
+#[derive(Deserialize, Default, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 struct TorquePart {
+    /// The wrench w = [n; f] (N·m about the frame point, then N) that the robot exerts
+    /// **on** the environment at `frame`, in `reference` axes: B×6, or one 6-vector for
+    /// every configuration. Omitted: no wrench (gravity only).
     wrench: Option<NumArray>,
+    /// Frame where the wrench acts; default: the model's single tip. Used only with
+    /// `wrench`.
     frame: Option<String>,
+    /// Axes of the wrench; default `base`. Used only with `wrench`.
+    #[schema(value_type = Option<super::openapi::ReferenceName>)]
     reference: Option<String>,
+    /// Include τ_g = −Σ J_{v,c}ᵀ m g: `true`, `false` or `[gx, gy, gz]`. Default: on
+    /// without a `wrench`, off with one.
     gravity: Option<GravityJson>,
 }
 
-#[derive(Deserialize)]
+/// Several outputs over the same configurations, one FK pass per configuration: give
+/// at least one part.
+#[derive(Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 struct ComputeBody {
+    /// Joint configurations, B×n, or one n-vector (then the answer is unbatched).
     q: NumArray,
+    /// Poses (as `POST …/fk` without `q`).
     fk: Option<FkPart>,
+    /// Jacobian (as `POST …/jacobian` without `q`).
     jacobian: Option<JacobianPart>,
+    /// Joint velocities (as `POST …/inverse-velocity` without `q`).
     inverse_velocity: Option<VelocityPart>,
+    /// Singularity analysis (as `POST …/singularity` without `q`).
     singularity: Option<SingularityPart>,
+    /// Static torques (as `POST …/static-torque` without `q`).
     static_torque: Option<TorquePart>,
 }
 
@@ -499,6 +628,21 @@ fn check_admin(opts: &HttpOptions, headers: &HeaderMap) -> Result<(), ApiError> 
     }
 }
 
+#[utoipa::path(
+    post, path = "/v1/robots", tag = "robots", operation_id = "upload",
+    summary = "Upload a robot model (URDF or DH table) into the cache",
+    description = "Parses, checks and caches a model under `name`. Sending the same content \
+        again answers 200 with `outcome: \"unchanged\"`; different content under an existing \
+        name needs `replace: true`. When the server has an admin token (`--admin-token`), \
+        the request needs `Authorization: Bearer <token>`.",
+    request_body = UploadBody,
+    responses(
+        (status = 201, description = "Cached as a new model (`outcome: \"created\"`)", body = doc::UploadResponse),
+        (status = 200, description = "The same content was cached under that name already \
+            (`outcome: \"unchanged\"`), or `replace` replaced it (`outcome: \"replaced\"`)", body = doc::UploadResponse),
+    ),
+    security((), ("admin_token" = [])),
+)]
 async fn upload(
     State(st): State<AppState>,
     headers: HeaderMap,
@@ -541,6 +685,11 @@ async fn upload(
     .await
 }
 
+#[utoipa::path(
+    get, path = "/v1/robots", tag = "robots", operation_id = "list",
+    summary = "List the cached robots",
+    responses((status = 200, description = "Every cached robot, by name", body = doc::RobotList)),
+)]
 async fn list(State(st): State<AppState>) -> Response {
     observed("list", async move {
         let robots: Vec<_> = st
@@ -555,6 +704,11 @@ async fn list(State(st): State<AppState>) -> Response {
     .await
 }
 
+#[utoipa::path(
+    get, path = "/v1/robots/{robot}", tag = "robots", operation_id = "get",
+    summary = "Describe a robot: dof, joints in q order, frames, tips",
+    responses((status = 200, description = "The robot", body = doc::RobotDescription)),
+)]
 async fn get_robot(State(st): State<AppState>, Path(robot): Path<String>) -> Response {
     observed("get", async move {
         let entry = st.service.registry.get(&robot)?;
@@ -563,6 +717,14 @@ async fn get_robot(State(st): State<AppState>, Path(robot): Path<String>) -> Res
     .await
 }
 
+#[utoipa::path(
+    delete, path = "/v1/robots/{robot}", tag = "robots", operation_id = "delete",
+    summary = "Remove an uploaded robot from the cache (bundled robots cannot be removed)",
+    description = "When the server has an admin token (`--admin-token`), the request needs \
+        `Authorization: Bearer <token>`.",
+    responses((status = 200, description = "Removed", body = doc::DeleteResponse)),
+    security((), ("admin_token" = [])),
+)]
 async fn delete_robot(
     State(st): State<AppState>,
     headers: HeaderMap,
@@ -598,6 +760,12 @@ async fn run(
     Ok(Json(body).into_response())
 }
 
+#[utoipa::path(
+    post, path = "/v1/robots/{robot}/fk", tag = "kinematics", operation_id = "fk",
+    summary = "Forward kinematics: poses base_from_frame, B×K×4×4",
+    request_body = FkBody,
+    responses((status = 200, description = "The poses", body = doc::FkResponse)),
+)]
 async fn fk(
     State(st): State<AppState>,
     Path(robot): Path<String>,
@@ -615,6 +783,12 @@ async fn fk(
     .await
 }
 
+#[utoipa::path(
+    post, path = "/v1/robots/{robot}/jacobian", tag = "kinematics", operation_id = "jacobian",
+    summary = "Geometric Jacobian of a frame or point, B×m×n, rows [ω; v]",
+    request_body = JacobianBody,
+    responses((status = 200, description = "The Jacobians", body = doc::JacobianResponse)),
+)]
 async fn jacobian(
     State(st): State<AppState>,
     Path(robot): Path<String>,
@@ -638,6 +812,13 @@ async fn jacobian(
     .await
 }
 
+#[utoipa::path(
+    post, path = "/v1/robots/{robot}/inverse-velocity", tag = "kinematics",
+    operation_id = "inverse_velocity",
+    summary = "Joint velocities for a task twist: pseudo-inverse or damped least squares",
+    request_body = VelocityBody,
+    responses((status = 200, description = "The joint velocities", body = doc::VelocityResponse)),
+)]
 async fn inverse_velocity(
     State(st): State<AppState>,
     Path(robot): Path<String>,
@@ -655,6 +836,13 @@ async fn inverse_velocity(
     .await
 }
 
+#[utoipa::path(
+    post, path = "/v1/robots/{robot}/singularity", tag = "kinematics",
+    operation_id = "singularity",
+    summary = "Singularity analysis: singular values, manipulability, condition number, lost direction",
+    request_body = SingularityBody,
+    responses((status = 200, description = "The analysis", body = doc::SingularityResponse)),
+)]
 async fn singularity(
     State(st): State<AppState>,
     Path(robot): Path<String>,
@@ -678,6 +866,13 @@ async fn singularity(
     .await
 }
 
+#[utoipa::path(
+    post, path = "/v1/robots/{robot}/static-torque", tag = "kinematics",
+    operation_id = "static_torque",
+    summary = "Static joint torques: τ = Jᵀw for a wrench, plus gravity",
+    request_body = TorqueBody,
+    responses((status = 200, description = "The torques", body = doc::TorqueResponse)),
+)]
 async fn static_torque(
     State(st): State<AppState>,
     Path(robot): Path<String>,
@@ -701,6 +896,12 @@ async fn static_torque(
     .await
 }
 
+#[utoipa::path(
+    post, path = "/v1/robots/{robot}/compute", tag = "kinematics", operation_id = "compute",
+    summary = "Several outputs over the same q, one FK pass per configuration",
+    request_body = ComputeBody,
+    responses((status = 200, description = "The requested parts", body = doc::ComputeResult)),
+)]
 async fn compute(
     State(st): State<AppState>,
     Path(robot): Path<String>,
@@ -721,10 +922,23 @@ async fn compute(
     .await
 }
 
+#[utoipa::path(
+    get, path = "/healthz", tag = "operations", operation_id = "healthz",
+    summary = "Liveness: the process answers",
+    responses((status = 200, description = "Alive", body = doc::HealthResponse)),
+)]
 async fn healthz() -> Response {
     Json(serde_json::json!({"status": "ok"})).into_response()
 }
 
+#[utoipa::path(
+    get, path = "/readyz", tag = "operations", operation_id = "readyz",
+    summary = "Readiness: bundled robots loaded and not shutting down",
+    responses(
+        (status = 200, description = "Ready", body = doc::ReadyResponse),
+        (status = 503, description = "Starting or draining (shutting down)", body = doc::NotReadyResponse),
+    ),
+)]
 async fn readyz(State(st): State<AppState>) -> Response {
     if st.service.is_ready() {
         Json(serde_json::json!({"status": "ready", "robots": st.service.registry.len()}))
@@ -743,6 +957,17 @@ async fn readyz(State(st): State<AppState>) -> Response {
     }
 }
 
+#[utoipa::path(
+    get, path = "/metrics", tag = "operations", operation_id = "metrics",
+    summary = "Prometheus metrics (text exposition format 0.0.4)",
+    responses(
+        (status = 200, description = "The metrics (`kinserve_requests_total`, \
+            `kinserve_errors_total`, `kinserve_request_seconds`, `kinserve_configurations_total`, \
+            `kinserve_models_cached`, `kinserve_requests_in_flight`, ...)",
+            content_type = "text/plain; version=0.0.4", body = String),
+        (status = 404, description = "Metrics are not enabled in this process", content_type = "text/plain", body = String),
+    ),
+)]
 async fn metrics_endpoint(State(st): State<AppState>) -> Response {
     metrics::gauge!("kinserve_models_cached").set(st.service.registry.len() as f64);
     metrics::gauge!("kinserve_requests_in_flight").set(st.service.in_flight() as f64);

@@ -1,13 +1,1037 @@
-//! The OpenAPI document of the HTTP API, served at `GET /openapi.json`.
+//! The OpenAPI 3.1 document of the HTTP API, served at `GET /openapi.json`.
+//!
+//! utoipa builds it from the `#[utoipa::path]` annotations of the handlers and the
+//! `ToSchema` request bodies in [`super::http`]. The response types below mirror the
+//! JSON that `http.rs` assembles by hand (`description`, `compute_json`, the health
+//! answers); they exist only for the document and are never constructed. [`ERRORS`]
+//! lists the error answers of every operation (codes from [`super::http::status_of`]),
+//! added by [`Fixups`]. `tests/openapi.rs` checks the document against the running
+//! router: the same routes, every documented request property accepted, an
+//! undocumented one rejected, and the answers matching their schemas.
 
-use axum::Json;
+use std::borrow::Cow;
+use std::sync::OnceLock;
+
+use axum::http::{StatusCode, header};
 use axum::response::{IntoResponse, Response};
+use serde::Serialize;
+use utoipa::openapi::path::{Operation, ParameterIn};
+use utoipa::openapi::schema::{
+    AdditionalProperties, Array, ArrayBuilder, ObjectBuilder, OneOfBuilder, Schema, Type,
+};
+use utoipa::openapi::security::{HttpAuthScheme, HttpBuilder, SecurityScheme};
+use utoipa::openapi::{ContentBuilder, HeaderBuilder, Ref, RefOr, ResponseBuilder};
+use utoipa::{Modify, OpenApi, PartialSchema, ToSchema};
 
-/// The OpenAPI 3.1 document (kept in sync with the router by `tests/http.rs`).
-pub fn document() -> serde_json::Value {
-    serde_json::from_str(include_str!("openapi.json")).unwrap_or(serde_json::Value::Null)
+use super::http;
+use super::json::NumArray;
+
+/// The document (built once).
+pub fn document() -> &'static utoipa::openapi::OpenApi {
+    static DOC: OnceLock<utoipa::openapi::OpenApi> = OnceLock::new();
+    DOC.get_or_init(ApiDoc::openapi)
 }
 
+/// The document as JSON text (built once).
+pub fn document_json() -> &'static str {
+    static JSON: OnceLock<String> = OnceLock::new();
+    JSON.get_or_init(|| document().to_pretty_json().unwrap_or_default())
+}
+
+#[utoipa::path(
+    get, path = "/openapi.json", tag = "operations", operation_id = "openapi",
+    summary = "This OpenAPI 3.1 document",
+    responses((status = 200, description = "The document", content_type = "application/json", body = Object)),
+)]
 pub(crate) async fn openapi_json() -> Response {
-    Json(document()).into_response()
+    let json = document_json();
+    if json.is_empty() {
+        return (
+            StatusCode::INTERNAL_SERVER_ERROR,
+            "the OpenAPI document failed to build",
+        )
+            .into_response();
+    }
+    ([(header::CONTENT_TYPE, "application/json")], json).into_response()
+}
+
+const INTRO: &str = "\
+Robot kinematics over HTTP/JSON: batched forward kinematics, geometric Jacobians, \
+pseudo-inverse / damped joint velocities, singularity analysis and static torques for \
+cached robot models (URDF or Denavit–Hartenberg). The gRPC API (`kinserve.v1`) has the \
+same semantics and numbers.
+
+**Batches.** `q` is B×n (an array of B configurations of n joint values, in the order \
+of `GET /v1/robots/{robot}` → `joints`); a flat n-vector is answered in the same \
+unbatched shape (every output loses its leading B dimension, per-configuration \
+scalars are plain values instead of arrays). Per-configuration inputs (`twist`, \
+`wrench`, `nullspace`) are B rows, or one row (or flat vector) used for every \
+configuration.
+
+**Conventions.** Units m, rad, kg, N, N·m, s. A pose is the 4×4 homogeneous \
+`base_from_frame` (maps frame coordinates to base coordinates), rows first. A twist is \
+ξ = [ω; v]: Jacobian rows are named `wx wy wz vx vy vz`. `reference: \"base\"` \
+(default): ω and v in base axes, v the velocity of the frame origin (Pinocchio \
+`LOCAL_WORLD_ALIGNED`); `\"frame\"`: the same twist in the frame's own axes (Pinocchio \
+`LOCAL`). A wrench is w = [n; f], the moment about the frame point and the force that \
+the robot exerts **on** the environment. Gravity defaults to (0, 0, −9.81) m/s² in the \
+base frame. An omitted frame is the model's single tip (a 400 `frame_required` naming \
+the tips on a tree with several).
+
+**Errors** are `{\"error\": {\"code\", \"message\"}}` with a stable `code` (listed per \
+response) and a message naming the field and index. 503 answers carry `Retry-After`. \
+An unknown path is a 404 `not_found`; a known path with another method is a 405.";
+
+/// The error answers of an operation: each status with the codes it can carry.
+pub type ErrorCases = &'static [(u16, &'static [&'static str])];
+
+/// The error answers of each operation (by `operation_id`).
+pub const ERRORS: &[(&str, ErrorCases)] = &[
+    (
+        "upload",
+        &[
+            (
+                400,
+                &[
+                    "invalid_json",
+                    "invalid_argument",
+                    "invalid_urdf",
+                    "invalid_dh",
+                    "invalid_model",
+                    "unsupported_joint",
+                    "size_mismatch",
+                ],
+            ),
+            (401, &["unauthenticated"]),
+            (409, &["already_exists", "failed_precondition"]),
+            (413, &["limit_exceeded"]),
+            (415, &["unsupported_media_type"]),
+            (500, &["internal"]),
+            (503, &["unavailable"]),
+        ],
+    ),
+    ("list", &[(500, &["internal"])]),
+    ("get", &[(404, &["unknown_robot"]), (500, &["internal"])]),
+    (
+        "delete",
+        &[
+            (401, &["unauthenticated"]),
+            (404, &["unknown_robot"]),
+            (409, &["failed_precondition"]),
+            (500, &["internal"]),
+            (503, &["unavailable"]),
+        ],
+    ),
+    ("fk", COMPUTE_ERRORS),
+    ("jacobian", COMPUTE_ERRORS),
+    ("inverse_velocity", COMPUTE_ERRORS),
+    ("singularity", COMPUTE_ERRORS),
+    ("static_torque", COMPUTE_ERRORS),
+    ("compute", COMPUTE_ERRORS),
+];
+
+const COMPUTE_ERRORS: ErrorCases = &[
+    (
+        400,
+        &[
+            "invalid_json",
+            "invalid_argument",
+            "size_mismatch",
+            "non_finite",
+            "frame_required",
+        ],
+    ),
+    (404, &["unknown_robot", "unknown_frame"]),
+    (413, &["limit_exceeded"]),
+    (415, &["unsupported_media_type"]),
+    (500, &["numerical", "internal"]),
+    (503, &["overloaded", "unavailable"]),
+    (504, &["deadline_exceeded"]),
+];
+
+/// Every error code with its meaning.
+pub const ERROR_CODES: &[(&str, &str)] = &[
+    (
+        "invalid_json",
+        "the body is not JSON of the documented shape (wrong type, missing or unknown property)",
+    ),
+    (
+        "unsupported_media_type",
+        "the request lacks `content-type: application/json`",
+    ),
+    (
+        "invalid_argument",
+        "a value is out of range or inconsistent (e.g. `frame` and `frames` both, an unknown row name, a repeated frame, an empty batch, a bad robot name)",
+    ),
+    (
+        "size_mismatch",
+        "an array has the wrong length (`q` rows not n, `twist` not m, `wrench` not 6, `point` not 3, or a per-configuration input with neither 1 nor B rows)",
+    ),
+    ("non_finite", "a number is NaN or infinite"),
+    (
+        "frame_required",
+        "the frame was omitted on a model with several tips (the message lists them)",
+    ),
+    ("unknown_robot", "no cached robot has that name or id"),
+    ("unknown_frame", "the robot has no frame of that name"),
+    (
+        "invalid_urdf",
+        "the URDF document does not parse or is inconsistent",
+    ),
+    (
+        "invalid_dh",
+        "the DH table does not parse or is inconsistent",
+    ),
+    ("invalid_model", "the model is not a usable kinematic tree"),
+    (
+        "unsupported_joint",
+        "a joint type is not supported (`floating`, `planar`)",
+    ),
+    (
+        "already_exists",
+        "a model with different content is cached under that name (send `replace: true`)",
+    ),
+    (
+        "failed_precondition",
+        "the robot is bundled: it cannot be replaced or deleted",
+    ),
+    (
+        "limit_exceeded",
+        "past a limit: the body (`--max-body-bytes`), configurations per request (`--max-batch`), the model document (`--max-model-bytes`) or the cache (`--max-models`)",
+    ),
+    (
+        "unauthenticated",
+        "the server has an admin token and `Authorization: Bearer <token>` is missing or wrong",
+    ),
+    (
+        "overloaded",
+        "`--max-in-flight` compute requests are running; retry after `Retry-After` seconds",
+    ),
+    (
+        "unavailable",
+        "the server is shutting down; retry elsewhere or later",
+    ),
+    (
+        "deadline_exceeded",
+        "computing took longer than `--request-timeout-ms`",
+    ),
+    ("numerical", "a numerical method failed"),
+    (
+        "internal",
+        "an internal error (a bug; the server keeps serving)",
+    ),
+    ("not_found", "no such endpoint"),
+];
+
+#[derive(OpenApi)]
+#[openapi(
+    info(title = "kinserve"),
+    paths(
+        http::upload,
+        http::list,
+        http::get_robot,
+        http::delete_robot,
+        http::fk,
+        http::jacobian,
+        http::inverse_velocity,
+        http::singularity,
+        http::static_torque,
+        http::compute,
+        http::healthz,
+        http::readyz,
+        http::metrics_endpoint,
+        openapi_json,
+    ),
+    components(schemas(ErrorResponse, DhTable)),
+    tags(
+        (name = "robots", description = "The model cache: upload, list, describe, delete"),
+        (name = "kinematics", description = "Batched computations over a cached robot"),
+        (name = "operations", description = "Health, readiness, metrics, this document"),
+    ),
+    modifiers(&Fixups),
+)]
+struct ApiDoc;
+
+/// Post-processing of the derived document: the introduction, the admin-token
+/// security scheme, the error answers of [`ERRORS`], the `{robot}` parameter's
+/// description, the length of the gravity vector, and `VelocityBody` as one flat
+/// object (serde's `flatten` derives an `allOf` that would hide
+/// `deny_unknown_fields`).
+pub struct Fixups;
+
+impl Modify for Fixups {
+    fn modify(&self, api: &mut utoipa::openapi::OpenApi) {
+        api.info.description = Some(INTRO.to_string());
+        let components = api.components.get_or_insert_with(Default::default);
+        components.add_security_scheme(
+            "admin_token",
+            SecurityScheme::Http(
+                HttpBuilder::new()
+                    .scheme(HttpAuthScheme::Bearer)
+                    .description(Some(
+                        "The server's `--admin-token`; needed for uploads and deletes only \
+                         when the server has one",
+                    ))
+                    .build(),
+            ),
+        );
+        flatten_velocity_body(components);
+        // `[f64; 3]` derives an array of any length.
+        if let Some(RefOr::T(Schema::OneOf(g))) = components.schemas.get_mut("GravityJson") {
+            for item in &mut g.items {
+                if let RefOr::T(Schema::Array(a)) = item {
+                    a.min_items = Some(3);
+                    a.max_items = Some(3);
+                }
+            }
+        }
+        for item in api.paths.paths.values_mut() {
+            for op in [
+                &mut item.get,
+                &mut item.post,
+                &mut item.delete,
+                &mut item.put,
+                &mut item.patch,
+            ]
+            .into_iter()
+            .flatten()
+            {
+                describe_robot_param(op);
+                add_errors(op);
+            }
+        }
+    }
+}
+
+/// The `{robot}` path parameter (derived by `axum_extras` from `Path(robot)`).
+fn describe_robot_param(op: &mut Operation) {
+    for p in op.parameters.iter_mut().flatten() {
+        if let RefOr::T(p) = p
+            && p.name == "robot"
+            && p.parameter_in == ParameterIn::Path
+        {
+            p.description = Some(
+                "A cached robot's name (`GET /v1/robots` lists them), or its content id \
+                 `sha256:<hex>`"
+                    .into(),
+            );
+        }
+    }
+}
+
+fn add_errors(op: &mut Operation) {
+    let Some(id) = op.operation_id.as_deref() else {
+        return;
+    };
+    let Some((_, cases)) = ERRORS.iter().find(|(o, _)| *o == id) else {
+        return;
+    };
+    for (status, codes) in *cases {
+        let lines: Vec<String> = codes
+            .iter()
+            .map(|c| {
+                let meaning = ERROR_CODES
+                    .iter()
+                    .find(|(k, _)| k == c)
+                    .map_or("", |(_, m)| m);
+                format!("`{c}`: {meaning}")
+            })
+            .collect();
+        let reason = StatusCode::from_u16(*status)
+            .ok()
+            .and_then(|s| s.canonical_reason())
+            .unwrap_or("Error");
+        let mut resp = ResponseBuilder::new()
+            .description(format!("{reason}. {}.", lines.join("; ")))
+            .content(
+                "application/json",
+                ContentBuilder::new()
+                    .schema(Some(Ref::from_schema_name("ErrorResponse")))
+                    .build(),
+            );
+        if *status == 503 {
+            resp = resp.header(
+                "Retry-After",
+                HeaderBuilder::new()
+                    .schema(Some(ObjectBuilder::new().schema_type(Type::Integer)))
+                    .description(Some("Seconds to wait before retrying (1)"))
+                    .build(),
+            );
+        }
+        op.responses
+            .responses
+            .insert(status.to_string(), RefOr::T(resp.build()));
+    }
+}
+
+/// Replaces the `allOf` that `#[serde(flatten)]` derives for `VelocityBody` by one
+/// object with the properties of both parts and `additionalProperties: false`.
+fn flatten_velocity_body(components: &mut utoipa::openapi::Components) {
+    let part = match components.schemas.get("VelocityPart") {
+        Some(RefOr::T(Schema::Object(o))) => o.clone(),
+        _ => return,
+    };
+    let Some(RefOr::T(Schema::AllOf(all))) = components.schemas.get("VelocityBody") else {
+        return;
+    };
+    let mut merged = part;
+    merged.description = all.description.clone();
+    for item in &all.items {
+        if let RefOr::T(Schema::Object(o)) = item {
+            let mut props = o.properties.clone();
+            props.append(&mut merged.properties);
+            merged.properties = props;
+            let mut required = o.required.clone();
+            required.append(&mut merged.required);
+            merged.required = required;
+        }
+    }
+    merged.additional_properties = Some(Box::new(AdditionalProperties::FreeForm(false)));
+    components
+        .schemas
+        .insert("VelocityBody".into(), RefOr::T(Schema::Object(merged)));
+}
+
+// ---------- hand-written schemas ----------
+
+fn number() -> Schema {
+    ObjectBuilder::new().schema_type(Type::Number).into()
+}
+
+fn array(items: impl Into<RefOr<Schema>>, len: Option<usize>, desc: &str) -> Array {
+    ArrayBuilder::new()
+        .items(items.into())
+        .min_items(Some(len.unwrap_or(1)))
+        .max_items(len)
+        .description((!desc.is_empty()).then_some(desc))
+        .build()
+}
+
+/// A 4×4 homogeneous transform, rows first.
+fn pose() -> Array {
+    array(array(number(), Some(4), ""), Some(4), "")
+}
+
+/// `oneOf` the unbatched shape and the batched one (a leading B dimension).
+fn batched_or_not(
+    unbatched: Array,
+    desc: &str,
+    unbatched_desc: &str,
+    batched_desc: &str,
+) -> Schema {
+    let batched = array(unbatched.clone(), None, batched_desc);
+    let mut unbatched = unbatched;
+    unbatched.description = Some(unbatched_desc.to_string());
+    OneOfBuilder::new()
+        .item(unbatched)
+        .item(batched)
+        .description(Some(desc))
+        .into()
+}
+
+/// A per-configuration scalar: the value for an unbatched `q`, B values for a batch.
+fn per_config(item: Schema, what: &str) -> Schema {
+    let item_desc = format!("one {what} (unbatched `q`)");
+    let mut one = item.clone();
+    if let Schema::Object(o) = &mut one {
+        o.description = Some(item_desc);
+    }
+    OneOfBuilder::new()
+        .item(one)
+        .item(array(
+            item,
+            None,
+            &format!("B {what}s, one per configuration"),
+        ))
+        .description(Some(format!(
+            "Per configuration: one {what} for an unbatched `q`, an array of B for a batch"
+        )))
+        .into()
+}
+
+macro_rules! named_schema {
+    ($(#[$m:meta])* $ty:ident, $name:literal, $body:expr) => {
+        $(#[$m])*
+        #[derive(Serialize)]
+        pub struct $ty;
+        impl PartialSchema for $ty {
+            fn schema() -> RefOr<Schema> {
+                RefOr::T($body)
+            }
+        }
+        impl ToSchema for $ty {
+            fn name() -> Cow<'static, str> {
+                Cow::Borrowed($name)
+            }
+        }
+    };
+}
+
+impl PartialSchema for NumArray {
+    fn schema() -> RefOr<Schema> {
+        RefOr::T(batched_or_not(
+            array(number(), None, ""),
+            "Numbers per configuration: an array of B rows of equal length (a batch), or one \
+             flat vector (answered unbatched, or used for every configuration of a batch)",
+            "one vector",
+            "B rows of equal length",
+        ))
+    }
+}
+
+impl ToSchema for NumArray {
+    fn name() -> Cow<'static, str> {
+        Cow::Borrowed("NumArray")
+    }
+}
+
+/// The `dh` property of an upload: a [`DhTable`] object, or a string holding its JSON.
+pub fn dh_table_schema() -> Schema {
+    let text = ObjectBuilder::new()
+        .schema_type(Type::String)
+        .description(Some("The same table as JSON text"))
+        .build();
+    OneOfBuilder::new()
+        .item(Ref::from_schema_name("DhTable"))
+        .item(text)
+        .item(ObjectBuilder::new().schema_type(Type::Null))
+        .description(Some(
+            "The model as a DH table: a JSON object, or a string holding it. Give `urdf` or \
+             `dh`, not both.",
+        ))
+        .into()
+}
+
+/// A Denavit–Hartenberg table (as `robots/*.dh.json`). `standard`: A_i = Rot_z(θ)
+/// Trans_z(d) Trans_x(a) Rot_x(α); `modified` (Craig): A_i = Rot_x(α_{i−1})
+/// Trans_x(a_{i−1}) Rot_z(θ) Trans_z(d). θ = q + offset for revolute joints (give the
+/// constant `d`), d = q + offset for prismatic ones (give the constant `theta`).
+#[derive(Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct DhTable {
+    /// Robot name.
+    pub name: String,
+    /// Free-text provenance of the numbers.
+    pub source: Option<String>,
+    /// The DH convention.
+    pub convention: DhConvention,
+    /// Name of the base frame (default `base`).
+    pub base_frame: Option<String>,
+    /// Base → DH frame 0, 4×4 rows first.
+    #[schema(min_items = 4, max_items = 4)]
+    pub base: Option<[[f64; 4]; 4]>,
+    /// DH frame n → tool, 4×4 rows first.
+    #[schema(min_items = 4, max_items = 4)]
+    pub tool: Option<[[f64; 4]; 4]>,
+    /// Name of the tool frame (default `tool`).
+    pub tool_frame: Option<String>,
+    /// The rows of the table, from the base.
+    pub joints: Vec<DhJoint>,
+}
+
+/// The DH convention.
+#[derive(Serialize, ToSchema)]
+#[allow(non_camel_case_types)]
+pub enum DhConvention {
+    /// Spong/Siciliano.
+    standard,
+    /// Craig.
+    modified,
+}
+
+/// One row of a DH table.
+#[derive(Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct DhJoint {
+    /// Joint name (default `j<i>`).
+    pub name: Option<String>,
+    /// `revolute` (θ is the joint variable; without limits it is continuous) or
+    /// `prismatic` (d is).
+    #[serde(rename = "type")]
+    pub joint_type: DhJointType,
+    /// Link length a (m).
+    pub a: f64,
+    /// Link twist α (rad).
+    pub alpha: f64,
+    /// Link offset d (m); revolute joints only.
+    pub d: Option<f64>,
+    /// Joint angle θ (rad); prismatic joints only.
+    pub theta: Option<f64>,
+    /// Added to q to give the joint variable (default 0).
+    #[serde(default)]
+    pub offset: f64,
+    /// Lower limit (rad or m).
+    pub lower: Option<f64>,
+    /// Upper limit (rad or m).
+    pub upper: Option<f64>,
+    /// Name of frame i (default `link<i>`).
+    pub link: Option<String>,
+    /// Mass of link i (kg, default 0).
+    #[serde(default)]
+    pub mass: f64,
+    /// Centre of mass of link i in frame i (m).
+    #[schema(min_items = 3, max_items = 3)]
+    pub com: Option<[f64; 3]>,
+}
+
+/// The joint type of a DH row.
+#[derive(Serialize, ToSchema)]
+#[allow(non_camel_case_types)]
+pub enum DhJointType {
+    /// θ is the joint variable.
+    revolute,
+    /// d is the joint variable.
+    prismatic,
+}
+
+/// A Jacobian row name.
+#[derive(Serialize, ToSchema)]
+#[allow(non_camel_case_types)]
+pub enum RowName {
+    /// Angular velocity about x.
+    wx,
+    /// Angular velocity about y.
+    wy,
+    /// Angular velocity about z.
+    wz,
+    /// Linear velocity along x.
+    vx,
+    /// Linear velocity along y.
+    vy,
+    /// Linear velocity along z.
+    vz,
+}
+
+/// Axes of a twist, Jacobian or wrench: `base` (base axes; v the velocity of the frame
+/// origin; Pinocchio `LOCAL_WORLD_ALIGNED`) or `frame` (the frame's own axes;
+/// Pinocchio `LOCAL`).
+#[derive(Serialize, ToSchema)]
+#[allow(non_camel_case_types)]
+pub enum ReferenceName {
+    /// Base axes.
+    base,
+    /// The frame's axes.
+    frame,
+}
+
+// ---------- response schemas (documentation only) ----------
+
+named_schema!(
+    /// Poses `base_from_frame`, 4×4 rows first: K×4×4, or B×K×4×4 for a batch.
+    Poses,
+    "Poses",
+    batched_or_not(
+        array(pose(), None, ""),
+        "Poses `base_from_frame` (4×4 homogeneous, rows first) of the K `frames`: K×4×4 for an \
+         unbatched `q`, B×K×4×4 for a batch",
+        "K×4×4",
+        "B×K×4×4",
+    )
+);
+
+named_schema!(
+    /// Jacobians m×n, or B×m×n for a batch.
+    Jacobians,
+    "Jacobians",
+    batched_or_not(
+        array(array(number(), None, ""), None, ""),
+        "Jacobians, rows as `rows` (of [ω; v]) and columns as `columns` (joints in q order): \
+         m×n for an unbatched `q`, B×m×n for a batch",
+        "m×n",
+        "B×m×n",
+    )
+);
+
+named_schema!(
+    /// A vector per configuration: a vector, or B of them for a batch.
+    PerConfigVector,
+    "PerConfigVector",
+    batched_or_not(
+        array(number(), None, ""),
+        "A vector per configuration: one vector for an unbatched `q`, B rows for a batch",
+        "one vector",
+        "B rows",
+    )
+);
+
+named_schema!(
+    /// A number per configuration.
+    PerConfigNumber,
+    "PerConfigNumber",
+    per_config(number(), "number")
+);
+
+named_schema!(
+    /// A nullable number per configuration.
+    PerConfigNullableNumber,
+    "PerConfigNullableNumber",
+    per_config(
+        ObjectBuilder::new()
+            .schema_type([Type::Number, Type::Null].into_iter().collect::<utoipa::openapi::schema::SchemaType>())
+            .into(),
+        "number or null",
+    )
+);
+
+named_schema!(
+    /// An integer per configuration.
+    PerConfigInteger,
+    "PerConfigInteger",
+    per_config(
+        ObjectBuilder::new()
+            .schema_type(Type::Integer)
+            .minimum(Some(0))
+            .into(),
+        "integer",
+    )
+);
+
+named_schema!(
+    /// A boolean per configuration.
+    PerConfigBool,
+    "PerConfigBool",
+    per_config(ObjectBuilder::new().schema_type(Type::Boolean).into(), "boolean")
+);
+
+/// An error answer.
+#[derive(Serialize, ToSchema)]
+pub struct ErrorResponse {
+    /// The error.
+    pub error: ErrorDetail,
+}
+
+/// The error of an error answer.
+#[derive(Serialize, ToSchema)]
+pub struct ErrorDetail {
+    /// Stable machine-readable code (see each response for the codes it can carry).
+    pub code: ErrorCode,
+    /// Human-readable message naming the offending field and index.
+    pub message: String,
+}
+
+/// The stable error codes.
+#[derive(Serialize, ToSchema)]
+#[allow(non_camel_case_types)]
+pub enum ErrorCode {
+    invalid_json,
+    unsupported_media_type,
+    invalid_argument,
+    size_mismatch,
+    non_finite,
+    frame_required,
+    unknown_robot,
+    unknown_frame,
+    invalid_urdf,
+    invalid_dh,
+    invalid_model,
+    unsupported_joint,
+    already_exists,
+    failed_precondition,
+    limit_exceeded,
+    unauthenticated,
+    overloaded,
+    unavailable,
+    deadline_exceeded,
+    numerical,
+    internal,
+    not_found,
+}
+
+/// A joint type.
+#[derive(Serialize, ToSchema)]
+#[allow(non_camel_case_types)]
+pub enum JointType {
+    /// A revolute joint with limits (one angle, rad).
+    revolute,
+    /// A revolute joint without limits (one angle, rad).
+    continuous,
+    /// A prismatic joint (one displacement, m).
+    prismatic,
+}
+
+/// An actuated joint (one entry of q).
+#[derive(Serialize, ToSchema)]
+pub struct JointDescription {
+    /// Joint name.
+    pub name: String,
+    /// Joint type.
+    #[serde(rename = "type")]
+    pub joint_type: JointType,
+    /// Lower limit (rad or m); `null` when unlimited.
+    #[schema(required = true)]
+    pub lower: Option<f64>,
+    /// Upper limit (rad or m); `null` when unlimited.
+    #[schema(required = true)]
+    pub upper: Option<f64>,
+}
+
+/// Source format of a model.
+#[derive(Serialize, ToSchema)]
+#[allow(non_camel_case_types)]
+pub enum ModelFormat {
+    /// URDF.
+    urdf,
+    /// Denavit–Hartenberg table.
+    dh,
+}
+
+/// A cached robot.
+#[derive(Serialize, ToSchema)]
+pub struct RobotDescription {
+    /// Content id `sha256:<hex>` of the normalised model (usable in place of the name).
+    pub id: String,
+    /// Cache name.
+    pub name: String,
+    /// The name inside the model document (URDF `<robot name>`, DH `name`).
+    pub robot_name: String,
+    /// Degrees of freedom n: the length of q.
+    pub dof: usize,
+    /// The actuated joints in q order (depth-first from the root, children in document
+    /// order; fixed and mimic joints are not in q).
+    pub joints: Vec<JointDescription>,
+    /// Every frame name (usable as `frame` / `frames`).
+    pub frames: Vec<String>,
+    /// The tips (frames without children): the default frames.
+    pub tips: Vec<String>,
+    /// Total mass (kg).
+    pub mass: f64,
+    /// Loaded at start-up from the robots directory (cannot be replaced or deleted).
+    pub bundled: bool,
+    /// Source format.
+    pub format: ModelFormat,
+}
+
+/// What an upload did.
+#[derive(Serialize, ToSchema)]
+#[allow(non_camel_case_types)]
+pub enum UploadOutcome {
+    /// A new model was cached (201).
+    created,
+    /// The same content was already cached under that name (200).
+    unchanged,
+    /// Different content replaced the model of that name (`replace: true`, 200).
+    replaced,
+}
+
+/// The cached robot, and what the upload did.
+#[derive(Serialize, ToSchema)]
+pub struct UploadResponse {
+    #[serde(flatten)]
+    pub robot: RobotDescription,
+    /// What the upload did.
+    pub outcome: UploadOutcome,
+}
+
+/// Every cached robot.
+#[derive(Serialize, ToSchema)]
+pub struct RobotList {
+    /// By name.
+    pub robots: Vec<RobotDescription>,
+}
+
+/// A removed robot.
+#[derive(Serialize, ToSchema)]
+pub struct DeleteResponse {
+    /// Name of the removed robot.
+    pub deleted: String,
+    /// Its content id.
+    pub id: String,
+}
+
+/// Poses.
+#[derive(Serialize, ToSchema)]
+pub struct FkResult {
+    /// The K frames, in the order of `poses`.
+    pub frames: Vec<String>,
+    /// K×4×4 (B×K×4×4 for a batch) `base_from_frame`, rows first.
+    pub poses: Poses,
+}
+
+/// Jacobians.
+#[derive(Serialize, ToSchema)]
+pub struct JacobianResult {
+    /// The frame.
+    pub frame: String,
+    /// Axes of the rows.
+    pub reference: ReferenceName,
+    /// The m row names (of [ω; v]), in order.
+    pub rows: Vec<RowName>,
+    /// The n column names: the joints in q order.
+    pub columns: Vec<String>,
+    /// m×n (B×m×n for a batch).
+    pub jacobians: Jacobians,
+}
+
+/// Joint velocities.
+#[derive(Serialize, ToSchema)]
+pub struct VelocityResult {
+    /// The task frames, in stacking order.
+    pub frames: Vec<String>,
+    /// The m task rows: row names (`vx`, …), `<frame>.<row>` when several frames.
+    pub rows: Vec<String>,
+    /// q̇ (rad/s, m/s): n values (B×n for a batch).
+    pub qdot: PerConfigVector,
+    /// Rank of the task Jacobian.
+    pub rank: PerConfigInteger,
+    /// Smallest singular value of the task Jacobian.
+    pub sigma_min: PerConfigNumber,
+    /// The damping λ applied.
+    pub damping: f64,
+    /// ‖J q̇ − ξ‖.
+    pub residual: PerConfigNumber,
+}
+
+/// Singularity analysis.
+#[derive(Serialize, ToSchema)]
+pub struct SingularityResult {
+    /// The frame.
+    pub frame: String,
+    /// The m rows analysed.
+    pub rows: Vec<RowName>,
+    /// The threshold used.
+    pub threshold: f64,
+    /// The k = min(m, n) singular values, descending.
+    pub singular_values: PerConfigVector,
+    /// ∏σᵢ (= √det(JJᵀ) when m ≤ n).
+    pub manipulability: PerConfigNumber,
+    /// σ₁/σ_min; `null` when σ_min = 0.
+    pub condition_number: PerConfigNullableNumber,
+    /// σ_min < threshold·σ₁.
+    pub singular: PerConfigBool,
+    /// The lost twist direction (left singular vector of σ_min), m values.
+    pub lost_direction: PerConfigVector,
+    /// A joint motion that moves nothing when n > m, else the right singular vector of
+    /// σ_min; n values.
+    pub null_motion: PerConfigVector,
+    /// det(J); present only when the (reduced) J is square (m = n).
+    #[schema(nullable = false)]
+    pub determinant: Option<PerConfigNumber>,
+}
+
+/// Static joint torques.
+#[derive(Serialize, ToSchema)]
+pub struct TorqueResult {
+    /// Axes of the wrench (`base` without one).
+    pub reference: ReferenceName,
+    /// τ = Jᵀw + τ_g (N·m, N), n values (B×n for a batch).
+    pub torque: PerConfigVector,
+    /// The frame of the wrench; present only with a wrench.
+    #[schema(nullable = false)]
+    pub frame: Option<String>,
+    /// τ_g alone; present only when gravity is included.
+    #[schema(nullable = false)]
+    pub gravity_torque: Option<PerConfigVector>,
+    /// The gravity vector used (m/s², base axes); present only when gravity is included.
+    #[schema(nullable = false, min_items = 3, max_items = 3)]
+    pub gravity: Option<[f64; 3]>,
+}
+
+macro_rules! single_response {
+    ($(#[$m:meta])* $ty:ident, $part:ty) => {
+        $(#[$m])*
+        #[derive(Serialize, ToSchema)]
+        pub struct $ty {
+            /// The robot's cache name.
+            pub robot: String,
+            #[serde(flatten)]
+            pub result: $part,
+        }
+    };
+}
+
+single_response!(
+    /// The answer of `fk`.
+    FkResponse,
+    FkResult
+);
+single_response!(
+    /// The answer of `jacobian`.
+    JacobianResponse,
+    JacobianResult
+);
+single_response!(
+    /// The answer of `inverse-velocity`.
+    VelocityResponse,
+    VelocityResult
+);
+single_response!(
+    /// The answer of `singularity`.
+    SingularityResponse,
+    SingularityResult
+);
+single_response!(
+    /// The answer of `static-torque`.
+    TorqueResponse,
+    TorqueResult
+);
+
+/// The answer of `compute`: the requested parts.
+#[derive(Serialize, ToSchema)]
+pub struct ComputeResult {
+    /// The robot's cache name.
+    pub robot: String,
+    /// Present when requested.
+    #[schema(nullable = false)]
+    pub fk: Option<FkResult>,
+    /// Present when requested.
+    #[schema(nullable = false)]
+    pub jacobian: Option<JacobianResult>,
+    /// Present when requested.
+    #[schema(nullable = false)]
+    pub inverse_velocity: Option<VelocityResult>,
+    /// Present when requested.
+    #[schema(nullable = false)]
+    pub singularity: Option<SingularityResult>,
+    /// Present when requested.
+    #[schema(nullable = false)]
+    pub static_torque: Option<TorqueResult>,
+}
+
+/// Liveness.
+#[derive(Serialize, ToSchema)]
+pub struct HealthResponse {
+    /// Always `ok`.
+    pub status: HealthStatus,
+}
+
+/// Liveness status.
+#[derive(Serialize, ToSchema)]
+#[allow(non_camel_case_types)]
+pub enum HealthStatus {
+    /// Alive.
+    ok,
+}
+
+/// Ready.
+#[derive(Serialize, ToSchema)]
+pub struct ReadyResponse {
+    /// Always `ready`.
+    pub status: ReadyStatus,
+    /// Number of cached robots.
+    pub robots: usize,
+}
+
+/// Readiness status.
+#[derive(Serialize, ToSchema)]
+#[allow(non_camel_case_types)]
+pub enum ReadyStatus {
+    /// Serving.
+    ready,
+}
+
+/// Not ready.
+#[derive(Serialize, ToSchema)]
+pub struct NotReadyResponse {
+    /// `starting` (bundled robots not loaded yet) or `draining` (shutting down).
+    pub status: NotReadyStatus,
+}
+
+/// Not-ready status.
+#[derive(Serialize, ToSchema)]
+#[allow(non_camel_case_types)]
+pub enum NotReadyStatus {
+    /// Bundled robots not loaded yet.
+    starting,
+    /// Shutting down.
+    draining,
 }
