@@ -13,9 +13,12 @@ use crate::error::{Error, Result};
 use crate::model::RobotModel;
 use crate::workspace::Workspace;
 
-/// Configurations per task: large enough to amortise scheduling, small enough to
-/// check a deadline often.
+/// Configurations per task: large enough to amortise scheduling.
 pub const CHUNK: usize = 64;
+
+/// The deadline / cancel flag is checked before every this many configurations
+/// (a clock read costs ~25 ns; one configuration costs 0.2–50 µs).
+pub const CHECK_EVERY: usize = 4;
 
 /// When to stop a batch early.
 #[derive(Debug, Clone, Copy, Default)]

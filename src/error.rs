@@ -55,6 +55,9 @@ pub enum Error {
     /// A configured limit was exceeded.
     #[error("{what} exceeds the limit: {got} > {limit}")]
     LimitExceeded { what: String, limit: u64, got: u64 },
+    /// The model cache holds as many models as it may.
+    #[error("the model cache is full ({limit} models); delete one first")]
+    CacheFull { limit: u64 },
     /// The server is overloaded and shed this request.
     #[error("server overloaded: {message}")]
     Overloaded { message: String },

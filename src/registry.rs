@@ -209,10 +209,8 @@ impl Registry {
             Some(_) => UploadOutcome::Replaced,
             None => {
                 if models.len() >= self.max_models {
-                    return Err(Error::LimitExceeded {
-                        what: "number of cached models".into(),
+                    return Err(Error::CacheFull {
                         limit: self.max_models as u64,
-                        got: models.len() as u64 + 1,
                     });
                 }
                 UploadOutcome::Created

@@ -83,7 +83,7 @@ impl Matrix {
 
     /// A batch of `rows` rows of `data.len() / rows` values. `rows` must divide the
     /// length (the transports check shapes before).
-    pub fn batch(data: Vec<f64>, rows: usize) -> Result<Self> {
+    pub fn batch(field: &str, data: Vec<f64>, rows: usize) -> Result<Self> {
         if rows == 0 {
             return Ok(Self {
                 data,
@@ -94,7 +94,7 @@ impl Matrix {
         }
         if !data.len().is_multiple_of(rows) {
             return Err(Error::invalid(
-                "batch",
+                field,
                 format!("{} values do not split into {rows} rows", data.len()),
             ));
         }
@@ -587,7 +587,15 @@ impl Plan {
             None => None,
             Some(spec) => {
                 let wrench = match &spec.wrench {
-                    None => None,
+                    None => {
+                        // Frame and reference mean nothing without a wrench, but a wrong
+                        // one is still the client's mistake to hear about.
+                        if let Some(f) = &spec.frame {
+                            model.frame_id(f)?;
+                        }
+                        resolve_reference(&spec.reference)?;
+                        None
+                    }
                     Some(w) => {
                         w.check_per_config("wrench", 6, batch)?;
                         Some((
@@ -855,6 +863,15 @@ impl Plan {
     }
 }
 
+/// Sets its flag when dropped.
+struct SetOnDrop(Arc<AtomicBool>);
+
+impl Drop for SetOnDrop {
+    fn drop(&mut self) {
+        self.0.store(true, Ordering::Relaxed);
+    }
+}
+
 /// The service: model cache, CPU pool, limits, admission control, lifecycle.
 #[derive(Debug)]
 pub struct Service {
@@ -962,10 +979,14 @@ impl Service {
         let (tx, rx) = tokio::sync::oneshot::channel();
         let engine = self.engine.clone();
         let configs = plan.batch as u64;
+        // Set when this future is dropped (the client went away): the batch stops at
+        // its next check instead of computing for nobody.
+        let abandoned = Arc::new(AtomicBool::new(false));
+        let _guard = SetOnDrop(abandoned.clone());
         self.engine.spawn(move || {
             let cancel = Cancel {
                 deadline,
-                flag: None,
+                flag: Some(&abandoned),
             };
             let res = plan.execute(&engine, &qdata, cancel).map(|out| (plan, out));
             drop(permit);
@@ -979,7 +1000,8 @@ impl Service {
         Ok(plan.unpack(&entry, batched, &out))
     }
 
-    /// Uploads a model (see [`Registry::upload`]).
+    /// Uploads a model (see [`Registry::upload`]). Parsing is synchronous: async
+    /// callers run this on a blocking thread.
     pub fn upload(
         &self,
         name: &str,

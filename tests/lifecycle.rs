@@ -317,3 +317,60 @@ async fn concurrent_upload_replace_delete_while_computing_is_safe() {
     );
     running.shutdown().await.expect("shutdown");
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_client_that_goes_away_frees_its_worker() {
+    let running = server(Limits::default()).await;
+    let base = format!("http://{}", running.http_addr);
+    let client = reqwest::Client::builder()
+        .timeout(Duration::from_millis(100))
+        .build()
+        .expect("client");
+    let body = heavy_body(20000); // many seconds of work in a debug build
+    let t = Instant::now();
+    let r = post(&client, &base, "/v1/robots/long_chain_32/compute", &body).await;
+    assert!(r.is_err(), "the client gave up: {r:?}");
+    // The batch notices the dropped request at its next check and frees the permit.
+    while running.service.in_flight() > 0 {
+        assert!(
+            t.elapsed() < Duration::from_secs(5),
+            "the worker kept computing for nobody"
+        );
+        tokio::time::sleep(Duration::from_millis(5)).await;
+    }
+    running.shutdown().await.expect("shutdown");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_full_cache_is_a_clear_422() {
+    let running = server(Limits {
+        max_models: 13,
+        ..Limits::default()
+    })
+    .await;
+    assert_eq!(
+        running.bundled.len(),
+        13,
+        "the bound counts the bundled robots"
+    );
+    let base = format!("http://{}", running.http_addr);
+    let client = reqwest::Client::new();
+    let urdf = std::fs::read_to_string(common::robots_dir().join("planar_3r.urdf")).expect("urdf");
+    let (st, b) = post(
+        &client,
+        &base,
+        "/v1/robots",
+        &json!({"name": "one_more", "urdf": urdf}),
+    )
+    .await
+    .expect("send");
+    assert_eq!(st, 422, "{b}");
+    assert_eq!(b["error"]["code"], "cache_full");
+    assert!(
+        b["error"]["message"]
+            .as_str()
+            .unwrap_or_default()
+            .contains("13 models")
+    );
+    running.shutdown().await.expect("shutdown");
+}

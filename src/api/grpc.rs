@@ -98,6 +98,7 @@ fn code_of(e: &Error) -> (Code, &'static str) {
         Error::AlreadyExists { .. } => (Code::AlreadyExists, "already_exists"),
         Error::FailedPrecondition { .. } => (Code::FailedPrecondition, "failed_precondition"),
         Error::LimitExceeded { .. } => (Code::OutOfRange, "limit_exceeded"),
+        Error::CacheFull { .. } => (Code::ResourceExhausted, "cache_full"),
         Error::Overloaded { .. } => (Code::ResourceExhausted, "overloaded"),
         Error::Unavailable { .. } => (Code::Unavailable, "unavailable"),
         Error::DeadlineExceeded { .. } => (Code::DeadlineExceeded, "deadline_exceeded"),
@@ -251,7 +252,7 @@ fn matrix(field: &str, rows_field: &str, data: Vec<f64>, rows: u32) -> Result<Ma
             ),
         ));
     }
-    Matrix::batch(data, rows_n)
+    Matrix::batch(field, data, rows_n)
 }
 
 /// An optional batch: absent when empty and no row count is given.

@@ -62,6 +62,7 @@ pub fn status_of(e: &Error) -> (StatusCode, &'static str) {
         Error::AlreadyExists { .. } => (StatusCode::CONFLICT, "already_exists"),
         Error::FailedPrecondition { .. } => (StatusCode::CONFLICT, "failed_precondition"),
         Error::LimitExceeded { .. } => (StatusCode::PAYLOAD_TOO_LARGE, "limit_exceeded"),
+        Error::CacheFull { .. } => (StatusCode::UNPROCESSABLE_ENTITY, "cache_full"),
         Error::Overloaded { .. } => (StatusCode::SERVICE_UNAVAILABLE, "overloaded"),
         Error::Unavailable { .. } => (StatusCode::SERVICE_UNAVAILABLE, "unavailable"),
         Error::DeadlineExceeded { .. } => (StatusCode::GATEWAY_TIMEOUT, "deadline_exceeded"),
@@ -235,6 +236,7 @@ struct VelocityBody {
 /// The inverse-velocity part of `compute` (also the body of `inverse-velocity`,
 /// with `q`).
 #[derive(Deserialize, utoipa::ToSchema)]
+#[serde(deny_unknown_fields)]
 struct VelocityPart {
     /// The task twist ξ = [ω; v] (rad/s, m/s) in `reference` axes: B×m, or one m-vector
     /// for every configuration. m = len(`rows`) × number of frames, frame by frame.
@@ -666,7 +668,15 @@ async fn upload(
                 .into());
             }
         };
-        let (entry, outcome) = st.service.upload(&body.name, format, &text, body.replace)?;
+        // Parsing a large document is CPU work: keep it off the async workers.
+        let service = st.service.clone();
+        let (name, replace) = (body.name, body.replace);
+        let (entry, outcome) =
+            tokio::task::spawn_blocking(move || service.upload(&name, format, &text, replace))
+                .await
+                .map_err(|e| Error::Unavailable {
+                    message: format!("upload task failed: {e}"),
+                })??;
         let status = match outcome {
             UploadOutcome::Created => StatusCode::CREATED,
             UploadOutcome::Unchanged | UploadOutcome::Replaced => StatusCode::OK,

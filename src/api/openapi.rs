@@ -106,6 +106,7 @@ pub const ERRORS: &[(&str, ErrorCases)] = &[
             (409, &["already_exists", "failed_precondition"]),
             (413, &["limit_exceeded"]),
             (415, &["unsupported_media_type"]),
+            (422, &["cache_full"]),
             (500, &["internal"]),
             (503, &["unavailable"]),
         ],
@@ -197,7 +198,11 @@ pub const ERROR_CODES: &[(&str, &str)] = &[
     ),
     (
         "limit_exceeded",
-        "past a limit: the body (`--max-body-bytes`), configurations per request (`--max-batch`), the model document (`--max-model-bytes`) or the cache (`--max-models`)",
+        "past a limit: the body (`--max-body-bytes`), configurations per request (`--max-batch`) or the model document (`--max-model-bytes`)",
+    ),
+    (
+        "cache_full",
+        "the model cache holds `--max-models` models already (bundled ones included); delete one first",
     ),
     (
         "unauthenticated",
@@ -728,6 +733,7 @@ pub enum ErrorCode {
     already_exists,
     failed_precondition,
     limit_exceeded,
+    cache_full,
     unauthenticated,
     overloaded,
     unavailable,

@@ -362,6 +362,7 @@ fn random_batches(info: &RobotInfo, batch: usize, seed: u64, count: usize) -> Ve
 fn check_robot_name(robot: &str) -> Result<(), String> {
     let ok = !robot.is_empty()
         && robot.len() <= 200
+        && !robot.bytes().all(|b| b == b'.')
         && robot
             .bytes()
             .all(|b| b.is_ascii_alphanumeric() || matches!(b, b'_' | b'.' | b'-' | b':'));
@@ -812,7 +813,7 @@ fn inproc_requests(w: &Workload, batches: &[Vec<f64>]) -> Result<Vec<ComputeRequ
     batches
         .iter()
         .map(|q| {
-            let q = Matrix::batch(q.clone(), w.batch).map_err(|e| e.to_string())?;
+            let q = Matrix::batch("q", q.clone(), w.batch).map_err(|e| e.to_string())?;
             let mut req = ComputeRequest {
                 q: Some(q),
                 ..Default::default()
@@ -1254,12 +1255,14 @@ fn report_text(
     let where_ = target.map_or_else(|| "in process".to_string(), |a| a.to_string());
     let _ = writeln!(
         s,
-        "kinserve-load: {} {} on {where_}, robot {} (dof {}), batch {}, concurrency {}{}{}",
+        "kinserve-load: {} {} on {where_}{}, concurrency {}{}{}",
         args.transport.name(),
         w.op.name(),
-        w.robot,
-        w.dof,
-        w.batch,
+        if w.op == Op::Health {
+            String::new()
+        } else {
+            format!(", robot {} (dof {}), batch {}", w.robot, w.dof, w.batch)
+        },
         args.concurrency,
         if args.transport == Transport::Grpc {
             format!(", {connections} channels")
@@ -1615,6 +1618,90 @@ fn main() -> ExitCode {
         Err(e) => {
             eprintln!("kinserve-load: {e}");
             ExitCode::FAILURE
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn counts_json_scalars_outside_strings() {
+        let doc = br#"{"frames": ["link8", "t-1"], "poses": [[1.5e-3, -2, 0]], "ok": true,
+            "x": null, "f": false, "s": "a\"1\\", "n": -0.0}"#;
+        assert_eq!(count_json_scalars(doc), Some(8));
+        assert_eq!(count_json_scalars(b"  {}  "), Some(0));
+        assert_eq!(count_json_scalars(b"[1, 2]"), None);
+        assert_eq!(count_json_scalars(b""), None);
+        assert_eq!(count_json_scalars(b"{\"unterminated"), None);
+        assert_eq!(count_json_scalars(br#"{"a": "}"#), Some(0));
+    }
+
+    #[test]
+    fn parses_durations_and_rates() {
+        assert_eq!(parse_duration("10s"), Ok(Duration::from_secs(10)));
+        assert_eq!(parse_duration("250ms"), Ok(Duration::from_millis(250)));
+        assert_eq!(parse_duration("2m"), Ok(Duration::from_secs(120)));
+        assert_eq!(parse_duration("1.5"), Ok(Duration::from_millis(1500)));
+        for bad in ["", "0s", "-1s", "5x", "s", "25h", "1e3s"] {
+            assert!(parse_duration(bad).is_err(), "{bad}");
+        }
+        assert_eq!(parse_rate("500"), Ok(500.0));
+        for bad in ["0", "-3", "inf", "NaN", "x"] {
+            assert!(parse_rate(bad).is_err(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn random_configurations_stay_within_limits() {
+        let info = RobotInfo {
+            dof: 3,
+            limits: vec![
+                (Some(-1.0), Some(2.0)),
+                (None, None),
+                (Some(0.0), Some(0.0)),
+            ],
+            tips: vec!["tip".into()],
+        };
+        let b = random_batches(&info, 100, 7, 2);
+        assert_eq!(b.len(), 2);
+        assert_ne!(b[0], b[1]);
+        assert_eq!(b, random_batches(&info, 100, 7, 2));
+        for q in b[0].chunks(3) {
+            assert!((-1.0..=2.0).contains(&q[0]));
+            assert!((-std::f64::consts::PI..=std::f64::consts::PI).contains(&q[1]));
+            assert_eq!(q[2], 0.0);
+        }
+    }
+
+    #[test]
+    fn expected_counts() {
+        let w = Workload {
+            op: Op::Compute,
+            robot: "r".into(),
+            batch: 10,
+            dof: 6,
+            fk_frames: None,
+            fk_count: 2,
+            frame: None,
+        };
+        assert_eq!(w.expected_typed(), 10 * 2 * 16 + 10 * 36 + 10 * 6 + 10 * 6);
+        // singularity: threshold + B * (k + 3 + m + n + det)
+        assert_eq!(
+            w.json_scalars(Part::Singularity),
+            1 + 10 * (6 + 3 + 6 + 6 + 1)
+        );
+        assert_eq!(w.json_scalars(Part::Torque), 2 * 60 + 3);
+        assert_eq!(w.json_scalars(Part::Velocity), 10 * 9 + 1);
+    }
+
+    #[test]
+    fn robot_names() {
+        assert!(check_robot_name("panda").is_ok());
+        assert!(check_robot_name("sha256:0db0").is_ok());
+        for bad in ["", "a/b", "a b", "a?x=1", "../x", "..", "."] {
+            assert!(check_robot_name(bad).is_err(), "{bad}");
         }
     }
 }
