@@ -462,8 +462,9 @@ impl Failure {
 }
 
 fn grpc_failure(s: &tonic::Status) -> Failure {
-    let transport = matches!(s.code(), tonic::Code::Unavailable | tonic::Code::Unknown)
-        && s.message().contains("transport");
+    // A broken or refused connection (or a draining server): back off a little.
+    let transport = s.code() == tonic::Code::Unavailable
+        || (s.code() == tonic::Code::Unknown && s.message().contains("transport"));
     Failure {
         key: format!("grpc {:?}", s.code()),
         message: s.message().chars().take(300).collect(),
@@ -1494,15 +1495,14 @@ async fn load(args: &Args, spawned: Option<&Running>) -> Result<bool, String> {
     };
 
     // Prime every connection with one unrecorded request; stop at the first failure.
+    let timeout = args.timeout;
     let primes = conns.iter().cloned().enumerate().map(|(i, mut c)| {
         let prepared = prepared.clone();
         tokio::spawn(async move {
-            match tokio::time::timeout(Duration::from_secs(30), call(&mut c, &prepared, i, &ex))
-                .await
-            {
+            match tokio::time::timeout(timeout, call(&mut c, &prepared, i, &ex)).await {
                 Ok(Ok(())) => Ok(c),
                 Ok(Err(f)) => Err(format!("first request failed: {}: {}", f.key, f.message)),
-                Err(_) => Err("first request: no answer within 30 s".to_string()),
+                Err(_) => Err(format!("first request: no answer within {timeout:?}")),
             }
         })
     });
@@ -1630,7 +1630,7 @@ mod tests {
     fn counts_json_scalars_outside_strings() {
         let doc = br#"{"frames": ["link8", "t-1"], "poses": [[1.5e-3, -2, 0]], "ok": true,
             "x": null, "f": false, "s": "a\"1\\", "n": -0.0}"#;
-        assert_eq!(count_json_scalars(doc), Some(8));
+        assert_eq!(count_json_scalars(doc), Some(7));
         assert_eq!(count_json_scalars(b"  {}  "), Some(0));
         assert_eq!(count_json_scalars(b"[1, 2]"), None);
         assert_eq!(count_json_scalars(b""), None);
