@@ -1,19 +1,21 @@
 # kinserve: multi-stage build. Needs no network beyond the crate registry (protos are
 # compiled by protox inside build.rs: no protoc download).
-FROM rust:1.89-slim-bookworm AS builder
+# Any stable Rust >= 1.89 (nalgebra 0.35's MSRV; edition 2024).
+FROM rust:1-slim-bookworm AS builder
 WORKDIR /src
 # Build dependencies first so that code changes do not refetch/rebuild them.
 COPY Cargo.toml Cargo.lock build.rs ./
 COPY proto ./proto
-RUN mkdir -p src benches examples \
+RUN mkdir -p src/bin benches examples \
     && echo 'fn main() {}' > src/main.rs && echo '' > src/lib.rs \
+    && echo 'fn main() {}' > src/bin/kinserve-load.rs \
     && echo 'fn main() {}' > benches/core.rs && echo 'fn main() {}' > examples/conformance.rs \
     && cargo build --release --locked --bin kinserve \
     && rm -rf src benches examples
 COPY src ./src
 COPY benches ./benches
 COPY examples ./examples
-RUN touch src/main.rs src/lib.rs && cargo build --release --locked --bin kinserve \
+RUN touch src/main.rs src/lib.rs build.rs && cargo build --release --locked --bin kinserve \
     && strip target/release/kinserve
 
 FROM debian:bookworm-slim AS runtime
