@@ -164,10 +164,8 @@ struct FkBody {
     /// Joint configurations, B×n, or one n-vector (then the answer is unbatched); n and
     /// the joint order are those of `GET /v1/robots/{robot}` → `joints`.
     q: NumArray,
-    /// Frames whose poses to return, in this order (no repeats, at least one); default:
-    /// every tip of the model.
-    #[schema(min_items = 1)]
-    frames: Option<Vec<String>>,
+    #[serde(flatten)]
+    part: FkPart,
 }
 
 /// The forward-kinematics part of `compute`; `{}` asks for every tip.
@@ -184,22 +182,11 @@ struct FkPart {
 #[derive(Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 struct JacobianBody {
-    /// Joint configurations, B×n, or one n-vector (then the answer is unbatched).
+    /// Joint configurations, B×n, or one n-vector (then the answer is unbatched); n and
+    /// the joint order are those of `GET /v1/robots/{robot}` → `joints`.
     q: NumArray,
-    /// The frame; default: the model's single tip (400 `frame_required` on a tree with
-    /// several tips).
-    frame: Option<String>,
-    /// Axes of the Jacobian rows; default `base`.
-    #[schema(value_type = Option<super::openapi::ReferenceName>)]
-    reference: Option<String>,
-    /// Rows to keep, in this order (no repeats); default all six, `[wx, wy, wz, vx, vy,
-    /// vz]`.
-    #[schema(value_type = Option<Vec<super::openapi::RowName>>, min_items = 1, max_items = 6)]
-    rows: Option<Vec<String>>,
-    /// Offset `[x, y, z]` (m) of the point from the frame origin, in the frame's axes;
-    /// default the origin. The linear rows are then the velocity of that point.
-    #[schema(min_items = 3, max_items = 3)]
-    point: Option<Vec<f64>>,
+    #[serde(flatten)]
+    part: JacobianPart,
 }
 
 /// The Jacobian part of `compute`; `{}` asks for the single tip's full Jacobian.
@@ -272,21 +259,11 @@ struct VelocityPart {
 #[derive(Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 struct SingularityBody {
-    /// Joint configurations, B×n, or one n-vector (then the answer is unbatched).
+    /// Joint configurations, B×n, or one n-vector (then the answer is unbatched); n and
+    /// the joint order are those of `GET /v1/robots/{robot}` → `joints`.
     q: NumArray,
-    /// The frame; default: the model's single tip (400 `frame_required` on a tree with
-    /// several tips).
-    frame: Option<String>,
-    /// Rows of the Jacobian analysed, in this order (no repeats); default all six.
-    #[schema(value_type = Option<Vec<super::openapi::RowName>>, min_items = 1, max_items = 6)]
-    rows: Option<Vec<String>>,
-    /// Axes of the Jacobian; default `base`. Singular values do not depend on it, the
-    /// directions do.
-    #[schema(value_type = Option<super::openapi::ReferenceName>)]
-    reference: Option<String>,
-    /// `singular` is σ_min < `threshold`·σ₁. ≥ 0, default 1e-3.
-    #[schema(minimum = 0.0)]
-    threshold: Option<f64>,
+    #[serde(flatten)]
+    part: SingularityPart,
 }
 
 /// The singularity part of `compute`; `{}` analyses the single tip's full Jacobian.
@@ -310,7 +287,7 @@ struct SingularityPart {
 
 /// Gravity: `true` (0, 0, −9.81) m/s², `false` (none), or the gravity vector
 /// `[gx, gy, gz]` (m/s², base axes). Default: on without a `wrench`, off with one.
-#[derive(Deserialize, utoipa::ToSchema)]
+#[derive(utoipa::ToSchema)]
 #[serde(untagged)]
 enum GravityJson {
     /// `true`: gravity (0, 0, −9.81) m/s² in the base frame; `false`: no gravity.
@@ -319,26 +296,49 @@ enum GravityJson {
     Vector([f64; 3]),
 }
 
+impl<'de> Deserialize<'de> for GravityJson {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = GravityJson;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("`gravity`: true, false or [gx, gy, gz]")
+            }
+            fn visit_bool<E: serde::de::Error>(self, v: bool) -> Result<GravityJson, E> {
+                Ok(GravityJson::Flag(v))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> Result<GravityJson, A::Error> {
+                let mut g = [0.0; 3];
+                for (i, slot) in g.iter_mut().enumerate() {
+                    *slot = seq.next_element::<f64>()?.ok_or_else(|| {
+                        serde::de::Error::custom(format!("`gravity`: expected 3 numbers, got {i}"))
+                    })?;
+                }
+                if seq.next_element::<serde::de::IgnoredAny>()?.is_some() {
+                    return Err(serde::de::Error::custom(
+                        "`gravity`: expected 3 numbers, got more",
+                    ));
+                }
+                Ok(GravityJson::Vector(g))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
 /// Static joint torques: τ = Jᵀw for a wrench at a frame, plus the gravity-holding
 /// torque τ_g of the link masses.
 #[derive(Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 struct TorqueBody {
-    /// Joint configurations, B×n, or one n-vector (then the answer is unbatched).
+    /// Joint configurations, B×n, or one n-vector (then the answer is unbatched); n and
+    /// the joint order are those of `GET /v1/robots/{robot}` → `joints`.
     q: NumArray,
-    /// The wrench w = [n; f] (N·m about the frame point, then N) that the robot exerts
-    /// **on** the environment at `frame`, in `reference` axes: B×6, or one 6-vector for
-    /// every configuration. Omitted: no wrench (gravity only).
-    wrench: Option<NumArray>,
-    /// Frame where the wrench acts; default: the model's single tip. Used only with
-    /// `wrench`.
-    frame: Option<String>,
-    /// Axes of the wrench; default `base`. Used only with `wrench`.
-    #[schema(value_type = Option<super::openapi::ReferenceName>)]
-    reference: Option<String>,
-    /// Include τ_g = −Σ J_{v,c}ᵀ m g: `true`, `false` or `[gx, gy, gz]`. Default: on
-    /// without a `wrench`, off with one.
-    gravity: Option<GravityJson>,
+    #[serde(flatten)]
+    part: TorquePart,
 }
 
 /// The static-torque part of `compute`; `{}` is the gravity torque alone.
@@ -785,7 +785,7 @@ async fn fk(
         let AppJson(b) = body?;
         let req = ComputeRequest {
             q: Some(b.q.0),
-            fk: Some(FkSpec { frames: b.frames }),
+            fk: Some(b.part.into()),
             ..Default::default()
         };
         run(&st, &robot, req, Some("fk")).await
@@ -806,15 +806,9 @@ async fn jacobian(
 ) -> Response {
     observed("jacobian", async move {
         let AppJson(b) = body?;
-        let part = JacobianPart {
-            frame: b.frame,
-            reference: b.reference,
-            rows: b.rows,
-            point: b.point,
-        };
         let req = ComputeRequest {
             q: Some(b.q.0),
-            jacobian: Some(part.into()),
+            jacobian: Some(b.part.into()),
             ..Default::default()
         };
         run(&st, &robot, req, Some("jacobian")).await
@@ -860,15 +854,9 @@ async fn singularity(
 ) -> Response {
     observed("singularity", async move {
         let AppJson(b) = body?;
-        let part = SingularityPart {
-            frame: b.frame,
-            rows: b.rows,
-            reference: b.reference,
-            threshold: b.threshold,
-        };
         let req = ComputeRequest {
             q: Some(b.q.0),
-            singularity: Some(part.into()),
+            singularity: Some(b.part.into()),
             ..Default::default()
         };
         run(&st, &robot, req, Some("singularity")).await
@@ -890,15 +878,9 @@ async fn static_torque(
 ) -> Response {
     observed("static_torque", async move {
         let AppJson(b) = body?;
-        let part = TorquePart {
-            wrench: b.wrench,
-            frame: b.frame,
-            reference: b.reference,
-            gravity: b.gravity,
-        };
         let req = ComputeRequest {
             q: Some(b.q.0),
-            static_torque: Some(part.into()),
+            static_torque: Some(b.part.into()),
             ..Default::default()
         };
         run(&st, &robot, req, Some("static_torque")).await

@@ -280,7 +280,7 @@ impl Modify for Fixups {
                     .build(),
             ),
         );
-        flatten_velocity_body(components);
+        flatten_bodies(components);
         // `[f64; 3]` derives an array of any length.
         if let Some(RefOr::T(Schema::OneOf(g))) = components.schemas.get_mut("GravityJson") {
             for item in &mut g.items {
@@ -369,14 +369,27 @@ fn add_errors(op: &mut Operation) {
     }
 }
 
-/// Replaces the `allOf` that `#[serde(flatten)]` derives for `VelocityBody` by one
-/// object with the properties of both parts and `additionalProperties: false`.
-fn flatten_velocity_body(components: &mut utoipa::openapi::Components) {
-    let part = match components.schemas.get("VelocityPart") {
+/// Replaces the `allOf` that `#[serde(flatten)]` derives for the single-operation
+/// bodies (`q` + the operation's part) by one object with the properties of both and
+/// `additionalProperties: false`.
+fn flatten_bodies(components: &mut utoipa::openapi::Components) {
+    for (body, part) in [
+        ("FkBody", "FkPart"),
+        ("JacobianBody", "JacobianPart"),
+        ("VelocityBody", "VelocityPart"),
+        ("SingularityBody", "SingularityPart"),
+        ("TorqueBody", "TorquePart"),
+    ] {
+        flatten_body(components, body, part);
+    }
+}
+
+fn flatten_body(components: &mut utoipa::openapi::Components, body: &str, part: &str) {
+    let part = match components.schemas.get(part) {
         Some(RefOr::T(Schema::Object(o))) => o.clone(),
         _ => return,
     };
-    let Some(RefOr::T(Schema::AllOf(all))) = components.schemas.get("VelocityBody") else {
+    let Some(RefOr::T(Schema::AllOf(all))) = components.schemas.get(body) else {
         return;
     };
     let mut merged = part;
@@ -394,7 +407,7 @@ fn flatten_velocity_body(components: &mut utoipa::openapi::Components) {
     merged.additional_properties = Some(Box::new(AdditionalProperties::FreeForm(false)));
     components
         .schemas
-        .insert("VelocityBody".into(), RefOr::T(Schema::Object(merged)));
+        .insert(body.into(), RefOr::T(Schema::Object(merged)));
 }
 
 // ---------- hand-written schemas ----------

@@ -377,13 +377,17 @@ fn check_robot_name(robot: &str) -> Result<(), String> {
 
 // ---------------------------------------------------------------- connections
 
+/// The gRPC clients of one task (over a shared or an own channel).
+#[derive(Clone)]
+struct GrpcConn {
+    kin: KinematicsClient<Channel>,
+    health: HealthClient<Channel>,
+}
+
 /// One task's connection.
 #[derive(Clone)]
 enum Conn {
-    Grpc {
-        kin: KinematicsClient<Channel>,
-        health: HealthClient<Channel>,
-    },
+    Grpc(Box<GrpcConn>),
     Http(reqwest::Client),
     Inproc(Arc<Service>),
 }
@@ -424,7 +428,7 @@ enum GrpcCall {
     Velocity(pb::InverseVelocityRequest),
     Singularity(pb::SingularityRequest),
     Torque(pb::StaticTorqueRequest),
-    Compute(pb::ComputeRequest),
+    Compute(Box<pb::ComputeRequest>),
 }
 
 /// What the response checks compare against.
@@ -568,7 +572,7 @@ async fn grpc_call(
             (r.batch_size, len(&r.static_torque.map(|t| t.torque)))
         }
         GrpcCall::Compute(m) => {
-            let r = kin.compute(m.clone()).await?.into_inner();
+            let r = kin.compute(m.as_ref().clone()).await?.into_inner();
             let total = len(&r.fk.map(|f| f.poses))
                 + len(&r.jacobian.map(|j| j.jacobians))
                 + len(&r.inverse_velocity.map(|v| v.qdot))
@@ -592,15 +596,18 @@ fn inproc_len(r: &ComputeResponse) -> usize {
 /// Sends request variant `i` once and checks the answer.
 async fn call(conn: &mut Conn, prepared: &Prepared, i: usize, ex: &Expect) -> Result<(), Failure> {
     match (conn, prepared) {
-        (Conn::Grpc { kin, .. }, Prepared::Grpc(calls)) => {
+        (Conn::Grpc(g), Prepared::Grpc(calls)) => {
             let c = calls
                 .get(i % calls.len().max(1))
                 .ok_or_else(|| Failure::new("internal", "no request prepared"))?;
-            let (batch, got) = grpc_call(kin, c).await.map_err(|s| grpc_failure(&s))?;
+            let (batch, got) = grpc_call(&mut g.kin, c)
+                .await
+                .map_err(|s| grpc_failure(&s))?;
             check_typed(batch, got, ex)
         }
-        (Conn::Grpc { health, .. }, Prepared::GrpcHealth) => {
-            let r = health
+        (Conn::Grpc(g), Prepared::GrpcHealth) => {
+            let r = g
+                .health
                 .check(tonic_health::pb::HealthCheckRequest {
                     service: String::new(),
                 })
@@ -738,7 +745,7 @@ fn grpc_calls(w: &Workload, batches: &[Vec<f64>]) -> Result<Vec<GrpcCall>, Strin
                     batch_size,
                     ..Default::default()
                 }),
-                Op::Compute => GrpcCall::Compute(pb::ComputeRequest {
+                Op::Compute => GrpcCall::Compute(Box::new(pb::ComputeRequest {
                     robot: robot.clone(),
                     q,
                     batch_size,
@@ -755,7 +762,7 @@ fn grpc_calls(w: &Workload, batches: &[Vec<f64>]) -> Result<Vec<GrpcCall>, Strin
                         ..Default::default()
                     }),
                     static_torque: Some(pb::StaticTorqueOptions::default()),
-                }),
+                })),
             }
         })
         .collect())
@@ -1381,11 +1388,13 @@ async fn load(args: &Args, spawned: Option<&Running>) -> Result<bool, String> {
                 };
                 let conns = (0..concurrency)
                     .filter_map(|i| channels.get(i % connections).cloned())
-                    .map(|ch| Conn::Grpc {
-                        kin: KinematicsClient::new(ch.clone())
-                            .max_decoding_message_size(MAX_GRPC_MESSAGE)
-                            .max_encoding_message_size(MAX_GRPC_MESSAGE),
-                        health: HealthClient::new(ch),
+                    .map(|ch| {
+                        Conn::Grpc(Box::new(GrpcConn {
+                            kin: KinematicsClient::new(ch.clone())
+                                .max_decoding_message_size(MAX_GRPC_MESSAGE)
+                                .max_encoding_message_size(MAX_GRPC_MESSAGE),
+                            health: HealthClient::new(ch),
+                        }))
                     })
                     .collect();
                 (Some(addr), conns, info)
