@@ -1503,21 +1503,23 @@ async fn load(args: &Args, spawned: Option<&Running>) -> Result<bool, String> {
         json: workload.expected_json(),
     };
 
-    // Prime every connection with one unrecorded request; stop at the first failure.
-    let timeout = args.timeout;
-    let primes = conns.iter().cloned().enumerate().map(|(i, mut c)| {
-        let prepared = prepared.clone();
-        tokio::spawn(async move {
-            match tokio::time::timeout(timeout, call(&mut c, &prepared, i, &ex)).await {
-                Ok(Ok(())) => Ok(c),
-                Ok(Err(f)) => Err(format!("first request failed: {}: {}", f.key, f.message)),
-                Err(_) => Err(format!("first request: no answer within {timeout:?}")),
-            }
-        })
-    });
+    // Prime every connection with one unrecorded request, one connection after the
+    // other (all at once could trip the server's admission limit); stop at the
+    // first failure: a wrong robot, frame or address shows here.
     let mut primed = Vec::with_capacity(concurrency);
-    for r in futures::future::join_all(primes).await {
-        primed.push(r.map_err(|e| format!("task: {e}"))??);
+    for (i, mut c) in conns.into_iter().enumerate() {
+        match tokio::time::timeout(args.timeout, call(&mut c, &prepared, i, &ex)).await {
+            Ok(Ok(())) => primed.push(c),
+            Ok(Err(f)) => {
+                return Err(format!("first request failed: {}: {}", f.key, f.message));
+            }
+            Err(_) => {
+                return Err(format!(
+                    "first request: no answer within {:?}",
+                    args.timeout
+                ));
+            }
+        }
     }
 
     // The run.
