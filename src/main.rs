@@ -32,7 +32,7 @@ struct Args {
     max_batch: usize,
     /// Most compute requests admitted at once (both transports); more are shed with
     /// 503 / RESOURCE_EXHAUSTED.
-    #[arg(long, env = "KINSERVE_MAX_IN_FLIGHT", default_value_t = 16)]
+    #[arg(long, env = "KINSERVE_MAX_IN_FLIGHT", default_value_t = 64)]
     max_in_flight: usize,
     /// Longest a request may compute, in milliseconds (then 504 / DEADLINE_EXCEEDED).
     #[arg(long, env = "KINSERVE_REQUEST_TIMEOUT_MS", default_value_t = 30_000)]

@@ -46,7 +46,7 @@ impl Default for Limits {
     fn default() -> Self {
         Self {
             max_batch: 100_000,
-            max_in_flight: 16,
+            max_in_flight: 64,
             request_timeout: Duration::from_secs(30),
             max_models: 256,
             max_model_bytes: 8 * 1024 * 1024,

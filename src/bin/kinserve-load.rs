@@ -19,8 +19,9 @@
 //!   scalars in the body, counted by a byte scan without parsing numbers).
 //!   A wrong count counts as an error (`mismatch`).
 //! * Latencies of successful requests go into an HDR histogram in microseconds
-//!   (with `--rate`, measured from each request's scheduled start, so a server that
-//!   falls behind shows its queueing delay instead of hiding it).
+//!   (with `--rate`, measured from each request's scheduled start whenever it is
+//!   sent later than the timer's slack, so a server that falls behind shows its
+//!   queueing delay instead of hiding it).
 
 use std::collections::BTreeMap;
 use std::io::{IsTerminal, Write};
@@ -63,6 +64,10 @@ const MAX_GRPC_MESSAGE: usize = 1 << 30;
 const TWIST: [f64; 6] = [0.0, 0.0, 0.0, 0.05, 0.0, 0.0];
 /// Pause after a connection-level failure (bounds the loop against a dead server).
 const TRANSPORT_BACKOFF: Duration = Duration::from_millis(10);
+/// With --rate, a request that starts at most this late (tokio's timer has a
+/// granularity of 1 ms) is timed from its actual start, a later one from its
+/// scheduled start.
+const TIMER_SLACK: Duration = Duration::from_millis(2);
 /// How often the progress bar is redrawn.
 const PROGRESS_TICK: Duration = Duration::from_millis(200);
 
@@ -129,8 +134,9 @@ struct Args {
     /// ends first; alone, the run still stops after 10 minutes.
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
     requests: Option<u64>,
-    /// Open-loop pacing: total requests per second, scheduled evenly (latency is
-    /// then measured from each request's scheduled start).
+    /// Open-loop pacing: total requests per second, scheduled evenly. Latency is
+    /// then measured from each request's scheduled start when it is sent more
+    /// than 2 ms late (all tasks busy), so queueing delay is not hidden.
     #[arg(long, value_parser = parse_rate)]
     rate: Option<f64>,
     /// Per-request timeout (counted as an error `timeout`).
@@ -139,7 +145,8 @@ struct Args {
     /// Seed of the random configurations.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Write the results and parameters as JSON to this file (`-` = stdout).
+    /// Write the results and parameters as JSON to this file (`-`: to stdout, and the
+    /// text summary to stderr).
     #[arg(long, value_name = "FILE")]
     json: Option<PathBuf>,
     /// No progress bar (it is also off when stderr is not a terminal).
@@ -1080,7 +1087,14 @@ async fn worker(
                     break;
                 }
                 tokio::time::sleep_until(at.into()).await;
-                at
+                // Late by more than the timer's granularity: the task was busy with
+                // earlier requests, and the wait counts (no coordinated omission).
+                let now = Instant::now();
+                if now.saturating_duration_since(at) > TIMER_SLACK {
+                    at
+                } else {
+                    now
+                }
             }
             None => Instant::now(),
         };
@@ -1233,7 +1247,7 @@ fn report_json(
             "client_threads": args.client_threads,
             "server_threads": args.server_threads,
             "distinct_batches": DISTINCT_BATCHES,
-            "latency_from": if args.rate.is_some() { "scheduled start" } else { "send" },
+            "latency_from": if args.rate.is_some() { "scheduled start (when sent > 2 ms late), else send" } else { "send" },
         },
         "results": {
             "elapsed_s": t.elapsed.as_secs_f64(),
@@ -1312,7 +1326,7 @@ fn report_text(
             h.max(),
             h.mean(),
             if args.rate.is_some() {
-                ", from scheduled start"
+                ", from the scheduled start when sent late"
             } else {
                 ""
             }
@@ -1593,10 +1607,13 @@ async fn load(args: &Args, spawned: Option<&Running>) -> Result<bool, String> {
         return Err(e);
     }
 
-    print!(
-        "{}",
-        report_text(args, target, &workload, connections, &totals)
-    );
+    let text = report_text(args, target, &workload, connections, &totals);
+    if args.json.as_ref().is_some_and(|p| p.as_os_str() == "-") {
+        // stdout carries the JSON document alone.
+        eprint!("{text}");
+    } else {
+        print!("{text}");
+    }
     if let Some(path) = &args.json {
         write_json(
             path,
