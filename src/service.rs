@@ -653,15 +653,31 @@ impl Plan {
             }
         }
         let mut j6 = std::mem::take(&mut ws.jacobian);
+        // The parts often ask for the same frame's Jacobian: compute it once.
+        let mut have: Option<(usize, Reference)> = None;
+        let mut jacobian_of = |ws: &Workspace,
+                               j6: &mut nalgebra::Matrix6xX<f64>,
+                               frame: usize,
+                               reference: Reference| {
+            if have != Some((frame, reference)) {
+                frame_jacobian(model, ws, frame, None, reference, j6);
+                have = Some((frame, reference));
+            }
+        };
         if let Some(jp) = &self.jac {
-            frame_jacobian(
-                model,
-                ws,
-                jp.frame,
-                jp.point.as_ref(),
-                jp.reference,
-                &mut j6,
-            );
+            if jp.point.is_some() {
+                // A point Jacobian is not the frame's: the cache (still empty) stays empty.
+                frame_jacobian(
+                    model,
+                    ws,
+                    jp.frame,
+                    jp.point.as_ref(),
+                    jp.reference,
+                    &mut j6,
+                );
+            } else {
+                jacobian_of(ws, &mut j6, jp.frame, jp.reference);
+            }
             let dst = &mut out[o[1]..o[2]];
             for (r, &row) in jp.rows.indices().iter().enumerate() {
                 for c in 0..n {
@@ -673,7 +689,7 @@ impl Plan {
             let m_per = vp.rows.len();
             let mut j = DMatrix::zeros(m_per * vp.frames.len(), n);
             for (fi, &f) in vp.frames.iter().enumerate() {
-                frame_jacobian(model, ws, f, None, vp.reference, &mut j6);
+                jacobian_of(ws, &mut j6, f, vp.reference);
                 for (r, &row) in vp.rows.indices().iter().enumerate() {
                     for c in 0..n {
                         j[(fi * m_per + r, c)] = j6[(row, c)];
@@ -690,7 +706,7 @@ impl Plan {
         }
         if let Some(sp) = &self.sing {
             let jp = &sp.jac;
-            frame_jacobian(model, ws, jp.frame, None, jp.reference, &mut j6);
+            jacobian_of(ws, &mut j6, jp.frame, jp.reference);
             let m = jp.rows.len();
             let j = DMatrix::from_fn(m, n, |r, c| j6[(jp.rows.indices()[r], c)]);
             let rep = analyze(&j, sp.threshold)?;
@@ -709,7 +725,7 @@ impl Plan {
             let (tau, grav) = dst.split_at_mut(n);
             tau.iter_mut().for_each(|t| *t = 0.0);
             if let Some((frame, reference, w)) = &tp.wrench {
-                frame_jacobian(model, ws, *frame, None, *reference, &mut j6);
+                jacobian_of(ws, &mut j6, *frame, *reference);
                 let wb = w.for_config(b);
                 let w6 = [wb[0], wb[1], wb[2], wb[3], wb[4], wb[5]];
                 wrench_torque(&j6, &w6, tau);
