@@ -2,11 +2,7 @@
 
 mod common;
 
-use std::path::Path;
-use std::sync::Arc;
-
-use kinserve::api::http::{HttpOptions, router, serve_http};
-use kinserve::service::{Limits, Service};
+use kinserve::service::Limits;
 use serde_json::{Value, json};
 
 struct Server {
@@ -16,32 +12,11 @@ struct Server {
 }
 
 async fn start_with(limits: Limits, admin_token: Option<&str>) -> Server {
-    let service = Arc::new(Service::new(limits, 2).expect("service"));
-    service
-        .registry
-        .load_dir(&Path::new(env!("CARGO_MANIFEST_DIR")).join("robots"))
-        .expect("robots");
-    service.set_ready(true);
-    let listener = tokio::net::TcpListener::bind("127.0.0.1:0")
-        .await
-        .expect("bind");
-    let addr = listener.local_addr().expect("addr");
-    let app = router(
-        service,
-        HttpOptions {
-            max_body_bytes: 1 << 20,
-            admin_token: admin_token.map(str::to_string),
-        },
-        kinserve::telemetry::prometheus(),
-    );
-    let (tx, rx) = tokio::sync::oneshot::channel::<()>();
-    tokio::spawn(serve_http(listener, app, async move {
-        let _ = rx.await;
-    }));
+    let (base, stop) = common::start_http(limits, admin_token, true).await;
     Server {
-        base: format!("http://{addr}"),
+        base,
         client: reqwest::Client::new(),
-        _stop: tx,
+        _stop: stop,
     }
 }
 

@@ -5,12 +5,12 @@
 //! too; and every answer seen has a documented status and matches its schema (with
 //! no undocumented property).
 
+mod common;
+
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
-use std::sync::Arc;
 
-use kinserve::api::http::{HttpOptions, router, serve_http};
-use kinserve::service::{Limits, Service};
+use kinserve::service::Limits;
 use serde_json::{Value, json};
 
 /// Every route of `router()` (src/api/http.rs). The document, this list and the
@@ -60,32 +60,11 @@ impl Answer {
 }
 
 async fn start_ready(ready: bool) -> Server {
-    let service = Arc::new(Service::new(Limits::default(), 2).expect("service"));
-    service
-        .registry
-        .load_dir(&Path::new(env!("CARGO_MANIFEST_DIR")).join("robots"))
-        .expect("robots");
-    service.set_ready(ready);
-    let listener = tokio::net::TcpListener::bind("127.0.0.1:0")
-        .await
-        .expect("bind");
-    let addr = listener.local_addr().expect("addr");
-    let app = router(
-        service,
-        HttpOptions {
-            max_body_bytes: 1 << 20,
-            admin_token: None,
-        },
-        kinserve::telemetry::prometheus(),
-    );
-    let (tx, rx) = tokio::sync::oneshot::channel::<()>();
-    tokio::spawn(serve_http(listener, app, async move {
-        let _ = rx.await;
-    }));
+    let (base, stop) = common::start_http(Limits::default(), None, ready).await;
     Server {
-        base: format!("http://{addr}"),
+        base,
         client: reqwest::Client::new(),
-        _stop: tx,
+        _stop: stop,
     }
 }
 

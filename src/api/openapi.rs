@@ -247,7 +247,7 @@ pub const ERROR_CODES: &[(&str, &str)] = &[
         http::metrics_endpoint,
         openapi_json,
     ),
-    components(schemas(ErrorResponse, DhTable)),
+    components(schemas(ErrorResponse, crate::model::dh::DhTable)),
     tags(
         (name = "robots", description = "The model cache: upload, list, describe, delete"),
         (name = "kinematics", description = "Batched computations over a cached robot"),
@@ -518,88 +518,6 @@ pub fn dh_table_schema() -> Schema {
              `dh`, not both.",
         ))
         .into()
-}
-
-/// A Denavit–Hartenberg table (as `robots/*.dh.json`). `standard`: A_i = Rot_z(θ)
-/// Trans_z(d) Trans_x(a) Rot_x(α); `modified` (Craig): A_i = Rot_x(α_{i−1})
-/// Trans_x(a_{i−1}) Rot_z(θ) Trans_z(d). θ = q + offset for revolute joints (give the
-/// constant `d`), d = q + offset for prismatic ones (give the constant `theta`).
-#[derive(Serialize, ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct DhTable {
-    /// Robot name.
-    pub name: String,
-    /// Free-text provenance of the numbers.
-    pub source: Option<String>,
-    /// The DH convention.
-    pub convention: DhConvention,
-    /// Name of the base frame (default `base`).
-    pub base_frame: Option<String>,
-    /// Base → DH frame 0, 4×4 rows first.
-    #[schema(min_items = 4, max_items = 4)]
-    pub base: Option<[[f64; 4]; 4]>,
-    /// DH frame n → tool, 4×4 rows first.
-    #[schema(min_items = 4, max_items = 4)]
-    pub tool: Option<[[f64; 4]; 4]>,
-    /// Name of the tool frame (default `tool`).
-    pub tool_frame: Option<String>,
-    /// The rows of the table, from the base.
-    pub joints: Vec<DhJoint>,
-}
-
-/// The DH convention.
-#[derive(Serialize, ToSchema)]
-#[allow(non_camel_case_types)]
-pub enum DhConvention {
-    /// Spong/Siciliano.
-    standard,
-    /// Craig.
-    modified,
-}
-
-/// One row of a DH table.
-#[derive(Serialize, ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct DhJoint {
-    /// Joint name (default `j<i>`).
-    pub name: Option<String>,
-    /// `revolute` (θ is the joint variable; without limits it is continuous) or
-    /// `prismatic` (d is).
-    #[serde(rename = "type")]
-    pub joint_type: DhJointType,
-    /// Link length a (m).
-    pub a: f64,
-    /// Link twist α (rad).
-    pub alpha: f64,
-    /// Link offset d (m); revolute joints only.
-    pub d: Option<f64>,
-    /// Joint angle θ (rad); prismatic joints only.
-    pub theta: Option<f64>,
-    /// Added to q to give the joint variable (default 0).
-    #[serde(default)]
-    pub offset: f64,
-    /// Lower limit (rad or m).
-    pub lower: Option<f64>,
-    /// Upper limit (rad or m).
-    pub upper: Option<f64>,
-    /// Name of frame i (default `link<i>`).
-    pub link: Option<String>,
-    /// Mass of link i (kg, default 0).
-    #[serde(default)]
-    pub mass: f64,
-    /// Centre of mass of link i in frame i (m).
-    #[schema(min_items = 3, max_items = 3)]
-    pub com: Option<[f64; 3]>,
-}
-
-/// The joint type of a DH row.
-#[derive(Serialize, ToSchema)]
-#[allow(non_camel_case_types)]
-pub enum DhJointType {
-    /// θ is the joint variable.
-    revolute,
-    /// d is the joint variable.
-    prismatic,
 }
 
 /// A Jacobian row name.

@@ -31,7 +31,7 @@ use crate::error::{Error, Result};
 use crate::math::Pose;
 
 /// Which DH convention a table uses.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum DhConvention {
     /// Spong/Siciliano.
@@ -40,8 +40,9 @@ pub enum DhConvention {
     Modified,
 }
 
-/// Joint type in a DH table.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+/// Joint type in a DH table: `revolute` (θ is the joint variable; without limits it
+/// is continuous) or `prismatic` (d is).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum DhJointType {
     /// θ is the joint variable.
@@ -51,7 +52,7 @@ pub enum DhJointType {
 }
 
 /// One row of a DH table.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct DhJoint {
     /// Joint name (default `j<i>`).
@@ -80,11 +81,16 @@ pub struct DhJoint {
     #[serde(default)]
     pub mass: f64,
     /// Centre of mass of link i in frame i (m).
+    #[schema(min_items = 3, max_items = 3)]
     pub com: Option<[f64; 3]>,
 }
 
-/// A DH table as accepted by kinserve.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+/// A Denavit–Hartenberg table as accepted by kinserve (as `robots/*.dh.json`).
+/// `standard`: A_i = Rot_z(θ) Trans_z(d) Trans_x(a) Rot_x(α); `modified` (Craig):
+/// A_i = Rot_x(α_{i−1}) Trans_x(a_{i−1}) Rot_z(θ) Trans_z(d). θ = q + offset for
+/// revolute joints (give the constant `d`), d = q + offset for prismatic ones (give
+/// the constant `theta`).
+#[derive(Debug, Clone, PartialEq, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct DhTable {
     /// Robot name.

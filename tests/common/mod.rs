@@ -64,3 +64,33 @@ pub fn random_q(model: &RobotModel, rng: &mut ChaCha8Rng) -> Vec<f64> {
 pub fn rng(seed: u64) -> ChaCha8Rng {
     ChaCha8Rng::seed_from_u64(seed)
 }
+
+/// Starts the HTTP API of a fresh service (bundled robots loaded) on 127.0.0.1:0.
+/// Returns the base URL and a guard that stops the server when dropped.
+pub async fn start_http(
+    limits: kinserve::service::Limits,
+    admin_token: Option<&str>,
+    ready: bool,
+) -> (String, tokio::sync::oneshot::Sender<()>) {
+    use kinserve::api::http::{HttpOptions, router, serve_http};
+    let service = std::sync::Arc::new(kinserve::service::Service::new(limits, 2).expect("service"));
+    service.registry.load_dir(&robots_dir()).expect("robots");
+    service.set_ready(ready);
+    let listener = tokio::net::TcpListener::bind("127.0.0.1:0")
+        .await
+        .expect("bind");
+    let addr = listener.local_addr().expect("addr");
+    let app = router(
+        service,
+        HttpOptions {
+            max_body_bytes: 1 << 20,
+            admin_token: admin_token.map(str::to_string),
+        },
+        kinserve::telemetry::prometheus(),
+    );
+    let (tx, rx) = tokio::sync::oneshot::channel::<()>();
+    tokio::spawn(serve_http(listener, app, async move {
+        let _ = rx.await;
+    }));
+    (format!("http://{addr}"), tx)
+}
