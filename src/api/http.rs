@@ -459,6 +459,7 @@ struct PerConfig<'a, T: Serialize>(&'a [T], bool);
 
 impl<T: Serialize> Serialize for PerConfig<'_, T> {
     fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        // serde_json writes non-finite f64 as `null` (condition_number at σ_min = 0).
         if self.1 {
             self.0.serialize(s)
         } else {
@@ -468,11 +469,6 @@ impl<T: Serialize> Serialize for PerConfig<'_, T> {
             }
         }
     }
-}
-
-/// Per-configuration f64 values with non-finite numbers as `null`.
-fn finite_or_null(v: &[f64]) -> Vec<Option<f64>> {
-    v.iter().map(|x| x.is_finite().then_some(*x)).collect()
 }
 
 fn description(e: &ModelEntry) -> serde_json::Value {
@@ -496,93 +492,174 @@ fn description(e: &ModelEntry) -> serde_json::Value {
     })
 }
 
-fn compute_json(r: &ComputeResponse) -> serde_json::Map<String, serde_json::Value> {
-    let (b, bt, n) = (r.batch, r.batched, r.dof);
-    let to = |v: &dyn erased::Ser| v.to_value();
-    let mut out = serde_json::Map::new();
-    out.insert("robot".into(), r.robot.clone().into());
-    if let Some(fk) = &r.fk {
-        let k = fk.frames.len();
-        out.insert(
-            "fk".into(),
-            serde_json::json!({"frames": fk.frames, "poses": to(&Nested { data: &fk.poses, shape: batch_shape(bt, b, &[k, 4, 4]) })}),
-        );
-    }
-    if let Some(j) = &r.jacobian {
-        out.insert(
-            "jacobian".into(),
-            serde_json::json!({
-                "frame": j.frame, "reference": j.reference.as_str(), "rows": j.rows, "columns": j.columns,
-                "jacobians": to(&Nested { data: &j.jacobians, shape: batch_shape(bt, b, &[j.rows.len(), n]) }),
-            }),
-        );
-    }
-    if let Some(v) = &r.inverse_velocity {
-        out.insert(
-            "inverse_velocity".into(),
-            serde_json::json!({
-                "frames": v.frames, "rows": v.rows,
-                "qdot": to(&Nested { data: &v.qdot, shape: batch_shape(bt, b, &[n]) }),
-                "rank": to(&PerConfig(&v.rank, bt)),
-                "sigma_min": to(&PerConfig(&v.sigma_min, bt)),
-                "damping": v.damping,
-                "residual": to(&PerConfig(&v.residual, bt)),
-            }),
-        );
-    }
-    if let Some(s) = &r.singularity {
-        let m = s.rows.len();
-        let mut o = serde_json::json!({
-            "frame": s.frame, "rows": s.rows, "threshold": s.threshold,
-            "singular_values": to(&Nested { data: &s.singular_values, shape: batch_shape(bt, b, &[s.k]) }),
-            "manipulability": to(&PerConfig(&s.manipulability, bt)),
-            "condition_number": to(&PerConfig(&finite_or_null(&s.condition_number), bt)),
-            "singular": to(&PerConfig(&s.singular, bt)),
-            "lost_direction": to(&Nested { data: &s.lost_direction, shape: batch_shape(bt, b, &[m]) }),
-            "null_motion": to(&Nested { data: &s.null_motion, shape: batch_shape(bt, b, &[n]) }),
-        });
-        if let (Some(d), Some(obj)) = (&s.determinant, o.as_object_mut()) {
-            obj.insert("determinant".into(), to(&PerConfig(d, bt)));
-        }
-        out.insert("singularity".into(), o);
-    }
-    if let Some(t) = &r.static_torque {
-        let mut o = serde_json::json!({
-            "reference": t.reference.as_str(),
-            "torque": to(&Nested { data: &t.torque, shape: batch_shape(bt, b, &[n]) }),
-        });
-        if let Some(obj) = o.as_object_mut() {
-            if let Some(f) = &t.frame {
-                obj.insert("frame".into(), f.clone().into());
-            }
-            if let Some(g) = &t.gravity_torque {
-                obj.insert(
-                    "gravity_torque".into(),
-                    to(&Nested {
-                        data: g,
-                        shape: batch_shape(bt, b, &[n]),
-                    }),
-                );
-            }
-            if let Some(g) = t.gravity {
-                obj.insert("gravity".into(), serde_json::json!(g));
-            }
-        }
-        out.insert("static_torque".into(), o);
-    }
-    out
+// Response bodies, serialised straight from the service's buffers (no intermediate
+// `serde_json::Value`). `robot` is set on a part when it is the whole answer of a
+// single-operation endpoint.
+
+#[derive(Serialize)]
+struct FkJson<'a> {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    robot: Option<&'a str>,
+    frames: &'a [String],
+    poses: Nested<'a>,
 }
 
-mod erased {
-    /// Serialises anything to a `serde_json::Value` (for building responses).
-    pub trait Ser {
-        fn to_value(&self) -> serde_json::Value;
+#[derive(Serialize)]
+struct JacobianJson<'a> {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    robot: Option<&'a str>,
+    frame: &'a str,
+    reference: &'static str,
+    rows: &'a [String],
+    columns: &'a [String],
+    jacobians: Nested<'a>,
+}
+
+#[derive(Serialize)]
+struct VelocityJson<'a> {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    robot: Option<&'a str>,
+    frames: &'a [String],
+    rows: &'a [String],
+    qdot: Nested<'a>,
+    rank: PerConfig<'a, u32>,
+    sigma_min: PerConfig<'a, f64>,
+    damping: f64,
+    residual: PerConfig<'a, f64>,
+}
+
+#[derive(Serialize)]
+struct SingularityJson<'a> {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    robot: Option<&'a str>,
+    frame: &'a str,
+    rows: &'a [String],
+    threshold: f64,
+    singular_values: Nested<'a>,
+    manipulability: PerConfig<'a, f64>,
+    /// `null` where σ_min = 0.
+    condition_number: PerConfig<'a, f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    determinant: Option<PerConfig<'a, f64>>,
+    singular: PerConfig<'a, bool>,
+    lost_direction: Nested<'a>,
+    null_motion: Nested<'a>,
+}
+
+#[derive(Serialize)]
+struct TorqueJson<'a> {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    robot: Option<&'a str>,
+    reference: &'static str,
+    torque: Nested<'a>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    frame: Option<&'a str>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    gravity_torque: Option<Nested<'a>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    gravity: Option<[f64; 3]>,
+}
+
+#[derive(Serialize)]
+struct ComputeJson<'a> {
+    robot: &'a str,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    fk: Option<FkJson<'a>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    jacobian: Option<JacobianJson<'a>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    inverse_velocity: Option<VelocityJson<'a>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    singularity: Option<SingularityJson<'a>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    static_torque: Option<TorqueJson<'a>>,
+}
+
+/// The JSON views of a compute response; `robot` goes into each part when `single`.
+fn compute_json(r: &ComputeResponse, single: bool) -> ComputeJson<'_> {
+    let (b, bt, n) = (r.batch, r.batched, r.dof);
+    let robot = single.then_some(r.robot.as_str());
+    ComputeJson {
+        robot: &r.robot,
+        fk: r.fk.as_ref().map(|fk| FkJson {
+            robot,
+            frames: &fk.frames,
+            poses: Nested {
+                data: &fk.poses,
+                shape: batch_shape(bt, b, &[fk.frames.len(), 4, 4]),
+            },
+        }),
+        jacobian: r.jacobian.as_ref().map(|j| JacobianJson {
+            robot,
+            frame: &j.frame,
+            reference: j.reference.as_str(),
+            rows: &j.rows,
+            columns: &j.columns,
+            jacobians: Nested {
+                data: &j.jacobians,
+                shape: batch_shape(bt, b, &[j.rows.len(), n]),
+            },
+        }),
+        inverse_velocity: r.inverse_velocity.as_ref().map(|v| VelocityJson {
+            robot,
+            frames: &v.frames,
+            rows: &v.rows,
+            qdot: Nested {
+                data: &v.qdot,
+                shape: batch_shape(bt, b, &[n]),
+            },
+            rank: PerConfig(&v.rank, bt),
+            sigma_min: PerConfig(&v.sigma_min, bt),
+            damping: v.damping,
+            residual: PerConfig(&v.residual, bt),
+        }),
+        singularity: r.singularity.as_ref().map(|s| SingularityJson {
+            robot,
+            frame: &s.frame,
+            rows: &s.rows,
+            threshold: s.threshold,
+            singular_values: Nested {
+                data: &s.singular_values,
+                shape: batch_shape(bt, b, &[s.k]),
+            },
+            manipulability: PerConfig(&s.manipulability, bt),
+            condition_number: PerConfig(&s.condition_number, bt),
+            determinant: s.determinant.as_ref().map(|d| PerConfig(d, bt)),
+            singular: PerConfig(&s.singular, bt),
+            lost_direction: Nested {
+                data: &s.lost_direction,
+                shape: batch_shape(bt, b, &[s.rows.len()]),
+            },
+            null_motion: Nested {
+                data: &s.null_motion,
+                shape: batch_shape(bt, b, &[n]),
+            },
+        }),
+        static_torque: r.static_torque.as_ref().map(|t| TorqueJson {
+            robot,
+            reference: t.reference.as_str(),
+            torque: Nested {
+                data: &t.torque,
+                shape: batch_shape(bt, b, &[n]),
+            },
+            frame: t.frame.as_deref(),
+            gravity_torque: t.gravity_torque.as_ref().map(|g| Nested {
+                data: g,
+                shape: batch_shape(bt, b, &[n]),
+            }),
+            gravity: t.gravity,
+        }),
     }
-    impl<T: serde::Serialize> Ser for T {
-        fn to_value(&self) -> serde_json::Value {
-            serde_json::to_value(self).unwrap_or(serde_json::Value::Null)
-        }
-    }
+}
+
+/// A JSON response from anything serialisable.
+fn json_response<T: Serialize>(status: StatusCode, body: &T) -> Result<Response, ApiError> {
+    let bytes = serde_json::to_vec(body).map_err(|e| ApiError {
+        status: StatusCode::INTERNAL_SERVER_ERROR,
+        code: "internal",
+        message: format!("cannot encode the response: {e}"),
+    })?;
+    Ok((status, [(header::CONTENT_TYPE, "application/json")], bytes).into_response())
 }
 
 // ---------- handlers ----------
@@ -756,18 +833,19 @@ async fn run(
     key: Option<&str>,
 ) -> Result<Response, ApiError> {
     let resp = st.service.compute(robot, req, None).await?;
-    let mut obj = compute_json(&resp);
-    let body = match key {
-        Some(k) => {
-            let mut part = obj.remove(k).unwrap_or(serde_json::Value::Null);
-            if let Some(p) = part.as_object_mut() {
-                p.insert("robot".into(), resp.robot.clone().into());
-            }
-            part
-        }
-        None => serde_json::Value::Object(obj),
+    let all = compute_json(&resp, key.is_some());
+    let ok = StatusCode::OK;
+    let missing = || Error::Numerical {
+        message: "the requested part is missing".into(),
     };
-    Ok(Json(body).into_response())
+    match key {
+        None => json_response(ok, &all),
+        Some("fk") => json_response(ok, &all.fk.ok_or_else(missing)?),
+        Some("jacobian") => json_response(ok, &all.jacobian.ok_or_else(missing)?),
+        Some("inverse_velocity") => json_response(ok, &all.inverse_velocity.ok_or_else(missing)?),
+        Some("singularity") => json_response(ok, &all.singularity.ok_or_else(missing)?),
+        Some(_) => json_response(ok, &all.static_torque.ok_or_else(missing)?),
+    }
 }
 
 #[utoipa::path(
