@@ -31,8 +31,8 @@ pub enum Error {
         expected: usize,
         got: usize,
     },
-    /// A number is NaN or infinite (or beyond the accepted magnitude).
-    #[error("{field}: value {value} is not a finite number")]
+    /// A number is NaN or infinite, or beyond [`MAX_MAGNITUDE`].
+    #[error("{field}: value {value} is not a finite number (or its magnitude exceeds 1e9)")]
     NonFinite { field: String, value: f64 },
     /// A request argument is invalid for another reason.
     #[error("invalid argument `{field}`: {message}")]
@@ -92,9 +92,22 @@ impl Error {
     }
 }
 
-/// Checks that every value of `values` is finite; the error names `field[index]`.
+/// Largest magnitude accepted for any number of a request or a model (1e9: metres,
+/// radians, kilograms, m/s² beyond it are nonsense for a robot, and keeping inputs
+/// below it keeps every product in the computations far from overflow, so answers
+/// are finite).
+pub const MAX_MAGNITUDE: f64 = 1e9;
+
+/// True for a finite number with `|v| <= MAX_MAGNITUDE`.
+#[inline]
+pub fn acceptable(v: f64) -> bool {
+    v.abs() <= MAX_MAGNITUDE
+}
+
+/// Checks that every value of `values` is [`acceptable`]; the error names
+/// `field[index]`.
 pub fn check_finite(field: &str, values: &[f64]) -> Result<()> {
-    match values.iter().position(|v| !v.is_finite()) {
+    match values.iter().position(|v| !acceptable(*v)) {
         None => Ok(()),
         Some(i) => Err(Error::NonFinite {
             field: format!("{field}[{i}]"),

@@ -96,6 +96,9 @@ pub async fn start(cfg: ServerConfig) -> Result<Running> {
     let grpc_addr = grpc_listener
         .local_addr()
         .map_err(|e| io_err("gRPC address", e))?;
+    // Ready once the robots are loaded and both listeners are bound (before the
+    // servers start, so that the gRPC health service starts out SERVING).
+    service.set_ready(true);
     let (tx, rx) = watch::channel(false);
     let wait = |mut rx: watch::Receiver<bool>| async move {
         // Resolves once shutdown is signalled (or the sender is gone).
@@ -130,7 +133,6 @@ pub async fn start(cfg: ServerConfig) -> Result<Running> {
                 .map_err(|e| e.to_string())
         }
     });
-    service.set_ready(true);
     Ok(Running {
         http_addr,
         grpc_addr,

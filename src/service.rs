@@ -113,7 +113,7 @@ impl Matrix {
     }
 
     fn check_finite(&self, field: &str) -> Result<()> {
-        match self.data.iter().position(|v| !v.is_finite()) {
+        match self.data.iter().position(|v| !crate::error::acceptable(*v)) {
             None => Ok(()),
             Some(i) => {
                 let (r, c) = (i / self.cols.max(1), i % self.cols.max(1));
@@ -386,7 +386,7 @@ fn resolve_rows(r: &Option<Vec<String>>) -> Result<RowSet> {
 }
 
 fn check_scalar(field: &str, v: f64, min: f64) -> Result<f64> {
-    if !v.is_finite() {
+    if !crate::error::acceptable(v) {
         return Err(Error::NonFinite {
             field: field.into(),
             value: v,

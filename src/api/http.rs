@@ -1060,6 +1060,15 @@ async fn not_found() -> Response {
     .into_response()
 }
 
+async fn method_not_allowed() -> Response {
+    ApiError {
+        status: StatusCode::METHOD_NOT_ALLOWED,
+        code: "method_not_allowed",
+        message: "this endpoint does not take that method; see GET /openapi.json".into(),
+    }
+    .into_response()
+}
+
 /// The HTTP router over `service`.
 pub fn router(
     service: Arc<Service>,
@@ -1089,6 +1098,7 @@ pub fn router(
         .route("/v1/robots/{robot}/static-torque", post(static_torque))
         .route("/v1/robots/{robot}/compute", post(compute))
         .fallback(not_found)
+        .method_not_allowed_fallback(method_not_allowed)
         .layer(DefaultBodyLimit::max(max_body))
         .layer(tower_http::catch_panic::CatchPanicLayer::custom(|_| {
             ApiError {

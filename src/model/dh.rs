@@ -122,8 +122,10 @@ fn transform(what: &str, rows: &Option<[[f64; 4]; 4]>) -> Result<Pose> {
     match rows {
         None => Ok(Pose::IDENTITY),
         Some(r) => {
-            if !r.iter().flatten().all(|v| v.is_finite()) {
-                return Err(dh_err(format!("`{what}` has a non-finite number")));
+            if !r.iter().flatten().all(|v| crate::error::acceptable(*v)) {
+                return Err(dh_err(format!(
+                    "`{what}` has a non-finite number or one whose magnitude exceeds 1e9"
+                )));
             }
             Pose::from_rows(r).ok_or_else(|| {
                 dh_err(format!(
@@ -162,15 +164,20 @@ pub fn build_dh(t: &DhTable) -> Result<RobotModel> {
         let i = k + 1;
         let name = j.name.clone().unwrap_or_else(|| format!("j{i}"));
         let what = format!("joint {i} (`{name}`)");
+        // Geometry and mass within MAX_MAGNITUDE; limits need only be finite.
         let nums = [j.a, j.alpha, j.offset, j.mass];
-        let extra = [j.d, j.theta, j.lower, j.upper];
-        if !nums
+        let extra = [j.d, j.theta];
+        let limits = [j.lower, j.upper];
+        let bad = nums
             .iter()
             .chain(extra.iter().flatten())
-            .all(|v| v.is_finite())
-            || !j.com.iter().flatten().all(|v| v.is_finite())
-        {
-            return Err(dh_err(format!("{what} has a non-finite number")));
+            .chain(j.com.iter().flatten())
+            .find(|v| !crate::error::acceptable(**v))
+            .or_else(|| limits.iter().flatten().find(|v| !v.is_finite()));
+        if let Some(v) = bad {
+            return Err(dh_err(format!(
+                "{what} has {v:e}: numbers must be finite, lengths, angles and masses within 1e9"
+            )));
         }
         if j.mass < 0.0 {
             return Err(dh_err(format!("{what} has a negative mass {}", j.mass)));

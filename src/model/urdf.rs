@@ -36,12 +36,24 @@ fn parse_numbers<const N: usize>(what: &str, text: &str) -> Result<[f64; N]> {
         if !v.is_finite() {
             return Err(err(format!("{what}: `{tok}` is not a finite number")));
         }
+
         *slot = v;
     }
     if it.next().is_some() {
         return Err(err(format!("{what}: expected {N} numbers in `{text}`")));
     }
     Ok(out)
+}
+
+/// Geometry and mass numbers must also stay within [`crate::error::MAX_MAGNITUDE`]
+/// (limits and inertias need not: they never enter a product).
+fn bounded<const N: usize>(what: &str, v: [f64; N]) -> Result<[f64; N]> {
+    match v.iter().find(|x| !crate::error::acceptable(**x)) {
+        None => Ok(v),
+        Some(x) => Err(err(format!(
+            "{what}: {x:e} exceeds the accepted magnitude 1e9"
+        ))),
+    }
 }
 
 fn attr_number(node: Node, attr: &str, what: &str, default: Option<f64>) -> Result<f64> {
@@ -61,7 +73,10 @@ fn parse_origin(node: Option<Node>, what: &str) -> Result<Pose> {
         return Ok(Pose::IDENTITY);
     };
     let xyz = match o.attribute("xyz") {
-        Some(t) => parse_numbers::<3>(&format!("{what} origin xyz"), t)?,
+        Some(t) => bounded(
+            &format!("{what} origin xyz"),
+            parse_numbers::<3>(&format!("{what} origin xyz"), t)?,
+        )?,
         None => [0.0; 3],
     };
     let rpy = match o.attribute("rpy") {
@@ -129,7 +144,15 @@ fn parse_link(node: Node) -> Result<LinkSpec> {
             let origin = parse_origin(child(inertial, "origin"), &what)?;
             let mass_node =
                 child(inertial, "mass").ok_or_else(|| err(format!("{what} has no <mass>")))?;
-            let mass = attr_number(mass_node, "value", &format!("{what} <mass>"), None)?;
+            let mass = bounded(
+                &format!("{what} <mass>"),
+                [attr_number(
+                    mass_node,
+                    "value",
+                    &format!("{what} <mass>"),
+                    None,
+                )?],
+            )?[0];
             if mass < 0.0 {
                 return Err(err(format!("{what}: negative mass {mass}")));
             }
@@ -169,7 +192,10 @@ fn parse_joint(node: Node) -> Result<JointSpec> {
     let origin = parse_origin(child(node, "origin"), &what)?;
     let axis = match child(node, "axis").and_then(|a| a.attribute("xyz")) {
         Some(t) => {
-            let a = parse_numbers::<3>(&format!("{what} axis xyz"), t)?;
+            let a = bounded(
+                &format!("{what} axis xyz"),
+                parse_numbers::<3>(&format!("{what} axis xyz"), t)?,
+            )?;
             Vector3::new(a[0], a[1], a[2])
         }
         None => Vector3::x(),
@@ -197,8 +223,8 @@ fn parse_joint(node: Node) -> Result<JointSpec> {
             let w = format!("{what} <mimic>");
             Some(MimicSpec {
                 joint: required_attr(m, "joint", &w)?.to_string(),
-                multiplier: attr_number(m, "multiplier", &w, Some(1.0))?,
-                offset: attr_number(m, "offset", &w, Some(0.0))?,
+                multiplier: bounded(&w, [attr_number(m, "multiplier", &w, Some(1.0))?])?[0],
+                offset: bounded(&w, [attr_number(m, "offset", &w, Some(0.0))?])?[0],
             })
         }
     };
