@@ -854,12 +854,7 @@ fn cases() -> Vec<Case> {
             ),
         )
         .want_http(400, "key must be a string at line 1 column 2")
-        .want_grpc(Code::InvalidArgument, "invalid varint")
-        // BUG: an undecodable protobuf message is answered INTERNAL ("failed to decode
-        // Protobuf message: invalid varint"), tonic-prost's default mapping; the proto
-        // documents INTERNAL as "a numerical routine failed (a bug)" and malformed input
-        // as INVALID_ARGUMENT.
-        .bug(Side::Grpc, "undecodable protobuf is INTERNAL, not INVALID_ARGUMENT"),
+        .want_grpc(Code::InvalidArgument, "invalid varint"),
         case(
             "truncated body / truncated message",
             (
@@ -872,9 +867,7 @@ fn cases() -> Vec<Case> {
             ),
         )
         .want_http(400, "EOF while parsing")
-        .want_grpc(Code::InvalidArgument, "ForwardKinematicsRequest.q")
-        // BUG: as above (INTERNAL "failed to decode Protobuf message: buffer underflow").
-        .bug(Side::Grpc, "truncated protobuf is INTERNAL, not INVALID_ARGUMENT"),
+        .want_grpc(Code::InvalidArgument, "ForwardKinematicsRequest.q"),
         case(
             "wrong type for q / wrong wire type for q",
             (
@@ -889,9 +882,7 @@ fn cases() -> Vec<Case> {
             ),
         )
         .want_http(400, "q: invalid type: string")
-        .want_grpc(Code::InvalidArgument, "ForwardKinematicsRequest.q")
-        // BUG: as above (INTERNAL "invalid wire type").
-        .bug(Side::Grpc, "wrong wire type is INTERNAL, not INVALID_ARGUMENT"),
+        .want_grpc(Code::InvalidArgument, "ForwardKinematicsRequest.q"),
         case(
             "string inside q / invalid UTF-8 robot name",
             (
@@ -905,9 +896,7 @@ fn cases() -> Vec<Case> {
             ),
         )
         .want_http(400, "q[1]")
-        .want_grpc(Code::InvalidArgument, "ForwardKinematicsRequest.robot")
-        // BUG: as above (INTERNAL "invalid string value: data is not UTF-8 encoded").
-        .bug(Side::Grpc, "invalid UTF-8 is INTERNAL, not INVALID_ARGUMENT"),
+        .want_grpc(Code::InvalidArgument, "ForwardKinematicsRequest.robot"),
         case(
             "wrong type for damping / wrong wire type for damping",
             (
@@ -927,11 +916,7 @@ fn cases() -> Vec<Case> {
         // without naming `damping`: the single-operation bodies are `q` + a flattened part,
         // and serde's flatten loses the field path (the same for `frames`, `rows`,
         // `reference`, `point`, `twist`, `wrench`, `gravity` of a wrong JSON type).
-        // gRPC: INTERNAL "invalid wire type" (as above).
-        .bug(
-            Side::Both,
-            "HTTP: wrong-typed flattened field not named; gRPC: INTERNAL",
-        ),
+        .bug(Side::Http, "HTTP: wrong-typed flattened field not named"),
         case(
             "empty body / empty message",
             (
@@ -956,9 +941,7 @@ fn cases() -> Vec<Case> {
             ),
         )
         .want_http(400, "expected struct FkBody")
-        .want_grpc(Code::InvalidArgument, "batch_size")
-        // BUG: as above (INTERNAL "invalid wire type").
-        .bug(Side::Grpc, "wrong wire type is INTERNAL, not INVALID_ARGUMENT"),
+        .want_grpc(Code::InvalidArgument, "batch_size"),
         case(
             "unknown field",
             (
@@ -1009,10 +992,7 @@ fn cases() -> Vec<Case> {
             ),
         )
         .want_http(400, "recursion limit exceeded")
-        .want_grpc(Code::InvalidArgument, "recursion limit")
-        // BUG: INTERNAL "failed to decode Protobuf message: recursion limit reached" (as
-        // for every undecodable message above).
-        .bug(Side::Grpc, "nesting past prost's recursion limit is INTERNAL"),
+        .want_grpc(Code::InvalidArgument, "recursion limit"),
         case(
             "unknown endpoint / unknown method",
             (

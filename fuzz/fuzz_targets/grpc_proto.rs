@@ -9,7 +9,7 @@
 //! `grpc-timeout: 20S` header (the deadline path). Inputs that prost does not decode
 //! are skipped: tonic answers them INTERNAL itself, before any kinserve code.
 //!
-//! Checked (`KINSERVE_FUZZ_MASK_KNOWN=1` masks known issue K2, README.md): no panic, never INTERNAL / UNKNOWN / UNIMPLEMENTED, every answer message
+//! Checked: no panic, never INTERNAL / UNKNOWN / UNIMPLEMENTED, every answer message
 //! decodes as the method's response type.
 #![no_main]
 
@@ -22,53 +22,6 @@ use kinserve::api::grpc::{GrpcOptions, grpc_routes, pb};
 use libfuzzer_sys::fuzz_target;
 use prost::Message;
 use tower::ServiceExt;
-
-use kinserve_fuzz::max_abs;
-
-fn opt(v: Option<f64>) -> impl Iterator<Item = f64> {
-    v.into_iter()
-}
-
-fn jac_max(o: &pb::JacobianOptions) -> f64 {
-    max_abs(o.point.iter().copied())
-}
-
-fn vel_max(o: &pb::InverseVelocityOptions) -> f64 {
-    max_abs(
-        o.twist
-            .iter()
-            .chain(&o.nullspace)
-            .copied()
-            .chain(opt(o.damping))
-            .chain(opt(o.rank_tolerance)),
-    )
-}
-
-fn sing_max(o: &pb::SingularityOptions) -> f64 {
-    max_abs(opt(o.threshold))
-}
-
-fn torque_max(o: &pb::StaticTorqueOptions) -> f64 {
-    let g = o.gravity.iter().flat_map(|g| g.vector.iter());
-    max_abs(o.wrench.iter().chain(g).copied())
-}
-
-/// Largest |x| of the numbers of a request's parts (for known issue K2).
-fn parts_max(
-    jac: Option<&pb::JacobianOptions>,
-    vel: Option<&pb::InverseVelocityOptions>,
-    sing: Option<&pb::SingularityOptions>,
-    torque: Option<&pb::StaticTorqueOptions>,
-) -> f64 {
-    [
-        jac.map_or(0.0, jac_max),
-        vel.map_or(0.0, vel_max),
-        sing.map_or(0.0, sing_max),
-        torque.map_or(0.0, torque_max),
-    ]
-    .into_iter()
-    .fold(0.0, f64::max)
-}
 
 fn routes() -> &'static tonic::service::Routes {
     static R: OnceLock<tonic::service::Routes> = OnceLock::new();
@@ -112,12 +65,12 @@ fn unary<M: Message + Default>(
     data: &[u8],
     robot: Option<&str>,
     set: impl FnOnce(&mut M, String),
-) -> Option<(Vec<u8>, M)> {
+) -> Option<Vec<u8>> {
     let mut m = M::decode(data).ok()?;
     if let Some(r) = robot {
         set(&mut m, r.to_string());
     }
-    Some((m.encode_to_vec(), m))
+    Some(m.encode_to_vec())
 }
 
 /// `grpc-message` is percent-encoded.
@@ -158,22 +111,13 @@ fuzz_target!(|data: &[u8]| {
         i => Some(names[(i - 1) % names.len()].as_str()),
     };
     let mut body = BytesMut::new();
-    // (path, response check, uploaded name to forget on OK)
     let mut upload_name = None;
-    // Largest |x| of the request's numbers (known issue K2).
-    let mut huge = 0.0_f64;
     let (path, check): (&str, fn(&[&[u8]])) = match sel & 7 {
         0 => {
-            let Some((m, r)) = unary(data, robot, |m: &mut pb::ComputeRequest, r| m.robot = r)
+            let Some(m) = unary(data, robot, |m: &mut pb::ComputeRequest, r| m.robot = r)
             else {
                 return;
             };
-            huge = max_abs(r.q.iter().copied()).max(parts_max(
-                r.jacobian.as_ref(),
-                r.inverse_velocity.as_ref(),
-                r.singularity.as_ref(),
-                r.static_torque.as_ref(),
-            ));
             frame(&mut body, &m);
             ("/kinserve.v1.Kinematics/Compute", check_answers::<pb::ComputeResponse>)
         }
@@ -191,16 +135,6 @@ fuzz_target!(|data: &[u8]| {
                 if let (Some(s), Some(r)) = (m.settings.as_mut(), robot) {
                     s.robot = r.to_string();
                 }
-                let msg = m.q.iter().chain(&m.twist).chain(&m.nullspace).chain(&m.wrench);
-                huge = huge.max(max_abs(msg.copied()));
-                if let Some(s) = &m.settings {
-                    huge = huge.max(parts_max(
-                        s.jacobian.as_ref(),
-                        s.inverse_velocity.as_ref(),
-                        s.singularity.as_ref(),
-                        s.static_torque.as_ref(),
-                    ));
-                }
                 frame(&mut body, &m.encode_to_vec());
             }
             ("/kinserve.v1.Kinematics/Stream", check_answers::<pb::StreamResponse>)
@@ -214,12 +148,11 @@ fuzz_target!(|data: &[u8]| {
             ("/kinserve.v1.Robots/Upload", check_answers::<pb::UploadResponse>)
         }
         3 => {
-            let Some((m, r)) =
+            let Some(m) =
                 unary(data, robot, |m: &mut pb::ForwardKinematicsRequest, r| m.robot = r)
             else {
                 return;
             };
-            huge = max_abs(r.q.iter().copied());
             frame(&mut body, &m);
             (
                 "/kinserve.v1.Kinematics/ForwardKinematics",
@@ -227,22 +160,19 @@ fuzz_target!(|data: &[u8]| {
             )
         }
         4 => {
-            let Some((m, r)) = unary(data, robot, |m: &mut pb::JacobianRequest, r| m.robot = r)
+            let Some(m) = unary(data, robot, |m: &mut pb::JacobianRequest, r| m.robot = r)
             else {
                 return;
             };
-            huge = max_abs(r.q.iter().chain(&r.point).copied());
             frame(&mut body, &m);
             ("/kinserve.v1.Kinematics/Jacobian", check_answers::<pb::JacobianResponse>)
         }
         5 => {
-            let Some((m, r)) =
+            let Some(m) =
                 unary(data, robot, |m: &mut pb::InverseVelocityRequest, r| m.robot = r)
             else {
                 return;
             };
-            let nums = r.q.iter().chain(&r.twist).chain(&r.nullspace).copied();
-            huge = max_abs(nums.chain(opt(r.damping)).chain(opt(r.rank_tolerance)));
             frame(&mut body, &m);
             (
                 "/kinserve.v1.Kinematics/InverseVelocity",
@@ -250,11 +180,10 @@ fuzz_target!(|data: &[u8]| {
             )
         }
         6 => {
-            let Some((m, r)) = unary(data, robot, |m: &mut pb::SingularityRequest, r| m.robot = r)
+            let Some(m) = unary(data, robot, |m: &mut pb::SingularityRequest, r| m.robot = r)
             else {
                 return;
             };
-            huge = max_abs(r.q.iter().copied().chain(opt(r.threshold)));
             frame(&mut body, &m);
             (
                 "/kinserve.v1.Kinematics/Singularity",
@@ -262,12 +191,10 @@ fuzz_target!(|data: &[u8]| {
             )
         }
         _ => {
-            let Some((m, r)) = unary(data, robot, |m: &mut pb::StaticTorqueRequest, r| m.robot = r)
+            let Some(m) = unary(data, robot, |m: &mut pb::StaticTorqueRequest, r| m.robot = r)
             else {
                 return;
             };
-            let g = r.gravity.iter().flat_map(|g| g.vector.iter());
-            huge = max_abs(r.q.iter().chain(&r.wrench).chain(g).copied());
             frame(&mut body, &m);
             (
                 "/kinserve.v1.Kinematics/StaticTorque",
@@ -312,13 +239,6 @@ fuzz_target!(|data: &[u8]| {
         eprintln!("{path} -> grpc-status {code} {message}");
     }
     let code = tonic::Code::from_i32(code);
-    if kinserve_fuzz::mask_known()
-        && code == tonic::Code::Internal
-        && message.starts_with("numerical failure")
-        && huge >= kinserve_fuzz::HUGE
-    {
-        return; // known issue K2 (README.md)
-    }
     assert!(
         !matches!(
             code,

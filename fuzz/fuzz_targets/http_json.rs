@@ -6,7 +6,6 @@
 //! content id, then an unknown name). Checked: no panic, no 5xx answer other than
 //! 503/504, every answer is JSON, every error answer is
 //! `{"error": {"code", "message"}}`, and a successful upload is a description.
-//! `KINSERVE_FUZZ_MASK_KNOWN=1` masks known issue K2 (README.md).
 #![no_main]
 
 use std::sync::OnceLock;
@@ -44,21 +43,6 @@ fn app() -> &'static axum::Router {
     })
 }
 
-/// Known issue K2 (see `README.md`): 500 `numerical` (an SVD that does not
-/// converge on a Jacobian with overflowing entries) for a request with a number of
-/// magnitude ≥ `HUGE`. Only with `KINSERVE_FUZZ_MASK_KNOWN`.
-fn mask_known_numerical(status: StatusCode, answer: &[u8], body: &[u8]) -> bool {
-    if !kinserve_fuzz::mask_known() || status != StatusCode::INTERNAL_SERVER_ERROR {
-        return false;
-    }
-    let code = serde_json::from_slice::<serde_json::Value>(answer)
-        .ok()
-        .and_then(|v| v["error"]["code"].as_str().map(str::to_owned));
-    let huge = serde_json::from_slice::<serde_json::Value>(body)
-        .is_ok_and(|v| kinserve_fuzz::json_max_abs(&v) >= kinserve_fuzz::HUGE);
-    code.as_deref() == Some("numerical") && huge
-}
-
 fuzz_target!(|data: &[u8]| {
     let Some((&sel, body)) = data.split_first() else {
         return;
@@ -92,9 +76,6 @@ fuzz_target!(|data: &[u8]| {
             "POST {uri} -> {status} {}",
             String::from_utf8_lossy(&answer[..answer.len().min(300)])
         );
-    }
-    if mask_known_numerical(status, &answer, body) {
-        return;
     }
     assert!(
         !status.is_server_error()

@@ -22,46 +22,6 @@ pub fn debug() -> bool {
     *D.get_or_init(|| std::env::var_os("KINSERVE_FUZZ_DEBUG").is_some())
 }
 
-/// True when `KINSERVE_FUZZ_MASK_KNOWN` is set: the targets then stop treating the
-/// known, already reported failure classes as crashes (see `README.md`, "Known
-/// issues"), so that a run can look for new ones. Off by default.
-pub fn mask_known() -> bool {
-    static M: OnceLock<bool> = OnceLock::new();
-    *M.get_or_init(|| std::env::var_os("KINSERVE_FUZZ_MASK_KNOWN").is_some())
-}
-
-/// Magnitude from which the known overflow issues apply: a number this large, once
-/// squared or summed a few times, overflows f64.
-pub const HUGE: f64 = 1e150;
-
-/// Largest |x| of `v` (∞ for NaN: it counts as huge).
-pub fn max_abs(v: impl IntoIterator<Item = f64>) -> f64 {
-    v.into_iter()
-        .map(|x| if x.is_nan() { f64::INFINITY } else { x.abs() })
-        .fold(0.0, f64::max)
-}
-
-/// Largest |x| of the numbers of a JSON value.
-pub fn json_max_abs(v: &serde_json::Value) -> f64 {
-    match v {
-        serde_json::Value::Number(n) => n.as_f64().map_or(0.0, f64::abs),
-        serde_json::Value::Array(a) => a.iter().map(json_max_abs).fold(0.0, f64::max),
-        serde_json::Value::Object(o) => o.values().map(json_max_abs).fold(0.0, f64::max),
-        _ => 0.0,
-    }
-}
-
-/// Known issue K1 (see `README.md`): the model has a constant placement that is not
-/// finite or whose magnitude is at least [`HUGE`] (each number of the document is
-/// finite, their composition is not bounded).
-pub fn has_huge_constants(model: &RobotModel) -> bool {
-    let joints = model.joints.iter().map(|j| &j.placement);
-    let frames = model.frames.iter().map(|f| &f.placement);
-    joints
-        .chain(frames)
-        .any(|p| max_abs(p.pos.iter().chain(p.rot.iter()).copied()) >= HUGE)
-}
-
 /// The input as text: as is when it is UTF-8, else lossily converted (so that
 /// non-UTF-8 inputs still reach the parser instead of being skipped).
 pub fn text_of(data: &[u8]) -> Cow<'_, str> {
@@ -74,18 +34,12 @@ fn finite(v: &[f64]) -> bool {
 
 /// FK at q = 0 on a model that parsed; panics (= a fuzzer crash) when FK fails or
 /// any joint or frame pose is not finite.
-///
-/// With [`mask_known`], models with huge constants (known issue K1) are still run
-/// through FK but their poses are not checked.
 pub fn check_model(model: &RobotModel) {
     assert!(model.dof() > 0, "a parsed model has no actuated joint");
     let q = vec![0.0; model.dof()];
     let mut ws = Workspace::new(model);
     algo::forward_kinematics(model, &mut ws, &q)
         .unwrap_or_else(|e| panic!("FK at q = 0 failed on a parsed model: {e}"));
-    if mask_known() && has_huge_constants(model) {
-        return;
-    }
     for (k, p) in ws.base_from_joint.iter().take(model.num_moving_joints()).enumerate() {
         assert!(
             finite(p.rot.as_slice()) && finite(p.pos.as_slice()),

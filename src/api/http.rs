@@ -4,7 +4,6 @@
 use std::sync::Arc;
 use std::time::Instant;
 
-use axum::extract::rejection::JsonRejection;
 use axum::extract::{DefaultBodyLimit, FromRequest, Path, Request, State};
 use axum::http::{HeaderMap, StatusCode, header};
 use axum::response::{IntoResponse, Response};
@@ -100,32 +99,64 @@ pub struct AppJson<T>(pub T);
 impl<S: Send + Sync, T: serde::de::DeserializeOwned> FromRequest<S> for AppJson<T> {
     type Rejection = ApiError;
     async fn from_request(req: Request, state: &S) -> Result<Self, Self::Rejection> {
-        match Json::<T>::from_request(req, state).await {
-            Ok(Json(v)) => Ok(AppJson(v)),
-            Err(rej) => Err(json_rejection(rej)),
+        let is_json = req
+            .headers()
+            .get(header::CONTENT_TYPE)
+            .and_then(|v| v.to_str().ok())
+            .map(|v| {
+                let essence = v
+                    .split(';')
+                    .next()
+                    .unwrap_or("")
+                    .trim()
+                    .to_ascii_lowercase();
+                essence == "application/json" || essence.ends_with("+json")
+            })
+            .unwrap_or(false);
+        if !is_json {
+            return Err(ApiError {
+                status: StatusCode::UNSUPPORTED_MEDIA_TYPE,
+                code: "unsupported_media_type",
+                message: "expected a request body with `Content-Type: application/json`".into(),
+            });
         }
-    }
-}
-
-fn json_rejection(rej: JsonRejection) -> ApiError {
-    let status = rej.status();
-    let (status, code) = match rej {
-        JsonRejection::MissingJsonContentType(_) => {
-            (StatusCode::UNSUPPORTED_MEDIA_TYPE, "unsupported_media_type")
-        }
-        _ if status == StatusCode::PAYLOAD_TOO_LARGE => (status, "limit_exceeded"),
-        _ => (StatusCode::BAD_REQUEST, "invalid_json"),
-    };
-    let message = match status {
-        StatusCode::PAYLOAD_TOO_LARGE => {
-            "request body exceeds the limit (--max-body-bytes)".to_string()
-        }
-        _ => rej.body_text(),
-    };
-    ApiError {
-        status,
-        code,
-        message,
+        let bytes = axum::body::Bytes::from_request(req, state)
+            .await
+            .map_err(|rej| {
+                if rej.status() == StatusCode::PAYLOAD_TOO_LARGE {
+                    ApiError {
+                        status: StatusCode::PAYLOAD_TOO_LARGE,
+                        code: "limit_exceeded",
+                        message: "request body exceeds the limit (--max-body-bytes)".into(),
+                    }
+                } else {
+                    ApiError {
+                        status: StatusCode::BAD_REQUEST,
+                        code: "invalid_json",
+                        message: rej.body_text(),
+                    }
+                }
+            })?;
+        // serde_path_to_error names the field a type error is in (`damping: invalid
+        // type: string …`), which serde_json alone does not.
+        let mut de = serde_json::Deserializer::from_slice(&bytes);
+        let invalid = |message: String| ApiError {
+            status: StatusCode::BAD_REQUEST,
+            code: "invalid_json",
+            message,
+        };
+        let value = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+            let path = e.path().to_string();
+            let inner = e.into_inner();
+            invalid(if path.is_empty() || path == "." {
+                format!("invalid JSON body: {inner}")
+            } else {
+                format!("invalid JSON body: {path}: {inner}")
+            })
+        })?;
+        de.end()
+            .map_err(|e| invalid(format!("invalid JSON body: {e}")))?;
+        Ok(AppJson(value))
     }
 }
 

@@ -1,5 +1,6 @@
 //! The two transports over [`crate::service`]: HTTP/JSON (axum) and gRPC (tonic).
 
+pub mod codec;
 pub mod grpc;
 pub mod http;
 pub mod json;
