@@ -345,6 +345,12 @@ pub fn build_model(
                 )));
             }
         }
+        if !(crate::error::acceptable(mult) && crate::error::acceptable(off)) {
+            return Err(Error::model(format!(
+                "joint `{}`: its mimic chain composes to multiplier {mult:e}, offset {off:e}, beyond 1e9",
+                moving[k].name
+            )));
+        }
         let q_index = moving[cur].q_index;
         let j = &mut moving[k];
         j.q_index = q_index;
