@@ -6,11 +6,13 @@
 //! length-delimited `StreamRequest`s (at most 16). Bits 3–6, when not 0, replace the
 //! request's robot by a known name (bundled robots, the first by content id, an
 //! unknown name) so that the fuzzer need not guess one; bit 7 adds a
-//! `grpc-timeout: 20S` header (the deadline path). Inputs that prost does not decode
-//! are skipped: tonic answers them INTERNAL itself, before any kinserve code.
+//! `grpc-timeout: 20S` header (the deadline path). A message that prost does not
+//! decode is sent as is (for `Stream`: after the ones that decode), to exercise
+//! kinserve's codec (`src/api/codec.rs`).
 //!
-//! Checked: no panic, never INTERNAL / UNKNOWN / UNIMPLEMENTED, every answer message
-//! decodes as the method's response type.
+//! Checked: no panic, never INTERNAL / UNKNOWN / UNIMPLEMENTED, an undecodable
+//! unary request is INVALID_ARGUMENT, every answer message decodes as the method's
+//! response type.
 #![no_main]
 
 use std::sync::OnceLock;
@@ -59,18 +61,23 @@ fn messages(mut body: &[u8]) -> Vec<&[u8]> {
     out
 }
 
-/// Decodes `data` as `M`; with a robot override, sets it (through `set`) and
-/// re-encodes. `None` when prost does not decode it.
+/// The message to send for `data`: decoded as `M`, the robot overridden (through
+/// `set`) and re-encoded; or `data` itself, unchanged, when prost does not decode
+/// it (kinserve's codec must then answer INVALID_ARGUMENT). The flag: decoded.
 fn unary<M: Message + Default>(
     data: &[u8],
     robot: Option<&str>,
     set: impl FnOnce(&mut M, String),
-) -> Option<Vec<u8>> {
-    let mut m = M::decode(data).ok()?;
-    if let Some(r) = robot {
-        set(&mut m, r.to_string());
+) -> (Vec<u8>, bool) {
+    match M::decode(data) {
+        Ok(mut m) => {
+            if let Some(r) = robot {
+                set(&mut m, r.to_string());
+            }
+            (m.encode_to_vec(), true)
+        }
+        Err(_) => (data.to_vec(), false),
     }
-    Some(m.encode_to_vec())
 }
 
 /// `grpc-message` is percent-encoded.
@@ -79,7 +86,11 @@ fn percent_decode(b: &[u8]) -> String {
     let mut i = 0;
     while i < b.len() {
         let hex = |c: u8| (c as char).to_digit(16);
-        match (b[i], b.get(i + 1).copied().and_then(hex), b.get(i + 2).copied().and_then(hex)) {
+        match (
+            b[i],
+            b.get(i + 1).copied().and_then(hex),
+            b.get(i + 2).copied().and_then(hex),
+        ) {
             (b'%', Some(h), Some(l)) => {
                 out.push((h * 16 + l) as u8);
                 i += 3;
@@ -96,7 +107,10 @@ fn percent_decode(b: &[u8]) -> String {
 fn check_answers<R: Message + Default>(answers: &[&[u8]]) {
     for a in answers {
         if let Err(e) = R::decode(*a) {
-            panic!("an OK answer does not decode as {}: {e}", std::any::type_name::<R>());
+            panic!(
+                "an OK answer does not decode as {}: {e}",
+                std::any::type_name::<R>()
+            );
         }
     }
 }
@@ -112,14 +126,16 @@ fuzz_target!(|data: &[u8]| {
     };
     let mut body = BytesMut::new();
     let mut upload_name = None;
+    let mut decoded = true;
     let (path, check): (&str, fn(&[&[u8]])) = match sel & 7 {
         0 => {
-            let Some(m) = unary(data, robot, |m: &mut pb::ComputeRequest, r| m.robot = r)
-            else {
-                return;
-            };
+            let (m, ok) = unary(data, robot, |m: &mut pb::ComputeRequest, r| m.robot = r);
+            decoded = ok;
             frame(&mut body, &m);
-            ("/kinserve.v1.Kinematics/Compute", check_answers::<pb::ComputeResponse>)
+            (
+                "/kinserve.v1.Kinematics/Compute",
+                check_answers::<pb::ComputeResponse>,
+            )
         }
         1 => {
             let mut rest = data;
@@ -127,32 +143,41 @@ fuzz_target!(|data: &[u8]| {
             while !rest.is_empty() {
                 n += 1;
                 if n > 16 {
-                    return;
+                    break;
                 }
+                let before = rest;
                 let Ok(mut m) = pb::StreamRequest::decode_length_delimited(&mut rest) else {
-                    return;
+                    // The rest, as one malformed message (after the good ones).
+                    frame(&mut body, before);
+                    decoded = false;
+                    break;
                 };
                 if let (Some(s), Some(r)) = (m.settings.as_mut(), robot) {
                     s.robot = r.to_string();
                 }
                 frame(&mut body, &m.encode_to_vec());
             }
-            ("/kinserve.v1.Kinematics/Stream", check_answers::<pb::StreamResponse>)
+            (
+                "/kinserve.v1.Kinematics/Stream",
+                check_answers::<pb::StreamResponse>,
+            )
         }
         2 => {
-            let Ok(m) = pb::UploadRequest::decode(data) else {
-                return;
-            };
-            upload_name = Some(m.name.clone());
+            match pb::UploadRequest::decode(data) {
+                Ok(m) => upload_name = Some(m.name),
+                Err(_) => decoded = false,
+            }
             frame(&mut body, data);
-            ("/kinserve.v1.Robots/Upload", check_answers::<pb::UploadResponse>)
+            (
+                "/kinserve.v1.Robots/Upload",
+                check_answers::<pb::UploadResponse>,
+            )
         }
         3 => {
-            let Some(m) =
-                unary(data, robot, |m: &mut pb::ForwardKinematicsRequest, r| m.robot = r)
-            else {
-                return;
-            };
+            let (m, ok) = unary(data, robot, |m: &mut pb::ForwardKinematicsRequest, r| {
+                m.robot = r
+            });
+            decoded = ok;
             frame(&mut body, &m);
             (
                 "/kinserve.v1.Kinematics/ForwardKinematics",
@@ -160,19 +185,19 @@ fuzz_target!(|data: &[u8]| {
             )
         }
         4 => {
-            let Some(m) = unary(data, robot, |m: &mut pb::JacobianRequest, r| m.robot = r)
-            else {
-                return;
-            };
+            let (m, ok) = unary(data, robot, |m: &mut pb::JacobianRequest, r| m.robot = r);
+            decoded = ok;
             frame(&mut body, &m);
-            ("/kinserve.v1.Kinematics/Jacobian", check_answers::<pb::JacobianResponse>)
+            (
+                "/kinserve.v1.Kinematics/Jacobian",
+                check_answers::<pb::JacobianResponse>,
+            )
         }
         5 => {
-            let Some(m) =
-                unary(data, robot, |m: &mut pb::InverseVelocityRequest, r| m.robot = r)
-            else {
-                return;
-            };
+            let (m, ok) = unary(data, robot, |m: &mut pb::InverseVelocityRequest, r| {
+                m.robot = r
+            });
+            decoded = ok;
             frame(&mut body, &m);
             (
                 "/kinserve.v1.Kinematics/InverseVelocity",
@@ -180,10 +205,8 @@ fuzz_target!(|data: &[u8]| {
             )
         }
         6 => {
-            let Some(m) = unary(data, robot, |m: &mut pb::SingularityRequest, r| m.robot = r)
-            else {
-                return;
-            };
+            let (m, ok) = unary(data, robot, |m: &mut pb::SingularityRequest, r| m.robot = r);
+            decoded = ok;
             frame(&mut body, &m);
             (
                 "/kinserve.v1.Kinematics/Singularity",
@@ -191,10 +214,10 @@ fuzz_target!(|data: &[u8]| {
             )
         }
         _ => {
-            let Some(m) = unary(data, robot, |m: &mut pb::StaticTorqueRequest, r| m.robot = r)
-            else {
-                return;
-            };
+            let (m, ok) = unary(data, robot, |m: &mut pb::StaticTorqueRequest, r| {
+                m.robot = r
+            });
+            decoded = ok;
             frame(&mut body, &m);
             (
                 "/kinserve.v1.Kinematics/StaticTorque",
@@ -220,8 +243,12 @@ fuzz_target!(|data: &[u8]| {
             (parts.headers, collected.to_bytes(), trailers)
         });
     let status_of = |h: &http::HeaderMap| {
-        h.get("grpc-status")
-            .map(|v| v.to_str().expect("ascii grpc-status").parse::<i32>().expect("numeric"))
+        h.get("grpc-status").map(|v| {
+            v.to_str()
+                .expect("ascii grpc-status")
+                .parse::<i32>()
+                .expect("numeric")
+        })
     };
     let message_of = |h: &http::HeaderMap| {
         h.get("grpc-message")
@@ -246,6 +273,14 @@ fuzz_target!(|data: &[u8]| {
         ),
         "{path} answered {code:?}: {message}"
     );
+    if !decoded && sel & 7 != 1 {
+        // A unary call with a message prost does not decode: the client's mistake.
+        assert_eq!(
+            code,
+            tonic::Code::InvalidArgument,
+            "{path}: undecodable request: {message}"
+        );
+    }
     // Messages sent before an error (a stream) must decode too.
     check(&messages(&payload));
     if code == tonic::Code::Ok {

@@ -40,7 +40,12 @@ pub fn check_model(model: &RobotModel) {
     let mut ws = Workspace::new(model);
     algo::forward_kinematics(model, &mut ws, &q)
         .unwrap_or_else(|e| panic!("FK at q = 0 failed on a parsed model: {e}"));
-    for (k, p) in ws.base_from_joint.iter().take(model.num_moving_joints()).enumerate() {
+    for (k, p) in ws
+        .base_from_joint
+        .iter()
+        .take(model.num_moving_joints())
+        .enumerate()
+    {
         assert!(
             finite(p.rot.as_slice()) && finite(p.pos.as_slice()),
             "FK at q = 0: joint {k} (`{}`) has a non-finite pose {p:?}",
