@@ -122,9 +122,9 @@ fn urdf_chained_huge_origins_are_refused() {
 /// A chain of mimic joints, each multiplier within the 1e9 limit, whose product is
 /// not: 1e9^35 overflows to +inf, so the last joint's value is inf · q (NaN at
 /// q = 0) and FK at q = 0 has NaN rotations. Found by the `urdf` target's FK check.
-/// `tree::build_model` composes the multipliers and offsets (`mult *= …`,
+/// `tree::build_model` composed the multipliers and offsets (`mult *= …`,
 /// `off += mult * …`, src/model/tree.rs, mimic resolution) without checking the
-/// result.
+/// result (fixed in 6b38e1a: the composition must stay within 1e9).
 fn mimic_chain_urdf(joints: usize, multiplier: &str) -> String {
     let mut s = String::from(r#"<robot name="mimic_chain">"#);
     for i in 0..=joints {
@@ -228,4 +228,54 @@ async fn grpc_huge_q_is_invalid_argument() {
     };
     let code = grpc_call("/kinserve.v1.Kinematics/Singularity", &req).await;
     assert_eq!(code, tonic::Code::InvalidArgument as i32);
+}
+
+// ---------------------------------------------------------------- damped least squares
+
+/// The `grpc_proto` crash input `crash-abcf2631dbafe2b52f5663a8dc84b314597c2189`
+/// (selector byte 0x05 = InverseVelocity, then the message; `cargo fuzz tmin` could
+/// not shrink it): ur5e at q = [0, -1.2, 1.5, -1.9e-183, 1.7e-310, 7.0e-310] (a
+/// wrist singularity), twist [0, 0, 0, 0.05, 0, 0], damping λ = 5.4e-22. λ² is far
+/// below the rounding of the singular J Jᵀ, so J Jᵀ + λ²I is not numerically
+/// positive definite and its Cholesky fails (src/algo/linalg.rs,
+/// `damped_least_squares`): `Error::Numerical`, answered INTERNAL (HTTP 500). Fixed:
+/// when Cholesky fails the damped solution is formed from the SVD.
+const CRASH_DLS_TINY_DAMPING: &[u8] = b"\x05\x0a\x04\x75\x72\x35\x65\x12\x30\x00\x00\x00\x00\x00\x00\x00\x00\x33\x33\x33\x33\x33\x33\xf3\xbf\x00\x00\x00\x00\x00\x00\xf8\x3f\x66\x65\x00\x00\x00\x00\x00\x9a\x99\x99\x99\x99\x99\x1e\x00\x00\x00\x00\x00\x00\x00\x80\x00\x00\x42\x30\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x9a\x99\x99\x99\x28\x99\xa9\x3f\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x51\x7b\x14\xae\x47\xe1\x7a\x84\x3b";
+
+#[tokio::test]
+async fn grpc_tiny_damping_at_a_singularity_is_not_internal() {
+    let req = pb::InverseVelocityRequest::decode(&CRASH_DLS_TINY_DAMPING[1..])
+        .expect("the fuzz input decodes");
+    assert_eq!(req.robot, "ur5e");
+    assert_eq!(req.damping, Some(5.421010862427522e-22));
+    let code = grpc_call("/kinserve.v1.Kinematics/InverseVelocity", &req).await;
+    assert!(
+        code != tonic::Code::Internal as i32,
+        "INTERNAL for a tiny damping at a singularity"
+    );
+    // The readable form of the same failure.
+    let req = pb::InverseVelocityRequest {
+        robot: "ur5e".into(),
+        q: vec![0.0, -1.2, 1.5, 0.0, 0.0, 0.0],
+        twist: vec![0.0, 0.0, 0.0, 0.05, 0.0, 0.0],
+        damping: Some(1e-20),
+        ..Default::default()
+    };
+    let code = grpc_call("/kinserve.v1.Kinematics/InverseVelocity", &req).await;
+    assert!(
+        code != tonic::Code::Internal as i32,
+        "INTERNAL for damping 1e-20"
+    );
+}
+
+#[tokio::test]
+async fn http_tiny_damping_at_a_singularity_is_not_500() {
+    let app = http_app(service());
+    let body = r#"{"q":[0,-1.2,1.5,0,0,0],"twist":[0,0,0,0.05,0,0],"damping":1e-20}"#;
+    let (status, answer) = post_json(&app, "/v1/robots/ur5e/inverse-velocity", body.into()).await;
+    assert!(!status.is_server_error(), "{status} {answer}");
+    let body =
+        r#"{"q":[0,-1.2,1.5,0,0,0],"inverse_velocity":{"twist":[0,0,0,0.05,0,0],"damping":1e-20}}"#;
+    let (status, answer) = post_json(&app, "/v1/robots/ur5e/compute", body.into()).await;
+    assert!(!status.is_server_error(), "{status} {answer}");
 }

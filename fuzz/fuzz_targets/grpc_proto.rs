@@ -104,6 +104,9 @@ fn percent_decode(b: &[u8]) -> String {
     String::from_utf8_lossy(&out).into_owned()
 }
 
+/// Checks that every answer message decodes as the method's response type.
+type Check = fn(&[&[u8]]);
+
 fn check_answers<R: Message + Default>(answers: &[&[u8]]) {
     for a in answers {
         if let Err(e) = R::decode(*a) {
@@ -127,7 +130,7 @@ fuzz_target!(|data: &[u8]| {
     let mut body = BytesMut::new();
     let mut upload_name = None;
     let mut decoded = true;
-    let (path, check): (&str, fn(&[&[u8]])) = match sel & 7 {
+    let (path, check): (&str, Check) = match sel & 7 {
         0 => {
             let (m, ok) = unary(data, robot, |m: &mut pb::ComputeRequest, r| m.robot = r);
             decoded = ok;
@@ -266,6 +269,9 @@ fuzz_target!(|data: &[u8]| {
         eprintln!("{path} -> grpc-status {code} {message}");
     }
     let code = tonic::Code::from_i32(code);
+    if code == tonic::Code::Internal && kinserve_fuzz::masked(&message) {
+        return; // a known failure, masked by KINSERVE_FUZZ_MASK
+    }
     assert!(
         !matches!(
             code,
@@ -283,9 +289,9 @@ fuzz_target!(|data: &[u8]| {
     }
     // Messages sent before an error (a stream) must decode too.
     check(&messages(&payload));
-    if code == tonic::Code::Ok {
-        if let Some(name) = upload_name {
-            kinserve_fuzz::forget_upload(&name);
-        }
+    if code == tonic::Code::Ok
+        && let Some(name) = upload_name
+    {
+        kinserve_fuzz::forget_upload(&name);
     }
 });

@@ -77,6 +77,9 @@ fuzz_target!(|data: &[u8]| {
             String::from_utf8_lossy(&answer[..answer.len().min(300)])
         );
     }
+    if status.is_server_error() && kinserve_fuzz::masked(&String::from_utf8_lossy(&answer)) {
+        return; // a known failure, masked by KINSERVE_FUZZ_MASK
+    }
     assert!(
         !status.is_server_error()
             || status == StatusCode::SERVICE_UNAVAILABLE

@@ -22,6 +22,27 @@ pub fn debug() -> bool {
     *D.get_or_init(|| std::env::var_os("KINSERVE_FUZZ_DEBUG").is_some())
 }
 
+/// True when the failure `message` contains one of the `|`-separated substrings
+/// of `KINSERVE_FUZZ_MASK` (unset: never). For a known failure that is reported and
+/// not fixed yet, so that a run can look for other ones, e.g.
+/// `KINSERVE_FUZZ_MASK='Cholesky of'`. The transport targets apply it to the error
+/// message of a 5xx / INTERNAL answer.
+pub fn masked(message: &str) -> bool {
+    static M: OnceLock<Vec<String>> = OnceLock::new();
+    M.get_or_init(|| {
+        std::env::var("KINSERVE_FUZZ_MASK")
+            .map(|v| {
+                v.split('|')
+                    .filter(|s| !s.is_empty())
+                    .map(str::to_owned)
+                    .collect()
+            })
+            .unwrap_or_default()
+    })
+    .iter()
+    .any(|m| message.contains(m.as_str()))
+}
+
 /// The input as text: as is when it is UTF-8, else lossily converted (so that
 /// non-UTF-8 inputs still reach the parser instead of being skipped).
 pub fn text_of(data: &[u8]) -> Cow<'_, str> {

@@ -95,7 +95,12 @@ fn sort_svd(u: DMatrix<f64>, s: Vec<f64>, v: DMatrix<f64>) -> Svd {
 }
 
 /// Damped least squares `x = Aᵀ (A Aᵀ + λ² I)⁻¹ b` (equivalently
-/// `(AᵀA + λ² I)⁻¹ Aᵀ b`, used when A is tall), by Cholesky. `λ > 0`.
+/// `(AᵀA + λ² I)⁻¹ Aᵀ b`, used when A is tall), by Cholesky; `λ > 0`.
+///
+/// When λ² is below the rounding of the Gram matrix of a (near-)singular A, the
+/// damped Gram matrix is not numerically positive definite and Cholesky fails; the
+/// same solution is then formed from the SVD, `x = Σ σᵢ/(σᵢ² + λ²) vᵢ uᵢᵀ b`, which
+/// stays finite for any λ ≥ 0 (a direction with σᵢ = 0 contributes nothing).
 pub fn damped_least_squares(a: &DMatrix<f64>, b: &[f64], lambda: f64) -> Result<Vec<f64>> {
     let (m, n) = a.shape();
     let l2 = lambda * lambda;
@@ -105,21 +110,38 @@ pub fn damped_least_squares(a: &DMatrix<f64>, b: &[f64], lambda: f64) -> Result<
         for i in 0..m {
             g[(i, i)] += l2;
         }
-        let ch = g
-            .cholesky()
-            .ok_or_else(|| numerical("Cholesky of J Jᵀ + λ²I"))?;
-        a.transpose() * ch.solve(&bv)
+        g.cholesky().map(|ch| a.transpose() * ch.solve(&bv))
     } else {
         let mut g = a.transpose() * a;
         for i in 0..n {
             g[(i, i)] += l2;
         }
-        let ch = g
-            .cholesky()
-            .ok_or_else(|| numerical("Cholesky of JᵀJ + λ²I"))?;
-        ch.solve(&(a.transpose() * bv))
+        g.cholesky().map(|ch| ch.solve(&(a.transpose() * &bv)))
     };
-    Ok(x.iter().copied().collect())
+    match x {
+        Some(x) => Ok(x.iter().copied().collect()),
+        None => damped_least_squares_svd(a, b, lambda),
+    }
+}
+
+/// Damped least squares by the SVD: `x = Σ σᵢ/(σᵢ² + λ²) vᵢ (uᵢᵀ b)` (the fallback
+/// of [`damped_least_squares`]). `a` m×n, `b` m, result n.
+pub fn damped_least_squares_svd(a: &DMatrix<f64>, b: &[f64], lambda: f64) -> Result<Vec<f64>> {
+    let d = svd(a)?;
+    let l2 = lambda * lambda;
+    let mut x = vec![0.0; a.ncols()];
+    for (k, &s) in d.s.iter().enumerate() {
+        let den = s * s + l2;
+        if s == 0.0 || den == 0.0 {
+            continue;
+        }
+        let utb: f64 = (0..a.nrows()).map(|i| d.u[(i, k)] * b[i]).sum();
+        let c = s / den * utb;
+        for (j, xj) in x.iter_mut().enumerate() {
+            *xj += c * d.v[(j, k)];
+        }
+    }
+    Ok(x)
 }
 
 /// Flips `v` so that its largest-magnitude entry is positive (a deterministic sign
@@ -147,6 +169,33 @@ mod tests {
     fn random(m: usize, n: usize, seed: u64) -> DMatrix<f64> {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         DMatrix::from_fn(m, n, |_, _| rng.random_range(-1.0..1.0))
+    }
+
+    #[test]
+    fn damped_least_squares_by_svd_matches_cholesky() {
+        for (m, n, seed) in [(6, 7, 1u64), (6, 6, 2), (9, 4, 3)] {
+            let a = random(m, n, seed);
+            let b: Vec<f64> = (0..m).map(|i| (i as f64 * 0.37).sin()).collect();
+            let x = damped_least_squares(&a, &b, 0.05).expect("dls");
+            let y = damped_least_squares_svd(&a, &b, 0.05).expect("dls svd");
+            for (p, q) in x.iter().zip(&y) {
+                assert!((p - q).abs() < 1e-12, "{p} vs {q}");
+            }
+        }
+    }
+
+    #[test]
+    fn damped_least_squares_survives_a_tiny_damping_on_a_singular_matrix() {
+        // Rank 1: J Jᵀ + λ²I with λ² = 1e-40 is not numerically positive definite.
+        let a = DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 4.0]);
+        let x = damped_least_squares(&a, &[1.0, 2.0], 1e-20).expect("dls");
+        assert!(x.iter().all(|v| v.is_finite()));
+        // The minimum-norm least-squares solution of a rank-1 system.
+        let r = &a * nalgebra::DVector::from_column_slice(&x);
+        assert!(
+            (r[0] - 1.0).abs() < 1e-9 && (r[1] - 2.0).abs() < 1e-9,
+            "{r}"
+        );
     }
 
     #[test]
