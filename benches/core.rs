@@ -10,18 +10,20 @@
 //! * `svd/<m>x<n>`, `singular_values/<m>x<n>` — kinserve's (faer) SVD of random
 //!   matrices; `svd_nalgebra/<m>x<n>` — nalgebra's own SVD, for comparison only
 //!   (kinserve does not use it: it is wrong on many rank-deficient matrices).
-//! * `batch_fk/panda/<B>` — B tip poses through the batch engine (`Engine::new(0)`),
-//!   throughput in configurations.
+//! * `batch_fk/panda/<B>`, `batch_fk_jacobian/panda/<B>` — B tip poses (and 6×7
+//!   Jacobians) through the service's own path: a resolved `Plan` executed by the
+//!   batch engine (`Engine::new(0)`; `RAYON_NUM_THREADS=1` for one thread), which runs
+//!   the lane kernels four configurations at a time; throughput in configurations.
 //!
 //! Inputs are random but seeded (ChaCha8), models are loaded once from `robots/`.
 //! Run with `cargo bench --bench core`; the whole run is kept to a few minutes.
 
 use std::hint::black_box;
 use std::path::PathBuf;
+use std::sync::Arc;
 use std::time::Duration;
 
 use criterion::{BenchmarkGroup, Criterion, SamplingMode, Throughput, measurement::WallTime};
-use kinserve::algo::fk::forward_kinematics_unchecked;
 use kinserve::algo::jacobian::{Reference, frame_jacobian};
 use kinserve::algo::linalg::{singular_values, svd};
 use kinserve::algo::singularity::{DEFAULT_THRESHOLD, analyze};
@@ -30,6 +32,7 @@ use kinserve::algo::velocity::{VelocityOptions, joint_velocity};
 use kinserve::algo::{forward_kinematics, frame_pose};
 use kinserve::batch::{Cancel, Engine};
 use kinserve::model::{JointType, load_model_file};
+use kinserve::service::{ComputeRequest, FkSpec, JacobianSpec, Matrix, Plan};
 use kinserve::{RobotModel, Workspace};
 use nalgebra::{DMatrix, Matrix6xX, Vector3};
 use rand::{Rng, SeedableRng};
@@ -361,42 +364,46 @@ fn bench_batch_fk(c: &mut Criterion, robots: &[Bench]) {
         .find(|b| b.label == "panda")
         .expect("panda is benchmarked");
     let engine = Engine::new(0).expect("CPU pool");
-    let n = b.model.dof();
-    let mut g = c.benchmark_group("batch_fk");
-    configure(&mut g);
-    for batch in BATCH_SIZES {
-        let q: Vec<f64> = (0..batch)
-            .flat_map(|k| b.qs[k % NUM_CONFIGS].iter().copied())
-            .collect();
-        debug_assert_eq!(q.len(), batch * n);
-        let mut out = vec![0.0; batch * 16];
-        g.throughput(Throughput::Elements(batch as u64));
-        if batch >= 1024 {
-            g.sampling_mode(SamplingMode::Flat).sample_size(30);
-        } else {
-            g.sampling_mode(SamplingMode::Auto).sample_size(50);
+    let model = Arc::new(b.model.clone());
+    let tip = b.model.frames[b.tip].name.clone();
+    // The service's own path: a resolved plan (FK of the tip, optionally its 6×n
+    // Jacobian), executed by the batch engine into a fresh output buffer.
+    for (group, with_jacobian) in [("batch_fk", false), ("batch_fk_jacobian", true)] {
+        let mut g = c.benchmark_group(group);
+        configure(&mut g);
+        for batch in BATCH_SIZES {
+            let q: Vec<f64> = (0..batch)
+                .flat_map(|k| b.qs[k % NUM_CONFIGS].iter().copied())
+                .collect();
+            let req = ComputeRequest {
+                q: Some(Matrix::batch("q", q.clone(), batch).expect("q")),
+                fk: Some(FkSpec {
+                    frames: Some(vec![tip.clone()]),
+                }),
+                jacobian: with_jacobian.then(|| JacobianSpec {
+                    frame: Some(tip.clone()),
+                    ..Default::default()
+                }),
+                ..Default::default()
+            };
+            let plan = Plan::resolve(model.clone(), &req).expect("plan");
+            g.throughput(Throughput::Elements(batch as u64));
+            if batch >= 1024 {
+                g.sampling_mode(SamplingMode::Flat).sample_size(30);
+            } else {
+                g.sampling_mode(SamplingMode::Auto).sample_size(50);
+            }
+            g.bench_function(format!("panda/{batch}"), |bch| {
+                bch.iter(|| {
+                    let out = plan
+                        .execute(&engine, black_box(&q), Cancel::default())
+                        .expect("batch");
+                    black_box(out);
+                })
+            });
         }
-        g.bench_function(format!("panda/{batch}"), |bch| {
-            bch.iter(|| {
-                engine
-                    .run(
-                        &b.model,
-                        black_box(&q),
-                        &mut out,
-                        16,
-                        Cancel::default(),
-                        |ws, qb, ob| {
-                            forward_kinematics_unchecked(&b.model, ws, qb);
-                            frame_pose(&b.model, ws, b.tip).write_row_major(ob);
-                            Ok(())
-                        },
-                    )
-                    .expect("batch");
-                black_box(&out);
-            })
-        });
+        g.finish();
     }
-    g.finish();
 }
 
 fn main() {

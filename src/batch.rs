@@ -110,6 +110,27 @@ impl Engine {
     where
         F: Fn(&mut Workspace, usize, &[f64], &mut [f64]) -> Result<()> + Sync,
     {
+        self.run_groups(model, q, out, stride, 1, cancel, f)
+    }
+
+    /// Like [`Engine::run_indexed`], `f(workspace, b, q_group, out_group)` receiving
+    /// up to `group` consecutive configurations from b on at once (`group` divides
+    /// [`CHUNK`]; the last group of a batch may be shorter): for the kernels that
+    /// compute several configurations side by side ([`crate::algo::lanes`]).
+    #[allow(clippy::too_many_arguments)]
+    pub fn run_groups<F>(
+        &self,
+        model: &RobotModel,
+        q: &[f64],
+        out: &mut [f64],
+        stride: usize,
+        group: usize,
+        cancel: Cancel<'_>,
+        f: F,
+    ) -> Result<()>
+    where
+        F: Fn(&mut Workspace, usize, &[f64], &mut [f64]) -> Result<()> + Sync,
+    {
         let n = model.dof();
         let batch = q.len().checked_div(n).unwrap_or(0);
         if q.len() != batch * n || out.len() != batch * stride {
@@ -119,6 +140,8 @@ impl Engine {
                 got: out.len(),
             });
         }
+        let group = group.clamp(1, CHUNK);
+        debug_assert_eq!(CHUNK % group, 0);
         let done = std::sync::atomic::AtomicUsize::new(0);
         let chunk_fn =
             |ws: &mut Workspace, (c, (qs, os)): (usize, (&[f64], &mut [f64]))| -> Result<()> {
@@ -129,11 +152,11 @@ impl Engine {
                     });
                 }
                 for (i, (qb, ob)) in qs
-                    .chunks_exact(n)
-                    .zip(os.chunks_exact_mut(stride.max(1)))
+                    .chunks(n * group)
+                    .zip(os.chunks_mut(stride.max(1) * group))
                     .enumerate()
                 {
-                    f(ws, c * CHUNK + i, qb, ob)?;
+                    f(ws, c * CHUNK + i * group, qb, ob)?;
                 }
                 done.fetch_add(qs.len() / n, Ordering::Relaxed);
                 Ok(())

@@ -16,7 +16,9 @@ use std::time::{Duration, Instant};
 use nalgebra::{DMatrix, Vector3};
 use tokio::sync::Semaphore;
 
-use crate::algo::jacobian::{Reference, RowSet, frame_jacobian};
+use crate::algo::fk::PoseL;
+use crate::algo::jacobian::{Reference, RowSet, frame_jacobian, frame_jacobian_lanes};
+use crate::algo::lanes::{self, F4, LANES};
 use crate::algo::singularity::{DEFAULT_THRESHOLD, analyze};
 use crate::algo::statics::{DEFAULT_GRAVITY, gravity_torque, wrench_torque};
 use crate::algo::velocity::{DEFAULT_RANK_TOLERANCE, VelocityOptions, joint_velocity};
@@ -741,17 +743,96 @@ impl Plan {
         Ok(())
     }
 
+    /// True when every requested output comes from FK and Jacobians alone, which
+    /// the lane kernels compute four configurations at a time ([`Plan::run_lanes`]).
+    fn lanes_serve(&self) -> bool {
+        self.vel.is_none() && self.sing.is_none() && self.torque.is_none()
+    }
+
+    /// FK poses and the Jacobian of up to [`LANES`] configurations side by side
+    /// (`qs`: `count`·dof values, `out`: `count` strides) — bit-identical to
+    /// [`Plan::run_one`] on each.
+    #[allow(unsafe_code)] // the one kind of unsafe here: calling an AVX2 function after checking for AVX2
+    fn run_lanes(&self, ws: &mut Workspace, qs: &[f64], out: &mut [f64]) {
+        #[cfg(target_arch = "x86_64")]
+        if lanes::has_avx2() {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            unsafe { self.run_lanes_avx2(ws, qs, out) };
+            return;
+        }
+        self.run_lanes_generic(ws, qs, out);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn run_lanes_avx2(&self, ws: &mut Workspace, qs: &[f64], out: &mut [f64]) {
+        self.run_lanes_generic(ws, qs, out);
+    }
+
+    #[inline(always)]
+    fn run_lanes_generic(&self, ws: &mut Workspace, qs: &[f64], out: &mut [f64]) {
+        let model = &*self.model;
+        let n = model.dof();
+        let stride = self.stride();
+        let count = qs.len() / n.max(1);
+        let o = &self.offsets;
+        fk::forward_kinematics_lanes(model, qs, count, &mut ws.lanes);
+        if let Some(frames) = &self.fk {
+            for (k, &f) in frames.iter().enumerate() {
+                let pose = fk::frame_pose_lanes(model, &ws.lanes, f);
+                for i in 0..count {
+                    let at = i * stride + o[0] + 16 * k;
+                    write_row_major(&pose, i, &mut out[at..at + 16]);
+                }
+            }
+        }
+        if let Some(jp) = &self.jac {
+            frame_jacobian_lanes(
+                model,
+                &ws.lanes,
+                jp.frame,
+                jp.point.as_ref(),
+                jp.reference,
+                &mut ws.jacobian_lanes,
+            );
+            let jl = &ws.jacobian_lanes;
+            for i in 0..count {
+                let dst = &mut out[i * stride + o[1]..i * stride + o[2]];
+                for (r, &row) in jp.rows.indices().iter().enumerate() {
+                    for c in 0..n {
+                        dst[r * n + c] = jl[6 * c + row].0[i];
+                    }
+                }
+            }
+        }
+    }
+
     /// Runs the plan over the whole batch on `engine`.
     pub fn execute(&self, engine: &Engine, q: &[f64], cancel: Cancel<'_>) -> Result<Vec<f64>> {
         let mut out = vec![0.0; self.batch * self.stride()];
-        engine.run_indexed(
-            &self.model,
-            q,
-            &mut out,
-            self.stride(),
-            cancel,
-            |ws, b, qb, ob| self.run_one(ws, b, qb, ob),
-        )?;
+        if self.lanes_serve() && self.model.dof() > 0 {
+            engine.run_groups(
+                &self.model,
+                q,
+                &mut out,
+                self.stride(),
+                LANES,
+                cancel,
+                |ws, _, qs, os| {
+                    self.run_lanes(ws, qs, os);
+                    Ok(())
+                },
+            )?;
+        } else {
+            engine.run_indexed(
+                &self.model,
+                q,
+                &mut out,
+                self.stride(),
+                cancel,
+                |ws, b, qb, ob| self.run_one(ws, b, qb, ob),
+            )?;
+        }
         Ok(out)
     }
 
@@ -877,6 +958,18 @@ impl Plan {
             static_torque,
         }
     }
+}
+
+/// Lane `i` of `pose` as a 4×4 matrix, rows first (as [`crate::math::Pose::write_row_major`]).
+#[inline(always)]
+fn write_row_major(pose: &PoseL<F4>, i: usize, out: &mut [f64]) {
+    for r in 0..3 {
+        out[4 * r] = pose.r[r].0[i];
+        out[4 * r + 1] = pose.r[3 + r].0[i];
+        out[4 * r + 2] = pose.r[6 + r].0[i];
+        out[4 * r + 3] = pose.p[r].0[i];
+    }
+    out[12..16].copy_from_slice(&[0.0, 0.0, 0.0, 1.0]);
 }
 
 /// Sets its flag when dropped.
@@ -1054,4 +1147,84 @@ pub fn record_request(
     }
     metrics::histogram!("kinserve_request_seconds", "op" => op, "transport" => transport)
         .record(elapsed.as_secs_f64());
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{ModelFormat, load_model_file};
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn bundled() -> Vec<(String, RobotModel)> {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("robots");
+        let mut paths: Vec<_> = std::fs::read_dir(dir)
+            .expect("robots/")
+            .map(|e| e.expect("entry").path())
+            .filter(|p| ModelFormat::from_path(p).is_some())
+            .collect();
+        paths.sort();
+        paths
+            .iter()
+            .map(|p| {
+                let m = load_model_file(p).expect("bundled model");
+                (p.display().to_string(), m)
+            })
+            .collect()
+    }
+
+    /// The lane kernels (four configurations side by side) give the bits of the
+    /// one-configuration path, for every bundled robot, every frame, both
+    /// references, a point offset and reduced rows, and a batch that is not a
+    /// multiple of four (a partial last group) spread over two workers.
+    #[test]
+    fn lane_batches_are_bit_identical_to_one_at_a_time() {
+        let engine = Engine::new(2).expect("engine");
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        for (name, model) in bundled() {
+            let model = Arc::new(model);
+            let n = model.dof();
+            let b = 203;
+            let qs: Vec<f64> = (0..b * n).map(|_| rng.random_range(-4.0..4.0)).collect();
+            let frames: Vec<String> = model.frames.iter().map(|f| f.name.clone()).collect();
+            let tip = model.frames[model.tips[0]].name.clone();
+            for (reference, rows, point) in [
+                ("base", None, None),
+                ("frame", None, Some(vec![0.1, -0.2, 0.3])),
+                ("base", Some(vec!["vz".to_string(), "wx".to_string()]), None),
+            ] {
+                let req = ComputeRequest {
+                    q: Some(Matrix::batch("q", qs.clone(), b).expect("q")),
+                    fk: Some(FkSpec {
+                        frames: Some(frames.clone()),
+                    }),
+                    jacobian: Some(JacobianSpec {
+                        frame: Some(tip.clone()),
+                        reference: Some(reference.into()),
+                        rows,
+                        point,
+                    }),
+                    ..Default::default()
+                };
+                let plan = Plan::resolve(model.clone(), &req).expect("plan");
+                assert!(plan.lanes_serve());
+                let lanes = plan
+                    .execute(&engine, &qs, Cancel::default())
+                    .expect("lanes");
+                let stride = plan.stride();
+                let mut ws = Workspace::new(&model);
+                let mut one = vec![0.0; stride];
+                for i in 0..b {
+                    plan.run_one(&mut ws, i, &qs[i * n..(i + 1) * n], &mut one)
+                        .expect("one");
+                    let got = &lanes[i * stride..(i + 1) * stride];
+                    let same = got
+                        .iter()
+                        .zip(&one)
+                        .all(|(a, b)| a.to_bits() == b.to_bits());
+                    assert!(same, "{name} {reference} config {i}");
+                }
+            }
+        }
+    }
 }

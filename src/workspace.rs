@@ -5,6 +5,8 @@
 
 use nalgebra::{Matrix6xX, Vector3};
 
+use crate::algo::fk::PoseL;
+use crate::algo::lanes::{F4, LANES};
 use crate::math::Pose;
 use crate::model::RobotModel;
 
@@ -14,6 +16,12 @@ use crate::model::RobotModel;
 pub struct Workspace {
     /// `base_from_joint[k]`: pose of moving joint k's frame after its motion.
     pub base_from_joint: Vec<Pose>,
+    /// `(sin, cos)` of every moving joint's value (FK scratch), padded to whole lanes.
+    pub(crate) sin_cos: Vec<(f64, f64)>,
+    /// `base_from_joint` of four configurations at once (the batch kernels).
+    pub(crate) lanes: Vec<PoseL<F4>>,
+    /// A 6×dof Jacobian of four configurations at once, column-major.
+    pub(crate) jacobian_lanes: Vec<F4>,
     /// A 6×dof Jacobian buffer (rows ω then v).
     pub jacobian: Matrix6xX<f64>,
     /// Subtree masses (kg), one per moving joint (gravity pass).
@@ -28,6 +36,9 @@ impl Workspace {
         let nj = model.num_moving_joints();
         Self {
             base_from_joint: vec![Pose::IDENTITY; nj],
+            sin_cos: vec![(0.0, 1.0); nj.div_ceil(LANES) * LANES],
+            lanes: vec![PoseL::default(); nj],
+            jacobian_lanes: vec![F4::default(); 6 * model.dof()],
             jacobian: Matrix6xX::zeros(model.dof()),
             subtree_mass: vec![0.0; nj],
             subtree_moment: vec![Vector3::zeros(); nj],

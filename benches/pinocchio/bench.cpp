@@ -358,6 +358,24 @@ static void bench_batch(const Options & o, const Robot & r, size_t batch, uint64
     }
     escape(out.data());
   });
+
+  // Batched FK + Jacobian: B tip poses and 6×nv tip Jacobians (LOCAL_WORLD_ALIGNED),
+  // written out row-major as kinserve's batch does.
+  std::vector<double> jout(batch * 6 * model.nv);
+  Data::Matrix6x J = Data::Matrix6x::Zero(6, model.nv);
+  run(o, r.label, "batch_fk_jacobian_" + std::to_string(batch), batch, [&] {
+    for (size_t b = 0; b < batch; ++b)
+    {
+      q = Eigen::Map<const Eigen::VectorXd>(qflat.data() + b * r.nq, r.nq);
+      pinocchio::computeFrameJacobian(model, data, q, r.fid, pinocchio::LOCAL_WORLD_ALIGNED, J);
+      Eigen::Map<Eigen::Matrix<double, 4, 4, Eigen::RowMajor>>(out.data() + 16 * b) =
+        data.oMf[r.fid].toHomogeneousMatrix();
+      Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+        jout.data() + 6 * model.nv * b, 6, model.nv) = J;
+    }
+    escape(out.data());
+    escape(jout.data());
+  });
 }
 
 // SVD of seeded random m×n matrices with entries in [-1, 1), four of them cycled

@@ -47,6 +47,10 @@ ROWS = [
      0.25, "per configuration"),
     ("batch FK, 16384", "panda", ("panda", "batch_fk_16384"), "batch_fk/panda/16384", 16384,
      0.25, "per configuration"),
+    ("batch FK + Jacobian, 1024", "panda", ("panda", "batch_fk_jacobian_1024"),
+     "batch_fk_jacobian/panda/1024", 1024, 0.3, "per configuration"),
+    ("batch FK + Jacobian, 16384", "panda", ("panda", "batch_fk_jacobian_16384"),
+     "batch_fk_jacobian/panda/16384", 16384, 0.3, "per configuration"),
 ]
 
 # Stricter reference for the Panda rows: Pinocchio on the 7-DOF arm (fingers locked),
@@ -58,10 +62,13 @@ ARM7 = {
     "singularity/panda": ("panda_arm7", "singularity"),
     "batch_fk/panda/1024": ("panda_arm7", "batch_fk_1024"),
     "batch_fk/panda/16384": ("panda_arm7", "batch_fk_16384"),
+    "batch_fk_jacobian/panda/1024": ("panda_arm7", "batch_fk_jacobian_1024"),
+    "batch_fk_jacobian/panda/16384": ("panda_arm7", "batch_fk_jacobian_16384"),
 }
 
 NOMIMIC = {"fk/panda", "fk_jacobian/panda", "gravity/panda", "batch_fk/panda/1024",
-           "batch_fk/panda/16384"}
+           "batch_fk/panda/16384", "batch_fk_jacobian/panda/1024",
+           "batch_fk_jacobian/panda/16384"}
 
 # Pinocchio timings listed below the table (no kinserve counterpart).
 INFO_OPS = re.compile(r"^(fk_jacobian_all_joints|svd_jacobian_.*)$")

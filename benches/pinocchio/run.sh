@@ -81,7 +81,7 @@ fi
   echo "kinserve RAYON_NUM_THREADS=$THREADS; rounds $ROUNDS; load average before: $(cut -d' ' -f1-3 /proc/loadavg)"
 } > "$OUT/machine.txt"
 
-FILTER='^(fk|fk_jacobian|gravity|singularity)/(panda|ur5e)$|^(svd|singular_values)/6x7$|^batch_fk/panda/(1024|16384)$'
+FILTER='^(fk|fk_jacobian|gravity|singularity)/(panda|ur5e)$|^(svd|singular_values)/6x7$|^batch_fk(_jacobian)?/panda/(1024|16384)$'
 rm -rf "$OUT"/pinocchio-r*.jsonl "$OUT"/criterion-r*
 for r in $(seq 1 "$ROUNDS"); do
   echo "== round $r/$ROUNDS: Pinocchio baseline"

@@ -1,8 +1,9 @@
 //! Forward kinematics: `base_from_joint` for every moving joint, then any frame.
 
+use super::lanes::{self, F4, LANES, Real};
 use crate::error::Result;
 use crate::math::Pose;
-use crate::model::{JointType, RobotModel};
+use crate::model::{Joint, RobotModel};
 use crate::workspace::Workspace;
 
 /// Computes the pose of every moving joint at configuration `q` into
@@ -21,46 +22,260 @@ pub fn forward_kinematics(model: &RobotModel, ws: &mut Workspace, q: &[f64]) -> 
 }
 
 /// [`forward_kinematics`] without the checks: `q.len() == model.dof()` and `ws` fits.
+///
+/// The joint angles' sines and cosines are computed four at a time
+/// ([`lanes::sin_cos4`]), then the poses are composed by [`compose_joint`]: the
+/// arithmetic of every lane of [`forward_kinematics_lanes`], so both give the same bits.
 #[inline]
+#[allow(unsafe_code)] // the one kind of unsafe here: calling an AVX2 function after checking for AVX2
 pub fn forward_kinematics_unchecked(model: &RobotModel, ws: &mut Workspace, q: &[f64]) {
-    let poses = &mut ws.base_from_joint;
-    for (k, j) in model.joints.iter().enumerate() {
-        let value = j.multiplier * q[j.q_index] + j.offset;
-        let parent = match j.parent {
-            Some(p) => poses[p],
-            None => Pose::IDENTITY,
-        };
-        let pl = &j.placement;
-        let pose = match j.jtype {
-            JointType::Revolute | JointType::Continuous => {
-                let (s, c) = value.sin_cos();
-                // placement.rot · Rot_z(value), column by column.
-                let c0 = pl.rot.column(0) * c + pl.rot.column(1) * s;
-                let c1 = pl.rot.column(1) * c - pl.rot.column(0) * s;
-                let m = nalgebra::Matrix3::from_columns(&[c0, c1, pl.rot.column(2).into_owned()]);
-                Pose {
-                    rot: parent.rot * m,
-                    pos: parent.rot * pl.pos + parent.pos,
-                }
-            }
-            JointType::Prismatic => {
-                let local = pl.pos + pl.rot.column(2) * value;
-                Pose {
-                    rot: parent.rot * pl.rot,
-                    pos: parent.rot * local + parent.pos,
-                }
-            }
-        };
-        poses[k] = pose;
+    #[cfg(target_arch = "x86_64")]
+    if lanes::has_avx2() {
+        // SAFETY: the CPU has AVX2 (checked just above).
+        unsafe { fk_scalar_avx2(model, ws, q) };
+        return;
     }
+    fk_scalar(model, ws, q);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn fk_scalar_avx2(model: &RobotModel, ws: &mut Workspace, q: &[f64]) {
+    fk_scalar(model, ws, q);
+}
+
+#[inline(always)]
+fn fk_scalar(model: &RobotModel, ws: &mut Workspace, q: &[f64]) {
+    let joints = &model.joints;
+    let sc = &mut ws.sin_cos;
+    for (g, group) in joints.chunks(LANES).enumerate() {
+        let mut v = F4::default();
+        for (i, j) in group.iter().enumerate() {
+            v.0[i] = joint_value(j, q[j.q_index]);
+        }
+        let (s, c) = lanes::sin_cos4(v);
+        for i in 0..group.len() {
+            sc[g * LANES + i] = (s.0[i], c.0[i]);
+        }
+    }
+    let poses = &mut ws.base_from_joint;
+    for (k, j) in joints.iter().enumerate() {
+        let parent = j.parent.map(|p| PoseL::from_pose(&poses[p]));
+        let (s, c) = sc[k];
+        let mut pose = PoseL::default();
+        let value = joint_value(j, q[j.q_index]);
+        compose_joint(j, parent.as_ref(), value, s, c, &mut pose);
+        poses[k] = pose.to_pose();
+    }
+}
+
+/// The value of joint `j` when its q entry is `qv`: `multiplier·qv + offset`.
+#[inline(always)]
+fn joint_value<T: Real>(j: &Joint, qv: T) -> T {
+    T::splat(j.multiplier) * qv + T::splat(j.offset)
+}
+
+/// A rigid transform on lanes: rotation columns first (`r[3c + i]` = row i of
+/// column c), then the translation. `PoseL<f64>` holds the numbers of a [`Pose`].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PoseL<T> {
+    /// 3×3 rotation, column-major.
+    pub r: [T; 9],
+    /// Translation.
+    pub p: [T; 3],
+}
+
+impl PoseL<f64> {
+    /// From a [`Pose`].
+    #[inline(always)]
+    pub fn from_pose(p: &Pose) -> Self {
+        let mut r = [0.0; 9];
+        r.copy_from_slice(p.rot.as_slice());
+        PoseL {
+            r,
+            p: [p.pos.x, p.pos.y, p.pos.z],
+        }
+    }
+
+    /// To a [`Pose`].
+    #[inline(always)]
+    pub fn to_pose(&self) -> Pose {
+        Pose {
+            rot: nalgebra::Matrix3::from_column_slice(&self.r),
+            pos: nalgebra::Vector3::new(self.p[0], self.p[1], self.p[2]),
+        }
+    }
+}
+
+impl PoseL<F4> {
+    /// Lane `i` as a [`PoseL<f64>`].
+    #[inline(always)]
+    pub fn lane(&self, i: usize) -> PoseL<f64> {
+        PoseL {
+            r: std::array::from_fn(|k| self.r[k].0[i]),
+            p: std::array::from_fn(|k| self.p[k].0[i]),
+        }
+    }
+}
+
+/// `r · v` for a rotation on lanes and a vector on lanes.
+#[inline(always)]
+pub(crate) fn rot_vec<T: Real>(r: &[T; 9], v: [T; 3]) -> [T; 3] {
+    [
+        r[0] * v[0] + r[3] * v[1] + r[6] * v[2],
+        r[1] * v[0] + r[4] * v[1] + r[7] * v[2],
+        r[2] * v[0] + r[5] * v[1] + r[8] * v[2],
+    ]
+}
+
+#[inline(always)]
+fn splat3<T: Real>(v: &nalgebra::Vector3<f64>) -> [T; 3] {
+    [T::splat(v.x), T::splat(v.y), T::splat(v.z)]
+}
+
+#[inline(always)]
+fn col<T: Real>(m: &nalgebra::Matrix3<f64>, c: usize) -> [T; 3] {
+    [
+        T::splat(m[(0, c)]),
+        T::splat(m[(1, c)]),
+        T::splat(m[(2, c)]),
+    ]
+}
+
+/// `parent · c` for a constant placement `c` (`None` parent: the base).
+#[inline(always)]
+pub(crate) fn compose_fixed<T: Real>(parent: Option<&PoseL<T>>, c: &Pose) -> PoseL<T> {
+    let mut out = PoseL {
+        r: [T::splat(0.0); 9],
+        p: [T::splat(0.0); 3],
+    };
+    let pos = splat3(&c.pos);
+    match parent {
+        None => {
+            for k in 0..3 {
+                set_col(&mut out.r, k, col(&c.rot, k));
+            }
+            out.p = pos;
+        }
+        Some(pp) => {
+            for k in 0..3 {
+                set_col(&mut out.r, k, rot_vec(&pp.r, col(&c.rot, k)));
+            }
+            let t = rot_vec(&pp.r, pos);
+            out.p = [t[0] + pp.p[0], t[1] + pp.p[1], t[2] + pp.p[2]];
+        }
+    }
+    out
+}
+
+/// `base_from_joint` of joint `j` into `out`, from its parent's pose (`None`: the
+/// base), its value and, for a rotational joint, the sine and cosine of that value.
+#[inline(always)]
+pub(crate) fn compose_joint<T: Real>(
+    j: &Joint,
+    parent: Option<&PoseL<T>>,
+    value: T,
+    s: T,
+    c: T,
+    out: &mut PoseL<T>,
+) {
+    let pl = &j.placement;
+    let (c0, c1, c2): ([T; 3], [T; 3], [T; 3]) =
+        (col(&pl.rot, 0), col(&pl.rot, 1), col(&pl.rot, 2));
+    let rotational = j.jtype.is_rotational();
+    let (m0, m1, local) = if rotational {
+        // placement.rot · Rot_z(value), column by column.
+        (
+            [
+                c0[0] * c + c1[0] * s,
+                c0[1] * c + c1[1] * s,
+                c0[2] * c + c1[2] * s,
+            ],
+            [
+                c1[0] * c - c0[0] * s,
+                c1[1] * c - c0[1] * s,
+                c1[2] * c - c0[2] * s,
+            ],
+            splat3(&pl.pos),
+        )
+    } else {
+        let p = splat3::<T>(&pl.pos);
+        (
+            c0,
+            c1,
+            [
+                p[0] + c2[0] * value,
+                p[1] + c2[1] * value,
+                p[2] + c2[2] * value,
+            ],
+        )
+    };
+    match parent {
+        None => {
+            set_col(&mut out.r, 0, m0);
+            set_col(&mut out.r, 1, m1);
+            set_col(&mut out.r, 2, c2);
+            out.p = local;
+        }
+        Some(pp) => {
+            set_col(&mut out.r, 0, rot_vec(&pp.r, m0));
+            set_col(&mut out.r, 1, rot_vec(&pp.r, m1));
+            set_col(&mut out.r, 2, rot_vec(&pp.r, c2));
+            let t = rot_vec(&pp.r, local);
+            out.p = [t[0] + pp.p[0], t[1] + pp.p[1], t[2] + pp.p[2]];
+        }
+    }
+}
+
+#[inline(always)]
+fn set_col<T: Copy>(r: &mut [T; 9], c: usize, v: [T; 3]) {
+    r[3 * c] = v[0];
+    r[3 * c + 1] = v[1];
+    r[3 * c + 2] = v[2];
+}
+
+/// Forward kinematics of up to four configurations at once, lane i = configuration
+/// i: `poses[k]` = `base_from_joint` of moving joint k in every lane.
+///
+/// * `qs` — `count`·dof values, configuration-major, `1 ≤ count ≤ 4`; lanes past
+///   `count` repeat the last configuration.
+/// * `poses` — `model.num_moving_joints()` entries.
+///
+/// Lane i is bit-identical to [`forward_kinematics_unchecked`] of configuration i.
+#[inline(always)]
+pub fn forward_kinematics_lanes(
+    model: &RobotModel,
+    qs: &[f64],
+    count: usize,
+    poses: &mut [PoseL<F4>],
+) {
+    let n = model.dof();
+    let last = count.clamp(1, LANES) - 1;
+    for (k, j) in model.joints.iter().enumerate() {
+        let qv = F4(std::array::from_fn(|i| qs[i.min(last) * n + j.q_index]));
+        let v = joint_value(j, qv);
+        let (s, c) = if j.jtype.is_rotational() {
+            lanes::sin_cos4(v)
+        } else {
+            (F4::default(), F4::default())
+        };
+        // Parents come before their children (depth-first order).
+        let (done, rest) = poses.split_at_mut(k);
+        compose_joint(j, j.parent.map(|p| &done[p]), v, s, c, &mut rest[0]);
+    }
+}
+
+/// `base_from_frame` of frame `frame` in every lane, after [`forward_kinematics_lanes`].
+#[inline(always)]
+pub fn frame_pose_lanes(model: &RobotModel, poses: &[PoseL<F4>], frame: usize) -> PoseL<F4> {
+    let f = &model.frames[frame];
+    compose_fixed(f.parent.map(|j| &poses[j]), &f.placement)
 }
 
 /// `base_from_frame` of frame `frame` after [`forward_kinematics`].
 #[inline]
 pub fn frame_pose(model: &RobotModel, ws: &Workspace, frame: usize) -> Pose {
     let f = &model.frames[frame];
-    match f.parent {
-        Some(j) => ws.base_from_joint[j].mul(&f.placement),
-        None => f.placement,
-    }
+    let parent = f.parent.map(|j| PoseL::from_pose(&ws.base_from_joint[j]));
+    compose_fixed(parent.as_ref(), &f.placement).to_pose()
 }

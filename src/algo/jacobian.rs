@@ -1,7 +1,9 @@
 //! Geometric Jacobians, rows [ω; v] (CONVENTIONS.md).
 
-use nalgebra::{Matrix3, Matrix6xX, Vector3};
+use nalgebra::{Matrix6xX, Vector3};
 
+use super::fk::{PoseL, rot_vec};
+use super::lanes::{F4, Real};
 use crate::error::{Error, Result};
 use crate::math::Pose;
 use crate::model::RobotModel;
@@ -121,9 +123,16 @@ pub fn point_pose(
     frame: usize,
     point: Option<&Vector3<f64>>,
 ) -> Pose {
-    let mut pose = super::fk::frame_pose(model, ws, frame);
-    if let Some(p) = point {
-        pose.pos += pose.rot * p;
+    let pose = PoseL::from_pose(&super::fk::frame_pose(model, ws, frame));
+    offset_point(pose, point).to_pose()
+}
+
+/// `pose` with its origin moved by `point` (in the pose's own axes).
+#[inline(always)]
+fn offset_point<T: Real>(mut pose: PoseL<T>, point: Option<&Vector3<f64>>) -> PoseL<T> {
+    if let Some(pt) = point {
+        let t = rot_vec(&pose.r, [T::splat(pt.x), T::splat(pt.y), T::splat(pt.z)]);
+        pose.p = [pose.p[0] + t[0], pose.p[1] + t[1], pose.p[2] + t[2]];
     }
     pose
 }
@@ -147,51 +156,88 @@ pub fn frame_jacobian(
     let n = model.dof();
     if out.ncols() != n {
         *out = Matrix6xX::zeros(n);
-    } else {
-        out.fill(0.0);
     }
-    let pose = point_pose(model, ws, frame, point);
-    let p = pose.pos;
-    for k in model.support(frame) {
-        let j = &model.joints[k];
-        let jp = &ws.base_from_joint[k];
-        let z: Vector3<f64> = jp.rot.column(2).into_owned();
-        let col = j.q_index;
-        let s = j.multiplier;
-        if j.jtype.is_rotational() {
-            let v = z.cross(&(p - jp.pos));
-            add_col(out, col, &(z * s), &(v * s));
-        } else {
-            add_col(out, col, &Vector3::zeros(), &(z * s));
-        }
-    }
-    if reference == Reference::Frame {
-        rotate_rows(out, &pose.rot.transpose());
-    }
+    let f = &model.frames[frame];
+    let parent = f.parent.map(|j| PoseL::from_pose(&ws.base_from_joint[j]));
+    let pose = offset_point(
+        super::fk::compose_fixed(parent.as_ref(), &f.placement),
+        point,
+    );
+    jacobian_columns(
+        model,
+        |k| PoseL::from_pose(&ws.base_from_joint[k]),
+        frame,
+        &pose,
+        reference,
+        out.as_mut_slice(),
+    );
+    pose.to_pose()
+}
+
+/// [`frame_jacobian`] of four configurations at once after
+/// [`super::fk::forward_kinematics_lanes`]: `out` = 6·dof lanes, column-major (entry
+/// (row, column) at `6·column + row`). Lane i is bit-identical to [`frame_jacobian`]
+/// of configuration i.
+#[inline(always)]
+pub fn frame_jacobian_lanes(
+    model: &RobotModel,
+    poses: &[PoseL<F4>],
+    frame: usize,
+    point: Option<&Vector3<f64>>,
+    reference: Reference,
+    out: &mut [F4],
+) -> PoseL<F4> {
+    let pose = offset_point(super::fk::frame_pose_lanes(model, poses, frame), point);
+    jacobian_columns(model, |k| poses[k], frame, &pose, reference, out);
     pose
 }
 
-#[inline]
-fn add_col(out: &mut Matrix6xX<f64>, col: usize, w: &Vector3<f64>, v: &Vector3<f64>) {
-    let mut c = out.column_mut(col);
-    c[0] += w.x;
-    c[1] += w.y;
-    c[2] += w.z;
-    c[3] += v.x;
-    c[4] += v.y;
-    c[5] += v.z;
-}
-
-/// Replaces each column `[ω; v]` with `[R ω; R v]`.
-pub fn rotate_rows(j: &mut Matrix6xX<f64>, r: &Matrix3<f64>) {
-    for mut c in j.column_iter_mut() {
-        let w = r * Vector3::new(c[0], c[1], c[2]);
-        let v = r * Vector3::new(c[3], c[4], c[5]);
-        c[0] = w.x;
-        c[1] = w.y;
-        c[2] = w.z;
-        c[3] = v.x;
-        c[4] = v.y;
-        c[5] = v.z;
+/// The columns of the Jacobian of the point `pose` of frame `frame` (the kernel of
+/// [`frame_jacobian`] and [`frame_jacobian_lanes`]); `out` is 6×dof column-major.
+#[inline(always)]
+fn jacobian_columns<T: Real>(
+    model: &RobotModel,
+    joint_pose: impl Fn(usize) -> PoseL<T>,
+    frame: usize,
+    pose: &PoseL<T>,
+    reference: Reference,
+    out: &mut [T],
+) {
+    out.iter_mut().for_each(|x| *x = T::splat(0.0));
+    let p = pose.p;
+    for k in model.support(frame) {
+        let j = &model.joints[k];
+        let jp = joint_pose(k);
+        let z = [jp.r[6], jp.r[7], jp.r[8]];
+        let s = T::splat(j.multiplier);
+        let c = &mut out[6 * j.q_index..6 * j.q_index + 6];
+        if j.jtype.is_rotational() {
+            let d = [p[0] - jp.p[0], p[1] - jp.p[1], p[2] - jp.p[2]];
+            let v = [
+                z[1] * d[2] - z[2] * d[1],
+                z[2] * d[0] - z[0] * d[2],
+                z[0] * d[1] - z[1] * d[0],
+            ];
+            for i in 0..3 {
+                c[i] = c[i] + z[i] * s;
+                c[3 + i] = c[3 + i] + v[i] * s;
+            }
+        } else {
+            for i in 0..3 {
+                c[3 + i] = c[3 + i] + z[i] * s;
+            }
+        }
+    }
+    if reference == Reference::Frame {
+        // [ω; v] in the frame's axes: Rᵀ ω, Rᵀ v.
+        let r = &pose.r;
+        for c in out.chunks_exact_mut(6) {
+            for b in [0, 3] {
+                let x = [c[b], c[b + 1], c[b + 2]];
+                for i in 0..3 {
+                    c[b + i] = r[3 * i] * x[0] + r[3 * i + 1] * x[1] + r[3 * i + 2] * x[2];
+                }
+            }
+        }
     }
 }

@@ -6,6 +6,7 @@
 pub mod fk;
 pub mod jacobi;
 pub mod jacobian;
+pub mod lanes;
 pub mod linalg;
 pub mod singularity;
 pub mod statics;
