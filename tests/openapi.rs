@@ -32,6 +32,9 @@ const ROUTES: &[(&str, &str)] = &[
     ("POST", "/v1/robots/{robot}/singularity"),
     ("POST", "/v1/robots/{robot}/static-torque"),
     ("POST", "/v1/robots/{robot}/compute"),
+    ("GET", "/"),
+    ("GET", "/inspector/app.js"),
+    ("GET", "/inspector/style.css"),
 ];
 
 const METHODS: &[&str] = &["GET", "POST", "PUT", "DELETE", "PATCH"];
@@ -1046,7 +1049,15 @@ async fn answers_without_a_body_match_their_schemas() {
     let a = s.call("GET", "/v1/robots", None).await;
     assert_eq!(a.status, 200);
     doc.check_answer(&get("list"), &a, "list");
-    for name in ["healthz", "readyz", "metrics", "openapi"] {
+    for name in [
+        "healthz",
+        "readyz",
+        "metrics",
+        "openapi",
+        "inspector",
+        "inspector_js",
+        "inspector_css",
+    ] {
         let op = get(name);
         let a = s.call("GET", &op.path, None).await;
         assert_eq!(a.status, 200, "{name}: {}", a.text);

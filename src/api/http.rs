@@ -1082,6 +1082,59 @@ async fn metrics_endpoint(State(st): State<AppState>) -> Response {
     }
 }
 
+// ---------- the web inspector (static assets embedded in the binary) ----------
+
+/// `Cache-Control` of the inspector's assets: they change only with the binary.
+const ASSET_CACHE: &str = "public, max-age=300";
+
+fn asset(content_type: &'static str, body: &'static str) -> Response {
+    (
+        [
+            (header::CONTENT_TYPE, content_type),
+            (header::CACHE_CONTROL, ASSET_CACHE),
+        ],
+        body,
+    )
+        .into_response()
+}
+
+#[utoipa::path(
+    get, path = "/", tag = "inspector", operation_id = "inspector",
+    summary = "The web inspector: an HTML page over this API (robot, joint sliders, 3D view, \
+        pose, Jacobian, singularity map)",
+    responses((status = 200, description = "The page", content_type = "text/html; charset=utf-8", body = String)),
+)]
+async fn inspector_page() -> Response {
+    asset(
+        "text/html; charset=utf-8",
+        include_str!("inspector/index.html"),
+    )
+}
+
+#[utoipa::path(
+    get, path = "/inspector/app.js", tag = "inspector", operation_id = "inspector_js",
+    summary = "The web inspector's script",
+    responses((status = 200, description = "The script", content_type = "text/javascript; charset=utf-8", body = String)),
+)]
+async fn inspector_js() -> Response {
+    asset(
+        "text/javascript; charset=utf-8",
+        include_str!("inspector/app.js"),
+    )
+}
+
+#[utoipa::path(
+    get, path = "/inspector/style.css", tag = "inspector", operation_id = "inspector_css",
+    summary = "The web inspector's style sheet",
+    responses((status = 200, description = "The style sheet", content_type = "text/css; charset=utf-8", body = String)),
+)]
+async fn inspector_css() -> Response {
+    asset(
+        "text/css; charset=utf-8",
+        include_str!("inspector/style.css"),
+    )
+}
+
 async fn not_found() -> Response {
     ApiError {
         status: StatusCode::NOT_FOUND,
@@ -1113,6 +1166,9 @@ pub fn router(
         metrics,
     };
     Router::new()
+        .route("/", get(inspector_page))
+        .route("/inspector/app.js", get(inspector_js))
+        .route("/inspector/style.css", get(inspector_css))
         .route("/healthz", get(healthz))
         .route("/readyz", get(readyz))
         .route("/metrics", get(metrics_endpoint))

@@ -246,12 +246,17 @@ pub const ERROR_CODES: &[(&str, &str)] = &[
         http::readyz,
         http::metrics_endpoint,
         openapi_json,
+        http::inspector_page,
+        http::inspector_js,
+        http::inspector_css,
     ),
     components(schemas(ErrorResponse, crate::model::dh::DhTable)),
     tags(
         (name = "robots", description = "The model cache: upload, list, describe, delete"),
         (name = "kinematics", description = "Batched computations over a cached robot"),
         (name = "operations", description = "Health, readiness, metrics, this document"),
+        (name = "inspector", description = "The web inspector: a page and its assets, embedded in \
+            the binary; everything it shows comes from the API above"),
     ),
     modifiers(&Fixups),
 )]
