@@ -62,6 +62,12 @@ page.on('console', (m) => {
   if (m.type() === 'error' && !expectErrors) problems.push(`console error: ${m.text()}`);
 });
 let expectErrors = false;
+page.on('response', (r) => {
+  if (r.status() >= 400 && !expectErrors) problems.push(`${r.status()} from ${r.request().method()} ${r.url()}`);
+});
+page.on('requestfailed', (r) => {
+  if (!expectErrors) problems.push(`request failed: ${r.method()} ${r.url()}: ${r.failure()?.errorText}`);
+});
 
 // The page's state, as shown.
 const poseShown = () =>
@@ -219,6 +225,36 @@ try {
   const bright = await mapLuminance(0.1, 0.75);
   assert.ok(bright > dark + 100, `heat map luminance at q2 = π/2: ${bright}, at q2 ≈ 0: ${dark}`);
   await page.screenshot({ path: path.join(OUT, 'inspector-planar_2r.png'), fullPage: true });
+
+  log('panda: another frame, other map joints, a click on the map');
+  await page.selectOption('#robot', 'panda');
+  await page.waitForSelector('body[data-robot="panda"]', WAIT);
+  const panda = await api('GET', '/v1/robots/panda');
+  const link4 = panda.frames.find((f) => f === 'panda_link4');
+  assert.ok(link4, panda.frames.join(' '));
+  await page.selectOption('#frame', link4);
+  await page.waitForSelector(`#pose[data-frame="${link4}"]`, WAIT);
+  await page.selectOption('#map-x', '0');
+  await page.selectOption('#map-y', '3');
+  await page.waitForSelector('#heatmap[data-ready="1"][data-robot="panda"]', WAIT);
+  await page.check('#map-log');
+  const hm = await page.locator('#heatmap').boundingBox();
+  await page.locator('#heatmap').click({ position: { x: 0.25 * hm.width, y: 0.4 * hm.height } });
+  await page.waitForFunction(
+    () => JSON.parse(document.querySelector('#pose').dataset.q)[0] !== 0,
+    null,
+    WAIT,
+  );
+  const qPanda = JSON.parse(await page.$eval('#pose', (t) => t.dataset.q));
+  assert.equal(qPanda.length, panda.dof);
+  const [lo0, hi0] = [panda.joints[0].lower, panda.joints[0].upper];
+  near(qPanda[0], lo0 + 0.25 * (hi0 - lo0), 0.02 * (hi0 - lo0), 'q1 after the click');
+  const [lo3, hi3] = [panda.joints[3].lower, panda.joints[3].upper];
+  near(qPanda[3], lo3 + 0.6 * (hi3 - lo3), 0.02 * (hi3 - lo3), 'q4 after the click');
+  const fkPanda = await api('POST', '/v1/robots/panda/fk', { q: qPanda, frames: [link4] });
+  const shownPanda = await poseShown();
+  for (let r = 0; r < 3; r++)
+    for (let c = 0; c < 4; c++) near(shownPanda[r][c], fkPanda.poses[0][r][c], 6e-7, `panda T[${r}][${c}]`);
 
   log('every robot loads without an error');
   for (const name of listed) {

@@ -32,6 +32,7 @@
     view: { yaw: -0.9, pitch: 0.45, zoom: 1 },
     map: null, // {key, n, ix, iy, m, singular, max, min}
     generation: 0, // bumped when the robot changes, to drop stale answers
+    ready: false, // the robot, q, frame and rows are consistent
   };
 
   // ---------- errors ----------
@@ -73,7 +74,7 @@
     if (json === null) throw new Error(`${method} ${path}: the answer is not JSON`);
     return json;
   }
-  const robotPath = (suffix) => `/v1/robots/${encodeURIComponent(state.robot)}${suffix}`;
+  const robotPath = (suffix, name = state.robot) => `/v1/robots/${encodeURIComponent(name)}${suffix}`;
 
   // ---------- small linear algebra ----------
 
@@ -184,14 +185,16 @@
 
   async function selectRobot(name) {
     const gen = ++state.generation;
-    state.robot = name;
+    // No compute or map request until the robot, its q and its frame are all set.
+    state.ready = false;
     state.last = null;
     state.map = null;
     document.body.dataset.robot = '';
     $('heatmap').dataset.ready = '';
     try {
-      const desc = await api('GET', robotPath(''));
+      const desc = await api('GET', robotPath('', name));
       if (gen !== state.generation) return;
+      state.robot = name;
       state.desc = desc;
       const ranges = desc.joints.map(jointRange);
       state.lo = ranges.map((r) => r[0]);
@@ -207,6 +210,7 @@
       await chooseDefaultRows(gen);
       if (gen !== state.generation) return;
       setError('robot', null);
+      state.ready = true;
       document.body.dataset.robot = name;
       resetView();
       scheduleUpdate();
@@ -358,10 +362,12 @@
   }
 
   // Rows analysed by default: the rows that are not identically zero (at a generic q),
-  // cut to the translational ones when there are more rows than joints (so that the
-  // planar 2R arm is analysed on vx, vy and its q2 = 0 singularity shows).
+  // cut to the translational ones when there are more rows than joints moving the
+  // frame (so that the planar 2R arm is analysed on vx, vy and its q2 = 0 singularity
+  // shows, and a frame in the middle of an arm on its velocity).
   async function chooseDefaultRows(gen) {
-    const n = state.desc.dof;
+    const support = state.moved[state.desc.frames.indexOf(state.frame)];
+    const n = support ? support.length : state.desc.dof;
     const q = state.q.map((v, i) => state.lo[i] + (0.31 + 0.07 * (i % 5)) * (state.hi[i] - state.lo[i]));
     state.genericQ = q;
     const res = await api('POST', robotPath('/jacobian'), { q, frame: state.frame });
@@ -436,7 +442,7 @@
   }
 
   async function runUpdate() {
-    if (inFlight || !pending || !state.desc) return;
+    if (inFlight || !pending || !state.ready) return;
     pending = false;
     inFlight = true;
     const gen = state.generation;
@@ -709,7 +715,7 @@
   }
 
   async function runMap() {
-    if (!state.desc) return;
+    if (!state.ready) return;
     const n = Number($('map-n').value) || 40;
     const [ix, iy] = mapAxes();
     const info = $('map-info');
