@@ -229,7 +229,6 @@
       const label = document.createElement('label');
       label.htmlFor = `q-${i}`;
       const unit = j.type === 'prismatic' ? 'm' : 'rad';
-      label.innerHTML = '';
       label.append(`${i + 1}. ${j.name} `);
       const info = document.createElement('span');
       info.className = 'muted';
