@@ -837,12 +837,20 @@ impl Plan {
     }
 
     /// Splits the flat output into the response parts.
-    fn unpack(&self, entry: &ModelEntry, batched: bool, out: &[f64]) -> ComputeResponse {
+    fn unpack(&self, entry: &ModelEntry, batched: bool, out: Vec<f64>) -> ComputeResponse {
         let model = &*self.model;
         let n = model.dof();
         let stride = self.stride();
         let o = self.offsets;
-        let part = |i: usize| -> Vec<f64> {
+        let mut whole = Some(out);
+        let mut part = |i: usize| -> Vec<f64> {
+            // A part that is the whole row (e.g. an FK-only request): the buffer as it is.
+            if o[i] == 0 && o[i + 1] == stride {
+                if let Some(all) = whole.take() {
+                    return all;
+                }
+            }
+            let out = whole.as_deref().unwrap_or_default();
             let mut v = Vec::with_capacity(self.batch * (o[i + 1] - o[i]));
             for row in out.chunks_exact(stride.max(1)) {
                 v.extend_from_slice(&row[o[i]..o[i + 1]]);
@@ -863,6 +871,7 @@ impl Plan {
             columns: model.joint_names(),
             jacobians: part(1),
         });
+        let out: &[f64] = whole.as_deref().unwrap_or_default();
         let inverse_velocity = self.vel.as_ref().map(|vp| {
             let mut v = VelocityOut {
                 frames: names(&vp.frames),
@@ -1097,16 +1106,19 @@ impl Service {
                 deadline,
                 flag: Some(&abandoned),
             };
-            let res = plan.execute(&engine, &qdata, cancel).map(|out| (plan, out));
+            // Unpacked here too, on the CPU pool: the async workers only move the result.
+            let res = plan
+                .execute(&engine, &qdata, cancel)
+                .map(|out| plan.unpack(&entry, batched, out));
             drop(permit);
             // The receiver may be gone (client disconnected): nothing to do then.
             let _ = tx.send(res);
         });
-        let (plan, out) = rx.await.map_err(|_| Error::Unavailable {
+        let response = rx.await.map_err(|_| Error::Unavailable {
             message: "the CPU pool dropped the request".into(),
         })??;
         metrics::counter!("kinserve_configurations_total").increment(configs);
-        Ok(plan.unpack(&entry, batched, &out))
+        Ok(response)
     }
 
     /// Uploads a model (see [`Registry::upload`]). Parsing is synchronous: async

@@ -1001,6 +1001,11 @@ pub fn grpc_routes(
     (routes, reporter)
 }
 
+/// HTTP/2 receive window per stream of the gRPC server (bytes).
+pub const STREAM_WINDOW: u32 = 8 << 20;
+/// HTTP/2 receive window per connection of the gRPC server (bytes).
+pub const CONNECTION_WINDOW: u32 = 32 << 20;
+
 /// Serves the gRPC API on `listener` (TCP_NODELAY on every connection) until
 /// `shutdown` resolves, then stops accepting and waits for the open calls.
 ///
@@ -1043,6 +1048,10 @@ pub async fn serve_grpc(
     let incoming = TcpIncoming::from(listener).with_nodelay(Some(true));
     let res = tonic::transport::Server::builder()
         .tcp_nodelay(true)
+        // Large batched requests: HTTP/2's default 64 KiB receive window would stall
+        // each upload on WINDOW_UPDATE round trips.
+        .initial_stream_window_size(Some(STREAM_WINDOW))
+        .initial_connection_window_size(Some(CONNECTION_WINDOW))
         .add_routes(routes)
         .serve_with_incoming_shutdown(incoming, signal)
         .await;

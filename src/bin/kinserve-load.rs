@@ -912,10 +912,18 @@ async fn resolve_target(args: &Args, spawned: Option<&Running>) -> Result<Socket
     Ok(addr)
 }
 
+/// HTTP/2 receive windows of the load tool's gRPC channels (bytes).
+const GRPC_STREAM_WINDOW: u32 = 8 << 20;
+const GRPC_CONNECTION_WINDOW: u32 = 32 << 20;
+
 async fn grpc_channel(addr: SocketAddr, timeout: Duration) -> Result<Channel, String> {
     Endpoint::from_shared(format!("http://{addr}"))
         .map_err(|e| format!("gRPC endpoint {addr}: {e}"))?
         .tcp_nodelay(true)
+        // HTTP/2's default 64 KiB window would make every large answer wait for
+        // WINDOW_UPDATEs; batched FK answers are hundreds of KiB.
+        .initial_stream_window_size(Some(GRPC_STREAM_WINDOW))
+        .initial_connection_window_size(Some(GRPC_CONNECTION_WINDOW))
         .connect_timeout(timeout.min(Duration::from_secs(10)))
         .connect()
         .await

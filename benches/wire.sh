@@ -1,0 +1,89 @@
+#!/usr/bin/env bash
+# The service overhead, measured with kinserve-load against a release server in its own
+# process, each figure next to its baseline from the same run:
+#
+#   * batched FK (1000 configurations a request) over gRPC and over HTTP/JSON, against
+#     the in-process batch engine doing the same requests (`--transport inproc`);
+#   * 1-configuration FK requests at 32 concurrent streams over gRPC, against the empty
+#     handler (gRPC health check) at the same concurrency.
+#
+#   benches/wire.sh                      # ~1 minute; DURATION=10s for longer runs
+#
+# Environment: DURATION (each run, default 6s), ROBOT (panda), BATCH (1000),
+# CONCURRENCY (batched runs, 4), ROUNDS (1; with more, the median of each figure).
+# Writes target/wire-bench/*.json and prints a table (also target/wire-bench/table.md).
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+OUT="$ROOT/target/wire-bench"
+DURATION="${DURATION:-6s}"
+ROBOT="${ROBOT:-panda}"
+BATCH="${BATCH:-1000}"
+CONC="${CONCURRENCY:-4}"
+ROUNDS="${ROUNDS:-1}"
+mkdir -p "$OUT"
+rm -f "$OUT"/*.json
+
+(cd "$ROOT" && cargo build --release --bins)
+BIN="$ROOT/target/release"
+
+free_port() { python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])'; }
+HTTP_PORT=$(free_port)
+GRPC_PORT=$(free_port)
+"$BIN/kinserve" --http-addr "127.0.0.1:$HTTP_PORT" --grpc-addr "127.0.0.1:$GRPC_PORT" \
+  --robots-dir "$ROOT/robots" >"$OUT/server.log" 2>&1 &
+SERVER=$!
+trap 'kill $SERVER 2>/dev/null || true; wait $SERVER 2>/dev/null || true' EXIT
+for _ in $(seq 100); do
+  curl -sf "http://127.0.0.1:$HTTP_PORT/readyz" >/dev/null 2>&1 && break
+  sleep 0.1
+done
+
+load() { # name args...
+  local name=$1; shift
+  "$BIN/kinserve-load" --no-progress --duration "$DURATION" --robot "$ROBOT" \
+    --json "$OUT/$name.json" "$@" >"$OUT/$name.txt" 2>&1 || true
+  tail -3 "$OUT/$name.txt" | head -2 | sed "s/^/  [$name] /"
+}
+for r in $(seq 1 "$ROUNDS"); do
+  echo "== round $r/$ROUNDS (load average $(cut -d' ' -f1 /proc/loadavg))"
+  load "inproc-r$r" --transport inproc --op fk --batch "$BATCH" --concurrency "$CONC" --robots-dir "$ROOT/robots"
+  load "grpc-r$r" --transport grpc --target "127.0.0.1:$GRPC_PORT" --op fk --batch "$BATCH" --concurrency "$CONC"
+  load "http-r$r" --transport http --target "127.0.0.1:$HTTP_PORT" --op fk --batch "$BATCH" --concurrency "$CONC"
+  load "health-r$r" --transport grpc --target "127.0.0.1:$GRPC_PORT" --op health --concurrency 32
+  load "unary-r$r" --transport grpc --target "127.0.0.1:$GRPC_PORT" --op fk --batch 1 --concurrency 32
+done
+
+python3 - "$OUT" "$ROUNDS" <<'EOF'
+import json, statistics, sys, os
+out, rounds = sys.argv[1], int(sys.argv[2])
+def res(name):
+    vals = []
+    for r in range(1, rounds + 1):
+        p = os.path.join(out, f"{name}-r{r}.json")
+        if os.path.exists(p):
+            vals.append(json.load(open(p))["results"])
+    return vals
+def med(name, key, sub=None):
+    v = [x[key][sub] if sub else x[key] for x in res(name)]
+    return statistics.median(v) if v else float("nan")
+inproc = med("inproc", "requests_per_s")
+grpc = med("grpc", "requests_per_s")
+http = med("http", "requests_per_s")
+health = med("health", "requests_per_s")
+unary = med("unary", "requests_per_s")
+p99 = med("unary", "latency_us", "p99")
+errors = {n: sum(x["errors"] for x in res(n)) for n in ["inproc", "grpc", "http", "health", "unary"]}
+rows = [
+    ("batched FK over gRPC / in process", f"{grpc:.0f} / {inproc:.0f} req/s", grpc / inproc, "≥ 0.6"),
+    ("batched FK over HTTP/JSON / in process", f"{http:.0f} / {inproc:.0f} req/s", http / inproc, "≥ 0.25"),
+    ("1-config FK at 32 streams / empty handler", f"{unary:.0f} / {health:.0f} req/s", unary / health, "≥ 0.7"),
+]
+lines = ["| measure | figures | ratio | target |", "|---|---:|---:|---|"]
+for name, fig, ratio, target in rows:
+    lines.append(f"| {name} | {fig} | {ratio:.2f} | {target} |")
+lines.append(f"| 1-config FK at 32 streams, p99 latency | {p99:.0f} µs | | ≤ 1000 µs |")
+text = "\n".join(lines)
+print(text)
+print("errors:", errors)
+open(os.path.join(out, "table.md"), "w").write(text + "\n")
+EOF
