@@ -24,6 +24,15 @@ struct Args {
     /// Directory of bundled robots (*.urdf, *.dh.json) loaded at start-up.
     #[arg(long, env = "KINSERVE_ROBOTS_DIR", default_value = "robots")]
     robots_dir: PathBuf,
+    /// More directories of robots loaded after --robots-dir (repeat the flag, or a
+    /// comma-separated list in the variable), e.g. a Kubernetes ConfigMap volume. Their
+    /// robots count as bundled; a name that clashes with different content is an error.
+    #[arg(
+        long = "extra-robots-dir",
+        env = "KINSERVE_EXTRA_ROBOTS_DIRS",
+        value_delimiter = ','
+    )]
+    extra_robots_dirs: Vec<PathBuf>,
     /// CPU worker threads for the kinematics (0 = one per core).
     #[arg(long, env = "KINSERVE_THREADS", default_value_t = 0)]
     threads: usize,
@@ -56,6 +65,19 @@ struct Args {
     /// Longest a shutdown waits for requests in flight, in milliseconds.
     #[arg(long, env = "KINSERVE_SHUTDOWN_GRACE_MS", default_value_t = 10_000)]
     shutdown_grace_ms: u64,
+    /// Close each gRPC connection gracefully (GOAWAY; calls in flight finish) once it
+    /// is this old, in milliseconds, so that clients reconnect and spread over new
+    /// replicas after a scale-up (0 = never).
+    #[arg(long, env = "KINSERVE_GRPC_MAX_CONNECTION_AGE_MS", default_value_t = 0)]
+    grpc_max_connection_age_ms: u64,
+    /// How long streams may outlive --grpc-max-connection-age-ms before the connection
+    /// is closed forcibly, in milliseconds (0 = until they end).
+    #[arg(
+        long,
+        env = "KINSERVE_GRPC_MAX_CONNECTION_AGE_GRACE_MS",
+        default_value_t = 0
+    )]
+    grpc_max_connection_age_grace_ms: u64,
     /// Log filter (tracing EnvFilter syntax).
     #[arg(long, env = "KINSERVE_LOG", default_value = "info")]
     log: String,
@@ -104,6 +126,7 @@ fn main() -> std::process::ExitCode {
             http_addr: args.http_addr,
             grpc_addr: args.grpc_addr,
             robots_dir: Some(args.robots_dir.clone()),
+            extra_robots_dirs: args.extra_robots_dirs.clone(),
             threads: args.threads,
             limits: Limits {
                 max_batch: args.max_batch,
@@ -116,6 +139,10 @@ fn main() -> std::process::ExitCode {
             max_grpc_message_bytes: args.max_grpc_message_bytes,
             admin_token: args.admin_token.clone(),
             shutdown_grace: Duration::from_millis(args.shutdown_grace_ms),
+            grpc_max_connection_age: (args.grpc_max_connection_age_ms > 0)
+                .then(|| Duration::from_millis(args.grpc_max_connection_age_ms)),
+            grpc_max_connection_age_grace: (args.grpc_max_connection_age_grace_ms > 0)
+                .then(|| Duration::from_millis(args.grpc_max_connection_age_grace_ms)),
         };
         let running = match start(cfg).await {
             Ok(r) => r,
@@ -133,7 +160,7 @@ fn main() -> std::process::ExitCode {
             running.http_addr,
             running.grpc_addr
         );
-        tracing::info!(robots = ?running.bundled, "loaded {} bundled robots from {}", running.bundled.len(), args.robots_dir.display());
+        tracing::info!(robots = ?running.bundled, extra_dirs = ?args.extra_robots_dirs, "loaded {} bundled robots from {}", running.bundled.len(), args.robots_dir.display());
         shutdown_signal().await;
         tracing::info!("shutting down: refusing new work, finishing requests in flight");
         match running.shutdown().await {

@@ -24,6 +24,11 @@ pub struct ServerConfig {
     pub grpc_addr: SocketAddr,
     /// Directory of bundled robots (`*.urdf`, `*.dh.json`), loaded at start-up.
     pub robots_dir: Option<PathBuf>,
+    /// More directories of robots loaded at start-up after `robots_dir`, in order (e.g.
+    /// a Kubernetes ConfigMap volume). Their robots are bundled too (they cannot be
+    /// deleted or replaced, so every replica serves the same ones); a name already
+    /// loaded with different content is a start-up error naming the file.
+    pub extra_robots_dirs: Vec<PathBuf>,
     /// CPU pool size (0 = one per core).
     pub threads: usize,
     /// Limits.
@@ -36,6 +41,11 @@ pub struct ServerConfig {
     pub admin_token: Option<String>,
     /// Longest a shutdown waits for requests in flight.
     pub shutdown_grace: Duration,
+    /// gRPC connections older than this are closed gracefully (GOAWAY) so that clients
+    /// rebalance; `None`: never.
+    pub grpc_max_connection_age: Option<Duration>,
+    /// How long streams may outlive `grpc_max_connection_age`; `None`: until they end.
+    pub grpc_max_connection_age_grace: Option<Duration>,
 }
 
 impl Default for ServerConfig {
@@ -44,12 +54,15 @@ impl Default for ServerConfig {
             http_addr: SocketAddr::from(([127, 0, 0, 1], 8080)),
             grpc_addr: SocketAddr::from(([127, 0, 0, 1], 50051)),
             robots_dir: Some(PathBuf::from("robots")),
+            extra_robots_dirs: Vec::new(),
             threads: 0,
             limits: Limits::default(),
             max_body_bytes: 64 * 1024 * 1024,
             max_grpc_message_bytes: 64 * 1024 * 1024,
             admin_token: None,
             shutdown_grace: Duration::from_secs(10),
+            grpc_max_connection_age: None,
+            grpc_max_connection_age_grace: None,
         }
     }
 }
@@ -79,10 +92,10 @@ fn io_err(what: &str, e: impl std::fmt::Display) -> Error {
 /// Loads the bundled robots, binds both listeners and starts serving.
 pub async fn start(cfg: ServerConfig) -> Result<Running> {
     let service = Arc::new(Service::new(cfg.limits.clone(), cfg.threads)?);
-    let bundled = match &cfg.robots_dir {
-        Some(dir) => service.registry.load_dir(dir)?,
-        None => Vec::new(),
-    };
+    let mut bundled = Vec::new();
+    for dir in cfg.robots_dir.iter().chain(&cfg.extra_robots_dirs) {
+        bundled.extend(service.registry.load_dir(dir)?);
+    }
     metrics::gauge!("kinserve_models_cached").set(service.registry.len() as f64);
     let http_listener = TcpListener::bind(cfg.http_addr)
         .await
@@ -125,6 +138,8 @@ pub async fn start(cfg: ServerConfig) -> Result<Running> {
         let opts = crate::api::grpc::GrpcOptions {
             max_message_bytes: cfg.max_grpc_message_bytes,
             admin_token: cfg.admin_token.clone(),
+            max_connection_age: cfg.grpc_max_connection_age,
+            max_connection_age_grace: cfg.grpc_max_connection_age_grace,
         };
         let service = service.clone();
         async move {

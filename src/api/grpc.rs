@@ -68,6 +68,13 @@ pub struct GrpcOptions {
     /// When set, `Robots.Upload` and `Robots.Delete` need the metadata
     /// `authorization: Bearer <token>` (compared in constant time).
     pub admin_token: Option<String>,
+    /// When set, each HTTP/2 connection is closed gracefully (GOAWAY, calls in flight
+    /// finish) once it is this old, so that clients reconnect and rebalance over the
+    /// replicas behind a load balancer or a headless Service. `None`: never.
+    pub max_connection_age: Option<Duration>,
+    /// How long a connection past `max_connection_age` may keep streams in flight
+    /// before it is closed forcibly. `None`: until they end.
+    pub max_connection_age_grace: Option<Duration>,
 }
 
 impl Default for GrpcOptions {
@@ -75,6 +82,8 @@ impl Default for GrpcOptions {
         Self {
             max_message_bytes: 64 * 1024 * 1024,
             admin_token: None,
+            max_connection_age: None,
+            max_connection_age_grace: None,
         }
     }
 }
@@ -1041,8 +1050,14 @@ pub async fn serve_grpc(
         }
     };
     let incoming = TcpIncoming::from(listener).with_nodelay(Some(true));
-    let res = tonic::transport::Server::builder()
-        .tcp_nodelay(true)
+    let mut builder = tonic::transport::Server::builder().tcp_nodelay(true);
+    if let Some(age) = options.max_connection_age {
+        builder = builder.max_connection_age(age);
+    }
+    if let Some(grace) = options.max_connection_age_grace {
+        builder = builder.max_connection_age_grace(grace);
+    }
+    let res = builder
         .add_routes(routes)
         .serve_with_incoming_shutdown(incoming, signal)
         .await;
