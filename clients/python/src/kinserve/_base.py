@@ -1,0 +1,337 @@
+"""The methods both clients share; the transports implement `_call` and `_compute`."""
+
+from __future__ import annotations
+
+import abc
+from typing import Any, Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+import numpy.typing as npt
+
+from .errors import InvalidArgument
+from .types import (
+    ArrayLike,
+    ComputeResult,
+    Deleted,
+    FkOptions,
+    FkResult,
+    Gravity,
+    InverseVelocityOptions,
+    InverseVelocityResult,
+    JacobianOptions,
+    JacobianResult,
+    Robot,
+    SingularityOptions,
+    SingularityResult,
+    StaticTorqueOptions,
+    StaticTorqueResult,
+    UploadResult,
+)
+
+#: A normalised operation spec: option name -> value (None = not given).
+Spec = Dict[str, Any]
+
+OPS = ("fk", "jacobian", "inverse_velocity", "singularity", "static_torque")
+
+
+def client_error(message: str) -> InvalidArgument:
+    return InvalidArgument(message, code="client")
+
+
+def as_q(q: ArrayLike) -> Tuple[npt.NDArray[np.float64], bool]:
+    """q as a float64 array and whether it is batched: (B, n) -> batched, (n,) -> not."""
+    try:
+        arr = np.asarray(q, dtype=np.float64)
+    except (TypeError, ValueError) as e:
+        raise client_error(f"q: not an array of numbers: {e}") from e
+    if arr.ndim == 1:
+        return arr, False
+    if arr.ndim == 2:
+        return arr, True
+    raise client_error(f"q: expected shape (B, n) or (n,), got {arr.shape}")
+
+
+def as_rows(name: str, value: Optional[ArrayLike], width: Optional[int] = None) -> Optional[npt.NDArray[np.float64]]:
+    """A per-configuration input (twist, wrench, nullspace): (m,) for every
+    configuration or (B, m) / (1, m), as float64."""
+    if value is None:
+        return None
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as e:
+        raise client_error(f"{name}: not an array of numbers: {e}") from e
+    if arr.ndim not in (1, 2):
+        raise client_error(f"{name}: expected shape (m,) or (B, m), got {arr.shape}")
+    if width is not None and arr.shape[-1] != width:
+        raise client_error(f"{name}: expected {width} values per row, got {arr.shape[-1]}")
+    return arr
+
+
+def as_vector(name: str, value: Optional[ArrayLike]) -> Optional[List[float]]:
+    if value is None:
+        return None
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.ndim != 1:
+        raise client_error(f"{name}: expected a vector, got shape {arr.shape}")
+    return [float(v) for v in arr]
+
+
+def as_names(value: Optional[Sequence[str]]) -> Optional[List[str]]:
+    if value is None:
+        return None
+    if isinstance(value, str):
+        return [value]
+    return [str(v) for v in value]
+
+
+def fk_spec(opts: FkOptions) -> Spec:
+    return {"frames": as_names(opts.get("frames"))}
+
+
+def jacobian_spec(opts: JacobianOptions) -> Spec:
+    return {
+        "frame": opts.get("frame"),
+        "reference": opts.get("reference"),
+        "rows": as_names(opts.get("rows")),
+        "point": as_vector("point", opts.get("point")),
+    }
+
+
+def velocity_spec(opts: InverseVelocityOptions) -> Spec:
+    return {
+        "twist": as_rows("twist", opts["twist"]),
+        "frame": opts.get("frame"),
+        "frames": as_names(opts.get("frames")),
+        "rows": as_names(opts.get("rows")),
+        "reference": opts.get("reference"),
+        "damping": opts.get("damping"),
+        "rank_tolerance": opts.get("rank_tolerance"),
+        "nullspace": as_rows("nullspace", opts.get("nullspace")),
+    }
+
+
+def singularity_spec(opts: SingularityOptions) -> Spec:
+    return {
+        "frame": opts.get("frame"),
+        "rows": as_names(opts.get("rows")),
+        "reference": opts.get("reference"),
+        "threshold": opts.get("threshold"),
+    }
+
+
+def gravity_value(g: Optional[Gravity]) -> Any:
+    if g is None or isinstance(g, (bool, np.bool_)):
+        return None if g is None else bool(g)
+    vec = as_vector("gravity", g)
+    if vec is None or len(vec) != 3:
+        raise client_error("gravity: expected true, false or [gx, gy, gz]")
+    return vec
+
+
+def torque_spec(opts: StaticTorqueOptions) -> Spec:
+    return {
+        "wrench": as_rows("wrench", opts.get("wrench"), 6),
+        "frame": opts.get("frame"),
+        "reference": opts.get("reference"),
+        "gravity": gravity_value(opts.get("gravity")),
+    }
+
+
+SPEC_OF = {
+    "fk": fk_spec,
+    "jacobian": jacobian_spec,
+    "inverse_velocity": velocity_spec,
+    "singularity": singularity_spec,
+    "static_torque": torque_spec,
+}
+
+
+class ClientBase(abc.ABC):
+    """The API of both clients. Every method raises a :class:`~kinserve.KinserveError`
+    subclass on an error answer."""
+
+    # ---------------------------------------------------------------- model cache
+
+    @abc.abstractmethod
+    def robots(self) -> List[Robot]:
+        """Every cached robot, sorted by name."""
+
+    @abc.abstractmethod
+    def robot(self, robot: str) -> Robot:
+        """One robot, by name or id."""
+
+    @abc.abstractmethod
+    def _upload(self, name: str, format: str, text: str, replace: bool) -> UploadResult: ...
+
+    def upload(
+        self,
+        name: str,
+        *,
+        urdf: Optional[str] = None,
+        dh: Optional[str] = None,
+        replace: bool = False,
+    ) -> UploadResult:
+        """Caches a model under ``name``: a URDF document or a DH table (JSON text).
+        Needs the admin token when the server has one."""
+        if (urdf is None) == (dh is None):
+            raise client_error("upload: give `urdf` or `dh` (exactly one)")
+        if urdf is not None:
+            return self._upload(name, "urdf", urdf, replace)
+        assert dh is not None
+        return self._upload(name, "dh", dh, replace)
+
+    @abc.abstractmethod
+    def delete(self, robot: str) -> Deleted:
+        """Removes an uploaded robot (bundled robots cannot be deleted)."""
+
+    # ---------------------------------------------------------------- kinematics
+
+    @abc.abstractmethod
+    def _call(self, op: str, robot: str, q: npt.NDArray[np.float64], batched: bool, spec: Spec) -> Any: ...
+
+    @abc.abstractmethod
+    def _compute(
+        self, robot: str, q: npt.NDArray[np.float64], batched: bool, specs: Dict[str, Spec]
+    ) -> ComputeResult: ...
+
+    def fk(self, robot: str, q: ArrayLike, *, frames: Optional[Sequence[str]] = None) -> FkResult:
+        """Poses ``T_base_frame`` of ``frames`` (default: every tip): (B, K, 4, 4), or
+        (K, 4, 4) for a 1-D q."""
+        qa, b = as_q(q)
+        r: FkResult = self._call("fk", robot, qa, b, {"frames": as_names(frames)})
+        return r
+
+    def jacobian(
+        self,
+        robot: str,
+        q: ArrayLike,
+        *,
+        frame: Optional[str] = None,
+        reference: Optional[str] = None,
+        rows: Optional[Sequence[str]] = None,
+        point: Optional[ArrayLike] = None,
+    ) -> JacobianResult:
+        """Geometric Jacobian of ``frame`` (default: the single tip), rows ``[w; v]`` in
+        ``reference`` ("base" or "frame") axes: (B, m, n), or (m, n) for a 1-D q."""
+        qa, b = as_q(q)
+        spec = {"frame": frame, "reference": reference, "rows": as_names(rows), "point": as_vector("point", point)}
+        r: JacobianResult = self._call("jacobian", robot, qa, b, spec)
+        return r
+
+    def inverse_velocity(
+        self,
+        robot: str,
+        q: ArrayLike,
+        twist: ArrayLike,
+        *,
+        frame: Optional[str] = None,
+        frames: Optional[Sequence[str]] = None,
+        rows: Optional[Sequence[str]] = None,
+        reference: Optional[str] = None,
+        damping: Optional[float] = None,
+        rank_tolerance: Optional[float] = None,
+        nullspace: Optional[ArrayLike] = None,
+    ) -> InverseVelocityResult:
+        """Joint velocities q̇ = J⁺ξ (damped least squares when ``damping`` > 0), plus
+        ``nullspace`` projected through (I − J⁺J). ``twist``: (m,) for every
+        configuration or (B, m)."""
+        qa, b = as_q(q)
+        spec = {
+            "twist": as_rows("twist", twist),
+            "frame": frame,
+            "frames": as_names(frames),
+            "rows": as_names(rows),
+            "reference": reference,
+            "damping": damping,
+            "rank_tolerance": rank_tolerance,
+            "nullspace": as_rows("nullspace", nullspace),
+        }
+        r: InverseVelocityResult = self._call("inverse_velocity", robot, qa, b, spec)
+        return r
+
+    def singularity(
+        self,
+        robot: str,
+        q: ArrayLike,
+        *,
+        frame: Optional[str] = None,
+        rows: Optional[Sequence[str]] = None,
+        reference: Optional[str] = None,
+        threshold: Optional[float] = None,
+    ) -> SingularityResult:
+        """Singular values, manipulability, condition number, det(J) when square, and
+        the lost and null directions of the (reduced) Jacobian."""
+        qa, b = as_q(q)
+        spec = {"frame": frame, "rows": as_names(rows), "reference": reference, "threshold": threshold}
+        r: SingularityResult = self._call("singularity", robot, qa, b, spec)
+        return r
+
+    def static_torque(
+        self,
+        robot: str,
+        q: ArrayLike,
+        *,
+        wrench: Optional[ArrayLike] = None,
+        frame: Optional[str] = None,
+        reference: Optional[str] = None,
+        gravity: Optional[Gravity] = None,
+    ) -> StaticTorqueResult:
+        """τ = Jᵀw for ``wrench`` = [n; f] (6 values, or (B, 6)) at ``frame``, plus the
+        gravity torque (default: on without a wrench, off with one)."""
+        qa, b = as_q(q)
+        spec = {
+            "wrench": as_rows("wrench", wrench, 6),
+            "frame": frame,
+            "reference": reference,
+            "gravity": gravity_value(gravity),
+        }
+        r: StaticTorqueResult = self._call("static_torque", robot, qa, b, spec)
+        return r
+
+    def compute(
+        self,
+        robot: str,
+        q: ArrayLike,
+        *,
+        fk: Optional[FkOptions] = None,
+        jacobian: Optional[JacobianOptions] = None,
+        inverse_velocity: Optional[InverseVelocityOptions] = None,
+        singularity: Optional[SingularityOptions] = None,
+        static_torque: Optional[StaticTorqueOptions] = None,
+    ) -> ComputeResult:
+        """Several outputs over the same q, one FK pass per configuration; each part
+        (a dict of the single method's options, ``{}`` for the defaults) equals the
+        single method's answer."""
+        qa, b = as_q(q)
+        parts: Dict[str, Any] = {
+            "fk": fk,
+            "jacobian": jacobian,
+            "inverse_velocity": inverse_velocity,
+            "singularity": singularity,
+            "static_torque": static_torque,
+        }
+        specs = {op: SPEC_OF[op](opts) for op, opts in parts.items() if opts is not None}
+        if not specs:
+            raise client_error("compute: ask for at least one part")
+        return self._compute(robot, qa, b, specs)
+
+    # ---------------------------------------------------------------- lifetime
+
+    @abc.abstractmethod
+    def close(self) -> None:
+        """Closes the connection(s)."""
+
+    def __enter__(self) -> "ClientBase":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def unbatch(arr: npt.NDArray[Any], batched: bool) -> npt.NDArray[Any]:
+    """Drops the batch axis of a (1, ...) array for an unbatched request (a 0-d array
+    becomes a numpy scalar through `[()]` at the call sites that need it)."""
+    if batched:
+        return arr
+    out: npt.NDArray[Any] = arr[0]
+    return out

@@ -1,0 +1,340 @@
+"""The gRPC transport (``grpcio``, stubs in :mod:`kinserve.v1`)."""
+
+from __future__ import annotations
+
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
+
+import grpc as _grpc
+import numpy as np
+import numpy.typing as npt
+
+from . import errors
+from ._base import ClientBase, Spec, client_error, unbatch
+from .types import (
+    ComputeResult,
+    Deleted,
+    FkResult,
+    InverseVelocityResult,
+    JacobianResult,
+    Joint,
+    Robot,
+    SingularityResult,
+    StaticTorqueResult,
+    UploadResult,
+)
+from .v1 import kinserve_pb2 as pb
+from .v1 import kinserve_pb2_grpc as pb_grpc
+
+__all__ = ["GrpcClient"]
+
+_JOINT_TYPE = {
+    pb.JOINT_TYPE_REVOLUTE: "revolute",
+    pb.JOINT_TYPE_CONTINUOUS: "continuous",
+    pb.JOINT_TYPE_PRISMATIC: "prismatic",
+}
+_FORMAT = {pb.MODEL_FORMAT_URDF: "urdf", pb.MODEL_FORMAT_DH_JSON: "dh"}
+_OUTCOME = {
+    pb.UPLOAD_OUTCOME_CREATED: "created",
+    pb.UPLOAD_OUTCOME_UNCHANGED: "unchanged",
+    pb.UPLOAD_OUTCOME_REPLACED: "replaced",
+}
+_REFERENCE_OUT = {pb.REFERENCE_BASE: "base", pb.REFERENCE_FRAME: "frame", pb.REFERENCE_UNSPECIFIED: "base"}
+
+
+def _reference(name: Optional[str]) -> int:
+    if name is None:
+        return int(pb.REFERENCE_UNSPECIFIED)
+    if name == "base":
+        return int(pb.REFERENCE_BASE)
+    if name == "frame":
+        return int(pb.REFERENCE_FRAME)
+    raise client_error(f"reference: unknown reference `{name}` (expected `base` or `frame`)")
+
+
+def _robot(d: Any) -> Robot:
+    return Robot(
+        id=d.id,
+        name=d.name,
+        robot_name=d.robot_name,
+        dof=int(d.dof),
+        joints=[
+            Joint(
+                j.name,
+                _JOINT_TYPE.get(j.type, "unspecified"),
+                j.lower if j.HasField("lower") else None,
+                j.upper if j.HasField("upper") else None,
+            )
+            for j in d.joints
+        ],
+        frames=list(d.frames),
+        tips=list(d.tips),
+        mass=float(d.mass),
+        bundled=bool(d.bundled),
+        format=_FORMAT.get(d.format, "unspecified"),
+    )
+
+
+def _rows(arr: Optional[npt.NDArray[np.float64]]) -> Tuple[List[float], int]:
+    """A per-configuration input as (flat values, rows): rows = 0 for one vector."""
+    if arr is None:
+        return [], 0
+    return arr.ravel().tolist(), (0 if arr.ndim == 1 else int(arr.shape[0]))
+
+
+def _shaped(values: Sequence[float], b: int, shape: Sequence[int], batched: bool, dtype: Any = np.float64) -> npt.NDArray[Any]:
+    arr = np.asarray(values, dtype=dtype).reshape((b, *shape))
+    return unbatch(arr, batched)
+
+
+def _scalars(values: Sequence[Any], batched: bool, dtype: Any = np.float64) -> Any:
+    arr = np.asarray(values, dtype=dtype)
+    return arr if batched else arr[0]
+
+
+# Option messages (FkOptions, ...) from a normalised spec: the single RPCs take the
+# same fields flattened, so one function fills either.
+
+def _fill_fk(msg: Any, s: Spec) -> None:
+    msg.frames.extend(s["frames"] or [])
+
+
+def _fill_jacobian(msg: Any, s: Spec) -> None:
+    msg.frame = s["frame"] or ""
+    msg.reference = _reference(s["reference"])
+    msg.rows.extend(s["rows"] or [])
+    msg.point.extend(s["point"] or [])
+
+
+def _fill_velocity(msg: Any, s: Spec) -> None:
+    if s["frame"] is not None and s["frames"] is not None:
+        raise client_error("frames: give `frame` or `frames`, not both")
+    if s["frames"] is not None and not s["frames"]:
+        raise client_error("frames: give at least one frame")
+    msg.frame = s["frame"] or ""
+    msg.frames.extend(s["frames"] or [])
+    msg.rows.extend(s["rows"] or [])
+    msg.reference = _reference(s["reference"])
+    twist, twist_rows = _rows(s["twist"])
+    msg.twist.extend(twist)
+    msg.twist_rows = twist_rows
+    if s["damping"] is not None:
+        msg.damping = float(s["damping"])
+    if s["rank_tolerance"] is not None:
+        msg.rank_tolerance = float(s["rank_tolerance"])
+    ns, ns_rows = _rows(s["nullspace"])
+    msg.nullspace.extend(ns)
+    msg.nullspace_rows = ns_rows
+
+
+def _fill_singularity(msg: Any, s: Spec) -> None:
+    msg.frame = s["frame"] or ""
+    msg.rows.extend(s["rows"] or [])
+    msg.reference = _reference(s["reference"])
+    if s["threshold"] is not None:
+        msg.threshold = float(s["threshold"])
+
+
+def _fill_torque(msg: Any, s: Spec) -> None:
+    wrench, rows = _rows(s["wrench"])
+    msg.wrench.extend(wrench)
+    msg.wrench_rows = rows
+    msg.frame = s["frame"] or ""
+    msg.reference = _reference(s["reference"])
+    g = s["gravity"]
+    if g is True:
+        msg.gravity.mode = pb.GRAVITY_MODE_ON
+    elif g is False:
+        msg.gravity.mode = pb.GRAVITY_MODE_OFF
+    elif g is not None:
+        msg.gravity.vector.extend(g)
+
+
+_FILL: Dict[str, Callable[[Any, Spec], None]] = {
+    "fk": _fill_fk,
+    "jacobian": _fill_jacobian,
+    "inverse_velocity": _fill_velocity,
+    "singularity": _fill_singularity,
+    "static_torque": _fill_torque,
+}
+
+_REQUEST = {
+    "fk": pb.ForwardKinematicsRequest,
+    "jacobian": pb.JacobianRequest,
+    "inverse_velocity": pb.InverseVelocityRequest,
+    "singularity": pb.SingularityRequest,
+    "static_torque": pb.StaticTorqueRequest,
+}
+_RPC = {
+    "fk": "ForwardKinematics",
+    "jacobian": "Jacobian",
+    "inverse_velocity": "InverseVelocity",
+    "singularity": "Singularity",
+    "static_torque": "StaticTorque",
+}
+_RESULT_FIELD = {
+    "fk": "fk",
+    "jacobian": "jacobian",
+    "inverse_velocity": "inverse_velocity",
+    "singularity": "singularity",
+    "static_torque": "static_torque",
+}
+
+
+def _parse(op: str, r: Any, b: int, n: int, batched: bool) -> Any:
+    """A result message as the client's result, shaped (B, ...) or unbatched."""
+    if op == "fk":
+        frames = list(r.frames)
+        return FkResult(frames=frames, poses=_shaped(r.poses, b, (len(frames), 4, 4), batched))
+    if op == "jacobian":
+        return JacobianResult(
+            frame=r.frame,
+            reference=_REFERENCE_OUT.get(r.reference, "base"),
+            rows=list(r.rows),
+            columns=list(r.columns),
+            jacobians=_shaped(r.jacobians, b, (len(r.rows), n), batched),
+        )
+    if op == "inverse_velocity":
+        return InverseVelocityResult(
+            frames=list(r.frames),
+            rows=list(r.rows),
+            qdot=_shaped(r.qdot, b, (n,), batched),
+            rank=_scalars(r.rank, batched, np.uint32),
+            sigma_min=_scalars(r.sigma_min, batched),
+            damping=float(r.damping),
+            residual=_scalars(r.residual, batched),
+        )
+    if op == "singularity":
+        return SingularityResult(
+            frame=r.frame,
+            rows=list(r.rows),
+            threshold=float(r.threshold),
+            singular_values=_shaped(r.singular_values, b, (int(r.k),), batched),
+            manipulability=_scalars(r.manipulability, batched),
+            condition_number=_scalars(r.condition_number, batched),
+            determinant=_scalars(r.determinant, batched) if len(r.determinant) else None,
+            singular=_scalars(r.singular, batched, np.bool_),
+            lost_direction=_shaped(r.lost_direction, b, (len(r.rows),), batched),
+            null_motion=_shaped(r.null_motion, b, (n,), batched),
+        )
+    if op == "static_torque":
+        return StaticTorqueResult(
+            reference=_REFERENCE_OUT.get(r.reference, "base"),
+            torque=_shaped(r.torque, b, (n,), batched),
+            frame=r.frame if r.HasField("frame") else None,
+            gravity_torque=_shaped(r.gravity_torque, b, (n,), batched) if len(r.gravity_torque) else None,
+            gravity=np.asarray(r.gravity, dtype=np.float64) if len(r.gravity) else None,
+        )
+    raise AssertionError(op)
+
+
+class GrpcClient(ClientBase):
+    """kinserve over gRPC (packed doubles: no JSON cost on large batches).
+
+    >>> kin = GrpcClient("127.0.0.1:50051")                   # doctest: +SKIP
+    >>> kin.fk("planar_2r", [[0.3, -1.1], [0, 0]]).poses.shape  # doctest: +SKIP
+    (2, 1, 4, 4)
+
+    Args:
+        target: ``host:port`` of the gRPC listener (any grpcio target, e.g.
+            ``dns:///kinserve-grpc.ns.svc:50051`` with ``round_robin``).
+        admin_token: sent as metadata ``authorization: Bearer …`` on Upload and Delete.
+        timeout: seconds per call (the call's deadline, which the server honours).
+        max_message_bytes: largest message sent or received.
+        options: more channel options, e.g. ``[("grpc.lb_policy_name", "round_robin")]``.
+        channel: a ready channel to use instead (``target`` is then ignored).
+    """
+
+    def __init__(
+        self,
+        target: str = "127.0.0.1:50051",
+        *,
+        admin_token: Optional[str] = None,
+        timeout: Optional[float] = 60.0,
+        max_message_bytes: int = 64 * 1024 * 1024,
+        options: Optional[Sequence[Tuple[str, Any]]] = None,
+        channel: Optional[_grpc.Channel] = None,
+    ) -> None:
+        self.target = target
+        self.admin_token = admin_token
+        self.timeout = timeout
+        opts = [
+            ("grpc.max_send_message_length", max_message_bytes),
+            ("grpc.max_receive_message_length", max_message_bytes),
+            *(options or []),
+        ]
+        self._channel = channel or _grpc.insecure_channel(target, options=opts)
+        self._robots = pb_grpc.RobotsStub(self._channel)
+        self._kin = pb_grpc.KinematicsStub(self._channel)
+
+    def _invoke(self, method: Callable[..., Any], request: Any, admin: bool = False) -> Any:
+        metadata = None
+        if admin and self.admin_token is not None:
+            metadata = (("authorization", f"Bearer {self.admin_token}"),)
+        try:
+            return method(request, timeout=self.timeout, metadata=metadata)
+        except _grpc.RpcError as e:
+            code = e.code() if hasattr(e, "code") else None
+            name = code.name if code is not None else "UNKNOWN"
+            details = e.details() if hasattr(e, "details") else str(e)
+            raise errors.from_grpc(name, details or name) from None
+
+    # ---------------------------------------------------------------- model cache
+
+    def robots(self) -> List[Robot]:
+        return [_robot(d) for d in self._invoke(self._robots.List, pb.ListRequest()).robots]
+
+    def robot(self, robot: str) -> Robot:
+        return _robot(self._invoke(self._robots.Get, pb.GetRequest(robot=robot)).robot)
+
+    def _upload(self, name: str, format: str, text: str, replace: bool) -> UploadResult:
+        req = pb.UploadRequest(name=name, replace=replace)
+        if format == "urdf":
+            req.urdf = text
+        else:
+            req.dh_json = text
+        r = self._invoke(self._robots.Upload, req, admin=True)
+        return UploadResult(robot=_robot(r.robot), outcome=_OUTCOME.get(r.outcome, "unspecified"))
+
+    def delete(self, robot: str) -> Deleted:
+        r = self._invoke(self._robots.Delete, pb.DeleteRequest(robot=robot), admin=True)
+        return Deleted(name=r.robot.name, id=r.robot.id)
+
+    # ---------------------------------------------------------------- kinematics
+
+    @staticmethod
+    def _q(req: Any, q: npt.NDArray[np.float64], batched: bool) -> None:
+        req.q.extend(q.ravel().tolist())
+        req.batch_size = int(q.shape[0]) if batched else 0
+
+    def _call(self, op: str, robot: str, q: npt.NDArray[np.float64], batched: bool, spec: Spec) -> Any:
+        req = _REQUEST[op](robot=robot)
+        self._q(req, q, batched)
+        _FILL[op](req, spec)
+        r = self._invoke(getattr(self._kin, _RPC[op]), req)
+        return _parse(op, getattr(r, _RESULT_FIELD[op]), int(r.batch_size), int(r.dof), batched)
+
+    def _compute(
+        self, robot: str, q: npt.NDArray[np.float64], batched: bool, specs: Dict[str, Spec]
+    ) -> ComputeResult:
+        req = pb.ComputeRequest(robot=robot)
+        self._q(req, q, batched)
+        for op, spec in specs.items():
+            part = getattr(req, op)
+            part.SetInParent()
+            _FILL[op](part, spec)
+        r = self._invoke(self._kin.Compute, req)
+        b, n = int(r.batch_size), int(r.dof)
+        parts = {op: _parse(op, getattr(r, op), b, n, batched) for op in specs if r.HasField(op)}
+        return ComputeResult(robot=r.robot, **parts)
+
+    def close(self) -> None:
+        self._channel.close()
+
+    def ready(self, timeout: float = 5.0) -> bool:
+        """Whether the channel connects within ``timeout`` seconds."""
+        try:
+            _grpc.channel_ready_future(self._channel).result(timeout=timeout)
+            return True
+        except _grpc.FutureTimeoutError:
+            return False
+

@@ -1,0 +1,265 @@
+"""The HTTP/JSON transport (``requests``)."""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import Any, Dict, List, Optional
+from urllib.parse import quote
+
+import numpy as np
+import numpy.typing as npt
+import requests
+
+from . import errors
+from ._base import ClientBase, Spec, client_error
+from .types import (
+    ComputeResult,
+    Deleted,
+    FkResult,
+    InverseVelocityResult,
+    JacobianResult,
+    Joint,
+    Robot,
+    SingularityResult,
+    StaticTorqueResult,
+    UploadResult,
+)
+
+__all__ = ["HttpClient"]
+
+_PATH = {
+    "fk": "fk",
+    "jacobian": "jacobian",
+    "inverse_velocity": "inverse-velocity",
+    "singularity": "singularity",
+    "static_torque": "static-torque",
+}
+
+
+def _robot(d: Dict[str, Any]) -> Robot:
+    return Robot(
+        id=d["id"],
+        name=d["name"],
+        robot_name=d["robot_name"],
+        dof=int(d["dof"]),
+        joints=[Joint(j["name"], j["type"], j.get("lower"), j.get("upper")) for j in d["joints"]],
+        frames=list(d["frames"]),
+        tips=list(d["tips"]),
+        mass=float(d["mass"]),
+        bundled=bool(d["bundled"]),
+        format=d["format"],
+    )
+
+
+def _f64(v: Any) -> npt.NDArray[Any]:
+    return np.asarray(v, dtype=np.float64)
+
+
+def _per_config(v: Any, dtype: Any = np.float64, null: float = math.nan) -> Any:
+    """A per-configuration scalar list (batched) or scalar (unbatched); JSON `null`
+    (condition_number at sigma_min = 0) becomes `null`'s value."""
+    if isinstance(v, list):
+        return np.asarray([null if x is None else x for x in v], dtype=dtype)
+    return np.asarray(null if v is None else v, dtype=dtype)[()]
+
+
+def _json_spec(spec: Spec) -> Dict[str, Any]:
+    out: Dict[str, Any] = {}
+    for k, v in spec.items():
+        if v is None:
+            continue
+        out[k] = v.tolist() if isinstance(v, np.ndarray) else v
+    return out
+
+
+def _fk(d: Dict[str, Any]) -> FkResult:
+    return FkResult(frames=list(d["frames"]), poses=_f64(d["poses"]))
+
+
+def _jacobian(d: Dict[str, Any]) -> JacobianResult:
+    return JacobianResult(
+        frame=d["frame"],
+        reference=d["reference"],
+        rows=list(d["rows"]),
+        columns=list(d["columns"]),
+        jacobians=_f64(d["jacobians"]),
+    )
+
+
+def _velocity(d: Dict[str, Any]) -> InverseVelocityResult:
+    return InverseVelocityResult(
+        frames=list(d["frames"]),
+        rows=list(d["rows"]),
+        qdot=_f64(d["qdot"]),
+        rank=_per_config(d["rank"], np.uint32),
+        sigma_min=_per_config(d["sigma_min"]),
+        damping=float(d["damping"]),
+        residual=_per_config(d["residual"]),
+    )
+
+
+def _singularity(d: Dict[str, Any]) -> SingularityResult:
+    det = d.get("determinant")
+    return SingularityResult(
+        frame=d["frame"],
+        rows=list(d["rows"]),
+        threshold=float(d["threshold"]),
+        singular_values=_f64(d["singular_values"]),
+        manipulability=_per_config(d["manipulability"]),
+        condition_number=_per_config(d["condition_number"], null=math.inf),
+        determinant=None if det is None else _per_config(det),
+        singular=_per_config(d["singular"], np.bool_),
+        lost_direction=_f64(d["lost_direction"]),
+        null_motion=_f64(d["null_motion"]),
+    )
+
+
+def _torque(d: Dict[str, Any]) -> StaticTorqueResult:
+    g = d.get("gravity")
+    gt = d.get("gravity_torque")
+    return StaticTorqueResult(
+        reference=d["reference"],
+        torque=_f64(d["torque"]),
+        frame=d.get("frame"),
+        gravity_torque=None if gt is None else _f64(gt),
+        gravity=None if g is None else _f64(g),
+    )
+
+
+_PARSE = {
+    "fk": _fk,
+    "jacobian": _jacobian,
+    "inverse_velocity": _velocity,
+    "singularity": _singularity,
+    "static_torque": _torque,
+}
+
+
+class HttpClient(ClientBase):
+    """kinserve over HTTP/JSON.
+
+    >>> kin = HttpClient("http://127.0.0.1:8080")            # doctest: +SKIP
+    >>> kin.fk("planar_2r", [[0.3, -1.1], [0, 0]]).poses.shape  # doctest: +SKIP
+    (2, 1, 4, 4)
+
+    Args:
+        base_url: ``http://host:port`` of the server's HTTP listener.
+        admin_token: sent as ``Authorization: Bearer …`` on uploads and deletes.
+        timeout: seconds per request (connect and read).
+        session: a ``requests.Session`` to use (one is made otherwise).
+    """
+
+    def __init__(
+        self,
+        base_url: str = "http://127.0.0.1:8080",
+        *,
+        admin_token: Optional[str] = None,
+        timeout: Optional[float] = 60.0,
+        session: Optional[requests.Session] = None,
+    ) -> None:
+        self.base_url = base_url.rstrip("/")
+        self.admin_token = admin_token
+        self.timeout = timeout
+        self._session = session or requests.Session()
+
+    # ---------------------------------------------------------------- plumbing
+
+    def _request(self, method: str, path: str, body: Optional[Dict[str, Any]] = None, admin: bool = False) -> Any:
+        headers = {"accept": "application/json"}
+        data: Optional[bytes] = None
+        if body is not None:
+            try:
+                # JSON cannot carry NaN or infinity: refuse them here rather than send
+                # invalid JSON.
+                data = json.dumps(body, allow_nan=False).encode()
+            except ValueError as e:
+                raise client_error(f"the request holds NaN or infinity, which JSON cannot carry ({e})") from e
+            headers["content-type"] = "application/json"
+        if admin and self.admin_token is not None:
+            headers["authorization"] = f"Bearer {self.admin_token}"
+        try:
+            resp = self._session.request(
+                method, self.base_url + path, data=data, headers=headers, timeout=self.timeout
+            )
+        except requests.Timeout as e:
+            raise errors.DeadlineExceeded(f"no answer within {self.timeout} s: {e}", code="transport") from e
+        except requests.RequestException as e:
+            raise errors.Unavailable(f"cannot reach {self.base_url}: {e}", code="transport") from e
+        if resp.status_code >= 400:
+            raise self._error(resp)
+        try:
+            return resp.json()
+        except ValueError as e:
+            raise errors.KinserveError(
+                f"the server answered HTTP {resp.status_code} with a body that is not JSON", code="transport",
+                status=resp.status_code,
+            ) from e
+
+    @staticmethod
+    def _error(resp: requests.Response) -> errors.KinserveError:
+        code: Optional[str] = None
+        message = resp.text.strip() or resp.reason or f"HTTP {resp.status_code}"
+        try:
+            err = resp.json().get("error", {})
+            code = err.get("code")
+            message = err.get("message", message)
+        except (ValueError, AttributeError):
+            pass
+        retry: Optional[float] = None
+        ra = resp.headers.get("retry-after")
+        if ra is not None:
+            try:
+                retry = float(ra)
+            except ValueError:
+                retry = None
+        return errors.from_http(resp.status_code, code, message, retry)
+
+    @staticmethod
+    def _p(robot: str) -> str:
+        return "/v1/robots/" + quote(robot, safe="")
+
+    # ---------------------------------------------------------------- model cache
+
+    def robots(self) -> List[Robot]:
+        return [_robot(d) for d in self._request("GET", "/v1/robots")["robots"]]
+
+    def robot(self, robot: str) -> Robot:
+        return _robot(self._request("GET", self._p(robot)))
+
+    def _upload(self, name: str, format: str, text: str, replace: bool) -> UploadResult:
+        body: Dict[str, Any] = {"name": name, format: text}
+        if replace:
+            body["replace"] = True
+        d = self._request("POST", "/v1/robots", body, admin=True)
+        return UploadResult(robot=_robot(d), outcome=d["outcome"])
+
+    def delete(self, robot: str) -> Deleted:
+        d = self._request("DELETE", self._p(robot), admin=True)
+        return Deleted(name=d["deleted"], id=d["id"])
+
+    # ---------------------------------------------------------------- kinematics
+
+    def _call(self, op: str, robot: str, q: npt.NDArray[np.float64], batched: bool, spec: Spec) -> Any:
+        body = {"q": q.tolist(), **_json_spec(spec)}
+        return _PARSE[op](self._request("POST", f"{self._p(robot)}/{_PATH[op]}", body))
+
+    def _compute(
+        self, robot: str, q: npt.NDArray[np.float64], batched: bool, specs: Dict[str, Spec]
+    ) -> ComputeResult:
+        body: Dict[str, Any] = {"q": q.tolist()}
+        for op, spec in specs.items():
+            body[op] = _json_spec(spec)
+        d = self._request("POST", f"{self._p(robot)}/compute", body)
+        parts = {op: _PARSE[op](d[op]) for op in specs if op in d}
+        return ComputeResult(robot=d["robot"], **parts)
+
+    def close(self) -> None:
+        self._session.close()
+
+    def ready(self) -> bool:
+        """Whether the server is ready (``GET /readyz`` answers 200)."""
+        try:
+            return self._session.get(self.base_url + "/readyz", timeout=self.timeout).status_code == 200
+        except requests.RequestException:
+            return False

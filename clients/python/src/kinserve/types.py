@@ -1,0 +1,210 @@
+"""Results and options shared by :class:`~kinserve.HttpClient` and
+:class:`~kinserve.GrpcClient`.
+
+Shapes follow the server's conventions (CONVENTIONS.md): with ``q`` of shape (B, n)
+every per-configuration array has a leading batch axis B; with a 1-D ``q`` of shape
+(n,) that axis is absent (per-configuration scalars are numpy scalars).
+
+* poses: (B, K, 4, 4), ``T_base_frame`` (maps frame coordinates to base coordinates)
+* jacobians: (B, m, n), rows ``wx wy wz vx vy vz`` (or the rows asked for)
+* qdot, torque, gravity_torque, null_motion: (B, n); singular_values: (B, k)
+* lost_direction: (B, m); rank, sigma_min, residual, manipulability,
+  condition_number (``inf`` where sigma_min = 0), determinant, singular: (B,)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import List, Optional, Sequence, TypedDict, Union
+
+import numpy as np
+import numpy.typing as npt
+
+__all__ = [
+    "Array",
+    "ArrayLike",
+    "Joint",
+    "Robot",
+    "UploadResult",
+    "Deleted",
+    "FkResult",
+    "JacobianResult",
+    "InverseVelocityResult",
+    "SingularityResult",
+    "StaticTorqueResult",
+    "ComputeResult",
+    "FkOptions",
+    "JacobianOptions",
+    "InverseVelocityOptions",
+    "SingularityOptions",
+    "StaticTorqueOptions",
+    "Gravity",
+]
+
+#: A float64 (or bool / uint32) numpy array as returned by the clients.
+Array = npt.NDArray[np.generic]
+#: Anything ``numpy.asarray`` turns into a float array: ndarray, nested lists.
+ArrayLike = npt.ArrayLike
+#: ``True`` (0, 0, -9.81), ``False`` (none), or the gravity vector [gx, gy, gz].
+Gravity = Union[bool, Sequence[float], npt.NDArray[np.float64]]
+
+
+@dataclass(frozen=True)
+class Joint:
+    """An actuated joint, in q order."""
+
+    name: str
+    #: "revolute", "continuous" or "prismatic".
+    type: str
+    #: Limits (rad, or m for prismatic joints); ``None`` when unlimited.
+    lower: Optional[float]
+    upper: Optional[float]
+
+
+@dataclass(frozen=True)
+class Robot:
+    """A cached robot model."""
+
+    #: Content id "sha256:<64 hex>", usable wherever a robot name is.
+    id: str
+    name: str
+    robot_name: str
+    #: n, the length of one configuration q.
+    dof: int
+    joints: List[Joint]
+    frames: List[str]
+    tips: List[str]
+    mass: float
+    bundled: bool
+    #: "urdf" or "dh".
+    format: str
+
+
+@dataclass(frozen=True)
+class UploadResult:
+    robot: Robot
+    #: "created", "unchanged" or "replaced".
+    outcome: str
+
+    @property
+    def created(self) -> bool:
+        return self.outcome == "created"
+
+
+@dataclass(frozen=True)
+class Deleted:
+    name: str
+    id: str
+
+
+@dataclass(frozen=True)
+class FkResult:
+    frames: List[str]
+    #: (B, K, 4, 4) or (K, 4, 4).
+    poses: Array
+
+
+@dataclass(frozen=True)
+class JacobianResult:
+    frame: str
+    #: "base" or "frame".
+    reference: str
+    rows: List[str]
+    columns: List[str]
+    #: (B, m, n) or (m, n).
+    jacobians: Array
+
+
+@dataclass(frozen=True)
+class InverseVelocityResult:
+    frames: List[str]
+    rows: List[str]
+    #: (B, n) or (n,).
+    qdot: Array
+    #: (B,) or a scalar.
+    rank: Array
+    sigma_min: Array
+    damping: float
+    residual: Array
+
+
+@dataclass(frozen=True)
+class SingularityResult:
+    frame: str
+    rows: List[str]
+    threshold: float
+    #: (B, k), descending.
+    singular_values: Array
+    manipulability: Array
+    #: ``inf`` where sigma_min = 0.
+    condition_number: Array
+    #: det(J) when the (reduced) Jacobian is square, else ``None``.
+    determinant: Optional[Array]
+    singular: Array
+    #: (B, m).
+    lost_direction: Array
+    #: (B, n).
+    null_motion: Array
+
+
+@dataclass(frozen=True)
+class StaticTorqueResult:
+    #: "base" or "frame".
+    reference: str
+    #: (B, n): tau = J^T w (+ gravity torque when included).
+    torque: Array
+    #: Frame of the wrench, when one was given.
+    frame: Optional[str]
+    #: (B, n) when gravity was included.
+    gravity_torque: Optional[Array]
+    #: (3,) gravity vector used, when included.
+    gravity: Optional[Array]
+
+
+@dataclass(frozen=True)
+class ComputeResult:
+    robot: str
+    fk: Optional[FkResult] = None
+    jacobian: Optional[JacobianResult] = None
+    inverse_velocity: Optional[InverseVelocityResult] = None
+    singularity: Optional[SingularityResult] = None
+    static_torque: Optional[StaticTorqueResult] = None
+
+
+class FkOptions(TypedDict, total=False):
+    frames: Sequence[str]
+
+
+class JacobianOptions(TypedDict, total=False):
+    frame: str
+    reference: str
+    rows: Sequence[str]
+    point: ArrayLike
+
+
+class _InverseVelocityRequired(TypedDict):
+    twist: ArrayLike
+
+
+class InverseVelocityOptions(_InverseVelocityRequired, total=False):
+    frame: str
+    frames: Sequence[str]
+    rows: Sequence[str]
+    reference: str
+    damping: float
+    rank_tolerance: float
+    nullspace: ArrayLike
+
+
+class SingularityOptions(TypedDict, total=False):
+    frame: str
+    rows: Sequence[str]
+    reference: str
+    threshold: float
+
+
+class StaticTorqueOptions(TypedDict, total=False):
+    wrench: ArrayLike
+    frame: str
+    reference: str
+    gravity: Gravity

@@ -1,0 +1,577 @@
+from google.protobuf.internal import containers as _containers
+from google.protobuf.internal import enum_type_wrapper as _enum_type_wrapper
+from google.protobuf import descriptor as _descriptor
+from google.protobuf import message as _message
+from collections.abc import Iterable as _Iterable, Mapping as _Mapping
+from typing import ClassVar as _ClassVar, Optional as _Optional, Union as _Union
+
+DESCRIPTOR: _descriptor.FileDescriptor
+
+class Reference(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
+    __slots__ = ()
+    REFERENCE_UNSPECIFIED: _ClassVar[Reference]
+    REFERENCE_BASE: _ClassVar[Reference]
+    REFERENCE_FRAME: _ClassVar[Reference]
+
+class JointType(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
+    __slots__ = ()
+    JOINT_TYPE_UNSPECIFIED: _ClassVar[JointType]
+    JOINT_TYPE_REVOLUTE: _ClassVar[JointType]
+    JOINT_TYPE_CONTINUOUS: _ClassVar[JointType]
+    JOINT_TYPE_PRISMATIC: _ClassVar[JointType]
+
+class ModelFormat(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
+    __slots__ = ()
+    MODEL_FORMAT_UNSPECIFIED: _ClassVar[ModelFormat]
+    MODEL_FORMAT_URDF: _ClassVar[ModelFormat]
+    MODEL_FORMAT_DH_JSON: _ClassVar[ModelFormat]
+
+class UploadOutcome(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
+    __slots__ = ()
+    UPLOAD_OUTCOME_UNSPECIFIED: _ClassVar[UploadOutcome]
+    UPLOAD_OUTCOME_CREATED: _ClassVar[UploadOutcome]
+    UPLOAD_OUTCOME_UNCHANGED: _ClassVar[UploadOutcome]
+    UPLOAD_OUTCOME_REPLACED: _ClassVar[UploadOutcome]
+
+class GravityMode(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
+    __slots__ = ()
+    GRAVITY_MODE_UNSPECIFIED: _ClassVar[GravityMode]
+    GRAVITY_MODE_AUTO: _ClassVar[GravityMode]
+    GRAVITY_MODE_OFF: _ClassVar[GravityMode]
+    GRAVITY_MODE_ON: _ClassVar[GravityMode]
+REFERENCE_UNSPECIFIED: Reference
+REFERENCE_BASE: Reference
+REFERENCE_FRAME: Reference
+JOINT_TYPE_UNSPECIFIED: JointType
+JOINT_TYPE_REVOLUTE: JointType
+JOINT_TYPE_CONTINUOUS: JointType
+JOINT_TYPE_PRISMATIC: JointType
+MODEL_FORMAT_UNSPECIFIED: ModelFormat
+MODEL_FORMAT_URDF: ModelFormat
+MODEL_FORMAT_DH_JSON: ModelFormat
+UPLOAD_OUTCOME_UNSPECIFIED: UploadOutcome
+UPLOAD_OUTCOME_CREATED: UploadOutcome
+UPLOAD_OUTCOME_UNCHANGED: UploadOutcome
+UPLOAD_OUTCOME_REPLACED: UploadOutcome
+GRAVITY_MODE_UNSPECIFIED: GravityMode
+GRAVITY_MODE_AUTO: GravityMode
+GRAVITY_MODE_OFF: GravityMode
+GRAVITY_MODE_ON: GravityMode
+
+class JointDescription(_message.Message):
+    __slots__ = ("name", "type", "lower", "upper")
+    NAME_FIELD_NUMBER: _ClassVar[int]
+    TYPE_FIELD_NUMBER: _ClassVar[int]
+    LOWER_FIELD_NUMBER: _ClassVar[int]
+    UPPER_FIELD_NUMBER: _ClassVar[int]
+    name: str
+    type: JointType
+    lower: float
+    upper: float
+    def __init__(self, name: _Optional[str] = ..., type: _Optional[_Union[JointType, str]] = ..., lower: _Optional[float] = ..., upper: _Optional[float] = ...) -> None: ...
+
+class RobotDescription(_message.Message):
+    __slots__ = ("id", "name", "robot_name", "dof", "joints", "frames", "tips", "mass", "bundled", "format")
+    ID_FIELD_NUMBER: _ClassVar[int]
+    NAME_FIELD_NUMBER: _ClassVar[int]
+    ROBOT_NAME_FIELD_NUMBER: _ClassVar[int]
+    DOF_FIELD_NUMBER: _ClassVar[int]
+    JOINTS_FIELD_NUMBER: _ClassVar[int]
+    FRAMES_FIELD_NUMBER: _ClassVar[int]
+    TIPS_FIELD_NUMBER: _ClassVar[int]
+    MASS_FIELD_NUMBER: _ClassVar[int]
+    BUNDLED_FIELD_NUMBER: _ClassVar[int]
+    FORMAT_FIELD_NUMBER: _ClassVar[int]
+    id: str
+    name: str
+    robot_name: str
+    dof: int
+    joints: _containers.RepeatedCompositeFieldContainer[JointDescription]
+    frames: _containers.RepeatedScalarFieldContainer[str]
+    tips: _containers.RepeatedScalarFieldContainer[str]
+    mass: float
+    bundled: bool
+    format: ModelFormat
+    def __init__(self, id: _Optional[str] = ..., name: _Optional[str] = ..., robot_name: _Optional[str] = ..., dof: _Optional[int] = ..., joints: _Optional[_Iterable[_Union[JointDescription, _Mapping]]] = ..., frames: _Optional[_Iterable[str]] = ..., tips: _Optional[_Iterable[str]] = ..., mass: _Optional[float] = ..., bundled: _Optional[bool] = ..., format: _Optional[_Union[ModelFormat, str]] = ...) -> None: ...
+
+class UploadRequest(_message.Message):
+    __slots__ = ("name", "urdf", "dh_json", "replace")
+    NAME_FIELD_NUMBER: _ClassVar[int]
+    URDF_FIELD_NUMBER: _ClassVar[int]
+    DH_JSON_FIELD_NUMBER: _ClassVar[int]
+    REPLACE_FIELD_NUMBER: _ClassVar[int]
+    name: str
+    urdf: str
+    dh_json: str
+    replace: bool
+    def __init__(self, name: _Optional[str] = ..., urdf: _Optional[str] = ..., dh_json: _Optional[str] = ..., replace: _Optional[bool] = ...) -> None: ...
+
+class UploadResponse(_message.Message):
+    __slots__ = ("robot", "outcome", "created")
+    ROBOT_FIELD_NUMBER: _ClassVar[int]
+    OUTCOME_FIELD_NUMBER: _ClassVar[int]
+    CREATED_FIELD_NUMBER: _ClassVar[int]
+    robot: RobotDescription
+    outcome: UploadOutcome
+    created: bool
+    def __init__(self, robot: _Optional[_Union[RobotDescription, _Mapping]] = ..., outcome: _Optional[_Union[UploadOutcome, str]] = ..., created: _Optional[bool] = ...) -> None: ...
+
+class ListRequest(_message.Message):
+    __slots__ = ()
+    def __init__(self) -> None: ...
+
+class ListResponse(_message.Message):
+    __slots__ = ("robots",)
+    ROBOTS_FIELD_NUMBER: _ClassVar[int]
+    robots: _containers.RepeatedCompositeFieldContainer[RobotDescription]
+    def __init__(self, robots: _Optional[_Iterable[_Union[RobotDescription, _Mapping]]] = ...) -> None: ...
+
+class GetRequest(_message.Message):
+    __slots__ = ("robot",)
+    ROBOT_FIELD_NUMBER: _ClassVar[int]
+    robot: str
+    def __init__(self, robot: _Optional[str] = ...) -> None: ...
+
+class GetResponse(_message.Message):
+    __slots__ = ("robot",)
+    ROBOT_FIELD_NUMBER: _ClassVar[int]
+    robot: RobotDescription
+    def __init__(self, robot: _Optional[_Union[RobotDescription, _Mapping]] = ...) -> None: ...
+
+class DeleteRequest(_message.Message):
+    __slots__ = ("robot",)
+    ROBOT_FIELD_NUMBER: _ClassVar[int]
+    robot: str
+    def __init__(self, robot: _Optional[str] = ...) -> None: ...
+
+class DeleteResponse(_message.Message):
+    __slots__ = ("robot",)
+    ROBOT_FIELD_NUMBER: _ClassVar[int]
+    robot: RobotDescription
+    def __init__(self, robot: _Optional[_Union[RobotDescription, _Mapping]] = ...) -> None: ...
+
+class FkOptions(_message.Message):
+    __slots__ = ("frames",)
+    FRAMES_FIELD_NUMBER: _ClassVar[int]
+    frames: _containers.RepeatedScalarFieldContainer[str]
+    def __init__(self, frames: _Optional[_Iterable[str]] = ...) -> None: ...
+
+class JacobianOptions(_message.Message):
+    __slots__ = ("frame", "reference", "rows", "point")
+    FRAME_FIELD_NUMBER: _ClassVar[int]
+    REFERENCE_FIELD_NUMBER: _ClassVar[int]
+    ROWS_FIELD_NUMBER: _ClassVar[int]
+    POINT_FIELD_NUMBER: _ClassVar[int]
+    frame: str
+    reference: Reference
+    rows: _containers.RepeatedScalarFieldContainer[str]
+    point: _containers.RepeatedScalarFieldContainer[float]
+    def __init__(self, frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., rows: _Optional[_Iterable[str]] = ..., point: _Optional[_Iterable[float]] = ...) -> None: ...
+
+class InverseVelocityOptions(_message.Message):
+    __slots__ = ("frame", "frames", "rows", "reference", "twist", "twist_rows", "damping", "rank_tolerance", "nullspace", "nullspace_rows")
+    FRAME_FIELD_NUMBER: _ClassVar[int]
+    FRAMES_FIELD_NUMBER: _ClassVar[int]
+    ROWS_FIELD_NUMBER: _ClassVar[int]
+    REFERENCE_FIELD_NUMBER: _ClassVar[int]
+    TWIST_FIELD_NUMBER: _ClassVar[int]
+    TWIST_ROWS_FIELD_NUMBER: _ClassVar[int]
+    DAMPING_FIELD_NUMBER: _ClassVar[int]
+    RANK_TOLERANCE_FIELD_NUMBER: _ClassVar[int]
+    NULLSPACE_FIELD_NUMBER: _ClassVar[int]
+    NULLSPACE_ROWS_FIELD_NUMBER: _ClassVar[int]
+    frame: str
+    frames: _containers.RepeatedScalarFieldContainer[str]
+    rows: _containers.RepeatedScalarFieldContainer[str]
+    reference: Reference
+    twist: _containers.RepeatedScalarFieldContainer[float]
+    twist_rows: int
+    damping: float
+    rank_tolerance: float
+    nullspace: _containers.RepeatedScalarFieldContainer[float]
+    nullspace_rows: int
+    def __init__(self, frame: _Optional[str] = ..., frames: _Optional[_Iterable[str]] = ..., rows: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., twist: _Optional[_Iterable[float]] = ..., twist_rows: _Optional[int] = ..., damping: _Optional[float] = ..., rank_tolerance: _Optional[float] = ..., nullspace: _Optional[_Iterable[float]] = ..., nullspace_rows: _Optional[int] = ...) -> None: ...
+
+class SingularityOptions(_message.Message):
+    __slots__ = ("frame", "rows", "reference", "threshold")
+    FRAME_FIELD_NUMBER: _ClassVar[int]
+    ROWS_FIELD_NUMBER: _ClassVar[int]
+    REFERENCE_FIELD_NUMBER: _ClassVar[int]
+    THRESHOLD_FIELD_NUMBER: _ClassVar[int]
+    frame: str
+    rows: _containers.RepeatedScalarFieldContainer[str]
+    reference: Reference
+    threshold: float
+    def __init__(self, frame: _Optional[str] = ..., rows: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., threshold: _Optional[float] = ...) -> None: ...
+
+class Gravity(_message.Message):
+    __slots__ = ("mode", "vector")
+    MODE_FIELD_NUMBER: _ClassVar[int]
+    VECTOR_FIELD_NUMBER: _ClassVar[int]
+    mode: GravityMode
+    vector: _containers.RepeatedScalarFieldContainer[float]
+    def __init__(self, mode: _Optional[_Union[GravityMode, str]] = ..., vector: _Optional[_Iterable[float]] = ...) -> None: ...
+
+class StaticTorqueOptions(_message.Message):
+    __slots__ = ("wrench", "wrench_rows", "frame", "reference", "gravity")
+    WRENCH_FIELD_NUMBER: _ClassVar[int]
+    WRENCH_ROWS_FIELD_NUMBER: _ClassVar[int]
+    FRAME_FIELD_NUMBER: _ClassVar[int]
+    REFERENCE_FIELD_NUMBER: _ClassVar[int]
+    GRAVITY_FIELD_NUMBER: _ClassVar[int]
+    wrench: _containers.RepeatedScalarFieldContainer[float]
+    wrench_rows: int
+    frame: str
+    reference: Reference
+    gravity: Gravity
+    def __init__(self, wrench: _Optional[_Iterable[float]] = ..., wrench_rows: _Optional[int] = ..., frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., gravity: _Optional[_Union[Gravity, _Mapping]] = ...) -> None: ...
+
+class FkResult(_message.Message):
+    __slots__ = ("frames", "poses")
+    FRAMES_FIELD_NUMBER: _ClassVar[int]
+    POSES_FIELD_NUMBER: _ClassVar[int]
+    frames: _containers.RepeatedScalarFieldContainer[str]
+    poses: _containers.RepeatedScalarFieldContainer[float]
+    def __init__(self, frames: _Optional[_Iterable[str]] = ..., poses: _Optional[_Iterable[float]] = ...) -> None: ...
+
+class JacobianResult(_message.Message):
+    __slots__ = ("frame", "reference", "rows", "columns", "jacobians")
+    FRAME_FIELD_NUMBER: _ClassVar[int]
+    REFERENCE_FIELD_NUMBER: _ClassVar[int]
+    ROWS_FIELD_NUMBER: _ClassVar[int]
+    COLUMNS_FIELD_NUMBER: _ClassVar[int]
+    JACOBIANS_FIELD_NUMBER: _ClassVar[int]
+    frame: str
+    reference: Reference
+    rows: _containers.RepeatedScalarFieldContainer[str]
+    columns: _containers.RepeatedScalarFieldContainer[str]
+    jacobians: _containers.RepeatedScalarFieldContainer[float]
+    def __init__(self, frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., rows: _Optional[_Iterable[str]] = ..., columns: _Optional[_Iterable[str]] = ..., jacobians: _Optional[_Iterable[float]] = ...) -> None: ...
+
+class InverseVelocityResult(_message.Message):
+    __slots__ = ("frames", "rows", "qdot", "rank", "sigma_min", "damping", "residual")
+    FRAMES_FIELD_NUMBER: _ClassVar[int]
+    ROWS_FIELD_NUMBER: _ClassVar[int]
+    QDOT_FIELD_NUMBER: _ClassVar[int]
+    RANK_FIELD_NUMBER: _ClassVar[int]
+    SIGMA_MIN_FIELD_NUMBER: _ClassVar[int]
+    DAMPING_FIELD_NUMBER: _ClassVar[int]
+    RESIDUAL_FIELD_NUMBER: _ClassVar[int]
+    frames: _containers.RepeatedScalarFieldContainer[str]
+    rows: _containers.RepeatedScalarFieldContainer[str]
+    qdot: _containers.RepeatedScalarFieldContainer[float]
+    rank: _containers.RepeatedScalarFieldContainer[int]
+    sigma_min: _containers.RepeatedScalarFieldContainer[float]
+    damping: float
+    residual: _containers.RepeatedScalarFieldContainer[float]
+    def __init__(self, frames: _Optional[_Iterable[str]] = ..., rows: _Optional[_Iterable[str]] = ..., qdot: _Optional[_Iterable[float]] = ..., rank: _Optional[_Iterable[int]] = ..., sigma_min: _Optional[_Iterable[float]] = ..., damping: _Optional[float] = ..., residual: _Optional[_Iterable[float]] = ...) -> None: ...
+
+class SingularityResult(_message.Message):
+    __slots__ = ("frame", "rows", "k", "singular_values", "manipulability", "condition_number", "determinant", "singular", "lost_direction", "null_motion", "threshold")
+    FRAME_FIELD_NUMBER: _ClassVar[int]
+    ROWS_FIELD_NUMBER: _ClassVar[int]
+    K_FIELD_NUMBER: _ClassVar[int]
+    SINGULAR_VALUES_FIELD_NUMBER: _ClassVar[int]
+    MANIPULABILITY_FIELD_NUMBER: _ClassVar[int]
+    CONDITION_NUMBER_FIELD_NUMBER: _ClassVar[int]
+    DETERMINANT_FIELD_NUMBER: _ClassVar[int]
+    SINGULAR_FIELD_NUMBER: _ClassVar[int]
+    LOST_DIRECTION_FIELD_NUMBER: _ClassVar[int]
+    NULL_MOTION_FIELD_NUMBER: _ClassVar[int]
+    THRESHOLD_FIELD_NUMBER: _ClassVar[int]
+    frame: str
+    rows: _containers.RepeatedScalarFieldContainer[str]
+    k: int
+    singular_values: _containers.RepeatedScalarFieldContainer[float]
+    manipulability: _containers.RepeatedScalarFieldContainer[float]
+    condition_number: _containers.RepeatedScalarFieldContainer[float]
+    determinant: _containers.RepeatedScalarFieldContainer[float]
+    singular: _containers.RepeatedScalarFieldContainer[bool]
+    lost_direction: _containers.RepeatedScalarFieldContainer[float]
+    null_motion: _containers.RepeatedScalarFieldContainer[float]
+    threshold: float
+    def __init__(self, frame: _Optional[str] = ..., rows: _Optional[_Iterable[str]] = ..., k: _Optional[int] = ..., singular_values: _Optional[_Iterable[float]] = ..., manipulability: _Optional[_Iterable[float]] = ..., condition_number: _Optional[_Iterable[float]] = ..., determinant: _Optional[_Iterable[float]] = ..., singular: _Optional[_Iterable[bool]] = ..., lost_direction: _Optional[_Iterable[float]] = ..., null_motion: _Optional[_Iterable[float]] = ..., threshold: _Optional[float] = ...) -> None: ...
+
+class StaticTorqueResult(_message.Message):
+    __slots__ = ("frame", "reference", "torque", "gravity_torque", "gravity")
+    FRAME_FIELD_NUMBER: _ClassVar[int]
+    REFERENCE_FIELD_NUMBER: _ClassVar[int]
+    TORQUE_FIELD_NUMBER: _ClassVar[int]
+    GRAVITY_TORQUE_FIELD_NUMBER: _ClassVar[int]
+    GRAVITY_FIELD_NUMBER: _ClassVar[int]
+    frame: str
+    reference: Reference
+    torque: _containers.RepeatedScalarFieldContainer[float]
+    gravity_torque: _containers.RepeatedScalarFieldContainer[float]
+    gravity: _containers.RepeatedScalarFieldContainer[float]
+    def __init__(self, frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., torque: _Optional[_Iterable[float]] = ..., gravity_torque: _Optional[_Iterable[float]] = ..., gravity: _Optional[_Iterable[float]] = ...) -> None: ...
+
+class ForwardKinematicsRequest(_message.Message):
+    __slots__ = ("robot", "q", "batch_size", "frames")
+    ROBOT_FIELD_NUMBER: _ClassVar[int]
+    Q_FIELD_NUMBER: _ClassVar[int]
+    BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
+    FRAMES_FIELD_NUMBER: _ClassVar[int]
+    robot: str
+    q: _containers.RepeatedScalarFieldContainer[float]
+    batch_size: int
+    frames: _containers.RepeatedScalarFieldContainer[str]
+    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frames: _Optional[_Iterable[str]] = ...) -> None: ...
+
+class ForwardKinematicsResponse(_message.Message):
+    __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "fk")
+    ROBOT_FIELD_NUMBER: _ClassVar[int]
+    ROBOT_ID_FIELD_NUMBER: _ClassVar[int]
+    BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
+    BATCHED_FIELD_NUMBER: _ClassVar[int]
+    DOF_FIELD_NUMBER: _ClassVar[int]
+    FK_FIELD_NUMBER: _ClassVar[int]
+    robot: str
+    robot_id: str
+    batch_size: int
+    batched: bool
+    dof: int
+    fk: FkResult
+    def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., fk: _Optional[_Union[FkResult, _Mapping]] = ...) -> None: ...
+
+class JacobianRequest(_message.Message):
+    __slots__ = ("robot", "q", "batch_size", "frame", "reference", "rows", "point")
+    ROBOT_FIELD_NUMBER: _ClassVar[int]
+    Q_FIELD_NUMBER: _ClassVar[int]
+    BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
+    FRAME_FIELD_NUMBER: _ClassVar[int]
+    REFERENCE_FIELD_NUMBER: _ClassVar[int]
+    ROWS_FIELD_NUMBER: _ClassVar[int]
+    POINT_FIELD_NUMBER: _ClassVar[int]
+    robot: str
+    q: _containers.RepeatedScalarFieldContainer[float]
+    batch_size: int
+    frame: str
+    reference: Reference
+    rows: _containers.RepeatedScalarFieldContainer[str]
+    point: _containers.RepeatedScalarFieldContainer[float]
+    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., rows: _Optional[_Iterable[str]] = ..., point: _Optional[_Iterable[float]] = ...) -> None: ...
+
+class JacobianResponse(_message.Message):
+    __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "jacobian")
+    ROBOT_FIELD_NUMBER: _ClassVar[int]
+    ROBOT_ID_FIELD_NUMBER: _ClassVar[int]
+    BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
+    BATCHED_FIELD_NUMBER: _ClassVar[int]
+    DOF_FIELD_NUMBER: _ClassVar[int]
+    JACOBIAN_FIELD_NUMBER: _ClassVar[int]
+    robot: str
+    robot_id: str
+    batch_size: int
+    batched: bool
+    dof: int
+    jacobian: JacobianResult
+    def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., jacobian: _Optional[_Union[JacobianResult, _Mapping]] = ...) -> None: ...
+
+class InverseVelocityRequest(_message.Message):
+    __slots__ = ("robot", "q", "batch_size", "frame", "frames", "rows", "reference", "twist", "twist_rows", "damping", "rank_tolerance", "nullspace", "nullspace_rows")
+    ROBOT_FIELD_NUMBER: _ClassVar[int]
+    Q_FIELD_NUMBER: _ClassVar[int]
+    BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
+    FRAME_FIELD_NUMBER: _ClassVar[int]
+    FRAMES_FIELD_NUMBER: _ClassVar[int]
+    ROWS_FIELD_NUMBER: _ClassVar[int]
+    REFERENCE_FIELD_NUMBER: _ClassVar[int]
+    TWIST_FIELD_NUMBER: _ClassVar[int]
+    TWIST_ROWS_FIELD_NUMBER: _ClassVar[int]
+    DAMPING_FIELD_NUMBER: _ClassVar[int]
+    RANK_TOLERANCE_FIELD_NUMBER: _ClassVar[int]
+    NULLSPACE_FIELD_NUMBER: _ClassVar[int]
+    NULLSPACE_ROWS_FIELD_NUMBER: _ClassVar[int]
+    robot: str
+    q: _containers.RepeatedScalarFieldContainer[float]
+    batch_size: int
+    frame: str
+    frames: _containers.RepeatedScalarFieldContainer[str]
+    rows: _containers.RepeatedScalarFieldContainer[str]
+    reference: Reference
+    twist: _containers.RepeatedScalarFieldContainer[float]
+    twist_rows: int
+    damping: float
+    rank_tolerance: float
+    nullspace: _containers.RepeatedScalarFieldContainer[float]
+    nullspace_rows: int
+    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frame: _Optional[str] = ..., frames: _Optional[_Iterable[str]] = ..., rows: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., twist: _Optional[_Iterable[float]] = ..., twist_rows: _Optional[int] = ..., damping: _Optional[float] = ..., rank_tolerance: _Optional[float] = ..., nullspace: _Optional[_Iterable[float]] = ..., nullspace_rows: _Optional[int] = ...) -> None: ...
+
+class InverseVelocityResponse(_message.Message):
+    __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "inverse_velocity")
+    ROBOT_FIELD_NUMBER: _ClassVar[int]
+    ROBOT_ID_FIELD_NUMBER: _ClassVar[int]
+    BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
+    BATCHED_FIELD_NUMBER: _ClassVar[int]
+    DOF_FIELD_NUMBER: _ClassVar[int]
+    INVERSE_VELOCITY_FIELD_NUMBER: _ClassVar[int]
+    robot: str
+    robot_id: str
+    batch_size: int
+    batched: bool
+    dof: int
+    inverse_velocity: InverseVelocityResult
+    def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., inverse_velocity: _Optional[_Union[InverseVelocityResult, _Mapping]] = ...) -> None: ...
+
+class SingularityRequest(_message.Message):
+    __slots__ = ("robot", "q", "batch_size", "frame", "rows", "reference", "threshold")
+    ROBOT_FIELD_NUMBER: _ClassVar[int]
+    Q_FIELD_NUMBER: _ClassVar[int]
+    BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
+    FRAME_FIELD_NUMBER: _ClassVar[int]
+    ROWS_FIELD_NUMBER: _ClassVar[int]
+    REFERENCE_FIELD_NUMBER: _ClassVar[int]
+    THRESHOLD_FIELD_NUMBER: _ClassVar[int]
+    robot: str
+    q: _containers.RepeatedScalarFieldContainer[float]
+    batch_size: int
+    frame: str
+    rows: _containers.RepeatedScalarFieldContainer[str]
+    reference: Reference
+    threshold: float
+    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frame: _Optional[str] = ..., rows: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., threshold: _Optional[float] = ...) -> None: ...
+
+class SingularityResponse(_message.Message):
+    __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "singularity")
+    ROBOT_FIELD_NUMBER: _ClassVar[int]
+    ROBOT_ID_FIELD_NUMBER: _ClassVar[int]
+    BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
+    BATCHED_FIELD_NUMBER: _ClassVar[int]
+    DOF_FIELD_NUMBER: _ClassVar[int]
+    SINGULARITY_FIELD_NUMBER: _ClassVar[int]
+    robot: str
+    robot_id: str
+    batch_size: int
+    batched: bool
+    dof: int
+    singularity: SingularityResult
+    def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., singularity: _Optional[_Union[SingularityResult, _Mapping]] = ...) -> None: ...
+
+class StaticTorqueRequest(_message.Message):
+    __slots__ = ("robot", "q", "batch_size", "wrench", "wrench_rows", "frame", "reference", "gravity")
+    ROBOT_FIELD_NUMBER: _ClassVar[int]
+    Q_FIELD_NUMBER: _ClassVar[int]
+    BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
+    WRENCH_FIELD_NUMBER: _ClassVar[int]
+    WRENCH_ROWS_FIELD_NUMBER: _ClassVar[int]
+    FRAME_FIELD_NUMBER: _ClassVar[int]
+    REFERENCE_FIELD_NUMBER: _ClassVar[int]
+    GRAVITY_FIELD_NUMBER: _ClassVar[int]
+    robot: str
+    q: _containers.RepeatedScalarFieldContainer[float]
+    batch_size: int
+    wrench: _containers.RepeatedScalarFieldContainer[float]
+    wrench_rows: int
+    frame: str
+    reference: Reference
+    gravity: Gravity
+    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., wrench: _Optional[_Iterable[float]] = ..., wrench_rows: _Optional[int] = ..., frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., gravity: _Optional[_Union[Gravity, _Mapping]] = ...) -> None: ...
+
+class StaticTorqueResponse(_message.Message):
+    __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "static_torque")
+    ROBOT_FIELD_NUMBER: _ClassVar[int]
+    ROBOT_ID_FIELD_NUMBER: _ClassVar[int]
+    BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
+    BATCHED_FIELD_NUMBER: _ClassVar[int]
+    DOF_FIELD_NUMBER: _ClassVar[int]
+    STATIC_TORQUE_FIELD_NUMBER: _ClassVar[int]
+    robot: str
+    robot_id: str
+    batch_size: int
+    batched: bool
+    dof: int
+    static_torque: StaticTorqueResult
+    def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., static_torque: _Optional[_Union[StaticTorqueResult, _Mapping]] = ...) -> None: ...
+
+class ComputeRequest(_message.Message):
+    __slots__ = ("robot", "q", "batch_size", "fk", "jacobian", "inverse_velocity", "singularity", "static_torque")
+    ROBOT_FIELD_NUMBER: _ClassVar[int]
+    Q_FIELD_NUMBER: _ClassVar[int]
+    BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
+    FK_FIELD_NUMBER: _ClassVar[int]
+    JACOBIAN_FIELD_NUMBER: _ClassVar[int]
+    INVERSE_VELOCITY_FIELD_NUMBER: _ClassVar[int]
+    SINGULARITY_FIELD_NUMBER: _ClassVar[int]
+    STATIC_TORQUE_FIELD_NUMBER: _ClassVar[int]
+    robot: str
+    q: _containers.RepeatedScalarFieldContainer[float]
+    batch_size: int
+    fk: FkOptions
+    jacobian: JacobianOptions
+    inverse_velocity: InverseVelocityOptions
+    singularity: SingularityOptions
+    static_torque: StaticTorqueOptions
+    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., fk: _Optional[_Union[FkOptions, _Mapping]] = ..., jacobian: _Optional[_Union[JacobianOptions, _Mapping]] = ..., inverse_velocity: _Optional[_Union[InverseVelocityOptions, _Mapping]] = ..., singularity: _Optional[_Union[SingularityOptions, _Mapping]] = ..., static_torque: _Optional[_Union[StaticTorqueOptions, _Mapping]] = ...) -> None: ...
+
+class ComputeResponse(_message.Message):
+    __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "fk", "jacobian", "inverse_velocity", "singularity", "static_torque")
+    ROBOT_FIELD_NUMBER: _ClassVar[int]
+    ROBOT_ID_FIELD_NUMBER: _ClassVar[int]
+    BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
+    BATCHED_FIELD_NUMBER: _ClassVar[int]
+    DOF_FIELD_NUMBER: _ClassVar[int]
+    FK_FIELD_NUMBER: _ClassVar[int]
+    JACOBIAN_FIELD_NUMBER: _ClassVar[int]
+    INVERSE_VELOCITY_FIELD_NUMBER: _ClassVar[int]
+    SINGULARITY_FIELD_NUMBER: _ClassVar[int]
+    STATIC_TORQUE_FIELD_NUMBER: _ClassVar[int]
+    robot: str
+    robot_id: str
+    batch_size: int
+    batched: bool
+    dof: int
+    fk: FkResult
+    jacobian: JacobianResult
+    inverse_velocity: InverseVelocityResult
+    singularity: SingularityResult
+    static_torque: StaticTorqueResult
+    def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., fk: _Optional[_Union[FkResult, _Mapping]] = ..., jacobian: _Optional[_Union[JacobianResult, _Mapping]] = ..., inverse_velocity: _Optional[_Union[InverseVelocityResult, _Mapping]] = ..., singularity: _Optional[_Union[SingularityResult, _Mapping]] = ..., static_torque: _Optional[_Union[StaticTorqueResult, _Mapping]] = ...) -> None: ...
+
+class StreamSettings(_message.Message):
+    __slots__ = ("robot", "fk", "jacobian", "inverse_velocity", "singularity", "static_torque")
+    ROBOT_FIELD_NUMBER: _ClassVar[int]
+    FK_FIELD_NUMBER: _ClassVar[int]
+    JACOBIAN_FIELD_NUMBER: _ClassVar[int]
+    INVERSE_VELOCITY_FIELD_NUMBER: _ClassVar[int]
+    SINGULARITY_FIELD_NUMBER: _ClassVar[int]
+    STATIC_TORQUE_FIELD_NUMBER: _ClassVar[int]
+    robot: str
+    fk: FkOptions
+    jacobian: JacobianOptions
+    inverse_velocity: InverseVelocityOptions
+    singularity: SingularityOptions
+    static_torque: StaticTorqueOptions
+    def __init__(self, robot: _Optional[str] = ..., fk: _Optional[_Union[FkOptions, _Mapping]] = ..., jacobian: _Optional[_Union[JacobianOptions, _Mapping]] = ..., inverse_velocity: _Optional[_Union[InverseVelocityOptions, _Mapping]] = ..., singularity: _Optional[_Union[SingularityOptions, _Mapping]] = ..., static_torque: _Optional[_Union[StaticTorqueOptions, _Mapping]] = ...) -> None: ...
+
+class StreamRequest(_message.Message):
+    __slots__ = ("settings", "q", "batch_size", "twist", "twist_rows", "nullspace", "nullspace_rows", "wrench", "wrench_rows", "sequence")
+    SETTINGS_FIELD_NUMBER: _ClassVar[int]
+    Q_FIELD_NUMBER: _ClassVar[int]
+    BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
+    TWIST_FIELD_NUMBER: _ClassVar[int]
+    TWIST_ROWS_FIELD_NUMBER: _ClassVar[int]
+    NULLSPACE_FIELD_NUMBER: _ClassVar[int]
+    NULLSPACE_ROWS_FIELD_NUMBER: _ClassVar[int]
+    WRENCH_FIELD_NUMBER: _ClassVar[int]
+    WRENCH_ROWS_FIELD_NUMBER: _ClassVar[int]
+    SEQUENCE_FIELD_NUMBER: _ClassVar[int]
+    settings: StreamSettings
+    q: _containers.RepeatedScalarFieldContainer[float]
+    batch_size: int
+    twist: _containers.RepeatedScalarFieldContainer[float]
+    twist_rows: int
+    nullspace: _containers.RepeatedScalarFieldContainer[float]
+    nullspace_rows: int
+    wrench: _containers.RepeatedScalarFieldContainer[float]
+    wrench_rows: int
+    sequence: int
+    def __init__(self, settings: _Optional[_Union[StreamSettings, _Mapping]] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., twist: _Optional[_Iterable[float]] = ..., twist_rows: _Optional[int] = ..., nullspace: _Optional[_Iterable[float]] = ..., nullspace_rows: _Optional[int] = ..., wrench: _Optional[_Iterable[float]] = ..., wrench_rows: _Optional[int] = ..., sequence: _Optional[int] = ...) -> None: ...
+
+class StreamResponse(_message.Message):
+    __slots__ = ("sequence", "result")
+    SEQUENCE_FIELD_NUMBER: _ClassVar[int]
+    RESULT_FIELD_NUMBER: _ClassVar[int]
+    sequence: int
+    result: ComputeResponse
+    def __init__(self, sequence: _Optional[int] = ..., result: _Optional[_Union[ComputeResponse, _Mapping]] = ...) -> None: ...
