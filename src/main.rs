@@ -70,14 +70,6 @@ struct Args {
     /// replicas after a scale-up (0 = never).
     #[arg(long, env = "KINSERVE_GRPC_MAX_CONNECTION_AGE_MS", default_value_t = 0)]
     grpc_max_connection_age_ms: u64,
-    /// How long streams may outlive --grpc-max-connection-age-ms before the connection
-    /// is closed forcibly, in milliseconds (0 = until they end).
-    #[arg(
-        long,
-        env = "KINSERVE_GRPC_MAX_CONNECTION_AGE_GRACE_MS",
-        default_value_t = 0
-    )]
-    grpc_max_connection_age_grace_ms: u64,
     /// Log filter (tracing EnvFilter syntax).
     #[arg(long, env = "KINSERVE_LOG", default_value = "info")]
     log: String,
@@ -141,8 +133,6 @@ fn main() -> std::process::ExitCode {
             shutdown_grace: Duration::from_millis(args.shutdown_grace_ms),
             grpc_max_connection_age: (args.grpc_max_connection_age_ms > 0)
                 .then(|| Duration::from_millis(args.grpc_max_connection_age_ms)),
-            grpc_max_connection_age_grace: (args.grpc_max_connection_age_grace_ms > 0)
-                .then(|| Duration::from_millis(args.grpc_max_connection_age_grace_ms)),
         };
         let running = match start(cfg).await {
             Ok(r) => r,

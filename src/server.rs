@@ -41,11 +41,9 @@ pub struct ServerConfig {
     pub admin_token: Option<String>,
     /// Longest a shutdown waits for requests in flight.
     pub shutdown_grace: Duration,
-    /// gRPC connections older than this are closed gracefully (GOAWAY) so that clients
-    /// rebalance; `None`: never.
+    /// gRPC connections older than this are closed gracefully (GOAWAY; streams in
+    /// flight finish) so that clients rebalance; `None`: never.
     pub grpc_max_connection_age: Option<Duration>,
-    /// How long streams may outlive `grpc_max_connection_age`; `None`: until they end.
-    pub grpc_max_connection_age_grace: Option<Duration>,
 }
 
 impl Default for ServerConfig {
@@ -62,7 +60,6 @@ impl Default for ServerConfig {
             admin_token: None,
             shutdown_grace: Duration::from_secs(10),
             grpc_max_connection_age: None,
-            grpc_max_connection_age_grace: None,
         }
     }
 }
@@ -139,7 +136,6 @@ pub async fn start(cfg: ServerConfig) -> Result<Running> {
             max_message_bytes: cfg.max_grpc_message_bytes,
             admin_token: cfg.admin_token.clone(),
             max_connection_age: cfg.grpc_max_connection_age,
-            max_connection_age_grace: cfg.grpc_max_connection_age_grace,
         };
         let service = service.clone();
         async move {

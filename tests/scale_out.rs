@@ -163,30 +163,89 @@ async fn a_name_clashing_with_different_content_fails_start_up() {
     assert!(missing.to_string().contains("does-not-exist"), "{missing}");
 }
 
-/// A TCP proxy in front of the gRPC port that counts the connections it accepted and
-/// the ones the far side closed.
-async fn counting_proxy(
-    upstream: std::net::SocketAddr,
-) -> (std::net::SocketAddr, Arc<AtomicUsize>, Arc<AtomicUsize>) {
+/// What a [`counting_proxy`] saw.
+#[derive(Default)]
+struct Seen {
+    /// Connections accepted.
+    opened: AtomicUsize,
+    /// Connections the server side ended.
+    closed: AtomicUsize,
+    /// HTTP/2 GOAWAY frames from the server.
+    goaways: AtomicUsize,
+}
+
+/// Counts the HTTP/2 GOAWAY frames (type 7) in the server-to-client byte stream
+/// (frames: 3-byte length, 1-byte type, 1-byte flags, 4-byte stream id, payload).
+#[derive(Default)]
+struct FrameScanner {
+    buf: Vec<u8>,
+}
+
+impl FrameScanner {
+    fn feed(&mut self, bytes: &[u8]) -> usize {
+        self.buf.extend_from_slice(bytes);
+        let mut goaways = 0;
+        let mut at = 0;
+        while self.buf.len() >= at + 9 {
+            let len =
+                u32::from_be_bytes([0, self.buf[at], self.buf[at + 1], self.buf[at + 2]]) as usize;
+            if self.buf.len() < at + 9 + len {
+                break;
+            }
+            if self.buf[at + 3] == 7 {
+                goaways += 1;
+            }
+            at += 9 + len;
+        }
+        self.buf.drain(..at);
+        goaways
+    }
+}
+
+/// A TCP proxy in front of the gRPC port that counts connections and GOAWAY frames.
+async fn counting_proxy(upstream: std::net::SocketAddr) -> (std::net::SocketAddr, Arc<Seen>) {
+    use tokio::io::{AsyncReadExt, AsyncWriteExt};
     let listener = TcpListener::bind("127.0.0.1:0").await.expect("bind proxy");
     let addr = listener.local_addr().expect("proxy addr");
-    let (opened, closed) = (Arc::new(AtomicUsize::new(0)), Arc::new(AtomicUsize::new(0)));
+    let seen = Arc::new(Seen::default());
     tokio::spawn({
-        let (opened, closed) = (opened.clone(), closed.clone());
+        let seen = seen.clone();
         async move {
-            while let Ok((mut client, _)) = listener.accept().await {
-                opened.fetch_add(1, Ordering::SeqCst);
-                let closed = closed.clone();
+            while let Ok((client, _)) = listener.accept().await {
+                seen.opened.fetch_add(1, Ordering::SeqCst);
+                let seen = seen.clone();
                 tokio::spawn(async move {
-                    if let Ok(mut server) = TcpStream::connect(upstream).await {
-                        let _ = tokio::io::copy_bidirectional(&mut client, &mut server).await;
+                    let Ok(server) = TcpStream::connect(upstream).await else {
+                        return;
+                    };
+                    let (mut client_rx, mut client_tx) = client.into_split();
+                    let (mut server_rx, mut server_tx) = server.into_split();
+                    let up = tokio::spawn(async move {
+                        let _ = tokio::io::copy(&mut client_rx, &mut server_tx).await;
+                        let _ = server_tx.shutdown().await;
+                    });
+                    let mut scanner = FrameScanner::default();
+                    let mut buf = vec![0u8; 64 * 1024];
+                    loop {
+                        match server_rx.read(&mut buf).await {
+                            Ok(0) | Err(_) => break,
+                            Ok(k) => {
+                                let g = scanner.feed(&buf[..k]);
+                                seen.goaways.fetch_add(g, Ordering::SeqCst);
+                                if client_tx.write_all(&buf[..k]).await.is_err() {
+                                    break;
+                                }
+                            }
+                        }
                     }
-                    closed.fetch_add(1, Ordering::SeqCst);
+                    let _ = client_tx.shutdown().await;
+                    seen.closed.fetch_add(1, Ordering::SeqCst);
+                    up.abort();
                 });
             }
         }
     });
-    (addr, opened, closed)
+    (addr, seen)
 }
 
 async fn fk_2r(kin: &mut KinematicsClient<tonic::transport::Channel>) -> Vec<f64> {
@@ -208,21 +267,21 @@ async fn grpc_connections_are_rotated_after_max_connection_age() {
     let age = Duration::from_millis(300);
     let running = start(ServerConfig {
         grpc_max_connection_age: Some(age),
-        grpc_max_connection_age_grace: Some(Duration::from_secs(2)),
         ..config()
     })
     .await
     .expect("start");
-    let (proxy, opened, closed) = counting_proxy(running.grpc_addr).await;
+    let (proxy, seen) = counting_proxy(running.grpc_addr).await;
     let connected = std::time::Instant::now();
     let mut kin = KinematicsClient::connect(format!("http://{proxy}"))
         .await
         .expect("connect");
     let first = fk_2r(&mut kin).await;
-    assert_eq!(opened.load(Ordering::SeqCst), 1);
+    assert_eq!(seen.opened.load(Ordering::SeqCst), 1);
+    assert_eq!(seen.goaways.load(Ordering::SeqCst), 0);
     // Past the age the server sends GOAWAY and closes the idle connection.
     let t0 = std::time::Instant::now();
-    while closed.load(Ordering::SeqCst) == 0 {
+    while seen.closed.load(Ordering::SeqCst) == 0 {
         assert!(
             t0.elapsed() < Duration::from_secs(10),
             "the server never closed the connection"
@@ -234,25 +293,58 @@ async fn grpc_connections_are_rotated_after_max_connection_age() {
         "closed after {:?}, before the age {age:?}",
         connected.elapsed()
     );
+    assert!(
+        seen.goaways.load(Ordering::SeqCst) >= 1,
+        "the connection is closed gracefully, with a GOAWAY"
+    );
     // The same client keeps working: it reconnects (a new TCP connection).
     let again = fk_2r(&mut kin).await;
     assert_eq!(first, again, "the same answer over the new connection");
-    assert_eq!(opened.load(Ordering::SeqCst), 2, "one reconnection");
+    assert_eq!(seen.opened.load(Ordering::SeqCst), 2, "one reconnection");
     running.shutdown().await.expect("shutdown");
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn without_max_connection_age_a_connection_stays_open() {
     let running = start(config()).await.expect("start");
-    let (proxy, opened, closed) = counting_proxy(running.grpc_addr).await;
+    let (proxy, seen) = counting_proxy(running.grpc_addr).await;
     let mut kin = KinematicsClient::connect(format!("http://{proxy}"))
         .await
         .expect("connect");
     let _ = fk_2r(&mut kin).await;
     tokio::time::sleep(Duration::from_millis(600)).await;
     let _ = fk_2r(&mut kin).await;
-    assert_eq!(opened.load(Ordering::SeqCst), 1);
-    assert_eq!(closed.load(Ordering::SeqCst), 0);
+    assert_eq!(seen.opened.load(Ordering::SeqCst), 1);
+    assert_eq!(seen.closed.load(Ordering::SeqCst), 0);
+    assert_eq!(seen.goaways.load(Ordering::SeqCst), 0);
+    drop(kin);
+    running.shutdown().await.expect("shutdown");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn calls_back_to_back_survive_connection_rotation() {
+    let running = start(ServerConfig {
+        grpc_max_connection_age: Some(Duration::from_millis(100)),
+        ..config()
+    })
+    .await
+    .expect("start");
+    let (proxy, seen) = counting_proxy(running.grpc_addr).await;
+    let mut kin = KinematicsClient::connect(format!("http://{proxy}"))
+        .await
+        .expect("connect");
+    let t0 = std::time::Instant::now();
+    let mut calls = 0;
+    while t0.elapsed() < Duration::from_millis(1200) {
+        let _ = fk_2r(&mut kin).await; // panics on any error
+        calls += 1;
+    }
+    assert!(calls > 50, "{calls} calls");
+    assert!(
+        seen.opened.load(Ordering::SeqCst) >= 5,
+        "{} connections in 1.2 s at an age of 100 ms",
+        seen.opened.load(Ordering::SeqCst)
+    );
     drop(kin);
     running.shutdown().await.expect("shutdown");
 }

@@ -71,10 +71,10 @@ pub struct GrpcOptions {
     /// When set, each HTTP/2 connection is closed gracefully (GOAWAY, calls in flight
     /// finish) once it is this old, so that clients reconnect and rebalance over the
     /// replicas behind a load balancer or a headless Service. `None`: never.
+    /// Streams in flight on such a connection run to their end (there is no forced
+    /// close: tonic 0.14's `max_connection_age_grace`, when set, skips the GOAWAY and
+    /// drops the connection at age + grace, failing the calls in flight).
     pub max_connection_age: Option<Duration>,
-    /// How long a connection past `max_connection_age` may keep streams in flight
-    /// before it is closed forcibly. `None`: until they end.
-    pub max_connection_age_grace: Option<Duration>,
 }
 
 impl Default for GrpcOptions {
@@ -83,7 +83,6 @@ impl Default for GrpcOptions {
             max_message_bytes: 64 * 1024 * 1024,
             admin_token: None,
             max_connection_age: None,
-            max_connection_age_grace: None,
         }
     }
 }
@@ -1052,10 +1051,8 @@ pub async fn serve_grpc(
     let incoming = TcpIncoming::from(listener).with_nodelay(Some(true));
     let mut builder = tonic::transport::Server::builder().tcp_nodelay(true);
     if let Some(age) = options.max_connection_age {
+        // Only the age: see `GrpcOptions::max_connection_age` for why no grace.
         builder = builder.max_connection_age(age);
-    }
-    if let Some(grace) = options.max_connection_age_grace {
-        builder = builder.max_connection_age_grace(grace);
     }
     let res = builder
         .add_routes(routes)

@@ -251,7 +251,7 @@ class HttpClient(ClientBase):
         for op, spec in specs.items():
             body[op] = _json_spec(spec)
         d = self._request("POST", f"{self._p(robot)}/compute", body)
-        parts = {op: _PARSE[op](d[op]) for op in specs if op in d}
+        parts: Dict[str, Any] = {op: _PARSE[op](d[op]) for op in specs if op in d}
         return ComputeResult(robot=d["robot"], **parts)
 
     def close(self) -> None:
