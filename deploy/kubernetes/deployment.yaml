@@ -113,6 +113,18 @@ spec:
             # queueing them here.
             - name: KINSERVE_MAX_IN_FLIGHT
               value: "16"
+            # Memory follows the batches in flight, above all over HTTP/JSON: 16
+            # concurrent HTTP `compute` requests of 20000 panda configurations peaked
+            # at 844 MB RSS (34 MB with batches of 1000). At most 10000 configurations
+            # per request (split larger batches: per-request overhead is negligible
+            # from ~1000 up) and 16 MiB bodies keep the worst case well inside the
+            # 1 GiB limit.
+            - name: KINSERVE_MAX_BATCH
+              value: "10000"
+            - name: KINSERVE_MAX_BODY_BYTES
+              value: "16777216"
+            - name: KINSERVE_MAX_GRPC_MESSAGE_BYTES
+              value: "16777216"
             - name: KINSERVE_REQUEST_TIMEOUT_MS
               value: "10000"
             - name: KINSERVE_SHUTDOWN_GRACE_MS
@@ -132,10 +144,10 @@ spec:
             # static CPU manager policy).
             requests:
               cpu: "2"
-              memory: 512Mi
+              memory: 1Gi
             limits:
               cpu: "2"
-              memory: 512Mi
+              memory: 1Gi
           # Native gRPC probe (grpc.health.v1, Kubernetes >= 1.27): NOT_SERVING while
           # starting and from SIGTERM on.
           readinessProbe:
