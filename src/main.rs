@@ -25,14 +25,15 @@ struct Args {
     #[arg(long, env = "KINSERVE_ROBOTS_DIR", default_value = "robots")]
     robots_dir: PathBuf,
     /// More directories of robots loaded after --robots-dir (repeat the flag, or a
-    /// comma-separated list in the variable), e.g. a Kubernetes ConfigMap volume. Their
-    /// robots count as bundled; a name that clashes with different content is an error.
+    /// comma-separated list in the variable; empty = none), e.g. a Kubernetes ConfigMap
+    /// volume. Their robots count as bundled; a name that clashes with different content
+    /// is an error.
     #[arg(
         long = "extra-robots-dir",
         env = "KINSERVE_EXTRA_ROBOTS_DIRS",
         value_delimiter = ','
     )]
-    extra_robots_dirs: Vec<PathBuf>,
+    extra_robots_dirs: Vec<String>,
     /// CPU worker threads for the kinematics (0 = one per core).
     #[arg(long, env = "KINSERVE_THREADS", default_value_t = 0)]
     threads: usize,
@@ -73,6 +74,17 @@ struct Args {
     /// Log filter (tracing EnvFilter syntax).
     #[arg(long, env = "KINSERVE_LOG", default_value = "info")]
     log: String,
+}
+
+/// The extra robot directories, without empty entries (`KINSERVE_EXTRA_ROBOTS_DIRS=""`
+/// means none).
+fn extra_dirs(given: &[String]) -> Vec<PathBuf> {
+    given
+        .iter()
+        .map(|d| d.trim())
+        .filter(|d| !d.is_empty())
+        .map(PathBuf::from)
+        .collect()
 }
 
 async fn shutdown_signal() {
@@ -118,7 +130,7 @@ fn main() -> std::process::ExitCode {
             http_addr: args.http_addr,
             grpc_addr: args.grpc_addr,
             robots_dir: Some(args.robots_dir.clone()),
-            extra_robots_dirs: args.extra_robots_dirs.clone(),
+            extra_robots_dirs: extra_dirs(&args.extra_robots_dirs),
             threads: args.threads,
             limits: Limits {
                 max_batch: args.max_batch,
@@ -164,4 +176,37 @@ fn main() -> std::process::ExitCode {
             }
         }
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(args: &[&str]) -> Result<Args, clap::Error> {
+        Args::try_parse_from(std::iter::once("kinserve").chain(args.iter().copied()))
+    }
+
+    #[test]
+    fn extra_robot_dirs_repeat_and_split_on_commas() {
+        let a = parse(&["--extra-robots-dir", "a", "--extra-robots-dir", "b,c"]).expect("parse");
+        assert_eq!(
+            extra_dirs(&a.extra_robots_dirs),
+            [PathBuf::from("a"), PathBuf::from("b"), PathBuf::from("c")]
+        );
+        // An empty value (as an empty KINSERVE_EXTRA_ROBOTS_DIRS gives) means none.
+        let a = parse(&["--extra-robots-dir", ""]).expect("parse");
+        assert!(extra_dirs(&a.extra_robots_dirs).is_empty());
+        let a = parse(&["--extra-robots-dir", "a,,b"]).expect("parse");
+        assert_eq!(extra_dirs(&a.extra_robots_dirs).len(), 2);
+        assert_eq!(a.robots_dir, PathBuf::from("robots"));
+    }
+
+    #[test]
+    fn grpc_max_connection_age_defaults_to_off() {
+        let a = parse(&[]).expect("parse");
+        assert_eq!(a.grpc_max_connection_age_ms, 0);
+        let a = parse(&["--grpc-max-connection-age-ms", "120000"]).expect("parse");
+        assert_eq!(a.grpc_max_connection_age_ms, 120_000);
+        assert!(parse(&["--grpc-max-connection-age-ms", "-1"]).is_err());
+    }
 }
