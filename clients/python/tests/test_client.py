@@ -4,7 +4,7 @@
 from __future__ import annotations
 
 import math
-from typing import Any, Union
+from typing import Any, Callable, List, Union
 
 import numpy as np
 import pytest
@@ -252,6 +252,32 @@ def _assert_same(a: Any, b: Any, path: str = "") -> None:
         assert a == b, path
 
 
+def _calls(robot: str, frame: str, q: np.ndarray, twist: np.ndarray, wrench: np.ndarray,
+           nullspace: np.ndarray) -> List[Callable[[Client], Any]]:
+    """Every operation, with the options that change the arithmetic."""
+    return [
+        lambda c: c.fk(robot, q),
+        lambda c: c.fk(robot, q, frames=[frame]),
+        lambda c: c.jacobian(robot, q, frame=frame, reference="frame", point=[0.0, 0.0, 0.1]),
+        lambda c: c.jacobian(robot, q, frame=frame, rows=["vx", "vy", "vz"]),
+        lambda c: c.inverse_velocity(robot, q, twist, frame=frame, nullspace=nullspace),
+        lambda c: c.inverse_velocity(robot, q, twist, frame=frame, damping=0.05),
+        lambda c: c.singularity(robot, q, frame=frame),
+        lambda c: c.singularity(robot, q, frame=frame, rows=["vx", "vy", "vz"], threshold=0.1),
+        lambda c: c.static_torque(robot, q),
+        lambda c: c.static_torque(robot, q, wrench=wrench, frame=frame, gravity=[0.0, 0.0, -9.8]),
+        lambda c: c.compute(
+            robot,
+            q,
+            fk={"frames": [frame]},
+            jacobian={"frame": frame},
+            inverse_velocity={"twist": twist, "frame": frame},
+            singularity={"frame": frame},
+            static_torque={"wrench": wrench, "frame": frame, "reference": "frame"},
+        ),
+    ]
+
+
 @pytest.mark.parametrize("robot,frame", [("panda", "panda_link8"), ("ur5e_dh", "tool0"), ("dual_arm", "left_tcp")])
 def test_http_and_grpc_agree_bit_for_bit(
     http: kinserve.HttpClient, grpc: kinserve.GrpcClient, robot: str, frame: str
@@ -265,27 +291,7 @@ def test_http_and_grpc_agree_bit_for_bit(
     for unbatched in (False, True):
         qq = q[0] if unbatched else q
         tw = twist[0] if unbatched else twist
-        calls = [
-            lambda c: c.fk(robot, qq),
-            lambda c: c.jacobian(robot, qq, frame=frame, reference="frame", point=[0.0, 0.0, 0.1]),
-            lambda c: c.jacobian(robot, qq, frame=frame, rows=["vx", "vy", "vz"]),
-            lambda c: c.inverse_velocity(robot, qq, tw, frame=frame, nullspace=nullspace),
-            lambda c: c.inverse_velocity(robot, qq, tw, frame=frame, damping=0.05),
-            lambda c: c.singularity(robot, qq, frame=frame),
-            lambda c: c.singularity(robot, qq, frame=frame, rows=["vx", "vy", "vz"], threshold=0.1),
-            lambda c: c.static_torque(robot, qq),
-            lambda c: c.static_torque(robot, qq, wrench=wrench, frame=frame, gravity=[0.0, 0.0, -9.8]),
-            lambda c: c.compute(
-                robot,
-                qq,
-                fk={"frames": [frame]},
-                jacobian={"frame": frame},
-                inverse_velocity={"twist": tw, "frame": frame},
-                singularity={"frame": frame},
-                static_torque={"wrench": wrench, "frame": frame, "reference": "frame"},
-            ),
-        ]
-        for i, call in enumerate(calls):
+        for i, call in enumerate(_calls(robot, frame, qq, tw, wrench, nullspace)):
             _assert_same(call(http), call(grpc), f"{robot} call {i} unbatched={unbatched}")
 
 
@@ -371,3 +377,13 @@ def test_an_unreachable_server_is_unavailable() -> None:
     with kinserve.GrpcClient(f"127.0.0.1:{port}", timeout=2) as g:
         with pytest.raises(kinserve.Unavailable):
             g.robots()
+
+
+def test_round_robin_over_dns_as_behind_a_headless_service(server: Any) -> None:
+    # What the README recommends behind the headless Service (there the name resolves
+    # to every ready pod).
+    port = server.grpc_target.rsplit(":", 1)[1]
+    with kinserve.GrpcClient(
+        f"dns:///127.0.0.1:{port}", options=[("grpc.lb_policy_name", "round_robin")], timeout=10
+    ) as g:
+        assert g.fk("planar_2r", [0.0, 0.0]).poses[0, 0, 3] == pytest.approx(A1 + A2)
