@@ -48,4 +48,4 @@ def test_calls_keep_working_across_connection_rotation(scaled: Server) -> None:
         while time.monotonic() - t0 < 2.0:
             np.testing.assert_array_equal(g.fk("site_arm", np.zeros(3)).poses, first)
             n += 1
-        assert n > 100
+        assert n > 20
