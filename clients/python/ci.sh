@@ -17,6 +17,7 @@ if [[ ! -x "$bin" ]]; then
     echo "== building $bin"
     cargo build --release --locked --bin kinserve
 fi
+bin="$(realpath "$bin")"  # the tests run from clients/python
 venv="${PY_VENV:-$target/kinserve-py-venv}"
 echo "== venv $venv"
 "${PYTHON:-python3}" -m venv "$venv"

@@ -25,5 +25,6 @@ for version in 1.30.0 1.37.0; do
     "$venv/bin/kubernetes-validate" --strict --kubernetes-version "$version" "${manifests[@]}"
 done
 echo "== consistency with the server"
-KINSERVE_BIN="${KINSERVE_BIN:-$target/release/kinserve}" \
-    "$venv/bin/python" "$here/check_manifests.py" "$here" "$repo"
+bin="${KINSERVE_BIN:-$target/release/kinserve}"
+[[ -e "$bin" ]] && bin="$(realpath "$bin")"
+KINSERVE_BIN="$bin" "$venv/bin/python" "$here/check_manifests.py" "$here" "$repo"
