@@ -68,6 +68,13 @@ pub struct GrpcOptions {
     /// When set, `Robots.Upload` and `Robots.Delete` need the metadata
     /// `authorization: Bearer <token>` (compared in constant time).
     pub admin_token: Option<String>,
+    /// When set, each HTTP/2 connection is closed gracefully (GOAWAY, calls in flight
+    /// finish) once it is this old, so that clients reconnect and rebalance over the
+    /// replicas behind a load balancer or a headless Service. `None`: never.
+    /// Streams in flight on such a connection run to their end (there is no forced
+    /// close: tonic 0.14's `max_connection_age_grace`, when set, skips the GOAWAY and
+    /// drops the connection at age + grace, failing the calls in flight).
+    pub max_connection_age: Option<Duration>,
 }
 
 impl Default for GrpcOptions {
@@ -75,6 +82,7 @@ impl Default for GrpcOptions {
         Self {
             max_message_bytes: 64 * 1024 * 1024,
             admin_token: None,
+            max_connection_age: None,
         }
     }
 }
@@ -1046,12 +1054,17 @@ pub async fn serve_grpc(
         }
     };
     let incoming = TcpIncoming::from(listener).with_nodelay(Some(true));
-    let res = tonic::transport::Server::builder()
+    let mut builder = tonic::transport::Server::builder()
         .tcp_nodelay(true)
         // Large batched requests: HTTP/2's default 64 KiB receive window would stall
         // each upload on WINDOW_UPDATE round trips.
         .initial_stream_window_size(Some(STREAM_WINDOW))
-        .initial_connection_window_size(Some(CONNECTION_WINDOW))
+        .initial_connection_window_size(Some(CONNECTION_WINDOW));
+    if let Some(age) = options.max_connection_age {
+        // Only the age: see `GrpcOptions::max_connection_age` for why no grace.
+        builder = builder.max_connection_age(age);
+    }
+    let res = builder
         .add_routes(routes)
         .serve_with_incoming_shutdown(incoming, signal)
         .await;
