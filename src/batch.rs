@@ -16,8 +16,9 @@ use crate::workspace::Workspace;
 /// Configurations per task: large enough to amortise scheduling.
 pub const CHUNK: usize = 64;
 
-/// The deadline / cancel flag is checked before every this many configurations
-/// (a clock read costs ~25 ns; one configuration costs 0.2–50 µs).
+/// The deadline / cancel flag is checked before every this many configurations on
+/// the one-at-a-time path (a clock read costs ~25 ns; one configuration there costs
+/// 1–50 µs); the lane kernels check once a [`CHUNK`] (~5 µs).
 pub const CHECK_EVERY: usize = 4;
 
 /// When to stop a batch early.
@@ -142,23 +143,27 @@ impl Engine {
         }
         let group = group.clamp(1, CHUNK);
         debug_assert_eq!(CHUNK % group, 0);
+        // One configuration at a time is the path of the expensive operations (SVDs):
+        // look at the clock every few configurations. The lane kernels do a chunk in
+        // a few microseconds: once a chunk.
+        let check_every = if group == 1 { CHECK_EVERY } else { CHUNK };
         let done = std::sync::atomic::AtomicUsize::new(0);
         let chunk_fn =
             |ws: &mut Workspace, (c, (qs, os)): (usize, (&[f64], &mut [f64]))| -> Result<()> {
-                if cancel.stopped() {
-                    return Err(Error::DeadlineExceeded {
-                        done: done.load(Ordering::Relaxed),
-                        total: batch,
-                    });
-                }
                 for (i, (qb, ob)) in qs
                     .chunks(n * group)
                     .zip(os.chunks_mut(stride.max(1) * group))
                     .enumerate()
                 {
+                    if (i * group).is_multiple_of(check_every) && cancel.stopped() {
+                        return Err(Error::DeadlineExceeded {
+                            done: done.load(Ordering::Relaxed),
+                            total: batch,
+                        });
+                    }
                     f(ws, c * CHUNK + i * group, qb, ob)?;
+                    done.fetch_add(qb.len() / n, Ordering::Relaxed);
                 }
-                done.fetch_add(qs.len() / n, Ordering::Relaxed);
                 Ok(())
             };
         self.pool.install(|| {

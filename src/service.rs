@@ -845,10 +845,11 @@ impl Plan {
         let mut whole = Some(out);
         let mut part = |i: usize| -> Vec<f64> {
             // A part that is the whole row (e.g. an FK-only request): the buffer as it is.
-            if o[i] == 0 && o[i + 1] == stride {
-                if let Some(all) = whole.take() {
-                    return all;
-                }
+            if o[i] == 0
+                && o[i + 1] == stride
+                && let Some(all) = whole.take()
+            {
+                return all;
             }
             let out = whole.as_deref().unwrap_or_default();
             let mut v = Vec::with_capacity(self.batch * (o[i + 1] - o[i]));

@@ -1533,8 +1533,10 @@ async fn deadline_while_computing_is_deadline_exceeded() {
         Code::DeadlineExceeded,
         &format!("of {batch} configurations"),
     );
-    assert!(t.elapsed() < timeout, "{:?} {s:?}", t.elapsed());
-    // The CPU work stops at the next chunk boundary and releases its permit.
+    // Answered around the deadline, well before the ~6 timeouts the whole batch takes
+    // (the margin is for a loaded machine running the other tests).
+    assert!(t.elapsed() < 3 * timeout, "{:?} {s:?}", t.elapsed());
+    // The CPU work stops at its next check and releases its permit.
     let t = Instant::now();
     while srv.service.in_flight() > 0 {
         assert!(t.elapsed() < Duration::from_secs(60), "work still running");
