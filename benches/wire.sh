@@ -2,7 +2,8 @@
 # The service overhead, measured with kinserve-load against a release server in its own
 # process, each figure next to its baseline from the same run:
 #
-#   * batched FK (1000 configurations a request) over gRPC and over HTTP/JSON, against
+#   * batched FK (1000 configurations a request) over gRPC, over HTTP/JSON and over
+#     HTTP with protobuf bodies, against
 #     the in-process batch engine doing the same requests (`--transport inproc`);
 #   * 1-configuration FK requests at 32 concurrent streams over gRPC, against the empty
 #     handler (gRPC health check) at the same concurrency.
@@ -49,6 +50,7 @@ for r in $(seq 1 "$ROUNDS"); do
   load "inproc-r$r" --transport inproc --op fk --batch "$BATCH" --concurrency "$CONC" --robots-dir "$ROOT/robots"
   load "grpc-r$r" --transport grpc --target "127.0.0.1:$GRPC_PORT" --op fk --batch "$BATCH" --concurrency "$CONC"
   load "http-r$r" --transport http --target "127.0.0.1:$HTTP_PORT" --op fk --batch "$BATCH" --concurrency "$CONC"
+  load "httppb-r$r" --transport http --http-body protobuf --target "127.0.0.1:$HTTP_PORT" --op fk --batch "$BATCH" --concurrency "$CONC"
   load "health-r$r" --transport grpc --target "127.0.0.1:$GRPC_PORT" --op health --concurrency 32
   load "unary-r$r" --transport grpc --target "127.0.0.1:$GRPC_PORT" --op fk --batch 1 --concurrency 32
 done
@@ -69,13 +71,15 @@ def med(name, key, sub=None):
 inproc = med("inproc", "requests_per_s")
 grpc = med("grpc", "requests_per_s")
 http = med("http", "requests_per_s")
+httppb = med("httppb", "requests_per_s")
 health = med("health", "requests_per_s")
 unary = med("unary", "requests_per_s")
 p99 = med("unary", "latency_us", "p99")
-errors = {n: sum(x["errors"] for x in res(n)) for n in ["inproc", "grpc", "http", "health", "unary"]}
+errors = {n: sum(x["errors"] for x in res(n)) for n in ["inproc", "grpc", "http", "httppb", "health", "unary"]}
 rows = [
     ("batched FK over gRPC / in process", f"{grpc:.0f} / {inproc:.0f} req/s", grpc / inproc, "≥ 0.6"),
     ("batched FK over HTTP/JSON / in process", f"{http:.0f} / {inproc:.0f} req/s", http / inproc, "≥ 0.25"),
+    ("batched FK over HTTP/protobuf / in process", f"{httppb:.0f} / {inproc:.0f} req/s", httppb / inproc, "(binary option)"),
     ("1-config FK at 32 streams / empty handler", f"{unary:.0f} / {health:.0f} req/s", unary / health, "≥ 0.7"),
 ]
 lines = ["| measure | figures | ratio | target |", "|---|---:|---:|---|"]

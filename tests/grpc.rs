@@ -1502,13 +1502,15 @@ async fn chain_frames(srv: &Server) -> Vec<String> {
     chain.frames[1..].to_vec()
 }
 
-/// Seconds per configuration of [`heavy_velocity`], measured on a small batch.
+/// Seconds per configuration of [`heavy_velocity`], measured on a small batch (two
+/// configurations: fewer than the engine's check interval, so that a server with a
+/// short request timeout still answers it on a slow machine).
 async fn heavy_seconds_per_config(kin: &mut KinematicsClient<Channel>, frames: &[String]) -> f64 {
     let t = Instant::now();
-    kin.inverse_velocity(heavy_velocity(frames, 8))
+    kin.inverse_velocity(heavy_velocity(frames, 2))
         .await
         .expect("calibration");
-    t.elapsed().as_secs_f64() / 8.0
+    t.elapsed().as_secs_f64() / 2.0
 }
 
 /// A deadline that passes while the server computes: the server answers

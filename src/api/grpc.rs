@@ -185,7 +185,7 @@ fn parse_grpc_timeout(v: &str) -> Option<Duration> {
 
 /// The deadlines of a call with a `grpc-timeout`.
 #[derive(Debug, Clone, Copy)]
-struct Deadline {
+pub struct Deadline {
     /// Given to [`Service::compute`]: the CPU pool stops between chunks past it.
     compute: Instant,
     /// The handler answers `DEADLINE_EXCEEDED` itself past this one, still before the
@@ -234,6 +234,48 @@ async fn compute(
             }
         }
     }
+}
+
+/// `Kinematics.ForwardKinematics` on a decoded request: the gRPC method's semantics,
+/// also behind the HTTP transport's protobuf bodies (`application/x-protobuf`).
+pub async fn forward_kinematics_message(
+    service: &Service,
+    r: pb::ForwardKinematicsRequest,
+    deadline: Option<Deadline>,
+) -> Result<pb::ForwardKinematicsResponse, Error> {
+    let parts = Parts {
+        fk: Some(pb::FkOptions { frames: r.frames }),
+        ..Parts::default()
+    };
+    let creq = compute_request(r.q, r.batch_size, parts)?;
+    let out = compute_response(compute(service, &r.robot, creq, deadline).await?);
+    Ok(pb::ForwardKinematicsResponse {
+        robot: out.robot,
+        robot_id: out.robot_id,
+        batch_size: out.batch_size,
+        batched: out.batched,
+        dof: out.dof,
+        fk: out.fk,
+    })
+}
+
+/// `Kinematics.Compute` on a decoded request (see [`forward_kinematics_message`]).
+pub async fn compute_message(
+    service: &Service,
+    r: pb::ComputeRequest,
+    deadline: Option<Deadline>,
+) -> Result<pb::ComputeResponse, Error> {
+    let parts = Parts {
+        fk: r.fk,
+        jacobian: r.jacobian,
+        inverse_velocity: r.inverse_velocity,
+        singularity: r.singularity,
+        static_torque: r.static_torque,
+    };
+    let creq = compute_request(r.q, r.batch_size, parts)?;
+    Ok(compute_response(
+        compute(service, &r.robot, creq, deadline).await?,
+    ))
 }
 
 // ---------------------------------------------------------------- proto -> domain
@@ -523,23 +565,7 @@ impl Kinematics for KinematicsApi {
     ) -> Result<Response<pb::ForwardKinematicsResponse>, Status> {
         let deadline = deadline_of(&req);
         let r = req.into_inner();
-        observe("fk", async {
-            let parts = Parts {
-                fk: Some(pb::FkOptions { frames: r.frames }),
-                ..Parts::default()
-            };
-            let creq = compute_request(r.q, r.batch_size, parts)?;
-            let out = compute_response(compute(&self.service, &r.robot, creq, deadline).await?);
-            Ok(pb::ForwardKinematicsResponse {
-                robot: out.robot,
-                robot_id: out.robot_id,
-                batch_size: out.batch_size,
-                batched: out.batched,
-                dof: out.dof,
-                fk: out.fk,
-            })
-        })
-        .await
+        observe("fk", forward_kinematics_message(&self.service, r, deadline)).await
     }
 
     async fn jacobian(
@@ -675,20 +701,7 @@ impl Kinematics for KinematicsApi {
     ) -> Result<Response<pb::ComputeResponse>, Status> {
         let deadline = deadline_of(&req);
         let r = req.into_inner();
-        observe("compute", async {
-            let parts = Parts {
-                fk: r.fk,
-                jacobian: r.jacobian,
-                inverse_velocity: r.inverse_velocity,
-                singularity: r.singularity,
-                static_torque: r.static_torque,
-            };
-            let creq = compute_request(r.q, r.batch_size, parts)?;
-            Ok(compute_response(
-                compute(&self.service, &r.robot, creq, deadline).await?,
-            ))
-        })
-        .await
+        observe("compute", compute_message(&self.service, r, deadline)).await
     }
 
     type StreamStream = ReceiverStream<Result<pb::StreamResponse, Status>>;
@@ -1014,6 +1027,9 @@ pub const STREAM_WINDOW: u32 = 8 << 20;
 /// HTTP/2 receive window per connection of the gRPC server (bytes).
 pub const CONNECTION_WINDOW: u32 = 32 << 20;
 
+/// Largest HTTP/2 frame the gRPC server accepts (bytes).
+pub const MAX_FRAME: u32 = 1 << 20;
+
 /// Serves the gRPC API on `listener` (TCP_NODELAY on every connection) until
 /// `shutdown` resolves, then stops accepting and waits for the open calls.
 ///
@@ -1059,7 +1075,9 @@ pub async fn serve_grpc(
         // Large batched requests: HTTP/2's default 64 KiB receive window would stall
         // each upload on WINDOW_UPDATE round trips.
         .initial_stream_window_size(Some(STREAM_WINDOW))
-        .initial_connection_window_size(Some(CONNECTION_WINDOW));
+        .initial_connection_window_size(Some(CONNECTION_WINDOW))
+        // Fewer, larger DATA frames for the large requests (the default is 16 KiB).
+        .max_frame_size(Some(MAX_FRAME));
     if let Some(age) = options.max_connection_age {
         // Only the age: see `GrpcOptions::max_connection_age` for why no grace.
         builder = builder.max_connection_age(age);

@@ -93,6 +93,55 @@ impl IntoResponse for ApiError {
     }
 }
 
+/// The media type of the protobuf bodies: the gRPC messages of
+/// `proto/kinserve/v1/kinserve.proto` on HTTP, for bulk users (`fk` and `compute`).
+pub const PROTOBUF: &str = "application/x-protobuf";
+
+/// Whether the request body is protobuf (`Content-Type: application/x-protobuf`).
+fn is_protobuf(headers: &HeaderMap) -> bool {
+    headers
+        .get(header::CONTENT_TYPE)
+        .and_then(|v| v.to_str().ok())
+        .and_then(|v| v.split(';').next())
+        .is_some_and(|v| v.trim().eq_ignore_ascii_case(PROTOBUF))
+}
+
+/// Reads a protobuf request body as `M` (400 when it does not decode, 413 past the
+/// body limit).
+async fn proto_body<M: prost::Message + Default>(req: Request) -> Result<M, ApiError> {
+    let bytes = axum::body::Bytes::from_request(req, &())
+        .await
+        .map_err(|rej| {
+            if rej.status() == StatusCode::PAYLOAD_TOO_LARGE {
+                ApiError {
+                    status: StatusCode::PAYLOAD_TOO_LARGE,
+                    code: "limit_exceeded",
+                    message: "request body exceeds the limit (--max-body-bytes)".into(),
+                }
+            } else {
+                ApiError {
+                    status: StatusCode::BAD_REQUEST,
+                    code: "invalid_protobuf",
+                    message: rej.body_text(),
+                }
+            }
+        })?;
+    M::decode(bytes).map_err(|e| ApiError {
+        status: StatusCode::BAD_REQUEST,
+        code: "invalid_protobuf",
+        message: format!("malformed protobuf message: {e}"),
+    })
+}
+
+/// A protobuf answer (the bulk answers by the gRPC codec's block encoder).
+fn proto_response<M: prost::Message + 'static>(msg: &M) -> Response {
+    let mut buf = Vec::with_capacity(msg.encoded_len());
+    if !super::codec::encode_bulk(msg as &dyn std::any::Any, &mut buf) {
+        msg.encode_raw(&mut buf);
+    }
+    ([(header::CONTENT_TYPE, PROTOBUF)], buf).into_response()
+}
+
 /// `Json` whose rejection is our error body (400 for malformed JSON, 413 too large).
 pub struct AppJson<T>(pub T);
 
@@ -885,13 +934,15 @@ async fn run(
     request_body = FkBody,
     responses((status = 200, description = "The poses", body = doc::FkResponse)),
 )]
-async fn fk(
-    State(st): State<AppState>,
-    Path(robot): Path<String>,
-    body: Result<AppJson<FkBody>, ApiError>,
-) -> Response {
+async fn fk(State(st): State<AppState>, Path(robot): Path<String>, req: Request) -> Response {
     observed("fk", async move {
-        let AppJson(b) = body?;
+        if is_protobuf(req.headers()) {
+            let mut m: super::grpc::pb::ForwardKinematicsRequest = proto_body(req).await?;
+            m.robot = robot;
+            let out = super::grpc::forward_kinematics_message(&st.service, m, None).await?;
+            return Ok(proto_response(&out));
+        }
+        let AppJson(b) = AppJson::<FkBody>::from_request(req, &st).await?;
         let req = ComputeRequest {
             q: Some(b.q.0),
             fk: Some(b.part.into()),
@@ -1003,13 +1054,15 @@ async fn static_torque(
     request_body = ComputeBody,
     responses((status = 200, description = "The requested parts", body = doc::ComputeResult)),
 )]
-async fn compute(
-    State(st): State<AppState>,
-    Path(robot): Path<String>,
-    body: Result<AppJson<ComputeBody>, ApiError>,
-) -> Response {
+async fn compute(State(st): State<AppState>, Path(robot): Path<String>, req: Request) -> Response {
     observed("compute", async move {
-        let AppJson(b) = body?;
+        if is_protobuf(req.headers()) {
+            let mut m: super::grpc::pb::ComputeRequest = proto_body(req).await?;
+            m.robot = robot;
+            let out = super::grpc::compute_message(&st.service, m, None).await?;
+            return Ok(proto_response(&out));
+        }
+        let AppJson(b) = AppJson::<ComputeBody>::from_request(req, &st).await?;
         let req = ComputeRequest {
             q: Some(b.q.0),
             fk: b.fk.map(Into::into),

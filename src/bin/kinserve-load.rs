@@ -44,6 +44,7 @@ use kinserve::service::{
     ComputeRequest, ComputeResponse, FkSpec, JacobianSpec, Limits, Matrix, Service,
     SingularitySpec, TorqueSpec, VelocitySpec,
 };
+use prost::Message;
 use serde::Deserialize;
 use serde_json::json;
 use tonic::transport::{Channel, Endpoint};
@@ -123,6 +124,10 @@ struct Args {
     /// Concurrent request loops (tasks).
     #[arg(long, default_value_t = 32, value_parser = clap::value_parser!(u32).range(1..=4096))]
     concurrency: u32,
+    /// HTTP request and answer bodies: `json`, or `protobuf` (the gRPC messages as
+    /// `application/x-protobuf`; ops fk and compute).
+    #[arg(long, value_enum, default_value_t = HttpBody::Json)]
+    http_body: HttpBody,
     /// gRPC channels (TCP connections) shared round-robin by the tasks [default: one
     /// per task]. HTTP always uses one connection per task.
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=4096))]
@@ -388,7 +393,32 @@ fn check_robot_name(robot: &str) -> Result<(), String> {
 #[derive(Clone)]
 struct GrpcConn {
     kin: KinematicsClient<Channel>,
+    /// The same channel, for [`RawFkResponse`] calls.
+    raw: tonic::client::Grpc<Channel>,
     health: HealthClient<Channel>,
+}
+
+/// `ForwardKinematicsResponse` as the load tool reads it: the fields it checks, with
+/// `fk.poses` (packed doubles: a length-delimited run of little-endian f64) kept as
+/// its bytes — wire-compatible with the real message, decoded without prost's
+/// per-element loop, which costs the client more CPU than the server spends
+/// encoding. (Clients in C++, Go, Java and Python's upb decode packed doubles in bulk
+/// too.) The count of values is checked as for every other answer.
+#[derive(Clone, PartialEq, prost::Message)]
+struct RawFkResponse {
+    #[prost(uint32, tag = "3")]
+    batch_size: u32,
+    #[prost(message, optional, tag = "6")]
+    fk: Option<RawFkResult>,
+}
+
+/// `FkResult` with its poses as bytes (see [`RawFkResponse`]).
+#[derive(Clone, PartialEq, prost::Message)]
+struct RawFkResult {
+    #[prost(string, repeated, tag = "1")]
+    frames: Vec<String>,
+    #[prost(bytes = "bytes", tag = "2")]
+    poses: bytes::Bytes,
 }
 
 /// One task's connection.
@@ -400,12 +430,21 @@ enum Conn {
 }
 
 /// Everything sent, built once.
+/// Body encoding of the HTTP transport.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+enum HttpBody {
+    Json,
+    Protobuf,
+}
+
 enum Prepared {
     Grpc(Vec<GrpcCall>),
     GrpcHealth,
     Http {
         url: String,
         bodies: Vec<Bytes>,
+        protobuf: bool,
     },
     HttpHealth {
         url: String,
@@ -552,15 +591,31 @@ fn check_typed(batch: u32, got: usize, ex: &Expect) -> Result<(), Failure> {
     Ok(())
 }
 
-async fn grpc_call(
-    kin: &mut KinematicsClient<Channel>,
-    call: &GrpcCall,
-) -> Result<(u32, usize), tonic::Status> {
+async fn grpc_call(conn: &mut GrpcConn, call: &GrpcCall) -> Result<(u32, usize), tonic::Status> {
     let len = |v: &Option<Vec<f64>>| v.as_ref().map_or(0, Vec::len);
+    let kin = &mut conn.kin;
     Ok(match call {
         GrpcCall::Fk(m) => {
-            let r = kin.forward_kinematics(m.clone()).await?.into_inner();
-            (r.batch_size, len(&r.fk.map(|f| f.poses)))
+            let raw = &mut conn.raw;
+            raw.ready()
+                .await
+                .map_err(|e| tonic::Status::unavailable(format!("channel not ready: {e}")))?;
+            let path = tonic::codegen::http::uri::PathAndQuery::from_static(
+                "/kinserve.v1.Kinematics/ForwardKinematics",
+            );
+            let codec =
+                tonic_prost::ProstCodec::<pb::ForwardKinematicsRequest, RawFkResponse>::default();
+            let r = raw
+                .unary(tonic::Request::new(m.clone()), path, codec)
+                .await?
+                .into_inner();
+            let bytes = r.fk.map_or(0, |f| f.poses.len());
+            if bytes % 8 != 0 {
+                return Err(tonic::Status::data_loss(format!(
+                    "{bytes} bytes of packed doubles"
+                )));
+            }
+            (r.batch_size, bytes / 8)
         }
         GrpcCall::Jacobian(m) => {
             let r = kin.jacobian(m.clone()).await?.into_inner();
@@ -607,9 +662,7 @@ async fn call(conn: &mut Conn, prepared: &Prepared, i: usize, ex: &Expect) -> Re
             let c = calls
                 .get(i % calls.len().max(1))
                 .ok_or_else(|| Failure::new("internal", "no request prepared"))?;
-            let (batch, got) = grpc_call(&mut g.kin, c)
-                .await
-                .map_err(|s| grpc_failure(&s))?;
+            let (batch, got) = grpc_call(g, c).await.map_err(|s| grpc_failure(&s))?;
             check_typed(batch, got, ex)
         }
         (Conn::Grpc(g), Prepared::GrpcHealth) => {
@@ -630,13 +683,25 @@ async fn call(conn: &mut Conn, prepared: &Prepared, i: usize, ex: &Expect) -> Re
                 ))
             }
         }
-        (Conn::Http(client), Prepared::Http { url, bodies }) => {
+        (
+            Conn::Http(client),
+            Prepared::Http {
+                url,
+                bodies,
+                protobuf,
+            },
+        ) => {
             let body = bodies
                 .get(i % bodies.len().max(1))
                 .ok_or_else(|| Failure::new("internal", "no request prepared"))?;
+            let media = if *protobuf {
+                "application/x-protobuf"
+            } else {
+                "application/json"
+            };
             let resp = client
                 .post(url.as_str())
-                .header("content-type", "application/json")
+                .header("content-type", media)
                 .body(body.clone())
                 .send()
                 .await
@@ -648,6 +713,11 @@ async fn call(conn: &mut Conn, prepared: &Prepared, i: usize, ex: &Expect) -> Re
                     format!("http {}", status.as_u16()),
                     String::from_utf8_lossy(&bytes[..bytes.len().min(300)]).into_owned(),
                 ));
+            }
+            if *protobuf {
+                let (batch, got) = count_proto(&bytes, url.ends_with("/fk"))
+                    .map_err(|e| Failure::new("mismatch", format!("protobuf answer: {e}")))?;
+                return check_typed(batch, got, ex);
             }
             match count_json_scalars(&bytes) {
                 None => Err(Failure::new("mismatch", "the body is not a JSON object")),
@@ -773,6 +843,39 @@ fn grpc_calls(w: &Workload, batches: &[Vec<f64>]) -> Result<Vec<GrpcCall>, Strin
             }
         })
         .collect())
+}
+
+/// The protobuf bodies of `--http-body protobuf`: the gRPC requests, encoded.
+fn proto_bodies(w: &Workload, batches: &[Vec<f64>]) -> Result<Vec<Bytes>, String> {
+    grpc_calls(w, batches)?
+        .into_iter()
+        .map(|c| match c {
+            GrpcCall::Fk(m) => Ok(Bytes::from(m.encode_to_vec())),
+            GrpcCall::Compute(m) => Ok(Bytes::from(m.encode_to_vec())),
+            _ => Err("--http-body protobuf serves --op fk and --op compute".to_string()),
+        })
+        .collect()
+}
+
+/// Batch size and number of result values of a protobuf answer: `fk` read as a
+/// [`RawFkResponse`], `compute` as a `ComputeResponse`.
+fn count_proto(bytes: &[u8], fk: bool) -> Result<(u32, usize), String> {
+    if fk {
+        let r = RawFkResponse::decode(bytes).map_err(|e| e.to_string())?;
+        let n = r.fk.map_or(0, |f| f.poses.len());
+        if n % 8 != 0 {
+            return Err(format!("{n} bytes of packed doubles"));
+        }
+        return Ok((r.batch_size, n / 8));
+    }
+    let full = pb::ComputeResponse::decode(bytes).map_err(|e| e.to_string())?;
+    let len = |v: &Option<Vec<f64>>| v.as_ref().map_or(0, Vec::len);
+    let total = len(&full.fk.map(|f| f.poses))
+        + len(&full.jacobian.map(|j| j.jacobians))
+        + len(&full.inverse_velocity.map(|v| v.qdot))
+        + len(&full.singularity.map(|s| s.singular_values))
+        + len(&full.static_torque.map(|t| t.torque));
+    Ok((full.batch_size, total))
 }
 
 fn http_bodies(w: &Workload, batches: &[Vec<f64>]) -> Result<Vec<Bytes>, String> {
@@ -915,6 +1018,8 @@ async fn resolve_target(args: &Args, spawned: Option<&Running>) -> Result<Socket
 /// HTTP/2 receive windows of the load tool's gRPC channels (bytes).
 const GRPC_STREAM_WINDOW: u32 = 8 << 20;
 const GRPC_CONNECTION_WINDOW: u32 = 32 << 20;
+/// Largest HTTP/2 frame the load tool accepts (bytes).
+const GRPC_MAX_FRAME: u32 = 1 << 20;
 
 async fn grpc_channel(addr: SocketAddr, timeout: Duration) -> Result<Channel, String> {
     Endpoint::from_shared(format!("http://{addr}"))
@@ -924,6 +1029,8 @@ async fn grpc_channel(addr: SocketAddr, timeout: Duration) -> Result<Channel, St
         // WINDOW_UPDATEs; batched FK answers are hundreds of KiB.
         .initial_stream_window_size(Some(GRPC_STREAM_WINDOW))
         .initial_connection_window_size(Some(GRPC_CONNECTION_WINDOW))
+        // Fewer, larger DATA frames for the large answers (the default is 16 KiB).
+        .max_frame_size(GRPC_MAX_FRAME)
         .connect_timeout(timeout.min(Duration::from_secs(10)))
         .connect()
         .await
@@ -1415,6 +1522,9 @@ async fn load(args: &Args, spawned: Option<&Running>) -> Result<bool, String> {
                             kin: KinematicsClient::new(ch.clone())
                                 .max_decoding_message_size(MAX_GRPC_MESSAGE)
                                 .max_encoding_message_size(MAX_GRPC_MESSAGE),
+                            raw: tonic::client::Grpc::new(ch.clone())
+                                .max_decoding_message_size(MAX_GRPC_MESSAGE)
+                                .max_encoding_message_size(MAX_GRPC_MESSAGE),
                             health: HealthClient::new(ch),
                         }))
                     })
@@ -1504,7 +1614,11 @@ async fn load(args: &Args, spawned: Option<&Running>) -> Result<bool, String> {
                 args.robot,
                 args.op.name()
             ),
-            bodies: http_bodies(&workload, &batches)?,
+            bodies: match args.http_body {
+                HttpBody::Json => http_bodies(&workload, &batches)?,
+                HttpBody::Protobuf => proto_bodies(&workload, &batches)?,
+            },
+            protobuf: args.http_body == HttpBody::Protobuf,
         },
         (Transport::Http, true) => Prepared::HttpHealth {
             url: format!(
