@@ -931,6 +931,10 @@ async fn run(
 #[utoipa::path(
     post, path = "/v1/robots/{robot}/fk", tag = "kinematics", operation_id = "fk",
     summary = "Forward kinematics: poses base_from_frame, B×K×4×4",
+    description = "JSON, or for bulk users `Content-Type: application/x-protobuf`: the body is a \
+        `kinserve.v1.ForwardKinematicsRequest` (proto/kinserve/v1/kinserve.proto; its `robot` is \
+        taken from the path) and the answer a `ForwardKinematicsResponse`, as over gRPC. Errors \
+        are JSON either way.",
     request_body = FkBody,
     responses((status = 200, description = "The poses", body = doc::FkResponse)),
 )]
@@ -1051,6 +1055,8 @@ async fn static_torque(
 #[utoipa::path(
     post, path = "/v1/robots/{robot}/compute", tag = "kinematics", operation_id = "compute",
     summary = "Several outputs over the same q, one FK pass per configuration",
+    description = "JSON, or `Content-Type: application/x-protobuf` with a \
+        `kinserve.v1.ComputeRequest` body answered by a `ComputeResponse` (see `fk`).",
     request_body = ComputeBody,
     responses((status = 200, description = "The requested parts", body = doc::ComputeResult)),
 )]
