@@ -132,6 +132,46 @@ impl Engine {
     where
         F: Fn(&mut Workspace, usize, &[f64], &mut [f64]) -> Result<()> + Sync,
     {
+        self.run_on(model, q, out, stride, group, cancel, false, f)
+    }
+
+    /// [`Engine::run_groups`] on the calling thread when the batch is at most one
+    /// [`CHUNK`] (larger batches still go to the pool): for work of a few
+    /// microseconds, where handing it to a pool thread and back would cost more than
+    /// the work.
+    #[allow(clippy::too_many_arguments)]
+    pub fn run_groups_here<F>(
+        &self,
+        model: &RobotModel,
+        q: &[f64],
+        out: &mut [f64],
+        stride: usize,
+        group: usize,
+        cancel: Cancel<'_>,
+        f: F,
+    ) -> Result<()>
+    where
+        F: Fn(&mut Workspace, usize, &[f64], &mut [f64]) -> Result<()> + Sync,
+    {
+        self.run_on(model, q, out, stride, group, cancel, true, f)
+    }
+
+    /// [`Engine::run_groups`] (`here` false) or [`Engine::run_groups_here`] (true).
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn run_on<F>(
+        &self,
+        model: &RobotModel,
+        q: &[f64],
+        out: &mut [f64],
+        stride: usize,
+        group: usize,
+        cancel: Cancel<'_>,
+        here: bool,
+        f: F,
+    ) -> Result<()>
+    where
+        F: Fn(&mut Workspace, usize, &[f64], &mut [f64]) -> Result<()> + Sync,
+    {
         let n = model.dof();
         let batch = q.len().checked_div(n).unwrap_or(0);
         if q.len() != batch * n || out.len() != batch * stride {
@@ -166,13 +206,19 @@ impl Engine {
                 }
                 Ok(())
             };
+        let serial = |q: &[f64], out: &mut [f64]| {
+            let mut ws = Workspace::new(model);
+            q.chunks(n * CHUNK)
+                .zip(out.chunks_mut(stride.max(1) * CHUNK))
+                .enumerate()
+                .try_for_each(|c| chunk_fn(&mut ws, c))
+        };
+        if here && batch <= CHUNK {
+            return serial(q, out);
+        }
         self.pool.install(|| {
             if batch <= CHUNK {
-                let mut ws = Workspace::new(model);
-                q.chunks(n * CHUNK)
-                    .zip(out.chunks_mut(stride.max(1) * CHUNK))
-                    .enumerate()
-                    .try_for_each(|c| chunk_fn(&mut ws, c))
+                serial(q, out)
             } else {
                 q.par_chunks(n * CHUNK)
                     .zip(out.par_chunks_mut(stride.max(1) * CHUNK))

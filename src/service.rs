@@ -807,29 +807,58 @@ impl Plan {
         }
     }
 
+    /// True when the whole plan costs a few microseconds (FK / Jacobians of at most
+    /// one chunk, or one or two configurations of anything on a small robot): then
+    /// [`Service::compute`] runs it where the request is, not on the CPU pool.
+    pub fn is_small(&self) -> bool {
+        if self.lanes_serve() {
+            self.batch <= crate::batch::CHUNK
+        } else {
+            self.batch <= 2 && self.model.dof() <= 12
+        }
+    }
+
     /// Runs the plan over the whole batch on `engine`.
     pub fn execute(&self, engine: &Engine, q: &[f64], cancel: Cancel<'_>) -> Result<Vec<f64>> {
+        self.execute_on(engine, q, cancel, false)
+    }
+
+    /// [`Plan::execute`] on the calling thread when the batch fits one chunk.
+    pub fn execute_here(&self, engine: &Engine, q: &[f64], cancel: Cancel<'_>) -> Result<Vec<f64>> {
+        self.execute_on(engine, q, cancel, true)
+    }
+
+    fn execute_on(
+        &self,
+        engine: &Engine,
+        q: &[f64],
+        cancel: Cancel<'_>,
+        here: bool,
+    ) -> Result<Vec<f64>> {
         let mut out = vec![0.0; self.batch * self.stride()];
         if self.lanes_serve() && self.model.dof() > 0 {
-            engine.run_groups(
+            engine.run_on(
                 &self.model,
                 q,
                 &mut out,
                 self.stride(),
                 LANES,
                 cancel,
+                here,
                 |ws, _, qs, os| {
                     self.run_lanes(ws, qs, os);
                     Ok(())
                 },
             )?;
         } else {
-            engine.run_indexed(
+            engine.run_on(
                 &self.model,
                 q,
                 &mut out,
                 self.stride(),
+                1,
                 cancel,
+                here,
                 |ws, b, qb, ob| self.run_one(ws, b, qb, ob),
             )?;
         }
@@ -1095,9 +1124,21 @@ impl Service {
         let batched = q.batched;
         let mut req = req;
         let qdata = req.q.take().map(|m| m.data).unwrap_or_default();
+        let configs = plan.batch as u64;
+        if plan.is_small() {
+            // A few microseconds of work: computed here, on the async worker, without
+            // the round trip through the CPU pool (which would cost more than it).
+            let cancel = Cancel {
+                deadline,
+                flag: None,
+            };
+            let out = plan.execute_here(&self.engine, &qdata, cancel)?;
+            drop(permit);
+            metrics::counter!("kinserve_configurations_total").increment(configs);
+            return Ok(plan.unpack(&entry, batched, out));
+        }
         let (tx, rx) = tokio::sync::oneshot::channel();
         let engine = self.engine.clone();
-        let configs = plan.batch as u64;
         // Set when this future is dropped (the client went away): the batch stops at
         // its next check instead of computing for nobody.
         let abandoned = Arc::new(AtomicBool::new(false));
