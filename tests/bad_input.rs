@@ -911,12 +911,10 @@ fn cases() -> Vec<Case> {
                 }),
             ),
         )
-        .want(400, Code::InvalidArgument, "damping")
-        // BUG: HTTP says `invalid type: string "0.1", expected f64 at line 1 column 59`
-        // without naming `damping`: the single-operation bodies are `q` + a flattened part,
-        // and serde's flatten loses the field path (the same for `frames`, `rows`,
-        // `reference`, `point`, `twist`, `wrench`, `gravity` of a wrong JSON type).
-        .bug(Side::Http, "HTTP: wrong-typed flattened field not named"),
+        // The single-operation bodies once `#[serde(flatten)]`-ed their part, which lost
+        // the field path (`invalid type: string "0.1", expected f64` without `damping`);
+        // they spell the fields out now (src/api/http.rs, `operation_body!`).
+        .want(400, Code::InvalidArgument, "damping"),
         case(
             "empty body / empty message",
             (
@@ -940,7 +938,7 @@ fn cases() -> Vec<Case> {
                 }),
             ),
         )
-        .want_http(400, "expected struct FkBody")
+        .want_http(400, "expected a JSON object")
         .want_grpc(Code::InvalidArgument, "batch_size"),
         case(
             "unknown field",
@@ -1116,10 +1114,7 @@ fn cases() -> Vec<Case> {
             ),
         )
         .want_http(400, "twist")
-        .want_grpc(Code::InvalidArgument, "twist_rows = 2")
-        // BUG: HTTP says `[1]: ragged batch: row 1 has 1 values, row 0 has 6 at line 1
-        // column 57` without naming `twist` (flatten path loss, as for `damping`).
-        .bug(Side::Http, "ragged twist: the field is not named"),
+        .want_grpc(Code::InvalidArgument, "twist_rows = 2"),
         case(
             "twist too long",
             (
@@ -1188,10 +1183,7 @@ fn cases() -> Vec<Case> {
             ),
         )
         .want_http(400, "gravity")
-        .want_grpc(Code::InvalidArgument, "gravity.vector")
-        // BUG: HTTP says `invalid type: boolean `false`, expected f64 at line 1 column 43`
-        // without naming `gravity` (the same flatten path loss as for `damping` above).
-        .bug(Side::Http, "wrong-typed gravity element not named"),
+        .want_grpc(Code::InvalidArgument, "gravity.vector"),
         case(
             "point of two numbers",
             (

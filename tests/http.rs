@@ -526,3 +526,92 @@ async fn health_readiness_and_metrics() {
     let (st, _) = s.get("/nope").await;
     assert_eq!(st, 404);
 }
+
+/// Every field of every single-operation body (the properties of its request schema in
+/// `/openapi.json`, so that a new field is covered too), and the same field inside
+/// `compute`, given a value of the wrong JSON type: a 400 whose message names the
+/// field. The single-operation bodies once `#[serde(flatten)]`-ed their part, which lost
+/// the path (`invalid type: string "x", expected f64` without `damping`).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_wrong_typed_field_is_named_in_every_body() {
+    let s = start().await;
+    let (st, doc) = s.get("/openapi.json").await;
+    assert_eq!(st, 200);
+    let doc: Value = serde_json::from_str(&doc).expect("openapi.json is JSON");
+    let ops = [
+        ("fk", "FkBody", "fk"),
+        ("jacobian", "JacobianBody", "jacobian"),
+        ("inverse-velocity", "VelocityBody", "inverse_velocity"),
+        ("singularity", "SingularityBody", "singularity"),
+        ("static-torque", "TorqueBody", "static_torque"),
+    ];
+    let mut checked = 0;
+    let mut failures = Vec::new();
+    for (path, schema, part) in ops {
+        let props = doc["components"]["schemas"][schema]["properties"]
+            .as_object()
+            .unwrap_or_else(|| panic!("{schema} has properties"));
+        assert!(props.contains_key("q"), "{schema} has q");
+        assert!(props.len() >= 2, "{schema} has fields besides q");
+        for field in props.keys() {
+            // A valid body (`twist` is required by inverse-velocity), then the field of
+            // the wrong type: an object fits none of them.
+            let mut spec = json!({});
+            if path == "inverse-velocity" {
+                spec["twist"] = json!([0.0, 0.0, 0.0, 0.1, 0.1, 0.0]);
+                spec["rows"] = json!(["wx", "wy", "wz", "vx", "vy", "vz"]);
+            }
+            let mut single = spec.clone();
+            single["q"] = json!([0.1, 0.2]);
+            single[field] = json!({"wrong": "type"});
+            let (st, b) = s
+                .post(&format!("/v1/robots/planar_2r/{path}"), single)
+                .await;
+            let msg = b["error"]["message"].as_str().unwrap_or("");
+            if st != 400 || !msg.contains(field.as_str()) {
+                failures.push(format!("{path} `{field}`: {st} {b}"));
+            }
+            checked += 1;
+            if field == "q" {
+                continue;
+            }
+            let mut compute = json!({"q": [0.1, 0.2]});
+            spec[field] = json!({"wrong": "type"});
+            compute[part] = spec;
+            let (st, b) = s.post("/v1/robots/planar_2r/compute", compute).await;
+            let msg = b["error"]["message"].as_str().unwrap_or("");
+            if st != 400 || !msg.contains(&format!("{part}.{field}")) {
+                failures.push(format!("compute `{part}.{field}`: {st} {b}"));
+            }
+            checked += 1;
+        }
+    }
+    assert!(checked >= 40, "{checked} fields checked");
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    // Unknown fields are still refused, by name.
+    let (st, b) = s
+        .post(
+            "/v1/robots/planar_2r/fk",
+            json!({"q": [0.1, 0.2], "frame": "tip"}),
+        )
+        .await;
+    assert_eq!(st, 400, "{b}");
+    assert!(
+        b["error"]["message"]
+            .as_str()
+            .unwrap_or("")
+            .contains("frame"),
+        "{b}"
+    );
+    // A body is a JSON object: serde's derived structs would also take the field values
+    // as an array, in declaration order.
+    for (path, body) in [
+        ("fk", json!([[0.1, 0.2], null])),
+        ("compute", json!([[0.1, 0.2], {}, null, null, null, null])),
+    ] {
+        let (st, b) = s.post(&format!("/v1/robots/planar_2r/{path}"), body).await;
+        assert_eq!(st, 400, "{path}: {b}");
+        let msg = b["error"]["message"].as_str().unwrap_or("");
+        assert!(msg.contains("expected a JSON object"), "{path}: {b}");
+    }
+}

@@ -156,7 +156,32 @@ impl<S: Send + Sync, T: serde::de::DeserializeOwned> FromRequest<S> for AppJson<
         })?;
         de.end()
             .map_err(|e| invalid(format!("invalid JSON body: {e}")))?;
+        let JsonObject(value) = value;
         Ok(AppJson(value))
+    }
+}
+
+/// A request body, which must be a JSON object. serde's derived structs also accept a
+/// JSON array of the field values in declaration order (`[[0.3, 0.5], ["tip"]]` as an
+/// `FkBody`); this reads `T` from the map form only, so an array is a type error.
+struct JsonObject<T>(T);
+
+impl<'de, T: Deserialize<'de>> Deserialize<'de> for JsonObject<T> {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V<T>(std::marker::PhantomData<T>);
+        impl<'de, T: Deserialize<'de>> serde::de::Visitor<'de> for V<T> {
+            type Value = JsonObject<T>;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a JSON object")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                map: A,
+            ) -> Result<Self::Value, A::Error> {
+                T::deserialize(serde::de::value::MapAccessDeserializer::new(map)).map(JsonObject)
+            }
+        }
+        d.deserialize_map(V(std::marker::PhantomData))
     }
 }
 
@@ -188,132 +213,151 @@ struct UploadBody {
     replace: bool,
 }
 
-/// Forward kinematics: the poses of frames for every configuration.
-#[derive(Deserialize, utoipa::ToSchema)]
-#[serde(deny_unknown_fields)]
-struct FkBody {
-    /// Joint configurations, B×n, or one n-vector (then the answer is unbatched); n and
-    /// the joint order are those of `GET /v1/robots/{robot}` → `joints`.
-    q: NumArray,
-    #[serde(flatten)]
-    part: FkPart,
+/// Declares an operation's part of `compute` (`$part`) and its single-operation body
+/// (`$body`: `q` and the same fields), from one list of fields, and
+/// `$body::split` into `q` and the part.
+///
+/// The body spells the fields out instead of `#[serde(flatten)]`-ing the part: flatten
+/// buffers the unknown keys into a map and deserializes the part from it, which loses
+/// the field path, so a wrong-typed field (`"damping": "x"`) was reported without its
+/// name; spelled out, `serde_path_to_error` (in [`AppJson`]) names it as it does in
+/// `compute`. It also keeps `deny_unknown_fields` exact and the OpenAPI schema one
+/// flat object.
+macro_rules! operation_body {
+    (
+        $(#[$body_meta:meta])*
+        body $body:ident;
+        $(#[$part_meta:meta])*
+        part $part:ident;
+        fields {
+            $( $(#[$field_meta:meta])* $field:ident : $ty:ty, )*
+        }
+    ) => {
+        $(#[$part_meta])*
+        #[derive(Deserialize, utoipa::ToSchema)]
+        #[serde(deny_unknown_fields)]
+        struct $part {
+            $( $(#[$field_meta])* $field: $ty, )*
+        }
+
+        $(#[$body_meta])*
+        #[derive(Deserialize, utoipa::ToSchema)]
+        #[serde(deny_unknown_fields)]
+        struct $body {
+            /// Joint configurations, B×n, or one n-vector (then the answer is unbatched);
+            /// n and the joint order are those of `GET /v1/robots/{robot}` → `joints`.
+            q: NumArray,
+            $( $(#[$field_meta])* $field: $ty, )*
+        }
+
+        impl $body {
+            /// `q` and the operation's part.
+            fn split(self) -> (NumArray, $part) {
+                (self.q, $part { $( $field: self.$field, )* })
+            }
+        }
+    };
 }
 
-/// The forward-kinematics part of `compute`; `{}` asks for every tip.
-#[derive(Deserialize, Default, utoipa::ToSchema)]
-#[serde(deny_unknown_fields)]
-struct FkPart {
-    /// Frames whose poses to return, in this order (no repeats, at least one); default:
-    /// every tip of the model.
-    #[schema(min_items = 1)]
-    frames: Option<Vec<String>>,
+operation_body! {
+    /// Forward kinematics: the poses of frames for every configuration.
+    body FkBody;
+    /// The forward-kinematics part of `compute`; `{}` asks for every tip.
+    #[derive(Default)]
+    part FkPart;
+    fields {
+        /// Frames whose poses to return, in this order (no repeats, at least one);
+        /// default: every tip of the model.
+        #[schema(min_items = 1)]
+        frames: Option<Vec<String>>,
+    }
 }
 
-/// The geometric Jacobian of a frame (or of a point fixed to it).
-#[derive(Deserialize, utoipa::ToSchema)]
-#[serde(deny_unknown_fields)]
-struct JacobianBody {
-    /// Joint configurations, B×n, or one n-vector (then the answer is unbatched); n and
-    /// the joint order are those of `GET /v1/robots/{robot}` → `joints`.
-    q: NumArray,
-    #[serde(flatten)]
-    part: JacobianPart,
+operation_body! {
+    /// The geometric Jacobian of a frame (or of a point fixed to it).
+    body JacobianBody;
+    /// The Jacobian part of `compute`; `{}` asks for the single tip's full Jacobian.
+    #[derive(Default)]
+    part JacobianPart;
+    fields {
+        /// The frame; default: the model's single tip (400 `frame_required` on a tree
+        /// with several tips).
+        frame: Option<String>,
+        /// Axes of the Jacobian rows; default `base`.
+        #[schema(value_type = Option<super::openapi::ReferenceName>)]
+        reference: Option<String>,
+        /// Rows to keep, in this order (no repeats); default all six, `[wx, wy, wz, vx,
+        /// vy, vz]`.
+        #[schema(value_type = Option<Vec<super::openapi::RowName>>, min_items = 1, max_items = 6)]
+        rows: Option<Vec<String>>,
+        /// Offset `[x, y, z]` (m) of the point from the frame origin, in the frame's
+        /// axes; default the origin. The linear rows are then the velocity of that point.
+        #[schema(min_items = 3, max_items = 3)]
+        point: Option<Vec<f64>>,
+    }
 }
 
-/// The Jacobian part of `compute`; `{}` asks for the single tip's full Jacobian.
-#[derive(Deserialize, Default, utoipa::ToSchema)]
-#[serde(deny_unknown_fields)]
-struct JacobianPart {
-    /// The frame; default: the model's single tip (400 `frame_required` on a tree with
-    /// several tips).
-    frame: Option<String>,
-    /// Axes of the Jacobian rows; default `base`.
-    #[schema(value_type = Option<super::openapi::ReferenceName>)]
-    reference: Option<String>,
-    /// Rows to keep, in this order (no repeats); default all six, `[wx, wy, wz, vx, vy,
-    /// vz]`.
-    #[schema(value_type = Option<Vec<super::openapi::RowName>>, min_items = 1, max_items = 6)]
-    rows: Option<Vec<String>>,
-    /// Offset `[x, y, z]` (m) of the point from the frame origin, in the frame's axes;
-    /// default the origin. The linear rows are then the velocity of that point.
-    #[schema(min_items = 3, max_items = 3)]
-    point: Option<Vec<f64>>,
+operation_body! {
+    /// Joint velocities q̇ that realise a twist: q̇ = J⁺ξ (+ (I − J⁺J) q̇₀), or damped
+    /// least squares.
+    body VelocityBody;
+    /// The inverse-velocity part of `compute` (also the body of `inverse-velocity`,
+    /// with `q`).
+    part VelocityPart;
+    fields {
+        /// The task twist ξ = [ω; v] (rad/s, m/s) in `reference` axes: B×m, or one
+        /// m-vector for every configuration. m = len(`rows`) × number of frames, frame
+        /// by frame.
+        twist: NumArray,
+        /// The task frame; default: the model's single tip. Give `frame` or `frames`,
+        /// not both.
+        frame: Option<String>,
+        /// Several frames stacked into one task, in this order (no repeats, at least
+        /// one). Give `frame` or `frames`, not both.
+        #[schema(min_items = 1)]
+        frames: Option<Vec<String>>,
+        /// Rows of the task kept for every frame, in this order (no repeats); default
+        /// all six.
+        #[schema(value_type = Option<Vec<super::openapi::RowName>>, min_items = 1, max_items = 6)]
+        rows: Option<Vec<String>>,
+        /// Axes of the twist; default `base`.
+        #[schema(value_type = Option<super::openapi::ReferenceName>)]
+        reference: Option<String>,
+        /// Damping λ ≥ 0. λ > 0: damped least squares q̇ = Jᵀ(JJᵀ + λ²I)⁻¹ξ
+        /// (Cholesky); default 0: the pseudo-inverse by SVD.
+        #[schema(minimum = 0.0)]
+        damping: Option<f64>,
+        /// Relative rank tolerance of the pseudo-inverse: singular values below
+        /// `rank_tolerance`·σ₁ count as zero. ≥ 0, default 1e-6.
+        #[schema(minimum = 0.0)]
+        rank_tolerance: Option<f64>,
+        /// A joint velocity q̇₀ projected through (I − J⁺J) and added (a motion that
+        /// does not disturb the task): B×n, or one n-vector for every configuration.
+        nullspace: Option<NumArray>,
+    }
 }
 
-/// Joint velocities q̇ that realise a twist: q̇ = J⁺ξ (+ (I − J⁺J) q̇₀), or damped
-/// least squares.
-#[derive(Deserialize, utoipa::ToSchema)]
-#[serde(deny_unknown_fields)]
-struct VelocityBody {
-    /// Joint configurations, B×n, or one n-vector (then the answer is unbatched).
-    q: NumArray,
-    #[serde(flatten)]
-    part: VelocityPart,
-}
-
-/// The inverse-velocity part of `compute` (also the body of `inverse-velocity`,
-/// with `q`).
-#[derive(Deserialize, utoipa::ToSchema)]
-#[serde(deny_unknown_fields)]
-struct VelocityPart {
-    /// The task twist ξ = [ω; v] (rad/s, m/s) in `reference` axes: B×m, or one m-vector
-    /// for every configuration. m = len(`rows`) × number of frames, frame by frame.
-    twist: NumArray,
-    /// The task frame; default: the model's single tip. Give `frame` or `frames`, not
-    /// both.
-    frame: Option<String>,
-    /// Several frames stacked into one task, in this order (no repeats, at least one).
-    /// Give `frame` or `frames`, not both.
-    #[schema(min_items = 1)]
-    frames: Option<Vec<String>>,
-    /// Rows of the task kept for every frame, in this order (no repeats); default all
-    /// six.
-    #[schema(value_type = Option<Vec<super::openapi::RowName>>, min_items = 1, max_items = 6)]
-    rows: Option<Vec<String>>,
-    /// Axes of the twist; default `base`.
-    #[schema(value_type = Option<super::openapi::ReferenceName>)]
-    reference: Option<String>,
-    /// Damping λ ≥ 0. λ > 0: damped least squares q̇ = Jᵀ(JJᵀ + λ²I)⁻¹ξ (Cholesky);
-    /// default 0: the pseudo-inverse by SVD.
-    #[schema(minimum = 0.0)]
-    damping: Option<f64>,
-    /// Relative rank tolerance of the pseudo-inverse: singular values below
-    /// `rank_tolerance`·σ₁ count as zero. ≥ 0, default 1e-6.
-    #[schema(minimum = 0.0)]
-    rank_tolerance: Option<f64>,
-    /// A joint velocity q̇₀ projected through (I − J⁺J) and added (a motion that does
-    /// not disturb the task): B×n, or one n-vector for every configuration.
-    nullspace: Option<NumArray>,
-}
-
-/// Singularity analysis of a frame's (reduced) Jacobian.
-#[derive(Deserialize, utoipa::ToSchema)]
-#[serde(deny_unknown_fields)]
-struct SingularityBody {
-    /// Joint configurations, B×n, or one n-vector (then the answer is unbatched); n and
-    /// the joint order are those of `GET /v1/robots/{robot}` → `joints`.
-    q: NumArray,
-    #[serde(flatten)]
-    part: SingularityPart,
-}
-
-/// The singularity part of `compute`; `{}` analyses the single tip's full Jacobian.
-#[derive(Deserialize, Default, utoipa::ToSchema)]
-#[serde(deny_unknown_fields)]
-struct SingularityPart {
-    /// The frame; default: the model's single tip (400 `frame_required` on a tree with
-    /// several tips).
-    frame: Option<String>,
-    /// Rows of the Jacobian analysed, in this order (no repeats); default all six.
-    #[schema(value_type = Option<Vec<super::openapi::RowName>>, min_items = 1, max_items = 6)]
-    rows: Option<Vec<String>>,
-    /// Axes of the Jacobian; default `base`. Singular values do not depend on it, the
-    /// directions do.
-    #[schema(value_type = Option<super::openapi::ReferenceName>)]
-    reference: Option<String>,
-    /// `singular` is σ_min < `threshold`·σ₁. ≥ 0, default 1e-3.
-    #[schema(minimum = 0.0)]
-    threshold: Option<f64>,
+operation_body! {
+    /// Singularity analysis of a frame's (reduced) Jacobian.
+    body SingularityBody;
+    /// The singularity part of `compute`; `{}` analyses the single tip's full Jacobian.
+    #[derive(Default)]
+    part SingularityPart;
+    fields {
+        /// The frame; default: the model's single tip (400 `frame_required` on a tree
+        /// with several tips).
+        frame: Option<String>,
+        /// Rows of the Jacobian analysed, in this order (no repeats); default all six.
+        #[schema(value_type = Option<Vec<super::openapi::RowName>>, min_items = 1, max_items = 6)]
+        rows: Option<Vec<String>>,
+        /// Axes of the Jacobian; default `base`. Singular values do not depend on it,
+        /// the directions do.
+        #[schema(value_type = Option<super::openapi::ReferenceName>)]
+        reference: Option<String>,
+        /// `singular` is σ_min < `threshold`·σ₁. ≥ 0, default 1e-3.
+        #[schema(minimum = 0.0)]
+        threshold: Option<f64>,
+    }
 }
 
 /// Gravity: `true` (0, 0, −9.81) m/s², `false` (none), or the gravity vector
@@ -360,35 +404,28 @@ impl<'de> Deserialize<'de> for GravityJson {
     }
 }
 
-/// Static joint torques: τ = Jᵀw for a wrench at a frame, plus the gravity-holding
-/// torque τ_g of the link masses.
-#[derive(Deserialize, utoipa::ToSchema)]
-#[serde(deny_unknown_fields)]
-struct TorqueBody {
-    /// Joint configurations, B×n, or one n-vector (then the answer is unbatched); n and
-    /// the joint order are those of `GET /v1/robots/{robot}` → `joints`.
-    q: NumArray,
-    #[serde(flatten)]
-    part: TorquePart,
-}
-
-/// The static-torque part of `compute`; `{}` is the gravity torque alone.
-#[derive(Deserialize, Default, utoipa::ToSchema)]
-#[serde(deny_unknown_fields)]
-struct TorquePart {
-    /// The wrench w = [n; f] (N·m about the frame point, then N) that the robot exerts
-    /// **on** the environment at `frame`, in `reference` axes: B×6, or one 6-vector for
-    /// every configuration. Omitted: no wrench (gravity only).
-    wrench: Option<NumArray>,
-    /// Frame where the wrench acts; default: the model's single tip. Used only with
-    /// `wrench`.
-    frame: Option<String>,
-    /// Axes of the wrench; default `base`. Used only with `wrench`.
-    #[schema(value_type = Option<super::openapi::ReferenceName>)]
-    reference: Option<String>,
-    /// Include τ_g = −Σ J_{v,c}ᵀ m g: `true`, `false` or `[gx, gy, gz]`. Default: on
-    /// without a `wrench`, off with one.
-    gravity: Option<GravityJson>,
+operation_body! {
+    /// Static joint torques: τ = Jᵀw for a wrench at a frame, plus the gravity-holding
+    /// torque τ_g of the link masses.
+    body TorqueBody;
+    /// The static-torque part of `compute`; `{}` is the gravity torque alone.
+    #[derive(Default)]
+    part TorquePart;
+    fields {
+        /// The wrench w = [n; f] (N·m about the frame point, then N) that the robot
+        /// exerts **on** the environment at `frame`, in `reference` axes: B×6, or one
+        /// 6-vector for every configuration. Omitted: no wrench (gravity only).
+        wrench: Option<NumArray>,
+        /// Frame where the wrench acts; default: the model's single tip. Used only with
+        /// `wrench`.
+        frame: Option<String>,
+        /// Axes of the wrench; default `base`. Used only with `wrench`.
+        #[schema(value_type = Option<super::openapi::ReferenceName>)]
+        reference: Option<String>,
+        /// Include τ_g = −Σ J_{v,c}ᵀ m g: `true`, `false` or `[gx, gy, gz]`. Default: on
+        /// without a `wrench`, off with one.
+        gravity: Option<GravityJson>,
+    }
 }
 
 /// Several outputs over the same configurations, one FK pass per configuration: give
@@ -892,9 +929,10 @@ async fn fk(
 ) -> Response {
     observed("fk", async move {
         let AppJson(b) = body?;
+        let (q, part) = b.split();
         let req = ComputeRequest {
-            q: Some(b.q.0),
-            fk: Some(b.part.into()),
+            q: Some(q.0),
+            fk: Some(part.into()),
             ..Default::default()
         };
         run(&st, &robot, req, Some("fk")).await
@@ -915,9 +953,10 @@ async fn jacobian(
 ) -> Response {
     observed("jacobian", async move {
         let AppJson(b) = body?;
+        let (q, part) = b.split();
         let req = ComputeRequest {
-            q: Some(b.q.0),
-            jacobian: Some(b.part.into()),
+            q: Some(q.0),
+            jacobian: Some(part.into()),
             ..Default::default()
         };
         run(&st, &robot, req, Some("jacobian")).await
@@ -939,9 +978,10 @@ async fn inverse_velocity(
 ) -> Response {
     observed("inverse_velocity", async move {
         let AppJson(b) = body?;
+        let (q, part) = b.split();
         let req = ComputeRequest {
-            q: Some(b.q.0),
-            inverse_velocity: Some(b.part.try_into()?),
+            q: Some(q.0),
+            inverse_velocity: Some(part.try_into()?),
             ..Default::default()
         };
         run(&st, &robot, req, Some("inverse_velocity")).await
@@ -963,9 +1003,10 @@ async fn singularity(
 ) -> Response {
     observed("singularity", async move {
         let AppJson(b) = body?;
+        let (q, part) = b.split();
         let req = ComputeRequest {
-            q: Some(b.q.0),
-            singularity: Some(b.part.into()),
+            q: Some(q.0),
+            singularity: Some(part.into()),
             ..Default::default()
         };
         run(&st, &robot, req, Some("singularity")).await
@@ -987,9 +1028,10 @@ async fn static_torque(
 ) -> Response {
     observed("static_torque", async move {
         let AppJson(b) = body?;
+        let (q, part) = b.split();
         let req = ComputeRequest {
-            q: Some(b.q.0),
-            static_torque: Some(b.part.into()),
+            q: Some(q.0),
+            static_torque: Some(part.into()),
             ..Default::default()
         };
         run(&st, &robot, req, Some("static_torque")).await

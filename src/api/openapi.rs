@@ -16,9 +16,7 @@ use axum::http::{StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use serde::Serialize;
 use utoipa::openapi::path::{Operation, ParameterIn};
-use utoipa::openapi::schema::{
-    AdditionalProperties, Array, ArrayBuilder, ObjectBuilder, OneOfBuilder, Schema, Type,
-};
+use utoipa::openapi::schema::{Array, ArrayBuilder, ObjectBuilder, OneOfBuilder, Schema, Type};
 use utoipa::openapi::security::{HttpAuthScheme, HttpBuilder, SecurityScheme};
 use utoipa::openapi::{ContentBuilder, HeaderBuilder, Ref, RefOr, ResponseBuilder};
 use utoipa::{Modify, OpenApi, PartialSchema, ToSchema};
@@ -259,9 +257,7 @@ struct ApiDoc;
 
 /// Post-processing of the derived document: the introduction, the admin-token
 /// security scheme, the error answers of [`ERRORS`], the `{robot}` parameter's
-/// description, the length of the gravity vector, and `VelocityBody` as one flat
-/// object (serde's `flatten` derives an `allOf` that would hide
-/// `deny_unknown_fields`).
+/// description and the length of the gravity vector.
 pub struct Fixups;
 
 impl Modify for Fixups {
@@ -280,7 +276,6 @@ impl Modify for Fixups {
                     .build(),
             ),
         );
-        flatten_bodies(components);
         // `[f64; 3]` derives an array of any length.
         if let Some(RefOr::T(Schema::OneOf(g))) = components.schemas.get_mut("GravityJson") {
             for item in &mut g.items {
@@ -367,47 +362,6 @@ fn add_errors(op: &mut Operation) {
             .responses
             .insert(status.to_string(), RefOr::T(resp.build()));
     }
-}
-
-/// Replaces the `allOf` that `#[serde(flatten)]` derives for the single-operation
-/// bodies (`q` + the operation's part) by one object with the properties of both and
-/// `additionalProperties: false`.
-fn flatten_bodies(components: &mut utoipa::openapi::Components) {
-    for (body, part) in [
-        ("FkBody", "FkPart"),
-        ("JacobianBody", "JacobianPart"),
-        ("VelocityBody", "VelocityPart"),
-        ("SingularityBody", "SingularityPart"),
-        ("TorqueBody", "TorquePart"),
-    ] {
-        flatten_body(components, body, part);
-    }
-}
-
-fn flatten_body(components: &mut utoipa::openapi::Components, body: &str, part: &str) {
-    let part = match components.schemas.get(part) {
-        Some(RefOr::T(Schema::Object(o))) => o.clone(),
-        _ => return,
-    };
-    let Some(RefOr::T(Schema::AllOf(all))) = components.schemas.get(body) else {
-        return;
-    };
-    let mut merged = part;
-    merged.description = all.description.clone();
-    for item in &all.items {
-        if let RefOr::T(Schema::Object(o)) = item {
-            let mut props = o.properties.clone();
-            props.append(&mut merged.properties);
-            merged.properties = props;
-            let mut required = o.required.clone();
-            required.append(&mut merged.required);
-            merged.required = required;
-        }
-    }
-    merged.additional_properties = Some(Box::new(AdditionalProperties::FreeForm(false)));
-    components
-        .schemas
-        .insert(body.into(), RefOr::T(Schema::Object(merged)));
 }
 
 // ---------- hand-written schemas ----------
