@@ -21,7 +21,9 @@
 //! * Latencies of successful requests go into an HDR histogram in microseconds
 //!   (with `--rate`, measured from each request's scheduled start whenever it is
 //!   sent later than the timer's slack, so a server that falls behind shows its
-//!   queueing delay instead of hiding it).
+//!   queueing delay instead of hiding it); failures go into one histogram per
+//!   error key (`http 503`, `grpc ResourceExhausted`, …), so that the time a server
+//!   takes to shed a request is measured too.
 
 use std::collections::BTreeMap;
 use std::io::{IsTerminal, Write};
@@ -77,7 +79,9 @@ const PROGRESS_TICK: Duration = Duration::from_millis(200);
 /// Runs --concurrency closed-loop tasks (or paces them open-loop with --rate) for
 /// --duration or --requests, shows a progress bar on stderr, then prints
 /// requests/s, configurations/s, latency p50/p90/p99/max (successful requests, µs)
-/// and errors by status; --json writes the same with every parameter.
+/// and errors by status (each with the latency of its answers, e.g. the time to
+/// shed a request with 503 / RESOURCE_EXHAUSTED); --json writes the same with every
+/// parameter.
 ///
 /// For honest numbers run the server as its own process (`kinserve --http-addr …
 /// --grpc-addr …`) and point --target at it. --spawn-server runs a server inside
@@ -1050,8 +1054,32 @@ struct Shared {
 struct TaskStats {
     hist: Histogram<u64>,
     ok: u64,
-    /// key → (count, first message).
-    errors: BTreeMap<String, (u64, String)>,
+    errors: BTreeMap<String, ErrorStats>,
+}
+
+/// The failures of one key (e.g. `http 503`): how many, the first message, and how
+/// long they took to come back (µs; for shed requests, the time to shed).
+struct ErrorStats {
+    count: u64,
+    first: String,
+    hist: Histogram<u64>,
+}
+
+impl ErrorStats {
+    fn new(first: String) -> Result<Self, String> {
+        Ok(Self {
+            count: 0,
+            first,
+            hist: new_histogram()?,
+        })
+    }
+
+    fn merge(&mut self, other: &ErrorStats) -> Result<(), String> {
+        self.count += other.count;
+        self.hist
+            .add(&other.hist)
+            .map_err(|e| format!("histogram: {e}"))
+    }
 }
 
 fn new_histogram() -> Result<Histogram<u64>, String> {
@@ -1118,8 +1146,14 @@ async fn worker(
             }
             Err(f) => {
                 shared.errors.fetch_add(1, Ordering::Relaxed);
-                let e = stats.errors.entry(f.key).or_insert((0, f.message));
-                e.0 += 1;
+                let e = match stats.errors.entry(f.key) {
+                    std::collections::btree_map::Entry::Occupied(e) => e.into_mut(),
+                    std::collections::btree_map::Entry::Vacant(e) => {
+                        e.insert(ErrorStats::new(f.message)?)
+                    }
+                };
+                e.count += 1;
+                e.hist.saturating_record(us.clamp(1, MAX_LATENCY_US));
                 if f.transport {
                     tokio::time::sleep(TRANSPORT_BACKOFF).await;
                 }
@@ -1202,13 +1236,13 @@ fn latency_json(h: &Histogram<u64>) -> serde_json::Value {
 struct Totals {
     hist: Histogram<u64>,
     ok: u64,
-    errors: BTreeMap<String, (u64, String)>,
+    errors: BTreeMap<String, ErrorStats>,
     elapsed: Duration,
 }
 
 impl Totals {
     fn error_count(&self) -> u64 {
-        self.errors.values().map(|(n, _)| n).sum()
+        self.errors.values().map(|e| e.count).sum()
     }
 }
 
@@ -1254,8 +1288,9 @@ fn report_json(
             "requests": t.ok + errors,
             "ok": t.ok,
             "errors": errors,
-            "errors_by_code": t.errors.iter().map(|(k, (n, _))| (k.clone(), json!(n))).collect::<serde_json::Map<_, _>>(),
-            "error_samples": t.errors.iter().map(|(k, (_, m))| (k.clone(), json!(m))).collect::<serde_json::Map<_, _>>(),
+            "errors_by_code": t.errors.iter().map(|(k, e)| (k.clone(), json!(e.count))).collect::<serde_json::Map<_, _>>(),
+            "error_samples": t.errors.iter().map(|(k, e)| (k.clone(), json!(e.first))).collect::<serde_json::Map<_, _>>(),
+            "error_latency_us": t.errors.iter().map(|(k, e)| (k.clone(), latency_json(&e.hist))).collect::<serde_json::Map<_, _>>(),
             "requests_per_s": t.ok as f64 / secs,
             "configurations_per_s": if w.op == Op::Health { 0.0 } else { (t.ok as f64) * (w.batch as f64) / secs },
             "latency_us": latency_json(&t.hist),
@@ -1332,8 +1367,17 @@ fn report_text(
             }
         );
     }
-    for (k, (n, m)) in &t.errors {
-        let _ = writeln!(s, "  error        {k}: {n}  (first: {m})");
+    for (k, e) in &t.errors {
+        let h = &e.hist;
+        let _ = writeln!(
+            s,
+            "  error        {k}: {}  (answered in µs p50 {}  p99 {}  max {}; first: {})",
+            e.count,
+            h.value_at_quantile(0.50),
+            h.value_at_quantile(0.99),
+            h.max(),
+            e.first
+        );
     }
     s
 }
@@ -1591,8 +1635,15 @@ async fn load(args: &Args, spawned: Option<&Running>) -> Result<bool, String> {
                     .hist
                     .add(&s.hist)
                     .map_err(|e| format!("histogram: {e}"))?;
-                for (k, (n, m)) in s.errors {
-                    totals.errors.entry(k).or_insert((0, m)).0 += n;
+                for (k, e) in s.errors {
+                    match totals.errors.entry(k) {
+                        std::collections::btree_map::Entry::Occupied(mut t) => {
+                            t.get_mut().merge(&e)?;
+                        }
+                        std::collections::btree_map::Entry::Vacant(t) => {
+                            t.insert(e);
+                        }
+                    }
                 }
             }
             Err(e) => failure = Some(e),

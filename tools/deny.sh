@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# Supply-chain checks of the dependency tree with cargo-deny (config: deny.toml):
+#
+#   * always:  cargo deny check licenses bans sources
+#   * advisories (the RustSec database, what `cargo audit` checks too): only when the
+#     database can be fetched, or a copy fetched earlier is on this machine (then
+#     checked against that copy, and its age is printed). Otherwise the step is
+#     skipped, saying so and why; it does not fail the run.
+#
+# Installs cargo-deny (`cargo install --locked`, a build from source of a few
+# minutes) when it is missing. Exit status: non-zero when a check fails.
+#
+#   bash tools/deny.sh
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+CARGO_DENY_VERSION=${CARGO_DENY_VERSION:-0.20.2}
+ADVISORY_DB=${ADVISORY_DB:-https://github.com/rustsec/advisory-db}
+
+if ! cargo deny --version >/dev/null 2>&1; then
+    echo "== installing cargo-deny $CARGO_DENY_VERSION (cargo install --locked)"
+    t0=$(date +%s)
+    cargo install --locked cargo-deny --version "$CARGO_DENY_VERSION"
+    echo "   installed in $(($(date +%s) - t0)) s"
+fi
+echo "== $(cargo deny --version)"
+
+echo "== cargo deny check licenses bans sources"
+cargo deny --log-level warn check licenses bans sources
+
+echo "== cargo deny check advisories"
+if probe=$(timeout 20 git ls-remote "$ADVISORY_DB" HEAD 2>&1); then
+    cargo deny --log-level warn check advisories
+else
+    why=$(printf '%s\n' "$probe" | tail -1)
+    # A database fetched earlier (cargo-deny keeps it under $CARGO_HOME/advisory-dbs).
+    db=$(find "${CARGO_HOME:-$HOME/.cargo}/advisory-dbs" -mindepth 1 -maxdepth 1 -type d 2>/dev/null | head -1 || true)
+    if [ -n "$db" ]; then
+        echo "   the advisory database cannot be fetched ($why);"
+        echo "   checking against the copy in $db, last updated $(git -C "$db" log -1 --format=%cs 2>/dev/null || echo '(unknown)')"
+        cargo deny --log-level warn check --disable-fetch advisories
+    else
+        echo "   SKIPPED: the RustSec advisory database ($ADVISORY_DB) cannot be fetched"
+        echo "   from this machine ($why), and no copy of it is on this machine."
+        echo "   Licenses, bans and sources were checked; known vulnerabilities were NOT."
+    fi
+fi
