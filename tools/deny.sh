@@ -26,7 +26,7 @@ fi
 echo "== $(cargo deny --version)"
 
 echo "== cargo deny check licenses bans sources"
-cargo deny --log-level warn check licenses bans sources
+cargo deny --log-level warn check --hide-inclusion-graph licenses bans sources
 
 echo "== cargo deny check advisories"
 if probe=$(timeout 20 git ls-remote "$ADVISORY_DB" HEAD 2>&1); then
