@@ -35,9 +35,11 @@ stat() { sed -n "s/^stat::$1: *//p" "$log" | tail -1; }
 execs=$(stat number_of_executed_units)
 rate=$(stat average_exec_per_sec)
 rss=$(stat peak_rss_mb)
-corpus=$(find "corpus/$target" -type f | wc -l)
+# libFuzzer's last status line: the corpus it holds (seeds included), units/bytes.
+corpus=$(grep -o 'corp: [0-9]*/[0-9]*[a-zA-Z]*' "$log" | tail -1 | sed 's/corp: //')
+cov=$(grep -o 'cov: [0-9]*' "$log" | tail -1 | sed 's/cov: //')
 crash=yes
 if [ "$rc" -eq 0 ] && ! grep -qE '^(==[0-9]+== ERROR|SUMMARY: libFuzzer|artifact_prefix.*Test unit written)' "$log"; then
     crash=no
 fi
-echo "| \`$target\` | $((end - start)) s | ${execs:-?} | ${rate:-?} | $corpus | ${rss:-?} MB | $([ $crash = no ] && echo yes || echo "NO (exit $rc)") |"
+echo "| \`$target\` | $(date -u -d "@$start" +%H:%M) | $((end - start)) s | ${execs:-?} | ${rate:-?} | ${corpus:-?} | ${cov:-?} | ${rss:-?} MB | $([ $crash = no ] && echo yes || echo "**no** (exit $rc)") |"

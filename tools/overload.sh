@@ -11,12 +11,14 @@
 #    admitted req/s the server computes.
 # 3. Overload for DURATION: CONCURRENCY closed-loop tasks on gRPC and as many on HTTP,
 #    the same large batches; meanwhile /healthz and grpc.health.v1 are probed at
-#    HEALTH_RATE req/s each (with latencies), and the server's VmRSS / VmHWM are
+#    HEALTH_RATE req/s each by kinserve-load (keep-alive connections), /healthz 5 times a
+#    second by curl (a new connection each, as a Kubernetes probe), with latencies; the
+#    server's VmRSS / VmHWM are
 #    sampled from /proc/<pid>/status every 100 ms.
 # 4. After the load: a normal HTTP request and a short gRPC run must succeed with no
 #    error, and the capacity run is repeated.
-# 5. Shutdown under load: the overload is started again, and after 3 s the server gets
-#    SIGTERM; the time until it exits and its exit status are measured.
+# 5. Shutdown under load: the overload is started again, and once the compute slots are
+#    full the server gets SIGTERM; the time until it exits and its exit status are measured.
 #
 # Exit status: non-zero when a check fails (health answered with errors, a normal
 # request after the load failed, nothing was shed, the server did not exit 0).
@@ -115,11 +117,25 @@ health http "$DURATION" "$out/health_http.json" &
 h1=$!
 health grpc "$DURATION" "$out/health_grpc.json" &
 h2=$!
+# And /healthz over a new connection each time (as a Kubernetes probe does), 5 a second:
+# "<seconds> <HTTP status>" per probe.
+secs=${DURATION%s}
+(
+    end=$(($(date +%s) + ${secs%.*}))
+    while [ "$(date +%s)" -lt "$end" ]; do
+        curl -s -o /dev/null --max-time 30 -w '%{time_total} %{http_code}\n' "http://$HTTP/healthz" || echo "30 000"
+        sleep 0.2
+    done
+) >"$out/health_curl.txt" 2>/dev/null &
+h3=$!
 load grpc "$CONCURRENCY" "$DURATION" "$out/over_grpc.json" &
 l1=$!
 load http "$CONCURRENCY" "$DURATION" "$out/over_http.json" &
 l2=$!
-wait "$l1" "$l2" "$h1" "$h2"
+wait "$l1" "$l2" "$h1" "$h2" "$h3"
+for f in over_grpc over_http health_http health_grpc; do
+    [ -s "$out/$f.json" ] || { echo "FAIL: $f did not run:" >&2; cat "$out/$f.txt" >&2; exit 1; }
+done
 kill "$sampler_pid" 2>/dev/null || true
 wait "$sampler_pid" 2>/dev/null || true
 sampler_pid=
@@ -137,13 +153,21 @@ fk_status=$(curl -s -o "$out/after_fk.json" -w '%{http_code}' "http://$HTTP/v1/r
 load grpc $((2 * cores)) 10s "$out/recovered.json"
 rss_end=$(rss_kb VmRSS)
 
-echo "== shutdown under load: SIGTERM 3 s into a new overload" >&2
-load grpc "$CONCURRENCY" 10s "$out/term_grpc.json" &
+echo "== shutdown under load: SIGTERM once a new overload keeps the server full" >&2
+load grpc "$CONCURRENCY" 20s "$out/term_grpc.json" &
 t1=$!
-load http "$CONCURRENCY" 10s "$out/term_http.json" &
+load http "$CONCURRENCY" 20s "$out/term_http.json" &
 t2=$!
-sleep 3
-in_flight=$(curl -s "http://$HTTP/metrics" | awk '/^kinserve_requests_in_flight/ { print $2 }')
+# The load tools prime their connections one by one first: wait until the compute
+# slots are full (or 15 s), then 1 s more.
+in_flight=0
+for _ in $(seq 150); do
+    in_flight=$(curl -s --max-time 2 "http://$HTTP/metrics" | awk '/^kinserve_requests_in_flight/ { print int($2) }')
+    [ "${in_flight:-0}" -ge 64 ] && break
+    sleep 0.1
+done
+sleep 1
+in_flight=$(curl -s --max-time 2 "http://$HTTP/metrics" | awk '/^kinserve_requests_in_flight/ { print int($2) }')
 t0=$(date +%s%N)
 kill -TERM "$server_pid"
 set +e
@@ -184,6 +208,9 @@ row() { # row <transport> <file>
         "$(j '.results.latency_us.max // "-"' "$f")"
     : "$secs"
 }
+term_files=()
+for f in "$out"/term_grpc.json "$out"/term_http.json; do [ -s "$f" ] && term_files+=("$f"); done
+[ ${#term_files[@]} -gt 0 ] || term_files=(/dev/null)
 attempts=$(jq -s 'map(.results.requests / .results.elapsed_s) | add' "$out/over_grpc.json" "$out/over_http.json")
 admitted=$(jq -s 'map(.results.requests_per_s) | add' "$out/over_grpc.json" "$out/over_http.json")
 shed_total=$(($(shed "$out/over_grpc.json") + $(shed "$out/over_http.json")))
@@ -206,20 +233,24 @@ health_errors=$(jq -s 'map(.results.errors) | add' "$out/health_http.json" "$out
             "$(j '.results.latency_us.p50 // "-"' "$f")" "$(j '.results.latency_us.p99 // "-"' "$f")" \
             "$(j '.results.latency_us.max // "-"' "$f")"
     done
+    sort -n "$out/health_curl.txt" | awk '{ t[NR] = $1; if ($2 != 200) bad++ }
+        END { i50 = int(NR * 0.5) + 1; i99 = int(NR * 0.99) + 1; if (i99 > NR) i99 = NR
+              printf "  health curl %d probes (a new connection each), %d not 200, latency p50 %.0f / p99 %.0f / max %.0f µs\n",
+              NR, bad, t[i50] * 1e6, t[i99] * 1e6, t[NR] * 1e6 }'
     printf '  RSS: %d MiB before, peak %d MiB sampled (%d samples), VmHWM %d MiB, %d MiB 1 s after the load, %d MiB at the end\n' \
         $((rss_before / 1024)) $((peak_rss / 1024)) "$samples" $((hwm / 1024)) $((rss_after / 1024)) $((rss_end / 1024))
     printf '  after the load: HTTP fk %s; gRPC fk %s/50 ok; capacity again %.1f req/s (p99 %s µs)\n' \
         "$fk_status" "$(j '.results.ok' "$out/after_grpc.json")" \
         "$(j '.results.requests_per_s' "$out/recovered.json")" "$(j '.results.latency_us.p99' "$out/recovered.json")"
-    printf '  SIGTERM under load (%s requests in flight): exited %s after %d ms; the two loads (10 s, the server gone after ~3 s) saw %s ok and errors: %s\n' \
+    printf '  SIGTERM under load (%s requests in flight): exited %s after %d ms; the two loads (20 s, cut short by the exit) saw %s ok and errors: %s\n' \
         "${in_flight:-?}" "$server_rc" "$term_ms" \
-        "$(sum '.results.ok' "$out/term_grpc.json" "$out/term_http.json")" \
-        "$(codes "$out/term_grpc.json" "$out/term_http.json")"
+        "$(sum '.results.ok' "${term_files[@]}")" "$(codes "${term_files[@]}")"
 } | tee "$out/summary.txt"
 
 fail=0
 [ "$shed_total" -gt 0 ] || { echo "FAIL: nothing was shed (not overloaded?)"; fail=1; }
 [ "$health_errors" -eq 0 ] || { echo "FAIL: health checks failed under load"; fail=1; }
+[ "$(awk '$2 != 200' "$out/health_curl.txt" | wc -l)" -eq 0 ] || { echo "FAIL: /healthz (curl) failed under load"; fail=1; }
 [ "$fk_status" = 200 ] || { echo "FAIL: HTTP fk after the load: $fk_status"; fail=1; }
 [ "$(j '.results.errors' "$out/after_grpc.json")" = 0 ] && [ "$(j '.results.ok' "$out/after_grpc.json")" = 50 ] ||
     { echo "FAIL: gRPC fk after the load"; fail=1; }

@@ -893,15 +893,39 @@ async fn delete_robot(
     .await
 }
 
+/// Answers of at most this many configurations are encoded on the async worker that
+/// handles the request; larger ones on a blocking thread (see [`run`]).
+const INLINE_ENCODE_MAX_CONFIGS: usize = 64;
+
 /// Runs a compute request and answers with the part `key` (or all parts when None).
+///
+/// Encoding a large answer is CPU work (~30 ns per number: megabytes of JSON for a
+/// big batch): it runs on a blocking thread, not on the async workers, which would
+/// otherwise stop answering everything else — health checks, sheds, the gRPC
+/// listener — while a few large answers are encoded (measured by
+/// `tools/overload.sh`: health p99 of several seconds under HTTP overload).
 async fn run(
     st: &AppState,
     robot: &str,
     req: ComputeRequest,
-    key: Option<&str>,
+    key: Option<&'static str>,
 ) -> Result<Response, ApiError> {
     let resp = st.service.compute(robot, req, None).await?;
-    let all = compute_json(&resp, key.is_some());
+    if resp.batch <= INLINE_ENCODE_MAX_CONFIGS {
+        return encode_answer(&resp, key);
+    }
+    tokio::task::spawn_blocking(move || encode_answer(&resp, key))
+        .await
+        .map_err(|e| {
+            ApiError::from(Error::Unavailable {
+                message: format!("the response encoder failed: {e}"),
+            })
+        })?
+}
+
+/// The JSON answer of a compute request: the part `key`, or all parts when None.
+fn encode_answer(resp: &ComputeResponse, key: Option<&str>) -> Result<Response, ApiError> {
+    let all = compute_json(resp, key.is_some());
     let ok = StatusCode::OK;
     let missing = || Error::Numerical {
         message: "the requested part is missing".into(),

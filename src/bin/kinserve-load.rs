@@ -468,6 +468,12 @@ impl Failure {
         }
     }
 
+    /// Shed by an overloaded server: HTTP 503 `overloaded`, gRPC RESOURCE_EXHAUSTED.
+    fn is_shed(&self) -> bool {
+        self.key == "grpc ResourceExhausted"
+            || (self.key == "http 503" && self.message.contains("\"overloaded\""))
+    }
+
     fn mismatch(what: &str, expected: usize, got: usize) -> Self {
         Self::new(
             "mismatch",
@@ -1563,11 +1569,14 @@ async fn load(args: &Args, spawned: Option<&Running>) -> Result<bool, String> {
 
     // Prime every connection with one unrecorded request, one connection after the
     // other (all at once could trip the server's admission limit); stop at the
-    // first failure: a wrong robot, frame or address shows here.
+    // first failure: a wrong robot, frame or address shows here. A shed request
+    // (a server already overloaded by other clients) primes too: the connection is
+    // up, and the server checks a request before it sheds it.
     let mut primed = Vec::with_capacity(concurrency);
     for (i, mut c) in conns.into_iter().enumerate() {
         match tokio::time::timeout(args.timeout, call(&mut c, &prepared, i, &ex)).await {
             Ok(Ok(())) => primed.push(c),
+            Ok(Err(f)) if f.is_shed() => primed.push(c),
             Ok(Err(f)) => {
                 return Err(format!("first request failed: {}: {}", f.key, f.message));
             }
@@ -1782,5 +1791,16 @@ mod tests {
         for bad in ["", "a/b", "a b", "a?x=1", "../x", "..", "."] {
             assert!(check_robot_name(bad).is_err(), "{bad}");
         }
+    }
+
+    #[test]
+    fn shed_answers() {
+        let overloaded = r#"{"error":{"code":"overloaded","message":"64 requests are computing"}}"#;
+        assert!(Failure::new("http 503", overloaded).is_shed());
+        assert!(Failure::new("grpc ResourceExhausted", "busy").is_shed());
+        let draining = r#"{"error":{"code":"unavailable","message":"shutting down"}}"#;
+        assert!(!Failure::new("http 503", draining).is_shed());
+        assert!(!Failure::new("http 400", overloaded).is_shed());
+        assert!(!Failure::new("grpc Unavailable", "busy").is_shed());
     }
 }
