@@ -21,7 +21,9 @@
 //! * Latencies of successful requests go into an HDR histogram in microseconds
 //!   (with `--rate`, measured from each request's scheduled start whenever it is
 //!   sent later than the timer's slack, so a server that falls behind shows its
-//!   queueing delay instead of hiding it).
+//!   queueing delay instead of hiding it); failures go into one histogram per
+//!   error key (`http 503`, `grpc ResourceExhausted`, …), so that the time a server
+//!   takes to shed a request is measured too.
 
 use std::collections::BTreeMap;
 use std::io::{IsTerminal, Write};
@@ -78,7 +80,9 @@ const PROGRESS_TICK: Duration = Duration::from_millis(200);
 /// Runs --concurrency closed-loop tasks (or paces them open-loop with --rate) for
 /// --duration or --requests, shows a progress bar on stderr, then prints
 /// requests/s, configurations/s, latency p50/p90/p99/max (successful requests, µs)
-/// and errors by status; --json writes the same with every parameter.
+/// and errors by status (each with the latency of its answers, e.g. the time to
+/// shed a request with 503 / RESOURCE_EXHAUSTED); --json writes the same with every
+/// parameter.
 ///
 /// For honest numbers run the server as its own process (`kinserve --http-addr …
 /// --grpc-addr …`) and point --target at it. --spawn-server runs a server inside
@@ -501,6 +505,12 @@ impl Failure {
             message: message.into(),
             transport: false,
         }
+    }
+
+    /// Shed by an overloaded server: HTTP 503 `overloaded`, gRPC RESOURCE_EXHAUSTED.
+    fn is_shed(&self) -> bool {
+        self.key == "grpc ResourceExhausted"
+            || (self.key == "http 503" && self.message.contains("\"overloaded\""))
     }
 
     fn mismatch(what: &str, expected: usize, got: usize) -> Self {
@@ -1165,8 +1175,32 @@ struct Shared {
 struct TaskStats {
     hist: Histogram<u64>,
     ok: u64,
-    /// key → (count, first message).
-    errors: BTreeMap<String, (u64, String)>,
+    errors: BTreeMap<String, ErrorStats>,
+}
+
+/// The failures of one key (e.g. `http 503`): how many, the first message, and how
+/// long they took to come back (µs; for shed requests, the time to shed).
+struct ErrorStats {
+    count: u64,
+    first: String,
+    hist: Histogram<u64>,
+}
+
+impl ErrorStats {
+    fn new(first: String) -> Result<Self, String> {
+        Ok(Self {
+            count: 0,
+            first,
+            hist: new_histogram()?,
+        })
+    }
+
+    fn merge(&mut self, other: &ErrorStats) -> Result<(), String> {
+        self.count += other.count;
+        self.hist
+            .add(&other.hist)
+            .map_err(|e| format!("histogram: {e}"))
+    }
 }
 
 fn new_histogram() -> Result<Histogram<u64>, String> {
@@ -1233,8 +1267,14 @@ async fn worker(
             }
             Err(f) => {
                 shared.errors.fetch_add(1, Ordering::Relaxed);
-                let e = stats.errors.entry(f.key).or_insert((0, f.message));
-                e.0 += 1;
+                let e = match stats.errors.entry(f.key) {
+                    std::collections::btree_map::Entry::Occupied(e) => e.into_mut(),
+                    std::collections::btree_map::Entry::Vacant(e) => {
+                        e.insert(ErrorStats::new(f.message)?)
+                    }
+                };
+                e.count += 1;
+                e.hist.saturating_record(us.clamp(1, MAX_LATENCY_US));
                 if f.transport {
                     tokio::time::sleep(TRANSPORT_BACKOFF).await;
                 }
@@ -1317,13 +1357,13 @@ fn latency_json(h: &Histogram<u64>) -> serde_json::Value {
 struct Totals {
     hist: Histogram<u64>,
     ok: u64,
-    errors: BTreeMap<String, (u64, String)>,
+    errors: BTreeMap<String, ErrorStats>,
     elapsed: Duration,
 }
 
 impl Totals {
     fn error_count(&self) -> u64 {
-        self.errors.values().map(|(n, _)| n).sum()
+        self.errors.values().map(|e| e.count).sum()
     }
 }
 
@@ -1369,8 +1409,9 @@ fn report_json(
             "requests": t.ok + errors,
             "ok": t.ok,
             "errors": errors,
-            "errors_by_code": t.errors.iter().map(|(k, (n, _))| (k.clone(), json!(n))).collect::<serde_json::Map<_, _>>(),
-            "error_samples": t.errors.iter().map(|(k, (_, m))| (k.clone(), json!(m))).collect::<serde_json::Map<_, _>>(),
+            "errors_by_code": t.errors.iter().map(|(k, e)| (k.clone(), json!(e.count))).collect::<serde_json::Map<_, _>>(),
+            "error_samples": t.errors.iter().map(|(k, e)| (k.clone(), json!(e.first))).collect::<serde_json::Map<_, _>>(),
+            "error_latency_us": t.errors.iter().map(|(k, e)| (k.clone(), latency_json(&e.hist))).collect::<serde_json::Map<_, _>>(),
             "requests_per_s": t.ok as f64 / secs,
             "configurations_per_s": if w.op == Op::Health { 0.0 } else { (t.ok as f64) * (w.batch as f64) / secs },
             "latency_us": latency_json(&t.hist),
@@ -1447,8 +1488,17 @@ fn report_text(
             }
         );
     }
-    for (k, (n, m)) in &t.errors {
-        let _ = writeln!(s, "  error        {k}: {n}  (first: {m})");
+    for (k, e) in &t.errors {
+        let h = &e.hist;
+        let _ = writeln!(
+            s,
+            "  error        {k}: {}  (answered in µs p50 {}  p99 {}  max {}; first: {})",
+            e.count,
+            h.value_at_quantile(0.50),
+            h.value_at_quantile(0.99),
+            h.max(),
+            e.first
+        );
     }
     s
 }
@@ -1641,11 +1691,14 @@ async fn load(args: &Args, spawned: Option<&Running>) -> Result<bool, String> {
 
     // Prime every connection with one unrecorded request, one connection after the
     // other (all at once could trip the server's admission limit); stop at the
-    // first failure: a wrong robot, frame or address shows here.
+    // first failure: a wrong robot, frame or address shows here. A shed request
+    // (a server already overloaded by other clients) primes too: the connection is
+    // up, and the server checks a request before it sheds it.
     let mut primed = Vec::with_capacity(concurrency);
     for (i, mut c) in conns.into_iter().enumerate() {
         match tokio::time::timeout(args.timeout, call(&mut c, &prepared, i, &ex)).await {
             Ok(Ok(())) => primed.push(c),
+            Ok(Err(f)) if f.is_shed() => primed.push(c),
             Ok(Err(f)) => {
                 return Err(format!("first request failed: {}: {}", f.key, f.message));
             }
@@ -1713,8 +1766,15 @@ async fn load(args: &Args, spawned: Option<&Running>) -> Result<bool, String> {
                     .hist
                     .add(&s.hist)
                     .map_err(|e| format!("histogram: {e}"))?;
-                for (k, (n, m)) in s.errors {
-                    totals.errors.entry(k).or_insert((0, m)).0 += n;
+                for (k, e) in s.errors {
+                    match totals.errors.entry(k) {
+                        std::collections::btree_map::Entry::Occupied(mut t) => {
+                            t.get_mut().merge(&e)?;
+                        }
+                        std::collections::btree_map::Entry::Vacant(t) => {
+                            t.insert(e);
+                        }
+                    }
                 }
             }
             Err(e) => failure = Some(e),
@@ -1853,5 +1913,16 @@ mod tests {
         for bad in ["", "a/b", "a b", "a?x=1", "../x", "..", "."] {
             assert!(check_robot_name(bad).is_err(), "{bad}");
         }
+    }
+
+    #[test]
+    fn shed_answers() {
+        let overloaded = r#"{"error":{"code":"overloaded","message":"64 requests are computing"}}"#;
+        assert!(Failure::new("http 503", overloaded).is_shed());
+        assert!(Failure::new("grpc ResourceExhausted", "busy").is_shed());
+        let draining = r#"{"error":{"code":"unavailable","message":"shutting down"}}"#;
+        assert!(!Failure::new("http 503", draining).is_shed());
+        assert!(!Failure::new("http 400", overloaded).is_shed());
+        assert!(!Failure::new("grpc Unavailable", "busy").is_shed());
     }
 }
