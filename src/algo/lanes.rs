@@ -137,18 +137,28 @@ pub fn sin_cos4(x: F4) -> (F4, F4) {
         s[i] = ((sb[i] & !swap) | (cb[i] & swap)) ^ ((q & 2) << 62);
         c[i] = ((cb[i] & !swap) | (sb[i] & swap)) ^ ((q.wrapping_add(1) & 2) << 62);
     }
-    let mut s = s.map(f64::from_bits);
-    let mut c = c.map(f64::from_bits);
-    // Not `abs() > LIMIT`: a NaN lane must take the libm path too.
+    let (s, c) = (F4(s.map(f64::from_bits)), F4(c.map(f64::from_bits)));
+    // Not `abs() > LIMIT`: a NaN lane must take the libm path too. Four compares and
+    // one branch here; the rare slow lanes are fixed out of line (keeping the
+    // arrays in registers on the fast path).
     let fast = |v: f64| v.abs() <= SIN_COS_FAST_LIMIT;
-    if !xs.iter().all(|&v| fast(v)) {
-        for i in 0..LANES {
-            if !fast(xs[i]) {
-                (s[i], c[i]) = xs[i].sin_cos();
-            }
+    if fast(xs[0]) & fast(xs[1]) & fast(xs[2]) & fast(xs[3]) {
+        (s, c)
+    } else {
+        libm_lanes(x, s, c)
+    }
+}
+
+/// [`sin_cos4`]'s lanes beyond [`SIN_COS_FAST_LIMIT`] (or NaN) replaced by libm's.
+#[cold]
+#[inline(never)]
+fn libm_lanes(x: F4, mut s: F4, mut c: F4) -> (F4, F4) {
+    for i in 0..LANES {
+        if !(x.0[i].abs() <= SIN_COS_FAST_LIMIT) {
+            (s.0[i], c.0[i]) = x.0[i].sin_cos();
         }
     }
-    (F4(s), F4(c))
+    (s, c)
 }
 
 #[inline(always)]
