@@ -154,7 +154,8 @@ pub fn sin_cos4(x: F4) -> (F4, F4) {
 #[inline(never)]
 fn libm_lanes(x: F4, mut s: F4, mut c: F4) -> (F4, F4) {
     for i in 0..LANES {
-        if !(x.0[i].abs() <= SIN_COS_FAST_LIMIT) {
+        let fast = x.0[i].abs() <= SIN_COS_FAST_LIMIT;
+        if !fast {
             (s.0[i], c.0[i]) = x.0[i].sin_cos();
         }
     }
