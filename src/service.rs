@@ -1085,6 +1085,27 @@ impl Service {
         Ok(())
     }
 
+    fn overloaded(&self) -> Error {
+        Error::Overloaded {
+            message: format!(
+                "{} requests are computing already; retry later",
+                self.limits.max_in_flight
+            ),
+        }
+    }
+
+    /// Whether a compute request would be admitted now (not draining, a free slot):
+    /// the transports call it before reading a large body, so that under overload a
+    /// request is shed without parsing it first. [`Service::compute`] still decides
+    /// (a slot may be taken in between).
+    pub fn check_capacity(&self) -> Result<()> {
+        self.check_accepting()?;
+        if self.permits.available_permits() == 0 {
+            return Err(self.overloaded());
+        }
+        Ok(())
+    }
+
     /// Validates, admits and runs a compute request over robot `robot`.
     ///
     /// `deadline`: the client's own deadline (gRPC `grpc-timeout`); the server's
@@ -1113,12 +1134,7 @@ impl Service {
             .permits
             .clone()
             .try_acquire_owned()
-            .map_err(|_| Error::Overloaded {
-                message: format!(
-                    "{} requests are computing already; retry later",
-                    self.limits.max_in_flight
-                ),
-            })?;
+            .map_err(|_| self.overloaded())?;
         let server_deadline = Instant::now() + self.limits.request_timeout;
         let deadline = Some(deadline.map_or(server_deadline, |d| d.min(server_deadline)));
         let batched = q.batched;

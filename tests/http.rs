@@ -615,3 +615,58 @@ async fn a_wrong_typed_field_is_named_in_every_body() {
         assert!(msg.contains("expected a JSON object"), "{path}: {b}");
     }
 }
+
+/// Under overload a compute request is shed before its body is read: with the only
+/// compute slot busy, even a malformed body gets 503 `overloaded` (not 400), and
+/// once the slot is free the same body is judged (400).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn overload_sheds_before_reading_the_body() {
+    let srv = start_with(
+        Limits {
+            max_in_flight: 1,
+            ..Limits::default()
+        },
+        None,
+    )
+    .await;
+    let heavy = {
+        let client = srv.client.clone();
+        let url = format!("{}/v1/robots/long_chain_32/compute", srv.base);
+        let q: Vec<Vec<f64>> = (0..4000).map(|i| vec![(i % 7) as f64 * 0.25; 32]).collect();
+        let body = json!({
+            "q": q,
+            "singularity": {},
+            "inverse_velocity": {"twist": [0, 0, 0, 0.1, 0, 0]},
+        });
+        tokio::spawn(async move {
+            client
+                .post(url)
+                .json(&body)
+                .send()
+                .await
+                .map(|r| r.status().as_u16())
+        })
+    };
+    let mut shed = None;
+    let t = std::time::Instant::now();
+    while t.elapsed() < std::time::Duration::from_secs(20) && !heavy.is_finished() {
+        let (status, v) = srv.post_raw("/v1/robots/panda/fk", "{not json").await;
+        if status == 503 {
+            shed = Some(v);
+            break;
+        }
+        assert_eq!(status, 400, "{v}");
+        tokio::time::sleep(std::time::Duration::from_millis(5)).await;
+    }
+    let v = match shed {
+        Some(v) => v,
+        None => panic!(
+            "no 503 while the only slot was busy; heavy: {:?}",
+            heavy.await
+        ),
+    };
+    assert_eq!(v["error"]["code"], "overloaded", "{v}");
+    assert_eq!(heavy.await.expect("join").expect("heavy"), 200);
+    let (status, v) = srv.post_raw("/v1/robots/panda/fk", "{not json").await;
+    assert_eq!(status, 400, "{v}");
+}

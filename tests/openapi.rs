@@ -470,7 +470,13 @@ fn routes_in_router_source() -> BTreeSet<(String, String)> {
         .expect("router() in src/api/http.rs");
     let body = &src[start..];
     let body = &body[..body.find("\n}\n").expect("end of router()")];
-    for other in [".nest(", ".merge(", ".route_service(", ".nest_service("] {
+    // `.merge(` is fine while the merged router is written inline in router() (its
+    // `.route(` calls are then in this text); anything else hides routes.
+    assert!(
+        !body.contains(".merge(router") && !body.contains(".merge(self"),
+        "router() merges a router built elsewhere: teach routes_in_router_source() about it"
+    );
+    for other in [".nest(", ".route_service(", ".nest_service("] {
         assert!(
             !body.contains(other),
             "router() uses `{other}`: teach routes_in_router_source() about it"

@@ -1278,6 +1278,31 @@ async fn method_not_allowed() -> Response {
     .into_response()
 }
 
+/// Sheds a compute request before its body is read when no compute slot is free
+/// (or the server is draining): under overload the async workers then do not spend
+/// their time parsing bodies that would be refused anyway, and health checks stay
+/// quick. The operation's own handler still takes the slot (or sheds) as usual.
+async fn shed_early(
+    State(st): State<AppState>,
+    req: Request,
+    next: axum::middleware::Next,
+) -> Response {
+    if let Err(e) = st.service.check_capacity() {
+        let op = match req.uri().path().rsplit('/').next().unwrap_or("") {
+            "inverse-velocity" => "inverse_velocity",
+            "static-torque" => "static_torque",
+            "fk" => "fk",
+            "jacobian" => "jacobian",
+            "singularity" => "singularity",
+            _ => "compute",
+        };
+        let (_, code) = status_of(&e);
+        record_request(op, "http", code, std::time::Duration::ZERO);
+        return ApiError::from(e).into_response();
+    }
+    next.run(req).await
+}
+
 /// The HTTP router over `service`.
 pub fn router(
     service: Arc<Service>,
@@ -1300,15 +1325,22 @@ pub fn router(
         .route("/openapi.json", get(super::openapi::openapi_json))
         .route("/v1/robots", post(upload).get(list))
         .route("/v1/robots/{robot}", get(get_robot).delete(delete_robot))
-        .route("/v1/robots/{robot}/fk", post(fk))
-        .route("/v1/robots/{robot}/jacobian", post(jacobian))
-        .route(
-            "/v1/robots/{robot}/inverse-velocity",
-            post(inverse_velocity),
+        .merge(
+            Router::new()
+                .route("/v1/robots/{robot}/fk", post(fk))
+                .route("/v1/robots/{robot}/jacobian", post(jacobian))
+                .route(
+                    "/v1/robots/{robot}/inverse-velocity",
+                    post(inverse_velocity),
+                )
+                .route("/v1/robots/{robot}/singularity", post(singularity))
+                .route("/v1/robots/{robot}/static-torque", post(static_torque))
+                .route("/v1/robots/{robot}/compute", post(compute))
+                .route_layer(axum::middleware::from_fn_with_state(
+                    state.clone(),
+                    shed_early,
+                )),
         )
-        .route("/v1/robots/{robot}/singularity", post(singularity))
-        .route("/v1/robots/{robot}/static-torque", post(static_torque))
-        .route("/v1/robots/{robot}/compute", post(compute))
         .fallback(not_found)
         .method_not_allowed_fallback(method_not_allowed)
         .layer(DefaultBodyLimit::max(max_body))
