@@ -1278,7 +1278,7 @@ async fn method_not_allowed() -> Response {
     .into_response()
 }
 
-/// Sheds a compute request before its body is read when no compute slot is free
+/// Sheds a compute request before its body is parsed when no compute slot is free
 /// (or the server is draining): under overload the async workers then do not spend
 /// their time parsing bodies that would be refused anyway, and health checks stay
 /// quick. The operation's own handler still takes the slot (or sheds) as usual.
@@ -1296,6 +1296,11 @@ async fn shed_early(
             "singularity" => "singularity",
             _ => "compute",
         };
+        // Read the body (without parsing it, which is the expensive part) so that
+        // the client gets the 503 instead of a reset connection mid-upload, and the
+        // keep-alive connection stays usable.
+        let limit = st.opts.max_body_bytes.max(1024);
+        let _ = axum::body::to_bytes(req.into_body(), limit).await;
         let (_, code) = status_of(&e);
         record_request(op, "http", code, std::time::Duration::ZERO);
         return ApiError::from(e).into_response();
