@@ -33,6 +33,7 @@ fn routes() -> &'static tonic::service::Routes {
             &GrpcOptions {
                 max_message_bytes: 4 << 20,
                 admin_token: None,
+                ..GrpcOptions::default()
             },
         )
         .0
