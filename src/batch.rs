@@ -21,6 +21,17 @@ pub const CHUNK: usize = 64;
 /// 1–50 µs); the lane kernels check once a [`CHUNK`] (~5 µs).
 pub const CHECK_EVERY: usize = 4;
 
+/// Where [`Engine::run_groups`] computes a batch of at most one [`CHUNK`] (larger
+/// batches always go to the pool).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Place {
+    /// On a pool worker: the caller waits (the usual case).
+    Pool,
+    /// On the calling thread: for work of a few microseconds, where handing it to a
+    /// pool thread and back would cost more than the work.
+    Caller,
+}
+
 /// When to stop a batch early.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Cancel<'a> {
@@ -111,13 +122,14 @@ impl Engine {
     where
         F: Fn(&mut Workspace, usize, &[f64], &mut [f64]) -> Result<()> + Sync,
     {
-        self.run_groups(model, q, out, stride, 1, cancel, f)
+        self.run_groups(model, q, out, stride, 1, Place::Pool, cancel, f)
     }
 
     /// Like [`Engine::run_indexed`], `f(workspace, b, q_group, out_group)` receiving
     /// up to `group` consecutive configurations from b on at once (`group` divides
     /// [`CHUNK`]; the last group of a batch may be shorter): for the kernels that
     /// compute several configurations side by side ([`crate::algo::lanes`]).
+    /// `place` says where a batch of at most one chunk runs.
     #[allow(clippy::too_many_arguments)]
     pub fn run_groups<F>(
         &self,
@@ -126,47 +138,8 @@ impl Engine {
         out: &mut [f64],
         stride: usize,
         group: usize,
+        place: Place,
         cancel: Cancel<'_>,
-        f: F,
-    ) -> Result<()>
-    where
-        F: Fn(&mut Workspace, usize, &[f64], &mut [f64]) -> Result<()> + Sync,
-    {
-        self.run_on(model, q, out, stride, group, cancel, false, f)
-    }
-
-    /// [`Engine::run_groups`] on the calling thread when the batch is at most one
-    /// [`CHUNK`] (larger batches still go to the pool): for work of a few
-    /// microseconds, where handing it to a pool thread and back would cost more than
-    /// the work.
-    #[allow(clippy::too_many_arguments)]
-    pub fn run_groups_here<F>(
-        &self,
-        model: &RobotModel,
-        q: &[f64],
-        out: &mut [f64],
-        stride: usize,
-        group: usize,
-        cancel: Cancel<'_>,
-        f: F,
-    ) -> Result<()>
-    where
-        F: Fn(&mut Workspace, usize, &[f64], &mut [f64]) -> Result<()> + Sync,
-    {
-        self.run_on(model, q, out, stride, group, cancel, true, f)
-    }
-
-    /// [`Engine::run_groups`] (`here` false) or [`Engine::run_groups_here`] (true).
-    #[allow(clippy::too_many_arguments)]
-    pub(crate) fn run_on<F>(
-        &self,
-        model: &RobotModel,
-        q: &[f64],
-        out: &mut [f64],
-        stride: usize,
-        group: usize,
-        cancel: Cancel<'_>,
-        here: bool,
         f: F,
     ) -> Result<()>
     where
@@ -213,7 +186,7 @@ impl Engine {
                 .enumerate()
                 .try_for_each(|c| chunk_fn(&mut ws, c))
         };
-        if here && batch <= CHUNK {
+        if place == Place::Caller && batch <= CHUNK {
             return serial(q, out);
         }
         self.pool.install(|| {

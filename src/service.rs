@@ -23,7 +23,7 @@ use crate::algo::singularity::{DEFAULT_THRESHOLD, analyze};
 use crate::algo::statics::{DEFAULT_GRAVITY, gravity_torque, wrench_torque};
 use crate::algo::velocity::{DEFAULT_RANK_TOLERANCE, VelocityOptions, joint_velocity};
 use crate::algo::{fk, frame_pose};
-use crate::batch::{Cancel, Engine};
+use crate::batch::{Cancel, Engine, Place};
 use crate::error::{Error, Result};
 use crate::model::RobotModel;
 use crate::registry::{ModelEntry, Registry};
@@ -818,47 +818,43 @@ impl Plan {
         }
     }
 
-    /// Runs the plan over the whole batch on `engine`.
+    /// Runs the plan over the whole batch on `engine`'s pool.
     pub fn execute(&self, engine: &Engine, q: &[f64], cancel: Cancel<'_>) -> Result<Vec<f64>> {
-        self.execute_on(engine, q, cancel, false)
+        self.execute_at(engine, q, cancel, Place::Pool)
     }
 
-    /// [`Plan::execute`] on the calling thread when the batch fits one chunk.
-    pub fn execute_here(&self, engine: &Engine, q: &[f64], cancel: Cancel<'_>) -> Result<Vec<f64>> {
-        self.execute_on(engine, q, cancel, true)
-    }
-
-    fn execute_on(
+    /// [`Plan::execute`], a batch of at most one chunk computed at `place`.
+    pub fn execute_at(
         &self,
         engine: &Engine,
         q: &[f64],
         cancel: Cancel<'_>,
-        here: bool,
+        place: Place,
     ) -> Result<Vec<f64>> {
         let mut out = vec![0.0; self.batch * self.stride()];
         if self.lanes_serve() && self.model.dof() > 0 {
-            engine.run_on(
+            engine.run_groups(
                 &self.model,
                 q,
                 &mut out,
                 self.stride(),
                 LANES,
+                place,
                 cancel,
-                here,
                 |ws, _, qs, os| {
                     self.run_lanes(ws, qs, os);
                     Ok(())
                 },
             )?;
         } else {
-            engine.run_on(
+            engine.run_groups(
                 &self.model,
                 q,
                 &mut out,
                 self.stride(),
                 1,
+                place,
                 cancel,
-                here,
                 |ws, b, qb, ob| self.run_one(ws, b, qb, ob),
             )?;
         }
@@ -1148,7 +1144,7 @@ impl Service {
                 deadline,
                 flag: None,
             };
-            let out = plan.execute_here(&self.engine, &qdata, cancel)?;
+            let out = plan.execute_at(&self.engine, &qdata, cancel, Place::Caller)?;
             drop(permit);
             metrics::counter!("kinserve_configurations_total").increment(configs);
             return Ok(plan.unpack(&entry, batched, out));

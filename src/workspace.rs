@@ -16,8 +16,8 @@ use crate::model::RobotModel;
 pub struct Workspace {
     /// `base_from_joint[k]`: pose of moving joint k's frame after its motion.
     pub base_from_joint: Vec<Pose>,
-    /// `(sin, cos)` of every moving joint's value (FK scratch), padded to whole lanes.
-    pub(crate) sin_cos: Vec<(f64, f64)>,
+    /// `[value, sin, cos]` of every moving joint (FK scratch), padded to whole lanes.
+    pub(crate) joint_trig: Vec<[f64; 3]>,
     /// `base_from_joint` of four configurations at once (the batch kernels).
     pub(crate) lanes: Vec<PoseL<F4>>,
     /// A 6×dof Jacobian of four configurations at once, column-major.
@@ -36,7 +36,7 @@ impl Workspace {
         let nj = model.num_moving_joints();
         Self {
             base_from_joint: vec![Pose::IDENTITY; nj],
-            sin_cos: vec![(0.0, 1.0); nj.div_ceil(LANES) * LANES],
+            joint_trig: vec![[0.0, 0.0, 1.0]; nj.div_ceil(LANES) * LANES],
             lanes: vec![PoseL::default(); nj],
             jacobian_lanes: vec![F4::default(); 6 * model.dof()],
             jacobian: Matrix6xX::zeros(model.dof()),

@@ -47,7 +47,7 @@ fn fk_scalar_avx2(model: &RobotModel, ws: &mut Workspace, q: &[f64]) {
 #[inline(always)]
 fn fk_scalar(model: &RobotModel, ws: &mut Workspace, q: &[f64]) {
     let joints = &model.joints;
-    let sc = &mut ws.sin_cos;
+    let trig = &mut ws.joint_trig;
     for (g, group) in joints.chunks(LANES).enumerate() {
         let mut v = F4::default();
         for (i, j) in group.iter().enumerate() {
@@ -55,15 +55,14 @@ fn fk_scalar(model: &RobotModel, ws: &mut Workspace, q: &[f64]) {
         }
         let (s, c) = lanes::sin_cos4(v);
         for i in 0..group.len() {
-            sc[g * LANES + i] = (s.0[i], c.0[i]);
+            trig[g * LANES + i] = [v.0[i], s.0[i], c.0[i]];
         }
     }
     let poses = &mut ws.base_from_joint;
     for (k, j) in joints.iter().enumerate() {
         let parent = j.parent.map(|p| PoseL::from_pose(&poses[p]));
-        let (s, c) = sc[k];
+        let [value, s, c] = trig[k];
         let mut pose = PoseL::default();
-        let value = joint_value(j, q[j.q_index]);
         compose_joint(j, parent.as_ref(), value, s, c, &mut pose);
         poses[k] = pose.to_pose();
     }
@@ -275,7 +274,13 @@ pub fn frame_pose_lanes(model: &RobotModel, poses: &[PoseL<F4>], frame: usize) -
 /// `base_from_frame` of frame `frame` after [`forward_kinematics`].
 #[inline]
 pub fn frame_pose(model: &RobotModel, ws: &Workspace, frame: usize) -> Pose {
+    frame_pose_l(model, ws, frame).to_pose()
+}
+
+/// [`frame_pose`] as a [`PoseL<f64>`] (the arithmetic of [`frame_pose_lanes`]).
+#[inline]
+pub(crate) fn frame_pose_l(model: &RobotModel, ws: &Workspace, frame: usize) -> PoseL<f64> {
     let f = &model.frames[frame];
     let parent = f.parent.map(|j| PoseL::from_pose(&ws.base_from_joint[j]));
-    compose_fixed(parent.as_ref(), &f.placement).to_pose()
+    compose_fixed(parent.as_ref(), &f.placement)
 }

@@ -123,8 +123,7 @@ pub fn point_pose(
     frame: usize,
     point: Option<&Vector3<f64>>,
 ) -> Pose {
-    let pose = PoseL::from_pose(&super::fk::frame_pose(model, ws, frame));
-    offset_point(pose, point).to_pose()
+    offset_point(super::fk::frame_pose_l(model, ws, frame), point).to_pose()
 }
 
 /// `pose` with its origin moved by `point` (in the pose's own axes).
@@ -157,12 +156,7 @@ pub fn frame_jacobian(
     if out.ncols() != n {
         *out = Matrix6xX::zeros(n);
     }
-    let f = &model.frames[frame];
-    let parent = f.parent.map(|j| PoseL::from_pose(&ws.base_from_joint[j]));
-    let pose = offset_point(
-        super::fk::compose_fixed(parent.as_ref(), &f.placement),
-        point,
-    );
+    let pose = offset_point(super::fk::frame_pose_l(model, ws, frame), point);
     jacobian_columns(
         model,
         |k| PoseL::from_pose(&ws.base_from_joint[k]),

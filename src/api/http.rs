@@ -106,10 +106,10 @@ fn is_protobuf(headers: &HeaderMap) -> bool {
         .is_some_and(|v| v.trim().eq_ignore_ascii_case(PROTOBUF))
 }
 
-/// Reads a protobuf request body as `M` (400 when it does not decode, 413 past the
-/// body limit).
-async fn proto_body<M: prost::Message + Default>(req: Request) -> Result<M, ApiError> {
-    let bytes = axum::body::Bytes::from_request(req, &())
+/// The whole request body: 413 `limit_exceeded` past the body limit
+/// (`DefaultBodyLimit`), else 400 with `bad_code` when it cannot be read.
+async fn read_body(req: Request, bad_code: &'static str) -> Result<axum::body::Bytes, ApiError> {
+    axum::body::Bytes::from_request(req, &())
         .await
         .map_err(|rej| {
             if rej.status() == StatusCode::PAYLOAD_TOO_LARGE {
@@ -121,11 +121,17 @@ async fn proto_body<M: prost::Message + Default>(req: Request) -> Result<M, ApiE
             } else {
                 ApiError {
                     status: StatusCode::BAD_REQUEST,
-                    code: "invalid_protobuf",
+                    code: bad_code,
                     message: rej.body_text(),
                 }
             }
-        })?;
+        })
+}
+
+/// Reads a protobuf request body as `M` (400 when it does not decode, 413 past the
+/// body limit).
+async fn proto_body<M: prost::Message + Default>(req: Request) -> Result<M, ApiError> {
+    let bytes = read_body(req, "invalid_protobuf").await?;
     M::decode(bytes).map_err(|e| ApiError {
         status: StatusCode::BAD_REQUEST,
         code: "invalid_protobuf",
@@ -147,7 +153,7 @@ pub struct AppJson<T>(pub T);
 
 impl<S: Send + Sync, T: serde::de::DeserializeOwned> FromRequest<S> for AppJson<T> {
     type Rejection = ApiError;
-    async fn from_request(req: Request, state: &S) -> Result<Self, Self::Rejection> {
+    async fn from_request(req: Request, _state: &S) -> Result<Self, Self::Rejection> {
         let is_json = req
             .headers()
             .get(header::CONTENT_TYPE)
@@ -169,23 +175,7 @@ impl<S: Send + Sync, T: serde::de::DeserializeOwned> FromRequest<S> for AppJson<
                 message: "expected a request body with `Content-Type: application/json`".into(),
             });
         }
-        let bytes = axum::body::Bytes::from_request(req, state)
-            .await
-            .map_err(|rej| {
-                if rej.status() == StatusCode::PAYLOAD_TOO_LARGE {
-                    ApiError {
-                        status: StatusCode::PAYLOAD_TOO_LARGE,
-                        code: "limit_exceeded",
-                        message: "request body exceeds the limit (--max-body-bytes)".into(),
-                    }
-                } else {
-                    ApiError {
-                        status: StatusCode::BAD_REQUEST,
-                        code: "invalid_json",
-                        message: rej.body_text(),
-                    }
-                }
-            })?;
+        let bytes = read_body(req, "invalid_json").await?;
         // serde_path_to_error names the field a type error is in (`damping: invalid
         // type: string …`), which serde_json alone does not.
         let mut de = serde_json::Deserializer::from_slice(&bytes);

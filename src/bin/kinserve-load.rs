@@ -619,13 +619,7 @@ async fn grpc_call(conn: &mut GrpcConn, call: &GrpcCall) -> Result<(u32, usize),
                 .unary(tonic::Request::new(m.clone()), path, codec)
                 .await?
                 .into_inner();
-            let bytes = r.fk.map_or(0, |f| f.poses.len());
-            if bytes % 8 != 0 {
-                return Err(tonic::Status::data_loss(format!(
-                    "{bytes} bytes of packed doubles"
-                )));
-            }
-            (r.batch_size, bytes / 8)
+            raw_fk_values(r).map_err(tonic::Status::data_loss)?
         }
         GrpcCall::Jacobian(m) => {
             let r = kin.jacobian(m.clone()).await?.into_inner();
@@ -645,12 +639,7 @@ async fn grpc_call(conn: &mut GrpcConn, call: &GrpcCall) -> Result<(u32, usize),
         }
         GrpcCall::Compute(m) => {
             let r = kin.compute(m.as_ref().clone()).await?.into_inner();
-            let total = len(&r.fk.map(|f| f.poses))
-                + len(&r.jacobian.map(|j| j.jacobians))
-                + len(&r.inverse_velocity.map(|v| v.qdot))
-                + len(&r.singularity.map(|s| s.singular_values))
-                + len(&r.static_torque.map(|t| t.torque));
-            (r.batch_size, total)
+            (r.batch_size, compute_values(&r))
         }
     })
 }
@@ -871,21 +860,30 @@ fn proto_bodies(w: &Workload, batches: &[Vec<f64>]) -> Result<Vec<Bytes>, String
 /// [`RawFkResponse`], `compute` as a `ComputeResponse`.
 fn count_proto(bytes: &[u8], fk: bool) -> Result<(u32, usize), String> {
     if fk {
-        let r = RawFkResponse::decode(bytes).map_err(|e| e.to_string())?;
-        let n = r.fk.map_or(0, |f| f.poses.len());
-        if n % 8 != 0 {
-            return Err(format!("{n} bytes of packed doubles"));
-        }
-        return Ok((r.batch_size, n / 8));
+        return raw_fk_values(RawFkResponse::decode(bytes).map_err(|e| e.to_string())?);
     }
-    let full = pb::ComputeResponse::decode(bytes).map_err(|e| e.to_string())?;
-    let len = |v: &Option<Vec<f64>>| v.as_ref().map_or(0, Vec::len);
-    let total = len(&full.fk.map(|f| f.poses))
-        + len(&full.jacobian.map(|j| j.jacobians))
-        + len(&full.inverse_velocity.map(|v| v.qdot))
-        + len(&full.singularity.map(|s| s.singular_values))
-        + len(&full.static_torque.map(|t| t.torque));
-    Ok((full.batch_size, total))
+    let r = pb::ComputeResponse::decode(bytes).map_err(|e| e.to_string())?;
+    Ok((r.batch_size, compute_values(&r)))
+}
+
+/// Batch size and number of poses values of a [`RawFkResponse`].
+fn raw_fk_values(r: RawFkResponse) -> Result<(u32, usize), String> {
+    let bytes = r.fk.map_or(0, |f| f.poses.len());
+    if !bytes.is_multiple_of(8) {
+        return Err(format!("{bytes} bytes of packed doubles"));
+    }
+    Ok((r.batch_size, bytes / 8))
+}
+
+/// Number of result values of every part of a `ComputeResponse`.
+fn compute_values(r: &pb::ComputeResponse) -> usize {
+    r.fk.as_ref().map_or(0, |f| f.poses.len())
+        + r.jacobian.as_ref().map_or(0, |j| j.jacobians.len())
+        + r.inverse_velocity.as_ref().map_or(0, |v| v.qdot.len())
+        + r.singularity
+            .as_ref()
+            .map_or(0, |s| s.singular_values.len())
+        + r.static_torque.as_ref().map_or(0, |t| t.torque.len())
 }
 
 fn http_bodies(w: &Workload, batches: &[Vec<f64>]) -> Result<Vec<Bytes>, String> {
