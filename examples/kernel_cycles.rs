@@ -1,12 +1,14 @@
-//! Runs one kernel a fixed number of times, for `perf stat -e cycles:u,instructions:u`
-//! (counts that a loaded machine disturbs far less than wall time):
+//! Runs one kernel a fixed number of times, for `perf stat -e task-clock`
+//! (CPU time of this process, which a loaded machine disturbs less than wall time;
+//! this VM has no hardware counters):
 //!
 //! ```sh
 //! cargo build --release --example kernel_cycles
-//! perf stat -e cycles:u,instructions:u target/release/examples/kernel_cycles fk 200000
+//! perf stat -e task-clock target/release/examples/kernel_cycles fk 200000
 //! ```
 //! Modes: `fk`, `fk_jacobian` (one configuration at a time), `batch_fk`,
-//! `batch_fk_jacobian` (the service's plan over batches of 1024, one thread), and
+//! `batch_fk_jacobian` (the service's plan over batches of 1024, one thread, run inside
+//! a pool job as the service does), and
 //! `none` (loading only, to subtract). The count is the number of configurations.
 
 use std::hint::black_box;
@@ -70,10 +72,13 @@ fn main() {
                 ..Default::default()
             };
             let plan = Plan::resolve(Arc::new(model.clone()), &req).expect("plan");
-            for _ in 0..count / 1024 {
-                let out = plan.execute(&engine, black_box(&qs), Cancel::default());
-                black_box(out.expect("batch"));
-            }
+            // Inside a pool job, where the service executes a batch.
+            engine.install(|| {
+                for _ in 0..count / 1024 {
+                    let out = plan.execute(&engine, black_box(&qs), Cancel::default());
+                    black_box(out.expect("batch"));
+                }
+            });
         }
         other => panic!("unknown mode {other}"),
     }

@@ -80,6 +80,12 @@ impl Engine {
         self.pool.spawn(f);
     }
 
+    /// Runs `f` on a pool worker and waits for it (the place where
+    /// [`crate::service::Service::compute`] executes a batch: inside a pool job).
+    pub fn install<R: Send, F: FnOnce() -> R + Send>(&self, f: F) -> R {
+        self.pool.install(f)
+    }
+
     /// Number of worker threads.
     pub fn threads(&self) -> usize {
         self.pool.current_num_threads()
