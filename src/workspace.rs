@@ -14,8 +14,9 @@ use crate::model::RobotModel;
 /// resizes (only when the model's sizes differ).
 #[derive(Debug, Clone)]
 pub struct Workspace {
-    /// `base_from_joint[k]`: pose of moving joint k's frame after its motion.
-    pub base_from_joint: Vec<Pose>,
+    /// `base_from_joint[k]`: pose of moving joint k's frame after its motion
+    /// ([`PoseL::to_pose`] gives it as a [`crate::math::Pose`]).
+    pub base_from_joint: Vec<PoseL<f64>>,
     /// `[value, sin, cos]` of every moving joint (FK scratch), padded to whole lanes.
     pub(crate) joint_trig: Vec<[f64; 3]>,
     /// `base_from_joint` of four configurations at once (the batch kernels).
@@ -35,7 +36,7 @@ impl Workspace {
     pub fn new(model: &RobotModel) -> Self {
         let nj = model.num_moving_joints();
         Self {
-            base_from_joint: vec![Pose::IDENTITY; nj],
+            base_from_joint: vec![PoseL::from_pose(&Pose::IDENTITY); nj],
             joint_trig: vec![[0.0, 0.0, 1.0]; nj.div_ceil(LANES) * LANES],
             lanes: vec![PoseL::default(); nj],
             jacobian_lanes: vec![F4::default(); 6 * model.dof()],

@@ -264,7 +264,7 @@ fn potential(model: &RobotModel, ws: &mut Workspace, q: &[f64], g: &Vector3<f64>
         .iter()
         .enumerate()
         .map(|(k, j)| {
-            let p = &ws.base_from_joint[k];
+            let p = ws.base_from_joint[k].to_pose();
             -g.dot(&(p.rot * j.first_moment + p.pos * j.mass))
         })
         .sum()
@@ -302,12 +302,12 @@ fn gravity_torque_is_the_gradient_of_the_potential() {
                 if j.mass == 0.0 {
                     continue;
                 }
-                let pk = ws.base_from_joint[k];
+                let pk = ws.base_from_joint[k].to_pose();
                 let c = pk.rot * (j.first_moment / j.mass) + pk.pos;
                 let mut col = k;
                 loop {
                     let jj = &model.joints[col];
-                    let pj = &ws.base_from_joint[col];
+                    let pj = ws.base_from_joint[col].to_pose();
                     let z: Vector3<f64> = pj.rot.column(2).into_owned();
                     let jv = if jj.jtype.is_rotational() {
                         z.cross(&(c - pj.pos))

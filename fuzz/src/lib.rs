@@ -68,7 +68,7 @@ pub fn check_model(model: &RobotModel) {
         .enumerate()
     {
         assert!(
-            finite(p.rot.as_slice()) && finite(p.pos.as_slice()),
+            finite(&p.r) && finite(&p.p),
             "FK at q = 0: joint {k} (`{}`) has a non-finite pose {p:?}",
             model.joints[k].name
         );

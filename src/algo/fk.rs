@@ -3,7 +3,7 @@
 use super::lanes::{self, F4, LANES, Real};
 use crate::error::Result;
 use crate::math::Pose;
-use crate::model::{Joint, RobotModel};
+use crate::model::{Joint, PlacementShape, RobotModel};
 use crate::workspace::Workspace;
 
 /// Computes the pose of every moving joint at configuration `q` into
@@ -48,23 +48,35 @@ fn fk_scalar_avx2(model: &RobotModel, ws: &mut Workspace, q: &[f64]) {
 fn fk_scalar(model: &RobotModel, ws: &mut Workspace, q: &[f64]) {
     let joints = &model.joints;
     let trig = &mut ws.joint_trig;
-    for (g, group) in joints.chunks(LANES).enumerate() {
+    for (t, j) in trig.iter_mut().zip(joints) {
+        t[0] = joint_value(j, q[j.q_index]);
+    }
+    // Sines and cosines of the rotating joints only, four joints at a time.
+    for group in model.rotating.chunks(LANES) {
         let mut v = F4::default();
-        for (i, j) in group.iter().enumerate() {
-            v.0[i] = joint_value(j, q[j.q_index]);
+        for (i, &k) in group.iter().enumerate() {
+            v.0[i] = trig[k][0];
         }
         let (s, c) = lanes::sin_cos4(v);
-        for i in 0..group.len() {
-            trig[g * LANES + i] = [v.0[i], s.0[i], c.0[i]];
+        for (i, &k) in group.iter().enumerate() {
+            trig[k][1] = s.0[i];
+            trig[k][2] = c.0[i];
         }
     }
     let poses = &mut ws.base_from_joint;
+    // The previous joint's pose, kept in registers: it is usually the parent, and
+    // reading it back from memory right after writing it stalls the chain.
+    let mut prev = PoseL::default();
     for (k, j) in joints.iter().enumerate() {
-        let parent = j.parent.map(|p| PoseL::from_pose(&poses[p]));
         let [value, s, c] = trig[k];
         let mut pose = PoseL::default();
-        compose_joint(j, parent.as_ref(), value, s, c, &mut pose);
-        poses[k] = pose.to_pose();
+        match j.parent {
+            Some(p) if p + 1 == k => compose_joint(j, Some(&prev), value, s, c, &mut pose),
+            // Parents come before their children (depth-first order).
+            p => compose_joint(j, p.map(|p| &poses[p]), value, s, c, &mut pose),
+        }
+        poses[k] = pose;
+        prev = pose;
     }
 }
 
@@ -141,27 +153,70 @@ fn col<T: Real>(m: &nalgebra::Matrix3<f64>, c: usize) -> [T; 3] {
     ]
 }
 
-/// `parent · c` for a constant placement `c` (`None` parent: the base).
+/// Column `c` of a rotation on lanes.
 #[inline(always)]
-pub(crate) fn compose_fixed<T: Real>(parent: Option<&PoseL<T>>, c: &Pose) -> PoseL<T> {
+fn rcol<T: Real>(r: &[T; 9], c: usize) -> [T; 3] {
+    [r[3 * c], r[3 * c + 1], r[3 * c + 2]]
+}
+
+/// `a·x + b·y` for vectors `a`, `b` and lanes `x`, `y`.
+#[inline(always)]
+fn mix<T: Real>(a: [T; 3], x: T, b: [T; 3], y: T) -> [T; 3] {
+    [
+        a[0] * x + b[0] * y,
+        a[1] * x + b[1] * y,
+        a[2] * x + b[2] * y,
+    ]
+}
+
+/// `pp.p + pp.r · pos`, the terms of the zero components of `pos` left out.
+#[inline(always)]
+fn place_point<T: Real>(
+    pp: &PoseL<T>,
+    pos: &nalgebra::Vector3<f64>,
+    shape: &PlacementShape,
+) -> [T; 3] {
+    let mut t = pp.p;
+    for i in 0..3 {
+        if shape.translation[i] {
+            let (c, v) = (rcol(&pp.r, i), T::splat(pos[i]));
+            t = [t[0] + c[0] * v, t[1] + c[1] * v, t[2] + c[2] * v];
+        }
+    }
+    t
+}
+
+/// `parent · c` for a constant placement `c` of shape `shape` (`None` parent: the base).
+#[inline(always)]
+pub(crate) fn compose_fixed<T: Real>(
+    parent: Option<&PoseL<T>>,
+    c: &Pose,
+    shape: &PlacementShape,
+) -> PoseL<T> {
     let mut out = PoseL {
         r: [T::splat(0.0); 9],
         p: [T::splat(0.0); 3],
     };
-    let pos = splat3(&c.pos);
-    match parent {
-        None => {
+    match (parent, shape.permutation) {
+        (None, _) => {
             for k in 0..3 {
                 set_col(&mut out.r, k, col(&c.rot, k));
             }
-            out.p = pos;
+            out.p = splat3(&c.pos);
         }
-        Some(pp) => {
+        (Some(pp), Some((axis, sign))) => {
+            // Column k of the rotation is sign[k]·e_axis[k]: a signed column of the parent's.
+            for k in 0..3 {
+                let (v, g) = (rcol(&pp.r, axis[k]), T::splat(sign[k]));
+                set_col(&mut out.r, k, [v[0] * g, v[1] * g, v[2] * g]);
+            }
+            out.p = place_point(pp, &c.pos, shape);
+        }
+        (Some(pp), None) => {
             for k in 0..3 {
                 set_col(&mut out.r, k, rot_vec(&pp.r, col(&c.rot, k)));
             }
-            let t = rot_vec(&pp.r, pos);
-            out.p = [t[0] + pp.p[0], t[1] + pp.p[1], t[2] + pp.p[2]];
+            out.p = place_point(pp, &c.pos, shape);
         }
     }
     out
@@ -169,6 +224,10 @@ pub(crate) fn compose_fixed<T: Real>(parent: Option<&PoseL<T>>, c: &Pose) -> Pos
 
 /// `base_from_joint` of joint `j` into `out`, from its parent's pose (`None`: the
 /// base), its value and, for a rotational joint, the sine and cosine of that value.
+///
+/// The joint's [`PlacementShape`] decides the arithmetic: with a signed permutation
+/// as placement rotation (the usual case), each new column is two products of the
+/// parent's columns instead of nine.
 #[inline(always)]
 pub(crate) fn compose_joint<T: Real>(
     j: &Joint,
@@ -179,9 +238,24 @@ pub(crate) fn compose_joint<T: Real>(
     out: &mut PoseL<T>,
 ) {
     let pl = &j.placement;
+    let rotational = j.jtype.is_rotational();
+    if let (Some(pp), Some((axis, sign)), true) = (parent, j.shape.permutation, rotational) {
+        // placement.rot · Rot_z(value) has columns
+        // (sign0·c·e_a0 + sign1·s·e_a1, sign1·c·e_a1 − sign0·s·e_a0, sign2·e_a2).
+        let (g0, g1, g2) = (T::splat(sign[0]), T::splat(sign[1]), T::splat(sign[2]));
+        let (a0, a1, a2) = (
+            rcol(&pp.r, axis[0]),
+            rcol(&pp.r, axis[1]),
+            rcol(&pp.r, axis[2]),
+        );
+        set_col(&mut out.r, 0, mix(a0, g0 * c, a1, g1 * s));
+        set_col(&mut out.r, 1, mix(a1, g1 * c, a0, -(g0 * s)));
+        set_col(&mut out.r, 2, [a2[0] * g2, a2[1] * g2, a2[2] * g2]);
+        out.p = place_point(pp, &pl.pos, &j.shape);
+        return;
+    }
     let (c0, c1, c2): ([T; 3], [T; 3], [T; 3]) =
         (col(&pl.rot, 0), col(&pl.rot, 1), col(&pl.rot, 2));
-    let rotational = j.jtype.is_rotational();
     let (m0, m1, local) = if rotational {
         // placement.rot · Rot_z(value), column by column.
         (
@@ -268,7 +342,7 @@ pub fn forward_kinematics_lanes(
 #[inline(always)]
 pub fn frame_pose_lanes(model: &RobotModel, poses: &[PoseL<F4>], frame: usize) -> PoseL<F4> {
     let f = &model.frames[frame];
-    compose_fixed(f.parent.map(|j| &poses[j]), &f.placement)
+    compose_fixed(f.parent.map(|j| &poses[j]), &f.placement, &f.shape)
 }
 
 /// `base_from_frame` of frame `frame` after [`forward_kinematics`].
@@ -281,6 +355,9 @@ pub fn frame_pose(model: &RobotModel, ws: &Workspace, frame: usize) -> Pose {
 #[inline]
 pub(crate) fn frame_pose_l(model: &RobotModel, ws: &Workspace, frame: usize) -> PoseL<f64> {
     let f = &model.frames[frame];
-    let parent = f.parent.map(|j| PoseL::from_pose(&ws.base_from_joint[j]));
-    compose_fixed(parent.as_ref(), &f.placement)
+    compose_fixed(
+        f.parent.map(|j| &ws.base_from_joint[j]),
+        &f.placement,
+        &f.shape,
+    )
 }

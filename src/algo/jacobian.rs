@@ -159,7 +159,7 @@ pub fn frame_jacobian(
     let pose = offset_point(super::fk::frame_pose_l(model, ws, frame), point);
     jacobian_columns(
         model,
-        |k| PoseL::from_pose(&ws.base_from_joint[k]),
+        |k| ws.base_from_joint[k],
         frame,
         &pose,
         reference,

@@ -29,13 +29,13 @@ pub fn gravity_torque(model: &RobotModel, ws: &mut Workspace, g: &Vector3<f64>, 
     let nj = model.joints.len();
     for k in 0..nj {
         let j = &model.joints[k];
-        let pose = &ws.base_from_joint[k];
+        let pose = ws.base_from_joint[k].to_pose();
         ws.subtree_mass[k] = j.mass;
         ws.subtree_moment[k] = pose.rot * j.first_moment + pose.pos * j.mass;
     }
     for k in (0..nj).rev() {
         let j = &model.joints[k];
-        let pose = &ws.base_from_joint[k];
+        let pose = ws.base_from_joint[k].to_pose();
         let mass = ws.subtree_mass[k];
         let moment = ws.subtree_moment[k];
         let z: Vector3<f64> = pose.rot.column(2).into_owned();

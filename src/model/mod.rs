@@ -47,6 +47,49 @@ impl JointType {
     }
 }
 
+/// Entries of a placement within this of 0 or ±1 count as exactly that in a
+/// [`PlacementShape`]: the roundoff of `cos(π/2)` in URDF `rpy` is 6e-17.
+pub const SHAPE_TOLERANCE: f64 = 1e-14;
+
+/// The zeros and ones of a constant placement, found when the model is built: the FK
+/// kernels skip the multiplications by 0 and ±1 they imply (most URDF and DH
+/// placements turn by multiples of π/2). Taking the entries within
+/// [`SHAPE_TOLERANCE`] as exact changes a pose by less than 1e-15.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlacementShape {
+    /// `Some((axis, sign))` when rotation column c is `sign[c]·e_axis[c]` (a signed
+    /// permutation matrix); `None` for any other rotation.
+    pub permutation: Option<([usize; 3], [f64; 3])>,
+    /// Which translation components are non-zero.
+    pub translation: [bool; 3],
+}
+
+impl PlacementShape {
+    /// The shape of `p`.
+    pub fn of(p: &Pose) -> Self {
+        let mut axis = [0; 3];
+        let mut sign = [0.0; 3];
+        let mut used = [false; 3];
+        let mut permutation = true;
+        for c in 0..3 {
+            let col = p.rot.column(c);
+            let big: Vec<usize> = (0..3).filter(|&i| col[i].abs() > SHAPE_TOLERANCE).collect();
+            match big[..] {
+                [i] if (col[i].abs() - 1.0).abs() <= SHAPE_TOLERANCE && !used[i] => {
+                    axis[c] = i;
+                    sign[c] = col[i].signum();
+                    used[i] = true;
+                }
+                _ => permutation = false,
+            }
+        }
+        PlacementShape {
+            permutation: permutation.then_some((axis, sign)),
+            translation: std::array::from_fn(|i| p.pos[i].abs() > SHAPE_TOLERANCE),
+        }
+    }
+}
+
 /// A moving joint of the internal tree (actuated or mimic).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Joint {
@@ -59,6 +102,8 @@ pub struct Joint {
     /// `parent_from_joint`: from the parent joint's moving frame (or the base) to this
     /// joint's frame before its motion.
     pub placement: Pose,
+    /// The zeros and ones of `placement`.
+    pub shape: PlacementShape,
     /// Column of q that drives this joint.
     pub q_index: usize,
     /// Joint value = `multiplier * q[q_index] + offset` (1 and 0 unless mimic).
@@ -95,6 +140,8 @@ pub struct Frame {
     pub parent: Option<usize>,
     /// `joint_from_frame` (or `base_from_frame` when `parent` is `None`).
     pub placement: Pose,
+    /// The zeros and ones of `placement`.
+    pub shape: PlacementShape,
 }
 
 /// Where a model came from (kept for the description).
@@ -123,6 +170,9 @@ pub struct RobotModel {
     pub tips: Vec<usize>,
     /// Total mass of all links (kg).
     pub total_mass: f64,
+    /// The moving joints that rotate, in order (the FK takes their sines and cosines
+    /// four at a time).
+    pub rotating: Vec<usize>,
     frame_index: HashMap<String, usize>,
 }
 
@@ -213,9 +263,13 @@ impl RobotModel {
                 return Err(Error::model(format!("duplicate frame name `{}`", f.name)));
             }
         }
+        let rotating = (0..joints.len())
+            .filter(|&k| joints[k].jtype.is_rotational())
+            .collect();
         Ok(Self {
             name,
             source,
+            rotating,
             joints,
             actuated,
             frames,

@@ -6,7 +6,7 @@ use std::collections::HashMap;
 
 use nalgebra::Vector3;
 
-use super::{Frame, Joint, JointInfo, JointType, ModelSource, RobotModel};
+use super::{Frame, Joint, JointInfo, JointType, ModelSource, PlacementShape, RobotModel};
 use crate::error::{Error, Result};
 use crate::math::{Pose, rotation_aligning_z_to};
 
@@ -271,6 +271,7 @@ pub fn build_model(
                         name: j.name.clone(),
                         jtype,
                         parent: pj,
+                        shape: PlacementShape::of(&placement),
                         placement,
                         q_index,
                         multiplier: 1.0,
@@ -378,6 +379,7 @@ pub fn build_model(
             Frame {
                 name: links[l].name.clone(),
                 parent,
+                shape: PlacementShape::of(&placement),
                 placement,
             }
         })
