@@ -16,9 +16,8 @@ use std::time::{Duration, Instant};
 use nalgebra::{DMatrix, Vector3};
 use tokio::sync::Semaphore;
 
-use crate::algo::fk::PoseL;
 use crate::algo::jacobian::{Reference, RowSet, frame_jacobian, frame_jacobian_lanes};
-use crate::algo::lanes::{self, F4, LANES};
+use crate::algo::lanes::{self, LANES};
 use crate::algo::singularity::{DEFAULT_THRESHOLD, analyze};
 use crate::algo::statics::{DEFAULT_GRAVITY, gravity_torque, wrench_torque};
 use crate::algo::velocity::{DEFAULT_RANK_TOLERANCE, VelocityOptions, joint_velocity};
@@ -437,6 +436,10 @@ pub struct Plan {
     torque: Option<TorquePlan>,
     /// Offsets of each part inside a configuration's output row, and the stride.
     offsets: [usize; 6],
+    /// The lane kernels compute joints `0..lane_joints` only: every joint the FK
+    /// frames and the Jacobian's frame hang from comes before that (depth-first
+    /// order), so e.g. a gripper's finger joints after the arm's tip are skipped.
+    lane_joints: usize,
 }
 
 impl Plan {
@@ -634,7 +637,18 @@ impl Plan {
             sing,
             torque,
             offsets: [0; 6],
+            lane_joints: 0,
         };
+        let frames = plan
+            .fk
+            .iter()
+            .flatten()
+            .chain(plan.jac.as_ref().map(|j| &j.frame));
+        plan.lane_joints = frames
+            .filter_map(|&f| plan.model.frames[f].parent)
+            .map(|j| j + 1)
+            .max()
+            .unwrap_or(0);
         let sizes = plan.sizes();
         for (i, size) in sizes.iter().enumerate() {
             plan.offsets[i + 1] = plan.offsets[i] + size;
@@ -776,13 +790,22 @@ impl Plan {
         let stride = self.stride();
         let count = qs.len() / n.max(1);
         let o = &self.offsets;
-        fk::forward_kinematics_lanes(model, qs, count, &mut ws.lanes);
+        fk::forward_kinematics_lanes(model, qs, count, &mut ws.lanes[..self.lane_joints]);
         if let Some(frames) = &self.fk {
             for (k, &f) in frames.iter().enumerate() {
                 let pose = fk::frame_pose_lanes(model, &ws.lanes, f);
+                // Row r of every lane's 4×4 matrix at once: [R_r0, R_r1, R_r2, p_r].
+                for r in 0..3 {
+                    let rows =
+                        lanes::transpose4([pose.r[r], pose.r[3 + r], pose.r[6 + r], pose.p[r]]);
+                    for (i, row) in rows.iter().take(count).enumerate() {
+                        let at = i * stride + o[0] + 16 * k + 4 * r;
+                        out[at..at + 4].copy_from_slice(&row.0);
+                    }
+                }
                 for i in 0..count {
-                    let at = i * stride + o[0] + 16 * k;
-                    write_row_major(&pose, i, &mut out[at..at + 16]);
+                    let at = i * stride + o[0] + 16 * k + 12;
+                    out[at..at + 4].copy_from_slice(&[0.0, 0.0, 0.0, 1.0]);
                 }
             }
         }
@@ -796,11 +819,19 @@ impl Plan {
                 &mut ws.jacobian_lanes,
             );
             let jl = &ws.jacobian_lanes;
-            for i in 0..count {
-                let dst = &mut out[i * stride + o[1]..i * stride + o[2]];
-                for (r, &row) in jp.rows.indices().iter().enumerate() {
-                    for c in 0..n {
-                        dst[r * n + c] = jl[6 * c + row].0[i];
+            let whole = n - n % LANES;
+            for (r, &row) in jp.rows.indices().iter().enumerate() {
+                // Four columns of the row at once, every lane's stored side by side.
+                for c in (0..whole).step_by(LANES) {
+                    let vals = lanes::transpose4(std::array::from_fn(|d| jl[6 * (c + d) + row]));
+                    for (i, v) in vals.iter().take(count).enumerate() {
+                        let at = i * stride + o[1] + r * n + c;
+                        out[at..at + LANES].copy_from_slice(&v.0);
+                    }
+                }
+                for c in whole..n {
+                    for i in 0..count {
+                        out[i * stride + o[1] + r * n + c] = jl[6 * c + row].0[i];
                     }
                 }
             }
@@ -993,18 +1024,6 @@ impl Plan {
             static_torque,
         }
     }
-}
-
-/// Lane `i` of `pose` as a 4×4 matrix, rows first (as [`crate::math::Pose::write_row_major`]).
-#[inline(always)]
-fn write_row_major(pose: &PoseL<F4>, i: usize, out: &mut [f64]) {
-    for r in 0..3 {
-        out[4 * r] = pose.r[r].0[i];
-        out[4 * r + 1] = pose.r[3 + r].0[i];
-        out[4 * r + 2] = pose.r[6 + r].0[i];
-        out[4 * r + 3] = pose.p[r].0[i];
-    }
-    out[12..16].copy_from_slice(&[0.0, 0.0, 0.0, 1.0]);
 }
 
 /// Sets its flag when dropped.

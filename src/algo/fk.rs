@@ -312,7 +312,8 @@ fn set_col<T: Copy>(r: &mut [T; 9], c: usize, v: [T; 3]) {
 ///
 /// * `qs` — `count`·dof values, configuration-major, `1 ≤ count ≤ 4`; lanes past
 ///   `count` repeat the last configuration.
-/// * `poses` — `model.num_moving_joints()` entries.
+/// * `poses` — one entry per joint computed: joints `0..poses.len()`, at most
+///   `model.num_moving_joints()` (a prefix holds every ancestor of its joints).
 ///
 /// Lane i is bit-identical to [`forward_kinematics_unchecked`] of configuration i.
 #[inline(always)]
@@ -324,7 +325,7 @@ pub fn forward_kinematics_lanes(
 ) {
     let n = model.dof();
     let last = count.clamp(1, LANES) - 1;
-    for (k, j) in model.joints.iter().enumerate() {
+    for (k, j) in model.joints.iter().enumerate().take(poses.len()) {
         let qv = F4(std::array::from_fn(|i| qs[i.min(last) * n + j.q_index]));
         let v = joint_value(j, qv);
         let (s, c) = if j.jtype.is_rotational() {

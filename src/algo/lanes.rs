@@ -75,6 +75,25 @@ impl Real for F4 {
     }
 }
 
+/// The 4×4 transpose: lane k of result i is lane i of `a[k]` (configuration i's
+/// values of four quantities, to store them side by side).
+#[inline(always)]
+pub fn transpose4(a: [F4; 4]) -> [F4; 4] {
+    // Written as AVX's unpack-then-swap-halves, which the compiler turns into four
+    // shuffles and four lane moves.
+    let [x, y, z, w] = a.map(|v| v.0);
+    let lo_xy = [x[0], y[0], x[2], y[2]];
+    let hi_xy = [x[1], y[1], x[3], y[3]];
+    let lo_zw = [z[0], w[0], z[2], w[2]];
+    let hi_zw = [z[1], w[1], z[3], w[3]];
+    [
+        F4([lo_xy[0], lo_xy[1], lo_zw[0], lo_zw[1]]),
+        F4([hi_xy[0], hi_xy[1], hi_zw[0], hi_zw[1]]),
+        F4([lo_xy[2], lo_xy[3], lo_zw[2], lo_zw[3]]),
+        F4([hi_xy[2], hi_xy[3], hi_zw[2], hi_zw[3]]),
+    ]
+}
+
 /// Above this magnitude a lane's sin/cos comes from `f64::sin_cos` (the three-part
 /// reduction is exact while |x·2/π| < 2²⁰; the limit keeps a wide margin).
 pub const SIN_COS_FAST_LIMIT: f64 = 1.0e5;
