@@ -135,13 +135,14 @@ impl Engine {
     /// up to `group` consecutive configurations from b on at once (`group` divides
     /// [`CHUNK`]; the last group of a batch may be shorter): for the kernels that
     /// compute several configurations side by side ([`crate::algo::lanes`]).
-    /// `place` says where a batch of at most one chunk runs.
+    /// `place` says where a batch of at most one chunk runs. The output elements
+    /// may be `MaybeUninit<f64>`, for kernels that write every value of their rows.
     #[allow(clippy::too_many_arguments)]
-    pub fn run_groups<F>(
+    pub fn run_groups<O, F>(
         &self,
         model: &RobotModel,
         q: &[f64],
-        out: &mut [f64],
+        out: &mut [O],
         stride: usize,
         group: usize,
         place: Place,
@@ -149,7 +150,8 @@ impl Engine {
         f: F,
     ) -> Result<()>
     where
-        F: Fn(&mut Workspace, usize, &[f64], &mut [f64]) -> Result<()> + Sync,
+        O: Send,
+        F: Fn(&mut Workspace, usize, &[f64], &mut [O]) -> Result<()> + Sync,
     {
         let n = model.dof();
         let batch = q.len().checked_div(n).unwrap_or(0);
@@ -166,9 +168,11 @@ impl Engine {
         // look at the clock every few configurations. The lane kernels do a chunk in
         // a few microseconds: once a chunk.
         let check_every = if group == 1 { CHECK_EVERY } else { CHUNK };
+        // Configurations finished in whole chunks (counted once a chunk: a shared
+        // counter touched every group would bounce between the cores).
         let done = std::sync::atomic::AtomicUsize::new(0);
         let chunk_fn =
-            |ws: &mut Workspace, (c, (qs, os)): (usize, (&[f64], &mut [f64]))| -> Result<()> {
+            |ws: &mut Workspace, (c, (qs, os)): (usize, (&[f64], &mut [O]))| -> Result<()> {
                 for (i, (qb, ob)) in qs
                     .chunks(n * group)
                     .zip(os.chunks_mut(stride.max(1) * group))
@@ -176,16 +180,16 @@ impl Engine {
                 {
                     if (i * group).is_multiple_of(check_every) && cancel.stopped() {
                         return Err(Error::DeadlineExceeded {
-                            done: done.load(Ordering::Relaxed),
+                            done: done.load(Ordering::Relaxed) + i * group,
                             total: batch,
                         });
                     }
                     f(ws, c * CHUNK + i * group, qb, ob)?;
-                    done.fetch_add(qb.len() / n, Ordering::Relaxed);
                 }
+                done.fetch_add(qs.len() / n, Ordering::Relaxed);
                 Ok(())
             };
-        let serial = |q: &[f64], out: &mut [f64]| {
+        let serial = |q: &[f64], out: &mut [O]| {
             let mut ws = Workspace::new(model);
             q.chunks(n * CHUNK)
                 .zip(out.chunks_mut(stride.max(1) * CHUNK))

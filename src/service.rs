@@ -9,6 +9,7 @@
 //! transports; past it the request is shed) → the CPU pool runs one FK pass per
 //! configuration and every requested output from it → results.
 
+use std::mem::MaybeUninit;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -767,7 +768,7 @@ impl Plan {
     /// (`qs`: `count`·dof values, `out`: `count` strides) — bit-identical to
     /// [`Plan::run_one`] on each.
     #[allow(unsafe_code)] // the one kind of unsafe here: calling an AVX2 function after checking for AVX2
-    fn run_lanes(&self, ws: &mut Workspace, qs: &[f64], out: &mut [f64]) {
+    fn run_lanes(&self, ws: &mut Workspace, qs: &[f64], out: &mut [MaybeUninit<f64>]) {
         #[cfg(target_arch = "x86_64")]
         if lanes::has_avx2() {
             // SAFETY: the CPU has AVX2 (checked just above).
@@ -779,12 +780,12 @@ impl Plan {
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    fn run_lanes_avx2(&self, ws: &mut Workspace, qs: &[f64], out: &mut [f64]) {
+    fn run_lanes_avx2(&self, ws: &mut Workspace, qs: &[f64], out: &mut [MaybeUninit<f64>]) {
         self.run_lanes_generic(ws, qs, out);
     }
 
     #[inline(always)]
-    fn run_lanes_generic(&self, ws: &mut Workspace, qs: &[f64], out: &mut [f64]) {
+    fn run_lanes_generic(&self, ws: &mut Workspace, qs: &[f64], out: &mut [MaybeUninit<f64>]) {
         let model = &*self.model;
         let n = model.dof();
         let stride = self.stride();
@@ -800,12 +801,12 @@ impl Plan {
                         lanes::transpose4([pose.r[r], pose.r[3 + r], pose.r[6 + r], pose.p[r]]);
                     for (i, row) in rows.iter().take(count).enumerate() {
                         let at = i * stride + o[0] + 16 * k + 4 * r;
-                        out[at..at + 4].copy_from_slice(&row.0);
+                        put(&mut out[at..at + 4], &row.0);
                     }
                 }
                 for i in 0..count {
                     let at = i * stride + o[0] + 16 * k + 12;
-                    out[at..at + 4].copy_from_slice(&[0.0, 0.0, 0.0, 1.0]);
+                    put(&mut out[at..at + 4], &[0.0, 0.0, 0.0, 1.0]);
                 }
             }
         }
@@ -826,12 +827,12 @@ impl Plan {
                     let vals = lanes::transpose4(std::array::from_fn(|d| jl[6 * (c + d) + row]));
                     for (i, v) in vals.iter().take(count).enumerate() {
                         let at = i * stride + o[1] + r * n + c;
-                        out[at..at + LANES].copy_from_slice(&v.0);
+                        put(&mut out[at..at + LANES], &v.0);
                     }
                 }
                 for c in whole..n {
                     for i in 0..count {
-                        out[i * stride + o[1] + r * n + c] = jl[6 * c + row].0[i];
+                        out[i * stride + o[1] + r * n + c].write(jl[6 * c + row].0[i]);
                     }
                 }
             }
@@ -855,6 +856,7 @@ impl Plan {
     }
 
     /// [`Plan::execute`], a batch of at most one chunk computed at `place`.
+    #[allow(unsafe_code)] // one `set_len` over values the lane kernels wrote (SAFETY below)
     pub fn execute_at(
         &self,
         engine: &Engine,
@@ -862,12 +864,16 @@ impl Plan {
         cancel: Cancel<'_>,
         place: Place,
     ) -> Result<Vec<f64>> {
-        let mut out = vec![0.0; self.batch * self.stride()];
+        let len = self.batch * self.stride();
         if self.lanes_serve() && self.model.dof() > 0 {
+            // Not zeroed first: the lane kernels write every value of their rows, and
+            // zeroing the buffer (serially, before the pool starts) cost a tenth of a
+            // batch FK + Jacobian.
+            let mut out = Vec::with_capacity(len);
             engine.run_groups(
                 &self.model,
                 q,
-                &mut out,
+                &mut out.spare_capacity_mut()[..len],
                 self.stride(),
                 LANES,
                 place,
@@ -877,18 +883,25 @@ impl Plan {
                     Ok(())
                 },
             )?;
-        } else {
-            engine.run_groups(
-                &self.model,
-                q,
-                &mut out,
-                self.stride(),
-                1,
-                place,
-                cancel,
-                |ws, b, qb, ob| self.run_one(ws, b, qb, ob),
-            )?;
+            // SAFETY: `run_groups` returned Ok, so `run_lanes` ran on every group of
+            // configurations, and it writes each configuration's whole stride (the FK
+            // poses, 16 values a frame, and the Jacobian rows, n values a row: the
+            // stride of a plan that `lanes_serve`). Checked value by value against
+            // `run_one` by `lane_batches_are_bit_identical_to_one_at_a_time`.
+            unsafe { out.set_len(len) };
+            return Ok(out);
         }
+        let mut out = vec![0.0; len];
+        engine.run_groups(
+            &self.model,
+            q,
+            &mut out,
+            self.stride(),
+            1,
+            place,
+            cancel,
+            |ws, b, qb, ob| self.run_one(ws, b, qb, ob),
+        )?;
         Ok(out)
     }
 
@@ -1023,6 +1036,14 @@ impl Plan {
             singularity,
             static_torque,
         }
+    }
+}
+
+/// Writes `vals` into the output slots `dst` (`dst.len() == vals.len()`).
+#[inline(always)]
+fn put(dst: &mut [MaybeUninit<f64>], vals: &[f64]) {
+    for (d, &v) in dst.iter_mut().zip(vals) {
+        d.write(v);
     }
 }
 
