@@ -6,12 +6,15 @@
 //! * the bulk answers (`ForwardKinematicsResponse`, `JacobianResponse`) are encoded
 //!   by [`encode_bulk`], byte for byte what prost writes, but with the packed doubles
 //!   copied in blocks instead of prost's per-element writes (the largest cost of a
-//!   batched FK answer after the kinematics).
+//!   batched FK answer after the kinematics);
+//! * the requests' joint values (`q`, field 2 of every batched request) are decoded
+//!   by [`decode_with_bulk_q`]: the packed doubles converted in blocks instead of
+//!   prost's one `get_f64_le` each (7 % of a batched FK server's CPU).
 
 use std::any::Any;
 
 use prost::Message;
-use prost::bytes::BufMut;
+use prost::bytes::{Buf, BufMut};
 use prost::encoding::{self, WireType};
 use tonic::Status;
 use tonic::codec::{BufferSettings, Codec, DecodeBuf, Decoder, EncodeBuf, Encoder};
@@ -52,11 +55,16 @@ where
 #[derive(Debug)]
 pub struct ArgDecoder<U>(ProstDecoder<U>);
 
-impl<U: Message + Default> Decoder for ArgDecoder<U> {
+impl<U: Message + Default + 'static> Decoder for ArgDecoder<U> {
     type Item = U;
     type Error = Status;
 
     fn decode(&mut self, buf: &mut DecodeBuf<'_>) -> Result<Option<U>, Status> {
+        if has_bulk_q::<U>() {
+            return decode_with_bulk_q::<U>(buf)
+                .map(Some)
+                .map_err(|e| Status::invalid_argument(format!("malformed protobuf message: {e}")));
+        }
         self.0.decode(buf).map_err(|s| {
             if s.code() == tonic::Code::Internal {
                 Status::invalid_argument(format!("malformed protobuf message: {}", s.message()))
@@ -69,6 +77,83 @@ impl<U: Message + Default> Decoder for ArgDecoder<U> {
     fn buffer_settings(&self) -> BufferSettings {
         self.0.buffer_settings()
     }
+}
+
+/// `q` (field 2, packed doubles) of the requests that carry joint values.
+fn q_field<U: 'static>(msg: &mut U) -> Option<&mut Vec<f64>> {
+    let m = msg as &mut dyn Any;
+    if m.is::<pb::ForwardKinematicsRequest>() {
+        return m
+            .downcast_mut::<pb::ForwardKinematicsRequest>()
+            .map(|r| &mut r.q);
+    }
+    if m.is::<pb::JacobianRequest>() {
+        return m.downcast_mut::<pb::JacobianRequest>().map(|r| &mut r.q);
+    }
+    if m.is::<pb::ComputeRequest>() {
+        return m.downcast_mut::<pb::ComputeRequest>().map(|r| &mut r.q);
+    }
+    m.downcast_mut::<pb::StreamRequest>().map(|r| &mut r.q)
+}
+
+/// True when [`decode_with_bulk_q`] knows where `U` keeps its joint values.
+fn has_bulk_q<U: Message + Default + 'static>() -> bool {
+    q_field(&mut U::default()).is_some()
+}
+
+/// Decodes `U` as prost does (the same fields, unknown ones skipped, repeated
+/// occurrences of `q` appended, packed or not), except that a packed `q` is
+/// converted in blocks.
+pub fn decode_with_bulk_q<U: Message + Default + 'static>(buf: &mut impl Buf) -> Result<U, String> {
+    let mut msg = U::default();
+    let ctx = encoding::DecodeContext::default();
+    while buf.has_remaining() {
+        let (tag, wire_type) = encoding::decode_key(buf).map_err(|e| e.to_string())?;
+        if tag == 2 && wire_type == WireType::LengthDelimited {
+            if let Some(q) = q_field(&mut msg) {
+                merge_packed_doubles(q, buf)?;
+                continue;
+            }
+        }
+        msg.merge_field(tag, wire_type, buf, ctx.clone())
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(msg)
+}
+
+/// Appends a packed-double field's values (the buffer is just after its key).
+fn merge_packed_doubles(out: &mut Vec<f64>, buf: &mut impl Buf) -> Result<(), String> {
+    let len = encoding::decode_varint(buf).map_err(|e| e.to_string())?;
+    if len > buf.remaining() as u64 {
+        return Err(format!(
+            "packed doubles of {len} bytes but {} left in the message",
+            buf.remaining()
+        ));
+    }
+    if len % 8 != 0 {
+        return Err(format!(
+            "packed doubles of {len} bytes, not a multiple of 8"
+        ));
+    }
+    let mut left = len as usize;
+    out.reserve(left / 8);
+    while left > 0 {
+        let whole = buf.chunk().len().min(left) / 8 * 8;
+        if whole == 0 {
+            // A value split between two chunks of the buffer.
+            out.push(buf.get_f64_le());
+            left -= 8;
+            continue;
+        }
+        out.extend(
+            buf.chunk()[..whole]
+                .chunks_exact(8)
+                .map(|b| <[u8; 8]>::try_from(b).map_or(f64::NAN, f64::from_le_bytes)),
+        );
+        buf.advance(whole);
+        left -= whole;
+    }
+    Ok(())
 }
 
 /// A [`ProstEncoder`] that writes the bulk answers with [`encode_bulk`].
@@ -272,5 +357,96 @@ mod tests {
             &mut buf
         ));
         assert!(buf.is_empty());
+    }
+
+    /// Decodes `bytes` both ways, also with the buffer split in two chunks at every
+    /// eighth offset (values split between chunks).
+    fn same_decode<U: Message + Default + PartialEq + std::fmt::Debug + 'static>(bytes: &[u8]) {
+        let want = U::decode(bytes).map_err(|e| e.to_string());
+        let got = decode_with_bulk_q::<U>(&mut &bytes[..]);
+        match (&want, &got) {
+            (Ok(w), Ok(g)) => assert_eq!(w, g),
+            (Err(_), Err(_)) => {}
+            _ => panic!("prost {want:?}, bulk {got:?}"),
+        }
+        for cut in (0..bytes.len()).step_by(8.max(bytes.len() / 64)) {
+            let mut split = (&bytes[..cut]).chain(&bytes[cut..]);
+            let got = decode_with_bulk_q::<U>(&mut split);
+            assert_eq!(want.is_ok(), got.is_ok(), "cut at {cut}");
+            if let (Ok(w), Ok(g)) = (&want, &got) {
+                assert_eq!(w, g, "cut at {cut}");
+            }
+        }
+    }
+
+    /// The same messages as prost's decoder, packed or not, repeated, with unknown
+    /// fields, and the same refusals (truncated, odd lengths).
+    #[test]
+    fn bulk_q_decodes_as_prost_does() {
+        let q: Vec<f64> = (0..8 * 1000).map(|i| (i as f64 * 0.11).cos()).collect();
+        let fk = pb::ForwardKinematicsRequest {
+            robot: "panda".into(),
+            q: q.clone(),
+            batch_size: 1000,
+            frames: vec!["panda_link8".into()],
+        };
+        let bytes = fk.encode_to_vec();
+        assert!(has_bulk_q::<pb::ForwardKinematicsRequest>());
+        same_decode::<pb::ForwardKinematicsRequest>(&bytes);
+        same_decode::<pb::ForwardKinematicsRequest>(&[]);
+        // q twice (appended), an unknown varint field 9, and q unpacked (fixed64 each).
+        let mut more = bytes.clone();
+        more.extend(
+            pb::ForwardKinematicsRequest {
+                q: vec![1.5, -2.0],
+                ..Default::default()
+            }
+            .encode_to_vec(),
+        );
+        more.extend([9 << 3, 150, 1]);
+        for v in [3.25f64, -0.0] {
+            more.push((2 << 3) | 1);
+            more.extend(v.to_le_bytes());
+        }
+        same_decode::<pb::ForwardKinematicsRequest>(&more);
+        let decoded =
+            decode_with_bulk_q::<pb::ForwardKinematicsRequest>(&mut &more[..]).expect("decodes");
+        assert_eq!(decoded.q.len(), q.len() + 4);
+        // Truncated anywhere, and a packed length that is not a multiple of 8.
+        for end in [1, 3, 20, bytes.len() / 2, bytes.len() - 1] {
+            same_decode::<pb::ForwardKinematicsRequest>(&bytes[..end]);
+        }
+        let odd = [(2 << 3) | 2, 12, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0];
+        same_decode::<pb::ForwardKinematicsRequest>(&odd);
+        assert!(decode_with_bulk_q::<pb::ForwardKinematicsRequest>(&mut &odd[..]).is_err());
+        // The other requests with joint values.
+        same_decode::<pb::JacobianRequest>(
+            &pb::JacobianRequest {
+                robot: "ur5e".into(),
+                q: q[..60].to_vec(),
+                batch_size: 10,
+                point: vec![0.0, 0.1, 0.2],
+                ..Default::default()
+            }
+            .encode_to_vec(),
+        );
+        same_decode::<pb::ComputeRequest>(
+            &pb::ComputeRequest {
+                robot: "ur5e".into(),
+                q: q[..6].to_vec(),
+                fk: Some(pb::FkOptions::default()),
+                ..Default::default()
+            }
+            .encode_to_vec(),
+        );
+        same_decode::<pb::StreamRequest>(
+            &pb::StreamRequest {
+                q: q[..12].to_vec(),
+                batch_size: 2,
+                ..Default::default()
+            }
+            .encode_to_vec(),
+        );
+        assert!(!has_bulk_q::<pb::UploadRequest>());
     }
 }
