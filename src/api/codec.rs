@@ -96,6 +96,16 @@ fn q_field<U: 'static>(msg: &mut U) -> Option<&mut Vec<f64>> {
     m.downcast_mut::<pb::StreamRequest>().map(|r| &mut r.q)
 }
 
+/// Decodes a request: by [`decode_with_bulk_q`] when `U` carries joint values,
+/// otherwise by prost (the gRPC codec and the HTTP protobuf bodies both use this).
+pub fn decode_request<U: Message + Default + 'static>(buf: &mut impl Buf) -> Result<U, String> {
+    if has_bulk_q::<U>() {
+        decode_with_bulk_q(buf)
+    } else {
+        U::decode(buf).map_err(|e| e.to_string())
+    }
+}
+
 /// True when [`decode_with_bulk_q`] knows where `U` keeps its joint values.
 fn has_bulk_q<U: Message + Default + 'static>() -> bool {
     q_field(&mut U::default()).is_some()
@@ -111,7 +121,11 @@ pub fn decode_with_bulk_q<U: Message + Default + 'static>(buf: &mut impl Buf) ->
         let (tag, wire_type) = encoding::decode_key(buf).map_err(|e| e.to_string())?;
         if tag == 2 && wire_type == WireType::LengthDelimited {
             if let Some(q) = q_field(&mut msg) {
-                merge_packed_doubles(q, buf)?;
+                merge_packed_doubles(q, buf).map_err(|e| {
+                    // prost's wording, with the field's path.
+                    let name = std::any::type_name::<U>().rsplit("::").next().unwrap_or("");
+                    format!("failed to decode Protobuf message: {name}.q: {e}")
+                })?;
                 continue;
             }
         }

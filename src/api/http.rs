@@ -130,9 +130,9 @@ async fn read_body(req: Request, bad_code: &'static str) -> Result<axum::body::B
 
 /// Reads a protobuf request body as `M` (400 when it does not decode, 413 past the
 /// body limit).
-async fn proto_body<M: prost::Message + Default>(req: Request) -> Result<M, ApiError> {
-    let bytes = read_body(req, "invalid_protobuf").await?;
-    M::decode(bytes).map_err(|e| ApiError {
+async fn proto_body<M: prost::Message + Default + 'static>(req: Request) -> Result<M, ApiError> {
+    let mut bytes = read_body(req, "invalid_protobuf").await?;
+    super::codec::decode_request(&mut bytes).map_err(|e| ApiError {
         status: StatusCode::BAD_REQUEST,
         code: "invalid_protobuf",
         message: format!("malformed protobuf message: {e}"),
