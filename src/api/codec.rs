@@ -119,15 +119,16 @@ pub fn decode_with_bulk_q<U: Message + Default + 'static>(buf: &mut impl Buf) ->
     let ctx = encoding::DecodeContext::default();
     while buf.has_remaining() {
         let (tag, wire_type) = encoding::decode_key(buf).map_err(|e| e.to_string())?;
-        if tag == 2 && wire_type == WireType::LengthDelimited {
-            if let Some(q) = q_field(&mut msg) {
-                merge_packed_doubles(q, buf).map_err(|e| {
-                    // prost's wording, with the field's path.
-                    let name = std::any::type_name::<U>().rsplit("::").next().unwrap_or("");
-                    format!("failed to decode Protobuf message: {name}.q: {e}")
-                })?;
-                continue;
-            }
+        if tag == 2
+            && wire_type == WireType::LengthDelimited
+            && let Some(q) = q_field(&mut msg)
+        {
+            merge_packed_doubles(q, buf).map_err(|e| {
+                // prost's wording, with the field's path.
+                let name = std::any::type_name::<U>().rsplit("::").next().unwrap_or("");
+                format!("failed to decode Protobuf message: {name}.q: {e}")
+            })?;
+            continue;
         }
         msg.merge_field(tag, wire_type, buf, ctx.clone())
             .map_err(|e| e.to_string())?;
