@@ -362,3 +362,68 @@ pub(crate) fn frame_pose_l(model: &RobotModel, ws: &Workspace, frame: usize) -> 
         &f.shape,
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::Pose;
+    use crate::model::load_model_file;
+
+    /// FK as the plain product of the placements and the joint motions (nalgebra,
+    /// no shapes, libm's sin/cos): the fast paths must agree with it.
+    fn fk_by_products(model: &RobotModel, q: &[f64]) -> Vec<Pose> {
+        let mut poses: Vec<Pose> = Vec::with_capacity(model.joints.len());
+        for j in &model.joints {
+            let v = j.multiplier * q[j.q_index] + j.offset;
+            let motion = if j.jtype.is_rotational() {
+                Pose::rot_z(v)
+            } else {
+                Pose::translation(0.0, 0.0, v)
+            };
+            let local = j.placement.mul(&motion);
+            poses.push(match j.parent {
+                Some(p) => poses[p].mul(&local),
+                None => local,
+            });
+        }
+        poses
+    }
+
+    #[test]
+    fn fk_equals_the_product_of_placements_and_motions_on_every_robot() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("robots");
+        let mut checked = 0;
+        for entry in std::fs::read_dir(dir).expect("robots/") {
+            let path = entry.expect("entry").path();
+            let name = path.to_string_lossy().to_string();
+            if !(name.ends_with(".urdf") || name.ends_with(".dh.json")) {
+                continue;
+            }
+            let model = load_model_file(&path).expect("bundled model loads");
+            let mut ws = Workspace::new(&model);
+            for k in 0..20 {
+                let q: Vec<f64> = (0..model.dof())
+                    .map(|i| ((k * 7 + i * 3) as f64 * 0.731).sin() * 2.5)
+                    .collect();
+                forward_kinematics(&model, &mut ws, &q).expect("fk");
+                let want = fk_by_products(&model, &q);
+                for (j, w) in want.iter().enumerate() {
+                    let got = ws.base_from_joint[j].to_pose();
+                    let err = (got.rot - w.rot).amax().max((got.pos - w.pos).amax());
+                    assert!(err < 1e-14, "{name} joint {j}: off by {err:e}");
+                }
+                for f in 0..model.frames.len() {
+                    let fr = &model.frames[f];
+                    let w = fr
+                        .parent
+                        .map_or(fr.placement, |p| want[p].mul(&fr.placement));
+                    let got = frame_pose(&model, &ws, f);
+                    let err = (got.rot - w.rot).amax().max((got.pos - w.pos).amax());
+                    assert!(err < 1e-14, "{name} frame {}: off by {err:e}", fr.name);
+                }
+            }
+            checked += 1;
+        }
+        assert!(checked >= 10, "only {checked} bundled robots found");
+    }
+}

@@ -339,3 +339,46 @@ pub fn load_model_file(path: &std::path::Path) -> Result<RobotModel> {
         .map_err(|e| Error::model(format!("{}: {e}", path.display())))?;
     parse_model(format, &text)
 }
+
+#[cfg(test)]
+mod shape_tests {
+    use super::*;
+    use nalgebra::Matrix3;
+
+    #[test]
+    fn placement_shapes() {
+        let id = PlacementShape::of(&Pose::IDENTITY);
+        assert_eq!(id.permutation, Some(([0, 1, 2], [1.0, 1.0, 1.0])));
+        assert_eq!(id.translation, [false; 3]);
+        // rpy (π/2, 0, 0): cos(π/2) = 6e-17 counts as 0; columns x, z, -y.
+        let p = PlacementShape::of(&Pose::from_xyz_rpy(
+            [0.0, -0.316, 6e-18],
+            [FRAC_PI_2, 0.0, 0.0],
+        ));
+        assert_eq!(p.permutation, Some(([0, 2, 1], [1.0, 1.0, -1.0])));
+        assert_eq!(p.translation, [false, true, false]);
+        // A quarter turn about z then a half turn about x.
+        let q = PlacementShape::of(&Pose::from_xyz_rpy([0.1, 0.2, 0.3], [PI, 0.0, FRAC_PI_2]));
+        let (axis, sign) = q.permutation.expect("signed permutation");
+        let mut seen = axis;
+        seen.sort_unstable();
+        assert_eq!(seen, [0, 1, 2]);
+        assert!(sign.iter().all(|s| s.abs() == 1.0));
+        assert_eq!(q.translation, [true; 3]);
+        // Not permutations: 45°, and a (singular) matrix repeating an axis.
+        assert_eq!(
+            PlacementShape::of(&Pose::rot_z(FRAC_PI_4)).permutation,
+            None
+        );
+        let twice = Pose::new(
+            Matrix3::new(1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0),
+            Vector3::zeros(),
+        );
+        assert_eq!(PlacementShape::of(&twice).permutation, None);
+        // Just above the tolerance is not zero.
+        let tilted = Pose::rot_z(1e-12);
+        assert_eq!(PlacementShape::of(&tilted).permutation, None);
+    }
+
+    use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
+}
