@@ -11,11 +11,15 @@
 #   benches/wire.sh                      # ~1 minute; DURATION=10s for longer runs
 #
 # Environment: DURATION (each run, default 6s), ROBOT (panda), BATCH (1000),
-# CONCURRENCY (batched runs, 4), ROUNDS (1; with more, the median of each figure).
-# Writes target/wire-bench/*.json and prints a table (also target/wire-bench/table.md).
+# CONCURRENCY (batched runs, 4), ROUNDS (1; with more, the median of each figure),
+# BIN (a directory holding prebuilt `kinserve` and `kinserve-load`, e.g. those of an
+# older commit for an A/B run; default: build them), OUT (where results go).
+# Writes $OUT/*.json and prints a table (also $OUT/table.md); OUT defaults to
+# wire-bench/ under the cargo target directory (CARGO_TARGET_DIR when set).
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-OUT="$ROOT/target/wire-bench"
+TARGET="${CARGO_TARGET_DIR:-$ROOT/target}"
+OUT="${OUT:-$TARGET/wire-bench}"
 DURATION="${DURATION:-6s}"
 ROBOT="${ROBOT:-panda}"
 BATCH="${BATCH:-1000}"
@@ -24,8 +28,10 @@ ROUNDS="${ROUNDS:-1}"
 mkdir -p "$OUT"
 rm -f "$OUT"/*.json
 
-(cd "$ROOT" && cargo build --release --bins)
-BIN="$ROOT/target/release"
+if [ -z "${BIN:-}" ]; then
+  (cd "$ROOT" && cargo build --release --bins)
+  BIN="$TARGET/release"
+fi
 
 free_port() { python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])'; }
 HTTP_PORT=$(free_port)
