@@ -11,14 +11,15 @@ use axum::routing::{get, post};
 use axum::{Json, Router};
 use serde::{Deserialize, Serialize};
 
-use super::json::{Nested, NumArray, batch_shape};
+use super::json::{self, JsonWriter, NumArray, batch_shape};
 use super::openapi as doc;
 use crate::error::Error;
 use crate::model::ModelFormat;
 use crate::registry::{ModelEntry, UploadOutcome};
 use crate::service::{
-    ComputeRequest, ComputeResponse, FkSpec, GravitySpec, JacobianSpec, Service, SingularitySpec,
-    TorqueSpec, VelocitySpec, record_request,
+    ComputeRequest, ComputeResponse, FkOut, FkSpec, GravitySpec, JacobianOut, JacobianSpec,
+    Service, SingularityOut, SingularitySpec, TorqueOut, TorqueSpec, VelocityOut, VelocitySpec,
+    record_request,
 };
 
 /// Options of the HTTP transport.
@@ -151,7 +152,7 @@ fn proto_response<M: prost::Message + 'static>(msg: &M) -> Response {
 /// `Json` whose rejection is our error body (400 for malformed JSON, 413 too large).
 pub struct AppJson<T>(pub T);
 
-impl<S: Send + Sync, T: serde::de::DeserializeOwned> FromRequest<S> for AppJson<T> {
+impl<S: Send + Sync, T: JsonBody> FromRequest<S> for AppJson<T> {
     type Rejection = ApiError;
     async fn from_request(req: Request, _state: &S) -> Result<Self, Self::Rejection> {
         let is_json = req
@@ -176,28 +177,60 @@ impl<S: Send + Sync, T: serde::de::DeserializeOwned> FromRequest<S> for AppJson<
             });
         }
         let bytes = read_body(req, "invalid_json").await?;
-        // serde_path_to_error names the field a type error is in (`damping: invalid
-        // type: string …`), which serde_json alone does not.
-        let mut de = serde_json::Deserializer::from_slice(&bytes);
-        let invalid = |message: String| ApiError {
-            status: StatusCode::BAD_REQUEST,
-            code: "invalid_json",
-            message,
-        };
-        let value = serde_path_to_error::deserialize(&mut de).map_err(|e| {
-            let path = e.path().to_string();
-            let inner = e.into_inner();
-            invalid(if path.is_empty() || path == "." {
-                format!("invalid JSON body: {inner}")
-            } else {
-                format!("invalid JSON body: {path}: {inner}")
-            })
-        })?;
-        de.end()
-            .map_err(|e| invalid(format!("invalid JSON body: {e}")))?;
-        let JsonObject(value) = value;
-        Ok(AppJson(value))
+        decode_json(&bytes).map(AppJson)
     }
+}
+
+/// A JSON request body type. Those with a top-level `q` (every kinematics body) read it
+/// by the fast path of [`json::split_q`].
+pub trait JsonBody: serde::de::DeserializeOwned {
+    /// Whether the body has a top-level `q` ([`Self::q_slot`] is `Some`).
+    const HAS_Q: bool = false;
+    /// The body's `q`, when it has one.
+    fn q_slot(&mut self) -> Option<&mut NumArray> {
+        None
+    }
+}
+
+/// Reads a JSON object body as `T`: `q` (when `T` has one) by hand, the rest by serde;
+/// a body that the fast path passes on, or whose rest fails, is read again whole by
+/// [`decode_json_serde`], so that every error is worded as before.
+fn decode_json<T: JsonBody>(bytes: &[u8]) -> Result<T, ApiError> {
+    if T::HAS_Q
+        && let Some((q, rest)) = json::split_q(bytes)
+        && let Ok(mut body) = decode_json_serde::<T>(&rest)
+        && let Some(slot) = body.q_slot()
+    {
+        *slot = q;
+        return Ok(body);
+    }
+    decode_json_serde(bytes)
+}
+
+/// Reads a JSON object body as `T` with serde, 400 `invalid_json` naming the field of
+/// a type error.
+fn decode_json_serde<T: serde::de::DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
+    // serde_path_to_error names the field a type error is in (`damping: invalid
+    // type: string …`), which serde_json alone does not.
+    let mut de = serde_json::Deserializer::from_slice(bytes);
+    let invalid = |message: String| ApiError {
+        status: StatusCode::BAD_REQUEST,
+        code: "invalid_json",
+        message,
+    };
+    let value = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        let path = e.path().to_string();
+        let inner = e.into_inner();
+        invalid(if path.is_empty() || path == "." {
+            format!("invalid JSON body: {inner}")
+        } else {
+            format!("invalid JSON body: {path}: {inner}")
+        })
+    })?;
+    de.end()
+        .map_err(|e| invalid(format!("invalid JSON body: {e}")))?;
+    let JsonObject(value) = value;
+    Ok(value)
 }
 
 /// A request body, which must be a JSON object. serde's derived structs also accept a
@@ -287,6 +320,13 @@ macro_rules! operation_body {
             /// n and the joint order are those of `GET /v1/robots/{robot}` → `joints`.
             q: NumArray,
             $( $(#[$field_meta])* $field: $ty, )*
+        }
+
+        impl JsonBody for $body {
+            const HAS_Q: bool = true;
+            fn q_slot(&mut self) -> Option<&mut NumArray> {
+                Some(&mut self.q)
+            }
         }
 
         impl $body {
@@ -486,6 +526,15 @@ struct ComputeBody {
     static_torque: Option<TorquePart>,
 }
 
+impl JsonBody for ComputeBody {
+    const HAS_Q: bool = true;
+    fn q_slot(&mut self) -> Option<&mut NumArray> {
+        Some(&mut self.q)
+    }
+}
+
+impl JsonBody for UploadBody {}
+
 impl From<FkPart> for FkSpec {
     fn from(p: FkPart) -> Self {
         FkSpec { frames: p.frames }
@@ -599,174 +648,213 @@ fn description(e: &ModelEntry) -> serde_json::Value {
     })
 }
 
-// Response bodies, serialised straight from the service's buffers (no intermediate
-// `serde_json::Value`). `robot` is set on a part when it is the whole answer of a
-// single-operation endpoint.
+// Response bodies, written straight from the service's buffers into one pre-sized
+// buffer by `JsonWriter` (no intermediate `serde_json::Value`): the bulk number arrays by
+// its nested-array writer, names and per-configuration scalars by serde_json. `robot` is
+// set on a part when it is the whole answer of a single-operation endpoint. The keys and
+// their order are those of the response schemas of `super::openapi`.
 
-#[derive(Serialize)]
-struct FkJson<'a> {
-    #[serde(skip_serializing_if = "Option::is_none")]
-    robot: Option<&'a str>,
-    frames: &'a [String],
-    poses: Nested<'a>,
+/// Why an answer could not be written: a serde_json error (which writing to a `Vec`
+/// does not give) or a non-finite number in a number array (which the service does not
+/// produce).
+enum WriteError {
+    Json(serde_json::Error),
+    NonFinite(json::NonFiniteOutput),
 }
 
-#[derive(Serialize)]
-struct JacobianJson<'a> {
-    #[serde(skip_serializing_if = "Option::is_none")]
-    robot: Option<&'a str>,
-    frame: &'a str,
-    reference: &'static str,
-    rows: &'a [String],
-    columns: &'a [String],
-    jacobians: Nested<'a>,
-}
-
-#[derive(Serialize)]
-struct VelocityJson<'a> {
-    #[serde(skip_serializing_if = "Option::is_none")]
-    robot: Option<&'a str>,
-    frames: &'a [String],
-    rows: &'a [String],
-    qdot: Nested<'a>,
-    rank: PerConfig<'a, u32>,
-    sigma_min: PerConfig<'a, f64>,
-    damping: f64,
-    residual: PerConfig<'a, f64>,
-}
-
-#[derive(Serialize)]
-struct SingularityJson<'a> {
-    #[serde(skip_serializing_if = "Option::is_none")]
-    robot: Option<&'a str>,
-    frame: &'a str,
-    rows: &'a [String],
-    threshold: f64,
-    singular_values: Nested<'a>,
-    manipulability: PerConfig<'a, f64>,
-    /// `null` where σ_min = 0.
-    condition_number: PerConfig<'a, f64>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    determinant: Option<PerConfig<'a, f64>>,
-    singular: PerConfig<'a, bool>,
-    lost_direction: Nested<'a>,
-    null_motion: Nested<'a>,
-}
-
-#[derive(Serialize)]
-struct TorqueJson<'a> {
-    #[serde(skip_serializing_if = "Option::is_none")]
-    robot: Option<&'a str>,
-    reference: &'static str,
-    torque: Nested<'a>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    frame: Option<&'a str>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    gravity_torque: Option<Nested<'a>>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    gravity: Option<[f64; 3]>,
-}
-
-#[derive(Serialize)]
-struct ComputeJson<'a> {
-    robot: &'a str,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    fk: Option<FkJson<'a>>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    jacobian: Option<JacobianJson<'a>>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    inverse_velocity: Option<VelocityJson<'a>>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    singularity: Option<SingularityJson<'a>>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    static_torque: Option<TorqueJson<'a>>,
-}
-
-/// The JSON views of a compute response; `robot` goes into each part when `single`.
-fn compute_json(r: &ComputeResponse, single: bool) -> ComputeJson<'_> {
-    let (b, bt, n) = (r.batch, r.batched, r.dof);
-    let robot = single.then_some(r.robot.as_str());
-    ComputeJson {
-        robot: &r.robot,
-        fk: r.fk.as_ref().map(|fk| FkJson {
-            robot,
-            frames: &fk.frames,
-            poses: Nested {
-                data: &fk.poses,
-                shape: batch_shape(bt, b, &[fk.frames.len(), 4, 4]),
-            },
-        }),
-        jacobian: r.jacobian.as_ref().map(|j| JacobianJson {
-            robot,
-            frame: &j.frame,
-            reference: j.reference.as_str(),
-            rows: &j.rows,
-            columns: &j.columns,
-            jacobians: Nested {
-                data: &j.jacobians,
-                shape: batch_shape(bt, b, &[j.rows.len(), n]),
-            },
-        }),
-        inverse_velocity: r.inverse_velocity.as_ref().map(|v| VelocityJson {
-            robot,
-            frames: &v.frames,
-            rows: &v.rows,
-            qdot: Nested {
-                data: &v.qdot,
-                shape: batch_shape(bt, b, &[n]),
-            },
-            rank: PerConfig(&v.rank, bt),
-            sigma_min: PerConfig(&v.sigma_min, bt),
-            damping: v.damping,
-            residual: PerConfig(&v.residual, bt),
-        }),
-        singularity: r.singularity.as_ref().map(|s| SingularityJson {
-            robot,
-            frame: &s.frame,
-            rows: &s.rows,
-            threshold: s.threshold,
-            singular_values: Nested {
-                data: &s.singular_values,
-                shape: batch_shape(bt, b, &[s.k]),
-            },
-            manipulability: PerConfig(&s.manipulability, bt),
-            condition_number: PerConfig(&s.condition_number, bt),
-            determinant: s.determinant.as_ref().map(|d| PerConfig(d, bt)),
-            singular: PerConfig(&s.singular, bt),
-            lost_direction: Nested {
-                data: &s.lost_direction,
-                shape: batch_shape(bt, b, &[s.rows.len()]),
-            },
-            null_motion: Nested {
-                data: &s.null_motion,
-                shape: batch_shape(bt, b, &[n]),
-            },
-        }),
-        static_torque: r.static_torque.as_ref().map(|t| TorqueJson {
-            robot,
-            reference: t.reference.as_str(),
-            torque: Nested {
-                data: &t.torque,
-                shape: batch_shape(bt, b, &[n]),
-            },
-            frame: t.frame.as_deref(),
-            gravity_torque: t.gravity_torque.as_ref().map(|g| Nested {
-                data: g,
-                shape: batch_shape(bt, b, &[n]),
-            }),
-            gravity: t.gravity,
-        }),
+impl From<serde_json::Error> for WriteError {
+    fn from(e: serde_json::Error) -> Self {
+        WriteError::Json(e)
     }
 }
 
-/// A JSON response from anything serialisable.
-fn json_response<T: Serialize>(status: StatusCode, body: &T) -> Result<Response, ApiError> {
-    let bytes = serde_json::to_vec(body).map_err(|e| ApiError {
-        status: StatusCode::INTERNAL_SERVER_ERROR,
-        code: "internal",
-        message: format!("cannot encode the response: {e}"),
-    })?;
-    Ok((status, [(header::CONTENT_TYPE, "application/json")], bytes).into_response())
+impl From<json::NonFiniteOutput> for WriteError {
+    fn from(e: json::NonFiniteOutput) -> Self {
+        WriteError::NonFinite(e)
+    }
+}
+
+impl From<WriteError> for ApiError {
+    fn from(e: WriteError) -> Self {
+        match e {
+            WriteError::Json(e) => ApiError {
+                status: StatusCode::INTERNAL_SERVER_ERROR,
+                code: "internal",
+                message: format!("cannot encode the response: {e}"),
+            },
+            WriteError::NonFinite(e) => Error::Numerical {
+                message: e.to_string(),
+            }
+            .into(),
+        }
+    }
+}
+
+/// Writes the parts of a compute answer into one JSON document.
+struct AnswerWriter<'a> {
+    w: JsonWriter,
+    r: &'a ComputeResponse,
+}
+
+impl AnswerWriter<'_> {
+    /// `key` = the number array `data` of per-configuration shape `dims`.
+    fn nested(&mut self, key: &str, data: &[f64], dims: &[usize]) -> Result<(), WriteError> {
+        self.w.key(key);
+        let shape = batch_shape(self.r.batched, self.r.batch, dims);
+        Ok(self.w.nested(key, data, &shape)?)
+    }
+
+    /// `key` = `value` (serde_json).
+    fn field<T: Serialize + ?Sized>(&mut self, key: &str, value: &T) -> Result<(), WriteError> {
+        self.w.key(key);
+        Ok(self.w.value(value)?)
+    }
+
+    /// `key` = a per-configuration scalar list.
+    fn per_config<T: Serialize>(&mut self, key: &str, v: &[T]) -> Result<(), WriteError> {
+        self.field(key, &PerConfig(v, self.r.batched))
+    }
+
+    fn robot(&mut self, robot: Option<&str>) -> Result<(), WriteError> {
+        match robot {
+            Some(r) => self.field("robot", r),
+            None => Ok(()),
+        }
+    }
+
+    fn fk(&mut self, fk: &FkOut, robot: Option<&str>) -> Result<(), WriteError> {
+        self.w.begin_object();
+        self.robot(robot)?;
+        self.field("frames", &fk.frames)?;
+        self.nested("poses", &fk.poses, &[fk.frames.len(), 4, 4])?;
+        self.w.end_object();
+        Ok(())
+    }
+
+    fn jacobian(&mut self, j: &JacobianOut, robot: Option<&str>) -> Result<(), WriteError> {
+        self.w.begin_object();
+        self.robot(robot)?;
+        self.field("frame", &j.frame)?;
+        self.field("reference", j.reference.as_str())?;
+        self.field("rows", &j.rows)?;
+        self.field("columns", &j.columns)?;
+        self.nested("jacobians", &j.jacobians, &[j.rows.len(), self.r.dof])?;
+        self.w.end_object();
+        Ok(())
+    }
+
+    fn velocity(&mut self, v: &VelocityOut, robot: Option<&str>) -> Result<(), WriteError> {
+        self.w.begin_object();
+        self.robot(robot)?;
+        self.field("frames", &v.frames)?;
+        self.field("rows", &v.rows)?;
+        self.nested("qdot", &v.qdot, &[self.r.dof])?;
+        self.per_config("rank", &v.rank)?;
+        self.per_config("sigma_min", &v.sigma_min)?;
+        self.field("damping", &v.damping)?;
+        self.per_config("residual", &v.residual)?;
+        self.w.end_object();
+        Ok(())
+    }
+
+    fn singularity(&mut self, s: &SingularityOut, robot: Option<&str>) -> Result<(), WriteError> {
+        self.w.begin_object();
+        self.robot(robot)?;
+        self.field("frame", &s.frame)?;
+        self.field("rows", &s.rows)?;
+        self.field("threshold", &s.threshold)?;
+        self.nested("singular_values", &s.singular_values, &[s.k])?;
+        self.per_config("manipulability", &s.manipulability)?;
+        // `null` where σ_min = 0 (serde_json writes non-finite f64 as `null`).
+        self.per_config("condition_number", &s.condition_number)?;
+        if let Some(d) = &s.determinant {
+            self.per_config("determinant", d)?;
+        }
+        self.per_config("singular", &s.singular)?;
+        self.nested("lost_direction", &s.lost_direction, &[s.rows.len()])?;
+        self.nested("null_motion", &s.null_motion, &[self.r.dof])?;
+        self.w.end_object();
+        Ok(())
+    }
+
+    fn torque(&mut self, t: &TorqueOut, robot: Option<&str>) -> Result<(), WriteError> {
+        self.w.begin_object();
+        self.robot(robot)?;
+        self.field("reference", t.reference.as_str())?;
+        self.nested("torque", &t.torque, &[self.r.dof])?;
+        if let Some(f) = &t.frame {
+            self.field("frame", f)?;
+        }
+        if let Some(g) = &t.gravity_torque {
+            self.nested("gravity_torque", g, &[self.r.dof])?;
+        }
+        if let Some(g) = &t.gravity {
+            self.field("gravity", g)?;
+        }
+        self.w.end_object();
+        Ok(())
+    }
+}
+
+/// The JSON answer of a compute request: the part `key` (with `robot` in it), or all
+/// parts when None.
+fn write_answer(r: &ComputeResponse, key: Option<&str>) -> Result<Vec<u8>, ApiError> {
+    let missing = || Error::Numerical {
+        message: "the requested part is missing".into(),
+    };
+    // The bulk numbers at their longest (24 bytes and a comma) and the names: one
+    // allocation, no copy while writing.
+    let numbers = r.fk.as_ref().map_or(0, |f| f.poses.len())
+        + r.jacobian.as_ref().map_or(0, |j| j.jacobians.len())
+        + r.inverse_velocity
+            .as_ref()
+            .map_or(0, |v| v.qdot.len() + 3 * v.rank.len())
+        + r.singularity.as_ref().map_or(0, |s| {
+            s.singular_values.len() + s.lost_direction.len() + s.null_motion.len() + 5 * r.batch
+        })
+        + r.static_torque.as_ref().map_or(0, |t| {
+            t.torque.len() + t.gravity_torque.as_ref().map_or(0, Vec::len)
+        });
+    let mut a = AnswerWriter {
+        w: JsonWriter::with_capacity(numbers * 26 + 4096),
+        r,
+    };
+    let robot = Some(r.robot.as_str());
+    match key {
+        None => {
+            a.w.begin_object();
+            a.field("robot", &r.robot)?;
+            if let Some(fk) = &r.fk {
+                a.w.key("fk");
+                a.fk(fk, None)?;
+            }
+            if let Some(j) = &r.jacobian {
+                a.w.key("jacobian");
+                a.jacobian(j, None)?;
+            }
+            if let Some(v) = &r.inverse_velocity {
+                a.w.key("inverse_velocity");
+                a.velocity(v, None)?;
+            }
+            if let Some(s) = &r.singularity {
+                a.w.key("singularity");
+                a.singularity(s, None)?;
+            }
+            if let Some(t) = &r.static_torque {
+                a.w.key("static_torque");
+                a.torque(t, None)?;
+            }
+            a.w.end_object();
+        }
+        Some("fk") => a.fk(r.fk.as_ref().ok_or_else(missing)?, robot)?,
+        Some("jacobian") => a.jacobian(r.jacobian.as_ref().ok_or_else(missing)?, robot)?,
+        Some("inverse_velocity") => {
+            a.velocity(r.inverse_velocity.as_ref().ok_or_else(missing)?, robot)?
+        }
+        Some("singularity") => a.singularity(r.singularity.as_ref().ok_or_else(missing)?, robot)?,
+        Some(_) => a.torque(r.static_torque.as_ref().ok_or_else(missing)?, robot)?,
+    }
+    Ok(a.w.into_bytes())
 }
 
 // ---------- handlers ----------
@@ -964,19 +1052,13 @@ async fn run(
 
 /// The JSON answer of a compute request: the part `key`, or all parts when None.
 fn encode_answer(resp: &ComputeResponse, key: Option<&str>) -> Result<Response, ApiError> {
-    let all = compute_json(resp, key.is_some());
-    let ok = StatusCode::OK;
-    let missing = || Error::Numerical {
-        message: "the requested part is missing".into(),
-    };
-    match key {
-        None => json_response(ok, &all),
-        Some("fk") => json_response(ok, &all.fk.ok_or_else(missing)?),
-        Some("jacobian") => json_response(ok, &all.jacobian.ok_or_else(missing)?),
-        Some("inverse_velocity") => json_response(ok, &all.inverse_velocity.ok_or_else(missing)?),
-        Some("singularity") => json_response(ok, &all.singularity.ok_or_else(missing)?),
-        Some(_) => json_response(ok, &all.static_torque.ok_or_else(missing)?),
-    }
+    let bytes = write_answer(resp, key)?;
+    Ok((
+        StatusCode::OK,
+        [(header::CONTENT_TYPE, "application/json")],
+        bytes,
+    )
+        .into_response())
 }
 
 #[utoipa::path(

@@ -16,7 +16,8 @@
 //!   [`REQUESTS_TIME_CAP`]), each request bounded by `--timeout`.
 //! * Responses are checked cheaply: status ok, batch size and the number of values
 //!   expected (gRPC: the lengths of the result arrays; HTTP: the number of JSON
-//!   scalars in the body, counted by a byte scan without parsing numbers).
+//!   scalars in the body, counted by a scan without parsing numbers:
+//!   `kinserve::api::json::count_scalars`).
 //!   A wrong count counts as an error (`mismatch`).
 //! * Latencies of successful requests go into an HDR histogram in microseconds
 //!   (with `--rate`, measured from each request's scheduled start whenever it is
@@ -549,45 +550,6 @@ fn http_failure(e: &reqwest::Error) -> Failure {
     }
 }
 
-/// Counts the JSON scalars (numbers, `true`, `false`, `null`) of a document without
-/// parsing them; strings (keys and values) are skipped. Returns `None` when the
-/// document is not an object.
-fn count_json_scalars(b: &[u8]) -> Option<usize> {
-    let first = b.iter().position(|c| !c.is_ascii_whitespace())?;
-    let last = b.iter().rposition(|c| !c.is_ascii_whitespace())?;
-    if b[first] != b'{' || b[last] != b'}' {
-        return None;
-    }
-    let mut n = 0usize;
-    let mut in_token = false;
-    let mut i = first;
-    while i <= last {
-        match b[i] {
-            b'"' => {
-                i += 1;
-                while i <= last {
-                    match b[i] {
-                        b'\\' => i += 2,
-                        b'"' => break,
-                        _ => i += 1,
-                    }
-                }
-                in_token = false;
-            }
-            b'-' | b'0'..=b'9' | b't' | b'f' | b'n' if !in_token => {
-                n += 1;
-                in_token = true;
-            }
-            b',' | b'[' | b']' | b'{' | b'}' | b':' | b' ' | b'\n' | b'\t' | b'\r' => {
-                in_token = false;
-            }
-            _ => {}
-        }
-        i += 1;
-    }
-    Some(n)
-}
-
 fn check_typed(batch: u32, got: usize, ex: &Expect) -> Result<(), Failure> {
     if batch as usize != ex.batch {
         return Err(Failure::new(
@@ -718,7 +680,7 @@ async fn call(conn: &mut Conn, prepared: &Prepared, i: usize, ex: &Expect) -> Re
                     .map_err(|e| Failure::new("mismatch", format!("protobuf answer: {e}")))?;
                 return check_typed(batch, got, ex);
             }
-            match count_json_scalars(&bytes) {
+            match kinserve::api::json::count_scalars(&bytes) {
                 None => Err(Failure::new("mismatch", "the body is not a JSON object")),
                 Some(got) if got != ex.json => Err(Failure::mismatch("JSON scalars", ex.json, got)),
                 Some(_) => Ok(()),
@@ -1833,18 +1795,6 @@ fn main() -> ExitCode {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn counts_json_scalars_outside_strings() {
-        let doc = br#"{"frames": ["link8", "t-1"], "poses": [[1.5e-3, -2, 0]], "ok": true,
-            "x": null, "f": false, "s": "a\"1\\", "n": -0.0}"#;
-        assert_eq!(count_json_scalars(doc), Some(7));
-        assert_eq!(count_json_scalars(b"  {}  "), Some(0));
-        assert_eq!(count_json_scalars(b"[1, 2]"), None);
-        assert_eq!(count_json_scalars(b""), None);
-        assert_eq!(count_json_scalars(b"{\"unterminated"), None);
-        assert_eq!(count_json_scalars(br#"{"a": "}"#), Some(0));
-    }
 
     #[test]
     fn parses_durations_and_rates() {
