@@ -14,7 +14,8 @@
 //! * `json_write_fk/<way>` — the FK answer (`robot`, `frames`, `poses` B×K×4×4) →
 //!   bytes: `serde_json` (the derived struct with [`Nested`], what the server did
 //!   before), `json_writer` (what it does now: [`JsonWriter`]), `sonic_rs` (the same
-//!   struct through sonic-rs's serializer).
+//!   struct through sonic-rs's serializer). `json_write_fk1/<way>`: the same with
+//!   one frame (the hand's), where no two poses share a rotation.
 //! * `json_format/<formatter>` — only the numbers of the answer, formatted into one
 //!   buffer: `zmij` (serde_json's formatter), `zmij_fast01` (with the 0/±1 fast
 //!   paths of [`JsonWriter`]), `ryu`.
@@ -125,8 +126,12 @@ fn write_fk(frames: &[String], poses: &[f64]) -> Vec<u8> {
     w.key("frames");
     w.value(frames).expect("frames");
     w.key("poses");
-    w.nested("poses", poses, &[BATCH, frames.len(), 4, 4])
-        .expect("finite");
+    w.nested(
+        "poses",
+        poses,
+        &[poses.len() / (16 * frames.len()), frames.len(), 4, 4],
+    )
+    .expect("finite");
     w.end_object();
     w.into_bytes()
 }
@@ -267,6 +272,35 @@ fn bench(c: &mut Criterion) {
     });
     g.bench_function("sonic_rs", |b| {
         b.iter(|| sonic_rs::to_vec(black_box(&old)).expect("json").len())
+    });
+    g.finish();
+
+    // One frame (the hand's) per configuration: no two poses share a rotation.
+    let hand: Vec<f64> = f
+        .poses
+        .chunks(16 * f.frames.len())
+        .flat_map(|c| c[..16].iter().copied())
+        .collect();
+    let hand_frames = [f.frames[0].clone()];
+    let mut g = c.benchmark_group("json_write_fk1");
+    g.throughput(Throughput::Elements(hand.len() as u64));
+    let old1 = FkJson {
+        robot: "panda",
+        frames: &hand_frames,
+        poses: Nested {
+            data: &hand,
+            shape: vec![BATCH, 1, 4, 4],
+        },
+    };
+    assert_eq!(
+        serde_json::to_vec(&old1).expect("json"),
+        write_fk(&hand_frames, &hand)
+    );
+    g.bench_function("serde_json", |b| {
+        b.iter(|| serde_json::to_vec(black_box(&old1)).expect("json").len())
+    });
+    g.bench_function("json_writer", |b| {
+        b.iter(|| write_fk(black_box(&hand_frames), black_box(&hand)).len())
     });
     g.finish();
 

@@ -802,8 +802,8 @@ fn write_answer(r: &ComputeResponse, key: Option<&str>) -> Result<Vec<u8>, ApiEr
     let missing = || Error::Numerical {
         message: "the requested part is missing".into(),
     };
-    // The bulk numbers at their longest (24 bytes and a comma) and the names: one
-    // allocation, no copy while writing.
+    // The bulk numbers at their longest, their brackets, and the names: one allocation,
+    // no copy while writing.
     let numbers = r.fk.as_ref().map_or(0, |f| f.poses.len())
         + r.jacobian.as_ref().map_or(0, |j| j.jacobians.len())
         + r.inverse_velocity
@@ -816,7 +816,7 @@ fn write_answer(r: &ComputeResponse, key: Option<&str>) -> Result<Vec<u8>, ApiEr
             t.torque.len() + t.gravity_torque.as_ref().map_or(0, Vec::len)
         });
     let mut a = AnswerWriter {
-        w: JsonWriter::with_capacity(numbers * 26 + 4096),
+        w: JsonWriter::with_capacity(numbers * (json::NUMBER_ROOM + 2) + 4096),
         r,
     };
     let robot = Some(r.robot.as_str());

@@ -489,6 +489,10 @@ pub fn split_q(body: &[u8]) -> Option<(NumArray, Vec<u8>)> {
     Some((q, rest))
 }
 
+/// Bytes to reserve per number of a number array: the longest text and a comma
+/// (brackets come on top).
+pub const NUMBER_ROOM: usize = MAX_NUMBER + 1;
+
 /// A JSON document written straight into one buffer: objects with keys, values
 /// serialised by serde_json (strings, names, small lists), and the bulk number arrays
 /// written by [`JsonWriter::nested`]. Compact output, as `serde_json::to_vec`.
@@ -569,21 +573,17 @@ impl JsonWriter {
     ) -> Result<(), NonFiniteOutput> {
         let count: usize = shape.iter().product();
         let data = &data[..count.min(data.len())];
-        // Room for every number at its longest (24 bytes), its comma and brackets, so
-        // that writing never reallocates.
-        self.out.reserve(data.len() * 25 + 2 * count.max(1));
+        // Room for every number at its longest, its comma and brackets, so that
+        // writing never reallocates.
+        self.out.reserve(data.len() * NUMBER_ROOM + 2 * count);
         if let Some(k) = data.iter().position(|v| !v.is_finite()) {
             return Err(NonFiniteOutput {
                 path: index_path(field, k, shape),
             });
         }
-        let mut fmt = zmij::Buffer::new();
+        let mut fmt = NumberWriter::new();
         match shape {
-            [] => write_f64(
-                &mut self.out,
-                &mut fmt,
-                data.first().copied().unwrap_or(0.0),
-            ),
+            [] => fmt.write(&mut self.out, data.first().copied().unwrap_or(0.0)),
             _ => write_nested(&mut self.out, &mut fmt, data, shape),
         }
         self.comma = true;
@@ -611,35 +611,69 @@ fn index_path(field: &str, k: usize, shape: &[usize]) -> String {
     s
 }
 
-/// One finite number, in the same text as serde_json (zmij's shortest round-trip
-/// form), with the exact 0, 1 and −1 of pose matrices written without formatting.
-#[inline]
-fn write_f64(out: &mut Vec<u8>, fmt: &mut zmij::Buffer, v: f64) {
-    if v == 0.0 {
-        out.extend_from_slice(if v.is_sign_negative() {
-            b"-0.0"
-        } else {
-            b"0.0"
-        });
-    } else if v == 1.0 {
-        out.extend_from_slice(b"1.0");
-    } else if v == -1.0 {
-        out.extend_from_slice(b"-1.0");
-    } else {
-        out.extend_from_slice(fmt.format_finite(v).as_bytes());
+/// The longest text of a finite f64 in zmij's form (`-2.2250738585072014e-308`).
+const MAX_NUMBER: usize = 24;
+
+/// Slots of [`NumberWriter`]'s memo.
+const MEMO_SLOTS: usize = 256;
+
+/// Writes finite numbers in the same text as serde_json (zmij's shortest round-trip
+/// form), the exact 0, 1 and −1 of pose matrices without formatting, and a number
+/// written recently (a direct-mapped memo of [`MEMO_SLOTS`] by its bits) copied from
+/// where it stands in the output instead of formatted again: frames of one link share
+/// a rotation (a hand and its fingers).
+struct NumberWriter {
+    zmij: zmij::Buffer,
+    /// (bits, start in the output, length); `u64::MAX` (a NaN, never written) marks a
+    /// free slot.
+    memo: Vec<(u64, usize, usize)>,
+}
+
+impl NumberWriter {
+    fn new() -> Self {
+        NumberWriter {
+            zmij: zmij::Buffer::new(),
+            memo: vec![(u64::MAX, 0, 0); MEMO_SLOTS],
+        }
+    }
+
+    /// Writes `v` at the end of `out` (which only grows while this writer is used).
+    #[inline]
+    fn write(&mut self, out: &mut Vec<u8>, v: f64) {
+        let bits = v.to_bits();
+        if bits == 0 {
+            return out.extend_from_slice(b"0.0");
+        } else if v == 1.0 {
+            return out.extend_from_slice(b"1.0");
+        } else if v == -1.0 {
+            return out.extend_from_slice(b"-1.0");
+        }
+        let slot = (bits.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 56) as usize % MEMO_SLOTS;
+        let start = out.len();
+        match self.memo.get_mut(slot) {
+            Some(&mut (b, at, len)) if b == bits && at + len <= start => {
+                out.extend_from_within(at..at + len);
+            }
+            entry => {
+                out.extend_from_slice(self.zmij.format_finite(v).as_bytes());
+                if let Some(e) = entry {
+                    *e = (bits, start, out.len() - start);
+                }
+            }
+        }
     }
 }
 
-fn write_nested(out: &mut Vec<u8>, fmt: &mut zmij::Buffer, data: &[f64], shape: &[usize]) {
+fn write_nested(out: &mut Vec<u8>, fmt: &mut NumberWriter, data: &[f64], shape: &[usize]) {
     match shape {
         [] => {}
         [_] => {
             out.push(b'[');
             if let Some((first, rest)) = data.split_first() {
-                write_f64(out, fmt, *first);
+                fmt.write(out, *first);
                 for &v in rest {
                     out.push(b',');
-                    write_f64(out, fmt, v);
+                    fmt.write(out, v);
                 }
             }
             out.push(b']');
@@ -1028,6 +1062,23 @@ mod tests {
                 "{shape:?}"
             );
         }
+        // Many numbers, each several times (memo hits, and collisions in its slots).
+        let many: Vec<f64> = number_texts()
+            .iter()
+            .take(3000)
+            .map(|t| t.parse().expect("number"))
+            .cycle()
+            .take(9000)
+            .collect();
+        let old = serde_json::to_vec(&Nested {
+            data: &many,
+            shape: vec![9, 1000],
+        })
+        .expect("serde");
+        let mut w = JsonWriter::with_capacity(0);
+        w.nested("x", &many, &[9, 1000]).expect("finite");
+        assert!(w.into_bytes() == old, "9000 numbers");
+
         let mut w = JsonWriter::with_capacity(0);
         w.begin_object();
         w.key("a");
