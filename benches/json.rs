@@ -9,7 +9,8 @@
 //!   `serde_path_to_error`), `split_q` (what it does now: `q` by hand, the rest by
 //!   serde as before), `sonic_rs`, `simd_json` (their serde front ends, same struct).
 //! * `json_number/<parser>` — only the number conversion, the 8000 tokens of `q`
-//!   already cut out: `std` (`f64::from_str`, what `split_q` uses), `fast_float2`,
+//!   already cut out: `std` (`f64::from_str`), `fast_float2` (what `split_q` uses
+//!   where its own fast path does not apply),
 //!   `lexical_core`.
 //! * `json_write_fk/<way>` — the FK answer (`robot`, `frames`, `poses` B×K×4×4) →
 //!   bytes: `serde_json` (the derived struct with [`Nested`], what the server did
