@@ -1026,7 +1026,7 @@ const INLINE_ENCODE_MAX_CONFIGS: usize = 64;
 
 /// Runs a compute request and answers with the part `key` (or all parts when None).
 ///
-/// Encoding a large answer is CPU work (~30 ns per number: megabytes of JSON for a
+/// Encoding a large answer is CPU work (~13–20 ns per number: megabytes of JSON for a
 /// big batch): it runs on a blocking thread, not on the async workers, which would
 /// otherwise stop answering everything else — health checks, sheds, the gRPC
 /// listener — while a few large answers are encoded (measured by
