@@ -5,7 +5,29 @@
 //!
 //! For A (m×n) the k = min(m, n) vectors of length ℓ = max(m, n) — the rows of A when
 //! m ≤ n, else its columns — are made mutually orthogonal by plane rotations that are
-//! accumulated in a k×k orthogonal matrix. Their norms are the singular values.
+//! accumulated in a k×k orthogonal matrix (not when only the singular values are
+//! wanted). Their norms are the singular values.
+//!
+//! What makes it fast at these sizes (each measured, see the README's Performance):
+//! * **Fixed-size storage on the stack**: the vectors are zero-padded to a length L that
+//!   is a multiple of 4 (a const parameter: 8 for a 6×6..6×8 Jacobian), so every loop
+//!   over a vector has a known length, is unrolled and vectorised, and nothing is
+//!   allocated until the results are handed out. Zero padding is exact: rotations of
+//!   zeros stay zero.
+//! * **Round-robin (parallel) ordering**: a sweep is k − 1 rounds of k/2 disjoint pairs
+//!   (k rounds of (k − 1)/2 when k is odd), so the pairs of a round are independent and
+//!   their square roots and divisions — the latency that bounds a cyclic sweep, where
+//!   each pair waits for the previous one — overlap.
+//! * **Tracked squared norms**: a rotation that zeroes γ = ⟨b_p, b_q⟩ changes the squared
+//!   norms by exactly ∓tγ, so one dot product per pair is needed, not three. The norms
+//!   are recomputed at the start of every sweep and whenever a rotation shrinks one by
+//!   more than [`RECOMPUTE_BELOW`]; the sweep that ends the iteration rotates nothing,
+//!   so the final singular values are the norms of the final vectors.
+//! * **No square root in the convergence test**: γ² ≤ ε² αβ.
+//!
+//! Each lane of the AVX2 instantiation is the same IEEE operation, in the same order,
+//! as the SSE2 one (the dot products keep four partial sums in either case; no fused
+//! multiply-add), so the results are the same bits on every x86-64 CPU.
 
 use nalgebra::DMatrix;
 
@@ -14,106 +36,367 @@ pub const MAX_K: usize = 12;
 /// Largest ℓ = max(m, n) served by the Jacobi SVD.
 pub const MAX_LEN: usize = 64;
 const MAX_SWEEPS: usize = 60;
+/// A pair counts as orthogonal when γ² ≤ `TOL2` αβ, i.e. |cos ∠(b_p, b_q)| ≤ ε.
+const TOL2: f64 = f64::EPSILON * f64::EPSILON;
+/// A tracked squared norm that a rotation shrinks below this fraction of its old value
+/// is recomputed (its update α − tγ would then carry a relative error above 16 ε).
+const RECOMPUTE_BELOW: f64 = 1.0 / 16.0;
+/// Inputs whose largest magnitude is outside [2⁻²⁵⁶, 2²⁵⁶] are scaled by a power of two
+/// first, so that no squared norm over- or underflows.
+const SAFE_MIN: f64 = 8.636168555094445e-78;
+const SAFE_MAX: f64 = 1.157920892373162e77;
 
-/// True when [`svd`] serves an m×n matrix.
+/// True when [`super::linalg::svd`] takes the Jacobi SVD for an m×n matrix.
 pub fn serves(m: usize, n: usize) -> bool {
     m.min(n) <= MAX_K && m.max(n) <= MAX_LEN && m.min(n) > 0
 }
 
-/// Thin SVD `(U m×k, σ non-increasing, V n×k)`; `None` if the sweeps did not converge
-/// (never observed for finite input).
-pub fn svd(a: &DMatrix<f64>) -> Option<(DMatrix<f64>, Vec<f64>, DMatrix<f64>)> {
-    let (m, n) = a.shape();
-    let wide = m <= n;
-    let (len, k) = if wide { (n, m) } else { (m, n) };
-    // b: k columns of length len, column-major.
-    let mut b = vec![0.0; len * k];
-    for c in 0..k {
-        for i in 0..len {
-            b[c * len + i] = if wide { a[(c, i)] } else { a[(i, c)] };
-        }
-    }
-    let mut v = vec![0.0; k * k];
-    for i in 0..k {
-        v[i * k + i] = 1.0;
-    }
-    let mut converged = false;
-    for _ in 0..MAX_SWEEPS {
-        let mut rotated = false;
-        for p in 0..k {
-            for q in p + 1..k {
-                let (bp, bq) = (&b[p * len..(p + 1) * len], &b[q * len..(q + 1) * len]);
-                let (mut alpha, mut beta, mut gamma) = (0.0, 0.0, 0.0);
-                for i in 0..len {
-                    alpha += bp[i] * bp[i];
-                    beta += bq[i] * bq[i];
-                    gamma += bp[i] * bq[i];
-                }
-                if gamma == 0.0 || gamma.abs() <= f64::EPSILON * (alpha * beta).sqrt() {
-                    continue;
-                }
-                rotated = true;
-                let zeta = (beta - alpha) / (2.0 * gamma);
-                let t = if zeta.abs() > 1e150 {
-                    0.5 / zeta
-                } else {
-                    zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt())
-                };
-                let c = 1.0 / (1.0 + t * t).sqrt();
-                let s = c * t;
-                rotate(&mut b, len, p, q, c, s);
-                rotate(&mut v, k, p, q, c, s);
-            }
-        }
-        if !rotated {
-            converged = true;
-            break;
-        }
-    }
-    if !converged {
-        return None;
-    }
-    let norms: Vec<f64> = (0..k)
-        .map(|c| {
-            b[c * len..(c + 1) * len]
-                .iter()
-                .map(|x| x * x)
-                .sum::<f64>()
-                .sqrt()
-        })
-        .collect();
-    let mut order: Vec<usize> = (0..k).collect();
-    order.sort_by(|&x, &y| norms[y].total_cmp(&norms[x]));
-    let s: Vec<f64> = order.iter().map(|&i| norms[i]).collect();
-    // The k×k rotation part and the normalised long vectors.
-    let short = DMatrix::from_fn(k, k, |i, j| v[order[j] * k + i]);
-    let mut long = DMatrix::from_fn(len, k, |i, j| b[order[j] * len + i]);
-    let zero = s.first().copied().unwrap_or(0.0) * (len as f64) * f64::EPSILON;
-    for (j, &sj) in s.iter().enumerate() {
-        if sj > zero && sj > 0.0 {
-            let inv = 1.0 / sj;
-            long.column_mut(j).iter_mut().for_each(|x| *x *= inv);
+/// Largest k and ℓ that [`svd`] computes at all (beyond [`MAX_K`] only to place the
+/// crossover: `cargo bench --bench core -- svd_jacobi`).
+const FIT_K: usize = 32;
+const FIT_LEN: usize = 64;
+
+fn fits(m: usize, n: usize) -> bool {
+    m.min(n) <= FIT_K && m.max(n) <= FIT_LEN && m.min(n) > 0
+}
+
+/// Calls `$f::<L, K, A>(a)` with the smallest storage that holds `a`: L ≥ ℓ, K ≥ k,
+/// A ≥ k (A the padded length of the accumulated rotations), each a multiple of 4.
+macro_rules! by_size {
+    ($a:expr, $f:ident) => {{
+        let a = $a;
+        let (m, n) = a.shape();
+        let (k, len) = (m.min(n), m.max(n));
+        if !fits(m, n) {
+            None
+        } else if len <= 4 {
+            $f::<4, 4, 4>(a)
+        } else if k <= 6 && len <= 8 {
+            $f::<8, 6, 8>(a)
+        } else if k <= 6 && len <= 16 {
+            $f::<16, 6, 8>(a)
+        } else if k <= 12 && len <= 16 {
+            $f::<16, 12, 12>(a)
+        } else if k <= 12 && len <= 32 {
+            $f::<32, 12, 12>(a)
+        } else if k <= 12 {
+            $f::<64, 12, 12>(a)
+        } else if len <= 32 {
+            $f::<32, 32, 32>(a)
         } else {
-            complete_column(&mut long, j);
+            $f::<64, 32, 32>(a)
         }
-    }
-    Some(if wide {
-        (short, s, long)
-    } else {
-        (long, s, short)
+    }};
+}
+
+/// Thin SVD `(U m×k, σ non-increasing, V n×k)`; `None` if the matrix is empty, larger
+/// than 32 × 64 or 64 × 32, not finite, or the sweeps did not converge (never observed for
+/// finite input).
+pub fn svd(a: &DMatrix<f64>) -> Option<(DMatrix<f64>, Vec<f64>, DMatrix<f64>)> {
+    by_size!(a, full)
+}
+
+/// The singular values of `a`, non-increasing, without the singular vectors (no
+/// rotation is accumulated); `None` as for [`svd`]. The values are the same bits as
+/// [`svd`]'s: the vectors being rotated see the same rotations.
+pub fn singular_values(a: &DMatrix<f64>) -> Option<Vec<f64>> {
+    by_size!(a, values)
+}
+
+fn full<const L: usize, const K: usize, const A: usize>(
+    a: &DMatrix<f64>,
+) -> Option<(DMatrix<f64>, Vec<f64>, DMatrix<f64>)> {
+    let mut w = Work::<L, K, A>::load(a)?;
+    w.converge::<true>().then(|| w.vectors())
+}
+
+fn values<const L: usize, const K: usize, const A: usize>(a: &DMatrix<f64>) -> Option<Vec<f64>> {
+    let mut w = Work::<L, K, A>::load(a)?;
+    w.converge::<false>().then(|| {
+        let mut s: Vec<f64> = (0..w.k).map(|i| w.norm2[i].sqrt() * w.unscale).collect();
+        s.sort_by(|x, y| y.total_cmp(x));
+        s
     })
 }
 
-#[inline]
-fn rotate(x: &mut [f64], len: usize, p: usize, q: usize, c: f64, s: f64) {
-    let (lo, hi) = x.split_at_mut(q * len);
-    let xp = &mut lo[p * len..(p + 1) * len];
-    let xq = &mut hi[..len];
-    for (a, b) in xp.iter_mut().zip(xq.iter_mut()) {
+/// The k vectors being orthogonalised, their tracked squared norms and the
+/// accumulated rotations.
+struct Work<const L: usize, const K: usize, const A: usize> {
+    k: usize,
+    len: usize,
+    /// m ≤ n: the vectors are the rows of A.
+    wide: bool,
+    b: [[f64; L]; K],
+    norm2: [f64; K],
+    /// Row i: column i of the k×k product of the rotations (starts as the identity).
+    acc: [[f64; A]; K],
+    /// The power of two that undoes the scaling of the input.
+    unscale: f64,
+}
+
+impl<const L: usize, const K: usize, const A: usize> Work<L, K, A> {
+    /// Copies `a` in (scaled by a power of two if its magnitude is extreme); `None` if
+    /// it has a non-finite entry.
+    #[inline(always)]
+    fn load(a: &DMatrix<f64>) -> Option<Self> {
+        let (m, n) = a.shape();
+        let wide = m <= n;
+        let (k, len) = if wide { (m, n) } else { (n, m) };
+        debug_assert!(k <= K && k <= A && len <= L);
+        let mut w = Work {
+            k,
+            len,
+            wide,
+            b: [[0.0; L]; K],
+            norm2: [0.0; K],
+            acc: [[0.0; A]; K],
+            unscale: 1.0,
+        };
+        let mut amax = 0.0f64;
+        // Column-major: A(i, j) = s[j m + i].
+        let s = a.as_slice();
+        for j in 0..n {
+            for i in 0..m {
+                let x = s[j * m + i];
+                amax = amax.max(x.abs());
+                if wide {
+                    w.b[i][j] = x;
+                } else {
+                    w.b[j][i] = x;
+                }
+            }
+        }
+        if !s.iter().all(|x| x.is_finite()) {
+            return None;
+        }
+        if amax > 0.0 && !(SAFE_MIN..=SAFE_MAX).contains(&amax) {
+            // 2^e ≤ amax < 2^(e+1); scale by 2^-e (exact: a power of two), e clamped
+            // so that both factors are finite.
+            let e = (amax.log2().floor() as i32).clamp(-1000, 1000);
+            let (scale, unscale) = (2f64.powi(-e), 2f64.powi(e));
+            w.b.iter_mut().flatten().for_each(|x| *x *= scale);
+            w.unscale = unscale;
+        }
+        for (i, row) in w.acc.iter_mut().enumerate().take(k) {
+            row[i] = 1.0;
+        }
+        Some(w)
+    }
+
+    /// Sweeps until a sweep rotates nothing; false if that takes over `MAX_SWEEPS`.
+    /// With `VECTORS` the rotations are accumulated in `acc`.
+    #[inline(always)]
+    #[allow(unsafe_code)] // the one kind of unsafe here: calling an AVX2 function after checking for AVX2
+    fn converge<const VECTORS: bool>(&mut self) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        if super::lanes::has_avx2() {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            return unsafe { self.converge_avx2::<VECTORS>() };
+        }
+        self.sweeps::<VECTORS>()
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn converge_avx2<const VECTORS: bool>(&mut self) -> bool {
+        self.sweeps::<VECTORS>()
+    }
+
+    #[inline(always)]
+    fn sweeps<const VECTORS: bool>(&mut self) -> bool {
+        let k = self.k;
+        let sched = &SCHEDULES[k];
+        for _ in 0..MAX_SWEEPS {
+            for i in 0..k {
+                self.norm2[i] = dot(&self.b[i], &self.b[i]);
+            }
+            let mut rotated = false;
+            for r in 0..sched.rounds {
+                let pairs = &sched.pairs[sched.start[r] as usize..sched.start[r + 1] as usize];
+                for &(p, q) in pairs {
+                    let (p, q) = (p as usize, q as usize);
+                    rotated |= self.pair::<VECTORS>(p, q);
+                }
+            }
+            if !rotated {
+                return true;
+            }
+        }
+        false
+    }
+
+    /// Orthogonalises vectors p < q unless they already are; true if it rotated.
+    #[inline(always)]
+    fn pair<const VECTORS: bool>(&mut self, p: usize, q: usize) -> bool {
+        let g = dot(&self.b[p], &self.b[q]);
+        let (ap, aq) = (self.norm2[p], self.norm2[q]);
+        if g * g <= TOL2 * ap * aq {
+            return false;
+        }
+        // t = tan θ, the smaller root of t² + 2ζt − 1 = 0, ζ = (aq − ap) / 2g.
+        let d = aq - ap;
+        let g2 = 2.0 * g;
+        let r = (d * d + g2 * g2).sqrt();
+        let t = if r > 1e-150 {
+            // = sign(ζ) / (|ζ| + √(1 + ζ²)), without the division that forms ζ.
+            d.signum() * g2 / (d.abs() + r)
+        } else {
+            // Vectors too small for the form above (d² and g² may underflow).
+            let zeta = d / g2;
+            zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt())
+        };
+        let c = 1.0 / (1.0 + t * t).sqrt();
+        let s = c * t;
+        let (lo, hi) = self.b.split_at_mut(q);
+        rotate(&mut lo[p], &mut hi[0], c, s);
+        if VECTORS {
+            let (lo, hi) = self.acc.split_at_mut(q);
+            rotate(&mut lo[p], &mut hi[0], c, s);
+        }
+        let tg = t * g;
+        let (np, nq) = (ap - tg, aq + tg);
+        self.norm2[p] = if np < ap * RECOMPUTE_BELOW {
+            dot(&self.b[p], &self.b[p])
+        } else {
+            np
+        };
+        self.norm2[q] = if nq < aq * RECOMPUTE_BELOW {
+            dot(&self.b[q], &self.b[q])
+        } else {
+            nq
+        };
+        true
+    }
+
+    /// The thin SVD of the converged vectors: sorted, normalised, completed.
+    fn vectors(&self) -> (DMatrix<f64>, Vec<f64>, DMatrix<f64>) {
+        let (k, len) = (self.k, self.len);
+        let norms: [f64; K] = std::array::from_fn(|i| self.norm2[i].sqrt());
+        let mut order: [usize; K] = std::array::from_fn(|i| i);
+        order[..k].sort_by(|&x, &y| norms[y].total_cmp(&norms[x]));
+        let order = &order[..k];
+        let s: Vec<f64> = order.iter().map(|&i| norms[i] * self.unscale).collect();
+        // The k×k rotation part and the normalised long vectors.
+        let short = DMatrix::from_fn(k, k, |i, j| self.acc[order[j]][i]);
+        let mut long = DMatrix::from_fn(len, k, |i, j| self.b[order[j]][i]);
+        let s0 = norms[order[0]];
+        let zero = s0 * (len as f64) * f64::EPSILON;
+        for (j, &oj) in order.iter().enumerate() {
+            let sj = norms[oj];
+            if sj > zero && sj > 0.0 {
+                let inv = 1.0 / sj;
+                long.column_mut(j).iter_mut().for_each(|x| *x *= inv);
+            } else {
+                complete_column(&mut long, j);
+            }
+        }
+        if self.wide {
+            (short, s, long)
+        } else {
+            (long, s, short)
+        }
+    }
+}
+
+/// ⟨x, y⟩ with four partial sums (lane l sums the entries ≡ l mod 4), added as
+/// (s₀ + s₂) + (s₁ + s₃): the same bits whether the lanes are one AVX2 register or
+/// two SSE2 ones. `L` is a multiple of 4.
+#[inline(always)]
+fn dot<const L: usize>(x: &[f64; L], y: &[f64; L]) -> f64 {
+    let mut acc = [0.0f64; 4];
+    for (cx, cy) in x.chunks_exact(4).zip(y.chunks_exact(4)) {
+        for l in 0..4 {
+            acc[l] += cx[l] * cy[l];
+        }
+    }
+    (acc[0] + acc[2]) + (acc[1] + acc[3])
+}
+
+/// (x, y) ← (c x − s y, s x + c y).
+#[inline(always)]
+fn rotate<const N: usize>(x: &mut [f64; N], y: &mut [f64; N], c: f64, s: f64) {
+    for (a, b) in x.iter_mut().zip(y.iter_mut()) {
         let (u, w) = (*a, *b);
         *a = c * u - s * w;
         *b = s * u + c * w;
     }
+}
+
+/// A round-robin ordering of the k(k − 1)/2 pairs of k vectors.
+struct Schedule {
+    /// Pairs (p, q), p < q, round after round.
+    pairs: [(u8, u8); FIT_K * (FIT_K - 1) / 2],
+    /// Round r is `pairs[start[r]..start[r + 1]]`.
+    start: [u16; FIT_K + 1],
+    rounds: usize,
+}
+
+/// The schedule of every k ≤ `FIT_K`.
+static SCHEDULES: [Schedule; FIT_K + 1] = {
+    let mut all = [const {
+        Schedule {
+            pairs: [(0, 0); FIT_K * (FIT_K - 1) / 2],
+            start: [0; FIT_K + 1],
+            rounds: 0,
+        }
+    }; FIT_K + 1];
+    let mut k = 0;
+    while k <= FIT_K {
+        all[k] = round_robin(k);
+        k += 1;
+    }
+    all
+};
+
+/// The circle method: with k rounded up to an even `e`, vector 0 stays put and the
+/// others move one place per round; round r pairs the places i and e − 1 − i. A pair
+/// with the phantom vector (k odd) is dropped.
+const fn round_robin(k: usize) -> Schedule {
+    let mut s = Schedule {
+        pairs: [(0, 0); FIT_K * (FIT_K - 1) / 2],
+        start: [0; FIT_K + 1],
+        rounds: 0,
+    };
+    if k < 2 {
+        return s;
+    }
+    let e = k + k % 2;
+    let mut place = [0usize; FIT_K];
+    let mut i = 0;
+    while i < e {
+        place[i] = i;
+        i += 1;
+    }
+    let mut n = 0;
+    let mut r = 0;
+    while r < e - 1 {
+        s.start[r] = n as u16;
+        let mut i = 0;
+        while i < e / 2 {
+            let (x, y) = (place[i], place[e - 1 - i]);
+            if x < k && y < k {
+                s.pairs[n] = if x < y {
+                    (x as u8, y as u8)
+                } else {
+                    (y as u8, x as u8)
+                };
+                n += 1;
+            }
+            i += 1;
+        }
+        // Rotate places 1..e by one.
+        let last = place[e - 1];
+        let mut j = e - 1;
+        while j > 1 {
+            place[j] = place[j - 1];
+            j -= 1;
+        }
+        place[1] = last;
+        r += 1;
+    }
+    s.start[e - 1] = n as u16;
+    s.rounds = e - 1;
+    s
 }
 
 /// Replaces column `j` (a numerically zero singular value) by a unit vector
@@ -145,4 +428,33 @@ fn complete_column(m: &mut DMatrix<f64>, j: usize) {
         best /= best_norm;
     }
     m.column_mut(j).copy_from(&best);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn round_robin_covers_every_pair_once_in_disjoint_rounds() {
+        for (k, s) in SCHEDULES.iter().enumerate() {
+            let mut seen = vec![vec![0; k]; k];
+            for r in 0..s.rounds {
+                let round = &s.pairs[s.start[r] as usize..s.start[r + 1] as usize];
+                let mut used = vec![false; k];
+                for &(p, q) in round {
+                    let (p, q) = (p as usize, q as usize);
+                    assert!(p < q && q < k);
+                    assert!(!used[p] && !used[q], "k = {k}: a round reuses a vector");
+                    used[p] = true;
+                    used[q] = true;
+                    seen[p][q] += 1;
+                }
+            }
+            for (p, row) in seen.iter().enumerate() {
+                for (q, &times) in row.iter().enumerate().skip(p + 1) {
+                    assert_eq!(times, 1, "k = {k}: pair ({p}, {q})");
+                }
+            }
+        }
+    }
 }

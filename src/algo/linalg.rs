@@ -52,11 +52,9 @@ pub fn singular_values(a: &DMatrix<f64>) -> Result<Vec<f64>> {
     let (m, n) = a.shape();
     let mut s: Vec<f64> = if m.min(n) == 0 {
         Vec::new()
-    } else if let Some((_, s, _)) = super::jacobi::serves(m, n)
-        .then(|| super::jacobi::svd(a))
-        .flatten()
-    {
-        s
+    } else if let Some(s) = super::jacobi::singular_values(a) {
+        // Already non-increasing.
+        return Ok(s);
     } else {
         faer::set_global_parallelism(faer::Par::Seq);
         let fa = faer::Mat::<f64>::from_fn(m, n, |i, j| a[(i, j)]);
