@@ -41,6 +41,8 @@ const TOL2: f64 = f64::EPSILON * f64::EPSILON;
 /// A tracked squared norm that a rotation shrinks below this fraction of its old value
 /// is recomputed (its update α − tγ would then carry a relative error above 16 ε).
 const RECOMPUTE_BELOW: f64 = 1.0 / 16.0;
+/// |ζ| = |αq − αp| / 2|γ| from which on a rotation is t = γ / (αq − αp), c = 1: 2²⁸ (|ζ| ≥ 2²⁷).
+const SMALL_ANGLE: f64 = 268435456.0;
 /// Inputs whose largest magnitude is outside [2⁻²⁵⁶, 2²⁵⁶] are scaled by a power of two
 /// first, so that no squared norm over- or underflows.
 const SAFE_MIN: f64 = 8.636168555094445e-78;
@@ -73,6 +75,8 @@ macro_rules! by_size {
             $f::<4, 4, 4>(a)
         } else if k <= 6 && len <= 8 {
             $f::<8, 6, 8>(a)
+        } else if k <= 6 && len <= 12 {
+            $f::<12, 6, 8>(a)
         } else if k <= 6 && len <= 16 {
             $f::<16, 6, 8>(a)
         } else if k <= 12 && len <= 16 {
@@ -235,18 +239,31 @@ impl<const L: usize, const K: usize, const A: usize> Work<L, K, A> {
         }
         // t = tan θ, the smaller root of t² + 2ζt − 1 = 0, ζ = (aq − ap) / 2g.
         let d = aq - ap;
-        let g2 = 2.0 * g;
-        let r = (d * d + g2 * g2).sqrt();
-        let t = if r > 1e-150 {
-            // = sign(ζ) / (|ζ| + √(1 + ζ²)), without the division that forms ζ.
-            d.signum() * g2 / (d.abs() + r)
+        let (c, s, t) = if d.abs() >= SMALL_ANGLE * g.abs() {
+            // |ζ| ≥ 2²⁷: √(1 + ζ²) rounds to |ζ| and 1 + t² to 1, so the general form
+            // below would give t = 1/2ζ, c = 1 (to within an ulp): one division.
+            let t = g / d;
+            (1.0, t, t)
         } else {
-            // Vectors too small for the form above (d² and g² may underflow).
-            let zeta = d / g2;
-            zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt())
+            let g2 = 2.0 * g;
+            let r = (d * d + g2 * g2).sqrt();
+            if r > 1e-150 {
+                // With r = √(d² + 4γ²) and w = |d| + r: t = sign(d) 2γ / w is
+                // sign(ζ) / (|ζ| + √(1 + ζ²)), and 1 + t² = 2r / w, so c = w / √(2rw) and
+                // s = sign(d) 2γ / √(2rw): two square roots and one division in a row
+                // (t's division is off that path).
+                let w = d.abs() + r;
+                let h = 1.0 / ((2.0 * r) * w).sqrt();
+                let sg = d.signum() * g2;
+                (w * h, sg * h, sg / w)
+            } else {
+                // Vectors too small for the form above (d² and g² may underflow).
+                let zeta = d / g2;
+                let t = zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt());
+                let c = 1.0 / (1.0 + t * t).sqrt();
+                (c, c * t, t)
+            }
         };
-        let c = 1.0 / (1.0 + t * t).sqrt();
-        let s = c * t;
         let (lo, hi) = self.b.split_at_mut(q);
         rotate(&mut lo[p], &mut hi[0], c, s);
         if VECTORS {
