@@ -31,6 +31,8 @@
 
 use nalgebra::DMatrix;
 
+use super::linalg::Columns;
+
 /// Largest k = min(m, n) served by the Jacobi SVD (larger problems go to faer).
 pub const MAX_K: usize = 12;
 /// Largest ℓ = max(m, n) served by the Jacobi SVD.
@@ -62,65 +64,94 @@ fn fits(m: usize, n: usize) -> bool {
     m.min(n) <= FIT_K && m.max(n) <= FIT_LEN && m.min(n) > 0
 }
 
-/// Calls `$f::<L, K, A>(a)` with the smallest storage that holds `a`: L ≥ ℓ, K ≥ k,
-/// A ≥ k (A the padded length of the accumulated rotations), each a multiple of 4.
-macro_rules! by_size {
-    ($a:expr, $f:ident) => {{
-        let a = $a;
-        let (m, n) = a.shape();
-        let (k, len) = (m.min(n), m.max(n));
-        if !fits(m, n) {
-            None
-        } else if len <= 4 {
-            $f::<4, 4, 4>(a)
-        } else if k <= 6 && len <= 8 {
-            $f::<8, 6, 8>(a)
-        } else if k <= 6 && len <= 12 {
-            $f::<12, 6, 8>(a)
-        } else if k <= 6 && len <= 16 {
-            $f::<16, 6, 8>(a)
-        } else if k <= 12 && len <= 16 {
-            $f::<16, 12, 12>(a)
-        } else if k <= 12 && len <= 32 {
-            $f::<32, 12, 12>(a)
-        } else if k <= 12 {
-            $f::<64, 12, 12>(a)
-        } else if len <= 32 {
-            $f::<32, 32, 32>(a)
-        } else {
-            $f::<64, 32, 32>(a)
-        }
-    }};
+/// Thin SVD `(U m×k, σ non-increasing, V n×k)`; `None` if the matrix is empty, larger
+/// than 32 × 64 or 64 × 32, not finite, or the sweeps did not converge (never
+/// observed for finite input).
+pub fn svd(a: &DMatrix<f64>) -> Option<(DMatrix<f64>, Vec<f64>, DMatrix<f64>)> {
+    svd_with(a, |s, u, v| (u.to_dmatrix(), s.to_vec(), v.to_dmatrix()))
 }
 
-/// Thin SVD `(U m×k, σ non-increasing, V n×k)`; `None` if the matrix is empty, larger
-/// than 32 × 64 or 64 × 32, not finite, or the sweeps did not converge (never observed for
-/// finite input).
-pub fn svd(a: &DMatrix<f64>) -> Option<(DMatrix<f64>, Vec<f64>, DMatrix<f64>)> {
-    by_size!(a, full)
+/// The thin SVD handed to `f` as (σ non-increasing, U's k columns, V's k columns)
+/// straight from the stack storage, without allocating; `None` as for [`svd`] (then
+/// `f` is not called).
+pub fn svd_with<R>(
+    a: &DMatrix<f64>,
+    f: impl FnOnce(&[f64], Columns<'_>, Columns<'_>) -> R,
+) -> Option<R> {
+    by_size(a, Full(f))
 }
 
 /// The singular values of `a`, non-increasing, without the singular vectors (no
 /// rotation is accumulated); `None` as for [`svd`]. The values are the same bits as
 /// [`svd`]'s: the vectors being rotated see the same rotations.
 pub fn singular_values(a: &DMatrix<f64>) -> Option<Vec<f64>> {
-    by_size!(a, values)
+    by_size(a, Values)
 }
 
-fn full<const L: usize, const K: usize, const A: usize>(
-    a: &DMatrix<f64>,
-) -> Option<(DMatrix<f64>, Vec<f64>, DMatrix<f64>)> {
-    let mut w = Work::<L, K, A>::load(a)?;
-    w.converge::<true>().then(|| w.vectors())
+/// What to do with a matrix, in storage of L-long vectors, at most K of them, and
+/// A-long accumulated rotations (each a multiple of 4).
+trait Job {
+    type Out;
+    fn run<const L: usize, const K: usize, const A: usize>(
+        self,
+        a: &DMatrix<f64>,
+    ) -> Option<Self::Out>;
 }
 
-fn values<const L: usize, const K: usize, const A: usize>(a: &DMatrix<f64>) -> Option<Vec<f64>> {
-    let mut w = Work::<L, K, A>::load(a)?;
-    w.converge::<false>().then(|| {
-        let mut s: Vec<f64> = (0..w.k).map(|i| w.norm2[i].sqrt() * w.unscale).collect();
-        s.sort_by(|x, y| y.total_cmp(x));
-        s
-    })
+/// Runs `job` with the smallest storage that holds `a`: L ≥ ℓ, K ≥ k, A ≥ k.
+fn by_size<J: Job>(a: &DMatrix<f64>, job: J) -> Option<J::Out> {
+    let (m, n) = a.shape();
+    let (k, len) = (m.min(n), m.max(n));
+    if !fits(m, n) {
+        None
+    } else if len <= 4 {
+        job.run::<4, 4, 4>(a)
+    } else if k <= 6 && len <= 8 {
+        job.run::<8, 6, 8>(a)
+    } else if k <= 6 && len <= 12 {
+        job.run::<12, 6, 8>(a)
+    } else if k <= 6 && len <= 16 {
+        job.run::<16, 6, 8>(a)
+    } else if k <= 12 && len <= 16 {
+        job.run::<16, 12, 12>(a)
+    } else if k <= 12 && len <= 32 {
+        job.run::<32, 12, 12>(a)
+    } else if k <= 12 {
+        job.run::<64, 12, 12>(a)
+    } else if len <= 32 {
+        job.run::<32, 32, 32>(a)
+    } else {
+        job.run::<64, 32, 32>(a)
+    }
+}
+
+/// The singular vectors too, handed to the function.
+struct Full<F>(F);
+
+impl<R, F: FnOnce(&[f64], Columns<'_>, Columns<'_>) -> R> Job for Full<F> {
+    type Out = R;
+    fn run<const L: usize, const K: usize, const A: usize>(self, a: &DMatrix<f64>) -> Option<R> {
+        let mut w = Work::<L, K, A>::load(a)?;
+        w.converge::<true>().then(|| w.vectors(self.0))
+    }
+}
+
+/// The singular values only.
+struct Values;
+
+impl Job for Values {
+    type Out = Vec<f64>;
+    fn run<const L: usize, const K: usize, const A: usize>(
+        self,
+        a: &DMatrix<f64>,
+    ) -> Option<Vec<f64>> {
+        let mut w = Work::<L, K, A>::load(a)?;
+        w.converge::<false>().then(|| {
+            let mut s: Vec<f64> = (0..w.k).map(|i| w.norm2[i].sqrt() * w.unscale).collect();
+            s.sort_by(|x, y| y.total_cmp(x));
+            s
+        })
+    }
 }
 
 /// The k vectors being orthogonalised, their tracked squared norms and the
@@ -285,32 +316,33 @@ impl<const L: usize, const K: usize, const A: usize> Work<L, K, A> {
         true
     }
 
-    /// The thin SVD of the converged vectors: sorted, normalised, completed.
-    fn vectors(&self) -> (DMatrix<f64>, Vec<f64>, DMatrix<f64>) {
+    /// The thin SVD of the converged vectors, sorted, normalised and completed, handed
+    /// to `f`.
+    fn vectors<R>(&self, f: impl FnOnce(&[f64], Columns<'_>, Columns<'_>) -> R) -> R {
         let (k, len) = (self.k, self.len);
         let norms: [f64; K] = std::array::from_fn(|i| self.norm2[i].sqrt());
         let mut order: [usize; K] = std::array::from_fn(|i| i);
         order[..k].sort_by(|&x, &y| norms[y].total_cmp(&norms[x]));
-        let order = &order[..k];
-        let s: Vec<f64> = order.iter().map(|&i| norms[i] * self.unscale).collect();
-        // The k×k rotation part and the normalised long vectors.
-        let short = DMatrix::from_fn(k, k, |i, j| self.acc[order[j]][i]);
-        let mut long = DMatrix::from_fn(len, k, |i, j| self.b[order[j]][i]);
-        let s0 = norms[order[0]];
-        let zero = s0 * (len as f64) * f64::EPSILON;
-        for (j, &oj) in order.iter().enumerate() {
-            let sj = norms[oj];
+        let s: [f64; K] = std::array::from_fn(|j| norms[order[j]] * self.unscale);
+        // The k×k rotation part and the normalised long vectors, in that order.
+        let short: [[f64; A]; K] = std::array::from_fn(|j| self.acc[order[j]]);
+        let mut long = [[0.0; L]; K];
+        let zero = norms[order[0]] * (len as f64) * f64::EPSILON;
+        for j in 0..k {
+            let sj = norms[order[j]];
             if sj > zero && sj > 0.0 {
                 let inv = 1.0 / sj;
-                long.column_mut(j).iter_mut().for_each(|x| *x *= inv);
+                long[j] = self.b[order[j]].map(|x| x * inv);
             } else {
-                complete_column(&mut long, j);
+                complete(&mut long, len, j);
             }
         }
+        let short = Columns::new(short.as_flattened(), A, k, k);
+        let long = Columns::new(long.as_flattened(), L, len, k);
         if self.wide {
-            (short, s, long)
+            f(&s[..k], short, long)
         } else {
-            (long, s, short)
+            f(&s[..k], long, short)
         }
     }
 }
@@ -416,23 +448,23 @@ const fn round_robin(k: usize) -> Schedule {
     s
 }
 
-/// Replaces column `j` (a numerically zero singular value) by a unit vector
-/// orthogonal to columns `0..j`: the basis vector with the largest residual after
+/// Sets `cols[j]` (of a numerically zero singular value) to a unit vector of length
+/// `len` orthogonal to `cols[..j]`: the basis vector with the largest residual after
 /// two Gram–Schmidt passes.
-fn complete_column(m: &mut DMatrix<f64>, j: usize) {
-    let len = m.nrows();
-    let mut best = nalgebra::DVector::zeros(len);
+fn complete<const L: usize>(cols: &mut [[f64; L]], len: usize, j: usize) {
+    let (done, rest) = cols.split_at_mut(j);
+    let mut best = [0.0; L];
     let mut best_norm = -1.0;
     for e in 0..len {
-        let mut x = nalgebra::DVector::zeros(len);
+        let mut x = [0.0; L];
         x[e] = 1.0;
         for _ in 0..2 {
-            for c in 0..j {
-                let d = m.column(c).dot(&x);
-                x.axpy(-d, &m.column(c), 1.0);
+            for c in done.iter() {
+                let d = dot(c, &x);
+                x.iter_mut().zip(c).for_each(|(xi, ci)| *xi -= d * ci);
             }
         }
-        let nrm = x.norm();
+        let nrm = dot(&x, &x).sqrt();
         if nrm > best_norm {
             best_norm = nrm;
             best = x;
@@ -442,9 +474,9 @@ fn complete_column(m: &mut DMatrix<f64>, j: usize) {
         }
     }
     if best_norm > 0.0 {
-        best /= best_norm;
+        best.iter_mut().for_each(|x| *x /= best_norm);
     }
-    m.column_mut(j).copy_from(&best);
+    rest[0] = best;
 }
 
 #[cfg(test)]

@@ -2,7 +2,7 @@
 
 use nalgebra::DMatrix;
 
-use super::linalg;
+use super::linalg::{self, Columns};
 use crate::error::{Error, Result};
 
 /// Default relative threshold: `singular` when `σ_min < 1e-3 · σ₁`.
@@ -38,24 +38,25 @@ pub fn analyze(j: &DMatrix<f64>, threshold: f64) -> Result<SingularityReport> {
         ));
     }
     let (m, n) = j.shape();
-    let svd = linalg::svd(j)?;
-    let k = svd.s.len();
-    let s1 = svd.s.first().copied().unwrap_or(0.0);
-    let sk = svd.s.last().copied().unwrap_or(0.0);
-    let manipulability = svd.s.iter().product();
+    let (singular_values, mut lost_direction, mut null_motion) = linalg::svd_with(j, |s, u, v| {
+        let k = s.len();
+        let null = if n > m {
+            null_space_vector(v)
+        } else {
+            v.col(k - 1).to_vec()
+        };
+        (s.to_vec(), u.col(k - 1).to_vec(), null)
+    })?;
+    let s1 = singular_values.first().copied().unwrap_or(0.0);
+    let sk = singular_values.last().copied().unwrap_or(0.0);
+    let manipulability = singular_values.iter().product();
     let condition_number = if sk > 0.0 { s1 / sk } else { f64::INFINITY };
-    let determinant = (m == n).then(|| j.determinant());
+    let determinant = (m == n).then(|| determinant(j));
     let singular = s1 == 0.0 || sk < threshold * s1;
-    let mut lost_direction: Vec<f64> = svd.u.column(k - 1).iter().copied().collect();
     linalg::canonical_sign(&mut lost_direction);
-    let mut null_motion: Vec<f64> = if n > m {
-        null_space_vector(&svd.v)
-    } else {
-        svd.v.column(k - 1).iter().copied().collect()
-    };
     linalg::canonical_sign(&mut null_motion);
     Ok(SingularityReport {
-        singular_values: svd.s,
+        singular_values,
         manipulability,
         condition_number,
         determinant,
@@ -65,24 +66,36 @@ pub fn analyze(j: &DMatrix<f64>, threshold: f64) -> Result<SingularityReport> {
     })
 }
 
-/// A unit vector orthogonal to the k orthonormal columns of `v` (n×k, k < n): the
-/// largest column of the projector `I − V Vᵀ`, re-projected once and normalised.
-fn null_space_vector(v: &DMatrix<f64>) -> Vec<f64> {
-    let n = v.nrows();
-    let p = DMatrix::<f64>::identity(n, n) - v * v.transpose();
-    let best = (0..n)
-        .max_by(|&a, &b| {
-            p.column(a)
-                .norm_squared()
-                .total_cmp(&p.column(b).norm_squared())
-        })
-        .unwrap_or(0);
-    let mut x = p.column(best).into_owned();
-    let proj = v.transpose() * &x;
-    x -= v * proj;
-    let norm = x.norm();
-    if norm > 0.0 {
-        x /= norm;
+/// det(J) of a square J; the 6×6 case (a full Jacobian of a 6-DOF arm) on the stack.
+fn determinant(j: &DMatrix<f64>) -> f64 {
+    if j.shape() == (6, 6) {
+        nalgebra::Matrix6::from_column_slice(j.as_slice()).determinant()
+    } else {
+        j.determinant()
     }
-    x.iter().copied().collect()
+}
+
+/// A unit vector orthogonal to the k orthonormal columns of `v` (n×k, k < n):
+/// column i of the projector `I − V Vᵀ` for the i where it is largest (its squared
+/// norm is `1 − ‖row i of V‖²`), re-projected once and normalised.
+fn null_space_vector(v: Columns<'_>) -> Vec<f64> {
+    let (n, k) = (v.nrows(), v.ncols());
+    let row_norm2 = |i: usize| (0..k).map(|c| v.col(c)[i] * v.col(c)[i]).sum::<f64>();
+    let best = (0..n)
+        .min_by(|&a, &b| row_norm2(a).total_cmp(&row_norm2(b)))
+        .unwrap_or(0);
+    let mut x = vec![0.0; n];
+    x[best] = 1.0;
+    for _ in 0..2 {
+        for c in 0..k {
+            let col = v.col(c);
+            let d: f64 = col.iter().zip(&x).map(|(a, b)| a * b).sum();
+            x.iter_mut().zip(col).for_each(|(xi, ci)| *xi -= d * ci);
+        }
+    }
+    let norm = x.iter().map(|a| a * a).sum::<f64>().sqrt();
+    if norm > 0.0 {
+        x.iter_mut().for_each(|a| *a /= norm);
+    }
+    x
 }

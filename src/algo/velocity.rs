@@ -104,17 +104,26 @@ pub fn joint_velocity(
         let x = linalg::damped_least_squares(j, rhs.as_slice(), opts.damping)?;
         (DVector::from_vec(x), linalg::singular_values(j)?)
     } else {
-        let svd = linalg::svd(j)?;
-        let s1 = svd.s.first().copied().unwrap_or(0.0);
-        let tol = opts.rank_tolerance * s1;
-        let mut x = DVector::zeros(n);
-        for (i, &si) in svd.s.iter().enumerate() {
-            if si > tol && si > 0.0 {
-                let c = svd.u.column(i).dot(&rhs) / si;
-                x.axpy(c, &svd.v.column(i), 1.0);
+        linalg::svd_with(j, |s, u, v| {
+            let s1 = s.first().copied().unwrap_or(0.0);
+            let tol = opts.rank_tolerance * s1;
+            let mut x = DVector::zeros(n);
+            for (i, &si) in s.iter().enumerate() {
+                if si > tol && si > 0.0 {
+                    let c = u
+                        .col(i)
+                        .iter()
+                        .zip(rhs.iter())
+                        .map(|(a, b)| a * b)
+                        .sum::<f64>()
+                        / si;
+                    x.iter_mut()
+                        .zip(v.col(i))
+                        .for_each(|(xj, vj)| *xj += c * vj);
+                }
             }
-        }
-        (x, svd.s)
+            (x, s.to_vec())
+        })?
     };
     let s1 = s.first().copied().unwrap_or(0.0);
     let rank = s
