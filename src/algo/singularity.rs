@@ -77,20 +77,32 @@ fn determinant(j: &DMatrix<f64>) -> f64 {
 
 /// A unit vector orthogonal to the k orthonormal columns of `v` (n×k, k < n):
 /// column i of the projector `I − V Vᵀ` for the i where it is largest (its squared
-/// norm is `1 − ‖row i of V‖²`), re-projected once and normalised.
+/// norm is `1 − ‖row i of V‖²`), projected twice (classical Gram–Schmidt twice: the k
+/// dot products of a pass are independent) and normalised.
 fn null_space_vector(v: Columns<'_>) -> Vec<f64> {
     let (n, k) = (v.nrows(), v.ncols());
-    let row_norm2 = |i: usize| (0..k).map(|c| v.col(c)[i] * v.col(c)[i]).sum::<f64>();
+    let mut residual = vec![1.0; n];
+    for c in 0..k {
+        residual
+            .iter_mut()
+            .zip(v.col(c))
+            .for_each(|(r, x)| *r -= x * x);
+    }
     let best = (0..n)
-        .min_by(|&a, &b| row_norm2(a).total_cmp(&row_norm2(b)))
+        .max_by(|&a, &b| residual[a].total_cmp(&residual[b]))
         .unwrap_or(0);
-    let mut x = vec![0.0; n];
+    let mut x = residual;
+    x.iter_mut().for_each(|a| *a = 0.0);
     x[best] = 1.0;
+    let mut d = vec![0.0; k];
     for _ in 0..2 {
-        for c in 0..k {
-            let col = v.col(c);
-            let d: f64 = col.iter().zip(&x).map(|(a, b)| a * b).sum();
-            x.iter_mut().zip(col).for_each(|(xi, ci)| *xi -= d * ci);
+        for (c, dc) in d.iter_mut().enumerate() {
+            *dc = v.col(c).iter().zip(&x).map(|(a, b)| a * b).sum();
+        }
+        for (c, dc) in d.iter().enumerate() {
+            x.iter_mut()
+                .zip(v.col(c))
+                .for_each(|(xi, ci)| *xi -= dc * ci);
         }
     }
     let norm = x.iter().map(|a| a * a).sum::<f64>().sqrt();
