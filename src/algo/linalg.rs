@@ -367,6 +367,43 @@ mod tests {
     }
 
     #[test]
+    fn values_only_is_the_full_svd_values_bit_for_bit() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        for (m, n) in [
+            (6, 6),
+            (6, 7),
+            (6, 8),
+            (6, 9),
+            (3, 6),
+            (6, 2),
+            (12, 14),
+            (6, 32),
+        ] {
+            for r in [m.min(n), 1.max(m.min(n) - 1), 1] {
+                for _ in 0..50 {
+                    let a = random(m, r, rng.random()) * random(r, n, rng.random());
+                    let s = svd(&a).expect("svd");
+                    assert_eq!(singular_values(&a).expect("values"), s.s, "{m}x{n} r{r}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn extreme_magnitudes_are_scaled_exactly() {
+        let a = random(6, 7, 9);
+        let s = svd(&a).expect("svd");
+        for scale in [1e-300, 1e-160, 1e160, 1e300] {
+            let b = &a * scale;
+            let t = svd(&b).expect("svd");
+            for (x, y) in s.s.iter().zip(&t.s) {
+                assert!((x * scale - y).abs() <= 1e-14 * s.s[0] * scale, "{scale}");
+            }
+            assert!((&t.u - &s.u).amax() < 1e-12 && (&t.v - &s.v).amax() < 1e-12);
+        }
+    }
+
+    #[test]
     fn dls_matches_normal_equations_for_wide_and_tall() {
         for (m, n) in [(6, 7), (6, 3)] {
             let a = random(m, n, 5);

@@ -111,3 +111,83 @@ fn null_space_vector(v: Columns<'_>) -> Vec<f64> {
     }
     x
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::algo::{Reference, forward_kinematics, frame_jacobian};
+    use crate::{Workspace, model::load_model_file};
+
+    /// The tip Jacobian of a bundled robot at `q`.
+    fn tip_jacobian(file: &str, tip: &str, q: &[f64]) -> DMatrix<f64> {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("robots")
+            .join(file);
+        let model = load_model_file(&path).expect("model");
+        let tip = model.frame_id(tip).expect("tip");
+        let mut ws = Workspace::new(&model);
+        forward_kinematics(&model, &mut ws, q).expect("fk");
+        let mut j6 = nalgebra::Matrix6xX::zeros(model.dof());
+        frame_jacobian(&model, &ws, tip, None, Reference::Base, &mut j6);
+        DMatrix::from_column_slice(6, model.dof(), j6.as_slice())
+    }
+
+    /// Near-singular Jacobians of the bundled robots, a distance δ from a singular
+    /// configuration: σ_min is resolved down to δ = 1e-9 (σ_min ≈ 1e-10 σ₁, far below
+    /// the √ε σ₁ ≈ 1e-8 σ₁ that an SVD through J Jᵀ can resolve), agrees with faer's,
+    /// and the report's vectors satisfy ‖Jᵀu‖ = σ_min and J v = 0 (n > 6) or ‖J v‖ = σ_min.
+    #[test]
+    fn near_singular_jacobians_of_the_bundled_robots() {
+        // (file, tip, q at distance δ from a singularity)
+        let cases: [(&str, &str, fn(f64) -> Vec<f64>); 3] = [
+            // Elbow stretched out (elbow angle δ).
+            ("ur5e.urdf", "tool0", |d| vec![0.3, -1.2, d, -1.0, 1.1, 0.4]),
+            // Wrist: axes of wrist 1 and 3 aligned (wrist 2 at δ).
+            ("ur5e.urdf", "tool0", |d| vec![0.3, -1.2, 1.4, -1.0, d, 0.4]),
+            // The iiwa's elbow stretched out (joint 4 at δ): the shoulder–wrist distance
+            // of a spherical–revolute–spherical arm cannot change, despite the redundancy.
+            ("iiwa14.urdf", "iiwa_link_ee", |d| {
+                vec![0.2, 0.4, -0.3, d, 0.5, 1.2, 0.1]
+            }),
+        ];
+        for (file, tip, q) in cases {
+            let mut prev: Option<f64> = None;
+            for delta in [1e-3, 1e-6, 1e-9] {
+                let j = tip_jacobian(file, tip, &q(delta));
+                let (m, n) = j.shape();
+                let rep = analyze(&j, DEFAULT_THRESHOLD).expect("analyze");
+                let s = &rep.singular_values;
+                let (s1, smin) = (s[0], s[s.len() - 1]);
+                let faer = linalg::svd_faer(&j).expect("faer");
+                for (a, b) in s.iter().zip(&faer.s) {
+                    assert!(
+                        (a - b).abs() < 1e-14 * s1,
+                        "{file} δ={delta}: {s:?} vs {:?}",
+                        faer.s
+                    );
+                }
+                // The values-only path gives the same bits.
+                assert_eq!(&linalg::singular_values(&j).expect("values"), s);
+                let u = nalgebra::DVector::from_column_slice(&rep.lost_direction);
+                let v = nalgebra::DVector::from_column_slice(&rep.null_motion);
+                assert!(((j.transpose() * &u).norm() - smin).abs() < 1e-14 * s1);
+                let moved = (&j * &v).norm();
+                let expect = if n > m { 0.0 } else { smin };
+                assert!(
+                    (moved - expect).abs() < 1e-14 * s1,
+                    "{file}: ‖J v‖ = {moved}"
+                );
+                assert!(rep.singular || delta > 1e-4, "{file} δ={delta}: {s:?}");
+                // σ_min shrinks in proportion to δ (first order), to the last step.
+                if let Some(p) = prev {
+                    let ratio = smin / p;
+                    assert!(
+                        (ratio / 1e-3 - 1.0).abs() < 1e-2,
+                        "{file} δ={delta}: σ_min ratio {ratio}"
+                    );
+                }
+                prev = Some(smin);
+            }
+        }
+    }
+}
