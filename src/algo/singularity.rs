@@ -132,6 +132,9 @@ mod tests {
         DMatrix::from_column_slice(6, model.dof(), j6.as_slice())
     }
 
+    /// A robot file, its tip frame and a configuration at distance δ from a singularity.
+    type Case = (&'static str, &'static str, fn(f64) -> Vec<f64>);
+
     /// Near-singular Jacobians of the bundled robots, a distance δ from a singular
     /// configuration: σ_min is resolved down to δ = 1e-9 (σ_min ≈ 1e-10 σ₁, far below
     /// the √ε σ₁ ≈ 1e-8 σ₁ that an SVD through J Jᵀ can resolve), agrees with faer's,
@@ -139,7 +142,7 @@ mod tests {
     #[test]
     fn near_singular_jacobians_of_the_bundled_robots() {
         // (file, tip, q at distance δ from a singularity)
-        let cases: [(&str, &str, fn(f64) -> Vec<f64>); 3] = [
+        let cases: [Case; 3] = [
             // Elbow stretched out (elbow angle δ).
             ("ur5e.urdf", "tool0", |d| vec![0.3, -1.2, d, -1.0, 1.1, 0.4]),
             // Wrist: axes of wrist 1 and 3 aligned (wrist 2 at δ).
