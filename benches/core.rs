@@ -7,9 +7,12 @@
 //! * `dls/<robot>` — FK + Jacobian + damped joint velocity (λ = 0.05).
 //! * `pinv_svd/<robot>` — FK + Jacobian + SVD pseudo-inverse joint velocity (λ = 0).
 //! * `singularity/<robot>` — FK + Jacobian + singularity analysis.
-//! * `svd/<m>x<n>`, `singular_values/<m>x<n>` — kinserve's (faer) SVD of random
-//!   matrices; `svd_nalgebra/<m>x<n>` — nalgebra's own SVD, for comparison only
-//!   (kinserve does not use it: it is wrong on many rank-deficient matrices).
+//! * `svd/<m>x<n>`, `singular_values/<m>x<n>` — kinserve's SVD (`linalg::svd`: the
+//!   one-sided Jacobi SVD up to `jacobi::MAX_K`, faer beyond) and its values-only path
+//!   of random matrices; `svd_jacobi/<m>x<n>`, `svd_faer/<m>x<n>` — each backend
+//!   alone, to place the crossover; `svd_nalgebra/<m>x<n>` — nalgebra's own SVD, for
+//!   comparison only (kinserve does not use it: it is wrong on many rank-deficient
+//!   matrices).
 //! * `batch_fk/panda/<B>`, `batch_fk_jacobian/panda/<B>` — B tip poses (and 6×7
 //!   Jacobians) through the service's own path: a resolved `Plan` executed by the
 //!   batch engine (`Engine::new(0)`; `RAYON_NUM_THREADS=1` for one thread), which runs
@@ -53,9 +56,10 @@ const NUM_CONFIGS: usize = 256;
 const BATCH_SIZES: [usize; 4] = [1, 64, 1024, 16384];
 
 /// Matrix sizes of `svd`, and of `svd_nalgebra`.
-const SVD_SIZES: [(usize, usize); 8] = [
+const SVD_SIZES: [(usize, usize); 9] = [
     (6, 6),
     (6, 7),
+    (6, 9),
     (12, 14),
     (6, 32),
     (16, 40),
@@ -63,6 +67,8 @@ const SVD_SIZES: [(usize, usize); 8] = [
     (64, 64),
     (200, 200),
 ];
+/// Sizes of `singular_values` (the 6×n Jacobians of 6- to 9-joint arms).
+const SINGULAR_VALUES_SIZES: [(usize, usize); 3] = [(6, 6), (6, 7), (6, 9)];
 /// Sizes where both backends are timed, to place the Jacobi/faer crossover
 /// (`kinserve::algo::jacobi::MAX_K`).
 const BACKEND_SIZES: [(usize, usize); 6] =
@@ -307,15 +313,17 @@ fn bench_svd(c: &mut Criterion) {
 
     let mut g = c.benchmark_group("singular_values");
     configure(&mut g);
-    let mats = matrices(6, 7);
-    let mut i = 0usize;
-    g.bench_function("6x7", |bch| {
-        bch.iter(|| {
-            let a = &mats[i % mats.len()];
-            i = i.wrapping_add(1);
-            black_box(singular_values(black_box(a)).expect("singular values"))
-        })
-    });
+    for (m, n) in SINGULAR_VALUES_SIZES {
+        let mats = matrices(m, n);
+        let mut i = 0usize;
+        g.bench_function(format!("{m}x{n}"), |bch| {
+            bch.iter(|| {
+                let a = &mats[i % mats.len()];
+                i = i.wrapping_add(1);
+                black_box(singular_values(black_box(a)).expect("singular values"))
+            })
+        });
+    }
     g.finish();
 
     for (name, f) in [
