@@ -294,76 +294,42 @@ fn svd_faer(a: &DMatrix<f64>) -> f64 {
     s.u[(0, 0)] + s.s[0] + s.v[(0, 0)]
 }
 
+/// A group `name` timing `f` on the seeded matrices of each size.
+fn bench_sizes<R>(
+    c: &mut Criterion,
+    name: &str,
+    sizes: &[(usize, usize)],
+    f: impl Fn(&DMatrix<f64>) -> R,
+) {
+    let mut g = c.benchmark_group(name);
+    configure(&mut g);
+    for &(m, n) in sizes {
+        configure_size(&mut g, m, n);
+        let mats = matrices(m, n);
+        let mut i = 0usize;
+        g.bench_function(format!("{m}x{n}"), |bch| {
+            bch.iter(|| {
+                let a = &mats[i % mats.len()];
+                i = i.wrapping_add(1);
+                black_box(f(black_box(a)))
+            })
+        });
+    }
+    g.finish();
+}
+
 fn bench_svd(c: &mut Criterion) {
-    let mut g = c.benchmark_group("svd");
-    configure(&mut g);
-    for (m, n) in SVD_SIZES {
-        configure_size(&mut g, m, n);
-        let mats = matrices(m, n);
-        let mut i = 0usize;
-        g.bench_function(format!("{m}x{n}"), |bch| {
-            bch.iter(|| {
-                let a = &mats[i % mats.len()];
-                i = i.wrapping_add(1);
-                black_box(svd(black_box(a)).expect("svd"))
-            })
-        });
-    }
-    g.finish();
-
-    let mut g = c.benchmark_group("singular_values");
-    configure(&mut g);
-    for (m, n) in SINGULAR_VALUES_SIZES {
-        let mats = matrices(m, n);
-        let mut i = 0usize;
-        g.bench_function(format!("{m}x{n}"), |bch| {
-            bch.iter(|| {
-                let a = &mats[i % mats.len()];
-                i = i.wrapping_add(1);
-                black_box(singular_values(black_box(a)).expect("singular values"))
-            })
-        });
-    }
-    g.finish();
-
-    for (name, f) in [
-        ("svd_jacobi", svd_jacobi as fn(&DMatrix<f64>) -> f64),
-        ("svd_faer", svd_faer as fn(&DMatrix<f64>) -> f64),
-    ] {
-        let mut g = c.benchmark_group(name);
-        configure(&mut g);
-        for (m, n) in BACKEND_SIZES {
-            configure_size(&mut g, m, n);
-            let mats = matrices(m, n);
-            let mut i = 0usize;
-            g.bench_function(format!("{m}x{n}"), |bch| {
-                bch.iter(|| {
-                    let a = &mats[i % mats.len()];
-                    i = i.wrapping_add(1);
-                    black_box(f(black_box(a)))
-                })
-            });
-        }
-        g.finish();
-    }
-
-    let mut g = c.benchmark_group("svd_nalgebra");
-    configure(&mut g);
-    for (m, n) in NALGEBRA_SVD_SIZES {
-        configure_size(&mut g, m, n);
-        let mats = matrices(m, n);
-        let mut i = 0usize;
-        g.bench_function(format!("{m}x{n}"), |bch| {
-            bch.iter(|| {
-                let a = &mats[i % mats.len()];
-                i = i.wrapping_add(1);
-                // `svd` consumes its matrix; the copy is part of the cost, as kinserve's
-                // `svd` copies into faer's layout.
-                black_box(black_box(a).clone().svd(true, true))
-            })
-        });
-    }
-    g.finish();
+    bench_sizes(c, "svd", &SVD_SIZES, |a| svd(a).expect("svd"));
+    bench_sizes(c, "singular_values", &SINGULAR_VALUES_SIZES, |a| {
+        singular_values(a).expect("singular values")
+    });
+    bench_sizes(c, "svd_jacobi", &BACKEND_SIZES, svd_jacobi);
+    bench_sizes(c, "svd_faer", &BACKEND_SIZES, svd_faer);
+    // `svd` consumes its matrix; the copy is part of the cost, as kinserve's `svd`
+    // copies into faer's layout.
+    bench_sizes(c, "svd_nalgebra", &NALGEBRA_SVD_SIZES, |a| {
+        a.clone().svd(true, true)
+    });
 }
 
 fn bench_batch_fk(c: &mut Criterion, robots: &[Bench]) {
