@@ -33,8 +33,10 @@ use nalgebra::DMatrix;
 
 use super::linalg::Columns;
 
-/// Largest k = min(m, n) served by the Jacobi SVD (larger problems go to faer).
-pub const MAX_K: usize = 12;
+/// Largest k = min(m, n) served by the Jacobi SVD (larger problems go to faer): it
+/// beats faer at 16×40 and 18×40 and ties at 32×32 (`cargo bench --bench core --
+/// svd_jacobi|svd_faer`).
+pub const MAX_K: usize = 18;
 /// Largest ℓ = max(m, n) served by the Jacobi SVD.
 pub const MAX_LEN: usize = 64;
 const MAX_SWEEPS: usize = 60;
