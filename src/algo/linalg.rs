@@ -23,6 +23,54 @@ pub struct Svd {
     pub v: DMatrix<f64>,
 }
 
+/// A column-major view of `count` columns of length `len`, column j starting at
+/// `j · stride` (the singular vectors of [`svd_with`], in the solver's own storage).
+#[derive(Debug, Clone, Copy)]
+pub struct Columns<'a> {
+    data: &'a [f64],
+    stride: usize,
+    len: usize,
+    count: usize,
+}
+
+impl<'a> Columns<'a> {
+    /// `data` holds `count` columns of length `len ≤ stride`, `stride` apart.
+    pub fn new(data: &'a [f64], stride: usize, len: usize, count: usize) -> Self {
+        debug_assert!(len <= stride && data.len() >= count.saturating_sub(1) * stride + len);
+        Self {
+            data,
+            stride,
+            len,
+            count,
+        }
+    }
+
+    /// The columns of `m`.
+    pub fn of(m: &'a DMatrix<f64>) -> Self {
+        Self::new(m.as_slice(), m.nrows(), m.nrows(), m.ncols())
+    }
+
+    /// Column `j`.
+    pub fn col(&self, j: usize) -> &'a [f64] {
+        &self.data[j * self.stride..j * self.stride + self.len]
+    }
+
+    /// The length of a column.
+    pub fn nrows(&self) -> usize {
+        self.len
+    }
+
+    /// The number of columns.
+    pub fn ncols(&self) -> usize {
+        self.count
+    }
+
+    /// A copy as a matrix.
+    pub fn to_dmatrix(&self) -> DMatrix<f64> {
+        DMatrix::from_fn(self.len, self.count, |i, j| self.data[j * self.stride + i])
+    }
+}
+
 fn numerical(what: &str) -> Error {
     Error::Numerical {
         message: format!("{what} did not converge"),
@@ -41,6 +89,24 @@ pub fn svd(a: &DMatrix<f64>) -> Result<Svd> {
     Ok(sort_svd(u, s, v))
 }
 
+/// The thin SVD of `a` handed to `f` as (σ non-increasing, U's k columns, V's k
+/// columns): from the Jacobi SVD's own storage without allocating when it serves `a`,
+/// else from faer's.
+pub fn svd_with<R>(
+    a: &DMatrix<f64>,
+    mut f: impl FnMut(&[f64], Columns<'_>, Columns<'_>) -> R,
+) -> Result<R> {
+    let (m, n) = a.shape();
+    if super::jacobi::serves(m, n)
+        && let Some(r) = super::jacobi::svd_with(a, &mut f)
+    {
+        return Ok(r);
+    }
+    let (u, s, v) = faer_svd(a)?;
+    let d = sort_svd(u, s, v);
+    Ok(f(&d.s, Columns::of(&d.u), Columns::of(&d.v)))
+}
+
 /// Thin SVD by faer whatever the size (the large-problem path of [`svd`]).
 pub fn svd_faer(a: &DMatrix<f64>) -> Result<Svd> {
     let (u, s, v) = faer_svd(a)?;
@@ -52,11 +118,9 @@ pub fn singular_values(a: &DMatrix<f64>) -> Result<Vec<f64>> {
     let (m, n) = a.shape();
     let mut s: Vec<f64> = if m.min(n) == 0 {
         Vec::new()
-    } else if let Some((_, s, _)) = super::jacobi::serves(m, n)
-        .then(|| super::jacobi::svd(a))
-        .flatten()
-    {
-        s
+    } else if let Some(s) = super::jacobi::singular_values(a) {
+        // Already non-increasing.
+        return Ok(s);
     } else {
         faer::set_global_parallelism(faer::Par::Seq);
         let fa = faer::Mat::<f64>::from_fn(m, n, |i, j| a[(i, j)]);
@@ -300,6 +364,43 @@ mod tests {
         assert!(s.iter().all(|x| *x == 0.0));
         assert!((u.transpose() * &u - DMatrix::identity(6, 6)).amax() < 1e-14);
         assert!((v.transpose() * &v - DMatrix::identity(6, 6)).amax() < 1e-14);
+    }
+
+    #[test]
+    fn values_only_is_the_full_svd_values_bit_for_bit() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        for (m, n) in [
+            (6, 6),
+            (6, 7),
+            (6, 8),
+            (6, 9),
+            (3, 6),
+            (6, 2),
+            (12, 14),
+            (6, 32),
+        ] {
+            for r in [m.min(n), 1.max(m.min(n) - 1), 1] {
+                for _ in 0..50 {
+                    let a = random(m, r, rng.random()) * random(r, n, rng.random());
+                    let s = svd(&a).expect("svd");
+                    assert_eq!(singular_values(&a).expect("values"), s.s, "{m}x{n} r{r}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn extreme_magnitudes_are_scaled_exactly() {
+        let a = random(6, 7, 9);
+        let s = svd(&a).expect("svd");
+        for scale in [1e-300, 1e-160, 1e160, 1e300] {
+            let b = &a * scale;
+            let t = svd(&b).expect("svd");
+            for (x, y) in s.s.iter().zip(&t.s) {
+                assert!((x * scale - y).abs() <= 1e-14 * s.s[0] * scale, "{scale}");
+            }
+            assert!((&t.u - &s.u).amax() < 1e-12 && (&t.v - &s.v).amax() < 1e-12);
+        }
     }
 
     #[test]

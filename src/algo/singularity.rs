@@ -2,7 +2,7 @@
 
 use nalgebra::DMatrix;
 
-use super::linalg;
+use super::linalg::{self, Columns};
 use crate::error::{Error, Result};
 
 /// Default relative threshold: `singular` when `σ_min < 1e-3 · σ₁`.
@@ -38,24 +38,25 @@ pub fn analyze(j: &DMatrix<f64>, threshold: f64) -> Result<SingularityReport> {
         ));
     }
     let (m, n) = j.shape();
-    let svd = linalg::svd(j)?;
-    let k = svd.s.len();
-    let s1 = svd.s.first().copied().unwrap_or(0.0);
-    let sk = svd.s.last().copied().unwrap_or(0.0);
-    let manipulability = svd.s.iter().product();
+    let (singular_values, mut lost_direction, mut null_motion) = linalg::svd_with(j, |s, u, v| {
+        let k = s.len();
+        let null = if n > m {
+            null_space_vector(v)
+        } else {
+            v.col(k - 1).to_vec()
+        };
+        (s.to_vec(), u.col(k - 1).to_vec(), null)
+    })?;
+    let s1 = singular_values.first().copied().unwrap_or(0.0);
+    let sk = singular_values.last().copied().unwrap_or(0.0);
+    let manipulability = singular_values.iter().product();
     let condition_number = if sk > 0.0 { s1 / sk } else { f64::INFINITY };
-    let determinant = (m == n).then(|| j.determinant());
+    let determinant = (m == n).then(|| determinant(j));
     let singular = s1 == 0.0 || sk < threshold * s1;
-    let mut lost_direction: Vec<f64> = svd.u.column(k - 1).iter().copied().collect();
     linalg::canonical_sign(&mut lost_direction);
-    let mut null_motion: Vec<f64> = if n > m {
-        null_space_vector(&svd.v)
-    } else {
-        svd.v.column(k - 1).iter().copied().collect()
-    };
     linalg::canonical_sign(&mut null_motion);
     Ok(SingularityReport {
-        singular_values: svd.s,
+        singular_values,
         manipulability,
         condition_number,
         determinant,
@@ -65,24 +66,131 @@ pub fn analyze(j: &DMatrix<f64>, threshold: f64) -> Result<SingularityReport> {
     })
 }
 
-/// A unit vector orthogonal to the k orthonormal columns of `v` (n×k, k < n): the
-/// largest column of the projector `I − V Vᵀ`, re-projected once and normalised.
-fn null_space_vector(v: &DMatrix<f64>) -> Vec<f64> {
-    let n = v.nrows();
-    let p = DMatrix::<f64>::identity(n, n) - v * v.transpose();
-    let best = (0..n)
-        .max_by(|&a, &b| {
-            p.column(a)
-                .norm_squared()
-                .total_cmp(&p.column(b).norm_squared())
-        })
-        .unwrap_or(0);
-    let mut x = p.column(best).into_owned();
-    let proj = v.transpose() * &x;
-    x -= v * proj;
-    let norm = x.norm();
-    if norm > 0.0 {
-        x /= norm;
+/// det(J) of a square J; the 6×6 case (a full Jacobian of a 6-DOF arm) on the stack.
+fn determinant(j: &DMatrix<f64>) -> f64 {
+    if j.shape() == (6, 6) {
+        nalgebra::Matrix6::from_column_slice(j.as_slice()).determinant()
+    } else {
+        j.determinant()
     }
-    x.iter().copied().collect()
+}
+
+/// A unit vector orthogonal to the k orthonormal columns of `v` (n×k, k < n):
+/// column i of the projector `I − V Vᵀ` for the i where it is largest (its squared
+/// norm is `1 − ‖row i of V‖²`), projected twice (classical Gram–Schmidt twice: the k
+/// dot products of a pass are independent) and normalised.
+fn null_space_vector(v: Columns<'_>) -> Vec<f64> {
+    let (n, k) = (v.nrows(), v.ncols());
+    let mut residual = vec![1.0; n];
+    for c in 0..k {
+        residual
+            .iter_mut()
+            .zip(v.col(c))
+            .for_each(|(r, x)| *r -= x * x);
+    }
+    let best = (0..n)
+        .max_by(|&a, &b| residual[a].total_cmp(&residual[b]))
+        .unwrap_or(0);
+    let mut x = residual;
+    x.iter_mut().for_each(|a| *a = 0.0);
+    x[best] = 1.0;
+    let mut d = vec![0.0; k];
+    for _ in 0..2 {
+        for (c, dc) in d.iter_mut().enumerate() {
+            *dc = v.col(c).iter().zip(&x).map(|(a, b)| a * b).sum();
+        }
+        for (c, dc) in d.iter().enumerate() {
+            x.iter_mut()
+                .zip(v.col(c))
+                .for_each(|(xi, ci)| *xi -= dc * ci);
+        }
+    }
+    let norm = x.iter().map(|a| a * a).sum::<f64>().sqrt();
+    if norm > 0.0 {
+        x.iter_mut().for_each(|a| *a /= norm);
+    }
+    x
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::algo::{Reference, forward_kinematics, frame_jacobian};
+    use crate::{Workspace, model::load_model_file};
+
+    /// The tip Jacobian of a bundled robot at `q`.
+    fn tip_jacobian(file: &str, tip: &str, q: &[f64]) -> DMatrix<f64> {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("robots")
+            .join(file);
+        let model = load_model_file(&path).expect("model");
+        let tip = model.frame_id(tip).expect("tip");
+        let mut ws = Workspace::new(&model);
+        forward_kinematics(&model, &mut ws, q).expect("fk");
+        let mut j6 = nalgebra::Matrix6xX::zeros(model.dof());
+        frame_jacobian(&model, &ws, tip, None, Reference::Base, &mut j6);
+        DMatrix::from_column_slice(6, model.dof(), j6.as_slice())
+    }
+
+    /// A robot file, its tip frame and a configuration at distance δ from a singularity.
+    type Case = (&'static str, &'static str, fn(f64) -> Vec<f64>);
+
+    /// Near-singular Jacobians of the bundled robots, a distance δ from a singular
+    /// configuration: σ_min is resolved down to δ = 1e-9 (σ_min ≈ 1e-10 σ₁, far below
+    /// the √ε σ₁ ≈ 1e-8 σ₁ that an SVD through J Jᵀ can resolve), agrees with faer's,
+    /// and the report's vectors satisfy ‖Jᵀu‖ = σ_min and J v = 0 (n > 6) or ‖J v‖ = σ_min.
+    #[test]
+    fn near_singular_jacobians_of_the_bundled_robots() {
+        // (file, tip, q at distance δ from a singularity)
+        let cases: [Case; 3] = [
+            // Elbow stretched out (elbow angle δ).
+            ("ur5e.urdf", "tool0", |d| vec![0.3, -1.2, d, -1.0, 1.1, 0.4]),
+            // Wrist: axes of wrist 1 and 3 aligned (wrist 2 at δ).
+            ("ur5e.urdf", "tool0", |d| vec![0.3, -1.2, 1.4, -1.0, d, 0.4]),
+            // The iiwa's elbow stretched out (joint 4 at δ): the shoulder–wrist distance
+            // of a spherical–revolute–spherical arm cannot change, despite the redundancy.
+            ("iiwa14.urdf", "iiwa_link_ee", |d| {
+                vec![0.2, 0.4, -0.3, d, 0.5, 1.2, 0.1]
+            }),
+        ];
+        for (file, tip, q) in cases {
+            let mut prev: Option<f64> = None;
+            for delta in [1e-3, 1e-6, 1e-9] {
+                let j = tip_jacobian(file, tip, &q(delta));
+                let (m, n) = j.shape();
+                let rep = analyze(&j, DEFAULT_THRESHOLD).expect("analyze");
+                let s = &rep.singular_values;
+                let (s1, smin) = (s[0], s[s.len() - 1]);
+                let faer = linalg::svd_faer(&j).expect("faer");
+                for (a, b) in s.iter().zip(&faer.s) {
+                    assert!(
+                        (a - b).abs() < 1e-14 * s1,
+                        "{file} δ={delta}: {s:?} vs {:?}",
+                        faer.s
+                    );
+                }
+                // The values-only path gives the same bits.
+                assert_eq!(&linalg::singular_values(&j).expect("values"), s);
+                let u = nalgebra::DVector::from_column_slice(&rep.lost_direction);
+                let v = nalgebra::DVector::from_column_slice(&rep.null_motion);
+                assert!(((j.transpose() * &u).norm() - smin).abs() < 1e-14 * s1);
+                let moved = (&j * &v).norm();
+                let expect = if n > m { 0.0 } else { smin };
+                assert!(
+                    (moved - expect).abs() < 1e-14 * s1,
+                    "{file}: ‖J v‖ = {moved}"
+                );
+                assert!(rep.singular || delta > 1e-4, "{file} δ={delta}: {s:?}");
+                // σ_min shrinks in proportion to δ (first order), to the last step.
+                if let Some(p) = prev {
+                    let ratio = smin / p;
+                    assert!(
+                        (ratio / 1e-3 - 1.0).abs() < 1e-2,
+                        "{file} δ={delta}: σ_min ratio {ratio}"
+                    );
+                }
+                prev = Some(smin);
+            }
+        }
+    }
 }
