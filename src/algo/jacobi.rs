@@ -138,6 +138,19 @@ impl<R, F: FnOnce(&[f64], Columns<'_>, Columns<'_>) -> R> Job for Full<F> {
     }
 }
 
+/// Sets the singular values at or below the roundoff floor σ₁·len·ε (sorted `s`,
+/// `len` the vectors' length) to exactly 0: numerically zero, as the vectors treat
+/// them (completed, not normalised), so that an exactly singular Jacobian (a
+/// stretched arm) reports σ_k = 0 and an infinite condition number, not 1e17.
+fn flush_zeros(s: &mut [f64], len: usize) {
+    let zero = s.first().copied().unwrap_or(0.0) * (len as f64) * f64::EPSILON;
+    for x in s.iter_mut().skip(1) {
+        if *x <= zero {
+            *x = 0.0;
+        }
+    }
+}
+
 /// The singular values only.
 struct Values;
 
@@ -151,6 +164,7 @@ impl Job for Values {
         w.converge::<false>().then(|| {
             let mut s: Vec<f64> = (0..w.k).map(|i| w.norm2[i].sqrt() * w.unscale).collect();
             s.sort_by(|x, y| y.total_cmp(x));
+            flush_zeros(&mut s, w.len);
             s
         })
     }
@@ -325,7 +339,8 @@ impl<const L: usize, const K: usize, const A: usize> Work<L, K, A> {
         let norms: [f64; K] = std::array::from_fn(|i| self.norm2[i].sqrt());
         let mut order: [usize; K] = std::array::from_fn(|i| i);
         order[..k].sort_by(|&x, &y| norms[y].total_cmp(&norms[x]));
-        let s: [f64; K] = std::array::from_fn(|j| norms[order[j]] * self.unscale);
+        let mut s: [f64; K] = std::array::from_fn(|j| norms[order[j]] * self.unscale);
+        flush_zeros(&mut s[..k], len);
         // The k×k rotation part and the normalised long vectors, in that order.
         let short: [[f64; A]; K] = std::array::from_fn(|j| self.acc[order[j]]);
         let mut long = [[0.0; L]; K];

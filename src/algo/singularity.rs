@@ -193,4 +193,32 @@ mod tests {
             }
         }
     }
+
+    /// The stretched planar 2R arm is exactly singular: its columns are parallel up to
+    /// roundoff (det ≈ 1e-16), and the report says σ₂ = 0, an infinite condition
+    /// number and zero manipulability, not σ₂ ≈ 1e-17.
+    #[test]
+    fn a_stretched_arm_reports_an_exact_zero() {
+        for q1 in [0.4, -1.3, 2.9] {
+            let j = tip_jacobian("planar_2r.urdf", "tip", &[q1, 0.0]);
+            let v = j.rows(3, 2).into_owned();
+            let rep = analyze(&v, DEFAULT_THRESHOLD).expect("analysis");
+            assert_eq!(
+                rep.singular_values[1], 0.0,
+                "q1 = {q1}: {:?}",
+                rep.singular_values
+            );
+            assert_eq!(rep.condition_number, f64::INFINITY);
+            assert_eq!(rep.manipulability, 0.0);
+            assert!(rep.singular);
+            let bent = analyze(
+                &tip_jacobian("planar_2r.urdf", "tip", &[q1, 1.0])
+                    .rows(3, 2)
+                    .into_owned(),
+                DEFAULT_THRESHOLD,
+            )
+            .expect("analysis");
+            assert!(bent.condition_number.is_finite() && !bent.singular);
+        }
+    }
 }
