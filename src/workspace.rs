@@ -6,7 +6,7 @@
 use nalgebra::{Matrix6xX, Vector3};
 
 use crate::algo::fk::PoseL;
-use crate::algo::lanes::{F4, LANES};
+use crate::algo::lanes::F4;
 use crate::math::Pose;
 use crate::model::RobotModel;
 
@@ -17,7 +17,7 @@ pub struct Workspace {
     /// `base_from_joint[k]`: pose of moving joint k's frame after its motion
     /// ([`PoseL::to_pose`] gives it as a [`crate::math::Pose`]).
     pub base_from_joint: Vec<PoseL<f64>>,
-    /// `[value, sin, cos]` of every moving joint (FK scratch), padded to whole lanes.
+    /// `[value, sin, cos]` of every moving joint (FK scratch; sin/cos of the rotating ones).
     pub(crate) joint_trig: Vec<[f64; 3]>,
     /// `base_from_joint` of four configurations at once (the batch kernels).
     pub(crate) lanes: Vec<PoseL<F4>>,
@@ -37,7 +37,7 @@ impl Workspace {
         let nj = model.num_moving_joints();
         Self {
             base_from_joint: vec![PoseL::from_pose(&Pose::IDENTITY); nj],
-            joint_trig: vec![[0.0, 0.0, 1.0]; nj.div_ceil(LANES) * LANES],
+            joint_trig: vec![[0.0, 0.0, 1.0]; nj],
             lanes: vec![PoseL::default(); nj],
             jacobian_lanes: vec![F4::default(); 6 * model.dof()],
             jacobian: Matrix6xX::zeros(model.dof()),
