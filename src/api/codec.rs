@@ -180,6 +180,10 @@ impl<T: Message + 'static> Encoder for BulkEncoder<T> {
     type Error = Status;
 
     fn encode(&mut self, item: T, buf: &mut EncodeBuf<'_>) -> Result<(), Status> {
+        // The whole message at once: tonic's buffer starts at 8 KiB, and growing it by
+        // doubling to a batch's answer copies it over and over (mimalloc's realloc
+        // copies; glibc's remaps the large ones, which hid this before).
+        buf.reserve(item.encoded_len());
         if encode_bulk(&item as &dyn Any, buf) {
             return Ok(());
         }

@@ -1765,6 +1765,9 @@ async fn load(args: &Args, spawned: Option<&Running>) -> Result<bool, String> {
     Ok(totals.ok > 0)
 }
 
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn main() -> ExitCode {
     let args = Args::parse();
     let mut rt = tokio::runtime::Builder::new_multi_thread();
