@@ -426,6 +426,51 @@ struct RawFkResult {
     poses: bytes::Bytes,
 }
 
+/// The codec of the load tool's FK calls: the request goes out as the bytes encoded
+/// when the workload was built (a clone of a `Bytes` is a reference count; cloning and
+/// encoding the message each time cost the client ~10 % of its CPU at 1000
+/// configurations); the answer is read as a [`RawFkResponse`].
+#[derive(Debug, Clone, Copy, Default)]
+struct PreEncoded;
+
+/// [`PreEncoded`]'s request side.
+#[derive(Debug, Clone, Copy, Default)]
+struct BytesEncoder;
+
+impl tonic::codec::Encoder for BytesEncoder {
+    type Item = Bytes;
+    type Error = tonic::Status;
+
+    fn encode(
+        &mut self,
+        item: Bytes,
+        buf: &mut tonic::codec::EncodeBuf<'_>,
+    ) -> Result<(), Self::Error> {
+        use bytes::BufMut;
+        buf.reserve(item.len());
+        buf.put_slice(&item);
+        Ok(())
+    }
+}
+
+impl tonic::codec::Codec for PreEncoded {
+    type Encode = Bytes;
+    type Decode = RawFkResponse;
+    type Encoder = BytesEncoder;
+    type Decoder = <tonic_prost::ProstCodec<pb::ForwardKinematicsRequest, RawFkResponse> as tonic::codec::Codec>::Decoder;
+
+    fn encoder(&mut self) -> Self::Encoder {
+        BytesEncoder
+    }
+
+    fn decoder(&mut self) -> Self::Decoder {
+        tonic::codec::Codec::decoder(&mut tonic_prost::ProstCodec::<
+            pb::ForwardKinematicsRequest,
+            RawFkResponse,
+        >::default())
+    }
+}
+
 /// One task's connection.
 #[derive(Clone)]
 enum Conn {
@@ -474,7 +519,8 @@ impl Prepared {
 }
 
 enum GrpcCall {
-    Fk(pb::ForwardKinematicsRequest),
+    /// A `ForwardKinematicsRequest`, encoded once (see [`PreEncoded`]).
+    Fk(Bytes),
     Jacobian(pb::JacobianRequest),
     Velocity(pb::InverseVelocityRequest),
     Singularity(pb::SingularityRequest),
@@ -575,10 +621,8 @@ async fn grpc_call(conn: &mut GrpcConn, call: &GrpcCall) -> Result<(u32, usize),
             let path = tonic::codegen::http::uri::PathAndQuery::from_static(
                 "/kinserve.v1.Kinematics/ForwardKinematics",
             );
-            let codec =
-                tonic_prost::ProstCodec::<pb::ForwardKinematicsRequest, RawFkResponse>::default();
             let r = raw
-                .unary(tonic::Request::new(m.clone()), path, codec)
+                .unary(tonic::Request::new(m.clone()), path, PreEncoded)
                 .await?
                 .into_inner();
             raw_fk_values(r).map_err(tonic::Status::data_loss)?
@@ -749,12 +793,15 @@ fn grpc_calls(w: &Workload, batches: &[Vec<f64>]) -> Result<Vec<GrpcCall>, Strin
         .map(|q| {
             let q = q.clone();
             match w.op {
-                Op::Fk | Op::Health => GrpcCall::Fk(pb::ForwardKinematicsRequest {
-                    robot: robot.clone(),
-                    q,
-                    batch_size,
-                    frames: fk_frames.clone(),
-                }),
+                Op::Fk | Op::Health => GrpcCall::Fk(Bytes::from(
+                    pb::ForwardKinematicsRequest {
+                        robot: robot.clone(),
+                        q,
+                        batch_size,
+                        frames: fk_frames.clone(),
+                    }
+                    .encode_to_vec(),
+                )),
                 Op::Jacobian => GrpcCall::Jacobian(pb::JacobianRequest {
                     robot: robot.clone(),
                     q,
@@ -811,7 +858,7 @@ fn proto_bodies(w: &Workload, batches: &[Vec<f64>]) -> Result<Vec<Bytes>, String
     grpc_calls(w, batches)?
         .into_iter()
         .map(|c| match c {
-            GrpcCall::Fk(m) => Ok(Bytes::from(m.encode_to_vec())),
+            GrpcCall::Fk(m) => Ok(m),
             GrpcCall::Compute(m) => Ok(Bytes::from(m.encode_to_vec())),
             _ => Err("--http-body protobuf serves --op fk and --op compute".to_string()),
         })
