@@ -4,7 +4,8 @@
 //! Each configuration is computed by the same code as the one-at-a-time path, so a
 //! batched result is bit-identical to computing the configurations one by one.
 
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Instant;
 
 use rayon::prelude::*;
@@ -20,6 +21,19 @@ pub const CHUNK: usize = 64;
 /// the one-at-a-time path (a clock read costs ~25 ns; one configuration there costs
 /// 1–50 µs); the lane kernels check once a [`CHUNK`] (~5 µs).
 pub const CHECK_EVERY: usize = 4;
+
+/// Largest batch that [`Engine::run_groups`] keeps on one worker when the pool has as
+/// many jobs as workers.
+pub const SERIAL_MAX: usize = 64 * CHUNK;
+
+/// Decrements its counter when dropped.
+struct CountDown(Arc<AtomicUsize>);
+
+impl Drop for CountDown {
+    fn drop(&mut self) {
+        self.0.fetch_sub(1, Ordering::Relaxed);
+    }
+}
 
 /// Where [`Engine::run_groups`] computes a batch of at most one [`CHUNK`] (larger
 /// batches always go to the pool).
@@ -51,6 +65,8 @@ impl Cancel<'_> {
 /// The CPU pool of the batch engine (a rayon pool of fixed size).
 pub struct Engine {
     pool: rayon::ThreadPool,
+    /// Jobs given to [`Engine::spawn`] and not finished (queued or running).
+    pending: Arc<AtomicUsize>,
 }
 
 impl std::fmt::Debug for Engine {
@@ -71,13 +87,22 @@ impl Engine {
             .map_err(|e| Error::Unavailable {
                 message: format!("cannot start the CPU pool: {e}"),
             })?;
-        Ok(Self { pool })
+        Ok(Self {
+            pool,
+            pending: Arc::new(AtomicUsize::new(0)),
+        })
     }
 
     /// Runs `f` on the pool without blocking the caller (the async transports send
     /// their batches here, never computing on the async workers).
     pub fn spawn<F: FnOnce() + Send + 'static>(&self, f: F) {
-        self.pool.spawn(f);
+        let pending = self.pending.clone();
+        pending.fetch_add(1, Ordering::Relaxed);
+        self.pool.spawn(move || {
+            // Counted down even if `f` panics (rayon would then abort anyway).
+            let _done = CountDown(pending);
+            f();
+        });
     }
 
     /// Runs `f` on a pool worker and waits for it (the place where
@@ -199,8 +224,16 @@ impl Engine {
         if place == Place::Caller && batch <= CHUNK {
             return serial(q, out);
         }
+        // Split across the pool only when some worker would otherwise be idle: with
+        // as many jobs in hand as workers, each keeps its batch to itself. Rayon's
+        // splitting and stealing then only costs (sleeps and wake-ups: 15 % of the
+        // throughput of 1000-configuration requests at 4 in flight on 2 workers),
+        // while alone a batch still gets every core. Past SERIAL_MAX a batch is
+        // split anyway, so that a worker whose own job ends can help with it.
+        let crowded = self.pending.load(Ordering::Relaxed) >= self.threads();
+        let serial_max = if crowded { SERIAL_MAX } else { CHUNK };
         self.pool.install(|| {
-            if batch <= CHUNK {
+            if batch <= serial_max {
                 serial(q, out)
             } else {
                 q.par_chunks(n * CHUNK)
