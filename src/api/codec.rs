@@ -199,7 +199,7 @@ impl<T: Message + 'static> Encoder for BulkEncoder<T> {
 /// in tag order, defaults skipped); false for any other message.
 pub fn encode_bulk(msg: &dyn Any, buf: &mut impl BufMut) -> bool {
     if let Some(r) = msg.downcast_ref::<pb::ForwardKinematicsResponse>() {
-        head(&r.robot, &r.robot_id, r.batch_size, r.batched, r.dof, buf);
+        head_fields(&r.robot, &r.robot_id, r.batch_size, r.batched, r.dof, buf);
         if let Some(fk) = &r.fk {
             let body =
                 encoding::string::encoded_len_repeated(1, &fk.frames) + packed_len(2, &fk.poses);
@@ -211,7 +211,7 @@ pub fn encode_bulk(msg: &dyn Any, buf: &mut impl BufMut) -> bool {
         return true;
     }
     if let Some(r) = msg.downcast_ref::<pb::JacobianResponse>() {
-        head(&r.robot, &r.robot_id, r.batch_size, r.batched, r.dof, buf);
+        head_fields(&r.robot, &r.robot_id, r.batch_size, r.batched, r.dof, buf);
         if let Some(j) = &r.jacobian {
             let body = jacobian_fields_len(j);
             encoding::encode_key(6, WireType::LengthDelimited, buf);
@@ -223,8 +223,88 @@ pub fn encode_bulk(msg: &dyn Any, buf: &mut impl BufMut) -> bool {
     false
 }
 
+/// A bulk answer cut where its packed doubles begin (the last bytes of the
+/// message): `head` holds every byte before them, `values` the doubles, so that
+/// `head` + the values little-endian is exactly what [`encode_bulk`] (and prost)
+/// writes. For sending the values without copying them (`grpc_bulk`).
+#[derive(Debug)]
+pub struct SplitAnswer {
+    pub head: Vec<u8>,
+    pub values: Vec<f64>,
+}
+
+impl SplitAnswer {
+    /// Length of the whole message, in bytes.
+    pub fn len(&self) -> usize {
+        self.head.len() + 8 * self.values.len()
+    }
+
+    /// True for an empty message (all fields at their defaults).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// [`SplitAnswer`] of a `ForwardKinematicsResponse`.
+pub fn split_fk(r: pb::ForwardKinematicsResponse) -> SplitAnswer {
+    let mut head = Vec::with_capacity(256);
+    head_fields(
+        &r.robot,
+        &r.robot_id,
+        r.batch_size,
+        r.batched,
+        r.dof,
+        &mut head,
+    );
+    let mut values = Vec::new();
+    if let Some(fk) = r.fk {
+        let body = encoding::string::encoded_len_repeated(1, &fk.frames) + packed_len(2, &fk.poses);
+        encoding::encode_key(6, WireType::LengthDelimited, &mut head);
+        encoding::encode_varint(body as u64, &mut head);
+        encoding::string::encode_repeated(1, &fk.frames, &mut head);
+        if !fk.poses.is_empty() {
+            packed_key(2, &fk.poses, &mut head);
+            values = fk.poses;
+        }
+    }
+    SplitAnswer { head, values }
+}
+
+/// [`SplitAnswer`] of a `JacobianResponse`.
+pub fn split_jacobian(r: pb::JacobianResponse) -> SplitAnswer {
+    let mut head = Vec::with_capacity(512);
+    head_fields(
+        &r.robot,
+        &r.robot_id,
+        r.batch_size,
+        r.batched,
+        r.dof,
+        &mut head,
+    );
+    let mut values = Vec::new();
+    if let Some(mut j) = r.jacobian {
+        let body = jacobian_fields_len(&j);
+        encoding::encode_key(6, WireType::LengthDelimited, &mut head);
+        encoding::encode_varint(body as u64, &mut head);
+        values = std::mem::take(&mut j.jacobians);
+        // Fields 1–4; the Jacobians (field 5) are the values.
+        jacobian_fields(&j, &mut head);
+        if !values.is_empty() {
+            packed_key(5, &values, &mut head);
+        }
+    }
+    SplitAnswer { head, values }
+}
+
 /// Fields 1–5 shared by the bulk answers: robot, robot_id, batch_size, batched, dof.
-fn head(robot: &String, id: &String, batch: u32, batched: bool, dof: u32, buf: &mut impl BufMut) {
+fn head_fields(
+    robot: &String,
+    id: &String,
+    batch: u32,
+    batched: bool,
+    dof: u32,
+    buf: &mut impl BufMut,
+) {
     if !robot.is_empty() {
         encoding::string::encode(1, robot, buf);
     }
@@ -287,14 +367,43 @@ fn packed(tag: u32, v: &[f64], buf: &mut impl BufMut) {
     if v.is_empty() {
         return;
     }
+    packed_key(tag, v, buf);
+    packed_values(v, buf);
+}
+
+/// The key and byte length of a non-empty packed `repeated double`.
+fn packed_key(tag: u32, v: &[f64], buf: &mut impl BufMut) {
     encoding::encode_key(tag, WireType::LengthDelimited, buf);
     encoding::encode_varint(8 * v.len() as u64, buf);
+}
+
+/// The values of a packed `repeated double`, little-endian.
+fn packed_values(v: &[f64], buf: &mut impl BufMut) {
     let mut block = [0u8; 8 * 512];
     for chunk in v.chunks(512) {
         for (dst, x) in block.chunks_exact_mut(8).zip(chunk) {
             dst.copy_from_slice(&x.to_le_bytes());
         }
         buf.put_slice(&block[..8 * chunk.len()]);
+    }
+}
+
+/// The values of a [`SplitAnswer`] as the bytes of a packed field, without a copy on
+/// a little-endian machine (a copy on a big-endian one).
+pub fn le_bytes(values: Vec<f64>) -> bytes::Bytes {
+    /// Owns the doubles while the bytes are in use.
+    struct LeDoubles(Vec<f64>);
+    impl AsRef<[u8]> for LeDoubles {
+        fn as_ref(&self) -> &[u8] {
+            bytemuck::cast_slice(&self.0)
+        }
+    }
+    if cfg!(target_endian = "little") {
+        bytes::Bytes::from_owner(LeDoubles(values))
+    } else {
+        let mut out = Vec::with_capacity(8 * values.len());
+        packed_values(&values, &mut out);
+        bytes::Bytes::from(out)
     }
 }
 

@@ -151,7 +151,7 @@ async fn observe<T>(
 /// When the call's headers arrived (stamped by an interceptor, before the body is
 /// decoded, at nearly the instant tonic starts its own `grpc-timeout` timer).
 #[derive(Debug, Clone, Copy)]
-struct Arrival(Instant);
+pub(crate) struct Arrival(pub(crate) Instant);
 
 fn stamp_arrival(mut req: Request<()>) -> Result<Request<()>, Status> {
     req.extensions_mut().insert(Arrival(Instant::now()));
@@ -553,7 +553,7 @@ fn compute_response(r: ComputeResponse) -> pb::ComputeResponse {
 // ---------------------------------------------------------------- Kinematics
 
 #[derive(Debug, Clone)]
-struct KinematicsApi {
+pub(crate) struct KinematicsApi {
     service: Arc<Service>,
 }
 
@@ -1012,13 +1012,17 @@ pub fn grpc_routes(
         admin_token: options.admin_token.as_deref().map(Arc::from),
     })
     .max_decoding_message_size(options.max_message_bytes);
-    let kinematics = KinematicsServer::new(KinematicsApi { service })
-        .max_decoding_message_size(options.max_message_bytes);
+    let api = KinematicsApi { service };
+    let kinematics =
+        KinematicsServer::new(api.clone()).max_decoding_message_size(options.max_message_bytes);
+    // The bulk methods in front: see `grpc_bulk`.
+    let kinematics =
+        super::grpc_bulk::BulkRoutes::new(stamped(kinematics), api, options.max_message_bytes);
     let routes = tonic::service::Routes::new(health)
         .add_service(reflection_v1)
         .add_service(reflection_v1alpha)
         .add_service(stamped(robots))
-        .add_service(stamped(kinematics));
+        .add_service(kinematics);
     (routes, reporter)
 }
 

@@ -2,6 +2,7 @@
 
 pub mod codec;
 pub mod grpc;
+pub mod grpc_bulk;
 pub mod http;
 pub mod json;
 pub mod openapi;
