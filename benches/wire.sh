@@ -6,7 +6,11 @@
 #     HTTP with protobuf bodies, against
 #     the in-process batch engine doing the same requests (`--transport inproc`);
 #   * 1-configuration FK requests at 32 concurrent streams over gRPC, against the empty
-#     handler (gRPC health check) at the same concurrency.
+#     handler (gRPC health check) at the same concurrency;
+#   * the floor under any TCP transport (examples/tcp_floor.rs): the CPU time that
+#     bare loopback TCP takes to carry the same request and answer sizes, with nothing
+#     else done; from it and the in-process figure, the most that any server on TCP
+#     could reach on this machine with the client beside it.
 #
 #   benches/wire.sh                      # ~1 minute; DURATION=10s for longer runs
 #
@@ -29,7 +33,7 @@ mkdir -p "$OUT"
 rm -f "$OUT"/*.json
 
 if [ -z "${BIN:-}" ]; then
-  (cd "$ROOT" && cargo build --release --bins)
+  (cd "$ROOT" && cargo build --release --bins --example tcp_floor)
   BIN="$TARGET/release"
 fi
 
@@ -45,6 +49,15 @@ for _ in $(seq 100); do
   sleep 0.1
 done
 
+# The batched requests' sizes on the wire, for tcp_floor: q (8·B·n bytes) and the
+# answer's poses (8·B·K·16 bytes, K = the robot's tips), plus their few other fields.
+read -r REQ_BYTES ANS_BYTES < <(curl -sf "http://127.0.0.1:$HTTP_PORT/v1/robots/$ROBOT" | python3 -c "
+import json, sys
+d = json.load(sys.stdin); b = $BATCH
+print(8 * b * d['dof'] + 32, 8 * b * len(d['tips']) * 16 + 64 + sum(len(t) + 2 for t in d['tips']))")
+FLOOR="$BIN/examples/tcp_floor"
+[ -x "$FLOOR" ] || FLOOR="$TARGET/release/examples/tcp_floor"
+
 load() { # name args...
   local name=$1; shift
   "$BIN/kinserve-load" --no-progress --duration "$DURATION" --robot "$ROBOT" \
@@ -59,6 +72,11 @@ for r in $(seq 1 "$ROUNDS"); do
   load "httppb-r$r" --transport http --http-body protobuf --target "127.0.0.1:$HTTP_PORT" --op fk --batch "$BATCH" --concurrency "$CONC"
   load "health-r$r" --transport grpc --target "127.0.0.1:$GRPC_PORT" --op health --concurrency 32
   load "unary-r$r" --transport grpc --target "127.0.0.1:$GRPC_PORT" --op fk --batch 1 --concurrency 32
+  if [ -x "$FLOOR" ]; then
+    "$FLOOR" --request "$REQ_BYTES" --answer "$ANS_BYTES" --concurrency "$CONC" \
+      --seconds "${DURATION%s}" >"$OUT/floor-r$r.json" 2>/dev/null || true
+    sed "s/^/  [floor-r$r] /" "$OUT/floor-r$r.json"
+  fi
 done
 
 python3 - "$OUT" "$ROUNDS" <<'EOF'
@@ -81,6 +99,16 @@ httppb = med("httppb", "requests_per_s")
 health = med("health", "requests_per_s")
 unary = med("unary", "requests_per_s")
 p99 = med("unary", "latency_us", "p99")
+def floor_cpu():
+    v = []
+    for r in range(1, rounds + 1):
+        p = os.path.join(out, f"floor-r{r}.json")
+        try:
+            v.append(json.load(open(p))["cpu_us_per_request"])
+        except (OSError, ValueError, KeyError):
+            pass
+    return statistics.median(v) if v else None
+floor = floor_cpu()
 errors = {n: sum(x["errors"] for x in res(n)) for n in ["inproc", "grpc", "http", "httppb", "health", "unary"]}
 rows = [
     ("batched FK over gRPC / in process", f"{grpc:.0f} / {inproc:.0f} req/s", grpc / inproc, "≥ 0.6"),
@@ -92,6 +120,15 @@ lines = ["| measure | figures | ratio | target |", "|---|---:|---:|---|"]
 for name, fig, ratio, target in rows:
     lines.append(f"| {name} | {fig} | {ratio:.2f} | {target} |")
 lines.append(f"| 1-config FK at 32 streams, p99 latency | {p99:.0f} µs | | ≤ 1000 µs |")
+if floor is not None:
+    # The in-process run keeps every core busy: its CPU time per request is
+    # cores / rate. A TCP transport costs at least that plus the bare TCP floor.
+    cores = os.cpu_count() or 1
+    inproc_cpu = cores * 1e6 / inproc
+    lines.append(
+        f"| ceiling of any TCP transport / in process (bare TCP: {floor:.0f} µs CPU a request, "
+        f"in process {inproc_cpu:.0f} µs) | | {inproc_cpu / (inproc_cpu + floor):.2f} | |"
+    )
 text = "\n".join(lines)
 print(text)
 print("errors:", errors)
