@@ -584,6 +584,93 @@ async fn compute_parts_equal_the_single_rpcs_bit_for_bit() {
     srv.stop().await;
 }
 
+/// The bulk methods (served by `grpc_bulk` in front of tonic) on a request large
+/// enough to arrive in several HTTP/2 DATA frames and an answer of megabytes: the
+/// same values, bit for bit, as `Compute` (tonic's own path), with a `grpc-timeout`
+/// and custom metadata on the call; and their errors are every method's.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn bulk_rpcs_on_multi_frame_requests_equal_compute() {
+    let srv = Server::default().await;
+    let mut kin = srv.kin().await;
+    // 3 MB of q: at least 3 DATA frames of the server's 1 MiB maximum.
+    let batch = 40_001;
+    let q = panda_batch(batch);
+    let frames = vec!["panda_hand_tcp".to_string(), "panda_link3".to_string()];
+    let jac = pb::JacobianOptions {
+        frame: "panda_hand_tcp".into(),
+        reference: pb::Reference::Base as i32,
+        rows: vec!["vx".into(), "wz".into()],
+        point: vec![],
+    };
+    let all = kin
+        .compute(pb::ComputeRequest {
+            robot: "panda".into(),
+            q: q.clone(),
+            batch_size: batch as u32,
+            fk: Some(pb::FkOptions {
+                frames: frames.clone(),
+            }),
+            jacobian: Some(jac.clone()),
+            ..Default::default()
+        })
+        .await
+        .expect("compute")
+        .into_inner();
+    let mut req = Request::new(pb::ForwardKinematicsRequest {
+        robot: "panda".into(),
+        q: q.clone(),
+        batch_size: batch as u32,
+        frames,
+    });
+    req.set_timeout(Duration::from_secs(60));
+    req.metadata_mut()
+        .insert("x-request-id", "bulk-1".parse().expect("ascii"));
+    let fk = kin.forward_kinematics(req).await.expect("fk").into_inner();
+    assert_eq!((fk.batch_size, fk.batched, fk.dof), (batch as u32, true, 8));
+    let a_fk = all.fk.expect("fk");
+    assert_eq!(a_fk.poses.len(), batch * 2 * 16);
+    assert_eq!(bytes(&a_fk), bytes(&fk.fk.expect("fk")));
+
+    let mut req = Request::new(pb::JacobianRequest {
+        robot: "panda".into(),
+        q,
+        batch_size: batch as u32,
+        frame: jac.frame,
+        reference: jac.reference,
+        rows: jac.rows,
+        point: jac.point,
+    });
+    req.set_timeout(Duration::from_secs(60));
+    let j = kin.jacobian(req).await.expect("jacobian").into_inner();
+    assert_eq!(
+        bytes(&all.jacobian.expect("jacobian")),
+        bytes(&j.jacobian.expect("jacobian"))
+    );
+
+    // Errors of the bulk path are those of every method.
+    expect_err(
+        kin.forward_kinematics(pb::ForwardKinematicsRequest {
+            robot: "no_such_robot".into(),
+            q: vec![0.0; 8],
+            ..Default::default()
+        })
+        .await,
+        Code::NotFound,
+        "no_such_robot",
+    );
+    expect_err(
+        kin.jacobian(pb::JacobianRequest {
+            robot: "panda".into(),
+            q: vec![0.0; 7],
+            ..Default::default()
+        })
+        .await,
+        Code::InvalidArgument,
+        "q",
+    );
+    srv.stop().await;
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn stream_answers_each_message_in_order() {
     let srv = Server::default().await;
