@@ -227,18 +227,19 @@ impl Buf for Chunks {
 }
 
 /// Reads the one message of a unary call from its body: the prefix checked as soon
-/// as it has arrived (uncompressed, at most `max_message` bytes), the body read up to
-/// the message's end, the message decoded by [`codec::decode_request`].
+/// as it has arrived (uncompressed, at most `max_message` bytes), the body read to its
+/// end (bytes past the message refused), the message decoded by
+/// [`codec::decode_request`].
 async fn read_message<M: Message + Default + 'static>(
     mut body: Body,
     max_message: usize,
 ) -> Result<M, Status> {
     let mut data = Chunks::default();
+    // The message's length once its prefix has arrived (and been taken off `data`).
     let mut need: Option<usize> = None;
-    while need.is_none_or(|n| data.len < PREFIX + n) {
-        let Some(frame) = body.frame().await else {
-            break;
-        };
+    // To the end of the body, as tonic reads it (a client that sent its message ends
+    // its stream), holding at most the one message.
+    while let Some(frame) = body.frame().await {
         let frame = frame.map_err(|e| Status::from_error(e.into()))?;
         if let Ok(bytes) = frame.into_data() {
             data.push(bytes);
@@ -260,6 +261,11 @@ async fn read_message<M: Message + Default + 'static>(
                 )));
             }
             need = Some(len);
+        }
+        if need.is_some_and(|n| data.len > n) {
+            return Err(Status::invalid_argument(
+                "a unary call carries one request message; this one has more",
+            ));
         }
     }
     let Some(len) = need else {
@@ -440,6 +446,11 @@ mod tests {
             read_message(body(vec![good.clone()]), 10).await,
             tonic::Code::OutOfRange,
             "the limit is: 10 bytes",
+        );
+        check(
+            read_message(body(vec![good.clone(), good.clone()]), 1 << 20).await,
+            tonic::Code::InvalidArgument,
+            "one request message",
         );
         // q of 13 bytes: not whole doubles.
         let mut odd = vec![0, 0, 0, 0, 15, 0x12, 13];
