@@ -185,13 +185,13 @@ where
 
 /// The DATA frames of a request body, read as one buffer without joining them.
 #[derive(Debug, Default)]
-struct Chunks {
+pub struct Chunks {
     parts: VecDeque<Bytes>,
     len: usize,
 }
 
 impl Chunks {
-    fn push(&mut self, b: Bytes) {
+    pub fn push(&mut self, b: Bytes) {
         if !b.is_empty() {
             self.len += b.len();
             self.parts.push_back(b);

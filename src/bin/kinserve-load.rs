@@ -398,8 +398,8 @@ fn check_robot_name(robot: &str) -> Result<(), String> {
 #[derive(Clone)]
 struct GrpcConn {
     kin: KinematicsClient<Channel>,
-    /// The same channel, for [`RawFkResponse`] calls.
-    raw: tonic::client::Grpc<Channel>,
+    /// The same channel, for the FK calls of [`grpc_fk`].
+    channel: Channel,
     health: HealthClient<Channel>,
 }
 
@@ -424,51 +424,6 @@ struct RawFkResult {
     frames: Vec<String>,
     #[prost(bytes = "bytes", tag = "2")]
     poses: bytes::Bytes,
-}
-
-/// The codec of the load tool's FK calls: the request goes out as the bytes encoded
-/// when the workload was built (a clone of a `Bytes` is a reference count; cloning and
-/// encoding the message each time cost the client ~10 % of its CPU at 1000
-/// configurations); the answer is read as a [`RawFkResponse`].
-#[derive(Debug, Clone, Copy, Default)]
-struct PreEncoded;
-
-/// [`PreEncoded`]'s request side.
-#[derive(Debug, Clone, Copy, Default)]
-struct BytesEncoder;
-
-impl tonic::codec::Encoder for BytesEncoder {
-    type Item = Bytes;
-    type Error = tonic::Status;
-
-    fn encode(
-        &mut self,
-        item: Bytes,
-        buf: &mut tonic::codec::EncodeBuf<'_>,
-    ) -> Result<(), Self::Error> {
-        use bytes::BufMut;
-        buf.reserve(item.len());
-        buf.put_slice(&item);
-        Ok(())
-    }
-}
-
-impl tonic::codec::Codec for PreEncoded {
-    type Encode = Bytes;
-    type Decode = RawFkResponse;
-    type Encoder = BytesEncoder;
-    type Decoder = <tonic_prost::ProstCodec<pb::ForwardKinematicsRequest, RawFkResponse> as tonic::codec::Codec>::Decoder;
-
-    fn encoder(&mut self) -> Self::Encoder {
-        BytesEncoder
-    }
-
-    fn decoder(&mut self) -> Self::Decoder {
-        tonic::codec::Codec::decoder(&mut tonic_prost::ProstCodec::<
-            pb::ForwardKinematicsRequest,
-            RawFkResponse,
-        >::default())
-    }
 }
 
 /// One task's connection.
@@ -519,7 +474,8 @@ impl Prepared {
 }
 
 enum GrpcCall {
-    /// A `ForwardKinematicsRequest`, encoded once (see [`PreEncoded`]).
+    /// A `ForwardKinematicsRequest`, encoded once with its gRPC prefix (see
+    /// [`grpc_fk`]).
     Fk(Bytes),
     Jacobian(pb::JacobianRequest),
     Velocity(pb::InverseVelocityRequest),
@@ -613,20 +569,7 @@ async fn grpc_call(conn: &mut GrpcConn, call: &GrpcCall) -> Result<(u32, usize),
     let len = |v: &Option<Vec<f64>>| v.as_ref().map_or(0, Vec::len);
     let kin = &mut conn.kin;
     Ok(match call {
-        GrpcCall::Fk(m) => {
-            let raw = &mut conn.raw;
-            raw.ready()
-                .await
-                .map_err(|e| tonic::Status::unavailable(format!("channel not ready: {e}")))?;
-            let path = tonic::codegen::http::uri::PathAndQuery::from_static(
-                "/kinserve.v1.Kinematics/ForwardKinematics",
-            );
-            let r = raw
-                .unary(tonic::Request::new(m.clone()), path, PreEncoded)
-                .await?
-                .into_inner();
-            raw_fk_values(r).map_err(tonic::Status::data_loss)?
-        }
+        GrpcCall::Fk(framed) => grpc_fk(&mut conn.channel, framed).await?,
         GrpcCall::Jacobian(m) => {
             let r = kin.jacobian(m.clone()).await?.into_inner();
             (r.batch_size, len(&r.jacobian.map(|j| j.jacobians)))
@@ -793,15 +736,12 @@ fn grpc_calls(w: &Workload, batches: &[Vec<f64>]) -> Result<Vec<GrpcCall>, Strin
         .map(|q| {
             let q = q.clone();
             match w.op {
-                Op::Fk | Op::Health => GrpcCall::Fk(Bytes::from(
-                    pb::ForwardKinematicsRequest {
-                        robot: robot.clone(),
-                        q,
-                        batch_size,
-                        frames: fk_frames.clone(),
-                    }
-                    .encode_to_vec(),
-                )),
+                Op::Fk | Op::Health => GrpcCall::Fk(grpc_framed(&pb::ForwardKinematicsRequest {
+                    robot: robot.clone(),
+                    q,
+                    batch_size,
+                    frames: fk_frames.clone(),
+                })),
                 Op::Jacobian => GrpcCall::Jacobian(pb::JacobianRequest {
                     robot: robot.clone(),
                     q,
@@ -858,7 +798,7 @@ fn proto_bodies(w: &Workload, batches: &[Vec<f64>]) -> Result<Vec<Bytes>, String
     grpc_calls(w, batches)?
         .into_iter()
         .map(|c| match c {
-            GrpcCall::Fk(m) => Ok(m),
+            GrpcCall::Fk(framed) => Ok(framed.slice(GRPC_PREFIX..)),
             GrpcCall::Compute(m) => Ok(Bytes::from(m.encode_to_vec())),
             _ => Err("--http-body protobuf serves --op fk and --op compute".to_string()),
         })
@@ -876,6 +816,134 @@ fn count_proto(bytes: &[u8], fk: bool) -> Result<(u32, usize), String> {
 }
 
 /// Batch size and number of poses values of a [`RawFkResponse`].
+/// Length of a gRPC message's prefix (compression flag, big-endian u32 length).
+const GRPC_PREFIX: usize = 5;
+
+/// `msg` as the body of a gRPC call: its prefix, then its bytes.
+fn grpc_framed(msg: &impl Message) -> Bytes {
+    let len = msg.encoded_len();
+    let mut out = Vec::with_capacity(GRPC_PREFIX + len);
+    out.push(0);
+    out.extend_from_slice(&u32::try_from(len).unwrap_or(u32::MAX).to_be_bytes());
+    msg.encode_raw(&mut out);
+    Bytes::from(out)
+}
+
+/// One `Kinematics.ForwardKinematics` call as plain HTTP/2 on the channel: the request
+/// is the body framed once when the workload was built (a clone of a `Bytes` is a
+/// reference count), and the answer's DATA frames are kept as they arrived and
+/// checked in place by [`fk_answer_counts`] — the same check as every other answer
+/// (its batch size and number of values), without tonic's copy of the message into
+/// one buffer and prost's decode, which cost the client ~15 % of its CPU at 1000
+/// configurations (the client shares the cores with the server it measures).
+async fn grpc_fk(channel: &mut Channel, framed: &Bytes) -> Result<(u32, usize), tonic::Status> {
+    use http_body_util::BodyExt;
+    use tonic::Status;
+    use tower::Service;
+    futures::future::poll_fn(|cx| channel.poll_ready(cx))
+        .await
+        .map_err(|e| Status::unavailable(format!("channel not ready: {e}")))?;
+    let request = http::Request::builder()
+        .method(http::Method::POST)
+        .uri("/kinserve.v1.Kinematics/ForwardKinematics")
+        .header(http::header::CONTENT_TYPE, "application/grpc")
+        .header(http::header::TE, "trailers")
+        .body(tonic::body::Body::new(http_body_util::Full::new(
+            framed.clone(),
+        )))
+        .map_err(|e| Status::internal(format!("request: {e}")))?;
+    let response = channel
+        .call(request)
+        .await
+        .map_err(|e| Status::unavailable(format!("transport error: {e}")))?;
+    // A trailers-only answer: the error is in the headers.
+    if let Some(s) = Status::from_header_map(response.headers())
+        && s.code() != tonic::Code::Ok
+    {
+        return Err(s);
+    }
+    if response.status() != http::StatusCode::OK {
+        return Err(Status::unknown(format!(
+            "HTTP status {}",
+            response.status()
+        )));
+    }
+    let mut body = response.into_body();
+    let mut data = kinserve::api::grpc_bulk::Chunks::default();
+    let mut status = None;
+    while let Some(frame) = body.frame().await {
+        let frame = frame.map_err(|e| Status::unavailable(format!("transport error: {e}")))?;
+        match frame.into_data() {
+            Ok(bytes) => data.push(bytes),
+            Err(frame) => {
+                if let Ok(trailers) = frame.into_trailers() {
+                    status = Status::from_header_map(&trailers);
+                }
+            }
+        }
+    }
+    match status {
+        Some(s) if s.code() == tonic::Code::Ok => {}
+        Some(s) => return Err(s),
+        None => return Err(Status::unknown("the answer has no grpc-status")),
+    }
+    fk_answer_counts(&mut data).map_err(Status::data_loss)
+}
+
+/// Batch size and number of poses values of a gRPC-framed `ForwardKinematicsResponse`
+/// (one message), read without copying it: the fields it checks are read, every
+/// other field skipped, the poses' packed doubles only counted.
+fn fk_answer_counts(buf: &mut impl bytes::Buf) -> Result<(u32, usize), String> {
+    use bytes::Buf as _;
+    use prost::encoding::{DecodeContext, WireType, decode_key, decode_varint, skip_field};
+    if buf.remaining() < GRPC_PREFIX {
+        return Err("no answer message".into());
+    }
+    if buf.get_u8() != 0 {
+        return Err("a compressed answer".into());
+    }
+    let len = buf.get_u32() as usize;
+    if len != buf.remaining() {
+        return Err(format!(
+            "an answer message of {len} bytes in {} bytes",
+            buf.remaining()
+        ));
+    }
+    let err = |e: prost::DecodeError| e.to_string();
+    let (mut batch, mut bytes) = (0u32, 0usize);
+    while buf.has_remaining() {
+        let (tag, wire) = decode_key(buf).map_err(err)?;
+        match (tag, wire) {
+            (3, WireType::Varint) => {
+                batch = u32::try_from(decode_varint(buf).map_err(err)?)
+                    .map_err(|_| "batch_size past u32".to_string())?;
+            }
+            (6, WireType::LengthDelimited) => {
+                let sub = decode_varint(buf).map_err(err)? as usize;
+                if sub > buf.remaining() {
+                    return Err(format!("fk of {sub} bytes in {}", buf.remaining()));
+                }
+                let mut fk = (&mut *buf).take(sub);
+                while fk.has_remaining() {
+                    let (tag, wire) = decode_key(&mut fk).map_err(err)?;
+                    if (tag, wire) == (2, WireType::LengthDelimited) {
+                        let n = decode_varint(&mut fk).map_err(err)? as usize;
+                        if n > fk.remaining() || !n.is_multiple_of(8) {
+                            return Err(format!("{n} bytes of packed doubles"));
+                        }
+                        bytes += n;
+                        fk.advance(n);
+                    } else {
+                        skip_field(wire, tag, &mut fk, DecodeContext::default()).map_err(err)?;
+                    }
+                }
+            }
+            _ => skip_field(wire, tag, buf, DecodeContext::default()).map_err(err)?,
+        }
+    }
+    Ok((batch, bytes / 8))
+}
+
 fn raw_fk_values(r: RawFkResponse) -> Result<(u32, usize), String> {
     let bytes = r.fk.map_or(0, |f| f.poses.len());
     if !bytes.is_multiple_of(8) {
@@ -1579,9 +1647,7 @@ async fn load(args: &Args, spawned: Option<&Running>) -> Result<bool, String> {
                             kin: KinematicsClient::new(ch.clone())
                                 .max_decoding_message_size(MAX_GRPC_MESSAGE)
                                 .max_encoding_message_size(MAX_GRPC_MESSAGE),
-                            raw: tonic::client::Grpc::new(ch.clone())
-                                .max_decoding_message_size(MAX_GRPC_MESSAGE)
-                                .max_encoding_message_size(MAX_GRPC_MESSAGE),
+                            channel: ch.clone(),
                             health: HealthClient::new(ch),
                         }))
                     })
@@ -1845,6 +1911,48 @@ fn main() -> ExitCode {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn fk_answers_are_counted_in_place_from_any_split() {
+        let answer = pb::ForwardKinematicsResponse {
+            robot: "panda".into(),
+            robot_id: "sha256:ab".into(),
+            batch_size: 3,
+            batched: true,
+            dof: 8,
+            fk: Some(pb::FkResult {
+                frames: vec!["a".into(), "b".into()],
+                poses: (0..96).map(f64::from).collect(),
+            }),
+        };
+        let framed = grpc_framed(&answer);
+        for cut in 0..=framed.len() {
+            let mut data = kinserve::api::grpc_bulk::Chunks::default();
+            data.push(framed.slice(..cut));
+            data.push(framed.slice(cut..));
+            assert_eq!(fk_answer_counts(&mut data), Ok((3, 96)), "cut at {cut}");
+        }
+        let counts = |b: &[u8]| fk_answer_counts(&mut Bytes::copy_from_slice(b));
+        // Truncated, compressed, or poses that are not whole doubles.
+        assert!(counts(&framed[..framed.len() - 1]).is_err());
+        assert!(counts(&framed[..3]).is_err());
+        let mut compressed = framed.to_vec();
+        compressed[0] = 1;
+        assert!(counts(&compressed).is_err());
+        let odd = grpc_framed(&RawFkResponse {
+            batch_size: 1,
+            fk: Some(RawFkResult {
+                frames: vec![],
+                poses: Bytes::from_static(&[0; 12]),
+            }),
+        });
+        assert!(counts(&odd).is_err());
+        // An empty answer: no poses.
+        assert_eq!(
+            counts(&grpc_framed(&pb::ForwardKinematicsResponse::default())),
+            Ok((0, 0))
+        );
+    }
 
     #[test]
     fn parses_durations_and_rates() {
