@@ -35,7 +35,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
-use bytes::Bytes;
+use bytes::{Buf, Bytes};
 use clap::{Parser, ValueEnum};
 use hdrhistogram::Histogram;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -52,7 +52,6 @@ use serde::Deserialize;
 use serde_json::json;
 use tonic::transport::{Channel, Endpoint};
 use tonic_health::pb::health_check_response::ServingStatus;
-use tonic_health::pb::health_client::HealthClient;
 
 /// With `--requests` and no `--duration`, a run still stops after this long.
 const REQUESTS_TIME_CAP: Duration = Duration::from_secs(600);
@@ -400,7 +399,6 @@ struct GrpcConn {
     kin: KinematicsClient<Channel>,
     /// The same channel, for the FK calls of [`grpc_fk`].
     channel: Channel,
-    health: HealthClient<Channel>,
 }
 
 /// `ForwardKinematicsResponse` as the load tool reads it: the fields it checks, with
@@ -614,21 +612,13 @@ async fn call(conn: &mut Conn, prepared: &Prepared, i: usize, ex: &Expect) -> Re
             check_typed(batch, got, ex)
         }
         (Conn::Grpc(g), Prepared::GrpcHealth) => {
-            let r = g
-                .health
-                .check(tonic_health::pb::HealthCheckRequest {
-                    service: String::new(),
-                })
+            if grpc_health(&mut g.channel)
                 .await
                 .map_err(|s| grpc_failure(&s))?
-                .into_inner();
-            if r.status == ServingStatus::Serving as i32 {
+            {
                 Ok(())
             } else {
-                Err(Failure::new(
-                    "not serving",
-                    format!("health status {}", r.status),
-                ))
+                Err(Failure::new("not serving", "health status not SERVING"))
             }
         }
         (
@@ -829,14 +819,43 @@ fn grpc_framed(msg: &impl Message) -> Bytes {
     Bytes::from(out)
 }
 
-/// One `Kinematics.ForwardKinematics` call as plain HTTP/2 on the channel: the request
-/// is the body framed once when the workload was built (a clone of a `Bytes` is a
-/// reference count), and the answer's DATA frames are kept as they arrived and
-/// checked in place by [`fk_answer_counts`] — the same check as every other answer
-/// (its batch size and number of values), without tonic's copy of the message into
-/// one buffer and prost's decode, which cost the client ~15 % of its CPU at 1000
-/// configurations (the client shares the cores with the server it measures).
+/// One `Kinematics.ForwardKinematics` call as plain HTTP/2 on the channel (see
+/// [`grpc_raw_unary`]), its answer checked in place by [`fk_answer_counts`] — the same
+/// check as every other answer (its batch size and number of values) without tonic's
+/// copy of the message into one buffer and prost's decode, which cost the client
+/// ~25 % of its CPU at 1000 configurations (the client shares the cores with the
+/// server it measures).
 async fn grpc_fk(channel: &mut Channel, framed: &Bytes) -> Result<(u32, usize), tonic::Status> {
+    let mut data =
+        grpc_raw_unary(channel, "/kinserve.v1.Kinematics/ForwardKinematics", framed).await?;
+    fk_answer_counts(&mut data).map_err(tonic::Status::data_loss)
+}
+
+/// The empty handler, `grpc.health.v1.Health/Check` for the whole server, by the same
+/// client path as [`grpc_fk`] (so that the 1-configuration comparison is between the
+/// handlers): true when SERVING.
+async fn grpc_health(channel: &mut Channel) -> Result<bool, tonic::Status> {
+    // An empty HealthCheckRequest (service "") with its prefix.
+    let framed = Bytes::from_static(&[0, 0, 0, 0, 0]);
+    let mut data = grpc_raw_unary(channel, "/grpc.health.v1.Health/Check", &framed).await?;
+    if data.remaining() < GRPC_PREFIX || data.get_u8() != 0 {
+        return Err(tonic::Status::data_loss("no uncompressed answer message"));
+    }
+    data.advance(4);
+    let r = tonic_health::pb::HealthCheckResponse::decode(&mut data)
+        .map_err(|e| tonic::Status::data_loss(e.to_string()))?;
+    Ok(r.status == ServingStatus::Serving as i32)
+}
+
+/// A unary gRPC call as plain HTTP/2 on the channel: `framed` (a message with its gRPC
+/// prefix, built once when the workload was: a clone of a `Bytes` is a reference
+/// count) is the body; the answer is its DATA frames as they arrived, once the
+/// trailers say OK (or the error they, or a trailers-only answer's headers, carry).
+async fn grpc_raw_unary(
+    channel: &mut Channel,
+    path: &'static str,
+    framed: &Bytes,
+) -> Result<kinserve::api::grpc_bulk::Chunks, tonic::Status> {
     use http_body_util::BodyExt;
     use tonic::Status;
     use tower::Service;
@@ -845,7 +864,7 @@ async fn grpc_fk(channel: &mut Channel, framed: &Bytes) -> Result<(u32, usize), 
         .map_err(|e| Status::unavailable(format!("channel not ready: {e}")))?;
     let request = http::Request::builder()
         .method(http::Method::POST)
-        .uri("/kinserve.v1.Kinematics/ForwardKinematics")
+        .uri(path)
         .header(http::header::CONTENT_TYPE, "application/grpc")
         .header(http::header::TE, "trailers")
         .body(tonic::body::Body::new(http_body_util::Full::new(
@@ -883,11 +902,10 @@ async fn grpc_fk(channel: &mut Channel, framed: &Bytes) -> Result<(u32, usize), 
         }
     }
     match status {
-        Some(s) if s.code() == tonic::Code::Ok => {}
-        Some(s) => return Err(s),
-        None => return Err(Status::unknown("the answer has no grpc-status")),
+        Some(s) if s.code() == tonic::Code::Ok => Ok(data),
+        Some(s) => Err(s),
+        None => Err(Status::unknown("the answer has no grpc-status")),
     }
-    fk_answer_counts(&mut data).map_err(Status::data_loss)
 }
 
 /// Batch size and number of poses values of a gRPC-framed `ForwardKinematicsResponse`
@@ -1648,7 +1666,6 @@ async fn load(args: &Args, spawned: Option<&Running>) -> Result<bool, String> {
                                 .max_decoding_message_size(MAX_GRPC_MESSAGE)
                                 .max_encoding_message_size(MAX_GRPC_MESSAGE),
                             channel: ch.clone(),
-                            health: HealthClient::new(ch),
                         }))
                     })
                     .collect();
