@@ -114,11 +114,11 @@ spec:
             - name: KINSERVE_MAX_IN_FLIGHT
               value: "16"
             # Memory follows the batches in flight, above all over HTTP/JSON: 16
-            # concurrent HTTP `compute` requests of 20000 panda configurations peaked
-            # at 844 MB RSS (34 MB with batches of 1000). At most 10000 configurations
-            # per request (split larger batches: per-request overhead is negligible
-            # from ~1000 up) and 16 MiB bodies keep the worst case well inside the
-            # 1 GiB limit.
+            # concurrent HTTP `compute` requests of 10000 panda configurations peak
+            # at 692 MB RSS (mimalloc, which gives it back once idle: 63 MB 11 s
+            # later), 942 MB with batches of 20000. At most 10000 configurations per
+            # request (split larger batches: per-request overhead is negligible from
+            # ~1000 up) and 16 MiB bodies keep the worst case inside the 1 GiB limit.
             - name: KINSERVE_MAX_BATCH
               value: "10000"
             - name: KINSERVE_MAX_BODY_BYTES
