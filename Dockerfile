@@ -3,13 +3,16 @@
 # Any stable Rust >= 1.89 (nalgebra 0.35's MSRV; edition 2024).
 FROM rust:1-slim-bookworm AS builder
 WORKDIR /src
-# Build dependencies first so that code changes do not refetch/rebuild them.
+# Build dependencies first so that code changes do not refetch/rebuild them. Cargo
+# refuses a manifest whose declared targets ([[bin]], [[bench]]) have no file, so each
+# gets a stub here (tests/dockerfile.rs checks that none is missing).
 COPY Cargo.toml Cargo.lock build.rs ./
 COPY proto ./proto
 RUN mkdir -p src/bin benches examples \
     && echo 'fn main() {}' > src/main.rs && echo '' > src/lib.rs \
     && echo 'fn main() {}' > src/bin/kinserve-load.rs \
-    && echo 'fn main() {}' > benches/core.rs && echo 'fn main() {}' > examples/conformance.rs \
+    && echo 'fn main() {}' > benches/core.rs && echo 'fn main() {}' > benches/json.rs \
+    && echo 'fn main() {}' > examples/conformance.rs \
     && cargo build --release --locked --bin kinserve \
     && rm -rf src benches examples
 COPY src ./src
