@@ -199,25 +199,13 @@ impl<T: Message + 'static> Encoder for BulkEncoder<T> {
 /// in tag order, defaults skipped); false for any other message.
 pub fn encode_bulk(msg: &dyn Any, buf: &mut impl BufMut) -> bool {
     if let Some(r) = msg.downcast_ref::<pb::ForwardKinematicsResponse>() {
-        head_fields(&r.robot, &r.robot_id, r.batch_size, r.batched, r.dof, buf);
-        if let Some(fk) = &r.fk {
-            let body =
-                encoding::string::encoded_len_repeated(1, &fk.frames) + packed_len(2, &fk.poses);
-            encoding::encode_key(6, WireType::LengthDelimited, buf);
-            encoding::encode_varint(body as u64, buf);
-            encoding::string::encode_repeated(1, &fk.frames, buf);
-            packed(2, &fk.poses, buf);
-        }
+        fk_head(r, buf);
+        packed_values(r.fk.as_ref().map_or(&[][..], |f| &f.poses), buf);
         return true;
     }
     if let Some(r) = msg.downcast_ref::<pb::JacobianResponse>() {
-        head_fields(&r.robot, &r.robot_id, r.batch_size, r.batched, r.dof, buf);
-        if let Some(j) = &r.jacobian {
-            let body = jacobian_fields_len(j);
-            encoding::encode_key(6, WireType::LengthDelimited, buf);
-            encoding::encode_varint(body as u64, buf);
-            jacobian_fields(j, buf);
-        }
+        jacobian_head(r, buf);
+        packed_values(r.jacobian.as_ref().map_or(&[][..], |j| &j.jacobians), buf);
         return true;
     }
     false
@@ -248,52 +236,53 @@ impl SplitAnswer {
 /// [`SplitAnswer`] of a `ForwardKinematicsResponse`.
 pub fn split_fk(r: pb::ForwardKinematicsResponse) -> SplitAnswer {
     let mut head = Vec::with_capacity(256);
-    head_fields(
-        &r.robot,
-        &r.robot_id,
-        r.batch_size,
-        r.batched,
-        r.dof,
-        &mut head,
-    );
-    let mut values = Vec::new();
-    if let Some(fk) = r.fk {
-        let body = encoding::string::encoded_len_repeated(1, &fk.frames) + packed_len(2, &fk.poses);
-        encoding::encode_key(6, WireType::LengthDelimited, &mut head);
-        encoding::encode_varint(body as u64, &mut head);
-        encoding::string::encode_repeated(1, &fk.frames, &mut head);
-        if !fk.poses.is_empty() {
-            packed_key(2, &fk.poses, &mut head);
-            values = fk.poses;
-        }
-    }
+    fk_head(&r, &mut head);
+    let values = r.fk.map(|f| f.poses).unwrap_or_default();
     SplitAnswer { head, values }
 }
 
 /// [`SplitAnswer`] of a `JacobianResponse`.
 pub fn split_jacobian(r: pb::JacobianResponse) -> SplitAnswer {
     let mut head = Vec::with_capacity(512);
-    head_fields(
-        &r.robot,
-        &r.robot_id,
-        r.batch_size,
-        r.batched,
-        r.dof,
-        &mut head,
-    );
-    let mut values = Vec::new();
-    if let Some(mut j) = r.jacobian {
-        let body = jacobian_fields_len(&j);
-        encoding::encode_key(6, WireType::LengthDelimited, &mut head);
-        encoding::encode_varint(body as u64, &mut head);
-        values = std::mem::take(&mut j.jacobians);
-        // Fields 1–4; the Jacobians (field 5) are the values.
-        jacobian_fields(&j, &mut head);
-        if !values.is_empty() {
-            packed_key(5, &values, &mut head);
+    jacobian_head(&r, &mut head);
+    let values = r.jacobian.map(|j| j.jacobians).unwrap_or_default();
+    SplitAnswer { head, values }
+}
+
+/// Every byte of an FK answer before the values of its poses, which end the message
+/// (field 2 of field 6, the last of each).
+fn fk_head(r: &pb::ForwardKinematicsResponse, buf: &mut impl BufMut) {
+    head_fields(&r.robot, &r.robot_id, r.batch_size, r.batched, r.dof, buf);
+    if let Some(fk) = &r.fk {
+        let body = encoding::string::encoded_len_repeated(1, &fk.frames) + packed_len(2, &fk.poses);
+        encoding::encode_key(6, WireType::LengthDelimited, buf);
+        encoding::encode_varint(body as u64, buf);
+        encoding::string::encode_repeated(1, &fk.frames, buf);
+        if !fk.poses.is_empty() {
+            packed_key(2, &fk.poses, buf);
         }
     }
-    SplitAnswer { head, values }
+}
+
+/// Every byte of a Jacobian answer before the values of its Jacobians, which end the
+/// message (field 5 of field 6, the last of each).
+fn jacobian_head(r: &pb::JacobianResponse, buf: &mut impl BufMut) {
+    head_fields(&r.robot, &r.robot_id, r.batch_size, r.batched, r.dof, buf);
+    if let Some(j) = &r.jacobian {
+        encoding::encode_key(6, WireType::LengthDelimited, buf);
+        encoding::encode_varint(jacobian_fields_len(j) as u64, buf);
+        if !j.frame.is_empty() {
+            encoding::string::encode(1, &j.frame, buf);
+        }
+        if j.reference != 0 {
+            encoding::int32::encode(2, &j.reference, buf);
+        }
+        encoding::string::encode_repeated(3, &j.rows, buf);
+        encoding::string::encode_repeated(4, &j.columns, buf);
+        if !j.jacobians.is_empty() {
+            packed_key(5, &j.jacobians, buf);
+        }
+    }
 }
 
 /// Fields 1–5 shared by the bulk answers: robot, robot_id, batch_size, batched, dof.
@@ -340,18 +329,6 @@ fn jacobian_fields_len(j: &pb::JacobianResult) -> usize {
         + packed_len(5, &j.jacobians)
 }
 
-fn jacobian_fields(j: &pb::JacobianResult, buf: &mut impl BufMut) {
-    if !j.frame.is_empty() {
-        encoding::string::encode(1, &j.frame, buf);
-    }
-    if j.reference != 0 {
-        encoding::int32::encode(2, &j.reference, buf);
-    }
-    encoding::string::encode_repeated(3, &j.rows, buf);
-    encoding::string::encode_repeated(4, &j.columns, buf);
-    packed(5, &j.jacobians, buf);
-}
-
 /// Length of a packed `repeated double` field (0 when empty: not written).
 fn packed_len(tag: u32, v: &[f64]) -> usize {
     if v.is_empty() {
@@ -361,24 +338,19 @@ fn packed_len(tag: u32, v: &[f64]) -> usize {
     }
 }
 
-/// A packed `repeated double`: key, byte length, the values little-endian, copied
-/// into the buffer a block at a time.
-fn packed(tag: u32, v: &[f64], buf: &mut impl BufMut) {
-    if v.is_empty() {
-        return;
-    }
-    packed_key(tag, v, buf);
-    packed_values(v, buf);
-}
-
 /// The key and byte length of a non-empty packed `repeated double`.
 fn packed_key(tag: u32, v: &[f64], buf: &mut impl BufMut) {
     encoding::encode_key(tag, WireType::LengthDelimited, buf);
     encoding::encode_varint(8 * v.len() as u64, buf);
 }
 
-/// The values of a packed `repeated double`, little-endian.
+/// The values of a packed `repeated double`, little-endian, copied into the buffer at
+/// once (a block at a time on a big-endian machine; prost writes them one by one).
 fn packed_values(v: &[f64], buf: &mut impl BufMut) {
+    if cfg!(target_endian = "little") {
+        // The doubles' own bytes are their wire form.
+        return buf.put_slice(bytemuck::cast_slice(v));
+    }
     let mut block = [0u8; 8 * 512];
     for chunk in v.chunks(512) {
         for (dst, x) in block.chunks_exact_mut(8).zip(chunk) {
