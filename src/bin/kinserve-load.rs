@@ -401,29 +401,6 @@ struct GrpcConn {
     channel: Channel,
 }
 
-/// `ForwardKinematicsResponse` as the load tool reads it: the fields it checks, with
-/// `fk.poses` (packed doubles: a length-delimited run of little-endian f64) kept as
-/// its bytes — wire-compatible with the real message, decoded without prost's
-/// per-element loop, which costs the client more CPU than the server spends
-/// encoding. (Clients in C++, Go, Java and Python's upb decode packed doubles in bulk
-/// too.) The count of values is checked as for every other answer.
-#[derive(Clone, PartialEq, prost::Message)]
-struct RawFkResponse {
-    #[prost(uint32, tag = "3")]
-    batch_size: u32,
-    #[prost(message, optional, tag = "6")]
-    fk: Option<RawFkResult>,
-}
-
-/// `FkResult` with its poses as bytes (see [`RawFkResponse`]).
-#[derive(Clone, PartialEq, prost::Message)]
-struct RawFkResult {
-    #[prost(string, repeated, tag = "1")]
-    frames: Vec<String>,
-    #[prost(bytes = "bytes", tag = "2")]
-    poses: bytes::Bytes,
-}
-
 /// One task's connection.
 #[derive(Clone)]
 enum Conn {
@@ -795,17 +772,16 @@ fn proto_bodies(w: &Workload, batches: &[Vec<f64>]) -> Result<Vec<Bytes>, String
         .collect()
 }
 
-/// Batch size and number of result values of a protobuf answer: `fk` read as a
-/// [`RawFkResponse`], `compute` as a `ComputeResponse`.
-fn count_proto(bytes: &[u8], fk: bool) -> Result<(u32, usize), String> {
+/// Batch size and number of result values of a protobuf answer: `fk` counted in
+/// place by [`fk_message_counts`], `compute` decoded as a `ComputeResponse`.
+fn count_proto(mut bytes: &[u8], fk: bool) -> Result<(u32, usize), String> {
     if fk {
-        return raw_fk_values(RawFkResponse::decode(bytes).map_err(|e| e.to_string())?);
+        return fk_message_counts(&mut bytes);
     }
     let r = pb::ComputeResponse::decode(bytes).map_err(|e| e.to_string())?;
     Ok((r.batch_size, compute_values(&r)))
 }
 
-/// Batch size and number of poses values of a [`RawFkResponse`].
 /// Length of a gRPC message's prefix (compression flag, big-endian u32 length).
 const GRPC_PREFIX: usize = 5;
 
@@ -908,12 +884,8 @@ async fn grpc_raw_unary(
     }
 }
 
-/// Batch size and number of poses values of a gRPC-framed `ForwardKinematicsResponse`
-/// (one message), read without copying it: the fields it checks are read, every
-/// other field skipped, the poses' packed doubles only counted.
+/// [`fk_message_counts`] of a gRPC-framed answer (one uncompressed message).
 fn fk_answer_counts(buf: &mut impl bytes::Buf) -> Result<(u32, usize), String> {
-    use bytes::Buf as _;
-    use prost::encoding::{DecodeContext, WireType, decode_key, decode_varint, skip_field};
     if buf.remaining() < GRPC_PREFIX {
         return Err("no answer message".into());
     }
@@ -927,6 +899,16 @@ fn fk_answer_counts(buf: &mut impl bytes::Buf) -> Result<(u32, usize), String> {
             buf.remaining()
         ));
     }
+    fk_message_counts(buf)
+}
+
+/// Batch size and number of poses values of a `ForwardKinematicsResponse`, read
+/// without copying or decoding it: the fields it checks are read, every other field
+/// skipped, the poses' packed doubles only counted (prost's per-element decode cost
+/// the client more CPU than the server spends encoding). The count is checked as for
+/// every other answer.
+fn fk_message_counts(buf: &mut impl bytes::Buf) -> Result<(u32, usize), String> {
+    use prost::encoding::{DecodeContext, WireType, decode_key, decode_varint, skip_field};
     let err = |e: prost::DecodeError| e.to_string();
     let (mut batch, mut bytes) = (0u32, 0usize);
     while buf.has_remaining() {
@@ -960,14 +942,6 @@ fn fk_answer_counts(buf: &mut impl bytes::Buf) -> Result<(u32, usize), String> {
         }
     }
     Ok((batch, bytes / 8))
-}
-
-fn raw_fk_values(r: RawFkResponse) -> Result<(u32, usize), String> {
-    let bytes = r.fk.map_or(0, |f| f.poses.len());
-    if !bytes.is_multiple_of(8) {
-        return Err(format!("{bytes} bytes of packed doubles"));
-    }
-    Ok((r.batch_size, bytes / 8))
 }
 
 /// Number of result values of every part of a `ComputeResponse`.
@@ -1956,14 +1930,17 @@ mod tests {
         let mut compressed = framed.to_vec();
         compressed[0] = 1;
         assert!(counts(&compressed).is_err());
-        let odd = grpc_framed(&RawFkResponse {
-            batch_size: 1,
-            fk: Some(RawFkResult {
-                frames: vec![],
-                poses: Bytes::from_static(&[0; 12]),
-            }),
-        });
+        // batch_size 1, then fk { poses: 12 bytes }.
+        let mut odd = vec![0, 0, 0, 0, 18, 0x18, 1, 0x32, 14, 0x12, 12];
+        odd.extend_from_slice(&[0; 12]);
         assert!(counts(&odd).is_err());
+        odd[10] = 8;
+        odd[8] = 10;
+        odd[4] = 14;
+        odd.truncate(5 + 14);
+        assert_eq!(counts(&odd), Ok((1, 1)));
+        // The HTTP protobuf body: the same message without the prefix.
+        assert_eq!(count_proto(&odd[5..], true), Ok((1, 1)));
         // An empty answer: no poses.
         assert_eq!(
             counts(&grpc_framed(&pb::ForwardKinematicsResponse::default())),
