@@ -5,8 +5,9 @@
 //!   failures;
 //! * the bulk answers (`ForwardKinematicsResponse`, `JacobianResponse`) are encoded
 //!   by [`encode_bulk`], byte for byte what prost writes, but with the packed doubles
-//!   copied in blocks instead of prost's per-element writes (the largest cost of a
-//!   batched FK answer after the kinematics);
+//!   copied at once instead of prost's per-element writes (the largest cost of a
+//!   batched FK answer after the kinematics), or split off to be sent without a copy
+//!   ([`SplitAnswer`], for `grpc_bulk`);
 //! * the requests' joint values (`q`, field 2 of every batched request) are decoded
 //!   by [`decode_with_bulk_q`]: the packed doubles converted in blocks instead of
 //!   prost's one `get_f64_le` each (7 % of a batched FK server's CPU).
