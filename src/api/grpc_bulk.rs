@@ -37,7 +37,7 @@ const JACOBIAN_PATH: &str = "/kinserve.v1.Kinematics/Jacobian";
 /// Length of the prefix of a gRPC message: a compression flag and a big-endian u32.
 const PREFIX: usize = 5;
 
-/// Serves [`FK_PATH`] and [`JACOBIAN_PATH`] itself (see the module doc) and passes
+/// Serves `FK_PATH` and `JACOBIAN_PATH` itself (see the module doc) and passes
 /// every other call to `inner`, the tonic `Kinematics` service.
 #[derive(Debug, Clone)]
 pub struct BulkRoutes<S> {
