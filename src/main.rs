@@ -37,6 +37,12 @@ struct Args {
     /// CPU worker threads for the kinematics (0 = one per core).
     #[arg(long, env = "KINSERVE_THREADS", default_value_t = 0)]
     threads: usize,
+    /// Async I/O threads (tokio workers) serving both transports (0 = one per core).
+    /// Fewer than the cores leaves the rest to the CPU pool or to other processes:
+    /// with a load generator on the same machine, `--io-threads 1` keeps the two from
+    /// taking turns on one core (see the README's Performance section).
+    #[arg(long, env = "KINSERVE_IO_THREADS", default_value_t = 0)]
+    io_threads: usize,
     /// Most configurations in one request.
     #[arg(long, env = "KINSERVE_MAX_BATCH", default_value_t = 100_000)]
     max_batch: usize,
@@ -118,10 +124,12 @@ fn main() -> std::process::ExitCode {
             tracing_subscriber::EnvFilter::try_new(&args.log).unwrap_or_else(|_| "info".into()),
         )
         .init();
-    let runtime = match tokio::runtime::Builder::new_multi_thread()
-        .enable_all()
-        .build()
-    {
+    let mut builder = tokio::runtime::Builder::new_multi_thread();
+    builder.enable_all();
+    if args.io_threads > 0 {
+        builder.worker_threads(args.io_threads);
+    }
+    let runtime = match builder.build() {
         Ok(rt) => rt,
         Err(e) => {
             eprintln!("kinserve: cannot start the runtime: {e}");
@@ -160,6 +168,7 @@ fn main() -> std::process::ExitCode {
             http = %running.http_addr,
             grpc = %running.grpc_addr,
             threads = running.service.engine().threads(),
+            io_threads = tokio::runtime::Handle::current().metrics().num_workers(),
             admin_token = args.admin_token.is_some(),
             "kinserve listening: HTTP/JSON on http://{} , gRPC on {}",
             running.http_addr,

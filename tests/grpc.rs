@@ -1682,3 +1682,137 @@ async fn tiny_deadline_on_a_huge_batch_is_cancelled_by_tonic() {
     expect_err(kin.compute(req).await, Code::Cancelled, "Timeout expired");
     srv.stop().await;
 }
+
+/// One gRPC call as plain HTTP/2 on `channel`: the answer's DATA frames as they
+/// arrived, and its trailers.
+async fn raw_call(
+    channel: &mut Channel,
+    path: &str,
+    msg: &impl Message,
+) -> (Vec<bytes::Bytes>, http::HeaderMap) {
+    use http_body_util::BodyExt;
+    use tower::{Service as _, ServiceExt as _};
+    let body = msg.encode_to_vec();
+    let mut framed = vec![0u8];
+    framed.extend_from_slice(&(body.len() as u32).to_be_bytes());
+    framed.extend_from_slice(&body);
+    let req = http::Request::post(format!("http://{}{path}", "localhost"))
+        .header("content-type", "application/grpc")
+        .header("te", "trailers")
+        .body(tonic::body::Body::new(http_body_util::Full::new(
+            bytes::Bytes::from(framed),
+        )))
+        .expect("request");
+    let answer = channel
+        .ready()
+        .await
+        .expect("ready")
+        .call(req)
+        .await
+        .expect("call");
+    assert_eq!(answer.status(), 200);
+    let mut body = answer.into_body();
+    let (mut frames, mut trailers) = (Vec::new(), http::HeaderMap::new());
+    while let Some(frame) = body.frame().await {
+        match frame.expect("frame").into_data() {
+            Ok(data) => frames.push(data),
+            Err(f) => trailers = f.into_trailers().expect("trailers"),
+        }
+    }
+    (frames, trailers)
+}
+
+/// Small answers (256 bytes to 2 KB) come in DATA frames below h2's copy threshold,
+/// both from the bulk path (FK) and from tonic's (singularity), with the same bytes;
+/// large answers in whole frames.
+#[tokio::test]
+async fn small_answers_arrive_in_frames_below_the_copy_threshold() {
+    let srv = Server::default().await;
+    let mut channel = srv.channel().await;
+    let mut kin = srv.kin().await;
+    let q = vec![0.1, -0.4, 0.3, -1.9, 0.2, 1.6, 0.7, 0.01];
+    let fk = pb::ForwardKinematicsRequest {
+        robot: "panda".into(),
+        q: q.clone(),
+        ..Default::default()
+    };
+    let sing = pb::SingularityRequest {
+        robot: "panda".into(),
+        q: q.clone(),
+        frame: "panda_hand_tcp".into(),
+        ..Default::default()
+    };
+    let (fk_frames, fk_trailers) = raw_call(
+        &mut channel,
+        "/kinserve.v1.Kinematics/ForwardKinematics",
+        &fk,
+    )
+    .await;
+    let (sing_frames, sing_trailers) =
+        raw_call(&mut channel, "/kinserve.v1.Kinematics/Singularity", &sing).await;
+    let typed_fk = kin.forward_kinematics(fk).await.expect("fk").into_inner();
+    let typed_sing = kin
+        .singularity(sing)
+        .await
+        .expect("singularity")
+        .into_inner();
+    for (name, frames, trailers, typed) in [
+        ("fk", &fk_frames, &fk_trailers, typed_fk.encode_to_vec()),
+        (
+            "singularity",
+            &sing_frames,
+            &sing_trailers,
+            typed_sing.encode_to_vec(),
+        ),
+    ] {
+        assert_eq!(
+            trailers.get("grpc-status").map(|v| v.as_bytes()),
+            Some(&b"0"[..])
+        );
+        let joined = frames.concat();
+        assert!(
+            joined.len() > 256 && joined.len() <= 2040,
+            "{name}: {} bytes",
+            joined.len()
+        );
+        assert!(frames.len() >= 2, "{name}: {} frames", frames.len());
+        assert!(
+            frames.iter().all(|f| f.len() <= 255),
+            "{name}: frames of {:?} bytes",
+            frames.iter().map(|f| f.len()).collect::<Vec<_>>()
+        );
+        // A 5-byte prefix, then the message as the typed client decodes it (the
+        // request ids differ: compare without the metadata).
+        assert_eq!(joined[0], 0, "{name}: uncompressed");
+        let len = u32::from_be_bytes(joined[1..5].try_into().expect("4 bytes")) as usize;
+        assert_eq!(len, joined.len() - 5, "{name}");
+        assert_eq!(
+            &joined[5..],
+            &typed[..],
+            "{name}: other bytes than the typed call's"
+        );
+    }
+
+    // 64 configurations of FK: a 24 KB answer, its poses left whole (h2 splits them
+    // at the client's 16 KiB frame size).
+    let big = pb::ForwardKinematicsRequest {
+        robot: "panda".into(),
+        q: q.repeat(64),
+        batch_size: 64,
+        ..Default::default()
+    };
+    let (frames, _) = raw_call(
+        &mut channel,
+        "/kinserve.v1.Kinematics/ForwardKinematics",
+        &big,
+    )
+    .await;
+    let sizes: Vec<usize> = frames.iter().map(|f| f.len()).collect();
+    assert_eq!(
+        sizes.iter().sum::<usize>() - sizes[0],
+        64 * 3 * 16 * 8,
+        "{sizes:?}"
+    );
+    assert!(sizes[1..].iter().all(|&n| n > 2040), "{sizes:?}");
+    srv.stop().await;
+}

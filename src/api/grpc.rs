@@ -1087,6 +1087,10 @@ pub async fn serve_grpc(
         builder = builder.max_connection_age(age);
     }
     let res = builder
+        // Small answers in frames that h2 copies: one `writev` a call (see the module).
+        .layer(tower::util::MapResponseLayer::new(
+            |r: http::Response<tonic::body::Body>| r.map(super::small_frames::SmallFrames::new),
+        ))
         .add_routes(routes)
         .serve_with_incoming_shutdown(incoming, signal)
         .await;

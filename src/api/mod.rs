@@ -6,3 +6,4 @@ pub mod grpc_bulk;
 pub mod http;
 pub mod json;
 pub mod openapi;
+pub mod small_frames;
