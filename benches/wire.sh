@@ -6,7 +6,11 @@
 #     HTTP with protobuf bodies, against
 #     the in-process batch engine doing the same requests (`--transport inproc`);
 #   * 1-configuration FK requests at 32 concurrent streams over gRPC, against the empty
-#     handler (gRPC health check) at the same concurrency;
+#     handler (gRPC health check) at the same concurrency: with every process's
+#     default threads (32 connections, one stream each), and with the two cores
+#     split between the two processes (a second server with `--io-threads 1`,
+#     `kinserve-load --client-threads 1`, 32 streams on one connection), where the
+#     client's and the server's threads no longer take turns on a core;
 #   * the floor under any TCP transport (examples/tcp_floor.rs): the CPU time that
 #     bare loopback TCP takes to carry the same request and answer sizes, with nothing
 #     else done; from it and the in-process figure, the most that any server on TCP
@@ -43,10 +47,17 @@ GRPC_PORT=$(free_port)
 "$BIN/kinserve" --http-addr "127.0.0.1:$HTTP_PORT" --grpc-addr "127.0.0.1:$GRPC_PORT" \
   --robots-dir "$ROOT/robots" >"$OUT/server.log" 2>&1 &
 SERVER=$!
-trap 'kill $SERVER 2>/dev/null || true; wait $SERVER 2>/dev/null || true' EXIT
-for _ in $(seq 100); do
-  curl -sf "http://127.0.0.1:$HTTP_PORT/readyz" >/dev/null 2>&1 && break
-  sleep 0.1
+SPLIT_HTTP_PORT=$(free_port)
+SPLIT_GRPC_PORT=$(free_port)
+"$BIN/kinserve" --http-addr "127.0.0.1:$SPLIT_HTTP_PORT" --grpc-addr "127.0.0.1:$SPLIT_GRPC_PORT" \
+  --robots-dir "$ROOT/robots" --io-threads 1 >"$OUT/server-split.log" 2>&1 &
+SPLIT=$!
+trap 'kill $SERVER $SPLIT 2>/dev/null || true; wait $SERVER $SPLIT 2>/dev/null || true' EXIT
+for port in "$HTTP_PORT" "$SPLIT_HTTP_PORT"; do
+  for _ in $(seq 100); do
+    curl -sf "http://127.0.0.1:$port/readyz" >/dev/null 2>&1 && break
+    sleep 0.1
+  done
 done
 
 # The batched requests' sizes on the wire, for tcp_floor: q (8·B·n bytes) and the
@@ -72,6 +83,10 @@ for r in $(seq 1 "$ROUNDS"); do
   load "httppb-r$r" --transport http --http-body protobuf --target "127.0.0.1:$HTTP_PORT" --op fk --batch "$BATCH" --concurrency "$CONC"
   load "health-r$r" --transport grpc --target "127.0.0.1:$GRPC_PORT" --op health --concurrency 32
   load "unary-r$r" --transport grpc --target "127.0.0.1:$GRPC_PORT" --op fk --batch 1 --concurrency 32
+  load "health-split-r$r" --transport grpc --target "127.0.0.1:$SPLIT_GRPC_PORT" --op health \
+    --concurrency 32 --connections 1 --client-threads 1
+  load "unary-split-r$r" --transport grpc --target "127.0.0.1:$SPLIT_GRPC_PORT" --op fk --batch 1 \
+    --concurrency 32 --connections 1 --client-threads 1
   if [ -x "$FLOOR" ]; then
     "$FLOOR" --request "$REQ_BYTES" --answer "$ANS_BYTES" --concurrency "$CONC" \
       --seconds "${DURATION%s}" >"$OUT/floor-r$r.json" 2>/dev/null || true
@@ -99,6 +114,11 @@ httppb = med("httppb", "requests_per_s")
 health = med("health", "requests_per_s")
 unary = med("unary", "requests_per_s")
 p99 = med("unary", "latency_us", "p99")
+health_p99 = med("health", "latency_us", "p99")
+health_split = med("health-split", "requests_per_s")
+unary_split = med("unary-split", "requests_per_s")
+p99_split = med("unary-split", "latency_us", "p99")
+health_p99_split = med("health-split", "latency_us", "p99")
 def floor_cpu():
     v = []
     for r in range(1, rounds + 1):
@@ -109,7 +129,8 @@ def floor_cpu():
             pass
     return statistics.median(v) if v else None
 floor = floor_cpu()
-errors = {n: sum(x["errors"] for x in res(n)) for n in ["inproc", "grpc", "http", "httppb", "health", "unary"]}
+errors = {n: sum(x["errors"] for x in res(n))
+          for n in ["inproc", "grpc", "http", "httppb", "health", "unary", "health-split", "unary-split"]}
 rows = [
     ("batched FK over gRPC / in process", f"{grpc:.0f} / {inproc:.0f} req/s", grpc / inproc, "≥ 0.6"),
     ("batched FK over HTTP/JSON / in process", f"{http:.0f} / {inproc:.0f} req/s", http / inproc, "≥ 0.25"),
@@ -119,7 +140,10 @@ rows = [
 lines = ["| measure | figures | ratio | target |", "|---|---:|---:|---|"]
 for name, fig, ratio, target in rows:
     lines.append(f"| {name} | {fig} | {ratio:.2f} | {target} |")
-lines.append(f"| 1-config FK at 32 streams, p99 latency | {p99:.0f} µs | | ≤ 1000 µs |")
+lines.append(f"| 1-config FK at 32 streams, p99 latency (empty handler's: {health_p99:.0f} µs) | {p99:.0f} µs | | ≤ 1000 µs |")
+lines.append(f"| the same, cores split (server --io-threads 1, client 1 thread, 1 connection) / empty handler | "
+             f"{unary_split:.0f} / {health_split:.0f} req/s | {unary_split / health_split:.2f} | ≥ 0.7 |")
+lines.append(f"| its p99 latency (empty handler's: {health_p99_split:.0f} µs) | {p99_split:.0f} µs | | ≤ 1000 µs |")
 if floor is not None:
     # The in-process run keeps every core busy: its CPU time per request is
     # cores / rate. A TCP transport costs at least that plus the bare TCP floor.
