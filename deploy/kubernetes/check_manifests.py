@@ -69,6 +69,8 @@ def main() -> None:
     check(c["livenessProbe"]["httpGet"]["path"] == "/healthz", "HTTP liveness probe on /healthz")
     threads = env["KINSERVE_THREADS"]["valueFrom"]["resourceFieldRef"]
     check(threads["resource"] == "limits.cpu", "CPU workers = the CPU limit")
+    io_threads = env["KINSERVE_IO_THREADS"]["valueFrom"]["resourceFieldRef"]
+    check(io_threads["resource"] == "limits.cpu", "async I/O threads = the CPU limit")
 
     # Termination: preStop + the server's drain fit in the grace period, and the drain
     # outlasts the longest request.

@@ -108,6 +108,14 @@ spec:
                   containerName: kinserve
                   resource: limits.cpu
                   divisor: "1"
+            # As many async I/O threads: sized from the limit, not from the node's
+            # cores (a large node would otherwise get a thread per node core).
+            - name: KINSERVE_IO_THREADS
+              valueFrom:
+                resourceFieldRef:
+                  containerName: kinserve
+                  resource: limits.cpu
+                  divisor: "1"
             # Two CPU workers are saturated by a handful of batches: shed the rest
             # early (503 / RESOURCE_EXHAUSTED, retried on another pod) instead of
             # queueing them here.
