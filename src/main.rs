@@ -41,7 +41,8 @@ struct Args {
     /// Fewer than the cores leaves the rest to the CPU pool or to other processes:
     /// with a load generator on the same machine, `--io-threads 1` keeps the two from
     /// taking turns on one core (see the README's Performance section).
-    #[arg(long, env = "KINSERVE_IO_THREADS", default_value_t = 0)]
+    #[arg(long, env = "KINSERVE_IO_THREADS", default_value_t = 0,
+          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(0..=1024))]
     io_threads: usize,
     /// Most configurations in one request.
     #[arg(long, env = "KINSERVE_MAX_BATCH", default_value_t = 100_000)]
