@@ -79,10 +79,7 @@ fn http_app(service: Arc<Service>) -> axum::Router {
 /// A gRPC unary call through the real routes; the answer's `grpc-status`.
 async fn grpc_call(path: &str, msg: &impl Message) -> i32 {
     let (routes, _health) = grpc_routes(service(), &GrpcOptions::default());
-    let m = msg.encode_to_vec();
-    let mut framed = vec![0u8];
-    framed.extend_from_slice(&u32::try_from(m.len()).expect("small").to_be_bytes());
-    framed.extend_from_slice(&m);
+    let framed = kinserve::api::grpc_bulk::frame_message(msg).expect("small");
     let req = Request::builder()
         .method("POST")
         .uri(path)

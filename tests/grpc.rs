@@ -9,6 +9,7 @@ use std::time::{Duration, Instant};
 use kinserve::api::grpc::pb::kinematics_client::KinematicsClient;
 use kinserve::api::grpc::pb::robots_client::RobotsClient;
 use kinserve::api::grpc::{GrpcOptions, pb, serve_grpc};
+use kinserve::api::grpc_bulk;
 use kinserve::service::{Limits, Service};
 use prost::Message;
 use tokio::net::TcpListener;
@@ -1683,43 +1684,19 @@ async fn tiny_deadline_on_a_huge_batch_is_cancelled_by_tonic() {
     srv.stop().await;
 }
 
-/// One gRPC call as plain HTTP/2 on `channel`: the answer's DATA frames as they
-/// arrived, and its trailers.
+/// One gRPC call as plain HTTP/2 on `channel` by `grpc_bulk::call_unary` (an error
+/// unless the answer is HTTP 200 with `grpc-status: 0`): its DATA frames as they
+/// arrived.
 async fn raw_call(
     channel: &mut Channel,
-    path: &str,
+    path: &'static str,
     msg: &impl Message,
-) -> (Vec<bytes::Bytes>, http::HeaderMap) {
-    use http_body_util::BodyExt;
-    use tower::{Service as _, ServiceExt as _};
-    let body = msg.encode_to_vec();
-    let mut framed = vec![0u8];
-    framed.extend_from_slice(&(body.len() as u32).to_be_bytes());
-    framed.extend_from_slice(&body);
-    let req = http::Request::post(format!("http://{}{path}", "localhost"))
-        .header("content-type", "application/grpc")
-        .header("te", "trailers")
-        .body(tonic::body::Body::new(http_body_util::Full::new(
-            bytes::Bytes::from(framed),
-        )))
-        .expect("request");
-    let answer = channel
-        .ready()
+) -> Vec<bytes::Bytes> {
+    let framed = grpc_bulk::frame_message(msg).expect("small");
+    let answer = grpc_bulk::call_unary(channel, path, &framed)
         .await
-        .expect("ready")
-        .call(req)
-        .await
-        .expect("call");
-    assert_eq!(answer.status(), 200);
-    let mut body = answer.into_body();
-    let (mut frames, mut trailers) = (Vec::new(), http::HeaderMap::new());
-    while let Some(frame) = body.frame().await {
-        match frame.expect("frame").into_data() {
-            Ok(data) => frames.push(data),
-            Err(f) => trailers = f.into_trailers().expect("trailers"),
-        }
-    }
-    (frames, trailers)
+        .expect("an OK answer");
+    answer.parts().cloned().collect()
 }
 
 /// Small answers (256 bytes to 2 KB) come in DATA frames below h2's copy threshold,
@@ -1742,33 +1719,23 @@ async fn small_answers_arrive_in_frames_below_the_copy_threshold() {
         frame: "panda_hand_tcp".into(),
         ..Default::default()
     };
-    let (fk_frames, fk_trailers) = raw_call(
+    let fk_frames = raw_call(
         &mut channel,
         "/kinserve.v1.Kinematics/ForwardKinematics",
         &fk,
     )
     .await;
-    let (sing_frames, sing_trailers) =
-        raw_call(&mut channel, "/kinserve.v1.Kinematics/Singularity", &sing).await;
+    let sing_frames = raw_call(&mut channel, "/kinserve.v1.Kinematics/Singularity", &sing).await;
     let typed_fk = kin.forward_kinematics(fk).await.expect("fk").into_inner();
     let typed_sing = kin
         .singularity(sing)
         .await
         .expect("singularity")
         .into_inner();
-    for (name, frames, trailers, typed) in [
-        ("fk", &fk_frames, &fk_trailers, typed_fk.encode_to_vec()),
-        (
-            "singularity",
-            &sing_frames,
-            &sing_trailers,
-            typed_sing.encode_to_vec(),
-        ),
+    for (name, frames, typed) in [
+        ("fk", &fk_frames, typed_fk.encode_to_vec()),
+        ("singularity", &sing_frames, typed_sing.encode_to_vec()),
     ] {
-        assert_eq!(
-            trailers.get("grpc-status").map(|v| v.as_bytes()),
-            Some(&b"0"[..])
-        );
         let joined = frames.concat();
         assert!(
             joined.len() > 256 && joined.len() <= 2040,
@@ -1801,7 +1768,7 @@ async fn small_answers_arrive_in_frames_below_the_copy_threshold() {
         batch_size: 64,
         ..Default::default()
     };
-    let (frames, _) = raw_call(
+    let frames = raw_call(
         &mut channel,
         "/kinserve.v1.Kinematics/ForwardKinematics",
         &big,

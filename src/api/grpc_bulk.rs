@@ -11,6 +11,9 @@
 //! application/grpc`, one length-prefixed message, `grpc-status: 0` trailers; an error
 //! as a trailers-only answer from [`Status::into_http`]). Everything else, and a
 //! request with a `grpc-encoding`, goes to the wrapped tonic service.
+//!
+//! The same framing serves the client side of plain HTTP/2 calls ([`frame_message`],
+//! [`call_unary`], [`open_answer`]): `kinserve-load` and the tests call with them.
 
 use std::collections::VecDeque;
 use std::convert::Infallible;
@@ -35,7 +38,101 @@ const FK_PATH: &str = "/kinserve.v1.Kinematics/ForwardKinematics";
 const JACOBIAN_PATH: &str = "/kinserve.v1.Kinematics/Jacobian";
 
 /// Length of the prefix of a gRPC message: a compression flag and a big-endian u32.
-const PREFIX: usize = 5;
+pub const PREFIX: usize = 5;
+
+/// The prefix of an uncompressed gRPC message of `len` bytes; `None` past gRPC's
+/// 4 GiB.
+fn message_prefix(len: usize) -> Option<[u8; PREFIX]> {
+    let len = u32::try_from(len).ok()?.to_be_bytes();
+    Some([0, len[0], len[1], len[2], len[3]])
+}
+
+/// `msg` as the body of a unary gRPC call: its uncompressed prefix, then its bytes;
+/// `None` for a message past gRPC's 4 GiB.
+pub fn frame_message(msg: &impl Message) -> Option<Bytes> {
+    let len = msg.encoded_len();
+    let mut out = Vec::with_capacity(PREFIX + len);
+    out.extend_from_slice(&message_prefix(len)?);
+    msg.encode_raw(&mut out);
+    Some(Bytes::from(out))
+}
+
+/// Takes the prefix off the one message of an answer read by [`call_unary`]: an
+/// error unless it is uncompressed and exactly the rest of `buf`.
+pub fn open_answer(buf: &mut impl Buf) -> Result<(), String> {
+    if buf.remaining() < PREFIX {
+        return Err("no answer message".into());
+    }
+    if buf.get_u8() != 0 {
+        return Err("a compressed answer".into());
+    }
+    let len = buf.get_u32() as usize;
+    if len != buf.remaining() {
+        return Err(format!(
+            "an answer message of {len} bytes in {} bytes",
+            buf.remaining()
+        ));
+    }
+    Ok(())
+}
+
+/// A unary gRPC call as plain HTTP/2 on `channel` (the client side, for
+/// `kinserve-load` and the tests): `framed` (from [`frame_message`]; a clone of a
+/// `Bytes` is a reference count) is the body; the answer is its DATA frames as they
+/// arrived, once the trailers say OK (or the error they, or a trailers-only answer's
+/// headers, carry).
+pub async fn call_unary(
+    channel: &mut tonic::transport::Channel,
+    path: &'static str,
+    framed: &Bytes,
+) -> Result<Chunks, Status> {
+    use tower::Service;
+    futures::future::poll_fn(|cx| channel.poll_ready(cx))
+        .await
+        .map_err(|e| Status::unavailable(format!("channel not ready: {e}")))?;
+    let request = http::Request::builder()
+        .method(http::Method::POST)
+        .uri(path)
+        .header(http::header::CONTENT_TYPE, "application/grpc")
+        .header(http::header::TE, "trailers")
+        .body(Body::new(http_body_util::Full::new(framed.clone())))
+        .map_err(|e| Status::internal(format!("request: {e}")))?;
+    let response = channel
+        .call(request)
+        .await
+        .map_err(|e| Status::unavailable(format!("transport error: {e}")))?;
+    // A trailers-only answer: the error is in the headers.
+    if let Some(s) = Status::from_header_map(response.headers())
+        && s.code() != tonic::Code::Ok
+    {
+        return Err(s);
+    }
+    if response.status() != http::StatusCode::OK {
+        return Err(Status::unknown(format!(
+            "HTTP status {}",
+            response.status()
+        )));
+    }
+    let mut body = response.into_body();
+    let mut data = Chunks::default();
+    let mut status = None;
+    while let Some(frame) = body.frame().await {
+        let frame = frame.map_err(|e| Status::unavailable(format!("transport error: {e}")))?;
+        match frame.into_data() {
+            Ok(bytes) => data.push(bytes),
+            Err(frame) => {
+                if let Ok(trailers) = frame.into_trailers() {
+                    status = Status::from_header_map(&trailers);
+                }
+            }
+        }
+    }
+    match status {
+        Some(s) if s.code() == tonic::Code::Ok => Ok(data),
+        Some(s) => Err(s),
+        None => Err(Status::unknown("the answer has no grpc-status")),
+    }
+}
 
 /// Serves `FK_PATH` and `JACOBIAN_PATH` itself (see the module doc) and passes
 /// every other call to `inner`, the tonic `Kinematics` service.
@@ -154,7 +251,7 @@ where
     request.extensions_mut().insert(arrival);
     let (metadata, answer, _) = handler(request).await?.into_parts();
 
-    let len = u32::try_from(answer.len()).map_err(|_| {
+    let prefix = message_prefix(answer.len()).ok_or_else(|| {
         Status::resource_exhausted(format!(
             "the answer would be a message of {} bytes, more than gRPC's 4 GiB",
             answer.len()
@@ -162,8 +259,7 @@ where
     })?;
     let SplitAnswer { mut head, values } = answer;
     let mut framed = Vec::with_capacity(PREFIX + head.len());
-    framed.push(0);
-    framed.extend_from_slice(&len.to_be_bytes());
+    framed.extend_from_slice(&prefix);
     framed.append(&mut head);
     let mut frames = vec![Ok::<_, Infallible>(Frame::data(Bytes::from(framed)))];
     if !values.is_empty() {
@@ -191,6 +287,11 @@ pub struct Chunks {
 }
 
 impl Chunks {
+    /// The parts, in order, as they were pushed (empty ones left out).
+    pub fn parts(&self) -> impl Iterator<Item = &Bytes> {
+        self.parts.iter()
+    }
+
     pub fn push(&mut self, b: Bytes) {
         if !b.is_empty() {
             self.len += b.len();
@@ -295,6 +396,32 @@ mod tests {
     use crate::api::grpc::pb;
 
     #[test]
+    fn framed_messages_open_to_their_encoding() {
+        let m = pb::ForwardKinematicsRequest {
+            robot: "panda".into(),
+            q: vec![0.5; 16],
+            batch_size: 2,
+            ..Default::default()
+        };
+        let framed = frame_message(&m).expect("small");
+        assert_eq!(framed.len(), PREFIX + m.encoded_len());
+        let mut rest = framed.clone();
+        assert_eq!(open_answer(&mut rest), Ok(()));
+        assert_eq!(rest, m.encode_to_vec());
+        // Short, compressed, or a length other than the rest.
+        assert!(open_answer(&mut framed.slice(..4)).is_err());
+        let mut compressed = framed.to_vec();
+        compressed[0] = 1;
+        assert!(open_answer(&mut &compressed[..]).is_err());
+        assert!(open_answer(&mut framed.slice(..framed.len() - 1)).is_err());
+        let mut longer = framed.to_vec();
+        longer.push(0);
+        assert!(open_answer(&mut &longer[..]).is_err());
+        assert_eq!(message_prefix(u32::MAX as usize + 1), None);
+        assert_eq!(message_prefix(258), Some([0, 0, 0, 1, 2]));
+    }
+
+    #[test]
     fn chunks_read_across_their_parts() {
         let mut c = Chunks::default();
         for part in [&b"ab"[..], b"", b"cdefg", b"h"] {
@@ -381,11 +508,7 @@ mod tests {
     }
 
     fn framed(msg: &impl Message) -> Vec<u8> {
-        let m = msg.encode_to_vec();
-        let mut out = vec![0];
-        out.extend_from_slice(&(m.len() as u32).to_be_bytes());
-        out.extend_from_slice(&m);
-        out
+        frame_message(msg).expect("small").to_vec()
     }
 
     #[tokio::test]

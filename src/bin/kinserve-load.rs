@@ -42,6 +42,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use kinserve::api::grpc::pb;
 use kinserve::api::grpc::pb::kinematics_client::KinematicsClient;
 use kinserve::api::grpc::pb::robots_client::RobotsClient;
+use kinserve::api::grpc_bulk;
 use kinserve::server::{Running, ServerConfig};
 use kinserve::service::{
     ComputeRequest, ComputeResponse, FkSpec, JacobianSpec, Limits, Matrix, Service,
@@ -698,17 +699,25 @@ fn grpc_calls(w: &Workload, batches: &[Vec<f64>]) -> Result<Vec<GrpcCall>, Strin
     let frame = w.frame.clone().unwrap_or_default();
     let fk_frames = w.fk_frames.clone().unwrap_or_default();
     let robot = w.robot.clone();
-    Ok(batches
+    batches
         .iter()
         .map(|q| {
             let q = q.clone();
-            match w.op {
-                Op::Fk | Op::Health => GrpcCall::Fk(grpc_framed(&pb::ForwardKinematicsRequest {
-                    robot: robot.clone(),
-                    q,
-                    batch_size,
-                    frames: fk_frames.clone(),
-                })),
+            Ok(match w.op {
+                Op::Fk | Op::Health => {
+                    let request = pb::ForwardKinematicsRequest {
+                        robot: robot.clone(),
+                        q,
+                        batch_size,
+                        frames: fk_frames.clone(),
+                    };
+                    GrpcCall::Fk(grpc_bulk::frame_message(&request).ok_or_else(|| {
+                        format!(
+                            "a request of {} bytes is past gRPC's 4 GiB",
+                            request.encoded_len()
+                        )
+                    })?)
+                }
                 Op::Jacobian => GrpcCall::Jacobian(pb::JacobianRequest {
                     robot: robot.clone(),
                     q,
@@ -755,9 +764,9 @@ fn grpc_calls(w: &Workload, batches: &[Vec<f64>]) -> Result<Vec<GrpcCall>, Strin
                     }),
                     static_torque: Some(pb::StaticTorqueOptions::default()),
                 })),
-            }
+            })
         })
-        .collect())
+        .collect()
 }
 
 /// The protobuf bodies of `--http-body protobuf`: the gRPC requests, encoded.
@@ -765,7 +774,7 @@ fn proto_bodies(w: &Workload, batches: &[Vec<f64>]) -> Result<Vec<Bytes>, String
     grpc_calls(w, batches)?
         .into_iter()
         .map(|c| match c {
-            GrpcCall::Fk(framed) => Ok(framed.slice(GRPC_PREFIX..)),
+            GrpcCall::Fk(framed) => Ok(framed.slice(grpc_bulk::PREFIX..)),
             GrpcCall::Compute(m) => Ok(Bytes::from(m.encode_to_vec())),
             _ => Err("--http-body protobuf serves --op fk and --op compute".to_string()),
         })
@@ -782,28 +791,15 @@ fn count_proto(mut bytes: &[u8], fk: bool) -> Result<(u32, usize), String> {
     Ok((r.batch_size, compute_values(&r)))
 }
 
-/// Length of a gRPC message's prefix (compression flag, big-endian u32 length).
-const GRPC_PREFIX: usize = 5;
-
-/// `msg` as the body of a gRPC call: its prefix, then its bytes.
-fn grpc_framed(msg: &impl Message) -> Bytes {
-    let len = msg.encoded_len();
-    let mut out = Vec::with_capacity(GRPC_PREFIX + len);
-    out.push(0);
-    out.extend_from_slice(&u32::try_from(len).unwrap_or(u32::MAX).to_be_bytes());
-    msg.encode_raw(&mut out);
-    Bytes::from(out)
-}
-
 /// One `Kinematics.ForwardKinematics` call as plain HTTP/2 on the channel (see
-/// [`grpc_raw_unary`]), its answer checked in place by [`fk_answer_counts`] — the same
+/// [`grpc_bulk::call_unary`]), its answer checked in place by [`fk_answer_counts`] — the same
 /// check as every other answer (its batch size and number of values) without tonic's
 /// copy of the message into one buffer and prost's decode, which cost the client
 /// ~25 % of its CPU at 1000 configurations (the client shares the cores with the
 /// server it measures).
 async fn grpc_fk(channel: &mut Channel, framed: &Bytes) -> Result<(u32, usize), tonic::Status> {
     let mut data =
-        grpc_raw_unary(channel, "/kinserve.v1.Kinematics/ForwardKinematics", framed).await?;
+        grpc_bulk::call_unary(channel, "/kinserve.v1.Kinematics/ForwardKinematics", framed).await?;
     fk_answer_counts(&mut data).map_err(tonic::Status::data_loss)
 }
 
@@ -813,92 +809,16 @@ async fn grpc_fk(channel: &mut Channel, framed: &Bytes) -> Result<(u32, usize), 
 async fn grpc_health(channel: &mut Channel) -> Result<bool, tonic::Status> {
     // An empty HealthCheckRequest (service "") with its prefix.
     let framed = Bytes::from_static(&[0, 0, 0, 0, 0]);
-    let mut data = grpc_raw_unary(channel, "/grpc.health.v1.Health/Check", &framed).await?;
-    if data.remaining() < GRPC_PREFIX || data.get_u8() != 0 {
-        return Err(tonic::Status::data_loss("no uncompressed answer message"));
-    }
-    data.advance(4);
+    let mut data = grpc_bulk::call_unary(channel, "/grpc.health.v1.Health/Check", &framed).await?;
+    grpc_bulk::open_answer(&mut data).map_err(tonic::Status::data_loss)?;
     let r = tonic_health::pb::HealthCheckResponse::decode(&mut data)
         .map_err(|e| tonic::Status::data_loss(e.to_string()))?;
     Ok(r.status == ServingStatus::Serving as i32)
 }
 
-/// A unary gRPC call as plain HTTP/2 on the channel: `framed` (a message with its gRPC
-/// prefix, built once when the workload was: a clone of a `Bytes` is a reference
-/// count) is the body; the answer is its DATA frames as they arrived, once the
-/// trailers say OK (or the error they, or a trailers-only answer's headers, carry).
-async fn grpc_raw_unary(
-    channel: &mut Channel,
-    path: &'static str,
-    framed: &Bytes,
-) -> Result<kinserve::api::grpc_bulk::Chunks, tonic::Status> {
-    use http_body_util::BodyExt;
-    use tonic::Status;
-    use tower::Service;
-    futures::future::poll_fn(|cx| channel.poll_ready(cx))
-        .await
-        .map_err(|e| Status::unavailable(format!("channel not ready: {e}")))?;
-    let request = http::Request::builder()
-        .method(http::Method::POST)
-        .uri(path)
-        .header(http::header::CONTENT_TYPE, "application/grpc")
-        .header(http::header::TE, "trailers")
-        .body(tonic::body::Body::new(http_body_util::Full::new(
-            framed.clone(),
-        )))
-        .map_err(|e| Status::internal(format!("request: {e}")))?;
-    let response = channel
-        .call(request)
-        .await
-        .map_err(|e| Status::unavailable(format!("transport error: {e}")))?;
-    // A trailers-only answer: the error is in the headers.
-    if let Some(s) = Status::from_header_map(response.headers())
-        && s.code() != tonic::Code::Ok
-    {
-        return Err(s);
-    }
-    if response.status() != http::StatusCode::OK {
-        return Err(Status::unknown(format!(
-            "HTTP status {}",
-            response.status()
-        )));
-    }
-    let mut body = response.into_body();
-    let mut data = kinserve::api::grpc_bulk::Chunks::default();
-    let mut status = None;
-    while let Some(frame) = body.frame().await {
-        let frame = frame.map_err(|e| Status::unavailable(format!("transport error: {e}")))?;
-        match frame.into_data() {
-            Ok(bytes) => data.push(bytes),
-            Err(frame) => {
-                if let Ok(trailers) = frame.into_trailers() {
-                    status = Status::from_header_map(&trailers);
-                }
-            }
-        }
-    }
-    match status {
-        Some(s) if s.code() == tonic::Code::Ok => Ok(data),
-        Some(s) => Err(s),
-        None => Err(Status::unknown("the answer has no grpc-status")),
-    }
-}
-
 /// [`fk_message_counts`] of a gRPC-framed answer (one uncompressed message).
 fn fk_answer_counts(buf: &mut impl bytes::Buf) -> Result<(u32, usize), String> {
-    if buf.remaining() < GRPC_PREFIX {
-        return Err("no answer message".into());
-    }
-    if buf.get_u8() != 0 {
-        return Err("a compressed answer".into());
-    }
-    let len = buf.get_u32() as usize;
-    if len != buf.remaining() {
-        return Err(format!(
-            "an answer message of {len} bytes in {} bytes",
-            buf.remaining()
-        ));
-    }
+    grpc_bulk::open_answer(buf)?;
     fk_message_counts(buf)
 }
 
@@ -1916,9 +1836,9 @@ mod tests {
                 poses: (0..96).map(f64::from).collect(),
             }),
         };
-        let framed = grpc_framed(&answer);
+        let framed = grpc_bulk::frame_message(&answer).expect("small");
         for cut in 0..=framed.len() {
-            let mut data = kinserve::api::grpc_bulk::Chunks::default();
+            let mut data = grpc_bulk::Chunks::default();
             data.push(framed.slice(..cut));
             data.push(framed.slice(cut..));
             assert_eq!(fk_answer_counts(&mut data), Ok((3, 96)), "cut at {cut}");
@@ -1943,7 +1863,10 @@ mod tests {
         assert_eq!(count_proto(&odd[5..], true), Ok((1, 1)));
         // An empty answer: no poses.
         assert_eq!(
-            counts(&grpc_framed(&pb::ForwardKinematicsResponse::default())),
+            counts(
+                &grpc_bulk::frame_message(&pb::ForwardKinematicsResponse::default())
+                    .expect("small")
+            ),
             Ok((0, 0))
         );
     }
