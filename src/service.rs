@@ -11,7 +11,7 @@
 
 use std::mem::MaybeUninit;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 use nalgebra::{DMatrix, Vector3};
@@ -1067,6 +1067,24 @@ pub struct Service {
     permits: Arc<Semaphore>,
     ready: AtomicBool,
     draining: AtomicBool,
+    abandoned: Arc<Abandoned>,
+}
+
+/// Batches that stopped early because their client went away (the request's future
+/// was dropped), and the configurations they left uncomputed.
+#[derive(Debug, Default)]
+struct Abandoned {
+    batches: AtomicU64,
+    configurations: AtomicU64,
+}
+
+/// What [`Service::abandoned`] reports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct AbandonedCount {
+    /// Batches stopped because nobody waited for them any more.
+    pub batches: u64,
+    /// Configurations those batches did not compute.
+    pub configurations: u64,
 }
 
 impl Service {
@@ -1079,6 +1097,7 @@ impl Service {
             limits,
             ready: AtomicBool::new(false),
             draining: AtomicBool::new(false),
+            abandoned: Arc::default(),
         })
     }
 
@@ -1105,6 +1124,14 @@ impl Service {
     /// Requests computing right now.
     pub fn in_flight(&self) -> usize {
         self.limits.max_in_flight.max(1) - self.permits.available_permits()
+    }
+
+    /// Batches stopped early since start because their client went away.
+    pub fn abandoned(&self) -> AbandonedCount {
+        AbandonedCount {
+            batches: self.abandoned.batches.load(Ordering::Relaxed),
+            configurations: self.abandoned.configurations.load(Ordering::Relaxed),
+        }
     }
 
     /// The CPU pool.
@@ -1195,6 +1222,7 @@ impl Service {
         // its next check instead of computing for nobody.
         let abandoned = Arc::new(AtomicBool::new(false));
         let _guard = SetOnDrop(abandoned.clone());
+        let counts = self.abandoned.clone();
         self.engine.spawn(move || {
             let cancel = Cancel {
                 deadline,
@@ -1204,6 +1232,15 @@ impl Service {
             let res = plan
                 .execute(&engine, &qdata, cancel)
                 .map(|out| plan.unpack(&entry, batched, out));
+            if let Err(Error::DeadlineExceeded { done, total }) = &res
+                && abandoned.load(Ordering::Relaxed)
+            {
+                let left = total.saturating_sub(*done) as u64;
+                counts.batches.fetch_add(1, Ordering::Relaxed);
+                counts.configurations.fetch_add(left, Ordering::Relaxed);
+                metrics::counter!("kinserve_abandoned_batches_total").increment(1);
+                metrics::counter!("kinserve_abandoned_configurations_total").increment(left);
+            }
             drop(permit);
             // The receiver may be gone (client disconnected): nothing to do then.
             let _ = tx.send(res);

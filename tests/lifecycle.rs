@@ -318,27 +318,252 @@ async fn concurrent_upload_replace_delete_while_computing_is_safe() {
     running.shutdown().await.expect("shutdown");
 }
 
+/// Waits until `what` holds, failing the test with `why` after `limit`.
+async fn wait_until(limit: Duration, why: &str, what: impl Fn() -> bool) -> Duration {
+    let t = Instant::now();
+    while !what() {
+        assert!(t.elapsed() < limit, "{why} (waited {:?})", t.elapsed());
+        tokio::time::sleep(Duration::from_millis(2)).await;
+    }
+    t.elapsed()
+}
+
+/// A dropped request frees its worker within `bound`, and its batch was stopped,
+/// not run to the end for nobody: exactly one more batch counted as abandoned,
+/// with configurations left uncomputed.
+async fn assert_abandoned(
+    running: &Running,
+    before: kinserve::service::AbandonedCount,
+    configs: u64,
+    bound: Duration,
+) {
+    let freed = wait_until(bound, "the worker kept computing for nobody", || {
+        running.service.in_flight() == 0
+    })
+    .await;
+    let after = running.service.abandoned();
+    assert_eq!(
+        after.batches,
+        before.batches + 1,
+        "the batch was stopped because its client went away (freed after {freed:?})"
+    );
+    let left = after.configurations - before.configurations;
+    assert!(
+        left > 0 && left < configs,
+        "stopped part-way: {left} of {configs} configurations left uncomputed"
+    );
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_client_that_goes_away_frees_its_worker() {
     let running = server(Limits::default()).await;
     let base = format!("http://{}", running.http_addr);
-    let client = reqwest::Client::builder()
-        .timeout(Duration::from_millis(100))
-        .build()
-        .expect("client");
     let body = heavy_body(20000); // many seconds of work in a debug build
-    let t = Instant::now();
-    let r = post(&client, &base, "/v1/robots/long_chain_32/compute", &body).await;
-    assert!(r.is_err(), "the client gave up: {r:?}");
-    // The batch notices the dropped request at its next check and frees the permit.
-    while running.service.in_flight() > 0 {
-        assert!(
-            t.elapsed() < Duration::from_secs(5),
-            "the worker kept computing for nobody"
-        );
-        tokio::time::sleep(Duration::from_millis(5)).await;
-    }
+    let before = running.service.abandoned();
+    let request = tokio::spawn(async move {
+        post(
+            &reqwest::Client::new(),
+            &base,
+            "/v1/robots/long_chain_32/compute",
+            &body,
+        )
+        .await
+    });
+    // The body is read and parsed, the batch admitted: only now go away.
+    wait_until(Duration::from_secs(30), "the batch never started", || {
+        running.service.in_flight() > 0
+    })
+    .await;
+    request.abort();
+    assert!(request.await.expect_err("aborted").is_cancelled());
+    assert_abandoned(&running, before, 20000, Duration::from_secs(5)).await;
     running.shutdown().await.expect("shutdown");
+}
+
+// ---------------------------------------------------------------- the same over gRPC
+
+mod grpc {
+    use super::*;
+    use kinserve::api::grpc::pb;
+    use kinserve::api::grpc::pb::kinematics_client::KinematicsClient;
+    use tonic::Code;
+    use tonic::transport::Channel;
+
+    /// The gRPC form of [`heavy_body`].
+    fn heavy_request(configs: usize) -> pb::ComputeRequest {
+        let model = common::bundled("long_chain_32.urdf");
+        let mut rng = common::rng(5);
+        let q: Vec<f64> = (0..configs)
+            .flat_map(|_| common::random_q(&model, &mut rng))
+            .collect();
+        pb::ComputeRequest {
+            robot: "long_chain_32".into(),
+            q,
+            batch_size: configs as u32,
+            fk: Some(pb::FkOptions::default()),
+            jacobian: Some(pb::JacobianOptions {
+                frame: "tip".into(),
+                ..Default::default()
+            }),
+            singularity: Some(pb::SingularityOptions {
+                frame: "tip".into(),
+                ..Default::default()
+            }),
+            ..Default::default()
+        }
+    }
+
+    async fn channel(running: &Running) -> Channel {
+        Channel::from_shared(format!("http://{}", running.grpc_addr))
+            .expect("uri")
+            .connect()
+            .await
+            .expect("connect")
+    }
+
+    async fn client(running: &Running) -> KinematicsClient<Channel> {
+        KinematicsClient::new(channel(running).await)
+            .max_decoding_message_size(usize::MAX)
+            .max_encoding_message_size(usize::MAX)
+    }
+
+    fn fk_2r() -> pb::ForwardKinematicsRequest {
+        pb::ForwardKinematicsRequest {
+            robot: "planar_2r".into(),
+            q: vec![0.0, 0.0],
+            ..Default::default()
+        }
+    }
+
+    #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+    async fn overload_is_shed_with_resource_exhausted_while_health_checks_answer() {
+        use tonic_health::pb::HealthCheckRequest;
+        use tonic_health::pb::health_check_response::ServingStatus;
+        use tonic_health::pb::health_client::HealthClient;
+
+        let running = server(Limits {
+            max_in_flight: 1,
+            ..Limits::default()
+        })
+        .await;
+        let kin = client(&running).await;
+        let req = heavy_request(400);
+        let mut tasks = Vec::new();
+        for _ in 0..8 {
+            let (mut kin, req) = (kin.clone(), req.clone());
+            tasks.push(tokio::spawn(async move {
+                let t = Instant::now();
+                let r = kin.compute(req).await;
+                (r, t.elapsed())
+            }));
+        }
+        wait_until(Duration::from_secs(30), "no call started", || {
+            running.service.in_flight() > 0
+        })
+        .await;
+        let mut health = HealthClient::new(channel(&running).await);
+        let t = Instant::now();
+        let r = health
+            .check(HealthCheckRequest {
+                service: "kinserve.v1.Kinematics".into(),
+            })
+            .await
+            .expect("health answers under load")
+            .into_inner();
+        assert_eq!(r.status, ServingStatus::Serving as i32);
+        assert!(
+            t.elapsed() < Duration::from_secs(2),
+            "health answers under load: {:?}",
+            t.elapsed()
+        );
+        let (mut ok, mut shed) = (0, 0);
+        for task in tasks {
+            match task.await.expect("join") {
+                (Ok(r), _) => {
+                    let r = r.into_inner();
+                    assert_eq!(r.batch_size, 400);
+                    ok += 1;
+                }
+                (Err(s), took) => {
+                    assert_eq!(s.code(), Code::ResourceExhausted, "{s:?}");
+                    assert!(
+                        s.message().contains("requests are computing already"),
+                        "{s:?}"
+                    );
+                    assert!(
+                        took < Duration::from_secs(2),
+                        "shed quickly, not queued: {took:?}"
+                    );
+                    shed += 1;
+                }
+            }
+        }
+        assert!(ok >= 1 && shed >= 1, "ok {ok}, shed {shed}");
+        let r = kin.clone().forward_kinematics(fk_2r()).await;
+        assert!(r.is_ok(), "serves normally once the load stops: {r:?}");
+        running.shutdown().await.expect("shutdown");
+    }
+
+    #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+    async fn a_client_that_goes_away_frees_its_worker() {
+        let running = server(Limits::default()).await;
+        let mut kin = client(&running).await;
+        let req = heavy_request(20000);
+        let before = running.service.abandoned();
+        let call = tokio::spawn(async move { kin.compute(req).await });
+        wait_until(Duration::from_secs(30), "the batch never started", || {
+            running.service.in_flight() > 0
+        })
+        .await;
+        // Dropping the call resets its HTTP/2 stream; the server drops the handler.
+        call.abort();
+        assert!(call.await.expect_err("aborted").is_cancelled());
+        assert_abandoned(&running, before, 20000, Duration::from_secs(5)).await;
+        running.shutdown().await.expect("shutdown");
+    }
+
+    #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+    async fn shutdown_lets_work_in_flight_finish_and_refuses_new_work() {
+        let running = server(Limits::default()).await;
+        let mut kin = client(&running).await;
+        // A second connection, open before the shutdown.
+        let mut other = client(&running).await;
+        let addr = running.grpc_addr;
+        let inflight = tokio::spawn(async move { kin.compute(heavy_request(800)).await });
+        wait_until(Duration::from_secs(30), "the call never started", || {
+            running.service.in_flight() > 0
+        })
+        .await;
+        let service = running.service.clone();
+        let shut = tokio::spawn(running.shutdown());
+        tokio::time::sleep(Duration::from_millis(20)).await;
+        assert!(!service.is_ready(), "readiness goes false at once");
+        // New calls while the first one computes: UNAVAILABLE, on the open
+        // connection (GOAWAY, or the draining service) and on a new one.
+        let s = other
+            .forward_kinematics(fk_2r())
+            .await
+            .expect_err("no new work while draining");
+        assert_eq!(s.code(), Code::Unavailable, "{s:?}");
+        let fresh = Channel::from_shared(format!("http://{addr}"))
+            .expect("uri")
+            .connect_lazy();
+        let s = KinematicsClient::new(fresh)
+            .forward_kinematics(fk_2r())
+            .await
+            .expect_err("the listener is closed");
+        assert_eq!(s.code(), Code::Unavailable, "{s:?}");
+        let r = inflight
+            .await
+            .expect("join")
+            .expect("the call in flight completes")
+            .into_inner();
+        assert_eq!(
+            r.singularity.expect("singularity").manipulability.len(),
+            800
+        );
+        shut.await.expect("join").expect("clean shutdown");
+    }
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

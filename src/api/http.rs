@@ -129,6 +129,18 @@ async fn read_body(req: Request, bad_code: &'static str) -> Result<axum::body::B
         })
 }
 
+/// The 413 of a body whose `Content-Length` is past the limit ([`super::oversize`]).
+fn declared_too_large(declared: u64, limit: usize) -> Response {
+    ApiError {
+        status: StatusCode::PAYLOAD_TOO_LARGE,
+        code: "limit_exceeded",
+        message: format!(
+            "request body exceeds the limit (--max-body-bytes): Content-Length {declared} > {limit} bytes"
+        ),
+    }
+    .into_response()
+}
+
 /// Reads a protobuf request body as `M` (400 when it does not decode, 413 past the
 /// body limit).
 async fn proto_body<M: prost::Message + Default + 'static>(req: Request) -> Result<M, ApiError> {
@@ -1261,7 +1273,8 @@ async fn readyz(State(st): State<AppState>) -> Response {
     responses(
         (status = 200, description = "The metrics (`kinserve_requests_total`, \
             `kinserve_errors_total`, `kinserve_request_seconds`, `kinserve_configurations_total`, \
-            `kinserve_models_cached`, `kinserve_requests_in_flight`, ...)",
+            `kinserve_models_cached`, `kinserve_requests_in_flight`, \
+            `kinserve_abandoned_batches_total`, `kinserve_abandoned_configurations_total`, ...)",
             content_type = "text/plain; version=0.0.4", body = String),
         (status = 404, description = "Metrics are not enabled in this process", content_type = "text/plain", body = String),
     ),
@@ -1421,6 +1434,13 @@ pub fn router(
         .fallback(not_found)
         .method_not_allowed_fallback(method_not_allowed)
         .layer(DefaultBodyLimit::max(max_body))
+        .layer(axum::middleware::from_fn_with_state(
+            super::oversize::Oversize {
+                limit: max_body,
+                answer: declared_too_large,
+            },
+            super::oversize::refuse,
+        ))
         .layer(tower_http::catch_panic::CatchPanicLayer::custom(|_| {
             ApiError {
                 status: StatusCode::INTERNAL_SERVER_ERROR,

@@ -6,4 +6,5 @@ pub mod grpc_bulk;
 pub mod http;
 pub mod json;
 pub mod openapi;
+pub mod oversize;
 pub mod small_frames;
