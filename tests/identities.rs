@@ -44,10 +44,20 @@ fn vee(s: &Matrix3<f64>) -> Vector3<f64> {
     ) * 0.5
 }
 
+/// Central differences with h = 1e-6 carry ~1e-10 of roundoff (ε/h) and ~h²/6 ≈ 2e-13
+/// of truncation per unit curvature: the largest difference reached on the bundled
+/// robots is 6.7e-10 (printed by the test); this bound leaves a factor ~3.
+const FD_JACOBIAN_TOL: f64 = 2e-9;
+
+/// The gravity torque against the potential's five-point differences (h = 1e-3),
+/// relative to max(|τ|, 1): 8.5e-11 reached (roundoff ε|V|/h), a factor ~12 below.
+const FD_GRAVITY_TOL: f64 = 1e-9;
+
 #[test]
 fn jacobian_equals_finite_differences_of_fk_on_every_robot() {
     let mut r = rng(11);
     let h = 1e-6;
+    let mut worst: f64 = 0.0;
     for (name, model) in bundled_models() {
         let mut ws = Workspace::new(&model);
         for _ in 0..4 {
@@ -68,15 +78,18 @@ fn jacobian_equals_finite_differences_of_fk_on_every_robot() {
                     // dR/dq · Rᵀ = S(ω)  (the notes: Ṙ = S(ω) R)
                     let w = vee(&((pp.rot - pm.rot) / (2.0 * h) * r0.transpose()));
                     for i in 0..3 {
+                        worst = worst
+                            .max((j[(i, c)] - w[i]).abs())
+                            .max((j[(3 + i, c)] - v[i]).abs());
                         assert!(
-                            (j[(i, c)] - w[i]).abs() < 1e-6,
+                            (j[(i, c)] - w[i]).abs() < FD_JACOBIAN_TOL,
                             "{name} frame {} col {c} w{i}: {} vs {}",
                             model.frames[frame].name,
                             j[(i, c)],
                             w[i]
                         );
                         assert!(
-                            (j[(3 + i, c)] - v[i]).abs() < 1e-6,
+                            (j[(3 + i, c)] - v[i]).abs() < FD_JACOBIAN_TOL,
                             "{name} frame {} col {c} v{i}: {} vs {}",
                             model.frames[frame].name,
                             j[(3 + i, c)],
@@ -87,6 +100,7 @@ fn jacobian_equals_finite_differences_of_fk_on_every_robot() {
             }
         }
     }
+    println!("Jacobian vs central differences (h = {h}): largest difference {worst:.1e}");
 }
 
 #[test]
@@ -129,10 +143,13 @@ fn local_jacobian_is_rotated_base_jacobian_and_point_offset_adds_lever_arm() {
 
 #[test]
 fn angular_velocity_composes_along_the_tree() {
-    // ω₀₂ = ω₀₁ + R₀₁ ω₁₂ for a frame 2 and its ancestor-attached frame 1, where ω₁₂ (in
-    // frame 1) comes from finite differences of R₁₂ = R₀₁ᵀ R₀₂.
+    // ω₀₂ = ω₀₁ + R₀₁ ω₁₂ for every tip 2 and a frame 1 on a strict ancestor of it
+    // (a moving joint between them, so ω₁₂ ≠ 0), where ω₁₂ (in frame 1) comes from
+    // finite differences of R₁₂ = R₀₁ᵀ R₀₂.
     let mut r = rng(13);
     let h = 1e-6;
+    let mut pairs = 0;
+    let mut worst: f64 = 0.0;
     for (name, model) in bundled_models() {
         let mut ws = Workspace::new(&model);
         let q = random_q(&model, &mut r);
@@ -140,30 +157,73 @@ fn angular_velocity_composes_along_the_tree() {
             .map(|_| r.random_range(-1.0..1.0))
             .collect();
         let qd = nalgebra::DVector::from_vec(qdot.clone());
-        let f2 = model.tips[0];
-        let f1 = (model.frames.len() / 2).min(f2);
-        let w02 = jac(&model, &mut ws, &q, f2, Reference::Base).fixed_rows::<3>(0) * &qd;
-        let w01 = jac(&model, &mut ws, &q, f1, Reference::Base).fixed_rows::<3>(0) * &qd;
-        let mut step = |s: f64| -> Matrix3<f64> {
-            let qs: Vec<f64> = q.iter().zip(&qdot).map(|(a, b)| a + s * b).collect();
-            let p1 = pose_at(&model, &mut ws, &qs, f1);
-            let p2 = pose_at(&model, &mut ws, &qs, f2);
-            p1.rot.transpose() * p2.rot
-        };
-        let r12 = step(0.0);
-        let (rp, rm) = (step(h), step(-h));
-        let w12 = vee(&((rp - rm) / (2.0 * h) * r12.transpose()));
-        let r01 = pose_at(&model, &mut ws, &q, f1).rot;
-        let rhs = w01 + r01 * w12;
-        assert!((w02 - rhs).amax() < 1e-6, "{name}: {w02} vs {rhs}");
-        // and the notes' property R S(a) Rᵀ = S(Ra) on the frame's rotation
-        assert!((r01 * skew(&w12) * r01.transpose() - skew(&(r01 * w12))).amax() < 1e-12);
+        for &f2 in &model.tips {
+            // Frames on the joints that move f2, other than f2's own joint: pick
+            // the one halfway along the chain.
+            let own = model.frames[f2].parent;
+            let ancestors: Vec<usize> = model.support(f2).filter(|&j| Some(j) != own).collect();
+            let candidates: Vec<usize> = (0..model.frames.len())
+                .filter(|&f| {
+                    model.frames[f]
+                        .parent
+                        .is_some_and(|p| ancestors.contains(&p))
+                })
+                .collect();
+            let Some(&f1) = candidates.get(candidates.len() / 2) else {
+                continue; // a tip one joint from the base
+            };
+            assert_ne!(f1, f2);
+            let w02 = jac(&model, &mut ws, &q, f2, Reference::Base).fixed_rows::<3>(0) * &qd;
+            let w01 = jac(&model, &mut ws, &q, f1, Reference::Base).fixed_rows::<3>(0) * &qd;
+            let mut step = |s: f64| -> Matrix3<f64> {
+                let qs: Vec<f64> = q.iter().zip(&qdot).map(|(a, b)| a + s * b).collect();
+                let p1 = pose_at(&model, &mut ws, &qs, f1);
+                let p2 = pose_at(&model, &mut ws, &qs, f2);
+                p1.rot.transpose() * p2.rot
+            };
+            let r12 = step(0.0);
+            let (rp, rm) = (step(h), step(-h));
+            let w12 = vee(&((rp - rm) / (2.0 * h) * r12.transpose()));
+            let r01 = pose_at(&model, &mut ws, &q, f1).rot;
+            let rhs = w01 + r01 * w12;
+            let (f1n, f2n) = (&model.frames[f1].name, &model.frames[f2].name);
+            let between: Vec<usize> = model
+                .support(f2)
+                .filter(|j| !model.support(f1).any(|k| k == *j))
+                .collect();
+            assert!(
+                !between.is_empty(),
+                "{name} {f1n} → {f2n}: not a strict ancestor"
+            );
+            if between
+                .iter()
+                .any(|&j| model.joints[j].jtype.is_rotational())
+            {
+                assert!(
+                    w12.norm() > 1e-6,
+                    "{name} {f1n} → {f2n}: the frames turn together (ω₁₂ = {w12})"
+                );
+            }
+            worst = worst.max((w02 - rhs).amax());
+            assert!(
+                (w02 - rhs).amax() < 1e-8,
+                "{name} {f1n} → {f2n}: {w02} vs {rhs}"
+            );
+            // and the notes' property R S(a) Rᵀ = S(Ra) on the frame's rotation
+            assert!((r01 * skew(&w12) * r01.transpose() - skew(&(r01 * w12))).amax() < 1e-12);
+            pairs += 1;
+        }
     }
+    println!("ω composition: {pairs} ancestor/tip pairs, largest difference {worst:.1e}");
+    assert!(pairs >= 12, "only {pairs} ancestor/tip pairs");
 }
 
 #[test]
 fn pseudo_inverse_identities_on_every_robot() {
     let mut r = rng(14);
+    // Configurations of robots with more joints than task rows (n > 6), where the
+    // nullspace term is clearly not zero.
+    let mut redundant = 0;
     for (name, model) in bundled_models() {
         let mut ws = Workspace::new(&model);
         let n = model.dof();
@@ -210,16 +270,66 @@ fn pseudo_inverse_identities_on_every_robot() {
                     .fold(0.0, f64::max);
                 assert!(diff < 1e-6, "{name}: DLS(1e-7) vs J⁺ differ by {diff}");
             }
-            // The nullspace term moves nothing: J (I − J⁺J) q̇₀ = 0.
+            // The nullspace term is (I − J⁺J) q̇₀, the projector computed here
+            // independently (nalgebra's own SVD pseudo-inverse, at the same rank
+            // tolerance), and it moves nothing: J (I − J⁺J) q̇₀ = 0.
             let q0: Vec<f64> = (0..n).map(|_| r.random_range(-1.0..1.0)).collect();
+            let q0v = nalgebra::DVector::from_vec(q0.clone());
             let mut with_ns = vec![0.0; n];
             let rep2 = joint_velocity(&j, &xi, Some(&q0), &opts, &mut with_ns).expect("ns");
             let delta =
                 nalgebra::DVector::from_iterator(n, with_ns.iter().zip(&exact).map(|(a, b)| a - b));
+            let sigma1 = j.singular_values().max();
+            let pinv_ref = j
+                .clone()
+                .pseudo_inverse(opts.rank_tolerance * sigma1)
+                .expect("pinv");
+            let expected = (DMatrix::identity(n, n) - &pinv_ref * &j) * &q0v;
+            let err = (&delta - &expected).amax();
             assert!(
-                (&j * delta).amax() < 1e-9 * scale,
+                err < 1e-10 * pinv_ref.amax().max(1.0) * scale,
+                "{name}: nullspace term {delta} vs (I − J⁺J) q̇₀ = {expected} (off by {err})"
+            );
+            assert!(
+                (&j * &delta).amax() < 1e-9 * scale,
                 "{name}: nullspace term moved the frame"
             );
+            if n > 6 {
+                assert!(
+                    expected.norm() > 1e-2 * q0v.norm(),
+                    "{name}: a redundant robot's projector is not ~0 ({})",
+                    expected.norm()
+                );
+                redundant += 1;
+            }
+            // The damped path: q̇ = q̇₀ + J_λ⁺(ξ − J q̇₀), so the term is (I − J_λ⁺J) q̇₀
+            // with J_λ⁺ = Jᵀ(JJᵀ + λ²I)⁻¹, here by the other side's identity
+            // (JᵀJ + λ²I)⁻¹Jᵀ.
+            let lambda = 0.05;
+            let dopts = VelocityOptions {
+                damping: lambda,
+                ..opts
+            };
+            let (mut d0, mut d1) = (vec![0.0; n], vec![0.0; n]);
+            joint_velocity(&j, &xi, None, &dopts, &mut d0).expect("dls");
+            joint_velocity(&j, &xi, Some(&q0), &dopts, &mut d1).expect("dls ns");
+            let ddelta =
+                nalgebra::DVector::from_iterator(n, d1.iter().zip(&d0).map(|(a, b)| a - b));
+            let jtj = j.transpose() * &j + DMatrix::identity(n, n) * (lambda * lambda);
+            let jl = jtj.cholesky().expect("SPD").solve(&j.transpose());
+            let dexpected = (DMatrix::identity(n, n) - &jl * &j) * &q0v;
+            let derr = (&ddelta - &dexpected).amax();
+            assert!(
+                derr < 1e-10 * jl.amax().max(1.0) * scale,
+                "{name}: damped nullspace term {ddelta} vs (I − J_λ⁺J) q̇₀ = {dexpected} (off by {derr})"
+            );
+            if n > 6 {
+                assert!(
+                    dexpected.norm() > 1e-2 * q0v.norm(),
+                    "{name}: a redundant robot's damped projector is not ~0 ({})",
+                    dexpected.norm()
+                );
+            }
             assert!((rep2.residual - rep.residual).abs() < 1e-9 * scale);
             // Residual is ‖J q̇ − ξ‖.
             let res = (&j * nalgebra::DVector::from_vec(exact.clone())
@@ -228,6 +338,10 @@ fn pseudo_inverse_identities_on_every_robot() {
             assert!((res - rep.residual).abs() < 1e-12 * scale.max(res));
         }
     }
+    assert!(
+        redundant >= 9,
+        "redundant robots tested: {redundant} configurations"
+    );
 }
 
 #[test]
@@ -273,7 +387,8 @@ fn potential(model: &RobotModel, ws: &mut Workspace, q: &[f64], g: &Vector3<f64>
 #[test]
 fn gravity_torque_is_the_gradient_of_the_potential() {
     let mut r = rng(16);
-    let h = 1e-6;
+    let h = 1e-3;
+    let mut worst: f64 = 0.0;
     for (name, model) in bundled_models() {
         let mut ws = Workspace::new(&model);
         for g in [Vector3::new(0.0, 0.0, -9.81), Vector3::new(1.0, -2.0, 3.0)] {
@@ -282,15 +397,16 @@ fn gravity_torque_is_the_gradient_of_the_potential() {
             forward_kinematics(&model, &mut ws, &q).expect("fk");
             gravity_torque(&model, &mut ws, &g, &mut tau);
             for c in 0..model.dof() {
-                let mut qp = q.clone();
-                let mut qm = q.clone();
-                qp[c] += h;
-                qm[c] -= h;
-                let fd = (potential(&model, &mut ws, &qp, &g)
-                    - potential(&model, &mut ws, &qm, &g))
-                    / (2.0 * h);
+                let mut at = |d: f64| {
+                    let mut qd = q.clone();
+                    qd[c] += d;
+                    potential(&model, &mut ws, &qd, &g)
+                };
+                // Five-point stencil: truncation ~h⁴, roundoff ~ε|V|/h.
+                let fd = (at(-2.0 * h) - 8.0 * at(-h) + 8.0 * at(h) - at(2.0 * h)) / (12.0 * h);
+                worst = worst.max((tau[c] - fd).abs() / fd.abs().max(1.0));
                 assert!(
-                    (tau[c] - fd).abs() < 1e-5 * fd.abs().max(1.0),
+                    (tau[c] - fd).abs() < FD_GRAVITY_TOL * fd.abs().max(1.0),
                     "{name} joint {c}: {} vs {fd}",
                     tau[c]
                 );
@@ -329,6 +445,7 @@ fn gravity_torque_is_the_gradient_of_the_potential() {
             }
         }
     }
+    println!("gravity torque vs ∇V (h = {h}): largest relative difference {worst:.1e}");
 }
 
 #[test]
@@ -405,6 +522,7 @@ fn batch_stops_at_its_deadline() {
 #[test]
 fn singularity_report_is_consistent() {
     let mut r = rng(18);
+    let mut worst_manip: f64 = 0.0;
     for (name, model) in bundled_models() {
         let mut ws = Workspace::new(&model);
         let q = random_q(&model, &mut r);
@@ -414,14 +532,40 @@ fn singularity_report_is_consistent() {
         let rep = analyze(&j, 1e-3).expect("analyze");
         let k = 6.min(n);
         assert_eq!(rep.singular_values.len(), k);
-        let prod: f64 = rep.singular_values.iter().product();
-        assert!((rep.manipulability - prod).abs() <= 1e-12 * prod.abs().max(1e-300));
-        if n >= 6 {
-            let det = (&j * j.transpose()).determinant().max(0.0).sqrt();
-            assert!(
-                (rep.manipulability - det).abs() < 1e-8 * det.max(1e-12),
-                "{name}: √det(JJᵀ)"
+        // Manipulability against a determinant computed without any SVD, for the
+        // full Jacobian and a reduced one (the linear rows: 3 × n), every shape:
+        // √det(JJᵀ) when J is wide or square, √det(JᵀJ) when it is tall.
+        let linear = j.rows(3, 3).into_owned();
+        for (rows, jm) in [("all", &j), ("linear", &linear)] {
+            let rep = analyze(jm, 1e-3).expect("analyze");
+            let (m, _) = jm.shape();
+            let gram = if m <= n {
+                jm * jm.transpose()
+            } else {
+                jm.transpose() * jm
+            };
+            let det = gram.determinant().max(0.0).sqrt();
+            let err = (rep.manipulability - det).abs();
+            // The determinant's own roundoff grows with cond(JJᵀ) = cond(J)², the
+            // condition number taken from nalgebra's SVD, not ours.
+            let sv = jm.singular_values();
+            let (s1, sk) = (sv.max(), sv.min());
+            let what = format!(
+                "{name} ({rows} rows, {m}×{n}): manipulability {} vs √det = {det}, σ₁ {s1:.2e} σ_k {sk:.2e}",
+                rep.manipulability
             );
+            if sk > 1e-6 * s1 {
+                let tol = 1e-12 + 8.0 * f64::EPSILON * (s1 / sk).powi(2);
+                worst_manip = worst_manip.max(err / det);
+                assert!(err <= tol * det, "{what}");
+            } else {
+                // Rank-deficient: the product is 0 (or roundoff), √det only √ε-small.
+                assert!(
+                    rep.manipulability <= 1e-12 * s1.powi(sv.len() as i32),
+                    "{what}"
+                );
+                assert!(det <= 1e-6 * s1.powi(sv.len() as i32), "{what}");
+            }
         }
         assert_eq!(rep.null_motion.len(), n);
         assert_eq!(rep.lost_direction.len(), 6);
@@ -443,4 +587,5 @@ fn singularity_report_is_consistent() {
             "{name}: ‖Jᵀu‖ = σ_min"
         );
     }
+    println!("manipulability vs √det: largest relative difference {worst_manip:.1e}");
 }
