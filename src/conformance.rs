@@ -62,12 +62,19 @@ pub struct Report {
     pub failures: Vec<String>,
 }
 
+/// The tolerance every comparison is held to (absolute, scaled by max(1, |reference|)):
+/// the largest differences reached are ≤ 2.2e-13 on the bundled robots and ≤ 1.6e-14
+/// on example-robot-data's, so 1e-12 fails on any real change of the kinematics
+/// while leaving roundoff room. A fixture's own `tolerance` can only tighten it.
+pub const TOLERANCE: f64 = 1e-12;
+
 fn err_scaled(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs().max(1.0)
 }
 
-/// Compares the fixture at `path`. A relative `urdf` path in the fixture is resolved
-/// against `root`.
+/// Compares the fixture at `path` at [`TOLERANCE`] (or the fixture's `tolerance`,
+/// whichever is smaller). A relative `urdf` path in the fixture is resolved against
+/// `root`.
 pub fn check_fixture(path: &Path, root: &Path) -> Result<Report, String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let fx: Fixture =
@@ -85,7 +92,7 @@ pub fn check_fixture(path: &Path, root: &Path) -> Result<Report, String> {
             fx.joint_names
         ));
     }
-    let tol = fx.tolerance;
+    let tol = TOLERANCE.min(fx.tolerance);
     let n = model.dof();
     let g = Vector3::from(fx.gravity);
     let mut ws = Workspace::new(&model);

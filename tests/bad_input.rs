@@ -17,10 +17,9 @@
 //! `condition_number`: `null` in JSON, `+inf` in gRPC when σ_min = 0), and the undamped
 //! pseudo-inverse reports the rank deficiency instead of huge joint velocities.
 //!
-//! A case that hits a known server bug stays in the table with `.bug(side, why)` and a
-//! `// BUG:` comment: the buggy side is skipped (and listed) until the server is fixed;
-//! remove the `.bug(...)` line to re-enable it (`BAD_INPUT_RUN_BUGS=1 cargo test --test
-//! bad_input` runs the skipped sides too and shows which bugs remain).
+//! Every case runs on both transports: none is skipped. The table's size is pinned
+//! ([`KINDS`], the number the README quotes), so that a case removed by accident
+//! fails the test instead of shrinking it.
 
 mod common;
 
@@ -502,12 +501,8 @@ const UPLOAD_PATH: &str = "/kinserve.v1.Robots/Upload";
 
 // ---------------------------------------------------------------- the table
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Side {
-    Http,
-    Grpc,
-    Both,
-}
+/// The number of kinds of bad input in [`cases`] (the README quotes it).
+const KINDS: usize = 158;
 
 struct Case {
     name: String,
@@ -524,8 +519,6 @@ struct Case {
     /// Finite but extreme input (1e308): rejecting it as above or accepting it with
     /// finite answers are both right, as long as both transports do the same.
     or_finite: bool,
-    /// A known server bug: that side is skipped.
-    bug: Option<(Side, &'static str)>,
 }
 
 fn case(name: impl Into<String>, (http, grpc): (Http, Rpc)) -> Case {
@@ -538,7 +531,6 @@ fn case(name: impl Into<String>, (http, grpc): (Http, Rpc)) -> Case {
         code: Code::Unknown,
         grpc_says: "",
         or_finite: false,
-        bug: None,
     }
 }
 
@@ -567,15 +559,6 @@ impl Case {
     fn or_finite(mut self) -> Self {
         self.or_finite = true;
         self
-    }
-    fn bug(mut self, side: Side, why: &'static str) -> Self {
-        self.bug = Some((side, why));
-        self
-    }
-    /// `BAD_INPUT_RUN_BUGS=1` runs the skipped sides too (to see which bugs remain).
-    fn skips(&self, side: Side) -> bool {
-        std::env::var_os("BAD_INPUT_RUN_BUGS").is_none()
-            && matches!(self.bug, Some((s, _)) if s == side || s == Side::Both)
     }
 }
 
@@ -1580,13 +1563,7 @@ fn cases() -> Vec<Case> {
             ),
         )
         .want_http(413, "request body exceeds the limit")
-        .want_grpc(Code::OutOfRange, "message length too large")
-        // BUG (intermittent): reqwest sometimes gets "error sending request ... BodyWrite,
-        // Broken pipe" instead of the 413: the server answers once 4 MiB are read and
-        // closes the connection without reading (draining) the rest, so a client still
-        // writing its body may never see the answer. The raw client of the case above,
-        // which reads while it writes, always sees the 413.
-        .bug(Side::Http, "ordinary clients may see a broken pipe, not the 413"),
+        .want_grpc(Code::OutOfRange, "message length too large"),
         case(
             "50 MB URDF document",
             (
@@ -2203,25 +2180,21 @@ async fn every_bad_input_is_refused_on_both_transports_and_the_server_keeps_serv
     let table = cases();
     let names: BTreeSet<&str> = table.iter().map(|c| c.name.as_str()).collect();
     assert_eq!(names.len(), table.len(), "case names are unique");
-    assert!(table.len() >= 40, "{} kinds of bad input", table.len());
+    assert_eq!(
+        table.len(),
+        KINDS,
+        "kinds of bad input in the table (update KINDS and the README together)"
+    );
     let total = table.len();
 
     let mut failures = Vec::new();
-    let mut skipped = Vec::new();
     for case in table {
         let name = case.name.clone();
-        if let Some((side, why)) = case.bug {
-            skipped.push(format!("{name} [{side:?}]: {why}"));
-        }
-        let http = if case.skips(Side::Http) {
-            None
-        } else {
-            match run_http(&c, &case).await {
-                Ok(o) => Some(o),
-                Err(e) => {
-                    failures.push(format!("{name} (HTTP): {e}"));
-                    None
-                }
+        let http = match run_http(&c, &case).await {
+            Ok(o) => Some(o),
+            Err(e) => {
+                failures.push(format!("{name} (HTTP): {e}"));
+                None
             }
         };
         let (status, http_says) = (case.status.to_string(), case.http_says);
@@ -2229,15 +2202,11 @@ async fn every_bad_input_is_refused_on_both_transports_and_the_server_keeps_serv
         let (code, grpc_says) = (format!("{:?}", case.code), case.grpc_says);
         let grpc_accept = case.code == Code::Ok;
         let or_finite = case.or_finite;
-        let grpc = if case.skips(Side::Grpc) {
-            None
-        } else {
-            match run_grpc(&c, case).await {
-                Ok(o) => Some(o),
-                Err(e) => {
-                    failures.push(format!("{name} (gRPC): {e}"));
-                    None
-                }
+        let grpc = match run_grpc(&c, case).await {
+            Ok(o) => Some(o),
+            Err(e) => {
+                failures.push(format!("{name} (gRPC): {e}"));
+                None
             }
         };
         if let Some(o) = &http
@@ -2262,11 +2231,7 @@ async fn every_bad_input_is_refused_on_both_transports_and_the_server_keeps_serv
             failures.push(format!("{name}: the server stopped serving: {e}"));
         }
     }
-    eprintln!(
-        "{total} kinds of bad input, {} with a side skipped for a known bug:\n  {}",
-        skipped.len(),
-        skipped.join("\n  ")
-    );
+    eprintln!("{total} kinds of bad input, each on HTTP and gRPC");
     assert!(
         failures.is_empty(),
         "{} failures:\n  {}",

@@ -56,10 +56,9 @@ fn the_dependency_stage_stubs_every_declared_target() {
         );
     }
     // The stage that builds the dependencies: up to the first `COPY src`.
-    let stage = dockerfile
-        .split("COPY src")
-        .next()
-        .expect("a COPY src line");
+    let (stage, _) = dockerfile
+        .split_once("COPY src")
+        .expect("the Dockerfile copies src/ after its dependency stage");
     for f in &files {
         assert!(
             stage.contains(&format!("> {f}")),

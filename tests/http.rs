@@ -179,27 +179,39 @@ async fn compute_equals_the_single_endpoints() {
         )
         .await;
     assert_eq!(st, 200, "{all}");
-    let (_, fk) = s
+    let (st_fk, fk) = s
         .post(
             "/v1/robots/panda/fk",
             json!({"q": q, "frames": ["panda_link8"]}),
         )
         .await;
-    let (_, jac) = s
+    let (st_jac, jac) = s
         .post(
             "/v1/robots/panda/jacobian",
             json!({"q": q, "frame": "panda_link8"}),
         )
         .await;
-    let (_, sing) = s
+    let (st_sing, sing) = s
         .post(
             "/v1/robots/panda/singularity",
             json!({"q": q, "frame": "panda_link8"}),
         )
         .await;
-    let (_, tq) = s
+    let (st_tq, tq) = s
         .post("/v1/robots/panda/static-torque", json!({"q": q}))
         .await;
+    for (st, body) in [(st_fk, &fk), (st_jac, &jac), (st_sing, &sing), (st_tq, &tq)] {
+        assert_eq!(st, 200, "{body}");
+    }
+    // Each compared value is present (not two absent `null`s).
+    for v in [
+        &fk["poses"],
+        &jac["jacobians"],
+        &sing["singular_values"],
+        &tq["torque"],
+    ] {
+        assert_eq!(v.as_array().map(Vec::len), Some(5), "{v}");
+    }
     assert_eq!(all["fk"]["poses"], fk["poses"]);
     assert_eq!(all["jacobian"]["jacobians"], jac["jacobians"]);
     assert_eq!(
@@ -270,7 +282,8 @@ async fn robots_cache_upload_get_list_delete() {
         .get(&format!("/v1/robots/{}", id.as_str().expect("id")))
         .await;
     assert_eq!(st, 200, "{body}");
-    let (_, body) = s.get("/v1/robots/my3r").await;
+    let (st, body) = s.get("/v1/robots/my3r").await;
+    assert_eq!(st, 200, "{body}");
     let now: Value = serde_json::from_str(&body).expect("json");
     assert_ne!(now["id"], id, "replaced content has a new id");
     let r = s
@@ -511,18 +524,74 @@ async fn admin_token_guards_the_cache_but_not_compute() {
     assert_eq!(st, 200);
 }
 
+/// The value of the Prometheus sample `name{labels…}` in `text` (0 when absent: a
+/// counter not yet incremented is not exported).
+fn metric_value(text: &str, name: &str, labels: &[&str]) -> f64 {
+    text.lines()
+        .filter(|l| {
+            l.strip_prefix(name)
+                .is_some_and(|rest| rest.starts_with('{') || rest.starts_with(' '))
+        })
+        .filter(|l| labels.iter().all(|lab| l.contains(lab)))
+        .filter_map(|l| l.rsplit(' ').next()?.parse::<f64>().ok())
+        .sum()
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn health_readiness_and_metrics() {
     let s = start().await;
     assert_eq!(s.get("/healthz").await.0, 200);
     assert_eq!(s.get("/readyz").await.0, 200);
-    let _ = s
-        .post("/v1/robots/planar_2r/fk", json!({"q": [0.0, 0.0]}))
+    // The recorder is process-wide and other tests run beside this one: their
+    // requests only add, so what this one sent must show as at least its own.
+    let metrics = || async {
+        let (st, text) = s.get("/metrics").await;
+        assert_eq!(st, 200);
+        text
+    };
+    let before = metrics().await;
+    for _ in 0..3 {
+        let (st, b) = s
+            .post(
+                "/v1/robots/planar_2r/fk",
+                json!({"q": [[0.0, 0.0], [0.1, 0.2], [0.3, 0.4], [0.5, 0.6], [0.7, 0.8], [0.9, 1.0], [1.1, 1.2]]}),
+            )
+            .await;
+        assert_eq!(st, 200, "{b}");
+    }
+    let (st, b) = s
+        .post("/v1/robots/no_such_robot/fk", json!({"q": [0.0, 0.0]}))
         .await;
-    let (st, text) = s.get("/metrics").await;
-    assert_eq!(st, 200);
-    assert!(text.contains("kinserve_requests_total"), "{text}");
-    assert!(text.contains("kinserve_configurations_total"));
+    assert_eq!(st, 404, "{b}");
+    let after = metrics().await;
+    let grew = |name: &str, labels: &[&str]| {
+        metric_value(&after, name, labels) - metric_value(&before, name, labels)
+    };
+    let ok = ["op=\"fk\"", "transport=\"http\"", "status=\"ok\""];
+    assert!(
+        grew("kinserve_requests_total", &ok) >= 3.0,
+        "three FK requests counted: {after}"
+    );
+    assert!(
+        grew("kinserve_configurations_total", &[]) >= 21.0,
+        "their 21 configurations counted: {after}"
+    );
+    let unknown = [
+        "op=\"fk\"",
+        "transport=\"http\"",
+        "status=\"unknown_robot\"",
+    ];
+    assert!(
+        grew("kinserve_errors_total", &unknown) >= 1.0,
+        "the unknown robot counted as an error: {after}"
+    );
+    assert!(
+        grew(
+            "kinserve_request_seconds_count",
+            &["op=\"fk\"", "transport=\"http\""]
+        ) >= 4.0,
+        "every FK request timed: {after}"
+    );
     let (st, _) = s.get("/nope").await;
     assert_eq!(st, 404);
 }

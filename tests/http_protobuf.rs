@@ -86,6 +86,7 @@ async fn protobuf_fk_agrees_with_json_bit_for_bit() {
     let mut want = Vec::new();
     flat(&j["poses"], &mut want);
     assert_eq!(fk.poses.len(), b * 2 * 16);
+    assert_eq!(want.len(), fk.poses.len(), "JSON poses: {j}");
     assert!(
         fk.poses
             .iter()

@@ -1,5 +1,5 @@
 //! kinserve against Pinocchio on the bundled URDF robots: poses, Jacobians (base and
-//! frame reference) and gravity torques to 1e-10, from fixtures written by
+//! frame reference) and gravity torques to 1e-12 (`conformance::TOLERANCE`), from fixtures written by
 //! `tools/reference/pinocchio_fixtures.py` (no Python needed here).
 
 use std::path::Path;
@@ -16,22 +16,35 @@ fn bundled_urdf_robots_agree_with_pinocchio() {
         .filter(|p| p.extension().is_some_and(|e| e == "json"))
         .collect();
     paths.sort();
-    // Every bundled URDF has a fixture.
-    let urdfs = std::fs::read_dir(root.join("robots"))
+    // Every bundled URDF has a fixture, and every fixture a bundled URDF.
+    let stem = |p: &Path| -> String {
+        p.file_name()
+            .expect("file name")
+            .to_string_lossy()
+            .split('.')
+            .next()
+            .unwrap_or_default()
+            .to_string()
+    };
+    let mut urdfs: Vec<String> = std::fs::read_dir(root.join("robots"))
         .expect("robots")
-        .filter(|e| {
-            e.as_ref()
-                .is_ok_and(|e| e.path().extension().is_some_and(|x| x == "urdf"))
-        })
-        .count();
-    assert!(
-        paths.len() >= urdfs && urdfs >= 7,
-        "{} fixtures for {urdfs} URDFs",
-        paths.len()
-    );
+        .map(|e| e.expect("entry").path())
+        .filter(|p| p.extension().is_some_and(|x| x == "urdf"))
+        .map(|p| stem(&p))
+        .collect();
+    urdfs.sort();
+    let fixtures: Vec<String> = paths.iter().map(|p| stem(p)).collect();
+    assert_eq!(fixtures, urdfs, "fixtures vs bundled URDFs");
+    assert!(urdfs.len() >= 7, "{urdfs:?}");
     let mut failed = Vec::new();
     for p in &paths {
         let r = check_fixture(p, root).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(
+            r.tolerance,
+            kinserve::conformance::TOLERANCE,
+            "{}: held to the tolerance fixed in Rust, not a looser one",
+            r.robot
+        );
         assert!(
             r.samples >= 10 && r.frames > 0,
             "{}: too few comparisons",
