@@ -1,14 +1,26 @@
 #!/usr/bin/env bash
-# Conformance run: compare kinserve with Pinocchio on every suitable robot of example-robot-data.
+# Conformance run: compare kinserve with Pinocchio on every suitable robot of example-robot-data,
+# and check where the committed fixtures come from.
 #
 #   tools/reference/conformance.sh [extra arguments for the conformance example]
+#   tools/reference/conformance.sh --write-expect tools/reference/expected_conformance.json
+#       (deliberately update the expected compared / skipped robots; review and commit the diff)
 #
 # 1. creates a Python venv (default target/conformance/venv; reused if present),
 # 2. pip installs tools/reference/requirements.txt into it,
-# 3. writes fixtures with pinocchio_fixtures.py --example-robot-data into target/conformance/fixtures
+# 3. provenance of the committed fixtures: provenance.py regenerates tests/fixtures/pinocchio from
+#    robots/*.urdf and compares byte for byte; selfcheck.py checks the committed fixtures and
+#    testdata/*.urdf against an independent FK and finite differences; robots/check_dh_urdf.py
+#    validates the bundled robot models,
+# 4. writes fixtures with pinocchio_fixtures.py --example-robot-data into target/conformance/fixtures
 #    (skipped robots and why: target/conformance/fixtures/skipped.json),
-# 4. runs `cargo run --release --example conformance -- target/conformance/fixtures` from the repo root
-#    and exits with its status.
+# 5. runs `cargo run --release --example conformance -- target/conformance/fixtures
+#    --expect tools/reference/expected_conformance.json` from the repo root: every robot must agree,
+#    and the robots compared and skipped (with their reasons) must be exactly the expected ones.
+#
+# Every check runs even when an earlier one failed; the exit status is non-zero when any failed,
+# and the failed ones are listed at the end. A one-line status per check goes to
+# target/conformance/status.txt (printed in the summary of .ci/run).
 #
 # Environment: CONFORMANCE_VENV, CONFORMANCE_FIXTURES (directories, relative to the repo root or absolute),
 # PYTHON (interpreter that creates the venv; default python3.11 if present, else python3).
@@ -25,6 +37,12 @@ fi
 step() { echo "==> $*"; }
 run() { echo "+ $*"; "$@"; }
 
+STATUS=target/conformance/status.txt
+mkdir -p "$(dirname "$STATUS")"
+: >"$STATUS"
+finished=0
+trap 'st=$?; [[ $finished -eq 1 ]] || echo "FAILED  conformance.sh stopped early (exit status $st)" >>"$STATUS"' EXIT
+
 step "repo root: $ROOT"
 if [[ -x "$VENV/bin/python" ]]; then
   step "reusing venv $VENV ($("$VENV/bin/python" --version 2>&1))"
@@ -37,18 +55,41 @@ fi
 step "installing tools/reference/requirements.txt"
 run "$VENV/bin/python" -m pip install --disable-pip-version-check -q -r tools/reference/requirements.txt
 
-step "writing Pinocchio fixtures of example-robot-data into $OUT"
-run rm -rf "$OUT"
-start=$SECONDS
-run "$VENV/bin/python" tools/reference/pinocchio_fixtures.py --example-robot-data --out "$OUT"
-step "fixtures written in $((SECONDS - start)) s: $(du -sh "$OUT" | cut -f1) in $OUT"
+failed=()
+# check LABEL COMMAND...: runs it, records "ok"/"FAILED" for LABEL, never stops the script.
+check() {
+  local label=$1 t0=$SECONDS st=0
+  shift
+  step "$label"
+  run "$@" || st=$?
+  if [[ $st -eq 0 ]]; then
+    echo "ok      $label ($((SECONDS - t0)) s)" >>"$STATUS"
+  else
+    echo "FAILED  $label (exit status $st)" >>"$STATUS"
+    failed+=("$label")
+    step "FAILED: $label (exit status $st)"
+  fi
+}
 
-step "running the Rust conformance example"
-status=0
-run cargo run --release --example conformance -- "$OUT" "$@" || status=$?
-if [[ $status -eq 0 ]]; then
+check "committed fixtures regenerate byte for byte (provenance.py)" \
+  "$VENV/bin/python" tools/reference/provenance.py
+check "committed fixtures vs independent FK and finite differences (selfcheck.py)" \
+  "$VENV/bin/python" tools/reference/selfcheck.py tests/fixtures/pinocchio/*.json
+check "tools/reference/testdata/*.urdf (selfcheck.py)" "$VENV/bin/python" tools/reference/selfcheck.py
+check "bundled robot models (robots/check_dh_urdf.py)" "$VENV/bin/python" robots/check_dh_urdf.py
+
+run rm -rf "$OUT"
+check "Pinocchio fixtures of example-robot-data into $OUT (pinocchio_fixtures.py)" \
+  "$VENV/bin/python" tools/reference/pinocchio_fixtures.py --example-robot-data --out "$OUT"
+
+check "kinserve vs Pinocchio on example-robot-data, robots as tools/reference/expected_conformance.json" \
+  cargo run --release --example conformance -- "$OUT" --expect tools/reference/expected_conformance.json "$@"
+
+finished=1
+if [[ ${#failed[@]} -eq 0 ]]; then
   step "conformance: passed"
-else
-  step "conformance: FAILED (exit status $status)"
+  exit 0
 fi
-exit "$status"
+step "conformance: FAILED (${#failed[@]} check(s)):"
+printf '      %s\n' "${failed[@]}"
+exit 1
