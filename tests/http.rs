@@ -739,3 +739,45 @@ async fn overload_sheds_before_reading_the_body() {
     let (status, v) = srv.post_raw("/v1/robots/panda/fk", "{not json").await;
     assert_eq!(status, 400, "{v}");
 }
+
+/// A client that writes its whole body before it reads anything (as curl and
+/// Python's `requests` do) gets the 413 of a body past the limit, not a reset: the
+/// server reads the rest of a body whose `Content-Length` is over the limit before
+/// answering, and closes the connection after the answer (`api::oversize`).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_client_that_writes_its_whole_body_first_reads_the_413() {
+    use tokio::io::{AsyncReadExt, AsyncWriteExt};
+    let s = start().await; // a 1 MiB body limit
+    let addr = s.base.trim_start_matches("http://").to_string();
+    let len = 48 * 1024 * 1024; // far past what the socket buffers hold
+    let mut tcp = tokio::net::TcpStream::connect(&addr)
+        .await
+        .expect("connect");
+    let head = format!(
+        "POST /v1/robots/planar_2r/fk HTTP/1.1\r\nHost: {addr}\r\nContent-Type: application/json\r\nContent-Length: {len}\r\n\r\n"
+    );
+    tcp.write_all(head.as_bytes()).await.expect("head");
+    let chunk = vec![b' '; 1024 * 1024];
+    for i in 0..len / chunk.len() {
+        tcp.write_all(&chunk)
+            .await
+            .unwrap_or_else(|e| panic!("the server stopped reading after {i} MiB: {e}"));
+    }
+    let mut answer = Vec::new();
+    tcp.read_to_end(&mut answer).await.expect("the answer");
+    let answer = String::from_utf8_lossy(&answer);
+    assert!(answer.starts_with("HTTP/1.1 413"), "{answer}");
+    assert!(
+        answer.to_ascii_lowercase().contains("connection: close"),
+        "{answer}"
+    );
+    assert!(
+        answer.contains("request body exceeds the limit (--max-body-bytes): Content-Length 50331648 > 1048576 bytes"),
+        "{answer}"
+    );
+    // The server serves on.
+    let (st, b) = s
+        .post("/v1/robots/planar_2r/fk", json!({"q": [0.0, 0.0]}))
+        .await;
+    assert_eq!(st, 200, "{b}");
+}
