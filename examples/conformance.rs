@@ -55,7 +55,7 @@ impl fmt::Display for Status {
         match self {
             Status::Compared => write!(f, "compared"),
             Status::Skipped(why) => write!(f, "skipped ({why})"),
-            Status::Absent => write!(f, "absent (neither compared nor skipped)"),
+            Status::Absent => write!(f, "absent"),
         }
     }
 }
@@ -228,9 +228,15 @@ fn check_expectation(args: &Args, compared: BTreeSet<String>) -> Result<bool, St
     for name in names {
         let want = expected.get(name).unwrap_or(&Status::Absent);
         let got = actual.get(name).unwrap_or(&Status::Absent);
-        if want != got {
-            diffs.push(format!("  {name}: expected {want}, got {got}"));
-        }
+        let diff = match (want, got) {
+            _ if want == got => continue,
+            (Status::Absent, _) => format!("  {name}: not in the expectation, but {got}"),
+            (_, Status::Absent) => format!(
+                "  {name}: expected {want}, but neither compared nor skipped (no fixture, not in skipped.json)"
+            ),
+            _ => format!("  {name}: expected {want}, got {got}"),
+        };
+        diffs.push(diff);
     }
 
     if let Some(out) = &args.write_expect {

@@ -65,7 +65,10 @@ def summarize(committed: Path, regenerated: Path) -> List[str]:
     try:
         worst = max(numbers(json.loads(committed.read_text()), json.loads(regenerated.read_text())),
                     default=(0.0, ""))
-        out.append(f"largest numeric difference {worst[0]:.3g} at {worst[1] or '-'}")
+        if worst[0] == 0.0:
+            out.append("parsed as JSON, every number is the same double: only the text differs")
+        else:
+            out.append(f"largest numeric difference {worst[0]:.3g} at {worst[1] or '-'}")
     except json.JSONDecodeError as e:
         out.append(f"not comparable as JSON: {e}")
     return out
