@@ -9,6 +9,8 @@
 #
 # Installs cargo-deny (`cargo install --locked`, a build from source of a few
 # minutes) when it is missing. Exit status: non-zero when a check fails.
+# One status line per check goes to ${CARGO_TARGET_DIR:-target}/deny-status.txt
+# (ok / SKIPPED and why), which .ci/run prints in its summary.
 #
 #   bash tools/deny.sh
 set -euo pipefail
@@ -16,6 +18,10 @@ cd "$(dirname "$0")/.."
 
 CARGO_DENY_VERSION=${CARGO_DENY_VERSION:-0.20.2}
 ADVISORY_DB=${ADVISORY_DB:-https://github.com/rustsec/advisory-db}
+STATUS="${CARGO_TARGET_DIR:-target}/deny-status.txt"
+mkdir -p "$(dirname "$STATUS")"
+: >"$STATUS"
+status() { echo "$*" >>"$STATUS"; }
 
 if ! cargo deny --version >/dev/null 2>&1; then
     echo "== installing cargo-deny $CARGO_DENY_VERSION (cargo install --locked)"
@@ -27,10 +33,12 @@ echo "== $(cargo deny --version)"
 
 echo "== cargo deny check licenses bans sources"
 cargo deny --log-level warn check --hide-inclusion-graph licenses bans sources
+status "ok      licenses, bans, sources"
 
 echo "== cargo deny check advisories"
 if probe=$(timeout 20 git ls-remote "$ADVISORY_DB" HEAD 2>&1); then
     cargo deny --log-level warn check advisories
+    status "ok      advisories (RustSec database fetched now)"
 else
     why=$(printf '%s\n' "$probe" | tail -1)
     # A database fetched earlier (cargo-deny keeps it under $CARGO_HOME/advisory-dbs).
@@ -38,10 +46,13 @@ else
     if [ -n "$db" ]; then
         echo "   the advisory database cannot be fetched ($why);"
         echo "   checking against the copy in $db, last updated $(git -C "$db" log -1 --format=%cs 2>/dev/null || echo '(unknown)')"
+        updated=$(git -C "$db" log -1 --format=%cs 2>/dev/null || echo 'unknown date')
         cargo deny --log-level warn check --disable-fetch advisories
+        status "ok      advisories against a local copy of the RustSec database, last updated $updated (database unreachable)"
     else
         echo "   SKIPPED: the RustSec advisory database ($ADVISORY_DB) cannot be fetched"
         echo "   from this machine ($why), and no copy of it is on this machine."
         echo "   Licenses, bans and sources were checked; known vulnerabilities were NOT."
+        status "SKIPPED advisories: RustSec database unreachable and no local copy; known vulnerabilities NOT checked"
     fi
 fi
