@@ -90,29 +90,10 @@ impl Default for GrpcOptions {
 // ---------------------------------------------------------------- errors
 
 /// The gRPC code and the stable metrics label (the same labels as the HTTP API's
-/// error codes) of an [`Error`]: the one mapping of this transport.
+/// error codes) of an [`Error`], from the one table ([`super::errors`]).
 fn code_of(e: &Error) -> (Code, &'static str) {
-    match e {
-        Error::InvalidUrdf { .. } => (Code::InvalidArgument, "invalid_urdf"),
-        Error::InvalidDh { .. } => (Code::InvalidArgument, "invalid_dh"),
-        Error::InvalidModel { .. } => (Code::InvalidArgument, "invalid_model"),
-        Error::UnsupportedJoint { .. } => (Code::InvalidArgument, "unsupported_joint"),
-        Error::SizeMismatch { .. } => (Code::InvalidArgument, "size_mismatch"),
-        Error::NonFinite { .. } => (Code::InvalidArgument, "non_finite"),
-        Error::InvalidArgument { .. } => (Code::InvalidArgument, "invalid_argument"),
-        Error::AmbiguousFrame { .. } => (Code::InvalidArgument, "frame_required"),
-        Error::UnknownFrame { .. } => (Code::NotFound, "unknown_frame"),
-        Error::UnknownRobot { .. } => (Code::NotFound, "unknown_robot"),
-        Error::AlreadyExists { .. } => (Code::AlreadyExists, "already_exists"),
-        Error::FailedPrecondition { .. } => (Code::FailedPrecondition, "failed_precondition"),
-        Error::LimitExceeded { .. } => (Code::OutOfRange, "limit_exceeded"),
-        Error::CacheFull { .. } => (Code::ResourceExhausted, "cache_full"),
-        Error::Overloaded { .. } => (Code::ResourceExhausted, "overloaded"),
-        Error::Unavailable { .. } => (Code::Unavailable, "unavailable"),
-        Error::DeadlineExceeded { .. } => (Code::DeadlineExceeded, "deadline_exceeded"),
-        Error::Unauthenticated { .. } => (Code::Unauthenticated, "unauthenticated"),
-        Error::Numerical { .. } => (Code::Internal, "numerical"),
-    }
+    let c = super::errors::code_of(e);
+    (c.grpc_code(), c.name())
 }
 
 /// The gRPC status of an [`Error`]; the message is the error's text, which names

@@ -1,5 +1,5 @@
 //! HTTP/JSON API (axum). Thin handlers: decode JSON → [`crate::service`] → encode.
-//! Errors are mapped once, in [`status_of`], with an exhaustive match.
+//! Error codes and their statuses come from [`super::errors`].
 
 use std::sync::Arc;
 use std::time::Instant;
@@ -11,6 +11,7 @@ use axum::routing::{get, post};
 use axum::{Json, Router};
 use serde::{Deserialize, Serialize};
 
+use super::errors::{ErrorCode, code_of};
 use super::json::{self, JsonWriter, NumArray, batch_shape};
 use super::openapi as doc;
 use crate::error::Error;
@@ -38,55 +39,36 @@ struct AppState {
     metrics: Option<metrics_exporter_prometheus::PrometheusHandle>,
 }
 
-/// An error answer: status + `{"error": {"code", "message"}}`.
+/// An error answer: status + `{"error": {"code", "message"}}`, the status that of
+/// the code ([`ErrorCode::http_status`]).
 #[derive(Debug)]
 pub struct ApiError {
-    status: StatusCode,
-    code: &'static str,
+    code: ErrorCode,
     message: String,
 }
 
-/// HTTP status and stable error code of an [`Error`] (the one mapping).
-pub fn status_of(e: &Error) -> (StatusCode, &'static str) {
-    match e {
-        Error::InvalidUrdf { .. } => (StatusCode::BAD_REQUEST, "invalid_urdf"),
-        Error::InvalidDh { .. } => (StatusCode::BAD_REQUEST, "invalid_dh"),
-        Error::InvalidModel { .. } => (StatusCode::BAD_REQUEST, "invalid_model"),
-        Error::UnsupportedJoint { .. } => (StatusCode::BAD_REQUEST, "unsupported_joint"),
-        Error::SizeMismatch { .. } => (StatusCode::BAD_REQUEST, "size_mismatch"),
-        Error::NonFinite { .. } => (StatusCode::BAD_REQUEST, "non_finite"),
-        Error::InvalidArgument { .. } => (StatusCode::BAD_REQUEST, "invalid_argument"),
-        Error::AmbiguousFrame { .. } => (StatusCode::BAD_REQUEST, "frame_required"),
-        Error::UnknownFrame { .. } => (StatusCode::NOT_FOUND, "unknown_frame"),
-        Error::UnknownRobot { .. } => (StatusCode::NOT_FOUND, "unknown_robot"),
-        Error::AlreadyExists { .. } => (StatusCode::CONFLICT, "already_exists"),
-        Error::FailedPrecondition { .. } => (StatusCode::CONFLICT, "failed_precondition"),
-        Error::LimitExceeded { .. } => (StatusCode::PAYLOAD_TOO_LARGE, "limit_exceeded"),
-        Error::CacheFull { .. } => (StatusCode::UNPROCESSABLE_ENTITY, "cache_full"),
-        Error::Overloaded { .. } => (StatusCode::SERVICE_UNAVAILABLE, "overloaded"),
-        Error::Unavailable { .. } => (StatusCode::SERVICE_UNAVAILABLE, "unavailable"),
-        Error::DeadlineExceeded { .. } => (StatusCode::GATEWAY_TIMEOUT, "deadline_exceeded"),
-        Error::Unauthenticated { .. } => (StatusCode::UNAUTHORIZED, "unauthenticated"),
-        Error::Numerical { .. } => (StatusCode::INTERNAL_SERVER_ERROR, "numerical"),
+impl ApiError {
+    fn new(code: ErrorCode, message: impl Into<String>) -> Self {
+        Self {
+            code,
+            message: message.into(),
+        }
     }
 }
 
 impl From<Error> for ApiError {
     fn from(e: Error) -> Self {
-        let (status, code) = status_of(&e);
-        ApiError {
-            status,
-            code,
-            message: e.to_string(),
-        }
+        ApiError::new(code_of(&e), e.to_string())
     }
 }
 
 impl IntoResponse for ApiError {
     fn into_response(self) -> Response {
-        let body = serde_json::json!({"error": {"code": self.code, "message": self.message}});
-        let mut resp = (self.status, Json(body)).into_response();
-        if self.status == StatusCode::SERVICE_UNAVAILABLE {
+        let status = self.code.http_status();
+        let body =
+            serde_json::json!({"error": {"code": self.code.name(), "message": self.message}});
+        let mut resp = (status, Json(body)).into_response();
+        if status == StatusCode::SERVICE_UNAVAILABLE {
             resp.headers_mut()
                 .insert(header::RETRY_AFTER, header::HeaderValue::from_static("1"));
         }
@@ -109,19 +91,17 @@ fn is_protobuf(headers: &HeaderMap) -> bool {
 
 /// The whole request body: 413 `limit_exceeded` past the body limit
 /// (`DefaultBodyLimit`), else 400 with `bad_code` when it cannot be read.
-async fn read_body(req: Request, bad_code: &'static str) -> Result<axum::body::Bytes, ApiError> {
+async fn read_body(req: Request, bad_code: ErrorCode) -> Result<axum::body::Bytes, ApiError> {
     axum::body::Bytes::from_request(req, &())
         .await
         .map_err(|rej| {
             if rej.status() == StatusCode::PAYLOAD_TOO_LARGE {
                 ApiError {
-                    status: StatusCode::PAYLOAD_TOO_LARGE,
-                    code: "limit_exceeded",
+                    code: ErrorCode::LimitExceeded,
                     message: "request body exceeds the limit (--max-body-bytes)".into(),
                 }
             } else {
                 ApiError {
-                    status: StatusCode::BAD_REQUEST,
                     code: bad_code,
                     message: rej.body_text(),
                 }
@@ -132,9 +112,8 @@ async fn read_body(req: Request, bad_code: &'static str) -> Result<axum::body::B
 /// The 413 of a body whose `Content-Length` is past the limit ([`super::oversize`]).
 fn declared_too_large(declared: u64, limit: usize) -> Response {
     ApiError {
-        status: StatusCode::PAYLOAD_TOO_LARGE,
-        code: "limit_exceeded",
-        message: format!(
+ code: ErrorCode::LimitExceeded,
+ message: format!(
             "request body exceeds the limit (--max-body-bytes): Content-Length {declared} > {limit} bytes"
         ),
     }
@@ -144,10 +123,9 @@ fn declared_too_large(declared: u64, limit: usize) -> Response {
 /// Reads a protobuf request body as `M` (400 when it does not decode, 413 past the
 /// body limit).
 async fn proto_body<M: prost::Message + Default + 'static>(req: Request) -> Result<M, ApiError> {
-    let mut bytes = read_body(req, "invalid_protobuf").await?;
+    let mut bytes = read_body(req, ErrorCode::InvalidProtobuf).await?;
     super::codec::decode_request(&mut bytes).map_err(|e| ApiError {
-        status: StatusCode::BAD_REQUEST,
-        code: "invalid_protobuf",
+        code: ErrorCode::InvalidProtobuf,
         message: format!("malformed protobuf message: {e}"),
     })
 }
@@ -183,12 +161,11 @@ impl<S: Send + Sync, T: JsonBody> FromRequest<S> for AppJson<T> {
             .unwrap_or(false);
         if !is_json {
             return Err(ApiError {
-                status: StatusCode::UNSUPPORTED_MEDIA_TYPE,
-                code: "unsupported_media_type",
+                code: ErrorCode::UnsupportedMediaType,
                 message: "expected a request body with `Content-Type: application/json`".into(),
             });
         }
-        let bytes = read_body(req, "invalid_json").await?;
+        let bytes = read_body(req, ErrorCode::InvalidJson).await?;
         decode_json(&bytes).map(AppJson)
     }
 }
@@ -226,8 +203,7 @@ fn decode_json_serde<T: serde::de::DeserializeOwned>(bytes: &[u8]) -> Result<T, 
     // type: string …`), which serde_json alone does not.
     let mut de = serde_json::Deserializer::from_slice(bytes);
     let invalid = |message: String| ApiError {
-        status: StatusCode::BAD_REQUEST,
-        code: "invalid_json",
+        code: ErrorCode::InvalidJson,
         message,
     };
     let value = serde_path_to_error::deserialize(&mut de).map_err(|e| {
@@ -690,8 +666,7 @@ impl From<WriteError> for ApiError {
     fn from(e: WriteError) -> Self {
         match e {
             WriteError::Json(e) => ApiError {
-                status: StatusCode::INTERNAL_SERVER_ERROR,
-                code: "internal",
+                code: ErrorCode::Internal,
                 message: format!("cannot encode the response: {e}"),
             },
             WriteError::NonFinite(e) => Error::Numerical {
@@ -874,7 +849,7 @@ fn write_answer(r: &ComputeResponse, key: Option<&str>) -> Result<Vec<u8>, ApiEr
 fn status_label(r: &Result<Response, ApiError>) -> &'static str {
     match r {
         Ok(_) => "ok",
-        Err(e) => e.code,
+        Err(e) => e.code.name(),
     }
 }
 
@@ -1347,8 +1322,7 @@ async fn inspector_css() -> Response {
 
 async fn not_found() -> Response {
     ApiError {
-        status: StatusCode::NOT_FOUND,
-        code: "not_found",
+        code: ErrorCode::NotFound,
         message: "no such endpoint; see GET /openapi.json".into(),
     }
     .into_response()
@@ -1356,8 +1330,7 @@ async fn not_found() -> Response {
 
 async fn method_not_allowed() -> Response {
     ApiError {
-        status: StatusCode::METHOD_NOT_ALLOWED,
-        code: "method_not_allowed",
+        code: ErrorCode::MethodNotAllowed,
         message: "this endpoint does not take that method; see GET /openapi.json".into(),
     }
     .into_response()
@@ -1386,8 +1359,7 @@ async fn shed_early(
         // keep-alive connection stays usable.
         let limit = st.opts.max_body_bytes.max(1024);
         let _ = axum::body::to_bytes(req.into_body(), limit).await;
-        let (_, code) = status_of(&e);
-        record_request(op, "http", code, std::time::Duration::ZERO);
+        record_request(op, "http", code_of(&e).name(), std::time::Duration::ZERO);
         return ApiError::from(e).into_response();
     }
     next.run(req).await
@@ -1443,8 +1415,7 @@ pub fn router(
         ))
         .layer(tower_http::catch_panic::CatchPanicLayer::custom(|_| {
             ApiError {
-                status: StatusCode::INTERNAL_SERVER_ERROR,
-                code: "internal",
+                code: ErrorCode::Internal,
                 message: "internal error".into(),
             }
             .into_response()

@@ -1,6 +1,7 @@
 //! The two transports over [`crate::service`]: HTTP/JSON (axum) and gRPC (tonic).
 
 pub mod codec;
+pub mod errors;
 pub mod grpc;
 pub mod grpc_bulk;
 pub mod http;

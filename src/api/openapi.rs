@@ -4,8 +4,8 @@
 //! `ToSchema` request bodies in [`super::http`]. The response types below mirror the
 //! JSON that `http.rs` assembles by hand (`description`, `compute_json`, the health
 //! answers); they exist only for the document and are never constructed. [`ERRORS`]
-//! lists the error answers of every operation (codes from [`super::http::status_of`]),
-//! added by [`Fixups`]. `tests/openapi.rs` checks the document against the running
+//! lists the error codes of every operation (statuses and meanings from the one table,
+//! [`ErrorCode`]), added by [`Fixups`]. `tests/openapi.rs` checks the document against the running
 //! router: the same routes, every documented request property accepted, an
 //! undocumented one rejected, and the answers matching their schemas.
 
@@ -21,6 +21,7 @@ use utoipa::openapi::security::{HttpAuthScheme, HttpBuilder, SecurityScheme};
 use utoipa::openapi::{ContentBuilder, HeaderBuilder, Ref, RefOr, ResponseBuilder};
 use utoipa::{Modify, OpenApi, PartialSchema, ToSchema};
 
+use super::errors::ErrorCode;
 use super::http;
 use super::json::NumArray;
 
@@ -80,151 +81,93 @@ the tips on a tree with several).
 response) and a message naming the field and index. 503 answers carry `Retry-After`. \
 An unknown path is a 404 `not_found`; a known path with another method is a 405.";
 
-/// The error answers of an operation: each status with the codes it can carry.
-pub type ErrorCases = &'static [(u16, &'static [&'static str])];
+/// The error codes each operation (by `operation_id`) can answer with; their
+/// statuses and meanings come from the one table ([`ErrorCode`]).
+pub const ERRORS: &[(&str, &[ErrorCode])] = {
+    use ErrorCode::*;
+    &[
+        (
+            "upload",
+            &[
+                InvalidJson,
+                InvalidArgument,
+                InvalidUrdf,
+                InvalidDh,
+                InvalidModel,
+                UnsupportedJoint,
+                SizeMismatch,
+                Unauthenticated,
+                AlreadyExists,
+                FailedPrecondition,
+                LimitExceeded,
+                UnsupportedMediaType,
+                CacheFull,
+                Internal,
+                Unavailable,
+            ],
+        ),
+        ("list", &[Internal]),
+        ("get", &[UnknownRobot, Internal]),
+        (
+            "delete",
+            &[
+                Unauthenticated,
+                UnknownRobot,
+                FailedPrecondition,
+                Internal,
+                Unavailable,
+            ],
+        ),
+        ("fk", COMPUTE_PROTOBUF_ERRORS),
+        ("jacobian", COMPUTE_ERRORS),
+        ("inverse_velocity", COMPUTE_ERRORS),
+        ("singularity", COMPUTE_ERRORS),
+        ("static_torque", COMPUTE_ERRORS),
+        ("compute", COMPUTE_PROTOBUF_ERRORS),
+    ]
+};
 
-/// The error answers of each operation (by `operation_id`).
-pub const ERRORS: &[(&str, ErrorCases)] = &[
-    (
-        "upload",
-        &[
-            (
-                400,
-                &[
-                    "invalid_json",
-                    "invalid_argument",
-                    "invalid_urdf",
-                    "invalid_dh",
-                    "invalid_model",
-                    "unsupported_joint",
-                    "size_mismatch",
-                ],
-            ),
-            (401, &["unauthenticated"]),
-            (409, &["already_exists", "failed_precondition"]),
-            (413, &["limit_exceeded"]),
-            (415, &["unsupported_media_type"]),
-            (422, &["cache_full"]),
-            (500, &["internal"]),
-            (503, &["unavailable"]),
-        ],
-    ),
-    ("list", &[(500, &["internal"])]),
-    ("get", &[(404, &["unknown_robot"]), (500, &["internal"])]),
-    (
-        "delete",
-        &[
-            (401, &["unauthenticated"]),
-            (404, &["unknown_robot"]),
-            (409, &["failed_precondition"]),
-            (500, &["internal"]),
-            (503, &["unavailable"]),
-        ],
-    ),
-    ("fk", COMPUTE_ERRORS),
-    ("jacobian", COMPUTE_ERRORS),
-    ("inverse_velocity", COMPUTE_ERRORS),
-    ("singularity", COMPUTE_ERRORS),
-    ("static_torque", COMPUTE_ERRORS),
-    ("compute", COMPUTE_ERRORS),
-];
+const COMPUTE_ERRORS: &[ErrorCode] = {
+    use ErrorCode::*;
+    &[
+        InvalidJson,
+        InvalidArgument,
+        SizeMismatch,
+        NonFinite,
+        FrameRequired,
+        UnknownRobot,
+        UnknownFrame,
+        LimitExceeded,
+        UnsupportedMediaType,
+        Numerical,
+        Internal,
+        Overloaded,
+        Unavailable,
+        DeadlineExceeded,
+    ]
+};
 
-const COMPUTE_ERRORS: ErrorCases = &[
-    (
-        400,
-        &[
-            "invalid_json",
-            "invalid_argument",
-            "size_mismatch",
-            "non_finite",
-            "frame_required",
-        ],
-    ),
-    (404, &["unknown_robot", "unknown_frame"]),
-    (413, &["limit_exceeded"]),
-    (415, &["unsupported_media_type"]),
-    (500, &["numerical", "internal"]),
-    (503, &["overloaded", "unavailable"]),
-    (504, &["deadline_exceeded"]),
-];
-
-/// Every error code with its meaning.
-pub const ERROR_CODES: &[(&str, &str)] = &[
-    (
-        "invalid_json",
-        "the body is not JSON of the documented shape (wrong type, missing or unknown property)",
-    ),
-    (
-        "unsupported_media_type",
-        "the request lacks `content-type: application/json`",
-    ),
-    (
-        "invalid_argument",
-        "a value is out of range or inconsistent (e.g. `frame` and `frames` both, an unknown row name, a repeated frame, an empty batch, a bad robot name)",
-    ),
-    (
-        "size_mismatch",
-        "an array has the wrong length (`q` rows not n, `twist` not m, `wrench` not 6, `point` not 3, or a per-configuration input with neither 1 nor B rows)",
-    ),
-    ("non_finite", "a number is NaN or infinite"),
-    (
-        "frame_required",
-        "the frame was omitted on a model with several tips (the message lists them)",
-    ),
-    ("unknown_robot", "no cached robot has that name or id"),
-    ("unknown_frame", "the robot has no frame of that name"),
-    (
-        "invalid_urdf",
-        "the URDF document does not parse or is inconsistent",
-    ),
-    (
-        "invalid_dh",
-        "the DH table does not parse or is inconsistent",
-    ),
-    ("invalid_model", "the model is not a usable kinematic tree"),
-    (
-        "unsupported_joint",
-        "a joint type is not supported (`floating`, `planar`)",
-    ),
-    (
-        "already_exists",
-        "a model with different content is cached under that name (send `replace: true`)",
-    ),
-    (
-        "failed_precondition",
-        "the robot is bundled: it cannot be replaced or deleted",
-    ),
-    (
-        "limit_exceeded",
-        "past a limit: the body (`--max-body-bytes`), configurations per request (`--max-batch`) or the model document (`--max-model-bytes`)",
-    ),
-    (
-        "cache_full",
-        "the model cache holds `--max-models` models already (bundled ones included); delete one first",
-    ),
-    (
-        "unauthenticated",
-        "the server has an admin token and `Authorization: Bearer <token>` is missing or wrong",
-    ),
-    (
-        "overloaded",
-        "`--max-in-flight` compute requests are running; retry after `Retry-After` seconds",
-    ),
-    (
-        "unavailable",
-        "the server is shutting down; retry elsewhere or later",
-    ),
-    (
-        "deadline_exceeded",
-        "computing took longer than `--request-timeout-ms`",
-    ),
-    ("numerical", "a numerical method failed"),
-    (
-        "internal",
-        "an internal error (a bug; the server keeps serving)",
-    ),
-    ("not_found", "no such endpoint"),
-];
+/// The operations that also take a protobuf body.
+const COMPUTE_PROTOBUF_ERRORS: &[ErrorCode] = {
+    use ErrorCode::*;
+    &[
+        InvalidJson,
+        InvalidProtobuf,
+        InvalidArgument,
+        SizeMismatch,
+        NonFinite,
+        FrameRequired,
+        UnknownRobot,
+        UnknownFrame,
+        LimitExceeded,
+        UnsupportedMediaType,
+        Numerical,
+        Internal,
+        Overloaded,
+        Unavailable,
+        DeadlineExceeded,
+    ]
+};
 
 #[derive(OpenApi)]
 #[openapi(
@@ -248,7 +191,7 @@ pub const ERROR_CODES: &[(&str, &str)] = &[
         http::inspector_js,
         http::inspector_css,
     ),
-    components(schemas(ErrorResponse, crate::model::dh::DhTable)),
+    components(schemas(ErrorResponse, ErrorCode, crate::model::dh::DhTable)),
     tags(
         (name = "robots", description = "The model cache: upload, list, describe, delete"),
         (name = "kinematics", description = "Batched computations over a cached robot"),
@@ -328,19 +271,21 @@ fn add_errors(op: &mut Operation) {
     let Some(id) = op.operation_id.as_deref() else {
         return;
     };
-    let Some((_, cases)) = ERRORS.iter().find(|(o, _)| *o == id) else {
+    let Some((_, codes)) = ERRORS.iter().find(|(o, _)| *o == id) else {
         return;
     };
-    for (status, codes) in *cases {
+    // Grouped by status, in the order of the statuses.
+    let mut by_status: std::collections::BTreeMap<u16, Vec<ErrorCode>> = Default::default();
+    for &c in *codes {
+        by_status
+            .entry(c.http_status().as_u16())
+            .or_default()
+            .push(c);
+    }
+    for (status, codes) in &by_status {
         let lines: Vec<String> = codes
             .iter()
-            .map(|c| {
-                let meaning = ERROR_CODES
-                    .iter()
-                    .find(|(k, _)| k == c)
-                    .map_or("", |(_, m)| m);
-                format!("`{c}`: {meaning}")
-            })
+            .map(|c| format!("`{}`: {}", c.name(), c.doc()))
             .collect();
         let reason = StatusCode::from_u16(*status)
             .ok()
@@ -602,35 +547,6 @@ pub struct ErrorDetail {
     pub code: ErrorCode,
     /// Human-readable message naming the offending field and index.
     pub message: String,
-}
-
-/// The stable error codes.
-#[derive(Serialize, ToSchema)]
-#[allow(non_camel_case_types)]
-pub enum ErrorCode {
-    invalid_json,
-    unsupported_media_type,
-    invalid_argument,
-    size_mismatch,
-    non_finite,
-    frame_required,
-    unknown_robot,
-    unknown_frame,
-    invalid_urdf,
-    invalid_dh,
-    invalid_model,
-    unsupported_joint,
-    already_exists,
-    failed_precondition,
-    limit_exceeded,
-    cache_full,
-    unauthenticated,
-    overloaded,
-    unavailable,
-    deadline_exceeded,
-    numerical,
-    internal,
-    not_found,
 }
 
 /// A joint type.
