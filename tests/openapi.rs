@@ -1110,3 +1110,33 @@ async fn answers_without_a_body_match_their_schemas() {
     assert_eq!(a.status, 503, "{}", a.text);
     doc.check_answer(&get("readyz"), &a, "starting");
 }
+
+/// The document is committed (`docs/openapi.json`) so that a change of the API shows
+/// in review as a diff of it: the served document must equal the committed one.
+/// After a deliberate change, write it anew with
+/// `KINSERVE_WRITE_OPENAPI=1 cargo test --test openapi` and commit the file.
+#[test]
+fn the_committed_document_is_the_served_one() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/openapi.json");
+    let served = format!("{}\n", kinserve::api::openapi::document_json());
+    assert!(served.len() > 1000, "the document built");
+    if std::env::var_os("KINSERVE_WRITE_OPENAPI").is_some() {
+        std::fs::write(&path, &served).expect("write docs/openapi.json");
+    }
+    let committed = std::fs::read_to_string(&path).unwrap_or_default();
+    if committed != served {
+        let line = committed
+            .lines()
+            .zip(served.lines())
+            .position(|(a, b)| a != b)
+            .unwrap_or_else(|| committed.lines().count().min(served.lines().count()));
+        panic!(
+            "docs/openapi.json differs from the served document from line {} on \
+             (committed: {:?}, served: {:?}); if the API change is deliberate, run \
+             `KINSERVE_WRITE_OPENAPI=1 cargo test --test openapi` and commit the file",
+            line + 1,
+            committed.lines().nth(line),
+            served.lines().nth(line)
+        );
+    }
+}
