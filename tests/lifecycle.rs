@@ -348,9 +348,11 @@ async fn assert_abandoned(
         "the batch was stopped because its client went away (freed after {freed:?})"
     );
     let left = after.configurations - before.configurations;
+    // `done` counts whole chunks only: a batch stopped inside its first chunks
+    // reports all of them left.
     assert!(
-        left > 0 && left < configs,
-        "stopped part-way: {left} of {configs} configurations left uncomputed"
+        left > 0 && left <= configs,
+        "stopped before the end: {left} of {configs} configurations left uncomputed"
     );
 }
 
