@@ -5,20 +5,25 @@ FROM rust:1-slim-bookworm AS builder
 WORKDIR /src
 # Build dependencies first so that code changes do not refetch/rebuild them. Cargo
 # refuses a manifest whose declared targets ([[bin]], [[bench]]) have no file, so each
-# gets a stub here (tests/dockerfile.rs checks that none is missing).
+# gets a stub here (tests/dockerfile.rs checks that none is missing), and a workspace
+# whose members' manifests are missing: the load tool's (tools/kinserve-load) is
+# copied and its main.rs stubbed too. It stays a stub: the image carries the server
+# alone, built with `-p kinserve` (only its own dependencies and features).
 COPY Cargo.toml Cargo.lock build.rs ./
+COPY tools/kinserve-load/Cargo.toml ./tools/kinserve-load/
 COPY proto ./proto
-RUN mkdir -p src/bin benches examples \
+RUN mkdir -p src benches examples tools/kinserve-load/src \
     && echo 'fn main() {}' > src/main.rs && echo '' > src/lib.rs \
-    && echo 'fn main() {}' > src/bin/kinserve-load.rs \
+    && echo 'fn main() {}' > tools/kinserve-load/src/main.rs \
     && echo 'fn main() {}' > benches/core.rs && echo 'fn main() {}' > benches/json.rs \
     && echo 'fn main() {}' > examples/conformance.rs \
-    && cargo build --release --locked --bin kinserve \
+    && cargo build --release --locked -p kinserve --bin kinserve \
     && rm -rf src benches examples
 COPY src ./src
 COPY benches ./benches
 COPY examples ./examples
-RUN touch src/main.rs src/lib.rs build.rs && cargo build --release --locked --bin kinserve \
+RUN touch src/main.rs src/lib.rs build.rs \
+    && cargo build --release --locked -p kinserve --bin kinserve \
     && strip target/release/kinserve
 
 FROM debian:bookworm-slim AS runtime

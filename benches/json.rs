@@ -21,9 +21,10 @@
 //!   buffer: `zmij` (serde_json's formatter), `zmij_fast01` (with the 0/±1 fast
 //!   paths of [`JsonWriter`]), `ryu`.
 //! * `json_count/<way>` — what `kinserve-load` does with each answer: `old_scan` (its
-//!   byte loop before), `count_scalars` (now), and for comparison what parsing the
-//!   answer would cost: `serde_json_ignored` (`IgnoredAny`), `serde_json_f64`
-//!   (into `Vec<Vec<Vec<[f64; 4]>>>`), `sonic_rs_f64`.
+//!   byte loop before), `count_scalars` (now; the tool's source file
+//!   tools/kinserve-load/src/json_count.rs, included here), and for comparison what
+//!   parsing the answer would cost: `serde_json_ignored` (`IgnoredAny`),
+//!   `serde_json_f64` (into `Vec<Vec<Vec<[f64; 4]>>>`), `sonic_rs_f64`.
 //!
 //! Run with `cargo bench --bench json` (about two minutes).
 
@@ -33,13 +34,21 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use criterion::{Criterion, Throughput};
-use kinserve::api::json::{JsonWriter, Nested, NumArray, count_scalars, split_q};
+use json_count::count_scalars;
+use kinserve::api::json::{JsonWriter, Nested, NumArray, split_q};
 use kinserve::batch::{Cancel, Engine};
 use kinserve::model::load_model_file;
 use kinserve::service::{ComputeRequest, FkSpec, Matrix, Plan};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
+
+/// The load tool's answer check, compiled into this bench from its source file (the
+/// tool is a binary crate; the file depends on nothing but `memchr`). Its unit tests
+/// are the tool's (`cargo test -p kinserve-load`), not run here.
+#[allow(unused_imports)]
+#[path = "../tools/kinserve-load/src/json_count.rs"]
+mod json_count;
 
 const BATCH: usize = 1000;
 

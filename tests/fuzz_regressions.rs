@@ -28,6 +28,9 @@ use kinserve::{RobotModel, Workspace, algo};
 use prost::Message;
 use tower::ServiceExt;
 
+#[path = "common/grpc_raw.rs"]
+mod grpc_raw;
+
 /// The fuzz targets' model invariant, `check_model` of `fuzz/src/lib.rs`: a parsed
 /// model has an actuated joint, FK at q = 0 succeeds and gives finite poses for
 /// every moving joint and every frame, and every tip is a frame. `what` names the
@@ -381,7 +384,7 @@ const CRASH_DLS_TINY_DAMPING: &[u8] = b"\x05\x0a\x04\x75\x72\x35\x65\x12\x30\x00
 fn assert_finite_velocities(what: &str, a: &GrpcAnswer) {
     assert_eq!(a.code, tonic::Code::Ok, "{what}: {a:?}");
     let mut payload = a.payload.clone();
-    kinserve::api::grpc_bulk::open_answer(&mut payload).expect("one answer message");
+    grpc_raw::open_answer(&mut payload).expect("one answer message");
     let resp = pb::InverseVelocityResponse::decode(payload).expect("an InverseVelocityResponse");
     let qdot = resp
         .inverse_velocity

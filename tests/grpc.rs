@@ -19,6 +19,9 @@ use tokio_stream::wrappers::ReceiverStream;
 use tonic::transport::Channel;
 use tonic::{Code, Request, Status};
 
+#[path = "common/grpc_raw.rs"]
+mod grpc_raw;
+
 const A1: f64 = 1.0;
 const A2: f64 = 0.8;
 const BIG: usize = 256 * 1024 * 1024;
@@ -1684,7 +1687,7 @@ async fn tiny_deadline_on_a_huge_batch_is_cancelled_by_tonic() {
     srv.stop().await;
 }
 
-/// One gRPC call as plain HTTP/2 on `channel` by `grpc_bulk::call_unary` (an error
+/// One gRPC call as plain HTTP/2 on `channel` by [`grpc_raw::call_unary`] (an error
 /// unless the answer is HTTP 200 with `grpc-status: 0`): its DATA frames as they
 /// arrived.
 async fn raw_call(
@@ -1693,10 +1696,9 @@ async fn raw_call(
     msg: &impl Message,
 ) -> Vec<bytes::Bytes> {
     let framed = grpc_bulk::frame_message(msg).expect("small");
-    let answer = grpc_bulk::call_unary(channel, path, &framed)
+    grpc_raw::call_unary(channel, path, &framed)
         .await
-        .expect("an OK answer");
-    answer.parts().cloned().collect()
+        .expect("an OK answer")
 }
 
 /// Small answers (256 bytes to 2 KB) come in DATA frames below h2's copy threshold,

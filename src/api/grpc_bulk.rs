@@ -12,8 +12,8 @@
 //! as a trailers-only answer from [`Status::into_http`]). Everything else, and a
 //! request with a `grpc-encoding`, goes to the wrapped tonic service.
 //!
-//! The same framing serves the client side of plain HTTP/2 calls ([`frame_message`],
-//! [`call_unary`], [`open_answer`]): `kinserve-load` and the tests call with them.
+//! [`frame_message`] frames a message as the body of a unary call, for clients that
+//! call over plain HTTP/2 (`kinserve-load`, the tests).
 
 use std::collections::VecDeque;
 use std::convert::Infallible;
@@ -55,83 +55,6 @@ pub fn frame_message(msg: &impl Message) -> Option<Bytes> {
     out.extend_from_slice(&message_prefix(len)?);
     msg.encode_raw(&mut out);
     Some(Bytes::from(out))
-}
-
-/// Takes the prefix off the one message of an answer read by [`call_unary`]: an
-/// error unless it is uncompressed and exactly the rest of `buf`.
-pub fn open_answer(buf: &mut impl Buf) -> Result<(), String> {
-    if buf.remaining() < PREFIX {
-        return Err("no answer message".into());
-    }
-    if buf.get_u8() != 0 {
-        return Err("a compressed answer".into());
-    }
-    let len = buf.get_u32() as usize;
-    if len != buf.remaining() {
-        return Err(format!(
-            "an answer message of {len} bytes in {} bytes",
-            buf.remaining()
-        ));
-    }
-    Ok(())
-}
-
-/// A unary gRPC call as plain HTTP/2 on `channel` (the client side, for
-/// `kinserve-load` and the tests): `framed` (from [`frame_message`]; a clone of a
-/// `Bytes` is a reference count) is the body; the answer is its DATA frames as they
-/// arrived, once the trailers say OK (or the error they, or a trailers-only answer's
-/// headers, carry).
-pub async fn call_unary(
-    channel: &mut tonic::transport::Channel,
-    path: &'static str,
-    framed: &Bytes,
-) -> Result<Chunks, Status> {
-    use tower::Service;
-    futures::future::poll_fn(|cx| channel.poll_ready(cx))
-        .await
-        .map_err(|e| Status::unavailable(format!("channel not ready: {e}")))?;
-    let request = http::Request::builder()
-        .method(http::Method::POST)
-        .uri(path)
-        .header(http::header::CONTENT_TYPE, "application/grpc")
-        .header(http::header::TE, "trailers")
-        .body(Body::new(http_body_util::Full::new(framed.clone())))
-        .map_err(|e| Status::internal(format!("request: {e}")))?;
-    let response = channel
-        .call(request)
-        .await
-        .map_err(|e| Status::unavailable(format!("transport error: {e}")))?;
-    // A trailers-only answer: the error is in the headers.
-    if let Some(s) = Status::from_header_map(response.headers())
-        && s.code() != tonic::Code::Ok
-    {
-        return Err(s);
-    }
-    if response.status() != http::StatusCode::OK {
-        return Err(Status::unknown(format!(
-            "HTTP status {}",
-            response.status()
-        )));
-    }
-    let mut body = response.into_body();
-    let mut data = Chunks::default();
-    let mut status = None;
-    while let Some(frame) = body.frame().await {
-        let frame = frame.map_err(|e| Status::unavailable(format!("transport error: {e}")))?;
-        match frame.into_data() {
-            Ok(bytes) => data.push(bytes),
-            Err(frame) => {
-                if let Ok(trailers) = frame.into_trailers() {
-                    status = Status::from_header_map(&trailers);
-                }
-            }
-        }
-    }
-    match status {
-        Some(s) if s.code() == tonic::Code::Ok => Ok(data),
-        Some(s) => Err(s),
-        None => Err(Status::unknown("the answer has no grpc-status")),
-    }
 }
 
 /// Serves `FK_PATH` and `JACOBIAN_PATH` itself (see the module doc) and passes
@@ -281,18 +204,13 @@ where
 
 /// The DATA frames of a request body, read as one buffer without joining them.
 #[derive(Debug, Default)]
-pub struct Chunks {
+struct Chunks {
     parts: VecDeque<Bytes>,
     len: usize,
 }
 
 impl Chunks {
-    /// The parts, in order, as they were pushed (empty ones left out).
-    pub fn parts(&self) -> impl Iterator<Item = &Bytes> {
-        self.parts.iter()
-    }
-
-    pub fn push(&mut self, b: Bytes) {
+    fn push(&mut self, b: Bytes) {
         if !b.is_empty() {
             self.len += b.len();
             self.parts.push_back(b);
@@ -396,7 +314,7 @@ mod tests {
     use crate::api::grpc::pb;
 
     #[test]
-    fn framed_messages_open_to_their_encoding() {
+    fn framed_messages_are_their_prefix_and_encoding() {
         let m = pb::ForwardKinematicsRequest {
             robot: "panda".into(),
             q: vec![0.5; 16],
@@ -404,19 +322,11 @@ mod tests {
             ..Default::default()
         };
         let framed = frame_message(&m).expect("small");
+        let len = u32::try_from(m.encoded_len()).expect("small");
         assert_eq!(framed.len(), PREFIX + m.encoded_len());
-        let mut rest = framed.clone();
-        assert_eq!(open_answer(&mut rest), Ok(()));
-        assert_eq!(rest, m.encode_to_vec());
-        // Short, compressed, or a length other than the rest.
-        assert!(open_answer(&mut framed.slice(..4)).is_err());
-        let mut compressed = framed.to_vec();
-        compressed[0] = 1;
-        assert!(open_answer(&mut &compressed[..]).is_err());
-        assert!(open_answer(&mut framed.slice(..framed.len() - 1)).is_err());
-        let mut longer = framed.to_vec();
-        longer.push(0);
-        assert!(open_answer(&mut &longer[..]).is_err());
+        assert_eq!(framed[0], 0, "uncompressed");
+        assert_eq!(framed[1..PREFIX], len.to_be_bytes());
+        assert_eq!(framed[PREFIX..], m.encode_to_vec());
         assert_eq!(message_prefix(u32::MAX as usize + 1), None);
         assert_eq!(message_prefix(258), Some([0, 0, 0, 1, 2]));
     }

@@ -1,0 +1,319 @@
+//! The gRPC client path: channels, the robot's description (`Robots.Get`), the
+//! requests built once, and the calls with their answers checked. FK and the health
+//! check go as plain HTTP/2 ([`crate::h2_unary`]) with their answers counted in place
+//! ([`crate::proto_count`]); the other methods through tonic's generated client.
+
+use std::net::SocketAddr;
+use std::time::Duration;
+
+use bytes::Bytes;
+use kinserve::api::grpc::pb;
+use kinserve::api::grpc::pb::kinematics_client::KinematicsClient;
+use kinserve::api::grpc::pb::robots_client::RobotsClient;
+use kinserve::api::grpc_bulk;
+use prost::Message;
+use tonic::transport::{Channel, Endpoint};
+use tonic_health::pb::health_check_response::ServingStatus;
+
+use crate::args::Op;
+use crate::call::{Failure, check_typed};
+use crate::h2_unary;
+use crate::proto_count::{compute_values, fk_answer_counts};
+use crate::workload::{Expect, RobotInfo, TWIST, Workload};
+
+/// Largest gRPC message the client encodes or decodes.
+const MAX_GRPC_MESSAGE: usize = 1 << 30;
+/// HTTP/2 receive windows of the load tool's gRPC channels (bytes).
+const GRPC_STREAM_WINDOW: u32 = 8 << 20;
+const GRPC_CONNECTION_WINDOW: u32 = 32 << 20;
+/// Largest HTTP/2 frame the load tool accepts (bytes).
+const GRPC_MAX_FRAME: u32 = 1 << 20;
+
+/// The gRPC clients of one task (over a shared or an own channel).
+#[derive(Clone)]
+pub(crate) struct GrpcConn {
+    kin: KinematicsClient<Channel>,
+    /// The same channel, for the FK calls of [`fk`].
+    channel: Channel,
+}
+
+impl GrpcConn {
+    pub(crate) fn new(channel: Channel) -> Self {
+        Self {
+            kin: KinematicsClient::new(channel.clone())
+                .max_decoding_message_size(MAX_GRPC_MESSAGE)
+                .max_encoding_message_size(MAX_GRPC_MESSAGE),
+            channel,
+        }
+    }
+}
+
+/// One request, built once (cloned per call, except FK's, which is shared).
+pub(crate) enum GrpcCall {
+    /// A `ForwardKinematicsRequest`, encoded once with its gRPC prefix (see [`fk`]).
+    Fk(Bytes),
+    Jacobian(pb::JacobianRequest),
+    Velocity(pb::InverseVelocityRequest),
+    Singularity(pb::SingularityRequest),
+    Torque(pb::StaticTorqueRequest),
+    Compute(Box<pb::ComputeRequest>),
+}
+
+pub(crate) fn failure(s: &tonic::Status) -> Failure {
+    // A broken or refused connection (or a draining server): back off a little.
+    let transport = s.code() == tonic::Code::Unavailable
+        || (s.code() == tonic::Code::Unknown && s.message().contains("transport"));
+    Failure {
+        key: format!("grpc {:?}", s.code()),
+        message: s.message().chars().take(300).collect(),
+        transport,
+    }
+}
+
+pub(crate) async fn channel(addr: SocketAddr, timeout: Duration) -> Result<Channel, String> {
+    Endpoint::from_shared(format!("http://{addr}"))
+        .map_err(|e| format!("gRPC endpoint {addr}: {e}"))?
+        .tcp_nodelay(true)
+        // HTTP/2's default 64 KiB window would make every large answer wait for
+        // WINDOW_UPDATEs; batched FK answers are hundreds of KiB.
+        .initial_stream_window_size(Some(GRPC_STREAM_WINDOW))
+        .initial_connection_window_size(Some(GRPC_CONNECTION_WINDOW))
+        // Fewer, larger DATA frames for the large answers (the default is 16 KiB).
+        .max_frame_size(GRPC_MAX_FRAME)
+        .connect_timeout(timeout.min(Duration::from_secs(10)))
+        .connect()
+        .await
+        .map_err(|e| format!("cannot connect to gRPC {addr}: {e}"))
+}
+
+pub(crate) async fn describe(ch: Channel, robot: &str) -> Result<RobotInfo, String> {
+    let r = RobotsClient::new(ch)
+        .max_decoding_message_size(MAX_GRPC_MESSAGE)
+        .get(pb::GetRequest {
+            robot: robot.into(),
+        })
+        .await
+        .map_err(|s| format!("Robots.Get {robot}: {:?}: {}", s.code(), s.message()))?
+        .into_inner()
+        .robot
+        .ok_or_else(|| format!("Robots.Get {robot}: no robot in the answer"))?;
+    Ok(RobotInfo {
+        dof: r.dof as usize,
+        limits: r.joints.iter().map(|j| (j.lower, j.upper)).collect(),
+        tips: r.tips,
+    })
+}
+
+/// The requests of `w`, one per batch of configurations.
+pub(crate) fn calls(w: &Workload, batches: &[Vec<f64>]) -> Result<Vec<GrpcCall>, String> {
+    let batch_size =
+        u32::try_from(w.batch).map_err(|_| format!("--batch {} is too large", w.batch))?;
+    batches
+        .iter()
+        .map(|q| request(w, q.clone(), batch_size))
+        .collect()
+}
+
+/// The request of `w` for the configurations `q`.
+fn request(w: &Workload, q: Vec<f64>, batch_size: u32) -> Result<GrpcCall, String> {
+    let robot = w.robot.clone();
+    let frame = w.frame.clone().unwrap_or_default();
+    let fk_frames = w.fk_frames.clone().unwrap_or_default();
+    Ok(match w.op {
+        Op::Fk | Op::Health => {
+            let request = pb::ForwardKinematicsRequest {
+                robot,
+                q,
+                batch_size,
+                frames: fk_frames,
+            };
+            GrpcCall::Fk(grpc_bulk::frame_message(&request).ok_or_else(|| {
+                format!(
+                    "a request of {} bytes is past gRPC's 4 GiB",
+                    request.encoded_len()
+                )
+            })?)
+        }
+        Op::Jacobian => GrpcCall::Jacobian(pb::JacobianRequest {
+            robot,
+            q,
+            batch_size,
+            frame,
+            ..Default::default()
+        }),
+        Op::InverseVelocity => GrpcCall::Velocity(pb::InverseVelocityRequest {
+            robot,
+            q,
+            batch_size,
+            frame,
+            twist: TWIST.to_vec(),
+            ..Default::default()
+        }),
+        Op::Singularity => GrpcCall::Singularity(pb::SingularityRequest {
+            robot,
+            q,
+            batch_size,
+            frame,
+            ..Default::default()
+        }),
+        Op::StaticTorque => GrpcCall::Torque(pb::StaticTorqueRequest {
+            robot,
+            q,
+            batch_size,
+            ..Default::default()
+        }),
+        Op::Compute => GrpcCall::Compute(Box::new(pb::ComputeRequest {
+            robot,
+            q,
+            batch_size,
+            fk: Some(pb::FkOptions { frames: fk_frames }),
+            jacobian: Some(pb::JacobianOptions {
+                frame: frame.clone(),
+                ..Default::default()
+            }),
+            inverse_velocity: None,
+            singularity: Some(pb::SingularityOptions {
+                frame,
+                ..Default::default()
+            }),
+            static_torque: Some(pb::StaticTorqueOptions::default()),
+        })),
+    })
+}
+
+/// Sends `c` and checks the answer.
+pub(crate) async fn call(g: &mut GrpcConn, c: &GrpcCall, ex: &Expect) -> Result<(), Failure> {
+    let (batch, got) = send(g, c).await.map_err(|s| failure(&s))?;
+    check_typed(batch, got, ex)
+}
+
+/// The health check; an error unless SERVING.
+pub(crate) async fn health(g: &mut GrpcConn) -> Result<(), Failure> {
+    if health_check(&mut g.channel)
+        .await
+        .map_err(|s| failure(&s))?
+    {
+        Ok(())
+    } else {
+        Err(Failure::new("not serving", "health status not SERVING"))
+    }
+}
+
+/// Batch size and number of result values of the answer to `call`.
+async fn send(conn: &mut GrpcConn, call: &GrpcCall) -> Result<(u32, usize), tonic::Status> {
+    let len = |v: &Option<Vec<f64>>| v.as_ref().map_or(0, Vec::len);
+    let kin = &mut conn.kin;
+    Ok(match call {
+        GrpcCall::Fk(framed) => fk(&mut conn.channel, framed).await?,
+        GrpcCall::Jacobian(m) => {
+            let r = kin.jacobian(m.clone()).await?.into_inner();
+            (r.batch_size, len(&r.jacobian.map(|j| j.jacobians)))
+        }
+        GrpcCall::Velocity(m) => {
+            let r = kin.inverse_velocity(m.clone()).await?.into_inner();
+            (r.batch_size, len(&r.inverse_velocity.map(|v| v.qdot)))
+        }
+        GrpcCall::Singularity(m) => {
+            let r = kin.singularity(m.clone()).await?.into_inner();
+            (r.batch_size, len(&r.singularity.map(|s| s.singular_values)))
+        }
+        GrpcCall::Torque(m) => {
+            let r = kin.static_torque(m.clone()).await?.into_inner();
+            (r.batch_size, len(&r.static_torque.map(|t| t.torque)))
+        }
+        GrpcCall::Compute(m) => {
+            let r = kin.compute(m.as_ref().clone()).await?.into_inner();
+            (r.batch_size, compute_values(&r))
+        }
+    })
+}
+
+/// One `Kinematics.ForwardKinematics` call as plain HTTP/2 on the channel (see
+/// [`h2_unary::call_unary`]), its answer checked in place by [`fk_answer_counts`] —
+/// the same check as every other answer (its batch size and number of values)
+/// without tonic's copy of the message into one buffer and prost's decode, which cost
+/// the client ~25 % of its CPU at 1000 configurations (the client shares the cores
+/// with the server it measures).
+async fn fk(channel: &mut Channel, framed: &Bytes) -> Result<(u32, usize), tonic::Status> {
+    let mut data =
+        h2_unary::call_unary(channel, "/kinserve.v1.Kinematics/ForwardKinematics", framed).await?;
+    fk_answer_counts(&mut data).map_err(tonic::Status::data_loss)
+}
+
+/// The empty handler, `grpc.health.v1.Health/Check` for the whole server, by the same
+/// client path as [`fk`] (so that the 1-configuration comparison is between the
+/// handlers): true when SERVING.
+async fn health_check(channel: &mut Channel) -> Result<bool, tonic::Status> {
+    // An empty HealthCheckRequest (service "") with its prefix.
+    let framed = Bytes::from_static(&[0, 0, 0, 0, 0]);
+    let mut data = h2_unary::call_unary(channel, "/grpc.health.v1.Health/Check", &framed).await?;
+    h2_unary::open_answer(&mut data).map_err(tonic::Status::data_loss)?;
+    let r = tonic_health::pb::HealthCheckResponse::decode(&mut data)
+        .map_err(|e| tonic::Status::data_loss(e.to_string()))?;
+    Ok(r.status == ServingStatus::Serving as i32)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn workload(op: Op) -> Workload {
+        Workload {
+            op,
+            robot: "panda".into(),
+            batch: 2,
+            dof: 1,
+            fk_frames: Some(vec!["hand".into()]),
+            fk_count: 1,
+            frame: Some("hand".into()),
+        }
+    }
+
+    #[test]
+    fn requests_carry_the_workload() {
+        let batches = vec![vec![0.5, -0.5], vec![1.0, 2.0]];
+        let calls = calls(&workload(Op::Fk), &batches).expect("built");
+        assert_eq!(calls.len(), 2);
+        let GrpcCall::Fk(framed) = &calls[1] else {
+            panic!("an FK call");
+        };
+        let mut rest = framed.clone();
+        assert_eq!(h2_unary::open_answer(&mut rest), Ok(()));
+        let m = pb::ForwardKinematicsRequest::decode(rest).expect("decodes");
+        assert_eq!(
+            m,
+            pb::ForwardKinematicsRequest {
+                robot: "panda".into(),
+                q: vec![1.0, 2.0],
+                batch_size: 2,
+                frames: vec!["hand".into()],
+            }
+        );
+        let calls = calls_of(Op::InverseVelocity, &batches);
+        let GrpcCall::Velocity(m) = &calls[0] else {
+            panic!("a velocity call");
+        };
+        assert_eq!((m.frame.as_str(), m.twist.as_slice()), ("hand", &TWIST[..]));
+        let calls = calls_of(Op::Compute, &batches);
+        let GrpcCall::Compute(m) = &calls[0] else {
+            panic!("a compute call");
+        };
+        assert!(m.fk.is_some() && m.jacobian.is_some() && m.singularity.is_some());
+        assert!(m.static_torque.is_some() && m.inverse_velocity.is_none());
+    }
+
+    fn calls_of(op: Op, batches: &[Vec<f64>]) -> Vec<GrpcCall> {
+        calls(&workload(op), batches).expect("built")
+    }
+
+    #[test]
+    fn failures_are_grouped_by_code() {
+        let f = failure(&tonic::Status::resource_exhausted("busy"));
+        assert_eq!(f.key, "grpc ResourceExhausted");
+        assert!(f.is_shed() && !f.transport);
+        assert!(failure(&tonic::Status::unavailable("down")).transport);
+        assert!(failure(&tonic::Status::unknown("transport error")).transport);
+        let long = failure(&tonic::Status::internal("x".repeat(1000)));
+        assert_eq!(long.message.len(), 300);
+    }
+}

@@ -1,0 +1,321 @@
+//! The HTTP client path: one reqwest client (one keep-alive connection) per task, the
+//! robot's description (`GET /v1/robots/{robot}`), the request bodies built once
+//! (JSON, or the gRPC messages as `application/x-protobuf`), and the calls with their
+//! answers checked (JSON: [`count_scalars`]; protobuf: [`count_proto`]).
+
+use std::net::SocketAddr;
+use std::time::Duration;
+
+use bytes::Bytes;
+use prost::Message;
+use serde::Deserialize;
+use serde_json::json;
+
+use crate::args::{Args, HttpBody, Op};
+use crate::call::{Failure, Prepared, check_typed};
+use crate::grpc::{self, GrpcCall};
+use crate::json_count::count_scalars;
+use crate::proto_count::count_proto;
+use crate::workload::{Expect, RobotInfo, TWIST, Workload};
+use kinserve::api::grpc_bulk;
+
+pub(crate) fn client(timeout: Duration) -> Result<reqwest::Client, String> {
+    reqwest::Client::builder()
+        .no_proxy()
+        .tcp_nodelay(true)
+        .pool_max_idle_per_host(1)
+        .connect_timeout(timeout.min(Duration::from_secs(10)))
+        .build()
+        .map_err(|e| format!("cannot build the HTTP client: {e}"))
+}
+
+fn failure(e: &reqwest::Error) -> Failure {
+    let kind = if e.is_connect() {
+        "connect"
+    } else if e.is_timeout() {
+        "timeout"
+    } else if e.is_body() || e.is_decode() {
+        "body"
+    } else {
+        "request"
+    };
+    Failure {
+        key: format!("http {kind}"),
+        message: e.to_string(),
+        transport: true,
+    }
+}
+
+/// A non-success status, keyed by its code, with the start of the body.
+fn status_failure(status: reqwest::StatusCode, body: &[u8]) -> Failure {
+    Failure::new(
+        format!("http {}", status.as_u16()),
+        String::from_utf8_lossy(&body[..body.len().min(300)]).into_owned(),
+    )
+}
+
+#[derive(Deserialize)]
+struct HttpJoint {
+    lower: Option<f64>,
+    upper: Option<f64>,
+}
+
+#[derive(Deserialize)]
+struct HttpRobot {
+    dof: usize,
+    joints: Vec<HttpJoint>,
+    tips: Vec<String>,
+}
+
+pub(crate) async fn describe(
+    client: &reqwest::Client,
+    base: &str,
+    robot: &str,
+) -> Result<RobotInfo, String> {
+    let url = format!("{base}/v1/robots/{robot}");
+    let resp = client
+        .get(&url)
+        .send()
+        .await
+        .map_err(|e| format!("GET {url}: {e}"))?;
+    let status = resp.status();
+    let body = resp.bytes().await.map_err(|e| format!("GET {url}: {e}"))?;
+    if !status.is_success() {
+        return Err(format!(
+            "GET {url}: {status}: {}",
+            String::from_utf8_lossy(&body[..body.len().min(300)])
+        ));
+    }
+    let r: HttpRobot =
+        serde_json::from_slice(&body).map_err(|e| format!("GET {url}: unexpected answer: {e}"))?;
+    Ok(RobotInfo {
+        dof: r.dof,
+        limits: r.joints.iter().map(|j| (j.lower, j.upper)).collect(),
+        tips: r.tips,
+    })
+}
+
+/// The requests of `w` against the server at `target` (`--op health`: `/healthz`).
+pub(crate) fn prepare(
+    args: &Args,
+    target: SocketAddr,
+    w: &Workload,
+    batches: &[Vec<f64>],
+) -> Result<Prepared, String> {
+    if args.op == Op::Health {
+        return Ok(Prepared::HttpHealth {
+            url: format!("http://{target}/healthz"),
+        });
+    }
+    Ok(Prepared::Http {
+        url: format!(
+            "http://{target}/v1/robots/{}/{}",
+            args.robot,
+            args.op.name()
+        ),
+        bodies: match args.http_body {
+            HttpBody::Json => json_bodies(w, batches)?,
+            HttpBody::Protobuf => proto_bodies(w, batches)?,
+        },
+        protobuf: args.http_body == HttpBody::Protobuf,
+    })
+}
+
+/// The JSON bodies of `w`, one per batch of configurations.
+fn json_bodies(w: &Workload, batches: &[Vec<f64>]) -> Result<Vec<Bytes>, String> {
+    let n = w.dof.max(1);
+    batches
+        .iter()
+        .map(|q| {
+            let rows: Vec<&[f64]> = q.chunks(n).collect();
+            let mut body = serde_json::Map::new();
+            body.insert("q".into(), json!(rows));
+            options(w, &mut body);
+            serde_json::to_vec(&body)
+                .map(Bytes::from)
+                .map_err(|e| format!("cannot encode a request body: {e}"))
+        })
+        .collect()
+}
+
+/// The fields of a JSON body besides `q`.
+fn options(w: &Workload, body: &mut serde_json::Map<String, serde_json::Value>) {
+    let frame = || w.frame.clone().map(serde_json::Value::from);
+    match w.op {
+        Op::Fk | Op::Health => {
+            if let Some(f) = &w.fk_frames {
+                body.insert("frames".into(), json!(f));
+            }
+        }
+        Op::Jacobian | Op::Singularity => {
+            if let Some(f) = frame() {
+                body.insert("frame".into(), f);
+            }
+        }
+        Op::InverseVelocity => {
+            if let Some(f) = frame() {
+                body.insert("frame".into(), f);
+            }
+            body.insert("twist".into(), json!(TWIST));
+        }
+        Op::StaticTorque => {}
+        Op::Compute => {
+            let mut fk = serde_json::Map::new();
+            if let Some(f) = &w.fk_frames {
+                fk.insert("frames".into(), json!(f));
+            }
+            let mut part = serde_json::Map::new();
+            if let Some(f) = frame() {
+                part.insert("frame".into(), f);
+            }
+            body.insert("fk".into(), fk.into());
+            body.insert("jacobian".into(), part.clone().into());
+            body.insert("singularity".into(), part.into());
+            body.insert("static_torque".into(), json!({}));
+        }
+    }
+}
+
+/// The protobuf bodies of `--http-body protobuf`: the gRPC requests, encoded.
+fn proto_bodies(w: &Workload, batches: &[Vec<f64>]) -> Result<Vec<Bytes>, String> {
+    grpc::calls(w, batches)?
+        .into_iter()
+        .map(|c| match c {
+            GrpcCall::Fk(framed) => Ok(framed.slice(grpc_bulk::PREFIX..)),
+            GrpcCall::Compute(m) => Ok(Bytes::from(m.encode_to_vec())),
+            _ => Err("--http-body protobuf serves --op fk and --op compute".to_string()),
+        })
+        .collect()
+}
+
+/// POSTs `body` to `url` and checks the answer.
+pub(crate) async fn call(
+    client: &reqwest::Client,
+    url: &str,
+    body: &Bytes,
+    protobuf: bool,
+    ex: &Expect,
+) -> Result<(), Failure> {
+    let media = if protobuf {
+        "application/x-protobuf"
+    } else {
+        "application/json"
+    };
+    let resp = client
+        .post(url)
+        .header("content-type", media)
+        .body(body.clone())
+        .send()
+        .await
+        .map_err(|e| failure(&e))?;
+    let status = resp.status();
+    let bytes = resp.bytes().await.map_err(|e| failure(&e))?;
+    if !status.is_success() {
+        return Err(status_failure(status, &bytes));
+    }
+    if protobuf {
+        let (batch, got) = count_proto(&bytes, url.ends_with("/fk"))
+            .map_err(|e| Failure::new("mismatch", format!("protobuf answer: {e}")))?;
+        return check_typed(batch, got, ex);
+    }
+    check_json(&bytes, ex)
+}
+
+/// A JSON answer against the number of scalars expected.
+fn check_json(bytes: &[u8], ex: &Expect) -> Result<(), Failure> {
+    match count_scalars(bytes) {
+        None => Err(Failure::new("mismatch", "the body is not a JSON object")),
+        Some(got) if got != ex.json => Err(Failure::mismatch("JSON scalars", ex.json, got)),
+        Some(_) => Ok(()),
+    }
+}
+
+/// GET `url` (`/healthz`); an error unless a success status.
+pub(crate) async fn health(client: &reqwest::Client, url: &str) -> Result<(), Failure> {
+    let resp = client.get(url).send().await.map_err(|e| failure(&e))?;
+    let status = resp.status();
+    let bytes = resp.bytes().await.map_err(|e| failure(&e))?;
+    if status.is_success() {
+        Ok(())
+    } else {
+        Err(status_failure(status, &bytes))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn workload(op: Op, frame: Option<&str>) -> Workload {
+        Workload {
+            op,
+            robot: "panda".into(),
+            batch: 2,
+            dof: 2,
+            fk_frames: frame.map(|f| vec![f.to_string()]),
+            fk_count: 1,
+            frame: frame.map(str::to_string),
+        }
+    }
+
+    fn bodies(op: Op, frame: Option<&str>) -> Vec<serde_json::Value> {
+        json_bodies(&workload(op, frame), &[vec![0.5, -1.0, 2.0, 0.0]])
+            .expect("encoded")
+            .iter()
+            .map(|b| serde_json::from_slice(b).expect("JSON"))
+            .collect()
+    }
+
+    #[test]
+    fn json_bodies_carry_the_workload() {
+        assert_eq!(
+            bodies(Op::Fk, None),
+            vec![json!({"q": [[0.5, -1.0], [2.0, 0.0]]})]
+        );
+        assert_eq!(bodies(Op::Fk, Some("hand"))[0]["frames"], json!(["hand"]));
+        assert_eq!(
+            bodies(Op::Jacobian, Some("hand"))[0]["frame"],
+            json!("hand")
+        );
+        let v = &bodies(Op::InverseVelocity, None)[0];
+        assert_eq!((v.get("frame"), &v["twist"]), (None, &json!(TWIST)));
+        assert_eq!(
+            bodies(Op::StaticTorque, Some("hand"))[0]
+                .as_object()
+                .map(|o| o.len()),
+            Some(1)
+        );
+        let c = &bodies(Op::Compute, Some("hand"))[0];
+        assert_eq!(c["fk"], json!({"frames": ["hand"]}));
+        assert_eq!(c["jacobian"], json!({"frame": "hand"}));
+        assert_eq!(c["singularity"], json!({"frame": "hand"}));
+        assert_eq!(c["static_torque"], json!({}));
+    }
+
+    #[test]
+    fn protobuf_bodies_serve_fk_and_compute() {
+        let q = [vec![0.5, -1.0, 2.0, 0.0]];
+        let fk = proto_bodies(&workload(Op::Fk, None), &q).expect("fk");
+        let m = kinserve::api::grpc::pb::ForwardKinematicsRequest::decode(fk[0].clone())
+            .expect("an unframed message");
+        assert_eq!((m.q.len(), m.batch_size), (4, 2));
+        assert!(proto_bodies(&workload(Op::Compute, None), &q).is_ok());
+        assert!(proto_bodies(&workload(Op::Jacobian, None), &q).is_err());
+    }
+
+    #[test]
+    fn json_answers_are_checked_by_their_scalars() {
+        let ex = Expect {
+            batch: 1,
+            typed: 0,
+            json: 3,
+        };
+        assert!(check_json(br#"{"poses":[1,2,3],"robot":"x"}"#, &ex).is_ok());
+        let f = check_json(br#"{"poses":[1,2]}"#, &ex).expect_err("short");
+        assert_eq!(f.message, "JSON scalars: expected 3 values, got 2");
+        let f = check_json(b"[1,2,3]", &ex).expect_err("not an object");
+        assert_eq!(f.message, "the body is not a JSON object");
+        let f = status_failure(reqwest::StatusCode::SERVICE_UNAVAILABLE, &[b'x'; 400]);
+        assert_eq!((f.key.as_str(), f.message.len()), ("http 503", 300));
+    }
+}

@@ -1,0 +1,147 @@
+//! The in-process baseline: the service and batch engine in this process, called with
+//! the same requests as the servers get (no network, no encoding).
+
+use std::sync::Arc;
+
+use kinserve::service::{
+    ComputeRequest, ComputeResponse, FkSpec, JacobianSpec, Limits, Matrix, Service,
+    SingularitySpec, TorqueSpec, VelocitySpec,
+};
+
+use crate::args::{Args, Op};
+use crate::call::{Failure, check_typed};
+use crate::workload::{Expect, RobotInfo, TWIST, Workload};
+
+/// The service of `--transport inproc`, its robots loaded from `--robots-dir`.
+pub(crate) fn service(args: &Args) -> Result<Arc<Service>, String> {
+    let limits = Limits {
+        // The baseline measures the engine, not admission control.
+        max_in_flight: Limits::default()
+            .max_in_flight
+            .max(args.concurrency as usize),
+        ..Limits::default()
+    };
+    let service = Service::new(limits, args.server_threads).map_err(|e| e.to_string())?;
+    service
+        .registry
+        .load_dir(&args.robots_dir)
+        .map_err(|e| format!("robots dir {}: {e}", args.robots_dir.display()))?;
+    service.set_ready(true);
+    Ok(Arc::new(service))
+}
+
+pub(crate) fn describe(service: &Service, robot: &str) -> Result<RobotInfo, String> {
+    let e = service
+        .registry
+        .get(robot)
+        .map_err(|e| format!("robot {robot}: {e}"))?;
+    let m = &e.model;
+    Ok(RobotInfo {
+        dof: m.dof(),
+        limits: m
+            .actuated
+            .iter()
+            .map(|j| {
+                (
+                    j.lower.is_finite().then_some(j.lower),
+                    j.upper.is_finite().then_some(j.upper),
+                )
+            })
+            .collect(),
+        tips: m.tip_names(),
+    })
+}
+
+/// The requests of `w`, one per batch of configurations.
+pub(crate) fn requests(w: &Workload, batches: &[Vec<f64>]) -> Result<Vec<ComputeRequest>, String> {
+    batches
+        .iter()
+        .map(|q| {
+            let q = Matrix::batch("q", q.clone(), w.batch).map_err(|e| e.to_string())?;
+            let mut req = ComputeRequest {
+                q: Some(q),
+                ..Default::default()
+            };
+            let fk = || FkSpec {
+                frames: w.fk_frames.clone(),
+            };
+            let jac = || JacobianSpec {
+                frame: w.frame.clone(),
+                ..Default::default()
+            };
+            let sing = || SingularitySpec {
+                frame: w.frame.clone(),
+                ..Default::default()
+            };
+            match w.op {
+                Op::Fk | Op::Health => req.fk = Some(fk()),
+                Op::Jacobian => req.jacobian = Some(jac()),
+                Op::InverseVelocity => req.inverse_velocity = Some(velocity(w)),
+                Op::Singularity => req.singularity = Some(sing()),
+                Op::StaticTorque => req.static_torque = Some(TorqueSpec::default()),
+                Op::Compute => {
+                    req.fk = Some(fk());
+                    req.jacobian = Some(jac());
+                    req.singularity = Some(sing());
+                    req.static_torque = Some(TorqueSpec::default());
+                }
+            }
+            Ok(req)
+        })
+        .collect()
+}
+
+fn velocity(w: &Workload) -> VelocitySpec {
+    VelocitySpec {
+        frames: w.frame.clone().into_iter().collect(),
+        rows: None,
+        reference: None,
+        twist: Matrix::vector(TWIST.to_vec()),
+        damping: None,
+        rank_tolerance: None,
+        nullspace: None,
+    }
+}
+
+/// Number of result values of every part of an answer.
+fn values(r: &ComputeResponse) -> usize {
+    r.fk.as_ref().map_or(0, |f| f.poses.len())
+        + r.jacobian.as_ref().map_or(0, |j| j.jacobians.len())
+        + r.inverse_velocity.as_ref().map_or(0, |v| v.qdot.len())
+        + r.singularity
+            .as_ref()
+            .map_or(0, |s| s.singular_values.len())
+        + r.static_torque.as_ref().map_or(0, |t| t.torque.len())
+}
+
+/// The error's variant name (`Error::NotFound { .. }` → `NotFound`).
+fn error_label(e: &kinserve::Error) -> String {
+    let s = format!("{e:?}");
+    s.split([' ', '{', '('])
+        .next()
+        .unwrap_or("error")
+        .to_string()
+}
+
+/// Computes `req` and checks the answer.
+pub(crate) async fn call(
+    service: &Service,
+    robot: &str,
+    req: &ComputeRequest,
+    ex: &Expect,
+) -> Result<(), Failure> {
+    let r = service
+        .compute(robot, req.clone(), None)
+        .await
+        .map_err(|e| Failure::new(format!("inproc {}", error_label(&e)), e.to_string()))?;
+    let batch = u32::try_from(r.batch).unwrap_or(u32::MAX);
+    check_typed(batch, values(&r), ex)
+}
+
+pub(crate) fn health(service: &Service) -> Result<(), Failure> {
+    if service.is_ready() {
+        Ok(())
+    } else {
+        Err(Failure::new("not serving", "the service is not ready"))
+    }
+}

@@ -1,0 +1,284 @@
+//! What is sent: the robot's description as the load needs it, the resolved request
+//! shape ([`Workload`]) with the answer sizes it implies, and the random
+//! configurations (seeded, within the joint limits).
+
+use crate::args::{Args, Op, Part};
+
+/// Number of distinct random batches (request bodies) cycled through.
+pub(crate) const DISTINCT_BATCHES: usize = 8;
+/// Twist of the inverse-velocity requests (broadcast to every configuration).
+pub(crate) const TWIST: [f64; 6] = [0.0, 0.0, 0.0, 0.05, 0.0, 0.0];
+
+/// What the load needs to know about the robot.
+#[derive(Debug, Clone)]
+pub(crate) struct RobotInfo {
+    pub(crate) dof: usize,
+    /// (lower, upper) per actuated joint, in q order; `None` when unlimited.
+    pub(crate) limits: Vec<(Option<f64>, Option<f64>)>,
+    pub(crate) tips: Vec<String>,
+}
+
+/// The resolved request shape (the same for every transport).
+#[derive(Debug, Clone)]
+pub(crate) struct Workload {
+    pub(crate) op: Op,
+    pub(crate) robot: String,
+    pub(crate) batch: usize,
+    pub(crate) dof: usize,
+    /// FK frames sent (`None`: every tip).
+    pub(crate) fk_frames: Option<Vec<String>>,
+    /// Number of FK frames answered (K).
+    pub(crate) fk_count: usize,
+    /// Frame of the Jacobian / velocity / singularity parts (`None`: the single tip).
+    pub(crate) frame: Option<String>,
+}
+
+/// What the response checks compare against.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Expect {
+    pub(crate) batch: usize,
+    /// Values in the result arrays (gRPC, HTTP protobuf, in process).
+    pub(crate) typed: usize,
+    /// JSON scalars in an HTTP/JSON answer.
+    pub(crate) json: usize,
+}
+
+impl Workload {
+    /// The workload of `args` on a robot described by `info` (`None` for `--op
+    /// health`, which sends no configurations), with its [`DISTINCT_BATCHES`] batches
+    /// of configurations. Without `--frame`, on a robot with several tips, the
+    /// operations that take one frame use the first tip (said on stderr).
+    pub(crate) fn resolve(args: &Args, info: Option<&RobotInfo>) -> (Workload, Vec<Vec<f64>>) {
+        let Some(info) = info else {
+            let w = Workload {
+                op: args.op,
+                robot: args.robot.clone(),
+                batch: 1,
+                dof: 0,
+                fk_frames: None,
+                fk_count: 0,
+                frame: None,
+            };
+            return (w, Vec::new());
+        };
+        let batch = args.batch as usize;
+        let frame = args.frame.clone().or_else(|| {
+            (info.tips.len() > 1 && args.op != Op::Fk && args.op != Op::StaticTorque)
+                .then(|| info.tips.first().cloned())
+                .flatten()
+        });
+        if args.frame.is_none()
+            && let Some(f) = &frame
+        {
+            eprintln!(
+                "kinserve-load: {} has {} tips ({}); using frame {f} (set --frame to choose)",
+                args.robot,
+                info.tips.len(),
+                info.tips.join(", ")
+            );
+        }
+        let fk_frames = args.frame.clone().map(|f| vec![f]);
+        let w = Workload {
+            op: args.op,
+            robot: args.robot.clone(),
+            batch,
+            dof: info.dof,
+            fk_count: fk_frames.as_ref().map_or(info.tips.len(), Vec::len),
+            fk_frames,
+            frame,
+        };
+        let batches = random_batches(info, batch, args.seed, DISTINCT_BATCHES);
+        (w, batches)
+    }
+
+    /// Length of a part's main result array (gRPC and in process).
+    pub(crate) fn typed_len(&self, p: Part) -> usize {
+        let (b, n) = (self.batch, self.dof);
+        match p {
+            Part::Fk => b * self.fk_count * 16,
+            Part::Jacobian => b * 6 * n,
+            Part::Velocity | Part::Torque => b * n,
+            Part::Singularity => b * 6.min(n),
+        }
+    }
+
+    /// Number of JSON scalars (numbers, booleans, nulls) of a part in an HTTP answer.
+    pub(crate) fn json_scalars(&self, p: Part) -> usize {
+        let (b, n, m) = (self.batch, self.dof, 6);
+        match p {
+            Part::Fk => b * self.fk_count * 16,
+            Part::Jacobian => b * m * n,
+            // qdot, rank, sigma_min, residual per configuration; damping once.
+            Part::Velocity => b * (n + 3) + 1,
+            // threshold once; singular values, manipulability, condition number,
+            // singular flag, lost direction, null motion (and det when square).
+            Part::Singularity => 1 + b * (m.min(n) + 3 + m + n + usize::from(m == n)),
+            // torque and gravity torque (gravity is on without a wrench), gravity vector.
+            Part::Torque => 2 * b * n + 3,
+        }
+    }
+
+    pub(crate) fn expected_typed(&self) -> usize {
+        self.op.parts().iter().map(|&p| self.typed_len(p)).sum()
+    }
+
+    pub(crate) fn expected_json(&self) -> usize {
+        self.op.parts().iter().map(|&p| self.json_scalars(p)).sum()
+    }
+
+    /// What every answer is checked against.
+    pub(crate) fn expect(&self) -> Expect {
+        Expect {
+            batch: self.batch,
+            typed: self.expected_typed(),
+            json: self.expected_json(),
+        }
+    }
+}
+
+/// SplitMix64: a small, seeded, reproducible generator.
+struct SplitMix(u64);
+
+impl SplitMix {
+    fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in [0, 1).
+    fn unit(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// `count` batches of `batch` random configurations within the joint limits
+/// (unlimited joints in [-π, π]).
+pub(crate) fn random_batches(
+    info: &RobotInfo,
+    batch: usize,
+    seed: u64,
+    count: usize,
+) -> Vec<Vec<f64>> {
+    let mut rng = SplitMix(seed);
+    (0..count)
+        .map(|_| {
+            let mut q = Vec::with_capacity(batch * info.dof);
+            for _ in 0..batch {
+                for &(lo, hi) in &info.limits {
+                    let (lo, hi) = match (lo, hi) {
+                        (Some(lo), Some(hi)) if lo.is_finite() && hi.is_finite() && lo <= hi => {
+                            (lo, hi)
+                        }
+                        _ => (-std::f64::consts::PI, std::f64::consts::PI),
+                    };
+                    q.push(lo + (hi - lo) * rng.unit());
+                }
+            }
+            q
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    fn info() -> RobotInfo {
+        RobotInfo {
+            dof: 3,
+            limits: vec![
+                (Some(-1.0), Some(2.0)),
+                (None, None),
+                (Some(0.0), Some(0.0)),
+            ],
+            tips: vec!["tip".into()],
+        }
+    }
+
+    #[test]
+    fn random_configurations_stay_within_limits() {
+        let info = info();
+        let b = random_batches(&info, 100, 7, 2);
+        assert_eq!(b.len(), 2);
+        assert_ne!(b[0], b[1]);
+        assert_eq!(b, random_batches(&info, 100, 7, 2));
+        for q in b[0].chunks(3) {
+            assert!((-1.0..=2.0).contains(&q[0]));
+            assert!((-std::f64::consts::PI..=std::f64::consts::PI).contains(&q[1]));
+            assert_eq!(q[2], 0.0);
+        }
+    }
+
+    #[test]
+    fn expected_counts() {
+        let w = Workload {
+            op: Op::Compute,
+            robot: "r".into(),
+            batch: 10,
+            dof: 6,
+            fk_frames: None,
+            fk_count: 2,
+            frame: None,
+        };
+        assert_eq!(w.expected_typed(), 10 * 2 * 16 + 10 * 36 + 10 * 6 + 10 * 6);
+        // singularity: threshold + B * (k + 3 + m + n + det)
+        assert_eq!(
+            w.json_scalars(Part::Singularity),
+            1 + 10 * (6 + 3 + 6 + 6 + 1)
+        );
+        assert_eq!(w.json_scalars(Part::Torque), 2 * 60 + 3);
+        assert_eq!(w.json_scalars(Part::Velocity), 10 * 9 + 1);
+        assert_eq!(
+            w.expect(),
+            Expect {
+                batch: 10,
+                typed: w.expected_typed(),
+                json: w.expected_json()
+            }
+        );
+    }
+
+    #[test]
+    fn resolved_workloads() {
+        let args = |a: &[&str]| {
+            crate::args::Args::try_parse_from(
+                std::iter::once("kinserve-load").chain(a.iter().copied()),
+            )
+            .expect("parses")
+        };
+        let two_tips = RobotInfo {
+            tips: vec!["left".into(), "right".into()],
+            ..info()
+        };
+        // FK: every tip, no frame.
+        let (w, b) = Workload::resolve(&args(&["--batch", "4", "--seed", "9"]), Some(&two_tips));
+        assert_eq!((w.batch, w.dof, w.fk_count), (4, 3, 2));
+        assert_eq!((w.fk_frames, w.frame), (None, None));
+        assert_eq!(b.len(), DISTINCT_BATCHES);
+        assert!(b.iter().all(|q| q.len() == 4 * 3));
+        assert_eq!(b, random_batches(&two_tips, 4, 9, DISTINCT_BATCHES));
+        // One frame: the first tip unless --frame.
+        let (w, _) = Workload::resolve(&args(&["--op", "jacobian"]), Some(&two_tips));
+        assert_eq!(w.frame.as_deref(), Some("left"));
+        let (w, _) = Workload::resolve(&args(&["--op", "jacobian"]), Some(&info()));
+        assert_eq!(w.frame, None);
+        let (w, _) = Workload::resolve(&args(&["--frame", "right"]), Some(&two_tips));
+        assert_eq!(w.fk_frames, Some(vec!["right".to_string()]));
+        assert_eq!((w.fk_count, w.frame.as_deref()), (1, Some("right")));
+        // Health: nothing to send.
+        let (w, b) = Workload::resolve(&args(&["--op", "health"]), None);
+        assert_eq!((w.batch, w.dof, w.fk_count, b.len()), (1, 0, 0, 0));
+        assert_eq!(
+            w.expect(),
+            Expect {
+                batch: 1,
+                typed: 0,
+                json: 0
+            }
+        );
+    }
+}
