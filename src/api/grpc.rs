@@ -37,7 +37,7 @@ use crate::error::Error;
 use crate::model::{JointType, ModelFormat};
 use crate::registry::{ModelEntry, UploadOutcome};
 use crate::service::{
-    ComputeRequest, ComputeResponse, FkSpec, GravitySpec, JacobianSpec, Matrix, Service,
+    ComputeRequest, ComputeResponse, FkSpec, GravitySpec, JacobianSpec, Matrix, Op, Service,
     SingularitySpec, TorqueSpec, VelocitySpec, record_request,
 };
 
@@ -102,7 +102,8 @@ pub fn status_from_error(e: &Error) -> Status {
     Status::new(code_of(e).0, e.to_string())
 }
 
-fn log_error(op: &'static str, e: &Error) {
+fn log_error(op: Op, e: &Error) {
+    let op = op.name();
     match code_of(e).0 {
         Code::Internal | Code::Unavailable => tracing::warn!(op, error = %e, "grpc request failed"),
         _ => tracing::debug!(op, error = %e, "grpc request rejected"),
@@ -111,7 +112,7 @@ fn log_error(op: &'static str, e: &Error) {
 
 /// Runs a handler body, records its metrics and maps its error.
 async fn observe<T>(
-    op: &'static str,
+    op: Op,
     body: impl Future<Output = Result<T, Error>>,
 ) -> Result<Response<T>, Status> {
     let t = Instant::now();
@@ -546,7 +547,11 @@ impl Kinematics for KinematicsApi {
     ) -> Result<Response<pb::ForwardKinematicsResponse>, Status> {
         let deadline = deadline_of(&req);
         let r = req.into_inner();
-        observe("fk", forward_kinematics_message(&self.service, r, deadline)).await
+        observe(
+            Op::Fk,
+            forward_kinematics_message(&self.service, r, deadline),
+        )
+        .await
     }
 
     async fn jacobian(
@@ -555,7 +560,7 @@ impl Kinematics for KinematicsApi {
     ) -> Result<Response<pb::JacobianResponse>, Status> {
         let deadline = deadline_of(&req);
         let r = req.into_inner();
-        observe("jacobian", async {
+        observe(Op::Jacobian, async {
             let parts = Parts {
                 jacobian: Some(pb::JacobianOptions {
                     frame: r.frame,
@@ -585,7 +590,7 @@ impl Kinematics for KinematicsApi {
     ) -> Result<Response<pb::InverseVelocityResponse>, Status> {
         let deadline = deadline_of(&req);
         let r = req.into_inner();
-        observe("inverse_velocity", async {
+        observe(Op::InverseVelocity, async {
             let parts = Parts {
                 inverse_velocity: Some(pb::InverseVelocityOptions {
                     frame: r.frame,
@@ -621,7 +626,7 @@ impl Kinematics for KinematicsApi {
     ) -> Result<Response<pb::SingularityResponse>, Status> {
         let deadline = deadline_of(&req);
         let r = req.into_inner();
-        observe("singularity", async {
+        observe(Op::Singularity, async {
             let parts = Parts {
                 singularity: Some(pb::SingularityOptions {
                     frame: r.frame,
@@ -651,7 +656,7 @@ impl Kinematics for KinematicsApi {
     ) -> Result<Response<pb::StaticTorqueResponse>, Status> {
         let deadline = deadline_of(&req);
         let r = req.into_inner();
-        observe("static_torque", async {
+        observe(Op::StaticTorque, async {
             let parts = Parts {
                 static_torque: Some(pb::StaticTorqueOptions {
                     wrench: r.wrench,
@@ -682,7 +687,7 @@ impl Kinematics for KinematicsApi {
     ) -> Result<Response<pb::ComputeResponse>, Status> {
         let deadline = deadline_of(&req);
         let r = req.into_inner();
-        observe("compute", compute_message(&self.service, r, deadline)).await
+        observe(Op::Compute, compute_message(&self.service, r, deadline)).await
     }
 
     type StreamStream = ReceiverStream<Result<pb::StreamResponse, Status>>;
@@ -721,7 +726,7 @@ async fn run_stream(
             () = tx.closed() => return,
             () = &mut expired => {
                 let e = Error::DeadlineExceeded { done: 0, total: 0 };
-                record_request("stream", "grpc", code_of(&e).1, Duration::ZERO);
+                record_request(Op::Stream, "grpc", code_of(&e).1, Duration::ZERO);
                 let status = Status::new(
                     Code::DeadlineExceeded,
                     format!("the call's deadline passed before stream message {index}"),
@@ -744,7 +749,7 @@ async fn run_stream(
             Ok(_) => "ok",
             Err(e) => code_of(e).1,
         };
-        record_request("stream", "grpc", label, t.elapsed());
+        record_request(Op::Stream, "grpc", label, t.elapsed());
         match r {
             Ok(resp) => {
                 if tx.send(Ok(resp)).await.is_err() {
@@ -752,7 +757,7 @@ async fn run_stream(
                 }
             }
             Err(e) => {
-                log_error("stream", &e);
+                log_error(Op::Stream, &e);
                 let status = Status::new(code_of(&e).0, format!("stream message {index}: {e}"));
                 let _ = tx.send(Err(status)).await;
                 return;
@@ -865,7 +870,7 @@ impl Robots for RobotsApi {
     ) -> Result<Response<pb::UploadResponse>, Status> {
         let auth = self.check_admin(req.metadata());
         let r = req.into_inner();
-        observe("upload", async {
+        observe(Op::Upload, async {
             auth?;
             let (format, text) = match r.model {
                 Some(pb::upload_request::Model::Urdf(t)) => (ModelFormat::Urdf, t),
@@ -905,7 +910,7 @@ impl Robots for RobotsApi {
         &self,
         _req: Request<pb::ListRequest>,
     ) -> Result<Response<pb::ListResponse>, Status> {
-        observe("list", async {
+        observe(Op::List, async {
             Ok(pb::ListResponse {
                 robots: self
                     .service
@@ -921,7 +926,7 @@ impl Robots for RobotsApi {
 
     async fn get(&self, req: Request<pb::GetRequest>) -> Result<Response<pb::GetResponse>, Status> {
         let r = req.into_inner();
-        observe("get", async {
+        observe(Op::Get, async {
             let entry = self.service.registry.get(robot_key(&r.robot)?)?;
             Ok(pb::GetResponse {
                 robot: Some(description(&entry)),
@@ -936,7 +941,7 @@ impl Robots for RobotsApi {
     ) -> Result<Response<pb::DeleteResponse>, Status> {
         let auth = self.check_admin(req.metadata());
         let r = req.into_inner();
-        observe("delete", async {
+        observe(Op::Delete, async {
             auth?;
             let entry = self.service.delete(robot_key(&r.robot)?)?;
             Ok(pb::DeleteResponse {
@@ -1054,7 +1059,12 @@ pub async fn serve_grpc(
             set_health(&reporter, false).await;
         }
     };
-    let incoming = TcpIncoming::from(listener).with_nodelay(Some(true));
+    // Connections close without resetting what the client has not read yet (see
+    // `linger`): the end of a large answer at shutdown arrives whole.
+    let incoming = futures::StreamExt::map(
+        TcpIncoming::from(listener).with_nodelay(Some(true)),
+        |conn| conn.map(super::linger::Lingering::new),
+    );
     let mut builder = tonic::transport::Server::builder()
         .tcp_nodelay(true)
         // Large batched requests: HTTP/2's default 64 KiB receive window would stall

@@ -18,7 +18,7 @@ use crate::error::Error;
 use crate::model::ModelFormat;
 use crate::registry::{ModelEntry, UploadOutcome};
 use crate::service::{
-    ComputeRequest, ComputeResponse, FkOut, FkSpec, GravitySpec, JacobianOut, JacobianSpec,
+    ComputeRequest, ComputeResponse, FkOut, FkSpec, GravitySpec, JacobianOut, JacobianSpec, Op,
     Service, SingularityOut, SingularitySpec, TorqueOut, TorqueSpec, VelocityOut, VelocitySpec,
     record_request,
 };
@@ -785,7 +785,7 @@ impl AnswerWriter<'_> {
 
 /// The JSON answer of a compute request: the part `key` (with `robot` in it), or all
 /// parts when None.
-fn write_answer(r: &ComputeResponse, key: Option<&str>) -> Result<Vec<u8>, ApiError> {
+fn write_answer(r: &ComputeResponse, key: Option<Op>) -> Result<Vec<u8>, ApiError> {
     let missing = || Error::Numerical {
         message: "the requested part is missing".into(),
     };
@@ -812,34 +812,42 @@ fn write_answer(r: &ComputeResponse, key: Option<&str>) -> Result<Vec<u8>, ApiEr
             a.w.begin_object();
             a.field("robot", &r.robot)?;
             if let Some(fk) = &r.fk {
-                a.w.key("fk");
+                a.w.key(Op::Fk.name());
                 a.fk(fk, None)?;
             }
             if let Some(j) = &r.jacobian {
-                a.w.key("jacobian");
+                a.w.key(Op::Jacobian.name());
                 a.jacobian(j, None)?;
             }
             if let Some(v) = &r.inverse_velocity {
-                a.w.key("inverse_velocity");
+                a.w.key(Op::InverseVelocity.name());
                 a.velocity(v, None)?;
             }
             if let Some(s) = &r.singularity {
-                a.w.key("singularity");
+                a.w.key(Op::Singularity.name());
                 a.singularity(s, None)?;
             }
             if let Some(t) = &r.static_torque {
-                a.w.key("static_torque");
+                a.w.key(Op::StaticTorque.name());
                 a.torque(t, None)?;
             }
             a.w.end_object();
         }
-        Some("fk") => a.fk(r.fk.as_ref().ok_or_else(missing)?, robot)?,
-        Some("jacobian") => a.jacobian(r.jacobian.as_ref().ok_or_else(missing)?, robot)?,
-        Some("inverse_velocity") => {
+        Some(Op::Fk) => a.fk(r.fk.as_ref().ok_or_else(missing)?, robot)?,
+        Some(Op::Jacobian) => a.jacobian(r.jacobian.as_ref().ok_or_else(missing)?, robot)?,
+        Some(Op::InverseVelocity) => {
             a.velocity(r.inverse_velocity.as_ref().ok_or_else(missing)?, robot)?
         }
-        Some("singularity") => a.singularity(r.singularity.as_ref().ok_or_else(missing)?, robot)?,
-        Some(_) => a.torque(r.static_torque.as_ref().ok_or_else(missing)?, robot)?,
+        Some(Op::Singularity) => {
+            a.singularity(r.singularity.as_ref().ok_or_else(missing)?, robot)?
+        }
+        Some(Op::StaticTorque) => a.torque(r.static_torque.as_ref().ok_or_else(missing)?, robot)?,
+        Some(other) => {
+            return Err(Error::Numerical {
+                message: format!("`{}` is not a part of a compute answer", other.name()),
+            }
+            .into());
+        }
     }
     Ok(a.w.into_bytes())
 }
@@ -853,7 +861,7 @@ fn status_label(r: &Result<Response, ApiError>) -> &'static str {
     }
 }
 
-async fn observed<F>(op: &'static str, f: F) -> Response
+async fn observed<F>(op: Op, f: F) -> Response
 where
     F: std::future::Future<Output = Result<Response, ApiError>>,
 {
@@ -909,7 +917,7 @@ async fn upload(
     headers: HeaderMap,
     body: Result<AppJson<UploadBody>, ApiError>,
 ) -> Response {
-    observed("upload", async move {
+    observed(Op::Upload, async move {
         check_admin(&st.opts, &headers)?;
         let AppJson(body) = body?;
         let (format, text) = match (body.urdf, body.dh) {
@@ -960,7 +968,7 @@ async fn upload(
     responses((status = 200, description = "Every cached robot, by name", body = doc::RobotList)),
 )]
 async fn list(State(st): State<AppState>) -> Response {
-    observed("list", async move {
+    observed(Op::List, async move {
         let robots: Vec<_> = st
             .service
             .registry
@@ -979,7 +987,7 @@ async fn list(State(st): State<AppState>) -> Response {
     responses((status = 200, description = "The robot", body = doc::RobotDescription)),
 )]
 async fn get_robot(State(st): State<AppState>, Path(robot): Path<String>) -> Response {
-    observed("get", async move {
+    observed(Op::Get, async move {
         let entry = st.service.registry.get(&robot)?;
         Ok(Json(description(&entry)).into_response())
     })
@@ -999,7 +1007,7 @@ async fn delete_robot(
     headers: HeaderMap,
     Path(robot): Path<String>,
 ) -> Response {
-    observed("delete", async move {
+    observed(Op::Delete, async move {
         check_admin(&st.opts, &headers)?;
         let e = st.service.delete(&robot)?;
         Ok(Json(serde_json::json!({"deleted": e.name, "id": e.id})).into_response())
@@ -1022,7 +1030,7 @@ async fn run(
     st: &AppState,
     robot: &str,
     req: ComputeRequest,
-    key: Option<&'static str>,
+    key: Option<Op>,
 ) -> Result<Response, ApiError> {
     let resp = st.service.compute(robot, req, None).await?;
     if resp.batch <= INLINE_ENCODE_MAX_CONFIGS {
@@ -1038,7 +1046,7 @@ async fn run(
 }
 
 /// The JSON answer of a compute request: the part `key`, or all parts when None.
-fn encode_answer(resp: &ComputeResponse, key: Option<&str>) -> Result<Response, ApiError> {
+fn encode_answer(resp: &ComputeResponse, key: Option<Op>) -> Result<Response, ApiError> {
     let bytes = write_answer(resp, key)?;
     Ok((
         StatusCode::OK,
@@ -1059,7 +1067,7 @@ fn encode_answer(resp: &ComputeResponse, key: Option<&str>) -> Result<Response, 
     responses((status = 200, description = "The poses", body = doc::FkResponse)),
 )]
 async fn fk(State(st): State<AppState>, Path(robot): Path<String>, req: Request) -> Response {
-    observed("fk", async move {
+    observed(Op::Fk, async move {
         if is_protobuf(req.headers()) {
             let mut m: super::grpc::pb::ForwardKinematicsRequest = proto_body(req).await?;
             m.robot = robot;
@@ -1073,7 +1081,7 @@ async fn fk(State(st): State<AppState>, Path(robot): Path<String>, req: Request)
             fk: Some(part.into()),
             ..Default::default()
         };
-        run(&st, &robot, req, Some("fk")).await
+        run(&st, &robot, req, Some(Op::Fk)).await
     })
     .await
 }
@@ -1089,7 +1097,7 @@ async fn jacobian(
     Path(robot): Path<String>,
     body: Result<AppJson<JacobianBody>, ApiError>,
 ) -> Response {
-    observed("jacobian", async move {
+    observed(Op::Jacobian, async move {
         let AppJson(b) = body?;
         let (q, part) = b.split();
         let req = ComputeRequest {
@@ -1097,7 +1105,7 @@ async fn jacobian(
             jacobian: Some(part.into()),
             ..Default::default()
         };
-        run(&st, &robot, req, Some("jacobian")).await
+        run(&st, &robot, req, Some(Op::Jacobian)).await
     })
     .await
 }
@@ -1114,7 +1122,7 @@ async fn inverse_velocity(
     Path(robot): Path<String>,
     body: Result<AppJson<VelocityBody>, ApiError>,
 ) -> Response {
-    observed("inverse_velocity", async move {
+    observed(Op::InverseVelocity, async move {
         let AppJson(b) = body?;
         let (q, part) = b.split();
         let req = ComputeRequest {
@@ -1122,7 +1130,7 @@ async fn inverse_velocity(
             inverse_velocity: Some(part.try_into()?),
             ..Default::default()
         };
-        run(&st, &robot, req, Some("inverse_velocity")).await
+        run(&st, &robot, req, Some(Op::InverseVelocity)).await
     })
     .await
 }
@@ -1139,7 +1147,7 @@ async fn singularity(
     Path(robot): Path<String>,
     body: Result<AppJson<SingularityBody>, ApiError>,
 ) -> Response {
-    observed("singularity", async move {
+    observed(Op::Singularity, async move {
         let AppJson(b) = body?;
         let (q, part) = b.split();
         let req = ComputeRequest {
@@ -1147,7 +1155,7 @@ async fn singularity(
             singularity: Some(part.into()),
             ..Default::default()
         };
-        run(&st, &robot, req, Some("singularity")).await
+        run(&st, &robot, req, Some(Op::Singularity)).await
     })
     .await
 }
@@ -1164,7 +1172,7 @@ async fn static_torque(
     Path(robot): Path<String>,
     body: Result<AppJson<TorqueBody>, ApiError>,
 ) -> Response {
-    observed("static_torque", async move {
+    observed(Op::StaticTorque, async move {
         let AppJson(b) = body?;
         let (q, part) = b.split();
         let req = ComputeRequest {
@@ -1172,7 +1180,7 @@ async fn static_torque(
             static_torque: Some(part.into()),
             ..Default::default()
         };
-        run(&st, &robot, req, Some("static_torque")).await
+        run(&st, &robot, req, Some(Op::StaticTorque)).await
     })
     .await
 }
@@ -1186,7 +1194,7 @@ async fn static_torque(
     responses((status = 200, description = "The requested parts", body = doc::ComputeResult)),
 )]
 async fn compute(State(st): State<AppState>, Path(robot): Path<String>, req: Request) -> Response {
-    observed("compute", async move {
+    observed(Op::Compute, async move {
         if is_protobuf(req.headers()) {
             let mut m: super::grpc::pb::ComputeRequest = proto_body(req).await?;
             m.robot = robot;
@@ -1346,14 +1354,8 @@ async fn shed_early(
     next: axum::middleware::Next,
 ) -> Response {
     if let Err(e) = st.service.check_capacity() {
-        let op = match req.uri().path().rsplit('/').next().unwrap_or("") {
-            "inverse-velocity" => "inverse_velocity",
-            "static-torque" => "static_torque",
-            "fk" => "fk",
-            "jacobian" => "jacobian",
-            "singularity" => "singularity",
-            _ => "compute",
-        };
+        let segment = req.uri().path().rsplit('/').next().unwrap_or("");
+        let op = Op::from_http_segment(segment).unwrap_or(Op::Compute);
         // Read the body (without parsing it, which is the expensive part) so that
         // the client gets the 503 instead of a reset connection mid-upload, and the
         // keep-alive connection stays usable.

@@ -6,6 +6,7 @@ pub mod grpc;
 pub mod grpc_bulk;
 pub mod http;
 pub mod json;
+pub mod linger;
 pub mod openapi;
 pub mod oversize;
 pub mod small_frames;

@@ -24,6 +24,7 @@ use utoipa::{Modify, OpenApi, PartialSchema, ToSchema};
 use super::errors::ErrorCode;
 use super::http;
 use super::json::NumArray;
+use crate::service::Op;
 
 /// The document (built once).
 pub fn document() -> &'static utoipa::openapi::OpenApi {
@@ -81,13 +82,13 @@ the tips on a tree with several).
 response) and a message naming the field and index. 503 answers carry `Retry-After`. \
 An unknown path is a 404 `not_found`; a known path with another method is a 405.";
 
-/// The error codes each operation (by `operation_id`) can answer with; their
-/// statuses and meanings come from the one table ([`ErrorCode`]).
-pub const ERRORS: &[(&str, &[ErrorCode])] = {
+/// The error codes each operation (its `operation_id` is [`Op::name`]) can answer
+/// with; their statuses and meanings come from the one table ([`ErrorCode`]).
+pub const ERRORS: &[(Op, &[ErrorCode])] = {
     use ErrorCode::*;
     &[
         (
-            "upload",
+            Op::Upload,
             &[
                 InvalidJson,
                 InvalidArgument,
@@ -106,10 +107,10 @@ pub const ERRORS: &[(&str, &[ErrorCode])] = {
                 Unavailable,
             ],
         ),
-        ("list", &[Internal]),
-        ("get", &[UnknownRobot, Internal]),
+        (Op::List, &[Internal]),
+        (Op::Get, &[UnknownRobot, Internal]),
         (
-            "delete",
+            Op::Delete,
             &[
                 Unauthenticated,
                 UnknownRobot,
@@ -118,12 +119,12 @@ pub const ERRORS: &[(&str, &[ErrorCode])] = {
                 Unavailable,
             ],
         ),
-        ("fk", COMPUTE_PROTOBUF_ERRORS),
-        ("jacobian", COMPUTE_ERRORS),
-        ("inverse_velocity", COMPUTE_ERRORS),
-        ("singularity", COMPUTE_ERRORS),
-        ("static_torque", COMPUTE_ERRORS),
-        ("compute", COMPUTE_PROTOBUF_ERRORS),
+        (Op::Fk, COMPUTE_PROTOBUF_ERRORS),
+        (Op::Jacobian, COMPUTE_ERRORS),
+        (Op::InverseVelocity, COMPUTE_ERRORS),
+        (Op::Singularity, COMPUTE_ERRORS),
+        (Op::StaticTorque, COMPUTE_ERRORS),
+        (Op::Compute, COMPUTE_PROTOBUF_ERRORS),
     ]
 };
 
@@ -271,7 +272,7 @@ fn add_errors(op: &mut Operation) {
     let Some(id) = op.operation_id.as_deref() else {
         return;
     };
-    let Some((_, codes)) = ERRORS.iter().find(|(o, _)| *o == id) else {
+    let Some((_, codes)) = ERRORS.iter().find(|(o, _)| o.name() == id) else {
         return;
     };
     // Grouped by status, in the order of the statuses.

@@ -1,0 +1,298 @@
+//! The transport-free service layer: validated domain requests → domain results.
+//! Both the HTTP and the gRPC handlers end here, so both transports share every
+//! check, every limit and every number.
+//!
+//! Data flow of a batched request: the transport decodes → [`Service::compute`]
+//! checks what needs no model (batch cap, finiteness) → looks up the cached
+//! `Arc<RobotModel>` → resolves a [`Plan`] against it (frames, rows, dimensions) →
+//! admission control (a bounded number of batches in flight, shared by both
+//! transports; past it the request is shed) → the CPU pool runs one FK pass per
+//! configuration and every requested output from it → results.
+
+mod op;
+mod plan;
+mod request;
+mod results;
+
+pub use op::Op;
+pub use plan::Plan;
+pub use request::*;
+pub use results::*;
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::time::{Duration, Instant};
+
+use tokio::sync::Semaphore;
+
+use crate::batch::{Cancel, Engine, Place};
+use crate::error::{Error, Result};
+use crate::registry::{ModelEntry, Registry};
+
+/// Configurable limits.
+#[derive(Debug, Clone)]
+pub struct Limits {
+    /// Most configurations in one request.
+    pub max_batch: usize,
+    /// Most compute requests admitted at once (both transports together).
+    pub max_in_flight: usize,
+    /// Longest a request may compute.
+    pub request_timeout: Duration,
+    /// Most cached models.
+    pub max_models: usize,
+    /// Largest model document (bytes).
+    pub max_model_bytes: usize,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Self {
+            max_batch: 100_000,
+            max_in_flight: 64,
+            request_timeout: Duration::from_secs(30),
+            max_models: 256,
+            max_model_bytes: 8 * 1024 * 1024,
+        }
+    }
+}
+
+/// Sets its flag when dropped.
+struct SetOnDrop(Arc<AtomicBool>);
+
+impl Drop for SetOnDrop {
+    fn drop(&mut self) {
+        self.0.store(true, Ordering::Relaxed);
+    }
+}
+
+/// The service: model cache, CPU pool, limits, admission control, lifecycle.
+#[derive(Debug)]
+pub struct Service {
+    /// The model cache.
+    pub registry: Registry,
+    engine: Arc<Engine>,
+    /// Limits in force.
+    pub limits: Limits,
+    permits: Arc<Semaphore>,
+    ready: AtomicBool,
+    draining: AtomicBool,
+    abandoned: Arc<Abandoned>,
+}
+
+/// Batches that stopped early because their client went away (the request's future
+/// was dropped), and the configurations they left uncomputed.
+#[derive(Debug, Default)]
+struct Abandoned {
+    batches: AtomicU64,
+    configurations: AtomicU64,
+}
+
+/// What [`Service::abandoned`] reports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct AbandonedCount {
+    /// Batches stopped because nobody waited for them any more.
+    pub batches: u64,
+    /// Configurations those batches did not compute.
+    pub configurations: u64,
+}
+
+impl Service {
+    /// A service with an empty cache and a CPU pool of `threads` (0 = one per core).
+    pub fn new(limits: Limits, threads: usize) -> Result<Self> {
+        Ok(Self {
+            registry: Registry::new(limits.max_models, limits.max_model_bytes),
+            engine: Arc::new(Engine::new(threads)?),
+            permits: Arc::new(Semaphore::new(limits.max_in_flight.max(1))),
+            limits,
+            ready: AtomicBool::new(false),
+            draining: AtomicBool::new(false),
+            abandoned: Arc::default(),
+        })
+    }
+
+    /// Marks the service ready (bundled robots loaded).
+    pub fn set_ready(&self, ready: bool) {
+        self.ready.store(ready, Ordering::SeqCst);
+    }
+
+    /// Ready and not draining.
+    pub fn is_ready(&self) -> bool {
+        self.ready.load(Ordering::SeqCst) && !self.draining.load(Ordering::SeqCst)
+    }
+
+    /// Starts draining: readiness goes false and new work is refused.
+    pub fn start_draining(&self) {
+        self.draining.store(true, Ordering::SeqCst);
+    }
+
+    /// True once draining started.
+    pub fn is_draining(&self) -> bool {
+        self.draining.load(Ordering::SeqCst)
+    }
+
+    /// Requests computing right now.
+    pub fn in_flight(&self) -> usize {
+        self.limits.max_in_flight.max(1) - self.permits.available_permits()
+    }
+
+    /// Batches stopped early since start because their client went away.
+    pub fn abandoned(&self) -> AbandonedCount {
+        AbandonedCount {
+            batches: self.abandoned.batches.load(Ordering::Relaxed),
+            configurations: self.abandoned.configurations.load(Ordering::Relaxed),
+        }
+    }
+
+    /// The CPU pool.
+    pub fn engine(&self) -> &Engine {
+        &self.engine
+    }
+
+    fn check_accepting(&self) -> Result<()> {
+        if self.is_draining() {
+            return Err(Error::Unavailable {
+                message: "the server is shutting down".into(),
+            });
+        }
+        Ok(())
+    }
+
+    fn overloaded(&self) -> Error {
+        Error::Overloaded {
+            message: format!(
+                "{} requests are computing already; retry later",
+                self.limits.max_in_flight
+            ),
+        }
+    }
+
+    /// Whether a compute request would be admitted now (not draining, a free slot):
+    /// the transports call it before reading a large body, so that under overload a
+    /// request is shed without parsing it first. [`Service::compute`] still decides
+    /// (a slot may be taken in between).
+    pub fn check_capacity(&self) -> Result<()> {
+        self.check_accepting()?;
+        if self.permits.available_permits() == 0 {
+            return Err(self.overloaded());
+        }
+        Ok(())
+    }
+
+    /// Validates, admits and runs a compute request over robot `robot`.
+    ///
+    /// `deadline`: the client's own deadline (gRPC `grpc-timeout`); the server's
+    /// request timeout applies too, whichever is sooner.
+    pub async fn compute(
+        &self,
+        robot: &str,
+        req: ComputeRequest,
+        deadline: Option<Instant>,
+    ) -> Result<ComputeResponse> {
+        self.check_accepting()?;
+        let q = req
+            .q
+            .as_ref()
+            .ok_or_else(|| Error::invalid("q", "missing"))?;
+        if q.rows > self.limits.max_batch {
+            return Err(Error::LimitExceeded {
+                what: "configurations per request".into(),
+                limit: self.limits.max_batch as u64,
+                got: q.rows as u64,
+            });
+        }
+        let entry = self.registry.get(robot)?;
+        let plan = Plan::resolve(entry.model.clone(), &req)?;
+        let permit = self
+            .permits
+            .clone()
+            .try_acquire_owned()
+            .map_err(|_| self.overloaded())?;
+        let server_deadline = Instant::now() + self.limits.request_timeout;
+        let deadline = Some(deadline.map_or(server_deadline, |d| d.min(server_deadline)));
+        let batched = q.batched;
+        let mut req = req;
+        let qdata = req.q.take().map(|m| m.data).unwrap_or_default();
+        let configs = plan.batch as u64;
+        if plan.is_small() {
+            // A few microseconds of work: computed here, on the async worker, without
+            // the round trip through the CPU pool (which would cost more than it).
+            let cancel = Cancel {
+                deadline,
+                flag: None,
+            };
+            let out = plan.execute_at(&self.engine, &qdata, cancel, Place::Caller)?;
+            drop(permit);
+            metrics::counter!("kinserve_configurations_total").increment(configs);
+            return Ok(plan.unpack(&entry, batched, out));
+        }
+        let (tx, rx) = tokio::sync::oneshot::channel();
+        let engine = self.engine.clone();
+        // Set when this future is dropped (the client went away): the batch stops at
+        // its next check instead of computing for nobody.
+        let abandoned = Arc::new(AtomicBool::new(false));
+        let _guard = SetOnDrop(abandoned.clone());
+        let counts = self.abandoned.clone();
+        self.engine.spawn(move || {
+            let cancel = Cancel {
+                deadline,
+                flag: Some(&abandoned),
+            };
+            // Unpacked here too, on the CPU pool: the async workers only move the result.
+            let res = plan
+                .execute(&engine, &qdata, cancel)
+                .map(|out| plan.unpack(&entry, batched, out));
+            if let Err(Error::DeadlineExceeded { done, total }) = &res
+                && abandoned.load(Ordering::Relaxed)
+            {
+                let left = total.saturating_sub(*done) as u64;
+                counts.batches.fetch_add(1, Ordering::Relaxed);
+                counts.configurations.fetch_add(left, Ordering::Relaxed);
+                metrics::counter!("kinserve_abandoned_batches_total").increment(1);
+                metrics::counter!("kinserve_abandoned_configurations_total").increment(left);
+            }
+            drop(permit);
+            // The receiver may be gone (client disconnected): nothing to do then.
+            let _ = tx.send(res);
+        });
+        let response = rx.await.map_err(|_| Error::Unavailable {
+            message: "the CPU pool dropped the request".into(),
+        })??;
+        metrics::counter!("kinserve_configurations_total").increment(configs);
+        Ok(response)
+    }
+
+    /// Uploads a model (see [`Registry::upload`]). Parsing is synchronous: async
+    /// callers run this on a blocking thread.
+    pub fn upload(
+        &self,
+        name: &str,
+        format: crate::model::ModelFormat,
+        text: &str,
+        replace: bool,
+    ) -> Result<(Arc<ModelEntry>, crate::registry::UploadOutcome)> {
+        self.check_accepting()?;
+        let res = self.registry.upload(name, format, text, replace, false);
+        metrics::gauge!("kinserve_models_cached").set(self.registry.len() as f64);
+        res
+    }
+
+    /// Deletes a model.
+    pub fn delete(&self, key: &str) -> Result<Arc<ModelEntry>> {
+        self.check_accepting()?;
+        let res = self.registry.delete(key);
+        metrics::gauge!("kinserve_models_cached").set(self.registry.len() as f64);
+        res
+    }
+}
+
+/// Records one request's outcome for the metrics (`transport` = "http" | "grpc").
+pub fn record_request(op: Op, transport: &'static str, status: &'static str, elapsed: Duration) {
+    let op = op.name();
+    metrics::counter!("kinserve_requests_total", "op" => op, "transport" => transport, "status" => status).increment(1);
+    if status != "ok" {
+        metrics::counter!("kinserve_errors_total", "op" => op, "transport" => transport, "status" => status)
+            .increment(1);
+    }
+    metrics::histogram!("kinserve_request_seconds", "op" => op, "transport" => transport)
+        .record(elapsed.as_secs_f64());
+}

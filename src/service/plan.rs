@@ -1,0 +1,783 @@
+//! A request resolved against a model ([`Plan`]), executed over a batch, and its
+//! output unpacked into results.
+
+use std::mem::MaybeUninit;
+use std::sync::Arc;
+
+use nalgebra::{DMatrix, Vector3};
+
+use crate::algo::jacobian::{Reference, RowSet, frame_jacobian, frame_jacobian_lanes};
+use crate::algo::lanes::{self, LANES};
+use crate::algo::singularity::{DEFAULT_THRESHOLD, analyze};
+use crate::algo::statics::{DEFAULT_GRAVITY, gravity_torque, wrench_torque};
+use crate::algo::velocity::{DEFAULT_RANK_TOLERANCE, VelocityOptions, joint_velocity};
+use crate::algo::{fk, frame_pose};
+use crate::batch::{Cancel, Engine, Place};
+use crate::error::{Error, Result};
+use crate::model::RobotModel;
+use crate::registry::ModelEntry;
+use crate::workspace::Workspace;
+
+use super::request::*;
+use super::results::*;
+
+fn resolve_frame(model: &RobotModel, frame: &Option<String>) -> Result<usize> {
+    match frame {
+        Some(name) => model.frame_id(name),
+        None => model.default_frame(),
+    }
+}
+
+fn resolve_reference(r: &Option<String>) -> Result<Reference> {
+    r.as_deref().map_or(Ok(Reference::Base), Reference::parse)
+}
+
+fn resolve_rows(r: &Option<Vec<String>>) -> Result<RowSet> {
+    r.as_ref()
+        .map_or(Ok(RowSet::all()), |names| RowSet::from_names(names))
+}
+
+fn check_scalar(field: &str, v: f64, min: f64) -> Result<f64> {
+    if !crate::error::acceptable(v) {
+        return Err(Error::NonFinite {
+            field: field.into(),
+            value: v,
+        });
+    }
+    if v < min {
+        return Err(Error::invalid(field, format!("{v} must be >= {min}")));
+    }
+    Ok(v)
+}
+
+struct JacPlan {
+    frame: usize,
+    point: Option<Vector3<f64>>,
+    reference: Reference,
+    rows: RowSet,
+}
+
+struct VelPlan {
+    frames: Vec<usize>,
+    rows: RowSet,
+    reference: Reference,
+    twist: Matrix,
+    nullspace: Option<Matrix>,
+    opts: VelocityOptions,
+}
+
+struct SingPlan {
+    jac: JacPlan,
+    threshold: f64,
+}
+
+struct TorquePlan {
+    wrench: Option<(usize, Reference, Matrix)>,
+    gravity: Option<Vector3<f64>>,
+}
+
+/// A request resolved against a model: frame indices, row sets, strides.
+pub struct Plan {
+    model: Arc<RobotModel>,
+    pub(super) batch: usize,
+    fk: Option<Vec<usize>>,
+    jac: Option<JacPlan>,
+    vel: Option<VelPlan>,
+    sing: Option<SingPlan>,
+    torque: Option<TorquePlan>,
+    /// Offsets of each part inside a configuration's output row, and the stride.
+    offsets: [usize; 6],
+    /// The lane kernels compute joints `0..lane_joints` only: every joint the FK
+    /// frames and the Jacobian's frame hang from comes before that (depth-first
+    /// order), so e.g. a gripper's finger joints after the arm's tip are skipped.
+    lane_joints: usize,
+}
+
+impl Plan {
+    fn stride(&self) -> usize {
+        self.offsets[5]
+    }
+
+    fn sizes(&self) -> [usize; 5] {
+        let n = self.model.dof();
+        let fk = self.fk.as_ref().map_or(0, |f| f.len() * 16);
+        let jac = self.jac.as_ref().map_or(0, |j| j.rows.len() * n);
+        let vel = self.vel.as_ref().map_or(0, |_| n + 3);
+        let sing = self.sing.as_ref().map_or(0, |s| {
+            let m = s.jac.rows.len();
+            m.min(n) + 4 + m + n
+        });
+        let torque = self
+            .torque
+            .as_ref()
+            .map_or(0, |t| n * (1 + usize::from(t.gravity.is_some())));
+        [fk, jac, vel, sing, torque]
+    }
+
+    /// Resolves `req` against `model` (checks every name and dimension).
+    pub fn resolve(model: Arc<RobotModel>, req: &ComputeRequest) -> Result<Plan> {
+        let n = model.dof();
+        let q = req
+            .q
+            .as_ref()
+            .ok_or_else(|| Error::invalid("q", "missing"))?;
+        if q.rows == 0 {
+            return Err(Error::invalid("q", "the batch is empty"));
+        }
+        if q.cols != n {
+            return Err(Error::SizeMismatch {
+                field: if q.batched { "q[0]".into() } else { "q".into() },
+                expected: n,
+                got: q.cols,
+            });
+        }
+        q.check_finite("q")?;
+        let batch = q.rows;
+        let fk = match &req.fk {
+            None => None,
+            Some(spec) => Some(match &spec.frames {
+                None => model.tips.clone(),
+                Some(names) => {
+                    if names.is_empty() {
+                        return Err(Error::invalid(
+                            "frames",
+                            "give at least one frame (or omit it for the tips)",
+                        ));
+                    }
+                    let mut ids = Vec::with_capacity(names.len());
+                    for (i, name) in names.iter().enumerate() {
+                        if names[..i].contains(name) {
+                            return Err(Error::invalid(
+                                format!("frames[{i}]"),
+                                format!("frame `{name}` repeated"),
+                            ));
+                        }
+                        ids.push(model.frame_id(name)?);
+                    }
+                    ids
+                }
+            }),
+        };
+        let jac = match &req.jacobian {
+            None => None,
+            Some(spec) => Some(JacPlan {
+                frame: resolve_frame(&model, &spec.frame)?,
+                point: match &spec.point {
+                    None => None,
+                    Some(p) => {
+                        if p.len() != 3 {
+                            return Err(Error::SizeMismatch {
+                                field: "point".into(),
+                                expected: 3,
+                                got: p.len(),
+                            });
+                        }
+                        crate::error::check_finite("point", p)?;
+                        Some(Vector3::new(p[0], p[1], p[2]))
+                    }
+                },
+                reference: resolve_reference(&spec.reference)?,
+                rows: resolve_rows(&spec.rows)?,
+            }),
+        };
+        let vel = match &req.inverse_velocity {
+            None => None,
+            Some(spec) => {
+                let frames = if spec.frames.is_empty() {
+                    vec![model.default_frame()?]
+                } else {
+                    let mut ids = Vec::new();
+                    for (i, name) in spec.frames.iter().enumerate() {
+                        if spec.frames[..i].contains(name) {
+                            return Err(Error::invalid(
+                                format!("frames[{i}]"),
+                                format!("frame `{name}` repeated"),
+                            ));
+                        }
+                        ids.push(model.frame_id(name)?);
+                    }
+                    ids
+                };
+                let rows = resolve_rows(&spec.rows)?;
+                let m = rows.len() * frames.len();
+                spec.twist.check_per_config("twist", m, batch)?;
+                if let Some(ns) = &spec.nullspace {
+                    ns.check_per_config("nullspace", n, batch)?;
+                }
+                let damping = check_scalar("damping", spec.damping.unwrap_or(0.0), 0.0)?;
+                let rank_tolerance = check_scalar(
+                    "rank_tolerance",
+                    spec.rank_tolerance.unwrap_or(DEFAULT_RANK_TOLERANCE),
+                    0.0,
+                )?;
+                Some(VelPlan {
+                    frames,
+                    rows,
+                    reference: resolve_reference(&spec.reference)?,
+                    twist: spec.twist.clone(),
+                    nullspace: spec.nullspace.clone(),
+                    opts: VelocityOptions {
+                        damping,
+                        rank_tolerance,
+                    },
+                })
+            }
+        };
+        let sing = match &req.singularity {
+            None => None,
+            Some(spec) => Some(SingPlan {
+                jac: JacPlan {
+                    frame: resolve_frame(&model, &spec.frame)?,
+                    point: None,
+                    reference: resolve_reference(&spec.reference)?,
+                    rows: resolve_rows(&spec.rows)?,
+                },
+                threshold: check_scalar(
+                    "threshold",
+                    spec.threshold.unwrap_or(DEFAULT_THRESHOLD),
+                    0.0,
+                )?,
+            }),
+        };
+        let torque = match &req.static_torque {
+            None => None,
+            Some(spec) => {
+                let wrench = match &spec.wrench {
+                    None => {
+                        // Frame and reference mean nothing without a wrench, but a wrong
+                        // one is still the client's mistake to hear about.
+                        if let Some(f) = &spec.frame {
+                            model.frame_id(f)?;
+                        }
+                        resolve_reference(&spec.reference)?;
+                        None
+                    }
+                    Some(w) => {
+                        w.check_per_config("wrench", 6, batch)?;
+                        Some((
+                            resolve_frame(&model, &spec.frame)?,
+                            resolve_reference(&spec.reference)?,
+                            w.clone(),
+                        ))
+                    }
+                };
+                let gravity = match spec.gravity {
+                    GravitySpec::Off => None,
+                    GravitySpec::Auto if wrench.is_some() => None,
+                    GravitySpec::Auto | GravitySpec::On => Some(Vector3::from(DEFAULT_GRAVITY)),
+                    GravitySpec::Vector(g) => {
+                        crate::error::check_finite("gravity", &g)?;
+                        Some(Vector3::from(g))
+                    }
+                };
+                Some(TorquePlan { wrench, gravity })
+            }
+        };
+        if fk.is_none() && jac.is_none() && vel.is_none() && sing.is_none() && torque.is_none() {
+            return Err(Error::invalid(
+                "compute",
+                "ask for at least one of fk, jacobian, inverse_velocity, singularity, static_torque",
+            ));
+        }
+        let mut plan = Plan {
+            model,
+            batch,
+            fk,
+            jac,
+            vel,
+            sing,
+            torque,
+            offsets: [0; 6],
+            lane_joints: 0,
+        };
+        let frames = plan
+            .fk
+            .iter()
+            .flatten()
+            .chain(plan.jac.as_ref().map(|j| &j.frame));
+        plan.lane_joints = frames
+            .filter_map(|&f| plan.model.frames[f].parent)
+            .map(|j| j + 1)
+            .max()
+            .unwrap_or(0);
+        let sizes = plan.sizes();
+        for (i, size) in sizes.iter().enumerate() {
+            plan.offsets[i + 1] = plan.offsets[i] + size;
+        }
+        Ok(plan)
+    }
+
+    /// Computes every requested output for configuration `b` into `out` (one stride).
+    fn run_one(&self, ws: &mut Workspace, b: usize, q: &[f64], out: &mut [f64]) -> Result<()> {
+        let model = &*self.model;
+        let n = model.dof();
+        fk::forward_kinematics_unchecked(model, ws, q);
+        let o = &self.offsets;
+        if let Some(frames) = &self.fk {
+            for (k, &f) in frames.iter().enumerate() {
+                frame_pose(model, ws, f)
+                    .write_row_major(&mut out[o[0] + 16 * k..o[0] + 16 * (k + 1)]);
+            }
+        }
+        let mut j6 = std::mem::take(&mut ws.jacobian);
+        // The parts often ask for the same frame's Jacobian: compute it once.
+        let mut have: Option<(usize, Reference)> = None;
+        let mut jacobian_of = |ws: &Workspace,
+                               j6: &mut nalgebra::Matrix6xX<f64>,
+                               frame: usize,
+                               reference: Reference| {
+            if have != Some((frame, reference)) {
+                frame_jacobian(model, ws, frame, None, reference, j6);
+                have = Some((frame, reference));
+            }
+        };
+        if let Some(jp) = &self.jac {
+            if jp.point.is_some() {
+                // A point Jacobian is not the frame's: the cache (still empty) stays empty.
+                frame_jacobian(
+                    model,
+                    ws,
+                    jp.frame,
+                    jp.point.as_ref(),
+                    jp.reference,
+                    &mut j6,
+                );
+            } else {
+                jacobian_of(ws, &mut j6, jp.frame, jp.reference);
+            }
+            let dst = &mut out[o[1]..o[2]];
+            for (r, &row) in jp.rows.indices().iter().enumerate() {
+                for c in 0..n {
+                    dst[r * n + c] = j6[(row, c)];
+                }
+            }
+        }
+        if let Some(vp) = &self.vel {
+            let m_per = vp.rows.len();
+            let mut j = DMatrix::zeros(m_per * vp.frames.len(), n);
+            for (fi, &f) in vp.frames.iter().enumerate() {
+                jacobian_of(ws, &mut j6, f, vp.reference);
+                for (r, &row) in vp.rows.indices().iter().enumerate() {
+                    for c in 0..n {
+                        j[(fi * m_per + r, c)] = j6[(row, c)];
+                    }
+                }
+            }
+            let ns = vp.nullspace.as_ref().map(|m| m.for_config(b));
+            let dst = &mut out[o[2]..o[3]];
+            let (qd, rest) = dst.split_at_mut(n);
+            let rep = joint_velocity(&j, vp.twist.for_config(b), ns, &vp.opts, qd)?;
+            rest[0] = rep.rank as f64;
+            rest[1] = rep.sigma_min;
+            rest[2] = rep.residual;
+        }
+        if let Some(sp) = &self.sing {
+            let jp = &sp.jac;
+            jacobian_of(ws, &mut j6, jp.frame, jp.reference);
+            let m = jp.rows.len();
+            let j = DMatrix::from_fn(m, n, |r, c| j6[(jp.rows.indices()[r], c)]);
+            let rep = analyze(&j, sp.threshold)?;
+            let k = rep.singular_values.len();
+            let dst = &mut out[o[3]..o[4]];
+            dst[..k].copy_from_slice(&rep.singular_values);
+            dst[k] = rep.manipulability;
+            dst[k + 1] = rep.condition_number;
+            dst[k + 2] = rep.determinant.unwrap_or(0.0);
+            dst[k + 3] = f64::from(u8::from(rep.singular));
+            dst[k + 4..k + 4 + m].copy_from_slice(&rep.lost_direction);
+            dst[k + 4 + m..].copy_from_slice(&rep.null_motion);
+        }
+        if let Some(tp) = &self.torque {
+            let dst = &mut out[o[4]..o[5]];
+            let (tau, grav) = dst.split_at_mut(n);
+            tau.iter_mut().for_each(|t| *t = 0.0);
+            if let Some((frame, reference, w)) = &tp.wrench {
+                jacobian_of(ws, &mut j6, *frame, *reference);
+                let wb = w.for_config(b);
+                let w6 = [wb[0], wb[1], wb[2], wb[3], wb[4], wb[5]];
+                wrench_torque(&j6, &w6, tau);
+            }
+            if let Some(g) = &tp.gravity {
+                gravity_torque(model, ws, g, grav);
+                for (t, gt) in tau.iter_mut().zip(grav.iter()) {
+                    *t += gt;
+                }
+            }
+        }
+        ws.jacobian = j6;
+        Ok(())
+    }
+
+    /// True when every requested output comes from FK and Jacobians alone, which
+    /// the lane kernels compute four configurations at a time ([`Plan::run_lanes`]).
+    fn lanes_serve(&self) -> bool {
+        self.vel.is_none() && self.sing.is_none() && self.torque.is_none()
+    }
+
+    /// FK poses and the Jacobian of up to [`LANES`] configurations side by side
+    /// (`qs`: `count`·dof values, `out`: `count` strides) — bit-identical to
+    /// [`Plan::run_one`] on each.
+    #[allow(unsafe_code)] // the one kind of unsafe here: calling an AVX2 function after checking for AVX2
+    fn run_lanes(&self, ws: &mut Workspace, qs: &[f64], out: &mut [MaybeUninit<f64>]) {
+        #[cfg(target_arch = "x86_64")]
+        if lanes::has_avx2() {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            unsafe { self.run_lanes_avx2(ws, qs, out) };
+            return;
+        }
+        self.run_lanes_generic(ws, qs, out);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn run_lanes_avx2(&self, ws: &mut Workspace, qs: &[f64], out: &mut [MaybeUninit<f64>]) {
+        self.run_lanes_generic(ws, qs, out);
+    }
+
+    #[inline(always)]
+    fn run_lanes_generic(&self, ws: &mut Workspace, qs: &[f64], out: &mut [MaybeUninit<f64>]) {
+        let model = &*self.model;
+        let n = model.dof();
+        let stride = self.stride();
+        let count = qs.len() / n.max(1);
+        let o = &self.offsets;
+        fk::forward_kinematics_lanes(model, qs, count, &mut ws.lanes[..self.lane_joints]);
+        if let Some(frames) = &self.fk {
+            for (k, &f) in frames.iter().enumerate() {
+                let pose = fk::frame_pose_lanes(model, &ws.lanes, f);
+                // Row r of every lane's 4×4 matrix at once: [R_r0, R_r1, R_r2, p_r].
+                for r in 0..3 {
+                    let rows =
+                        lanes::transpose4([pose.r[r], pose.r[3 + r], pose.r[6 + r], pose.p[r]]);
+                    for (i, row) in rows.iter().take(count).enumerate() {
+                        let at = i * stride + o[0] + 16 * k + 4 * r;
+                        put(&mut out[at..at + 4], &row.0);
+                    }
+                }
+                for i in 0..count {
+                    let at = i * stride + o[0] + 16 * k + 12;
+                    put(&mut out[at..at + 4], &[0.0, 0.0, 0.0, 1.0]);
+                }
+            }
+        }
+        if let Some(jp) = &self.jac {
+            frame_jacobian_lanes(
+                model,
+                &ws.lanes,
+                jp.frame,
+                jp.point.as_ref(),
+                jp.reference,
+                &mut ws.jacobian_lanes,
+            );
+            let jl = &ws.jacobian_lanes;
+            let whole = n - n % LANES;
+            for (r, &row) in jp.rows.indices().iter().enumerate() {
+                // Four columns of the row at once, every lane's stored side by side.
+                for c in (0..whole).step_by(LANES) {
+                    let vals = lanes::transpose4(std::array::from_fn(|d| jl[6 * (c + d) + row]));
+                    for (i, v) in vals.iter().take(count).enumerate() {
+                        let at = i * stride + o[1] + r * n + c;
+                        put(&mut out[at..at + LANES], &v.0);
+                    }
+                }
+                for c in whole..n {
+                    for i in 0..count {
+                        out[i * stride + o[1] + r * n + c].write(jl[6 * c + row].0[i]);
+                    }
+                }
+            }
+        }
+    }
+
+    /// True when the whole plan costs a few microseconds (FK / Jacobians of at most
+    /// one chunk, or one or two configurations of anything on a small robot): then
+    /// [`Service::compute`] runs it where the request is, not on the CPU pool.
+    pub fn is_small(&self) -> bool {
+        if self.lanes_serve() {
+            self.batch <= crate::batch::CHUNK
+        } else {
+            self.batch <= 2 && self.model.dof() <= 12
+        }
+    }
+
+    /// Runs the plan over the whole batch on `engine`'s pool.
+    pub fn execute(&self, engine: &Engine, q: &[f64], cancel: Cancel<'_>) -> Result<Vec<f64>> {
+        self.execute_at(engine, q, cancel, Place::Pool)
+    }
+
+    /// [`Plan::execute`], a batch of at most one chunk computed at `place`.
+    #[allow(unsafe_code)] // one `set_len` over values the lane kernels wrote (SAFETY below)
+    pub fn execute_at(
+        &self,
+        engine: &Engine,
+        q: &[f64],
+        cancel: Cancel<'_>,
+        place: Place,
+    ) -> Result<Vec<f64>> {
+        let len = self.batch * self.stride();
+        if self.lanes_serve() && self.model.dof() > 0 {
+            // Not zeroed first: the lane kernels write every value of their rows, and
+            // zeroing the buffer (serially, before the pool starts) cost a tenth of a
+            // batch FK + Jacobian.
+            let mut out = Vec::with_capacity(len);
+            engine.run_groups(
+                &self.model,
+                q,
+                &mut out.spare_capacity_mut()[..len],
+                self.stride(),
+                LANES,
+                place,
+                cancel,
+                |ws, _, qs, os| {
+                    self.run_lanes(ws, qs, os);
+                    Ok(())
+                },
+            )?;
+            // SAFETY: `run_groups` returned Ok, so `run_lanes` ran on every group of
+            // configurations, and it writes each configuration's whole stride (the FK
+            // poses, 16 values a frame, and the Jacobian rows, n values a row: the
+            // stride of a plan that `lanes_serve`). Checked value by value against
+            // `run_one` by `lane_batches_are_bit_identical_to_one_at_a_time`.
+            unsafe { out.set_len(len) };
+            return Ok(out);
+        }
+        let mut out = vec![0.0; len];
+        engine.run_groups(
+            &self.model,
+            q,
+            &mut out,
+            self.stride(),
+            1,
+            place,
+            cancel,
+            |ws, b, qb, ob| self.run_one(ws, b, qb, ob),
+        )?;
+        Ok(out)
+    }
+
+    /// Splits the flat output into the response parts.
+    pub(super) fn unpack(
+        &self,
+        entry: &ModelEntry,
+        batched: bool,
+        out: Vec<f64>,
+    ) -> ComputeResponse {
+        let model = &*self.model;
+        let n = model.dof();
+        let stride = self.stride();
+        let o = self.offsets;
+        let mut whole = Some(out);
+        let mut part = |i: usize| -> Vec<f64> {
+            // A part that is the whole row (e.g. an FK-only request): the buffer as it is.
+            if o[i] == 0
+                && o[i + 1] == stride
+                && let Some(all) = whole.take()
+            {
+                return all;
+            }
+            let out = whole.as_deref().unwrap_or_default();
+            let mut v = Vec::with_capacity(self.batch * (o[i + 1] - o[i]));
+            for row in out.chunks_exact(stride.max(1)) {
+                v.extend_from_slice(&row[o[i]..o[i + 1]]);
+            }
+            v
+        };
+        let names = |ids: &[usize]| -> Vec<String> {
+            ids.iter().map(|&f| model.frames[f].name.clone()).collect()
+        };
+        let fk = self.fk.as_ref().map(|frames| FkOut {
+            frames: names(frames),
+            poses: part(0),
+        });
+        let jacobian = self.jac.as_ref().map(|jp| JacobianOut {
+            frame: model.frames[jp.frame].name.clone(),
+            reference: jp.reference,
+            rows: jp.rows.names(),
+            columns: model.joint_names(),
+            jacobians: part(1),
+        });
+        let out: &[f64] = whole.as_deref().unwrap_or_default();
+        let inverse_velocity = self.vel.as_ref().map(|vp| {
+            let mut v = VelocityOut {
+                frames: names(&vp.frames),
+                rows: if vp.frames.len() == 1 {
+                    vp.rows.names()
+                } else {
+                    vp.frames
+                        .iter()
+                        .flat_map(|&f| {
+                            vp.rows
+                                .names()
+                                .into_iter()
+                                .map(move |r| format!("{}.{r}", model.frames[f].name))
+                        })
+                        .collect()
+                },
+                qdot: Vec::with_capacity(self.batch * n),
+                rank: Vec::with_capacity(self.batch),
+                sigma_min: Vec::with_capacity(self.batch),
+                damping: vp.opts.damping,
+                residual: Vec::with_capacity(self.batch),
+            };
+            for row in out.chunks_exact(stride) {
+                let r = &row[o[2]..o[3]];
+                v.qdot.extend_from_slice(&r[..n]);
+                v.rank.push(r[n] as u32);
+                v.sigma_min.push(r[n + 1]);
+                v.residual.push(r[n + 2]);
+            }
+            v
+        });
+        let singularity = self.sing.as_ref().map(|sp| {
+            let m = sp.jac.rows.len();
+            let k = m.min(n);
+            let mut s = SingularityOut {
+                frame: model.frames[sp.jac.frame].name.clone(),
+                rows: sp.jac.rows.names(),
+                k,
+                singular_values: Vec::with_capacity(self.batch * k),
+                manipulability: Vec::with_capacity(self.batch),
+                condition_number: Vec::with_capacity(self.batch),
+                determinant: (m == n).then(|| Vec::with_capacity(self.batch)),
+                singular: Vec::with_capacity(self.batch),
+                lost_direction: Vec::with_capacity(self.batch * m),
+                null_motion: Vec::with_capacity(self.batch * n),
+                threshold: sp.threshold,
+            };
+            for row in out.chunks_exact(stride) {
+                let r = &row[o[3]..o[4]];
+                s.singular_values.extend_from_slice(&r[..k]);
+                s.manipulability.push(r[k]);
+                s.condition_number.push(r[k + 1]);
+                if let Some(d) = s.determinant.as_mut() {
+                    d.push(r[k + 2]);
+                }
+                s.singular.push(r[k + 3] != 0.0);
+                s.lost_direction.extend_from_slice(&r[k + 4..k + 4 + m]);
+                s.null_motion.extend_from_slice(&r[k + 4 + m..]);
+            }
+            s
+        });
+        let static_torque = self.torque.as_ref().map(|tp| {
+            let mut torque = Vec::with_capacity(self.batch * n);
+            let mut grav = tp.gravity.map(|_| Vec::with_capacity(self.batch * n));
+            for row in out.chunks_exact(stride) {
+                let r = &row[o[4]..o[5]];
+                torque.extend_from_slice(&r[..n]);
+                if let Some(g) = grav.as_mut() {
+                    g.extend_from_slice(&r[n..2 * n]);
+                }
+            }
+            TorqueOut {
+                frame: tp
+                    .wrench
+                    .as_ref()
+                    .map(|(f, _, _)| model.frames[*f].name.clone()),
+                reference: tp.wrench.as_ref().map_or(Reference::Base, |(_, r, _)| *r),
+                torque,
+                gravity_torque: grav,
+                gravity: tp.gravity.map(|g| [g.x, g.y, g.z]),
+            }
+        });
+        ComputeResponse {
+            robot: entry.name.clone(),
+            robot_id: entry.id.clone(),
+            batch: self.batch,
+            batched,
+            dof: n,
+            fk,
+            jacobian,
+            inverse_velocity,
+            singularity,
+            static_torque,
+        }
+    }
+}
+
+/// Writes `vals` into the output slots `dst` (`dst.len() == vals.len()`).
+#[inline(always)]
+fn put(dst: &mut [MaybeUninit<f64>], vals: &[f64]) {
+    for (d, &v) in dst.iter_mut().zip(vals) {
+        d.write(v);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{ModelFormat, load_model_file};
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn bundled() -> Vec<(String, RobotModel)> {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("robots");
+        let mut paths: Vec<_> = std::fs::read_dir(dir)
+            .expect("robots/")
+            .map(|e| e.expect("entry").path())
+            .filter(|p| ModelFormat::from_path(p).is_some())
+            .collect();
+        paths.sort();
+        paths
+            .iter()
+            .map(|p| {
+                let m = load_model_file(p).expect("bundled model");
+                (p.display().to_string(), m)
+            })
+            .collect()
+    }
+
+    /// The lane kernels (four configurations side by side) give the bits of the
+    /// one-configuration path, for every bundled robot, every frame, both
+    /// references, a point offset and reduced rows, and a batch that is not a
+    /// multiple of four (a partial last group) spread over two workers.
+    #[test]
+    fn lane_batches_are_bit_identical_to_one_at_a_time() {
+        let engine = Engine::new(2).expect("engine");
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        for (name, model) in bundled() {
+            let model = Arc::new(model);
+            let n = model.dof();
+            let b = 203;
+            let qs: Vec<f64> = (0..b * n).map(|_| rng.random_range(-4.0..4.0)).collect();
+            let frames: Vec<String> = model.frames.iter().map(|f| f.name.clone()).collect();
+            let tip = model.frames[model.tips[0]].name.clone();
+            for (reference, rows, point) in [
+                ("base", None, None),
+                ("frame", None, Some(vec![0.1, -0.2, 0.3])),
+                ("base", Some(vec!["vz".to_string(), "wx".to_string()]), None),
+            ] {
+                let req = ComputeRequest {
+                    q: Some(Matrix::batch("q", qs.clone(), b).expect("q")),
+                    fk: Some(FkSpec {
+                        frames: Some(frames.clone()),
+                    }),
+                    jacobian: Some(JacobianSpec {
+                        frame: Some(tip.clone()),
+                        reference: Some(reference.into()),
+                        rows,
+                        point,
+                    }),
+                    ..Default::default()
+                };
+                let plan = Plan::resolve(model.clone(), &req).expect("plan");
+                assert!(plan.lanes_serve());
+                let lanes = plan
+                    .execute(&engine, &qs, Cancel::default())
+                    .expect("lanes");
+                let stride = plan.stride();
+                let mut ws = Workspace::new(&model);
+                let mut one = vec![0.0; stride];
+                for i in 0..b {
+                    plan.run_one(&mut ws, i, &qs[i * n..(i + 1) * n], &mut one)
+                        .expect("one");
+                    let got = &lanes[i * stride..(i + 1) * stride];
+                    let same = got
+                        .iter()
+                        .zip(&one)
+                        .all(|(a, b)| a.to_bits() == b.to_bits());
+                    assert!(same, "{name} {reference} config {i}");
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,213 @@
+//! Typed requests: what a transport decodes into, validated by the service.
+
+use crate::error::{Error, Result};
+
+/// A row-major matrix of numbers from a request: `rows` × `cols`. `batched` is false
+/// when the client sent a single flat vector (then `rows == 1` and the answer is
+/// unbatched too).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Matrix {
+    /// Row-major values, `rows * cols` of them.
+    pub data: Vec<f64>,
+    /// Number of rows (configurations).
+    pub rows: usize,
+    /// Values per row.
+    pub cols: usize,
+    /// False for a single flat vector.
+    pub batched: bool,
+}
+
+impl Matrix {
+    /// A single vector.
+    pub fn vector(data: Vec<f64>) -> Self {
+        let cols = data.len();
+        Self {
+            data,
+            rows: 1,
+            cols,
+            batched: false,
+        }
+    }
+
+    /// A batch of `rows` rows of `data.len() / rows` values. `rows` must divide the
+    /// length (the transports check shapes before).
+    pub fn batch(field: &str, data: Vec<f64>, rows: usize) -> Result<Self> {
+        if rows == 0 {
+            return Ok(Self {
+                data,
+                rows: 0,
+                cols: 0,
+                batched: true,
+            });
+        }
+        if !data.len().is_multiple_of(rows) {
+            return Err(Error::invalid(
+                field,
+                format!("{} values do not split into {rows} rows", data.len()),
+            ));
+        }
+        let cols = data.len() / rows;
+        Ok(Self {
+            data,
+            rows,
+            cols,
+            batched: true,
+        })
+    }
+
+    /// Row `r`.
+    pub fn row(&self, r: usize) -> &[f64] {
+        &self.data[r * self.cols..(r + 1) * self.cols]
+    }
+
+    pub(super) fn check_finite(&self, field: &str) -> Result<()> {
+        match self.data.iter().position(|v| !crate::error::acceptable(*v)) {
+            None => Ok(()),
+            Some(i) => {
+                let (r, c) = (i / self.cols.max(1), i % self.cols.max(1));
+                let field = if self.batched {
+                    format!("{field}[{r}][{c}]")
+                } else {
+                    format!("{field}[{c}]")
+                };
+                Err(Error::NonFinite {
+                    field,
+                    value: self.data[i],
+                })
+            }
+        }
+    }
+
+    /// Checks `cols == expected` and that the number of rows is 1 (broadcast) or `batch`.
+    pub(super) fn check_per_config(
+        &self,
+        field: &str,
+        expected: usize,
+        batch: usize,
+    ) -> Result<()> {
+        if self.cols != expected {
+            return Err(Error::SizeMismatch {
+                field: if self.batched {
+                    format!("{field}[0]")
+                } else {
+                    field.to_string()
+                },
+                expected,
+                got: self.cols,
+            });
+        }
+        if self.batched && self.rows != batch && self.rows != 1 {
+            return Err(Error::SizeMismatch {
+                field: format!("{field} (rows)"),
+                expected: batch,
+                got: self.rows,
+            });
+        }
+        self.check_finite(field)
+    }
+
+    /// Row for configuration b (row 0 when broadcast).
+    pub(super) fn for_config(&self, b: usize) -> &[f64] {
+        if self.rows == 1 {
+            self.row(0)
+        } else {
+            self.row(b)
+        }
+    }
+}
+
+/// Forward kinematics part of a request.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct FkSpec {
+    /// Frames whose poses to return; `None` = every tip.
+    pub frames: Option<Vec<String>>,
+}
+
+/// Jacobian part.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct JacobianSpec {
+    /// Frame; `None` = the single tip.
+    pub frame: Option<String>,
+    /// `"base"` (default) or `"frame"`.
+    pub reference: Option<String>,
+    /// Row subset in order; `None` = all six.
+    pub rows: Option<Vec<String>>,
+    /// Point offset from the frame origin, in the frame's axes (3 values).
+    pub point: Option<Vec<f64>>,
+}
+
+/// Joint-velocity (pseudo-inverse) part.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VelocitySpec {
+    /// Frames stacked into one task (empty = the single tip).
+    pub frames: Vec<String>,
+    /// Rows kept for every frame.
+    pub rows: Option<Vec<String>>,
+    /// Reference of the twist (`base` default).
+    pub reference: Option<String>,
+    /// ξ: B×m or one m-row broadcast to every configuration.
+    pub twist: Matrix,
+    /// λ ≥ 0.
+    pub damping: Option<f64>,
+    /// Relative rank tolerance of the pseudo-inverse.
+    pub rank_tolerance: Option<f64>,
+    /// q̇₀: B×n or one n-row.
+    pub nullspace: Option<Matrix>,
+}
+
+/// Singularity part.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SingularitySpec {
+    /// Frame; `None` = the single tip.
+    pub frame: Option<String>,
+    /// Row subset.
+    pub rows: Option<Vec<String>>,
+    /// Reference (singular values do not depend on it; directions do).
+    pub reference: Option<String>,
+    /// Relative threshold for `singular`.
+    pub threshold: Option<f64>,
+}
+
+/// Gravity option of the static-torque part.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum GravitySpec {
+    /// Included when no wrench is given.
+    #[default]
+    Auto,
+    /// Not included.
+    Off,
+    /// Included with (0, 0, −9.81).
+    On,
+    /// Included with this gravity vector (base frame, m/s²).
+    Vector([f64; 3]),
+}
+
+/// Static-torque part.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct TorqueSpec {
+    /// w = [n; f]: B×6 or one 6-row.
+    pub wrench: Option<Matrix>,
+    /// Frame where the wrench acts; `None` = the single tip.
+    pub frame: Option<String>,
+    /// Reference of the wrench.
+    pub reference: Option<String>,
+    /// Gravity.
+    pub gravity: GravitySpec,
+}
+
+/// Several outputs over the same configurations; one FK pass per configuration.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ComputeRequest {
+    /// Configurations, B×dof (or one flat dof-vector).
+    pub q: Option<Matrix>,
+    /// Poses.
+    pub fk: Option<FkSpec>,
+    /// Jacobian.
+    pub jacobian: Option<JacobianSpec>,
+    /// Joint velocity.
+    pub inverse_velocity: Option<VelocitySpec>,
+    /// Singularity analysis.
+    pub singularity: Option<SingularitySpec>,
+    /// Static torques.
+    pub static_torque: Option<TorqueSpec>,
+}

@@ -1,0 +1,113 @@
+//! Typed results: what the service answers, before a transport encodes it.
+
+use crate::algo::jacobian::Reference;
+
+/// Poses: `poses` is B×K×16 (each a 4×4 `base_from_frame`, rows first).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FkOut {
+    /// Frame names, K.
+    pub frames: Vec<String>,
+    /// B·K·16 values.
+    pub poses: Vec<f64>,
+}
+
+/// Jacobians: B×m×n, row-major.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JacobianOut {
+    /// Frame name.
+    pub frame: String,
+    /// Reference.
+    pub reference: Reference,
+    /// Row names, m.
+    pub rows: Vec<String>,
+    /// Column (joint) names, n.
+    pub columns: Vec<String>,
+    /// B·m·n values.
+    pub jacobians: Vec<f64>,
+}
+
+/// Joint velocities.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VelocityOut {
+    /// Frames of the task, in stacking order.
+    pub frames: Vec<String>,
+    /// Rows of the stacked task (`<frame>.<row>` when several frames).
+    pub rows: Vec<String>,
+    /// B·n values.
+    pub qdot: Vec<f64>,
+    /// Rank per configuration.
+    pub rank: Vec<u32>,
+    /// σ_min per configuration.
+    pub sigma_min: Vec<f64>,
+    /// λ applied.
+    pub damping: f64,
+    /// ‖J q̇ − ξ‖ per configuration.
+    pub residual: Vec<f64>,
+}
+
+/// Singularity analysis, per configuration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SingularityOut {
+    /// Frame name.
+    pub frame: String,
+    /// Row names, m.
+    pub rows: Vec<String>,
+    /// k = min(m, n) values per configuration.
+    pub k: usize,
+    /// B·k values.
+    pub singular_values: Vec<f64>,
+    /// B values.
+    pub manipulability: Vec<f64>,
+    /// B values; `+inf` when σ_min = 0.
+    pub condition_number: Vec<f64>,
+    /// B values when the (reduced) Jacobian is square.
+    pub determinant: Option<Vec<f64>>,
+    /// B flags.
+    pub singular: Vec<bool>,
+    /// B·m values.
+    pub lost_direction: Vec<f64>,
+    /// B·n values.
+    pub null_motion: Vec<f64>,
+    /// Threshold used.
+    pub threshold: f64,
+}
+
+/// Static torques, B×n each.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TorqueOut {
+    /// Frame of the wrench, if one was given.
+    pub frame: Option<String>,
+    /// Reference of the wrench.
+    pub reference: Reference,
+    /// τ = Jᵀw (+ τ_g when gravity is included), B·n values.
+    pub torque: Vec<f64>,
+    /// τ_g alone, B·n values, when gravity is included.
+    pub gravity_torque: Option<Vec<f64>>,
+    /// Gravity vector used.
+    pub gravity: Option<[f64; 3]>,
+}
+
+/// The answer to a [`ComputeRequest`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ComputeResponse {
+    /// Robot name.
+    pub robot: String,
+    /// Robot id.
+    pub robot_id: String,
+    /// B.
+    pub batch: usize,
+    /// False when q was a single flat vector.
+    pub batched: bool,
+    /// n.
+    pub dof: usize,
+    /// Poses.
+    pub fk: Option<FkOut>,
+    /// Jacobian.
+    pub jacobian: Option<JacobianOut>,
+    /// Joint velocity.
+    pub inverse_velocity: Option<VelocityOut>,
+    /// Singularity.
+    pub singularity: Option<SingularityOut>,
+    /// Static torques.
+    pub static_torque: Option<TorqueOut>,
+}
