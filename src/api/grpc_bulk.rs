@@ -30,9 +30,9 @@ use tonic::body::Body;
 use tonic::server::NamedService;
 use tonic::{Request, Status};
 
-use super::codec::{self, SplitAnswer};
-use super::grpc::pb::kinematics_server::Kinematics;
-use super::grpc::{Arrival, KinematicsApi};
+use super::wire::Arrival;
+use super::wire::codec::{self, SplitAnswer};
+use super::wire::pb::kinematics_server::Kinematics;
 
 const FK_PATH: &str = "/kinserve.v1.Kinematics/ForwardKinematics";
 const JACOBIAN_PATH: &str = "/kinserve.v1.Kinematics/Jacobian";
@@ -60,16 +60,17 @@ pub fn frame_message(msg: &impl Message) -> Option<Bytes> {
 /// Serves `FK_PATH` and `JACOBIAN_PATH` itself (see the module doc) and passes
 /// every other call to `inner`, the tonic `Kinematics` service.
 #[derive(Debug, Clone)]
-pub struct BulkRoutes<S> {
+pub struct BulkRoutes<S, K> {
     inner: S,
-    api: KinematicsApi,
+    /// The handlers of the calls served here (the same as `inner`'s).
+    api: K,
     /// Largest request message (bytes), as the tonic service's
     /// `max_decoding_message_size`.
     max_message: usize,
 }
 
-impl<S> BulkRoutes<S> {
-    pub(crate) fn new(inner: S, api: KinematicsApi, max_message: usize) -> Self {
+impl<S, K> BulkRoutes<S, K> {
+    pub(crate) fn new(inner: S, api: K, max_message: usize) -> Self {
         Self {
             inner,
             api,
@@ -78,7 +79,7 @@ impl<S> BulkRoutes<S> {
     }
 }
 
-impl<S, B> BulkRoutes<S>
+impl<S, K, B> BulkRoutes<S, K>
 where
     S: tower::Service<http::Request<Body>, Response = http::Response<B>, Error = Infallible>,
     S::Future: Send + 'static,
@@ -95,18 +96,19 @@ where
     }
 }
 
-impl<S: NamedService> NamedService for BulkRoutes<S> {
+impl<S: NamedService, K> NamedService for BulkRoutes<S, K> {
     const NAME: &'static str = S::NAME;
 }
 
 type BoxFuture<T> = Pin<Box<dyn Future<Output = T> + Send + 'static>>;
 
-impl<S, B> tower::Service<http::Request<Body>> for BulkRoutes<S>
+impl<S, K, B> tower::Service<http::Request<Body>> for BulkRoutes<S, K>
 where
     S: tower::Service<http::Request<Body>, Response = http::Response<B>, Error = Infallible>
         + Clone
         + Send
         + 'static,
+    K: Kinematics + Clone,
     S::Future: Send + 'static,
     B: http_body::Body<Data = Bytes> + Send + 'static,
     B::Error: Into<tonic::codegen::StdError>,
@@ -311,7 +313,46 @@ async fn read_message<M: Message + Default + 'static>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::api::grpc::pb;
+    use crate::api::wire::pb;
+
+    /// The paths served here are RPCs of the proto, with the request and answer
+    /// types the bulk path decodes and splits: a renamed or retyped RPC fails here
+    /// instead of silently falling back to tonic.
+    #[test]
+    fn bulk_paths_are_rpcs_of_the_descriptor() {
+        let set = <prost_types::FileDescriptorSet as Message>::decode(pb::FILE_DESCRIPTOR_SET)
+            .expect("descriptor set");
+        let mut rpcs = Vec::new();
+        for file in &set.file {
+            for service in &file.service {
+                for m in &service.method {
+                    rpcs.push((
+                        format!("/{}.{}/{}", file.package(), service.name(), m.name()),
+                        m.input_type().to_string(),
+                        m.output_type().to_string(),
+                    ));
+                }
+            }
+        }
+        for (path, input, output) in [
+            (
+                FK_PATH,
+                ".kinserve.v1.ForwardKinematicsRequest",
+                ".kinserve.v1.ForwardKinematicsResponse",
+            ),
+            (
+                JACOBIAN_PATH,
+                ".kinserve.v1.JacobianRequest",
+                ".kinserve.v1.JacobianResponse",
+            ),
+        ] {
+            assert!(
+                rpcs.iter()
+                    .any(|(p, i, o)| p == path && i == input && o == output),
+                "{path} ({input} → {output}) is not an RPC of the descriptor: {rpcs:?}"
+            );
+        }
+    }
 
     #[test]
     fn framed_messages_are_their_prefix_and_encoding() {

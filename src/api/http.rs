@@ -124,7 +124,7 @@ fn declared_too_large(declared: u64, limit: usize) -> Response {
 /// body limit).
 async fn proto_body<M: prost::Message + Default + 'static>(req: Request) -> Result<M, ApiError> {
     let mut bytes = read_body(req, ErrorCode::InvalidProtobuf).await?;
-    super::codec::decode_request(&mut bytes).map_err(|e| ApiError {
+    super::wire::codec::decode_request(&mut bytes).map_err(|e| ApiError {
         code: ErrorCode::InvalidProtobuf,
         message: format!("malformed protobuf message: {e}"),
     })
@@ -133,7 +133,7 @@ async fn proto_body<M: prost::Message + Default + 'static>(req: Request) -> Resu
 /// A protobuf answer (the bulk answers by the gRPC codec's block encoder).
 fn proto_response<M: prost::Message + 'static>(msg: &M) -> Response {
     let mut buf = Vec::with_capacity(msg.encoded_len());
-    if !super::codec::encode_bulk(msg as &dyn std::any::Any, &mut buf) {
+    if !super::wire::codec::encode_bulk(msg as &dyn std::any::Any, &mut buf) {
         msg.encode_raw(&mut buf);
     }
     ([(header::CONTENT_TYPE, PROTOBUF)], buf).into_response()
@@ -1069,9 +1069,9 @@ fn encode_answer(resp: &ComputeResponse, key: Option<Op>) -> Result<Response, Ap
 async fn fk(State(st): State<AppState>, Path(robot): Path<String>, req: Request) -> Response {
     observed(Op::Fk, async move {
         if is_protobuf(req.headers()) {
-            let mut m: super::grpc::pb::ForwardKinematicsRequest = proto_body(req).await?;
+            let mut m: super::wire::pb::ForwardKinematicsRequest = proto_body(req).await?;
             m.robot = robot;
-            let out = super::grpc::forward_kinematics_message(&st.service, m, None).await?;
+            let out = super::wire::forward_kinematics_message(&st.service, m, None).await?;
             return Ok(proto_response(&out));
         }
         let AppJson(b) = AppJson::<FkBody>::from_request(req, &st).await?;
@@ -1196,9 +1196,9 @@ async fn static_torque(
 async fn compute(State(st): State<AppState>, Path(robot): Path<String>, req: Request) -> Response {
     observed(Op::Compute, async move {
         if is_protobuf(req.headers()) {
-            let mut m: super::grpc::pb::ComputeRequest = proto_body(req).await?;
+            let mut m: super::wire::pb::ComputeRequest = proto_body(req).await?;
             m.robot = robot;
-            let out = super::grpc::compute_message(&st.service, m, None).await?;
+            let out = super::wire::compute_message(&st.service, m, None).await?;
             return Ok(proto_response(&out));
         }
         let AppJson(b) = AppJson::<ComputeBody>::from_request(req, &st).await?;

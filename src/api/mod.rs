@@ -1,6 +1,5 @@
 //! The two transports over [`crate::service`]: HTTP/JSON (axum) and gRPC (tonic).
 
-pub mod codec;
 pub mod errors;
 pub mod grpc;
 pub mod grpc_bulk;
@@ -10,3 +9,4 @@ pub mod linger;
 pub mod openapi;
 pub mod oversize;
 pub mod small_frames;
+pub mod wire;

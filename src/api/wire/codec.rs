@@ -21,7 +21,7 @@ use tonic::Status;
 use tonic::codec::{BufferSettings, Codec, DecodeBuf, Decoder, EncodeBuf, Encoder};
 use tonic_prost::{ProstCodec, ProstDecoder, ProstEncoder};
 
-use super::grpc::pb;
+use super::pb;
 
 /// [`ProstCodec`] with decode errors mapped to INVALID_ARGUMENT.
 #[derive(Debug)]

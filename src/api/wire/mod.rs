@@ -1,0 +1,415 @@
+//! The wire contract shared by every transport that speaks protobuf: the messages
+//! generated from `proto/kinserve/v1/kinserve.proto` ([`pb`]), their codec
+//! ([`codec`]), and every proto ↔ domain conversion. The gRPC services and the HTTP
+//! transport's protobuf bodies (`application/x-protobuf`) both go through here, so
+//! neither transport imports the other.
+
+use std::time::Instant;
+
+use crate::algo::jacobian::Reference;
+use crate::error::Error;
+use crate::model::{JointType, ModelFormat};
+use crate::registry::ModelEntry;
+use crate::service::{
+    ComputeRequest, ComputeResponse, FkSpec, GravitySpec, JacobianSpec, Matrix, Service,
+    SingularitySpec, TorqueSpec, VelocitySpec,
+};
+
+pub mod codec;
+
+/// Messages, clients and servers generated from `proto/kinserve/v1/kinserve.proto`.
+#[allow(missing_docs, clippy::all, clippy::pedantic)]
+pub mod pb {
+    tonic::include_proto!("kinserve.v1");
+
+    /// The encoded `FileDescriptorSet` of the kinserve protos (for reflection).
+    pub const FILE_DESCRIPTOR_SET: &[u8] =
+        tonic::include_file_descriptor_set!("kinserve_descriptor");
+}
+
+/// When a gRPC call's headers arrived (stamped by an interceptor, before the body is
+/// decoded, at nearly the instant tonic starts its own `grpc-timeout` timer).
+#[derive(Debug, Clone, Copy)]
+pub struct Arrival(pub Instant);
+
+/// The deadlines of a call with a `grpc-timeout`.
+#[derive(Debug, Clone, Copy)]
+pub struct Deadline {
+    /// Given to [`Service::compute`]: the CPU pool stops between chunks past it.
+    pub compute: Instant,
+    /// The handler answers `DEADLINE_EXCEEDED` itself past this one, still before the
+    /// client's deadline, when the CPU pool has not answered yet (it checks the
+    /// deadline only between chunks of configurations, or has not started the work
+    /// yet); the answer then says 0 configurations done (the count is unknown).
+    pub answer: Instant,
+}
+
+/// Runs [`Service::compute`] under the call's deadline.
+pub(crate) async fn compute(
+    service: &Service,
+    robot: &str,
+    req: ComputeRequest,
+    deadline: Option<Deadline>,
+) -> Result<ComputeResponse, Error> {
+    let robot = robot_key(robot)?;
+    match deadline {
+        None => service.compute(robot, req, None).await,
+        Some(d) => {
+            let total = req.q.as_ref().map_or(0, |q| q.rows);
+            tokio::select! {
+                biased;
+                r = service.compute(robot, req, Some(d.compute)) => r,
+                () = tokio::time::sleep_until(d.answer.into()) => {
+                    Err(Error::DeadlineExceeded { done: 0, total })
+                }
+            }
+        }
+    }
+}
+
+/// `Kinematics.ForwardKinematics` on a decoded request: the gRPC method's semantics,
+/// also behind the HTTP transport's protobuf bodies (`application/x-protobuf`).
+pub async fn forward_kinematics_message(
+    service: &Service,
+    r: pb::ForwardKinematicsRequest,
+    deadline: Option<Deadline>,
+) -> Result<pb::ForwardKinematicsResponse, Error> {
+    let parts = Parts {
+        fk: Some(pb::FkOptions { frames: r.frames }),
+        ..Parts::default()
+    };
+    let creq = compute_request(r.q, r.batch_size, parts)?;
+    let out = compute_response(compute(service, &r.robot, creq, deadline).await?);
+    Ok(pb::ForwardKinematicsResponse {
+        robot: out.robot,
+        robot_id: out.robot_id,
+        batch_size: out.batch_size,
+        batched: out.batched,
+        dof: out.dof,
+        fk: out.fk,
+    })
+}
+
+/// `Kinematics.Compute` on a decoded request (see [`forward_kinematics_message`]).
+pub async fn compute_message(
+    service: &Service,
+    r: pb::ComputeRequest,
+    deadline: Option<Deadline>,
+) -> Result<pb::ComputeResponse, Error> {
+    let parts = Parts {
+        fk: r.fk,
+        jacobian: r.jacobian,
+        inverse_velocity: r.inverse_velocity,
+        singularity: r.singularity,
+        static_torque: r.static_torque,
+    };
+    let creq = compute_request(r.q, r.batch_size, parts)?;
+    Ok(compute_response(
+        compute(service, &r.robot, creq, deadline).await?,
+    ))
+}
+
+// ---------------------------------------------------------------- proto -> domain
+
+pub(crate) fn robot_key(robot: &str) -> Result<&str, Error> {
+    if robot.is_empty() {
+        return Err(Error::invalid("robot", "give a robot name or id"));
+    }
+    Ok(robot)
+}
+
+/// A batch of rows from a packed array: `rows` = 0 means a single unbatched vector.
+pub(crate) fn matrix(
+    field: &str,
+    rows_field: &str,
+    data: Vec<f64>,
+    rows: u32,
+) -> Result<Matrix, Error> {
+    if rows == 0 {
+        return Ok(Matrix::vector(data));
+    }
+    let rows_n = rows as usize;
+    if !data.len().is_multiple_of(rows_n) {
+        return Err(Error::invalid(
+            field,
+            format!(
+                "{} values do not split into {rows_field} = {rows} rows",
+                data.len()
+            ),
+        ));
+    }
+    Matrix::batch(field, data, rows_n)
+}
+
+/// An optional batch: absent when empty and no row count is given.
+pub(crate) fn optional_matrix(
+    field: &str,
+    rows_field: &str,
+    data: Vec<f64>,
+    rows: u32,
+) -> Result<Option<Matrix>, Error> {
+    if data.is_empty() && rows == 0 {
+        return Ok(None);
+    }
+    matrix(field, rows_field, data, rows).map(Some)
+}
+
+pub(crate) fn non_empty(s: String) -> Option<String> {
+    (!s.is_empty()).then_some(s)
+}
+
+pub(crate) fn non_empty_vec<T>(v: Vec<T>) -> Option<Vec<T>> {
+    (!v.is_empty()).then_some(v)
+}
+
+pub(crate) fn reference(field: &str, v: i32) -> Result<Option<String>, Error> {
+    match pb::Reference::try_from(v) {
+        Ok(pb::Reference::Unspecified) => Ok(None),
+        Ok(pb::Reference::Base) => Ok(Some(Reference::Base.as_str().into())),
+        Ok(pb::Reference::Frame) => Ok(Some(Reference::Frame.as_str().into())),
+        Err(_) => Err(Error::invalid(
+            field,
+            format!("{v} is not a Reference (REFERENCE_BASE = 1, REFERENCE_FRAME = 2)"),
+        )),
+    }
+}
+
+pub(crate) fn fk_spec(o: pb::FkOptions) -> FkSpec {
+    FkSpec {
+        frames: non_empty_vec(o.frames),
+    }
+}
+
+pub(crate) fn jacobian_spec(o: pb::JacobianOptions) -> Result<JacobianSpec, Error> {
+    Ok(JacobianSpec {
+        frame: non_empty(o.frame),
+        reference: reference("reference", o.reference)?,
+        rows: non_empty_vec(o.rows),
+        point: non_empty_vec(o.point),
+    })
+}
+
+pub(crate) fn velocity_spec(o: pb::InverseVelocityOptions) -> Result<VelocitySpec, Error> {
+    let frames = match (o.frame.is_empty(), o.frames.is_empty()) {
+        (false, false) => {
+            return Err(Error::invalid(
+                "frames",
+                "give `frame` or `frames`, not both",
+            ));
+        }
+        (false, true) => vec![o.frame],
+        (true, _) => o.frames,
+    };
+    Ok(VelocitySpec {
+        frames,
+        rows: non_empty_vec(o.rows),
+        reference: reference("reference", o.reference)?,
+        twist: matrix("twist", "twist_rows", o.twist, o.twist_rows)?,
+        damping: o.damping,
+        rank_tolerance: o.rank_tolerance,
+        nullspace: optional_matrix("nullspace", "nullspace_rows", o.nullspace, o.nullspace_rows)?,
+    })
+}
+
+pub(crate) fn singularity_spec(o: pb::SingularityOptions) -> Result<SingularitySpec, Error> {
+    Ok(SingularitySpec {
+        frame: non_empty(o.frame),
+        rows: non_empty_vec(o.rows),
+        reference: reference("reference", o.reference)?,
+        threshold: o.threshold,
+    })
+}
+
+pub(crate) fn gravity_spec(g: Option<pb::Gravity>) -> Result<GravitySpec, Error> {
+    let Some(g) = g else {
+        return Ok(GravitySpec::Auto);
+    };
+    let mode = pb::GravityMode::try_from(g.mode).map_err(|_| {
+        Error::invalid(
+            "gravity.mode",
+            format!(
+                "{} is not a GravityMode (AUTO = 1, OFF = 2, ON = 3)",
+                g.mode
+            ),
+        )
+    })?;
+    if g.vector.is_empty() {
+        return Ok(match mode {
+            pb::GravityMode::Unspecified | pb::GravityMode::Auto => GravitySpec::Auto,
+            pb::GravityMode::Off => GravitySpec::Off,
+            pb::GravityMode::On => GravitySpec::On,
+        });
+    }
+    match mode {
+        pb::GravityMode::Unspecified | pb::GravityMode::On => {}
+        pb::GravityMode::Auto | pb::GravityMode::Off => {
+            return Err(Error::invalid(
+                "gravity.vector",
+                "a gravity vector includes gravity: leave mode unspecified or ON",
+            ));
+        }
+    }
+    match <[f64; 3]>::try_from(g.vector.as_slice()) {
+        // Finiteness is checked by the service (`gravity[i]`).
+        Ok(v) => Ok(GravitySpec::Vector(v)),
+        Err(_) => Err(Error::SizeMismatch {
+            field: "gravity.vector".into(),
+            expected: 3,
+            got: g.vector.len(),
+        }),
+    }
+}
+
+pub(crate) fn torque_spec(o: pb::StaticTorqueOptions) -> Result<TorqueSpec, Error> {
+    Ok(TorqueSpec {
+        wrench: optional_matrix("wrench", "wrench_rows", o.wrench, o.wrench_rows)?,
+        frame: non_empty(o.frame),
+        reference: reference("reference", o.reference)?,
+        gravity: gravity_spec(o.gravity)?,
+    })
+}
+
+/// The parts of a compute request, as proto options.
+#[derive(Default)]
+pub(crate) struct Parts {
+    pub(crate) fk: Option<pb::FkOptions>,
+    pub(crate) jacobian: Option<pb::JacobianOptions>,
+    pub(crate) inverse_velocity: Option<pb::InverseVelocityOptions>,
+    pub(crate) singularity: Option<pb::SingularityOptions>,
+    pub(crate) static_torque: Option<pb::StaticTorqueOptions>,
+}
+
+pub(crate) fn compute_request(
+    q: Vec<f64>,
+    batch_size: u32,
+    parts: Parts,
+) -> Result<ComputeRequest, Error> {
+    Ok(ComputeRequest {
+        q: Some(matrix("q", "batch_size", q, batch_size)?),
+        fk: parts.fk.map(fk_spec),
+        jacobian: parts.jacobian.map(jacobian_spec).transpose()?,
+        inverse_velocity: parts.inverse_velocity.map(velocity_spec).transpose()?,
+        singularity: parts.singularity.map(singularity_spec).transpose()?,
+        static_torque: parts.static_torque.map(torque_spec).transpose()?,
+    })
+}
+
+// ---------------------------------------------------------------- domain -> proto
+
+pub(crate) fn u32_of(n: usize) -> u32 {
+    u32::try_from(n).unwrap_or(u32::MAX)
+}
+
+pub(crate) fn pb_reference(r: Reference) -> i32 {
+    match r {
+        Reference::Base => pb::Reference::Base as i32,
+        Reference::Frame => pb::Reference::Frame as i32,
+    }
+}
+
+pub(crate) fn description(e: &ModelEntry) -> pb::RobotDescription {
+    let m = &e.model;
+    pb::RobotDescription {
+        id: e.id.clone(),
+        name: e.name.clone(),
+        robot_name: m.name.clone(),
+        dof: u32_of(m.dof()),
+        joints: m
+            .actuated
+            .iter()
+            .map(|j| pb::JointDescription {
+                name: j.name.clone(),
+                r#type: match j.jtype {
+                    JointType::Revolute => pb::JointType::Revolute,
+                    JointType::Continuous => pb::JointType::Continuous,
+                    JointType::Prismatic => pb::JointType::Prismatic,
+                } as i32,
+                lower: j.lower.is_finite().then_some(j.lower),
+                upper: j.upper.is_finite().then_some(j.upper),
+            })
+            .collect(),
+        frames: m.frame_names(),
+        tips: m.tip_names(),
+        mass: m.total_mass,
+        bundled: e.bundled,
+        format: match e.format {
+            ModelFormat::Urdf => pb::ModelFormat::Urdf,
+            ModelFormat::Dh => pb::ModelFormat::DhJson,
+        } as i32,
+    }
+}
+
+/// The answer to a compute request, every part converted.
+pub(crate) fn compute_response(r: ComputeResponse) -> pb::ComputeResponse {
+    pb::ComputeResponse {
+        robot: r.robot,
+        robot_id: r.robot_id,
+        batch_size: u32_of(r.batch),
+        batched: r.batched,
+        dof: u32_of(r.dof),
+        fk: r.fk.map(|f| pb::FkResult {
+            frames: f.frames,
+            poses: f.poses,
+        }),
+        jacobian: r.jacobian.map(|j| pb::JacobianResult {
+            frame: j.frame,
+            reference: pb_reference(j.reference),
+            rows: j.rows,
+            columns: j.columns,
+            jacobians: j.jacobians,
+        }),
+        inverse_velocity: r.inverse_velocity.map(|v| pb::InverseVelocityResult {
+            frames: v.frames,
+            rows: v.rows,
+            qdot: v.qdot,
+            rank: v.rank,
+            sigma_min: v.sigma_min,
+            damping: v.damping,
+            residual: v.residual,
+        }),
+        singularity: r.singularity.map(|s| pb::SingularityResult {
+            frame: s.frame,
+            rows: s.rows,
+            k: u32_of(s.k),
+            singular_values: s.singular_values,
+            manipulability: s.manipulability,
+            condition_number: s.condition_number,
+            determinant: s.determinant.unwrap_or_default(),
+            singular: s.singular,
+            lost_direction: s.lost_direction,
+            null_motion: s.null_motion,
+            threshold: s.threshold,
+        }),
+        static_torque: r.static_torque.map(|t| pb::StaticTorqueResult {
+            frame: t.frame,
+            reference: pb_reference(t.reference),
+            torque: t.torque,
+            gravity_torque: t.gravity_torque.unwrap_or_default(),
+            gravity: t.gravity.map(|g| g.to_vec()).unwrap_or_default(),
+        }),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gravity_forms() {
+        assert_eq!(gravity_spec(None), Ok(GravitySpec::Auto));
+        let g = |mode: pb::GravityMode, vector: Vec<f64>| {
+            gravity_spec(Some(pb::Gravity {
+                mode: mode as i32,
+                vector,
+            }))
+        };
+        assert_eq!(g(pb::GravityMode::Off, vec![]), Ok(GravitySpec::Off));
+        assert_eq!(g(pb::GravityMode::On, vec![]), Ok(GravitySpec::On));
+        assert_eq!(
+            g(pb::GravityMode::Unspecified, vec![0.0, 0.0, -1.0]),
+            Ok(GravitySpec::Vector([0.0, 0.0, -1.0]))
+        );
+        assert!(g(pb::GravityMode::Off, vec![0.0, 0.0, -1.0]).is_err());
+        assert!(g(pb::GravityMode::On, vec![0.0, -1.0]).is_err());
+    }
+}
