@@ -20,7 +20,7 @@ use crate::registry::{ModelEntry, UploadOutcome};
 use crate::service::{
     ComputeRequest, ComputeResponse, FkOut, FkSpec, GravitySpec, JacobianOut, JacobianSpec, Op,
     Service, SingularityOut, SingularitySpec, TorqueOut, TorqueSpec, VelocityOut, VelocitySpec,
-    record_request,
+    frames_from, record_request, reference_from, rows_from,
 };
 
 /// Options of the HTTP transport.
@@ -529,38 +529,25 @@ impl From<FkPart> for FkSpec {
     }
 }
 
-impl From<JacobianPart> for JacobianSpec {
-    fn from(p: JacobianPart) -> Self {
-        JacobianSpec {
+impl TryFrom<JacobianPart> for JacobianSpec {
+    type Error = Error;
+    fn try_from(p: JacobianPart) -> Result<Self, Error> {
+        Ok(JacobianSpec {
             frame: p.frame,
-            reference: p.reference,
-            rows: p.rows,
+            reference: reference_from(p.reference.as_deref())?,
+            rows: rows_from(p.rows.as_deref())?,
             point: p.point,
-        }
+        })
     }
 }
 
 impl TryFrom<VelocityPart> for VelocitySpec {
     type Error = Error;
     fn try_from(p: VelocityPart) -> Result<Self, Error> {
-        let frames = match (p.frame, p.frames) {
-            (Some(_), Some(_)) => {
-                return Err(Error::invalid(
-                    "frames",
-                    "give `frame` or `frames`, not both",
-                ));
-            }
-            (Some(f), None) => vec![f],
-            (None, Some(fs)) if fs.is_empty() => {
-                return Err(Error::invalid("frames", "give at least one frame"));
-            }
-            (None, Some(fs)) => fs,
-            (None, None) => Vec::new(),
-        };
         Ok(VelocitySpec {
-            frames,
-            rows: p.rows,
-            reference: p.reference,
+            frames: frames_from(p.frame, p.frames)?,
+            rows: rows_from(p.rows.as_deref())?,
+            reference: reference_from(p.reference.as_deref())?,
             twist: p.twist.0,
             damping: p.damping,
             rank_tolerance: p.rank_tolerance,
@@ -569,30 +556,32 @@ impl TryFrom<VelocityPart> for VelocitySpec {
     }
 }
 
-impl From<SingularityPart> for SingularitySpec {
-    fn from(p: SingularityPart) -> Self {
-        SingularitySpec {
+impl TryFrom<SingularityPart> for SingularitySpec {
+    type Error = Error;
+    fn try_from(p: SingularityPart) -> Result<Self, Error> {
+        Ok(SingularitySpec {
             frame: p.frame,
-            rows: p.rows,
-            reference: p.reference,
+            rows: rows_from(p.rows.as_deref())?,
+            reference: reference_from(p.reference.as_deref())?,
             threshold: p.threshold,
-        }
+        })
     }
 }
 
-impl From<TorquePart> for TorqueSpec {
-    fn from(p: TorquePart) -> Self {
-        TorqueSpec {
+impl TryFrom<TorquePart> for TorqueSpec {
+    type Error = Error;
+    fn try_from(p: TorquePart) -> Result<Self, Error> {
+        Ok(TorqueSpec {
             wrench: p.wrench.map(|w| w.0),
             frame: p.frame,
-            reference: p.reference,
+            reference: reference_from(p.reference.as_deref())?,
             gravity: match p.gravity {
                 None => GravitySpec::Auto,
                 Some(GravityJson::Flag(true)) => GravitySpec::On,
                 Some(GravityJson::Flag(false)) => GravitySpec::Off,
                 Some(GravityJson::Vector(g)) => GravitySpec::Vector(g),
             },
-        }
+        })
     }
 }
 
@@ -1102,7 +1091,7 @@ async fn jacobian(
         let (q, part) = b.split();
         let req = ComputeRequest {
             q: Some(q.0),
-            jacobian: Some(part.into()),
+            jacobian: Some(part.try_into()?),
             ..Default::default()
         };
         run(&st, &robot, req, Some(Op::Jacobian)).await
@@ -1152,7 +1141,7 @@ async fn singularity(
         let (q, part) = b.split();
         let req = ComputeRequest {
             q: Some(q.0),
-            singularity: Some(part.into()),
+            singularity: Some(part.try_into()?),
             ..Default::default()
         };
         run(&st, &robot, req, Some(Op::Singularity)).await
@@ -1177,7 +1166,7 @@ async fn static_torque(
         let (q, part) = b.split();
         let req = ComputeRequest {
             q: Some(q.0),
-            static_torque: Some(part.into()),
+            static_torque: Some(part.try_into()?),
             ..Default::default()
         };
         run(&st, &robot, req, Some(Op::StaticTorque)).await
@@ -1205,10 +1194,10 @@ async fn compute(State(st): State<AppState>, Path(robot): Path<String>, req: Req
         let req = ComputeRequest {
             q: Some(b.q.0),
             fk: b.fk.map(Into::into),
-            jacobian: b.jacobian.map(Into::into),
+            jacobian: b.jacobian.map(TryInto::try_into).transpose()?,
             inverse_velocity: b.inverse_velocity.map(TryInto::try_into).transpose()?,
-            singularity: b.singularity.map(Into::into),
-            static_torque: b.static_torque.map(Into::into),
+            singularity: b.singularity.map(TryInto::try_into).transpose()?,
+            static_torque: b.static_torque.map(TryInto::try_into).transpose()?,
         };
         run(&st, &robot, req, None).await
     })

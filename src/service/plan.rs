@@ -28,13 +28,19 @@ fn resolve_frame(model: &RobotModel, frame: &Option<String>) -> Result<usize> {
     }
 }
 
-fn resolve_reference(r: &Option<String>) -> Result<Reference> {
-    r.as_deref().map_or(Ok(Reference::Base), Reference::parse)
-}
-
-fn resolve_rows(r: &Option<Vec<String>>) -> Result<RowSet> {
-    r.as_ref()
-        .map_or(Ok(RowSet::all()), |names| RowSet::from_names(names))
+/// Frame indices of `names`, each once (`field[i]` names a repeat).
+fn resolve_frames(model: &RobotModel, field: &str, names: &[String]) -> Result<Vec<usize>> {
+    let mut ids = Vec::with_capacity(names.len());
+    for (i, name) in names.iter().enumerate() {
+        if names[..i].contains(name) {
+            return Err(Error::invalid(
+                format!("{field}[{i}]"),
+                format!("frame `{name}` repeated"),
+            ));
+        }
+        ids.push(model.frame_id(name)?);
+    }
+    Ok(ids)
 }
 
 fn check_scalar(field: &str, v: f64, min: f64) -> Result<f64> {
@@ -144,17 +150,7 @@ impl Plan {
                             "give at least one frame (or omit it for the tips)",
                         ));
                     }
-                    let mut ids = Vec::with_capacity(names.len());
-                    for (i, name) in names.iter().enumerate() {
-                        if names[..i].contains(name) {
-                            return Err(Error::invalid(
-                                format!("frames[{i}]"),
-                                format!("frame `{name}` repeated"),
-                            ));
-                        }
-                        ids.push(model.frame_id(name)?);
-                    }
-                    ids
+                    resolve_frames(&model, "frames", names)?
                 }
             }),
         };
@@ -176,8 +172,8 @@ impl Plan {
                         Some(Vector3::new(p[0], p[1], p[2]))
                     }
                 },
-                reference: resolve_reference(&spec.reference)?,
-                rows: resolve_rows(&spec.rows)?,
+                reference: spec.reference,
+                rows: spec.rows.clone(),
             }),
         };
         let vel = match &req.inverse_velocity {
@@ -186,19 +182,9 @@ impl Plan {
                 let frames = if spec.frames.is_empty() {
                     vec![model.default_frame()?]
                 } else {
-                    let mut ids = Vec::new();
-                    for (i, name) in spec.frames.iter().enumerate() {
-                        if spec.frames[..i].contains(name) {
-                            return Err(Error::invalid(
-                                format!("frames[{i}]"),
-                                format!("frame `{name}` repeated"),
-                            ));
-                        }
-                        ids.push(model.frame_id(name)?);
-                    }
-                    ids
+                    resolve_frames(&model, "frames", &spec.frames)?
                 };
-                let rows = resolve_rows(&spec.rows)?;
+                let rows = spec.rows.clone();
                 let m = rows.len() * frames.len();
                 spec.twist.check_per_config("twist", m, batch)?;
                 if let Some(ns) = &spec.nullspace {
@@ -213,7 +199,7 @@ impl Plan {
                 Some(VelPlan {
                     frames,
                     rows,
-                    reference: resolve_reference(&spec.reference)?,
+                    reference: spec.reference,
                     twist: spec.twist.clone(),
                     nullspace: spec.nullspace.clone(),
                     opts: VelocityOptions {
@@ -229,8 +215,8 @@ impl Plan {
                 jac: JacPlan {
                     frame: resolve_frame(&model, &spec.frame)?,
                     point: None,
-                    reference: resolve_reference(&spec.reference)?,
-                    rows: resolve_rows(&spec.rows)?,
+                    reference: spec.reference,
+                    rows: spec.rows.clone(),
                 },
                 threshold: check_scalar(
                     "threshold",
@@ -244,19 +230,19 @@ impl Plan {
             Some(spec) => {
                 let wrench = match &spec.wrench {
                     None => {
-                        // Frame and reference mean nothing without a wrench, but a wrong
-                        // one is still the client's mistake to hear about.
+                        // The frame means nothing without a wrench, but a wrong one is
+                        // still the client's mistake to hear about (as is a wrong
+                        // reference, refused where the transport parses it).
                         if let Some(f) = &spec.frame {
                             model.frame_id(f)?;
                         }
-                        resolve_reference(&spec.reference)?;
                         None
                     }
                     Some(w) => {
                         w.check_per_config("wrench", 6, batch)?;
                         Some((
                             resolve_frame(&model, &spec.frame)?,
-                            resolve_reference(&spec.reference)?,
+                            spec.reference,
                             w.clone(),
                         ))
                     }
@@ -753,8 +739,8 @@ mod tests {
                     }),
                     jacobian: Some(JacobianSpec {
                         frame: Some(tip.clone()),
-                        reference: Some(reference.into()),
-                        rows,
+                        reference: Reference::parse(reference).expect("reference"),
+                        rows: rows_from(rows.as_deref()).expect("rows"),
                         point,
                     }),
                     ..Default::default()

@@ -1,5 +1,6 @@
 //! Typed requests: what a transport decodes into, validated by the service.
 
+use crate::algo::jacobian::{Reference, RowSet};
 use crate::error::{Error, Result};
 
 /// A row-major matrix of numbers from a request: `rows` × `cols`. `batched` is false
@@ -128,10 +129,10 @@ pub struct FkSpec {
 pub struct JacobianSpec {
     /// Frame; `None` = the single tip.
     pub frame: Option<String>,
-    /// `"base"` (default) or `"frame"`.
-    pub reference: Option<String>,
-    /// Row subset in order; `None` = all six.
-    pub rows: Option<Vec<String>>,
+    /// Axes of the rows.
+    pub reference: Reference,
+    /// Row subset in order (all six by default).
+    pub rows: RowSet,
     /// Point offset from the frame origin, in the frame's axes (3 values).
     pub point: Option<Vec<f64>>,
 }
@@ -142,9 +143,9 @@ pub struct VelocitySpec {
     /// Frames stacked into one task (empty = the single tip).
     pub frames: Vec<String>,
     /// Rows kept for every frame.
-    pub rows: Option<Vec<String>>,
-    /// Reference of the twist (`base` default).
-    pub reference: Option<String>,
+    pub rows: RowSet,
+    /// Axes of the twist.
+    pub reference: Reference,
     /// ξ: B×m or one m-row broadcast to every configuration.
     pub twist: Matrix,
     /// λ ≥ 0.
@@ -161,9 +162,9 @@ pub struct SingularitySpec {
     /// Frame; `None` = the single tip.
     pub frame: Option<String>,
     /// Row subset.
-    pub rows: Option<Vec<String>>,
-    /// Reference (singular values do not depend on it; directions do).
-    pub reference: Option<String>,
+    pub rows: RowSet,
+    /// Axes (singular values do not depend on them; directions do).
+    pub reference: Reference,
     /// Relative threshold for `singular`.
     pub threshold: Option<f64>,
 }
@@ -189,8 +190,8 @@ pub struct TorqueSpec {
     pub wrench: Option<Matrix>,
     /// Frame where the wrench acts; `None` = the single tip.
     pub frame: Option<String>,
-    /// Reference of the wrench.
-    pub reference: Option<String>,
+    /// Axes of the wrench.
+    pub reference: Reference,
     /// Gravity.
     pub gravity: GravitySpec,
 }
@@ -210,4 +211,31 @@ pub struct ComputeRequest {
     pub singularity: Option<SingularitySpec>,
     /// Static torques.
     pub static_torque: Option<TorqueSpec>,
+}
+
+/// `reference` as a transport gave it: absent = [`Reference::Base`].
+pub fn reference_from(name: Option<&str>) -> Result<Reference> {
+    name.map_or(Ok(Reference::Base), Reference::parse)
+}
+
+/// `rows` as a transport gave them: absent = all six.
+pub fn rows_from<S: AsRef<str>>(names: Option<&[S]>) -> Result<RowSet> {
+    names.map_or(Ok(RowSet::all()), RowSet::from_names)
+}
+
+/// The frames of a task given as `frame` or `frames` (not both; empty = the single
+/// tip).
+pub fn frames_from(frame: Option<String>, frames: Option<Vec<String>>) -> Result<Vec<String>> {
+    match (frame, frames) {
+        (Some(_), Some(_)) => Err(Error::invalid(
+            "frames",
+            "give `frame` or `frames`, not both",
+        )),
+        (Some(f), None) => Ok(vec![f]),
+        (None, Some(fs)) if fs.is_empty() => {
+            Err(Error::invalid("frames", "give at least one frame"))
+        }
+        (None, Some(fs)) => Ok(fs),
+        (None, None) => Ok(Vec::new()),
+    }
 }

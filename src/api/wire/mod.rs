@@ -6,13 +6,13 @@
 
 use std::time::Instant;
 
-use crate::algo::jacobian::Reference;
+use crate::algo::jacobian::{Reference, RowSet};
 use crate::error::Error;
 use crate::model::{JointType, ModelFormat};
 use crate::registry::ModelEntry;
 use crate::service::{
     ComputeRequest, ComputeResponse, FkSpec, GravitySpec, JacobianSpec, Matrix, Service,
-    SingularitySpec, TorqueSpec, VelocitySpec,
+    SingularitySpec, TorqueSpec, VelocitySpec, frames_from, rows_from,
 };
 
 pub mod codec;
@@ -162,16 +162,20 @@ pub(crate) fn non_empty_vec<T>(v: Vec<T>) -> Option<Vec<T>> {
     (!v.is_empty()).then_some(v)
 }
 
-pub(crate) fn reference(field: &str, v: i32) -> Result<Option<String>, Error> {
+pub(crate) fn reference(field: &str, v: i32) -> Result<Reference, Error> {
     match pb::Reference::try_from(v) {
-        Ok(pb::Reference::Unspecified) => Ok(None),
-        Ok(pb::Reference::Base) => Ok(Some(Reference::Base.as_str().into())),
-        Ok(pb::Reference::Frame) => Ok(Some(Reference::Frame.as_str().into())),
+        Ok(pb::Reference::Unspecified | pb::Reference::Base) => Ok(Reference::Base),
+        Ok(pb::Reference::Frame) => Ok(Reference::Frame),
         Err(_) => Err(Error::invalid(
             field,
             format!("{v} is not a Reference (REFERENCE_BASE = 1, REFERENCE_FRAME = 2)"),
         )),
     }
+}
+
+/// Rows from a proto list (empty = all six).
+fn rows(names: &[String]) -> Result<RowSet, Error> {
+    rows_from((!names.is_empty()).then_some(names))
 }
 
 pub(crate) fn fk_spec(o: pb::FkOptions) -> FkSpec {
@@ -184,25 +188,15 @@ pub(crate) fn jacobian_spec(o: pb::JacobianOptions) -> Result<JacobianSpec, Erro
     Ok(JacobianSpec {
         frame: non_empty(o.frame),
         reference: reference("reference", o.reference)?,
-        rows: non_empty_vec(o.rows),
+        rows: rows(&o.rows)?,
         point: non_empty_vec(o.point),
     })
 }
 
 pub(crate) fn velocity_spec(o: pb::InverseVelocityOptions) -> Result<VelocitySpec, Error> {
-    let frames = match (o.frame.is_empty(), o.frames.is_empty()) {
-        (false, false) => {
-            return Err(Error::invalid(
-                "frames",
-                "give `frame` or `frames`, not both",
-            ));
-        }
-        (false, true) => vec![o.frame],
-        (true, _) => o.frames,
-    };
     Ok(VelocitySpec {
-        frames,
-        rows: non_empty_vec(o.rows),
+        frames: frames_from(non_empty(o.frame), non_empty_vec(o.frames))?,
+        rows: rows(&o.rows)?,
         reference: reference("reference", o.reference)?,
         twist: matrix("twist", "twist_rows", o.twist, o.twist_rows)?,
         damping: o.damping,
@@ -214,7 +208,7 @@ pub(crate) fn velocity_spec(o: pb::InverseVelocityOptions) -> Result<VelocitySpe
 pub(crate) fn singularity_spec(o: pb::SingularityOptions) -> Result<SingularitySpec, Error> {
     Ok(SingularitySpec {
         frame: non_empty(o.frame),
-        rows: non_empty_vec(o.rows),
+        rows: rows(&o.rows)?,
         reference: reference("reference", o.reference)?,
         threshold: o.threshold,
     })
