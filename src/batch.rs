@@ -159,7 +159,7 @@ impl Engine {
     /// Like [`Engine::run_indexed`], `f(workspace, b, q_group, out_group)` receiving
     /// up to `group` consecutive configurations from b on at once (`group` divides
     /// [`CHUNK`]; the last group of a batch may be shorter): for the kernels that
-    /// compute several configurations side by side ([`crate::algo::lanes`]).
+    /// compute several configurations side by side ([`crate::math::lanes`]).
     /// `place` says where a batch of at most one chunk runs. The output elements
     /// may be `MaybeUninit<f64>`, for kernels that write every value of their rows.
     #[allow(clippy::too_many_arguments)]

@@ -1,10 +1,15 @@
-//! Small rigid-body helpers: the skew operator and rigid transforms.
+//! Small rigid-body helpers: the skew operator, rigid transforms ([`Pose`]), the same
+//! transforms on lanes ([`PoseL`]) and the lane arithmetic itself ([`lanes`]).
 //!
 //! Conventions (see `CONVENTIONS.md`): a [`Pose`] named `a_from_b` maps coordinates
 //! in frame `b` to coordinates in frame `a`; its rotation's columns are `b`'s axes
 //! expressed in `a`, its translation is `b`'s origin expressed in `a`.
 
 use nalgebra::{Matrix3, Matrix4, Rotation3, Unit, UnitQuaternion, Vector3};
+
+pub mod lanes;
+
+use lanes::F4;
 
 /// The skew operator S(v): `skew(a) * b == a.cross(&b)`.
 #[inline]
@@ -161,6 +166,49 @@ pub fn rotation_aligning_z_to(axis: &Vector3<f64>) -> Matrix3<f64> {
         None => {
             *Rotation3::from_axis_angle(&Unit::new_unchecked(Vector3::x()), std::f64::consts::PI)
                 .matrix()
+        }
+    }
+}
+
+/// A rigid transform on lanes: rotation columns first (`r[3c + i]` = row i of
+/// column c), then the translation. `PoseL<f64>` holds the numbers of a [`Pose`].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PoseL<T> {
+    /// 3×3 rotation, column-major.
+    pub r: [T; 9],
+    /// Translation.
+    pub p: [T; 3],
+}
+
+impl PoseL<f64> {
+    /// From a [`Pose`].
+    #[inline(always)]
+    pub fn from_pose(p: &Pose) -> Self {
+        let mut r = [0.0; 9];
+        r.copy_from_slice(p.rot.as_slice());
+        PoseL {
+            r,
+            p: [p.pos.x, p.pos.y, p.pos.z],
+        }
+    }
+
+    /// To a [`Pose`].
+    #[inline(always)]
+    pub fn to_pose(&self) -> Pose {
+        Pose {
+            rot: Matrix3::from_column_slice(&self.r),
+            pos: Vector3::new(self.p[0], self.p[1], self.p[2]),
+        }
+    }
+}
+
+impl PoseL<F4> {
+    /// Lane `i` as a [`PoseL<f64>`].
+    #[inline(always)]
+    pub fn lane(&self, i: usize) -> PoseL<f64> {
+        PoseL {
+            r: std::array::from_fn(|k| self.r[k].0[i]),
+            p: std::array::from_fn(|k| self.p[k].0[i]),
         }
     }
 }

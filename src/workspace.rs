@@ -5,9 +5,8 @@
 
 use nalgebra::{Matrix6xX, Vector3};
 
-use crate::algo::fk::PoseL;
-use crate::algo::lanes::F4;
-use crate::math::Pose;
+use crate::math::lanes::F4;
+use crate::math::{Pose, PoseL};
 use crate::model::RobotModel;
 
 /// Scratch buffers for one thread. Create with [`Workspace::new`]; [`Workspace::fit`]

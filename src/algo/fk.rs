@@ -1,8 +1,8 @@
 //! Forward kinematics: `base_from_joint` for every moving joint, then any frame.
 
-use super::lanes::{self, F4, LANES, Real};
 use crate::error::Result;
-use crate::math::Pose;
+use crate::math::lanes::{self, F4, LANES, Real};
+use crate::math::{Pose, PoseL};
 use crate::model::{Joint, PlacementShape, RobotModel};
 use crate::workspace::Workspace;
 
@@ -84,49 +84,6 @@ fn fk_scalar(model: &RobotModel, ws: &mut Workspace, q: &[f64]) {
 #[inline(always)]
 fn joint_value<T: Real>(j: &Joint, qv: T) -> T {
     T::splat(j.multiplier) * qv + T::splat(j.offset)
-}
-
-/// A rigid transform on lanes: rotation columns first (`r[3c + i]` = row i of
-/// column c), then the translation. `PoseL<f64>` holds the numbers of a [`Pose`].
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct PoseL<T> {
-    /// 3×3 rotation, column-major.
-    pub r: [T; 9],
-    /// Translation.
-    pub p: [T; 3],
-}
-
-impl PoseL<f64> {
-    /// From a [`Pose`].
-    #[inline(always)]
-    pub fn from_pose(p: &Pose) -> Self {
-        let mut r = [0.0; 9];
-        r.copy_from_slice(p.rot.as_slice());
-        PoseL {
-            r,
-            p: [p.pos.x, p.pos.y, p.pos.z],
-        }
-    }
-
-    /// To a [`Pose`].
-    #[inline(always)]
-    pub fn to_pose(&self) -> Pose {
-        Pose {
-            rot: nalgebra::Matrix3::from_column_slice(&self.r),
-            pos: nalgebra::Vector3::new(self.p[0], self.p[1], self.p[2]),
-        }
-    }
-}
-
-impl PoseL<F4> {
-    /// Lane `i` as a [`PoseL<f64>`].
-    #[inline(always)]
-    pub fn lane(&self, i: usize) -> PoseL<f64> {
-        PoseL {
-            r: std::array::from_fn(|k| self.r[k].0[i]),
-            p: std::array::from_fn(|k| self.p[k].0[i]),
-        }
-    }
 }
 
 /// `r · v` for a rotation on lanes and a vector on lanes.

@@ -31,8 +31,6 @@
 
 use nalgebra::DMatrix;
 
-use super::linalg::Columns;
-
 /// Largest k = min(m, n) served by the Jacobi SVD (larger problems go to faer): it
 /// beats faer at 16×40 and 18×40 and ties at 32×32 (`cargo bench --bench core --
 /// svd_jacobi|svd_faer`).
@@ -51,6 +49,55 @@ const SMALL_ANGLE: f64 = 268435456.0;
 /// first, so that no squared norm over- or underflows.
 const SAFE_MIN: f64 = 8.636168555094445e-78;
 const SAFE_MAX: f64 = 1.157920892373162e77;
+
+/// A column-major view of `count` columns of length `len`, column j starting at
+/// `j · stride` (the singular vectors of [`svd_with`] and of [`super::linalg::svd_with`], in the
+/// solver's own storage).
+#[derive(Debug, Clone, Copy)]
+pub struct Columns<'a> {
+    data: &'a [f64],
+    stride: usize,
+    len: usize,
+    count: usize,
+}
+
+impl<'a> Columns<'a> {
+    /// `data` holds `count` columns of length `len ≤ stride`, `stride` apart.
+    pub fn new(data: &'a [f64], stride: usize, len: usize, count: usize) -> Self {
+        debug_assert!(len <= stride && data.len() >= count.saturating_sub(1) * stride + len);
+        Self {
+            data,
+            stride,
+            len,
+            count,
+        }
+    }
+
+    /// The columns of `m`.
+    pub fn of(m: &'a DMatrix<f64>) -> Self {
+        Self::new(m.as_slice(), m.nrows(), m.nrows(), m.ncols())
+    }
+
+    /// Column `j`.
+    pub fn col(&self, j: usize) -> &'a [f64] {
+        &self.data[j * self.stride..j * self.stride + self.len]
+    }
+
+    /// The length of a column.
+    pub fn nrows(&self) -> usize {
+        self.len
+    }
+
+    /// The number of columns.
+    pub fn ncols(&self) -> usize {
+        self.count
+    }
+
+    /// A copy as a matrix.
+    pub fn to_dmatrix(&self) -> DMatrix<f64> {
+        DMatrix::from_fn(self.len, self.count, |i, j| self.data[j * self.stride + i])
+    }
+}
 
 /// True when [`super::linalg::svd`] takes the Jacobi SVD for an m×n matrix.
 pub fn serves(m: usize, n: usize) -> bool {
@@ -240,7 +287,7 @@ impl<const L: usize, const K: usize, const A: usize> Work<L, K, A> {
     #[allow(unsafe_code)] // the one kind of unsafe here: calling an AVX2 function after checking for AVX2
     fn converge<const VECTORS: bool>(&mut self) -> bool {
         #[cfg(target_arch = "x86_64")]
-        if super::lanes::has_avx2() {
+        if crate::math::lanes::has_avx2() {
             // SAFETY: the CPU has AVX2 (checked just above).
             return unsafe { self.converge_avx2::<VECTORS>() };
         }

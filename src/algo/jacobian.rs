@@ -2,10 +2,10 @@
 
 use nalgebra::{Matrix6xX, Vector3};
 
-use super::fk::{PoseL, rot_vec};
-use super::lanes::{F4, Real};
+use super::fk::rot_vec;
 use crate::error::{Error, Result};
-use crate::math::Pose;
+use crate::math::lanes::{F4, Real};
+use crate::math::{Pose, PoseL};
 use crate::model::RobotModel;
 use crate::workspace::Workspace;
 

@@ -23,53 +23,7 @@ pub struct Svd {
     pub v: DMatrix<f64>,
 }
 
-/// A column-major view of `count` columns of length `len`, column j starting at
-/// `j · stride` (the singular vectors of [`svd_with`], in the solver's own storage).
-#[derive(Debug, Clone, Copy)]
-pub struct Columns<'a> {
-    data: &'a [f64],
-    stride: usize,
-    len: usize,
-    count: usize,
-}
-
-impl<'a> Columns<'a> {
-    /// `data` holds `count` columns of length `len ≤ stride`, `stride` apart.
-    pub fn new(data: &'a [f64], stride: usize, len: usize, count: usize) -> Self {
-        debug_assert!(len <= stride && data.len() >= count.saturating_sub(1) * stride + len);
-        Self {
-            data,
-            stride,
-            len,
-            count,
-        }
-    }
-
-    /// The columns of `m`.
-    pub fn of(m: &'a DMatrix<f64>) -> Self {
-        Self::new(m.as_slice(), m.nrows(), m.nrows(), m.ncols())
-    }
-
-    /// Column `j`.
-    pub fn col(&self, j: usize) -> &'a [f64] {
-        &self.data[j * self.stride..j * self.stride + self.len]
-    }
-
-    /// The length of a column.
-    pub fn nrows(&self) -> usize {
-        self.len
-    }
-
-    /// The number of columns.
-    pub fn ncols(&self) -> usize {
-        self.count
-    }
-
-    /// A copy as a matrix.
-    pub fn to_dmatrix(&self) -> DMatrix<f64> {
-        DMatrix::from_fn(self.len, self.count, |i, j| self.data[j * self.stride + i])
-    }
-}
+pub use super::jacobi::Columns;
 
 fn numerical(what: &str) -> Error {
     Error::Numerical {

@@ -6,11 +6,14 @@
 pub mod fk;
 pub mod jacobi;
 pub mod jacobian;
-pub mod lanes;
 pub mod linalg;
 pub mod singularity;
 pub mod statics;
 pub mod velocity;
+
+// The lane arithmetic lives in `math::lanes` (the workspace holds lanes); re-exported
+// here for the callers that import it as `algo::lanes`.
+pub use crate::math::lanes;
 
 pub use fk::{forward_kinematics, frame_pose};
 pub use jacobian::{Reference, RowSet, frame_jacobian};

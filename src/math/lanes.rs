@@ -1,7 +1,7 @@
 //! Lanes: the same arithmetic on one value ([`f64`]) or on four at once ([`F4`]),
 //! and a sin/cos that runs on four lanes.
 //!
-//! The kinematics kernels ([`super::fk`], [`super::jacobian`]) are written once over
+//! The kinematics kernels ([`crate::algo::fk`], [`crate::algo::jacobian`]) are written once over
 //! [`Real`] and instantiated for `f64` (one configuration) and for [`F4`] (four
 //! configurations side by side, structure of arrays). Each lane of an `F4` operation
 //! is exactly the IEEE operation its `f64` instantiation performs, in the same order
