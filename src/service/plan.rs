@@ -2,15 +2,18 @@
 //! output unpacked into results.
 
 use std::mem::MaybeUninit;
+use std::ops::Range;
 use std::sync::Arc;
 
 use nalgebra::{DMatrix, Vector3};
 
 use crate::algo::jacobian::{Reference, RowSet, frame_jacobian, frame_jacobian_lanes};
 use crate::algo::lanes::{self, LANES};
-use crate::algo::singularity::{DEFAULT_THRESHOLD, analyze};
+use crate::algo::singularity::{DEFAULT_THRESHOLD, SingularityReport, analyze};
 use crate::algo::statics::{DEFAULT_GRAVITY, gravity_torque, wrench_torque};
-use crate::algo::velocity::{DEFAULT_RANK_TOLERANCE, VelocityOptions, joint_velocity};
+use crate::algo::velocity::{
+    DEFAULT_RANK_TOLERANCE, VelocityOptions, VelocityReport, joint_velocity,
+};
 use crate::algo::{fk, frame_pose};
 use crate::batch::{Cancel, Engine, Place};
 use crate::error::{Error, Result};
@@ -91,8 +94,8 @@ pub struct Plan {
     vel: Option<VelPlan>,
     sing: Option<SingPlan>,
     torque: Option<TorquePlan>,
-    /// Offsets of each part inside a configuration's output row, and the stride.
-    offsets: [usize; 6],
+    /// Where each part sits in a configuration's output row.
+    layout: RowLayout,
     /// The lane kernels compute joints `0..lane_joints` only: every joint the FK
     /// frames and the Jacobian's frame hang from comes before that (depth-first
     /// order), so e.g. a gripper's finger joints after the arm's tip are skipped.
@@ -101,18 +104,20 @@ pub struct Plan {
 
 impl Plan {
     fn stride(&self) -> usize {
-        self.offsets[5]
+        self.layout.stride
     }
 
+    /// The length of each part's slot in a row: FK, Jacobian, velocity, singularity,
+    /// torque.
     fn sizes(&self) -> [usize; 5] {
         let n = self.model.dof();
         let fk = self.fk.as_ref().map_or(0, |f| f.len() * 16);
         let jac = self.jac.as_ref().map_or(0, |j| j.rows.len() * n);
-        let vel = self.vel.as_ref().map_or(0, |_| n + 3);
-        let sing = self.sing.as_ref().map_or(0, |s| {
-            let m = s.jac.rows.len();
-            m.min(n) + 4 + m + n
-        });
+        let vel = self.vel.as_ref().map_or(0, |_| VelocityRow::len(n));
+        let sing = self
+            .sing
+            .as_ref()
+            .map_or(0, |s| SingularityRow::new(s.jac.rows.len(), n).len());
         let torque = self
             .torque
             .as_ref()
@@ -273,7 +278,7 @@ impl Plan {
             vel,
             sing,
             torque,
-            offsets: [0; 6],
+            layout: RowLayout::default(),
             lane_joints: 0,
         };
         let frames = plan
@@ -286,10 +291,7 @@ impl Plan {
             .map(|j| j + 1)
             .max()
             .unwrap_or(0);
-        let sizes = plan.sizes();
-        for (i, size) in sizes.iter().enumerate() {
-            plan.offsets[i + 1] = plan.offsets[i] + size;
-        }
+        plan.layout = RowLayout::of(plan.sizes());
         Ok(plan)
     }
 
@@ -298,11 +300,11 @@ impl Plan {
         let model = &*self.model;
         let n = model.dof();
         fk::forward_kinematics_unchecked(model, ws, q);
-        let o = &self.offsets;
+        let l = &self.layout;
         if let Some(frames) = &self.fk {
             for (k, &f) in frames.iter().enumerate() {
                 frame_pose(model, ws, f)
-                    .write_row_major(&mut out[o[0] + 16 * k..o[0] + 16 * (k + 1)]);
+                    .write_row_major(&mut out[l.fk.start + 16 * k..l.fk.start + 16 * (k + 1)]);
             }
         }
         let mut j6 = std::mem::take(&mut ws.jacobian);
@@ -331,7 +333,7 @@ impl Plan {
             } else {
                 jacobian_of(ws, &mut j6, jp.frame, jp.reference);
             }
-            let dst = &mut out[o[1]..o[2]];
+            let dst = &mut out[l.jacobian.clone()];
             for (r, &row) in jp.rows.indices().iter().enumerate() {
                 for c in 0..n {
                     dst[r * n + c] = j6[(row, c)];
@@ -350,12 +352,10 @@ impl Plan {
                 }
             }
             let ns = vp.nullspace.as_ref().map(|m| m.for_config(b));
-            let dst = &mut out[o[2]..o[3]];
+            let dst = &mut out[l.velocity.clone()];
             let (qd, rest) = dst.split_at_mut(n);
             let rep = joint_velocity(&j, vp.twist.for_config(b), ns, &vp.opts, qd)?;
-            rest[0] = rep.rank as f64;
-            rest[1] = rep.sigma_min;
-            rest[2] = rep.residual;
+            VelocityRow::write(rest, &rep);
         }
         if let Some(sp) = &self.sing {
             let jp = &sp.jac;
@@ -363,18 +363,10 @@ impl Plan {
             let m = jp.rows.len();
             let j = DMatrix::from_fn(m, n, |r, c| j6[(jp.rows.indices()[r], c)]);
             let rep = analyze(&j, sp.threshold)?;
-            let k = rep.singular_values.len();
-            let dst = &mut out[o[3]..o[4]];
-            dst[..k].copy_from_slice(&rep.singular_values);
-            dst[k] = rep.manipulability;
-            dst[k + 1] = rep.condition_number;
-            dst[k + 2] = rep.determinant.unwrap_or(0.0);
-            dst[k + 3] = f64::from(u8::from(rep.singular));
-            dst[k + 4..k + 4 + m].copy_from_slice(&rep.lost_direction);
-            dst[k + 4 + m..].copy_from_slice(&rep.null_motion);
+            SingularityRow::new(m, n).write(&mut out[l.singularity.clone()], &rep);
         }
         if let Some(tp) = &self.torque {
-            let dst = &mut out[o[4]..o[5]];
+            let dst = &mut out[l.torque.clone()];
             let (tau, grav) = dst.split_at_mut(n);
             tau.iter_mut().for_each(|t| *t = 0.0);
             if let Some((frame, reference, w)) = &tp.wrench {
@@ -426,7 +418,7 @@ impl Plan {
         let n = model.dof();
         let stride = self.stride();
         let count = qs.len() / n.max(1);
-        let o = &self.offsets;
+        let l = &self.layout;
         fk::forward_kinematics_lanes(model, qs, count, &mut ws.lanes[..self.lane_joints]);
         if let Some(frames) = &self.fk {
             for (k, &f) in frames.iter().enumerate() {
@@ -436,12 +428,12 @@ impl Plan {
                     let rows =
                         lanes::transpose4([pose.r[r], pose.r[3 + r], pose.r[6 + r], pose.p[r]]);
                     for (i, row) in rows.iter().take(count).enumerate() {
-                        let at = i * stride + o[0] + 16 * k + 4 * r;
+                        let at = i * stride + l.fk.start + 16 * k + 4 * r;
                         put(&mut out[at..at + 4], &row.0);
                     }
                 }
                 for i in 0..count {
-                    let at = i * stride + o[0] + 16 * k + 12;
+                    let at = i * stride + l.fk.start + 16 * k + 12;
                     put(&mut out[at..at + 4], &[0.0, 0.0, 0.0, 1.0]);
                 }
             }
@@ -462,13 +454,13 @@ impl Plan {
                 for c in (0..whole).step_by(LANES) {
                     let vals = lanes::transpose4(std::array::from_fn(|d| jl[6 * (c + d) + row]));
                     for (i, v) in vals.iter().take(count).enumerate() {
-                        let at = i * stride + o[1] + r * n + c;
+                        let at = i * stride + l.jacobian.start + r * n + c;
                         put(&mut out[at..at + LANES], &v.0);
                     }
                 }
                 for c in whole..n {
                     for i in 0..count {
-                        out[i * stride + o[1] + r * n + c].write(jl[6 * c + row].0[i]);
+                        out[i * stride + l.jacobian.start + r * n + c].write(jl[6 * c + row].0[i]);
                     }
                 }
             }
@@ -551,20 +543,20 @@ impl Plan {
         let model = &*self.model;
         let n = model.dof();
         let stride = self.stride();
-        let o = self.offsets;
+        let l = &self.layout;
         let mut whole = Some(out);
-        let mut part = |i: usize| -> Vec<f64> {
+        let mut part = |slot: std::ops::Range<usize>| -> Vec<f64> {
             // A part that is the whole row (e.g. an FK-only request): the buffer as it is.
-            if o[i] == 0
-                && o[i + 1] == stride
+            if slot.start == 0
+                && slot.end == stride
                 && let Some(all) = whole.take()
             {
                 return all;
             }
             let out = whole.as_deref().unwrap_or_default();
-            let mut v = Vec::with_capacity(self.batch * (o[i + 1] - o[i]));
+            let mut v = Vec::with_capacity(self.batch * slot.len());
             for row in out.chunks_exact(stride.max(1)) {
-                v.extend_from_slice(&row[o[i]..o[i + 1]]);
+                v.extend_from_slice(&row[slot.clone()]);
             }
             v
         };
@@ -573,14 +565,14 @@ impl Plan {
         };
         let fk = self.fk.as_ref().map(|frames| FkOut {
             frames: names(frames),
-            poses: part(0),
+            poses: part(l.fk.clone()),
         });
         let jacobian = self.jac.as_ref().map(|jp| JacobianOut {
             frame: model.frames[jp.frame].name.clone(),
             reference: jp.reference,
             rows: jp.rows.names(),
             columns: model.joint_names(),
-            jacobians: part(1),
+            jacobians: part(l.jacobian.clone()),
         });
         let out: &[f64] = whole.as_deref().unwrap_or_default();
         let inverse_velocity = self.vel.as_ref().map(|vp| {
@@ -606,11 +598,12 @@ impl Plan {
                 residual: Vec::with_capacity(self.batch),
             };
             for row in out.chunks_exact(stride) {
-                let r = &row[o[2]..o[3]];
-                v.qdot.extend_from_slice(&r[..n]);
-                v.rank.push(r[n] as u32);
-                v.sigma_min.push(r[n + 1]);
-                v.residual.push(r[n + 2]);
+                let (qdot, rest) = row[l.velocity.clone()].split_at(n);
+                v.qdot.extend_from_slice(qdot);
+                let (rank, sigma_min, residual) = VelocityRow::read(rest);
+                v.rank.push(rank);
+                v.sigma_min.push(sigma_min);
+                v.residual.push(residual);
             }
             v
         });
@@ -630,17 +623,9 @@ impl Plan {
                 null_motion: Vec::with_capacity(self.batch * n),
                 threshold: sp.threshold,
             };
+            let slots = SingularityRow::new(m, n);
             for row in out.chunks_exact(stride) {
-                let r = &row[o[3]..o[4]];
-                s.singular_values.extend_from_slice(&r[..k]);
-                s.manipulability.push(r[k]);
-                s.condition_number.push(r[k + 1]);
-                if let Some(d) = s.determinant.as_mut() {
-                    d.push(r[k + 2]);
-                }
-                s.singular.push(r[k + 3] != 0.0);
-                s.lost_direction.extend_from_slice(&r[k + 4..k + 4 + m]);
-                s.null_motion.extend_from_slice(&r[k + 4 + m..]);
+                slots.read_into(&row[l.singularity.clone()], &mut s);
             }
             s
         });
@@ -648,7 +633,7 @@ impl Plan {
             let mut torque = Vec::with_capacity(self.batch * n);
             let mut grav = tp.gravity.map(|_| Vec::with_capacity(self.batch * n));
             for row in out.chunks_exact(stride) {
-                let r = &row[o[4]..o[5]];
+                let r = &row[l.torque.clone()];
                 torque.extend_from_slice(&r[..n]);
                 if let Some(g) = grav.as_mut() {
                     g.extend_from_slice(&r[n..2 * n]);
@@ -677,6 +662,106 @@ impl Plan {
             singularity,
             static_torque,
         }
+    }
+}
+
+/// Where each part of a [`Plan`] sits in a configuration's output row.
+#[derive(Debug, Clone, Default)]
+struct RowLayout {
+    fk: Range<usize>,
+    jacobian: Range<usize>,
+    velocity: Range<usize>,
+    singularity: Range<usize>,
+    torque: Range<usize>,
+    /// The row's length.
+    stride: usize,
+}
+
+impl RowLayout {
+    /// The parts one after another, from their lengths ([`Plan::sizes`]).
+    fn of([fk, jacobian, velocity, singularity, torque]: [usize; 5]) -> Self {
+        let mut at = 0;
+        let mut next = |len: usize| {
+            let r = at..at + len;
+            at += len;
+            r
+        };
+        Self {
+            fk: next(fk),
+            jacobian: next(jacobian),
+            velocity: next(velocity),
+            singularity: next(singularity),
+            torque: next(torque),
+            stride: at,
+        }
+    }
+}
+
+/// The velocity part of a row after its n joint velocities: the report's numbers,
+/// the rank as an exact small integer in an f64. The one place they are written and
+/// read back.
+struct VelocityRow;
+
+impl VelocityRow {
+    /// n joint velocities, then rank, σ_min, residual.
+    const fn len(n: usize) -> usize {
+        n + 3
+    }
+
+    fn write(dst: &mut [f64], rep: &VelocityReport) {
+        dst[0] = rep.rank as f64;
+        dst[1] = rep.sigma_min;
+        dst[2] = rep.residual;
+    }
+
+    /// (rank, σ_min, residual).
+    fn read(src: &[f64]) -> (u32, f64, f64) {
+        (src[0] as u32, src[1], src[2])
+    }
+}
+
+/// The singularity part of a row for an m×n Jacobian (k = min(m, n)):
+/// k singular values, manipulability, condition number, determinant (0 when J is
+/// not square: the answer then has none), `singular` as 0 or 1, the lost direction
+/// (m), the null motion (n). The one place they are written and read back.
+struct SingularityRow {
+    m: usize,
+    n: usize,
+    k: usize,
+}
+
+impl SingularityRow {
+    fn new(m: usize, n: usize) -> Self {
+        Self { m, n, k: m.min(n) }
+    }
+
+    fn len(&self) -> usize {
+        self.k + 4 + self.m + self.n
+    }
+
+    fn write(&self, dst: &mut [f64], rep: &SingularityReport) {
+        let k = self.k;
+        dst[..k].copy_from_slice(&rep.singular_values);
+        dst[k] = rep.manipulability;
+        dst[k + 1] = rep.condition_number;
+        dst[k + 2] = rep.determinant.unwrap_or(0.0);
+        dst[k + 3] = f64::from(u8::from(rep.singular));
+        dst[k + 4..k + 4 + self.m].copy_from_slice(&rep.lost_direction);
+        dst[k + 4 + self.m..].copy_from_slice(&rep.null_motion);
+    }
+
+    fn read_into(&self, src: &[f64], s: &mut SingularityOut) {
+        let k = self.k;
+        s.singular_values.extend_from_slice(&src[..k]);
+        s.manipulability.push(src[k]);
+        s.condition_number.push(src[k + 1]);
+        if let Some(d) = s.determinant.as_mut() {
+            d.push(src[k + 2]);
+        }
+        s.singular.push(src[k + 3] != 0.0);
+        s.lost_direction
+            .extend_from_slice(&src[k + 4..k + 4 + self.m]);
+        s.null_motion.extend_from_slice(&src[k + 4 + self.m..]);
     }
 }
 
