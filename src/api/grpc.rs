@@ -49,6 +49,13 @@ pub const HEALTH_SERVICES: [&str; 3] = ["", "kinserve.v1.Kinematics", "kinserve.
 /// How often [`serve_grpc`] mirrors [`Service::is_ready`] into the health service.
 pub const HEALTH_POLL: Duration = Duration::from_millis(200);
 
+/// Default of [`GrpcOptions::max_message_bytes`] (and of the server's
+/// `--max-grpc-message-bytes`).
+pub const DEFAULT_MAX_MESSAGE_BYTES: usize = 64 * 1024 * 1024;
+/// Default of [`GrpcOptions::max_connection_age`] (and of the server's
+/// `--grpc-max-connection-age-ms`, where 0 is `None`): never.
+pub const DEFAULT_MAX_CONNECTION_AGE: Option<Duration> = None;
+
 /// Options of the gRPC transport.
 #[derive(Debug, Clone)]
 pub struct GrpcOptions {
@@ -69,9 +76,9 @@ pub struct GrpcOptions {
 impl Default for GrpcOptions {
     fn default() -> Self {
         Self {
-            max_message_bytes: 64 * 1024 * 1024,
+            max_message_bytes: DEFAULT_MAX_MESSAGE_BYTES,
             admin_token: None,
-            max_connection_age: None,
+            max_connection_age: DEFAULT_MAX_CONNECTION_AGE,
         }
     }
 }
@@ -474,26 +481,12 @@ struct RobotsApi {
 
 impl RobotsApi {
     /// Checks `authorization: Bearer <token>` when the server has an admin token.
-    /// The token is never logged.
     fn check_admin(&self, metadata: &tonic::metadata::MetadataMap) -> Result<(), Error> {
-        let Some(token) = &self.admin_token else {
-            return Ok(());
-        };
-        let given = metadata
-            .get("authorization")
-            .and_then(|v| v.to_str().ok())
-            .and_then(|v| v.strip_prefix("Bearer "));
-        match given {
-            Some(g) if crate::auth::constant_time_eq(g.as_bytes(), token.as_bytes()) => Ok(()),
-            Some(_) => Err(Error::Unauthenticated {
-                message: "wrong admin token".into(),
-            }),
-            None => Err(Error::Unauthenticated {
-                message: "this server needs the metadata `authorization: Bearer <admin token>` \
-                          to change the model cache"
-                    .into(),
-            }),
-        }
+        crate::auth::check_admin(
+            self.admin_token.as_deref(),
+            metadata.get("authorization").and_then(|v| v.to_str().ok()),
+            "the metadata `authorization: Bearer <admin token>`",
+        )
     }
 }
 

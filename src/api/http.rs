@@ -23,13 +23,25 @@ use crate::service::{
     frames_from, record_request, reference_from, rows_from,
 };
 
+/// Default of [`HttpOptions::max_body_bytes`] (and of the server's `--max-body-bytes`).
+pub const DEFAULT_MAX_BODY_BYTES: usize = 64 * 1024 * 1024;
+
 /// Options of the HTTP transport.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct HttpOptions {
     /// Largest request body (bytes).
     pub max_body_bytes: usize,
     /// When set, uploads and deletes need `Authorization: Bearer <token>`.
     pub admin_token: Option<String>,
+}
+
+impl Default for HttpOptions {
+    fn default() -> Self {
+        Self {
+            max_body_bytes: DEFAULT_MAX_BODY_BYTES,
+            admin_token: None,
+        }
+    }
 }
 
 #[derive(Clone)]
@@ -864,26 +876,14 @@ where
 }
 
 fn check_admin(opts: &HttpOptions, headers: &HeaderMap) -> Result<(), ApiError> {
-    let Some(token) = &opts.admin_token else {
-        return Ok(());
-    };
-    let given = headers
-        .get(header::AUTHORIZATION)
-        .and_then(|v| v.to_str().ok())
-        .and_then(|v| v.strip_prefix("Bearer "));
-    match given {
-        Some(g) if crate::auth::constant_time_eq(g.as_bytes(), token.as_bytes()) => Ok(()),
-        Some(_) => Err(Error::Unauthenticated {
-            message: "wrong admin token".into(),
-        }
-        .into()),
-        None => Err(Error::Unauthenticated {
-            message:
-                "this server needs `Authorization: Bearer <admin token>` to change the model cache"
-                    .into(),
-        }
-        .into()),
-    }
+    crate::auth::check_admin(
+        opts.admin_token.as_deref(),
+        headers
+            .get(header::AUTHORIZATION)
+            .and_then(|v| v.to_str().ok()),
+        "`Authorization: Bearer <admin token>`",
+    )
+    .map_err(ApiError::from)
 }
 
 #[utoipa::path(
