@@ -94,8 +94,9 @@ pub(crate) fn requests(w: &Workload, batches: &[Vec<f64>]) -> Result<Vec<Compute
 fn velocity(w: &Workload) -> VelocitySpec {
     VelocitySpec {
         frames: w.frame.clone().into_iter().collect(),
-        rows: None,
-        reference: None,
+        // Every row, in the base frame's axes: the service's defaults.
+        rows: Default::default(),
+        reference: Default::default(),
         twist: Matrix::vector(TWIST.to_vec()),
         damping: None,
         rank_tolerance: None,
