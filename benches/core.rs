@@ -71,9 +71,9 @@ const SVD_SIZES: [(usize, usize); 9] = [
 /// Sizes of `singular_values` (the 6×n Jacobians of 6- to 9-joint arms).
 const SINGULAR_VALUES_SIZES: [(usize, usize); 3] = [(6, 6), (6, 7), (6, 9)];
 /// Sizes where both backends are timed, to place the Jacobi/faer crossover
-/// (`kinserve::algo::jacobi::MAX_K`).
-const BACKEND_SIZES: [(usize, usize); 6] =
-    [(6, 7), (12, 14), (6, 32), (16, 40), (18, 40), (32, 32)];
+/// (`kinserve::algo::jacobi::MAX_K`: the Jacobi SVD takes nothing larger; 32×32, where
+/// the two tied, is in docs/performance.md's history).
+const BACKEND_SIZES: [(usize, usize); 5] = [(6, 7), (12, 14), (6, 32), (16, 40), (18, 40)];
 const NALGEBRA_SVD_SIZES: [(usize, usize); 4] = [(6, 7), (12, 14), (64, 64), (200, 200)];
 
 /// A loaded robot with its tip frame and seeded random inputs.

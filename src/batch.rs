@@ -15,16 +15,16 @@ use crate::model::RobotModel;
 use crate::workspace::Workspace;
 
 /// Configurations per task: large enough to amortise scheduling.
-pub const CHUNK: usize = 64;
+pub(crate) const CHUNK: usize = 64;
 
 /// The deadline / cancel flag is checked before every this many configurations on
 /// the one-at-a-time path (a clock read costs ~25 ns; one configuration there costs
 /// 1–50 µs); the lane kernels check once a [`CHUNK`] (~5 µs).
-pub const CHECK_EVERY: usize = 4;
+pub(crate) const CHECK_EVERY: usize = 4;
 
 /// Largest batch that [`Engine::run_groups`] keeps on one worker when the pool has as
 /// many jobs as workers.
-pub const SERIAL_MAX: usize = 64 * CHUNK;
+pub(crate) const SERIAL_MAX: usize = 64 * CHUNK;
 
 /// Decrements its counter when dropped.
 struct CountDown(Arc<AtomicUsize>);
@@ -116,52 +116,21 @@ impl Engine {
         self.pool.current_num_threads()
     }
 
-    /// Runs `f(workspace, q_b, out_b)` for every configuration b.
+    /// Runs `f(workspace, b, q_group, out_group)` for every group of up to `group`
+    /// consecutive configurations from b on: `group` = 1 computes one configuration
+    /// at a time; the kernels that compute several side by side
+    /// ([`crate::math::lanes`]) take more (`group` divides [`CHUNK`]; the last group
+    /// of a batch may be shorter).
     ///
     /// * `q` — B·dof values, configuration-major.
-    /// * `out` — B·`stride` values; `out_b` is the b-th `stride`-long slice.
+    /// * `out` — B·`stride` values; `out_b` is the b-th `stride`-long slice. The
+    ///   elements may be `MaybeUninit<f64>`, for kernels that write every value of
+    ///   their rows.
     ///
-    /// Small batches run on one worker; large ones are split into [`CHUNK`]s over the
-    /// pool. The first error (lowest configuration index within a chunk) is returned,
-    /// or [`Error::DeadlineExceeded`] when `cancel` fires between chunks.
-    pub fn run<F>(
-        &self,
-        model: &RobotModel,
-        q: &[f64],
-        out: &mut [f64],
-        stride: usize,
-        cancel: Cancel<'_>,
-        f: F,
-    ) -> Result<()>
-    where
-        F: Fn(&mut Workspace, &[f64], &mut [f64]) -> Result<()> + Sync,
-    {
-        self.run_indexed(model, q, out, stride, cancel, |ws, _, qb, ob| f(ws, qb, ob))
-    }
-
-    /// Like [`Engine::run`], with the configuration index b passed to `f` (for
-    /// per-configuration inputs such as twists or wrenches).
-    pub fn run_indexed<F>(
-        &self,
-        model: &RobotModel,
-        q: &[f64],
-        out: &mut [f64],
-        stride: usize,
-        cancel: Cancel<'_>,
-        f: F,
-    ) -> Result<()>
-    where
-        F: Fn(&mut Workspace, usize, &[f64], &mut [f64]) -> Result<()> + Sync,
-    {
-        self.run_groups(model, q, out, stride, 1, Place::Pool, cancel, f)
-    }
-
-    /// Like [`Engine::run_indexed`], `f(workspace, b, q_group, out_group)` receiving
-    /// up to `group` consecutive configurations from b on at once (`group` divides
-    /// [`CHUNK`]; the last group of a batch may be shorter): for the kernels that
-    /// compute several configurations side by side ([`crate::math::lanes`]).
-    /// `place` says where a batch of at most one chunk runs. The output elements
-    /// may be `MaybeUninit<f64>`, for kernels that write every value of their rows.
+    /// Small batches run on one worker (`place` says where a batch of at most one
+    /// chunk runs); large ones are split into [`CHUNK`]s over the pool. The first
+    /// error (lowest configuration index within a chunk) is returned, or
+    /// [`Error::DeadlineExceeded`] when `cancel` fires between groups.
     #[allow(clippy::too_many_arguments)]
     pub fn run_groups<O, F>(
         &self,

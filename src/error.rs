@@ -96,17 +96,17 @@ impl Error {
 /// radians, kilograms, m/s² beyond it are nonsense for a robot, and keeping inputs
 /// below it keeps every product in the computations far from overflow, so answers
 /// are finite).
-pub const MAX_MAGNITUDE: f64 = 1e9;
+pub(crate) const MAX_MAGNITUDE: f64 = 1e9;
 
 /// True for a finite number with `|v| <= MAX_MAGNITUDE`.
 #[inline]
-pub fn acceptable(v: f64) -> bool {
+pub(crate) fn acceptable(v: f64) -> bool {
     v.abs() <= MAX_MAGNITUDE
 }
 
 /// Checks that every value of `values` is [`acceptable`]; the error names
 /// `field[index]`.
-pub fn check_finite(field: &str, values: &[f64]) -> Result<()> {
+pub(crate) fn check_finite(field: &str, values: &[f64]) -> Result<()> {
     match values.iter().position(|v| !acceptable(*v)) {
         None => Ok(()),
         Some(i) => Err(Error::NonFinite {

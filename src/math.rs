@@ -34,7 +34,7 @@ impl Default for Pose {
 
 impl Pose {
     /// The identity transform.
-    pub const IDENTITY: Pose = Pose {
+    pub(crate) const IDENTITY: Pose = Pose {
         rot: Matrix3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0),
         pos: Vector3::new(0.0, 0.0, 0.0),
     };
@@ -45,7 +45,7 @@ impl Pose {
     }
 
     /// A pure translation.
-    pub fn translation(x: f64, y: f64, z: f64) -> Self {
+    pub(crate) fn translation(x: f64, y: f64, z: f64) -> Self {
         Self {
             rot: Matrix3::identity(),
             pos: Vector3::new(x, y, z),
@@ -62,7 +62,7 @@ impl Pose {
     }
 
     /// Rotation about x by `a` radians.
-    pub fn rot_x(a: f64) -> Self {
+    pub(crate) fn rot_x(a: f64) -> Self {
         let (s, c) = a.sin_cos();
         Self {
             rot: Matrix3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c),
@@ -71,7 +71,7 @@ impl Pose {
     }
 
     /// Rotation about z by `a` radians.
-    pub fn rot_z(a: f64) -> Self {
+    pub(crate) fn rot_z(a: f64) -> Self {
         let (s, c) = a.sin_cos();
         Self {
             rot: Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0),
@@ -90,7 +90,7 @@ impl Pose {
 
     /// Maps a point given in frame b to frame a.
     #[inline]
-    pub fn transform_point(&self, p: &Vector3<f64>) -> Vector3<f64> {
+    pub(crate) fn transform_point(&self, p: &Vector3<f64>) -> Vector3<f64> {
         self.rot * p + self.pos
     }
 
@@ -129,7 +129,7 @@ impl Pose {
     /// Builds a pose from a 4×4 homogeneous matrix given rows first; `None` unless the
     /// upper-left block is a rotation (orthonormal, det +1, within `1e-6`) and the last
     /// row is `[0, 0, 0, 1]`.
-    pub fn from_rows(rows: &[[f64; 4]; 4]) -> Option<Pose> {
+    pub(crate) fn from_rows(rows: &[[f64; 4]; 4]) -> Option<Pose> {
         let rot = Matrix3::new(
             rows[0][0], rows[0][1], rows[0][2], rows[1][0], rows[1][1], rows[1][2], rows[2][0],
             rows[2][1], rows[2][2],
@@ -155,7 +155,7 @@ impl Pose {
 
 /// A rotation whose third column is the unit vector `axis` (so that the rotation maps
 /// z onto `axis`). Exactly the identity when `axis` is +z.
-pub fn rotation_aligning_z_to(axis: &Vector3<f64>) -> Matrix3<f64> {
+pub(crate) fn rotation_aligning_z_to(axis: &Vector3<f64>) -> Matrix3<f64> {
     let z = Vector3::z();
     if (axis - z).amax() == 0.0 {
         return Matrix3::identity();
@@ -183,7 +183,7 @@ pub struct PoseL<T> {
 impl PoseL<f64> {
     /// From a [`Pose`].
     #[inline(always)]
-    pub fn from_pose(p: &Pose) -> Self {
+    pub(crate) fn from_pose(p: &Pose) -> Self {
         let mut r = [0.0; 9];
         r.copy_from_slice(p.rot.as_slice());
         PoseL {

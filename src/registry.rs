@@ -48,7 +48,7 @@ pub struct Registry {
 }
 
 /// The normalised content hash of a model.
-pub fn content_id(model: &RobotModel) -> String {
+pub(crate) fn content_id(model: &RobotModel) -> String {
     let mut h = Sha256::new();
     let put_str = |h: &mut Sha256, s: &str| {
         h.update((s.len() as u64).to_le_bytes());
@@ -87,7 +87,7 @@ pub fn content_id(model: &RobotModel) -> String {
 }
 
 /// Checks a cache name: 1–128 characters of `[A-Za-z0-9_.-]`, not starting with `sha256:`.
-pub fn check_name(name: &str) -> Result<()> {
+pub(crate) fn check_name(name: &str) -> Result<()> {
     let ok = !name.is_empty()
         && name.len() <= 128
         && name

@@ -11,7 +11,7 @@ use kinserve::algo::singularity::analyze;
 use kinserve::algo::statics::{gravity_torque, wrench_torque};
 use kinserve::algo::velocity::{VelocityOptions, joint_velocity};
 use kinserve::algo::{forward_kinematics, frame_pose};
-use kinserve::batch::{Cancel, Engine};
+use kinserve::batch::{Cancel, Engine, Place};
 use kinserve::math::{Pose, skew};
 use kinserve::{RobotModel, Workspace};
 use nalgebra::{DMatrix, Matrix3, Matrix6xX, Vector3};
@@ -471,13 +471,15 @@ fn batched_results_are_bit_identical_to_one_at_a_time() {
         };
         let mut batched = vec![0.0; b * stride];
         engine
-            .run(
+            .run_groups(
                 &model,
                 &qs,
                 &mut batched,
                 stride,
+                1,
+                Place::Pool,
                 Cancel::default(),
-                compute,
+                |ws, _, q, o| compute(ws, q, o),
             )
             .expect("batch");
         let mut ws = Workspace::new(&model);
@@ -507,11 +509,20 @@ fn batch_stops_at_its_deadline() {
         flag: None,
     };
     let err = engine
-        .run(&model, &qs, &mut out, 16, cancel, |ws, q, o| {
-            forward_kinematics(&model, ws, q)?;
-            frame_pose(&model, ws, model.tips[0]).write_row_major(o);
-            Ok(())
-        })
+        .run_groups(
+            &model,
+            &qs,
+            &mut out,
+            16,
+            1,
+            Place::Pool,
+            cancel,
+            |ws, _, q, o| {
+                forward_kinematics(&model, ws, q)?;
+                frame_pose(&model, ws, model.tips[0]).write_row_major(o);
+                Ok(())
+            },
+        )
         .expect_err("deadline in the past must stop the batch");
     assert!(
         matches!(err, kinserve::Error::DeadlineExceeded { total: 5000, .. }),

@@ -274,7 +274,7 @@ fn set_col<T: Copy>(r: &mut [T; 9], c: usize, v: [T; 3]) {
 ///
 /// Lane i is bit-identical to [`forward_kinematics_unchecked`] of configuration i.
 #[inline(always)]
-pub fn forward_kinematics_lanes(
+pub(crate) fn forward_kinematics_lanes(
     model: &RobotModel,
     qs: &[f64],
     count: usize,
@@ -298,7 +298,7 @@ pub fn forward_kinematics_lanes(
 
 /// `base_from_frame` of frame `frame` in every lane, after [`forward_kinematics_lanes`].
 #[inline(always)]
-pub fn frame_pose_lanes(model: &RobotModel, poses: &[PoseL<F4>], frame: usize) -> PoseL<F4> {
+pub(crate) fn frame_pose_lanes(model: &RobotModel, poses: &[PoseL<F4>], frame: usize) -> PoseL<F4> {
     let f = &model.frames[frame];
     compose_fixed(f.parent.map(|j| &poses[j]), &f.placement, &f.shape)
 }

@@ -32,8 +32,9 @@
 use nalgebra::DMatrix;
 
 /// Largest k = min(m, n) served by the Jacobi SVD (larger problems go to faer): it
-/// beats faer at 16×40 and 18×40 and ties at 32×32 (`cargo bench --bench core --
-/// svd_jacobi|svd_faer`).
+/// beats faer at 16×40 and 18×40 and tied at 32×32 when it ran up to k = 32
+/// (docs/performance.md; `cargo bench --bench core -- 'svd_jacobi|svd_faer'` times
+/// both up to here). It also sizes the storage and the round-robin schedules.
 pub const MAX_K: usize = 18;
 /// Largest ℓ = max(m, n) served by the Jacobi SVD.
 pub const MAX_LEN: usize = 64;
@@ -54,7 +55,7 @@ const SAFE_MAX: f64 = 1.157920892373162e77;
 /// `j · stride` (the singular vectors of [`svd_with`] and of [`super::linalg::svd_with`], in the
 /// solver's own storage).
 #[derive(Debug, Clone, Copy)]
-pub struct Columns<'a> {
+pub(crate) struct Columns<'a> {
     data: &'a [f64],
     stride: usize,
     len: usize,
@@ -94,7 +95,7 @@ impl<'a> Columns<'a> {
     }
 
     /// A copy as a matrix.
-    pub fn to_dmatrix(&self) -> DMatrix<f64> {
+    pub fn to_dmatrix(self) -> DMatrix<f64> {
         DMatrix::from_fn(self.len, self.count, |i, j| self.data[j * self.stride + i])
     }
 }
@@ -104,18 +105,9 @@ pub fn serves(m: usize, n: usize) -> bool {
     m.min(n) <= MAX_K && m.max(n) <= MAX_LEN && m.min(n) > 0
 }
 
-/// Largest k and ℓ that [`svd`] computes at all (beyond [`MAX_K`] only to place the
-/// crossover: `cargo bench --bench core -- svd_jacobi`).
-const FIT_K: usize = 32;
-const FIT_LEN: usize = 64;
-
-fn fits(m: usize, n: usize) -> bool {
-    m.min(n) <= FIT_K && m.max(n) <= FIT_LEN && m.min(n) > 0
-}
-
-/// Thin SVD `(U m×k, σ non-increasing, V n×k)`; `None` if the matrix is empty, larger
-/// than 32 × 64 or 64 × 32, not finite, or the sweeps did not converge (never
-/// observed for finite input).
+/// Thin SVD `(U m×k, σ non-increasing, V n×k)`; `None` if [`serves`] does not take
+/// the matrix (empty, k > [`MAX_K`] or ℓ > [`MAX_LEN`]), it is not finite, or the
+/// sweeps did not converge (never observed for finite input).
 pub fn svd(a: &DMatrix<f64>) -> Option<(DMatrix<f64>, Vec<f64>, DMatrix<f64>)> {
     svd_with(a, |s, u, v| (u.to_dmatrix(), s.to_vec(), v.to_dmatrix()))
 }
@@ -123,7 +115,7 @@ pub fn svd(a: &DMatrix<f64>) -> Option<(DMatrix<f64>, Vec<f64>, DMatrix<f64>)> {
 /// The thin SVD handed to `f` as (σ non-increasing, U's k columns, V's k columns)
 /// straight from the stack storage, without allocating; `None` as for [`svd`] (then
 /// `f` is not called).
-pub fn svd_with<R>(
+pub(crate) fn svd_with<R>(
     a: &DMatrix<f64>,
     f: impl FnOnce(&[f64], Columns<'_>, Columns<'_>) -> R,
 ) -> Option<R> {
@@ -151,7 +143,7 @@ trait Job {
 fn by_size<J: Job>(a: &DMatrix<f64>, job: J) -> Option<J::Out> {
     let (m, n) = a.shape();
     let (k, len) = (m.min(n), m.max(n));
-    if !fits(m, n) {
+    if !serves(m, n) {
         None
     } else if len <= 4 {
         job.run::<4, 4, 4>(a)
@@ -168,9 +160,9 @@ fn by_size<J: Job>(a: &DMatrix<f64>, job: J) -> Option<J::Out> {
     } else if k <= 12 {
         job.run::<64, 12, 12>(a)
     } else if len <= 32 {
-        job.run::<32, 32, 32>(a)
+        job.run::<32, MAX_K, 20>(a)
     } else {
-        job.run::<64, 32, 32>(a)
+        job.run::<64, MAX_K, 20>(a)
     }
 }
 
@@ -438,23 +430,23 @@ fn rotate<const N: usize>(x: &mut [f64; N], y: &mut [f64; N], c: f64, s: f64) {
 /// A round-robin ordering of the k(k − 1)/2 pairs of k vectors.
 struct Schedule {
     /// Pairs (p, q), p < q, round after round.
-    pairs: [(u8, u8); FIT_K * (FIT_K - 1) / 2],
+    pairs: [(u8, u8); MAX_K * (MAX_K - 1) / 2],
     /// Round r is `pairs[start[r]..start[r + 1]]`.
-    start: [u16; FIT_K + 1],
+    start: [u16; MAX_K + 1],
     rounds: usize,
 }
 
-/// The schedule of every k ≤ `FIT_K`.
-static SCHEDULES: [Schedule; FIT_K + 1] = {
+/// The schedule of every k ≤ `MAX_K`.
+static SCHEDULES: [Schedule; MAX_K + 1] = {
     let mut all = [const {
         Schedule {
-            pairs: [(0, 0); FIT_K * (FIT_K - 1) / 2],
-            start: [0; FIT_K + 1],
+            pairs: [(0, 0); MAX_K * (MAX_K - 1) / 2],
+            start: [0; MAX_K + 1],
             rounds: 0,
         }
-    }; FIT_K + 1];
+    }; MAX_K + 1];
     let mut k = 0;
-    while k <= FIT_K {
+    while k <= MAX_K {
         all[k] = round_robin(k);
         k += 1;
     }
@@ -466,15 +458,15 @@ static SCHEDULES: [Schedule; FIT_K + 1] = {
 /// with the phantom vector (k odd) is dropped.
 const fn round_robin(k: usize) -> Schedule {
     let mut s = Schedule {
-        pairs: [(0, 0); FIT_K * (FIT_K - 1) / 2],
-        start: [0; FIT_K + 1],
+        pairs: [(0, 0); MAX_K * (MAX_K - 1) / 2],
+        start: [0; MAX_K + 1],
         rounds: 0,
     };
     if k < 2 {
         return s;
     }
     let e = k + k % 2;
-    let mut place = [0usize; FIT_K];
+    let mut place = [0usize; MAX_K + 1];
     let mut i = 0;
     while i < e {
         place[i] = i;

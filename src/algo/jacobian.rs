@@ -43,7 +43,7 @@ impl Reference {
 }
 
 /// Names of the six Jacobian rows, in order.
-pub const ROW_NAMES: [&str; 6] = ["wx", "wy", "wz", "vx", "vy", "vz"];
+pub(crate) const ROW_NAMES: [&str; 6] = ["wx", "wy", "wz", "vx", "vy", "vz"];
 
 /// A selection of Jacobian rows (a reduced Jacobian), in the order given.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -114,19 +114,8 @@ impl RowSet {
     }
 }
 
-/// The point whose velocity a Jacobian describes: frame `frame`'s origin moved by
-/// `point` (given in the frame's own axes). Returns `base_from_point` (orientation of
-/// the frame).
-pub fn point_pose(
-    model: &RobotModel,
-    ws: &Workspace,
-    frame: usize,
-    point: Option<&Vector3<f64>>,
-) -> Pose {
-    offset_point(super::fk::frame_pose_l(model, ws, frame), point).to_pose()
-}
-
-/// `pose` with its origin moved by `point` (in the pose's own axes).
+/// `pose` with its origin moved by `point` (in the pose's own axes): the point whose
+/// velocity a Jacobian describes, keeping the frame's orientation.
 #[inline(always)]
 fn offset_point<T: Real>(mut pose: PoseL<T>, point: Option<&Vector3<f64>>) -> PoseL<T> {
     if let Some(pt) = point {
@@ -136,9 +125,9 @@ fn offset_point<T: Real>(mut pose: PoseL<T>, point: Option<&Vector3<f64>>) -> Po
     pose
 }
 
-/// The 6×dof geometric Jacobian of a point of frame `frame` (see [`point_pose`]),
-/// rows [ω; v], written into `out` (resized if needed). Requires
-/// [`super::forward_kinematics`] at the configuration first.
+/// The 6×dof geometric Jacobian of a point of frame `frame` (its origin moved by
+/// `point`, given in the frame's own axes), rows [ω; v], written into `out` (resized
+/// if needed). Requires [`super::forward_kinematics`] at the configuration first.
 ///
 /// Column j, for a joint that supports the frame: revolute `[ẑ_j; ẑ_j × (p − p_j)]`,
 /// prismatic `[0; ẑ_j]`, scaled by the mimic multiplier and summed into the master's
@@ -173,7 +162,7 @@ pub fn frame_jacobian(
 /// (row, column) at `6·column + row`). Lane i is bit-identical to [`frame_jacobian`]
 /// of configuration i.
 #[inline(always)]
-pub fn frame_jacobian_lanes(
+pub(crate) fn frame_jacobian_lanes(
     model: &RobotModel,
     poses: &[PoseL<F4>],
     frame: usize,

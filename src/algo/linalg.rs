@@ -23,7 +23,7 @@ pub struct Svd {
     pub v: DMatrix<f64>,
 }
 
-pub use super::jacobi::Columns;
+pub(crate) use super::jacobi::Columns;
 
 fn numerical(what: &str) -> Error {
     Error::Numerical {
@@ -46,7 +46,7 @@ pub fn svd(a: &DMatrix<f64>) -> Result<Svd> {
 /// The thin SVD of `a` handed to `f` as (σ non-increasing, U's k columns, V's k
 /// columns): from the Jacobi SVD's own storage without allocating when it serves `a`,
 /// else from faer's.
-pub fn svd_with<R>(
+pub(crate) fn svd_with<R>(
     a: &DMatrix<f64>,
     mut f: impl FnMut(&[f64], Columns<'_>, Columns<'_>) -> R,
 ) -> Result<R> {
@@ -144,7 +144,11 @@ pub fn damped_least_squares(a: &DMatrix<f64>, b: &[f64], lambda: f64) -> Result<
 
 /// Damped least squares by the SVD: `x = Σ σᵢ/(σᵢ² + λ²) vᵢ (uᵢᵀ b)` (the fallback
 /// of [`damped_least_squares`]). `a` m×n, `b` m, result n.
-pub fn damped_least_squares_svd(a: &DMatrix<f64>, b: &[f64], lambda: f64) -> Result<Vec<f64>> {
+pub(crate) fn damped_least_squares_svd(
+    a: &DMatrix<f64>,
+    b: &[f64],
+    lambda: f64,
+) -> Result<Vec<f64>> {
     let d = svd(a)?;
     let l2 = lambda * lambda;
     let mut x = vec![0.0; a.ncols()];
@@ -164,7 +168,7 @@ pub fn damped_least_squares_svd(a: &DMatrix<f64>, b: &[f64], lambda: f64) -> Res
 
 /// Flips `v` so that its largest-magnitude entry is positive (a deterministic sign
 /// for singular vectors).
-pub fn canonical_sign(v: &mut [f64]) {
+pub(crate) fn canonical_sign(v: &mut [f64]) {
     let mut best = 0.0f64;
     let mut sign = 1.0;
     for &x in v.iter() {

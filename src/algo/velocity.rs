@@ -7,7 +7,7 @@ use crate::error::{Error, Result};
 
 /// Default relative rank tolerance: singular values below `1e-6 · σ₁` are treated
 /// as zero by the undamped pseudo-inverse.
-pub const DEFAULT_RANK_TOLERANCE: f64 = 1e-6;
+pub(crate) const DEFAULT_RANK_TOLERANCE: f64 = 1e-6;
 
 /// Options of [`joint_velocity`].
 #[derive(Debug, Clone, Copy, PartialEq)]

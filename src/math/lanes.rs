@@ -21,7 +21,7 @@
 use std::ops::{Add, Mul, Neg, Sub};
 
 /// The arithmetic the kernels need, on one or several lanes.
-pub trait Real:
+pub(crate) trait Real:
     Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Neg<Output = Self>
 {
     /// Every lane = `v`.
@@ -36,12 +36,12 @@ impl Real for f64 {
 }
 
 /// Number of lanes of [`F4`].
-pub const LANES: usize = 4;
+pub(crate) const LANES: usize = 4;
 
 /// Four `f64` lanes with element-wise arithmetic (one AVX2 register, two SSE2 ones).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[repr(C, align(32))]
-pub struct F4(pub [f64; LANES]);
+pub(crate) struct F4(pub [f64; LANES]);
 
 macro_rules! lanewise {
     ($tr:ident, $f:ident, $op:tt) => {
@@ -78,7 +78,7 @@ impl Real for F4 {
 /// The 4×4 transpose: lane k of result i is lane i of `a[k]` (configuration i's
 /// values of four quantities, to store them side by side).
 #[inline(always)]
-pub fn transpose4(a: [F4; 4]) -> [F4; 4] {
+pub(crate) fn transpose4(a: [F4; 4]) -> [F4; 4] {
     // Written as AVX's unpack-then-swap-halves, which the compiler turns into four
     // shuffles and four lane moves.
     let [x, y, z, w] = a.map(|v| v.0);
@@ -96,7 +96,7 @@ pub fn transpose4(a: [F4; 4]) -> [F4; 4] {
 
 /// Above this magnitude a lane's sin/cos comes from `f64::sin_cos` (the three-part
 /// reduction is exact while |x·2/π| < 2²⁰; the limit keeps a wide margin).
-pub const SIN_COS_FAST_LIMIT: f64 = 1.0e5;
+pub(crate) const SIN_COS_FAST_LIMIT: f64 = 1.0e5;
 
 // π/2 in three parts (fdlibm's pio2_1, pio2_2, pio2_2t): the first two have 33
 // significant bits, so n·P1 and n·P2 are exact for |n| < 2²⁰.
@@ -125,7 +125,7 @@ const C6: f64 = -1.135_964_755_778_819_482_65e-11;
 /// `(sin x, cos x)` of four lanes. Max error ~1 ulp (tested against libm); lanes
 /// with |x| > [`SIN_COS_FAST_LIMIT`] (or NaN) are computed by `f64::sin_cos`.
 #[inline(always)]
-pub fn sin_cos4(x: F4) -> (F4, F4) {
+pub(crate) fn sin_cos4(x: F4) -> (F4, F4) {
     let xs = x.0;
     let t = x * F4::splat(TWO_OVER_PI) + F4::splat(ROUND);
     let n = t - F4::splat(ROUND);
@@ -197,7 +197,7 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 /// Whether this CPU runs the AVX2 instantiations of the lane kernels (checked once;
 /// the answer is cached by the standard library).
 #[inline]
-pub fn has_avx2() -> bool {
+pub(crate) fn has_avx2() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
         std::arch::is_x86_feature_detected!("avx2")

@@ -25,8 +25,8 @@
 use nalgebra::Vector3;
 use serde::Deserialize;
 
+use super::RobotModel;
 use super::tree::{JointSpec, JointSpecKind, LinkSpec, build_model};
-use super::{ModelSource, RobotModel};
 use crate::error::{Error, Result};
 use crate::math::Pose;
 
@@ -143,7 +143,7 @@ pub fn parse_dh_json(text: &str) -> Result<RobotModel> {
 }
 
 /// Builds a model from a DH table.
-pub fn build_dh(t: &DhTable) -> Result<RobotModel> {
+pub(crate) fn build_dh(t: &DhTable) -> Result<RobotModel> {
     if t.joints.is_empty() {
         return Err(dh_err("the table has no joints"));
     }
@@ -276,7 +276,7 @@ pub fn build_dh(t: &DhTable) -> Result<RobotModel> {
             mimic: None,
         });
     }
-    build_model(&t.name, ModelSource::Dh, links, joints).map_err(|e| match e {
+    build_model(&t.name, links, joints).map_err(|e| match e {
         Error::InvalidModel { message } => dh_err(message),
         other => other,
     })

@@ -18,8 +18,6 @@ use nalgebra::Vector3;
 use crate::error::{Error, Result};
 use crate::math::Pose;
 
-pub use tree::{JointSpec, JointSpecKind, LinkSpec, MimicSpec, build_model};
-
 /// The joint types of the model description.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum JointType {
@@ -49,7 +47,7 @@ impl JointType {
 
 /// Entries of a placement within this of 0 or ±1 count as exactly that in a
 /// [`PlacementShape`]: the roundoff of `cos(π/2)` in URDF `rpy` is 6e-17.
-pub const SHAPE_TOLERANCE: f64 = 1e-14;
+pub(crate) const SHAPE_TOLERANCE: f64 = 1e-14;
 
 /// The zeros and ones of a constant placement, found when the model is built: the FK
 /// kernels skip the multiplications by 0 and ±1 they imply (most URDF and DH
@@ -144,22 +142,11 @@ pub struct Frame {
     pub shape: PlacementShape,
 }
 
-/// Where a model came from (kept for the description).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum ModelSource {
-    /// Built from a URDF document.
-    Urdf,
-    /// Built from a DH table.
-    Dh,
-}
-
 /// An immutable robot model, shared between threads behind an `Arc`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RobotModel {
     /// Robot name.
     pub name: String,
-    /// Where the model came from.
-    pub source: ModelSource,
     /// Moving joints in depth-first order (a parent always precedes its children).
     pub joints: Vec<Joint>,
     /// Actuated joints in q order.
@@ -237,7 +224,7 @@ impl RobotModel {
     }
 
     /// Checks a configuration: length `dof` and finite values.
-    pub fn check_q(&self, q: &[f64]) -> Result<()> {
+    pub(crate) fn check_q(&self, q: &[f64]) -> Result<()> {
         if q.len() != self.dof() {
             return Err(Error::SizeMismatch {
                 field: "q".into(),
@@ -250,7 +237,6 @@ impl RobotModel {
 
     pub(crate) fn new_internal(
         name: String,
-        source: ModelSource,
         joints: Vec<Joint>,
         actuated: Vec<JointInfo>,
         frames: Vec<Frame>,
@@ -268,7 +254,6 @@ impl RobotModel {
             .collect();
         Ok(Self {
             name,
-            source,
             rotating,
             joints,
             actuated,
@@ -319,7 +304,7 @@ impl ModelFormat {
 }
 
 /// Parses a model from text in the given format.
-pub fn parse_model(format: ModelFormat, text: &str) -> Result<RobotModel> {
+pub(crate) fn parse_model(format: ModelFormat, text: &str) -> Result<RobotModel> {
     match format {
         ModelFormat::Urdf => urdf::parse_urdf(text),
         ModelFormat::Dh => dh::parse_dh_json(text),

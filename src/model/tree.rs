@@ -6,13 +6,13 @@ use std::collections::HashMap;
 
 use nalgebra::Vector3;
 
-use super::{Frame, Joint, JointInfo, JointType, ModelSource, PlacementShape, RobotModel};
+use super::{Frame, Joint, JointInfo, JointType, PlacementShape, RobotModel};
 use crate::error::{Error, Result};
 use crate::math::{Pose, rotation_aligning_z_to};
 
 /// A link: a named frame with an optional point mass at its centre of mass.
 #[derive(Debug, Clone, PartialEq)]
-pub struct LinkSpec {
+pub(crate) struct LinkSpec {
     /// Link (frame) name.
     pub name: String,
     /// Mass in kg (0 when the link has no inertial).
@@ -23,7 +23,7 @@ pub struct LinkSpec {
 
 /// Joint kinds accepted by the builder.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum JointSpecKind {
+pub(crate) enum JointSpecKind {
     /// Folded into a constant placement.
     Fixed,
     /// Rotation with limits.
@@ -36,7 +36,7 @@ pub enum JointSpecKind {
 
 /// `value = multiplier * value(joint) + offset`.
 #[derive(Debug, Clone, PartialEq)]
-pub struct MimicSpec {
+pub(crate) struct MimicSpec {
     /// Name of the master joint.
     pub joint: String,
     /// Multiplier.
@@ -48,7 +48,7 @@ pub struct MimicSpec {
 /// A joint between two links: `parent_from_child = origin · motion(value) · after`,
 /// where `motion` rotates about / slides along `axis` (given in the origin frame).
 #[derive(Debug, Clone, PartialEq)]
-pub struct JointSpec {
+pub(crate) struct JointSpec {
     /// Joint name.
     pub name: String,
     /// Joint kind.
@@ -81,9 +81,8 @@ fn check_pose(what: &str, p: &Pose) -> Result<()> {
 
 /// Builds and validates a model. `links` and `joints` are in document order; that
 /// order decides the q order (depth-first from the root, children in document order).
-pub fn build_model(
+pub(crate) fn build_model(
     name: &str,
-    source: ModelSource,
     links: Vec<LinkSpec>,
     joints: Vec<JointSpec>,
 ) -> Result<RobotModel> {
@@ -390,13 +389,5 @@ pub fn build_model(
         .filter(|(_, l)| children[**l].is_empty())
         .map(|(f, _)| f)
         .collect();
-    RobotModel::new_internal(
-        name.to_string(),
-        source,
-        moving,
-        actuated,
-        frames,
-        tips,
-        total_mass,
-    )
+    RobotModel::new_internal(name.to_string(), moving, actuated, frames, tips, total_mass)
 }

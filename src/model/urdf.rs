@@ -9,8 +9,8 @@
 use nalgebra::Vector3;
 use roxmltree::{Document, Node, ParsingOptions};
 
+use super::RobotModel;
 use super::tree::{JointSpec, JointSpecKind, LinkSpec, MimicSpec, build_model};
-use super::{ModelSource, RobotModel};
 use crate::error::{Error, Result};
 use crate::math::Pose;
 
@@ -132,7 +132,7 @@ pub fn parse_urdf(text: &str) -> Result<RobotModel> {
             _ => {} // material, transmission, gazebo, ...: not kinematics
         }
     }
-    build_model(name, ModelSource::Urdf, links, joints)
+    build_model(name, links, joints)
 }
 
 fn parse_link(node: Node) -> Result<LinkSpec> {
