@@ -896,7 +896,7 @@ fn cases() -> Vec<Case> {
         )
         // The single-operation bodies once `#[serde(flatten)]`-ed their part, which lost
         // the field path (`invalid type: string "0.1", expected f64` without `damping`);
-        // they spell the fields out now (src/api/http.rs, `operation_body!`).
+        // they spell the fields out now (src/api/http/bodies.rs, `operation_body!`).
         .want(400, Code::InvalidArgument, "damping"),
         case(
             "empty body / empty message",

@@ -13,7 +13,7 @@ use std::path::Path;
 use kinserve::service::Limits;
 use serde_json::{Value, json};
 
-/// Every route of `router()` (src/api/http.rs). The document, this list and the
+/// Every route of `router()` (src/api/http/mod.rs). The document, this list and the
 /// `.route(..)` calls of `router()` (read from its source) must agree, and every one is
 /// probed on the server: adding a route without documenting it fails
 /// `documented_routes_are_exactly_the_served_routes`.
@@ -463,11 +463,11 @@ fn concrete(path: &str, robot: &str) -> String {
 /// The (METHOD, path) pairs of the `.route(path, method(handler)...)` calls in the
 /// source of `router()`.
 fn routes_in_router_source() -> BTreeSet<(String, String)> {
-    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("src/api/http.rs");
-    let src = std::fs::read_to_string(&file).expect("src/api/http.rs");
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("src/api/http/mod.rs");
+    let src = std::fs::read_to_string(&file).expect("src/api/http/mod.rs");
     let start = src
         .find("pub fn router(")
-        .expect("router() in src/api/http.rs");
+        .expect("router() in src/api/http/mod.rs");
     let body = &src[start..];
     let body = &body[..body.find("\n}\n").expect("end of router()")];
     // `.merge(` is fine while the merged router is written inline in router() (its
@@ -811,7 +811,7 @@ async fn documented_routes_are_exactly_the_served_routes() {
     let in_source = routes_in_router_source();
     assert_eq!(
         in_source, listed,
-        "the routes of router() (src/api/http.rs) vs ROUTES in this test: update ROUTES \
+        "the routes of router() (src/api/http/mod.rs) vs ROUTES in this test: update ROUTES \
          and document the route"
     );
     let missing: Vec<_> = listed.difference(&documented).collect();
@@ -1118,7 +1118,7 @@ async fn answers_without_a_body_match_their_schemas() {
 #[test]
 fn the_committed_document_is_the_served_one() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/openapi.json");
-    let served = format!("{}\n", kinserve::api::openapi::document_json());
+    let served = format!("{}\n", kinserve::api::http::openapi::document_json());
     assert!(served.len() > 1000, "the document built");
     if std::env::var_os("KINSERVE_WRITE_OPENAPI").is_some() {
         std::fs::write(&path, &served).expect("write docs/openapi.json");

@@ -6,7 +6,6 @@ pub mod grpc_bulk;
 pub mod http;
 pub mod json;
 pub mod linger;
-pub mod openapi;
 pub mod oversize;
 pub mod small_frames;
 pub mod wire;

@@ -21,9 +21,8 @@ use utoipa::openapi::security::{HttpAuthScheme, HttpBuilder, SecurityScheme};
 use utoipa::openapi::{ContentBuilder, HeaderBuilder, Ref, RefOr, ResponseBuilder};
 use utoipa::{Modify, OpenApi, PartialSchema, ToSchema};
 
-use super::errors::ErrorCode;
-use super::http;
-use super::json::NumArray;
+use crate::api::errors::ErrorCode;
+use crate::api::json::NumArray;
 use crate::service::Op;
 
 /// The document (built once).
@@ -174,23 +173,23 @@ const COMPUTE_PROTOBUF_ERRORS: &[ErrorCode] = {
 #[openapi(
     info(title = "kinserve"),
     paths(
-        http::upload,
-        http::list,
-        http::get_robot,
-        http::delete_robot,
-        http::fk,
-        http::jacobian,
-        http::inverse_velocity,
-        http::singularity,
-        http::static_torque,
-        http::compute,
-        http::healthz,
-        http::readyz,
-        http::metrics_endpoint,
+        super::robots::upload,
+        super::robots::list,
+        super::robots::get_robot,
+        super::robots::delete_robot,
+        super::kinematics::fk,
+        super::kinematics::jacobian,
+        super::kinematics::inverse_velocity,
+        super::kinematics::singularity,
+        super::kinematics::static_torque,
+        super::kinematics::compute,
+        super::operations::healthz,
+        super::operations::readyz,
+        super::operations::metrics_endpoint,
         openapi_json,
-        http::inspector_page,
-        http::inspector_js,
-        http::inspector_css,
+        super::operations::inspector_page,
+        super::operations::inspector_js,
+        super::operations::inspector_css,
     ),
     components(schemas(ErrorResponse, ErrorCode, crate::model::dh::DhTable)),
     tags(

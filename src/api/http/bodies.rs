@@ -1,0 +1,344 @@
+//! The JSON request bodies: their types are the request schemas of the OpenAPI
+//! document, and their conversions into the service's typed requests.
+
+use super::*;
+
+// ---------- request bodies ----------
+//
+// The `ToSchema` derives and doc comments below are the request schemas of the
+// OpenAPI document (`super::openapi`); `tests/openapi.rs` checks them against the
+// server.
+
+/// Uploads a model into the cache: exactly one of `urdf` and `dh`.
+#[derive(Deserialize, utoipa::ToSchema)]
+#[serde(deny_unknown_fields)]
+pub(super) struct UploadBody {
+    /// Cache name: 1–128 characters of `A-Z a-z 0-9 _ . -` (so never `sha256:…`, which
+    /// addresses a model by content id).
+    #[schema(min_length = 1, max_length = 128, pattern = "^[A-Za-z0-9_.-]{1,128}$")]
+    pub(super) name: String,
+    /// The model as a URDF document (XML text): `revolute`, `continuous`, `prismatic`,
+    /// `fixed` and `mimic` joints; `<inertial>` masses for gravity. Give `urdf` or `dh`,
+    /// not both.
+    pub(super) urdf: Option<String>,
+    /// The DH table: a JSON object (or a string holding it).
+    #[schema(schema_with = super::openapi::dh_table_schema)]
+    pub(super) dh: Option<serde_json::Value>,
+    /// Replace a model with different content already cached under `name` (answer
+    /// `outcome: "replaced"`). Default `false`: different content under an existing name
+    /// is a 409 `already_exists`. Bundled robots are never replaced.
+    #[serde(default)]
+    pub(super) replace: bool,
+}
+
+/// Declares an operation's part of `compute` (`$part`) and its single-operation body
+/// (`$body`: `q` and the same fields), from one list of fields, and
+/// `$body::split` into `q` and the part.
+///
+/// The body spells the fields out instead of `#[serde(flatten)]`-ing the part: flatten
+/// buffers the unknown keys into a map and deserializes the part from it, which loses
+/// the field path, so a wrong-typed field (`"damping": "x"`) was reported without its
+/// name; spelled out, `serde_path_to_error` (in [`AppJson`]) names it as it does in
+/// `compute`. It also keeps `deny_unknown_fields` exact and the OpenAPI schema one
+/// flat object.
+macro_rules! operation_body {
+    (
+        $(#[$body_meta:meta])*
+        body $body:ident;
+        $(#[$part_meta:meta])*
+        part $part:ident;
+        fields {
+            $( $(#[$field_meta:meta])* $field:ident : $ty:ty, )*
+        }
+    ) => {
+        $(#[$part_meta])*
+        #[derive(Deserialize, utoipa::ToSchema)]
+        #[serde(deny_unknown_fields)]
+        pub(super) struct $part {
+            $( $(#[$field_meta])* pub(super) $field: $ty, )*
+        }
+
+        $(#[$body_meta])*
+        #[derive(Deserialize, utoipa::ToSchema)]
+        #[serde(deny_unknown_fields)]
+        pub(super) struct $body {
+            /// Joint configurations, B×n, or one n-vector (then the answer is unbatched);
+            /// n and the joint order are those of `GET /v1/robots/{robot}` → `joints`.
+            pub(super) q: NumArray,
+            $( $(#[$field_meta])* pub(super) $field: $ty, )*
+        }
+
+        impl JsonBody for $body {
+            const HAS_Q: bool = true;
+            fn q_slot(&mut self) -> Option<&mut NumArray> {
+                Some(&mut self.q)
+            }
+        }
+
+        impl $body {
+            /// `q` and the operation's part.
+            pub(super) fn split(self) -> (NumArray, $part) {
+                (self.q, $part { $( $field: self.$field, )* })
+            }
+        }
+    };
+}
+
+operation_body! {
+    /// Forward kinematics: the poses of frames for every configuration.
+    body FkBody;
+    /// The forward-kinematics part of `compute`; `{}` asks for every tip.
+    #[derive(Default)]
+    part FkPart;
+    fields {
+        /// Frames whose poses to return, in this order (no repeats, at least one);
+        /// default: every tip of the model.
+        #[schema(min_items = 1)]
+        frames: Option<Vec<String>>,
+    }
+}
+
+operation_body! {
+    /// The geometric Jacobian of a frame (or of a point fixed to it).
+    body JacobianBody;
+    /// The Jacobian part of `compute`; `{}` asks for the single tip's full Jacobian.
+    #[derive(Default)]
+    part JacobianPart;
+    fields {
+        /// The frame; default: the model's single tip (400 `frame_required` on a tree
+        /// with several tips).
+        frame: Option<String>,
+        /// Axes of the Jacobian rows; default `base`.
+        #[schema(value_type = Option<super::openapi::ReferenceName>)]
+        reference: Option<String>,
+        /// Rows to keep, in this order (no repeats); default all six, `[wx, wy, wz, vx,
+        /// vy, vz]`.
+        #[schema(value_type = Option<Vec<super::openapi::RowName>>, min_items = 1, max_items = 6)]
+        rows: Option<Vec<String>>,
+        /// Offset `[x, y, z]` (m) of the point from the frame origin, in the frame's
+        /// axes; default the origin. The linear rows are then the velocity of that point.
+        #[schema(min_items = 3, max_items = 3)]
+        point: Option<Vec<f64>>,
+    }
+}
+
+operation_body! {
+    /// Joint velocities q̇ that realise a twist: q̇ = J⁺ξ (+ (I − J⁺J) q̇₀), or damped
+    /// least squares.
+    body VelocityBody;
+    /// The inverse-velocity part of `compute` (also the body of `inverse-velocity`,
+    /// with `q`).
+    part VelocityPart;
+    fields {
+        /// The task twist ξ = [ω; v] (rad/s, m/s) in `reference` axes: B×m, or one
+        /// m-vector for every configuration. m = len(`rows`) × number of frames, frame
+        /// by frame.
+        twist: NumArray,
+        /// The task frame; default: the model's single tip. Give `frame` or `frames`,
+        /// not both.
+        frame: Option<String>,
+        /// Several frames stacked into one task, in this order (no repeats, at least
+        /// one). Give `frame` or `frames`, not both.
+        #[schema(min_items = 1)]
+        frames: Option<Vec<String>>,
+        /// Rows of the task kept for every frame, in this order (no repeats); default
+        /// all six.
+        #[schema(value_type = Option<Vec<super::openapi::RowName>>, min_items = 1, max_items = 6)]
+        rows: Option<Vec<String>>,
+        /// Axes of the twist; default `base`.
+        #[schema(value_type = Option<super::openapi::ReferenceName>)]
+        reference: Option<String>,
+        /// Damping λ ≥ 0. λ > 0: damped least squares q̇ = Jᵀ(JJᵀ + λ²I)⁻¹ξ
+        /// (Cholesky); default 0: the pseudo-inverse by SVD.
+        #[schema(minimum = 0.0)]
+        damping: Option<f64>,
+        /// Relative rank tolerance of the pseudo-inverse: singular values below
+        /// `rank_tolerance`·σ₁ count as zero. ≥ 0, default 1e-6.
+        #[schema(minimum = 0.0)]
+        rank_tolerance: Option<f64>,
+        /// A joint velocity q̇₀ projected through (I − J⁺J) and added (a motion that
+        /// does not disturb the task): B×n, or one n-vector for every configuration.
+        nullspace: Option<NumArray>,
+    }
+}
+
+operation_body! {
+    /// Singularity analysis of a frame's (reduced) Jacobian.
+    body SingularityBody;
+    /// The singularity part of `compute`; `{}` analyses the single tip's full Jacobian.
+    #[derive(Default)]
+    part SingularityPart;
+    fields {
+        /// The frame; default: the model's single tip (400 `frame_required` on a tree
+        /// with several tips).
+        frame: Option<String>,
+        /// Rows of the Jacobian analysed, in this order (no repeats); default all six.
+        #[schema(value_type = Option<Vec<super::openapi::RowName>>, min_items = 1, max_items = 6)]
+        rows: Option<Vec<String>>,
+        /// Axes of the Jacobian; default `base`. Singular values do not depend on it,
+        /// the directions do.
+        #[schema(value_type = Option<super::openapi::ReferenceName>)]
+        reference: Option<String>,
+        /// `singular` is σ_min < `threshold`·σ₁. ≥ 0, default 1e-3.
+        #[schema(minimum = 0.0)]
+        threshold: Option<f64>,
+    }
+}
+
+/// Gravity: `true` (0, 0, −9.81) m/s², `false` (none), or the gravity vector
+/// `[gx, gy, gz]` (m/s², base axes). Default: on without a `wrench`, off with one.
+#[derive(utoipa::ToSchema)]
+#[serde(untagged)]
+pub(super) enum GravityJson {
+    /// `true`: gravity (0, 0, −9.81) m/s² in the base frame; `false`: no gravity.
+    Flag(bool),
+    /// The gravity vector `[gx, gy, gz]` (m/s², base axes).
+    Vector([f64; 3]),
+}
+
+impl<'de> Deserialize<'de> for GravityJson {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = GravityJson;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("`gravity`: true, false or [gx, gy, gz]")
+            }
+            fn visit_bool<E: serde::de::Error>(self, v: bool) -> Result<GravityJson, E> {
+                Ok(GravityJson::Flag(v))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> Result<GravityJson, A::Error> {
+                let mut g = [0.0; 3];
+                for (i, slot) in g.iter_mut().enumerate() {
+                    *slot = seq.next_element::<f64>()?.ok_or_else(|| {
+                        serde::de::Error::custom(format!("`gravity`: expected 3 numbers, got {i}"))
+                    })?;
+                }
+                if seq.next_element::<serde::de::IgnoredAny>()?.is_some() {
+                    return Err(serde::de::Error::custom(
+                        "`gravity`: expected 3 numbers, got more",
+                    ));
+                }
+                Ok(GravityJson::Vector(g))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+operation_body! {
+    /// Static joint torques: τ = Jᵀw for a wrench at a frame, plus the gravity-holding
+    /// torque τ_g of the link masses.
+    body TorqueBody;
+    /// The static-torque part of `compute`; `{}` is the gravity torque alone.
+    #[derive(Default)]
+    part TorquePart;
+    fields {
+        /// The wrench w = [n; f] (N·m about the frame point, then N) that the robot
+        /// exerts **on** the environment at `frame`, in `reference` axes: B×6, or one
+        /// 6-vector for every configuration. Omitted: no wrench (gravity only).
+        wrench: Option<NumArray>,
+        /// Frame where the wrench acts; default: the model's single tip. Used only with
+        /// `wrench`.
+        frame: Option<String>,
+        /// Axes of the wrench; default `base`. Used only with `wrench`.
+        #[schema(value_type = Option<super::openapi::ReferenceName>)]
+        reference: Option<String>,
+        /// Include τ_g = −Σ J_{v,c}ᵀ m g: `true`, `false` or `[gx, gy, gz]`. Default: on
+        /// without a `wrench`, off with one.
+        gravity: Option<GravityJson>,
+    }
+}
+
+/// Several outputs over the same configurations, one FK pass per configuration: give
+/// at least one part.
+#[derive(Deserialize, utoipa::ToSchema)]
+#[serde(deny_unknown_fields)]
+pub(super) struct ComputeBody {
+    /// Joint configurations, B×n, or one n-vector (then the answer is unbatched).
+    pub(super) q: NumArray,
+    /// Poses (as `POST …/fk` without `q`).
+    pub(super) fk: Option<FkPart>,
+    /// Jacobian (as `POST …/jacobian` without `q`).
+    pub(super) jacobian: Option<JacobianPart>,
+    /// Joint velocities (as `POST …/inverse-velocity` without `q`).
+    pub(super) inverse_velocity: Option<VelocityPart>,
+    /// Singularity analysis (as `POST …/singularity` without `q`).
+    pub(super) singularity: Option<SingularityPart>,
+    /// Static torques (as `POST …/static-torque` without `q`).
+    pub(super) static_torque: Option<TorquePart>,
+}
+
+impl JsonBody for ComputeBody {
+    const HAS_Q: bool = true;
+    fn q_slot(&mut self) -> Option<&mut NumArray> {
+        Some(&mut self.q)
+    }
+}
+
+impl JsonBody for UploadBody {}
+
+impl From<FkPart> for FkSpec {
+    fn from(p: FkPart) -> Self {
+        FkSpec { frames: p.frames }
+    }
+}
+
+impl TryFrom<JacobianPart> for JacobianSpec {
+    type Error = Error;
+    fn try_from(p: JacobianPart) -> Result<Self, Error> {
+        Ok(JacobianSpec {
+            frame: p.frame,
+            reference: reference_from(p.reference.as_deref())?,
+            rows: rows_from(p.rows.as_deref())?,
+            point: p.point,
+        })
+    }
+}
+
+impl TryFrom<VelocityPart> for VelocitySpec {
+    type Error = Error;
+    fn try_from(p: VelocityPart) -> Result<Self, Error> {
+        Ok(VelocitySpec {
+            frames: frames_from(p.frame, p.frames)?,
+            rows: rows_from(p.rows.as_deref())?,
+            reference: reference_from(p.reference.as_deref())?,
+            twist: p.twist.0,
+            damping: p.damping,
+            rank_tolerance: p.rank_tolerance,
+            nullspace: p.nullspace.map(|n| n.0),
+        })
+    }
+}
+
+impl TryFrom<SingularityPart> for SingularitySpec {
+    type Error = Error;
+    fn try_from(p: SingularityPart) -> Result<Self, Error> {
+        Ok(SingularitySpec {
+            frame: p.frame,
+            rows: rows_from(p.rows.as_deref())?,
+            reference: reference_from(p.reference.as_deref())?,
+            threshold: p.threshold,
+        })
+    }
+}
+
+impl TryFrom<TorquePart> for TorqueSpec {
+    type Error = Error;
+    fn try_from(p: TorquePart) -> Result<Self, Error> {
+        Ok(TorqueSpec {
+            wrench: p.wrench.map(|w| w.0),
+            frame: p.frame,
+            reference: reference_from(p.reference.as_deref())?,
+            gravity: match p.gravity {
+                None => GravitySpec::Auto,
+                Some(GravityJson::Flag(true)) => GravitySpec::On,
+                Some(GravityJson::Flag(false)) => GravitySpec::Off,
+                Some(GravityJson::Vector(g)) => GravitySpec::Vector(g),
+            },
+        })
+    }
+}

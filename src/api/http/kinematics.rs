@@ -1,0 +1,211 @@
+//! The kinematics operations: `POST /v1/robots/{robot}/<op>`.
+
+use super::*;
+
+/// Answers of at most this many configurations are encoded on the async worker that
+/// handles the request; larger ones on a blocking thread (see [`run`]).
+pub(super) const INLINE_ENCODE_MAX_CONFIGS: usize = 64;
+
+/// Runs a compute request and answers with the part `key` (or all parts when None).
+///
+/// Encoding a large answer is CPU work (~13–20 ns per number: megabytes of JSON for a
+/// big batch): it runs on a blocking thread, not on the async workers, which would
+/// otherwise stop answering everything else — health checks, sheds, the gRPC
+/// listener — while a few large answers are encoded (measured by
+/// `tools/overload.sh`: health p99 of several seconds under HTTP overload).
+pub(super) async fn run(
+    st: &AppState,
+    robot: &str,
+    req: ComputeRequest,
+    key: Option<Op>,
+) -> Result<Response, ApiError> {
+    let resp = st.service.compute(robot, req, None).await?;
+    if resp.batch <= INLINE_ENCODE_MAX_CONFIGS {
+        return encode_answer(&resp, key);
+    }
+    tokio::task::spawn_blocking(move || encode_answer(&resp, key))
+        .await
+        .map_err(|e| {
+            ApiError::from(Error::Unavailable {
+                message: format!("the response encoder failed: {e}"),
+            })
+        })?
+}
+
+/// The JSON answer of a compute request: the part `key`, or all parts when None.
+pub(super) fn encode_answer(resp: &ComputeResponse, key: Option<Op>) -> Result<Response, ApiError> {
+    let bytes = write_answer(resp, key)?;
+    Ok((
+        StatusCode::OK,
+        [(header::CONTENT_TYPE, "application/json")],
+        bytes,
+    )
+        .into_response())
+}
+
+#[utoipa::path(
+    post, path = "/v1/robots/{robot}/fk", tag = "kinematics", operation_id = "fk",
+    summary = "Forward kinematics: poses base_from_frame, B×K×4×4",
+    description = "JSON, or for bulk users `Content-Type: application/x-protobuf`: the body is a \
+        `kinserve.v1.ForwardKinematicsRequest` (proto/kinserve/v1/kinserve.proto; its `robot` is \
+        taken from the path) and the answer a `ForwardKinematicsResponse`, as over gRPC. Errors \
+        are JSON either way.",
+    request_body = FkBody,
+    responses((status = 200, description = "The poses", body = doc::FkResponse)),
+)]
+pub(super) async fn fk(
+    State(st): State<AppState>,
+    Path(robot): Path<String>,
+    req: Request,
+) -> Response {
+    observed(Op::Fk, async move {
+        if is_protobuf(req.headers()) {
+            let mut m: crate::api::wire::pb::ForwardKinematicsRequest = proto_body(req).await?;
+            m.robot = robot;
+            let out = crate::api::wire::forward_kinematics_message(&st.service, m, None).await?;
+            return Ok(proto_response(&out));
+        }
+        let AppJson(b) = AppJson::<FkBody>::from_request(req, &st).await?;
+        let (q, part) = b.split();
+        let req = ComputeRequest {
+            q: Some(q.0),
+            fk: Some(part.into()),
+            ..Default::default()
+        };
+        run(&st, &robot, req, Some(Op::Fk)).await
+    })
+    .await
+}
+
+#[utoipa::path(
+    post, path = "/v1/robots/{robot}/jacobian", tag = "kinematics", operation_id = "jacobian",
+    summary = "Geometric Jacobian of a frame or point, B×m×n, rows [ω; v]",
+    request_body = JacobianBody,
+    responses((status = 200, description = "The Jacobians", body = doc::JacobianResponse)),
+)]
+pub(super) async fn jacobian(
+    State(st): State<AppState>,
+    Path(robot): Path<String>,
+    body: Result<AppJson<JacobianBody>, ApiError>,
+) -> Response {
+    observed(Op::Jacobian, async move {
+        let AppJson(b) = body?;
+        let (q, part) = b.split();
+        let req = ComputeRequest {
+            q: Some(q.0),
+            jacobian: Some(part.try_into()?),
+            ..Default::default()
+        };
+        run(&st, &robot, req, Some(Op::Jacobian)).await
+    })
+    .await
+}
+
+#[utoipa::path(
+    post, path = "/v1/robots/{robot}/inverse-velocity", tag = "kinematics",
+    operation_id = "inverse_velocity",
+    summary = "Joint velocities for a task twist: pseudo-inverse or damped least squares",
+    request_body = VelocityBody,
+    responses((status = 200, description = "The joint velocities", body = doc::VelocityResponse)),
+)]
+pub(super) async fn inverse_velocity(
+    State(st): State<AppState>,
+    Path(robot): Path<String>,
+    body: Result<AppJson<VelocityBody>, ApiError>,
+) -> Response {
+    observed(Op::InverseVelocity, async move {
+        let AppJson(b) = body?;
+        let (q, part) = b.split();
+        let req = ComputeRequest {
+            q: Some(q.0),
+            inverse_velocity: Some(part.try_into()?),
+            ..Default::default()
+        };
+        run(&st, &robot, req, Some(Op::InverseVelocity)).await
+    })
+    .await
+}
+
+#[utoipa::path(
+    post, path = "/v1/robots/{robot}/singularity", tag = "kinematics",
+    operation_id = "singularity",
+    summary = "Singularity analysis: singular values, manipulability, condition number, lost direction",
+    request_body = SingularityBody,
+    responses((status = 200, description = "The analysis", body = doc::SingularityResponse)),
+)]
+pub(super) async fn singularity(
+    State(st): State<AppState>,
+    Path(robot): Path<String>,
+    body: Result<AppJson<SingularityBody>, ApiError>,
+) -> Response {
+    observed(Op::Singularity, async move {
+        let AppJson(b) = body?;
+        let (q, part) = b.split();
+        let req = ComputeRequest {
+            q: Some(q.0),
+            singularity: Some(part.try_into()?),
+            ..Default::default()
+        };
+        run(&st, &robot, req, Some(Op::Singularity)).await
+    })
+    .await
+}
+
+#[utoipa::path(
+    post, path = "/v1/robots/{robot}/static-torque", tag = "kinematics",
+    operation_id = "static_torque",
+    summary = "Static joint torques: τ = Jᵀw for a wrench, plus gravity",
+    request_body = TorqueBody,
+    responses((status = 200, description = "The torques", body = doc::TorqueResponse)),
+)]
+pub(super) async fn static_torque(
+    State(st): State<AppState>,
+    Path(robot): Path<String>,
+    body: Result<AppJson<TorqueBody>, ApiError>,
+) -> Response {
+    observed(Op::StaticTorque, async move {
+        let AppJson(b) = body?;
+        let (q, part) = b.split();
+        let req = ComputeRequest {
+            q: Some(q.0),
+            static_torque: Some(part.try_into()?),
+            ..Default::default()
+        };
+        run(&st, &robot, req, Some(Op::StaticTorque)).await
+    })
+    .await
+}
+
+#[utoipa::path(
+    post, path = "/v1/robots/{robot}/compute", tag = "kinematics", operation_id = "compute",
+    summary = "Several outputs over the same q, one FK pass per configuration",
+    description = "JSON, or `Content-Type: application/x-protobuf` with a \
+        `kinserve.v1.ComputeRequest` body answered by a `ComputeResponse` (see `fk`).",
+    request_body = ComputeBody,
+    responses((status = 200, description = "The requested parts", body = doc::ComputeResult)),
+)]
+pub(super) async fn compute(
+    State(st): State<AppState>,
+    Path(robot): Path<String>,
+    req: Request,
+) -> Response {
+    observed(Op::Compute, async move {
+        if is_protobuf(req.headers()) {
+            let mut m: crate::api::wire::pb::ComputeRequest = proto_body(req).await?;
+            m.robot = robot;
+            let out = crate::api::wire::compute_message(&st.service, m, None).await?;
+            return Ok(proto_response(&out));
+        }
+        let AppJson(b) = AppJson::<ComputeBody>::from_request(req, &st).await?;
+        let req = ComputeRequest {
+            q: Some(b.q.0),
+            fk: b.fk.map(Into::into),
+            jacobian: b.jacobian.map(TryInto::try_into).transpose()?,
+            inverse_velocity: b.inverse_velocity.map(TryInto::try_into).transpose()?,
+            singularity: b.singularity.map(TryInto::try_into).transpose()?,
+            static_torque: b.static_torque.map(TryInto::try_into).transpose()?,
+        };
+        run(&st, &robot, req, None).await
+    })
+    .await
+}
