@@ -81,6 +81,11 @@ fn check_pose(what: &str, p: &Pose) -> Result<()> {
 
 /// Builds and validates a model. `links` and `joints` are in document order; that
 /// order decides the q order (depth-first from the root, children in document order).
+///
+/// The steps, each failing with its own error: the links ([`index_links`]), the
+/// joints between them ([`connect`]), the one root ([`find_root`]), the depth-first
+/// walk that places the frames and numbers the moving joints ([`walk`]), the mimic
+/// chains ([`resolve_mimics`]) and the masses ([`attach_masses`]).
 pub(crate) fn build_model(
     name: &str,
     links: Vec<LinkSpec>,
@@ -92,6 +97,46 @@ pub(crate) fn build_model(
     if links.is_empty() {
         return Err(Error::model("the robot has no links"));
     }
+    let link_index = index_links(&links)?;
+    let edges = connect(&links, &joints, &link_index)?;
+    let root = find_root(&links, &joints, &link_index, &edges.parent_joint_of)?;
+    let Walk {
+        attach,
+        link_order,
+        mut moving,
+        moving_src,
+        actuated,
+    } = walk(&links, &joints, &link_index, &edges.children, root)?;
+    if actuated.is_empty() {
+        return Err(Error::model("the robot has no actuated joints"));
+    }
+    resolve_mimics(&joints, &mut moving, &moving_src)?;
+    let total_mass = attach_masses(&links, &attach, &mut moving);
+
+    let frames: Vec<Frame> = link_order
+        .iter()
+        .map(|&l| {
+            let (parent, placement) = attach[l].unwrap_or((None, Pose::IDENTITY));
+            Frame {
+                name: links[l].name.clone(),
+                parent,
+                shape: PlacementShape::of(&placement),
+                placement,
+            }
+        })
+        .collect();
+    let tips: Vec<usize> = link_order
+        .iter()
+        .enumerate()
+        .filter(|(_, l)| edges.children[**l].is_empty())
+        .map(|(f, _)| f)
+        .collect();
+    RobotModel::new_internal(name.to_string(), moving, actuated, frames, tips, total_mass)
+}
+
+/// The links by name, each checked (a name, unique, a finite mass ≥ 0, a finite
+/// centre of mass).
+fn index_links(links: &[LinkSpec]) -> Result<HashMap<&str, usize>> {
     let mut link_index = HashMap::with_capacity(links.len());
     for (i, l) in links.iter().enumerate() {
         if l.name.is_empty() {
@@ -113,6 +158,25 @@ pub(crate) fn build_model(
             )));
         }
     }
+    Ok(link_index)
+}
+
+/// The joints as edges between links (by index).
+struct Edges {
+    /// The joint whose child each link is, if any.
+    parent_joint_of: Vec<Option<usize>>,
+    /// The joints whose parent each link is, in document order.
+    children: Vec<Vec<usize>>,
+}
+
+/// Checks every joint in document order (a unique name, existing and distinct links,
+/// one parent per link, then its numbers: [`check_joint_numbers`]) and links it into
+/// the tree.
+fn connect(
+    links: &[LinkSpec],
+    joints: &[JointSpec],
+    link_index: &HashMap<&str, usize>,
+) -> Result<Edges> {
     let mut joint_index = HashMap::with_capacity(joints.len());
     let mut parent_joint_of: Vec<Option<usize>> = vec![None; links.len()];
     let mut children: Vec<Vec<usize>> = vec![Vec::new(); links.len()];
@@ -149,47 +213,68 @@ pub(crate) fn build_model(
         }
         parent_joint_of[c] = Some(ji);
         children[p].push(ji);
-        check_pose(&format!("joint `{}` origin", j.name), &j.origin)?;
-        check_pose(&format!("joint `{}` transform", j.name), &j.after)?;
-        if j.kind != JointSpecKind::Fixed {
-            if !j.axis.iter().all(|v| v.is_finite()) {
-                return Err(Error::model(format!(
-                    "joint `{}` has a non-finite axis",
-                    j.name
-                )));
-            }
-            if j.axis.norm() < 1e-12 {
-                return Err(Error::model(format!("joint `{}` has a zero axis", j.name)));
-            }
-        }
-        if matches!(j.kind, JointSpecKind::Revolute | JointSpecKind::Prismatic) {
-            if !(j.lower.is_finite() && j.upper.is_finite()) {
-                return Err(Error::model(format!(
-                    "joint `{}` has non-finite limits [{}, {}]",
-                    j.name, j.lower, j.upper
-                )));
-            }
-            if j.lower > j.upper {
-                return Err(Error::model(format!(
-                    "joint `{}` has lower limit {} > upper limit {}",
-                    j.name, j.lower, j.upper
-                )));
-            }
-        }
-        if let Some(m) = &j.mimic
-            && !(m.multiplier.is_finite() && m.offset.is_finite())
-        {
+        check_joint_numbers(j)?;
+    }
+    Ok(Edges {
+        parent_joint_of,
+        children,
+    })
+}
+
+/// A joint's numbers: finite placements; a finite, non-zero axis (moving joints);
+/// finite, ordered limits (revolute and prismatic joints); a finite mimic relation.
+fn check_joint_numbers(j: &JointSpec) -> Result<()> {
+    check_pose(&format!("joint `{}` origin", j.name), &j.origin)?;
+    check_pose(&format!("joint `{}` transform", j.name), &j.after)?;
+    if j.kind != JointSpecKind::Fixed {
+        if !j.axis.iter().all(|v| v.is_finite()) {
             return Err(Error::model(format!(
-                "joint `{}` has a non-finite mimic multiplier or offset",
+                "joint `{}` has a non-finite axis",
                 j.name
             )));
         }
+        if j.axis.norm() < 1e-12 {
+            return Err(Error::model(format!("joint `{}` has a zero axis", j.name)));
+        }
     }
+    if matches!(j.kind, JointSpecKind::Revolute | JointSpecKind::Prismatic) {
+        if !(j.lower.is_finite() && j.upper.is_finite()) {
+            return Err(Error::model(format!(
+                "joint `{}` has non-finite limits [{}, {}]",
+                j.name, j.lower, j.upper
+            )));
+        }
+        if j.lower > j.upper {
+            return Err(Error::model(format!(
+                "joint `{}` has lower limit {} > upper limit {}",
+                j.name, j.lower, j.upper
+            )));
+        }
+    }
+    if let Some(m) = &j.mimic
+        && !(m.multiplier.is_finite() && m.offset.is_finite())
+    {
+        return Err(Error::model(format!(
+            "joint `{}` has a non-finite mimic multiplier or offset",
+            j.name
+        )));
+    }
+    Ok(())
+}
+
+/// The one link without a parent joint; an error naming the cycle when there is
+/// none, or the roots when there are several.
+fn find_root(
+    links: &[LinkSpec],
+    joints: &[JointSpec],
+    link_index: &HashMap<&str, usize>,
+    parent_joint_of: &[Option<usize>],
+) -> Result<usize> {
     let roots: Vec<usize> = (0..links.len())
         .filter(|&l| parent_joint_of[l].is_none())
         .collect();
-    let root = match roots.as_slice() {
-        [r] => *r,
+    match roots.as_slice() {
+        [r] => Ok(*r),
         [] => {
             // Every link has a parent: follow parents from link 0 until one repeats.
             let mut seen = vec![false; links.len()];
@@ -207,86 +292,70 @@ pub(crate) fn build_model(
                 }
                 cycle.push(links[l].name.as_str());
             }
-            return Err(Error::model(format!(
+            Err(Error::model(format!(
                 "no root link: every link has a parent joint; the links {} form a cycle",
                 cycle.join(" <- ")
-            )));
+            )))
         }
         many => {
             let names: Vec<&str> = many.iter().map(|&l| links[l].name.as_str()).collect();
-            return Err(Error::model(format!(
+            Err(Error::model(format!(
                 "several root links (links without a parent joint): {}",
                 names.join(", ")
-            )));
+            )))
         }
-    };
+    }
+}
 
-    // Depth-first walk from the root; children in document order.
-    // attach[link] = (moving joint index, joint_from_link).
-    let mut attach: Vec<Option<(Option<usize>, Pose)>> = vec![None; links.len()];
-    attach[root] = Some((None, Pose::IDENTITY));
-    let mut link_order = Vec::with_capacity(links.len());
-    let mut moving: Vec<Joint> = Vec::new();
-    let mut moving_src: Vec<usize> = Vec::new(); // spec index of each moving joint
-    let mut actuated: Vec<JointInfo> = Vec::new();
+/// What the depth-first walk from the root produces.
+struct Walk {
+    /// attach[link] = (moving joint index, joint_from_link).
+    attach: Vec<Option<(Option<usize>, Pose)>>,
+    /// The links in the order visited (the frames' order).
+    link_order: Vec<usize>,
+    /// The moving joints in depth-first order, mimic ones not yet resolved.
+    moving: Vec<Joint>,
+    /// The spec index of each moving joint.
+    moving_src: Vec<usize>,
+    /// The actuated joints in q order.
+    actuated: Vec<JointInfo>,
+}
+
+/// Depth-first walk from the root; children in document order. Fixed joints fold
+/// into the placement of their child link; every other joint becomes a moving joint
+/// ([`moving_joint`]). Fails when a link is not reached (a cycle off the root).
+fn walk(
+    links: &[LinkSpec],
+    joints: &[JointSpec],
+    link_index: &HashMap<&str, usize>,
+    children: &[Vec<usize>],
+    root: usize,
+) -> Result<Walk> {
+    let mut w = Walk {
+        attach: vec![None; links.len()],
+        link_order: Vec::with_capacity(links.len()),
+        moving: Vec::new(),
+        moving_src: Vec::new(),
+        actuated: Vec::new(),
+    };
+    w.attach[root] = Some((None, Pose::IDENTITY));
     let mut stack: Vec<(usize, Option<usize>)> = vec![(root, None)];
     while let Some((l, via)) = stack.pop() {
-        link_order.push(l);
+        w.link_order.push(l);
         if let Some(ji) = via {
             let j = &joints[ji];
-            let (pj, pplace) = attach[link_index[j.parent.as_str()]]
+            let (pj, pplace) = w.attach[link_index[j.parent.as_str()]]
                 .ok_or_else(|| Error::model("internal: parent link visited after child"))?;
-            let child_attach = match j.kind {
-                JointSpecKind::Fixed => (pj, pplace.mul(&j.origin).mul(&j.after)),
-                kind => {
-                    let axis = j.axis.normalize();
-                    let align = rotation_aligning_z_to(&axis);
-                    let placement = pplace
-                        .mul(&j.origin)
-                        .mul(&Pose::new(align, Vector3::zeros()));
-                    let jtype = match kind {
-                        JointSpecKind::Revolute => JointType::Revolute,
-                        JointSpecKind::Continuous => JointType::Continuous,
-                        _ => JointType::Prismatic,
-                    };
-                    let k = moving.len();
-                    let mimic = j.mimic.is_some();
-                    let q_index = if mimic {
-                        usize::MAX // resolved below
-                    } else {
-                        let (lower, upper) = match jtype {
-                            JointType::Continuous => (f64::NEG_INFINITY, f64::INFINITY),
-                            _ => (j.lower, j.upper),
-                        };
-                        actuated.push(JointInfo {
-                            name: j.name.clone(),
-                            jtype,
-                            lower,
-                            upper,
-                        });
-                        actuated.len() - 1
-                    };
-                    moving.push(Joint {
-                        name: j.name.clone(),
-                        jtype,
-                        parent: pj,
-                        shape: PlacementShape::of(&placement),
-                        placement,
-                        q_index,
-                        multiplier: 1.0,
-                        offset: 0.0,
-                        mimic,
-                        mass: 0.0,
-                        first_moment: Vector3::zeros(),
-                    });
-                    moving_src.push(ji);
-                    (
-                        Some(k),
-                        Pose::new(align.transpose(), Vector3::zeros()).mul(&j.after),
-                    )
-                }
+            let child_attach = if j.kind == JointSpecKind::Fixed {
+                (pj, pplace.mul(&j.origin).mul(&j.after))
+            } else {
+                let k = w.moving.len();
+                let (joint, joint_from_link) = moving_joint(j, pj, &pplace, &mut w.actuated);
+                w.moving.push(joint);
+                w.moving_src.push(ji);
+                (Some(k), joint_from_link)
             };
-            attach[l] = Some(child_attach);
+            w.attach[l] = Some(child_attach);
         }
         // Push children in reverse so that the first child in document order is
         // visited first (pre-order depth-first walk).
@@ -294,9 +363,9 @@ pub(crate) fn build_model(
             stack.push((link_index[joints[ji].child.as_str()], Some(ji)));
         }
     }
-    if link_order.len() != links.len() {
+    if w.link_order.len() != links.len() {
         let unreached: Vec<&str> = (0..links.len())
-            .filter(|&l| attach[l].is_none())
+            .filter(|&l| w.attach[l].is_none())
             .map(|l| links[l].name.as_str())
             .collect();
         return Err(Error::model(format!(
@@ -305,11 +374,67 @@ pub(crate) fn build_model(
             unreached.join(", ")
         )));
     }
-    if actuated.is_empty() {
-        return Err(Error::model("the robot has no actuated joints"));
-    }
+    Ok(w)
+}
 
-    // Resolve mimic joints (transitively) onto actuated masters.
+/// The moving joint of spec `j` (not fixed), attached to moving joint `pj` (`None`:
+/// the base) at `pplace`, with its axis turned onto z; appends it to `actuated`
+/// unless it mimics another. Returns the joint and the child link's
+/// `joint_from_link`.
+fn moving_joint(
+    j: &JointSpec,
+    pj: Option<usize>,
+    pplace: &Pose,
+    actuated: &mut Vec<JointInfo>,
+) -> (Joint, Pose) {
+    let axis = j.axis.normalize();
+    let align = rotation_aligning_z_to(&axis);
+    let placement = pplace
+        .mul(&j.origin)
+        .mul(&Pose::new(align, Vector3::zeros()));
+    let jtype = match j.kind {
+        JointSpecKind::Revolute => JointType::Revolute,
+        JointSpecKind::Continuous => JointType::Continuous,
+        _ => JointType::Prismatic,
+    };
+    let mimic = j.mimic.is_some();
+    let q_index = if mimic {
+        usize::MAX // resolved by resolve_mimics
+    } else {
+        let (lower, upper) = match jtype {
+            JointType::Continuous => (f64::NEG_INFINITY, f64::INFINITY),
+            _ => (j.lower, j.upper),
+        };
+        actuated.push(JointInfo {
+            name: j.name.clone(),
+            jtype,
+            lower,
+            upper,
+        });
+        actuated.len() - 1
+    };
+    let joint = Joint {
+        name: j.name.clone(),
+        jtype,
+        parent: pj,
+        shape: PlacementShape::of(&placement),
+        placement,
+        q_index,
+        multiplier: 1.0,
+        offset: 0.0,
+        mimic,
+        mass: 0.0,
+        first_moment: Vector3::zeros(),
+    };
+    (
+        joint,
+        Pose::new(align.transpose(), Vector3::zeros()).mul(&j.after),
+    )
+}
+
+/// Resolves mimic joints (transitively) onto actuated masters: each gets its
+/// master's q index and the composed multiplier and offset.
+fn resolve_mimics(joints: &[JointSpec], moving: &mut [Joint], moving_src: &[usize]) -> Result<()> {
     let moving_by_name: HashMap<String, usize> = moving
         .iter()
         .enumerate()
@@ -357,8 +482,16 @@ pub(crate) fn build_model(
         j.multiplier = mult;
         j.offset = off;
     }
+    Ok(())
+}
 
-    // Masses onto the joints their links are attached to.
+/// Adds the links' masses onto the moving joints they are attached to; returns the
+/// total mass (links on the base count in it too).
+fn attach_masses(
+    links: &[LinkSpec],
+    attach: &[Option<(Option<usize>, Pose)>],
+    moving: &mut [Joint],
+) -> f64 {
     let mut total_mass = 0.0;
     for (l, spec) in links.iter().enumerate() {
         total_mass += spec.mass;
@@ -370,24 +503,5 @@ pub(crate) fn build_model(
             moving[j].first_moment += place.transform_point(&spec.com) * spec.mass;
         }
     }
-
-    let frames: Vec<Frame> = link_order
-        .iter()
-        .map(|&l| {
-            let (parent, placement) = attach[l].unwrap_or((None, Pose::IDENTITY));
-            Frame {
-                name: links[l].name.clone(),
-                parent,
-                shape: PlacementShape::of(&placement),
-                placement,
-            }
-        })
-        .collect();
-    let tips: Vec<usize> = link_order
-        .iter()
-        .enumerate()
-        .filter(|(_, l)| children[**l].is_empty())
-        .map(|(f, _)| f)
-        .collect();
-    RobotModel::new_internal(name.to_string(), moving, actuated, frames, tips, total_mass)
+    total_mass
 }
