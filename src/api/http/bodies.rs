@@ -31,9 +31,19 @@ pub(super) struct UploadBody {
     pub(super) replace: bool,
 }
 
+/// The body of a single-operation endpoint: its operation and the compute request
+/// it stands for (`q` and that one part).
+pub(super) trait SingleOpBody: JsonBody {
+    /// The operation.
+    const OP: Op;
+    /// The request, its part parsed into the service's types.
+    fn into_request(self) -> Result<ComputeRequest, Error>;
+}
+
 /// Declares an operation's part of `compute` (`$part`) and its single-operation body
-/// (`$body`: `q` and the same fields), from one list of fields, and
-/// `$body::split` into `q` and the part.
+/// (`$body`: `q` and the same fields), from one list of fields, `$body::split` into
+/// `q` and the part, and its [`SingleOpBody`] (`$op`, the part in the `$slot` of a
+/// compute request).
 ///
 /// The body spells the fields out instead of `#[serde(flatten)]`-ing the part: flatten
 /// buffers the unknown keys into a map and deserializes the part from it, which loses
@@ -47,6 +57,7 @@ macro_rules! operation_body {
         body $body:ident;
         $(#[$part_meta:meta])*
         part $part:ident;
+        op $op:expr => $slot:ident;
         fields {
             $( $(#[$field_meta:meta])* $field:ident : $ty:ty, )*
         }
@@ -81,6 +92,18 @@ macro_rules! operation_body {
                 (self.q, $part { $( $field: self.$field, )* })
             }
         }
+
+        impl SingleOpBody for $body {
+            const OP: Op = $op;
+            fn into_request(self) -> Result<ComputeRequest, Error> {
+                let (q, part) = self.split();
+                Ok(ComputeRequest {
+                    q: Some(q.0),
+                    $slot: Some(part.try_into()?),
+                    ..Default::default()
+                })
+            }
+        }
     };
 }
 
@@ -90,6 +113,7 @@ operation_body! {
     /// The forward-kinematics part of `compute`; `{}` asks for every tip.
     #[derive(Default)]
     part FkPart;
+    op Op::Fk => fk;
     fields {
         /// Frames whose poses to return, in this order (no repeats, at least one);
         /// default: every tip of the model.
@@ -104,6 +128,7 @@ operation_body! {
     /// The Jacobian part of `compute`; `{}` asks for the single tip's full Jacobian.
     #[derive(Default)]
     part JacobianPart;
+    op Op::Jacobian => jacobian;
     fields {
         /// The frame; default: the model's single tip (400 `frame_required` on a tree
         /// with several tips).
@@ -129,6 +154,7 @@ operation_body! {
     /// The inverse-velocity part of `compute` (also the body of `inverse-velocity`,
     /// with `q`).
     part VelocityPart;
+    op Op::InverseVelocity => inverse_velocity;
     fields {
         /// The task twist ξ = [ω; v] (rad/s, m/s) in `reference` axes: B×m, or one
         /// m-vector for every configuration. m = len(`rows`) × number of frames, frame
@@ -168,6 +194,7 @@ operation_body! {
     /// The singularity part of `compute`; `{}` analyses the single tip's full Jacobian.
     #[derive(Default)]
     part SingularityPart;
+    op Op::Singularity => singularity;
     fields {
         /// The frame; default: the model's single tip (400 `frame_required` on a tree
         /// with several tips).
@@ -236,6 +263,7 @@ operation_body! {
     /// The static-torque part of `compute`; `{}` is the gravity torque alone.
     #[derive(Default)]
     part TorquePart;
+    op Op::StaticTorque => static_torque;
     fields {
         /// The wrench w = [n; f] (N·m about the frame point, then N) that the robot
         /// exerts **on** the environment at `frame`, in `reference` axes: B×6, or one
@@ -281,9 +309,10 @@ impl JsonBody for ComputeBody {
 
 impl JsonBody for UploadBody {}
 
-impl From<FkPart> for FkSpec {
-    fn from(p: FkPart) -> Self {
-        FkSpec { frames: p.frames }
+impl TryFrom<FkPart> for FkSpec {
+    type Error = Error;
+    fn try_from(p: FkPart) -> Result<Self, Error> {
+        Ok(FkSpec { frames: p.frames })
     }
 }
 

@@ -43,6 +43,21 @@ pub(super) fn encode_answer(resp: &ComputeResponse, key: Option<Op>) -> Result<R
         .into_response())
 }
 
+/// The one handler of the single-operation endpoints (JSON bodies): the body's
+/// compute request, answered with its one part. The annotated functions below are
+/// the endpoints as the OpenAPI document lists them.
+async fn single<B: SingleOpBody>(
+    st: AppState,
+    robot: String,
+    body: Result<AppJson<B>, ApiError>,
+) -> Response {
+    observed(B::OP, async move {
+        let AppJson(b) = body?;
+        run(&st, &robot, b.into_request()?, Some(B::OP)).await
+    })
+    .await
+}
+
 #[utoipa::path(
     post, path = "/v1/robots/{robot}/fk", tag = "kinematics", operation_id = "fk",
     summary = "Forward kinematics: poses base_from_frame, B×K×4×4",
@@ -66,13 +81,7 @@ pub(super) async fn fk(
             return Ok(proto_response(&out));
         }
         let AppJson(b) = AppJson::<FkBody>::from_request(req, &st).await?;
-        let (q, part) = b.split();
-        let req = ComputeRequest {
-            q: Some(q.0),
-            fk: Some(part.into()),
-            ..Default::default()
-        };
-        run(&st, &robot, req, Some(Op::Fk)).await
+        run(&st, &robot, b.into_request()?, Some(Op::Fk)).await
     })
     .await
 }
@@ -88,17 +97,7 @@ pub(super) async fn jacobian(
     Path(robot): Path<String>,
     body: Result<AppJson<JacobianBody>, ApiError>,
 ) -> Response {
-    observed(Op::Jacobian, async move {
-        let AppJson(b) = body?;
-        let (q, part) = b.split();
-        let req = ComputeRequest {
-            q: Some(q.0),
-            jacobian: Some(part.try_into()?),
-            ..Default::default()
-        };
-        run(&st, &robot, req, Some(Op::Jacobian)).await
-    })
-    .await
+    single(st, robot, body).await
 }
 
 #[utoipa::path(
@@ -113,17 +112,7 @@ pub(super) async fn inverse_velocity(
     Path(robot): Path<String>,
     body: Result<AppJson<VelocityBody>, ApiError>,
 ) -> Response {
-    observed(Op::InverseVelocity, async move {
-        let AppJson(b) = body?;
-        let (q, part) = b.split();
-        let req = ComputeRequest {
-            q: Some(q.0),
-            inverse_velocity: Some(part.try_into()?),
-            ..Default::default()
-        };
-        run(&st, &robot, req, Some(Op::InverseVelocity)).await
-    })
-    .await
+    single(st, robot, body).await
 }
 
 #[utoipa::path(
@@ -138,17 +127,7 @@ pub(super) async fn singularity(
     Path(robot): Path<String>,
     body: Result<AppJson<SingularityBody>, ApiError>,
 ) -> Response {
-    observed(Op::Singularity, async move {
-        let AppJson(b) = body?;
-        let (q, part) = b.split();
-        let req = ComputeRequest {
-            q: Some(q.0),
-            singularity: Some(part.try_into()?),
-            ..Default::default()
-        };
-        run(&st, &robot, req, Some(Op::Singularity)).await
-    })
-    .await
+    single(st, robot, body).await
 }
 
 #[utoipa::path(
@@ -163,17 +142,7 @@ pub(super) async fn static_torque(
     Path(robot): Path<String>,
     body: Result<AppJson<TorqueBody>, ApiError>,
 ) -> Response {
-    observed(Op::StaticTorque, async move {
-        let AppJson(b) = body?;
-        let (q, part) = b.split();
-        let req = ComputeRequest {
-            q: Some(q.0),
-            static_torque: Some(part.try_into()?),
-            ..Default::default()
-        };
-        run(&st, &robot, req, Some(Op::StaticTorque)).await
-    })
-    .await
+    single(st, robot, body).await
 }
 
 #[utoipa::path(
@@ -199,7 +168,7 @@ pub(super) async fn compute(
         let AppJson(b) = AppJson::<ComputeBody>::from_request(req, &st).await?;
         let req = ComputeRequest {
             q: Some(b.q.0),
-            fk: b.fk.map(Into::into),
+            fk: b.fk.map(TryInto::try_into).transpose()?,
             jacobian: b.jacobian.map(TryInto::try_into).transpose()?,
             inverse_velocity: b.inverse_velocity.map(TryInto::try_into).transpose()?,
             singularity: b.singularity.map(TryInto::try_into).transpose()?,
