@@ -181,146 +181,53 @@ pub(crate) struct KinematicsApi {
     service: Arc<Service>,
 }
 
+impl KinematicsApi {
+    /// The one handler of the single-operation methods.
+    async fn single<M: SingleOp>(&self, req: Request<M>) -> Result<Response<M::Answer>, Status> {
+        let deadline = deadline_of(&req);
+        observe(
+            M::OP,
+            single_message(&self.service, req.into_inner(), deadline),
+        )
+        .await
+    }
+}
+
 #[tonic::async_trait]
 impl Kinematics for KinematicsApi {
     async fn forward_kinematics(
         &self,
         req: Request<pb::ForwardKinematicsRequest>,
     ) -> Result<Response<pb::ForwardKinematicsResponse>, Status> {
-        let deadline = deadline_of(&req);
-        let r = req.into_inner();
-        observe(
-            Op::Fk,
-            forward_kinematics_message(&self.service, r, deadline),
-        )
-        .await
+        self.single(req).await
     }
 
     async fn jacobian(
         &self,
         req: Request<pb::JacobianRequest>,
     ) -> Result<Response<pb::JacobianResponse>, Status> {
-        let deadline = deadline_of(&req);
-        let r = req.into_inner();
-        observe(Op::Jacobian, async {
-            let parts = Parts {
-                jacobian: Some(pb::JacobianOptions {
-                    frame: r.frame,
-                    reference: r.reference,
-                    rows: r.rows,
-                    point: r.point,
-                }),
-                ..Parts::default()
-            };
-            let creq = compute_request(r.q, r.batch_size, parts)?;
-            let out = compute_response(compute(&self.service, &r.robot, creq, deadline).await?);
-            Ok(pb::JacobianResponse {
-                robot: out.robot,
-                robot_id: out.robot_id,
-                batch_size: out.batch_size,
-                batched: out.batched,
-                dof: out.dof,
-                jacobian: out.jacobian,
-            })
-        })
-        .await
+        self.single(req).await
     }
 
     async fn inverse_velocity(
         &self,
         req: Request<pb::InverseVelocityRequest>,
     ) -> Result<Response<pb::InverseVelocityResponse>, Status> {
-        let deadline = deadline_of(&req);
-        let r = req.into_inner();
-        observe(Op::InverseVelocity, async {
-            let parts = Parts {
-                inverse_velocity: Some(pb::InverseVelocityOptions {
-                    frame: r.frame,
-                    frames: r.frames,
-                    rows: r.rows,
-                    reference: r.reference,
-                    twist: r.twist,
-                    twist_rows: r.twist_rows,
-                    damping: r.damping,
-                    rank_tolerance: r.rank_tolerance,
-                    nullspace: r.nullspace,
-                    nullspace_rows: r.nullspace_rows,
-                }),
-                ..Parts::default()
-            };
-            let creq = compute_request(r.q, r.batch_size, parts)?;
-            let out = compute_response(compute(&self.service, &r.robot, creq, deadline).await?);
-            Ok(pb::InverseVelocityResponse {
-                robot: out.robot,
-                robot_id: out.robot_id,
-                batch_size: out.batch_size,
-                batched: out.batched,
-                dof: out.dof,
-                inverse_velocity: out.inverse_velocity,
-            })
-        })
-        .await
+        self.single(req).await
     }
 
     async fn singularity(
         &self,
         req: Request<pb::SingularityRequest>,
     ) -> Result<Response<pb::SingularityResponse>, Status> {
-        let deadline = deadline_of(&req);
-        let r = req.into_inner();
-        observe(Op::Singularity, async {
-            let parts = Parts {
-                singularity: Some(pb::SingularityOptions {
-                    frame: r.frame,
-                    rows: r.rows,
-                    reference: r.reference,
-                    threshold: r.threshold,
-                }),
-                ..Parts::default()
-            };
-            let creq = compute_request(r.q, r.batch_size, parts)?;
-            let out = compute_response(compute(&self.service, &r.robot, creq, deadline).await?);
-            Ok(pb::SingularityResponse {
-                robot: out.robot,
-                robot_id: out.robot_id,
-                batch_size: out.batch_size,
-                batched: out.batched,
-                dof: out.dof,
-                singularity: out.singularity,
-            })
-        })
-        .await
+        self.single(req).await
     }
 
     async fn static_torque(
         &self,
         req: Request<pb::StaticTorqueRequest>,
     ) -> Result<Response<pb::StaticTorqueResponse>, Status> {
-        let deadline = deadline_of(&req);
-        let r = req.into_inner();
-        observe(Op::StaticTorque, async {
-            let parts = Parts {
-                static_torque: Some(pb::StaticTorqueOptions {
-                    wrench: r.wrench,
-                    wrench_rows: r.wrench_rows,
-                    frame: r.frame,
-                    reference: r.reference,
-                    gravity: r.gravity,
-                }),
-                ..Parts::default()
-            };
-            let creq = compute_request(r.q, r.batch_size, parts)?;
-            let out = compute_response(compute(&self.service, &r.robot, creq, deadline).await?);
-            Ok(pb::StaticTorqueResponse {
-                robot: out.robot,
-                robot_id: out.robot_id,
-                batch_size: out.batch_size,
-                batched: out.batched,
-                dof: out.dof,
-                static_torque: out.static_torque,
-            })
-        })
-        .await
+        self.single(req).await
     }
 
     async fn compute(

@@ -77,7 +77,7 @@ pub(super) async fn fk(
         if is_protobuf(req.headers()) {
             let mut m: crate::api::wire::pb::ForwardKinematicsRequest = proto_body(req).await?;
             m.robot = robot;
-            let out = crate::api::wire::forward_kinematics_message(&st.service, m, None).await?;
+            let out = crate::api::wire::single_message(&st.service, m, None).await?;
             return Ok(proto_response(&out));
         }
         let AppJson(b) = AppJson::<FkBody>::from_request(req, &st).await?;

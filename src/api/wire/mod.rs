@@ -11,7 +11,7 @@ use crate::error::Error;
 use crate::model::{JointType, ModelFormat};
 use crate::registry::ModelEntry;
 use crate::service::{
-    ComputeRequest, ComputeResponse, FkSpec, GravitySpec, JacobianSpec, Matrix, Service,
+    ComputeRequest, ComputeResponse, FkSpec, GravitySpec, JacobianSpec, Matrix, Op, Service,
     SingularitySpec, TorqueSpec, VelocitySpec, frames_from, rows_from,
 };
 
@@ -67,30 +67,74 @@ pub(crate) async fn compute(
     }
 }
 
-/// `Kinematics.ForwardKinematics` on a decoded request: the gRPC method's semantics,
-/// also behind the HTTP transport's protobuf bodies (`application/x-protobuf`).
-pub async fn forward_kinematics_message(
-    service: &Service,
-    r: pb::ForwardKinematicsRequest,
-    deadline: Option<Deadline>,
-) -> Result<pb::ForwardKinematicsResponse, Error> {
-    let parts = Parts {
-        fk: Some(pb::FkOptions { frames: r.frames }),
-        ..Parts::default()
-    };
-    let creq = compute_request(r.q, r.batch_size, parts)?;
-    let out = compute_response(compute(service, &r.robot, creq, deadline).await?);
-    Ok(pb::ForwardKinematicsResponse {
-        robot: out.robot,
-        robot_id: out.robot_id,
-        batch_size: out.batch_size,
-        batched: out.batched,
-        dof: out.dof,
-        fk: out.fk,
-    })
+/// A single-operation request message (`ForwardKinematicsRequest`, …): its
+/// operation, the compute request it stands for, and its answer message.
+pub trait SingleOp: Sized {
+    /// The answer message.
+    type Answer;
+    /// The operation.
+    const OP: Op;
+    /// The robot and the compute request with the one part.
+    fn into_request(self) -> Result<(String, ComputeRequest), Error>;
+    /// The answer, from the compute answer.
+    fn answer(out: pb::ComputeResponse) -> Self::Answer;
 }
 
-/// `Kinematics.Compute` on a decoded request (see [`forward_kinematics_message`]).
+/// Declares [`SingleOp`] for a request message whose operation fields are those of
+/// its part's options message (the proto repeats them at the top level).
+macro_rules! single_op {
+    ($req:ident => $resp:ident, $op:expr, $slot:ident: $opts:ident { $($field:ident),* $(,)? }) => {
+        impl SingleOp for pb::$req {
+            type Answer = pb::$resp;
+            const OP: Op = $op;
+            fn into_request(self) -> Result<(String, ComputeRequest), Error> {
+                let parts = Parts {
+                    $slot: Some(pb::$opts { $($field: self.$field),* }),
+                    ..Parts::default()
+                };
+                Ok((self.robot, compute_request(self.q, self.batch_size, parts)?))
+            }
+            fn answer(out: pb::ComputeResponse) -> pb::$resp {
+                pb::$resp {
+                    robot: out.robot,
+                    robot_id: out.robot_id,
+                    batch_size: out.batch_size,
+                    batched: out.batched,
+                    dof: out.dof,
+                    $slot: out.$slot,
+                }
+            }
+        }
+    };
+}
+
+single_op!(ForwardKinematicsRequest => ForwardKinematicsResponse, Op::Fk, fk: FkOptions { frames });
+single_op!(JacobianRequest => JacobianResponse, Op::Jacobian,
+    jacobian: JacobianOptions { frame, reference, rows, point });
+single_op!(InverseVelocityRequest => InverseVelocityResponse, Op::InverseVelocity,
+inverse_velocity: InverseVelocityOptions {
+    frame, frames, rows, reference, twist, twist_rows, damping, rank_tolerance, nullspace,
+    nullspace_rows,
+});
+single_op!(SingularityRequest => SingularityResponse, Op::Singularity,
+    singularity: SingularityOptions { frame, rows, reference, threshold });
+single_op!(StaticTorqueRequest => StaticTorqueResponse, Op::StaticTorque,
+    static_torque: StaticTorqueOptions { wrench, wrench_rows, frame, reference, gravity });
+
+/// A single-operation request on a decoded message: the gRPC method's semantics,
+/// also behind the HTTP transport's protobuf bodies (`application/x-protobuf`).
+pub async fn single_message<M: SingleOp>(
+    service: &Service,
+    m: M,
+    deadline: Option<Deadline>,
+) -> Result<M::Answer, Error> {
+    let (robot, creq) = m.into_request()?;
+    Ok(M::answer(compute_response(
+        compute(service, &robot, creq, deadline).await?,
+    )))
+}
+
+/// `Kinematics.Compute` on a decoded request (see [`single_message`]).
 pub async fn compute_message(
     service: &Service,
     r: pb::ComputeRequest,
