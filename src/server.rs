@@ -2,7 +2,7 @@
 //! stops it gracefully. Used by `main.rs` and by the integration tests (which bind
 //! port 0).
 
-use std::net::SocketAddr;
+use std::net::{Ipv4Addr, SocketAddr, SocketAddrV4};
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Duration;
@@ -11,57 +11,158 @@ use tokio::net::TcpListener;
 use tokio::sync::watch;
 use tokio::task::JoinHandle;
 
-use crate::api::http::{HttpOptions, router, serve_http};
+use crate::api::grpc::{DEFAULT_MAX_CONNECTION_AGE, DEFAULT_MAX_MESSAGE_BYTES, GrpcOptions};
+use crate::api::http::{DEFAULT_MAX_BODY_BYTES, HttpOptions, router, serve_http};
 use crate::error::{Error, Result};
-use crate::service::{Limits, Service};
+use crate::service::{Limits, Service, millis, parse_millis};
 
-/// Everything needed to start a server.
-#[derive(Debug, Clone)]
+/// Default of [`ServerConfig::http_addr`].
+pub const DEFAULT_HTTP_ADDR: SocketAddr =
+    SocketAddr::V4(SocketAddrV4::new(Ipv4Addr::LOCALHOST, 8080));
+/// Default of [`ServerConfig::grpc_addr`].
+pub const DEFAULT_GRPC_ADDR: SocketAddr =
+    SocketAddr::V4(SocketAddrV4::new(Ipv4Addr::LOCALHOST, 50051));
+/// Default of [`ServerConfig::robots_dir`].
+pub const DEFAULT_ROBOTS_DIR: &str = "robots";
+/// Default of [`ServerConfig::threads`]: one per core.
+pub const DEFAULT_THREADS: usize = 0;
+/// Default of [`ServerConfig::io_threads`]: one per core.
+pub const DEFAULT_IO_THREADS: usize = 0;
+/// Default of [`ServerConfig::shutdown_grace`].
+pub const DEFAULT_SHUTDOWN_GRACE: Duration = Duration::from_secs(10);
+
+/// Everything needed to start a server. Also the command-line flags of `kinserve`
+/// (each with its `KINSERVE_…` variable): the doc comments of the fields are their
+/// `--help` text, and [`Default`] is the flags' defaults, from the same constants.
+#[derive(Debug, Clone, clap::Args)]
 pub struct ServerConfig {
     /// HTTP/JSON listen address.
+    #[arg(long, env = "KINSERVE_HTTP_ADDR", default_value_t = DEFAULT_HTTP_ADDR)]
     pub http_addr: SocketAddr,
     /// gRPC listen address.
+    #[arg(long, env = "KINSERVE_GRPC_ADDR", default_value_t = DEFAULT_GRPC_ADDR)]
     pub grpc_addr: SocketAddr,
-    /// Directory of bundled robots (`*.urdf`, `*.dh.json`), loaded at start-up.
+    /// Directory of bundled robots (*.urdf, *.dh.json) loaded at start-up.
+    // `None` (only from code): no such directory.
+    #[arg(long, env = "KINSERVE_ROBOTS_DIR", default_value = DEFAULT_ROBOTS_DIR)]
     pub robots_dir: Option<PathBuf>,
-    /// More directories of robots loaded at start-up after `robots_dir`, in order (e.g.
-    /// a Kubernetes ConfigMap volume). Their robots are bundled too (they cannot be
-    /// deleted or replaced, so every replica serves the same ones); a name already
-    /// loaded with different content is a start-up error naming the file.
+    /// More directories of robots loaded after --robots-dir (repeat the flag, or a
+    /// comma-separated list in the variable; empty = none), e.g. a Kubernetes ConfigMap
+    /// volume. Their robots count as bundled; a name that clashes with different content
+    /// is an error.
+    // Loaded in order; bundled means they cannot be deleted or replaced, so every
+    // replica serves the same ones; the clash error names the file. Entries are
+    // trimmed here; the binary drops the empty ones.
+    #[arg(
+        long = "extra-robots-dir",
+        env = "KINSERVE_EXTRA_ROBOTS_DIRS",
+        value_delimiter = ',',
+        value_parser = trimmed_path
+    )]
     pub extra_robots_dirs: Vec<PathBuf>,
-    /// CPU pool size (0 = one per core).
+    /// CPU worker threads for the kinematics (0 = one per core).
+    #[arg(long, env = "KINSERVE_THREADS", default_value_t = DEFAULT_THREADS)]
     pub threads: usize,
+    /// Async I/O threads (tokio workers) serving both transports (0 = one per core).
+    /// Fewer than the cores leaves the rest to the CPU pool or to other processes:
+    /// with a load generator on the same machine, `--io-threads 1` keeps the two from
+    /// taking turns on one core (see the README's Performance section).
+    // Used by [`ServerConfig::runtime`]; [`start`] serves on the runtime it is called on.
+    #[arg(long, env = "KINSERVE_IO_THREADS", default_value_t = DEFAULT_IO_THREADS,
+          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(0..=1024))]
+    pub io_threads: usize,
     /// Limits.
+    #[command(flatten)]
     pub limits: Limits,
-    /// Largest HTTP body (bytes).
+    /// Largest HTTP request body, in bytes.
+    #[arg(long, env = "KINSERVE_MAX_BODY_BYTES", default_value_t = DEFAULT_MAX_BODY_BYTES)]
     pub max_body_bytes: usize,
-    /// Largest gRPC message (bytes).
+    /// Largest gRPC message, in bytes.
+    #[arg(long, env = "KINSERVE_MAX_GRPC_MESSAGE_BYTES",
+          default_value_t = DEFAULT_MAX_MESSAGE_BYTES)]
     pub max_grpc_message_bytes: usize,
-    /// Admin token for changing the model cache.
+    /// When set, uploading, replacing and deleting models needs this bearer token
+    /// (HTTP `Authorization: Bearer …`, gRPC metadata `authorization`).
+    #[arg(long, env = "KINSERVE_ADMIN_TOKEN", hide_env_values = true)]
     pub admin_token: Option<String>,
-    /// Longest a shutdown waits for requests in flight.
+    /// Longest a shutdown waits for requests in flight, in milliseconds.
+    #[arg(long = "shutdown-grace-ms", env = "KINSERVE_SHUTDOWN_GRACE_MS",
+          value_name = "SHUTDOWN_GRACE_MS", value_parser = parse_millis,
+          default_value = millis(DEFAULT_SHUTDOWN_GRACE))]
     pub shutdown_grace: Duration,
-    /// gRPC connections older than this are closed gracefully (GOAWAY; streams in
-    /// flight finish) so that clients rebalance; `None`: never.
-    pub grpc_max_connection_age: Option<Duration>,
+    /// Close each gRPC connection gracefully (GOAWAY; calls in flight finish) once it
+    /// is this old, in milliseconds, so that clients reconnect and spread over new
+    /// replicas after a scale-up (0 = never).
+    // `None` is never (0 on the command line). The full path keeps clap from reading
+    // the `Option` as "flag optional": the value parser gives the `Option` itself.
+    #[arg(long = "grpc-max-connection-age-ms", env = "KINSERVE_GRPC_MAX_CONNECTION_AGE_MS",
+          value_name = "GRPC_MAX_CONNECTION_AGE_MS", value_parser = parse_millis_or_never,
+          default_value = millis_or_never(DEFAULT_MAX_CONNECTION_AGE))]
+    pub grpc_max_connection_age: std::option::Option<Duration>,
 }
 
 impl Default for ServerConfig {
     fn default() -> Self {
         Self {
-            http_addr: SocketAddr::from(([127, 0, 0, 1], 8080)),
-            grpc_addr: SocketAddr::from(([127, 0, 0, 1], 50051)),
-            robots_dir: Some(PathBuf::from("robots")),
+            http_addr: DEFAULT_HTTP_ADDR,
+            grpc_addr: DEFAULT_GRPC_ADDR,
+            robots_dir: Some(PathBuf::from(DEFAULT_ROBOTS_DIR)),
             extra_robots_dirs: Vec::new(),
-            threads: 0,
+            threads: DEFAULT_THREADS,
+            io_threads: DEFAULT_IO_THREADS,
             limits: Limits::default(),
-            max_body_bytes: 64 * 1024 * 1024,
-            max_grpc_message_bytes: 64 * 1024 * 1024,
+            max_body_bytes: DEFAULT_MAX_BODY_BYTES,
+            max_grpc_message_bytes: DEFAULT_MAX_MESSAGE_BYTES,
             admin_token: None,
-            shutdown_grace: Duration::from_secs(10),
-            grpc_max_connection_age: None,
+            shutdown_grace: DEFAULT_SHUTDOWN_GRACE,
+            grpc_max_connection_age: DEFAULT_MAX_CONNECTION_AGE,
         }
     }
+}
+
+impl ServerConfig {
+    /// The multi-threaded tokio runtime to [`start`] the server on, with
+    /// [`Self::io_threads`] workers (one per core when 0).
+    pub fn runtime(&self) -> std::io::Result<tokio::runtime::Runtime> {
+        let mut builder = tokio::runtime::Builder::new_multi_thread();
+        builder.enable_all();
+        if self.io_threads > 0 {
+            builder.worker_threads(self.io_threads);
+        }
+        builder.build()
+    }
+
+    fn http_options(&self) -> HttpOptions {
+        HttpOptions {
+            max_body_bytes: self.max_body_bytes,
+            admin_token: self.admin_token.clone(),
+        }
+    }
+
+    fn grpc_options(&self) -> GrpcOptions {
+        GrpcOptions {
+            max_message_bytes: self.max_grpc_message_bytes,
+            admin_token: self.admin_token.clone(),
+            max_connection_age: self.grpc_max_connection_age,
+        }
+    }
+}
+
+/// A directory flag's value without surrounding blanks (`"a, b"` is `a` and `b`).
+fn trimmed_path(s: &str) -> std::result::Result<PathBuf, std::convert::Infallible> {
+    Ok(PathBuf::from(s.trim()))
+}
+
+/// A milliseconds flag where 0 is never.
+fn parse_millis_or_never(
+    s: &str,
+) -> std::result::Result<Option<Duration>, std::num::ParseIntError> {
+    parse_millis(s).map(|d| (!d.is_zero()).then_some(d))
+}
+
+/// The text of [`parse_millis_or_never`]'s flag for `d`.
+fn millis_or_never(d: Option<Duration>) -> String {
+    millis(d.unwrap_or_default())
 }
 
 /// A running server.
@@ -116,10 +217,7 @@ pub async fn start(cfg: ServerConfig) -> Result<Running> {
     };
     let app = router(
         service.clone(),
-        HttpOptions {
-            max_body_bytes: cfg.max_body_bytes,
-            admin_token: cfg.admin_token.clone(),
-        },
+        cfg.http_options(),
         crate::telemetry::prometheus(),
     );
     let http_task = tokio::spawn({
@@ -132,11 +230,7 @@ pub async fn start(cfg: ServerConfig) -> Result<Running> {
     });
     let grpc_task = tokio::spawn({
         let shutdown = wait(rx.clone());
-        let opts = crate::api::grpc::GrpcOptions {
-            max_message_bytes: cfg.max_grpc_message_bytes,
-            admin_token: cfg.admin_token.clone(),
-            max_connection_age: cfg.grpc_max_connection_age,
-        };
+        let opts = cfg.grpc_options();
         let service = service.clone();
         async move {
             crate::api::grpc::serve_grpc(grpc_listener, service, opts, shutdown)

@@ -29,31 +29,62 @@ use crate::batch::{Cancel, Engine, Place};
 use crate::error::{Error, Result};
 use crate::registry::{ModelEntry, Registry};
 
-/// Configurable limits.
-#[derive(Debug, Clone)]
+/// Default of [`Limits::max_batch`].
+pub const DEFAULT_MAX_BATCH: usize = 100_000;
+/// Default of [`Limits::max_in_flight`].
+pub const DEFAULT_MAX_IN_FLIGHT: usize = 64;
+/// Default of [`Limits::request_timeout`].
+pub const DEFAULT_REQUEST_TIMEOUT: Duration = Duration::from_secs(30);
+/// Default of [`Limits::max_models`].
+pub const DEFAULT_MAX_MODELS: usize = 256;
+/// Default of [`Limits::max_model_bytes`].
+pub const DEFAULT_MAX_MODEL_BYTES: usize = 8 * 1024 * 1024;
+
+/// Configurable limits: also the server's command-line flags (and `KINSERVE_…`
+/// variables), whose doc comments below are their `--help` text; [`Default`] is the
+/// flags' defaults.
+#[derive(Debug, Clone, clap::Args)]
 pub struct Limits {
     /// Most configurations in one request.
+    #[arg(long, env = "KINSERVE_MAX_BATCH", default_value_t = DEFAULT_MAX_BATCH)]
     pub max_batch: usize,
-    /// Most compute requests admitted at once (both transports together).
+    /// Most compute requests admitted at once (both transports); more are shed with
+    /// 503 / RESOURCE_EXHAUSTED.
+    #[arg(long, env = "KINSERVE_MAX_IN_FLIGHT", default_value_t = DEFAULT_MAX_IN_FLIGHT)]
     pub max_in_flight: usize,
-    /// Longest a request may compute.
+    /// Longest a request may compute, in milliseconds (then 504 / DEADLINE_EXCEEDED).
+    #[arg(long = "request-timeout-ms", env = "KINSERVE_REQUEST_TIMEOUT_MS",
+          value_name = "REQUEST_TIMEOUT_MS", value_parser = parse_millis,
+          default_value = millis(DEFAULT_REQUEST_TIMEOUT))]
     pub request_timeout: Duration,
-    /// Most cached models.
+    /// Most models in the cache (bundled ones included).
+    #[arg(long, env = "KINSERVE_MAX_MODELS", default_value_t = DEFAULT_MAX_MODELS)]
     pub max_models: usize,
-    /// Largest model document (bytes).
+    /// Largest URDF / DH document accepted, in bytes.
+    #[arg(long, env = "KINSERVE_MAX_MODEL_BYTES", default_value_t = DEFAULT_MAX_MODEL_BYTES)]
     pub max_model_bytes: usize,
 }
 
 impl Default for Limits {
     fn default() -> Self {
         Self {
-            max_batch: 100_000,
-            max_in_flight: 64,
-            request_timeout: Duration::from_secs(30),
-            max_models: 256,
-            max_model_bytes: 8 * 1024 * 1024,
+            max_batch: DEFAULT_MAX_BATCH,
+            max_in_flight: DEFAULT_MAX_IN_FLIGHT,
+            request_timeout: DEFAULT_REQUEST_TIMEOUT,
+            max_models: DEFAULT_MAX_MODELS,
+            max_model_bytes: DEFAULT_MAX_MODEL_BYTES,
         }
     }
+}
+
+/// Parses a duration flag given in whole milliseconds (`--request-timeout-ms 30000`).
+pub(crate) fn parse_millis(s: &str) -> std::result::Result<Duration, std::num::ParseIntError> {
+    s.parse().map(Duration::from_millis)
+}
+
+/// A duration as a milliseconds flag's default text (the inverse of [`parse_millis`]).
+pub(crate) fn millis(d: Duration) -> String {
+    d.as_millis().to_string()
 }
 
 /// Sets its flag when dropped.
