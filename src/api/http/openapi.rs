@@ -118,12 +118,12 @@ pub const ERRORS: &[(Op, &[ErrorCode])] = {
                 Unavailable,
             ],
         ),
-        (Op::Fk, COMPUTE_PROTOBUF_ERRORS),
+        (Op::Fk, COMPUTE_ERRORS),
         (Op::Jacobian, COMPUTE_ERRORS),
         (Op::InverseVelocity, COMPUTE_ERRORS),
         (Op::Singularity, COMPUTE_ERRORS),
         (Op::StaticTorque, COMPUTE_ERRORS),
-        (Op::Compute, COMPUTE_PROTOBUF_ERRORS),
+        (Op::Compute, COMPUTE_ERRORS),
     ]
 };
 
@@ -147,27 +147,9 @@ const COMPUTE_ERRORS: &[ErrorCode] = {
     ]
 };
 
-/// The operations that also take a protobuf body.
-const COMPUTE_PROTOBUF_ERRORS: &[ErrorCode] = {
-    use ErrorCode::*;
-    &[
-        InvalidJson,
-        InvalidProtobuf,
-        InvalidArgument,
-        SizeMismatch,
-        NonFinite,
-        FrameRequired,
-        UnknownRobot,
-        UnknownFrame,
-        LimitExceeded,
-        UnsupportedMediaType,
-        Numerical,
-        Internal,
-        Overloaded,
-        Unavailable,
-        DeadlineExceeded,
-    ]
-};
+/// The operations that also take a protobuf body: they can answer `invalid_protobuf`
+/// too.
+const PROTOBUF_BODIES: [Op; 2] = [Op::Fk, Op::Compute];
 
 #[derive(OpenApi)]
 #[openapi(
@@ -271,12 +253,15 @@ fn add_errors(op: &mut Operation) {
     let Some(id) = op.operation_id.as_deref() else {
         return;
     };
-    let Some((_, codes)) = ERRORS.iter().find(|(o, _)| o.name() == id) else {
+    let Some((served, codes)) = ERRORS.iter().find(|(o, _)| o.name() == id) else {
         return;
     };
+    let protobuf = PROTOBUF_BODIES
+        .contains(served)
+        .then_some(ErrorCode::InvalidProtobuf);
     // Grouped by status, in the order of the statuses.
     let mut by_status: std::collections::BTreeMap<u16, Vec<ErrorCode>> = Default::default();
-    for &c in *codes {
+    for &c in protobuf.iter().chain(codes.iter()) {
         by_status
             .entry(c.http_status().as_u16())
             .or_default()
