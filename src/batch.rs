@@ -15,7 +15,7 @@ use crate::model::RobotModel;
 use crate::workspace::Workspace;
 
 /// Configurations per task: large enough to amortise scheduling.
-pub(crate) const CHUNK: usize = 64;
+pub const CHUNK: usize = 64;
 
 /// The deadline / cancel flag is checked before every this many configurations on
 /// the one-at-a-time path (a clock read costs ~25 ns; one configuration there costs
@@ -119,7 +119,7 @@ impl Engine {
     /// Runs `f(workspace, b, q_group, out_group)` for every group of up to `group`
     /// consecutive configurations from b on: `group` = 1 computes one configuration
     /// at a time; the kernels that compute several side by side
-    /// ([`crate::math::lanes`]) take more (`group` divides [`CHUNK`]; the last group
+    /// (`math::lanes`) take more (`group` divides [`CHUNK`]; the last group
     /// of a batch may be shorter).
     ///
     /// * `q` — B·dof values, configuration-major.

@@ -96,7 +96,7 @@ impl Error {
 /// radians, kilograms, m/s² beyond it are nonsense for a robot, and keeping inputs
 /// below it keeps every product in the computations far from overflow, so answers
 /// are finite).
-pub(crate) const MAX_MAGNITUDE: f64 = 1e9;
+pub const MAX_MAGNITUDE: f64 = 1e9;
 
 /// True for a finite number with `|v| <= MAX_MAGNITUDE`.
 #[inline]

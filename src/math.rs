@@ -1,13 +1,13 @@
 //! Small rigid-body helpers: the skew operator, rigid transforms ([`Pose`]), the same
-//! transforms on lanes ([`PoseL`]) and the lane arithmetic itself ([`lanes`]).
+//! transforms on lanes ([`PoseL`]) and the lane arithmetic itself (`lanes`, crate-internal).
 //!
-//! Conventions (see `CONVENTIONS.md`): a [`Pose`] named `a_from_b` maps coordinates
+//! Conventions (see `docs/conventions.md`): a [`Pose`] named `a_from_b` maps coordinates
 //! in frame `b` to coordinates in frame `a`; its rotation's columns are `b`'s axes
 //! expressed in `a`, its translation is `b`'s origin expressed in `a`.
 
 use nalgebra::{Matrix3, Matrix4, Rotation3, Unit, UnitQuaternion, Vector3};
 
-pub mod lanes;
+pub(crate) mod lanes;
 
 use lanes::F4;
 

@@ -24,8 +24,8 @@ pub fn forward_kinematics(model: &RobotModel, ws: &mut Workspace, q: &[f64]) -> 
 /// [`forward_kinematics`] without the checks: `q.len() == model.dof()` and `ws` fits.
 ///
 /// The joint angles' sines and cosines are computed four at a time
-/// ([`lanes::sin_cos4`]), then the poses are composed by [`compose_joint`]: the
-/// arithmetic of every lane of [`forward_kinematics_lanes`], so both give the same bits.
+/// (`lanes::sin_cos4`), then the poses are composed by `compose_joint`: the
+/// arithmetic of every lane of `forward_kinematics_lanes`, so both give the same bits.
 #[inline]
 #[allow(unsafe_code)] // the one kind of unsafe here: calling an AVX2 function after checking for AVX2
 pub fn forward_kinematics_unchecked(model: &RobotModel, ws: &mut Workspace, q: &[f64]) {

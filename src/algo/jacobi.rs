@@ -21,7 +21,7 @@
 //! * **Tracked squared norms**: a rotation that zeroes γ = ⟨b_p, b_q⟩ changes the squared
 //!   norms by exactly ∓tγ, so one dot product per pair is needed, not three. The norms
 //!   are recomputed at the start of every sweep and whenever a rotation shrinks one by
-//!   more than [`RECOMPUTE_BELOW`]; the sweep that ends the iteration rotates nothing,
+//!   more than `RECOMPUTE_BELOW`; the sweep that ends the iteration rotates nothing,
 //!   so the final singular values are the norms of the final vectors.
 //! * **No square root in the convergence test**: γ² ≤ ε² αβ.
 //!

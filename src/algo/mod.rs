@@ -13,7 +13,7 @@ pub mod velocity;
 
 // The lane arithmetic lives in `math::lanes` (the workspace holds lanes); re-exported
 // here for the callers that import it as `algo::lanes`.
-pub use crate::math::lanes;
+pub(crate) use crate::math::lanes;
 
 pub use fk::{forward_kinematics, frame_pose};
 pub use jacobian::{Reference, RowSet, frame_jacobian};

@@ -187,9 +187,9 @@ fn bits(x: F4) -> [u64; LANES] {
 }
 
 /// `(sin x, cos x)` of one value, by the same arithmetic as a lane of [`sin_cos4`]
-/// (bit-identical to it).
-#[inline]
-pub fn sin_cos(x: f64) -> (f64, f64) {
+/// (bit-identical to it): the tests' scalar view of the kernel.
+#[cfg(test)]
+fn sin_cos(x: f64) -> (f64, f64) {
     let (s, c) = sin_cos4(F4::splat(x));
     (s.0[0], c.0[0])
 }

@@ -8,7 +8,7 @@
 //! placements and never become columns.
 
 pub mod dh;
-pub mod tree;
+mod tree;
 pub mod urdf;
 
 use std::collections::HashMap;
@@ -47,7 +47,7 @@ impl JointType {
 
 /// Entries of a placement within this of 0 or ±1 count as exactly that in a
 /// [`PlacementShape`]: the roundoff of `cos(π/2)` in URDF `rpy` is 6e-17.
-pub(crate) const SHAPE_TOLERANCE: f64 = 1e-14;
+pub const SHAPE_TOLERANCE: f64 = 1e-14;
 
 /// The zeros and ones of a constant placement, found when the model is built: the FK
 /// kernels skip the multiplications by 0 and ±1 they imply (most URDF and DH
