@@ -4,18 +4,54 @@
 //! pseudo-inverse (damped) joint velocities, singularity analysis and static joint
 //! torques over cached robot models (URDF, DH tables).
 //!
-//! Conventions (frames, row orders, signs) are those of `CONVENTIONS.md`: poses are
-//! `base_from_frame`, twists are `[ω; v]`, wrenches `[n; f]`, q lists the actuated
+//! Conventions (frames, row orders, signs) are those of `docs/conventions.md`: poses
+//! are `base_from_frame`, twists are `[ω; v]`, wrenches `[n; f]`, q lists the actuated
 //! joints in depth-first order.
 //!
 //! # Layout
-//! * [`math`] — skew operator, rigid transforms.
-//! * [`model`] — the immutable [`RobotModel`], built from URDF ([`model::urdf`]) or
-//!   DH tables ([`model::dh`]), validated.
+//! Every module, each listed after the modules it uses (`tools/check_cycles.py`
+//! checks that no two modules import each other):
+//! * [`error`] — the one error enum, [`Error`].
+//! * [`math`] — the skew operator, rigid transforms ([`math::Pose`]) and the same
+//!   transforms on lanes ([`math::PoseL`]).
+//!   * `math::lanes` — the same arithmetic on one value or four at once, a four-lane
+//!     sin/cos (crate-internal, also reachable as `algo::lanes`).
+//! * [`model`] — the immutable [`RobotModel`], its joints and frames, loaded by format.
+//!   * `model::tree` — builds and validates a model from links and joints.
+//!   * [`model::urdf`] — URDF → model.
+//!   * [`model::dh`] — DH tables → model.
 //! * [`workspace`] — per-thread scratch ([`Workspace`]).
-//! * [`algo`] — free functions: FK, Jacobian, joint velocity, singularity, statics.
+//! * [`algo`] — the computations as free functions:
+//!   * [`algo::fk`] — forward kinematics, one configuration or four.
+//!   * [`algo::jacobian`] — geometric Jacobians, row selections and references.
+//!   * [`algo::statics`] — τ = Jᵀw and the gravity-holding torque.
+//!   * [`algo::jacobi`] — the one-sided Jacobi SVD of small matrices.
+//!   * [`algo::linalg`] — SVD (Jacobi or faer) and damped least squares.
+//!   * [`algo::singularity`] — singular values, rank, manipulability, null space.
+//!   * [`algo::velocity`] — joint velocities from a twist (pseudo-inverse or damped).
 //! * [`batch`] — the CPU pool that runs one computation over many configurations.
-//! * [`error`] — the one error enum.
+//! * [`registry`] — the model cache, by name and by content id.
+//! * [`conformance`] — comparison against the Pinocchio reference fixtures.
+//! * [`auth`] — the admin-token check shared by both transports.
+//! * [`telemetry`] — the Prometheus recorder.
+//! * [`service`] — the transport-free layer: typed requests → checks → plan → batch → results.
+//!   * `service::op` — the operations, declared once (names, part keys, paths).
+//!   * `service::request` — the typed requests a transport decodes into.
+//!   * `service::results` — the typed results a transport encodes.
+//!   * `service::plan` — a request resolved against a model, run over a batch, unpacked.
+//! * [`api`] — the transports over the service:
+//!   * [`api::errors`] — the one table of error codes (HTTP status, gRPC code, meaning).
+//!   * [`api::json`] — batched JSON arrays in and out without intermediate values.
+//!   * [`api::wire`] — the protobuf messages, their codec (`api::wire::codec`) and
+//!     every proto ↔ domain conversion.
+//!   * [`api::grpc_bulk`] — the bulk gRPC methods, kept out of tonic's buffers.
+//!   * [`api::small_frames`] — small gRPC answers in one `writev`.
+//!   * [`api::linger`] — connections that close without resetting unread data.
+//!   * [`api::oversize`] — 413 answers an HTTP client gets to read.
+//!   * [`api::http`] — HTTP/JSON (axum): robots, kinematics, operations, bodies,
+//!     answers and the OpenAPI document (`api::http::openapi`).
+//!   * [`api::grpc`] — gRPC (tonic): robots, kinematics, health.
+//! * [`server`] — starts and stops the whole server (used by `main.rs` and the tests).
 //!
 //! # Example
 //! ```

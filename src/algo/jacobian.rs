@@ -1,4 +1,4 @@
-//! Geometric Jacobians, rows [ω; v] (CONVENTIONS.md).
+//! Geometric Jacobians, rows [ω; v] (`docs/conventions.md`).
 
 use nalgebra::{Matrix6xX, Vector3};
 

@@ -9,7 +9,7 @@ For each robot it writes DIR/<name>.json:
   robot, urdf (path as given), pinocchio_version, joint_names (kinserve q order), gravity,
   tolerance, samples[{q, frames{link: {pose, jacobian_base, jacobian_frame}}, gravity_torque}]
 
-Conventions (shared/CONVENTIONS.md):
+Conventions (docs/conventions.md):
   * q = actuated joints (revolute, continuous, prismatic; no fixed, no mimic) in depth-first order
     from the root link, children in URDF document order. Pinocchio's own joint order differs
     (urdfdom visits siblings alphabetically), so everything is mapped by joint NAME.

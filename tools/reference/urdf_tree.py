@@ -3,7 +3,7 @@
 Shared by pinocchio_fixtures.py and selfcheck.py. It does NOT use pinocchio, so that
 selfcheck.py can use it for an independent forward-kinematics check.
 
-kinserve conventions (shared/CONVENTIONS.md):
+kinserve conventions (docs/conventions.md):
   * q holds the actuated joints (revolute, continuous, prismatic; not fixed, not mimic)
     in the order of a depth-first walk from the root link, children visited in the order
     their joints appear in the URDF document;

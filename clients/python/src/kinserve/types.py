@@ -1,7 +1,7 @@
 """Results and options shared by :class:`~kinserve.HttpClient` and
 :class:`~kinserve.GrpcClient`.
 
-Shapes follow the server's conventions (CONVENTIONS.md): with ``q`` of shape (B, n)
+Shapes follow the server's conventions (docs/conventions.md): with ``q`` of shape (B, n)
 every per-configuration array has a leading batch axis B; with a 1-D ``q`` of shape
 (n,) that axis is absent (per-configuration scalars are numpy scalars).
 
