@@ -498,6 +498,12 @@ impl Plan {
             // zeroing the buffer (serially, before the pool starts) cost a tenth of a
             // batch FK + Jacobian.
             let mut out = Vec::with_capacity(len);
+            // Debug builds: every slot starts as a NaN no kernel writes (outputs are
+            // finite), checked after the batch, so a kernel that leaves a value
+            // unwritten fails every debug-built test and batch instead of reading
+            // uninitialised memory.
+            #[cfg(debug_assertions)]
+            out.spare_capacity_mut()[..len].fill(MaybeUninit::new(f64::from_bits(UNWRITTEN)));
             engine.run_groups(
                 &self.model,
                 q,
@@ -517,6 +523,15 @@ impl Plan {
             // stride of a plan that `lanes_serve`). Checked value by value against
             // `run_one` by `lane_batches_are_bit_identical_to_one_at_a_time`.
             unsafe { out.set_len(len) };
+            #[cfg(debug_assertions)]
+            if let Some(i) = out.iter().position(|v| v.to_bits() == UNWRITTEN) {
+                let s = self.stride();
+                panic!(
+                    "the lane kernels left out[{i}] unwritten (configuration {}, slot {} of a {s}-value row)",
+                    i / s,
+                    i % s
+                );
+            }
             return Ok(out);
         }
         let mut out = vec![0.0; len];
@@ -664,6 +679,11 @@ impl Plan {
         }
     }
 }
+
+/// The bits debug builds fill the lane kernels' output with before a batch (a NaN
+/// payload no computation produces), to check that every value was written.
+#[cfg(debug_assertions)]
+const UNWRITTEN: u64 = 0x7ff4_dead_beef_0bad;
 
 /// Where each part of a [`Plan`] sits in a configuration's output row.
 #[derive(Debug, Clone, Default)]
