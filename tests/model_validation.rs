@@ -2,7 +2,7 @@
 //! DH tables, each of which must be rejected with the right `Error` variant and a
 //! message that names the offending joint, link or element — never a panic, never a
 //! silently "fixed" model. Then the positive cases of the model description
-//! (CONVENTIONS.md, "Model"): continuous joints, mimic joints, axis normalisation, q
+//! (docs/conventions.md, "Model"): continuous joints, mimic joints, axis normalisation, q
 //! order, fixed joints, masses, tips, and a large URDF full of non-kinematic elements.
 
 mod common;
