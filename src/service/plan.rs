@@ -59,6 +59,128 @@ fn check_scalar(field: &str, v: f64, min: f64) -> Result<f64> {
     Ok(v)
 }
 
+/// The FK part's frames: the given ones (each once), or every tip.
+fn fk_frames(model: &RobotModel, spec: &FkSpec) -> Result<Vec<usize>> {
+    Ok(match &spec.frames {
+        None => model.tips.clone(),
+        Some(names) => {
+            if names.is_empty() {
+                return Err(Error::invalid(
+                    "frames",
+                    "give at least one frame (or omit it for the tips)",
+                ));
+            }
+            resolve_frames(model, "frames", names)?
+        }
+    })
+}
+
+/// The Jacobian part resolved: frame, point, axes, rows.
+fn jac_plan(model: &RobotModel, spec: &JacobianSpec) -> Result<JacPlan> {
+    Ok(JacPlan {
+        frame: resolve_frame(model, &spec.frame)?,
+        point: match &spec.point {
+            None => None,
+            Some(p) => {
+                if p.len() != 3 {
+                    return Err(Error::SizeMismatch {
+                        field: "point".into(),
+                        expected: 3,
+                        got: p.len(),
+                    });
+                }
+                crate::error::check_finite("point", p)?;
+                Some(Vector3::new(p[0], p[1], p[2]))
+            }
+        },
+        reference: spec.reference,
+        rows: spec.rows.clone(),
+    })
+}
+
+/// The inverse-velocity part resolved against the model and a batch of `batch`.
+fn vel_plan(model: &RobotModel, spec: &VelocitySpec, batch: usize) -> Result<VelPlan> {
+    let n = model.dof();
+    let frames = if spec.frames.is_empty() {
+        vec![model.default_frame()?]
+    } else {
+        resolve_frames(model, "frames", &spec.frames)?
+    };
+    let rows = spec.rows.clone();
+    let m = rows.len() * frames.len();
+    spec.twist.check_per_config("twist", m, batch)?;
+    if let Some(ns) = &spec.nullspace {
+        ns.check_per_config("nullspace", n, batch)?;
+    }
+    let damping = check_scalar("damping", spec.damping.unwrap_or(0.0), 0.0)?;
+    let rank_tolerance = check_scalar(
+        "rank_tolerance",
+        spec.rank_tolerance.unwrap_or(DEFAULT_RANK_TOLERANCE),
+        0.0,
+    )?;
+    Ok(VelPlan {
+        frames,
+        rows,
+        reference: spec.reference,
+        twist: spec.twist.clone(),
+        nullspace: spec.nullspace.clone(),
+        opts: VelocityOptions {
+            damping,
+            rank_tolerance,
+        },
+    })
+}
+
+/// The singularity part resolved.
+fn sing_plan(model: &RobotModel, spec: &SingularitySpec) -> Result<SingPlan> {
+    Ok(SingPlan {
+        jac: JacPlan {
+            frame: resolve_frame(model, &spec.frame)?,
+            point: None,
+            reference: spec.reference,
+            rows: spec.rows.clone(),
+        },
+        threshold: check_scalar(
+            "threshold",
+            spec.threshold.unwrap_or(DEFAULT_THRESHOLD),
+            0.0,
+        )?,
+    })
+}
+
+/// The static-torque part resolved against the model and a batch of `batch`.
+fn torque_plan(model: &RobotModel, spec: &TorqueSpec, batch: usize) -> Result<TorquePlan> {
+    let wrench = match &spec.wrench {
+        None => {
+            // The frame means nothing without a wrench, but a wrong one is
+            // still the client's mistake to hear about (as is a wrong
+            // reference, refused where the transport parses it).
+            if let Some(f) = &spec.frame {
+                model.frame_id(f)?;
+            }
+            None
+        }
+        Some(w) => {
+            w.check_per_config("wrench", 6, batch)?;
+            Some((
+                resolve_frame(model, &spec.frame)?,
+                spec.reference,
+                w.clone(),
+            ))
+        }
+    };
+    let gravity = match spec.gravity {
+        GravitySpec::Off => None,
+        GravitySpec::Auto if wrench.is_some() => None,
+        GravitySpec::Auto | GravitySpec::On => Some(Vector3::from(DEFAULT_GRAVITY)),
+        GravitySpec::Vector(g) => {
+            crate::error::check_finite("gravity", &g)?;
+            Some(Vector3::from(g))
+        }
+    };
+    Ok(TorquePlan { wrench, gravity })
+}
+
 struct JacPlan {
     frame: usize,
     point: Option<Vector3<f64>>,
@@ -144,126 +266,27 @@ impl Plan {
         }
         q.check_finite("q")?;
         let batch = q.rows;
-        let fk = match &req.fk {
-            None => None,
-            Some(spec) => Some(match &spec.frames {
-                None => model.tips.clone(),
-                Some(names) => {
-                    if names.is_empty() {
-                        return Err(Error::invalid(
-                            "frames",
-                            "give at least one frame (or omit it for the tips)",
-                        ));
-                    }
-                    resolve_frames(&model, "frames", names)?
-                }
-            }),
-        };
-        let jac = match &req.jacobian {
-            None => None,
-            Some(spec) => Some(JacPlan {
-                frame: resolve_frame(&model, &spec.frame)?,
-                point: match &spec.point {
-                    None => None,
-                    Some(p) => {
-                        if p.len() != 3 {
-                            return Err(Error::SizeMismatch {
-                                field: "point".into(),
-                                expected: 3,
-                                got: p.len(),
-                            });
-                        }
-                        crate::error::check_finite("point", p)?;
-                        Some(Vector3::new(p[0], p[1], p[2]))
-                    }
-                },
-                reference: spec.reference,
-                rows: spec.rows.clone(),
-            }),
-        };
-        let vel = match &req.inverse_velocity {
-            None => None,
-            Some(spec) => {
-                let frames = if spec.frames.is_empty() {
-                    vec![model.default_frame()?]
-                } else {
-                    resolve_frames(&model, "frames", &spec.frames)?
-                };
-                let rows = spec.rows.clone();
-                let m = rows.len() * frames.len();
-                spec.twist.check_per_config("twist", m, batch)?;
-                if let Some(ns) = &spec.nullspace {
-                    ns.check_per_config("nullspace", n, batch)?;
-                }
-                let damping = check_scalar("damping", spec.damping.unwrap_or(0.0), 0.0)?;
-                let rank_tolerance = check_scalar(
-                    "rank_tolerance",
-                    spec.rank_tolerance.unwrap_or(DEFAULT_RANK_TOLERANCE),
-                    0.0,
-                )?;
-                Some(VelPlan {
-                    frames,
-                    rows,
-                    reference: spec.reference,
-                    twist: spec.twist.clone(),
-                    nullspace: spec.nullspace.clone(),
-                    opts: VelocityOptions {
-                        damping,
-                        rank_tolerance,
-                    },
-                })
-            }
-        };
-        let sing = match &req.singularity {
-            None => None,
-            Some(spec) => Some(SingPlan {
-                jac: JacPlan {
-                    frame: resolve_frame(&model, &spec.frame)?,
-                    point: None,
-                    reference: spec.reference,
-                    rows: spec.rows.clone(),
-                },
-                threshold: check_scalar(
-                    "threshold",
-                    spec.threshold.unwrap_or(DEFAULT_THRESHOLD),
-                    0.0,
-                )?,
-            }),
-        };
-        let torque = match &req.static_torque {
-            None => None,
-            Some(spec) => {
-                let wrench = match &spec.wrench {
-                    None => {
-                        // The frame means nothing without a wrench, but a wrong one is
-                        // still the client's mistake to hear about (as is a wrong
-                        // reference, refused where the transport parses it).
-                        if let Some(f) = &spec.frame {
-                            model.frame_id(f)?;
-                        }
-                        None
-                    }
-                    Some(w) => {
-                        w.check_per_config("wrench", 6, batch)?;
-                        Some((
-                            resolve_frame(&model, &spec.frame)?,
-                            spec.reference,
-                            w.clone(),
-                        ))
-                    }
-                };
-                let gravity = match spec.gravity {
-                    GravitySpec::Off => None,
-                    GravitySpec::Auto if wrench.is_some() => None,
-                    GravitySpec::Auto | GravitySpec::On => Some(Vector3::from(DEFAULT_GRAVITY)),
-                    GravitySpec::Vector(g) => {
-                        crate::error::check_finite("gravity", &g)?;
-                        Some(Vector3::from(g))
-                    }
-                };
-                Some(TorquePlan { wrench, gravity })
-            }
-        };
+        let fk = req.fk.as_ref().map(|s| fk_frames(&model, s)).transpose()?;
+        let jac = req
+            .jacobian
+            .as_ref()
+            .map(|s| jac_plan(&model, s))
+            .transpose()?;
+        let vel = req
+            .inverse_velocity
+            .as_ref()
+            .map(|s| vel_plan(&model, s, batch))
+            .transpose()?;
+        let sing = req
+            .singularity
+            .as_ref()
+            .map(|s| sing_plan(&model, s))
+            .transpose()?;
+        let torque = req
+            .static_torque
+            .as_ref()
+            .map(|s| torque_plan(&model, s, batch))
+            .transpose()?;
         if fk.is_none() && jac.is_none() && vel.is_none() && sing.is_none() && torque.is_none() {
             return Err(Error::invalid(
                 "compute",
