@@ -166,7 +166,7 @@ async fn unary<M, F, Fut>(
     handler: F,
 ) -> Result<http::Response<Body>, Status>
 where
-    M: Message + Default + 'static,
+    M: codec::WireMessage,
     F: FnOnce(Request<M>) -> Fut,
     Fut: Future<Output = Result<tonic::Response<SplitAnswer>, Status>>,
 {
@@ -251,7 +251,7 @@ impl Buf for Chunks {
 /// as it has arrived (uncompressed, at most `max_message` bytes), the body read to its
 /// end (bytes past the message refused), the message decoded by
 /// [`codec::decode_request`].
-async fn read_message<M: Message + Default + 'static>(
+async fn read_message<M: codec::WireMessage>(
     mut body: Body,
     max_message: usize,
 ) -> Result<M, Status> {

@@ -13,6 +13,7 @@ use serde::{Deserialize, Serialize};
 
 use super::errors::{ErrorCode, code_of};
 use super::json::{self, JsonWriter, NumArray, batch_shape};
+use super::wire::codec::WireMessage;
 mod answer;
 mod bodies;
 mod kinematics;
@@ -146,7 +147,7 @@ fn declared_too_large(declared: u64, limit: usize) -> Response {
 
 /// Reads a protobuf request body as `M` (400 when it does not decode, 413 past the
 /// body limit).
-async fn proto_body<M: prost::Message + Default + 'static>(req: Request) -> Result<M, ApiError> {
+async fn proto_body<M: WireMessage>(req: Request) -> Result<M, ApiError> {
     let mut bytes = read_body(req, ErrorCode::InvalidProtobuf).await?;
     super::wire::codec::decode_request(&mut bytes).map_err(|e| ApiError {
         code: ErrorCode::InvalidProtobuf,
@@ -155,9 +156,9 @@ async fn proto_body<M: prost::Message + Default + 'static>(req: Request) -> Resu
 }
 
 /// A protobuf answer (the bulk answers by the gRPC codec's block encoder).
-fn proto_response<M: prost::Message + 'static>(msg: &M) -> Response {
+fn proto_response<M: WireMessage>(msg: &M) -> Response {
     let mut buf = Vec::with_capacity(msg.encoded_len());
-    if !super::wire::codec::encode_bulk(msg as &dyn std::any::Any, &mut buf) {
+    if !msg.encode_bulk(&mut buf) {
         msg.encode_raw(&mut buf);
     }
     ([(header::CONTENT_TYPE, PROTOBUF)], buf).into_response()

@@ -4,15 +4,13 @@
 //!   message) instead of tonic-prost's INTERNAL, which kinserve reserves for its own
 //!   failures;
 //! * the bulk answers (`ForwardKinematicsResponse`, `JacobianResponse`) are encoded
-//!   by [`encode_bulk`], byte for byte what prost writes, but with the packed doubles
+//!   by [`WireMessage::encode_bulk`], byte for byte what prost writes, but with the packed doubles
 //!   copied at once instead of prost's per-element writes (the largest cost of a
 //!   batched FK answer after the kinematics), or split off to be sent without a copy
 //!   ([`SplitAnswer`], for `grpc_bulk`);
 //! * the requests' joint values (`q`, field 2 of every batched request) are decoded
 //!   by [`decode_with_bulk_q`]: the packed doubles converted in blocks instead of
 //!   prost's one `get_f64_le` each (7 % of a batched FK server's CPU).
-
-use std::any::Any;
 
 use prost::Message;
 use prost::bytes::{Buf, BufMut};
@@ -35,8 +33,8 @@ impl<T, U> Default for KinCodec<T, U> {
 
 impl<T, U> Codec for KinCodec<T, U>
 where
-    T: Message + Send + 'static,
-    U: Message + Default + Send + 'static,
+    T: WireMessage,
+    U: WireMessage,
 {
     type Encode = T;
     type Decode = U;
@@ -56,12 +54,12 @@ where
 #[derive(Debug)]
 pub struct ArgDecoder<U>(ProstDecoder<U>);
 
-impl<U: Message + Default + 'static> Decoder for ArgDecoder<U> {
+impl<U: WireMessage> Decoder for ArgDecoder<U> {
     type Item = U;
     type Error = Status;
 
     fn decode(&mut self, buf: &mut DecodeBuf<'_>) -> Result<Option<U>, Status> {
-        if has_bulk_q::<U>() {
+        if U::BULK_Q {
             return decode_with_bulk_q::<U>(buf)
                 .map(Some)
                 .map_err(|e| Status::invalid_argument(format!("malformed protobuf message: {e}")));
@@ -80,49 +78,108 @@ impl<U: Message + Default + 'static> Decoder for ArgDecoder<U> {
     }
 }
 
-/// `q` (field 2, packed doubles) of the requests that carry joint values.
-fn q_field<U: 'static>(msg: &mut U) -> Option<&mut Vec<f64>> {
-    let m = msg as &mut dyn Any;
-    if m.is::<pb::ForwardKinematicsRequest>() {
-        return m
-            .downcast_mut::<pb::ForwardKinematicsRequest>()
-            .map(|r| &mut r.q);
+/// What the codec knows of a message beyond prost: where a request keeps its joint
+/// values (decoded in blocks by [`decode_with_bulk_q`]) and whether an answer has a
+/// bulk encoding ([`WireMessage::encode_bulk`]). Implemented for every message of the
+/// kinserve RPCs (the generated services' codec requires it, so a new RPC message
+/// without it does not compile).
+pub trait WireMessage: Message + Default + Send + 'static {
+    /// True when [`WireMessage::bulk_q`] is `Some`.
+    const BULK_Q: bool = false;
+
+    /// `q` (field 2, packed doubles), for the requests that carry joint values.
+    fn bulk_q(&mut self) -> Option<&mut Vec<f64>> {
+        None
     }
-    if m.is::<pb::JacobianRequest>() {
-        return m.downcast_mut::<pb::JacobianRequest>().map(|r| &mut r.q);
+
+    /// Writes the message exactly as prost would, when it is one of the bulk answers
+    /// (the packed doubles copied at once); false (nothing written) otherwise.
+    fn encode_bulk<B: BufMut>(&self, _buf: &mut B) -> bool {
+        false
     }
-    if m.is::<pb::ComputeRequest>() {
-        return m.downcast_mut::<pb::ComputeRequest>().map(|r| &mut r.q);
+}
+
+macro_rules! plain_messages {
+    ($($t:ident),* $(,)?) => { $(impl WireMessage for pb::$t {})* };
+}
+
+macro_rules! joint_value_requests {
+    ($($t:ident),* $(,)?) => {
+        $(impl WireMessage for pb::$t {
+            const BULK_Q: bool = true;
+            fn bulk_q(&mut self) -> Option<&mut Vec<f64>> {
+                Some(&mut self.q)
+            }
+        })*
+    };
+}
+
+plain_messages!(
+    UploadRequest,
+    UploadResponse,
+    ListRequest,
+    ListResponse,
+    GetRequest,
+    GetResponse,
+    DeleteRequest,
+    DeleteResponse,
+    InverseVelocityRequest,
+    InverseVelocityResponse,
+    SingularityRequest,
+    SingularityResponse,
+    StaticTorqueRequest,
+    StaticTorqueResponse,
+    ComputeResponse,
+    StreamResponse,
+);
+
+joint_value_requests!(
+    ForwardKinematicsRequest,
+    JacobianRequest,
+    ComputeRequest,
+    StreamRequest
+);
+
+impl WireMessage for pb::ForwardKinematicsResponse {
+    fn encode_bulk<B: BufMut>(&self, buf: &mut B) -> bool {
+        fk_head(self, buf);
+        packed_values(self.fk.as_ref().map_or(&[][..], |f| &f.poses), buf);
+        true
     }
-    m.downcast_mut::<pb::StreamRequest>().map(|r| &mut r.q)
+}
+
+impl WireMessage for pb::JacobianResponse {
+    fn encode_bulk<B: BufMut>(&self, buf: &mut B) -> bool {
+        jacobian_head(self, buf);
+        packed_values(
+            self.jacobian.as_ref().map_or(&[][..], |j| &j.jacobians),
+            buf,
+        );
+        true
+    }
 }
 
 /// Decodes a request: by [`decode_with_bulk_q`] when `U` carries joint values,
 /// otherwise by prost (the gRPC codec and the HTTP protobuf bodies both use this).
-pub fn decode_request<U: Message + Default + 'static>(buf: &mut impl Buf) -> Result<U, String> {
-    if has_bulk_q::<U>() {
+pub fn decode_request<U: WireMessage>(buf: &mut impl Buf) -> Result<U, String> {
+    if U::BULK_Q {
         decode_with_bulk_q(buf)
     } else {
         U::decode(buf).map_err(|e| e.to_string())
     }
 }
 
-/// True when [`decode_with_bulk_q`] knows where `U` keeps its joint values.
-fn has_bulk_q<U: Message + Default + 'static>() -> bool {
-    q_field(&mut U::default()).is_some()
-}
-
 /// Decodes `U` as prost does (the same fields, unknown ones skipped, repeated
 /// occurrences of `q` appended, packed or not), except that a packed `q` is
 /// converted in blocks.
-pub fn decode_with_bulk_q<U: Message + Default + 'static>(buf: &mut impl Buf) -> Result<U, String> {
+pub fn decode_with_bulk_q<U: WireMessage>(buf: &mut impl Buf) -> Result<U, String> {
     let mut msg = U::default();
     let ctx = encoding::DecodeContext::default();
     while buf.has_remaining() {
         let (tag, wire_type) = encoding::decode_key(buf).map_err(|e| e.to_string())?;
         if tag == 2
             && wire_type == WireType::LengthDelimited
-            && let Some(q) = q_field(&mut msg)
+            && let Some(q) = msg.bulk_q()
         {
             merge_packed_doubles(q, buf).map_err(|e| {
                 // prost's wording, with the field's path.
@@ -176,7 +233,7 @@ fn merge_packed_doubles(out: &mut Vec<f64>, buf: &mut impl Buf) -> Result<(), St
 #[derive(Debug)]
 pub struct BulkEncoder<T>(ProstEncoder<T>);
 
-impl<T: Message + 'static> Encoder for BulkEncoder<T> {
+impl<T: WireMessage> Encoder for BulkEncoder<T> {
     type Item = T;
     type Error = Status;
 
@@ -185,7 +242,7 @@ impl<T: Message + 'static> Encoder for BulkEncoder<T> {
         // doubling to a batch's answer copies it over and over (mimalloc's realloc
         // copies; glibc's remaps the large ones, which hid this before).
         buf.reserve(item.encoded_len());
-        if encode_bulk(&item as &dyn Any, buf) {
+        if item.encode_bulk(buf) {
             return Ok(());
         }
         self.0.encode(item, buf)
@@ -194,22 +251,6 @@ impl<T: Message + 'static> Encoder for BulkEncoder<T> {
     fn buffer_settings(&self) -> BufferSettings {
         self.0.buffer_settings()
     }
-}
-
-/// Encodes `msg` when it is one of the bulk answers, exactly as prost would (fields
-/// in tag order, defaults skipped); false for any other message.
-pub fn encode_bulk(msg: &dyn Any, buf: &mut impl BufMut) -> bool {
-    if let Some(r) = msg.downcast_ref::<pb::ForwardKinematicsResponse>() {
-        fk_head(r, buf);
-        packed_values(r.fk.as_ref().map_or(&[][..], |f| &f.poses), buf);
-        return true;
-    }
-    if let Some(r) = msg.downcast_ref::<pb::JacobianResponse>() {
-        jacobian_head(r, buf);
-        packed_values(r.jacobian.as_ref().map_or(&[][..], |j| &j.jacobians), buf);
-        return true;
-    }
-    false
 }
 
 /// A bulk answer cut where its packed doubles begin (the last bytes of the
@@ -407,9 +448,9 @@ mod tests {
         }
     }
 
-    fn same_as_prost<M: Message + std::fmt::Debug + 'static>(m: &M) {
+    fn same_as_prost<M: WireMessage + std::fmt::Debug>(m: &M) {
         let mut ours = Vec::new();
-        assert!(encode_bulk(m as &dyn Any, &mut ours));
+        assert!(m.encode_bulk(&mut ours));
         assert_eq!(ours, m.encode_to_vec(), "{m:?}");
     }
 
@@ -450,19 +491,30 @@ mod tests {
         same_as_prost(&pb::JacobianResponse::default());
     }
 
+    /// `BULK_Q` says what `bulk_q` does, for the joint-value requests and the others.
+    #[test]
+    fn bulk_q_flag_matches_the_field() {
+        fn agrees<M: WireMessage>() {
+            assert_eq!(M::BULK_Q, M::default().bulk_q().is_some());
+        }
+        agrees::<pb::ForwardKinematicsRequest>();
+        agrees::<pb::JacobianRequest>();
+        agrees::<pb::ComputeRequest>();
+        agrees::<pb::StreamRequest>();
+        agrees::<pb::UploadRequest>();
+        agrees::<pb::SingularityRequest>();
+    }
+
     #[test]
     fn other_messages_are_left_to_prost() {
         let mut buf = Vec::new();
-        assert!(!encode_bulk(
-            &pb::SingularityResponse::default() as &dyn Any,
-            &mut buf
-        ));
+        assert!(!pb::SingularityResponse::default().encode_bulk(&mut buf));
         assert!(buf.is_empty());
     }
 
     /// Decodes `bytes` both ways, also with the buffer split in two chunks at every
     /// eighth offset (values split between chunks).
-    fn same_decode<U: Message + Default + PartialEq + std::fmt::Debug + 'static>(bytes: &[u8]) {
+    fn same_decode<U: WireMessage + PartialEq + std::fmt::Debug>(bytes: &[u8]) {
         let want = U::decode(bytes).map_err(|e| e.to_string());
         let got = decode_with_bulk_q::<U>(&mut &bytes[..]);
         match (&want, &got) {
@@ -492,7 +544,7 @@ mod tests {
             frames: vec!["panda_link8".into()],
         };
         let bytes = fk.encode_to_vec();
-        assert!(has_bulk_q::<pb::ForwardKinematicsRequest>());
+        assert!(pb::ForwardKinematicsRequest::default().bulk_q().is_some());
         same_decode::<pb::ForwardKinematicsRequest>(&bytes);
         same_decode::<pb::ForwardKinematicsRequest>(&[]);
         // q twice (appended), an unknown varint field 9, and q unpacked (fixed64 each).
@@ -548,6 +600,6 @@ mod tests {
             }
             .encode_to_vec(),
         );
-        assert!(!has_bulk_q::<pb::UploadRequest>());
+        assert!(pb::UploadRequest::default().bulk_q().is_none());
     }
 }
