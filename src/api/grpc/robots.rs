@@ -1,0 +1,112 @@
+//! `kinserve.v1.Robots`: upload, list, get, delete.
+
+use super::*;
+
+// ---------------------------------------------------------------- Robots
+
+#[derive(Debug, Clone)]
+pub(super) struct RobotsApi {
+    pub(super) service: Arc<Service>,
+    pub(super) admin_token: Option<Arc<str>>,
+}
+
+impl RobotsApi {
+    /// Checks `authorization: Bearer <token>` when the server has an admin token.
+    fn check_admin(&self, metadata: &tonic::metadata::MetadataMap) -> Result<(), Error> {
+        crate::auth::check_admin(
+            self.admin_token.as_deref(),
+            metadata.get("authorization").and_then(|v| v.to_str().ok()),
+            "the metadata `authorization: Bearer <admin token>`",
+        )
+    }
+}
+
+#[tonic::async_trait]
+impl Robots for RobotsApi {
+    async fn upload(
+        &self,
+        req: Request<pb::UploadRequest>,
+    ) -> Result<Response<pb::UploadResponse>, Status> {
+        let auth = self.check_admin(req.metadata());
+        let r = req.into_inner();
+        observe(Op::Upload, async {
+            auth?;
+            let (format, text) = match r.model {
+                Some(pb::upload_request::Model::Urdf(t)) => (ModelFormat::Urdf, t),
+                Some(pb::upload_request::Model::DhJson(t)) => (ModelFormat::Dh, t),
+                None => {
+                    return Err(Error::invalid(
+                        "model",
+                        "give the model document as `urdf` or `dh_json`",
+                    ));
+                }
+            };
+            let service = self.service.clone();
+            let name = r.name;
+            let replace = r.replace;
+            // Parsing is CPU work: keep it off the async workers.
+            let (entry, outcome) =
+                tokio::task::spawn_blocking(move || service.upload(&name, format, &text, replace))
+                    .await
+                    .map_err(|e| Error::Unavailable {
+                        message: format!("the model parser task failed: {e}"),
+                    })??;
+            let (outcome, created) = match outcome {
+                UploadOutcome::Created => (pb::UploadOutcome::Created, true),
+                UploadOutcome::Unchanged => (pb::UploadOutcome::Unchanged, false),
+                UploadOutcome::Replaced => (pb::UploadOutcome::Replaced, false),
+            };
+            Ok(pb::UploadResponse {
+                robot: Some(description(&entry)),
+                outcome: outcome as i32,
+                created,
+            })
+        })
+        .await
+    }
+
+    async fn list(
+        &self,
+        _req: Request<pb::ListRequest>,
+    ) -> Result<Response<pb::ListResponse>, Status> {
+        observe(Op::List, async {
+            Ok(pb::ListResponse {
+                robots: self
+                    .service
+                    .registry
+                    .list()
+                    .iter()
+                    .map(|e| description(e))
+                    .collect(),
+            })
+        })
+        .await
+    }
+
+    async fn get(&self, req: Request<pb::GetRequest>) -> Result<Response<pb::GetResponse>, Status> {
+        let r = req.into_inner();
+        observe(Op::Get, async {
+            let entry = self.service.registry.get(robot_key(&r.robot)?)?;
+            Ok(pb::GetResponse {
+                robot: Some(description(&entry)),
+            })
+        })
+        .await
+    }
+
+    async fn delete(
+        &self,
+        req: Request<pb::DeleteRequest>,
+    ) -> Result<Response<pb::DeleteResponse>, Status> {
+        let auth = self.check_admin(req.metadata());
+        let r = req.into_inner();
+        observe(Op::Delete, async {
+            auth?;
+            let entry = self.service.delete(robot_key(&r.robot)?)?;
+            Ok(pb::DeleteResponse {
+                robot: Some(description(&entry)),
+            })
+        })
+        .await
+    }
+}
