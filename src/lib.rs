@@ -50,7 +50,7 @@
 //!   * [`api::oversize`] — 413 answers an HTTP client gets to read.
 //!   * [`api::http`] — HTTP/JSON (axum): robots, kinematics, operations, bodies,
 //!     answers and the OpenAPI document (`api::http::openapi`).
-//!   * [`api::grpc`] — gRPC (tonic): robots, kinematics, health.
+//!   * [`api::grpc`] — gRPC (tonic): robots, kinematics, stream; health and reflection.
 //! * [`server`] — starts and stops the whole server (used by `main.rs` and the tests).
 //!
 //! # Example
