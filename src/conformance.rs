@@ -1,6 +1,6 @@
 //! Comparison of kinserve against reference fixtures computed with Pinocchio
 //! (`tools/reference/pinocchio_fixtures.py`): poses, base- and frame-referenced
-//! Jacobians and gravity torques. Used by `tests/pinocchio.rs` (bundled robots) and
+//! Jacobians and gravity torques. Used by `tests/integration/pinocchio.rs` (bundled robots) and
 //! `examples/conformance.rs` (example-robot-data robots in CI).
 
 use std::path::{Path, PathBuf};

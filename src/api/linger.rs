@@ -8,7 +8,7 @@
 //! that case: while the client is still reading the end of a large answer it sends
 //! WINDOW_UPDATEs, the server has already closed, and the client gets
 //! "connection reset" instead of the answer's last frames (seen in
-//! `tests/lifecycle.rs`'s gRPC shutdown test, 2 runs of 3 with an 800-configuration
+//! `tests/integration/lifecycle.rs`'s gRPC shutdown test, 2 runs of 3 with an 800-configuration
 //! answer).
 //!
 //! [`Lingering`] wraps a connection: when the server drops it, the write side is

@@ -1,5 +1,5 @@
 //! The client side of a unary gRPC call as plain HTTP/2, for the tests that look at
-//! the bytes and DATA frames of an answer (tests/grpc.rs, tests/fuzz_regressions.rs;
+//! the bytes and DATA frames of an answer (tests/integration/grpc.rs, tests/integration/fuzz_regressions.rs;
 //! included with `#[path]`). The server library frames messages
 //! (`grpc_bulk::frame_message`) but carries no client; kinserve-load has its own
 //! (tools/kinserve-load/src/h2_unary.rs).

@@ -94,3 +94,5 @@ pub async fn start_http(
     }));
     (format!("http://{addr}"), tx)
 }
+
+pub mod grpc_raw;

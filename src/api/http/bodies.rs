@@ -6,7 +6,7 @@ use super::*;
 // ---------- request bodies ----------
 //
 // The `ToSchema` derives and doc comments below are the request schemas of the
-// OpenAPI document (`super::openapi`); `tests/openapi.rs` checks them against the
+// OpenAPI document (`super::openapi`); `tests/integration/openapi.rs` checks them against the
 // server.
 
 /// Uploads a model into the cache: exactly one of `urdf` and `dh`.

@@ -5,7 +5,7 @@
 //! JSON that `http.rs` assembles by hand (`description`, `compute_json`, the health
 //! answers); they exist only for the document and are never constructed. [`ERRORS`]
 //! lists the error codes of every operation (statuses and meanings from the one table,
-//! [`ErrorCode`]), added by [`Fixups`]. `tests/openapi.rs` checks the document against the running
+//! [`ErrorCode`]), added by [`Fixups`]. `tests/integration/openapi.rs` checks the document against the running
 //! router: the same routes, every documented request property accepted, an
 //! undocumented one rejected, and the answers matching their schemas.
 

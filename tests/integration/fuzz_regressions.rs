@@ -28,8 +28,7 @@ use kinserve::{RobotModel, Workspace, algo};
 use prost::Message;
 use tower::ServiceExt;
 
-#[path = "common/grpc_raw.rs"]
-mod grpc_raw;
+use crate::common::grpc_raw;
 
 /// The fuzz targets' model invariant, `check_model` of `fuzz/src/lib.rs`: a parsed
 /// model has an actuated joint, FK at q = 0 succeeds and gives finite poses for

@@ -21,7 +21,7 @@
 //! ([`KINDS`], the number the README quotes), so that a case removed by accident
 //! fails the test instead of shrinking it.
 
-mod common;
+use crate::common;
 
 use std::collections::BTreeSet;
 use std::future::Future;

@@ -2,7 +2,7 @@
 //! `fk` and `compute`): the gRPC messages over HTTP, the same numbers as JSON, over a
 //! real socket.
 
-mod common;
+use crate::common;
 
 use kinserve::api::grpc::pb;
 use kinserve::service::Limits;

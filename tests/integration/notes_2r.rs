@@ -2,7 +2,7 @@
 //! forms for FK, the Jacobian, its reduced determinant a1·a2·sin q2, J⁻¹ = adj/det,
 //! τ = Jᵀw and gravity torques by hand. Both the DH and the URDF model are checked.
 
-mod common;
+use crate::common;
 
 use kinserve::algo::jacobian::{Reference, RowSet, frame_jacobian};
 use kinserve::algo::singularity::analyze;

@@ -5,7 +5,7 @@
 //! too; and every answer seen has a documented status and matches its schema (with
 //! no undocumented property).
 
-mod common;
+use crate::common;
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
@@ -1114,7 +1114,7 @@ async fn answers_without_a_body_match_their_schemas() {
 /// The document is committed (`docs/openapi.json`) so that a change of the API shows
 /// in review as a diff of it: the served document must equal the committed one.
 /// After a deliberate change, write it anew with
-/// `KINSERVE_WRITE_OPENAPI=1 cargo test --test openapi` and commit the file.
+/// `KINSERVE_WRITE_OPENAPI=1 cargo test --test integration openapi::` and commit the file.
 #[test]
 fn the_committed_document_is_the_served_one() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/openapi.json");
@@ -1133,7 +1133,7 @@ fn the_committed_document_is_the_served_one() {
         panic!(
             "docs/openapi.json differs from the served document from line {} on \
              (committed: {:?}, served: {:?}); if the API change is deliberate, run \
-             `KINSERVE_WRITE_OPENAPI=1 cargo test --test openapi` and commit the file",
+             `KINSERVE_WRITE_OPENAPI=1 cargo test --test integration openapi::` and commit the file",
             line + 1,
             committed.lines().nth(line),
             served.lines().nth(line)

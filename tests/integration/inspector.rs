@@ -3,7 +3,7 @@
 //! cache header, and nothing is loaded from elsewhere (no CDN). The page itself runs
 //! in a real Chromium in `tests/browser/run.sh`.
 
-mod common;
+use crate::common;
 
 use kinserve::service::Limits;
 

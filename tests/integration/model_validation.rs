@@ -5,7 +5,7 @@
 //! (docs/conventions.md, "Model"): continuous joints, mimic joints, axis normalisation, q
 //! order, fixed joints, masses, tips, and a large URDF full of non-kinematic elements.
 
-mod common;
+use crate::common;
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::time::{Duration, Instant};

@@ -3,7 +3,7 @@
 //! composition, J J⁺ J = J, DLS → J⁺, nullspace moves nothing, virtual work,
 //! gravity = gradient of the potential, batch = one-at-a-time (bit for bit).
 
-mod common;
+use crate::common;
 
 use common::{bundled_models, random_q, rng};
 use kinserve::algo::jacobian::{Reference, frame_jacobian};

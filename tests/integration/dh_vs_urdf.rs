@@ -4,7 +4,7 @@
 //! torques — the two loaders (`model::dh`, `model::urdf`) and the one tree builder
 //! must not disagree on conventions (standard vs modified DH, axis handling, masses).
 
-mod common;
+use crate::common;
 
 use std::collections::HashMap;
 

@@ -19,8 +19,7 @@ use tokio_stream::wrappers::ReceiverStream;
 use tonic::transport::Channel;
 use tonic::{Code, Request, Status};
 
-#[path = "common/grpc_raw.rs"]
-mod grpc_raw;
+use crate::common::grpc_raw;
 
 const A1: f64 = 1.0;
 const A2: f64 = 0.8;

@@ -2,7 +2,7 @@
 //! (serde_json writes the shortest representation that round-trips, so parsing the
 //! JSON gives back the exact doubles). Both servers run from one `server::start`.
 
-mod common;
+use crate::common;
 
 use std::path::PathBuf;
 

@@ -1,7 +1,7 @@
 //! The whole server (both transports from `server::start`) under shutdown, deadlines,
 //! overload and concurrent cache changes.
 
-mod common;
+use crate::common;
 
 use std::path::PathBuf;
 use std::sync::Arc;

@@ -1,6 +1,6 @@
 //! The HTTP/JSON API over a real socket with a real HTTP client.
 
-mod common;
+use crate::common;
 
 use kinserve::service::Limits;
 use serde_json::{Value, json};

@@ -1,0 +1,25 @@
+//! Every integration test in one binary (`cargo test --test integration`; one file's
+//! tests: `cargo test --test integration lifecycle::`). One binary links once: after a
+//! change of the library its tests rebuild in ~7 s instead of ~18 s for sixteen, and
+//! they run in ~11 s instead of ~38 s (their tests share the two test threads), as
+//! measured on 2026-12-16 (docs/development.md).
+
+#[path = "../common/mod.rs"]
+mod common;
+
+mod bad_input;
+mod dh_vs_urdf;
+mod dockerfile;
+mod fuzz_regressions;
+mod grpc;
+mod http;
+mod http_protobuf;
+mod identities;
+mod inspector;
+mod lifecycle;
+mod model_validation;
+mod notes_2r;
+mod openapi;
+mod pinocchio;
+mod scale_out;
+mod transports;
