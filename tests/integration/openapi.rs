@@ -1,9 +1,10 @@
 //! `GET /openapi.json` against the running router, over a real socket: the document is
-//! OpenAPI 3.1; it documents exactly the routes the router serves (probed, and a
-//! hand-kept list below); every documented request property is accepted, an
-//! undocumented one is rejected, a missing required one or a value of the wrong type
-//! too; and every answer seen has a documented status and matches its schema (with
-//! no undocumented property).
+//! OpenAPI 3.1; it documents exactly the routes the router serves (its table,
+//! `kinserve::api::http::routes()`, and probed); every documented request property is
+//! accepted, an undocumented one is rejected, a missing required one or a value of the
+//! wrong type too; every answer seen has a documented status and matches its schema
+//! (with no undocumented property), and the example answers together have every
+//! documented answer property.
 
 use crate::common;
 
@@ -12,30 +13,6 @@ use std::path::Path;
 
 use kinserve::service::Limits;
 use serde_json::{Value, json};
-
-/// Every route of `router()` (src/api/http/mod.rs). The document, this list and the
-/// `.route(..)` calls of `router()` (read from its source) must agree, and every one is
-/// probed on the server: adding a route without documenting it fails
-/// `documented_routes_are_exactly_the_served_routes`.
-const ROUTES: &[(&str, &str)] = &[
-    ("GET", "/healthz"),
-    ("GET", "/readyz"),
-    ("GET", "/metrics"),
-    ("GET", "/openapi.json"),
-    ("POST", "/v1/robots"),
-    ("GET", "/v1/robots"),
-    ("GET", "/v1/robots/{robot}"),
-    ("DELETE", "/v1/robots/{robot}"),
-    ("POST", "/v1/robots/{robot}/fk"),
-    ("POST", "/v1/robots/{robot}/jacobian"),
-    ("POST", "/v1/robots/{robot}/inverse-velocity"),
-    ("POST", "/v1/robots/{robot}/singularity"),
-    ("POST", "/v1/robots/{robot}/static-torque"),
-    ("POST", "/v1/robots/{robot}/compute"),
-    ("GET", "/"),
-    ("GET", "/inspector/app.js"),
-    ("GET", "/inspector/style.css"),
-];
 
 const METHODS: &[&str] = &["GET", "POST", "PUT", "DELETE", "PATCH"];
 
@@ -460,72 +437,6 @@ fn concrete(path: &str, robot: &str) -> String {
     path.replace("{robot}", robot)
 }
 
-/// The (METHOD, path) pairs of the `.route(path, method(handler)...)` calls in the
-/// source of `router()`.
-fn routes_in_router_source() -> BTreeSet<(String, String)> {
-    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("src/api/http/mod.rs");
-    let src = std::fs::read_to_string(&file).expect("src/api/http/mod.rs");
-    let start = src
-        .find("pub fn router(")
-        .expect("router() in src/api/http/mod.rs");
-    let body = &src[start..];
-    let body = &body[..body.find("\n}\n").expect("end of router()")];
-    // `.merge(` is fine while the merged router is written inline in router() (its
-    // `.route(` calls are then in this text); anything else hides routes.
-    assert!(
-        !body.contains(".merge(router") && !body.contains(".merge(self"),
-        "router() merges a router built elsewhere: teach routes_in_router_source() about it"
-    );
-    for other in [".nest(", ".route_service(", ".nest_service("] {
-        assert!(
-            !body.contains(other),
-            "router() uses `{other}`: teach routes_in_router_source() about it"
-        );
-    }
-    let mut out = BTreeSet::new();
-    let mut rest = body;
-    while let Some(i) = rest.find(".route(") {
-        rest = &rest[i + ".route(".len()..];
-        // The path literal, then the method router up to the matching `)`.
-        let q1 = rest.find('"').expect("path literal");
-        let q2 = q1 + 1 + rest[q1 + 1..].find('"').expect("path literal end");
-        let path = &rest[q1 + 1..q2];
-        let mut depth = 1usize;
-        let mut end = q2 + 1;
-        for (j, c) in rest[q2 + 1..].char_indices() {
-            match c {
-                '(' => depth += 1,
-                ')' => depth -= 1,
-                _ => {}
-            }
-            if depth == 0 {
-                end = q2 + 1 + j;
-                break;
-            }
-        }
-        let methods = &rest[q2 + 1..end];
-        let mut found = false;
-        for m in [
-            "get", "post", "put", "delete", "patch", "head", "options", "trace",
-        ] {
-            let call = format!("{m}(");
-            let mut from = 0;
-            while let Some(k) = methods[from..].find(&call) {
-                let at = from + k;
-                let before = methods[..at].chars().next_back().unwrap_or(' ');
-                if !(before.is_alphanumeric() || before == '_' || before == ':') {
-                    out.insert((m.to_uppercase(), path.to_string()));
-                    found = true;
-                }
-                from = at + call.len();
-            }
-        }
-        assert!(found, "no method in `.route(\"{path}\", {methods})`");
-        rest = &rest[end..];
-    }
-    out
-}
-
 // ---------- request examples ----------
 
 /// Valid requests of every operation with a body: (robot, body). Together they must
@@ -656,9 +567,9 @@ fn examples(op: &str) -> Vec<(&'static str, Value)> {
 }
 
 /// Checks that the property names used by `values` (objects at one level of the
-/// requests) are exactly those documented by `schema`, recursing into object-valued
-/// properties.
-fn check_coverage(doc: &Doc, schema: &Value, values: &[&Value], at: &str) {
+/// requests, or of the answers: `what`) are exactly those documented by `schema`,
+/// recursing into object-valued properties.
+fn check_coverage(doc: &Doc, schema: &Value, values: &[&Value], at: &str, what: &str) {
     let documented = doc.properties(schema);
     let used: BTreeSet<String> = values
         .iter()
@@ -670,11 +581,11 @@ fn check_coverage(doc: &Doc, schema: &Value, values: &[&Value], at: &str) {
     let undocumented: Vec<_> = used.difference(&documented_names).collect();
     assert!(
         unused.is_empty(),
-        "{at}: documented properties that no example request sets (add one to examples()): {unused:?}"
+        "{at}: documented properties that no example {what} has (add an example to examples()): {unused:?}"
     );
     assert!(
         undocumented.is_empty(),
-        "{at}: example requests set undocumented properties: {undocumented:?}"
+        "{at}: example {what}s have undocumented properties: {undocumented:?}"
     );
     for (name, ps) in &documented {
         let Some(os) = doc.object_schema(ps) else {
@@ -688,7 +599,7 @@ fn check_coverage(doc: &Doc, schema: &Value, values: &[&Value], at: &str) {
             .filter_map(|v| v.get(name))
             .filter(|v| v.is_object())
             .collect();
-        check_coverage(doc, os, &inner, &format!("{at}.{name}"));
+        check_coverage(doc, os, &inner, &format!("{at}.{name}"), what);
     }
 }
 
@@ -804,22 +715,18 @@ async fn documented_routes_are_exactly_the_served_routes() {
         .iter()
         .map(|o| (o.method.clone(), o.path.clone()))
         .collect();
-    let listed: BTreeSet<(String, String)> = ROUTES
+    // The router's own table (kinserve::api::http::routes(), from which router() is
+    // built), so a route added there without documenting it fails here.
+    let listed: BTreeSet<(String, String)> = kinserve::api::http::routes()
         .iter()
-        .map(|(m, p)| (m.to_string(), p.to_string()))
+        .map(|(m, p)| (m.name().to_string(), p.to_string()))
         .collect();
-    let in_source = routes_in_router_source();
-    assert_eq!(
-        in_source, listed,
-        "the routes of router() (src/api/http/mod.rs) vs ROUTES in this test: update ROUTES \
-         and document the route"
-    );
     let missing: Vec<_> = listed.difference(&documented).collect();
     let extra: Vec<_> = documented.difference(&listed).collect();
     assert!(missing.is_empty(), "routes not documented: {missing:?}");
     assert!(
         extra.is_empty(),
-        "documented routes not in ROUTES: {extra:?}"
+        "documented routes the router does not serve: {extra:?}"
     );
 
     // Every documented route is served: not the fallback 404 `not_found`, not 405.
@@ -917,10 +824,13 @@ async fn documented_request_properties_are_exactly_the_accepted_ones() {
         let ex = examples(&op.id);
         let at = format!("{} {}", op.method, op.path);
         let bodies: Vec<&Value> = ex.iter().map(|(_, b)| b).collect();
-        check_coverage(&doc, schema, &bodies, &at);
+        check_coverage(&doc, schema, &bodies, &at, "request");
 
         // Every example is valid by the document and accepted by the server, and the
-        // answer matches its documented schema.
+        // answer matches its documented schema; together the answers have every
+        // documented answer property (so the response schemas, written by hand beside
+        // the answer writer, can drift neither way).
+        let mut answers: Vec<(u16, Value)> = Vec::new();
         for (robot, body) in &ex {
             if let Err(e) = doc.validate(schema, body, true, "request") {
                 panic!("{at}: example request does not match the document: {e}\n{body}");
@@ -934,7 +844,23 @@ async fn documented_request_properties_are_exactly_the_accepted_ones() {
                 a.text
             );
             doc.check_answer(op, &a, "example");
+            answers.push((a.status, a.json()));
         }
+        let status = answers[0].0;
+        let answer_schema = op
+            .value
+            .pointer(&format!(
+                "/responses/{status}/content/application~1json/schema"
+            ))
+            .unwrap_or_else(|| panic!("{at}: no application/json schema for {status}"));
+        let values: Vec<&Value> = answers.iter().map(|(_, v)| v).collect();
+        check_coverage(
+            &doc,
+            answer_schema,
+            &values,
+            &format!("{at} answer"),
+            "answer",
+        );
 
         let (robot, first) = &ex[0];
         let path = concrete(&op.path, robot);

@@ -7,7 +7,6 @@ use std::time::Instant;
 use axum::extract::{DefaultBodyLimit, FromRequest, Path, Request, State};
 use axum::http::{HeaderMap, StatusCode, header};
 use axum::response::{IntoResponse, Response};
-use axum::routing::{get, post};
 use axum::{Json, Router};
 use serde::{Deserialize, Serialize};
 
@@ -342,6 +341,95 @@ async fn shed_early(
     next.run(req).await
 }
 
+/// The HTTP methods the router serves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Verb {
+    Get,
+    Post,
+    Delete,
+}
+
+impl Verb {
+    /// The method's name on the wire (`GET`, ...).
+    pub fn name(self) -> &'static str {
+        match self {
+            Verb::Get => "GET",
+            Verb::Post => "POST",
+            Verb::Delete => "DELETE",
+        }
+    }
+    fn filter(self) -> axum::routing::MethodFilter {
+        use axum::routing::MethodFilter;
+        match self {
+            Verb::Get => MethodFilter::GET,
+            Verb::Post => MethodFilter::POST,
+            Verb::Delete => MethodFilter::DELETE,
+        }
+    }
+}
+
+/// One route: method, path template, whether a full service sheds it before its body
+/// is parsed (the kinematics operations), and its handler.
+struct Route {
+    verb: Verb,
+    path: &'static str,
+    shed: bool,
+    handler: axum::routing::MethodRouter<AppState>,
+}
+
+fn route<H, T>(verb: Verb, path: &'static str, shed: bool, handler: H) -> Route
+where
+    H: axum::handler::Handler<T, AppState>,
+    T: 'static,
+{
+    Route {
+        verb,
+        path,
+        shed,
+        handler: axum::routing::on(verb.filter(), handler),
+    }
+}
+
+/// Every route of the HTTP server, declared once: [`router`] serves exactly these and
+/// [`routes`] lists them (the OpenAPI test checks the document against that list).
+fn table() -> Vec<Route> {
+    use Verb::{Delete, Get, Post};
+    vec![
+        route(Get, "/", false, inspector_page),
+        route(Get, "/inspector/app.js", false, inspector_js),
+        route(Get, "/inspector/style.css", false, inspector_css),
+        route(Get, "/healthz", false, healthz),
+        route(Get, "/readyz", false, readyz),
+        route(Get, "/metrics", false, metrics_endpoint),
+        route(Get, "/openapi.json", false, openapi::openapi_json),
+        route(Post, "/v1/robots", false, upload),
+        route(Get, "/v1/robots", false, list),
+        route(Get, "/v1/robots/{robot}", false, get_robot),
+        route(Delete, "/v1/robots/{robot}", false, delete_robot),
+        route(Post, "/v1/robots/{robot}/fk", true, fk),
+        route(Post, "/v1/robots/{robot}/jacobian", true, jacobian),
+        route(
+            Post,
+            "/v1/robots/{robot}/inverse-velocity",
+            true,
+            inverse_velocity,
+        ),
+        route(Post, "/v1/robots/{robot}/singularity", true, singularity),
+        route(
+            Post,
+            "/v1/robots/{robot}/static-torque",
+            true,
+            static_torque,
+        ),
+        route(Post, "/v1/robots/{robot}/compute", true, compute),
+    ]
+}
+
+/// The (method, path template) of every route [`router`] serves, in declaration order.
+pub fn routes() -> Vec<(Verb, &'static str)> {
+    table().into_iter().map(|r| (r.verb, r.path)).collect()
+}
+
 /// The HTTP router over `service`.
 pub fn router(
     service: Arc<Service>,
@@ -354,32 +442,19 @@ pub fn router(
         opts: Arc::new(opts),
         metrics,
     };
-    Router::new()
-        .route("/", get(inspector_page))
-        .route("/inspector/app.js", get(inspector_js))
-        .route("/inspector/style.css", get(inspector_css))
-        .route("/healthz", get(healthz))
-        .route("/readyz", get(readyz))
-        .route("/metrics", get(metrics_endpoint))
-        .route("/openapi.json", get(openapi::openapi_json))
-        .route("/v1/robots", post(upload).get(list))
-        .route("/v1/robots/{robot}", get(get_robot).delete(delete_robot))
-        .merge(
-            Router::new()
-                .route("/v1/robots/{robot}/fk", post(fk))
-                .route("/v1/robots/{robot}/jacobian", post(jacobian))
-                .route(
-                    "/v1/robots/{robot}/inverse-velocity",
-                    post(inverse_velocity),
-                )
-                .route("/v1/robots/{robot}/singularity", post(singularity))
-                .route("/v1/robots/{robot}/static-torque", post(static_torque))
-                .route("/v1/robots/{robot}/compute", post(compute))
-                .route_layer(axum::middleware::from_fn_with_state(
-                    state.clone(),
-                    shed_early,
-                )),
-        )
+    let (mut plain, mut shed) = (Router::new(), Router::new());
+    for r in table() {
+        if r.shed {
+            shed = shed.route(r.path, r.handler);
+        } else {
+            plain = plain.route(r.path, r.handler);
+        }
+    }
+    plain
+        .merge(shed.route_layer(axum::middleware::from_fn_with_state(
+            state.clone(),
+            shed_early,
+        )))
         .fallback(not_found)
         .method_not_allowed_fallback(method_not_allowed)
         .layer(DefaultBodyLimit::max(max_body))

@@ -1,13 +1,15 @@
 //! The OpenAPI 3.1 document of the HTTP API, served at `GET /openapi.json`.
 //!
 //! utoipa builds it from the `#[utoipa::path]` annotations of the handlers and the
-//! `ToSchema` request bodies in [`super::http`]. The response types below mirror the
-//! JSON that `http.rs` assembles by hand (`description`, `compute_json`, the health
-//! answers); they exist only for the document and are never constructed. [`ERRORS`]
-//! lists the error codes of every operation (statuses and meanings from the one table,
-//! [`ErrorCode`]), added by [`Fixups`]. `tests/integration/openapi.rs` checks the document against the running
-//! router: the same routes, every documented request property accepted, an
-//! undocumented one rejected, and the answers matching their schemas.
+//! `ToSchema` request bodies in [`super::http`]. The response types below describe the
+//! JSON that the answer writer (`answer.rs`, which streams numbers without building
+//! values) and the robot and health handlers produce; they exist only for the document.
+//! [`ERRORS`] lists the error codes of every operation (statuses and meanings from the
+//! one table, [`ErrorCode`]), added by [`Fixups`]. `tests/integration/openapi.rs`
+//! checks the document against the running router: exactly the routes of
+//! [`super::routes`], every documented request property accepted, an undocumented one
+//! rejected, every answer matching its schema with no undocumented property, and every
+//! documented answer property present in some example answer.
 
 use std::borrow::Cow;
 use std::sync::OnceLock;
