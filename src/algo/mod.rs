@@ -4,6 +4,7 @@
 //! first; the `*_unchecked` variants used by the batch engine assume the caller did.
 
 pub mod fk;
+pub mod ik;
 pub mod jacobi;
 pub mod jacobian;
 pub mod linalg;
