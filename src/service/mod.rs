@@ -9,11 +9,13 @@
 //! transports; past it the request is shed) → the CPU pool runs one FK pass per
 //! configuration and every requested output from it → results.
 
+mod ik;
 mod op;
 mod plan;
 mod request;
 mod results;
 
+pub use ik::{IkRequest, IkResponse, PoseFormat, default_seed};
 pub use op::Op;
 pub use plan::Plan;
 pub use request::*;
@@ -116,6 +118,22 @@ pub struct Service {
 struct Abandoned {
     batches: AtomicU64,
     configurations: AtomicU64,
+}
+
+impl Abandoned {
+    /// Counts a batch that stopped because its client went away (`flag` set) and the
+    /// configurations (or targets) it left.
+    fn note<T>(&self, res: &Result<T>, flag: &AtomicBool) {
+        if let Err(Error::DeadlineExceeded { done, total }) = res
+            && flag.load(Ordering::Relaxed)
+        {
+            let left = total.saturating_sub(*done) as u64;
+            self.batches.fetch_add(1, Ordering::Relaxed);
+            self.configurations.fetch_add(left, Ordering::Relaxed);
+            metrics::counter!("kinserve_abandoned_batches_total").increment(1);
+            metrics::counter!("kinserve_abandoned_configurations_total").increment(left);
+        }
+    }
 }
 
 /// What [`Service::abandoned`] reports.
@@ -272,15 +290,7 @@ impl Service {
             let res = plan
                 .execute(&engine, &qdata, cancel)
                 .map(|out| plan.unpack(&entry, batched, out));
-            if let Err(Error::DeadlineExceeded { done, total }) = &res
-                && abandoned.load(Ordering::Relaxed)
-            {
-                let left = total.saturating_sub(*done) as u64;
-                counts.batches.fetch_add(1, Ordering::Relaxed);
-                counts.configurations.fetch_add(left, Ordering::Relaxed);
-                metrics::counter!("kinserve_abandoned_batches_total").increment(1);
-                metrics::counter!("kinserve_abandoned_configurations_total").increment(left);
-            }
+            counts.note(&res, &abandoned);
             drop(permit);
             // The receiver may be gone (client disconnected): nothing to do then.
             let _ = tx.send(res);
@@ -289,6 +299,51 @@ impl Service {
             message: "the CPU pool dropped the request".into(),
         })??;
         metrics::counter!("kinserve_configurations_total").increment(configs);
+        Ok(response)
+    }
+
+    /// Validates, admits and solves a batched IK request over robot `robot` on the CPU
+    /// pool (`deadline` as for [`Service::compute`]; it is also checked before every
+    /// attempt of every target).
+    pub async fn inverse_kinematics(
+        &self,
+        robot: &str,
+        req: IkRequest,
+        deadline: Option<Instant>,
+    ) -> Result<IkResponse> {
+        self.check_accepting()?;
+        if req.targets.rows > self.limits.max_batch {
+            return Err(Error::LimitExceeded {
+                what: "targets per request".into(),
+                limit: self.limits.max_batch as u64,
+                got: req.targets.rows as u64,
+            });
+        }
+        let entry = self.registry.get(robot)?;
+        let plan = ik::IkPlan::resolve(entry, req)?;
+        let permit = self
+            .permits
+            .clone()
+            .try_acquire_owned()
+            .map_err(|_| self.overloaded())?;
+        let server_deadline = Instant::now() + self.limits.request_timeout;
+        let deadline = Some(deadline.map_or(server_deadline, |d| d.min(server_deadline)));
+        let (tx, rx) = tokio::sync::oneshot::channel();
+        let engine = self.engine.clone();
+        let abandoned = Arc::new(AtomicBool::new(false));
+        let _guard = SetOnDrop(abandoned.clone());
+        let counts = self.abandoned.clone();
+        let targets = plan.batch() as u64;
+        self.engine.spawn(move || {
+            let res = engine.install(|| plan.run(deadline, Some(&abandoned)));
+            counts.note(&res, &abandoned);
+            drop(permit);
+            let _ = tx.send(res);
+        });
+        let response = rx.await.map_err(|_| Error::Unavailable {
+            message: "the CPU pool dropped the request".into(),
+        })??;
+        metrics::counter!("kinserve_ik_targets_total").increment(targets);
         Ok(response)
     }
 

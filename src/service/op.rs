@@ -16,6 +16,8 @@ pub enum Op {
     StaticTorque,
     /// Several parts over the same q.
     Compute,
+    /// Position inverse kinematics.
+    Ik,
     /// The bidirectional gRPC stream.
     Stream,
     /// Upload a model.
@@ -39,13 +41,14 @@ impl Op {
     ];
 
     /// Every kinematics operation served at `/v1/robots/{robot}/<segment>`.
-    pub const KINEMATICS: [Op; 6] = [
+    pub const KINEMATICS: [Op; 7] = [
         Op::Fk,
         Op::Jacobian,
         Op::InverseVelocity,
         Op::Singularity,
         Op::StaticTorque,
         Op::Compute,
+        Op::Ik,
     ];
 
     /// The name: the metrics `op` label, the key of the part in a compute answer, the
@@ -58,6 +61,7 @@ impl Op {
             Op::Singularity => "singularity",
             Op::StaticTorque => "static_torque",
             Op::Compute => "compute",
+            Op::Ik => "ik",
             Op::Stream => "stream",
             Op::Upload => "upload",
             Op::List => "list",
@@ -76,6 +80,7 @@ impl Op {
             Op::Singularity => Some("singularity"),
             Op::StaticTorque => Some("static-torque"),
             Op::Compute => Some("compute"),
+            Op::Ik => Some("ik"),
             Op::Stream | Op::Upload | Op::List | Op::Get | Op::Delete => None,
         }
     }

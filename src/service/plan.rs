@@ -59,6 +59,16 @@ fn check_scalar(field: &str, v: f64, min: f64) -> Result<f64> {
     Ok(v)
 }
 
+/// The frames of a stacked task (inverse velocity, IK): the given ones (each once),
+/// or the single tip when none are given.
+pub(super) fn task_frames(model: &RobotModel, names: &[String]) -> Result<Vec<usize>> {
+    if names.is_empty() {
+        Ok(vec![model.default_frame()?])
+    } else {
+        resolve_frames(model, "frames", names)
+    }
+}
+
 /// The FK part's frames: the given ones (each once), or every tip.
 fn fk_frames(model: &RobotModel, spec: &FkSpec) -> Result<Vec<usize>> {
     Ok(match &spec.frames {
@@ -101,11 +111,7 @@ fn jac_plan(model: &RobotModel, spec: &JacobianSpec) -> Result<JacPlan> {
 /// The inverse-velocity part resolved against the model and a batch of `batch`.
 fn vel_plan(model: &RobotModel, spec: &VelocitySpec, batch: usize) -> Result<VelPlan> {
     let n = model.dof();
-    let frames = if spec.frames.is_empty() {
-        vec![model.default_frame()?]
-    } else {
-        resolve_frames(model, "frames", &spec.frames)?
-    };
+    let frames = task_frames(model, &spec.frames)?;
     let rows = spec.rows.clone();
     let m = rows.len() * frames.len();
     spec.twist.check_per_config("twist", m, batch)?;

@@ -15,6 +15,7 @@ mod grpc;
 mod http;
 mod http_protobuf;
 mod identities;
+mod ik;
 mod inspector;
 mod lifecycle;
 mod model_validation;

@@ -537,6 +537,23 @@ fn examples(op: &str) -> Vec<(&'static str, Value)> {
                        "gravity": false}),
             ),
         ],
+        "ik" => {
+            let eye = json!([[1, 0, 0, 1.2], [0, 1, 0, 0.5], [0, 0, 1, 0], [0, 0, 0, 1]]);
+            vec![
+                (
+                    "planar_2r",
+                    json!({"targets": [1.2, 0.5, 0.0, 1, 0, 0, 0], "frame": "tip",
+                           "rows": ["vx", "vy"], "solutions": 2, "select": "limit_margin",
+                           "seeds": [0.3, 0.3], "tolerance": {"position": 1e-7, "orientation": 1e-6},
+                           "max_iterations": 20, "max_attempts": 10, "rng_seed": 4}),
+                ),
+                (
+                    "planar_2r",
+                    json!({"targets": [eye.clone(), eye], "frames": ["tip"], "rows": ["vx", "vy"],
+                           "trajectory": true, "max_step": 1.0}),
+                ),
+            ]
+        }
         "compute" => vec![
             (
                 "planar_2r",
@@ -815,7 +832,7 @@ async fn documented_request_properties_are_exactly_the_accepted_ones() {
         body_ids, with_examples,
         "operations with a request body vs operations with examples()"
     );
-    assert_eq!(body_ids.len(), 7, "{body_ids:?}");
+    assert_eq!(body_ids.len(), 8, "{body_ids:?}");
 
     for op in &with_body {
         let schema = doc

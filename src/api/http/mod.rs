@@ -15,6 +15,7 @@ use super::json::{self, JsonWriter, NumArray, batch_shape};
 use super::wire::codec::WireMessage;
 mod answer;
 mod bodies;
+mod ik;
 mod kinematics;
 pub mod openapi;
 mod operations;
@@ -30,6 +31,7 @@ use crate::service::{
 };
 use answer::*;
 use bodies::*;
+use ik::*;
 use kinematics::*;
 use openapi as doc;
 use operations::*;
@@ -422,6 +424,7 @@ fn table() -> Vec<Route> {
             static_torque,
         ),
         route(Post, "/v1/robots/{robot}/compute", true, compute),
+        route(Post, "/v1/robots/{robot}/ik", true, ik),
     ]
 }
 

@@ -126,6 +126,7 @@ pub const ERRORS: &[(Op, &[ErrorCode])] = {
         (Op::Singularity, COMPUTE_ERRORS),
         (Op::StaticTorque, COMPUTE_ERRORS),
         (Op::Compute, COMPUTE_ERRORS),
+        (Op::Ik, COMPUTE_ERRORS),
     ]
 };
 
@@ -167,6 +168,7 @@ const PROTOBUF_BODIES: [Op; 2] = [Op::Fk, Op::Compute];
         super::kinematics::singularity,
         super::kinematics::static_torque,
         super::kinematics::compute,
+        super::ik::ik,
         super::operations::healthz,
         super::operations::readyz,
         super::operations::metrics_endpoint,
@@ -175,7 +177,7 @@ const PROTOBUF_BODIES: [Op; 2] = [Op::Fk, Op::Compute];
         super::operations::inspector_js,
         super::operations::inspector_css,
     ),
-    components(schemas(ErrorResponse, ErrorCode, crate::model::dh::DhTable)),
+    components(schemas(ErrorResponse, ErrorCode, crate::model::dh::DhTable, IkSolutionJson)),
     tags(
         (name = "robots", description = "The model cache: upload, list, describe, delete"),
         (name = "kinematics", description = "Batched computations over a cached robot"),
@@ -763,6 +765,97 @@ single_response!(
     TorqueResponse,
     TorqueResult
 );
+
+/// One target pose: a 4×4 matrix or `[x, y, z, w, qx, qy, qz]`.
+fn ik_pose() -> Schema {
+    OneOfBuilder::new()
+        .item(pose())
+        .item(array(number(), Some(7), "[x, y, z, w, qx, qy, qz]"))
+        .into()
+}
+
+named_schema!(
+    /// IK targets: one pose, B (or F) of them, or B×F.
+    IkTargets,
+    "IkTargets",
+    OneOfBuilder::new()
+        .item(ik_pose())
+        .item(array(ik_pose(), None, "B targets (or the F poses of one target)"))
+        .item(array(array(ik_pose(), None, ""), None, "B targets × F frames"))
+        .description(Some(
+            "Target poses `base_from_frame`: one 4×4 matrix (rows first) or one \
+             [x, y, z, w, qx, qy, qz] (answered unbatched), or B of them; with F `frames`, \
+             one more level: (B×)F poses, frame-major",
+        ))
+        .into()
+);
+
+named_schema!(
+    /// The ranked solutions of a target, or of every target of a batch.
+    IkSolutions,
+    "IkSolutions",
+    batched_or_not(
+        array(Ref::from_schema_name("IkSolutionJson"), None, ""),
+        "The distinct solutions found (up to k), ranked by `select`: one list for a single \
+         target, B lists for a batch",
+        "one list",
+        "B lists",
+    )
+);
+
+/// One solution of a target (with `solutions` > 1).
+#[derive(Serialize, ToSchema)]
+pub struct IkSolutionJson {
+    /// Joint values, n.
+    pub q: Vec<f64>,
+    /// Position error of q (m): ‖Δp‖ over the chosen linear rows, the largest over the frames.
+    pub position_error: f64,
+    /// Orientation error of q (rad): ‖log(R_target R(q)ᵀ)‖ over the chosen angular rows
+    /// (with all three: the rotation angle), the largest over the frames.
+    pub orientation_error: f64,
+}
+
+/// The tolerances an IK answer was checked against.
+#[derive(Serialize, ToSchema)]
+pub struct IkToleranceJson {
+    /// Metres.
+    pub position: f64,
+    /// Radians.
+    pub orientation: f64,
+}
+
+/// The answer of `ik`: per target (a value for a single target, B values for a batch).
+#[derive(Serialize, ToSchema)]
+pub struct IkResult {
+    /// The robot's cache name.
+    pub robot: String,
+    /// The robot's content id.
+    pub robot_id: String,
+    /// The frames solved for, F.
+    pub frames: Vec<String>,
+    /// The rows that had to match.
+    pub rows: Vec<RowName>,
+    /// The tolerances used.
+    pub tolerance: IkToleranceJson,
+    /// The solution (the best ranked), or the best attempt when none converged; n values
+    /// (B×n for a batch).
+    pub q: PerConfigVector,
+    /// True when q is a verified success: inside every limit, both errors within
+    /// tolerance.
+    pub converged: PerConfigBool,
+    /// Position error of q (m), as in `IkSolutionJson`.
+    pub position_error: PerConfigNumber,
+    /// Orientation error of q (rad), as in `IkSolutionJson`.
+    pub orientation_error: PerConfigNumber,
+    /// Iterations used, over every attempt.
+    pub iterations: PerConfigInteger,
+    /// Attempts started.
+    pub attempts: PerConfigInteger,
+    /// With `solutions` > 1: the distinct solutions found (up to k), ranked by
+    /// `select`; for a batch, one list per target.
+    #[schema(nullable = false)]
+    pub solutions: Option<IkSolutions>,
+}
 
 /// The answer of `compute`: the requested parts.
 #[derive(Serialize, ToSchema)]

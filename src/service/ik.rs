@@ -1,0 +1,381 @@
+//! Batched position inverse kinematics: the typed request, its checks, the run over the
+//! CPU pool ([`crate::algo::ik::solve`] per target) and the typed answer.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::time::Instant;
+
+use nalgebra::{Matrix3, UnitQuaternion, Vector3};
+use rayon::prelude::*;
+
+use super::request::Matrix;
+use crate::algo::ik::{self, IkOptions, IkOutcome, IkTask, Select};
+use crate::algo::jacobian::RowSet;
+use crate::error::{Error, Result};
+use crate::math::Pose;
+use crate::model::RobotModel;
+use crate::registry::ModelEntry;
+use crate::workspace::Workspace;
+
+/// Most iterations per attempt a request may ask for.
+pub const MAX_ITERATIONS_CAP: u32 = 1000;
+/// Most attempts per target a request may ask for.
+pub const MAX_ATTEMPTS_CAP: u32 = 1000;
+/// Most solutions per target a request may ask for.
+pub const MAX_SOLUTIONS_CAP: u32 = 16;
+/// Default step limit between neighbouring targets of a trajectory (rad or m, per joint).
+pub const DEFAULT_TRAJECTORY_STEP: f64 = 0.5;
+/// A quaternion whose norm is within this of 1 is normalised; a farther one is refused.
+pub const QUATERNION_NORM_TOLERANCE: f64 = 1e-3;
+/// Tolerance of a target rotation's orthonormality (‖RᵀR − I‖_max) and of det R = 1.
+pub const ROTATION_TOLERANCE: f64 = 1e-6;
+
+/// How each target pose is written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PoseFormat {
+    /// A 4×4 homogeneous matrix, rows first (16 values).
+    Matrix,
+    /// `[x, y, z, w, qx, qy, qz]` (7 values).
+    XyzQuat,
+}
+
+impl PoseFormat {
+    /// Values per pose.
+    pub fn width(self) -> usize {
+        match self {
+            PoseFormat::Matrix => 16,
+            PoseFormat::XyzQuat => 7,
+        }
+    }
+}
+
+/// An IK request as a transport decoded it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IkRequest {
+    /// B targets (rows) × F poses of `format.width()` values each, frame-major within
+    /// a row. `batched` false: a single target (B = 1), answered unbatched.
+    pub targets: Matrix,
+    /// How the poses are written.
+    pub format: PoseFormat,
+    /// The F frames (empty = the single tip).
+    pub frames: Vec<String>,
+    /// Rows of each frame's error that must match.
+    pub rows: RowSet,
+    /// Position tolerance (m); absent = 1e-6.
+    pub position_tolerance: Option<f64>,
+    /// Orientation tolerance (rad); absent = 1e-6.
+    pub orientation_tolerance: Option<f64>,
+    /// Seeds: one n-row for every target or B rows; absent = the middle of each
+    /// joint's limits (0 for an unlimited joint).
+    pub seeds: Option<Matrix>,
+    /// Iterations per attempt.
+    pub max_iterations: Option<u32>,
+    /// Attempts per target.
+    pub max_attempts: Option<u32>,
+    /// Seed of the restarts.
+    pub rng_seed: Option<u64>,
+    /// Distinct solutions per target (k).
+    pub solutions: Option<u32>,
+    /// Ranking of the solutions.
+    pub select: Select,
+    /// The targets are a path: each is seeded from the previous solution.
+    pub trajectory: bool,
+    /// Step limit between neighbouring targets of a trajectory.
+    pub max_step: Option<f64>,
+}
+
+/// The answer: one outcome per target.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IkResponse {
+    /// Robot name.
+    pub robot: String,
+    /// Robot id.
+    pub robot_id: String,
+    /// False for a single target.
+    pub batched: bool,
+    /// n.
+    pub dof: usize,
+    /// The frames solved for.
+    pub frames: Vec<String>,
+    /// Rows that had to match.
+    pub rows: Vec<String>,
+    /// Tolerances used (m, rad).
+    pub position_tolerance: f64,
+    /// See `position_tolerance`.
+    pub orientation_tolerance: f64,
+    /// k: solutions asked for per target.
+    pub solutions_per_target: usize,
+    /// One per target, in order.
+    pub targets: Vec<IkOutcome>,
+}
+
+/// A request checked against its model, ready to run.
+pub(super) struct IkPlan {
+    entry: Arc<ModelEntry>,
+    task: IkTask,
+    /// B × F poses.
+    poses: Vec<Pose>,
+    /// B × n seeds.
+    seeds: Vec<f64>,
+    opts: IkOptions,
+    trajectory: bool,
+    step: f64,
+    batched: bool,
+}
+
+fn positive(field: &str, v: Option<f64>, default: f64) -> Result<f64> {
+    match v {
+        None => Ok(default),
+        Some(x) if x.is_finite() && x > 0.0 => Ok(x),
+        Some(x) => Err(Error::invalid(
+            field,
+            format!("{x} must be a finite number > 0"),
+        )),
+    }
+}
+
+fn capped(field: &str, v: Option<u32>, default: usize, cap: u32) -> Result<usize> {
+    match v {
+        None => Ok(default),
+        Some(0) => Err(Error::invalid(field, "must be at least 1")),
+        Some(x) if x > cap => Err(Error::invalid(field, format!("{x} exceeds the cap {cap}"))),
+        Some(x) => Ok(x as usize),
+    }
+}
+
+/// Reads one target pose; `field` names it in errors (`targets[3][1]`).
+pub(super) fn read_pose(v: &[f64], format: PoseFormat, field: &str) -> Result<Pose> {
+    match format {
+        PoseFormat::Matrix => {
+            let rows: [[f64; 4]; 4] =
+                std::array::from_fn(|r| std::array::from_fn(|c| v[4 * r + c]));
+            if rows[3] != [0.0, 0.0, 0.0, 1.0] {
+                return Err(Error::invalid(
+                    field,
+                    format!("the bottom row is {:?}, not [0, 0, 0, 1]", rows[3]),
+                ));
+            }
+            Pose::from_rows(&rows).ok_or_else(|| {
+                Error::invalid(
+                    field,
+                    format!(
+                        "the upper-left 3×3 block is not a rotation (orthonormal with det +1, \
+                         within {ROTATION_TOLERANCE})"
+                    ),
+                )
+            })
+        }
+        PoseFormat::XyzQuat => {
+            let norm = (v[3] * v[3] + v[4] * v[4] + v[5] * v[5] + v[6] * v[6]).sqrt();
+            if (norm - 1.0).abs() > QUATERNION_NORM_TOLERANCE {
+                return Err(Error::invalid(
+                    field,
+                    format!(
+                        "the quaternion [w, x, y, z] has norm {norm}, not 1 (within \
+                         {QUATERNION_NORM_TOLERANCE}; smaller deviations are normalised)"
+                    ),
+                ));
+            }
+            let q =
+                UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(v[3], v[4], v[5], v[6]));
+            let rot: Matrix3<f64> = *q.to_rotation_matrix().matrix();
+            Ok(Pose::new(rot, Vector3::new(v[0], v[1], v[2])))
+        }
+    }
+}
+
+/// The default seed: the middle of each joint's limits, 0 for an unlimited joint.
+pub fn default_seed(model: &RobotModel) -> Vec<f64> {
+    model
+        .actuated
+        .iter()
+        .map(|j| {
+            if j.lower.is_finite() && j.upper.is_finite() {
+                0.5 * (j.lower + j.upper)
+            } else {
+                0.0
+            }
+        })
+        .collect()
+}
+
+impl IkPlan {
+    /// Checks `req` against the model of `entry`.
+    pub(super) fn resolve(entry: Arc<ModelEntry>, req: IkRequest) -> Result<Self> {
+        let model = &entry.model;
+        let n = model.dof();
+        let frames = super::plan::task_frames(model, &req.frames)?;
+        let f = frames.len();
+        let width = req.format.width();
+        let t = &req.targets;
+        t.check_finite("targets")?;
+        if t.cols != f * width {
+            return Err(Error::SizeMismatch {
+                field: if t.batched {
+                    "targets[0]".into()
+                } else {
+                    "targets".into()
+                },
+                expected: f * width,
+                got: t.cols,
+            });
+        }
+        let b = t.rows;
+        let mut poses = Vec::with_capacity(b * f);
+        for r in 0..b {
+            for k in 0..f {
+                let field = match (t.batched, f > 1) {
+                    (true, true) => format!("targets[{r}][{k}]"),
+                    (true, false) => format!("targets[{r}]"),
+                    (false, true) => format!("targets[{k}]"),
+                    (false, false) => "targets".into(),
+                };
+                let v = &t.row(r)[k * width..(k + 1) * width];
+                poses.push(read_pose(v, req.format, &field)?);
+            }
+        }
+        let seeds = match &req.seeds {
+            None => default_seed(model).repeat(b),
+            Some(s) => {
+                s.check_per_config("seeds", n, b)?;
+                (0..b).flat_map(|r| s.for_config(r).to_vec()).collect()
+            }
+        };
+        let opts = IkOptions {
+            position_tolerance: positive(
+                "tolerance.position",
+                req.position_tolerance,
+                ik::DEFAULT_POSITION_TOLERANCE,
+            )?,
+            orientation_tolerance: positive(
+                "tolerance.orientation",
+                req.orientation_tolerance,
+                ik::DEFAULT_ORIENTATION_TOLERANCE,
+            )?,
+            max_iterations: capped(
+                "max_iterations",
+                req.max_iterations,
+                ik::DEFAULT_MAX_ITERATIONS,
+                MAX_ITERATIONS_CAP,
+            )?,
+            max_attempts: capped(
+                "max_attempts",
+                req.max_attempts,
+                ik::DEFAULT_MAX_ATTEMPTS,
+                MAX_ATTEMPTS_CAP,
+            )?,
+            solutions: capped("solutions", req.solutions, 1, MAX_SOLUTIONS_CAP)?,
+            select: req.select,
+            min_distance: ik::DEFAULT_MIN_DISTANCE,
+            rng_seed: req.rng_seed.unwrap_or(0),
+            max_step: None,
+        };
+        if req.max_step.is_some() && !req.trajectory {
+            return Err(Error::invalid(
+                "max_step",
+                "applies only with `trajectory: true`",
+            ));
+        }
+        let step = positive("max_step", req.max_step, DEFAULT_TRAJECTORY_STEP)?;
+        Ok(Self {
+            entry,
+            task: IkTask {
+                frames,
+                rows: req.rows,
+            },
+            poses,
+            seeds,
+            opts,
+            trajectory: req.trajectory,
+            step,
+            batched: t.batched,
+        })
+    }
+
+    /// Number of targets.
+    pub(super) fn batch(&self) -> usize {
+        self.seeds.len() / self.entry.model.dof().max(1)
+    }
+
+    /// Solves every target (in parallel unless a trajectory) on the calling pool;
+    /// stops with [`Error::DeadlineExceeded`] once `deadline` passes or `flag` is set.
+    pub(super) fn run(
+        &self,
+        deadline: Option<Instant>,
+        flag: Option<&AtomicBool>,
+    ) -> Result<IkResponse> {
+        let model = &self.entry.model;
+        let n = model.dof();
+        let f = self.task.frames.len();
+        let b = self.batch();
+        let done = AtomicUsize::new(0);
+        let stopped = || {
+            deadline.is_some_and(|d| Instant::now() >= d)
+                || flag.is_some_and(|f| f.load(Ordering::Relaxed))
+        };
+        let stop_error = || Error::DeadlineExceeded {
+            done: done.load(Ordering::Relaxed),
+            total: b,
+        };
+        let targets: Vec<IkOutcome> = if self.trajectory {
+            let mut ws = Workspace::new(model);
+            let mut out: Vec<IkOutcome> = Vec::with_capacity(b);
+            for i in 0..b {
+                let given = &self.seeds[i * n..(i + 1) * n];
+                let previous = out.last().filter(|o| o.converged);
+                let (seed, opts) = match previous {
+                    Some(p) => (
+                        p.solutions[0].q.clone(),
+                        IkOptions {
+                            max_step: Some(self.step),
+                            ..self.opts.clone()
+                        },
+                    ),
+                    None => (given.to_vec(), self.opts.clone()),
+                };
+                let poses = &self.poses[i * f..(i + 1) * f];
+                let o = ik::solve(
+                    model, &mut ws, &self.task, poses, &seed, &opts, i as u64, &stopped,
+                )
+                .ok_or_else(stop_error)?;
+                done.fetch_add(1, Ordering::Relaxed);
+                out.push(o);
+            }
+            out
+        } else {
+            (0..b)
+                .into_par_iter()
+                .map_init(
+                    || Workspace::new(model),
+                    |ws, i| {
+                        let poses = &self.poses[i * f..(i + 1) * f];
+                        let seed = &self.seeds[i * n..(i + 1) * n];
+                        let o = ik::solve(
+                            model, ws, &self.task, poses, seed, &self.opts, i as u64, &stopped,
+                        )
+                        .ok_or_else(stop_error)?;
+                        done.fetch_add(1, Ordering::Relaxed);
+                        Ok(o)
+                    },
+                )
+                .collect::<Result<Vec<_>>>()?
+        };
+        Ok(IkResponse {
+            robot: self.entry.name.clone(),
+            robot_id: self.entry.id.clone(),
+            batched: self.batched,
+            dof: n,
+            frames: self
+                .task
+                .frames
+                .iter()
+                .map(|&k| model.frames[k].name.clone())
+                .collect(),
+            rows: self.task.rows.names(),
+            position_tolerance: self.opts.position_tolerance,
+            orientation_tolerance: self.opts.orientation_tolerance,
+            solutions_per_target: self.opts.solutions,
+            targets,
+        })
+    }
+}
