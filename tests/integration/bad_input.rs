@@ -977,8 +977,8 @@ fn cases() -> Vec<Case> {
         case(
             "unknown endpoint / unknown method",
             (
-                post("/v1/robots/planar_2r/inverse-kinematics", json!({"q": Q})),
-                Rpc::Raw("/kinserve.v1.Kinematics/InverseKinematics", fk_bytes()),
+                post("/v1/robots/planar_2r/teleport", json!({"q": Q})),
+                Rpc::Raw("/kinserve.v1.Kinematics/Teleport", fk_bytes()),
             ),
         )
         .want_http(404, "no such endpoint")

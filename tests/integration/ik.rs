@@ -420,3 +420,159 @@ async fn bad_inputs_are_refused_naming_the_field() {
         );
     }
 }
+
+/// gRPC `Kinematics/InverseKinematics` answers what HTTP answers, bit for bit, in both
+/// pose formats and with k = 2; bad input is INVALID_ARGUMENT / NOT_FOUND naming the
+/// field.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn grpc_answers_as_http_bit_for_bit() {
+    use kinserve::api::grpc::pb;
+    use kinserve::server::{ServerConfig, start};
+    let running = start(ServerConfig {
+        http_addr: "127.0.0.1:0".parse().expect("addr"),
+        grpc_addr: "127.0.0.1:0".parse().expect("addr"),
+        robots_dir: Some(common::robots_dir()),
+        threads: 2,
+        ..ServerConfig::default()
+    })
+    .await
+    .expect("start");
+    let base = format!("http://{}", running.http_addr);
+    let mut grpc =
+        pb::kinematics_client::KinematicsClient::connect(format!("http://{}", running.grpc_addr))
+            .await
+            .expect("connect");
+    let model = common::bundled("iiwa14.urdf");
+    let mut rng = common::rng(21);
+    let targets: Vec<_> = (0..12)
+        .map(|_| pose_of(&model, "iiwa_link_ee", &common::random_q(&model, &mut rng)))
+        .collect();
+    for (format, solutions) in [(PoseFormat::Matrix, 1u32), (PoseFormat::XyzQuat, 2)] {
+        let (json_targets, flat): (Vec<Value>, Vec<f64>) = match format {
+            PoseFormat::Matrix => (
+                targets.iter().map(matrix_json).collect(),
+                targets
+                    .iter()
+                    .flat_map(|t| {
+                        let m = t.to_matrix();
+                        (0..16).map(move |k| m[(k / 4, k % 4)])
+                    })
+                    .collect(),
+            ),
+            PoseFormat::XyzQuat => (
+                targets.iter().map(xyzq_json).collect(),
+                targets.iter().flat_map(|t| as_vec(&xyzq_json(t))).collect(),
+            ),
+        };
+        let (s, a) = post(
+            &base,
+            "/v1/robots/iiwa14/ik",
+            &json!({"targets": json_targets, "solutions": solutions, "rng_seed": 5}),
+        )
+        .await;
+        assert_eq!(s, 200, "{a}");
+        let g = grpc
+            .inverse_kinematics(pb::InverseKinematicsRequest {
+                robot: "iiwa14".into(),
+                targets: flat,
+                batch_size: targets.len() as u32,
+                format: if format == PoseFormat::Matrix {
+                    pb::PoseFormat::Matrix
+                } else {
+                    pb::PoseFormat::XyzQuat
+                } as i32,
+                solutions: Some(solutions),
+                rng_seed: Some(5),
+                ..Default::default()
+            })
+            .await
+            .expect("grpc ik")
+            .into_inner();
+        assert_eq!(g.targets.len(), targets.len());
+        assert!(g.batched);
+        for (i, t) in g.targets.iter().enumerate() {
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&t.q), bits(&as_vec(&a["q"][i])), "target {i}");
+            assert_eq!(json!(t.converged), a["converged"][i]);
+            assert_eq!(
+                t.position_error.to_bits(),
+                a["position_error"][i].as_f64().expect("n").to_bits()
+            );
+            assert_eq!(
+                t.orientation_error.to_bits(),
+                a["orientation_error"][i].as_f64().expect("n").to_bits()
+            );
+            assert_eq!(json!(t.iterations), a["iterations"][i]);
+            if solutions > 1 {
+                let hs = a["solutions"][i].as_array().expect("solutions");
+                assert_eq!(t.solutions.len(), hs.len());
+                for (gs, hs) in t.solutions.iter().zip(hs) {
+                    assert_eq!(bits(&gs.q), bits(&as_vec(&hs["q"])));
+                }
+            } else {
+                assert!(t.solutions.is_empty());
+            }
+        }
+    }
+    for (req, code, needle) in [
+        (
+            pb::InverseKinematicsRequest {
+                robot: "iiwa14".into(),
+                targets: vec![0.0; 15],
+                ..Default::default()
+            },
+            tonic::Code::InvalidArgument,
+            "targets",
+        ),
+        (
+            pb::InverseKinematicsRequest {
+                robot: "iiwa14".into(),
+                targets: vec![
+                    1.0, 0.0, 0.0, 0.3, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.5, 0.0, 0.0, 0.0, 1.0,
+                ],
+                seeds: vec![0.0; 3],
+                ..Default::default()
+            },
+            tonic::Code::InvalidArgument,
+            "seeds",
+        ),
+        (
+            pb::InverseKinematicsRequest {
+                robot: "iiwa14".into(),
+                targets: vec![0.0, 0.0, 0.5, f64::NAN, 0.0, 0.0, 0.0],
+                format: pb::PoseFormat::XyzQuat as i32,
+                ..Default::default()
+            },
+            tonic::Code::InvalidArgument,
+            "targets[3]",
+        ),
+        (
+            pb::InverseKinematicsRequest {
+                robot: "iiwa14".into(),
+                targets: vec![0.0; 7],
+                format: 9,
+                ..Default::default()
+            },
+            tonic::Code::InvalidArgument,
+            "format",
+        ),
+        (
+            pb::InverseKinematicsRequest {
+                robot: "nobody".into(),
+                targets: vec![0.0; 7],
+                format: 2,
+                ..Default::default()
+            },
+            tonic::Code::NotFound,
+            "nobody",
+        ),
+    ] {
+        let e = grpc.inverse_kinematics(req).await.expect_err("refused");
+        assert_eq!(e.code(), code, "{}", e.message());
+        assert!(
+            e.message().contains(needle),
+            "`{}` should name `{needle}`",
+            e.message()
+        );
+    }
+}

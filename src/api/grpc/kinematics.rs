@@ -68,6 +68,19 @@ impl Kinematics for KinematicsApi {
         observe(Op::Compute, compute_message(&self.service, r, deadline)).await
     }
 
+    async fn inverse_kinematics(
+        &self,
+        req: Request<pb::InverseKinematicsRequest>,
+    ) -> Result<Response<pb::InverseKinematicsResponse>, Status> {
+        let deadline = deadline_of(&req);
+        let r = req.into_inner();
+        observe(
+            Op::Ik,
+            crate::api::wire::inverse_kinematics_message(&self.service, r, deadline),
+        )
+        .await
+    }
+
     type StreamStream = ReceiverStream<Result<pb::StreamResponse, Status>>;
 
     async fn stream(

@@ -131,6 +131,8 @@ plain_messages!(
     StaticTorqueResponse,
     ComputeResponse,
     StreamResponse,
+    InverseKinematicsRequest,
+    InverseKinematicsResponse,
 );
 
 joint_value_requests!(

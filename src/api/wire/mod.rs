@@ -11,8 +11,9 @@ use crate::error::Error;
 use crate::model::{JointType, ModelFormat};
 use crate::registry::ModelEntry;
 use crate::service::{
-    ComputeRequest, ComputeResponse, FkSpec, GravitySpec, JacobianSpec, Matrix, Op, Service,
-    SingularitySpec, TorqueSpec, VelocitySpec, frames_from, rows_from,
+    ComputeRequest, ComputeResponse, FkSpec, GravitySpec, IkRequest, IkResponse, JacobianSpec,
+    Matrix, Op, PoseFormat, Service, SingularitySpec, TorqueSpec, VelocitySpec, frames_from,
+    rows_from,
 };
 
 pub mod codec;
@@ -151,6 +152,121 @@ pub async fn compute_message(
     Ok(compute_response(
         compute(service, &r.robot, creq, deadline).await?,
     ))
+}
+
+/// `Kinematics.InverseKinematics` on a decoded request, under the call's deadline.
+pub async fn inverse_kinematics_message(
+    service: &Service,
+    r: pb::InverseKinematicsRequest,
+    deadline: Option<Deadline>,
+) -> Result<pb::InverseKinematicsResponse, Error> {
+    let robot = robot_key(&r.robot)?.to_string();
+    let req = ik_request(r)?;
+    let total = req.targets.rows;
+    let resp = match deadline {
+        None => service.inverse_kinematics(&robot, req, None).await?,
+        Some(d) => tokio::select! {
+            biased;
+            r = service.inverse_kinematics(&robot, req, Some(d.compute)) => r?,
+            () = tokio::time::sleep_until(d.answer.into()) => {
+                return Err(Error::DeadlineExceeded { done: 0, total });
+            }
+        },
+    };
+    Ok(ik_response(resp))
+}
+
+/// The domain request of an `InverseKinematicsRequest`.
+pub(crate) fn ik_request(r: pb::InverseKinematicsRequest) -> Result<IkRequest, Error> {
+    use crate::algo::ik::Select;
+    let format = match pb::PoseFormat::try_from(r.format) {
+        Ok(pb::PoseFormat::Unspecified | pb::PoseFormat::Matrix) => PoseFormat::Matrix,
+        Ok(pb::PoseFormat::XyzQuat) => PoseFormat::XyzQuat,
+        Err(_) => {
+            return Err(Error::invalid(
+                "format",
+                format!(
+                    "{} is not a PoseFormat (POSE_FORMAT_MATRIX = 1, POSE_FORMAT_XYZ_QUAT = 2)",
+                    r.format
+                ),
+            ));
+        }
+    };
+    let select = match pb::IkSelect::try_from(r.select) {
+        Ok(pb::IkSelect::Unspecified | pb::IkSelect::Seed) => Select::Seed,
+        Ok(pb::IkSelect::Manipulability) => Select::Manipulability,
+        Ok(pb::IkSelect::LimitMargin) => Select::LimitMargin,
+        Err(_) => {
+            return Err(Error::invalid(
+                "select",
+                format!(
+                    "{} is not an IkSelect (IK_SELECT_SEED = 1, IK_SELECT_MANIPULABILITY = 2, \
+                     IK_SELECT_LIMIT_MARGIN = 3)",
+                    r.select
+                ),
+            ));
+        }
+    };
+    Ok(IkRequest {
+        targets: matrix("targets", "batch_size", r.targets, r.batch_size)?,
+        format,
+        frames: frames_from(non_empty(r.frame), non_empty_vec(r.frames))?,
+        rows: rows(&r.rows)?,
+        position_tolerance: r.position_tolerance,
+        orientation_tolerance: r.orientation_tolerance,
+        seeds: optional_matrix("seeds", "seeds_rows", r.seeds, r.seeds_rows)?,
+        max_iterations: r.max_iterations,
+        max_attempts: r.max_attempts,
+        rng_seed: r.rng_seed,
+        solutions: r.solutions,
+        select,
+        trajectory: r.trajectory,
+        max_step: r.max_step,
+    })
+}
+
+fn ik_solution(s: &crate::algo::ik::IkSolution) -> pb::IkSolution {
+    pb::IkSolution {
+        q: s.q.clone(),
+        position_error: s.position_error,
+        orientation_error: s.orientation_error,
+    }
+}
+
+/// The message of an IK answer.
+pub(crate) fn ik_response(r: IkResponse) -> pb::InverseKinematicsResponse {
+    let k = r.solutions_per_target;
+    pb::InverseKinematicsResponse {
+        batch_size: u32_of(r.targets.len()),
+        batched: r.batched,
+        dof: u32_of(r.dof),
+        position_tolerance: r.position_tolerance,
+        orientation_tolerance: r.orientation_tolerance,
+        targets: r
+            .targets
+            .iter()
+            .map(|o| {
+                let best = &o.solutions[0];
+                pb::IkTargetResult {
+                    q: best.q.clone(),
+                    converged: o.converged,
+                    position_error: best.position_error,
+                    orientation_error: best.orientation_error,
+                    iterations: u32_of(o.iterations),
+                    attempts: u32_of(o.attempts),
+                    solutions: if k > 1 {
+                        o.solutions.iter().map(ik_solution).collect()
+                    } else {
+                        Vec::new()
+                    },
+                }
+            })
+            .collect(),
+        robot: r.robot,
+        robot_id: r.robot_id,
+        frames: r.frames,
+        rows: r.rows,
+    }
 }
 
 // ---------------------------------------------------------------- proto -> domain
