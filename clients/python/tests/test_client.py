@@ -4,7 +4,7 @@
 from __future__ import annotations
 
 import math
-from typing import Any, Callable, List, Union
+from typing import Any, Callable, Dict, List, Union
 
 import numpy as np
 import pytest
@@ -387,3 +387,52 @@ def test_round_robin_over_dns_as_behind_a_headless_service(server: Any) -> None:
         f"dns:///127.0.0.1:{port}", options=[("grpc.lb_policy_name", "round_robin")], timeout=10
     ) as g:
         assert g.fk("planar_2r", [0.0, 0.0]).poses[0, 0, 3] == pytest.approx(A1 + A2)
+
+
+def _pose_of(client: Client, robot: str, frame: str, q: Any) -> Any:
+    return client.fk(robot, q, frames=[frame]).poses[..., 0, :, :]
+
+
+def test_ik_solves_reachable_targets_and_each_success_holds(client: Client) -> None:
+    rng = np.random.default_rng(14)
+    ur5e = client.robot("ur5e")
+    lo = np.array([j.lower for j in ur5e.joints])
+    hi = np.array([j.upper for j in ur5e.joints])
+    goals = lo + rng.random((20, 6)) * (hi - lo)
+    targets = _pose_of(client, "ur5e", "tool0", goals)
+    r = client.ik("ur5e", targets, frame="tool0")
+    assert r.q.shape == (20, 6) and r.converged.shape == (20,)
+    assert r.converged.mean() >= 0.95
+    back = _pose_of(client, "ur5e", "tool0", r.q)
+    for i in range(20):
+        assert np.all(r.q[i] >= lo) and np.all(r.q[i] <= hi)
+        dp = np.linalg.norm(back[i][:3, 3] - targets[i][:3, 3])
+        assert abs(dp - r.position_error[i]) < 1e-12
+        if r.converged[i]:
+            assert dp <= 1e-6 and r.orientation_error[i] <= 1e-6
+    # One target, xyz + quaternion: unbatched.
+    one = client.ik("ur5e", [0.4, 0.2, 0.5, 0, 1, 0, 0], frame="tool0")
+    assert one.q.shape == (6,) and bool(one.converged)
+
+
+def test_ik_both_elbows_and_agreement_across_transports(http: kinserve.HttpClient, grpc: kinserve.GrpcClient) -> None:
+    kw: Dict[str, Any] = dict(rows=["vx", "vy"], solutions=2, seeds=[0.3, 0.3], rng_seed=3)
+    a = http.ik("planar_2r", [[1.2, 0.5, 0, 1, 0, 0, 0], [0.5, -0.9, 0, 1, 0, 0, 0]], **kw)
+    b = grpc.ik("planar_2r", [[1.2, 0.5, 0, 1, 0, 0, 0], [0.5, -0.9, 0, 1, 0, 0, 0]], **kw)
+    assert a.q.tobytes() == b.q.tobytes()
+    assert list(a.iterations) == list(b.iterations)
+    assert a.solutions is not None and b.solutions is not None
+    for sa, sb in zip(a.solutions, b.solutions):
+        assert isinstance(sa, list) and isinstance(sb, list)
+        assert len(sa) == len(sb) == 2
+        assert sa[0].q[1] * sa[1].q[1] < 0  # both signs of the elbow
+        assert all(x.q.tobytes() == y.q.tobytes() for x, y in zip(sa, sb))
+
+
+def test_ik_bad_input_is_refused(client: Client) -> None:
+    with pytest.raises(kinserve.InvalidArgument, match="norm"):
+        client.ik("ur5e", [0.4, 0.2, 0.5, 0.5, 0, 0, 0])
+    with pytest.raises(kinserve.InvalidArgument, match="seeds"):
+        client.ik("ur5e", [0.4, 0.2, 0.5, 0, 1, 0, 0], seeds=[0, 0])
+    with pytest.raises(kinserve.InvalidArgument, match="targets"):
+        client.ik("ur5e", [[1, 2, 3]])

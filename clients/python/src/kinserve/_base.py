@@ -16,6 +16,7 @@ from .types import (
     FkOptions,
     FkResult,
     Gravity,
+    IkResult,
     InverseVelocityOptions,
     InverseVelocityResult,
     JacobianOptions,
@@ -82,6 +83,26 @@ def as_names(value: Optional[Sequence[str]]) -> Optional[List[str]]:
     if isinstance(value, str):
         return [value]
     return [str(v) for v in value]
+
+
+def as_targets(targets: ArrayLike, frames: int) -> Tuple[npt.NDArray[np.float64], str, bool]:
+    """IK targets as float64, their format ("matrix" or "xyzq") and whether batched:
+    (4, 4) or (7,) per pose; one more leading axis with several frames; one more for B."""
+    try:
+        arr = np.asarray(targets, dtype=np.float64)
+    except (TypeError, ValueError) as e:
+        raise client_error(f"targets: not an array of numbers: {e}") from e
+    if arr.ndim >= 2 and arr.shape[-2:] == (4, 4):
+        fmt, base = "matrix", 2
+    elif arr.ndim >= 1 and arr.shape[-1] == 7:
+        fmt, base = "xyzq", 1
+    else:
+        raise client_error(f"targets: expected poses of shape (4, 4) or (7,), got {arr.shape}")
+    if frames > 1:
+        base += 1
+    if arr.ndim not in (base, base + 1):
+        raise client_error(f"targets: expected {base} or {base + 1} dimensions, got shape {arr.shape}")
+    return arr, fmt, arr.ndim == base + 1
 
 
 def fk_spec(opts: FkOptions) -> Spec:
@@ -287,6 +308,54 @@ class ClientBase(abc.ABC):
         }
         r: StaticTorqueResult = self._call("static_torque", robot, qa, b, spec)
         return r
+
+    @abc.abstractmethod
+    def _ik(self, robot: str, targets: npt.NDArray[np.float64], fmt: str, batched: bool, spec: Spec) -> IkResult: ...
+
+    def ik(
+        self,
+        robot: str,
+        targets: ArrayLike,
+        *,
+        frame: Optional[str] = None,
+        frames: Optional[Sequence[str]] = None,
+        rows: Optional[Sequence[str]] = None,
+        position_tolerance: Optional[float] = None,
+        orientation_tolerance: Optional[float] = None,
+        seeds: Optional[ArrayLike] = None,
+        max_iterations: Optional[int] = None,
+        max_attempts: Optional[int] = None,
+        rng_seed: Optional[int] = None,
+        solutions: Optional[int] = None,
+        select: Optional[str] = None,
+        trajectory: bool = False,
+        max_step: Optional[float] = None,
+    ) -> IkResult:
+        """Position IK: joint values that put ``frame`` (or all ``frames`` together) at
+        ``targets``: poses ``T_base_frame`` as (4, 4) or ``[x, y, z, w, qx, qy, qz]``,
+        (B, ...) for a batch, (B, F, ...) with several frames. ``converged`` is a checked
+        fact about the q returned (inside every limit, both errors within tolerance,
+        default 1e-6 m / 1e-6 rad); an unreachable target is ``converged = False``."""
+        if select is not None and select not in ("seed", "manipulability", "limit_margin"):
+            raise client_error(f"select: `{select}` is not a rule; use seed, manipulability or limit_margin")
+        names = as_names(frames)
+        arr, fmt, batched = as_targets(targets, len(names) if names else 1)
+        spec: Spec = {
+            "frame": frame,
+            "frames": names,
+            "rows": as_names(rows),
+            "position_tolerance": position_tolerance,
+            "orientation_tolerance": orientation_tolerance,
+            "seeds": as_rows("seeds", seeds),
+            "max_iterations": max_iterations,
+            "max_attempts": max_attempts,
+            "rng_seed": rng_seed,
+            "solutions": solutions,
+            "select": select,
+            "trajectory": trajectory,
+            "max_step": max_step,
+        }
+        return self._ik(robot, arr, fmt, batched, spec)
 
     def compute(
         self,

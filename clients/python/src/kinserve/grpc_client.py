@@ -14,6 +14,8 @@ from .types import (
     ComputeResult,
     Deleted,
     FkResult,
+    IkResult,
+    IkSolution,
     InverseVelocityResult,
     JacobianResult,
     Joint,
@@ -39,6 +41,13 @@ _OUTCOME = {
     pb.UPLOAD_OUTCOME_REPLACED: "replaced",
 }
 _REFERENCE_OUT = {pb.REFERENCE_BASE: "base", pb.REFERENCE_FRAME: "frame", pb.REFERENCE_UNSPECIFIED: "base"}
+
+
+_SELECT = {
+    "seed": pb.IK_SELECT_SEED,
+    "manipulability": pb.IK_SELECT_MANIPULABILITY,
+    "limit_margin": pb.IK_SELECT_LIMIT_MARGIN,
+}
 
 
 def _reference(name: Optional[str]) -> int:
@@ -326,6 +335,48 @@ class GrpcClient(ClientBase):
         b, n = int(r.batch_size), int(r.dof)
         parts = {op: _parse(op, getattr(r, op), b, n, batched) for op in specs if r.HasField(op)}
         return ComputeResult(robot=r.robot, **parts)
+
+    def _ik(self, robot: str, targets: npt.NDArray[np.float64], fmt: str, batched: bool, spec: Spec) -> IkResult:
+        seeds, seeds_rows = _rows(spec["seeds"])
+        req = pb.InverseKinematicsRequest(
+            robot=robot,
+            targets=targets.ravel().tolist(),
+            batch_size=int(targets.shape[0]) if batched else 0,
+            format=pb.POSE_FORMAT_MATRIX if fmt == "matrix" else pb.POSE_FORMAT_XYZ_QUAT,
+            frame=spec["frame"] or "",
+            frames=spec["frames"] or [],
+            rows=spec["rows"] or [],
+            seeds=seeds,
+            seeds_rows=seeds_rows,
+            select=_SELECT[spec["select"]] if spec["select"] is not None else pb.IK_SELECT_UNSPECIFIED,
+            trajectory=bool(spec["trajectory"]),
+        )
+        for k in ("position_tolerance", "orientation_tolerance", "max_iterations", "max_attempts",
+                  "rng_seed", "solutions", "max_step"):
+            if spec[k] is not None:
+                setattr(req, k, spec[k])
+        r = self._invoke(self._kin.InverseKinematics, req)
+        ts = list(r.targets)
+
+        def sols(t: Any) -> List[IkSolution]:
+            return [IkSolution(np.asarray(s.q, dtype=np.float64), s.position_error, s.orientation_error) for s in t.solutions]
+
+        solutions: Any = None
+        if spec["solutions"] is not None and spec["solutions"] > 1:
+            solutions = [sols(t) for t in ts] if batched else sols(ts[0])
+        return IkResult(
+            frames=list(r.frames),
+            rows=list(r.rows),
+            position_tolerance=r.position_tolerance,
+            orientation_tolerance=r.orientation_tolerance,
+            q=_shaped([x for t in ts for x in t.q], len(ts), (int(r.dof),), batched),
+            converged=_scalars([t.converged for t in ts], batched, dtype=bool),
+            position_error=_scalars([t.position_error for t in ts], batched),
+            orientation_error=_scalars([t.orientation_error for t in ts], batched),
+            iterations=_scalars([t.iterations for t in ts], batched, dtype=np.int64),
+            attempts=_scalars([t.attempts for t in ts], batched, dtype=np.int64),
+            solutions=solutions,
+        )
 
     def close(self) -> None:
         self._channel.close()

@@ -17,6 +17,8 @@ from .types import (
     ComputeResult,
     Deleted,
     FkResult,
+    IkResult,
+    IkSolution,
     InverseVelocityResult,
     JacobianResult,
     Joint,
@@ -253,6 +255,36 @@ class HttpClient(ClientBase):
         d = self._request("POST", f"{self._p(robot)}/compute", body)
         parts: Dict[str, Any] = {op: _PARSE[op](d[op]) for op in specs if op in d}
         return ComputeResult(robot=d["robot"], **parts)
+
+    def _ik(self, robot: str, targets: npt.NDArray[np.float64], fmt: str, batched: bool, spec: Spec) -> IkResult:
+        body: Dict[str, Any] = {"targets": targets.tolist()}
+        tol = {k: spec.pop(f"{k}_tolerance") for k in ("position", "orientation")}
+        if any(v is not None for v in tol.values()):
+            body["tolerance"] = {k: v for k, v in tol.items() if v is not None}
+        if not spec.get("trajectory"):
+            spec.pop("trajectory", None)
+        body.update(_json_spec(spec))
+        d = self._request("POST", f"{self._p(robot)}/ik", body)
+
+        def sols(v: Any) -> List[IkSolution]:
+            return [IkSolution(_f64(s["q"]), float(s["position_error"]), float(s["orientation_error"])) for s in v]
+
+        solutions: Any = None
+        if "solutions" in d:
+            solutions = [sols(v) for v in d["solutions"]] if batched else sols(d["solutions"])
+        return IkResult(
+            frames=list(d["frames"]),
+            rows=list(d["rows"]),
+            position_tolerance=float(d["tolerance"]["position"]),
+            orientation_tolerance=float(d["tolerance"]["orientation"]),
+            q=_f64(d["q"]),
+            converged=_per_config(d["converged"], dtype=bool),
+            position_error=_per_config(d["position_error"]),
+            orientation_error=_per_config(d["orientation_error"]),
+            iterations=_per_config(d["iterations"], dtype=np.int64),
+            attempts=_per_config(d["attempts"], dtype=np.int64),
+            solutions=solutions,
+        )
 
     def close(self) -> None:
         self._session.close()

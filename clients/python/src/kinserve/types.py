@@ -28,6 +28,8 @@ __all__ = [
     "UploadResult",
     "Deleted",
     "FkResult",
+    "IkResult",
+    "IkSolution",
     "JacobianResult",
     "InverseVelocityResult",
     "SingularityResult",
@@ -159,6 +161,35 @@ class StaticTorqueResult:
     gravity_torque: Optional[Array]
     #: (3,) gravity vector used, when included.
     gravity: Optional[Array]
+
+
+@dataclass(frozen=True)
+class IkSolution:
+    #: (n,) joint values.
+    q: Array
+    #: metres: norm of the chosen linear rows of p_target - p(q), largest over the frames.
+    position_error: float
+    #: radians: norm of the chosen angular rows of log(R_target R(q)^T).
+    orientation_error: float
+
+
+@dataclass(frozen=True)
+class IkResult:
+    frames: List[str]
+    rows: List[str]
+    position_tolerance: float
+    orientation_tolerance: float
+    #: (B, n) or (n,): the best solution, or the best attempt when none converged.
+    q: Array
+    #: (B,) or a bool: q is inside every limit and both its errors are within tolerance.
+    converged: Array
+    position_error: Array
+    orientation_error: Array
+    iterations: Array
+    attempts: Array
+    #: With ``solutions`` > 1: the ranked distinct solutions, a list per target (one
+    #: list for a single target); else ``None``.
+    solutions: Optional[Union[List[List[IkSolution]], List[IkSolution]]]
 
 
 @dataclass(frozen=True)

@@ -39,6 +39,19 @@ class GravityMode(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
     GRAVITY_MODE_AUTO: _ClassVar[GravityMode]
     GRAVITY_MODE_OFF: _ClassVar[GravityMode]
     GRAVITY_MODE_ON: _ClassVar[GravityMode]
+
+class PoseFormat(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
+    __slots__ = ()
+    POSE_FORMAT_UNSPECIFIED: _ClassVar[PoseFormat]
+    POSE_FORMAT_MATRIX: _ClassVar[PoseFormat]
+    POSE_FORMAT_XYZ_QUAT: _ClassVar[PoseFormat]
+
+class IkSelect(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
+    __slots__ = ()
+    IK_SELECT_UNSPECIFIED: _ClassVar[IkSelect]
+    IK_SELECT_SEED: _ClassVar[IkSelect]
+    IK_SELECT_MANIPULABILITY: _ClassVar[IkSelect]
+    IK_SELECT_LIMIT_MARGIN: _ClassVar[IkSelect]
 REFERENCE_UNSPECIFIED: Reference
 REFERENCE_BASE: Reference
 REFERENCE_FRAME: Reference
@@ -57,6 +70,13 @@ GRAVITY_MODE_UNSPECIFIED: GravityMode
 GRAVITY_MODE_AUTO: GravityMode
 GRAVITY_MODE_OFF: GravityMode
 GRAVITY_MODE_ON: GravityMode
+POSE_FORMAT_UNSPECIFIED: PoseFormat
+POSE_FORMAT_MATRIX: PoseFormat
+POSE_FORMAT_XYZ_QUAT: PoseFormat
+IK_SELECT_UNSPECIFIED: IkSelect
+IK_SELECT_SEED: IkSelect
+IK_SELECT_MANIPULABILITY: IkSelect
+IK_SELECT_LIMIT_MARGIN: IkSelect
 
 class JointDescription(_message.Message):
     __slots__ = ("name", "type", "lower", "upper")
@@ -575,3 +595,95 @@ class StreamResponse(_message.Message):
     sequence: int
     result: ComputeResponse
     def __init__(self, sequence: _Optional[int] = ..., result: _Optional[_Union[ComputeResponse, _Mapping]] = ...) -> None: ...
+
+class InverseKinematicsRequest(_message.Message):
+    __slots__ = ("robot", "targets", "batch_size", "format", "frame", "frames", "rows", "position_tolerance", "orientation_tolerance", "seeds", "seeds_rows", "max_iterations", "max_attempts", "rng_seed", "solutions", "select", "trajectory", "max_step")
+    ROBOT_FIELD_NUMBER: _ClassVar[int]
+    TARGETS_FIELD_NUMBER: _ClassVar[int]
+    BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
+    FORMAT_FIELD_NUMBER: _ClassVar[int]
+    FRAME_FIELD_NUMBER: _ClassVar[int]
+    FRAMES_FIELD_NUMBER: _ClassVar[int]
+    ROWS_FIELD_NUMBER: _ClassVar[int]
+    POSITION_TOLERANCE_FIELD_NUMBER: _ClassVar[int]
+    ORIENTATION_TOLERANCE_FIELD_NUMBER: _ClassVar[int]
+    SEEDS_FIELD_NUMBER: _ClassVar[int]
+    SEEDS_ROWS_FIELD_NUMBER: _ClassVar[int]
+    MAX_ITERATIONS_FIELD_NUMBER: _ClassVar[int]
+    MAX_ATTEMPTS_FIELD_NUMBER: _ClassVar[int]
+    RNG_SEED_FIELD_NUMBER: _ClassVar[int]
+    SOLUTIONS_FIELD_NUMBER: _ClassVar[int]
+    SELECT_FIELD_NUMBER: _ClassVar[int]
+    TRAJECTORY_FIELD_NUMBER: _ClassVar[int]
+    MAX_STEP_FIELD_NUMBER: _ClassVar[int]
+    robot: str
+    targets: _containers.RepeatedScalarFieldContainer[float]
+    batch_size: int
+    format: PoseFormat
+    frame: str
+    frames: _containers.RepeatedScalarFieldContainer[str]
+    rows: _containers.RepeatedScalarFieldContainer[str]
+    position_tolerance: float
+    orientation_tolerance: float
+    seeds: _containers.RepeatedScalarFieldContainer[float]
+    seeds_rows: int
+    max_iterations: int
+    max_attempts: int
+    rng_seed: int
+    solutions: int
+    select: IkSelect
+    trajectory: bool
+    max_step: float
+    def __init__(self, robot: _Optional[str] = ..., targets: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., format: _Optional[_Union[PoseFormat, str]] = ..., frame: _Optional[str] = ..., frames: _Optional[_Iterable[str]] = ..., rows: _Optional[_Iterable[str]] = ..., position_tolerance: _Optional[float] = ..., orientation_tolerance: _Optional[float] = ..., seeds: _Optional[_Iterable[float]] = ..., seeds_rows: _Optional[int] = ..., max_iterations: _Optional[int] = ..., max_attempts: _Optional[int] = ..., rng_seed: _Optional[int] = ..., solutions: _Optional[int] = ..., select: _Optional[_Union[IkSelect, str]] = ..., trajectory: _Optional[bool] = ..., max_step: _Optional[float] = ...) -> None: ...
+
+class IkSolution(_message.Message):
+    __slots__ = ("q", "position_error", "orientation_error")
+    Q_FIELD_NUMBER: _ClassVar[int]
+    POSITION_ERROR_FIELD_NUMBER: _ClassVar[int]
+    ORIENTATION_ERROR_FIELD_NUMBER: _ClassVar[int]
+    q: _containers.RepeatedScalarFieldContainer[float]
+    position_error: float
+    orientation_error: float
+    def __init__(self, q: _Optional[_Iterable[float]] = ..., position_error: _Optional[float] = ..., orientation_error: _Optional[float] = ...) -> None: ...
+
+class IkTargetResult(_message.Message):
+    __slots__ = ("q", "converged", "position_error", "orientation_error", "iterations", "attempts", "solutions")
+    Q_FIELD_NUMBER: _ClassVar[int]
+    CONVERGED_FIELD_NUMBER: _ClassVar[int]
+    POSITION_ERROR_FIELD_NUMBER: _ClassVar[int]
+    ORIENTATION_ERROR_FIELD_NUMBER: _ClassVar[int]
+    ITERATIONS_FIELD_NUMBER: _ClassVar[int]
+    ATTEMPTS_FIELD_NUMBER: _ClassVar[int]
+    SOLUTIONS_FIELD_NUMBER: _ClassVar[int]
+    q: _containers.RepeatedScalarFieldContainer[float]
+    converged: bool
+    position_error: float
+    orientation_error: float
+    iterations: int
+    attempts: int
+    solutions: _containers.RepeatedCompositeFieldContainer[IkSolution]
+    def __init__(self, q: _Optional[_Iterable[float]] = ..., converged: _Optional[bool] = ..., position_error: _Optional[float] = ..., orientation_error: _Optional[float] = ..., iterations: _Optional[int] = ..., attempts: _Optional[int] = ..., solutions: _Optional[_Iterable[_Union[IkSolution, _Mapping]]] = ...) -> None: ...
+
+class InverseKinematicsResponse(_message.Message):
+    __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "frames", "rows", "position_tolerance", "orientation_tolerance", "targets")
+    ROBOT_FIELD_NUMBER: _ClassVar[int]
+    ROBOT_ID_FIELD_NUMBER: _ClassVar[int]
+    BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
+    BATCHED_FIELD_NUMBER: _ClassVar[int]
+    DOF_FIELD_NUMBER: _ClassVar[int]
+    FRAMES_FIELD_NUMBER: _ClassVar[int]
+    ROWS_FIELD_NUMBER: _ClassVar[int]
+    POSITION_TOLERANCE_FIELD_NUMBER: _ClassVar[int]
+    ORIENTATION_TOLERANCE_FIELD_NUMBER: _ClassVar[int]
+    TARGETS_FIELD_NUMBER: _ClassVar[int]
+    robot: str
+    robot_id: str
+    batch_size: int
+    batched: bool
+    dof: int
+    frames: _containers.RepeatedScalarFieldContainer[str]
+    rows: _containers.RepeatedScalarFieldContainer[str]
+    position_tolerance: float
+    orientation_tolerance: float
+    targets: _containers.RepeatedCompositeFieldContainer[IkTargetResult]
+    def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., frames: _Optional[_Iterable[str]] = ..., rows: _Optional[_Iterable[str]] = ..., position_tolerance: _Optional[float] = ..., orientation_tolerance: _Optional[float] = ..., targets: _Optional[_Iterable[_Union[IkTargetResult, _Mapping]]] = ...) -> None: ...

@@ -275,6 +275,11 @@ class KinematicsStub:
                 request_serializer=kinserve_dot_v1_dot_kinserve__pb2.ComputeRequest.SerializeToString,
                 response_deserializer=kinserve_dot_v1_dot_kinserve__pb2.ComputeResponse.FromString,
                 _registered_method=True)
+        self.InverseKinematics = channel.unary_unary(
+                '/kinserve.v1.Kinematics/InverseKinematics',
+                request_serializer=kinserve_dot_v1_dot_kinserve__pb2.InverseKinematicsRequest.SerializeToString,
+                response_deserializer=kinserve_dot_v1_dot_kinserve__pb2.InverseKinematicsResponse.FromString,
+                _registered_method=True)
         self.Stream = channel.stream_stream(
                 '/kinserve.v1.Kinematics/Stream',
                 request_serializer=kinserve_dot_v1_dot_kinserve__pb2.StreamRequest.SerializeToString,
@@ -330,6 +335,15 @@ class KinematicsServicer:
         context.set_details('Method not implemented!')
         raise NotImplementedError('Method not implemented!')
 
+    def InverseKinematics(self, request, context):
+        """Position inverse kinematics: joint values that put one or several frames at
+        target poses, B targets per call. A target that cannot be reached is answered
+        with converged = false and its best attempt, never an error.
+        """
+        context.set_code(grpc.StatusCode.UNIMPLEMENTED)
+        context.set_details('Method not implemented!')
+        raise NotImplementedError('Method not implemented!')
+
     def Stream(self, request_iterator, context):
         """Control loops: the client streams configurations, the server answers each
         message, in order, as soon as it is computed (messages are processed one after
@@ -375,6 +389,11 @@ def add_KinematicsServicer_to_server(servicer, server):
                     servicer.Compute,
                     request_deserializer=kinserve_dot_v1_dot_kinserve__pb2.ComputeRequest.FromString,
                     response_serializer=kinserve_dot_v1_dot_kinserve__pb2.ComputeResponse.SerializeToString,
+            ),
+            'InverseKinematics': grpc.unary_unary_rpc_method_handler(
+                    servicer.InverseKinematics,
+                    request_deserializer=kinserve_dot_v1_dot_kinserve__pb2.InverseKinematicsRequest.FromString,
+                    response_serializer=kinserve_dot_v1_dot_kinserve__pb2.InverseKinematicsResponse.SerializeToString,
             ),
             'Stream': grpc.stream_stream_rpc_method_handler(
                     servicer.Stream,
@@ -545,6 +564,33 @@ class Kinematics:
             '/kinserve.v1.Kinematics/Compute',
             kinserve_dot_v1_dot_kinserve__pb2.ComputeRequest.SerializeToString,
             kinserve_dot_v1_dot_kinserve__pb2.ComputeResponse.FromString,
+            options,
+            channel_credentials,
+            insecure,
+            call_credentials,
+            compression,
+            wait_for_ready,
+            timeout,
+            metadata,
+            _registered_method=True)
+
+    @staticmethod
+    def InverseKinematics(request,
+            target,
+            options=(),
+            channel_credentials=None,
+            call_credentials=None,
+            insecure=False,
+            compression=None,
+            wait_for_ready=None,
+            timeout=None,
+            metadata=None):
+        return grpc.experimental.unary_unary(
+            request,
+            target,
+            '/kinserve.v1.Kinematics/InverseKinematics',
+            kinserve_dot_v1_dot_kinserve__pb2.InverseKinematicsRequest.SerializeToString,
+            kinserve_dot_v1_dot_kinserve__pb2.InverseKinematicsResponse.FromString,
             options,
             channel_credentials,
             insecure,
