@@ -85,6 +85,11 @@ check "Pinocchio fixtures of example-robot-data into $OUT (pinocchio_fixtures.py
 check "kinserve vs Pinocchio on example-robot-data, robots as tools/reference/expected_conformance.json" \
   cargo run --release --example conformance -- "$OUT" --expect tools/reference/expected_conformance.json "$@"
 
+check "release server for the IK check (cargo build --release --bin kinserve)" \
+  cargo build --release --locked --bin kinserve
+check "kinserve's position IK on the example-robot-data arms, every answer re-checked by Pinocchio (ik_conformance.py)" \
+  "$VENV/bin/python" tools/reference/ik_conformance.py --fixtures "$OUT" --server "${CARGO_TARGET_DIR:-target}/release/kinserve"
+
 finished=1
 if [[ ${#failed[@]} -eq 0 ]]; then
   step "conformance: passed"
