@@ -576,3 +576,167 @@ async fn grpc_answers_as_http_bit_for_bit() {
         );
     }
 }
+
+/// An IK stream: each message without seeds starts from the stream's last answer, and
+/// its answer is the unary call's with that seed, bit for bit; mixing IK with the
+/// other parts, or giving a twist to an IK message, is INVALID_ARGUMENT.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn an_ik_stream_seeds_each_message_from_its_last_answer() {
+    use kinserve::api::grpc::pb;
+    use kinserve::server::{ServerConfig, start};
+    let running = start(ServerConfig {
+        http_addr: "127.0.0.1:0".parse().expect("addr"),
+        grpc_addr: "127.0.0.1:0".parse().expect("addr"),
+        robots_dir: Some(common::robots_dir()),
+        threads: 2,
+        ..ServerConfig::default()
+    })
+    .await
+    .expect("start");
+    let mut grpc =
+        pb::kinematics_client::KinematicsClient::connect(format!("http://{}", running.grpc_addr))
+            .await
+            .expect("connect");
+    let model = common::bundled("panda.urdf");
+    let path: Vec<Vec<f64>> = (0..12)
+        .map(|k| {
+            let s = k as f64 / 11.0;
+            vec![
+                0.1 + 0.8 * s,
+                -0.3,
+                0.2 * s,
+                -2.2 + 0.5 * s,
+                0.1,
+                1.8,
+                0.4 - 0.6 * s,
+                0.01,
+            ]
+        })
+        .collect();
+    let flat = |p: &kinserve::math::Pose| {
+        let m = p.to_matrix();
+        (0..16).map(|k| m[(k / 4, k % 4)]).collect::<Vec<f64>>()
+    };
+    let targets: Vec<Vec<f64>> = path
+        .iter()
+        .map(|q| flat(&pose_of(&model, "panda_hand_tcp", q)))
+        .collect();
+    let options = pb::IkOptions {
+        frame: "panda_hand_tcp".into(),
+        ..Default::default()
+    };
+    let msgs: Vec<pb::StreamRequest> = targets
+        .iter()
+        .enumerate()
+        .map(|(k, t)| pb::StreamRequest {
+            settings: (k == 0).then(|| pb::StreamSettings {
+                robot: "panda".into(),
+                ik: Some(options.clone()),
+                ..Default::default()
+            }),
+            q: if k == 0 { path[0].clone() } else { Vec::new() },
+            targets: t.clone(),
+            sequence: 100 + k as u64,
+            ..Default::default()
+        })
+        .collect();
+    let mut answers = grpc
+        .stream(futures::stream::iter(msgs))
+        .await
+        .expect("stream")
+        .into_inner();
+    let mut previous = path[0].clone();
+    let mut k = 0;
+    while let Some(m) = answers.message().await.expect("answer") {
+        assert_eq!(m.sequence, 100 + k as u64);
+        assert!(m.result.is_none());
+        let ik = m.ik.expect("an ik answer");
+        let t = &ik.targets[0];
+        assert!(t.converged, "message {k}");
+        let unary = grpc
+            .inverse_kinematics(pb::InverseKinematicsRequest {
+                robot: "panda".into(),
+                targets: targets[k].clone(),
+                frame: "panda_hand_tcp".into(),
+                seeds: previous.clone(),
+                ..Default::default()
+            })
+            .await
+            .expect("unary")
+            .into_inner();
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(
+            bits(&t.q),
+            bits(&unary.targets[0].q),
+            "message {k}: stream vs unary with the last answer as seed"
+        );
+        let step =
+            t.q.iter()
+                .zip(&previous)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+        assert!(step < 0.5, "message {k}: moved {step} from the last answer");
+        previous = t.q.clone();
+        k += 1;
+    }
+    assert_eq!(k, targets.len());
+
+    for (settings, extra, needle) in [
+        (
+            pb::StreamSettings {
+                robot: "panda".into(),
+                ik: Some(options.clone()),
+                fk: Some(pb::FkOptions::default()),
+                ..Default::default()
+            },
+            pb::StreamRequest::default(),
+            "settings.ik",
+        ),
+        (
+            pb::StreamSettings {
+                robot: "panda".into(),
+                ik: Some(options.clone()),
+                ..Default::default()
+            },
+            pb::StreamRequest {
+                twist: vec![0.0; 6],
+                ..Default::default()
+            },
+            "twist",
+        ),
+        (
+            pb::StreamSettings {
+                robot: "panda".into(),
+                fk: Some(pb::FkOptions::default()),
+                ..Default::default()
+            },
+            pb::StreamRequest {
+                q: vec![0.0; 8],
+                ..Default::default()
+            },
+            "targets",
+        ),
+    ] {
+        let msg = pb::StreamRequest {
+            settings: Some(settings),
+            targets: if needle == "targets" {
+                targets[0].clone()
+            } else {
+                extra.targets.clone()
+            },
+            ..extra
+        };
+        let mut s = grpc
+            .stream(futures::stream::iter(vec![msg]))
+            .await
+            .expect("stream")
+            .into_inner();
+        let e = s.message().await.expect_err("refused");
+        assert_eq!(e.code(), tonic::Code::InvalidArgument, "{}", e.message());
+        assert!(
+            e.message().contains(needle),
+            "`{}` should name `{needle}`",
+            e.message()
+        );
+    }
+}

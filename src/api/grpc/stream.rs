@@ -9,7 +9,7 @@ pub(super) async fn run_stream(
     tx: mpsc::Sender<Result<pb::StreamResponse, Status>>,
     deadline: Option<Deadline>,
 ) {
-    let mut settings: Option<pb::StreamSettings> = None;
+    let mut state = StreamState::default();
     let expired = async {
         match deadline {
             Some(d) => tokio::time::sleep_until(d.answer.into()).await,
@@ -41,7 +41,7 @@ pub(super) async fn run_stream(
             }
         };
         let t = Instant::now();
-        let r = stream_one(&service, &mut settings, msg, deadline).await;
+        let r = stream_one(&service, &mut state, msg, deadline).await;
         let label = match &r {
             Ok(_) => "ok",
             Err(e) => code_of(e).1,
@@ -63,24 +63,62 @@ pub(super) async fn run_stream(
     }
 }
 
+/// What a stream keeps between its messages.
+#[derive(Default)]
+pub(super) struct StreamState {
+    /// The settings in force.
+    settings: Option<pb::StreamSettings>,
+    /// The q of the last target of the last IK answer, when it converged: the seed of
+    /// the next IK message that gives none.
+    last_ik_q: Option<Vec<f64>>,
+}
+
 /// One stream message: settings (new or kept) + this message's inputs.
 pub(super) async fn stream_one(
     service: &Service,
-    settings: &mut Option<pb::StreamSettings>,
-    msg: pb::StreamRequest,
+    state: &mut StreamState,
+    mut msg: pb::StreamRequest,
     deadline: Option<Deadline>,
 ) -> Result<pb::StreamResponse, Error> {
-    if let Some(s) = msg.settings {
+    if let Some(s) = msg.settings.take() {
         robot_key(&s.robot)
             .map_err(|_| Error::invalid("settings.robot", "give a robot name or id"))?;
-        *settings = Some(s);
+        let asks_parts = s.fk.is_some()
+            || s.jacobian.is_some()
+            || s.inverse_velocity.is_some()
+            || s.singularity.is_some()
+            || s.static_torque.is_some();
+        if s.ik.is_some() && asks_parts {
+            return Err(Error::invalid(
+                "settings.ik",
+                "a stream computes either IK or the other parts: give `ik` alone",
+            ));
+        }
+        if state
+            .settings
+            .as_ref()
+            .is_some_and(|old| old.robot != s.robot)
+        {
+            state.last_ik_q = None;
+        }
+        state.settings = Some(s);
     }
-    let Some(s) = settings.as_ref() else {
+    let Some(s) = state.settings.as_ref() else {
         return Err(Error::invalid(
             "settings",
             "the first message of a stream must carry the settings (robot and parts)",
         ));
     };
+    if let Some(o) = &s.ik {
+        let (robot, o) = (s.robot.clone(), o.clone());
+        return stream_ik(service, &robot, o, &mut state.last_ik_q, msg, deadline).await;
+    }
+    if !msg.targets.is_empty() {
+        return Err(Error::invalid(
+            "targets",
+            "the stream settings ask for no ik, so this message cannot give targets",
+        ));
+    }
     let mut parts = Parts {
         fk: s.fk.clone(),
         jacobian: s.jacobian.clone(),
@@ -123,5 +161,70 @@ pub(super) async fn stream_one(
     Ok(pb::StreamResponse {
         sequence: msg.sequence,
         result: Some(compute_response(out)),
+        ik: None,
+    })
+}
+
+/// One IK message of a stream: the settings' options, this message's targets and
+/// seeds (its `q`, else the stream's last converged answer, else the default).
+async fn stream_ik(
+    service: &Service,
+    robot: &str,
+    o: pb::IkOptions,
+    last: &mut Option<Vec<f64>>,
+    msg: pb::StreamRequest,
+    deadline: Option<Deadline>,
+) -> Result<pb::StreamResponse, Error> {
+    for (given, field) in [
+        (!msg.twist.is_empty() || msg.twist_rows != 0, "twist"),
+        (
+            !msg.nullspace.is_empty() || msg.nullspace_rows != 0,
+            "nullspace",
+        ),
+        (!msg.wrench.is_empty() || msg.wrench_rows != 0, "wrench"),
+    ] {
+        if given {
+            return Err(Error::invalid(
+                field,
+                format!("an IK stream message takes targets and seeds (q), not {field}"),
+            ));
+        }
+    }
+    let (seeds, seeds_rows) = if msg.q.is_empty() {
+        (last.clone().unwrap_or_default(), 0)
+    } else {
+        // n values seed every target; more are one row per target.
+        let n = service.registry.get(robot)?.model.dof();
+        let rows = if msg.q.len() == n { 0 } else { msg.batch_size };
+        (msg.q, rows)
+    };
+    let req = pb::InverseKinematicsRequest {
+        robot: robot.to_string(),
+        targets: msg.targets,
+        batch_size: msg.batch_size,
+        format: o.format,
+        frame: o.frame,
+        frames: o.frames,
+        rows: o.rows,
+        position_tolerance: o.position_tolerance,
+        orientation_tolerance: o.orientation_tolerance,
+        seeds,
+        seeds_rows,
+        max_iterations: o.max_iterations,
+        max_attempts: o.max_attempts,
+        rng_seed: o.rng_seed,
+        solutions: o.solutions,
+        select: o.select,
+        trajectory: o.trajectory,
+        max_step: o.max_step,
+    };
+    let out = crate::api::wire::inverse_kinematics_message(service, req, deadline).await?;
+    if let Some(t) = out.targets.last().filter(|t| t.converged) {
+        *last = Some(t.q.clone());
+    }
+    Ok(pb::StreamResponse {
+        sequence: msg.sequence,
+        result: None,
+        ik: Some(out),
     })
 }

@@ -549,23 +549,25 @@ class ComputeResponse(_message.Message):
     def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., fk: _Optional[_Union[FkResult, _Mapping]] = ..., jacobian: _Optional[_Union[JacobianResult, _Mapping]] = ..., inverse_velocity: _Optional[_Union[InverseVelocityResult, _Mapping]] = ..., singularity: _Optional[_Union[SingularityResult, _Mapping]] = ..., static_torque: _Optional[_Union[StaticTorqueResult, _Mapping]] = ...) -> None: ...
 
 class StreamSettings(_message.Message):
-    __slots__ = ("robot", "fk", "jacobian", "inverse_velocity", "singularity", "static_torque")
+    __slots__ = ("robot", "fk", "jacobian", "inverse_velocity", "singularity", "static_torque", "ik")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     FK_FIELD_NUMBER: _ClassVar[int]
     JACOBIAN_FIELD_NUMBER: _ClassVar[int]
     INVERSE_VELOCITY_FIELD_NUMBER: _ClassVar[int]
     SINGULARITY_FIELD_NUMBER: _ClassVar[int]
     STATIC_TORQUE_FIELD_NUMBER: _ClassVar[int]
+    IK_FIELD_NUMBER: _ClassVar[int]
     robot: str
     fk: FkOptions
     jacobian: JacobianOptions
     inverse_velocity: InverseVelocityOptions
     singularity: SingularityOptions
     static_torque: StaticTorqueOptions
-    def __init__(self, robot: _Optional[str] = ..., fk: _Optional[_Union[FkOptions, _Mapping]] = ..., jacobian: _Optional[_Union[JacobianOptions, _Mapping]] = ..., inverse_velocity: _Optional[_Union[InverseVelocityOptions, _Mapping]] = ..., singularity: _Optional[_Union[SingularityOptions, _Mapping]] = ..., static_torque: _Optional[_Union[StaticTorqueOptions, _Mapping]] = ...) -> None: ...
+    ik: IkOptions
+    def __init__(self, robot: _Optional[str] = ..., fk: _Optional[_Union[FkOptions, _Mapping]] = ..., jacobian: _Optional[_Union[JacobianOptions, _Mapping]] = ..., inverse_velocity: _Optional[_Union[InverseVelocityOptions, _Mapping]] = ..., singularity: _Optional[_Union[SingularityOptions, _Mapping]] = ..., static_torque: _Optional[_Union[StaticTorqueOptions, _Mapping]] = ..., ik: _Optional[_Union[IkOptions, _Mapping]] = ...) -> None: ...
 
 class StreamRequest(_message.Message):
-    __slots__ = ("settings", "q", "batch_size", "twist", "twist_rows", "nullspace", "nullspace_rows", "wrench", "wrench_rows", "sequence")
+    __slots__ = ("settings", "q", "batch_size", "twist", "twist_rows", "nullspace", "nullspace_rows", "wrench", "wrench_rows", "sequence", "targets")
     SETTINGS_FIELD_NUMBER: _ClassVar[int]
     Q_FIELD_NUMBER: _ClassVar[int]
     BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
@@ -576,6 +578,7 @@ class StreamRequest(_message.Message):
     WRENCH_FIELD_NUMBER: _ClassVar[int]
     WRENCH_ROWS_FIELD_NUMBER: _ClassVar[int]
     SEQUENCE_FIELD_NUMBER: _ClassVar[int]
+    TARGETS_FIELD_NUMBER: _ClassVar[int]
     settings: StreamSettings
     q: _containers.RepeatedScalarFieldContainer[float]
     batch_size: int
@@ -586,15 +589,18 @@ class StreamRequest(_message.Message):
     wrench: _containers.RepeatedScalarFieldContainer[float]
     wrench_rows: int
     sequence: int
-    def __init__(self, settings: _Optional[_Union[StreamSettings, _Mapping]] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., twist: _Optional[_Iterable[float]] = ..., twist_rows: _Optional[int] = ..., nullspace: _Optional[_Iterable[float]] = ..., nullspace_rows: _Optional[int] = ..., wrench: _Optional[_Iterable[float]] = ..., wrench_rows: _Optional[int] = ..., sequence: _Optional[int] = ...) -> None: ...
+    targets: _containers.RepeatedScalarFieldContainer[float]
+    def __init__(self, settings: _Optional[_Union[StreamSettings, _Mapping]] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., twist: _Optional[_Iterable[float]] = ..., twist_rows: _Optional[int] = ..., nullspace: _Optional[_Iterable[float]] = ..., nullspace_rows: _Optional[int] = ..., wrench: _Optional[_Iterable[float]] = ..., wrench_rows: _Optional[int] = ..., sequence: _Optional[int] = ..., targets: _Optional[_Iterable[float]] = ...) -> None: ...
 
 class StreamResponse(_message.Message):
-    __slots__ = ("sequence", "result")
+    __slots__ = ("sequence", "result", "ik")
     SEQUENCE_FIELD_NUMBER: _ClassVar[int]
     RESULT_FIELD_NUMBER: _ClassVar[int]
+    IK_FIELD_NUMBER: _ClassVar[int]
     sequence: int
     result: ComputeResponse
-    def __init__(self, sequence: _Optional[int] = ..., result: _Optional[_Union[ComputeResponse, _Mapping]] = ...) -> None: ...
+    ik: InverseKinematicsResponse
+    def __init__(self, sequence: _Optional[int] = ..., result: _Optional[_Union[ComputeResponse, _Mapping]] = ..., ik: _Optional[_Union[InverseKinematicsResponse, _Mapping]] = ...) -> None: ...
 
 class InverseKinematicsRequest(_message.Message):
     __slots__ = ("robot", "targets", "batch_size", "format", "frame", "frames", "rows", "position_tolerance", "orientation_tolerance", "seeds", "seeds_rows", "max_iterations", "max_attempts", "rng_seed", "solutions", "select", "trajectory", "max_step")
@@ -635,6 +641,36 @@ class InverseKinematicsRequest(_message.Message):
     trajectory: bool
     max_step: float
     def __init__(self, robot: _Optional[str] = ..., targets: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., format: _Optional[_Union[PoseFormat, str]] = ..., frame: _Optional[str] = ..., frames: _Optional[_Iterable[str]] = ..., rows: _Optional[_Iterable[str]] = ..., position_tolerance: _Optional[float] = ..., orientation_tolerance: _Optional[float] = ..., seeds: _Optional[_Iterable[float]] = ..., seeds_rows: _Optional[int] = ..., max_iterations: _Optional[int] = ..., max_attempts: _Optional[int] = ..., rng_seed: _Optional[int] = ..., solutions: _Optional[int] = ..., select: _Optional[_Union[IkSelect, str]] = ..., trajectory: _Optional[bool] = ..., max_step: _Optional[float] = ...) -> None: ...
+
+class IkOptions(_message.Message):
+    __slots__ = ("format", "frame", "frames", "rows", "position_tolerance", "orientation_tolerance", "max_iterations", "max_attempts", "rng_seed", "solutions", "select", "trajectory", "max_step")
+    FORMAT_FIELD_NUMBER: _ClassVar[int]
+    FRAME_FIELD_NUMBER: _ClassVar[int]
+    FRAMES_FIELD_NUMBER: _ClassVar[int]
+    ROWS_FIELD_NUMBER: _ClassVar[int]
+    POSITION_TOLERANCE_FIELD_NUMBER: _ClassVar[int]
+    ORIENTATION_TOLERANCE_FIELD_NUMBER: _ClassVar[int]
+    MAX_ITERATIONS_FIELD_NUMBER: _ClassVar[int]
+    MAX_ATTEMPTS_FIELD_NUMBER: _ClassVar[int]
+    RNG_SEED_FIELD_NUMBER: _ClassVar[int]
+    SOLUTIONS_FIELD_NUMBER: _ClassVar[int]
+    SELECT_FIELD_NUMBER: _ClassVar[int]
+    TRAJECTORY_FIELD_NUMBER: _ClassVar[int]
+    MAX_STEP_FIELD_NUMBER: _ClassVar[int]
+    format: PoseFormat
+    frame: str
+    frames: _containers.RepeatedScalarFieldContainer[str]
+    rows: _containers.RepeatedScalarFieldContainer[str]
+    position_tolerance: float
+    orientation_tolerance: float
+    max_iterations: int
+    max_attempts: int
+    rng_seed: int
+    solutions: int
+    select: IkSelect
+    trajectory: bool
+    max_step: float
+    def __init__(self, format: _Optional[_Union[PoseFormat, str]] = ..., frame: _Optional[str] = ..., frames: _Optional[_Iterable[str]] = ..., rows: _Optional[_Iterable[str]] = ..., position_tolerance: _Optional[float] = ..., orientation_tolerance: _Optional[float] = ..., max_iterations: _Optional[int] = ..., max_attempts: _Optional[int] = ..., rng_seed: _Optional[int] = ..., solutions: _Optional[int] = ..., select: _Optional[_Union[IkSelect, str]] = ..., trajectory: _Optional[bool] = ..., max_step: _Optional[float] = ...) -> None: ...
 
 class IkSolution(_message.Message):
     __slots__ = ("q", "position_error", "orientation_error")
