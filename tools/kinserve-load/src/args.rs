@@ -130,6 +130,9 @@ pub(crate) enum Op {
     Singularity,
     StaticTorque,
     Compute,
+    /// Position IK: the targets are the FK (by the server under test, before the run)
+    /// of the random configurations, solved from the default seed.
+    Ik,
     Health,
 }
 
@@ -143,6 +146,7 @@ impl Op {
             Op::Singularity => "singularity",
             Op::StaticTorque => "static-torque",
             Op::Compute => "compute",
+            Op::Ik => "ik",
             Op::Health => "health",
         }
     }
@@ -156,6 +160,7 @@ impl Op {
             Op::Singularity => &[Part::Singularity],
             Op::StaticTorque => &[Part::Torque],
             Op::Compute => &[Part::Fk, Part::Jacobian, Part::Singularity, Part::Torque],
+            Op::Ik => &[Part::Ik],
             Op::Health => &[],
         }
     }
@@ -168,6 +173,7 @@ pub(crate) enum Part {
     Velocity,
     Singularity,
     Torque,
+    Ik,
 }
 
 /// Body encoding of the HTTP transport.
@@ -330,6 +336,7 @@ mod tests {
             "singularity",
             "static-torque",
             "compute",
+            "ik",
             "health",
         ] {
             assert_eq!(parse(&["--op", op]).expect(op).op.name(), op);
@@ -350,7 +357,7 @@ mod tests {
             &["--requests", "0"],
             &["--duration", "0s"],
             &["--rate", "0"],
-            &["--op", "ik"],
+            &["--op", "teleport"],
             &["--transport", "udp"],
             &["--spawn-server", "--target", "127.0.0.1:1"],
         ] {

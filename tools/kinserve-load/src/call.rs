@@ -35,6 +35,10 @@ pub(crate) enum Prepared {
         robot: String,
         reqs: Vec<ComputeRequest>,
     },
+    InprocIk {
+        robot: String,
+        reqs: Vec<kinserve::service::IkRequest>,
+    },
     InprocHealth,
 }
 
@@ -45,6 +49,7 @@ impl Prepared {
             Prepared::Grpc(v) => v.len(),
             Prepared::Http { bodies, .. } => bodies.len(),
             Prepared::Inproc { reqs, .. } => reqs.len(),
+            Prepared::InprocIk { reqs, .. } => reqs.len(),
             Prepared::GrpcHealth | Prepared::HttpHealth { .. } | Prepared::InprocHealth => 1,
         }
         .max(1)
@@ -125,6 +130,9 @@ pub(crate) async fn call(
         (Conn::Http(client), Prepared::HttpHealth { url }) => http::health(client, url).await,
         (Conn::Inproc(service), Prepared::Inproc { robot, reqs }) => {
             inproc::call(service, robot, variant(reqs, i)?, ex).await
+        }
+        (Conn::Inproc(service), Prepared::InprocIk { robot, reqs }) => {
+            inproc::call_ik(service, robot, variant(reqs, i)?, ex).await
         }
         (Conn::Inproc(service), Prepared::InprocHealth) => inproc::health(service),
         _ => Err(Failure::new(

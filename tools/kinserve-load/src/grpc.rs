@@ -57,6 +57,8 @@ pub(crate) enum GrpcCall {
     Singularity(pb::SingularityRequest),
     Torque(pb::StaticTorqueRequest),
     Compute(Box<pb::ComputeRequest>),
+    /// An `InverseKinematicsRequest` (its `targets`: B 4×4 poses, rows first).
+    Ik(pb::InverseKinematicsRequest),
 }
 
 pub(crate) fn failure(s: &tonic::Status) -> Failure {
@@ -162,6 +164,13 @@ fn request(w: &Workload, q: Vec<f64>, batch_size: u32) -> Result<GrpcCall, Strin
             batch_size,
             ..Default::default()
         }),
+        Op::Ik => GrpcCall::Ik(pb::InverseKinematicsRequest {
+            robot,
+            targets: q,
+            batch_size,
+            frame,
+            ..Default::default()
+        }),
         Op::Compute => GrpcCall::Compute(Box::new(pb::ComputeRequest {
             robot,
             q,
@@ -225,7 +234,34 @@ async fn send(conn: &mut GrpcConn, call: &GrpcCall) -> Result<(u32, usize), toni
             let r = kin.compute(m.as_ref().clone()).await?.into_inner();
             (r.batch_size, compute_values(&r))
         }
+        GrpcCall::Ik(m) => {
+            let r = kin.inverse_kinematics(m.clone()).await?.into_inner();
+            (r.batch_size, r.targets.iter().map(|t| t.q.len()).sum())
+        }
     })
+}
+
+/// The poses (B×16, rows first) of `frame` at the B configurations `q`, by the
+/// server's FK: the targets of `--op ik`.
+pub(crate) async fn fk_poses(
+    g: &mut GrpcConn,
+    robot: &str,
+    q: Vec<f64>,
+    batch: u32,
+    frame: &str,
+) -> Result<Vec<f64>, String> {
+    let r = g
+        .kin
+        .forward_kinematics(pb::ForwardKinematicsRequest {
+            robot: robot.into(),
+            q,
+            batch_size: batch,
+            frames: vec![frame.into()],
+        })
+        .await
+        .map_err(|s| format!("the targets' FK: {:?}: {}", s.code(), s.message()))?
+        .into_inner();
+    Ok(r.fk.map(|f| f.poses).unwrap_or_default())
 }
 
 /// One `Kinematics.ForwardKinematics` call as plain HTTP/2 on the channel (see
@@ -304,6 +340,19 @@ mod tests {
 
     fn calls_of(op: Op, batches: &[Vec<f64>]) -> Vec<GrpcCall> {
         calls(&workload(op), batches).expect("built")
+    }
+
+    #[test]
+    fn ik_requests_carry_the_targets_and_the_frame() {
+        let targets: Vec<f64> = (0..32).map(f64::from).collect();
+        let calls = calls_of(Op::Ik, std::slice::from_ref(&targets));
+        let GrpcCall::Ik(m) = &calls[0] else {
+            panic!("an IK call");
+        };
+        assert_eq!(
+            (m.targets.as_slice(), m.batch_size, m.frame.as_str()),
+            (&targets[..], 2, "hand")
+        );
     }
 
     #[test]

@@ -127,9 +127,15 @@ fn json_bodies(w: &Workload, batches: &[Vec<f64>]) -> Result<Vec<Bytes>, String>
     batches
         .iter()
         .map(|q| {
-            let rows: Vec<&[f64]> = q.chunks(n).collect();
             let mut body = serde_json::Map::new();
-            body.insert("q".into(), json!(rows));
+            if w.op == Op::Ik {
+                // B 4×4 targets, rows first.
+                let poses: Vec<Vec<&[f64]>> = q.chunks(16).map(|p| p.chunks(4).collect()).collect();
+                body.insert("targets".into(), json!(poses));
+            } else {
+                let rows: Vec<&[f64]> = q.chunks(n).collect();
+                body.insert("q".into(), json!(rows));
+            }
             options(w, &mut body);
             serde_json::to_vec(&body)
                 .map(Bytes::from)
@@ -147,7 +153,7 @@ fn options(w: &Workload, body: &mut serde_json::Map<String, serde_json::Value>) 
                 body.insert("frames".into(), json!(f));
             }
         }
-        Op::Jacobian | Op::Singularity => {
+        Op::Jacobian | Op::Singularity | Op::Ik => {
             if let Some(f) = frame() {
                 body.insert("frame".into(), f);
             }
@@ -186,6 +192,46 @@ fn proto_bodies(w: &Workload, batches: &[Vec<f64>]) -> Result<Vec<Bytes>, String
             _ => Err("--http-body protobuf serves --op fk and --op compute".to_string()),
         })
         .collect()
+}
+
+/// The poses (B×16, rows first) of `frame` at the B configurations `q` (B×n), by the
+/// server's FK at `fk_url`: the targets of `--op ik`.
+pub(crate) async fn fk_poses(
+    client: &reqwest::Client,
+    fk_url: &str,
+    q: &[f64],
+    n: usize,
+    frame: &str,
+) -> Result<Vec<f64>, String> {
+    let rows: Vec<&[f64]> = q.chunks(n.max(1)).collect();
+    let body = json!({"q": rows, "frames": [frame]});
+    let resp = client
+        .post(fk_url)
+        .header("content-type", "application/json")
+        .body(body.to_string())
+        .send()
+        .await
+        .map_err(|e| format!("the targets' FK: {e}"))?;
+    let status = resp.status();
+    let bytes = resp
+        .bytes()
+        .await
+        .map_err(|e| format!("the targets' FK: {e}"))?;
+    let v: serde_json::Value =
+        serde_json::from_slice(&bytes).map_err(|e| format!("the targets' FK: {e}"))?;
+    if !status.is_success() {
+        return Err(format!("the targets' FK: {status} {v}"));
+    }
+    let mut out = Vec::with_capacity(rows.len() * 16);
+    fn flatten(v: &serde_json::Value, out: &mut Vec<f64>) {
+        match v {
+            serde_json::Value::Array(a) => a.iter().for_each(|x| flatten(x, out)),
+            serde_json::Value::Number(x) => out.push(x.as_f64().unwrap_or(f64::NAN)),
+            _ => {}
+        }
+    }
+    flatten(&v["poses"], &mut out);
+    Ok(out)
 }
 
 /// POSTs `body` to `url` and checks the answer.
@@ -245,6 +291,21 @@ pub(crate) async fn health(client: &reqwest::Client, url: &str) -> Result<(), Fa
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn ik_bodies_carry_4x4_targets_and_the_frame() {
+        let w = workload(Op::Ik, Some("hand"));
+        let targets: Vec<f64> = (0..32).map(f64::from).collect();
+        let b = json_bodies(&w, &[targets]).expect("built");
+        let v: serde_json::Value = serde_json::from_slice(&b[0]).expect("json");
+        assert_eq!(v["targets"][1][2], json!([24.0, 25.0, 26.0, 27.0]));
+        assert_eq!(v["targets"].as_array().map(Vec::len), Some(2));
+        assert_eq!(v["frame"], json!("hand"));
+        assert!(v.get("q").is_none());
+        // 2 tolerances + per target q (n = 2) and five scalars.
+        assert_eq!(w.expected_json(), 2 + 2 * (2 + 5));
+        assert_eq!(w.expected_typed(), 2 * 2);
+    }
 
     fn workload(op: Op, frame: Option<&str>) -> Workload {
         Workload {

@@ -4,8 +4,8 @@
 use std::sync::Arc;
 
 use kinserve::service::{
-    ComputeRequest, ComputeResponse, FkSpec, JacobianSpec, Limits, Matrix, Service,
-    SingularitySpec, TorqueSpec, VelocitySpec,
+    ComputeRequest, ComputeResponse, FkSpec, IkRequest, JacobianSpec, Limits, Matrix, PoseFormat,
+    Service, SingularitySpec, TorqueSpec, VelocitySpec,
 };
 
 use crate::args::{Args, Op};
@@ -79,6 +79,8 @@ pub(crate) fn requests(w: &Workload, batches: &[Vec<f64>]) -> Result<Vec<Compute
                 Op::InverseVelocity => req.inverse_velocity = Some(velocity(w)),
                 Op::Singularity => req.singularity = Some(sing()),
                 Op::StaticTorque => req.static_torque = Some(TorqueSpec::default()),
+                // Built by `ik_requests`.
+                Op::Ik => {}
                 Op::Compute => {
                     req.fk = Some(fk());
                     req.jacobian = Some(jac());
@@ -89,6 +91,70 @@ pub(crate) fn requests(w: &Workload, batches: &[Vec<f64>]) -> Result<Vec<Compute
             Ok(req)
         })
         .collect()
+}
+
+/// The IK requests of `w`, one per batch of B targets (B×16, rows first).
+pub(crate) fn ik_requests(w: &Workload, targets: &[Vec<f64>]) -> Result<Vec<IkRequest>, String> {
+    targets
+        .iter()
+        .map(|t| {
+            Ok(IkRequest {
+                targets: Matrix::batch("targets", t.clone(), w.batch).map_err(|e| e.to_string())?,
+                format: PoseFormat::Matrix,
+                frames: w.frame.clone().into_iter().collect(),
+                rows: Default::default(),
+                position_tolerance: None,
+                orientation_tolerance: None,
+                seeds: None,
+                max_iterations: None,
+                max_attempts: None,
+                rng_seed: None,
+                solutions: None,
+                select: Default::default(),
+                trajectory: false,
+                max_step: None,
+            })
+        })
+        .collect()
+}
+
+/// Solves `req` and checks the answer.
+pub(crate) async fn call_ik(
+    service: &Service,
+    robot: &str,
+    req: &IkRequest,
+    ex: &Expect,
+) -> Result<(), Failure> {
+    let r = service
+        .inverse_kinematics(robot, req.clone(), None)
+        .await
+        .map_err(|e| Failure::new(format!("inproc {}", error_label(&e)), e.to_string()))?;
+    let batch = u32::try_from(r.targets.len()).unwrap_or(u32::MAX);
+    let values = r.targets.iter().map(|t| t.solutions[0].q.len()).sum();
+    check_typed(batch, values, ex)
+}
+
+/// The poses (B×16, rows first) of `frame` at the B configurations `q`: the targets
+/// of `--op ik`.
+pub(crate) async fn fk_poses(
+    service: &Service,
+    robot: &str,
+    q: &[f64],
+    batch: usize,
+    frame: &str,
+) -> Result<Vec<f64>, String> {
+    let req = ComputeRequest {
+        q: Some(Matrix::batch("q", q.to_vec(), batch).map_err(|e| e.to_string())?),
+        fk: Some(FkSpec {
+            frames: Some(vec![frame.to_string()]),
+        }),
+        ..Default::default()
+    };
+    let r = service
+        .compute(robot, req, None)
+        .await
+        .map_err(|e| format!("the targets' FK: {e}"))?;
+    Ok(r.fk.map(|f| f.poses).unwrap_or_default())
 }
 
 fn velocity(w: &Workload) -> VelocitySpec {

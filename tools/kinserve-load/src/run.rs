@@ -71,7 +71,11 @@ pub(crate) async fn load(args: &Args, spawned: Option<&Running>) -> Result<bool,
     } = connect(args, spawned, concurrency, connections).await?;
 
     // The workload and its requests, built once.
-    let (workload, batches) = Workload::resolve(args, info.as_ref());
+    let (workload, mut batches) = Workload::resolve(args, info.as_ref());
+    let mut conns = conns;
+    if args.op == Op::Ik {
+        batches = ik_targets(&mut conns, target, &workload, info.as_ref(), batches).await?;
+    }
     let prepared = Arc::new(prepare(args, target, &workload, &batches)?);
     drop(batches);
     let ex = workload.expect();
@@ -90,6 +94,48 @@ pub(crate) async fn load(args: &Args, spawned: Option<&Running>) -> Result<bool,
     Ok(totals.ok > 0)
 }
 
+/// The targets of `--op ik`: the poses of the workload's frame (or the robot's single
+/// tip) at each batch of random configurations, by the FK of the server under test
+/// over the first connection (B×16 per batch, rows first).
+async fn ik_targets(
+    conns: &mut [Conn],
+    target: Option<SocketAddr>,
+    w: &Workload,
+    info: Option<&crate::workload::RobotInfo>,
+    batches: Vec<Vec<f64>>,
+) -> Result<Vec<Vec<f64>>, String> {
+    let frame = w
+        .frame
+        .clone()
+        .or_else(|| info.and_then(|i| i.tips.first().cloned()))
+        .ok_or("--op ik: the robot has no tip; give --frame")?;
+    let batch = u32::try_from(w.batch).map_err(|_| format!("--batch {} is too large", w.batch))?;
+    let conn = conns.first_mut().ok_or("no connection")?;
+    let mut out = Vec::with_capacity(batches.len());
+    for q in batches {
+        let poses = match conn {
+            Conn::Grpc(g) => grpc::fk_poses(g, &w.robot, q, batch, &frame).await?,
+            Conn::Http(client) => {
+                let addr = target.ok_or("HTTP without a server address")?;
+                let url = format!("http://{addr}/v1/robots/{}/fk", w.robot);
+                http::fk_poses(client, &url, &q, w.dof, &frame).await?
+            }
+            Conn::Inproc(service) => {
+                inproc::fk_poses(service, &w.robot, &q, w.batch, &frame).await?
+            }
+        };
+        if poses.len() != w.batch * 16 {
+            return Err(format!(
+                "the targets' FK answered {} values for {} poses",
+                poses.len(),
+                w.batch
+            ));
+        }
+        out.push(poses);
+    }
+    Ok(out)
+}
+
 /// Every request of the run, built once for the transport.
 fn prepare(
     args: &Args,
@@ -103,6 +149,10 @@ fn prepare(
         (Transport::Grpc, true, _) => Prepared::GrpcHealth,
         (Transport::Http, _, Some(addr)) => http::prepare(args, addr, w, batches)?,
         (Transport::Http, _, None) => return Err("HTTP without a server address".into()),
+        (Transport::Inproc, false, _) if args.op == Op::Ik => Prepared::InprocIk {
+            robot: args.robot.clone(),
+            reqs: inproc::ik_requests(w, batches)?,
+        },
         (Transport::Inproc, false, _) => Prepared::Inproc {
             robot: args.robot.clone(),
             reqs: inproc::requests(w, batches)?,

@@ -99,6 +99,8 @@ impl Workload {
             Part::Jacobian => b * 6 * n,
             Part::Velocity | Part::Torque => b * n,
             Part::Singularity => b * 6.min(n),
+            // q per target.
+            Part::Ik => b * n,
         }
     }
 
@@ -115,6 +117,9 @@ impl Workload {
             Part::Singularity => 1 + b * (m.min(n) + 3 + m + n + usize::from(m == n)),
             // torque and gravity torque (gravity is on without a wrench), gravity vector.
             Part::Torque => 2 * b * n + 3,
+            // the two tolerances; per target q, converged, both errors, iterations,
+            // attempts.
+            Part::Ik => 2 + b * (n + 5),
         }
     }
 
