@@ -245,6 +245,7 @@ enum Rpc {
     Singularity(pb::SingularityRequest),
     Torque(pb::StaticTorqueRequest),
     Compute(pb::ComputeRequest),
+    Ik(pb::InverseKinematicsRequest),
     Stream(Vec<pb::StreamRequest>),
     Upload(pb::UploadRequest),
     Get(pb::GetRequest),
@@ -428,6 +429,22 @@ async fn call_grpc(c: &Clients, rpc: Rpc) -> Result<GrpcAnswer, Status> {
             })
         }
         Rpc::Compute(r) => numbers(kin.compute(r).await?.into_inner()),
+        Rpc::Ik(r) => {
+            let r = kin.inverse_kinematics(r).await?.into_inner();
+            let mut numbers = Vec::new();
+            for t in &r.targets {
+                add(&mut numbers, "ik.q", &t.q);
+                add(
+                    &mut numbers,
+                    "ik.errors",
+                    &[t.position_error, t.orientation_error],
+                );
+            }
+            GrpcAnswer {
+                numbers,
+                uploaded: None,
+            }
+        }
         Rpc::Stream(msgs) => {
             let mut answers = kin.stream(tokio_stream::iter(msgs)).await?.into_inner();
             let mut out = GrpcAnswer::default();
@@ -502,7 +519,7 @@ const UPLOAD_PATH: &str = "/kinserve.v1.Robots/Upload";
 // ---------------------------------------------------------------- the table
 
 /// The number of kinds of bad input in [`cases`] (the README quotes it).
-const KINDS: usize = 158;
+const KINDS: usize = 165;
 
 struct Case {
     name: String,
@@ -821,7 +838,48 @@ fn numeric_cases() -> Vec<Case> {
     out
 }
 
+/// Targets of the IK cases (planar_2r): a rigid 4×4, one with a sheared rotation and
+/// one with a wrong bottom row (rows first), as JSON and flat.
+const EYE4: [[f64; 4]; 4] = [
+    [1.0, 0.0, 0.0, 1.2],
+    [0.0, 1.0, 0.0, 0.5],
+    [0.0, 0.0, 1.0, 0.0],
+    [0.0, 0.0, 0.0, 1.0],
+];
+const SKEW4: [[f64; 4]; 4] = [
+    [1.0, 0.1, 0.0, 1.2],
+    [0.0, 1.0, 0.0, 0.5],
+    [0.0, 0.0, 1.0, 0.0],
+    [0.0, 0.0, 0.0, 1.0],
+];
+const BOTTOM4: [[f64; 4]; 4] = [
+    [1.0, 0.0, 0.0, 1.2],
+    [0.0, 1.0, 0.0, 0.5],
+    [0.0, 0.0, 1.0, 0.0],
+    [0.0, 0.0, 1.0, 1.0],
+];
+const EYE4_FLAT: [f64; 16] = [
+    1.0, 0.0, 0.0, 1.2, 0.0, 1.0, 0.0, 0.5, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0,
+];
+const SKEW4_FLAT: [f64; 16] = [
+    1.0, 0.1, 0.0, 1.2, 0.0, 1.0, 0.0, 0.5, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0,
+];
+const BOTTOM4_FLAT: [f64; 16] = [
+    1.0, 0.0, 0.0, 1.2, 0.0, 1.0, 0.0, 0.5, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 1.0,
+];
+
+/// An IK request on planar_2r (batch_size 0 = one target).
+fn ik(targets: Vec<f64>, batch_size: u32) -> pb::InverseKinematicsRequest {
+    pb::InverseKinematicsRequest {
+        robot: "planar_2r".into(),
+        targets,
+        batch_size,
+        ..Default::default()
+    }
+}
+
 fn cases() -> Vec<Case> {
+    let ik_path = "/v1/robots/planar_2r/ik";
     let fk_path = "/v1/robots/planar_2r/fk";
     let vel_path = "/v1/robots/planar_2r/inverse-velocity";
     let jac_path = "/v1/robots/planar_2r/jacobian";
@@ -1117,6 +1175,78 @@ fn cases() -> Vec<Case> {
             ),
         )
         .invalid("nullspace: expected 2 values, got 1"),
+        // ---- position IK
+        case(
+            "IK target whose rotation is not orthonormal",
+            (
+                post(ik_path, json!({"targets": [EYE4, SKEW4]})),
+                Rpc::Ik(ik(vec![EYE4_FLAT.to_vec(), SKEW4_FLAT.to_vec()].concat(), 2)),
+            ),
+        )
+        .invalid("targets[1]`: the upper-left 3×3 block is not a rotation"),
+        case(
+            "IK target whose bottom row is not 0 0 0 1",
+            (
+                post(ik_path, json!({"targets": BOTTOM4})),
+                Rpc::Ik(ik(BOTTOM4_FLAT.to_vec(), 0)),
+            ),
+        )
+        .invalid("targets`: the bottom row is [0.0, 0.0, 1.0, 1.0], not [0, 0, 0, 1]"),
+        case(
+            "IK quaternion far from unit length",
+            (
+                post(ik_path, json!({"targets": [1.0, 0.5, 0.0, 0.5, 0.0, 0.0, 0.0]})),
+                Rpc::Ik(pb::InverseKinematicsRequest {
+                    format: pb::PoseFormat::XyzQuat as i32,
+                    ..ik(vec![1.0, 0.5, 0.0, 0.5, 0.0, 0.0, 0.0], 0)
+                }),
+            ),
+        )
+        .invalid("the quaternion [w, x, y, z] has norm 0.5, not 1"),
+        case(
+            "IK seeds of the wrong length",
+            (
+                post(ik_path, json!({"targets": EYE4, "seeds": [0.1, 0.2, 0.3]})),
+                Rpc::Ik(pb::InverseKinematicsRequest {
+                    seeds: vec![0.1, 0.2, 0.3],
+                    ..ik(EYE4_FLAT.to_vec(), 0)
+                }),
+            ),
+        )
+        .invalid("seeds: expected 2 values, got 3"),
+        case(
+            "IK iterations past the cap",
+            (
+                post(ik_path, json!({"targets": EYE4, "max_iterations": 1001})),
+                Rpc::Ik(pb::InverseKinematicsRequest {
+                    max_iterations: Some(1001),
+                    ..ik(EYE4_FLAT.to_vec(), 0)
+                }),
+            ),
+        )
+        .invalid("max_iterations`: 1001 exceeds the cap 1000"),
+        case(
+            "IK zero solutions",
+            (
+                post(ik_path, json!({"targets": EYE4, "solutions": 0})),
+                Rpc::Ik(pb::InverseKinematicsRequest {
+                    solutions: Some(0),
+                    ..ik(EYE4_FLAT.to_vec(), 0)
+                }),
+            ),
+        )
+        .invalid("solutions`: must be at least 1"),
+        case(
+            "IK targets for an unknown frame",
+            (
+                post(ik_path, json!({"targets": EYE4, "frame": "nowhere"})),
+                Rpc::Ik(pb::InverseKinematicsRequest {
+                    frame: "nowhere".into(),
+                    ..ik(EYE4_FLAT.to_vec(), 0)
+                }),
+            ),
+        )
+        .want(404, Code::NotFound, "unknown frame `nowhere`"),
         case(
             "wrench too short",
             (
