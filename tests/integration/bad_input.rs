@@ -1180,7 +1180,7 @@ fn cases() -> Vec<Case> {
             "IK target whose rotation is not orthonormal",
             (
                 post(ik_path, json!({"targets": [EYE4, SKEW4]})),
-                Rpc::Ik(ik(vec![EYE4_FLAT.to_vec(), SKEW4_FLAT.to_vec()].concat(), 2)),
+                Rpc::Ik(ik([EYE4_FLAT, SKEW4_FLAT].concat(), 2)),
             ),
         )
         .invalid("targets[1]`: the upper-left 3×3 block is not a rotation"),
