@@ -32,6 +32,17 @@ function near(got, want, tol, what) {
   assert.ok(Math.abs(got - want) <= tol, `${what}: shown ${got}, the API says ${want} (tolerance ${tol})`);
 }
 
+// Unit quaternion [w, x, y, z] of a 4×4 pose's rotation.
+function quaternionOf(T) {
+  const [[a, b, c], [d, e, f], [g, h, i]] = T;
+  const w = Math.sqrt(Math.max(0, 1 + a + e + i)) / 2;
+  const x = Math.sqrt(Math.max(0, 1 + a - e - i)) / 2 * Math.sign(h - f || 1);
+  const y = Math.sqrt(Math.max(0, 1 - a + e - i)) / 2 * Math.sign(c - g || 1);
+  const z = Math.sqrt(Math.max(0, 1 - a - e + i)) / 2 * Math.sign(d - b || 1);
+  const n = Math.hypot(w, x, y, z);
+  return [w / n, x / n, y / n, z / n];
+}
+
 let step = 'start';
 function log(s) {
   step = s;
@@ -123,17 +134,59 @@ try {
   const ur5e = await api('GET', '/v1/robots/ur5e');
   const frame = await page.inputValue('#frame');
   assert.equal(frame, ur5e.tips[0]);
-  let q = ur5e.joints.map(() => 0);
-  await waitForQ('#pose', q);
+  await page.waitForSelector('#pose[data-robot="ur5e"]', WAIT);
+  await page.waitForSelector('#singularity[data-q]', WAIT);
+  let q = JSON.parse(await page.$eval('#pose', (t) => t.dataset.q));
   assert.equal(await page.locator('#error').isVisible(), false, await page.locator('#error').textContent());
   const before = await page.locator('#pose').textContent();
+
+  log('it opens on a home pose inside the limits that is not singular');
+  assert.equal(q.length, ur5e.dof);
+  assert.ok(q.some((v) => Math.abs(v) > 0.1), `the home pose ${JSON.stringify(q)} is the zero pose`);
+  q.forEach((v, i) => assert.ok(v >= ur5e.joints[i].lower && v <= ur5e.joints[i].upper, `q${i + 1} = ${v} outside the limits`));
+  await waitForQ('#singularity', q);
+  const rowsShown = await page.$$eval('#rows input:checked', (cs) => cs.map((c) => c.value));
+  const home = await api('POST', '/v1/robots/ur5e/singularity', { q, frame, rows: rowsShown, threshold: 0.01 });
+  assert.equal(home.singular, false, `the home pose is singular: ${JSON.stringify(home.singular_values)}`);
+  assert.equal(await warningVisible(), false, 'the singular warning is shown on the first visit');
+  await page.waitForSelector('#heatmap[data-ready="1"]', WAIT);
+
+  log('the layout: no horizontal scroll, no large empty area, the colour bar labels visible');
+  for (const width of [1280, 1400, 1600, 1920]) {
+    await page.setViewportSize({ width, height: 1000 });
+    await page.waitForTimeout(250);
+    const L = await page.evaluate(() => {
+      const de = document.documentElement;
+      const rect = (el) => el.getBoundingClientRect().toJSON();
+      const c = document.getElementById('colorbar');
+      const panels = [...document.querySelectorAll('.panel')].map(rect);
+      return {
+        scrollWidth: de.scrollWidth, clientWidth: de.clientWidth,
+        right: Math.max(...panels.map((r) => r.right)),
+        labels: JSON.parse(c.dataset.labels || '[]'), cw: c.width, ch: c.height,
+        bar: rect(c), row: rect(document.getElementById('map-row')), panel: rect(document.getElementById('map-panel')),
+        heat: rect(document.getElementById('heatmap')),
+      };
+    });
+    assert.ok(L.scrollWidth <= L.clientWidth, `${width} px: scrolls sideways (${L.scrollWidth} > ${L.clientWidth})`);
+    assert.ok(L.right >= 0.95 * L.clientWidth, `${width} px: the panels end at ${L.right} of ${L.clientWidth} px`);
+    assert.equal(L.labels.length, 3, `${width} px: colour bar labels ${JSON.stringify(L.labels)}`);
+    for (const [x0, y0, x1, y1] of L.labels)
+      assert.ok(x0 >= 0 && y0 >= 0 && x1 <= L.cw && y1 <= L.ch, `${width} px: a colour bar label [${x0}, ${y0}, ${x1}, ${y1}] outside its ${L.cw}×${L.ch} canvas`);
+    for (const [name, r] of [['colour bar', L.bar], ['heat map', L.heat]])
+      assert.ok(r.left >= L.panel.left && r.right <= L.panel.right && r.top >= L.panel.top && r.bottom <= L.panel.bottom,
+        `${width} px: the ${name} ${JSON.stringify(r)} is not inside its panel ${JSON.stringify(L.panel)}`);
+    await page.screenshot({ path: path.join(OUT, `inspector-ur5e-${width}.png`), fullPage: true });
+  }
+  await page.setViewportSize({ width: 1480, height: 1000 });
+  await page.waitForTimeout(250);
 
   log('a slider moved with the keyboard updates the pose, which matches the API FK');
   const slider = page.locator('#q-1');
   await slider.focus();
   for (let k = 0; k < 40; k++) await slider.press('ArrowRight');
   const moved = Number(await slider.inputValue());
-  assert.ok(moved > 0.1, `the slider moved to ${moved}`);
+  assert.ok(Math.abs(moved - q[1]) > 0.1, `the slider moved from ${q[1]} to ${moved}`);
   q = q.map((v, i) => (i === 1 ? moved : v));
   await waitForQ('#pose', q);
   const after = await page.locator('#pose').textContent();
@@ -175,6 +228,63 @@ try {
   assert.notEqual(v1.hash, v0.hash, 'the 3D view did not change when dragged');
   await page.waitForSelector('#heatmap[data-ready="1"]', WAIT);
   await page.screenshot({ path: path.join(OUT, 'inspector-ur5e.png'), fullPage: true });
+
+  log('IK: the default target is the current pose; a reachable target converges and applies');
+  const inputNum = async (id) => Number(await page.inputValue(id));
+  const fkNow = await api('POST', '/v1/robots/ur5e/fk', { q, frames: [frame] });
+  for (const [k, id] of ['#ik-x', '#ik-y', '#ik-z'].entries()) near(await inputNum(id), fkNow.poses[0][k][3], 1e-8, `default target ${id}`);
+  const qGoal = q.map((v, i) => v + [0.3, -0.25, 0.35, 0.2, -0.3, 0.4][i]);
+  const T = (await api('POST', '/v1/robots/ur5e/fk', { q: qGoal, frames: [frame] })).poses[0];
+  await page.selectOption('#ik-orient', 'quat');
+  const quat = quaternionOf(T);
+  const fills = [['#ik-x', T[0][3]], ['#ik-y', T[1][3]], ['#ik-z', T[2][3]], ['#ik-qw', quat[0]], ['#ik-qx', quat[1]], ['#ik-qy', quat[2]], ['#ik-qz', quat[3]]];
+  for (const [id, v] of fills) await page.fill(id, String(v));
+  await page.click('#ik-solve');
+  await page.waitForSelector('#ik-status[data-converged="true"]', WAIT);
+  assert.match(await page.locator('#ik-status').textContent(), /converged/);
+  assert.doesNotMatch(await page.locator('#ik-status').textContent(), /not converged/);
+  const perr = Number(await page.locator('#ik-perr').textContent());
+  const oerr = Number(await page.locator('#ik-oerr').textContent());
+  assert.ok(Number.isFinite(perr) && perr <= 1e-6, `position error ${perr}`);
+  assert.ok(Number.isFinite(oerr) && oerr <= 1e-6, `orientation error ${oerr}`);
+  const qIk = JSON.parse(await page.$eval('#ik-result', (t) => t.dataset.q));
+  await page.click('#ik-apply');
+  await page.waitForFunction(
+    (want) => {
+      const got = JSON.parse(document.querySelector('#pose').dataset.q);
+      return got.length === want.length && got.every((v, i) => Math.abs(Math.sin((v - want[i]) / 2)) < 1e-9);
+    },
+    qIk,
+    WAIT,
+  );
+  q = JSON.parse(await page.$eval('#pose', (t) => t.dataset.q));
+  const shownIk = await poseShown();
+  for (let r = 0; r < 3; r++)
+    for (let c = 0; c < 4; c++) near(shownIk[r][c], T[r][c], 2e-6, `pose after IK T[${r}][${c}]`);
+  const sliderQ = await Promise.all(q.map((_, i) => page.inputValue(`#q-${i}`).then(Number)));
+  sliderQ.forEach((v, i) => near(v, q[i], 0.02, `slider ${i + 1} after IK`));
+
+  log('IK: an unreachable target (x = 5 m) is not converged');
+  await page.fill('#ik-x', '5');
+  await page.click('#ik-solve');
+  await page.waitForSelector('#ik-status[data-converged="false"]', WAIT);
+  assert.match(await page.locator('#ik-status').textContent(), /not converged/);
+  assert.ok(Number(await page.locator('#ik-perr').textContent()) > 1e-3);
+  assert.equal(await page.locator('#ik-apply').isDisabled(), true);
+
+  log('IK: the target point dragged in the 3D view moves the target and solves');
+  await page.click('#ik-from-pose');
+  const x0 = [await inputNum('#ik-x'), await inputNum('#ik-y'), await inputNum('#ik-z')];
+  const [tx, ty] = JSON.parse(await page.$eval('#view', (c) => c.dataset.target));
+  const vb = await page.locator('#view').boundingBox();
+  await page.mouse.move(vb.x + tx, vb.y + ty);
+  await page.mouse.down();
+  await page.mouse.move(vb.x + tx + 30, vb.y + ty - 20, { steps: 6 });
+  await page.mouse.up();
+  await page.waitForSelector('#ik-status[data-converged="true"], #ik-status[data-converged="false"]', WAIT);
+  const x1 = [await inputNum('#ik-x'), await inputNum('#ik-y'), await inputNum('#ik-z')];
+  assert.ok(Math.hypot(...x1.map((v, k) => v - x0[k])) > 0.005, `the target did not move: ${x0} → ${x1}`);
+  await page.screenshot({ path: path.join(OUT, 'inspector-ur5e-ik.png'), fullPage: true });
 
   log('an API failure is shown on the page');
   expectErrors = true;

@@ -33,6 +33,9 @@
     map: null, // {key, n, ix, iy, m, singular, max, min}
     generation: 0, // bumped when the robot changes, to drop stale answers
     ready: false, // the robot, q, frame and rows are consistent
+    home: [], // the opening configuration of the robot
+    // the IK target; it follows the current pose until edited (typed or dragged)
+    ik: { key: null, follow: true, p: [0, 0, 0], R: [[1, 0, 0], [0, 1, 0], [0, 0, 1]], result: null },
   };
 
   // ---------- errors ----------
@@ -209,6 +212,10 @@
       buildMapSelects();
       await chooseDefaultRows(gen);
       if (gen !== state.generation) return;
+      await chooseHome(gen);
+      if (gen !== state.generation) return;
+      state.home.forEach((v, i) => setQ(i, v, 'home'));
+      resetIk();
       setError('robot', null);
       state.ready = true;
       document.body.dataset.robot = name;
@@ -310,6 +317,38 @@
       state.desc.joints.forEach((j, i) => sel.add(new Option(j.name, String(i))));
       sel.value = String(d);
     }
+  }
+
+  // The home pose the page opens on: the first of a few candidates (the vendor's usual
+  // home for the arms known by name, the zero pose, a bent pose, the generic q) that is
+  // not near-singular on the analysed rows, by one batched singularity request; else
+  // the best conditioned of them. Every candidate is clamped into the slider ranges.
+  const NAMED_HOMES = [
+    [/^ur\d/i, [0, -1.57, 1.57, -1.57, -1.57, 0]],
+    [/panda|franka/i, [0, -0.785, 0, -2.356, 0, 1.571, 0.785]],
+    [/iiwa/i, [0, 0.5, 0, -1.2, 0, 1.0, 0]],
+    [/puma/i, [0, -0.6, 0.8, 0, 0.7, 0]],
+  ];
+  async function chooseHome(gen) {
+    const n = state.desc.dof;
+    const clamp = (q) => q.map((v, i) => Math.min(state.hi[i], Math.max(state.lo[i], v)));
+    const cands = [];
+    for (const [re, q] of NAMED_HOMES) if (re.test(state.robot) && q.length === n) cands.push(q);
+    cands.push(new Array(n).fill(0));
+    cands.push(state.desc.joints.map((j, i) => (j.type === 'prismatic' ? 0.5 * (state.lo[i] + state.hi[i]) : [0.3, -0.8, 1.2, -0.9, 0.7, 0.5][i % 6])));
+    cands.push(state.genericQ.slice());
+    const qs = cands.map(clamp);
+    state.home = qs[0];
+    if (n === 0) return;
+    const res = await api('POST', robotPath('/singularity'), { q: qs, frame: state.frame, rows: state.rows, threshold: threshold() });
+    if (gen !== state.generation) return;
+    const ratio = (k) => {
+      const sv = res.singular_values[k];
+      return sv.length && sv[0] > 0 ? sv[sv.length - 1] / sv[0] : 0;
+    };
+    let pick = res.singular.findIndex((x) => !x);
+    if (pick < 0) pick = qs.map((_, k) => k).sort((a, b) => ratio(b) - ratio(a))[0];
+    state.home = qs[pick];
   }
 
   // Which q columns move which frame, from one batched FK request (q and q + δ·e_j
@@ -469,6 +508,7 @@
   }
 
   function render() {
+    if (state.ik.follow || state.ik.key !== `${state.robot}|${state.last.frame}`) fillIkFromPose();
     renderPose();
     renderJacobian();
     renderSingularity();
@@ -674,21 +714,102 @@
         line(ctx, P, o.map((x, m) => x - ax[i][m]), o.map((x, m) => x + ax[i][m]), 'rgba(142, 68, 173, 0.5)', 1);
       }
     }
+    drawIkTarget(ctx, P);
   }
 
+  // The IK target: its axes (dashed) and an orange point that can be dragged.
+  function drawIkTarget(ctx, P) {
+    const ik = state.ik;
+    if (!ik.key) return;
+    const o = ik.p;
+    const l = 0.09 * state.extent;
+    const colors = ['#d62728', '#2ca02c', '#1f5fd6'];
+    ctx.save();
+    ctx.setLineDash([4, 3]);
+    for (let a = 0; a < 3; a++) line(ctx, P, o, [o[0] + l * ik.R[0][a], o[1] + l * ik.R[1][a], o[2] + l * ik.R[2][a]], colors[a], 1.5);
+    ctx.restore();
+    const po = P(o);
+    ctx.fillStyle = 'rgba(255, 140, 0, 0.9)';
+    ctx.strokeStyle = '#7a3d00';
+    ctx.lineWidth = 1.5;
+    ctx.beginPath();
+    ctx.arc(po[0], po[1], 7, 0, 2 * Math.PI);
+    ctx.fill();
+    ctx.stroke();
+    ctx.fillStyle = '#7a3d00';
+    ctx.font = '12px system-ui, sans-serif';
+    ctx.fillText('IK target', po[0] + 10, po[1] + 16);
+    const k = view.clientWidth / view.width || 1;
+    view.dataset.target = JSON.stringify([po[0] * k, po[1] * k]); // CSS px from the canvas's corner
+  }
+
+  // The canvas's drawing buffer follows its displayed size (the layout is fluid).
+  function fitCanvas(c, w, h) {
+    w = Math.max(1, Math.round(w));
+    h = Math.max(1, Math.round(h));
+    if (c.width === w && c.height === h) return false;
+    c.width = w;
+    c.height = h;
+    return true;
+  }
+  new ResizeObserver(() => {
+    if (fitCanvas(view, view.clientWidth, view.clientHeight)) drawView();
+  }).observe(view);
+  new ResizeObserver(() => {
+    const h = $('heatmap').getBoundingClientRect().height;
+    if (h > 0 && fitCanvas($('colorbar'), $('colorbar').width, h)) drawColorbar();
+  }).observe($('heatmap'));
+
+  // A drag on the IK target moves it in the screen plane (then solves); elsewhere it
+  // rotates the view.
   let drag = null;
+  const canvasXY = (e) => {
+    const r = view.getBoundingClientRect();
+    return [((e.clientX - r.left) * view.width) / r.width, ((e.clientY - r.top) * view.height) / r.height];
+  };
   view.addEventListener('pointerdown', (e) => {
-    drag = { x: e.clientX, y: e.clientY, yaw: state.view.yaw, pitch: state.view.pitch };
     view.setPointerCapture(e.pointerId);
+    if (state.ik.key && state.desc) {
+      const P = projector();
+      const po = P(state.ik.p);
+      const [x, y] = canvasXY(e);
+      if (Math.hypot(x - po[0], y - po[1]) <= 12) {
+        const { yaw, pitch, zoom } = state.view;
+        const dist = 2.2 * state.extent;
+        const focal = (0.95 * Math.min(view.width, view.height) * zoom * dist) / state.extent;
+        const scale = focal / Math.max(1e-6, dist + po[2]); // px per metre at the target's depth
+        const cy = Math.cos(yaw), sy = Math.sin(yaw), cp = Math.cos(pitch), sp = Math.sin(pitch);
+        drag = {
+          target: true, x, y, p0: state.ik.p.slice(), scale,
+          right: [cy, -sy, 0], up: [sp * sy, sp * cy, cp], moved: false,
+        };
+        view.style.cursor = 'move';
+        return;
+      }
+    }
+    drag = { x: e.clientX, y: e.clientY, yaw: state.view.yaw, pitch: state.view.pitch };
   });
   view.addEventListener('pointermove', (e) => {
     if (!drag) return;
+    if (drag.target) {
+      const [x, y] = canvasXY(e);
+      const du = (x - drag.x) / drag.scale, dv = -(y - drag.y) / drag.scale;
+      state.ik.p = drag.p0.map((v, m) => v + du * drag.right[m] + dv * drag.up[m]);
+      drag.moved = true;
+      state.ik.follow = false;
+      writeIkInputs('orientation');
+      requestAnimationFrame(drawView);
+      return;
+    }
     state.view.yaw = drag.yaw - (e.clientX - drag.x) * 0.01;
     state.view.pitch = Math.max(-1.55, Math.min(1.55, drag.pitch + (e.clientY - drag.y) * 0.01));
     requestAnimationFrame(drawView);
   });
   view.addEventListener('pointerup', () => {
+    const d = drag;
     drag = null;
+    view.style.cursor = '';
+    if (d && d.target && d.moved) solveIk();
   });
   view.addEventListener('wheel', (e) => {
     e.preventDefault();
@@ -833,27 +954,46 @@
     }
   }
 
+  // The colour bar; its canvas is widened to its longest label, and the labels' boxes
+  // (canvas px) are kept in data-labels.
   function drawColorbar() {
     const c = $('colorbar');
     const ctx = c.getContext('2d');
     ctx.clearRect(0, 0, c.width, c.height);
     const M = state.map;
-    if (!M) return;
-    const top = 10, bottom = c.height - 10, w = 16;
+    if (!M) {
+      c.dataset.labels = '[]';
+      return;
+    }
+    const log = $('map-log').checked;
+    const font = '11px system-ui, sans-serif';
+    ctx.font = font;
+    const texts = [fmtSci(M.top), log ? 'w (log)' : 'w', log ? fmtSci(M.top * 1e-6) : '0'];
+    const bar = 16, x0 = 4, tx = x0 + bar + 6;
+    const width = Math.ceil(tx + Math.max(...texts.map((t) => ctx.measureText(t).width)) + 6);
+    if (c.width !== width) {
+      c.width = width; // clears the canvas and its state
+      c.style.width = `${width}px`;
+      ctx.font = font;
+    }
+    const top = 10, bottom = c.height - 10;
     for (let y = top; y <= bottom; y++) {
       const t = (bottom - y) / (bottom - top);
       const [r, g, b] = ramp(t);
       ctx.fillStyle = `rgb(${r},${g},${b})`;
-      ctx.fillRect(4, y, w, 1);
+      ctx.fillRect(x0, y, bar, 1);
     }
     ctx.strokeStyle = '#999';
-    ctx.strokeRect(4, top, w, bottom - top);
+    ctx.strokeRect(x0, top, bar, bottom - top);
     ctx.fillStyle = '#1d232b';
-    ctx.font = '11px system-ui, sans-serif';
-    const log = $('map-log').checked;
-    ctx.fillText(fmtSci(M.top), w + 8, top + 8);
-    ctx.fillText(log ? fmtSci(M.top * 1e-6) : '0', w + 8, bottom);
-    ctx.fillText(log ? 'w (log)' : 'w', w + 8, (top + bottom) / 2);
+    ctx.textBaseline = 'middle';
+    const ys = [top + 6, (top + bottom) / 2, bottom - 6];
+    const boxes = texts.map((t, k) => {
+      ctx.fillText(t, tx, ys[k]);
+      const m = ctx.measureText(t);
+      return [tx - m.actualBoundingBoxLeft, ys[k] - m.actualBoundingBoxAscent, tx + m.actualBoundingBoxRight, ys[k] + m.actualBoundingBoxDescent];
+    });
+    c.dataset.labels = JSON.stringify(boxes);
   }
 
   $('heatmap').addEventListener('click', (e) => {
@@ -863,6 +1003,190 @@
     const u = (e.clientX - r.left) / r.width, v = 1 - (e.clientY - r.top) / r.height;
     setQ(M.ix, state.lo[M.ix] + u * (state.hi[M.ix] - state.lo[M.ix]), 'map');
     setQ(M.iy, state.lo[M.iy] + v * (state.hi[M.iy] - state.lo[M.iy]), 'map');
+  });
+
+
+  // ---------- inverse kinematics: POST /v1/robots/{robot}/ik ----------
+
+  // Rotations: R = Rz(yaw)·Ry(pitch)·Rx(roll) (fixed axes x, y, z); quaternions [w, x, y, z].
+  function rpyToR(r, p, y) {
+    const cr = Math.cos(r), sr = Math.sin(r), cp = Math.cos(p), sp = Math.sin(p), cy = Math.cos(y), sy = Math.sin(y);
+    return [
+      [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+      [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+      [-sp, cp * sr, cp * cr],
+    ];
+  }
+  function rToRpy(R) {
+    const p = Math.asin(Math.max(-1, Math.min(1, -R[2][0])));
+    if (Math.abs(R[2][0]) > 1 - 1e-12) return [0, p, Math.atan2(-R[0][1], R[1][1])];
+    return [Math.atan2(R[2][1], R[2][2]), p, Math.atan2(R[1][0], R[0][0])];
+  }
+  function quatToR(qv) {
+    const n = Math.hypot(...qv);
+    const [w, x, y, z] = qv.map((v) => v / n);
+    return [
+      [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+      [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+      [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+    ];
+  }
+
+  const IK_POS = ['ik-x', 'ik-y', 'ik-z'];
+  const IK_RPY = ['ik-roll', 'ik-pitch', 'ik-yaw'];
+  const IK_QUAT = ['ik-qw', 'ik-qx', 'ik-qy', 'ik-qz'];
+  const num = (x) => String(Number(x.toFixed(9)));
+
+  function writeIkInputs(skip) {
+    const ik = state.ik;
+    if (skip !== 'pos') IK_POS.forEach((id, k) => ($(id).value = num(ik.p[k])));
+    if (skip === 'orientation') return;
+    if (skip !== 'rpy') rToRpy(ik.R).forEach((v, k) => ($(IK_RPY[k]).value = num(v)));
+    if (skip !== 'quat') quaternion(ik.R).forEach((v, k) => ($(IK_QUAT[k]).value = num(v)));
+  }
+
+  function resetIk() {
+    state.ik.key = null;
+    state.ik.follow = true;
+    setIkResult(null);
+    const set = state.moved[state.desc.frames.indexOf(state.frame)] || [];
+    $('ik-posonly').checked = set.length < 6;
+  }
+
+  // The target = the current pose of the chosen frame (the last compute answer).
+  function fillIkFromPose() {
+    const { frame, res } = state.last;
+    const key = `${state.robot}|${frame}`;
+    if (key !== state.ik.key) {
+      state.ik.follow = true;
+      setIkResult(null);
+    }
+    const T = res.fk.poses[res.fk.frames.indexOf(frame)];
+    state.ik.p = [T[0][3], T[1][3], T[2][3]];
+    state.ik.R = T.slice(0, 3).map((r) => r.slice(0, 3));
+    state.ik.key = key;
+    writeIkInputs();
+  }
+
+  function ikTarget() {
+    const { p, R } = state.ik;
+    return [[...R[0], p[0]], [...R[1], p[1]], [...R[2], p[2]], [0, 0, 0, 1]];
+  }
+
+  IK_POS.forEach((id, k) =>
+    $(id).addEventListener('input', () => {
+      const v = Number($(id).value);
+      if ($(id).value === '' || !Number.isFinite(v)) return;
+      state.ik.p[k] = v;
+      state.ik.follow = false;
+      requestAnimationFrame(drawView);
+    }),
+  );
+  for (const id of IK_RPY)
+    $(id).addEventListener('input', () => {
+      const v = IK_RPY.map((i) => Number($(i).value));
+      if (IK_RPY.some((i) => $(i).value === '') || !v.every(Number.isFinite)) return;
+      state.ik.R = rpyToR(...v);
+      state.ik.follow = false;
+      quaternion(state.ik.R).forEach((x, k) => ($(IK_QUAT[k]).value = num(x)));
+      requestAnimationFrame(drawView);
+    });
+  for (const id of IK_QUAT)
+    $(id).addEventListener('input', () => {
+      const v = IK_QUAT.map((i) => Number($(i).value));
+      if (IK_QUAT.some((i) => $(i).value === '') || !v.every(Number.isFinite) || Math.hypot(...v) < 1e-9) return;
+      state.ik.R = quatToR(v);
+      state.ik.follow = false;
+      IK_RPY.forEach((i, k) => ($(i).value = num(rToRpy(state.ik.R)[k])));
+      requestAnimationFrame(drawView);
+    });
+  $('ik-orient').addEventListener('change', (e) => {
+    $('ik-rpy').hidden = e.target.value !== 'rpy';
+    $('ik-quat').hidden = e.target.value !== 'quat';
+  });
+  $('ik-from-pose').addEventListener('click', () => {
+    state.ik.follow = true;
+    if (state.last) fillIkFromPose();
+    drawView();
+  });
+
+  function setIkResult(r) {
+    state.ik.result = r;
+    const status = $('ik-status');
+    const table = $('ik-result');
+    table.textContent = '';
+    $('ik-apply').disabled = !(r && r.converged);
+    if (!r) {
+      status.hidden = true;
+      status.textContent = '';
+      delete status.dataset.converged;
+      delete table.dataset.q;
+      return;
+    }
+    status.hidden = false;
+    status.className = 'ik-status ' + (r.converged ? 'ok' : 'fail');
+    status.dataset.converged = String(r.converged);
+    status.textContent = r.converged
+      ? `✓ converged (${r.rows.join(' ')})`
+      : '✗ not converged: the best attempt is shown';
+    const add = (name, value, id) => {
+      const tr = table.insertRow();
+      const th = document.createElement('th');
+      th.textContent = name;
+      tr.append(th);
+      const td = tr.insertCell();
+      td.textContent = value;
+      if (id) td.id = id;
+    };
+    add('position error (m)', fmtSci(r.position_error), 'ik-perr');
+    add('orientation error (rad)', fmtSci(r.orientation_error), 'ik-oerr');
+    add('tolerance', `${fmtSci(r.tolerance.position)} m, ${fmtSci(r.tolerance.orientation)} rad`);
+    add('iterations · attempts', `${r.iterations} · ${r.attempts}`);
+    add('q', vec(r.q, 4), 'ik-q');
+    table.dataset.q = JSON.stringify(r.q);
+    table.dataset.positionError = String(r.position_error);
+    table.dataset.orientationError = String(r.orientation_error);
+  }
+
+  let ikSeq = 0;
+  async function solveIk() {
+    if (!state.ready) return;
+    const seq = ++ikSeq;
+    const gen = state.generation;
+    const body = { targets: ikTarget(), frame: state.frame, seeds: state.q.slice() };
+    if ($('ik-posonly').checked) body.rows = ['vx', 'vy', 'vz'];
+    const status = $('ik-status');
+    status.hidden = false;
+    status.className = 'ik-status';
+    status.dataset.converged = '';
+    status.textContent = 'solving…';
+    try {
+      const res = await api('POST', robotPath('/ik'), body);
+      if (seq !== ikSeq || gen !== state.generation) return;
+      setError('ik', null);
+      setIkResult(res);
+    } catch (e) {
+      if (seq !== ikSeq) return;
+      setIkResult(null);
+      setError('ik', e.message);
+    }
+  }
+  $('ik-solve').addEventListener('click', solveIk);
+
+  // A converged solution onto the sliders (a revolute value brought by 2π into the
+  // slider's range when it can be).
+  $('ik-apply').addEventListener('click', () => {
+    const r = state.ik.result;
+    if (!r || !r.converged) return;
+    r.q.forEach((v0, i) => {
+      let v = v0;
+      if (state.desc.joints[i].type !== 'prismatic') {
+        while (v > state.hi[i] && v - 2 * Math.PI >= state.lo[i]) v -= 2 * Math.PI;
+        while (v < state.lo[i] && v + 2 * Math.PI <= state.hi[i]) v += 2 * Math.PI;
+      }
+      setQ(i, Math.min(state.hi[i], Math.max(state.lo[i], v)), 'ik');
+    });
+    scheduleMap(0);
   });
 
   // ---------- controls ----------
@@ -894,6 +1218,10 @@
     scheduleMap(0);
   });
   $('reset-view').addEventListener('click', resetView);
+  $('home').addEventListener('click', () => {
+    state.home.forEach((v, i) => setQ(i, v, 'button'));
+    scheduleMap(0);
+  });
 
   loadRobots();
 })();
