@@ -373,6 +373,13 @@ try {
     await page.waitForSelector(`#pose[data-robot="${name}"]`, WAIT);
     await page.waitForSelector(`#heatmap[data-ready="1"][data-robot="${name}"]`, WAIT);
     assert.equal(await page.locator('#error').isVisible(), false, `${name}: ${await page.locator('#error').textContent()}`);
+    assert.equal(await warningVisible(), false, `${name} opens on a near-singular pose`);
+    const qHome = JSON.parse(await page.$eval('#pose', (t) => t.dataset.q));
+    const desc = await api('GET', `/v1/robots/${name}`);
+    qHome.forEach((v, i) => {
+      const j = desc.joints[i];
+      if (j.lower !== null && j.upper !== null) assert.ok(v >= j.lower && v <= j.upper, `${name}: home q${i + 1} = ${v} outside the limits`);
+    });
   }
   await page.selectOption('#robot', 'dual_arm');
   await page.waitForSelector('#heatmap[data-ready="1"]', WAIT);
