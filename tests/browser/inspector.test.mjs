@@ -324,6 +324,16 @@ try {
   near(shown2[0][3], fk2.poses[0][0][3], 6e-7, 'planar_2r x');
   near(shown2[1][3], fk2.poses[0][1][3], 6e-7, 'planar_2r y');
 
+  log('planar_2r: position-only IK (checked by default for a 2-joint frame) converges');
+  assert.equal(await page.isChecked('#ik-posonly'), true);
+  const T2 = (await api('POST', '/v1/robots/planar_2r/fk', { q: [0.9, 0.6], frames: [await page.inputValue('#frame')] })).poses[0];
+  await page.fill('#ik-x', String(T2[0][3]));
+  await page.fill('#ik-y', String(T2[1][3]));
+  await page.click('#ik-solve');
+  await page.waitForSelector('#ik-status[data-converged="true"]', WAIT);
+  assert.match(await page.locator('#ik-status').textContent(), /vx vy vz/);
+  assert.ok(Number(await page.locator('#ik-perr').textContent()) <= 1e-6);
+
   log('the singularity map is drawn, dark at q2 ≈ 0 and bright at q2 = π/2');
   await page.waitForSelector('#heatmap[data-ready="1"]', WAIT);
   const map = await canvasStats('#heatmap');
