@@ -15,8 +15,9 @@
 //! With several frames the reported errors are the largest over the frames.
 //!
 //! The same request gives the same bits whatever the thread: attempt 0 starts at the
-//! seed, attempt a ≥ 1 at a point drawn from a generator seeded by
-//! `(rng_seed, target index)`.
+//! seed, attempt a ≥ 1 at a point drawn from a generator seeded by `rng_seed` and a
+//! stream number; the service takes [`restart_stream`] of the target itself (its poses
+//! and seed), so a target gets the same answer wherever it stands in whichever batch.
 
 use nalgebra::{Matrix3, Matrix6xX, Rotation3, UnitQuaternion, Vector3};
 
@@ -117,7 +118,7 @@ pub struct IkOptions {
     pub select: Select,
     /// Two solutions closer than this (Euclidean over q) are the same one.
     pub min_distance: f64,
-    /// Seed of the restarts' generator (with the target's index).
+    /// Seed of the restarts' generator (with the stream number given to [`solve`]).
     pub rng_seed: u64,
     /// When set, a solution must lie within this distance of the seed in every joint
     /// (∞-norm; the trajectory mode's step limit), and restarts are drawn within it.
@@ -188,6 +189,21 @@ impl SplitMix64 {
     pub(crate) fn unit(&mut self) -> f64 {
         (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
     }
+}
+
+/// The restarts' stream number of a target: a hash of the bits of its poses and of its
+/// seed, so that the same target (and seed) is solved alike in any batch and position.
+pub fn restart_stream(targets: &[Pose], seed: &[f64]) -> u64 {
+    let mut h = SplitMix64::new(0x6b69_6e73_6572_7665, targets.len() as u64);
+    let mut mix = |x: f64| {
+        h.0 ^= x.to_bits();
+        h.next_u64();
+    };
+    for p in targets {
+        p.rot.iter().chain(p.pos.iter()).for_each(|&x| mix(x));
+    }
+    seed.iter().for_each(|&x| mix(x));
+    h.next_u64()
 }
 
 /// The rotation vector (axis · angle, angle in [0, π]) of the rotation `r`.
@@ -488,8 +504,8 @@ impl Joints {
 }
 
 /// Solves one target: `targets` holds one pose per frame of `task`, `seed` the start
-/// (dim `model.dof()`, clamped into the limits here), `index` the target's index (the
-/// restarts' stream). `stopped` is asked before every attempt; `None` when it said
+/// (dim `model.dof()`, clamped into the limits here), `index` the restarts' stream
+/// number (the service gives [`restart_stream`] of the target). `stopped` is asked before every attempt; `None` when it said
 /// stop.
 ///
 /// Requires `ws` to fit `model`, the targets to be rigid transforms and the seed finite.

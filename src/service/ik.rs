@@ -334,8 +334,9 @@ impl IkPlan {
                     None => (given.to_vec(), self.opts.clone()),
                 };
                 let poses = &self.poses[i * f..(i + 1) * f];
+                let stream = ik::restart_stream(poses, &seed);
                 let o = ik::solve(
-                    model, &mut ws, &self.task, poses, &seed, &opts, i as u64, &stopped,
+                    model, &mut ws, &self.task, poses, &seed, &opts, stream, &stopped,
                 )
                 .ok_or_else(stop_error)?;
                 done.fetch_add(1, Ordering::Relaxed);
@@ -351,7 +352,14 @@ impl IkPlan {
                         let poses = &self.poses[i * f..(i + 1) * f];
                         let seed = &self.seeds[i * n..(i + 1) * n];
                         let o = ik::solve(
-                            model, ws, &self.task, poses, seed, &self.opts, i as u64, &stopped,
+                            model,
+                            ws,
+                            &self.task,
+                            poses,
+                            seed,
+                            &self.opts,
+                            ik::restart_stream(poses, seed),
+                            &stopped,
                         )
                         .ok_or_else(stop_error)?;
                         done.fetch_add(1, Ordering::Relaxed);

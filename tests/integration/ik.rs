@@ -740,3 +740,57 @@ async fn an_ik_stream_seeds_each_message_from_its_last_answer() {
         );
     }
 }
+
+/// A target gets the same bits wherever it stands: in a batch, in the reversed batch
+/// and alone (its restarts are seeded from the target itself).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_target_gets_the_same_bits_in_any_batch_and_position() {
+    let (base, _stop) = common::start_http(Limits::default(), None, true).await;
+    let model = common::bundled("panda.urdf");
+    let mut rng = common::rng(8);
+    let targets: Vec<Value> = (0..16)
+        .map(|_| {
+            matrix_json(&pose_of(
+                &model,
+                "panda_hand_tcp",
+                &common::random_q(&model, &mut rng),
+            ))
+        })
+        .collect();
+    let solve = |ts: Vec<Value>| {
+        let base = base.clone();
+        async move {
+            let (s, a) = post(
+                &base,
+                "/v1/robots/panda/ik",
+                &json!({"targets": ts, "frame": "panda_hand_tcp", "rng_seed": 2}),
+            )
+            .await;
+            assert_eq!(s, 200, "{a}");
+            a
+        }
+    };
+    let forward = solve(targets.clone()).await;
+    let mut reversed_targets = targets.clone();
+    reversed_targets.reverse();
+    let reversed = solve(reversed_targets).await;
+    let bits = |v: &Value| as_vec(v).iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    let mut restarted = 0;
+    for i in 0..targets.len() {
+        let j = targets.len() - 1 - i;
+        assert_eq!(
+            bits(&forward["q"][i]),
+            bits(&reversed["q"][j]),
+            "target {i} forward vs reversed"
+        );
+        let alone = solve(vec![targets[i].clone()]).await;
+        assert_eq!(
+            bits(&forward["q"][i]),
+            bits(&alone["q"][0]),
+            "target {i} in the batch vs alone"
+        );
+        restarted += usize::from(forward["attempts"][i].as_u64().unwrap_or(0) > 1);
+    }
+    // Restarts were used, so the check covers their seeding.
+    assert!(restarted > 0, "no target needed a restart");
+}

@@ -46,8 +46,9 @@ pub(super) struct IkBody {
     /// Attempts per target: the first from the seed, the others from random points
     /// inside the limits (1 … 1000; absent = 40).
     max_attempts: Option<u32>,
-    /// Seed of the random restarts (with the target's index; absent = 0): the same
-    /// request gives the same answer.
+    /// Seed of the random restarts (absent = 0), mixed with a hash of each target's
+    /// own poses and seed: the same target gets the same answer in any request, batch
+    /// and position.
     rng_seed: Option<u64>,
     /// Distinct solutions wanted per target (1 … 16; absent = 1); with more than one
     /// the answer lists them, ranked, under `solutions`.
