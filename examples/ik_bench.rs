@@ -9,8 +9,9 @@
 //! "targets": [[16 numbers: the 4×4 pose, rows first], ...], "seeds": [[...], ...],
 //! "rng_seed": 0, "warmup": 200}` (`joints`, `rng_seed` and `warmup` are optional;
 //! without `joints` the seeds are in the model's q order). Each target is solved by
-//! `algo::ik::solve` with the default options (the HTTP endpoint's defaults), target
-//! index i as the restarts' stream, as the service does. The first `warmup` targets
+//! `algo::ik::solve` with the default options (the HTTP endpoint's defaults) and
+//! `algo::ik::restart_stream` of the target and its seed as the restarts' stream, as
+//! the service does (so the service answers the same bits). The first `warmup` targets
 //! (default 200) are solved once untimed before the timed pass over all of them.
 //!
 //! Writes (to `out.json`, or standard output) `{"joints": [...], "q": [[...], ...],
@@ -23,7 +24,7 @@ use std::time::Instant;
 
 use kinserve::Workspace;
 use kinserve::algo::RowSet;
-use kinserve::algo::ik::{IkOptions, IkTask, solve};
+use kinserve::algo::ik::{IkOptions, IkTask, restart_stream, solve};
 use kinserve::math::Pose;
 use kinserve::model::load_model_file;
 use nalgebra::{Matrix3, Vector3};
@@ -139,16 +140,12 @@ fn main() {
     };
     let mut ws = Workspace::new(&model);
     let one = |ws: &mut Workspace, i: usize| {
-        solve(
-            &model,
-            ws,
-            &task,
-            std::slice::from_ref(&poses[i]),
-            &seeds[i],
-            &opts,
-            i as u64,
-            &|| false,
-        )
+        let target = std::slice::from_ref(&poses[i]);
+        // The restarts' stream as the service draws it: from the target and its seed.
+        let stream = restart_stream(target, &seeds[i]);
+        solve(&model, ws, &task, target, &seeds[i], &opts, stream, &|| {
+            false
+        })
         .unwrap_or_else(|| fail("stopped".into()))
     };
     for i in 0..input.warmup.unwrap_or(200).min(b) {

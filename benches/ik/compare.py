@@ -174,7 +174,10 @@ class Run:
     wall_ns: Optional[int] = None  # batched: one call for all targets
     skipped: Optional[str] = None
     same_as_inprocess: Optional[int] = None
-    floor_us: Optional[float] = None  # mean µs with the answer as the seed
+    floor_us: Optional[float] = None  # median µs with the answer as the seed
+    # false successes outside the limits: [by at most 1e-9, by more]
+    limit_fs: List[int] = field(default_factory=lambda: [0, 0])
+    error_fs: Dict[str, int] = field(default_factory=lambda: {"position": 0, "rotation": 0, "both": 0})
     # filled by verify()
     ok: Optional[np.ndarray] = None
     false_success: List[int] = field(default_factory=list)
@@ -194,13 +197,23 @@ def verify(r: Robot, targets: np.ndarray, run: Run, cols: List[int]) -> None:
         run.ok[i] = ok
         if not ok:
             run.false_success.append(i)
+            if not inside:
+                q = run.q[i]
+                out = float(np.max(np.maximum(r.lower - q, q - r.upper)[cols]))
+                run.limit_fs[0 if out <= 1e-9 else 1] += 1
+            elif ep > POS_TOL and eo <= ROT_TOL:
+                run.error_fs["position"] += 1
+            elif eo > ROT_TOL and ep <= POS_TOL:
+                run.error_fs["rotation"] += 1
+            else:
+                run.error_fs["both"] += 1
             if len(run.fs_detail) < 5:
                 where = ""
                 if not inside:
                     q = run.q[i]
                     out = np.maximum(r.lower - q, q - r.upper)
                     k = max(cols, key=lambda c: out[c])
-                    where = f" ({r.joints[k]} = {q[k]:.6g}, limits [{r.lower[k]:.6g}, {r.upper[k]:.6g}])"
+                    where = f" ({r.joints[k]} = {float(q[k])!r}, limits [{float(r.lower[k])!r}, {float(r.upper[k])!r}], out by {out[k]:.3g})"
                 run.fs_detail.append(
                     f"target {i}: position error {ep:.3g} m, rotation {eo:.3g} rad, inside limits {inside}{where}"
                 )
@@ -696,7 +709,7 @@ def main() -> int:
                 run = fn(r, targets, seeds, args.warmup)
                 verify(r, targets, run, chain_cols)
                 floor = fn(r, targets[:nf], targets_q[:nf], min(args.warmup, nf))
-                run.floor_us = stats_us(floor, nf)["mean"]
+                run.floor_us = stats_us(floor, nf)["median"]
                 runs.append(run)
             except Exception as e:  # noqa: BLE001
                 traceback.print_exc()
@@ -708,7 +721,7 @@ def main() -> int:
             inproc = run_inprocess(args, r, targets, seeds, args.out)
             verify(r, targets, inproc, all_cols)
             floor = run_inprocess(args, r, targets[:nf], targets_q[:nf], args.out, tag="floor")
-            inproc.floor_us = stats_us(floor, nf)["mean"]
+            inproc.floor_us = stats_us(floor, nf)["median"]
             runs.append(inproc)
         for key, fn2 in (
             ("grpc", lambda: run_grpc_each(args, r, targets, seeds, args.warmup)),
@@ -722,6 +735,9 @@ def main() -> int:
                 continue
             run = fn2()
             verify(r, targets, run, all_cols)
+            if key == "grpc":
+                floor = run_grpc_each(args, r, targets[:nf], targets_q[:nf], min(args.warmup, nf))
+                run.floor_us = stats_us(floor, nf)["median"]
             if inproc is not None:
                 run.same_as_inprocess = int(np.sum(np.all(run.q == inproc.q, axis=1)))
             runs.append(run)
@@ -766,6 +782,12 @@ def main() -> int:
             if run.skipped:
                 continue
             if run.false_success:
+                kinds = [f"{v} {k} error" for k, v in run.error_fs.items() if v]
+                if run.limit_fs[0]:
+                    kinds.append(f"{run.limit_fs[0]} outside a limit by <= 1e-9")
+                if run.limit_fs[1]:
+                    kinds.append(f"{run.limit_fs[1]} outside a limit by more")
+                lines.append(f"{run.solver}: {len(run.false_success)} false successes ({', '.join(kinds)}).")
                 lines.append(f"{run.solver}: false successes at {run.false_success[:20]}{' …' if len(run.false_success) > 20 else ''}; " + "; ".join(run.fs_detail))
             if run.valid_unclaimed:
                 lines.append(f"{run.solver}: {run.valid_unclaimed} answers reported as failures pass the check anyway.")
@@ -773,7 +795,14 @@ def main() -> int:
                 lines.append(f"{run.solver}: q bit-identical to in-process for {run.same_as_inprocess} / {b} targets.")
             fails = [int(i) for i in np.nonzero(~run.ok)[0]]
             if run.solver.startswith("kinserve") and fails:
-                lines.append(f"{run.solver}: not solved (verified) targets {fails[:20]}{' …' if len(fails) > 20 else ''}.")
+                solved_by = []
+                for i in fails[:20]:
+                    k = [o.solver for o in runs if not o.skipped and not o.solver.startswith("kinserve") and o.ok[i]]
+                    solved_by.append(f"{i} ({len(k)})")
+                lines.append(
+                    f"{run.solver}: not solved (verified) targets {', '.join(solved_by)}{' …' if len(fails) > 20 else ''} "
+                    "(in parentheses: how many of the other solver rows solved it)."
+                )
         lines.append("")
         text = "\n".join(lines)
         print(text, flush=True)
@@ -786,6 +815,8 @@ def main() -> int:
                     **stats_us(run, b),
                     "verified_success": int(run.ok.sum()),
                     "false_successes": run.false_success,
+                    "false_successes_outside_limits": run.limit_fs,
+                    "false_successes_errors": run.error_fs,
                     "claimed": int(run.claimed.sum()),
                     "floor_us": run.floor_us,
                     "note": run.note,
@@ -806,7 +837,7 @@ def main() -> int:
         f"targets: FK of q uniform inside the URDF limits (numpy seed {TARGET_SEED}); seeds uniform inside the limits (seed {SEED_SEED}), the same for every solver.",
         "verified: Pinocchio FK of the returned q within 1e-6 m and 1e-6 rad (|log3(R_target^T R)|), q inside the URDF limits; a false success is a claimed success that fails this.",
         "µs per solve: wall time of each call (the Python call included for the Python-bound solvers); batched rows: wall time of the one call / targets.",
-        "floor µs: mean µs per call over the first targets when the seed is the answer itself (the cost of a call that has nothing to solve).",
+        "floor µs: median µs per call over the first targets when the seed is the answer itself (the cost of a call that has nothing to solve).",
         "",
         *[f"- {k}: {v}" for k, v in notes.items()],
         "",

@@ -69,10 +69,18 @@ while IFS= read -r line; do
 done < "$HERE/requirements.txt"
 # The kinserve Python client (gRPC and HTTP rows), from this checkout.
 CLIENT_OK=1
-if ! "$VENV/bin/pip" install -q --disable-pip-version-check "$ROOT/clients/python" > "$OUT/pip-client.log" 2>&1 \
-   || ! "$PY" -c 'import kinserve' 2>/dev/null; then
+if ! "$VENV/bin/pip" install -q --disable-pip-version-check "$ROOT/clients/python" > "$OUT/pip-client.log" 2>&1; then
+  if "$PY" -c 'import kinserve' 2> /dev/null; then
+    echo "   kinserve client: pip install clients/python failed ($(tail -1 "$OUT/pip-client.log")); using the one installed"
+  else
+    CLIENT_OK=0
+    echo "   kinserve client: SKIPPED, no gRPC/HTTP rows (pip install clients/python failed: $(tail -1 "$OUT/pip-client.log"))"
+  fi
+elif ! "$PY" -c 'import kinserve' 2> /dev/null; then
   CLIENT_OK=0
-  echo "   kinserve client: SKIPPED (pip install clients/python failed: $(tail -1 "$OUT/pip-client.log"))"
+  echo "   kinserve client: SKIPPED, no gRPC/HTTP rows (import kinserve failed)"
+else
+  echo "   kinserve client (clients/python): ok"
 fi
 
 # ---------------------------------------------------------------- build
@@ -116,7 +124,8 @@ print(*[x.getsockname()[1] for x in s])
 for x in s: x.close()')
   echo "== kinserve on 127.0.0.1:$HTTP_PORT (HTTP), 127.0.0.1:$GRPC_PORT (gRPC), --threads 1 --io-threads 1"
   "${SERVER_CPU[@]}" "$BIN" --http-addr "127.0.0.1:$HTTP_PORT" --grpc-addr "127.0.0.1:$GRPC_PORT" \
-    --robots-dir "$ROOT/robots" --threads 1 --io-threads 1 > "$OUT/server.log" 2>&1 &
+    --robots-dir "$ROOT/robots" --threads 1 --io-threads 1 --shutdown-grace-ms 1000 \
+    > "$OUT/server.log" 2>&1 &
   SERVER_PID=$!
   for _ in $(seq 1 100); do
     if curl -fs "http://127.0.0.1:$HTTP_PORT/readyz" > /dev/null 2>&1; then break; fi
