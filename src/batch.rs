@@ -56,7 +56,8 @@ pub struct Cancel<'a> {
 }
 
 impl Cancel<'_> {
-    fn stopped(&self) -> bool {
+    /// The deadline has passed or the flag is set.
+    pub(crate) fn stopped(&self) -> bool {
         self.deadline.is_some_and(|d| Instant::now() >= d)
             || self.flag.is_some_and(|f| f.load(Ordering::Relaxed))
     }

@@ -505,8 +505,9 @@ impl Joints {
 
 /// Solves one target: `targets` holds one pose per frame of `task`, `seed` the start
 /// (dim `model.dof()`, clamped into the limits here), `index` the restarts' stream
-/// number (the service gives [`restart_stream`] of the target). `stopped` is asked before every attempt; `None` when it said
-/// stop.
+/// number (the service gives [`restart_stream`] of the target). `stopped` is asked
+/// before every attempt; `None` when it said stop. For many targets of one task, an
+/// [`IkSolver`] keeps what this builds per call.
 ///
 /// Requires `ws` to fit `model`, the targets to be rigid transforms and the seed finite.
 #[allow(clippy::too_many_arguments)]
@@ -520,122 +521,167 @@ pub fn solve(
     index: u64,
     stopped: &dyn Fn() -> bool,
 ) -> Option<IkOutcome> {
-    let n = model.dof();
-    let m = task.frames.len() * task.rows.len();
-    let joints = Joints::of(model, task);
-    let mut seed = seed.to_vec();
-    joints.clamp(&mut seed);
-    let mut sc = Scratch::new(m, n);
-    let mut rng = SplitMix64::new(opts.rng_seed, index);
-    let tol = (opts.position_tolerance, opts.orientation_tolerance);
-    let k = opts.solutions.max(1);
+    IkSolver::new(model, task).solve(ws, targets, seed, opts, index, stopped)
+}
 
-    let mut found: Vec<IkSolution> = Vec::new();
-    let mut best_failure: Option<(f64, IkSolution)> = None;
-    let mut iterations = 0;
-    let mut attempts = 0;
-    let mut q = vec![0.0; n];
-    let mut q_try = vec![0.0; n];
-    while attempts < opts.max_attempts.max(1) && found.len() < k {
-        if stopped() {
-            return None;
-        }
-        if attempts == 0 {
-            q.copy_from_slice(&seed);
-        } else {
-            joints.random(&seed, opts.max_step, &mut rng, &mut q);
-        }
-        attempts += 1;
-        iterations += descend(
-            model, ws, task, targets, &joints, opts, tol, &mut q, &mut q_try, &mut sc,
-        );
-        // Verify the q that would be returned: wrapped, inside the limits, its own
-        // errors by a fresh FK.
-        joints.wrap_near(&mut q, &seed);
-        let (ep, eo) = evaluate(model, ws, task, targets, &q, &mut sc.e, None, &mut sc.full);
-        let within_step = opts
-            .max_step
-            .is_none_or(|s| q.iter().zip(&seed).all(|(a, b)| (a - b).abs() <= s));
-        let ok = ep <= tol.0 && eo <= tol.1 && joints.inside(&q) && within_step;
-        let sol = IkSolution {
-            q: q.clone(),
-            position_error: ep,
-            orientation_error: eo,
-            score: 0.0,
-        };
-        if ok {
-            let distinct = found
-                .iter()
-                .all(|s| distance(&s.q, &q) >= opts.min_distance);
-            if distinct {
-                found.push(sol);
-            }
-        } else {
-            // Relative to the tolerances, so that metres and radians compare.
-            let badness =
-                (ep / tol.0.max(f64::MIN_POSITIVE)).max(eo / tol.1.max(f64::MIN_POSITIVE));
-            let worse = best_failure.as_ref().is_none_or(|(b, _)| badness < *b);
-            if worse && within_step && joints.inside(&q) {
-                best_failure = Some((badness, sol));
-            }
+/// [`solve`] for the targets of one task: the joint limits, which joints move the
+/// frames and the scratch of the normal equations are built once, not per target.
+pub struct IkSolver<'a> {
+    model: &'a RobotModel,
+    task: &'a IkTask,
+    joints: Joints,
+    sc: Scratch,
+    /// The seed (clamped), the iterate and the trial point (n each).
+    seed: Vec<f64>,
+    q: Vec<f64>,
+    q_try: Vec<f64>,
+}
+
+impl<'a> IkSolver<'a> {
+    /// A solver of `task` on `model`.
+    pub fn new(model: &'a RobotModel, task: &'a IkTask) -> Self {
+        let n = model.dof();
+        Self {
+            model,
+            task,
+            joints: Joints::of(model, task),
+            sc: Scratch::new(task.frames.len() * task.rows.len(), n),
+            seed: vec![0.0; n],
+            q: vec![0.0; n],
+            q_try: vec![0.0; n],
         }
     }
-    let converged = !found.is_empty();
-    let mut solutions = if converged {
-        found
-    } else {
-        match best_failure {
-            Some((_, s)) => vec![s],
-            None => {
-                // Every attempt left the step limit: answer the seed itself.
-                let (ep, eo) = evaluate(
-                    model,
-                    ws,
-                    task,
-                    targets,
-                    &seed,
-                    &mut sc.e,
-                    None,
-                    &mut sc.full,
-                );
-                vec![IkSolution {
-                    q: seed.clone(),
-                    position_error: ep,
-                    orientation_error: eo,
-                    score: 0.0,
-                }]
+
+    /// [`solve`] of one target of the task.
+    pub fn solve(
+        &mut self,
+        ws: &mut Workspace,
+        targets: &[Pose],
+        seed: &[f64],
+        opts: &IkOptions,
+        index: u64,
+        stopped: &dyn Fn() -> bool,
+    ) -> Option<IkOutcome> {
+        let IkSolver {
+            model,
+            task,
+            joints,
+            sc,
+            seed: clamped,
+            q,
+            q_try,
+        } = self;
+        let (model, task) = (*model, *task);
+        let n = model.dof();
+        let m = task.frames.len() * task.rows.len();
+        clamped.copy_from_slice(seed);
+        joints.clamp(clamped);
+        let seed: &[f64] = clamped;
+        let mut rng = SplitMix64::new(opts.rng_seed, index);
+        let tol = (opts.position_tolerance, opts.orientation_tolerance);
+        let k = opts.solutions.max(1);
+
+        let mut found: Vec<IkSolution> = Vec::new();
+        let mut best_failure: Option<(f64, IkSolution)> = None;
+        let mut iterations = 0;
+        let mut attempts = 0;
+        while attempts < opts.max_attempts.max(1) && found.len() < k {
+            if stopped() {
+                return None;
+            }
+            if attempts == 0 {
+                q.copy_from_slice(seed);
+            } else {
+                joints.random(seed, opts.max_step, &mut rng, q);
+            }
+            attempts += 1;
+            iterations += descend(model, ws, task, targets, joints, opts, tol, q, q_try, sc);
+            // Verify the q that would be returned: wrapped, inside the limits, its own
+            // errors by a fresh FK.
+            joints.wrap_near(q, seed);
+            let (ep, eo) = evaluate(model, ws, task, targets, q, &mut sc.e, None, &mut sc.full);
+            let within_step = opts
+                .max_step
+                .is_none_or(|s| q.iter().zip(seed).all(|(a, b)| (a - b).abs() <= s));
+            let ok = ep <= tol.0 && eo <= tol.1 && joints.inside(q) && within_step;
+            let sol = IkSolution {
+                q: q.clone(),
+                position_error: ep,
+                orientation_error: eo,
+                score: 0.0,
+            };
+            if ok {
+                let distinct = found.iter().all(|s| distance(&s.q, q) >= opts.min_distance);
+                if distinct {
+                    found.push(sol);
+                }
+            } else {
+                // Relative to the tolerances, so that metres and radians compare.
+                let badness =
+                    (ep / tol.0.max(f64::MIN_POSITIVE)).max(eo / tol.1.max(f64::MIN_POSITIVE));
+                let worse = best_failure.as_ref().is_none_or(|(b, _)| badness < *b);
+                if worse && within_step && joints.inside(q) {
+                    best_failure = Some((badness, sol));
+                }
             }
         }
-    };
-    if solutions.len() > 1 {
-        for s in &mut solutions {
-            s.score = match opts.select {
-                Select::Seed => -distance(&s.q, &seed),
-                Select::LimitMargin => joints.margin(&s.q),
-                Select::Manipulability => {
-                    evaluate(
+        let converged = !found.is_empty();
+        let mut solutions = if converged {
+            found
+        } else {
+            match best_failure {
+                Some((_, s)) => vec![s],
+                None => {
+                    // Every attempt left the step limit: answer the seed itself.
+                    let (ep, eo) = evaluate(
                         model,
                         ws,
                         task,
                         targets,
-                        &s.q,
+                        seed,
                         &mut sc.e,
-                        Some(&mut sc.j),
+                        None,
                         &mut sc.full,
                     );
-                    manipulability(&sc.j, m, n)
+                    vec![IkSolution {
+                        q: seed.to_vec(),
+                        position_error: ep,
+                        orientation_error: eo,
+                        score: 0.0,
+                    }]
                 }
-            };
+            }
+        };
+        if solutions.len() > 1 {
+            for s in &mut solutions {
+                s.score = match opts.select {
+                    Select::Seed => -distance(&s.q, seed),
+                    Select::LimitMargin => joints.margin(&s.q),
+                    Select::Manipulability => {
+                        evaluate(
+                            model,
+                            ws,
+                            task,
+                            targets,
+                            &s.q,
+                            &mut sc.e,
+                            Some(&mut sc.j),
+                            &mut sc.full,
+                        );
+                        manipulability(&sc.j, m, n)
+                    }
+                };
+            }
+            // Stable: equal scores keep the order they were found in.
+            solutions.sort_by(|a, b| b.score.total_cmp(&a.score));
         }
-        // Stable: equal scores keep the order they were found in.
-        solutions.sort_by(|a, b| b.score.total_cmp(&a.score));
+        Some(IkOutcome {
+            solutions,
+            converged,
+            iterations,
+            attempts,
+        })
     }
-    Some(IkOutcome {
-        solutions,
-        converged,
-        iterations,
-        attempts,
-    })
 }
 
 /// One attempt of damped least squares from `q` (updated in place), at most

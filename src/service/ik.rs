@@ -2,15 +2,15 @@
 //! CPU pool ([`crate::algo::ik::solve`] per target) and the typed answer.
 
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::time::Instant;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use rayon::prelude::*;
 
 use super::request::Matrix;
-use crate::algo::ik::{self, IkOptions, IkOutcome, IkTask, Select};
+use crate::algo::ik::{self, IkOptions, IkOutcome, IkSolver, IkTask, Select};
 use crate::algo::jacobian::RowSet;
+use crate::batch::Cancel;
 use crate::error::{Error, Result};
 use crate::math::Pose;
 use crate::model::RobotModel;
@@ -298,47 +298,39 @@ impl IkPlan {
     }
 
     /// Solves every target (in parallel unless a trajectory) on the calling pool;
-    /// stops with [`Error::DeadlineExceeded`] once `deadline` passes or `flag` is set.
-    pub(super) fn run(
-        &self,
-        deadline: Option<Instant>,
-        flag: Option<&AtomicBool>,
-    ) -> Result<IkResponse> {
+    /// stops with [`Error::DeadlineExceeded`] once `cancel` fires (checked before every
+    /// attempt of every target).
+    pub(super) fn run(&self, cancel: Cancel<'_>) -> Result<IkResponse> {
         let model = &self.entry.model;
         let n = model.dof();
         let f = self.task.frames.len();
         let b = self.batch();
         let done = AtomicUsize::new(0);
-        let stopped = || {
-            deadline.is_some_and(|d| Instant::now() >= d)
-                || flag.is_some_and(|f| f.load(Ordering::Relaxed))
-        };
+        let stopped = || cancel.stopped();
         let stop_error = || Error::DeadlineExceeded {
             done: done.load(Ordering::Relaxed),
             total: b,
         };
         let targets: Vec<IkOutcome> = if self.trajectory {
             let mut ws = Workspace::new(model);
+            let mut solver = IkSolver::new(model, &self.task);
+            // From the second target on, seeded from the previous solution within the
+            // step limit.
+            let stepped = IkOptions {
+                max_step: Some(self.step),
+                ..self.opts.clone()
+            };
             let mut out: Vec<IkOutcome> = Vec::with_capacity(b);
             for i in 0..b {
-                let given = &self.seeds[i * n..(i + 1) * n];
-                let previous = out.last().filter(|o| o.converged);
-                let (seed, opts) = match previous {
-                    Some(p) => (
-                        p.solutions[0].q.clone(),
-                        IkOptions {
-                            max_step: Some(self.step),
-                            ..self.opts.clone()
-                        },
-                    ),
-                    None => (given.to_vec(), self.opts.clone()),
+                let (seed, opts) = match out.last().filter(|o| o.converged) {
+                    Some(p) => (p.solutions[0].q.as_slice(), &stepped),
+                    None => (&self.seeds[i * n..(i + 1) * n], &self.opts),
                 };
                 let poses = &self.poses[i * f..(i + 1) * f];
-                let stream = ik::restart_stream(poses, &seed);
-                let o = ik::solve(
-                    model, &mut ws, &self.task, poses, &seed, &opts, stream, &stopped,
-                )
-                .ok_or_else(stop_error)?;
+                let stream = ik::restart_stream(poses, seed);
+                let o = solver
+                    .solve(&mut ws, poses, seed, opts, stream, &stopped)
+                    .ok_or_else(stop_error)?;
                 done.fetch_add(1, Ordering::Relaxed);
                 out.push(o);
             }
@@ -347,21 +339,14 @@ impl IkPlan {
             (0..b)
                 .into_par_iter()
                 .map_init(
-                    || Workspace::new(model),
-                    |ws, i| {
+                    || (Workspace::new(model), IkSolver::new(model, &self.task)),
+                    |(ws, solver), i| {
                         let poses = &self.poses[i * f..(i + 1) * f];
                         let seed = &self.seeds[i * n..(i + 1) * n];
-                        let o = ik::solve(
-                            model,
-                            ws,
-                            &self.task,
-                            poses,
-                            seed,
-                            &self.opts,
-                            ik::restart_stream(poses, seed),
-                            &stopped,
-                        )
-                        .ok_or_else(stop_error)?;
+                        let stream = ik::restart_stream(poses, seed);
+                        let o = solver
+                            .solve(ws, poses, seed, &self.opts, stream, &stopped)
+                            .ok_or_else(stop_error)?;
                         done.fetch_add(1, Ordering::Relaxed);
                         Ok(o)
                     },

@@ -251,13 +251,7 @@ impl Service {
         }
         let entry = self.registry.get(robot)?;
         let plan = Plan::resolve(entry.model.clone(), &req)?;
-        let permit = self
-            .permits
-            .clone()
-            .try_acquire_owned()
-            .map_err(|_| self.overloaded())?;
-        let server_deadline = Instant::now() + self.limits.request_timeout;
-        let deadline = Some(deadline.map_or(server_deadline, |d| d.min(server_deadline)));
+        let (permit, deadline) = self.admit(deadline)?;
         let batched = q.batched;
         let mut req = req;
         let qdata = req.q.take().map(|m| m.data).unwrap_or_default();
@@ -266,7 +260,7 @@ impl Service {
             // A few microseconds of work: computed here, on the async worker, without
             // the round trip through the CPU pool (which would cost more than it).
             let cancel = Cancel {
-                deadline,
+                deadline: Some(deadline),
                 flag: None,
             };
             let out = plan.execute_at(&self.engine, &qdata, cancel, Place::Caller)?;
@@ -274,32 +268,69 @@ impl Service {
             metrics::counter!("kinserve_configurations_total").increment(configs);
             return Ok(plan.unpack(&entry, batched, out));
         }
-        let (tx, rx) = tokio::sync::oneshot::channel();
         let engine = self.engine.clone();
-        // Set when this future is dropped (the client went away): the batch stops at
-        // its next check instead of computing for nobody.
+        let response = self
+            .on_pool(permit, deadline, move |cancel| {
+                // Unpacked here too, on the CPU pool: the async workers only move the
+                // result.
+                plan.execute(&engine, &qdata, cancel)
+                    .map(|out| plan.unpack(&entry, batched, out))
+            })
+            .await?;
+        metrics::counter!("kinserve_configurations_total").increment(configs);
+        Ok(response)
+    }
+
+    /// Takes an admission slot (or sheds the request) and the deadline the work must
+    /// meet: the client's (`deadline`) or the server's request timeout, whichever is
+    /// sooner.
+    fn admit(
+        &self,
+        deadline: Option<Instant>,
+    ) -> Result<(tokio::sync::OwnedSemaphorePermit, Instant)> {
+        let permit = self
+            .permits
+            .clone()
+            .try_acquire_owned()
+            .map_err(|_| self.overloaded())?;
+        let server_deadline = Instant::now() + self.limits.request_timeout;
+        Ok((
+            permit,
+            deadline.map_or(server_deadline, |d| d.min(server_deadline)),
+        ))
+    }
+
+    /// Runs `work` on the CPU pool, holding `permit` until it is done, and waits for
+    /// its result. `work` gets the [`Cancel`] to check: the deadline, and a flag set
+    /// when this future is dropped (the client went away), so that the batch stops
+    /// instead of computing for nobody; such a stop is counted in [`Self::abandoned`].
+    async fn on_pool<T, F>(
+        &self,
+        permit: tokio::sync::OwnedSemaphorePermit,
+        deadline: Instant,
+        work: F,
+    ) -> Result<T>
+    where
+        T: Send + 'static,
+        F: FnOnce(Cancel<'_>) -> Result<T> + Send + 'static,
+    {
+        let (tx, rx) = tokio::sync::oneshot::channel();
         let abandoned = Arc::new(AtomicBool::new(false));
         let _guard = SetOnDrop(abandoned.clone());
         let counts = self.abandoned.clone();
         self.engine.spawn(move || {
-            let cancel = Cancel {
-                deadline,
+            let res = work(Cancel {
+                deadline: Some(deadline),
                 flag: Some(&abandoned),
-            };
-            // Unpacked here too, on the CPU pool: the async workers only move the result.
-            let res = plan
-                .execute(&engine, &qdata, cancel)
-                .map(|out| plan.unpack(&entry, batched, out));
+            });
             counts.note(&res, &abandoned);
             drop(permit);
             // The receiver may be gone (client disconnected): nothing to do then.
             let _ = tx.send(res);
         });
-        let response = rx.await.map_err(|_| Error::Unavailable {
+        rx.await.map_err(|_| Error::Unavailable {
             message: "the CPU pool dropped the request".into(),
-        })??;
-        metrics::counter!("kinserve_configurations_total").increment(configs);
-        Ok(response)
+        })?
     }
 
     /// Validates, admits and solves a batched IK request over robot `robot` on the CPU
@@ -321,28 +352,14 @@ impl Service {
         }
         let entry = self.registry.get(robot)?;
         let plan = ik::IkPlan::resolve(entry, req)?;
-        let permit = self
-            .permits
-            .clone()
-            .try_acquire_owned()
-            .map_err(|_| self.overloaded())?;
-        let server_deadline = Instant::now() + self.limits.request_timeout;
-        let deadline = Some(deadline.map_or(server_deadline, |d| d.min(server_deadline)));
-        let (tx, rx) = tokio::sync::oneshot::channel();
-        let engine = self.engine.clone();
-        let abandoned = Arc::new(AtomicBool::new(false));
-        let _guard = SetOnDrop(abandoned.clone());
-        let counts = self.abandoned.clone();
+        let (permit, deadline) = self.admit(deadline)?;
         let targets = plan.batch() as u64;
-        self.engine.spawn(move || {
-            let res = engine.install(|| plan.run(deadline, Some(&abandoned)));
-            counts.note(&res, &abandoned);
-            drop(permit);
-            let _ = tx.send(res);
-        });
-        let response = rx.await.map_err(|_| Error::Unavailable {
-            message: "the CPU pool dropped the request".into(),
-        })??;
+        let engine = self.engine.clone();
+        let response = self
+            .on_pool(permit, deadline, move |cancel| {
+                engine.install(|| plan.run(cancel))
+            })
+            .await?;
         metrics::counter!("kinserve_ik_targets_total").increment(targets);
         Ok(response)
     }
