@@ -942,11 +942,11 @@ fn limited_step(
             break;
         }
         let mut more = false;
-        for i in 0..n {
-            let to = q[i] + sc.dq[i];
+        for (i, &qi) in q.iter().enumerate() {
+            let to = qi + sc.dq[i];
             if !sc.pinned[i] && (to < joints.lower[i] || to > joints.upper[i]) {
                 sc.pinned[i] = true;
-                sc.fixed[i] = to.clamp(joints.lower[i], joints.upper[i]) - q[i];
+                sc.fixed[i] = to.clamp(joints.lower[i], joints.upper[i]) - qi;
                 more = true;
             }
         }
