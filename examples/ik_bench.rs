@@ -9,7 +9,8 @@
 //! "targets": [[16 numbers: the 4×4 pose, rows first], ...], "seeds": [[...], ...],
 //! "rng_seed": 0, "warmup": 200}` (`joints`, `rng_seed` and `warmup` are optional;
 //! without `joints` the seeds are in the model's q order). Each target is solved by
-//! `algo::ik::solve` with the default options (the HTTP endpoint's defaults) and
+//! one `algo::ik::IkSolver` of the task (as each of the service's pool threads keeps
+//! one) with the default options (the HTTP endpoint's defaults) and
 //! `algo::ik::restart_stream` of the target and its seed as the restarts' stream, as
 //! the service does (so the service answers the same bits). The first `warmup` targets
 //! (default 200) are solved once untimed before the timed pass over all of them.
@@ -24,7 +25,7 @@ use std::time::Instant;
 
 use kinserve::Workspace;
 use kinserve::algo::RowSet;
-use kinserve::algo::ik::{IkOptions, IkTask, restart_stream, solve};
+use kinserve::algo::ik::{IkOptions, IkSolver, IkTask, restart_stream};
 use kinserve::math::Pose;
 use kinserve::model::load_model_file;
 use nalgebra::{Matrix3, Vector3};
@@ -139,14 +140,15 @@ fn main() {
         ..IkOptions::default()
     };
     let mut ws = Workspace::new(&model);
-    let one = |ws: &mut Workspace, i: usize| {
+    // One solver for the task, as each of the service's pool threads keeps one.
+    let mut solver = IkSolver::new(&model, &task);
+    let mut one = |ws: &mut Workspace, i: usize| {
         let target = std::slice::from_ref(&poses[i]);
         // The restarts' stream as the service draws it: from the target and its seed.
         let stream = restart_stream(target, &seeds[i]);
-        solve(&model, ws, &task, target, &seeds[i], &opts, stream, &|| {
-            false
-        })
-        .unwrap_or_else(|| fail("stopped".into()))
+        solver
+            .solve(ws, target, &seeds[i], &opts, stream, &|| false)
+            .unwrap_or_else(|| fail("stopped".into()))
     };
     for i in 0..input.warmup.unwrap_or(200).min(b) {
         std::hint::black_box(one(&mut ws, i));
