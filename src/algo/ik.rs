@@ -248,6 +248,10 @@ struct Scratch {
     a: Vec<f64>,
     b: Vec<f64>,
     rest: Vec<f64>,
+    /// J Jᵀ (m ≤ n) or JᵀJ (m > n) of `j`, lower triangle, row-major s×s: computed
+    /// once per Jacobian ([`gram`]), reused by every step from that point (rejected
+    /// steps only change λ; pinned joints are taken out of it).
+    g: Vec<f64>,
     /// The factorisation's scratch (s×s and s).
     w: Vec<f64>,
     inv: Vec<f64>,
@@ -268,6 +272,7 @@ impl Scratch {
             a: vec![0.0; s * s],
             b: vec![0.0; s.max(n)],
             rest: vec![0.0; m],
+            g: vec![0.0; s * s],
             w: vec![0.0; s * s],
             inv: vec![0.0; s],
             dq: vec![0.0; n],
@@ -445,6 +450,7 @@ fn damped_step(j: &[f64], e: &[f64], m: usize, n: usize, lambda: f64, sc: &mut S
         a,
         b,
         rest,
+        g,
         w,
         inv,
         dq,
@@ -460,22 +466,19 @@ fn damped_step(j: &[f64], e: &[f64], m: usize, n: usize, lambda: f64, sc: &mut S
     }
     if m <= n {
         let ok = match m {
-            6 => rows_step::<6>(j, rest, lambda, pinned, dq),
-            3 => rows_step::<3>(j, rest, lambda, pinned, dq),
+            6 => rows_step::<6>(j, rest, lambda, pinned, g, dq),
+            3 => rows_step::<3>(j, rest, lambda, pinned, g, dq),
             _ => {
-                a.iter_mut().for_each(|x| *x = 0.0);
-                for c in (0..n).filter(|&c| !pinned[c]) {
+                a.copy_from_slice(g);
+                for c in (0..n).filter(|&c| pinned[c]) {
                     let col = &j[c * m..c * m + m];
                     for r in 0..m {
                         for k in 0..=r {
-                            a[r * m + k] += col[r] * col[k];
+                            a[r * m + k] -= col[r] * col[k];
                         }
                     }
                 }
                 for r in 0..m {
-                    for k in 0..r {
-                        a[k * m + r] = a[r * m + k];
-                    }
                     a[r * m + r] += lambda;
                 }
                 b[..m].copy_from_slice(rest);
@@ -495,21 +498,17 @@ fn damped_step(j: &[f64], e: &[f64], m: usize, n: usize, lambda: f64, sc: &mut S
     } else {
         // Pinned joints keep their row and column out: identity there, right side 0.
         for r in 0..n {
-            let cr = &j[r * m..r * m + m];
             for c in 0..=r {
-                let v = if pinned[r] || pinned[c] {
+                a[r * n + c] = if pinned[r] || pinned[c] {
                     if r == c { 1.0 } else { 0.0 }
                 } else {
-                    let cc = &j[c * m..c * m + m];
-                    cr.iter().zip(cc).map(|(x, y)| x * y).sum::<f64>()
-                        + if r == c { lambda } else { 0.0 }
+                    g[r * n + c] + if r == c { lambda } else { 0.0 }
                 };
-                a[r * n + c] = v;
-                a[c * n + r] = v;
             }
             b[r] = if pinned[r] {
                 0.0
             } else {
+                let cr = &j[r * m..r * m + m];
                 cr.iter().zip(rest.iter()).map(|(x, y)| x * y).sum()
             };
         }
@@ -524,29 +523,31 @@ fn damped_step(j: &[f64], e: &[f64], m: usize, n: usize, lambda: f64, sc: &mut S
     true
 }
 
-/// [`damped_step`]'s m ≤ n case for m = M rows on arrays: A = Σ_free J_c J_cᵀ + λI,
-/// y = A⁻¹ e', dq_c = J_cᵀ y (the pinned joints' entries are set by the caller).
+/// [`damped_step`]'s m ≤ n case for m = M rows on arrays: A = G − Σ_pinned J_c J_cᵀ
+/// + λI, y = A⁻¹ e', dq_c = J_cᵀ y (the pinned joints' entries are set by the caller).
 #[inline(always)]
 fn rows_step<const M: usize>(
     j: &[f64],
     rest: &[f64],
     lambda: f64,
     pinned: &[bool],
+    g: &[f64],
     dq: &mut [f64],
 ) -> bool {
     let cols = j.as_chunks::<M>().0;
     // The lower triangle of A (all that the factorisation reads).
     let mut a = [[0.0f64; M]; M];
-    for (col, _) in cols.iter().zip(pinned).filter(|(_, p)| !**p) {
+    for (r, row) in a.iter_mut().enumerate() {
+        row[..=r].copy_from_slice(&g[r * M..r * M + r + 1]);
+        row[r] += lambda;
+    }
+    for (col, _) in cols.iter().zip(pinned).filter(|(_, p)| **p) {
         for r in 0..M {
             let cr = col[r];
             for k in 0..=r {
-                a[r][k] += cr * col[k];
+                a[r][k] -= cr * col[k];
             }
         }
-    }
-    for (r, row) in a.iter_mut().enumerate() {
-        row[r] += lambda;
     }
     let mut y = [0.0f64; M];
     y.copy_from_slice(&rest[..M]);
@@ -561,6 +562,52 @@ fn rows_step<const M: usize>(
         *d = sum;
     }
     true
+}
+
+/// `sc.g` of the task Jacobian `j` (m×n column-major): J Jᵀ when m ≤ n, JᵀJ otherwise
+/// (lower triangles, row-major).
+fn gram(j: &[f64], m: usize, n: usize, g: &mut [f64]) {
+    if m <= n {
+        match m {
+            6 => gram_rows::<6>(j, g),
+            3 => gram_rows::<3>(j, g),
+            _ => {
+                g.iter_mut().for_each(|x| *x = 0.0);
+                for col in j.chunks_exact(m) {
+                    for r in 0..m {
+                        for k in 0..=r {
+                            g[r * m + k] += col[r] * col[k];
+                        }
+                    }
+                }
+            }
+        }
+    } else {
+        for r in 0..n {
+            let cr = &j[r * m..r * m + m];
+            for c in 0..=r {
+                let cc = &j[c * m..c * m + m];
+                g[r * n + c] = cr.iter().zip(cc).map(|(x, y)| x * y).sum();
+            }
+        }
+    }
+}
+
+/// [`gram`]'s J Jᵀ on arrays for M rows.
+#[inline(always)]
+fn gram_rows<const M: usize>(j: &[f64], g: &mut [f64]) {
+    let mut a = [[0.0f64; M]; M];
+    for col in j.as_chunks::<M>().0 {
+        for r in 0..M {
+            let cr = col[r];
+            for k in 0..=r {
+                a[r][k] += cr * col[k];
+            }
+        }
+    }
+    for (r, row) in a.iter().enumerate() {
+        g[r * M..r * M + r + 1].copy_from_slice(&row[..=r]);
+    }
 }
 
 /// The limits of the actuated joints, and which of them move any target frame.
@@ -881,6 +928,7 @@ fn descend(
         }
         if !jacobian_of_q {
             task_jacobian(model, ws, task, &mut sc.full, &mut sc.j);
+            gram(&sc.j, m, n, &mut sc.g);
             jacobian_of_q = true;
         }
         used += 1;
@@ -1197,6 +1245,7 @@ mod tests {
             }
             sc.fixed[2] = 0.25;
             sc.fixed[5] = -0.5;
+            gram(&j, m, n, &mut sc.g);
             assert!(damped_step(&j, &e, m, n, lambda, &mut sc));
             let jm = nalgebra::DMatrix::from_column_slice(m, n, &j);
             let free: Vec<usize> = (0..n).filter(|&c| c != 2 && c != 5).collect();
