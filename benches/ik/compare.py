@@ -556,7 +556,7 @@ def run_inprocess(args, r: Robot, targets, seeds, work: Path, tag: str = "") -> 
     print(f"   kinserve in process: {len(targets)} solves in {time.perf_counter() - t0:.1f} s (with loading)", flush=True)
     run = Run(
         "kinserve in-process",
-        note="examples/ik_bench.rs: algo::ik::solve, default options, one thread",
+        note="examples/ik_bench.rs: one algo::ik::IkSolver, default options, one thread",
         q=np.array(res["q"], float),
         claimed=np.array(res["converged"], bool),
         ns=np.array(res["ns"], np.int64),
