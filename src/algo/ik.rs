@@ -1439,7 +1439,14 @@ mod tests {
         let out = solve_one(&model, &task, &[target], &mid_seed(&model), &opts);
         assert!(!out.converged);
         assert_eq!(out.attempts, opts.max_attempts);
-        assert!(out.iterations <= opts.max_attempts * opts.max_iterations);
+        // Every attempt stalls far from the target and stops early (without the stall
+        // rule each would take all 15 iterations).
+        assert!(
+            out.iterations <= opts.max_attempts * 8,
+            "{} iterations in {} attempts",
+            out.iterations,
+            out.attempts
+        );
         let s = &out.solutions[0];
         assert!(inside_limits(&model, &s.q));
         let (ep, eo) = check_errors(&model, &[tool], &[target], &s.q);
