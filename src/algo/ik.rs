@@ -322,11 +322,13 @@ fn evaluate(
 }
 
 /// The task Jacobian (column-major m×n, see [`Scratch::j`]) at the configuration whose
-/// FK `ws` holds (the last [`evaluate`]).
+/// FK `ws` holds (the last [`evaluate`]), its position rows multiplied by
+/// `position_weight` ([`POSITION_WEIGHT`] for the descent, 1 for the plain Jacobian).
 fn task_jacobian(
     model: &RobotModel,
     ws: &Workspace,
     task: &IkTask,
+    position_weight: f64,
     full: &mut Matrix6xX<f64>,
     j: &mut [f64],
 ) {
@@ -346,7 +348,7 @@ fn task_jacobian(
                 *d = if row < 3 {
                     src[row]
                 } else {
-                    src[row] * POSITION_WEIGHT
+                    src[row] * position_weight
                 };
             }
         }
@@ -873,7 +875,8 @@ impl<'a> IkSolver<'a> {
                     Select::LimitMargin => joints.margin(&s.q),
                     Select::Manipulability => {
                         evaluate(model, ws, task, targets, &s.q, &mut sc.e);
-                        task_jacobian(model, ws, task, &mut sc.full, &mut sc.j);
+                        // Unweighted: √det of J Jᵀ, not of the descent's weighted J.
+                        task_jacobian(model, ws, task, 1.0, &mut sc.full, &mut sc.j);
                         manipulability(&sc.j, m, n)
                     }
                 };
@@ -927,7 +930,7 @@ fn descend(
             break;
         }
         if !jacobian_of_q {
-            task_jacobian(model, ws, task, &mut sc.full, &mut sc.j);
+            task_jacobian(model, ws, task, POSITION_WEIGHT, &mut sc.full, &mut sc.j);
             gram(&sc.j, m, n, &mut sc.g);
             jacobian_of_q = true;
         }
@@ -1308,6 +1311,41 @@ mod tests {
     ) -> IkOutcome {
         let mut ws = Workspace::new(model);
         solve(model, &mut ws, task, targets, seed, opts, 0, &|| false).expect("not stopped")
+    }
+
+    #[test]
+    fn manipulability_ranks_by_the_plain_jacobian() {
+        let model = robot("panda.urdf");
+        let tcp = model.frame_id("panda_hand_tcp").expect("frame");
+        let task = IkTask {
+            frames: vec![tcp],
+            rows: RowSet::all(),
+        };
+        let mut rng = SplitMix64::new(11, 12);
+        let target = poses_at(&model, &[tcp], &random_q(&model, &mut rng))[0];
+        let opts = IkOptions {
+            solutions: 3,
+            select: Select::Manipulability,
+            max_attempts: 200,
+            ..IkOptions::default()
+        };
+        let out = solve_one(&model, &task, &[target], &mid_seed(&model), &opts);
+        assert!(out.converged && out.solutions.len() >= 2, "{out:?}");
+        let mut ws = Workspace::new(&model);
+        let mut full = Matrix6xX::zeros(model.dof());
+        for pair in out.solutions.windows(2) {
+            assert!(pair[0].score >= pair[1].score);
+        }
+        for s in &out.solutions {
+            forward_kinematics(&model, &mut ws, &s.q).expect("fk");
+            frame_jacobian(&model, &ws, tcp, None, Reference::Base, &mut full);
+            let want = (&full * full.transpose()).determinant().max(0.0).sqrt();
+            assert!(
+                (s.score - want).abs() <= 1e-9 * want.max(1e-3),
+                "{} vs {want}",
+                s.score
+            );
+        }
     }
 
     #[test]
