@@ -4,8 +4,9 @@
 //!
 //! A success is a fact about the returned q (docs/conventions.md, "Inverse
 //! kinematics"): rotational joints are moved to the 2π-equivalent nearest the seed
-//! that lies inside their limits, then q's own errors are computed again by FK, q is
-//! checked against every limit, and both errors against their own tolerance.
+//! that lies inside their limits, the errors are those of q's own FK (of its exact
+//! bits), q is checked against every limit, and both errors against their own
+//! tolerance.
 //!
 //! Errors, per frame, over the chosen rows (`wx wy wz vx vy vz`):
 //! * position: ‖(p_target − p(q))_rows‖ (metres, base axes);
@@ -467,31 +468,49 @@ fn damped_step(j: &[f64], e: &[f64], m: usize, n: usize, lambda: f64, sc: &mut S
         }
     }
     if m <= n {
+        // A from the Gram matrix with the pinned columns taken out; should rounding in
+        // that subtraction leave it not positive definite (a rank-deficient free set
+        // and λ near its floor), A again from the free columns alone.
+        let any_pinned = pinned.iter().any(|&p| p);
         let ok = match m {
-            6 => rows_step::<6>(j, rest, lambda, pinned, g, dq),
-            3 => rows_step::<3>(j, rest, lambda, pinned, g, dq),
+            6 => {
+                rows_step::<6>(j, rest, lambda, pinned, Some(g), dq)
+                    || any_pinned && rows_step::<6>(j, rest, lambda, pinned, None, dq)
+            }
+            3 => {
+                rows_step::<3>(j, rest, lambda, pinned, Some(g), dq)
+                    || any_pinned && rows_step::<3>(j, rest, lambda, pinned, None, dq)
+            }
             _ => {
-                a.copy_from_slice(g);
-                for c in (0..n).filter(|&c| pinned[c]) {
-                    let col = &j[c * m..c * m + m];
-                    for r in 0..m {
-                        for k in 0..=r {
-                            a[r * m + k] -= col[r] * col[k];
+                let mut solve = |from_gram: bool| {
+                    if from_gram {
+                        a.copy_from_slice(g);
+                    } else {
+                        a.iter_mut().for_each(|x| *x = 0.0);
+                    }
+                    for c in (0..n).filter(|&c| pinned[c] == from_gram) {
+                        let col = &j[c * m..c * m + m];
+                        let sign = if from_gram { -1.0 } else { 1.0 };
+                        for r in 0..m {
+                            for k in 0..=r {
+                                a[r * m + k] += sign * (col[r] * col[k]);
+                            }
                         }
                     }
+                    for r in 0..m {
+                        a[r * m + r] += lambda;
+                    }
+                    b[..m].copy_from_slice(rest);
+                    ldl_solve(a, &mut b[..m], m, w, inv)
+                };
+                let solved = solve(true) || any_pinned && solve(false);
+                if solved {
+                    for (c, d) in dq.iter_mut().enumerate() {
+                        let col = &j[c * m..c * m + m];
+                        *d = col.iter().zip(&b[..m]).map(|(x, y)| x * y).sum();
+                    }
                 }
-                for r in 0..m {
-                    a[r * m + r] += lambda;
-                }
-                b[..m].copy_from_slice(rest);
-                if !ldl_solve(a, &mut b[..m], m, w, inv) {
-                    return false;
-                }
-                for (c, d) in dq.iter_mut().enumerate() {
-                    let col = &j[c * m..c * m + m];
-                    *d = col.iter().zip(&b[..m]).map(|(x, y)| x * y).sum();
-                }
-                true
+                solved
             }
         };
         if !ok {
@@ -525,31 +544,40 @@ fn damped_step(j: &[f64], e: &[f64], m: usize, n: usize, lambda: f64, sc: &mut S
     true
 }
 
-/// [`damped_step`]'s m ≤ n case for m = M rows on arrays: A = G − Σ_pinned J_c J_cᵀ
-/// + λI, y = A⁻¹ e', dq_c = J_cᵀ y (the pinned joints' entries are set by the caller).
+/// [`damped_step`]'s m ≤ n case for m = M rows on arrays: A = λI plus G − Σ_pinned
+/// J_c J_cᵀ with the Gram matrix `g`, or plus Σ_free J_c J_cᵀ without it; y = A⁻¹ e',
+/// dq_c = J_cᵀ y (the pinned joints' entries are set by the caller).
 #[inline(always)]
 fn rows_step<const M: usize>(
     j: &[f64],
     rest: &[f64],
     lambda: f64,
     pinned: &[bool],
-    g: &[f64],
+    g: Option<&[f64]>,
     dq: &mut [f64],
 ) -> bool {
     let cols = j.as_chunks::<M>().0;
     // The lower triangle of A (all that the factorisation reads).
     let mut a = [[0.0f64; M]; M];
-    for (r, row) in a.iter_mut().enumerate() {
-        row[..=r].copy_from_slice(&g[r * M..r * M + r + 1]);
-        row[r] += lambda;
-    }
-    for (col, _) in cols.iter().zip(pinned).filter(|(_, p)| **p) {
+    let sign = if let Some(g) = g {
+        for (r, row) in a.iter_mut().enumerate() {
+            row[..=r].copy_from_slice(&g[r * M..r * M + r + 1]);
+        }
+        -1.0
+    } else {
+        1.0
+    };
+    let from_gram = g.is_some();
+    for (col, _) in cols.iter().zip(pinned).filter(|(_, p)| **p == from_gram) {
         for r in 0..M {
             let cr = col[r];
             for k in 0..=r {
-                a[r][k] -= cr * col[k];
+                a[r][k] += sign * (cr * col[k]);
             }
         }
+    }
+    for (r, row) in a.iter_mut().enumerate() {
+        row[r] += lambda;
     }
     let mut y = [0.0f64; M];
     y.copy_from_slice(&rest[..M]);
@@ -819,7 +847,7 @@ impl<'a> IkSolver<'a> {
             let (used, errs) = descend(model, ws, task, targets, joints, opts, tol, q, q_try, sc);
             iterations += used;
             // Verify the q that would be returned: wrapped, inside the limits, the
-            // errors of its own FK (the descent's last evaluation was of these bits,
+            // errors of its own FK (the descent's last accepted evaluation was of these bits,
             // unless the wrap moved a joint).
             let (ep, eo) = if joints.wrap_near(q, seed) {
                 evaluate(model, ws, task, targets, q, &mut sc.e)
@@ -1272,6 +1300,22 @@ mod tests {
             assert_eq!((sc.dq[2], sc.dq[5]), (0.25, -0.5), "m {m}");
             for (k, &c) in free.iter().enumerate() {
                 assert!((sc.dq[c] - want[k]).abs() < 1e-10, "m {m} joint {c}");
+            }
+            if m <= n {
+                // A Gram matrix that the pinned columns' subtraction leaves indefinite
+                // (as rounding could, near λ's floor): A is built from the free
+                // columns instead, and the step is the same.
+                for r in 0..m {
+                    sc.g[r * m + r] -= 10.0;
+                }
+                sc.dq.iter_mut().for_each(|d| *d = f64::NAN);
+                assert!(damped_step(&j, &e, m, n, lambda, &mut sc), "m {m}");
+                for (k, &c) in free.iter().enumerate() {
+                    assert!(
+                        (sc.dq[c] - want[k]).abs() < 1e-10,
+                        "m {m} joint {c}, rebuilt"
+                    );
+                }
             }
         }
     }
