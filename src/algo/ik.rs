@@ -1353,8 +1353,20 @@ mod tests {
         seed: &[f64],
         opts: &IkOptions,
     ) -> IkOutcome {
+        solve_one_stream(model, task, targets, seed, opts, 0)
+    }
+
+    /// [`solve`] with a fresh workspace and solver, restarts from stream `stream`.
+    fn solve_one_stream(
+        model: &RobotModel,
+        task: &IkTask,
+        targets: &[Pose],
+        seed: &[f64],
+        opts: &IkOptions,
+        stream: u64,
+    ) -> IkOutcome {
         let mut ws = Workspace::new(model);
-        solve(model, &mut ws, task, targets, seed, opts, 0, &|| false).expect("not stopped")
+        solve(model, &mut ws, task, targets, seed, opts, stream, &|| false).expect("not stopped")
     }
 
     #[test]
@@ -1535,6 +1547,96 @@ mod tests {
         assert!((ep - s.position_error).abs() < 1e-12 && (eo - s.orientation_error).abs() < 1e-9);
         // The arm reaches about 1.2 m: the best attempt is about 1.8 m short.
         assert!(ep > 1.5, "{ep}");
+    }
+
+    #[test]
+    fn one_reused_solver_gives_each_target_the_bits_of_a_fresh_one_in_any_order() {
+        let model = robot("iiwa14.urdf");
+        let ee = model.frame_id("iiwa_link_ee").expect("frame");
+        let task = IkTask {
+            frames: vec![ee],
+            rows: RowSet::all(),
+        };
+        let mut rng = SplitMix64::new(21, 22);
+        let cases: Vec<(Vec<Pose>, Vec<f64>)> = (0..12)
+            .map(|_| {
+                let goal = random_q(&model, &mut rng);
+                (poses_at(&model, &[ee], &goal), random_q(&model, &mut rng))
+            })
+            .collect();
+        let opts = IkOptions::default();
+        let fresh: Vec<IkOutcome> = cases
+            .iter()
+            .enumerate()
+            .map(|(i, (t, s))| solve_one_stream(&model, &task, t, s, &opts, i as u64))
+            .collect();
+        assert!(fresh.iter().any(|o| o.attempts > 1), "restarts used");
+        let mut solver = IkSolver::new(&model, &task);
+        let mut ws = Workspace::new(&model);
+        for order in [
+            (0..cases.len()).collect::<Vec<_>>(),
+            (0..cases.len()).rev().collect(),
+        ] {
+            for i in order {
+                let (t, s) = &cases[i];
+                let o = solver
+                    .solve(&mut ws, t, s, &opts, i as u64, &|| false)
+                    .expect("not stopped");
+                assert_eq!(o, fresh[i], "target {i}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_step_past_a_limit_lands_on_it_and_the_other_joints_solve_the_rest() {
+        let (m, n) = (6, 8);
+        let mut rng = SplitMix64::new(31, 32);
+        let j: Vec<f64> = (0..m * n).map(|_| rng.unit() - 0.5).collect();
+        let e: Vec<f64> = (0..m).map(|_| rng.unit() - 0.5).collect();
+        let lambda = 1e-3;
+        let mut sc = Scratch::new(m, n);
+        sc.j.copy_from_slice(&j);
+        sc.e.copy_from_slice(&e);
+        gram(&j, m, n, &mut sc.g);
+        let q = vec![0.0; n];
+        // The free step, then limits that its largest move passes by half.
+        let loose = Joints {
+            lower: vec![-100.0; n],
+            upper: vec![100.0; n],
+            rotational: vec![true; n],
+            moves: vec![true; n],
+        };
+        assert!(limited_step(&loose, &q, m, n, lambda, &mut sc));
+        let free_step = sc.dq.clone();
+        let k = (0..n)
+            .max_by(|&a, &b| free_step[a].abs().total_cmp(&free_step[b].abs()))
+            .expect("joints");
+        let mut tight = loose;
+        if free_step[k] > 0.0 {
+            tight.upper[k] = free_step[k] / 2.0;
+        } else {
+            tight.lower[k] = free_step[k] / 2.0;
+        }
+        assert!(limited_step(&tight, &q, m, n, lambda, &mut sc));
+        assert_eq!(sc.dq[k], free_step[k] / 2.0, "joint {k} lands on its limit");
+        // The others: damped least squares on their columns for what joint k leaves.
+        let jm = nalgebra::DMatrix::from_column_slice(m, n, &j);
+        let others: Vec<usize> = (0..n).filter(|&c| c != k).collect();
+        let jf = jm.select_columns(&others);
+        let rest = nalgebra::DVector::from_column_slice(&e) - jm.column(k) * sc.dq[k];
+        let want = jf.transpose()
+            * (&jf * jf.transpose() + nalgebra::DMatrix::identity(m, m) * lambda)
+                .lu()
+                .solve(&rest)
+                .expect("regular");
+        for (i, &c) in others.iter().enumerate() {
+            assert!((sc.dq[c] - want[i]).abs() < 1e-10, "joint {c}");
+        }
+        // The Jacobian and residual are handed back unchanged.
+        assert_eq!(
+            (sc.j.as_slice(), sc.e.as_slice()),
+            (j.as_slice(), e.as_slice())
+        );
     }
 
     #[test]
