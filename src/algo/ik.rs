@@ -1356,6 +1356,16 @@ mod tests {
         solve_one_stream(model, task, targets, seed, opts, 0)
     }
 
+    /// A bundled robot and the full-pose task of its frame `frame`.
+    fn full_pose_task(file: &str, frame: &str) -> (RobotModel, IkTask) {
+        let model = robot(file);
+        let task = IkTask {
+            frames: vec![model.frame_id(frame).expect("frame")],
+            rows: RowSet::all(),
+        };
+        (model, task)
+    }
+
     /// [`solve`] with a fresh workspace and solver, restarts from stream `stream`.
     fn solve_one_stream(
         model: &RobotModel,
@@ -1371,12 +1381,8 @@ mod tests {
 
     #[test]
     fn manipulability_ranks_by_the_plain_jacobian() {
-        let model = robot("panda.urdf");
-        let tcp = model.frame_id("panda_hand_tcp").expect("frame");
-        let task = IkTask {
-            frames: vec![tcp],
-            rows: RowSet::all(),
-        };
+        let (model, task) = full_pose_task("panda.urdf", "panda_hand_tcp");
+        let tcp = task.frames[0];
         let mut rng = SplitMix64::new(11, 12);
         let target = poses_at(&model, &[tcp], &random_q(&model, &mut rng))[0];
         let opts = IkOptions {
@@ -1495,12 +1501,8 @@ mod tests {
 
     #[test]
     fn mimic_frames_are_solved_through_their_master() {
-        let model = robot("dual_arm.urdf");
-        let finger = model.frame_id("left_finger_r").expect("frame");
-        let task = IkTask {
-            frames: vec![finger],
-            rows: RowSet::all(),
-        };
+        let (model, task) = full_pose_task("dual_arm.urdf", "left_finger_r");
+        let finger = task.frames[0];
         let mut rng = SplitMix64::new(11, 0);
         for i in 0..20 {
             let goal = random_q(&model, &mut rng);
@@ -1522,12 +1524,8 @@ mod tests {
 
     #[test]
     fn an_unreachable_target_is_not_a_success_and_keeps_the_budget() {
-        let model = robot("ur5e.urdf");
-        let tool = model.frame_id("tool0").expect("frame");
-        let task = IkTask {
-            frames: vec![tool],
-            rows: RowSet::all(),
-        };
+        let (model, task) = full_pose_task("ur5e.urdf", "tool0");
+        let tool = task.frames[0];
         let opts = IkOptions::default();
         let target = Pose::translation(3.0, 0.0, 0.5);
         let out = solve_one(&model, &task, &[target], &mid_seed(&model), &opts);
@@ -1551,12 +1549,8 @@ mod tests {
 
     #[test]
     fn one_reused_solver_gives_each_target_the_bits_of_a_fresh_one_in_any_order() {
-        let model = robot("iiwa14.urdf");
-        let ee = model.frame_id("iiwa_link_ee").expect("frame");
-        let task = IkTask {
-            frames: vec![ee],
-            rows: RowSet::all(),
-        };
+        let (model, task) = full_pose_task("iiwa14.urdf", "iiwa_link_ee");
+        let ee = task.frames[0];
         let mut rng = SplitMix64::new(21, 22);
         let cases: Vec<(Vec<Pose>, Vec<f64>)> = (0..12)
             .map(|_| {
@@ -1641,12 +1635,8 @@ mod tests {
 
     #[test]
     fn the_same_target_and_index_give_the_same_bits_and_a_step_limit_holds() {
-        let model = robot("panda.urdf");
-        let tcp = model.frame_id("panda_hand_tcp").expect("frame");
-        let task = IkTask {
-            frames: vec![tcp],
-            rows: RowSet::all(),
-        };
+        let (model, task) = full_pose_task("panda.urdf", "panda_hand_tcp");
+        let tcp = task.frames[0];
         let mut rng = SplitMix64::new(5, 0);
         let mut ws = Workspace::new(&model);
         let seed = mid_seed(&model);
