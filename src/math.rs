@@ -127,8 +127,8 @@ impl Pose {
     }
 
     /// Builds a pose from a 4×4 homogeneous matrix given rows first; `None` unless the
-    /// upper-left block is a rotation (orthonormal, det +1, within `1e-6`) and the last
-    /// row is `[0, 0, 0, 1]`.
+    /// upper-left block is a rotation (orthonormal, det +1, within [`ROTATION_TOLERANCE`])
+    /// and the last row is `[0, 0, 0, 1]`.
     pub(crate) fn from_rows(rows: &[[f64; 4]; 4]) -> Option<Pose> {
         let rot = Matrix3::new(
             rows[0][0], rows[0][1], rows[0][2], rows[1][0], rows[1][1], rows[1][2], rows[2][0],
@@ -136,8 +136,8 @@ impl Pose {
         );
         let pos = Vector3::new(rows[0][3], rows[1][3], rows[2][3]);
         let last_ok = rows[3] == [0.0, 0.0, 0.0, 1.0];
-        let ortho = (rot.transpose() * rot - Matrix3::identity()).amax() < 1e-6;
-        let det_ok = (rot.determinant() - 1.0).abs() < 1e-6;
+        let ortho = (rot.transpose() * rot - Matrix3::identity()).amax() < ROTATION_TOLERANCE;
+        let det_ok = (rot.determinant() - 1.0).abs() < ROTATION_TOLERANCE;
         (last_ok && ortho && det_ok).then_some(Pose { rot, pos })
     }
 
@@ -152,6 +152,10 @@ impl Pose {
         }
     }
 }
+
+/// Tolerance of a given rotation matrix's orthonormality (‖RᵀR − I‖_max) and of
+/// det R = 1 ([`Pose::from_rows`]: DH base/tool transforms, IK targets).
+pub const ROTATION_TOLERANCE: f64 = 1e-6;
 
 /// A rotation whose third column is the unit vector `axis` (so that the rotation maps
 /// z onto `axis`). Exactly the identity when `axis` is +z.

@@ -27,8 +27,9 @@ pub const MAX_SOLUTIONS_CAP: u32 = 16;
 pub const DEFAULT_TRAJECTORY_STEP: f64 = 0.5;
 /// A quaternion whose norm is within this of 1 is normalised; a farther one is refused.
 pub const QUATERNION_NORM_TOLERANCE: f64 = 1e-3;
-/// Tolerance of a target rotation's orthonormality (‖RᵀR − I‖_max) and of det R = 1.
-pub const ROTATION_TOLERANCE: f64 = 1e-6;
+/// Tolerance of a target rotation's orthonormality and determinant (the one of
+/// [`Pose::from_rows`]).
+pub use crate::math::ROTATION_TOLERANCE;
 
 /// How each target pose is written.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
