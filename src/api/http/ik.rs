@@ -2,6 +2,7 @@
 
 use serde_json::Value;
 
+use super::kinematics::encode_off_runtime;
 use super::*;
 use crate::algo::ik::{IkOutcome, IkSolution, Select};
 use crate::service::{IkRequest, IkResponse, Matrix, PoseFormat};
@@ -237,7 +238,10 @@ pub(super) async fn ik(
             .service
             .inverse_kinematics(&robot, b.into_request()?, None)
             .await?;
-        Ok(Json(ik_json(&resp)).into_response())
+        // Building the JSON of a large batch is CPU work: off the async workers, as
+        // the compute answers.
+        let count = resp.targets.len();
+        encode_off_runtime(count, move || Ok(Json(ik_json(&resp)).into_response())).await
     })
     .await
 }

@@ -20,16 +20,23 @@ pub(super) async fn run(
     key: Option<Op>,
 ) -> Result<Response, ApiError> {
     let resp = st.service.compute(robot, req, None).await?;
-    if resp.batch <= INLINE_ENCODE_MAX_CONFIGS {
-        return encode_answer(&resp, key);
+    encode_off_runtime(resp.batch, move || encode_answer(&resp, key)).await
+}
+
+/// Runs `encode` (an answer of `count` configurations or targets) on the async worker
+/// when `count` ≤ [`INLINE_ENCODE_MAX_CONFIGS`], else on a blocking thread (see [`run`]).
+pub(super) async fn encode_off_runtime<F>(count: usize, encode: F) -> Result<Response, ApiError>
+where
+    F: FnOnce() -> Result<Response, ApiError> + Send + 'static,
+{
+    if count <= INLINE_ENCODE_MAX_CONFIGS {
+        return encode();
     }
-    tokio::task::spawn_blocking(move || encode_answer(&resp, key))
-        .await
-        .map_err(|e| {
-            ApiError::from(Error::Unavailable {
-                message: format!("the response encoder failed: {e}"),
-            })
-        })?
+    tokio::task::spawn_blocking(encode).await.map_err(|e| {
+        ApiError::from(Error::Unavailable {
+            message: format!("the response encoder failed: {e}"),
+        })
+    })?
 }
 
 /// The JSON answer of a compute request: the part `key`, or all parts when None.
