@@ -22,6 +22,9 @@ pub struct Workspace {
     pub(crate) lanes: Vec<PoseL<F4>>,
     /// A 6×dof Jacobian of four configurations at once, column-major.
     pub(crate) jacobian_lanes: Vec<F4>,
+    /// `[ω; v]` of every moving joint's frame (base axes, v of its origin) at the
+    /// last [`crate::algo::motion::joint_twists`].
+    pub(crate) joint_twist: Vec<[f64; 6]>,
     /// A 6×dof Jacobian buffer (rows ω then v).
     pub jacobian: Matrix6xX<f64>,
     /// Subtree masses (kg), one per moving joint (gravity pass).
@@ -39,6 +42,7 @@ impl Workspace {
             joint_trig: vec![[0.0, 0.0, 1.0]; nj],
             lanes: vec![PoseL::default(); nj],
             jacobian_lanes: vec![F4::default(); 6 * model.dof()],
+            joint_twist: vec![[0.0; 6]; nj],
             jacobian: Matrix6xX::zeros(model.dof()),
             subtree_mass: vec![0.0; nj],
             subtree_moment: vec![Vector3::zeros(); nj],

@@ -117,7 +117,7 @@ impl RowSet {
 /// `pose` with its origin moved by `point` (in the pose's own axes): the point whose
 /// velocity a Jacobian describes, keeping the frame's orientation.
 #[inline(always)]
-fn offset_point<T: Real>(mut pose: PoseL<T>, point: Option<&Vector3<f64>>) -> PoseL<T> {
+pub(crate) fn offset_point<T: Real>(mut pose: PoseL<T>, point: Option<&Vector3<f64>>) -> PoseL<T> {
     if let Some(pt) = point {
         let t = rot_vec(&pose.r, [T::splat(pt.x), T::splat(pt.y), T::splat(pt.z)]);
         pose.p = [pose.p[0] + t[0], pose.p[1] + t[1], pose.p[2] + t[2]];

@@ -8,6 +8,7 @@ pub mod ik;
 pub mod jacobi;
 pub mod jacobian;
 pub mod linalg;
+pub mod motion;
 pub mod singularity;
 pub mod statics;
 pub mod velocity;
