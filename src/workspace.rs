@@ -25,6 +25,8 @@ pub struct Workspace {
     /// `[ω; v]` of every moving joint's frame (base axes, v of its origin) at the
     /// last [`crate::algo::motion::joint_twists`].
     pub(crate) joint_twist: Vec<[f64; 6]>,
+    /// A 6×dof Jacobian derivative, column-major (entry (row, column) at `6·column + row`).
+    pub(crate) jacobian_dot: Vec<f64>,
     /// A 6×dof Jacobian buffer (rows ω then v).
     pub jacobian: Matrix6xX<f64>,
     /// Subtree masses (kg), one per moving joint (gravity pass).
@@ -43,6 +45,7 @@ impl Workspace {
             lanes: vec![PoseL::default(); nj],
             jacobian_lanes: vec![F4::default(); 6 * model.dof()],
             joint_twist: vec![[0.0; 6]; nj],
+            jacobian_dot: vec![0.0; 6 * model.dof()],
             jacobian: Matrix6xX::zeros(model.dof()),
             subtree_mass: vec![0.0; nj],
             subtree_moment: vec![Vector3::zeros(); nj],

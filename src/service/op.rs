@@ -14,6 +14,10 @@ pub enum Op {
     Singularity,
     /// Static torques.
     StaticTorque,
+    /// Frame twists at (q, q̇).
+    FrameVelocity,
+    /// Jacobian time derivative and drift at (q, q̇).
+    JacobianDerivative,
     /// Several parts over the same q.
     Compute,
     /// Position inverse kinematics.
@@ -32,21 +36,25 @@ pub enum Op {
 
 impl Op {
     /// The single-part kinematics operations, in the order of a compute answer.
-    pub const PARTS: [Op; 5] = [
+    pub const PARTS: [Op; 7] = [
         Op::Fk,
         Op::Jacobian,
         Op::InverseVelocity,
         Op::Singularity,
         Op::StaticTorque,
+        Op::FrameVelocity,
+        Op::JacobianDerivative,
     ];
 
     /// Every kinematics operation served at `/v1/robots/{robot}/<segment>`.
-    pub const KINEMATICS: [Op; 7] = [
+    pub const KINEMATICS: [Op; 9] = [
         Op::Fk,
         Op::Jacobian,
         Op::InverseVelocity,
         Op::Singularity,
         Op::StaticTorque,
+        Op::FrameVelocity,
+        Op::JacobianDerivative,
         Op::Compute,
         Op::Ik,
     ];
@@ -60,6 +68,8 @@ impl Op {
             Op::InverseVelocity => "inverse_velocity",
             Op::Singularity => "singularity",
             Op::StaticTorque => "static_torque",
+            Op::FrameVelocity => "frame_velocity",
+            Op::JacobianDerivative => "jacobian_derivative",
             Op::Compute => "compute",
             Op::Ik => "ik",
             Op::Stream => "stream",
@@ -79,6 +89,8 @@ impl Op {
             Op::InverseVelocity => Some("inverse-velocity"),
             Op::Singularity => Some("singularity"),
             Op::StaticTorque => Some("static-torque"),
+            Op::FrameVelocity => Some("frame-velocity"),
+            Op::JacobianDerivative => Some("jacobian-derivative"),
             Op::Compute => Some("compute"),
             Op::Ik => Some("ik"),
             Op::Stream | Op::Upload | Op::List | Op::Get | Op::Delete => None,

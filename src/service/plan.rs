@@ -14,7 +14,7 @@ use crate::algo::statics::{DEFAULT_GRAVITY, gravity_torque, wrench_torque};
 use crate::algo::velocity::{
     DEFAULT_RANK_TOLERANCE, VelocityOptions, VelocityReport, joint_velocity,
 };
-use crate::algo::{fk, frame_pose};
+use crate::algo::{fk, frame_pose, motion};
 use crate::batch::{Cancel, Engine, Place};
 use crate::error::{Error, Result};
 use crate::model::RobotModel;
@@ -69,9 +69,10 @@ pub(super) fn task_frames(model: &RobotModel, names: &[String]) -> Result<Vec<us
     }
 }
 
-/// The FK part's frames: the given ones (each once), or every tip.
-fn fk_frames(model: &RobotModel, spec: &FkSpec) -> Result<Vec<usize>> {
-    Ok(match &spec.frames {
+/// The frames of the FK and frame-velocity parts: the given ones (each once), or
+/// every tip.
+fn frames_or_tips(model: &RobotModel, frames: &Option<Vec<String>>) -> Result<Vec<usize>> {
+    Ok(match frames {
         None => model.tips.clone(),
         Some(names) => {
             if names.is_empty() {
@@ -85,11 +86,18 @@ fn fk_frames(model: &RobotModel, spec: &FkSpec) -> Result<Vec<usize>> {
     })
 }
 
-/// The Jacobian part resolved: frame, point, axes, rows.
-fn jac_plan(model: &RobotModel, spec: &JacobianSpec) -> Result<JacPlan> {
+/// A Jacobian's frame, point, axes and rows resolved (the Jacobian and
+/// Jacobian-derivative parts).
+fn jac_plan(
+    model: &RobotModel,
+    frame: &Option<String>,
+    point: &Option<Vec<f64>>,
+    reference: Reference,
+    rows: &RowSet,
+) -> Result<JacPlan> {
     Ok(JacPlan {
-        frame: resolve_frame(model, &spec.frame)?,
-        point: match &spec.point {
+        frame: resolve_frame(model, frame)?,
+        point: match point {
             None => None,
             Some(p) => {
                 if p.len() != 3 {
@@ -103,8 +111,8 @@ fn jac_plan(model: &RobotModel, spec: &JacobianSpec) -> Result<JacPlan> {
                 Some(Vector3::new(p[0], p[1], p[2]))
             }
         },
-        reference: spec.reference,
-        rows: spec.rows.clone(),
+        reference,
+        rows: rows.clone(),
     })
 }
 
@@ -203,6 +211,17 @@ struct VelPlan {
     opts: VelocityOptions,
 }
 
+struct FrameVelPlan {
+    frames: Vec<usize>,
+    reference: Reference,
+    qdot: Matrix,
+}
+
+struct JacDotPlan {
+    jac: JacPlan,
+    qdot: Matrix,
+}
+
 struct SingPlan {
     jac: JacPlan,
     threshold: f64,
@@ -222,6 +241,8 @@ pub struct Plan {
     vel: Option<VelPlan>,
     sing: Option<SingPlan>,
     torque: Option<TorquePlan>,
+    fvel: Option<FrameVelPlan>,
+    jdot: Option<JacDotPlan>,
     /// Where each part sits in a configuration's output row.
     layout: RowLayout,
     /// The lane kernels compute joints `0..lane_joints` only: every joint the FK
@@ -236,8 +257,8 @@ impl Plan {
     }
 
     /// The length of each part's slot in a row: FK, Jacobian, velocity, singularity,
-    /// torque.
-    fn sizes(&self) -> [usize; 5] {
+    /// torque, frame velocity, Jacobian derivative.
+    fn sizes(&self) -> [usize; 7] {
         let n = self.model.dof();
         let fk = self.fk.as_ref().map_or(0, |f| f.len() * 16);
         let jac = self.jac.as_ref().map_or(0, |j| j.rows.len() * n);
@@ -250,7 +271,10 @@ impl Plan {
             .torque
             .as_ref()
             .map_or(0, |t| n * (1 + usize::from(t.gravity.is_some())));
-        [fk, jac, vel, sing, torque]
+        let fvel = self.fvel.as_ref().map_or(0, |f| 6 * f.frames.len());
+        // J̇ (m×n), then the drift (m).
+        let jdot = self.jdot.as_ref().map_or(0, |d| d.jac.rows.len() * (n + 1));
+        [fk, jac, vel, sing, torque, fvel, jdot]
     }
 
     /// Resolves `req` against `model` (checks every name and dimension).
@@ -272,11 +296,15 @@ impl Plan {
         }
         q.check_finite("q")?;
         let batch = q.rows;
-        let fk = req.fk.as_ref().map(|s| fk_frames(&model, s)).transpose()?;
+        let fk = req
+            .fk
+            .as_ref()
+            .map(|s| frames_or_tips(&model, &s.frames))
+            .transpose()?;
         let jac = req
             .jacobian
             .as_ref()
-            .map(|s| jac_plan(&model, s))
+            .map(|s| jac_plan(&model, &s.frame, &s.point, s.reference, &s.rows))
             .transpose()?;
         let vel = req
             .inverse_velocity
@@ -293,10 +321,42 @@ impl Plan {
             .as_ref()
             .map(|s| torque_plan(&model, s, batch))
             .transpose()?;
-        if fk.is_none() && jac.is_none() && vel.is_none() && sing.is_none() && torque.is_none() {
+        let fvel = req
+            .frame_velocity
+            .as_ref()
+            .map(|s| -> Result<FrameVelPlan> {
+                s.qdot.check_per_config("qdot", n, batch)?;
+                Ok(FrameVelPlan {
+                    frames: frames_or_tips(&model, &s.frames)?,
+                    reference: s.reference,
+                    qdot: s.qdot.clone(),
+                })
+            })
+            .transpose()?;
+        let jdot = req
+            .jacobian_derivative
+            .as_ref()
+            .map(|s| -> Result<JacDotPlan> {
+                let jac = jac_plan(&model, &s.frame, &s.point, s.reference, &s.rows)?;
+                s.qdot.check_per_config("qdot", n, batch)?;
+                Ok(JacDotPlan {
+                    jac,
+                    qdot: s.qdot.clone(),
+                })
+            })
+            .transpose()?;
+        if fk.is_none()
+            && jac.is_none()
+            && vel.is_none()
+            && sing.is_none()
+            && torque.is_none()
+            && fvel.is_none()
+            && jdot.is_none()
+        {
             return Err(Error::invalid(
                 "compute",
-                "ask for at least one of fk, jacobian, inverse_velocity, singularity, static_torque",
+                "ask for at least one of fk, jacobian, inverse_velocity, singularity, \
+                 static_torque, frame_velocity, jacobian_derivative",
             ));
         }
         let mut plan = Plan {
@@ -307,6 +367,8 @@ impl Plan {
             vel,
             sing,
             torque,
+            fvel,
+            jdot,
             layout: RowLayout::default(),
             lane_joints: 0,
         };
@@ -412,13 +474,60 @@ impl Plan {
             }
         }
         ws.jacobian = j6;
+        // The joints' twists at this configuration's q̇ (computed once when both parts
+        // use the same q̇ row).
+        let mut twists_of: Option<&[f64]> = None;
+        if let Some(fp) = &self.fvel {
+            let qd = fp.qdot.for_config(b);
+            motion::joint_twists(model, ws, qd);
+            twists_of = Some(qd);
+            let dst = &mut out[l.frame_velocity.clone()];
+            for (k, &f) in fp.frames.iter().enumerate() {
+                dst[6 * k..6 * k + 6].copy_from_slice(&motion::frame_twist(
+                    model,
+                    ws,
+                    f,
+                    fp.reference,
+                ));
+            }
+        }
+        if let Some(dp) = &self.jdot {
+            let qd = dp.qdot.for_config(b);
+            if twists_of != Some(qd) {
+                motion::joint_twists(model, ws, qd);
+            }
+            let jp = &dp.jac;
+            let mut dj = std::mem::take(&mut ws.jacobian_dot);
+            let drift = motion::jacobian_derivative(
+                model,
+                ws,
+                jp.frame,
+                jp.point.as_ref(),
+                jp.reference,
+                qd,
+                &mut dj,
+            );
+            let dst = &mut out[l.jacobian_derivative.clone()];
+            let (mat, dr) = dst.split_at_mut(jp.rows.len() * n);
+            for (r, &row) in jp.rows.indices().iter().enumerate() {
+                for c in 0..n {
+                    mat[r * n + c] = dj[6 * c + row];
+                }
+                dr[r] = drift[row];
+            }
+            ws.jacobian_dot = dj;
+        }
         Ok(())
     }
 
     /// True when every requested output comes from FK and Jacobians alone, which
     /// the lane kernels compute four configurations at a time ([`Plan::run_lanes`]).
     fn lanes_serve(&self) -> bool {
-        self.vel.is_none() && self.sing.is_none() && self.torque.is_none()
+        self.vel.is_none()
+            && self.sing.is_none()
+            && self.torque.is_none()
+            && self.fvel.is_none()
+            && self.jdot.is_none()
     }
 
     /// FK poses and the Jacobian of up to [`LANES`] configurations side by side
@@ -618,6 +727,11 @@ impl Plan {
             columns: model.joint_names(),
             jacobians: part(l.jacobian.clone()),
         });
+        let frame_velocity = self.fvel.as_ref().map(|fp| FrameVelocityOut {
+            frames: names(&fp.frames),
+            reference: fp.reference,
+            twists: part(l.frame_velocity.clone()),
+        });
         let out: &[f64] = whole.as_deref().unwrap_or_default();
         let inverse_velocity = self.vel.as_ref().map(|vp| {
             let mut v = VelocityOut {
@@ -694,6 +808,24 @@ impl Plan {
                 gravity: tp.gravity.map(|g| [g.x, g.y, g.z]),
             }
         });
+        let jacobian_derivative = self.jdot.as_ref().map(|dp| {
+            let m = dp.jac.rows.len();
+            let mut jacobian_derivatives = Vec::with_capacity(self.batch * m * n);
+            let mut drift = Vec::with_capacity(self.batch * m);
+            for row in out.chunks_exact(stride) {
+                let (mat, dr) = row[l.jacobian_derivative.clone()].split_at(m * n);
+                jacobian_derivatives.extend_from_slice(mat);
+                drift.extend_from_slice(dr);
+            }
+            JacobianDerivativeOut {
+                frame: model.frames[dp.jac.frame].name.clone(),
+                reference: dp.jac.reference,
+                rows: dp.jac.rows.names(),
+                columns: model.joint_names(),
+                jacobian_derivatives,
+                drift,
+            }
+        });
         ComputeResponse {
             robot: entry.name.clone(),
             robot_id: entry.id.clone(),
@@ -705,6 +837,8 @@ impl Plan {
             inverse_velocity,
             singularity,
             static_torque,
+            frame_velocity,
+            jacobian_derivative,
         }
     }
 }
@@ -722,13 +856,25 @@ struct RowLayout {
     velocity: Range<usize>,
     singularity: Range<usize>,
     torque: Range<usize>,
+    frame_velocity: Range<usize>,
+    jacobian_derivative: Range<usize>,
     /// The row's length.
     stride: usize,
 }
 
 impl RowLayout {
     /// The parts one after another, from their lengths ([`Plan::sizes`]).
-    fn of([fk, jacobian, velocity, singularity, torque]: [usize; 5]) -> Self {
+    fn of(
+        [
+            fk,
+            jacobian,
+            velocity,
+            singularity,
+            torque,
+            frame_velocity,
+            jacobian_derivative,
+        ]: [usize; 7],
+    ) -> Self {
         let mut at = 0;
         let mut next = |len: usize| {
             let r = at..at + len;
@@ -741,6 +887,8 @@ impl RowLayout {
             velocity: next(velocity),
             singularity: next(singularity),
             torque: next(torque),
+            frame_velocity: next(frame_velocity),
+            jacobian_derivative: next(jacobian_derivative),
             stride: at,
         }
     }

@@ -196,6 +196,32 @@ pub struct TorqueSpec {
     pub gravity: GravitySpec,
 }
 
+/// Frame-velocity part: the twists of frames at (q, q̇).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrameVelocitySpec {
+    /// Frames whose twists to return; `None` = every tip.
+    pub frames: Option<Vec<String>>,
+    /// Axes of the twists.
+    pub reference: Reference,
+    /// q̇: B×n or one n-row broadcast to every configuration.
+    pub qdot: Matrix,
+}
+
+/// Jacobian-derivative part: J̇ of a frame (or a point of it) at (q, q̇) and J̇q̇.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JacobianDerivativeSpec {
+    /// Frame; `None` = the single tip.
+    pub frame: Option<String>,
+    /// Axes of the rows.
+    pub reference: Reference,
+    /// Row subset in order (all six by default).
+    pub rows: RowSet,
+    /// Point offset from the frame origin, in the frame's axes (3 values).
+    pub point: Option<Vec<f64>>,
+    /// q̇: B×n or one n-row broadcast to every configuration.
+    pub qdot: Matrix,
+}
+
 /// Several outputs over the same configurations; one FK pass per configuration.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct ComputeRequest {
@@ -211,6 +237,10 @@ pub struct ComputeRequest {
     pub singularity: Option<SingularitySpec>,
     /// Static torques.
     pub static_torque: Option<TorqueSpec>,
+    /// Frame twists.
+    pub frame_velocity: Option<FrameVelocitySpec>,
+    /// Jacobian time derivative.
+    pub jacobian_derivative: Option<JacobianDerivativeSpec>,
 }
 
 /// `reference` as a transport gave it: absent = [`Reference::Base`].

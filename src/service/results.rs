@@ -87,6 +87,34 @@ pub struct TorqueOut {
     pub gravity: Option<[f64; 3]>,
 }
 
+/// Frame twists: `twists` is B×K×6, [ω; v] (rad/s, m/s).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrameVelocityOut {
+    /// Frame names, K.
+    pub frames: Vec<String>,
+    /// Axes of the twists.
+    pub reference: Reference,
+    /// B·K·6 values.
+    pub twists: Vec<f64>,
+}
+
+/// Jacobian time derivatives: B×m×n, row-major, and the drift J̇q̇, B×m.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JacobianDerivativeOut {
+    /// Frame name.
+    pub frame: String,
+    /// Reference.
+    pub reference: Reference,
+    /// Row names, m.
+    pub rows: Vec<String>,
+    /// Column (joint) names, n.
+    pub columns: Vec<String>,
+    /// B·m·n values.
+    pub jacobian_derivatives: Vec<f64>,
+    /// B·m values.
+    pub drift: Vec<f64>,
+}
+
 /// The answer to a [`ComputeRequest`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct ComputeResponse {
@@ -110,4 +138,8 @@ pub struct ComputeResponse {
     pub singularity: Option<SingularityOut>,
     /// Static torques.
     pub static_torque: Option<TorqueOut>,
+    /// Frame twists.
+    pub frame_velocity: Option<FrameVelocityOut>,
+    /// Jacobian time derivative.
+    pub jacobian_derivative: Option<JacobianDerivativeOut>,
 }

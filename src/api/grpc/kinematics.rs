@@ -59,6 +59,20 @@ impl Kinematics for KinematicsApi {
         self.single(req).await
     }
 
+    async fn frame_velocity(
+        &self,
+        req: Request<pb::FrameVelocityRequest>,
+    ) -> Result<Response<pb::FrameVelocityResponse>, Status> {
+        self.single(req).await
+    }
+
+    async fn jacobian_derivative(
+        &self,
+        req: Request<pb::JacobianDerivativeRequest>,
+    ) -> Result<Response<pb::JacobianDerivativeResponse>, Status> {
+        self.single(req).await
+    }
+
     async fn compute(
         &self,
         req: Request<pb::ComputeRequest>,

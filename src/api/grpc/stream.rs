@@ -87,7 +87,9 @@ pub(super) async fn stream_one(
             || s.jacobian.is_some()
             || s.inverse_velocity.is_some()
             || s.singularity.is_some()
-            || s.static_torque.is_some();
+            || s.static_torque.is_some()
+            || s.frame_velocity.is_some()
+            || s.jacobian_derivative.is_some();
         if s.ik.is_some() && asks_parts {
             return Err(Error::invalid(
                 "settings.ik",
@@ -125,6 +127,8 @@ pub(super) async fn stream_one(
         inverse_velocity: s.inverse_velocity.clone(),
         singularity: s.singularity.clone(),
         static_torque: s.static_torque.clone(),
+        frame_velocity: s.frame_velocity.clone(),
+        jacobian_derivative: s.jacobian_derivative.clone(),
     };
     let no_part = |field: &str, part: &str| {
         Error::invalid(
@@ -156,6 +160,19 @@ pub(super) async fn stream_one(
         t.wrench = msg.wrench;
         t.wrench_rows = msg.wrench_rows;
     }
+    if !msg.qdot.is_empty() || msg.qdot_rows != 0 {
+        if parts.frame_velocity.is_none() && parts.jacobian_derivative.is_none() {
+            return Err(no_part("qdot", "frame_velocity or jacobian_derivative"));
+        }
+        if let Some(f) = parts.frame_velocity.as_mut() {
+            f.qdot.clone_from(&msg.qdot);
+            f.qdot_rows = msg.qdot_rows;
+        }
+        if let Some(d) = parts.jacobian_derivative.as_mut() {
+            d.qdot = msg.qdot;
+            d.qdot_rows = msg.qdot_rows;
+        }
+    }
     let creq = compute_request(msg.q, msg.batch_size, parts)?;
     let out = compute(service, &s.robot, creq, deadline).await?;
     Ok(pb::StreamResponse {
@@ -182,6 +199,7 @@ async fn stream_ik(
             "nullspace",
         ),
         (!msg.wrench.is_empty() || msg.wrench_rows != 0, "wrench"),
+        (!msg.qdot.is_empty() || msg.qdot_rows != 0, "qdot"),
     ] {
         if given {
             return Err(Error::invalid(

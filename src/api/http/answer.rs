@@ -160,6 +160,42 @@ impl AnswerWriter<'_> {
         self.w.end_object();
         Ok(())
     }
+
+    fn frame_velocity(
+        &mut self,
+        f: &FrameVelocityOut,
+        robot: Option<&str>,
+    ) -> Result<(), WriteError> {
+        self.w.begin_object();
+        self.robot(robot)?;
+        self.field("frames", &f.frames)?;
+        self.field("reference", f.reference.as_str())?;
+        self.nested("twists", &f.twists, &[f.frames.len(), 6])?;
+        self.w.end_object();
+        Ok(())
+    }
+
+    fn jacobian_derivative(
+        &mut self,
+        d: &JacobianDerivativeOut,
+        robot: Option<&str>,
+    ) -> Result<(), WriteError> {
+        self.w.begin_object();
+        self.robot(robot)?;
+        self.field("frame", &d.frame)?;
+        self.field("reference", d.reference.as_str())?;
+        self.field("rows", &d.rows)?;
+        self.field("columns", &d.columns)?;
+        let m = d.rows.len();
+        self.nested(
+            "jacobian_derivatives",
+            &d.jacobian_derivatives,
+            &[m, self.r.dof],
+        )?;
+        self.nested("drift", &d.drift, &[m])?;
+        self.w.end_object();
+        Ok(())
+    }
 }
 
 /// The JSON answer of a compute request: the part `key` (with `robot` in it), or all
@@ -180,7 +216,11 @@ pub(super) fn write_answer(r: &ComputeResponse, key: Option<Op>) -> Result<Vec<u
         })
         + r.static_torque.as_ref().map_or(0, |t| {
             t.torque.len() + t.gravity_torque.as_ref().map_or(0, Vec::len)
-        });
+        })
+        + r.frame_velocity.as_ref().map_or(0, |f| f.twists.len())
+        + r.jacobian_derivative
+            .as_ref()
+            .map_or(0, |d| d.jacobian_derivatives.len() + d.drift.len());
     let mut a = AnswerWriter {
         w: JsonWriter::with_capacity(numbers * (json::NUMBER_ROOM + 2) + 4096),
         r,
@@ -210,6 +250,14 @@ pub(super) fn write_answer(r: &ComputeResponse, key: Option<Op>) -> Result<Vec<u
                 a.w.key(Op::StaticTorque.name());
                 a.torque(t, None)?;
             }
+            if let Some(f) = &r.frame_velocity {
+                a.w.key(Op::FrameVelocity.name());
+                a.frame_velocity(f, None)?;
+            }
+            if let Some(d) = &r.jacobian_derivative {
+                a.w.key(Op::JacobianDerivative.name());
+                a.jacobian_derivative(d, None)?;
+            }
             a.w.end_object();
         }
         Some(Op::Fk) => a.fk(r.fk.as_ref().ok_or_else(missing)?, robot)?,
@@ -221,6 +269,12 @@ pub(super) fn write_answer(r: &ComputeResponse, key: Option<Op>) -> Result<Vec<u
             a.singularity(r.singularity.as_ref().ok_or_else(missing)?, robot)?
         }
         Some(Op::StaticTorque) => a.torque(r.static_torque.as_ref().ok_or_else(missing)?, robot)?,
+        Some(Op::FrameVelocity) => {
+            a.frame_velocity(r.frame_velocity.as_ref().ok_or_else(missing)?, robot)?
+        }
+        Some(Op::JacobianDerivative) => {
+            a.jacobian_derivative(r.jacobian_derivative.as_ref().ok_or_else(missing)?, robot)?
+        }
         Some(other) => {
             return Err(Error::Numerical {
                 message: format!("`{}` is not a part of a compute answer", other.name()),

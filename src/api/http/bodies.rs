@@ -281,6 +281,58 @@ operation_body! {
     }
 }
 
+operation_body! {
+    /// The twists [ω; v] of frames at joint velocities q̇ (one pass from the base, not
+    /// J q̇).
+    body FrameVelocityBody;
+    /// The frame-velocity part of `compute` (also the body of `frame-velocity`, with
+    /// `q`).
+    part FrameVelocityPart;
+    op Op::FrameVelocity => frame_velocity;
+    fields {
+        /// Joint velocities q̇ (rad/s, m/s), in q order: B×n, or one n-vector for every
+        /// configuration.
+        qdot: NumArray,
+        /// Frames whose twists to return, in this order (no repeats, at least one);
+        /// default: every tip of the model.
+        #[schema(min_items = 1)]
+        frames: Option<Vec<String>>,
+        /// Axes of the twists; default `base` (v is the velocity of the frame's origin
+        /// either way).
+        #[schema(value_type = Option<super::openapi::ReferenceName>)]
+        reference: Option<String>,
+    }
+}
+
+operation_body! {
+    /// The time derivative J̇ of a frame's (or point's) Jacobian at (q, q̇), and the
+    /// drift J̇q̇: ẍ = J q̈ + J̇ q̇.
+    body JacobianDerivativeBody;
+    /// The Jacobian-derivative part of `compute` (also the body of
+    /// `jacobian-derivative`, with `q`).
+    part JacobianDerivativePart;
+    op Op::JacobianDerivative => jacobian_derivative;
+    fields {
+        /// Joint velocities q̇ (rad/s, m/s), in q order: B×n, or one n-vector for every
+        /// configuration.
+        qdot: NumArray,
+        /// The frame; default: the model's single tip (400 `frame_required` on a tree
+        /// with several tips).
+        frame: Option<String>,
+        /// Axes of the rows; default `base`. J̇ is the derivative of the Jacobian in
+        /// these axes.
+        #[schema(value_type = Option<super::openapi::ReferenceName>)]
+        reference: Option<String>,
+        /// Rows to keep, in this order (no repeats); default all six.
+        #[schema(value_type = Option<Vec<super::openapi::RowName>>, min_items = 1, max_items = 6)]
+        rows: Option<Vec<String>>,
+        /// Offset `[x, y, z]` (m) of the point from the frame origin, in the frame's
+        /// axes; default the origin.
+        #[schema(min_items = 3, max_items = 3)]
+        point: Option<Vec<f64>>,
+    }
+}
+
 /// Several outputs over the same configurations, one FK pass per configuration: give
 /// at least one part.
 #[derive(Deserialize, utoipa::ToSchema)]
@@ -298,6 +350,10 @@ pub(super) struct ComputeBody {
     pub(super) singularity: Option<SingularityPart>,
     /// Static torques (as `POST …/static-torque` without `q`).
     pub(super) static_torque: Option<TorquePart>,
+    /// Frame twists (as `POST …/frame-velocity` without `q`).
+    pub(super) frame_velocity: Option<FrameVelocityPart>,
+    /// Jacobian time derivative (as `POST …/jacobian-derivative` without `q`).
+    pub(super) jacobian_derivative: Option<JacobianDerivativePart>,
 }
 
 impl JsonBody for ComputeBody {
@@ -368,6 +424,30 @@ impl TryFrom<TorquePart> for TorqueSpec {
                 Some(GravityJson::Flag(false)) => GravitySpec::Off,
                 Some(GravityJson::Vector(g)) => GravitySpec::Vector(g),
             },
+        })
+    }
+}
+
+impl TryFrom<FrameVelocityPart> for FrameVelocitySpec {
+    type Error = Error;
+    fn try_from(p: FrameVelocityPart) -> Result<Self, Error> {
+        Ok(FrameVelocitySpec {
+            frames: p.frames,
+            reference: reference_from(p.reference.as_deref())?,
+            qdot: p.qdot.0,
+        })
+    }
+}
+
+impl TryFrom<JacobianDerivativePart> for JacobianDerivativeSpec {
+    type Error = Error;
+    fn try_from(p: JacobianDerivativePart) -> Result<Self, Error> {
+        Ok(JacobianDerivativeSpec {
+            frame: p.frame,
+            reference: reference_from(p.reference.as_deref())?,
+            rows: rows_from(p.rows.as_deref())?,
+            point: p.point,
+            qdot: p.qdot.0,
         })
     }
 }

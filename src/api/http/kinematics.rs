@@ -153,6 +153,36 @@ pub(super) async fn static_torque(
 }
 
 #[utoipa::path(
+    post, path = "/v1/robots/{robot}/frame-velocity", tag = "kinematics",
+    operation_id = "frame_velocity",
+    summary = "Frame twists [ω; v] at joint velocities q̇, B×K×6",
+    request_body = FrameVelocityBody,
+    responses((status = 200, description = "The twists", body = doc::FrameVelocityResponse)),
+)]
+pub(super) async fn frame_velocity(
+    State(st): State<AppState>,
+    Path(robot): Path<String>,
+    body: Result<AppJson<FrameVelocityBody>, ApiError>,
+) -> Response {
+    single(st, robot, body).await
+}
+
+#[utoipa::path(
+    post, path = "/v1/robots/{robot}/jacobian-derivative", tag = "kinematics",
+    operation_id = "jacobian_derivative",
+    summary = "Jacobian time derivative J̇ at (q, q̇), B×m×n, and the drift J̇q̇, B×m",
+    request_body = JacobianDerivativeBody,
+    responses((status = 200, description = "J̇ and the drift", body = doc::JacobianDerivativeResponse)),
+)]
+pub(super) async fn jacobian_derivative(
+    State(st): State<AppState>,
+    Path(robot): Path<String>,
+    body: Result<AppJson<JacobianDerivativeBody>, ApiError>,
+) -> Response {
+    single(st, robot, body).await
+}
+
+#[utoipa::path(
     post, path = "/v1/robots/{robot}/compute", tag = "kinematics", operation_id = "compute",
     summary = "Several outputs over the same q, one FK pass per configuration",
     description = "JSON, or `Content-Type: application/x-protobuf` with a \
@@ -180,6 +210,8 @@ pub(super) async fn compute(
             inverse_velocity: b.inverse_velocity.map(TryInto::try_into).transpose()?,
             singularity: b.singularity.map(TryInto::try_into).transpose()?,
             static_torque: b.static_torque.map(TryInto::try_into).transpose()?,
+            frame_velocity: b.frame_velocity.map(TryInto::try_into).transpose()?,
+            jacobian_derivative: b.jacobian_derivative.map(TryInto::try_into).transpose()?,
         };
         run(&st, &robot, req, None).await
     })

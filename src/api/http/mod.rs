@@ -25,7 +25,8 @@ use crate::error::Error;
 use crate::model::ModelFormat;
 use crate::registry::{ModelEntry, UploadOutcome};
 use crate::service::{
-    ComputeRequest, ComputeResponse, FkOut, FkSpec, GravitySpec, JacobianOut, JacobianSpec, Op,
+    ComputeRequest, ComputeResponse, FkOut, FkSpec, FrameVelocityOut, FrameVelocitySpec,
+    GravitySpec, JacobianDerivativeOut, JacobianDerivativeSpec, JacobianOut, JacobianSpec, Op,
     Service, SingularityOut, SingularitySpec, TorqueOut, TorqueSpec, VelocityOut, VelocitySpec,
     frames_from, record_request, reference_from, rows_from,
 };
@@ -422,6 +423,18 @@ fn table() -> Vec<Route> {
             "/v1/robots/{robot}/static-torque",
             true,
             static_torque,
+        ),
+        route(
+            Post,
+            "/v1/robots/{robot}/frame-velocity",
+            true,
+            frame_velocity,
+        ),
+        route(
+            Post,
+            "/v1/robots/{robot}/jacobian-derivative",
+            true,
+            jacobian_derivative,
         ),
         route(Post, "/v1/robots/{robot}/compute", true, compute),
         route(Post, "/v1/robots/{robot}/ik", true, ik),

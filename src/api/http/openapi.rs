@@ -167,6 +167,8 @@ const PROTOBUF_BODIES: [Op; 2] = [Op::Fk, Op::Compute];
         super::kinematics::inverse_velocity,
         super::kinematics::singularity,
         super::kinematics::static_torque,
+        super::kinematics::frame_velocity,
+        super::kinematics::jacobian_derivative,
         super::kinematics::compute,
         super::ik::ik,
         super::operations::healthz,
@@ -459,6 +461,32 @@ named_schema!(
 );
 
 named_schema!(
+    /// Twists K×6, or B×K×6 for a batch.
+    Twists,
+    "Twists",
+    batched_or_not(
+        array(array(number(), Some(6), "[wx, wy, wz, vx, vy, vz]"), None, ""),
+        "Twists [ω; v] (rad/s, m/s) of the K `frames`, v the velocity of the frame's origin, \
+         in `reference` axes: K×6 for an unbatched `q`, B×K×6 for a batch",
+        "K×6",
+        "B×K×6",
+    )
+);
+
+named_schema!(
+    /// Jacobian time derivatives m×n, or B×m×n for a batch.
+    JacobianDerivatives,
+    "JacobianDerivatives",
+    batched_or_not(
+        array(array(number(), None, ""), None, ""),
+        "J̇, the time derivative of the Jacobian in `reference` axes, rows as `rows` and \
+         columns as `columns`: m×n for an unbatched `q`, B×m×n for a batch",
+        "m×n",
+        "B×m×n",
+    )
+);
+
+named_schema!(
     /// Jacobians m×n, or B×m×n for a batch.
     Jacobians,
     "Jacobians",
@@ -727,6 +755,38 @@ pub struct TorqueResult {
     pub gravity: Option<[f64; 3]>,
 }
 
+/// Frame twists.
+#[derive(Serialize, ToSchema)]
+pub struct FrameVelocityResult {
+    /// The K frames, in the order of `twists`.
+    pub frames: Vec<String>,
+    /// Axes of the twists.
+    pub reference: ReferenceName,
+    /// K×6 (B×K×6 for a batch).
+    pub twists: Twists,
+}
+
+/// Jacobian time derivative and drift.
+#[derive(Serialize, ToSchema)]
+pub struct JacobianDerivativeResult {
+    /// The frame.
+    pub frame: String,
+    /// Axes of the rows.
+    pub reference: ReferenceName,
+    /// The m row names (of [ω; v]), in order.
+    pub rows: Vec<RowName>,
+    /// The n column names: the joints in q order.
+    pub columns: Vec<String>,
+    /// J̇: m×n (B×m×n for a batch).
+    pub jacobian_derivatives: JacobianDerivatives,
+    /// J̇q̇, m values (B×m for a batch): with `base` axes the classical acceleration
+    /// [α; a] of the point at q̈ = 0 (Pinocchio `getFrameClassicalAcceleration`,
+    /// `LOCAL_WORLD_ALIGNED`); with `frame` axes the derivative of the frame-axes
+    /// twist (Pinocchio's spatial `LOCAL` acceleration; the classical one adds
+    /// [0; ω × v]).
+    pub drift: PerConfigVector,
+}
+
 macro_rules! single_response {
     ($(#[$m:meta])* $ty:ident, $part:ty) => {
         $(#[$m])*
@@ -764,6 +824,16 @@ single_response!(
     /// The answer of `static-torque`.
     TorqueResponse,
     TorqueResult
+);
+single_response!(
+    /// The answer of `frame-velocity`.
+    FrameVelocityResponse,
+    FrameVelocityResult
+);
+single_response!(
+    /// The answer of `jacobian-derivative`.
+    JacobianDerivativeResponse,
+    JacobianDerivativeResult
 );
 
 /// One target pose: a 4×4 matrix or `[x, y, z, w, qx, qy, qz]`.
@@ -877,6 +947,12 @@ pub struct ComputeResult {
     /// Present when requested.
     #[schema(nullable = false)]
     pub static_torque: Option<TorqueResult>,
+    /// Present when requested.
+    #[schema(nullable = false)]
+    pub frame_velocity: Option<FrameVelocityResult>,
+    /// Present when requested.
+    #[schema(nullable = false)]
+    pub jacobian_derivative: Option<JacobianDerivativeResult>,
 }
 
 /// Liveness.

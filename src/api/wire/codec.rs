@@ -133,13 +133,17 @@ plain_messages!(
     StreamResponse,
     InverseKinematicsRequest,
     InverseKinematicsResponse,
+    FrameVelocityResponse,
+    JacobianDerivativeResponse,
 );
 
 joint_value_requests!(
     ForwardKinematicsRequest,
     JacobianRequest,
     ComputeRequest,
-    StreamRequest
+    StreamRequest,
+    FrameVelocityRequest,
+    JacobianDerivativeRequest,
 );
 
 impl WireMessage for pb::ForwardKinematicsResponse {

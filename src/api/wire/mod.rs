@@ -11,9 +11,9 @@ use crate::error::Error;
 use crate::model::{JointType, ModelFormat};
 use crate::registry::ModelEntry;
 use crate::service::{
-    ComputeRequest, ComputeResponse, FkSpec, GravitySpec, IkRequest, IkResponse, JacobianSpec,
-    Matrix, Op, PoseFormat, Service, SingularitySpec, TorqueSpec, VelocitySpec, frames_from,
-    rows_from,
+    ComputeRequest, ComputeResponse, FkSpec, FrameVelocitySpec, GravitySpec, IkRequest, IkResponse,
+    JacobianDerivativeSpec, JacobianSpec, Matrix, Op, PoseFormat, Service, SingularitySpec,
+    TorqueSpec, VelocitySpec, frames_from, rows_from,
 };
 
 pub mod codec;
@@ -121,6 +121,12 @@ single_op!(SingularityRequest => SingularityResponse, Op::Singularity,
     singularity: SingularityOptions { frame, rows, reference, threshold });
 single_op!(StaticTorqueRequest => StaticTorqueResponse, Op::StaticTorque,
     static_torque: StaticTorqueOptions { wrench, wrench_rows, frame, reference, gravity });
+single_op!(FrameVelocityRequest => FrameVelocityResponse, Op::FrameVelocity,
+    frame_velocity: FrameVelocityOptions { frames, reference, qdot, qdot_rows });
+single_op!(JacobianDerivativeRequest => JacobianDerivativeResponse, Op::JacobianDerivative,
+jacobian_derivative: JacobianDerivativeOptions {
+    frame, reference, rows, point, qdot, qdot_rows,
+});
 
 /// A single-operation request on a decoded message: the gRPC method's semantics,
 /// also behind the HTTP transport's protobuf bodies (`application/x-protobuf`).
@@ -147,6 +153,8 @@ pub async fn compute_message(
         inverse_velocity: r.inverse_velocity,
         singularity: r.singularity,
         static_torque: r.static_torque,
+        frame_velocity: r.frame_velocity,
+        jacobian_derivative: r.jacobian_derivative,
     };
     let creq = compute_request(r.q, r.batch_size, parts)?;
     Ok(compute_response(
@@ -423,6 +431,26 @@ pub(crate) fn torque_spec(o: pb::StaticTorqueOptions) -> Result<TorqueSpec, Erro
     })
 }
 
+pub(crate) fn frame_velocity_spec(o: pb::FrameVelocityOptions) -> Result<FrameVelocitySpec, Error> {
+    Ok(FrameVelocitySpec {
+        frames: non_empty_vec(o.frames),
+        reference: reference("reference", o.reference)?,
+        qdot: matrix("qdot", "qdot_rows", o.qdot, o.qdot_rows)?,
+    })
+}
+
+pub(crate) fn jacobian_derivative_spec(
+    o: pb::JacobianDerivativeOptions,
+) -> Result<JacobianDerivativeSpec, Error> {
+    Ok(JacobianDerivativeSpec {
+        frame: non_empty(o.frame),
+        reference: reference("reference", o.reference)?,
+        rows: rows(&o.rows)?,
+        point: non_empty_vec(o.point),
+        qdot: matrix("qdot", "qdot_rows", o.qdot, o.qdot_rows)?,
+    })
+}
+
 /// The parts of a compute request, as proto options.
 #[derive(Default)]
 pub(crate) struct Parts {
@@ -431,6 +459,8 @@ pub(crate) struct Parts {
     pub(crate) inverse_velocity: Option<pb::InverseVelocityOptions>,
     pub(crate) singularity: Option<pb::SingularityOptions>,
     pub(crate) static_torque: Option<pb::StaticTorqueOptions>,
+    pub(crate) frame_velocity: Option<pb::FrameVelocityOptions>,
+    pub(crate) jacobian_derivative: Option<pb::JacobianDerivativeOptions>,
 }
 
 pub(crate) fn compute_request(
@@ -445,6 +475,11 @@ pub(crate) fn compute_request(
         inverse_velocity: parts.inverse_velocity.map(velocity_spec).transpose()?,
         singularity: parts.singularity.map(singularity_spec).transpose()?,
         static_torque: parts.static_torque.map(torque_spec).transpose()?,
+        frame_velocity: parts.frame_velocity.map(frame_velocity_spec).transpose()?,
+        jacobian_derivative: parts
+            .jacobian_derivative
+            .map(jacobian_derivative_spec)
+            .transpose()?,
     })
 }
 
@@ -540,6 +575,19 @@ pub(crate) fn compute_response(r: ComputeResponse) -> pb::ComputeResponse {
             torque: t.torque,
             gravity_torque: t.gravity_torque.unwrap_or_default(),
             gravity: t.gravity.map(|g| g.to_vec()).unwrap_or_default(),
+        }),
+        frame_velocity: r.frame_velocity.map(|f| pb::FrameVelocityResult {
+            frames: f.frames,
+            reference: pb_reference(f.reference),
+            twists: f.twists,
+        }),
+        jacobian_derivative: r.jacobian_derivative.map(|d| pb::JacobianDerivativeResult {
+            frame: d.frame,
+            reference: pb_reference(d.reference),
+            rows: d.rows,
+            columns: d.columns,
+            jacobian_derivatives: d.jacobian_derivatives,
+            drift: d.drift,
         }),
     }
 }

@@ -186,6 +186,7 @@ fn request(w: &Workload, q: Vec<f64>, batch_size: u32) -> Result<GrpcCall, Strin
                 ..Default::default()
             }),
             static_torque: Some(pb::StaticTorqueOptions::default()),
+            ..Default::default()
         })),
     })
 }
