@@ -135,6 +135,10 @@ def test_a_single_configuration_is_answered_unbatched(client: Client) -> None:
     assert v.qdot.shape == (2,) and np.ndim(v.rank) == 0 and int(v.rank) == 2
     t = client.static_torque("planar_2r", q)
     assert t.torque.shape == (2,)
+    fv = client.frame_velocity("planar_2r", q, [0.5, -0.2], frames=["tip", "link1"])
+    assert fv.frames == ["tip", "link1"] and fv.twists.shape == (2, 6)
+    d = client.jacobian_derivative("planar_2r", q, [0.5, -0.2], rows=["vx", "vy"])
+    assert d.jacobian_derivatives.shape == (2, 2) and d.drift.shape == (2,)
 
 
 def test_jacobian_and_determinant_match_the_2r_closed_form(client: Client) -> None:
@@ -209,9 +213,99 @@ def test_static_torque_matches_the_2r_closed_form(client: Client) -> None:
     np.testing.assert_allclose(tw.torque, np.einsum("bij,i->bj", Jv, w[3:5]), atol=1e-12)
 
 
+# ------------------------------------------------------------------ velocities (q, q̇)
+
+_VELOCITY_CASES = [("planar_2r", "tip"), ("panda", "panda_link8"), ("ur5e", "tool0"), ("dual_arm", "left_tcp")]
+
+
+@pytest.mark.parametrize("robot,frame", _VELOCITY_CASES)
+def test_frame_velocity_is_the_jacobian_times_qdot(client: Client, robot: str, frame: str) -> None:
+    q = random_q(client, robot, 6, seed=21)
+    qdot = np.random.default_rng(22).normal(size=q.shape)
+    tips = client.robot(robot).tips
+    frames = [frame] + [t for t in tips if t != frame][:1]
+    for reference in ("base", "frame"):
+        for qd in (qdot, qdot[0]):  # one row per configuration, or one for all
+            r = client.frame_velocity(robot, q, qd, frames=frames, reference=reference)
+            assert r.frames == frames and r.reference == reference
+            assert r.twists.shape == (len(q), len(frames), 6) and r.twists.dtype == np.float64
+            for k, f in enumerate(frames):
+                J = client.jacobian(robot, q, frame=f, reference=reference).jacobians
+                expected = np.einsum("bij,bj->bi", J, np.broadcast_to(qd, q.shape))
+                np.testing.assert_allclose(r.twists[:, k], expected, rtol=0, atol=1e-12)
+    # Default: every tip, base axes.
+    default = client.frame_velocity(robot, q, qdot)
+    assert default.frames == tips and default.reference == "base"
+    assert default.twists.shape == (len(q), len(tips), 6)
+    # q̇ = 0 moves nothing.
+    still = client.frame_velocity(robot, q[0], np.zeros(q.shape[1]), frames=[frame])
+    assert still.twists.shape == (1, 6)
+    np.testing.assert_array_equal(still.twists, 0.0)
+
+
+@pytest.mark.parametrize("robot,frame", _VELOCITY_CASES)
+def test_jacobian_derivative_is_the_derivative_of_the_jacobian_along_qdot(
+    client: Client, robot: str, frame: str
+) -> None:
+    q = random_q(client, robot, 6, seed=31)
+    qdot = np.random.default_rng(32).normal(size=q.shape)
+    h = 1e-6
+    for kw in (
+        dict(frame=frame),
+        dict(frame=frame, reference="frame"),
+        dict(frame=frame, rows=["vz", "wx", "vx"], point=[0.05, -0.02, 0.1]),
+        dict(frame=frame, reference="frame", point=[0.05, -0.02, 0.1]),
+    ):
+        opts: Dict[str, Any] = kw
+        r = client.jacobian_derivative(robot, q, qdot, **opts)
+        J = client.jacobian(robot, q, **opts)
+        assert r.frame == J.frame == frame and r.reference == J.reference
+        assert r.rows == J.rows and r.columns == J.columns
+        m, n = len(r.rows), q.shape[1]
+        assert r.jacobian_derivatives.shape == (len(q), m, n) and r.drift.shape == (len(q), m)
+        plus = client.jacobian(robot, q + h * qdot, **opts).jacobians
+        minus = client.jacobian(robot, q - h * qdot, **opts).jacobians
+        np.testing.assert_allclose(r.jacobian_derivatives, (plus - minus) / (2 * h), rtol=0, atol=1e-6, err_msg=str(kw))
+        np.testing.assert_allclose(
+            r.drift, np.einsum("bij,bj->bi", r.jacobian_derivatives, qdot), rtol=0, atol=1e-12, err_msg=str(kw)
+        )
+    # One q̇ for every configuration is that row repeated.
+    one = client.jacobian_derivative(robot, q, qdot[0], frame=frame)
+    rows = client.jacobian_derivative(robot, q, np.tile(qdot[0], (len(q), 1)), frame=frame)
+    np.testing.assert_array_equal(one.jacobian_derivatives, rows.jacobian_derivatives)
+    np.testing.assert_array_equal(one.drift, rows.drift)
+
+
+def test_jacobian_derivative_matches_the_2r_closed_form(client: Client) -> None:
+    q = q2r()
+    qdot = np.random.default_rng(5).normal(size=q.shape)
+    q1, q12 = q[:, 0], q[:, 0] + q[:, 1]
+    w1, w12 = qdot[:, 0], qdot[:, 0] + qdot[:, 1]
+    r = client.jacobian_derivative("planar_2r", q, qdot, rows=["vx", "vy"])
+    assert r.frame == "tip" and r.reference == "base" and r.columns == ["joint1", "joint2"]
+    c1, s1, c12, s12 = np.cos(q1), np.sin(q1), np.cos(q12), np.sin(q12)
+    expected = np.stack(
+        [
+            np.stack([-A1 * c1 * w1 - A2 * c12 * w12, -A2 * c12 * w12], axis=-1),
+            np.stack([-A1 * s1 * w1 - A2 * s12 * w12, -A2 * s12 * w12], axis=-1),
+        ],
+        axis=1,
+    )
+    np.testing.assert_allclose(r.jacobian_derivatives, expected, rtol=0, atol=1e-13)
+    # The tip's centripetal acceleration at q̈ = 0.
+    ax = -A1 * c1 * w1**2 - A2 * c12 * w12**2
+    ay = -A1 * s1 * w1**2 - A2 * s12 * w12**2
+    np.testing.assert_allclose(r.drift, np.stack([ax, ay], axis=-1), rtol=0, atol=1e-12)
+    fv = client.frame_velocity("planar_2r", q, qdot)
+    assert fv.frames == ["tip"]
+    np.testing.assert_allclose(fv.twists[:, 0, 2], w12, rtol=0, atol=1e-14)  # wz
+    np.testing.assert_allclose(fv.twists[:, 0, 3], -A1 * s1 * w1 - A2 * s12 * w12, rtol=0, atol=1e-14)
+
+
 def test_compute_equals_the_single_calls(client: Client) -> None:
     q = random_q(client, "ur5e", 5, seed=11)
     twist = np.array([0.0, 0.0, 0.1, 0.05, 0.0, 0.0])
+    qdot = np.random.default_rng(12).normal(size=q.shape)
     r = client.compute(
         "ur5e",
         q,
@@ -220,6 +314,8 @@ def test_compute_equals_the_single_calls(client: Client) -> None:
         inverse_velocity={"twist": twist, "damping": 0.01},
         singularity={},
         static_torque={"gravity": True},
+        frame_velocity={"qdot": qdot, "frames": ["tool0", "link3"]},
+        jacobian_derivative={"qdot": qdot[0], "frame": "tool0", "reference": "frame", "point": [0.0, 0.0, 0.1]},
     )
     assert r.robot == "ur5e"
     assert r.fk is not None and r.jacobian is not None and r.singularity is not None
@@ -233,6 +329,14 @@ def test_compute_equals_the_single_calls(client: Client) -> None:
     )
     np.testing.assert_array_equal(r.singularity.singular_values, client.singularity("ur5e", q).singular_values)
     np.testing.assert_array_equal(r.static_torque.torque, client.static_torque("ur5e", q, gravity=True).torque)
+    assert r.frame_velocity is not None and r.jacobian_derivative is not None
+    fv = client.frame_velocity("ur5e", q, qdot, frames=["tool0", "link3"])
+    assert r.frame_velocity.frames == ["tool0", "link3"] and r.frame_velocity.twists.shape == (5, 2, 6)
+    np.testing.assert_array_equal(r.frame_velocity.twists, fv.twists)
+    jd = client.jacobian_derivative("ur5e", q, qdot[0], frame="tool0", reference="frame", point=[0.0, 0.0, 0.1])
+    assert r.jacobian_derivative.reference == "frame" and r.jacobian_derivative.jacobian_derivatives.shape == (5, 6, 6)
+    np.testing.assert_array_equal(r.jacobian_derivative.jacobian_derivatives, jd.jacobian_derivatives)
+    np.testing.assert_array_equal(r.jacobian_derivative.drift, jd.drift)
     only = client.compute("ur5e", q[0], fk={"frames": ["tool0"]})
     assert only.jacobian is None and only.fk is not None and only.fk.poses.shape == (1, 4, 4)
 
@@ -253,8 +357,9 @@ def _assert_same(a: Any, b: Any, path: str = "") -> None:
 
 
 def _calls(robot: str, frame: str, q: np.ndarray, twist: np.ndarray, wrench: np.ndarray,
-           nullspace: np.ndarray) -> List[Callable[[Client], Any]]:
+           nullspace: np.ndarray, qdot: np.ndarray) -> List[Callable[[Client], Any]]:
     """Every operation, with the options that change the arithmetic."""
+    one_qdot = qdot if qdot.ndim == 1 else qdot[0]  # one q̇ for every configuration
     return [
         lambda c: c.fk(robot, q),
         lambda c: c.fk(robot, q, frames=[frame]),
@@ -266,6 +371,11 @@ def _calls(robot: str, frame: str, q: np.ndarray, twist: np.ndarray, wrench: np.
         lambda c: c.singularity(robot, q, frame=frame, rows=["vx", "vy", "vz"], threshold=0.1),
         lambda c: c.static_torque(robot, q),
         lambda c: c.static_torque(robot, q, wrench=wrench, frame=frame, gravity=[0.0, 0.0, -9.8]),
+        lambda c: c.frame_velocity(robot, q, qdot),
+        lambda c: c.frame_velocity(robot, q, one_qdot, frames=[frame], reference="frame"),
+        lambda c: c.jacobian_derivative(robot, q, qdot, frame=frame),
+        lambda c: c.jacobian_derivative(robot, q, qdot, frame=frame, reference="frame", rows=["vx", "wz"],
+                                        point=[0.0, 0.0, 0.1]),
         lambda c: c.compute(
             robot,
             q,
@@ -274,6 +384,8 @@ def _calls(robot: str, frame: str, q: np.ndarray, twist: np.ndarray, wrench: np.
             inverse_velocity={"twist": twist, "frame": frame},
             singularity={"frame": frame},
             static_torque={"wrench": wrench, "frame": frame, "reference": "frame"},
+            frame_velocity={"qdot": qdot, "frames": [frame]},
+            jacobian_derivative={"qdot": qdot, "frame": frame, "reference": "frame"},
         ),
     ]
 
@@ -288,10 +400,12 @@ def test_http_and_grpc_agree_bit_for_bit(
     twist = rng.normal(size=(len(q), 6))
     wrench = rng.normal(size=6)
     nullspace = rng.normal(size=n)
+    qdot = rng.normal(size=(len(q), n))
     for unbatched in (False, True):
         qq = q[0] if unbatched else q
         tw = twist[0] if unbatched else twist
-        for i, call in enumerate(_calls(robot, frame, qq, tw, wrench, nullspace)):
+        qd = qdot[0] if unbatched else qdot
+        for i, call in enumerate(_calls(robot, frame, qq, tw, wrench, nullspace, qd)):
             _assert_same(call(http), call(grpc), f"{robot} call {i} unbatched={unbatched}")
 
 
@@ -324,11 +438,36 @@ def test_wrong_sizes_are_invalid_arguments(client: Client) -> None:
     assert "vq" in e.value.message
 
 
+def test_a_wrong_qdot_is_an_invalid_argument_naming_qdot(client: Client) -> None:
+    n = client.robot("panda").dof
+    for call in (
+        lambda: client.frame_velocity("planar_2r", [0.0, 1.0], [1.0, 2.0, 3.0]),
+        lambda: client.jacobian_derivative("planar_2r", [0.0, 1.0], [1.0, 2.0, 3.0]),
+        lambda: client.frame_velocity("panda", np.zeros((3, n)), np.zeros((2, n))),
+        lambda: client.jacobian_derivative("panda", np.zeros((3, n)), np.zeros((2, n)), frame="panda_link8"),
+        lambda: client.jacobian_derivative("panda", np.zeros((3, n)), np.zeros((3, n - 1)), frame="panda_link8"),
+        lambda: client.compute("planar_2r", [0.0, 1.0], frame_velocity={"qdot": [1.0]}),
+        lambda: client.compute("planar_2r", [0.0, 1.0], jacobian_derivative={"qdot": [1.0, 2.0, 3.0]}),
+    ):
+        with pytest.raises(kinserve.InvalidArgument) as e:
+            call()
+        assert "qdot" in e.value.message, e.value.message
+        if isinstance(client, kinserve.HttpClient):
+            assert e.value.status == 400
+        else:
+            assert e.value.grpc_code == "INVALID_ARGUMENT"
+    with pytest.raises(kinserve.InvalidArgument, match="qdot"):
+        client.frame_velocity("planar_2r", [0.0, 1.0], np.zeros((2, 2, 2)))
+
+
 def test_messages_are_the_same_on_both_transports(http: kinserve.HttpClient, grpc: kinserve.GrpcClient) -> None:
     for call in (
         lambda c: c.fk("planar_2r", [[0.0, 0.0, 0.0]]),
         lambda c: c.fk("nope", [0.0]),
         lambda c: c.singularity("planar_2r", [0.0, 0.0], threshold=-1.0),
+        lambda c: c.frame_velocity("planar_2r", [0.0, 0.0], [1.0, 2.0, 3.0]),
+        lambda c: c.jacobian_derivative("planar_2r", [[0.0, 0.0]] * 3, [[1.0, 2.0]] * 2),
+        lambda c: c.frame_velocity("planar_2r", [0.0, 0.0], [1.0, 2.0], frames=["nowhere"]),
         lambda c: c.delete("planar_2r"),
     ):
         with pytest.raises(kinserve.KinserveError) as eh:
@@ -365,6 +504,11 @@ def test_client_side_shape_errors(client: Client) -> None:
         client.upload("x")
     with pytest.raises(kinserve.InvalidArgument, match="at least one"):
         client.compute("planar_2r", [0.0, 0.0])
+    # An empty `frames` is refused on both transports (the server refuses it over HTTP).
+    with pytest.raises(kinserve.InvalidArgument, match="at least one frame"):
+        client.frame_velocity("planar_2r", [0.0, 0.0], [0.0, 0.0], frames=[])
+    with pytest.raises(kinserve.InvalidArgument, match="at least one frame"):
+        client.compute("planar_2r", [0.0, 0.0], frame_velocity={"qdot": [0.0, 0.0], "frames": []})
 
 
 def test_an_unreachable_server_is_unavailable() -> None:

@@ -15,10 +15,14 @@ from .types import (
     Deleted,
     FkOptions,
     FkResult,
+    FrameVelocityOptions,
+    FrameVelocityResult,
     Gravity,
     IkResult,
     InverseVelocityOptions,
     InverseVelocityResult,
+    JacobianDerivativeOptions,
+    JacobianDerivativeResult,
     JacobianOptions,
     JacobianResult,
     Robot,
@@ -32,7 +36,15 @@ from .types import (
 #: A normalised operation spec: option name -> value (None = not given).
 Spec = Dict[str, Any]
 
-OPS = ("fk", "jacobian", "inverse_velocity", "singularity", "static_torque")
+OPS = (
+    "fk",
+    "jacobian",
+    "inverse_velocity",
+    "singularity",
+    "static_torque",
+    "frame_velocity",
+    "jacobian_derivative",
+)
 
 
 def client_error(message: str) -> InvalidArgument:
@@ -53,7 +65,7 @@ def as_q(q: ArrayLike) -> Tuple[npt.NDArray[np.float64], bool]:
 
 
 def as_rows(name: str, value: Optional[ArrayLike], width: Optional[int] = None) -> Optional[npt.NDArray[np.float64]]:
-    """A per-configuration input (twist, wrench, nullspace): (m,) for every
+    """A per-configuration input (twist, wrench, nullspace, qdot): (m,) for every
     configuration or (B, m) / (1, m), as float64."""
     if value is None:
         return None
@@ -158,12 +170,32 @@ def torque_spec(opts: StaticTorqueOptions) -> Spec:
     }
 
 
+def frame_velocity_spec(opts: FrameVelocityOptions) -> Spec:
+    return {
+        "qdot": as_rows("qdot", opts["qdot"]),
+        "frames": as_names(opts.get("frames")),
+        "reference": opts.get("reference"),
+    }
+
+
+def jacobian_derivative_spec(opts: JacobianDerivativeOptions) -> Spec:
+    return {
+        "qdot": as_rows("qdot", opts["qdot"]),
+        "frame": opts.get("frame"),
+        "reference": opts.get("reference"),
+        "rows": as_names(opts.get("rows")),
+        "point": as_vector("point", opts.get("point")),
+    }
+
+
 SPEC_OF = {
     "fk": fk_spec,
     "jacobian": jacobian_spec,
     "inverse_velocity": velocity_spec,
     "singularity": singularity_spec,
     "static_torque": torque_spec,
+    "frame_velocity": frame_velocity_spec,
+    "jacobian_derivative": jacobian_derivative_spec,
 }
 
 
@@ -309,6 +341,50 @@ class ClientBase(abc.ABC):
         r: StaticTorqueResult = self._call("static_torque", robot, qa, b, spec)
         return r
 
+    def frame_velocity(
+        self,
+        robot: str,
+        q: ArrayLike,
+        qdot: ArrayLike,
+        *,
+        frames: Optional[Sequence[str]] = None,
+        reference: Optional[str] = None,
+    ) -> FrameVelocityResult:
+        """Twists [ω; v] (rad/s, m/s) of ``frames`` (default: every tip) at joint
+        velocities ``qdot``, v the velocity of each frame's origin, in ``reference``
+        ("base" or "frame") axes: (B, K, 6), or (K, 6) for a 1-D q. ``qdot``: (n,) for
+        every configuration or (B, n)."""
+        qa, b = as_q(q)
+        spec = {"qdot": as_rows("qdot", qdot), "frames": as_names(frames), "reference": reference}
+        r: FrameVelocityResult = self._call("frame_velocity", robot, qa, b, spec)
+        return r
+
+    def jacobian_derivative(
+        self,
+        robot: str,
+        q: ArrayLike,
+        qdot: ArrayLike,
+        *,
+        frame: Optional[str] = None,
+        reference: Optional[str] = None,
+        rows: Optional[Sequence[str]] = None,
+        point: Optional[ArrayLike] = None,
+    ) -> JacobianDerivativeResult:
+        """J̇, the time derivative at (q, ``qdot``) of the Jacobian that :meth:`jacobian`
+        answers for the same ``frame``, ``reference``, ``rows`` and ``point``: (B, m, n),
+        or (m, n) for a 1-D q; and the drift J̇q̇ (B, m), so that ẍ = J q̈ + J̇q̇.
+        ``qdot``: (n,) for every configuration or (B, n)."""
+        qa, b = as_q(q)
+        spec = {
+            "qdot": as_rows("qdot", qdot),
+            "frame": frame,
+            "reference": reference,
+            "rows": as_names(rows),
+            "point": as_vector("point", point),
+        }
+        r: JacobianDerivativeResult = self._call("jacobian_derivative", robot, qa, b, spec)
+        return r
+
     @abc.abstractmethod
     def _ik(self, robot: str, targets: npt.NDArray[np.float64], fmt: str, batched: bool, spec: Spec) -> IkResult: ...
 
@@ -367,6 +443,8 @@ class ClientBase(abc.ABC):
         inverse_velocity: Optional[InverseVelocityOptions] = None,
         singularity: Optional[SingularityOptions] = None,
         static_torque: Optional[StaticTorqueOptions] = None,
+        frame_velocity: Optional[FrameVelocityOptions] = None,
+        jacobian_derivative: Optional[JacobianDerivativeOptions] = None,
     ) -> ComputeResult:
         """Several outputs over the same q, one FK pass per configuration; each part
         (a dict of the single method's options, ``{}`` for the defaults) equals the
@@ -378,6 +456,8 @@ class ClientBase(abc.ABC):
             "inverse_velocity": inverse_velocity,
             "singularity": singularity,
             "static_torque": static_torque,
+            "frame_velocity": frame_velocity,
+            "jacobian_derivative": jacobian_derivative,
         }
         specs = {op: SPEC_OF[op](opts) for op, opts in parts.items() if opts is not None}
         if not specs:

@@ -14,9 +14,11 @@ from .types import (
     ComputeResult,
     Deleted,
     FkResult,
+    FrameVelocityResult,
     IkResult,
     IkSolution,
     InverseVelocityResult,
+    JacobianDerivativeResult,
     JacobianResult,
     Joint,
     Robot,
@@ -158,12 +160,34 @@ def _fill_torque(msg: Any, s: Spec) -> None:
         msg.gravity.vector.extend(g)
 
 
+def _fill_qdot(msg: Any, s: Spec) -> None:
+    qdot, rows = _rows(s["qdot"])
+    msg.qdot.extend(qdot)
+    msg.qdot_rows = rows
+
+
+def _fill_frame_velocity(msg: Any, s: Spec) -> None:
+    # Empty `frames` would mean the tips in proto; HTTP refuses `[]`: so does this.
+    if s["frames"] is not None and not s["frames"]:
+        raise client_error("frames: give at least one frame (or omit it for the tips)")
+    _fill_qdot(msg, s)
+    msg.frames.extend(s["frames"] or [])
+    msg.reference = _reference(s["reference"])
+
+
+def _fill_jacobian_derivative(msg: Any, s: Spec) -> None:
+    _fill_qdot(msg, s)
+    _fill_jacobian(msg, s)
+
+
 _FILL: Dict[str, Callable[[Any, Spec], None]] = {
     "fk": _fill_fk,
     "jacobian": _fill_jacobian,
     "inverse_velocity": _fill_velocity,
     "singularity": _fill_singularity,
     "static_torque": _fill_torque,
+    "frame_velocity": _fill_frame_velocity,
+    "jacobian_derivative": _fill_jacobian_derivative,
 }
 
 _REQUEST = {
@@ -172,6 +196,8 @@ _REQUEST = {
     "inverse_velocity": pb.InverseVelocityRequest,
     "singularity": pb.SingularityRequest,
     "static_torque": pb.StaticTorqueRequest,
+    "frame_velocity": pb.FrameVelocityRequest,
+    "jacobian_derivative": pb.JacobianDerivativeRequest,
 }
 _RPC = {
     "fk": "ForwardKinematics",
@@ -179,6 +205,8 @@ _RPC = {
     "inverse_velocity": "InverseVelocity",
     "singularity": "Singularity",
     "static_torque": "StaticTorque",
+    "frame_velocity": "FrameVelocity",
+    "jacobian_derivative": "JacobianDerivative",
 }
 _RESULT_FIELD = {
     "fk": "fk",
@@ -186,6 +214,8 @@ _RESULT_FIELD = {
     "inverse_velocity": "inverse_velocity",
     "singularity": "singularity",
     "static_torque": "static_torque",
+    "frame_velocity": "frame_velocity",
+    "jacobian_derivative": "jacobian_derivative",
 }
 
 
@@ -232,6 +262,23 @@ def _parse(op: str, r: Any, b: int, n: int, batched: bool) -> Any:
             frame=r.frame if r.HasField("frame") else None,
             gravity_torque=_shaped(r.gravity_torque, b, (n,), batched) if len(r.gravity_torque) else None,
             gravity=np.asarray(r.gravity, dtype=np.float64) if len(r.gravity) else None,
+        )
+    if op == "frame_velocity":
+        frames = list(r.frames)
+        return FrameVelocityResult(
+            frames=frames,
+            reference=_REFERENCE_OUT.get(r.reference, "base"),
+            twists=_shaped(r.twists, b, (len(frames), 6), batched),
+        )
+    if op == "jacobian_derivative":
+        m = len(r.rows)
+        return JacobianDerivativeResult(
+            frame=r.frame,
+            reference=_REFERENCE_OUT.get(r.reference, "base"),
+            rows=list(r.rows),
+            columns=list(r.columns),
+            jacobian_derivatives=_shaped(r.jacobian_derivatives, b, (m, n), batched),
+            drift=_shaped(r.drift, b, (m,), batched),
         )
     raise AssertionError(op)
 

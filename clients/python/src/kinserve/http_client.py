@@ -17,9 +17,11 @@ from .types import (
     ComputeResult,
     Deleted,
     FkResult,
+    FrameVelocityResult,
     IkResult,
     IkSolution,
     InverseVelocityResult,
+    JacobianDerivativeResult,
     JacobianResult,
     Joint,
     Robot,
@@ -36,6 +38,8 @@ _PATH = {
     "inverse_velocity": "inverse-velocity",
     "singularity": "singularity",
     "static_torque": "static-torque",
+    "frame_velocity": "frame-velocity",
+    "jacobian_derivative": "jacobian-derivative",
 }
 
 
@@ -129,12 +133,33 @@ def _torque(d: Dict[str, Any]) -> StaticTorqueResult:
     )
 
 
+def _frame_velocity(d: Dict[str, Any]) -> FrameVelocityResult:
+    return FrameVelocityResult(
+        frames=list(d["frames"]),
+        reference=d["reference"],
+        twists=_f64(d["twists"]),
+    )
+
+
+def _jacobian_derivative(d: Dict[str, Any]) -> JacobianDerivativeResult:
+    return JacobianDerivativeResult(
+        frame=d["frame"],
+        reference=d["reference"],
+        rows=list(d["rows"]),
+        columns=list(d["columns"]),
+        jacobian_derivatives=_f64(d["jacobian_derivatives"]),
+        drift=_f64(d["drift"]),
+    )
+
+
 _PARSE = {
     "fk": _fk,
     "jacobian": _jacobian,
     "inverse_velocity": _velocity,
     "singularity": _singularity,
     "static_torque": _torque,
+    "frame_velocity": _frame_velocity,
+    "jacobian_derivative": _jacobian_derivative,
 }
 
 

@@ -10,6 +10,10 @@ every per-configuration array has a leading batch axis B; with a 1-D ``q`` of sh
 * qdot, torque, gravity_torque, null_motion: (B, n); singular_values: (B, k)
 * lost_direction: (B, m); rank, sigma_min, residual, manipulability,
   condition_number (``inf`` where sigma_min = 0), determinant, singular: (B,)
+* twists: (B, K, 6), ``[wx wy wz vx vy vz]`` of each frame at (q, q̇), v the velocity
+  of the frame's origin
+* jacobian_derivatives: (B, m, n), J̇ (rows and columns as the Jacobian's); drift:
+  (B, m), J̇q̇
 """
 
 from __future__ import annotations
@@ -34,12 +38,16 @@ __all__ = [
     "InverseVelocityResult",
     "SingularityResult",
     "StaticTorqueResult",
+    "FrameVelocityResult",
+    "JacobianDerivativeResult",
     "ComputeResult",
     "FkOptions",
     "JacobianOptions",
     "InverseVelocityOptions",
     "SingularityOptions",
     "StaticTorqueOptions",
+    "FrameVelocityOptions",
+    "JacobianDerivativeOptions",
     "Gravity",
 ]
 
@@ -164,6 +172,30 @@ class StaticTorqueResult:
 
 
 @dataclass(frozen=True)
+class FrameVelocityResult:
+    #: The K frames, in the order of ``twists``.
+    frames: List[str]
+    #: "base" or "frame": the axes of the twists.
+    reference: str
+    #: (B, K, 6) or (K, 6): [wx wy wz vx vy vz] (rad/s, m/s), v the velocity of the
+    #: frame's origin.
+    twists: Array
+
+
+@dataclass(frozen=True)
+class JacobianDerivativeResult:
+    frame: str
+    #: "base" or "frame": J̇ is the time derivative of the Jacobian in these axes.
+    reference: str
+    rows: List[str]
+    columns: List[str]
+    #: (B, m, n) or (m, n).
+    jacobian_derivatives: Array
+    #: (B, m) or (m,): J̇q̇, the acceleration at zero joint acceleration.
+    drift: Array
+
+
+@dataclass(frozen=True)
 class IkSolution:
     #: (n,) joint values.
     q: Array
@@ -200,6 +232,8 @@ class ComputeResult:
     inverse_velocity: Optional[InverseVelocityResult] = None
     singularity: Optional[SingularityResult] = None
     static_torque: Optional[StaticTorqueResult] = None
+    frame_velocity: Optional[FrameVelocityResult] = None
+    jacobian_derivative: Optional[JacobianDerivativeResult] = None
 
 
 class FkOptions(TypedDict, total=False):
@@ -239,3 +273,19 @@ class StaticTorqueOptions(TypedDict, total=False):
     frame: str
     reference: str
     gravity: Gravity
+
+
+class _QdotRequired(TypedDict):
+    qdot: ArrayLike
+
+
+class FrameVelocityOptions(_QdotRequired, total=False):
+    frames: Sequence[str]
+    reference: str
+
+
+class JacobianDerivativeOptions(_QdotRequired, total=False):
+    frame: str
+    reference: str
+    rows: Sequence[str]
+    point: ArrayLike

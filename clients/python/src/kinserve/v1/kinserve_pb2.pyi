@@ -246,6 +246,34 @@ class StaticTorqueOptions(_message.Message):
     gravity: Gravity
     def __init__(self, wrench: _Optional[_Iterable[float]] = ..., wrench_rows: _Optional[int] = ..., frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., gravity: _Optional[_Union[Gravity, _Mapping]] = ...) -> None: ...
 
+class FrameVelocityOptions(_message.Message):
+    __slots__ = ("frames", "reference", "qdot", "qdot_rows")
+    FRAMES_FIELD_NUMBER: _ClassVar[int]
+    REFERENCE_FIELD_NUMBER: _ClassVar[int]
+    QDOT_FIELD_NUMBER: _ClassVar[int]
+    QDOT_ROWS_FIELD_NUMBER: _ClassVar[int]
+    frames: _containers.RepeatedScalarFieldContainer[str]
+    reference: Reference
+    qdot: _containers.RepeatedScalarFieldContainer[float]
+    qdot_rows: int
+    def __init__(self, frames: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., qdot: _Optional[_Iterable[float]] = ..., qdot_rows: _Optional[int] = ...) -> None: ...
+
+class JacobianDerivativeOptions(_message.Message):
+    __slots__ = ("frame", "reference", "rows", "point", "qdot", "qdot_rows")
+    FRAME_FIELD_NUMBER: _ClassVar[int]
+    REFERENCE_FIELD_NUMBER: _ClassVar[int]
+    ROWS_FIELD_NUMBER: _ClassVar[int]
+    POINT_FIELD_NUMBER: _ClassVar[int]
+    QDOT_FIELD_NUMBER: _ClassVar[int]
+    QDOT_ROWS_FIELD_NUMBER: _ClassVar[int]
+    frame: str
+    reference: Reference
+    rows: _containers.RepeatedScalarFieldContainer[str]
+    point: _containers.RepeatedScalarFieldContainer[float]
+    qdot: _containers.RepeatedScalarFieldContainer[float]
+    qdot_rows: int
+    def __init__(self, frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., rows: _Optional[_Iterable[str]] = ..., point: _Optional[_Iterable[float]] = ..., qdot: _Optional[_Iterable[float]] = ..., qdot_rows: _Optional[int] = ...) -> None: ...
+
 class FkResult(_message.Message):
     __slots__ = ("frames", "poses")
     FRAMES_FIELD_NUMBER: _ClassVar[int]
@@ -325,6 +353,32 @@ class StaticTorqueResult(_message.Message):
     gravity_torque: _containers.RepeatedScalarFieldContainer[float]
     gravity: _containers.RepeatedScalarFieldContainer[float]
     def __init__(self, frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., torque: _Optional[_Iterable[float]] = ..., gravity_torque: _Optional[_Iterable[float]] = ..., gravity: _Optional[_Iterable[float]] = ...) -> None: ...
+
+class FrameVelocityResult(_message.Message):
+    __slots__ = ("frames", "reference", "twists")
+    FRAMES_FIELD_NUMBER: _ClassVar[int]
+    REFERENCE_FIELD_NUMBER: _ClassVar[int]
+    TWISTS_FIELD_NUMBER: _ClassVar[int]
+    frames: _containers.RepeatedScalarFieldContainer[str]
+    reference: Reference
+    twists: _containers.RepeatedScalarFieldContainer[float]
+    def __init__(self, frames: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., twists: _Optional[_Iterable[float]] = ...) -> None: ...
+
+class JacobianDerivativeResult(_message.Message):
+    __slots__ = ("frame", "reference", "rows", "columns", "jacobian_derivatives", "drift")
+    FRAME_FIELD_NUMBER: _ClassVar[int]
+    REFERENCE_FIELD_NUMBER: _ClassVar[int]
+    ROWS_FIELD_NUMBER: _ClassVar[int]
+    COLUMNS_FIELD_NUMBER: _ClassVar[int]
+    JACOBIAN_DERIVATIVES_FIELD_NUMBER: _ClassVar[int]
+    DRIFT_FIELD_NUMBER: _ClassVar[int]
+    frame: str
+    reference: Reference
+    rows: _containers.RepeatedScalarFieldContainer[str]
+    columns: _containers.RepeatedScalarFieldContainer[str]
+    jacobian_derivatives: _containers.RepeatedScalarFieldContainer[float]
+    drift: _containers.RepeatedScalarFieldContainer[float]
+    def __init__(self, frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., rows: _Optional[_Iterable[str]] = ..., columns: _Optional[_Iterable[str]] = ..., jacobian_derivatives: _Optional[_Iterable[float]] = ..., drift: _Optional[_Iterable[float]] = ...) -> None: ...
 
 class ForwardKinematicsRequest(_message.Message):
     __slots__ = ("robot", "q", "batch_size", "frames")
@@ -504,8 +558,80 @@ class StaticTorqueResponse(_message.Message):
     static_torque: StaticTorqueResult
     def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., static_torque: _Optional[_Union[StaticTorqueResult, _Mapping]] = ...) -> None: ...
 
+class FrameVelocityRequest(_message.Message):
+    __slots__ = ("robot", "q", "batch_size", "frames", "reference", "qdot", "qdot_rows")
+    ROBOT_FIELD_NUMBER: _ClassVar[int]
+    Q_FIELD_NUMBER: _ClassVar[int]
+    BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
+    FRAMES_FIELD_NUMBER: _ClassVar[int]
+    REFERENCE_FIELD_NUMBER: _ClassVar[int]
+    QDOT_FIELD_NUMBER: _ClassVar[int]
+    QDOT_ROWS_FIELD_NUMBER: _ClassVar[int]
+    robot: str
+    q: _containers.RepeatedScalarFieldContainer[float]
+    batch_size: int
+    frames: _containers.RepeatedScalarFieldContainer[str]
+    reference: Reference
+    qdot: _containers.RepeatedScalarFieldContainer[float]
+    qdot_rows: int
+    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frames: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., qdot: _Optional[_Iterable[float]] = ..., qdot_rows: _Optional[int] = ...) -> None: ...
+
+class FrameVelocityResponse(_message.Message):
+    __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "frame_velocity")
+    ROBOT_FIELD_NUMBER: _ClassVar[int]
+    ROBOT_ID_FIELD_NUMBER: _ClassVar[int]
+    BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
+    BATCHED_FIELD_NUMBER: _ClassVar[int]
+    DOF_FIELD_NUMBER: _ClassVar[int]
+    FRAME_VELOCITY_FIELD_NUMBER: _ClassVar[int]
+    robot: str
+    robot_id: str
+    batch_size: int
+    batched: bool
+    dof: int
+    frame_velocity: FrameVelocityResult
+    def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., frame_velocity: _Optional[_Union[FrameVelocityResult, _Mapping]] = ...) -> None: ...
+
+class JacobianDerivativeRequest(_message.Message):
+    __slots__ = ("robot", "q", "batch_size", "frame", "reference", "rows", "point", "qdot", "qdot_rows")
+    ROBOT_FIELD_NUMBER: _ClassVar[int]
+    Q_FIELD_NUMBER: _ClassVar[int]
+    BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
+    FRAME_FIELD_NUMBER: _ClassVar[int]
+    REFERENCE_FIELD_NUMBER: _ClassVar[int]
+    ROWS_FIELD_NUMBER: _ClassVar[int]
+    POINT_FIELD_NUMBER: _ClassVar[int]
+    QDOT_FIELD_NUMBER: _ClassVar[int]
+    QDOT_ROWS_FIELD_NUMBER: _ClassVar[int]
+    robot: str
+    q: _containers.RepeatedScalarFieldContainer[float]
+    batch_size: int
+    frame: str
+    reference: Reference
+    rows: _containers.RepeatedScalarFieldContainer[str]
+    point: _containers.RepeatedScalarFieldContainer[float]
+    qdot: _containers.RepeatedScalarFieldContainer[float]
+    qdot_rows: int
+    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., rows: _Optional[_Iterable[str]] = ..., point: _Optional[_Iterable[float]] = ..., qdot: _Optional[_Iterable[float]] = ..., qdot_rows: _Optional[int] = ...) -> None: ...
+
+class JacobianDerivativeResponse(_message.Message):
+    __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "jacobian_derivative")
+    ROBOT_FIELD_NUMBER: _ClassVar[int]
+    ROBOT_ID_FIELD_NUMBER: _ClassVar[int]
+    BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
+    BATCHED_FIELD_NUMBER: _ClassVar[int]
+    DOF_FIELD_NUMBER: _ClassVar[int]
+    JACOBIAN_DERIVATIVE_FIELD_NUMBER: _ClassVar[int]
+    robot: str
+    robot_id: str
+    batch_size: int
+    batched: bool
+    dof: int
+    jacobian_derivative: JacobianDerivativeResult
+    def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., jacobian_derivative: _Optional[_Union[JacobianDerivativeResult, _Mapping]] = ...) -> None: ...
+
 class ComputeRequest(_message.Message):
-    __slots__ = ("robot", "q", "batch_size", "fk", "jacobian", "inverse_velocity", "singularity", "static_torque")
+    __slots__ = ("robot", "q", "batch_size", "fk", "jacobian", "inverse_velocity", "singularity", "static_torque", "frame_velocity", "jacobian_derivative")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     Q_FIELD_NUMBER: _ClassVar[int]
     BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
@@ -514,6 +640,8 @@ class ComputeRequest(_message.Message):
     INVERSE_VELOCITY_FIELD_NUMBER: _ClassVar[int]
     SINGULARITY_FIELD_NUMBER: _ClassVar[int]
     STATIC_TORQUE_FIELD_NUMBER: _ClassVar[int]
+    FRAME_VELOCITY_FIELD_NUMBER: _ClassVar[int]
+    JACOBIAN_DERIVATIVE_FIELD_NUMBER: _ClassVar[int]
     robot: str
     q: _containers.RepeatedScalarFieldContainer[float]
     batch_size: int
@@ -522,10 +650,12 @@ class ComputeRequest(_message.Message):
     inverse_velocity: InverseVelocityOptions
     singularity: SingularityOptions
     static_torque: StaticTorqueOptions
-    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., fk: _Optional[_Union[FkOptions, _Mapping]] = ..., jacobian: _Optional[_Union[JacobianOptions, _Mapping]] = ..., inverse_velocity: _Optional[_Union[InverseVelocityOptions, _Mapping]] = ..., singularity: _Optional[_Union[SingularityOptions, _Mapping]] = ..., static_torque: _Optional[_Union[StaticTorqueOptions, _Mapping]] = ...) -> None: ...
+    frame_velocity: FrameVelocityOptions
+    jacobian_derivative: JacobianDerivativeOptions
+    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., fk: _Optional[_Union[FkOptions, _Mapping]] = ..., jacobian: _Optional[_Union[JacobianOptions, _Mapping]] = ..., inverse_velocity: _Optional[_Union[InverseVelocityOptions, _Mapping]] = ..., singularity: _Optional[_Union[SingularityOptions, _Mapping]] = ..., static_torque: _Optional[_Union[StaticTorqueOptions, _Mapping]] = ..., frame_velocity: _Optional[_Union[FrameVelocityOptions, _Mapping]] = ..., jacobian_derivative: _Optional[_Union[JacobianDerivativeOptions, _Mapping]] = ...) -> None: ...
 
 class ComputeResponse(_message.Message):
-    __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "fk", "jacobian", "inverse_velocity", "singularity", "static_torque")
+    __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "fk", "jacobian", "inverse_velocity", "singularity", "static_torque", "frame_velocity", "jacobian_derivative")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     ROBOT_ID_FIELD_NUMBER: _ClassVar[int]
     BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
@@ -536,6 +666,8 @@ class ComputeResponse(_message.Message):
     INVERSE_VELOCITY_FIELD_NUMBER: _ClassVar[int]
     SINGULARITY_FIELD_NUMBER: _ClassVar[int]
     STATIC_TORQUE_FIELD_NUMBER: _ClassVar[int]
+    FRAME_VELOCITY_FIELD_NUMBER: _ClassVar[int]
+    JACOBIAN_DERIVATIVE_FIELD_NUMBER: _ClassVar[int]
     robot: str
     robot_id: str
     batch_size: int
@@ -546,16 +678,20 @@ class ComputeResponse(_message.Message):
     inverse_velocity: InverseVelocityResult
     singularity: SingularityResult
     static_torque: StaticTorqueResult
-    def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., fk: _Optional[_Union[FkResult, _Mapping]] = ..., jacobian: _Optional[_Union[JacobianResult, _Mapping]] = ..., inverse_velocity: _Optional[_Union[InverseVelocityResult, _Mapping]] = ..., singularity: _Optional[_Union[SingularityResult, _Mapping]] = ..., static_torque: _Optional[_Union[StaticTorqueResult, _Mapping]] = ...) -> None: ...
+    frame_velocity: FrameVelocityResult
+    jacobian_derivative: JacobianDerivativeResult
+    def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., fk: _Optional[_Union[FkResult, _Mapping]] = ..., jacobian: _Optional[_Union[JacobianResult, _Mapping]] = ..., inverse_velocity: _Optional[_Union[InverseVelocityResult, _Mapping]] = ..., singularity: _Optional[_Union[SingularityResult, _Mapping]] = ..., static_torque: _Optional[_Union[StaticTorqueResult, _Mapping]] = ..., frame_velocity: _Optional[_Union[FrameVelocityResult, _Mapping]] = ..., jacobian_derivative: _Optional[_Union[JacobianDerivativeResult, _Mapping]] = ...) -> None: ...
 
 class StreamSettings(_message.Message):
-    __slots__ = ("robot", "fk", "jacobian", "inverse_velocity", "singularity", "static_torque", "ik")
+    __slots__ = ("robot", "fk", "jacobian", "inverse_velocity", "singularity", "static_torque", "frame_velocity", "jacobian_derivative", "ik")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     FK_FIELD_NUMBER: _ClassVar[int]
     JACOBIAN_FIELD_NUMBER: _ClassVar[int]
     INVERSE_VELOCITY_FIELD_NUMBER: _ClassVar[int]
     SINGULARITY_FIELD_NUMBER: _ClassVar[int]
     STATIC_TORQUE_FIELD_NUMBER: _ClassVar[int]
+    FRAME_VELOCITY_FIELD_NUMBER: _ClassVar[int]
+    JACOBIAN_DERIVATIVE_FIELD_NUMBER: _ClassVar[int]
     IK_FIELD_NUMBER: _ClassVar[int]
     robot: str
     fk: FkOptions
@@ -563,11 +699,13 @@ class StreamSettings(_message.Message):
     inverse_velocity: InverseVelocityOptions
     singularity: SingularityOptions
     static_torque: StaticTorqueOptions
+    frame_velocity: FrameVelocityOptions
+    jacobian_derivative: JacobianDerivativeOptions
     ik: IkOptions
-    def __init__(self, robot: _Optional[str] = ..., fk: _Optional[_Union[FkOptions, _Mapping]] = ..., jacobian: _Optional[_Union[JacobianOptions, _Mapping]] = ..., inverse_velocity: _Optional[_Union[InverseVelocityOptions, _Mapping]] = ..., singularity: _Optional[_Union[SingularityOptions, _Mapping]] = ..., static_torque: _Optional[_Union[StaticTorqueOptions, _Mapping]] = ..., ik: _Optional[_Union[IkOptions, _Mapping]] = ...) -> None: ...
+    def __init__(self, robot: _Optional[str] = ..., fk: _Optional[_Union[FkOptions, _Mapping]] = ..., jacobian: _Optional[_Union[JacobianOptions, _Mapping]] = ..., inverse_velocity: _Optional[_Union[InverseVelocityOptions, _Mapping]] = ..., singularity: _Optional[_Union[SingularityOptions, _Mapping]] = ..., static_torque: _Optional[_Union[StaticTorqueOptions, _Mapping]] = ..., frame_velocity: _Optional[_Union[FrameVelocityOptions, _Mapping]] = ..., jacobian_derivative: _Optional[_Union[JacobianDerivativeOptions, _Mapping]] = ..., ik: _Optional[_Union[IkOptions, _Mapping]] = ...) -> None: ...
 
 class StreamRequest(_message.Message):
-    __slots__ = ("settings", "q", "batch_size", "twist", "twist_rows", "nullspace", "nullspace_rows", "wrench", "wrench_rows", "sequence", "targets")
+    __slots__ = ("settings", "q", "batch_size", "twist", "twist_rows", "nullspace", "nullspace_rows", "wrench", "wrench_rows", "sequence", "targets", "qdot", "qdot_rows")
     SETTINGS_FIELD_NUMBER: _ClassVar[int]
     Q_FIELD_NUMBER: _ClassVar[int]
     BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
@@ -579,6 +717,8 @@ class StreamRequest(_message.Message):
     WRENCH_ROWS_FIELD_NUMBER: _ClassVar[int]
     SEQUENCE_FIELD_NUMBER: _ClassVar[int]
     TARGETS_FIELD_NUMBER: _ClassVar[int]
+    QDOT_FIELD_NUMBER: _ClassVar[int]
+    QDOT_ROWS_FIELD_NUMBER: _ClassVar[int]
     settings: StreamSettings
     q: _containers.RepeatedScalarFieldContainer[float]
     batch_size: int
@@ -590,7 +730,9 @@ class StreamRequest(_message.Message):
     wrench_rows: int
     sequence: int
     targets: _containers.RepeatedScalarFieldContainer[float]
-    def __init__(self, settings: _Optional[_Union[StreamSettings, _Mapping]] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., twist: _Optional[_Iterable[float]] = ..., twist_rows: _Optional[int] = ..., nullspace: _Optional[_Iterable[float]] = ..., nullspace_rows: _Optional[int] = ..., wrench: _Optional[_Iterable[float]] = ..., wrench_rows: _Optional[int] = ..., sequence: _Optional[int] = ..., targets: _Optional[_Iterable[float]] = ...) -> None: ...
+    qdot: _containers.RepeatedScalarFieldContainer[float]
+    qdot_rows: int
+    def __init__(self, settings: _Optional[_Union[StreamSettings, _Mapping]] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., twist: _Optional[_Iterable[float]] = ..., twist_rows: _Optional[int] = ..., nullspace: _Optional[_Iterable[float]] = ..., nullspace_rows: _Optional[int] = ..., wrench: _Optional[_Iterable[float]] = ..., wrench_rows: _Optional[int] = ..., sequence: _Optional[int] = ..., targets: _Optional[_Iterable[float]] = ..., qdot: _Optional[_Iterable[float]] = ..., qdot_rows: _Optional[int] = ...) -> None: ...
 
 class StreamResponse(_message.Message):
     __slots__ = ("sequence", "result", "ik")

@@ -270,6 +270,16 @@ class KinematicsStub:
                 request_serializer=kinserve_dot_v1_dot_kinserve__pb2.StaticTorqueRequest.SerializeToString,
                 response_deserializer=kinserve_dot_v1_dot_kinserve__pb2.StaticTorqueResponse.FromString,
                 _registered_method=True)
+        self.FrameVelocity = channel.unary_unary(
+                '/kinserve.v1.Kinematics/FrameVelocity',
+                request_serializer=kinserve_dot_v1_dot_kinserve__pb2.FrameVelocityRequest.SerializeToString,
+                response_deserializer=kinserve_dot_v1_dot_kinserve__pb2.FrameVelocityResponse.FromString,
+                _registered_method=True)
+        self.JacobianDerivative = channel.unary_unary(
+                '/kinserve.v1.Kinematics/JacobianDerivative',
+                request_serializer=kinserve_dot_v1_dot_kinserve__pb2.JacobianDerivativeRequest.SerializeToString,
+                response_deserializer=kinserve_dot_v1_dot_kinserve__pb2.JacobianDerivativeResponse.FromString,
+                _registered_method=True)
         self.Compute = channel.unary_unary(
                 '/kinserve.v1.Kinematics/Compute',
                 request_serializer=kinserve_dot_v1_dot_kinserve__pb2.ComputeRequest.SerializeToString,
@@ -322,6 +332,21 @@ class KinematicsServicer:
 
     def StaticTorque(self, request, context):
         """Joint torques holding a wrench at a frame and/or the robot against gravity.
+        """
+        context.set_code(grpc.StatusCode.UNIMPLEMENTED)
+        context.set_details('Method not implemented!')
+        raise NotImplementedError('Method not implemented!')
+
+    def FrameVelocity(self, request, context):
+        """Twists [w; v] of frames at joint velocities qdot (one pass from the base).
+        """
+        context.set_code(grpc.StatusCode.UNIMPLEMENTED)
+        context.set_details('Method not implemented!')
+        raise NotImplementedError('Method not implemented!')
+
+    def JacobianDerivative(self, request, context):
+        """The time derivative Jdot of a frame's Jacobian at (q, qdot) and the drift
+        Jdot*qdot (the frame's acceleration at zero joint acceleration).
         """
         context.set_code(grpc.StatusCode.UNIMPLEMENTED)
         context.set_details('Method not implemented!')
@@ -384,6 +409,16 @@ def add_KinematicsServicer_to_server(servicer, server):
                     servicer.StaticTorque,
                     request_deserializer=kinserve_dot_v1_dot_kinserve__pb2.StaticTorqueRequest.FromString,
                     response_serializer=kinserve_dot_v1_dot_kinserve__pb2.StaticTorqueResponse.SerializeToString,
+            ),
+            'FrameVelocity': grpc.unary_unary_rpc_method_handler(
+                    servicer.FrameVelocity,
+                    request_deserializer=kinserve_dot_v1_dot_kinserve__pb2.FrameVelocityRequest.FromString,
+                    response_serializer=kinserve_dot_v1_dot_kinserve__pb2.FrameVelocityResponse.SerializeToString,
+            ),
+            'JacobianDerivative': grpc.unary_unary_rpc_method_handler(
+                    servicer.JacobianDerivative,
+                    request_deserializer=kinserve_dot_v1_dot_kinserve__pb2.JacobianDerivativeRequest.FromString,
+                    response_serializer=kinserve_dot_v1_dot_kinserve__pb2.JacobianDerivativeResponse.SerializeToString,
             ),
             'Compute': grpc.unary_unary_rpc_method_handler(
                     servicer.Compute,
@@ -537,6 +572,60 @@ class Kinematics:
             '/kinserve.v1.Kinematics/StaticTorque',
             kinserve_dot_v1_dot_kinserve__pb2.StaticTorqueRequest.SerializeToString,
             kinserve_dot_v1_dot_kinserve__pb2.StaticTorqueResponse.FromString,
+            options,
+            channel_credentials,
+            insecure,
+            call_credentials,
+            compression,
+            wait_for_ready,
+            timeout,
+            metadata,
+            _registered_method=True)
+
+    @staticmethod
+    def FrameVelocity(request,
+            target,
+            options=(),
+            channel_credentials=None,
+            call_credentials=None,
+            insecure=False,
+            compression=None,
+            wait_for_ready=None,
+            timeout=None,
+            metadata=None):
+        return grpc.experimental.unary_unary(
+            request,
+            target,
+            '/kinserve.v1.Kinematics/FrameVelocity',
+            kinserve_dot_v1_dot_kinserve__pb2.FrameVelocityRequest.SerializeToString,
+            kinserve_dot_v1_dot_kinserve__pb2.FrameVelocityResponse.FromString,
+            options,
+            channel_credentials,
+            insecure,
+            call_credentials,
+            compression,
+            wait_for_ready,
+            timeout,
+            metadata,
+            _registered_method=True)
+
+    @staticmethod
+    def JacobianDerivative(request,
+            target,
+            options=(),
+            channel_credentials=None,
+            call_credentials=None,
+            insecure=False,
+            compression=None,
+            wait_for_ready=None,
+            timeout=None,
+            metadata=None):
+        return grpc.experimental.unary_unary(
+            request,
+            target,
+            '/kinserve.v1.Kinematics/JacobianDerivative',
+            kinserve_dot_v1_dot_kinserve__pb2.JacobianDerivativeRequest.SerializeToString,
+            kinserve_dot_v1_dot_kinserve__pb2.JacobianDerivativeResponse.FromString,
             options,
             channel_credentials,
             insecure,
