@@ -244,6 +244,8 @@ enum Rpc {
     Velocity(pb::InverseVelocityRequest),
     Singularity(pb::SingularityRequest),
     Torque(pb::StaticTorqueRequest),
+    FrameVelocity(pb::FrameVelocityRequest),
+    JacobianDerivative(pb::JacobianDerivativeRequest),
     Compute(pb::ComputeRequest),
     Ik(pb::InverseKinematicsRequest),
     Stream(Vec<pb::StreamRequest>),
@@ -359,6 +361,17 @@ fn compute_numbers(r: &pb::ComputeResponse) -> Vec<(String, f64)> {
         add(&mut out, "static_torque.gravity_torque", &t.gravity_torque);
         add(&mut out, "static_torque.gravity", &t.gravity);
     }
+    if let Some(f) = &r.frame_velocity {
+        add(&mut out, "frame_velocity.twists", &f.twists);
+    }
+    if let Some(d) = &r.jacobian_derivative {
+        add(
+            &mut out,
+            "jacobian_derivative.jacobian_derivatives",
+            &d.jacobian_derivatives,
+        );
+        add(&mut out, "jacobian_derivative.drift", &d.drift);
+    }
     out
 }
 
@@ -425,6 +438,20 @@ async fn call_grpc(c: &Clients, rpc: Rpc) -> Result<GrpcAnswer, Status> {
             let r = kin.static_torque(r).await?.into_inner();
             numbers(pb::ComputeResponse {
                 static_torque: r.static_torque,
+                ..Default::default()
+            })
+        }
+        Rpc::FrameVelocity(r) => {
+            let r = kin.frame_velocity(r).await?.into_inner();
+            numbers(pb::ComputeResponse {
+                frame_velocity: r.frame_velocity,
+                ..Default::default()
+            })
+        }
+        Rpc::JacobianDerivative(r) => {
+            let r = kin.jacobian_derivative(r).await?.into_inner();
+            numbers(pb::ComputeResponse {
+                jacobian_derivative: r.jacobian_derivative,
                 ..Default::default()
             })
         }
@@ -519,7 +546,7 @@ const UPLOAD_PATH: &str = "/kinserve.v1.Robots/Upload";
 // ---------------------------------------------------------------- the table
 
 /// The number of kinds of bad input in [`cases`] (the README quotes it).
-const KINDS: usize = 165;
+const KINDS: usize = 177;
 
 struct Case {
     name: String,
@@ -714,6 +741,48 @@ struct NumField {
 
 fn numeric_fields() -> Vec<NumField> {
     vec![
+        NumField {
+            names: "qdot[1]",
+            path: "/v1/robots/planar_2r/frame-velocity",
+            json: r#"{"q": [0.3, 0.5], "qdot": [0.1, X]}"#,
+            grpc: |x| {
+                Rpc::FrameVelocity(pb::FrameVelocityRequest {
+                    robot: "planar_2r".into(),
+                    q: Q.to_vec(),
+                    qdot: vec![0.1, x],
+                    ..Default::default()
+                })
+            },
+        },
+        NumField {
+            names: "qdot[1][0]",
+            path: "/v1/robots/planar_2r/jacobian-derivative",
+            json: r#"{"q": [[0.3, 0.5], [0.3, 0.5]], "qdot": [[0.1, 0.2], [X, 0.2]]}"#,
+            grpc: |x| {
+                Rpc::JacobianDerivative(pb::JacobianDerivativeRequest {
+                    robot: "planar_2r".into(),
+                    q: [Q, Q].concat(),
+                    batch_size: 2,
+                    qdot: vec![0.1, 0.2, x, 0.2],
+                    qdot_rows: 2,
+                    ..Default::default()
+                })
+            },
+        },
+        NumField {
+            names: "point[2]",
+            path: "/v1/robots/planar_2r/jacobian-derivative",
+            json: r#"{"q": [0.3, 0.5], "qdot": [0.1, 0.2], "point": [0, 0, X]}"#,
+            grpc: |x| {
+                Rpc::JacobianDerivative(pb::JacobianDerivativeRequest {
+                    robot: "planar_2r".into(),
+                    q: Q.to_vec(),
+                    qdot: vec![0.1, 0.2],
+                    point: vec![0.0, 0.0, x],
+                    ..Default::default()
+                })
+            },
+        },
         NumField {
             names: "q[1]",
             path: "/v1/robots/planar_2r/fk",

@@ -503,6 +503,7 @@ async fn compute_parts_equal_the_single_rpcs_bit_for_bit() {
             inverse_velocity: Some(vel.clone()),
             singularity: Some(sing.clone()),
             static_torque: Some(torque.clone()),
+            ..Default::default()
         })
         .await
         .expect("compute")

@@ -19,6 +19,7 @@ mod ik;
 mod inspector;
 mod lifecycle;
 mod model_validation;
+mod motion;
 mod notes_2r;
 mod openapi;
 mod pinocchio;

@@ -537,6 +537,22 @@ fn examples(op: &str) -> Vec<(&'static str, Value)> {
                        "gravity": false}),
             ),
         ],
+        "frame_velocity" => vec![
+            (
+                "planar_2r",
+                json!({"q": [[0.3, 0.5], [0.2, 0.4]], "qdot": [[0.1, -0.2], [0.0, 1.0]],
+                       "frames": ["tip", "link1"], "reference": "frame"}),
+            ),
+            ("planar_2r", json!({"q": [0.3, 0.5], "qdot": [0.1, 0.2]})),
+        ],
+        "jacobian_derivative" => vec![
+            (
+                "planar_2r",
+                json!({"q": [[0.3, 0.5]], "qdot": [0.1, -0.2], "frame": "tip",
+                       "reference": "frame", "rows": ["vx", "vy"], "point": [0.1, 0.0, 0.0]}),
+            ),
+            ("planar_2r", json!({"q": [0.3, 0.5], "qdot": [0.1, 0.2]})),
+        ],
         "ik" => {
             let eye = json!([[1, 0, 0, 1.2], [0, 1, 0, 0.5], [0, 0, 1, 0], [0, 0, 0, 1]]);
             vec![
@@ -569,6 +585,10 @@ fn examples(op: &str) -> Vec<(&'static str, Value)> {
                                     "threshold": 1e-3},
                     "static_torque": {"wrench": [0, 0, 0, 1, 0, 0], "frame": "tip",
                                       "reference": "frame", "gravity": [0.0, 0.0, -9.81]},
+                    "frame_velocity": {"qdot": [0.1, 0.2], "frames": ["tip"], "reference": "base"},
+                    "jacobian_derivative": {"qdot": [[0.1, 0.2]], "frame": "tip",
+                                            "reference": "base", "rows": ["vx", "vy"],
+                                            "point": [0, 0, 0]},
                 }),
             ),
             (
@@ -832,7 +852,7 @@ async fn documented_request_properties_are_exactly_the_accepted_ones() {
         body_ids, with_examples,
         "operations with a request body vs operations with examples()"
     );
-    assert_eq!(body_ids.len(), 8, "{body_ids:?}");
+    assert_eq!(body_ids.len(), 10, "{body_ids:?}");
 
     for op in &with_body {
         let schema = doc

@@ -1,5 +1,6 @@
 //! kinserve against Pinocchio on the bundled URDF robots: poses, Jacobians (base and
-//! frame reference) and gravity torques to 1e-12 (`conformance::TOLERANCE`), from fixtures written by
+//! frame reference), gravity torques, and at a q̇ per sample the frame twists, J̇ and
+//! J̇q̇ (both references) to 1e-12 (`conformance::TOLERANCE`), from fixtures written by
 //! `tools/reference/pinocchio_fixtures.py` (no Python needed here).
 
 use std::path::Path;
@@ -50,9 +51,28 @@ fn bundled_urdf_robots_agree_with_pinocchio() {
             "{}: too few comparisons",
             r.robot
         );
+        // The bundled fixtures carry the motion fields: every sample compares the
+        // twists and J̇ (with the drift) of at least one frame.
+        assert_eq!(
+            r.motion_samples, r.samples,
+            "{}: samples without a twist and J̇ comparison",
+            r.robot
+        );
         eprintln!(
-            "{:<16} dof {:>2} samples {:>2} frames {:>4}  max err pose {:.1e} J {:.1e} g {:.1e}",
-            r.robot, r.dof, r.samples, r.frames, r.max_err[0], r.max_err[1], r.max_err[2]
+            "{:<16} dof {:>2} samples {:>2} frames {:>4} (twist {:>4}, J̇ {:>3})  max err pose {:.1e} \
+             J {:.1e} g {:.1e} twist {:.1e} J̇ {:.1e} J̇q̇ {:.1e}",
+            r.robot,
+            r.dof,
+            r.samples,
+            r.frames,
+            r.velocity_frames,
+            r.jacobian_dot_frames,
+            r.max_err[0],
+            r.max_err[1],
+            r.max_err[2],
+            r.max_err_motion[0],
+            r.max_err_motion[1],
+            r.max_err_motion[2]
         );
         if !r.failures.is_empty() {
             failed.push(format!("{}: {:#?}", r.robot, r.failures));

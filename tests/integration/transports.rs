@@ -116,6 +116,7 @@ async fn http_and_grpc_agree_bit_for_bit() {
                 }),
                 ..Default::default()
             }),
+            ..Default::default()
         };
         let g = grpc.compute(req).await.expect("grpc").into_inner();
         assert_eq!(g.dof as usize, n);

@@ -125,6 +125,8 @@ pub const ERRORS: &[(Op, &[ErrorCode])] = {
         (Op::InverseVelocity, COMPUTE_ERRORS),
         (Op::Singularity, COMPUTE_ERRORS),
         (Op::StaticTorque, COMPUTE_ERRORS),
+        (Op::FrameVelocity, COMPUTE_ERRORS),
+        (Op::JacobianDerivative, COMPUTE_ERRORS),
         (Op::Compute, COMPUTE_ERRORS),
         (Op::Ik, COMPUTE_ERRORS),
     ]
