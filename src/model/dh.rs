@@ -75,6 +75,12 @@ pub struct DhJoint {
     pub lower: Option<f64>,
     /// Upper limit (rad or m).
     pub upper: Option<f64>,
+    /// Velocity limit (rad/s or m/s), > 0.
+    #[schema(exclusive_minimum = 0.0)]
+    pub velocity: Option<f64>,
+    /// Effort limit (N·m or N), > 0.
+    #[schema(exclusive_minimum = 0.0)]
+    pub effort: Option<f64>,
     /// Name of frame i.
     pub link: Option<String>,
     /// Mass of link i (kg).
@@ -179,6 +185,15 @@ pub(crate) fn build_dh(t: &DhTable) -> Result<RobotModel> {
                 "{what} has {v:e}: numbers must be finite, lengths, angles and masses within 1e9"
             )));
         }
+        for (field, v) in [("velocity", j.velocity), ("effort", j.effort)] {
+            if let Some(v) = v
+                && !(v.is_finite() && v > 0.0)
+            {
+                return Err(dh_err(format!(
+                    "{what} has {field} {v:e}: a limit must be finite and > 0 (omit it for none)"
+                )));
+            }
+        }
         if j.mass < 0.0 {
             return Err(dh_err(format!("{what} has a negative mass {}", j.mass)));
         }
@@ -247,6 +262,8 @@ pub(crate) fn build_dh(t: &DhTable) -> Result<RobotModel> {
             after,
             lower,
             upper,
+            velocity: j.velocity,
+            effort: j.effort,
             mimic: None,
         });
         prev = link;
@@ -273,6 +290,8 @@ pub(crate) fn build_dh(t: &DhTable) -> Result<RobotModel> {
             after: Pose::IDENTITY,
             lower: 0.0,
             upper: 0.0,
+            velocity: None,
+            effort: None,
             mimic: None,
         });
     }
@@ -280,4 +299,32 @@ pub(crate) fn build_dh(t: &DhTable) -> Result<RobotModel> {
         Error::InvalidModel { message } => dh_err(message),
         other => other,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn table(extra: &str) -> String {
+        format!(
+            r#"{{"name": "r", "convention": "standard", "joints": [
+                {{"type": "revolute", "a": 1.0, "alpha": 0.0, "d": 0.0, "lower": -1, "upper": 1 {extra}}}]}}"#
+        )
+    }
+
+    #[test]
+    fn velocity_and_effort_limits_are_optional_and_positive() {
+        let m = parse_dh_json(&table(r#", "velocity": 1.5, "effort": 20"#)).expect("dh");
+        assert_eq!(m.actuated[0].velocity_limit, Some(1.5));
+        assert_eq!(m.actuated[0].effort_limit, Some(20.0));
+        let m = parse_dh_json(&table("")).expect("dh");
+        assert_eq!(
+            (m.actuated[0].velocity_limit, m.actuated[0].effort_limit),
+            (None, None)
+        );
+        for bad in [r#", "velocity": 0"#, r#", "effort": -2"#] {
+            let e = parse_dh_json(&table(bad)).expect_err("refused");
+            assert!(e.to_string().contains("must be finite and > 0"), "{e}");
+        }
+    }
 }

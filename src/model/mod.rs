@@ -127,6 +127,12 @@ pub struct JointInfo {
     pub lower: f64,
     /// Upper limit (rad or m); `+inf` for continuous joints.
     pub upper: f64,
+    /// Velocity limit |q̇| ≤ this (rad/s or m/s), when the model gives one: URDF
+    /// `<limit velocity>` (0 or absent = none given), DH `velocity`.
+    pub velocity_limit: Option<f64>,
+    /// Effort limit |τ| ≤ this (N·m or N), when the model gives one: URDF
+    /// `<limit effort>` (0 or absent = none given), DH `effort`.
+    pub effort_limit: Option<f64>,
 }
 
 /// A named frame (a link, or an extra frame such as a DH tool point).

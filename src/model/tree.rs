@@ -67,6 +67,10 @@ pub(crate) struct JointSpec {
     pub lower: f64,
     /// Upper limit (ignored for fixed and continuous joints).
     pub upper: f64,
+    /// Velocity limit (rad/s or m/s) when the model gives one (> 0).
+    pub velocity: Option<f64>,
+    /// Effort limit (N·m or N) when the model gives one (> 0).
+    pub effort: Option<f64>,
     /// Mimic relation, if any.
     pub mimic: Option<MimicSpec>,
 }
@@ -410,6 +414,8 @@ fn moving_joint(
             jtype,
             lower,
             upper,
+            velocity_limit: j.velocity,
+            effort_limit: j.effort,
         });
         actuated.len() - 1
     };

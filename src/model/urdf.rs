@@ -215,6 +215,19 @@ fn parse_joint(node: Node) -> Result<JointSpec> {
         }
         _ => (f64::NEG_INFINITY, f64::INFINITY),
     };
+    // Velocity and effort limits: URDF requires them on revolute and prismatic joints,
+    // but files often write 0 for "not given"; 0 (or absent, or a negative number) is
+    // taken as no limit.
+    let rate_limit = |attr: &str| -> Result<Option<f64>> {
+        match child(node, "limit") {
+            Some(limit) if kind != JointSpecKind::Fixed => {
+                let v = attr_number(limit, attr, &format!("{what} <limit>"), Some(0.0))?;
+                Ok((v > 0.0).then_some(v))
+            }
+            _ => Ok(None),
+        }
+    };
+    let (velocity, effort) = (rate_limit("velocity")?, rate_limit("effort")?);
     let mimic = match child(node, "mimic") {
         None => None,
         // urdfdom (and so ROS and Pinocchio) ignore <mimic> on a fixed joint.
@@ -238,6 +251,44 @@ fn parse_joint(node: Node) -> Result<JointSpec> {
         after: Pose::IDENTITY,
         lower,
         upper,
+        velocity,
+        effort,
         mimic,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn arm(limit: &str) -> String {
+        format!(
+            r#"<robot name="r"><link name="base"/><link name="l1"/><link name="l2"/>
+            <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
+              <axis xyz="0 0 1"/><limit lower="-1" upper="1" {limit}/></joint>
+            <joint name="j2" type="continuous"><parent link="l1"/><child link="l2"/>
+              <limit effort="3.5" velocity="2"/></joint></robot>"#
+        )
+    }
+
+    #[test]
+    fn velocity_and_effort_limits_are_read_and_zero_means_none() {
+        let m = parse_urdf(&arm(r#"effort="87" velocity="2.175""#)).expect("urdf");
+        assert_eq!(m.actuated[0].velocity_limit, Some(2.175));
+        assert_eq!(m.actuated[0].effort_limit, Some(87.0));
+        assert_eq!(m.actuated[1].velocity_limit, Some(2.0));
+        assert_eq!(m.actuated[1].effort_limit, Some(3.5));
+        let m = parse_urdf(&arm(r#"effort="0" velocity="0""#)).expect("urdf");
+        assert_eq!(
+            (m.actuated[0].velocity_limit, m.actuated[0].effort_limit),
+            (None, None)
+        );
+        let m = parse_urdf(&arm("")).expect("urdf");
+        assert_eq!(
+            (m.actuated[0].velocity_limit, m.actuated[0].effort_limit),
+            (None, None)
+        );
+        let e = parse_urdf(&arm(r#"velocity="fast""#)).expect_err("not a number");
+        assert!(e.to_string().contains("velocity"), "{e}");
+    }
 }

@@ -594,6 +594,13 @@ pub struct JointDescription {
     /// Upper limit (rad or m); `null` when unlimited.
     #[schema(required = true)]
     pub upper: Option<f64>,
+    /// Velocity limit (rad/s or m/s) of the model; `null` when it gives none (URDF
+    /// `<limit velocity>` of 0 or absent).
+    #[schema(required = true)]
+    pub velocity_limit: Option<f64>,
+    /// Effort limit (N·m or N) of the model; `null` when it gives none.
+    #[schema(required = true)]
+    pub effort_limit: Option<f64>,
 }
 
 /// Source format of a model.

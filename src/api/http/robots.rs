@@ -13,6 +13,7 @@ pub(super) fn description(e: &ModelEntry) -> serde_json::Value {
                 "name": j.name, "type": j.jtype.as_str(),
                 "lower": j.lower.is_finite().then_some(j.lower),
                 "upper": j.upper.is_finite().then_some(j.upper),
+                "velocity_limit": j.velocity_limit, "effort_limit": j.effort_limit,
             })
         })
         .collect();

@@ -515,6 +515,8 @@ pub(crate) fn description(e: &ModelEntry) -> pb::RobotDescription {
                 } as i32,
                 lower: j.lower.is_finite().then_some(j.lower),
                 upper: j.upper.is_finite().then_some(j.upper),
+                velocity_limit: j.velocity_limit,
+                effort_limit: j.effort_limit,
             })
             .collect(),
         frames: m.frame_names(),
