@@ -44,14 +44,17 @@ pub(crate) struct Args {
     pub(crate) spawn_server: bool,
     /// Operation. `health` is the empty-handler baseline: gRPC
     /// grpc.health.v1.Health/Check, HTTP GET /healthz. `compute` asks for fk,
-    /// jacobian, singularity and static torque in one request.
+    /// jacobian, singularity and static torque in one request. `inverse-velocity`,
+    /// `frame-velocity` and `jacobian-derivative` send one fixed twist / q̇ for every
+    /// configuration.
     #[arg(long, value_enum, default_value_t = Op::Fk)]
     pub(crate) op: Op,
     /// Robot name (or id) on the server.
     #[arg(long, default_value = "panda")]
     pub(crate) robot: String,
-    /// Frame: the FK frame (default: every tip) and the frame of the other
-    /// operations (default: the single tip, or the first tip when there are several).
+    /// Frame: the FK and frame-velocity frame (default: every tip) and the frame of
+    /// the other operations (default: the single tip, or the first tip when there are
+    /// several).
     #[arg(long)]
     pub(crate) frame: Option<String>,
     /// Configurations per request.
@@ -129,6 +132,11 @@ pub(crate) enum Op {
     InverseVelocity,
     Singularity,
     StaticTorque,
+    /// Frame twists [ω; v] (K×6 per configuration) at q̇ = a fixed n-vector.
+    FrameVelocity,
+    /// The Jacobian's time derivative J̇ (6×n) and the drift J̇q̇ (6) at q̇ = a fixed
+    /// n-vector.
+    JacobianDerivative,
     Compute,
     /// Position IK: the targets are the FK (by the server under test, before the run)
     /// of the random configurations, solved from the default seed.
@@ -145,6 +153,8 @@ impl Op {
             Op::InverseVelocity => "inverse-velocity",
             Op::Singularity => "singularity",
             Op::StaticTorque => "static-torque",
+            Op::FrameVelocity => "frame-velocity",
+            Op::JacobianDerivative => "jacobian-derivative",
             Op::Compute => "compute",
             Op::Ik => "ik",
             Op::Health => "health",
@@ -159,6 +169,8 @@ impl Op {
             Op::InverseVelocity => &[Part::Velocity],
             Op::Singularity => &[Part::Singularity],
             Op::StaticTorque => &[Part::Torque],
+            Op::FrameVelocity => &[Part::FrameVelocity],
+            Op::JacobianDerivative => &[Part::JacobianDerivative],
             Op::Compute => &[Part::Fk, Part::Jacobian, Part::Singularity, Part::Torque],
             Op::Ik => &[Part::Ik],
             Op::Health => &[],
@@ -173,6 +185,8 @@ pub(crate) enum Part {
     Velocity,
     Singularity,
     Torque,
+    FrameVelocity,
+    JacobianDerivative,
     Ik,
 }
 
@@ -335,6 +349,8 @@ mod tests {
             "jacobian",
             "singularity",
             "static-torque",
+            "frame-velocity",
+            "jacobian-derivative",
             "compute",
             "ik",
             "health",

@@ -19,7 +19,7 @@ use crate::args::Op;
 use crate::call::{Failure, check_typed};
 use crate::h2_unary;
 use crate::proto_count::{compute_values, fk_answer_counts};
-use crate::workload::{Expect, RobotInfo, TWIST, Workload};
+use crate::workload::{Expect, RobotInfo, TWIST, Workload, qdot};
 
 /// Largest gRPC message the client encodes or decodes.
 const MAX_GRPC_MESSAGE: usize = 1 << 30;
@@ -56,6 +56,8 @@ pub(crate) enum GrpcCall {
     Velocity(pb::InverseVelocityRequest),
     Singularity(pb::SingularityRequest),
     Torque(pb::StaticTorqueRequest),
+    FrameVelocity(pb::FrameVelocityRequest),
+    JacobianDerivative(pb::JacobianDerivativeRequest),
     Compute(Box<pb::ComputeRequest>),
     /// An `InverseKinematicsRequest` (its `targets`: B 4×4 poses, rows first).
     Ik(pb::InverseKinematicsRequest),
@@ -164,6 +166,25 @@ fn request(w: &Workload, q: Vec<f64>, batch_size: u32) -> Result<GrpcCall, Strin
             batch_size,
             ..Default::default()
         }),
+        // q̇: one n-vector for every configuration (qdot_rows 0).
+        Op::FrameVelocity => GrpcCall::FrameVelocity(pb::FrameVelocityRequest {
+            robot,
+            q,
+            batch_size,
+            frames: fk_frames,
+            qdot: qdot(w.dof),
+            qdot_rows: 0,
+            ..Default::default()
+        }),
+        Op::JacobianDerivative => GrpcCall::JacobianDerivative(pb::JacobianDerivativeRequest {
+            robot,
+            q,
+            batch_size,
+            frame,
+            qdot: qdot(w.dof),
+            qdot_rows: 0,
+            ..Default::default()
+        }),
         Op::Ik => GrpcCall::Ik(pb::InverseKinematicsRequest {
             robot,
             targets: q,
@@ -230,6 +251,17 @@ async fn send(conn: &mut GrpcConn, call: &GrpcCall) -> Result<(u32, usize), toni
         GrpcCall::Torque(m) => {
             let r = kin.static_torque(m.clone()).await?.into_inner();
             (r.batch_size, len(&r.static_torque.map(|t| t.torque)))
+        }
+        GrpcCall::FrameVelocity(m) => {
+            let r = kin.frame_velocity(m.clone()).await?.into_inner();
+            (r.batch_size, len(&r.frame_velocity.map(|f| f.twists)))
+        }
+        GrpcCall::JacobianDerivative(m) => {
+            let r = kin.jacobian_derivative(m.clone()).await?.into_inner();
+            let values = r
+                .jacobian_derivative
+                .map_or(0, |d| d.jacobian_derivatives.len() + d.drift.len());
+            (r.batch_size, values)
         }
         GrpcCall::Compute(m) => {
             let r = kin.compute(m.as_ref().clone()).await?.into_inner();
@@ -331,12 +363,31 @@ mod tests {
             panic!("a velocity call");
         };
         assert_eq!((m.frame.as_str(), m.twist.as_slice()), ("hand", &TWIST[..]));
+        let calls = calls_of(Op::FrameVelocity, &batches);
+        let GrpcCall::FrameVelocity(m) = &calls[1] else {
+            panic!("a frame-velocity call");
+        };
+        assert_eq!(
+            (m.q.as_slice(), m.batch_size, m.frames.as_slice()),
+            (&[1.0, 2.0][..], 2, &["hand".to_string()][..])
+        );
+        assert_eq!((m.qdot.as_slice(), m.qdot_rows), (&qdot(1)[..], 0));
+        let calls = calls_of(Op::JacobianDerivative, &batches);
+        let GrpcCall::JacobianDerivative(m) = &calls[0] else {
+            panic!("a Jacobian-derivative call");
+        };
+        assert_eq!(
+            (m.frame.as_str(), m.qdot.as_slice()),
+            ("hand", &qdot(1)[..])
+        );
+        assert_eq!((m.qdot_rows, m.rows.len(), m.point.len()), (0, 0, 0));
         let calls = calls_of(Op::Compute, &batches);
         let GrpcCall::Compute(m) = &calls[0] else {
             panic!("a compute call");
         };
         assert!(m.fk.is_some() && m.jacobian.is_some() && m.singularity.is_some());
         assert!(m.static_torque.is_some() && m.inverse_velocity.is_none());
+        assert!(m.frame_velocity.is_none() && m.jacobian_derivative.is_none());
     }
 
     fn calls_of(op: Op, batches: &[Vec<f64>]) -> Vec<GrpcCall> {

@@ -16,7 +16,7 @@ use crate::call::{Failure, Prepared, check_typed};
 use crate::grpc::{self, GrpcCall};
 use crate::json_count::count_scalars;
 use crate::proto_count::count_proto;
-use crate::workload::{Expect, RobotInfo, TWIST, Workload};
+use crate::workload::{Expect, RobotInfo, TWIST, Workload, qdot};
 use kinserve::api::grpc_bulk;
 
 pub(crate) fn client(timeout: Duration) -> Result<reqwest::Client, String> {
@@ -165,6 +165,18 @@ fn options(w: &Workload, body: &mut serde_json::Map<String, serde_json::Value>) 
             body.insert("twist".into(), json!(TWIST));
         }
         Op::StaticTorque => {}
+        Op::FrameVelocity => {
+            if let Some(f) = &w.fk_frames {
+                body.insert("frames".into(), json!(f));
+            }
+            body.insert("qdot".into(), json!(qdot(w.dof)));
+        }
+        Op::JacobianDerivative => {
+            if let Some(f) = frame() {
+                body.insert("frame".into(), f);
+            }
+            body.insert("qdot".into(), json!(qdot(w.dof)));
+        }
         Op::Compute => {
             let mut fk = serde_json::Map::new();
             if let Some(f) = &w.fk_frames {
@@ -346,6 +358,13 @@ mod tests {
                 .map(|o| o.len()),
             Some(1)
         );
+        let v = &bodies(Op::FrameVelocity, None)[0];
+        assert_eq!((v.get("frames"), &v["qdot"]), (None, &json!(qdot(2))));
+        let v = &bodies(Op::FrameVelocity, Some("hand"))[0];
+        assert_eq!((&v["frames"], v.get("frame")), (&json!(["hand"]), None));
+        let v = &bodies(Op::JacobianDerivative, Some("hand"))[0];
+        assert_eq!((&v["frame"], &v["qdot"]), (&json!("hand"), &json!(qdot(2))));
+        assert_eq!(v["q"], json!([[0.5, -1.0], [2.0, 0.0]]));
         let c = &bodies(Op::Compute, Some("hand"))[0];
         assert_eq!(c["fk"], json!({"frames": ["hand"]}));
         assert_eq!(c["jacobian"], json!({"frame": "hand"}));
@@ -361,7 +380,9 @@ mod tests {
             .expect("an unframed message");
         assert_eq!((m.q.len(), m.batch_size), (4, 2));
         assert!(proto_bodies(&workload(Op::Compute, None), &q).is_ok());
-        assert!(proto_bodies(&workload(Op::Jacobian, None), &q).is_err());
+        for op in [Op::Jacobian, Op::FrameVelocity, Op::JacobianDerivative] {
+            assert!(proto_bodies(&workload(op, None), &q).is_err(), "{op:?}");
+        }
     }
 
     #[test]

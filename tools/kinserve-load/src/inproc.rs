@@ -4,13 +4,13 @@
 use std::sync::Arc;
 
 use kinserve::service::{
-    ComputeRequest, ComputeResponse, FkSpec, IkRequest, JacobianSpec, Limits, Matrix, PoseFormat,
-    Service, SingularitySpec, TorqueSpec, VelocitySpec,
+    ComputeRequest, ComputeResponse, FkSpec, FrameVelocitySpec, IkRequest, JacobianDerivativeSpec,
+    JacobianSpec, Limits, Matrix, PoseFormat, Service, SingularitySpec, TorqueSpec, VelocitySpec,
 };
 
 use crate::args::{Args, Op};
 use crate::call::{Failure, check_typed};
-use crate::workload::{Expect, RobotInfo, TWIST, Workload};
+use crate::workload::{Expect, RobotInfo, TWIST, Workload, qdot};
 
 /// The service of `--transport inproc`, its robots loaded from `--robots-dir`.
 pub(crate) fn service(args: &Args) -> Result<Arc<Service>, String> {
@@ -79,6 +79,8 @@ pub(crate) fn requests(w: &Workload, batches: &[Vec<f64>]) -> Result<Vec<Compute
                 Op::InverseVelocity => req.inverse_velocity = Some(velocity(w)),
                 Op::Singularity => req.singularity = Some(sing()),
                 Op::StaticTorque => req.static_torque = Some(TorqueSpec::default()),
+                Op::FrameVelocity => req.frame_velocity = Some(frame_velocity(w)),
+                Op::JacobianDerivative => req.jacobian_derivative = Some(jacobian_derivative(w)),
                 // Built by `ik_requests`.
                 Op::Ik => {}
                 Op::Compute => {
@@ -167,6 +169,31 @@ fn velocity(w: &Workload) -> VelocitySpec {
         damping: None,
         rank_tolerance: None,
         nullspace: None,
+        joint_weights: None,
+        task_weights: None,
+        adaptive_damping: None,
+        velocity_limits: None,
+    }
+}
+
+/// Frame twists of the FK frames (every tip by default) at the broadcast q̇.
+fn frame_velocity(w: &Workload) -> FrameVelocitySpec {
+    FrameVelocitySpec {
+        frames: w.fk_frames.clone(),
+        reference: Default::default(),
+        qdot: Matrix::vector(qdot(w.dof)),
+    }
+}
+
+/// J̇ and the drift of the frame (all six rows, its origin, base axes) at the
+/// broadcast q̇.
+fn jacobian_derivative(w: &Workload) -> JacobianDerivativeSpec {
+    JacobianDerivativeSpec {
+        frame: w.frame.clone(),
+        reference: Default::default(),
+        rows: Default::default(),
+        point: None,
+        qdot: Matrix::vector(qdot(w.dof)),
     }
 }
 
@@ -179,6 +206,10 @@ fn values(r: &ComputeResponse) -> usize {
             .as_ref()
             .map_or(0, |s| s.singular_values.len())
         + r.static_torque.as_ref().map_or(0, |t| t.torque.len())
+        + r.frame_velocity.as_ref().map_or(0, |f| f.twists.len())
+        + r.jacobian_derivative
+            .as_ref()
+            .map_or(0, |d| d.jacobian_derivatives.len() + d.drift.len())
 }
 
 /// The error's variant name (`Error::NotFound { .. }` → `NotFound`).

@@ -75,6 +75,10 @@ pub(crate) fn compute_values(r: &pb::ComputeResponse) -> usize {
             .as_ref()
             .map_or(0, |s| s.singular_values.len())
         + r.static_torque.as_ref().map_or(0, |t| t.torque.len())
+        + r.frame_velocity.as_ref().map_or(0, |f| f.twists.len())
+        + r.jacobian_derivative
+            .as_ref()
+            .map_or(0, |d| d.jacobian_derivatives.len() + d.drift.len())
 }
 
 #[cfg(test)]
@@ -143,10 +147,19 @@ mod tests {
                 torque: vec![0.0; 14],
                 ..Default::default()
             }),
+            frame_velocity: Some(pb::FrameVelocityResult {
+                twists: vec![0.0; 12],
+                ..Default::default()
+            }),
+            jacobian_derivative: Some(pb::JacobianDerivativeResult {
+                jacobian_derivatives: vec![0.0; 84],
+                drift: vec![0.0; 12],
+                ..Default::default()
+            }),
             ..Default::default()
         };
-        assert_eq!(compute_values(&r), 46);
-        assert_eq!(count_proto(&r.encode_to_vec(), false), Ok((2, 46)));
+        assert_eq!(compute_values(&r), 46 + 12 + 96);
+        assert_eq!(count_proto(&r.encode_to_vec(), false), Ok((2, 154)));
         assert!(count_proto(&[0xff], false).is_err());
     }
 }

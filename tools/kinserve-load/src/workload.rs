@@ -8,6 +8,15 @@ use crate::args::{Args, Op, Part};
 pub(crate) const DISTINCT_BATCHES: usize = 8;
 /// Twist of the inverse-velocity requests (broadcast to every configuration).
 pub(crate) const TWIST: [f64; 6] = [0.0, 0.0, 0.0, 0.05, 0.0, 0.0];
+/// Joint velocities (rad/s, m/s) of the frame-velocity and Jacobian-derivative
+/// requests: this pattern repeated over the n joints ([`qdot`]), one n-vector
+/// broadcast to every configuration.
+pub(crate) const QDOT: [f64; 4] = [0.2, -0.1, 0.3, -0.25];
+
+/// The q̇ of `n` joints: [`QDOT`] repeated.
+pub(crate) fn qdot(n: usize) -> Vec<f64> {
+    QDOT.iter().copied().cycle().take(n).collect()
+}
 
 /// What the load needs to know about the robot.
 #[derive(Debug, Clone)]
@@ -25,11 +34,12 @@ pub(crate) struct Workload {
     pub(crate) robot: String,
     pub(crate) batch: usize,
     pub(crate) dof: usize,
-    /// FK frames sent (`None`: every tip).
+    /// FK (and frame-velocity) frames sent (`None`: every tip).
     pub(crate) fk_frames: Option<Vec<String>>,
-    /// Number of FK frames answered (K).
+    /// Number of FK (and frame-velocity) frames answered (K).
     pub(crate) fk_count: usize,
-    /// Frame of the Jacobian / velocity / singularity parts (`None`: the single tip).
+    /// Frame of the Jacobian / velocity / singularity / Jacobian-derivative parts
+    /// (`None`: the single tip).
     pub(crate) frame: Option<String>,
 }
 
@@ -47,7 +57,8 @@ impl Workload {
     /// The workload of `args` on a robot described by `info` (`None` for `--op
     /// health`, which sends no configurations), with its [`DISTINCT_BATCHES`] batches
     /// of configurations. Without `--frame`, on a robot with several tips, the
-    /// operations that take one frame use the first tip (said on stderr).
+    /// operations that take one frame use the first tip (said on stderr); FK and
+    /// frame velocity take every tip.
     pub(crate) fn resolve(args: &Args, info: Option<&RobotInfo>) -> (Workload, Vec<Vec<f64>>) {
         let Some(info) = info else {
             let w = Workload {
@@ -63,7 +74,8 @@ impl Workload {
         };
         let batch = args.batch as usize;
         let frame = args.frame.clone().or_else(|| {
-            (info.tips.len() > 1 && args.op != Op::Fk && args.op != Op::StaticTorque)
+            let one_frame = !matches!(args.op, Op::Fk | Op::StaticTorque | Op::FrameVelocity);
+            (info.tips.len() > 1 && one_frame)
                 .then(|| info.tips.first().cloned())
                 .flatten()
         });
@@ -99,6 +111,9 @@ impl Workload {
             Part::Jacobian => b * 6 * n,
             Part::Velocity | Part::Torque => b * n,
             Part::Singularity => b * 6.min(n),
+            Part::FrameVelocity => b * self.fk_count * 6,
+            // J̇ and the drift J̇q̇ (all six rows).
+            Part::JacobianDerivative => b * (6 * n + 6),
             // q per target.
             Part::Ik => b * n,
         }
@@ -117,6 +132,10 @@ impl Workload {
             Part::Singularity => 1 + b * (m.min(n) + 3 + m + n + usize::from(m == n)),
             // torque and gravity torque (gravity is on without a wrench), gravity vector.
             Part::Torque => 2 * b * n + 3,
+            // K twists per configuration.
+            Part::FrameVelocity => b * self.fk_count * 6,
+            // J̇ (m×n) and the drift (m) per configuration.
+            Part::JacobianDerivative => b * (m * n + m),
             // the two tolerances; per target q, converged, both errors, iterations,
             // attempts.
             Part::Ik => 2 + b * (n + 5),
@@ -219,6 +238,14 @@ mod tests {
     }
 
     #[test]
+    fn qdot_repeats_the_pattern() {
+        assert_eq!(qdot(0), Vec::<f64>::new());
+        assert_eq!(qdot(3), QDOT[..3].to_vec());
+        let q = qdot(7);
+        assert_eq!((q.len(), &q[..4], &q[4..]), (7, &QDOT[..], &QDOT[..3]));
+    }
+
+    #[test]
     fn expected_counts() {
         let w = Workload {
             op: Op::Compute,
@@ -237,6 +264,16 @@ mod tests {
         );
         assert_eq!(w.json_scalars(Part::Torque), 2 * 60 + 3);
         assert_eq!(w.json_scalars(Part::Velocity), 10 * 9 + 1);
+        // K×6 twists; 6×n J̇ and 6 drift values per configuration.
+        assert_eq!(w.typed_len(Part::FrameVelocity), 10 * 2 * 6);
+        assert_eq!(w.json_scalars(Part::FrameVelocity), 10 * 2 * 6);
+        assert_eq!(w.typed_len(Part::JacobianDerivative), 10 * (36 + 6));
+        assert_eq!(w.json_scalars(Part::JacobianDerivative), 10 * (36 + 6));
+        let jd = Workload {
+            op: Op::JacobianDerivative,
+            ..w.clone()
+        };
+        assert_eq!((jd.expected_typed(), jd.expected_json()), (420, 420));
         assert_eq!(
             w.expect(),
             Expect {
@@ -271,6 +308,19 @@ mod tests {
         assert_eq!(w.frame.as_deref(), Some("left"));
         let (w, _) = Workload::resolve(&args(&["--op", "jacobian"]), Some(&info()));
         assert_eq!(w.frame, None);
+        let (w, _) = Workload::resolve(&args(&["--op", "jacobian-derivative"]), Some(&two_tips));
+        assert_eq!(w.frame.as_deref(), Some("left"));
+        // Frame velocity: every tip, as FK.
+        let (w, _) = Workload::resolve(&args(&["--op", "frame-velocity"]), Some(&two_tips));
+        assert_eq!((w.fk_frames, w.fk_count, w.frame), (None, 2, None));
+        let (w, _) = Workload::resolve(
+            &args(&["--op", "frame-velocity", "--frame", "right"]),
+            Some(&two_tips),
+        );
+        assert_eq!(
+            (w.fk_frames, w.fk_count),
+            (Some(vec!["right".to_string()]), 1)
+        );
         let (w, _) = Workload::resolve(&args(&["--frame", "right"]), Some(&two_tips));
         assert_eq!(w.fk_frames, Some(vec!["right".to_string()]));
         assert_eq!((w.fk_count, w.frame.as_deref()), (1, Some("right")));
