@@ -4,6 +4,10 @@
 //! * `fk/<robot>` — FK of all joints + pose of the tip frame.
 //! * `fk_jacobian/<robot>` — FK + 6×n Jacobian of the tip (base axes).
 //! * `gravity/<robot>` — FK + gravity torque.
+//! * `frame_velocity/<robot>` — FK + every moving joint's twist at q̇
+//!   (`motion::joint_twists`) + the tip's twist in base axes (`motion::frame_twist`).
+//! * `jacobian_derivative/<robot>` — FK + joint twists + the tip's 6×n J̇ in base axes
+//!   and the drift J̇q̇ (`motion::jacobian_derivative`, no point offset).
 //! * `dls/<robot>` — FK + Jacobian + damped joint velocity (λ = 0.05).
 //! * `pinv_svd/<robot>` — FK + Jacobian + SVD pseudo-inverse joint velocity (λ = 0).
 //! * `singularity/<robot>` — FK + Jacobian + singularity analysis.
@@ -21,6 +25,12 @@
 //!
 //! Inputs are random but seeded (ChaCha8), models are loaded once from `robots/`.
 //! Run with `cargo bench --bench core`; the whole run is kept to a few minutes.
+//!
+//! With `KINSERVE_PINOCCHIO_CHECK` set to the `check.tsv` that
+//! `benches/pinocchio/gen_models.py` writes (`benches/pinocchio/run.sh` sets it), the
+//! bench first computes the `panda` and `ur5e` lines' tip pose, Jacobian, gravity
+//! torque, tip twist and J̇ with kinserve and exits if any differs from Pinocchio's
+//! by more than 1e-9, so the Pinocchio comparison times the same results.
 
 use std::hint::black_box;
 use std::path::PathBuf;
@@ -30,9 +40,10 @@ use std::time::{Duration, Instant};
 use criterion::{BenchmarkGroup, Criterion, SamplingMode, Throughput, measurement::WallTime};
 use kinserve::algo::jacobian::{Reference, frame_jacobian};
 use kinserve::algo::linalg::{singular_values, svd};
+use kinserve::algo::motion::{frame_twist, jacobian_derivative, joint_twists};
 use kinserve::algo::singularity::{DEFAULT_THRESHOLD, analyze};
 use kinserve::algo::statics::{DEFAULT_GRAVITY, gravity_torque};
-use kinserve::algo::velocity::{VelocityOptions, joint_velocity};
+use kinserve::algo::velocity::{Shaping, VelocityOptions, joint_velocity};
 use kinserve::algo::{forward_kinematics, frame_pose};
 use kinserve::batch::{Cancel, Engine};
 use kinserve::model::{JointType, load_model_file};
@@ -85,6 +96,8 @@ struct Bench {
     qs: Vec<Vec<f64>>,
     /// `NUM_CONFIGS` twists, components in [-1, 1).
     twists: Vec<[f64; 6]>,
+    /// `NUM_CONFIGS` joint velocities q̇, components in [-1, 1) (rad/s, m/s).
+    qdots: Vec<Vec<f64>>,
 }
 
 fn rng(seed: u64) -> ChaCha8Rng {
@@ -134,12 +147,21 @@ fn load_robots() -> Vec<Bench> {
             let twists = (0..NUM_CONFIGS)
                 .map(|_| std::array::from_fn(|_| r.random_range(-1.0..1.0)))
                 .collect();
+            // Drawn after the others, which stay as they were.
+            let qdots = (0..NUM_CONFIGS)
+                .map(|_| {
+                    (0..model.dof())
+                        .map(|_| r.random_range(-1.0..1.0))
+                        .collect()
+                })
+                .collect();
             Bench {
                 label,
                 model,
                 tip,
                 qs,
                 twists,
+                qdots,
             }
         })
         .collect()
@@ -224,6 +246,162 @@ fn bench_gravity(c: &mut Criterion, robots: &[Bench]) {
     g.finish();
 }
 
+/// FK + joint twists + the tip's twist (base axes), as the service's `frame_velocity`.
+fn bench_frame_velocity(c: &mut Criterion, robots: &[Bench]) {
+    let mut g = c.benchmark_group("frame_velocity");
+    configure(&mut g);
+    for b in robots {
+        let mut ws = Workspace::new(&b.model);
+        let mut i = 0usize;
+        g.bench_function(b.label, |bch| {
+            bch.iter(|| {
+                let k = i % NUM_CONFIGS;
+                i = i.wrapping_add(1);
+                forward_kinematics(&b.model, &mut ws, black_box(&b.qs[k])).expect("fk");
+                joint_twists(&b.model, &mut ws, black_box(&b.qdots[k]));
+                black_box(frame_twist(&b.model, &ws, b.tip, Reference::Base))
+            })
+        });
+    }
+    g.finish();
+}
+
+/// FK + joint twists + the tip's J̇ and drift J̇q̇ (base axes, no point), as the
+/// service's `jacobian_derivative`.
+fn bench_jacobian_derivative(c: &mut Criterion, robots: &[Bench]) {
+    let mut g = c.benchmark_group("jacobian_derivative");
+    configure(&mut g);
+    for b in robots {
+        let mut ws = Workspace::new(&b.model);
+        let mut dj = vec![0.0; 6 * b.model.dof()];
+        let mut i = 0usize;
+        g.bench_function(b.label, |bch| {
+            bch.iter(|| {
+                let k = i % NUM_CONFIGS;
+                i = i.wrapping_add(1);
+                let qd = black_box(&b.qdots[k]);
+                forward_kinematics(&b.model, &mut ws, black_box(&b.qs[k])).expect("fk");
+                joint_twists(&b.model, &mut ws, qd);
+                let drift =
+                    jacobian_derivative(&b.model, &ws, b.tip, None, Reference::Base, qd, &mut dj);
+                black_box((&drift, &dj));
+            })
+        });
+    }
+    g.finish();
+}
+
+/// Comma-separated numbers of a `check.tsv` field.
+fn parse_list(s: &str) -> Vec<f64> {
+    s.split(',')
+        .filter(|x| !x.is_empty())
+        .map(|x| {
+            x.parse()
+                .unwrap_or_else(|e| panic!("check.tsv: `{x}`: {e}"))
+        })
+        .collect()
+}
+
+fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
+    assert_eq!(a.len(), b.len(), "check.tsv: value count");
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+}
+
+/// kinserve against Pinocchio at one (q, q̇) of each robot of `check.tsv` that kinserve
+/// benches as well (`panda`: Pinocchio's mimic model, the same 8 q; `ur5e`): tip pose,
+/// Jacobian, gravity torque, tip twist and J̇, all in base axes. Pinocchio's 6-vectors
+/// are [v; ω], kinserve's [ω; v]; q is matched by joint name.
+fn check_against_pinocchio(path: &str, robots: &[Bench]) {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    let mut checked = Vec::new();
+    for line in text.lines().filter(|l| !l.is_empty()) {
+        let f: Vec<&str> = line.split('\t').collect();
+        let Some(b) = robots.iter().find(|b| b.label == f[0]) else {
+            continue;
+        };
+        assert!(f.len() >= 9, "{path}: {} has no twist/J̇ columns", f[0]);
+        let n = b.model.dof();
+        let (pq, pv) = (parse_list(f[1]), parse_list(f[5]));
+        let names: Vec<&str> = f[8].split(',').collect();
+        assert_eq!(names.len(), n, "{}: Pinocchio nq vs kinserve dof", b.label);
+        // Pinocchio's q index of each kinserve q entry.
+        let idx: Vec<usize> = b
+            .model
+            .actuated
+            .iter()
+            .map(|j| {
+                names
+                    .iter()
+                    .position(|&nm| nm == j.name)
+                    .unwrap_or_else(|| panic!("{}: no Pinocchio joint {}", b.label, j.name))
+            })
+            .collect();
+        let q: Vec<f64> = idx.iter().map(|&i| pq[i]).collect();
+        let qd: Vec<f64> = idx.iter().map(|&i| pv[i]).collect();
+        // [v; ω] rows of Pinocchio column c (q index idx[c]) as kinserve's [ω; v].
+        let swap6 = |v: &[f64]| [v[3], v[4], v[5], v[0], v[1], v[2]];
+        let pin_cols = |all: &[f64]| -> Vec<f64> {
+            idx.iter()
+                .flat_map(|&i| swap6(&all[6 * i..6 * i + 6]))
+                .collect()
+        };
+        let mut ws = Workspace::new(&b.model);
+        forward_kinematics(&b.model, &mut ws, &q).expect("fk");
+        let p = frame_pose(&b.model, &ws, b.tip);
+        let pose: Vec<f64> = (0..4)
+            .flat_map(|r| {
+                (0..4).map(move |c| match (r, c) {
+                    (3, 3) => 1.0,
+                    (3, _) => 0.0,
+                    (_, 3) => p.pos[r],
+                    _ => p.rot[(r, c)],
+                })
+            })
+            .collect();
+        let mut jac = Matrix6xX::zeros(n);
+        frame_jacobian(&b.model, &ws, b.tip, None, Reference::Base, &mut jac);
+        let mut tau = vec![0.0; n];
+        gravity_torque(&b.model, &mut ws, &Vector3::from(DEFAULT_GRAVITY), &mut tau);
+        joint_twists(&b.model, &mut ws, &qd);
+        let twist = frame_twist(&b.model, &ws, b.tip, Reference::Base);
+        let mut dj = vec![0.0; 6 * n];
+        jacobian_derivative(&b.model, &ws, b.tip, None, Reference::Base, &qd, &mut dj);
+        let ptau = parse_list(f[4]);
+        let errs = [
+            ("tip pose", max_abs_diff(&pose, &parse_list(f[2]))),
+            (
+                "Jacobian",
+                max_abs_diff(jac.as_slice(), &pin_cols(&parse_list(f[3]))),
+            ),
+            (
+                "gravity torque",
+                max_abs_diff(&tau, &idx.iter().map(|&i| ptau[i]).collect::<Vec<_>>()),
+            ),
+            ("tip twist", max_abs_diff(&twist, &swap6(&parse_list(f[6])))),
+            ("J̇", max_abs_diff(&dj, &pin_cols(&parse_list(f[7])))),
+        ];
+        for (what, e) in errs {
+            if !(e <= 1e-9) {
+                eprintln!(
+                    "{}: kinserve's {what} differs from Pinocchio's by {e:e}",
+                    b.label
+                );
+                std::process::exit(3);
+            }
+        }
+        let worst = errs.iter().map(|e| e.1).fold(0.0, f64::max);
+        checked.push(format!("{} (max difference {worst:.1e})", b.label));
+    }
+    assert!(!checked.is_empty(), "{path}: no robot of this bench");
+    eprintln!(
+        "kinserve agrees with Pinocchio ({path}): {}",
+        checked.join(", ")
+    );
+}
+
 /// `dls` (damping > 0) or `pinv_svd` (damping = 0).
 fn bench_velocity(c: &mut Criterion, robots: &[Bench], name: &str, damping: f64) {
     let mut g = c.benchmark_group(name);
@@ -242,8 +420,15 @@ fn bench_velocity(c: &mut Criterion, robots: &[Bench], name: &str, damping: f64)
                 let k = i % NUM_CONFIGS;
                 i = i.wrapping_add(1);
                 let j = fk_jacobian_dmatrix(b, &mut ws, &mut jac, black_box(&b.qs[k]));
-                let report = joint_velocity(&j, black_box(&b.twists[k]), None, &opts, &mut qdot)
-                    .expect("joint velocity");
+                let report = joint_velocity(
+                    &j,
+                    black_box(&b.twists[k]),
+                    None,
+                    &opts,
+                    &Shaping::default(),
+                    &mut qdot,
+                )
+                .expect("joint velocity");
                 black_box((&qdot, report));
             })
         });
@@ -392,10 +577,15 @@ fn bench_batch_fk(c: &mut Criterion, robots: &[Bench]) {
 
 fn main() {
     let robots = load_robots();
+    if let Ok(path) = std::env::var("KINSERVE_PINOCCHIO_CHECK") {
+        check_against_pinocchio(&path, &robots);
+    }
     let mut c = Criterion::default().configure_from_args();
     bench_fk(&mut c, &robots);
     bench_fk_jacobian(&mut c, &robots);
     bench_gravity(&mut c, &robots);
+    bench_frame_velocity(&mut c, &robots);
+    bench_jacobian_derivative(&mut c, &robots);
     bench_velocity(&mut c, &robots, "dls", 0.05);
     bench_velocity(&mut c, &robots, "pinv_svd", 0.0);
     bench_singularity(&mut c, &robots);

@@ -12,7 +12,8 @@ use crate::algo::lanes::{self, LANES};
 use crate::algo::singularity::{DEFAULT_THRESHOLD, SingularityReport, analyze};
 use crate::algo::statics::{DEFAULT_GRAVITY, gravity_torque, wrench_torque};
 use crate::algo::velocity::{
-    DEFAULT_RANK_TOLERANCE, VelocityOptions, VelocityReport, joint_velocity,
+    AdaptiveDamping, DEFAULT_RANK_TOLERANCE, Shaping, VelocityOptions, VelocityReport,
+    joint_velocity,
 };
 use crate::algo::{fk, frame_pose, motion};
 use crate::batch::{Cancel, Engine, Place};
@@ -132,17 +133,79 @@ fn vel_plan(model: &RobotModel, spec: &VelocitySpec, batch: usize) -> Result<Vel
         spec.rank_tolerance.unwrap_or(DEFAULT_RANK_TOLERANCE),
         0.0,
     )?;
+    let adaptive = match spec.adaptive_damping {
+        None => None,
+        Some(_) if spec.damping.is_some() => {
+            return Err(Error::invalid(
+                "adaptive_damping",
+                "give `damping` or `adaptive_damping`, not both",
+            ));
+        }
+        Some((threshold, max)) => Some(AdaptiveDamping {
+            threshold: check_positive("adaptive_damping.threshold", threshold)?,
+            max: check_positive("adaptive_damping.max", max)?,
+        }),
+    };
+    let positive = |field: &str, v: &Option<Vec<f64>>, len: usize| -> Result<Option<Vec<f64>>> {
+        let Some(v) = v else { return Ok(None) };
+        if v.len() != len {
+            return Err(Error::SizeMismatch {
+                field: field.into(),
+                expected: len,
+                got: v.len(),
+            });
+        }
+        for (i, &x) in v.iter().enumerate() {
+            check_positive(&format!("{field}[{i}]"), x)?;
+        }
+        Ok(Some(v.clone()))
+    };
+    let velocity_limits = match &spec.velocity_limits {
+        None => None,
+        Some(VelocityLimitsSpec::Given(l)) => positive("velocity_limits", &Some(l.clone()), n)?,
+        Some(VelocityLimitsSpec::Model) => Some(
+            model
+                .actuated
+                .iter()
+                .map(|j| {
+                    j.velocity_limit.ok_or_else(|| {
+                        Error::invalid(
+                            "velocity_limits",
+                            format!(
+                                "joint `{}` has no velocity limit in the model; give the limits \
+                                 as an array of {n} numbers",
+                                j.name
+                            ),
+                        )
+                    })
+                })
+                .collect::<Result<Vec<f64>>>()?,
+        ),
+    };
     Ok(VelPlan {
         frames,
         rows,
         reference: spec.reference,
         twist: spec.twist.clone(),
         nullspace: spec.nullspace.clone(),
+        joint_weights: positive("joint_weights", &spec.joint_weights, n)?,
+        task_weights: positive("task_weights", &spec.task_weights, m)?,
+        velocity_limits,
         opts: VelocityOptions {
             damping,
             rank_tolerance,
+            adaptive,
         },
     })
+}
+
+/// `v` when finite and > 0.
+fn check_positive(field: &str, v: f64) -> Result<f64> {
+    let v = check_scalar(field, v, 0.0)?;
+    if v == 0.0 {
+        return Err(Error::invalid(field, "0 must be > 0"));
+    }
+    Ok(v)
 }
 
 /// The singularity part resolved.
@@ -208,6 +271,9 @@ struct VelPlan {
     reference: Reference,
     twist: Matrix,
     nullspace: Option<Matrix>,
+    joint_weights: Option<Vec<f64>>,
+    task_weights: Option<Vec<f64>>,
+    velocity_limits: Option<Vec<f64>>,
     opts: VelocityOptions,
 }
 
@@ -445,7 +511,12 @@ impl Plan {
             let ns = vp.nullspace.as_ref().map(|m| m.for_config(b));
             let dst = &mut out[l.velocity.clone()];
             let (qd, rest) = dst.split_at_mut(n);
-            let rep = joint_velocity(&j, vp.twist.for_config(b), ns, &vp.opts, qd)?;
+            let shaping = Shaping {
+                joint_weights: vp.joint_weights.as_deref(),
+                task_weights: vp.task_weights.as_deref(),
+                velocity_limits: vp.velocity_limits.as_deref(),
+            };
+            let rep = joint_velocity(&j, vp.twist.for_config(b), ns, &vp.opts, &shaping, qd)?;
             VelocityRow::write(rest, &rep);
         }
         if let Some(sp) = &self.sing {
@@ -752,16 +823,34 @@ impl Plan {
                 qdot: Vec::with_capacity(self.batch * n),
                 rank: Vec::with_capacity(self.batch),
                 sigma_min: Vec::with_capacity(self.batch),
-                damping: vp.opts.damping,
+                damping: vp.opts.adaptive.map_or(vp.opts.damping, |a| a.max),
                 residual: Vec::with_capacity(self.batch),
+                applied_damping: vp.opts.adaptive.map(|_| Vec::with_capacity(self.batch)),
+                scale: vp
+                    .velocity_limits
+                    .as_ref()
+                    .map(|_| Vec::with_capacity(self.batch)),
+                limiting_joint: vp
+                    .velocity_limits
+                    .as_ref()
+                    .map(|_| Vec::with_capacity(self.batch)),
             };
             for row in out.chunks_exact(stride) {
                 let (qdot, rest) = row[l.velocity.clone()].split_at(n);
                 v.qdot.extend_from_slice(qdot);
-                let (rank, sigma_min, residual) = VelocityRow::read(rest);
-                v.rank.push(rank);
-                v.sigma_min.push(sigma_min);
-                v.residual.push(residual);
+                let r = VelocityRow::read(rest);
+                v.rank.push(u32::try_from(r.rank).unwrap_or(u32::MAX));
+                v.sigma_min.push(r.sigma_min);
+                v.residual.push(r.residual);
+                if let Some(d) = v.applied_damping.as_mut() {
+                    d.push(r.damping);
+                }
+                if let Some(s) = v.scale.as_mut() {
+                    s.push(r.scale);
+                }
+                if let Some(j) = v.limiting_joint.as_mut() {
+                    j.push(r.limiting_joint.map(|k| model.actuated[k].name.clone()));
+                }
             }
             v
         });
@@ -895,25 +984,34 @@ impl RowLayout {
 }
 
 /// The velocity part of a row after its n joint velocities: the report's numbers,
-/// the rank as an exact small integer in an f64. The one place they are written and
-/// read back.
+/// the rank and the limiting joint as exact small integers in an f64 (−1: none). The
+/// one place they are written and read back.
 struct VelocityRow;
 
 impl VelocityRow {
-    /// n joint velocities, then rank, σ_min, residual.
+    /// n joint velocities, then rank, σ_min, residual, λ, scale, limiting joint.
     const fn len(n: usize) -> usize {
-        n + 3
+        n + 6
     }
 
     fn write(dst: &mut [f64], rep: &VelocityReport) {
         dst[0] = rep.rank as f64;
         dst[1] = rep.sigma_min;
         dst[2] = rep.residual;
+        dst[3] = rep.damping;
+        dst[4] = rep.scale;
+        dst[5] = rep.limiting_joint.map_or(-1.0, |k| k as f64);
     }
 
-    /// (rank, σ_min, residual).
-    fn read(src: &[f64]) -> (u32, f64, f64) {
-        (src[0] as u32, src[1], src[2])
+    fn read(src: &[f64]) -> VelocityReport {
+        VelocityReport {
+            rank: src[0] as usize,
+            sigma_min: src[1],
+            residual: src[2],
+            damping: src[3],
+            scale: src[4],
+            limiting_joint: (src[5] >= 0.0).then_some(src[5] as usize),
+        }
     }
 }
 

@@ -154,6 +154,23 @@ pub struct VelocitySpec {
     pub rank_tolerance: Option<f64>,
     /// q̇₀: B×n or one n-row.
     pub nullspace: Option<Matrix>,
+    /// Joint-space weights w_q (n, > 0).
+    pub joint_weights: Option<Vec<f64>>,
+    /// Task-space weights w_x (m, > 0).
+    pub task_weights: Option<Vec<f64>>,
+    /// λ from σ_min instead of a fixed `damping`: (threshold ε, λ_max).
+    pub adaptive_damping: Option<(f64, f64)>,
+    /// Joint velocity limits to scale q̇ into.
+    pub velocity_limits: Option<VelocityLimitsSpec>,
+}
+
+/// Where an inverse-velocity request's joint velocity limits come from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum VelocityLimitsSpec {
+    /// The model's (URDF `<limit velocity>`, DH `velocity`): every joint must have one.
+    Model,
+    /// These, n values > 0 (rad/s or m/s).
+    Given(Vec<f64>),
 }
 
 /// Singularity part.

@@ -39,10 +39,17 @@ pub struct VelocityOut {
     pub rank: Vec<u32>,
     /// σ_min per configuration.
     pub sigma_min: Vec<f64>,
-    /// λ applied.
+    /// λ applied (λ_max with adaptive damping).
     pub damping: f64,
     /// ‖J q̇ − ξ‖ per configuration.
     pub residual: Vec<f64>,
+    /// With adaptive damping: λ applied per configuration.
+    pub applied_damping: Option<Vec<f64>>,
+    /// With velocity limits: the factor q̇ was scaled by, per configuration.
+    pub scale: Option<Vec<f64>>,
+    /// With velocity limits: the joint whose limit set the scale (None when < 1 was
+    /// not needed), per configuration.
+    pub limiting_joint: Option<Vec<Option<String>>>,
 }
 
 /// Singularity analysis, per configuration.

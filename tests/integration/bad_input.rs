@@ -378,7 +378,12 @@ fn compute_numbers(r: &pb::ComputeResponse) -> Vec<(String, f64)> {
 fn description_numbers(d: &pb::RobotDescription) -> Vec<(String, f64)> {
     let mut out = vec![("robot.mass".to_string(), d.mass)];
     for (i, j) in d.joints.iter().enumerate() {
-        for (what, v) in [("lower", j.lower), ("upper", j.upper)] {
+        for (what, v) in [
+            ("lower", j.lower),
+            ("upper", j.upper),
+            ("velocity_limit", j.velocity_limit),
+            ("effort_limit", j.effort_limit),
+        ] {
             if let Some(v) = v {
                 out.push((format!("robot.joints[{i}].{what}"), v));
             }
@@ -2157,9 +2162,17 @@ fn json_nulls(v: &Value, path: &str, out: &mut Vec<String>) {
         }
         Value::Object(o) => {
             for (k, x) in o {
-                // condition_number is null (+inf) when σ_min = 0, documented; `lower` and
-                // `upper` of a robot description are null for unlimited joints.
-                if k == "condition_number" || (x.is_null() && (k == "lower" || k == "upper")) {
+                // condition_number is null (+inf) when σ_min = 0, documented; `lower`,
+                // `upper`, `velocity_limit` and `effort_limit` of a robot description are
+                // null for unlimited joints, `limiting_joint` when no limit binds.
+                let nullable = [
+                    "lower",
+                    "upper",
+                    "velocity_limit",
+                    "effort_limit",
+                    "limiting_joint",
+                ];
+                if k == "condition_number" || (x.is_null() && nullable.contains(&k.as_str())) {
                     continue;
                 }
                 let p = if path.is_empty() {

@@ -9,7 +9,7 @@ use common::{bundled_models, random_q, rng};
 use kinserve::algo::jacobian::{Reference, frame_jacobian};
 use kinserve::algo::singularity::analyze;
 use kinserve::algo::statics::{gravity_torque, wrench_torque};
-use kinserve::algo::velocity::{VelocityOptions, joint_velocity};
+use kinserve::algo::velocity::{Shaping, VelocityOptions, joint_velocity};
 use kinserve::algo::{forward_kinematics, frame_pose};
 use kinserve::batch::{Cancel, Engine, Place};
 use kinserve::math::{Pose, skew};
@@ -239,7 +239,7 @@ fn pseudo_inverse_identities_on_every_robot() {
             for i in 0..6 {
                 let mut e = [0.0; 6];
                 e[i] = 1.0;
-                joint_velocity(&j, &e, None, &opts, &mut qd).expect("pinv");
+                joint_velocity(&j, &e, None, &opts, &Shaping::default(), &mut qd).expect("pinv");
                 pinv.column_mut(i).copy_from_slice(&qd);
             }
             let scale = j.amax().max(1.0);
@@ -253,7 +253,8 @@ fn pseudo_inverse_identities_on_every_robot() {
             );
             let xi: Vec<f64> = (0..6).map(|_| r.random_range(-1.0..1.0)).collect();
             let mut exact = vec![0.0; n];
-            let rep = joint_velocity(&j, &xi, None, &opts, &mut exact).expect("solve");
+            let rep = joint_velocity(&j, &xi, None, &opts, &Shaping::default(), &mut exact)
+                .expect("solve");
             // DLS tends to J⁺ as λ → 0 (full-rank case).
             if rep.rank == n.min(6) && rep.sigma_min > 1e-3 {
                 let mut damped = vec![0.0; n];
@@ -261,7 +262,8 @@ fn pseudo_inverse_identities_on_every_robot() {
                     damping: 1e-7,
                     ..opts
                 };
-                let drep = joint_velocity(&j, &xi, None, &o, &mut damped).expect("dls");
+                let drep = joint_velocity(&j, &xi, None, &o, &Shaping::default(), &mut damped)
+                    .expect("dls");
                 assert_eq!(drep.damping, 1e-7);
                 let diff = exact
                     .iter()
@@ -276,7 +278,8 @@ fn pseudo_inverse_identities_on_every_robot() {
             let q0: Vec<f64> = (0..n).map(|_| r.random_range(-1.0..1.0)).collect();
             let q0v = nalgebra::DVector::from_vec(q0.clone());
             let mut with_ns = vec![0.0; n];
-            let rep2 = joint_velocity(&j, &xi, Some(&q0), &opts, &mut with_ns).expect("ns");
+            let rep2 = joint_velocity(&j, &xi, Some(&q0), &opts, &Shaping::default(), &mut with_ns)
+                .expect("ns");
             let delta =
                 nalgebra::DVector::from_iterator(n, with_ns.iter().zip(&exact).map(|(a, b)| a - b));
             let sigma1 = j.singular_values().max();
@@ -311,8 +314,9 @@ fn pseudo_inverse_identities_on_every_robot() {
                 ..opts
             };
             let (mut d0, mut d1) = (vec![0.0; n], vec![0.0; n]);
-            joint_velocity(&j, &xi, None, &dopts, &mut d0).expect("dls");
-            joint_velocity(&j, &xi, Some(&q0), &dopts, &mut d1).expect("dls ns");
+            joint_velocity(&j, &xi, None, &dopts, &Shaping::default(), &mut d0).expect("dls");
+            joint_velocity(&j, &xi, Some(&q0), &dopts, &Shaping::default(), &mut d1)
+                .expect("dls ns");
             let ddelta =
                 nalgebra::DVector::from_iterator(n, d1.iter().zip(&d0).map(|(a, b)| a - b));
             let jtj = j.transpose() * &j + DMatrix::identity(n, n) * (lambda * lambda);

@@ -25,3 +25,4 @@ mod openapi;
 mod pinocchio;
 mod scale_out;
 mod transports;
+mod velocity_shaping;

@@ -7,7 +7,7 @@ use crate::common;
 use kinserve::algo::jacobian::{Reference, RowSet, frame_jacobian};
 use kinserve::algo::singularity::analyze;
 use kinserve::algo::statics::{gravity_torque, wrench_torque};
-use kinserve::algo::velocity::{VelocityOptions, joint_velocity};
+use kinserve::algo::velocity::{Shaping, VelocityOptions, joint_velocity};
 use kinserve::algo::{forward_kinematics, frame_pose};
 use kinserve::{RobotModel, Workspace};
 use nalgebra::{DMatrix, Matrix2, Matrix6xX, Vector3};
@@ -105,8 +105,15 @@ fn jacobian_is_the_closed_form_and_reduced_det_is_a1_a2_sin_q2() {
                 assert!((inv * m - Matrix2::identity()).amax() < 1e-12);
                 let xdot = [0.3, -0.2];
                 let mut qd = [0.0; 2];
-                let r = joint_velocity(&jr, &xdot, None, &VelocityOptions::default(), &mut qd)
-                    .expect("solve");
+                let r = joint_velocity(
+                    &jr,
+                    &xdot,
+                    None,
+                    &VelocityOptions::default(),
+                    &Shaping::default(),
+                    &mut qd,
+                )
+                .expect("solve");
                 let e = inv * nalgebra::Vector2::new(xdot[0], xdot[1]);
                 assert!((qd[0] - e[0]).abs() < 1e-12 && (qd[1] - e[1]).abs() < 1e-12);
                 assert_eq!(r.rank, 2);
@@ -122,8 +129,15 @@ fn jacobian_is_the_closed_form_and_reduced_det_is_a1_a2_sin_q2() {
                     rep.singular_values
                 );
                 let mut qd = [0.0; 2];
-                let r = joint_velocity(&jr, &radial, None, &VelocityOptions::default(), &mut qd)
-                    .expect("solve");
+                let r = joint_velocity(
+                    &jr,
+                    &radial,
+                    None,
+                    &VelocityOptions::default(),
+                    &Shaping::default(),
+                    &mut qd,
+                )
+                .expect("solve");
                 assert_eq!(r.rank, 1);
                 assert!(qd.iter().all(|v| v.abs() < 10.0), "no huge numbers: {qd:?}");
                 assert!(

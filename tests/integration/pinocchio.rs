@@ -5,7 +5,7 @@
 
 use std::path::Path;
 
-use kinserve::conformance::check_fixture;
+use kinserve::conformance::{QUANTITIES, check_fixture};
 
 #[test]
 fn bundled_urdf_robots_agree_with_pinocchio() {
@@ -58,21 +58,20 @@ fn bundled_urdf_robots_agree_with_pinocchio() {
             "{}: samples without a twist and J̇ comparison",
             r.robot
         );
+        let errs: Vec<String> = QUANTITIES
+            .iter()
+            .zip(r.max_errors())
+            .map(|(q, e)| format!("{q} {e:.1e}"))
+            .collect();
         eprintln!(
-            "{:<16} dof {:>2} samples {:>2} frames {:>4} (twist {:>4}, J̇ {:>3})  max err pose {:.1e} \
-             J {:.1e} g {:.1e} twist {:.1e} J̇ {:.1e} J̇q̇ {:.1e}",
+            "{:<16} dof {:>2} samples {:>2} frames {:>4} (twist {:>4}, J̇ {:>3})  max err {}",
             r.robot,
             r.dof,
             r.samples,
             r.frames,
             r.velocity_frames,
             r.jacobian_dot_frames,
-            r.max_err[0],
-            r.max_err[1],
-            r.max_err[2],
-            r.max_err_motion[0],
-            r.max_err_motion[1],
-            r.max_err_motion[2]
+            errs.join(" ")
         );
         if !r.failures.is_empty() {
             failed.push(format!("{}: {:#?}", r.robot, r.failures));

@@ -119,6 +119,15 @@ impl AnswerWriter<'_> {
         self.per_config("sigma_min", &v.sigma_min)?;
         self.field("damping", &v.damping)?;
         self.per_config("residual", &v.residual)?;
+        if let Some(d) = &v.applied_damping {
+            self.per_config("applied_damping", d)?;
+        }
+        if let Some(s) = &v.scale {
+            self.per_config("scale", s)?;
+        }
+        if let Some(j) = &v.limiting_joint {
+            self.per_config("limiting_joint", j)?;
+        }
         self.w.end_object();
         Ok(())
     }

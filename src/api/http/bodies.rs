@@ -185,6 +185,68 @@ operation_body! {
         /// A joint velocity q̇₀ projected through (I − J⁺J) and added (a motion that
         /// does not disturb the task): B×n, or one n-vector for every configuration.
         nullspace: Option<NumArray>,
+        /// Joint-space weights w_q (n values > 0): the solution minimises Σ w_q,i q̇_i²,
+        /// so a joint with a larger weight moves less (rank and σ_min are then those of
+        /// W_x^½ J W_q^−½).
+        #[schema(min_items = 1)]
+        joint_weights: Option<Vec<f64>>,
+        /// Task-space weights w_x (m values > 0): minimises Σ w_x,r (J q̇ − ξ)_r² (matters
+        /// when the task cannot be met exactly).
+        #[schema(min_items = 1)]
+        task_weights: Option<Vec<f64>>,
+        /// Damping that grows as σ_min falls, instead of `damping` (give one or neither):
+        /// λ = `max`·√(1 − (σ_min/`threshold`)²) while σ_min < `threshold`, else 0;
+        /// the answer's `applied_damping` gives λ per configuration.
+        adaptive_damping: Option<AdaptiveDampingJson>,
+        /// Scale q̇ by one factor (direction kept) so that every |q̇ᵢ| is within its
+        /// limit: `true` for the model's limits (every joint must have one), or n
+        /// numbers > 0 (rad/s, m/s). The answer gives `scale` and `limiting_joint`.
+        #[schema(value_type = Option<super::openapi::VelocityLimitsName>)]
+        velocity_limits: Option<VelocityLimitsJson>,
+    }
+}
+
+/// Adaptive damping: both > 0.
+#[derive(Deserialize, utoipa::ToSchema)]
+#[serde(deny_unknown_fields)]
+pub(super) struct AdaptiveDampingJson {
+    /// σ_min below which damping starts (ε).
+    pub(super) threshold: f64,
+    /// λ at σ_min = 0.
+    pub(super) max: f64,
+}
+
+/// `velocity_limits`: `true` (the model's), `false` (none) or n limits.
+pub(super) enum VelocityLimitsJson {
+    /// `true`: the model's limits; `false`: none.
+    Model(bool),
+    /// The limits, n values.
+    Given(Vec<f64>),
+}
+
+impl<'de> Deserialize<'de> for VelocityLimitsJson {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = VelocityLimitsJson;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("`velocity_limits`: true, false or an array of n numbers")
+            }
+            fn visit_bool<E: serde::de::Error>(self, v: bool) -> Result<VelocityLimitsJson, E> {
+                Ok(VelocityLimitsJson::Model(v))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> Result<VelocityLimitsJson, A::Error> {
+                let mut v = Vec::new();
+                while let Some(x) = seq.next_element::<f64>()? {
+                    v.push(x);
+                }
+                Ok(VelocityLimitsJson::Given(v))
+            }
+        }
+        d.deserialize_any(V)
     }
 }
 
@@ -395,6 +457,14 @@ impl TryFrom<VelocityPart> for VelocitySpec {
             damping: p.damping,
             rank_tolerance: p.rank_tolerance,
             nullspace: p.nullspace.map(|n| n.0),
+            joint_weights: p.joint_weights,
+            task_weights: p.task_weights,
+            adaptive_damping: p.adaptive_damping.map(|a| (a.threshold, a.max)),
+            velocity_limits: match p.velocity_limits {
+                None | Some(VelocityLimitsJson::Model(false)) => None,
+                Some(VelocityLimitsJson::Model(true)) => Some(VelocityLimitsSpec::Model),
+                Some(VelocityLimitsJson::Given(l)) => Some(VelocityLimitsSpec::Given(l)),
+            },
         })
     }
 }

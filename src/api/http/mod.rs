@@ -27,8 +27,8 @@ use crate::registry::{ModelEntry, UploadOutcome};
 use crate::service::{
     ComputeRequest, ComputeResponse, FkOut, FkSpec, FrameVelocityOut, FrameVelocitySpec,
     GravitySpec, JacobianDerivativeOut, JacobianDerivativeSpec, JacobianOut, JacobianSpec, Op,
-    Service, SingularityOut, SingularitySpec, TorqueOut, TorqueSpec, VelocityOut, VelocitySpec,
-    frames_from, record_request, reference_from, rows_from,
+    Service, SingularityOut, SingularitySpec, TorqueOut, TorqueSpec, VelocityLimitsSpec,
+    VelocityOut, VelocitySpec, frames_from, record_request, reference_from, rows_from,
 };
 use answer::*;
 use bodies::*;

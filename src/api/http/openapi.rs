@@ -435,6 +435,18 @@ pub enum RowName {
     vz,
 }
 
+named_schema!(
+    /// `velocity_limits`: `true`, `false` or n numbers.
+    VelocityLimitsName,
+    "VelocityLimits",
+    OneOfBuilder::new()
+        .item(ObjectBuilder::new().schema_type(Type::Boolean).description(Some(
+            "`true`: the model's limits (every joint must have one); `false`: none",
+        )))
+        .item(array(number(), None, "n limits > 0 (rad/s, m/s), in q order"))
+        .into()
+);
+
 /// Axes of a twist, Jacobian or wrench: `base` (base axes; v the velocity of the frame
 /// origin; Pinocchio `LOCAL_WORLD_ALIGNED`) or `frame` (the frame's own axes;
 /// Pinocchio `LOCAL`).
@@ -529,6 +541,18 @@ named_schema!(
             .schema_type([Type::Number, Type::Null].into_iter().collect::<utoipa::openapi::schema::SchemaType>())
             .into(),
         "number or null",
+    )
+);
+
+named_schema!(
+    /// A joint name or null per configuration.
+    PerConfigJoint,
+    "PerConfigJoint",
+    per_config(
+        ObjectBuilder::new()
+            .schema_type([Type::String, Type::Null].into_iter().collect::<utoipa::openapi::schema::SchemaType>())
+            .into(),
+        "joint name or null",
     )
 );
 
@@ -715,8 +739,17 @@ pub struct VelocityResult {
     pub sigma_min: PerConfigNumber,
     /// The damping λ applied.
     pub damping: f64,
-    /// ‖J q̇ − ξ‖.
+    /// ‖J q̇ − ξ‖ of the q̇ returned (after any scaling; unweighted).
     pub residual: PerConfigNumber,
+    /// With `adaptive_damping`: λ applied.
+    #[schema(nullable = false)]
+    pub applied_damping: Option<PerConfigNumber>,
+    /// With `velocity_limits`: the factor q̇ was scaled by (1 = within every limit).
+    #[schema(nullable = false)]
+    pub scale: Option<PerConfigNumber>,
+    /// With `velocity_limits`: the joint whose limit set `scale` (`null` when it is 1).
+    #[schema(nullable = false)]
+    pub limiting_joint: Option<PerConfigJoint>,
 }
 
 /// Singularity analysis.

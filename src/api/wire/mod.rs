@@ -13,7 +13,7 @@ use crate::registry::ModelEntry;
 use crate::service::{
     ComputeRequest, ComputeResponse, FkSpec, FrameVelocitySpec, GravitySpec, IkRequest, IkResponse,
     JacobianDerivativeSpec, JacobianSpec, Matrix, Op, PoseFormat, Service, SingularitySpec,
-    TorqueSpec, VelocitySpec, frames_from, rows_from,
+    TorqueSpec, VelocityLimitsSpec, VelocitySpec, frames_from, rows_from,
 };
 
 pub mod codec;
@@ -115,7 +115,7 @@ single_op!(JacobianRequest => JacobianResponse, Op::Jacobian,
 single_op!(InverseVelocityRequest => InverseVelocityResponse, Op::InverseVelocity,
 inverse_velocity: InverseVelocityOptions {
     frame, frames, rows, reference, twist, twist_rows, damping, rank_tolerance, nullspace,
-    nullspace_rows,
+    nullspace_rows, joint_weights, task_weights, adaptive_damping, velocity_limits,
 });
 single_op!(SingularityRequest => SingularityResponse, Op::Singularity,
     singularity: SingularityOptions { frame, rows, reference, threshold });
@@ -370,6 +370,28 @@ pub(crate) fn velocity_spec(o: pb::InverseVelocityOptions) -> Result<VelocitySpe
         damping: o.damping,
         rank_tolerance: o.rank_tolerance,
         nullspace: optional_matrix("nullspace", "nullspace_rows", o.nullspace, o.nullspace_rows)?,
+        joint_weights: non_empty_vec(o.joint_weights),
+        task_weights: non_empty_vec(o.task_weights),
+        adaptive_damping: o.adaptive_damping.map(|a| (a.threshold, a.max)),
+        velocity_limits: match o.velocity_limits {
+            None => None,
+            Some(l) => Some(match (l.model, l.limits.is_empty()) {
+                (true, true) => VelocityLimitsSpec::Model,
+                (false, false) => VelocityLimitsSpec::Given(l.limits),
+                (true, false) => {
+                    return Err(Error::invalid(
+                        "velocity_limits",
+                        "give `model` or `limits`, not both",
+                    ));
+                }
+                (false, true) => {
+                    return Err(Error::invalid(
+                        "velocity_limits",
+                        "give `model = true` or the `limits`",
+                    ));
+                }
+            }),
+        },
     })
 }
 
@@ -557,6 +579,12 @@ pub(crate) fn compute_response(r: ComputeResponse) -> pb::ComputeResponse {
             sigma_min: v.sigma_min,
             damping: v.damping,
             residual: v.residual,
+            applied_damping: v.applied_damping.unwrap_or_default(),
+            scale: v.scale.unwrap_or_default(),
+            limiting_joint: v
+                .limiting_joint
+                .map(|j| j.into_iter().map(Option::unwrap_or_default).collect())
+                .unwrap_or_default(),
         }),
         singularity: r.singularity.map(|s| pb::SingularityResult {
             frame: s.frame,

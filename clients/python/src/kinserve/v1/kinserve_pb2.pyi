@@ -79,16 +79,20 @@ IK_SELECT_MANIPULABILITY: IkSelect
 IK_SELECT_LIMIT_MARGIN: IkSelect
 
 class JointDescription(_message.Message):
-    __slots__ = ("name", "type", "lower", "upper")
+    __slots__ = ("name", "type", "lower", "upper", "velocity_limit", "effort_limit")
     NAME_FIELD_NUMBER: _ClassVar[int]
     TYPE_FIELD_NUMBER: _ClassVar[int]
     LOWER_FIELD_NUMBER: _ClassVar[int]
     UPPER_FIELD_NUMBER: _ClassVar[int]
+    VELOCITY_LIMIT_FIELD_NUMBER: _ClassVar[int]
+    EFFORT_LIMIT_FIELD_NUMBER: _ClassVar[int]
     name: str
     type: JointType
     lower: float
     upper: float
-    def __init__(self, name: _Optional[str] = ..., type: _Optional[_Union[JointType, str]] = ..., lower: _Optional[float] = ..., upper: _Optional[float] = ...) -> None: ...
+    velocity_limit: float
+    effort_limit: float
+    def __init__(self, name: _Optional[str] = ..., type: _Optional[_Union[JointType, str]] = ..., lower: _Optional[float] = ..., upper: _Optional[float] = ..., velocity_limit: _Optional[float] = ..., effort_limit: _Optional[float] = ...) -> None: ...
 
 class RobotDescription(_message.Message):
     __slots__ = ("id", "name", "robot_name", "dof", "joints", "frames", "tips", "mass", "bundled", "format")
@@ -189,7 +193,7 @@ class JacobianOptions(_message.Message):
     def __init__(self, frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., rows: _Optional[_Iterable[str]] = ..., point: _Optional[_Iterable[float]] = ...) -> None: ...
 
 class InverseVelocityOptions(_message.Message):
-    __slots__ = ("frame", "frames", "rows", "reference", "twist", "twist_rows", "damping", "rank_tolerance", "nullspace", "nullspace_rows")
+    __slots__ = ("frame", "frames", "rows", "reference", "twist", "twist_rows", "damping", "rank_tolerance", "nullspace", "nullspace_rows", "joint_weights", "task_weights", "adaptive_damping", "velocity_limits")
     FRAME_FIELD_NUMBER: _ClassVar[int]
     FRAMES_FIELD_NUMBER: _ClassVar[int]
     ROWS_FIELD_NUMBER: _ClassVar[int]
@@ -200,6 +204,10 @@ class InverseVelocityOptions(_message.Message):
     RANK_TOLERANCE_FIELD_NUMBER: _ClassVar[int]
     NULLSPACE_FIELD_NUMBER: _ClassVar[int]
     NULLSPACE_ROWS_FIELD_NUMBER: _ClassVar[int]
+    JOINT_WEIGHTS_FIELD_NUMBER: _ClassVar[int]
+    TASK_WEIGHTS_FIELD_NUMBER: _ClassVar[int]
+    ADAPTIVE_DAMPING_FIELD_NUMBER: _ClassVar[int]
+    VELOCITY_LIMITS_FIELD_NUMBER: _ClassVar[int]
     frame: str
     frames: _containers.RepeatedScalarFieldContainer[str]
     rows: _containers.RepeatedScalarFieldContainer[str]
@@ -210,7 +218,27 @@ class InverseVelocityOptions(_message.Message):
     rank_tolerance: float
     nullspace: _containers.RepeatedScalarFieldContainer[float]
     nullspace_rows: int
-    def __init__(self, frame: _Optional[str] = ..., frames: _Optional[_Iterable[str]] = ..., rows: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., twist: _Optional[_Iterable[float]] = ..., twist_rows: _Optional[int] = ..., damping: _Optional[float] = ..., rank_tolerance: _Optional[float] = ..., nullspace: _Optional[_Iterable[float]] = ..., nullspace_rows: _Optional[int] = ...) -> None: ...
+    joint_weights: _containers.RepeatedScalarFieldContainer[float]
+    task_weights: _containers.RepeatedScalarFieldContainer[float]
+    adaptive_damping: AdaptiveDamping
+    velocity_limits: VelocityLimits
+    def __init__(self, frame: _Optional[str] = ..., frames: _Optional[_Iterable[str]] = ..., rows: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., twist: _Optional[_Iterable[float]] = ..., twist_rows: _Optional[int] = ..., damping: _Optional[float] = ..., rank_tolerance: _Optional[float] = ..., nullspace: _Optional[_Iterable[float]] = ..., nullspace_rows: _Optional[int] = ..., joint_weights: _Optional[_Iterable[float]] = ..., task_weights: _Optional[_Iterable[float]] = ..., adaptive_damping: _Optional[_Union[AdaptiveDamping, _Mapping]] = ..., velocity_limits: _Optional[_Union[VelocityLimits, _Mapping]] = ...) -> None: ...
+
+class AdaptiveDamping(_message.Message):
+    __slots__ = ("threshold", "max")
+    THRESHOLD_FIELD_NUMBER: _ClassVar[int]
+    MAX_FIELD_NUMBER: _ClassVar[int]
+    threshold: float
+    max: float
+    def __init__(self, threshold: _Optional[float] = ..., max: _Optional[float] = ...) -> None: ...
+
+class VelocityLimits(_message.Message):
+    __slots__ = ("model", "limits")
+    MODEL_FIELD_NUMBER: _ClassVar[int]
+    LIMITS_FIELD_NUMBER: _ClassVar[int]
+    model: bool
+    limits: _containers.RepeatedScalarFieldContainer[float]
+    def __init__(self, model: _Optional[bool] = ..., limits: _Optional[_Iterable[float]] = ...) -> None: ...
 
 class SingularityOptions(_message.Message):
     __slots__ = ("frame", "rows", "reference", "threshold")
@@ -297,7 +325,7 @@ class JacobianResult(_message.Message):
     def __init__(self, frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., rows: _Optional[_Iterable[str]] = ..., columns: _Optional[_Iterable[str]] = ..., jacobians: _Optional[_Iterable[float]] = ...) -> None: ...
 
 class InverseVelocityResult(_message.Message):
-    __slots__ = ("frames", "rows", "qdot", "rank", "sigma_min", "damping", "residual")
+    __slots__ = ("frames", "rows", "qdot", "rank", "sigma_min", "damping", "residual", "applied_damping", "scale", "limiting_joint")
     FRAMES_FIELD_NUMBER: _ClassVar[int]
     ROWS_FIELD_NUMBER: _ClassVar[int]
     QDOT_FIELD_NUMBER: _ClassVar[int]
@@ -305,6 +333,9 @@ class InverseVelocityResult(_message.Message):
     SIGMA_MIN_FIELD_NUMBER: _ClassVar[int]
     DAMPING_FIELD_NUMBER: _ClassVar[int]
     RESIDUAL_FIELD_NUMBER: _ClassVar[int]
+    APPLIED_DAMPING_FIELD_NUMBER: _ClassVar[int]
+    SCALE_FIELD_NUMBER: _ClassVar[int]
+    LIMITING_JOINT_FIELD_NUMBER: _ClassVar[int]
     frames: _containers.RepeatedScalarFieldContainer[str]
     rows: _containers.RepeatedScalarFieldContainer[str]
     qdot: _containers.RepeatedScalarFieldContainer[float]
@@ -312,7 +343,10 @@ class InverseVelocityResult(_message.Message):
     sigma_min: _containers.RepeatedScalarFieldContainer[float]
     damping: float
     residual: _containers.RepeatedScalarFieldContainer[float]
-    def __init__(self, frames: _Optional[_Iterable[str]] = ..., rows: _Optional[_Iterable[str]] = ..., qdot: _Optional[_Iterable[float]] = ..., rank: _Optional[_Iterable[int]] = ..., sigma_min: _Optional[_Iterable[float]] = ..., damping: _Optional[float] = ..., residual: _Optional[_Iterable[float]] = ...) -> None: ...
+    applied_damping: _containers.RepeatedScalarFieldContainer[float]
+    scale: _containers.RepeatedScalarFieldContainer[float]
+    limiting_joint: _containers.RepeatedScalarFieldContainer[str]
+    def __init__(self, frames: _Optional[_Iterable[str]] = ..., rows: _Optional[_Iterable[str]] = ..., qdot: _Optional[_Iterable[float]] = ..., rank: _Optional[_Iterable[int]] = ..., sigma_min: _Optional[_Iterable[float]] = ..., damping: _Optional[float] = ..., residual: _Optional[_Iterable[float]] = ..., applied_damping: _Optional[_Iterable[float]] = ..., scale: _Optional[_Iterable[float]] = ..., limiting_joint: _Optional[_Iterable[str]] = ...) -> None: ...
 
 class SingularityResult(_message.Message):
     __slots__ = ("frame", "rows", "k", "singular_values", "manipulability", "condition_number", "determinant", "singular", "lost_direction", "null_motion", "threshold")
@@ -443,7 +477,7 @@ class JacobianResponse(_message.Message):
     def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., jacobian: _Optional[_Union[JacobianResult, _Mapping]] = ...) -> None: ...
 
 class InverseVelocityRequest(_message.Message):
-    __slots__ = ("robot", "q", "batch_size", "frame", "frames", "rows", "reference", "twist", "twist_rows", "damping", "rank_tolerance", "nullspace", "nullspace_rows")
+    __slots__ = ("robot", "q", "batch_size", "frame", "frames", "rows", "reference", "twist", "twist_rows", "damping", "rank_tolerance", "nullspace", "nullspace_rows", "joint_weights", "task_weights", "adaptive_damping", "velocity_limits")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     Q_FIELD_NUMBER: _ClassVar[int]
     BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
@@ -457,6 +491,10 @@ class InverseVelocityRequest(_message.Message):
     RANK_TOLERANCE_FIELD_NUMBER: _ClassVar[int]
     NULLSPACE_FIELD_NUMBER: _ClassVar[int]
     NULLSPACE_ROWS_FIELD_NUMBER: _ClassVar[int]
+    JOINT_WEIGHTS_FIELD_NUMBER: _ClassVar[int]
+    TASK_WEIGHTS_FIELD_NUMBER: _ClassVar[int]
+    ADAPTIVE_DAMPING_FIELD_NUMBER: _ClassVar[int]
+    VELOCITY_LIMITS_FIELD_NUMBER: _ClassVar[int]
     robot: str
     q: _containers.RepeatedScalarFieldContainer[float]
     batch_size: int
@@ -470,7 +508,11 @@ class InverseVelocityRequest(_message.Message):
     rank_tolerance: float
     nullspace: _containers.RepeatedScalarFieldContainer[float]
     nullspace_rows: int
-    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frame: _Optional[str] = ..., frames: _Optional[_Iterable[str]] = ..., rows: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., twist: _Optional[_Iterable[float]] = ..., twist_rows: _Optional[int] = ..., damping: _Optional[float] = ..., rank_tolerance: _Optional[float] = ..., nullspace: _Optional[_Iterable[float]] = ..., nullspace_rows: _Optional[int] = ...) -> None: ...
+    joint_weights: _containers.RepeatedScalarFieldContainer[float]
+    task_weights: _containers.RepeatedScalarFieldContainer[float]
+    adaptive_damping: AdaptiveDamping
+    velocity_limits: VelocityLimits
+    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frame: _Optional[str] = ..., frames: _Optional[_Iterable[str]] = ..., rows: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., twist: _Optional[_Iterable[float]] = ..., twist_rows: _Optional[int] = ..., damping: _Optional[float] = ..., rank_tolerance: _Optional[float] = ..., nullspace: _Optional[_Iterable[float]] = ..., nullspace_rows: _Optional[int] = ..., joint_weights: _Optional[_Iterable[float]] = ..., task_weights: _Optional[_Iterable[float]] = ..., adaptive_damping: _Optional[_Union[AdaptiveDamping, _Mapping]] = ..., velocity_limits: _Optional[_Union[VelocityLimits, _Mapping]] = ...) -> None: ...
 
 class InverseVelocityResponse(_message.Message):
     __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "inverse_velocity")

@@ -1,0 +1,320 @@
+//! Weighted, adaptively damped and velocity-limited joint velocities
+//! (`inverse_velocity`'s `joint_weights`, `task_weights`, `adaptive_damping`,
+//! `velocity_limits`) over both transports on real sockets: the same bits on HTTP and
+//! gRPC, what each option promises, and every bad value named on both.
+
+use std::path::PathBuf;
+
+use kinserve::api::grpc::pb;
+use kinserve::server::{ServerConfig, start};
+use pb::kinematics_client::KinematicsClient;
+use serde_json::{Value, json};
+use tonic::Code;
+
+use crate::common;
+
+fn nums(v: &Value) -> Vec<f64> {
+    match v {
+        Value::Array(a) => a.iter().flat_map(nums).collect(),
+        Value::Number(n) => vec![n.as_f64().expect("f64")],
+        other => panic!("unexpected {other}"),
+    }
+}
+
+async fn post(http: &reqwest::Client, base: &str, robot: &str, body: &Value) -> (u16, Value) {
+    let r = http
+        .post(format!("{base}/v1/robots/{robot}/inverse-velocity"))
+        .json(body)
+        .send()
+        .await
+        .expect("http");
+    let status = r.status().as_u16();
+    (status, r.json().await.expect("json"))
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn shaped_joint_velocities_keep_their_promises_on_both_transports() {
+    let running = start(ServerConfig {
+        http_addr: "127.0.0.1:0".parse().expect("addr"),
+        grpc_addr: "127.0.0.1:0".parse().expect("addr"),
+        robots_dir: Some(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("robots")),
+        threads: 2,
+        ..ServerConfig::default()
+    })
+    .await
+    .expect("start");
+    let http = reqwest::Client::new();
+    let base = format!("http://{}", running.http_addr);
+    let mut grpc = KinematicsClient::connect(format!("http://{}", running.grpc_addr))
+        .await
+        .expect("connect");
+
+    // Panda: a batch with the arm stretched (joint 4 at its limit nearest straight,
+    // σ_min ≈ 0.05) and random configurations; a fast twist so that the model's
+    // velocity limits bind.
+    let model = common::bundled("panda.urdf");
+    let n = model.dof();
+    let mut rng = common::rng(21);
+    let mut qs: Vec<Vec<f64>> = (0..6).map(|_| common::random_q(&model, &mut rng)).collect();
+    qs[0] = vec![0.0, 0.0, 0.0, -0.0698, 0.0, 0.0, 0.0, 0.02]; // near the stretched-arm singularity
+    let twist = [0.5, -0.3, 0.8, 1.2, -0.7, 0.9];
+    let wq = [1.0, 2.0, 1.0, 4.0, 1.0, 0.5, 1.0, 1.0];
+    let wx = [1.0, 1.0, 1.0, 10.0, 10.0, 10.0];
+    let body = json!({"q": qs, "frame": "panda_hand_tcp", "twist": twist, "joint_weights": wq,
+                      "task_weights": wx, "adaptive_damping": {"threshold": 0.1, "max": 0.1},
+                      "velocity_limits": true});
+    let (status, h) = post(&http, &base, "panda", &body).await;
+    assert_eq!(status, 200, "{h}");
+    let g = grpc
+        .inverse_velocity(pb::InverseVelocityRequest {
+            robot: "panda".into(),
+            q: qs.concat(),
+            batch_size: qs.len() as u32,
+            frame: "panda_hand_tcp".into(),
+            twist: twist.to_vec(),
+            joint_weights: wq.to_vec(),
+            task_weights: wx.to_vec(),
+            adaptive_damping: Some(pb::AdaptiveDamping {
+                threshold: 0.1,
+                max: 0.1,
+            }),
+            velocity_limits: Some(pb::VelocityLimits {
+                model: true,
+                limits: vec![],
+            }),
+            ..Default::default()
+        })
+        .await
+        .expect("grpc")
+        .into_inner()
+        .inverse_velocity
+        .expect("part");
+    for (what, a, b) in [
+        ("qdot", nums(&h["qdot"]), g.qdot.clone()),
+        (
+            "applied_damping",
+            nums(&h["applied_damping"]),
+            g.applied_damping.clone(),
+        ),
+        ("scale", nums(&h["scale"]), g.scale.clone()),
+        ("sigma_min", nums(&h["sigma_min"]), g.sigma_min.clone()),
+        ("residual", nums(&h["residual"]), g.residual.clone()),
+    ] {
+        assert_eq!(a.len(), b.len(), "{what}");
+        for (x, y) in a.iter().zip(&b) {
+            assert_eq!(x.to_bits(), y.to_bits(), "{what}: HTTP {x} vs gRPC {y}");
+        }
+    }
+    let limits: Vec<f64> = model
+        .actuated
+        .iter()
+        .map(|j| j.velocity_limit.expect("panda's URDF has velocity limits"))
+        .collect();
+    let mut bound = 0;
+    for b in 0..qs.len() {
+        let qd = &g.qdot[b * n..(b + 1) * n];
+        // λ follows the rule from the reported σ_min (of the weighted Jacobian).
+        let s = g.sigma_min[b];
+        let want = if s >= 0.1 {
+            0.0
+        } else {
+            0.1 * (1.0 - (s / 0.1) * (s / 0.1)).sqrt()
+        };
+        assert!((g.applied_damping[b] - want).abs() < 1e-15, "config {b}: λ");
+        // Every joint within its limit; the limiting joint on it.
+        for (v, l) in qd.iter().zip(&limits) {
+            assert!(v.abs() <= l * (1.0 + 1e-12), "config {b}: {v} over {l}");
+        }
+        let name = &g.limiting_joint[b];
+        if g.scale[b] < 1.0 {
+            bound += 1;
+            let k = model
+                .actuated
+                .iter()
+                .position(|j| &j.name == name)
+                .expect("a joint");
+            assert!(
+                (qd[k].abs() - limits[k]).abs() < 1e-12,
+                "config {b}: {name} on its limit"
+            );
+            assert_eq!(h["limiting_joint"][b], json!(name));
+        } else {
+            assert!(name.is_empty());
+            assert_eq!(h["limiting_joint"][b], Value::Null);
+        }
+    }
+    assert!(
+        bound >= 3,
+        "the fast twist should hit a limit in most configurations ({bound})"
+    );
+    // σ_min 0.051 at the stretched arm, 0.18–0.33 elsewhere (one at 0.06).
+    assert!(
+        g.applied_damping[0] > 0.0 && g.applied_damping[3] == 0.0,
+        "damped near the singularity only: {:?} (σ_min {:?})",
+        g.applied_damping,
+        g.sigma_min
+    );
+    assert_eq!(g.damping, 0.1, "`damping` reports λ_max");
+
+    // The same request without limits and with unit weights: the plain adaptive answer;
+    // the limited one is that answer scaled (direction kept).
+    let (_, free) = post(
+        &http,
+        &base,
+        "panda",
+        &json!({"q": qs, "frame": "panda_hand_tcp", "twist": twist, "joint_weights": wq,
+                "task_weights": wx, "adaptive_damping": {"threshold": 0.1, "max": 0.1}}),
+    )
+    .await;
+    let free = nums(&free["qdot"]);
+    for b in 0..qs.len() {
+        for i in 0..n {
+            let want = free[b * n + i] * g.scale[b];
+            assert!((g.qdot[b * n + i] - want).abs() <= 1e-14 * (1.0 + want.abs()));
+        }
+    }
+
+    // Bad values, named, on both transports.
+    let q = qs[1].clone();
+    let base_body = json!({"q": q, "frame": "panda_hand_tcp", "twist": twist});
+    let with = |k: &str, v: Value| {
+        let mut b = base_body.clone();
+        b[k] = v;
+        b
+    };
+    for (body, status, text) in [
+        (
+            with("joint_weights", json!([1.0, 2.0])),
+            400,
+            "joint_weights: expected 8 values, got 2",
+        ),
+        (
+            with("joint_weights", json!([1, 1, 1, 0, 1, 1, 1, 1])),
+            400,
+            "joint_weights[3]",
+        ),
+        (
+            with("joint_weights", json!([1, 1, 1, 1, 1, -2, 1, 1])),
+            400,
+            "joint_weights[5]",
+        ),
+        (
+            with("task_weights", json!([1.0, 1.0, 1.0, 1.0, 1.0])),
+            400,
+            "task_weights: expected 6 values, got 5",
+        ),
+        (
+            with("velocity_limits", json!([1, 1, 1, 1, 1, 1, 1, 0])),
+            400,
+            "velocity_limits[7]",
+        ),
+        (
+            with("velocity_limits", json!([1.0])),
+            400,
+            "velocity_limits: expected 8 values, got 1",
+        ),
+        (
+            with("velocity_limits", json!("fast")),
+            400,
+            "velocity_limits",
+        ),
+        (
+            with("adaptive_damping", json!({"threshold": 0.0, "max": 0.1})),
+            400,
+            "adaptive_damping.threshold",
+        ),
+        (
+            with("adaptive_damping", json!({"threshold": 0.1})),
+            400,
+            "max",
+        ),
+    ] {
+        let (st, v) = post(&http, &base, "panda", &body).await;
+        assert_eq!(st, status, "{body}: {v}");
+        let msg = v["error"]["message"].as_str().expect("message");
+        assert!(msg.contains(text), "{body}: `{msg}` lacks `{text}`");
+    }
+    let mut both = with("adaptive_damping", json!({"threshold": 0.1, "max": 0.1}));
+    both["damping"] = json!(0.01);
+    let (st, v) = post(&http, &base, "panda", &both).await;
+    assert_eq!(st, 400);
+    assert!(
+        v["error"]["message"]
+            .as_str()
+            .expect("m")
+            .contains("not both"),
+        "{v}"
+    );
+    // A DH model gives no velocity limits: `true` names the joint.
+    let (st, v) = post(
+        &http,
+        &base,
+        "planar_2r_dh",
+        &json!({"q": [0.3, 0.5], "rows": ["vx", "vy"],
+                "twist": [1.0, 0.0], "velocity_limits": true}),
+    )
+    .await;
+    assert_eq!(st, 400, "{v}");
+    let msg = v["error"]["message"].as_str().expect("message");
+    assert!(msg.contains("has no velocity limit in the model"), "{msg}");
+
+    let req = |f: &dyn Fn(&mut pb::InverseVelocityRequest)| {
+        let mut r = pb::InverseVelocityRequest {
+            robot: "panda".into(),
+            q: q.clone(),
+            frame: "panda_hand_tcp".into(),
+            twist: twist.to_vec(),
+            ..Default::default()
+        };
+        f(&mut r);
+        r
+    };
+    for (r, text) in [
+        (
+            req(&|r| r.joint_weights = vec![1.0, 1.0, f64::NAN, 1.0, 1.0, 1.0, 1.0, 1.0]),
+            "joint_weights[2]",
+        ),
+        (req(&|r| r.task_weights = vec![1.0; 7]), "task_weights"),
+        (
+            req(&|r| {
+                r.velocity_limits = Some(pb::VelocityLimits {
+                    model: true,
+                    limits: vec![1.0; 8],
+                })
+            }),
+            "not both",
+        ),
+        (
+            req(&|r| r.velocity_limits = Some(pb::VelocityLimits::default())),
+            "velocity_limits",
+        ),
+        (
+            req(&|r| {
+                r.adaptive_damping = Some(pb::AdaptiveDamping {
+                    threshold: 0.1,
+                    max: f64::INFINITY,
+                })
+            }),
+            "adaptive_damping.max",
+        ),
+        (
+            req(&|r| {
+                r.damping = Some(0.1);
+                r.adaptive_damping = Some(pb::AdaptiveDamping {
+                    threshold: 0.1,
+                    max: 0.1,
+                })
+            }),
+            "not both",
+        ),
+    ] {
+        let e = grpc.inverse_velocity(r).await.expect_err("refused");
+        assert_eq!(e.code(), Code::InvalidArgument, "{e:?}");
+        assert!(
+            e.message().contains(text),
+            "`{}` lacks `{text}`",
+            e.message()
+        );
+    }
+    running.shutdown().await.expect("shutdown");
+}
