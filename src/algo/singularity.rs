@@ -66,6 +66,44 @@ pub fn analyze(j: &DMatrix<f64>, threshold: f64) -> Result<SingularityReport> {
     })
 }
 
+/// ∂w/∂q (n values) of the manipulability w = ∏σᵢ of `j` (m×n), given `partial(k,
+/// d)` writing ∂J/∂q_k (m×n, as `j`) into `d`: ∂w/∂q_k = Σᵢ (∏_{l≠i} σ_l)·uᵢᵀ(∂J/∂q_k)vᵢ,
+/// which is w·tr((∂J/∂q_k) J⁺) where J has full rank and stays defined where it does
+/// not (only the vanishing σ's term survives). Robotics Toolbox's `jacobm`.
+pub fn manipulability_gradient(
+    j: &DMatrix<f64>,
+    mut partial: impl FnMut(usize, &mut DMatrix<f64>),
+    out: &mut [f64],
+) -> Result<()> {
+    let (m, n) = j.shape();
+    let (s, u, v) = linalg::svd_with(j, |s, u, v| {
+        let k = s.len();
+        let cols = |c: Columns<'_>, rows: usize| DMatrix::from_fn(rows, k, |r, i| c.col(i)[r]);
+        (s.to_vec(), cols(u, m), cols(v, n))
+    })?;
+    // ∏ over the others, without dividing by a σ that may be 0.
+    let others: Vec<f64> = (0..s.len())
+        .map(|i| {
+            s.iter()
+                .enumerate()
+                .filter(|&(l, _)| l != i)
+                .map(|(_, x)| x)
+                .product()
+        })
+        .collect();
+    let mut d = DMatrix::zeros(m, n);
+    for (k, g) in out.iter_mut().enumerate().take(n) {
+        partial(k, &mut d);
+        *g = (0..s.len())
+            .map(|i| {
+                let dv = &d * v.column(i);
+                others[i] * u.column(i).dot(&dv)
+            })
+            .sum();
+    }
+    Ok(())
+}
+
 /// det(J) of a square J; the 6×6 case (a full Jacobian of a 6-DOF arm) on the stack.
 fn determinant(j: &DMatrix<f64>) -> f64 {
     if j.shape() == (6, 6) {

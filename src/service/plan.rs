@@ -9,7 +9,9 @@ use nalgebra::{DMatrix, Vector3};
 
 use crate::algo::jacobian::{Reference, RowSet, frame_jacobian, frame_jacobian_lanes};
 use crate::algo::lanes::{self, LANES};
-use crate::algo::singularity::{DEFAULT_THRESHOLD, SingularityReport, analyze};
+use crate::algo::singularity::{
+    DEFAULT_THRESHOLD, SingularityReport, analyze, manipulability_gradient,
+};
 use crate::algo::statics::{DEFAULT_GRAVITY, gravity_torque, wrench_torque};
 use crate::algo::velocity::{
     AdaptiveDamping, DEFAULT_RANK_TOLERANCE, Shaping, VelocityOptions, VelocityReport,
@@ -188,6 +190,27 @@ fn vel_plan(model: &RobotModel, spec: &VelocitySpec, batch: usize) -> Result<Vel
         reference: spec.reference,
         twist: spec.twist.clone(),
         nullspace: spec.nullspace.clone(),
+        objective: match spec.nullspace_objective {
+            None => {
+                if spec.nullspace_gain.is_some() {
+                    return Err(Error::invalid(
+                        "nullspace_gain",
+                        "a gain needs a `nullspace_objective`",
+                    ));
+                }
+                None
+            }
+            Some(_) if spec.nullspace.is_some() => {
+                return Err(Error::invalid(
+                    "nullspace_objective",
+                    "give `nullspace` or `nullspace_objective`, not both",
+                ));
+            }
+            Some(o) => Some((
+                o,
+                check_scalar("nullspace_gain", spec.nullspace_gain.unwrap_or(1.0), 0.0)?,
+            )),
+        },
         joint_weights: positive("joint_weights", &spec.joint_weights, n)?,
         task_weights: positive("task_weights", &spec.task_weights, m)?,
         velocity_limits,
@@ -197,6 +220,25 @@ fn vel_plan(model: &RobotModel, spec: &VelocitySpec, batch: usize) -> Result<Vel
             adaptive,
         },
     })
+}
+
+/// −k ∂H/∂q for H = (1/2n) Σᵢ ((qᵢ − q̄ᵢ)/(q_max,i − q_min,i))² (Liégeois): each joint
+/// pushed towards the middle of its range; joints without finite limits get 0.
+fn joint_limit_descent(model: &RobotModel, q: &[f64], k: f64) -> Vec<f64> {
+    let n = model.dof() as f64;
+    model
+        .actuated
+        .iter()
+        .zip(q)
+        .map(|(j, &qi)| {
+            let range = j.upper - j.lower;
+            if range.is_finite() && range > 0.0 {
+                -k * (qi - 0.5 * (j.upper + j.lower)) / (n * range * range)
+            } else {
+                0.0
+            }
+        })
+        .collect()
 }
 
 /// `v` when finite and > 0.
@@ -222,6 +264,7 @@ fn sing_plan(model: &RobotModel, spec: &SingularitySpec) -> Result<SingPlan> {
             spec.threshold.unwrap_or(DEFAULT_THRESHOLD),
             0.0,
         )?,
+        gradient: spec.gradient,
     })
 }
 
@@ -271,6 +314,8 @@ struct VelPlan {
     reference: Reference,
     twist: Matrix,
     nullspace: Option<Matrix>,
+    /// A nullspace objective and its gain.
+    objective: Option<(NullspaceObjective, f64)>,
     joint_weights: Option<Vec<f64>>,
     task_weights: Option<Vec<f64>>,
     velocity_limits: Option<Vec<f64>>,
@@ -291,6 +336,7 @@ struct JacDotPlan {
 struct SingPlan {
     jac: JacPlan,
     threshold: f64,
+    gradient: bool,
 }
 
 struct TorquePlan {
@@ -329,10 +375,9 @@ impl Plan {
         let fk = self.fk.as_ref().map_or(0, |f| f.len() * 16);
         let jac = self.jac.as_ref().map_or(0, |j| j.rows.len() * n);
         let vel = self.vel.as_ref().map_or(0, |_| VelocityRow::len(n));
-        let sing = self
-            .sing
-            .as_ref()
-            .map_or(0, |s| SingularityRow::new(s.jac.rows.len(), n).len());
+        let sing = self.sing.as_ref().map_or(0, |s| {
+            SingularityRow::new(s.jac.rows.len(), n, s.gradient).len()
+        });
         let torque = self
             .torque
             .as_ref()
@@ -508,7 +553,45 @@ impl Plan {
                     }
                 }
             }
-            let ns = vp.nullspace.as_ref().map(|m| m.for_config(b));
+            let from_objective = match vp.objective {
+                None => None,
+                Some((NullspaceObjective::JointLimits, k)) => {
+                    Some(joint_limit_descent(model, q, k))
+                }
+                Some((NullspaceObjective::Manipulability, k)) => {
+                    let mut g = vec![0.0; n];
+                    let mut dj = std::mem::take(&mut ws.jacobian_dot);
+                    manipulability_gradient(
+                        &j,
+                        |c, d| {
+                            for (fi, &f) in vp.frames.iter().enumerate() {
+                                motion::jacobian_partial(
+                                    model,
+                                    ws,
+                                    f,
+                                    None,
+                                    vp.reference,
+                                    c,
+                                    &mut dj,
+                                );
+                                for (r, &row) in vp.rows.indices().iter().enumerate() {
+                                    for col in 0..n {
+                                        d[(fi * m_per + r, col)] = dj[6 * col + row];
+                                    }
+                                }
+                            }
+                        },
+                        &mut g,
+                    )?;
+                    ws.jacobian_dot = dj;
+                    g.iter_mut().for_each(|x| *x *= k);
+                    Some(g)
+                }
+            };
+            let ns = match &from_objective {
+                Some(v) => Some(v.as_slice()),
+                None => vp.nullspace.as_ref().map(|m| m.for_config(b)),
+            };
             let dst = &mut out[l.velocity.clone()];
             let (qd, rest) = dst.split_at_mut(n);
             let shaping = Shaping {
@@ -525,7 +608,34 @@ impl Plan {
             let m = jp.rows.len();
             let j = DMatrix::from_fn(m, n, |r, c| j6[(jp.rows.indices()[r], c)]);
             let rep = analyze(&j, sp.threshold)?;
-            SingularityRow::new(m, n).write(&mut out[l.singularity.clone()], &rep);
+            let slots = SingularityRow::new(m, n, sp.gradient);
+            let dst = &mut out[l.singularity.clone()];
+            slots.write(dst, &rep);
+            if sp.gradient {
+                let mut dj = std::mem::take(&mut ws.jacobian_dot);
+                let rows = jp.rows.indices();
+                manipulability_gradient(
+                    &j,
+                    |k, d| {
+                        motion::jacobian_partial(
+                            model,
+                            ws,
+                            jp.frame,
+                            None,
+                            jp.reference,
+                            k,
+                            &mut dj,
+                        );
+                        for (r, &row) in rows.iter().enumerate() {
+                            for c in 0..n {
+                                d[(r, c)] = dj[6 * c + row];
+                            }
+                        }
+                    },
+                    slots.gradient_mut(dst),
+                )?;
+                ws.jacobian_dot = dj;
+            }
         }
         if let Some(tp) = &self.torque {
             let dst = &mut out[l.torque.clone()];
@@ -869,8 +979,9 @@ impl Plan {
                 lost_direction: Vec::with_capacity(self.batch * m),
                 null_motion: Vec::with_capacity(self.batch * n),
                 threshold: sp.threshold,
+                manipulability_gradient: sp.gradient.then(|| Vec::with_capacity(self.batch * n)),
             };
-            let slots = SingularityRow::new(m, n);
+            let slots = SingularityRow::new(m, n, sp.gradient);
             for row in out.chunks_exact(stride) {
                 slots.read_into(&row[l.singularity.clone()], &mut s);
             }
@@ -1018,20 +1129,33 @@ impl VelocityRow {
 /// The singularity part of a row for an m×n Jacobian (k = min(m, n)):
 /// k singular values, manipulability, condition number, determinant (0 when J is
 /// not square: the answer then has none), `singular` as 0 or 1, the lost direction
-/// (m), the null motion (n). The one place they are written and read back.
+/// (m), the null motion (n), and with `gradient` ∂w/∂q (n). The one place they are
+/// written and read back.
 struct SingularityRow {
     m: usize,
     n: usize,
     k: usize,
+    gradient: bool,
 }
 
 impl SingularityRow {
-    fn new(m: usize, n: usize) -> Self {
-        Self { m, n, k: m.min(n) }
+    fn new(m: usize, n: usize, gradient: bool) -> Self {
+        Self {
+            m,
+            n,
+            k: m.min(n),
+            gradient,
+        }
     }
 
     fn len(&self) -> usize {
-        self.k + 4 + self.m + self.n
+        self.k + 4 + self.m + self.n * (1 + usize::from(self.gradient))
+    }
+
+    /// Where the gradient goes (n values; empty without `gradient`).
+    fn gradient_mut<'a>(&self, dst: &'a mut [f64]) -> &'a mut [f64] {
+        let at = self.k + 4 + self.m + self.n;
+        &mut dst[at..]
     }
 
     fn write(&self, dst: &mut [f64], rep: &SingularityReport) {
@@ -1042,7 +1166,7 @@ impl SingularityRow {
         dst[k + 2] = rep.determinant.unwrap_or(0.0);
         dst[k + 3] = f64::from(u8::from(rep.singular));
         dst[k + 4..k + 4 + self.m].copy_from_slice(&rep.lost_direction);
-        dst[k + 4 + self.m..].copy_from_slice(&rep.null_motion);
+        dst[k + 4 + self.m..k + 4 + self.m + self.n].copy_from_slice(&rep.null_motion);
     }
 
     fn read_into(&self, src: &[f64], s: &mut SingularityOut) {
@@ -1056,7 +1180,11 @@ impl SingularityRow {
         s.singular.push(src[k + 3] != 0.0);
         s.lost_direction
             .extend_from_slice(&src[k + 4..k + 4 + self.m]);
-        s.null_motion.extend_from_slice(&src[k + 4 + self.m..]);
+        let at = k + 4 + self.m;
+        s.null_motion.extend_from_slice(&src[at..at + self.n]);
+        if let Some(g) = s.manipulability_gradient.as_mut() {
+            g.extend_from_slice(&src[at + self.n..]);
+        }
     }
 }
 

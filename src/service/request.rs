@@ -162,6 +162,36 @@ pub struct VelocitySpec {
     pub adaptive_damping: Option<(f64, f64)>,
     /// Joint velocity limits to scale q̇ into.
     pub velocity_limits: Option<VelocityLimitsSpec>,
+    /// A nullspace velocity from an objective instead of a given q̇₀.
+    pub nullspace_objective: Option<NullspaceObjective>,
+    /// Its gain k ≥ 0 (default 1).
+    pub nullspace_gain: Option<f64>,
+}
+
+/// The objective whose gradient gives the nullspace velocity q̇₀ = ±k ∇.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NullspaceObjective {
+    /// Climb the task's manipulability w: q̇₀ = k ∂w/∂q.
+    Manipulability,
+    /// Stay away from the joint limits: q̇₀ = −k ∂H/∂q, H = (1/2n) Σ ((q − q̄)/(q_max − q_min))²
+    /// (joints without limits: 0).
+    JointLimits,
+}
+
+impl NullspaceObjective {
+    /// Parses `"manipulability"` / `"joint_limits"`.
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "manipulability" => Ok(Self::Manipulability),
+            "joint_limits" => Ok(Self::JointLimits),
+            other => Err(Error::invalid(
+                "nullspace_objective",
+                format!(
+                    "`{other}` is not an objective; use \"manipulability\" or \"joint_limits\""
+                ),
+            )),
+        }
+    }
 }
 
 /// Where an inverse-velocity request's joint velocity limits come from.
@@ -184,6 +214,8 @@ pub struct SingularitySpec {
     pub reference: Reference,
     /// Relative threshold for `singular`.
     pub threshold: Option<f64>,
+    /// Also ∂w/∂q, the manipulability's gradient.
+    pub gradient: bool,
 }
 
 /// Gravity option of the static-torque part.

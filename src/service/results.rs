@@ -77,6 +77,8 @@ pub struct SingularityOut {
     pub null_motion: Vec<f64>,
     /// Threshold used.
     pub threshold: f64,
+    /// ∂w/∂q, B·n values, when asked for.
+    pub manipulability_gradient: Option<Vec<f64>>,
 }
 
 /// Static torques, B×n each.

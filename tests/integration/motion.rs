@@ -625,3 +625,76 @@ async fn bad_input_is_refused_with_the_field_named_on_both_transports() {
     assert!(e.message().contains("qdot"), "{}", e.message());
     s.stop().await;
 }
+
+/// The served manipulability gradient (`singularity` with `gradient: true`) is the
+/// central difference of the served manipulability along each joint, on every bundled
+/// robot (all six rows in base axes, and a reduced row set in frame axes), and equals
+/// gRPC's bit for bit.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn manipulability_gradient_is_the_finite_difference_of_the_served_manipulability() {
+    let mut s = Servers::start().await;
+    let h = 1e-6;
+    for (file, model) in common::bundled_models() {
+        let stem = file.split('.').next().expect("stem").to_string();
+        let robot = if file.ends_with(".dh.json")
+            && common::robots_dir().join(format!("{stem}.urdf")).exists()
+        {
+            format!("{stem}_dh")
+        } else {
+            stem
+        };
+        let n = model.dof();
+        let frame = model.frames[model.tips[0]].name.clone();
+        let q = batch(&model, 11, 1).remove(0);
+        for (reference, rows) in [
+            ("base", json!(["wx", "wy", "wz", "vx", "vy", "vz"])),
+            ("frame", json!(["vx", "vy", "wz"])),
+        ] {
+            let body = |q: &[f64], gradient: bool| json!({"q": q, "frame": frame, "reference": reference, "rows": rows, "gradient": gradient});
+            let a = s.ok(&robot, "singularity", &body(&q, true)).await;
+            let grad = nums(&a["manipulability_gradient"]);
+            assert_eq!(grad.len(), n, "{robot}");
+            let w = a["manipulability"].as_f64().expect("w");
+            for k in 0..n {
+                let mut qp = q.clone();
+                let mut qm = q.clone();
+                qp[k] += h;
+                qm[k] -= h;
+                let wp = s.ok(&robot, "singularity", &body(&qp, false)).await["manipulability"]
+                    .as_f64()
+                    .expect("w+");
+                let wm = s.ok(&robot, "singularity", &body(&qm, false)).await["manipulability"]
+                    .as_f64()
+                    .expect("w-");
+                let fd = (wp - wm) / (2.0 * h);
+                assert!(
+                    (grad[k] - fd).abs() <= 1e-6 * (1.0 + fd.abs() + w),
+                    "{robot} {reference} ∂w/∂q{k}: {} vs finite difference {fd}",
+                    grad[k]
+                );
+            }
+            let g = s
+                .grpc
+                .singularity(pb::SingularityRequest {
+                    robot: robot.clone(),
+                    q: q.clone(),
+                    frame: frame.clone(),
+                    reference: if reference == "base" {
+                        pb::Reference::Base as i32
+                    } else {
+                        pb::Reference::Frame as i32
+                    },
+                    rows: serde_json::from_value(rows.clone()).expect("rows"),
+                    gradient: true,
+                    ..Default::default()
+                })
+                .await
+                .expect("grpc")
+                .into_inner()
+                .singularity
+                .expect("part");
+            same_bits("gradient", &grad, &g.manipulability_gradient);
+        }
+    }
+    s.stop().await;
+}

@@ -517,7 +517,8 @@ fn examples(op: &str) -> Vec<(&'static str, Value)> {
                 json!({"q": [0.3, 0.5], "twist": [0.1, 0.0], "rows": ["vx", "vy"],
                        "joint_weights": [1.0, 4.0], "task_weights": [1.0, 2.0],
                        "adaptive_damping": {"threshold": 0.1, "max": 0.05},
-                       "velocity_limits": [0.5, 0.5]}),
+                       "velocity_limits": [0.5, 0.5], "nullspace_objective": "joint_limits",
+                       "nullspace_gain": 0.5}),
             ),
             (
                 "dual_arm",
@@ -531,7 +532,7 @@ fn examples(op: &str) -> Vec<(&'static str, Value)> {
                 json!({"q": [[0.4, 0.0], [0.4, 1.0]], "frame": "tip", "rows": ["vx", "vy"],
                        "reference": "frame", "threshold": 1e-3}),
             ),
-            ("planar_2r", json!({"q": [0.4, 1.0]})),
+            ("planar_2r", json!({"q": [0.4, 1.0], "gradient": true})),
         ],
         "static_torque" => vec![
             (
@@ -596,7 +597,7 @@ fn examples(op: &str) -> Vec<(&'static str, Value)> {
                                          "joint_weights": [1.0, 2.0], "task_weights": [1.0, 1.0],
                                          "velocity_limits": [1.0, 1.0]},
                     "singularity": {"frame": "tip", "rows": ["vx", "vy"], "reference": "base",
-                                    "threshold": 1e-3},
+                                    "threshold": 1e-3, "gradient": true},
                     "static_torque": {"wrench": [0, 0, 0, 1, 0, 0], "frame": "tip",
                                       "reference": "frame", "gravity": [0.0, 0.0, -9.81]},
                     "frame_velocity": {"qdot": [0.1, 0.2], "frames": ["tip"], "reference": "base"},
@@ -611,7 +612,9 @@ fn examples(op: &str) -> Vec<(&'static str, Value)> {
                        "singularity": {"frame": "right_tcp"}, "static_torque": {},
                        "inverse_velocity": {"frames": ["left_tcp", "right_tcp"], "rows": ["vz"],
                                             "twist": [0.1, -0.1],
-                                            "adaptive_damping": {"threshold": 0.05, "max": 0.1}}}),
+                                            "adaptive_damping": {"threshold": 0.05, "max": 0.1},
+                                            "nullspace_objective": "manipulability",
+                                            "nullspace_gain": 1.0}}),
             ),
         ],
         _ => Vec::new(),

@@ -316,5 +316,144 @@ async fn shaped_joint_velocities_keep_their_promises_on_both_transports() {
             e.message()
         );
     }
+
+    // Nullspace objectives on panda (redundant for its hand): with ξ = 0 the answer is
+    // the projected gradient step, the same as giving that q̇₀ as `nullspace`, and it
+    // climbs w (∇w · q̇ ≥ 0) without moving the hand.
+    let q = qs[2].clone();
+    let zero = [0.0; 6];
+    let (_, sing) = post_op(
+        &http,
+        &base,
+        "singularity",
+        &json!({"q": q, "frame": "panda_hand_tcp", "gradient": true}),
+    )
+    .await;
+    let grad = nums(&sing["manipulability_gradient"]);
+    let k = 0.7;
+    let (st, obj) = post(
+        &http,
+        &base,
+        "panda",
+        &json!({"q": q, "frame": "panda_hand_tcp", "twist": zero,
+                "nullspace_objective": "manipulability", "nullspace_gain": k}),
+    )
+    .await;
+    assert_eq!(st, 200, "{obj}");
+    let given: Vec<f64> = grad.iter().map(|g| g * k).collect();
+    let (_, explicit) = post(
+        &http,
+        &base,
+        "panda",
+        &json!({"q": q, "frame": "panda_hand_tcp", "twist": zero, "nullspace": given}),
+    )
+    .await;
+    let (a, b) = (nums(&obj["qdot"]), nums(&explicit["qdot"]));
+    for (x, y) in a.iter().zip(&b) {
+        assert!((x - y).abs() <= 1e-14 * (1.0 + y.abs()), "{x} vs {y}");
+    }
+    let climb: f64 = a.iter().zip(&grad).map(|(x, g)| x * g).sum();
+    assert!(climb > 0.0, "∇w·q̇ = {climb}");
+    assert!(obj["residual"].as_f64().expect("residual") < 1e-12, "{obj}");
+    // Joint limits: −k ∂H/∂q from the description's limits.
+    let (st, jl) = post(
+        &http,
+        &base,
+        "panda",
+        &json!({"q": q, "frame": "panda_hand_tcp", "twist": zero,
+                "nullspace_objective": "joint_limits"}),
+    )
+    .await;
+    assert_eq!(st, 200, "{jl}");
+    let push: Vec<f64> = model
+        .actuated
+        .iter()
+        .zip(&q)
+        .map(|(j, &qi)| {
+            let r = j.upper - j.lower;
+            -(qi - 0.5 * (j.upper + j.lower)) / (n as f64 * r * r)
+        })
+        .collect();
+    let (_, explicit) = post(
+        &http,
+        &base,
+        "panda",
+        &json!({"q": q, "frame": "panda_hand_tcp", "twist": zero, "nullspace": push}),
+    )
+    .await;
+    for (x, y) in nums(&jl["qdot"]).iter().zip(&nums(&explicit["qdot"])) {
+        assert!((x - y).abs() <= 1e-14 * (1.0 + y.abs()), "{x} vs {y}");
+    }
+    for (body, text) in [
+        (
+            json!({"q": q, "twist": zero, "frame": "panda_hand_tcp", "nullspace": [0, 0, 0, 0, 0, 0, 0, 0],
+                   "nullspace_objective": "joint_limits"}),
+            "not both",
+        ),
+        (
+            json!({"q": q, "twist": zero, "frame": "panda_hand_tcp", "nullspace_gain": 2.0}),
+            "nullspace_gain",
+        ),
+        (
+            json!({"q": q, "twist": zero, "frame": "panda_hand_tcp", "nullspace_objective": "comfort"}),
+            "`comfort` is not an objective",
+        ),
+        (
+            json!({"q": q, "twist": zero, "frame": "panda_hand_tcp",
+                   "nullspace_objective": "joint_limits", "nullspace_gain": -1.0}),
+            "nullspace_gain",
+        ),
+    ] {
+        let (st, v) = post(&http, &base, "panda", &body).await;
+        assert_eq!(st, 400, "{body}: {v}");
+        let msg = v["error"]["message"].as_str().expect("message");
+        assert!(msg.contains(text), "{body}: `{msg}` lacks `{text}`");
+    }
+    let e = grpc
+        .inverse_velocity(pb::InverseVelocityRequest {
+            robot: "panda".into(),
+            q: q.clone(),
+            frame: "panda_hand_tcp".into(),
+            twist: zero.to_vec(),
+            nullspace_objective: 7,
+            ..Default::default()
+        })
+        .await
+        .expect_err("refused");
+    assert_eq!(e.code(), Code::InvalidArgument);
+    assert!(
+        e.message().contains("nullspace_objective"),
+        "{}",
+        e.message()
+    );
+    let g = grpc
+        .inverse_velocity(pb::InverseVelocityRequest {
+            robot: "panda".into(),
+            q: q.clone(),
+            frame: "panda_hand_tcp".into(),
+            twist: zero.to_vec(),
+            nullspace_objective: pb::NullspaceObjective::Manipulability as i32,
+            nullspace_gain: Some(k),
+            ..Default::default()
+        })
+        .await
+        .expect("grpc")
+        .into_inner()
+        .inverse_velocity
+        .expect("part");
+    for (x, y) in a.iter().zip(&g.qdot) {
+        assert_eq!(x.to_bits(), y.to_bits(), "HTTP {x} vs gRPC {y}");
+    }
     running.shutdown().await.expect("shutdown");
+}
+
+async fn post_op(http: &reqwest::Client, base: &str, op: &str, body: &Value) -> (u16, Value) {
+    let r = http
+        .post(format!("{base}/v1/robots/panda/{op}"))
+        .json(body)
+        .send()
+        .await
+        .expect("http");
+    let status = r.status().as_u16();
+    (status, r.json().await.expect("json"))
 }

@@ -203,6 +203,16 @@ operation_body! {
         /// numbers > 0 (rad/s, m/s). The answer gives `scale` and `limiting_joint`.
         #[schema(value_type = Option<super::openapi::VelocityLimitsName>)]
         velocity_limits: Option<VelocityLimitsJson>,
+        /// A nullspace velocity from an objective instead of `nullspace` (give one or
+        /// neither), projected as q̇₀ is: `manipulability` climbs the task's
+        /// manipulability w (q̇₀ = k ∂w/∂q), `joint_limits` moves joints towards the
+        /// middle of their ranges (q̇₀ = −k ∂H/∂q, H = (1/2n) Σ ((q − q̄)/(q_max −
+        /// q_min))²; joints without limits: 0).
+        #[schema(value_type = Option<super::openapi::NullspaceObjectiveName>)]
+        nullspace_objective: Option<String>,
+        /// The objective's gain k ≥ 0; default 1.
+        #[schema(minimum = 0.0)]
+        nullspace_gain: Option<f64>,
     }
 }
 
@@ -271,6 +281,9 @@ operation_body! {
         /// `singular` is σ_min < `threshold`·σ₁. ≥ 0, default 1e-3.
         #[schema(minimum = 0.0)]
         threshold: Option<f64>,
+        /// Also `manipulability_gradient`, ∂w/∂q (Robotics Toolbox `jacobm`); default
+        /// false.
+        gradient: Option<bool>,
     }
 }
 
@@ -460,6 +473,12 @@ impl TryFrom<VelocityPart> for VelocitySpec {
             joint_weights: p.joint_weights,
             task_weights: p.task_weights,
             adaptive_damping: p.adaptive_damping.map(|a| (a.threshold, a.max)),
+            nullspace_objective: p
+                .nullspace_objective
+                .as_deref()
+                .map(NullspaceObjective::parse)
+                .transpose()?,
+            nullspace_gain: p.nullspace_gain,
             velocity_limits: match p.velocity_limits {
                 None | Some(VelocityLimitsJson::Model(false)) => None,
                 Some(VelocityLimitsJson::Model(true)) => Some(VelocityLimitsSpec::Model),
@@ -477,6 +496,7 @@ impl TryFrom<SingularityPart> for SingularitySpec {
             rows: rows_from(p.rows.as_deref())?,
             reference: reference_from(p.reference.as_deref())?,
             threshold: p.threshold,
+            gradient: p.gradient.unwrap_or(false),
         })
     }
 }

@@ -26,9 +26,10 @@ use crate::model::ModelFormat;
 use crate::registry::{ModelEntry, UploadOutcome};
 use crate::service::{
     ComputeRequest, ComputeResponse, FkOut, FkSpec, FrameVelocityOut, FrameVelocitySpec,
-    GravitySpec, JacobianDerivativeOut, JacobianDerivativeSpec, JacobianOut, JacobianSpec, Op,
-    Service, SingularityOut, SingularitySpec, TorqueOut, TorqueSpec, VelocityLimitsSpec,
-    VelocityOut, VelocitySpec, frames_from, record_request, reference_from, rows_from,
+    GravitySpec, JacobianDerivativeOut, JacobianDerivativeSpec, JacobianOut, JacobianSpec,
+    NullspaceObjective, Op, Service, SingularityOut, SingularitySpec, TorqueOut, TorqueSpec,
+    VelocityLimitsSpec, VelocityOut, VelocitySpec, frames_from, record_request, reference_from,
+    rows_from,
 };
 use answer::*;
 use bodies::*;

@@ -447,6 +447,17 @@ named_schema!(
         .into()
 );
 
+/// A nullspace objective.
+#[derive(Serialize, ToSchema)]
+#[allow(non_camel_case_types)]
+#[schema(as = NullspaceObjective)]
+pub enum NullspaceObjectiveName {
+    /// Climb the task's manipulability.
+    manipulability,
+    /// Move joints towards the middle of their ranges.
+    joint_limits,
+}
+
 /// Axes of a twist, Jacobian or wrench: `base` (base axes; v the velocity of the frame
 /// origin; Pinocchio `LOCAL_WORLD_ALIGNED`) or `frame` (the frame's own axes;
 /// Pinocchio `LOCAL`).
@@ -777,6 +788,9 @@ pub struct SingularityResult {
     /// det(J); present only when the (reduced) J is square (m = n).
     #[schema(nullable = false)]
     pub determinant: Option<PerConfigNumber>,
+    /// ∂w/∂q of the manipulability, n values; present only with `gradient`.
+    #[schema(nullable = false)]
+    pub manipulability_gradient: Option<PerConfigVector>,
 }
 
 /// Static joint torques.

@@ -12,8 +12,8 @@ use crate::model::{JointType, ModelFormat};
 use crate::registry::ModelEntry;
 use crate::service::{
     ComputeRequest, ComputeResponse, FkSpec, FrameVelocitySpec, GravitySpec, IkRequest, IkResponse,
-    JacobianDerivativeSpec, JacobianSpec, Matrix, Op, PoseFormat, Service, SingularitySpec,
-    TorqueSpec, VelocityLimitsSpec, VelocitySpec, frames_from, rows_from,
+    JacobianDerivativeSpec, JacobianSpec, Matrix, NullspaceObjective, Op, PoseFormat, Service,
+    SingularitySpec, TorqueSpec, VelocityLimitsSpec, VelocitySpec, frames_from, rows_from,
 };
 
 pub mod codec;
@@ -116,9 +116,10 @@ single_op!(InverseVelocityRequest => InverseVelocityResponse, Op::InverseVelocit
 inverse_velocity: InverseVelocityOptions {
     frame, frames, rows, reference, twist, twist_rows, damping, rank_tolerance, nullspace,
     nullspace_rows, joint_weights, task_weights, adaptive_damping, velocity_limits,
+    nullspace_objective, nullspace_gain,
 });
 single_op!(SingularityRequest => SingularityResponse, Op::Singularity,
-    singularity: SingularityOptions { frame, rows, reference, threshold });
+    singularity: SingularityOptions { frame, rows, reference, threshold, gradient });
 single_op!(StaticTorqueRequest => StaticTorqueResponse, Op::StaticTorque,
     static_torque: StaticTorqueOptions { wrench, wrench_rows, frame, reference, gravity });
 single_op!(FrameVelocityRequest => FrameVelocityResponse, Op::FrameVelocity,
@@ -373,6 +374,21 @@ pub(crate) fn velocity_spec(o: pb::InverseVelocityOptions) -> Result<VelocitySpe
         joint_weights: non_empty_vec(o.joint_weights),
         task_weights: non_empty_vec(o.task_weights),
         adaptive_damping: o.adaptive_damping.map(|a| (a.threshold, a.max)),
+        nullspace_objective: match pb::NullspaceObjective::try_from(o.nullspace_objective) {
+            Ok(pb::NullspaceObjective::Unspecified) => None,
+            Ok(pb::NullspaceObjective::Manipulability) => Some(NullspaceObjective::Manipulability),
+            Ok(pb::NullspaceObjective::JointLimits) => Some(NullspaceObjective::JointLimits),
+            Err(_) => {
+                return Err(Error::invalid(
+                    "nullspace_objective",
+                    format!(
+                        "{} is not a NullspaceObjective (MANIPULABILITY = 1, JOINT_LIMITS = 2)",
+                        o.nullspace_objective
+                    ),
+                ));
+            }
+        },
+        nullspace_gain: o.nullspace_gain,
         velocity_limits: match o.velocity_limits {
             None => None,
             Some(l) => Some(match (l.model, l.limits.is_empty()) {
@@ -401,6 +417,7 @@ pub(crate) fn singularity_spec(o: pb::SingularityOptions) -> Result<SingularityS
         rows: rows(&o.rows)?,
         reference: reference("reference", o.reference)?,
         threshold: o.threshold,
+        gradient: o.gradient,
     })
 }
 
@@ -598,6 +615,7 @@ pub(crate) fn compute_response(r: ComputeResponse) -> pb::ComputeResponse {
             lost_direction: s.lost_direction,
             null_motion: s.null_motion,
             threshold: s.threshold,
+            manipulability_gradient: s.manipulability_gradient.unwrap_or_default(),
         }),
         static_torque: r.static_torque.map(|t| pb::StaticTorqueResult {
             frame: t.frame,

@@ -173,6 +173,8 @@ fn velocity(w: &Workload) -> VelocitySpec {
         task_weights: None,
         adaptive_damping: None,
         velocity_limits: None,
+        nullspace_objective: None,
+        nullspace_gain: None,
     }
 }
 

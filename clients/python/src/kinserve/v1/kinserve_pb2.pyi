@@ -33,6 +33,12 @@ class UploadOutcome(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
     UPLOAD_OUTCOME_UNCHANGED: _ClassVar[UploadOutcome]
     UPLOAD_OUTCOME_REPLACED: _ClassVar[UploadOutcome]
 
+class NullspaceObjective(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
+    __slots__ = ()
+    NULLSPACE_OBJECTIVE_UNSPECIFIED: _ClassVar[NullspaceObjective]
+    NULLSPACE_OBJECTIVE_MANIPULABILITY: _ClassVar[NullspaceObjective]
+    NULLSPACE_OBJECTIVE_JOINT_LIMITS: _ClassVar[NullspaceObjective]
+
 class GravityMode(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
     __slots__ = ()
     GRAVITY_MODE_UNSPECIFIED: _ClassVar[GravityMode]
@@ -66,6 +72,9 @@ UPLOAD_OUTCOME_UNSPECIFIED: UploadOutcome
 UPLOAD_OUTCOME_CREATED: UploadOutcome
 UPLOAD_OUTCOME_UNCHANGED: UploadOutcome
 UPLOAD_OUTCOME_REPLACED: UploadOutcome
+NULLSPACE_OBJECTIVE_UNSPECIFIED: NullspaceObjective
+NULLSPACE_OBJECTIVE_MANIPULABILITY: NullspaceObjective
+NULLSPACE_OBJECTIVE_JOINT_LIMITS: NullspaceObjective
 GRAVITY_MODE_UNSPECIFIED: GravityMode
 GRAVITY_MODE_AUTO: GravityMode
 GRAVITY_MODE_OFF: GravityMode
@@ -193,7 +202,7 @@ class JacobianOptions(_message.Message):
     def __init__(self, frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., rows: _Optional[_Iterable[str]] = ..., point: _Optional[_Iterable[float]] = ...) -> None: ...
 
 class InverseVelocityOptions(_message.Message):
-    __slots__ = ("frame", "frames", "rows", "reference", "twist", "twist_rows", "damping", "rank_tolerance", "nullspace", "nullspace_rows", "joint_weights", "task_weights", "adaptive_damping", "velocity_limits")
+    __slots__ = ("frame", "frames", "rows", "reference", "twist", "twist_rows", "damping", "rank_tolerance", "nullspace", "nullspace_rows", "joint_weights", "task_weights", "adaptive_damping", "velocity_limits", "nullspace_objective", "nullspace_gain")
     FRAME_FIELD_NUMBER: _ClassVar[int]
     FRAMES_FIELD_NUMBER: _ClassVar[int]
     ROWS_FIELD_NUMBER: _ClassVar[int]
@@ -208,6 +217,8 @@ class InverseVelocityOptions(_message.Message):
     TASK_WEIGHTS_FIELD_NUMBER: _ClassVar[int]
     ADAPTIVE_DAMPING_FIELD_NUMBER: _ClassVar[int]
     VELOCITY_LIMITS_FIELD_NUMBER: _ClassVar[int]
+    NULLSPACE_OBJECTIVE_FIELD_NUMBER: _ClassVar[int]
+    NULLSPACE_GAIN_FIELD_NUMBER: _ClassVar[int]
     frame: str
     frames: _containers.RepeatedScalarFieldContainer[str]
     rows: _containers.RepeatedScalarFieldContainer[str]
@@ -222,7 +233,9 @@ class InverseVelocityOptions(_message.Message):
     task_weights: _containers.RepeatedScalarFieldContainer[float]
     adaptive_damping: AdaptiveDamping
     velocity_limits: VelocityLimits
-    def __init__(self, frame: _Optional[str] = ..., frames: _Optional[_Iterable[str]] = ..., rows: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., twist: _Optional[_Iterable[float]] = ..., twist_rows: _Optional[int] = ..., damping: _Optional[float] = ..., rank_tolerance: _Optional[float] = ..., nullspace: _Optional[_Iterable[float]] = ..., nullspace_rows: _Optional[int] = ..., joint_weights: _Optional[_Iterable[float]] = ..., task_weights: _Optional[_Iterable[float]] = ..., adaptive_damping: _Optional[_Union[AdaptiveDamping, _Mapping]] = ..., velocity_limits: _Optional[_Union[VelocityLimits, _Mapping]] = ...) -> None: ...
+    nullspace_objective: NullspaceObjective
+    nullspace_gain: float
+    def __init__(self, frame: _Optional[str] = ..., frames: _Optional[_Iterable[str]] = ..., rows: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., twist: _Optional[_Iterable[float]] = ..., twist_rows: _Optional[int] = ..., damping: _Optional[float] = ..., rank_tolerance: _Optional[float] = ..., nullspace: _Optional[_Iterable[float]] = ..., nullspace_rows: _Optional[int] = ..., joint_weights: _Optional[_Iterable[float]] = ..., task_weights: _Optional[_Iterable[float]] = ..., adaptive_damping: _Optional[_Union[AdaptiveDamping, _Mapping]] = ..., velocity_limits: _Optional[_Union[VelocityLimits, _Mapping]] = ..., nullspace_objective: _Optional[_Union[NullspaceObjective, str]] = ..., nullspace_gain: _Optional[float] = ...) -> None: ...
 
 class AdaptiveDamping(_message.Message):
     __slots__ = ("threshold", "max")
@@ -241,16 +254,18 @@ class VelocityLimits(_message.Message):
     def __init__(self, model: _Optional[bool] = ..., limits: _Optional[_Iterable[float]] = ...) -> None: ...
 
 class SingularityOptions(_message.Message):
-    __slots__ = ("frame", "rows", "reference", "threshold")
+    __slots__ = ("frame", "rows", "reference", "threshold", "gradient")
     FRAME_FIELD_NUMBER: _ClassVar[int]
     ROWS_FIELD_NUMBER: _ClassVar[int]
     REFERENCE_FIELD_NUMBER: _ClassVar[int]
     THRESHOLD_FIELD_NUMBER: _ClassVar[int]
+    GRADIENT_FIELD_NUMBER: _ClassVar[int]
     frame: str
     rows: _containers.RepeatedScalarFieldContainer[str]
     reference: Reference
     threshold: float
-    def __init__(self, frame: _Optional[str] = ..., rows: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., threshold: _Optional[float] = ...) -> None: ...
+    gradient: bool
+    def __init__(self, frame: _Optional[str] = ..., rows: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., threshold: _Optional[float] = ..., gradient: _Optional[bool] = ...) -> None: ...
 
 class Gravity(_message.Message):
     __slots__ = ("mode", "vector")
@@ -349,7 +364,7 @@ class InverseVelocityResult(_message.Message):
     def __init__(self, frames: _Optional[_Iterable[str]] = ..., rows: _Optional[_Iterable[str]] = ..., qdot: _Optional[_Iterable[float]] = ..., rank: _Optional[_Iterable[int]] = ..., sigma_min: _Optional[_Iterable[float]] = ..., damping: _Optional[float] = ..., residual: _Optional[_Iterable[float]] = ..., applied_damping: _Optional[_Iterable[float]] = ..., scale: _Optional[_Iterable[float]] = ..., limiting_joint: _Optional[_Iterable[str]] = ...) -> None: ...
 
 class SingularityResult(_message.Message):
-    __slots__ = ("frame", "rows", "k", "singular_values", "manipulability", "condition_number", "determinant", "singular", "lost_direction", "null_motion", "threshold")
+    __slots__ = ("frame", "rows", "k", "singular_values", "manipulability", "condition_number", "determinant", "singular", "lost_direction", "null_motion", "threshold", "manipulability_gradient")
     FRAME_FIELD_NUMBER: _ClassVar[int]
     ROWS_FIELD_NUMBER: _ClassVar[int]
     K_FIELD_NUMBER: _ClassVar[int]
@@ -361,6 +376,7 @@ class SingularityResult(_message.Message):
     LOST_DIRECTION_FIELD_NUMBER: _ClassVar[int]
     NULL_MOTION_FIELD_NUMBER: _ClassVar[int]
     THRESHOLD_FIELD_NUMBER: _ClassVar[int]
+    MANIPULABILITY_GRADIENT_FIELD_NUMBER: _ClassVar[int]
     frame: str
     rows: _containers.RepeatedScalarFieldContainer[str]
     k: int
@@ -372,7 +388,8 @@ class SingularityResult(_message.Message):
     lost_direction: _containers.RepeatedScalarFieldContainer[float]
     null_motion: _containers.RepeatedScalarFieldContainer[float]
     threshold: float
-    def __init__(self, frame: _Optional[str] = ..., rows: _Optional[_Iterable[str]] = ..., k: _Optional[int] = ..., singular_values: _Optional[_Iterable[float]] = ..., manipulability: _Optional[_Iterable[float]] = ..., condition_number: _Optional[_Iterable[float]] = ..., determinant: _Optional[_Iterable[float]] = ..., singular: _Optional[_Iterable[bool]] = ..., lost_direction: _Optional[_Iterable[float]] = ..., null_motion: _Optional[_Iterable[float]] = ..., threshold: _Optional[float] = ...) -> None: ...
+    manipulability_gradient: _containers.RepeatedScalarFieldContainer[float]
+    def __init__(self, frame: _Optional[str] = ..., rows: _Optional[_Iterable[str]] = ..., k: _Optional[int] = ..., singular_values: _Optional[_Iterable[float]] = ..., manipulability: _Optional[_Iterable[float]] = ..., condition_number: _Optional[_Iterable[float]] = ..., determinant: _Optional[_Iterable[float]] = ..., singular: _Optional[_Iterable[bool]] = ..., lost_direction: _Optional[_Iterable[float]] = ..., null_motion: _Optional[_Iterable[float]] = ..., threshold: _Optional[float] = ..., manipulability_gradient: _Optional[_Iterable[float]] = ...) -> None: ...
 
 class StaticTorqueResult(_message.Message):
     __slots__ = ("frame", "reference", "torque", "gravity_torque", "gravity")
@@ -477,7 +494,7 @@ class JacobianResponse(_message.Message):
     def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., jacobian: _Optional[_Union[JacobianResult, _Mapping]] = ...) -> None: ...
 
 class InverseVelocityRequest(_message.Message):
-    __slots__ = ("robot", "q", "batch_size", "frame", "frames", "rows", "reference", "twist", "twist_rows", "damping", "rank_tolerance", "nullspace", "nullspace_rows", "joint_weights", "task_weights", "adaptive_damping", "velocity_limits")
+    __slots__ = ("robot", "q", "batch_size", "frame", "frames", "rows", "reference", "twist", "twist_rows", "damping", "rank_tolerance", "nullspace", "nullspace_rows", "joint_weights", "task_weights", "adaptive_damping", "velocity_limits", "nullspace_objective", "nullspace_gain")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     Q_FIELD_NUMBER: _ClassVar[int]
     BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
@@ -495,6 +512,8 @@ class InverseVelocityRequest(_message.Message):
     TASK_WEIGHTS_FIELD_NUMBER: _ClassVar[int]
     ADAPTIVE_DAMPING_FIELD_NUMBER: _ClassVar[int]
     VELOCITY_LIMITS_FIELD_NUMBER: _ClassVar[int]
+    NULLSPACE_OBJECTIVE_FIELD_NUMBER: _ClassVar[int]
+    NULLSPACE_GAIN_FIELD_NUMBER: _ClassVar[int]
     robot: str
     q: _containers.RepeatedScalarFieldContainer[float]
     batch_size: int
@@ -512,7 +531,9 @@ class InverseVelocityRequest(_message.Message):
     task_weights: _containers.RepeatedScalarFieldContainer[float]
     adaptive_damping: AdaptiveDamping
     velocity_limits: VelocityLimits
-    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frame: _Optional[str] = ..., frames: _Optional[_Iterable[str]] = ..., rows: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., twist: _Optional[_Iterable[float]] = ..., twist_rows: _Optional[int] = ..., damping: _Optional[float] = ..., rank_tolerance: _Optional[float] = ..., nullspace: _Optional[_Iterable[float]] = ..., nullspace_rows: _Optional[int] = ..., joint_weights: _Optional[_Iterable[float]] = ..., task_weights: _Optional[_Iterable[float]] = ..., adaptive_damping: _Optional[_Union[AdaptiveDamping, _Mapping]] = ..., velocity_limits: _Optional[_Union[VelocityLimits, _Mapping]] = ...) -> None: ...
+    nullspace_objective: NullspaceObjective
+    nullspace_gain: float
+    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frame: _Optional[str] = ..., frames: _Optional[_Iterable[str]] = ..., rows: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., twist: _Optional[_Iterable[float]] = ..., twist_rows: _Optional[int] = ..., damping: _Optional[float] = ..., rank_tolerance: _Optional[float] = ..., nullspace: _Optional[_Iterable[float]] = ..., nullspace_rows: _Optional[int] = ..., joint_weights: _Optional[_Iterable[float]] = ..., task_weights: _Optional[_Iterable[float]] = ..., adaptive_damping: _Optional[_Union[AdaptiveDamping, _Mapping]] = ..., velocity_limits: _Optional[_Union[VelocityLimits, _Mapping]] = ..., nullspace_objective: _Optional[_Union[NullspaceObjective, str]] = ..., nullspace_gain: _Optional[float] = ...) -> None: ...
 
 class InverseVelocityResponse(_message.Message):
     __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "inverse_velocity")
@@ -531,7 +552,7 @@ class InverseVelocityResponse(_message.Message):
     def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., inverse_velocity: _Optional[_Union[InverseVelocityResult, _Mapping]] = ...) -> None: ...
 
 class SingularityRequest(_message.Message):
-    __slots__ = ("robot", "q", "batch_size", "frame", "rows", "reference", "threshold")
+    __slots__ = ("robot", "q", "batch_size", "frame", "rows", "reference", "threshold", "gradient")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     Q_FIELD_NUMBER: _ClassVar[int]
     BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
@@ -539,6 +560,7 @@ class SingularityRequest(_message.Message):
     ROWS_FIELD_NUMBER: _ClassVar[int]
     REFERENCE_FIELD_NUMBER: _ClassVar[int]
     THRESHOLD_FIELD_NUMBER: _ClassVar[int]
+    GRADIENT_FIELD_NUMBER: _ClassVar[int]
     robot: str
     q: _containers.RepeatedScalarFieldContainer[float]
     batch_size: int
@@ -546,7 +568,8 @@ class SingularityRequest(_message.Message):
     rows: _containers.RepeatedScalarFieldContainer[str]
     reference: Reference
     threshold: float
-    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frame: _Optional[str] = ..., rows: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., threshold: _Optional[float] = ...) -> None: ...
+    gradient: bool
+    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frame: _Optional[str] = ..., rows: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., threshold: _Optional[float] = ..., gradient: _Optional[bool] = ...) -> None: ...
 
 class SingularityResponse(_message.Message):
     __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "singularity")
