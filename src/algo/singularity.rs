@@ -27,6 +27,11 @@ pub struct SingularityReport {
     /// Unit joint motion (n values) that moves the frame least: an exact null-space
     /// vector when n > m, else the right singular vector of σ_k.
     pub null_motion: Vec<f64>,
+    /// The principal axes of the velocity and force ellipsoids (k×m, row i the unit
+    /// left singular vector uᵢ of σᵢ, sign as `lost_direction`'s): {J q̇ : ‖q̇‖ ≤ 1}
+    /// has semi-axes σᵢuᵢ, {w : ‖Jᵀw‖ ≤ 1} has (1/σᵢ)uᵢ. Its last row is
+    /// `lost_direction`.
+    pub axes: Vec<f64>,
 }
 
 /// Analyses `j` (m×n). `threshold` is relative to σ₁.
@@ -38,15 +43,20 @@ pub fn analyze(j: &DMatrix<f64>, threshold: f64) -> Result<SingularityReport> {
         ));
     }
     let (m, n) = j.shape();
-    let (singular_values, mut lost_direction, mut null_motion) = linalg::svd_with(j, |s, u, v| {
+    let (singular_values, mut axes, mut null_motion) = linalg::svd_with(j, |s, u, v| {
         let k = s.len();
         let null = if n > m {
             null_space_vector(v)
         } else {
             v.col(k - 1).to_vec()
         };
-        (s.to_vec(), u.col(k - 1).to_vec(), null)
+        let axes: Vec<f64> = (0..k).flat_map(|i| u.col(i).to_vec()).collect();
+        (s.to_vec(), axes, null)
     })?;
+    for axis in axes.chunks_exact_mut(m.max(1)) {
+        linalg::canonical_sign(axis);
+    }
+    let mut lost_direction = axes[axes.len().saturating_sub(m)..].to_vec();
     let s1 = singular_values.first().copied().unwrap_or(0.0);
     let sk = singular_values.last().copied().unwrap_or(0.0);
     let manipulability = singular_values.iter().product();
@@ -63,6 +73,7 @@ pub fn analyze(j: &DMatrix<f64>, threshold: f64) -> Result<SingularityReport> {
         singular,
         lost_direction,
         null_motion,
+        axes,
     })
 }
 

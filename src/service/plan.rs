@@ -265,6 +265,7 @@ fn sing_plan(model: &RobotModel, spec: &SingularitySpec) -> Result<SingPlan> {
             0.0,
         )?,
         gradient: spec.gradient,
+        ellipsoids: spec.ellipsoids,
     })
 }
 
@@ -337,6 +338,7 @@ struct SingPlan {
     jac: JacPlan,
     threshold: f64,
     gradient: bool,
+    ellipsoids: bool,
 }
 
 struct TorquePlan {
@@ -375,9 +377,10 @@ impl Plan {
         let fk = self.fk.as_ref().map_or(0, |f| f.len() * 16);
         let jac = self.jac.as_ref().map_or(0, |j| j.rows.len() * n);
         let vel = self.vel.as_ref().map_or(0, |_| VelocityRow::len(n));
-        let sing = self.sing.as_ref().map_or(0, |s| {
-            SingularityRow::new(s.jac.rows.len(), n, s.gradient).len()
-        });
+        let sing = self
+            .sing
+            .as_ref()
+            .map_or(0, |s| SingularityRow::of(s, n).len());
         let torque = self
             .torque
             .as_ref()
@@ -608,7 +611,7 @@ impl Plan {
             let m = jp.rows.len();
             let j = DMatrix::from_fn(m, n, |r, c| j6[(jp.rows.indices()[r], c)]);
             let rep = analyze(&j, sp.threshold)?;
-            let slots = SingularityRow::new(m, n, sp.gradient);
+            let slots = SingularityRow::of(sp, n);
             let dst = &mut out[l.singularity.clone()];
             slots.write(dst, &rep);
             if sp.gradient {
@@ -980,8 +983,11 @@ impl Plan {
                 null_motion: Vec::with_capacity(self.batch * n),
                 threshold: sp.threshold,
                 manipulability_gradient: sp.gradient.then(|| Vec::with_capacity(self.batch * n)),
+                ellipsoid_axes: sp
+                    .ellipsoids
+                    .then(|| Vec::with_capacity(self.batch * k * m)),
             };
-            let slots = SingularityRow::new(m, n, sp.gradient);
+            let slots = SingularityRow::of(sp, n);
             for row in out.chunks_exact(stride) {
                 slots.read_into(&row[l.singularity.clone()], &mut s);
             }
@@ -1129,33 +1135,45 @@ impl VelocityRow {
 /// The singularity part of a row for an m×n Jacobian (k = min(m, n)):
 /// k singular values, manipulability, condition number, determinant (0 when J is
 /// not square: the answer then has none), `singular` as 0 or 1, the lost direction
-/// (m), the null motion (n), and with `gradient` ∂w/∂q (n). The one place they are
-/// written and read back.
+/// (m), the null motion (n), with `ellipsoids` the axes (k·m), with `gradient` ∂w/∂q
+/// (n). The one place they are written and read back.
 struct SingularityRow {
     m: usize,
     n: usize,
     k: usize,
     gradient: bool,
+    ellipsoids: bool,
 }
 
 impl SingularityRow {
-    fn new(m: usize, n: usize, gradient: bool) -> Self {
+    fn of(sp: &SingPlan, n: usize) -> Self {
+        let m = sp.jac.rows.len();
         Self {
             m,
             n,
             k: m.min(n),
-            gradient,
+            gradient: sp.gradient,
+            ellipsoids: sp.ellipsoids,
         }
     }
 
+    /// Where the ellipsoid axes start.
+    fn axes_at(&self) -> usize {
+        self.k + 4 + self.m + self.n
+    }
+
+    /// Where the gradient starts.
+    fn gradient_at(&self) -> usize {
+        self.axes_at() + if self.ellipsoids { self.k * self.m } else { 0 }
+    }
+
     fn len(&self) -> usize {
-        self.k + 4 + self.m + self.n * (1 + usize::from(self.gradient))
+        self.gradient_at() + if self.gradient { self.n } else { 0 }
     }
 
     /// Where the gradient goes (n values; empty without `gradient`).
     fn gradient_mut<'a>(&self, dst: &'a mut [f64]) -> &'a mut [f64] {
-        let at = self.k + 4 + self.m + self.n;
-        &mut dst[at..]
+        &mut dst[self.gradient_at()..]
     }
 
     fn write(&self, dst: &mut [f64], rep: &SingularityReport) {
@@ -1166,7 +1184,10 @@ impl SingularityRow {
         dst[k + 2] = rep.determinant.unwrap_or(0.0);
         dst[k + 3] = f64::from(u8::from(rep.singular));
         dst[k + 4..k + 4 + self.m].copy_from_slice(&rep.lost_direction);
-        dst[k + 4 + self.m..k + 4 + self.m + self.n].copy_from_slice(&rep.null_motion);
+        dst[k + 4 + self.m..self.axes_at()].copy_from_slice(&rep.null_motion);
+        if self.ellipsoids {
+            dst[self.axes_at()..self.gradient_at()].copy_from_slice(&rep.axes);
+        }
     }
 
     fn read_into(&self, src: &[f64], s: &mut SingularityOut) {
@@ -1180,10 +1201,13 @@ impl SingularityRow {
         s.singular.push(src[k + 3] != 0.0);
         s.lost_direction
             .extend_from_slice(&src[k + 4..k + 4 + self.m]);
-        let at = k + 4 + self.m;
-        s.null_motion.extend_from_slice(&src[at..at + self.n]);
+        s.null_motion
+            .extend_from_slice(&src[k + 4 + self.m..self.axes_at()]);
+        if let Some(a) = s.ellipsoid_axes.as_mut() {
+            a.extend_from_slice(&src[self.axes_at()..self.gradient_at()]);
+        }
         if let Some(g) = s.manipulability_gradient.as_mut() {
-            g.extend_from_slice(&src[at + self.n..]);
+            g.extend_from_slice(&src[self.gradient_at()..self.len()]);
         }
     }
 }

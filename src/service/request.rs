@@ -216,6 +216,8 @@ pub struct SingularitySpec {
     pub threshold: Option<f64>,
     /// Also ∂w/∂q, the manipulability's gradient.
     pub gradient: bool,
+    /// Also the velocity / force ellipsoids' principal axes.
+    pub ellipsoids: bool,
 }
 
 /// Gravity option of the static-torque part.

@@ -79,6 +79,8 @@ pub struct SingularityOut {
     pub threshold: f64,
     /// ∂w/∂q, B·n values, when asked for.
     pub manipulability_gradient: Option<Vec<f64>>,
+    /// The ellipsoids' principal axes, B·k·m values (row i: uᵢ), when asked for.
+    pub ellipsoid_axes: Option<Vec<f64>>,
 }
 
 /// Static torques, B×n each.

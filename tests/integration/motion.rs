@@ -698,3 +698,96 @@ async fn manipulability_gradient_is_the_finite_difference_of_the_served_manipula
     }
     s.stop().await;
 }
+
+/// The served ellipsoid axes (`singularity` with `ellipsoids: true`) are orthonormal,
+/// eigenvectors of J Jᵀ with eigenvalues σᵢ² for the served Jacobian, their last one
+/// the lost direction, and the same bits on gRPC.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn ellipsoid_axes_are_the_principal_axes_of_the_served_jacobian() {
+    let mut s = Servers::start().await;
+    for (robot, file, frame, rows) in [
+        (
+            "panda",
+            "panda.urdf",
+            "panda_hand_tcp",
+            json!(["wx", "wy", "wz", "vx", "vy", "vz"]),
+        ),
+        ("ur5e", "ur5e.urdf", "tool0", json!(["vx", "vy", "vz"])),
+        (
+            "planar_3r",
+            "planar_3r.urdf",
+            "tip",
+            json!(["vx", "vy", "wz", "wx"]),
+        ),
+    ] {
+        let model = common::bundled(file);
+        let n = model.dof();
+        let qs = batch(&model, 5, 3);
+        let body = json!({"q": qs, "frame": frame, "rows": rows, "reference": "frame", "ellipsoids": true});
+        let a = s.ok(robot, "singularity", &body).await;
+        let jac = s
+            .ok(
+                robot,
+                "jacobian",
+                &json!({"q": qs, "frame": frame, "rows": rows, "reference": "frame"}),
+            )
+            .await;
+        let m = rows.as_array().expect("rows").len();
+        let k = m.min(n);
+        let axes = nums(&a["ellipsoid_axes"]);
+        let sv = nums(&a["singular_values"]);
+        let lost = nums(&a["lost_direction"]);
+        let js = nums(&jac["jacobians"]);
+        assert_eq!(axes.len(), 3 * k * m, "{robot}");
+        for b in 0..3 {
+            let u = |i: usize| &axes[(b * k + i) * m..(b * k + i + 1) * m];
+            let j = &js[b * m * n..(b + 1) * m * n];
+            for i in 0..k {
+                for l in 0..k {
+                    let dot: f64 = u(i).iter().zip(u(l)).map(|(x, y)| x * y).sum();
+                    let want = if i == l { 1.0 } else { 0.0 };
+                    assert!(
+                        (dot - want).abs() < 1e-12,
+                        "{robot} config {b}: u{i}·u{l} = {dot}"
+                    );
+                }
+                // (J Jᵀ u)_r = Σ_c J_rc (Σ_s J_sc u_s) = σ² u_r.
+                let jt_u: Vec<f64> = (0..n)
+                    .map(|c| (0..m).map(|r| j[r * n + c] * u(i)[r]).sum())
+                    .collect();
+                let sigma2 = sv[b * k + i] * sv[b * k + i];
+                for r in 0..m {
+                    let jjt_u: f64 = (0..n).map(|c| j[r * n + c] * jt_u[c]).sum();
+                    assert!(
+                        (jjt_u - sigma2 * u(i)[r]).abs() < 1e-12 * (1.0 + sigma2),
+                        "{robot} config {b} axis {i}"
+                    );
+                }
+            }
+            same_bits(
+                "last axis = lost direction",
+                u(k - 1),
+                &lost[b * m..(b + 1) * m],
+            );
+        }
+        let g = s
+            .grpc
+            .singularity(pb::SingularityRequest {
+                robot: robot.into(),
+                q: qs.concat(),
+                batch_size: 3,
+                frame: frame.into(),
+                rows: serde_json::from_value(rows.clone()).expect("rows"),
+                reference: pb::Reference::Frame as i32,
+                ellipsoids: true,
+                ..Default::default()
+            })
+            .await
+            .expect("grpc")
+            .into_inner()
+            .singularity
+            .expect("part");
+        same_bits("ellipsoid axes", &axes, &g.ellipsoid_axes);
+    }
+    s.stop().await;
+}

@@ -532,7 +532,10 @@ fn examples(op: &str) -> Vec<(&'static str, Value)> {
                 json!({"q": [[0.4, 0.0], [0.4, 1.0]], "frame": "tip", "rows": ["vx", "vy"],
                        "reference": "frame", "threshold": 1e-3}),
             ),
-            ("planar_2r", json!({"q": [0.4, 1.0], "gradient": true})),
+            (
+                "planar_2r",
+                json!({"q": [0.4, 1.0], "gradient": true, "ellipsoids": true}),
+            ),
         ],
         "static_torque" => vec![
             (
@@ -597,7 +600,7 @@ fn examples(op: &str) -> Vec<(&'static str, Value)> {
                                          "joint_weights": [1.0, 2.0], "task_weights": [1.0, 1.0],
                                          "velocity_limits": [1.0, 1.0]},
                     "singularity": {"frame": "tip", "rows": ["vx", "vy"], "reference": "base",
-                                    "threshold": 1e-3, "gradient": true},
+                                    "threshold": 1e-3, "gradient": true, "ellipsoids": true},
                     "static_torque": {"wrench": [0, 0, 0, 1, 0, 0], "frame": "tip",
                                       "reference": "frame", "gravity": [0.0, 0.0, -9.81]},
                     "frame_velocity": {"qdot": [0.1, 0.2], "frames": ["tip"], "reference": "base"},

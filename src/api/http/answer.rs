@@ -148,6 +148,9 @@ impl AnswerWriter<'_> {
         self.per_config("singular", &s.singular)?;
         self.nested("lost_direction", &s.lost_direction, &[s.rows.len()])?;
         self.nested("null_motion", &s.null_motion, &[self.r.dof])?;
+        if let Some(a) = &s.ellipsoid_axes {
+            self.nested("ellipsoid_axes", a, &[s.k, s.rows.len()])?;
+        }
         if let Some(g) = &s.manipulability_gradient {
             self.nested("manipulability_gradient", g, &[self.r.dof])?;
         }

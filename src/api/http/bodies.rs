@@ -284,6 +284,9 @@ operation_body! {
         /// Also `manipulability_gradient`, ∂w/∂q (Robotics Toolbox `jacobm`); default
         /// false.
         gradient: Option<bool>,
+        /// Also `ellipsoid_axes`, the principal axes of the velocity and force
+        /// ellipsoids; default false.
+        ellipsoids: Option<bool>,
     }
 }
 
@@ -497,6 +500,7 @@ impl TryFrom<SingularityPart> for SingularitySpec {
             reference: reference_from(p.reference.as_deref())?,
             threshold: p.threshold,
             gradient: p.gradient.unwrap_or(false),
+            ellipsoids: p.ellipsoids.unwrap_or(false),
         })
     }
 }

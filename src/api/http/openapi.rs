@@ -499,6 +499,21 @@ named_schema!(
 );
 
 named_schema!(
+    /// Ellipsoid axes k×m, or B×k×m for a batch.
+    EllipsoidAxes,
+    "EllipsoidAxes",
+    batched_or_not(
+        array(array(number(), None, "a unit axis uᵢ, m values"), None, ""),
+        "The k unit principal axes uᵢ (left singular vectors, in the Jacobian's rows and \
+         reference, σ descending; the last is `lost_direction`): the velocity ellipsoid \
+         {J q̇ : ‖q̇‖ ≤ 1} has semi-axes σᵢuᵢ, the force ellipsoid {w : ‖Jᵀw‖ ≤ 1} has \
+         (1/σᵢ)uᵢ. k×m for an unbatched `q`, B×k×m for a batch",
+        "k×m",
+        "B×k×m",
+    )
+);
+
+named_schema!(
     /// Jacobian time derivatives m×n, or B×m×n for a batch.
     JacobianDerivatives,
     "JacobianDerivatives",
@@ -791,6 +806,9 @@ pub struct SingularityResult {
     /// ∂w/∂q of the manipulability, n values; present only with `gradient`.
     #[schema(nullable = false)]
     pub manipulability_gradient: Option<PerConfigVector>,
+    /// The ellipsoids' principal axes; present only with `ellipsoids`.
+    #[schema(nullable = false)]
+    pub ellipsoid_axes: Option<EllipsoidAxes>,
 }
 
 /// Static joint torques.

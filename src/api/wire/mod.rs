@@ -119,7 +119,7 @@ inverse_velocity: InverseVelocityOptions {
     nullspace_objective, nullspace_gain,
 });
 single_op!(SingularityRequest => SingularityResponse, Op::Singularity,
-    singularity: SingularityOptions { frame, rows, reference, threshold, gradient });
+    singularity: SingularityOptions { frame, rows, reference, threshold, gradient, ellipsoids });
 single_op!(StaticTorqueRequest => StaticTorqueResponse, Op::StaticTorque,
     static_torque: StaticTorqueOptions { wrench, wrench_rows, frame, reference, gravity });
 single_op!(FrameVelocityRequest => FrameVelocityResponse, Op::FrameVelocity,
@@ -418,6 +418,7 @@ pub(crate) fn singularity_spec(o: pb::SingularityOptions) -> Result<SingularityS
         reference: reference("reference", o.reference)?,
         threshold: o.threshold,
         gradient: o.gradient,
+        ellipsoids: o.ellipsoids,
     })
 }
 
@@ -616,6 +617,7 @@ pub(crate) fn compute_response(r: ComputeResponse) -> pb::ComputeResponse {
             null_motion: s.null_motion,
             threshold: s.threshold,
             manipulability_gradient: s.manipulability_gradient.unwrap_or_default(),
+            ellipsoid_axes: s.ellipsoid_axes.unwrap_or_default(),
         }),
         static_torque: r.static_torque.map(|t| pb::StaticTorqueResult {
             frame: t.frame,

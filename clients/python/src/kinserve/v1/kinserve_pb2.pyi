@@ -254,18 +254,20 @@ class VelocityLimits(_message.Message):
     def __init__(self, model: _Optional[bool] = ..., limits: _Optional[_Iterable[float]] = ...) -> None: ...
 
 class SingularityOptions(_message.Message):
-    __slots__ = ("frame", "rows", "reference", "threshold", "gradient")
+    __slots__ = ("frame", "rows", "reference", "threshold", "gradient", "ellipsoids")
     FRAME_FIELD_NUMBER: _ClassVar[int]
     ROWS_FIELD_NUMBER: _ClassVar[int]
     REFERENCE_FIELD_NUMBER: _ClassVar[int]
     THRESHOLD_FIELD_NUMBER: _ClassVar[int]
     GRADIENT_FIELD_NUMBER: _ClassVar[int]
+    ELLIPSOIDS_FIELD_NUMBER: _ClassVar[int]
     frame: str
     rows: _containers.RepeatedScalarFieldContainer[str]
     reference: Reference
     threshold: float
     gradient: bool
-    def __init__(self, frame: _Optional[str] = ..., rows: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., threshold: _Optional[float] = ..., gradient: _Optional[bool] = ...) -> None: ...
+    ellipsoids: bool
+    def __init__(self, frame: _Optional[str] = ..., rows: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., threshold: _Optional[float] = ..., gradient: _Optional[bool] = ..., ellipsoids: _Optional[bool] = ...) -> None: ...
 
 class Gravity(_message.Message):
     __slots__ = ("mode", "vector")
@@ -364,7 +366,7 @@ class InverseVelocityResult(_message.Message):
     def __init__(self, frames: _Optional[_Iterable[str]] = ..., rows: _Optional[_Iterable[str]] = ..., qdot: _Optional[_Iterable[float]] = ..., rank: _Optional[_Iterable[int]] = ..., sigma_min: _Optional[_Iterable[float]] = ..., damping: _Optional[float] = ..., residual: _Optional[_Iterable[float]] = ..., applied_damping: _Optional[_Iterable[float]] = ..., scale: _Optional[_Iterable[float]] = ..., limiting_joint: _Optional[_Iterable[str]] = ...) -> None: ...
 
 class SingularityResult(_message.Message):
-    __slots__ = ("frame", "rows", "k", "singular_values", "manipulability", "condition_number", "determinant", "singular", "lost_direction", "null_motion", "threshold", "manipulability_gradient")
+    __slots__ = ("frame", "rows", "k", "singular_values", "manipulability", "condition_number", "determinant", "singular", "lost_direction", "null_motion", "threshold", "manipulability_gradient", "ellipsoid_axes")
     FRAME_FIELD_NUMBER: _ClassVar[int]
     ROWS_FIELD_NUMBER: _ClassVar[int]
     K_FIELD_NUMBER: _ClassVar[int]
@@ -377,6 +379,7 @@ class SingularityResult(_message.Message):
     NULL_MOTION_FIELD_NUMBER: _ClassVar[int]
     THRESHOLD_FIELD_NUMBER: _ClassVar[int]
     MANIPULABILITY_GRADIENT_FIELD_NUMBER: _ClassVar[int]
+    ELLIPSOID_AXES_FIELD_NUMBER: _ClassVar[int]
     frame: str
     rows: _containers.RepeatedScalarFieldContainer[str]
     k: int
@@ -389,7 +392,8 @@ class SingularityResult(_message.Message):
     null_motion: _containers.RepeatedScalarFieldContainer[float]
     threshold: float
     manipulability_gradient: _containers.RepeatedScalarFieldContainer[float]
-    def __init__(self, frame: _Optional[str] = ..., rows: _Optional[_Iterable[str]] = ..., k: _Optional[int] = ..., singular_values: _Optional[_Iterable[float]] = ..., manipulability: _Optional[_Iterable[float]] = ..., condition_number: _Optional[_Iterable[float]] = ..., determinant: _Optional[_Iterable[float]] = ..., singular: _Optional[_Iterable[bool]] = ..., lost_direction: _Optional[_Iterable[float]] = ..., null_motion: _Optional[_Iterable[float]] = ..., threshold: _Optional[float] = ..., manipulability_gradient: _Optional[_Iterable[float]] = ...) -> None: ...
+    ellipsoid_axes: _containers.RepeatedScalarFieldContainer[float]
+    def __init__(self, frame: _Optional[str] = ..., rows: _Optional[_Iterable[str]] = ..., k: _Optional[int] = ..., singular_values: _Optional[_Iterable[float]] = ..., manipulability: _Optional[_Iterable[float]] = ..., condition_number: _Optional[_Iterable[float]] = ..., determinant: _Optional[_Iterable[float]] = ..., singular: _Optional[_Iterable[bool]] = ..., lost_direction: _Optional[_Iterable[float]] = ..., null_motion: _Optional[_Iterable[float]] = ..., threshold: _Optional[float] = ..., manipulability_gradient: _Optional[_Iterable[float]] = ..., ellipsoid_axes: _Optional[_Iterable[float]] = ...) -> None: ...
 
 class StaticTorqueResult(_message.Message):
     __slots__ = ("frame", "reference", "torque", "gravity_torque", "gravity")
@@ -552,7 +556,7 @@ class InverseVelocityResponse(_message.Message):
     def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., inverse_velocity: _Optional[_Union[InverseVelocityResult, _Mapping]] = ...) -> None: ...
 
 class SingularityRequest(_message.Message):
-    __slots__ = ("robot", "q", "batch_size", "frame", "rows", "reference", "threshold", "gradient")
+    __slots__ = ("robot", "q", "batch_size", "frame", "rows", "reference", "threshold", "gradient", "ellipsoids")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     Q_FIELD_NUMBER: _ClassVar[int]
     BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
@@ -561,6 +565,7 @@ class SingularityRequest(_message.Message):
     REFERENCE_FIELD_NUMBER: _ClassVar[int]
     THRESHOLD_FIELD_NUMBER: _ClassVar[int]
     GRADIENT_FIELD_NUMBER: _ClassVar[int]
+    ELLIPSOIDS_FIELD_NUMBER: _ClassVar[int]
     robot: str
     q: _containers.RepeatedScalarFieldContainer[float]
     batch_size: int
@@ -569,7 +574,8 @@ class SingularityRequest(_message.Message):
     reference: Reference
     threshold: float
     gradient: bool
-    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frame: _Optional[str] = ..., rows: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., threshold: _Optional[float] = ..., gradient: _Optional[bool] = ...) -> None: ...
+    ellipsoids: bool
+    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frame: _Optional[str] = ..., rows: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., threshold: _Optional[float] = ..., gradient: _Optional[bool] = ..., ellipsoids: _Optional[bool] = ...) -> None: ...
 
 class SingularityResponse(_message.Message):
     __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "singularity")
