@@ -53,6 +53,22 @@ def test_descriptions_agree_across_transports(http: kinserve.HttpClient, grpc: k
     assert http.robots() == grpc.robots()
 
 
+def test_joints_carry_the_models_velocity_and_effort_limits(client: Client) -> None:
+    # robots/panda.urdf: <limit effort velocity> from the Franka data sheet.
+    panda = client.robot("panda")
+    arm = [j for j in panda.joints if j.name.startswith("panda_joint")]
+    assert [j.velocity_limit for j in arm] == [2.175] * 4 + [2.61] * 3
+    assert [j.effort_limit for j in arm] == [87.0] * 4 + [12.0] * 3
+    assert all(isinstance(j.velocity_limit, float) and isinstance(j.effort_limit, float) for j in panda.joints)
+    two = client.robot("planar_2r")
+    assert [(j.velocity_limit, j.effort_limit) for j in two.joints] == [(2.0, 100.0)] * 2
+    # A DH table without `velocity` / `effort` gives none: None, not 0.
+    dh = client.robot("planar_2r_dh")
+    assert dh.format == "dh"
+    assert all(j.velocity_limit is None and j.effort_limit is None for j in dh.joints)
+    assert all(j.lower is not None for j in dh.joints), "the limits that are given still are"
+
+
 def test_upload_and_delete_round_trip(client: Client, http: kinserve.HttpClient, grpc: kinserve.GrpcClient) -> None:
     name = f"py_3r_{type(client).__name__}"
     urdf = (REPO / "robots" / "planar_3r.urdf").read_text()
@@ -302,6 +318,142 @@ def test_jacobian_derivative_matches_the_2r_closed_form(client: Client) -> None:
     np.testing.assert_allclose(fv.twists[:, 0, 3], -A1 * s1 * w1 - A2 * s12 * w12, rtol=0, atol=1e-14)
 
 
+# ------------------------------------------------------------------ shaped joint velocities
+
+# Panda's hand TCP: a batch with the arm near its stretched singularity (joint 4 at the
+# limit nearest straight: σ_min ≈ 0.05) and random configurations; a fast twist.
+PANDA_TCP = "panda_hand_tcp"
+FAST_TWIST = np.array([0.5, -0.3, 0.8, 1.2, -0.7, 0.9])
+
+
+def panda_qs(client: Client, b: int = 8, seed: int = 21) -> np.ndarray:
+    q = random_q(client, "panda", b, seed)
+    q[0] = [0.0, 0.0, 0.0, -0.0698, 0.0, 0.0, 0.0, 0.02][: q.shape[1]]
+    return q
+
+
+def _batch(J: np.ndarray, f: Callable[[np.ndarray, int], np.ndarray]) -> np.ndarray:
+    return np.stack([f(Jb, b) for b, Jb in enumerate(J)])
+
+
+def test_the_models_velocity_limits_bound_every_joint(http: kinserve.HttpClient, grpc: kinserve.GrpcClient) -> None:
+    q = panda_qs(http, 12)
+    limits = np.array([j.velocity_limit for j in http.robot("panda").joints], dtype=np.float64)
+    names = [j.name for j in http.robot("panda").joints]
+    for twist in (FAST_TWIST, 3 * FAST_TWIST):
+        r = http.inverse_velocity("panda", q, twist, frame=PANDA_TCP, velocity_limits=True)
+        _assert_same(r, grpc.inverse_velocity("panda", q, twist, frame=PANDA_TCP, velocity_limits=True), "limits")
+        assert r.scale is not None and r.limiting_joint is not None and r.applied_damping is None
+        assert r.scale.shape == (len(q),) and r.scale.dtype == np.float64
+        assert isinstance(r.limiting_joint, list) and len(r.limiting_joint) == len(q)
+        free = http.inverse_velocity("panda", q, twist, frame=PANDA_TCP)
+        assert free.scale is None and free.limiting_joint is None
+        # Every joint within its limit; the limiting one on it; q̇ the free answer scaled.
+        assert np.all(np.abs(r.qdot) <= limits * (1 + 1e-12))
+        np.testing.assert_allclose(r.qdot, free.qdot * r.scale[:, None], rtol=1e-14, atol=0)
+        bound = 0
+        for b, joint in enumerate(r.limiting_joint):
+            ratio = np.abs(free.qdot[b]) / limits
+            if r.scale[b] < 1.0:
+                bound += 1
+                assert joint is not None
+                k = names.index(joint)
+                assert k == int(np.argmax(ratio)), f"config {b}: {joint} binds, not {names[int(np.argmax(ratio))]}"
+                assert abs(abs(r.qdot[b, k]) - limits[k]) <= 1e-12 * limits[k], f"config {b}: {joint} on its limit"
+                assert r.scale[b] == pytest.approx(1.0 / ratio[k], rel=1e-14)
+            else:
+                assert r.scale[b] == 1.0 and joint is None  # gRPC's "" is None too
+                np.testing.assert_array_equal(r.qdot[b], free.qdot[b])
+        assert bound >= len(q) // 2, f"the fast twist should hit a limit in most configurations ({bound})"
+    # `False` is no limits; one configuration answers unbatched, the name a str.
+    off = grpc.inverse_velocity("panda", q, FAST_TWIST, frame=PANDA_TCP, velocity_limits=False)
+    assert off.scale is None and off.limiting_joint is None
+    for c in (http, grpc):
+        one = c.inverse_velocity("panda", q[1], 3 * FAST_TWIST, frame=PANDA_TCP, velocity_limits=True)
+        assert one.scale is not None and np.ndim(one.scale) == 0 and float(one.scale) < 1.0
+        assert isinstance(one.limiting_joint, str) and one.limiting_joint in names
+        slow = c.inverse_velocity("panda", q[1], 1e-3 * FAST_TWIST, frame=PANDA_TCP, velocity_limits=True)
+        assert slow.scale == 1.0 and slow.limiting_joint is None
+    # In a compute part, the same answer.
+    part = grpc.compute("panda", q, inverse_velocity={"twist": FAST_TWIST, "frame": PANDA_TCP, "velocity_limits": True})
+    assert part.inverse_velocity is not None
+    _assert_same(part.inverse_velocity, http.inverse_velocity("panda", q, FAST_TWIST, frame=PANDA_TCP,
+                                                              velocity_limits=True), "compute")
+
+
+def test_adaptive_damping_follows_sigma_min(client: Client) -> None:
+    q = panda_qs(client, 10)
+    eps, lam_max = 0.1, 0.1
+    r = client.inverse_velocity("panda", q, FAST_TWIST, frame=PANDA_TCP,
+                                adaptive_damping={"threshold": eps, "max": lam_max})
+    assert r.applied_damping is not None and r.applied_damping.shape == (len(q),)
+    assert r.scale is None and r.limiting_joint is None
+    assert r.damping == lam_max, "`damping` reports λ_max"
+    # σ_min is that of the client's own singularity call (no weights).
+    s = client.singularity("panda", q, frame=PANDA_TCP)
+    np.testing.assert_allclose(r.sigma_min, s.singular_values[:, -1], rtol=0, atol=1e-12)
+    below = r.sigma_min < eps
+    assert below.any() and (~below).any(), f"both sides of the threshold: σ_min {r.sigma_min}"
+    want = np.where(below, lam_max * np.sqrt(np.clip(1.0 - (r.sigma_min / eps) ** 2, 0.0, None)), 0.0)
+    np.testing.assert_allclose(r.applied_damping, want, rtol=0, atol=1e-15)
+    np.testing.assert_array_equal(r.applied_damping[~below], 0.0)
+    assert np.all(r.applied_damping[below] > 0.0)
+    # And q̇ is the damped least squares of that λ: Jᵀ(JJᵀ + λ²I)⁻¹ξ.
+    J = client.jacobian("panda", q, frame=PANDA_TCP).jacobians
+    lam = r.applied_damping
+    expected = _batch(J, lambda Jb, b: Jb.T @ np.linalg.solve(Jb @ Jb.T + lam[b] ** 2 * np.eye(6), FAST_TWIST))
+    np.testing.assert_allclose(r.qdot, expected, rtol=0, atol=1e-10)
+    # Unbatched: a scalar λ.
+    one = client.inverse_velocity("panda", q[0], FAST_TWIST, frame=PANDA_TCP,
+                                  adaptive_damping={"threshold": eps, "max": lam_max})
+    assert one.applied_damping is not None and np.ndim(one.applied_damping) == 0
+    assert float(one.applied_damping) == r.applied_damping[0] > 0.0
+
+
+def test_joint_weights_give_the_weighted_minimum_norm(client: Client) -> None:
+    q = panda_qs(client, 10, seed=4)
+    n = q.shape[1]
+    w = np.array([1.0, 2.0, 1.0, 4.0, 1.0, 0.5, 1.0, 3.0])[:n]
+    r = client.inverse_velocity("panda", q, FAST_TWIST, frame=PANDA_TCP, joint_weights=w)
+    J = client.jacobian("panda", q, frame=PANDA_TCP).jacobians
+    Winv = np.diag(1.0 / w)
+    expected = _batch(J, lambda Jb, b: Winv @ Jb.T @ np.linalg.solve(Jb @ Winv @ Jb.T, FAST_TWIST))
+    np.testing.assert_allclose(r.qdot, expected, rtol=0, atol=1e-10)
+    np.testing.assert_allclose(r.residual, 0.0, atol=1e-10)
+    # rank and σ_min are those of the weighted Jacobian J W^−½.
+    sv = np.linalg.svd(J / np.sqrt(w), compute_uv=False)
+    np.testing.assert_allclose(r.sigma_min, sv[:, -1], rtol=0, atol=1e-12)
+    assert r.rank.tolist() == [6] * len(q)
+    # A heavier joint moves less than it does unweighted (the weighted norm is smallest).
+    plain = client.inverse_velocity("panda", q, FAST_TWIST, frame=PANDA_TCP)
+    assert np.all(np.einsum("bi,i,bi->b", r.qdot, w, r.qdot) <= np.einsum("bi,i,bi->b", plain.qdot, w, plain.qdot) + 1e-12)
+    # Unit weights are no weights.
+    ones = client.inverse_velocity("panda", q, FAST_TWIST, frame=PANDA_TCP, joint_weights=np.ones(n))
+    np.testing.assert_allclose(ones.qdot, plain.qdot, rtol=0, atol=1e-12)
+
+
+def test_task_weights_give_the_weighted_least_squares(client: Client) -> None:
+    # The 2R arm asked for vx, vy and wz (m = 3 > n = 2): the task cannot be met, and
+    # w_x decides which rows are met best: q̇ = (JᵀW_xJ)⁻¹JᵀW_xξ, whatever w_q.
+    q = q2r(7, seed=8)
+    q[:, 1] = np.clip(np.abs(q[:, 1]), 0.4, 2.7)  # away from the stretched arm
+    rows = ["vx", "vy", "wz"]
+    xi = np.array([0.3, -0.2, 1.5])
+    J = client.jacobian("planar_2r", q, rows=rows).jacobians
+    for wx in ([1.0, 1.0, 1.0], [10.0, 10.0, 0.1], [0.5, 2.0, 7.0]):
+        Wx = np.diag(wx)
+        expected = _batch(J, lambda Jb, b: np.linalg.solve(Jb.T @ Wx @ Jb, Jb.T @ Wx @ xi))
+        for wq in (None, [1.0, 9.0]):
+            r = client.inverse_velocity("planar_2r", q, xi, rows=rows, task_weights=wx, joint_weights=wq)
+            np.testing.assert_allclose(r.qdot, expected, rtol=0, atol=1e-10, err_msg=f"w_x {wx} w_q {wq}")
+            np.testing.assert_allclose(r.residual, np.linalg.norm(np.einsum("bij,bj->bi", J, r.qdot) - xi, axis=1),
+                                       rtol=0, atol=1e-12)
+    heavy = client.inverse_velocity("planar_2r", q, xi, rows=rows, task_weights=[100.0, 100.0, 0.01])
+    light = client.inverse_velocity("planar_2r", q, xi, rows=rows, task_weights=[0.01, 0.01, 100.0])
+    err = lambda v: np.abs(np.einsum("bij,bj->bi", J, v.qdot) - xi)  # noqa: E731
+    assert np.all(err(heavy)[:, :2].sum(axis=1) < err(light)[:, :2].sum(axis=1))
+
+
 def test_compute_equals_the_single_calls(client: Client) -> None:
     q = random_q(client, "ur5e", 5, seed=11)
     twist = np.array([0.0, 0.0, 0.1, 0.05, 0.0, 0.0])
@@ -360,6 +512,13 @@ def _calls(robot: str, frame: str, q: np.ndarray, twist: np.ndarray, wrench: np.
            nullspace: np.ndarray, qdot: np.ndarray) -> List[Callable[[Client], Any]]:
     """Every operation, with the options that change the arithmetic."""
     one_qdot = qdot if qdot.ndim == 1 else qdot[0]  # one q̇ for every configuration
+    n = q.shape[-1]
+    wq = np.linspace(0.5, 3.0, n)  # joint weights, n values > 0
+    wx = [1.0, 2.0, 0.5, 10.0, 10.0, 5.0]
+    limits = np.linspace(0.3, 1.1, n)  # given velocity limits (the DH models have none)
+    adaptive: kinserve.AdaptiveDamping = {"threshold": 0.25, "max": 0.1}
+    shaped: Dict[str, Any] = dict(joint_weights=wq, task_weights=wx, adaptive_damping=adaptive,
+                                  velocity_limits=limits)
     return [
         lambda c: c.fk(robot, q),
         lambda c: c.fk(robot, q, frames=[frame]),
@@ -367,6 +526,13 @@ def _calls(robot: str, frame: str, q: np.ndarray, twist: np.ndarray, wrench: np.
         lambda c: c.jacobian(robot, q, frame=frame, rows=["vx", "vy", "vz"]),
         lambda c: c.inverse_velocity(robot, q, twist, frame=frame, nullspace=nullspace),
         lambda c: c.inverse_velocity(robot, q, twist, frame=frame, damping=0.05),
+        lambda c: c.inverse_velocity(robot, q, twist, frame=frame, joint_weights=wq),
+        lambda c: c.inverse_velocity(robot, q, twist, frame=frame, task_weights=wx, damping=0.01),
+        lambda c: c.inverse_velocity(robot, q, twist, frame=frame, adaptive_damping=adaptive),
+        lambda c: c.inverse_velocity(robot, q, 5 * twist, frame=frame, velocity_limits=limits),
+        lambda c: c.inverse_velocity(robot, q, 5 * twist, frame=frame, nullspace=nullspace, **shaped),
+        lambda c: c.inverse_velocity(robot, q, twist[..., 3:], frame=frame, rows=["vx", "vy", "vz"],
+                                     task_weights=[1.0, 4.0, 9.0], joint_weights=wq, velocity_limits=limits),
         lambda c: c.singularity(robot, q, frame=frame),
         lambda c: c.singularity(robot, q, frame=frame, rows=["vx", "vy", "vz"], threshold=0.1),
         lambda c: c.static_torque(robot, q),
@@ -386,6 +552,13 @@ def _calls(robot: str, frame: str, q: np.ndarray, twist: np.ndarray, wrench: np.
             static_torque={"wrench": wrench, "frame": frame, "reference": "frame"},
             frame_velocity={"qdot": qdot, "frames": [frame]},
             jacobian_derivative={"qdot": qdot, "frame": frame, "reference": "frame"},
+        ),
+        lambda c: c.compute(
+            robot,
+            q,
+            jacobian={"frame": frame},
+            inverse_velocity={"twist": 5 * twist, "frame": frame, "joint_weights": wq, "task_weights": wx,
+                              "adaptive_damping": adaptive, "velocity_limits": limits},
         ),
     ]
 
@@ -458,6 +631,82 @@ def test_a_wrong_qdot_is_an_invalid_argument_naming_qdot(client: Client) -> None
             assert e.value.grpc_code == "INVALID_ARGUMENT"
     with pytest.raises(kinserve.InvalidArgument, match="qdot"):
         client.frame_velocity("planar_2r", [0.0, 1.0], np.zeros((2, 2, 2)))
+
+
+def test_bad_shaping_options_are_invalid_arguments_naming_the_field(
+    http: kinserve.HttpClient, grpc: kinserve.GrpcClient
+) -> None:
+    q = panda_qs(http, 3)
+    n = q.shape[1]
+    ad: kinserve.AdaptiveDamping = {"threshold": 0.1, "max": 0.1}
+    zero = np.ones(n)
+    zero[3] = 0.0
+    negative = np.ones(6)
+    negative[4] = -2.0
+    cases: List[Any] = [
+        (dict(joint_weights=zero), "joint_weights[3]"),
+        (dict(joint_weights=[1.0, 2.0]), f"joint_weights: expected {n} values, got 2"),
+        (dict(joint_weights=np.ones(n + 1)), f"joint_weights: expected {n} values, got {n + 1}"),
+        (dict(task_weights=np.ones(5)), "task_weights: expected 6 values, got 5"),
+        (dict(task_weights=negative), "task_weights[4]"),
+        (dict(velocity_limits=[1.0]), f"velocity_limits: expected {n} values, got 1"),
+        (dict(velocity_limits=np.r_[np.ones(n - 1), 0.0]), f"velocity_limits[{n - 1}]"),
+        (dict(adaptive_damping={"threshold": 0.0, "max": 0.1}), "adaptive_damping.threshold"),
+        (dict(adaptive_damping={"threshold": 0.1, "max": -1.0}), "adaptive_damping.max"),
+        (dict(damping=0.01, adaptive_damping=ad), "adaptive_damping"),
+    ]
+    for kw, text in cases:
+        for call in (
+            lambda c: c.inverse_velocity("panda", q, FAST_TWIST, frame=PANDA_TCP, **kw),
+            lambda c: c.compute("panda", q, inverse_velocity={"twist": FAST_TWIST, "frame": PANDA_TCP, **kw}),
+        ):
+            with pytest.raises(kinserve.InvalidArgument) as eh:
+                call(http)
+            with pytest.raises(kinserve.InvalidArgument) as eg:
+                call(grpc)
+            assert text in eh.value.message, f"{kw}: `{eh.value.message}` lacks `{text}`"
+            assert eh.value.message == eg.value.message, kw
+            assert eh.value.status == 400 and eg.value.grpc_code == "INVALID_ARGUMENT"
+    both = "give `damping` or `adaptive_damping`, not both"
+    for c in (http, grpc):
+        with pytest.raises(kinserve.InvalidArgument, match=both):
+            c.inverse_velocity("panda", q, FAST_TWIST, frame=PANDA_TCP, damping=0.0, adaptive_damping=ad)
+        # The model's limits of a DH table that gives none: the joint is named.
+        with pytest.raises(kinserve.InvalidArgument) as e:
+            c.inverse_velocity("planar_2r_dh", [0.3, 0.5], [1.0, 0.0], rows=["vx", "vy"], velocity_limits=True)
+        assert "velocity_limits" in e.value.message and "has no velocity limit in the model" in e.value.message
+    # NaN: gRPC carries it and the server names the index; the HTTP client refuses it.
+    nan = np.ones(n)
+    nan[2] = math.nan
+    with pytest.raises(kinserve.InvalidArgument, match=r"joint_weights\[2\]"):
+        grpc.inverse_velocity("panda", q, FAST_TWIST, frame=PANDA_TCP, joint_weights=nan)
+    with pytest.raises(kinserve.InvalidArgument) as e:
+        http.inverse_velocity("panda", q, FAST_TWIST, frame=PANDA_TCP, joint_weights=nan)
+    assert e.value.code == "client"
+
+
+def test_shaping_options_the_client_refuses(client: Client) -> None:
+    q, xi = [0.3, 0.5], [1.0, 0.0]
+    rows = ["vx", "vy"]
+    for kw, text in [
+        # An empty list: gRPC would read "none given", HTTP refuse it; refused on both.
+        (dict(joint_weights=[]), "joint_weights: empty"),
+        (dict(task_weights=[]), "task_weights: empty"),
+        (dict(velocity_limits=[]), "velocity_limits: empty"),
+        (dict(velocity_limits="fast"), "velocity_limits"),
+        (dict(joint_weights=[[1.0, 2.0]]), "joint_weights: expected a vector"),
+        (dict(adaptive_damping={"threshold": 0.1}), "adaptive_damping.max: missing"),
+        (dict(adaptive_damping={"threshold": 0.1, "max": 0.1, "min": 0.0}), "unknown field `min`"),
+        (dict(adaptive_damping=(0.1, 0.1)), "adaptive_damping: expected"),
+        (dict(adaptive_damping={"threshold": "low", "max": 0.1}), "adaptive_damping.threshold: not a number"),
+    ]:
+        opts: Dict[str, Any] = kw
+        with pytest.raises(kinserve.InvalidArgument) as e:
+            client.inverse_velocity("planar_2r", q, xi, rows=rows, **opts)
+        assert e.value.code == "client" and text in e.value.message, (kw, e.value.message)
+        with pytest.raises(kinserve.InvalidArgument) as e:
+            client.compute("planar_2r", q, inverse_velocity={"twist": xi, "rows": rows, **opts})
+        assert e.value.code == "client" and text in e.value.message, (kw, e.value.message)
 
 
 def test_messages_are_the_same_on_both_transports(http: kinserve.HttpClient, grpc: kinserve.GrpcClient) -> None:

@@ -27,6 +27,7 @@ from .errors import (
 from .grpc_client import GrpcClient
 from .http_client import HttpClient
 from .types import (
+    AdaptiveDamping,
     ComputeResult,
     Deleted,
     FkOptions,
@@ -87,4 +88,5 @@ __all__ = [
     "StaticTorqueOptions",
     "FrameVelocityOptions",
     "JacobianDerivativeOptions",
+    "AdaptiveDamping",
 ]

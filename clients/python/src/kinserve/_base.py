@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import abc
-from typing import Any, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 import numpy.typing as npt
 
 from .errors import InvalidArgument
 from .types import (
+    AdaptiveDamping,
     ArrayLike,
     ComputeResult,
     Deleted,
@@ -31,6 +32,7 @@ from .types import (
     StaticTorqueOptions,
     StaticTorqueResult,
     UploadResult,
+    VelocityLimits,
 )
 
 #: A normalised operation spec: option name -> value (None = not given).
@@ -83,10 +85,52 @@ def as_rows(name: str, value: Optional[ArrayLike], width: Optional[int] = None) 
 def as_vector(name: str, value: Optional[ArrayLike]) -> Optional[List[float]]:
     if value is None:
         return None
-    arr = np.asarray(value, dtype=np.float64)
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as e:
+        raise client_error(f"{name}: not an array of numbers: {e}") from e
     if arr.ndim != 1:
         raise client_error(f"{name}: expected a vector, got shape {arr.shape}")
     return [float(v) for v in arr]
+
+
+def as_weights(name: str, value: Optional[ArrayLike]) -> Optional[List[float]]:
+    """Joint or task weights, or given velocity limits: a non-empty vector (gRPC reads an
+    empty list as none given, HTTP refuses it: refused here on both)."""
+    vec = as_vector(name, value)
+    if vec is not None and not vec:
+        per = "task row" if name == "task_weights" else "joint"
+        raise client_error(f"{name}: empty; give one value per {per}, or omit it")
+    return vec
+
+
+def adaptive_value(value: Optional[AdaptiveDamping]) -> Optional[Dict[str, float]]:
+    """`adaptive_damping` as {"threshold": ε, "max": λ_max}; the server checks both > 0."""
+    if value is None:
+        return None
+    raw: Any = value  # a user's dict: checked here, not trusted to be the TypedDict
+    if not isinstance(raw, Mapping):
+        raise client_error("adaptive_damping: expected {\"threshold\": ε, \"max\": λ_max}")
+    extra = sorted(str(k) for k in set(raw) - {"threshold", "max"})
+    if extra:
+        raise client_error(f"adaptive_damping: unknown field `{extra[0]}` (expected `threshold` and `max`)")
+    out: Dict[str, float] = {}
+    for k in ("threshold", "max"):
+        if k not in raw:
+            raise client_error(f"adaptive_damping.{k}: missing (expected `threshold` and `max`)")
+        try:
+            out[k] = float(raw[k])
+        except (TypeError, ValueError) as e:
+            raise client_error(f"adaptive_damping.{k}: not a number: {e}") from e
+    return out
+
+
+def velocity_limits_value(value: Optional[VelocityLimits]) -> Any:
+    """`velocity_limits` as None (none), True (the model's) or the list of n limits;
+    `False` is none."""
+    if value is None or isinstance(value, (bool, np.bool_)):
+        return True if value is not None and bool(value) else None
+    return as_weights("velocity_limits", value)
 
 
 def as_names(value: Optional[Sequence[str]]) -> Optional[List[str]]:
@@ -140,6 +184,10 @@ def velocity_spec(opts: InverseVelocityOptions) -> Spec:
         "damping": opts.get("damping"),
         "rank_tolerance": opts.get("rank_tolerance"),
         "nullspace": as_rows("nullspace", opts.get("nullspace")),
+        "joint_weights": as_weights("joint_weights", opts.get("joint_weights")),
+        "task_weights": as_weights("task_weights", opts.get("task_weights")),
+        "adaptive_damping": adaptive_value(opts.get("adaptive_damping")),
+        "velocity_limits": velocity_limits_value(opts.get("velocity_limits")),
     }
 
 
@@ -284,10 +332,21 @@ class ClientBase(abc.ABC):
         damping: Optional[float] = None,
         rank_tolerance: Optional[float] = None,
         nullspace: Optional[ArrayLike] = None,
+        joint_weights: Optional[ArrayLike] = None,
+        task_weights: Optional[ArrayLike] = None,
+        adaptive_damping: Optional[AdaptiveDamping] = None,
+        velocity_limits: Optional[VelocityLimits] = None,
     ) -> InverseVelocityResult:
         """Joint velocities q̇ = J⁺ξ (damped least squares when ``damping`` > 0), plus
         ``nullspace`` projected through (I − J⁺J). ``twist``: (m,) for every
-        configuration or (B, m)."""
+        configuration or (B, m).
+
+        ``joint_weights`` (n values > 0) minimise Σ w_q,i q̇_i² (a heavier joint moves
+        less) and ``task_weights`` (m values > 0) Σ w_x,r (J q̇ − ξ)_r²: least squares on
+        W_x^½ J W_q^−½. ``adaptive_damping`` ``{"threshold": ε, "max": λ_max}`` instead of
+        ``damping``: λ = λ_max·√(1 − (σ_min/ε)²) below ε, else 0 (``applied_damping``).
+        ``velocity_limits`` (``True``: the model's, or n limits) scales q̇ by one factor
+        so that every |q̇_i| is within its limit (``scale``, ``limiting_joint``)."""
         qa, b = as_q(q)
         spec = {
             "twist": as_rows("twist", twist),
@@ -298,6 +357,10 @@ class ClientBase(abc.ABC):
             "damping": damping,
             "rank_tolerance": rank_tolerance,
             "nullspace": as_rows("nullspace", nullspace),
+            "joint_weights": as_weights("joint_weights", joint_weights),
+            "task_weights": as_weights("task_weights", task_weights),
+            "adaptive_damping": adaptive_value(adaptive_damping),
+            "velocity_limits": velocity_limits_value(velocity_limits),
         }
         r: InverseVelocityResult = self._call("inverse_velocity", robot, qa, b, spec)
         return r

@@ -74,6 +74,8 @@ def _robot(d: Any) -> Robot:
                 _JOINT_TYPE.get(j.type, "unspecified"),
                 j.lower if j.HasField("lower") else None,
                 j.upper if j.HasField("upper") else None,
+                j.velocity_limit if j.HasField("velocity_limit") else None,
+                j.effort_limit if j.HasField("effort_limit") else None,
             )
             for j in d.joints
         ],
@@ -100,6 +102,12 @@ def _shaped(values: Sequence[float], b: int, shape: Sequence[int], batched: bool
 def _scalars(values: Sequence[Any], batched: bool, dtype: Any = np.float64) -> Any:
     arr = np.asarray(values, dtype=dtype)
     return arr if batched else arr[0]
+
+
+def _scalars_of(values: List[Any], batched: bool) -> Any:
+    """A per-configuration list of Python values (joint names): the list, or its one
+    value unbatched."""
+    return values if batched else values[0]
 
 
 # Option messages (FkOptions, ...) from a normalised spec: the single RPCs take the
@@ -135,6 +143,17 @@ def _fill_velocity(msg: Any, s: Spec) -> None:
     ns, ns_rows = _rows(s["nullspace"])
     msg.nullspace.extend(ns)
     msg.nullspace_rows = ns_rows
+    msg.joint_weights.extend(s["joint_weights"] or [])
+    msg.task_weights.extend(s["task_weights"] or [])
+    ad = s["adaptive_damping"]
+    if ad is not None:
+        msg.adaptive_damping.threshold = ad["threshold"]
+        msg.adaptive_damping.max = ad["max"]
+    vl = s["velocity_limits"]
+    if vl is True:
+        msg.velocity_limits.model = True
+    elif vl is not None:
+        msg.velocity_limits.limits.extend(vl)
 
 
 def _fill_singularity(msg: Any, s: Spec) -> None:
@@ -241,6 +260,12 @@ def _parse(op: str, r: Any, b: int, n: int, batched: bool) -> Any:
             sigma_min=_scalars(r.sigma_min, batched),
             damping=float(r.damping),
             residual=_scalars(r.residual, batched),
+            applied_damping=_scalars(r.applied_damping, batched) if len(r.applied_damping) else None,
+            scale=_scalars(r.scale, batched) if len(r.scale) else None,
+            # "" where the scale is 1: None, as HTTP's `null`.
+            limiting_joint=_scalars_of([j or None for j in r.limiting_joint], batched)
+            if len(r.limiting_joint)
+            else None,
         )
     if op == "singularity":
         return SingularityResult(

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 import math
-from typing import Any, Dict, List, Optional
+from typing import Any, Dict, List, Optional, Union
 from urllib.parse import quote
 
 import numpy as np
@@ -49,13 +49,29 @@ def _robot(d: Dict[str, Any]) -> Robot:
         name=d["name"],
         robot_name=d["robot_name"],
         dof=int(d["dof"]),
-        joints=[Joint(j["name"], j["type"], j.get("lower"), j.get("upper")) for j in d["joints"]],
+        joints=[
+            Joint(
+                j["name"],
+                j["type"],
+                _opt_float(j.get("lower")),
+                _opt_float(j.get("upper")),
+                _opt_float(j.get("velocity_limit")),
+                _opt_float(j.get("effort_limit")),
+            )
+            for j in d["joints"]
+        ],
         frames=list(d["frames"]),
         tips=list(d["tips"]),
         mass=float(d["mass"]),
         bundled=bool(d["bundled"]),
         format=d["format"],
     )
+
+
+def _opt_float(v: Any) -> Optional[float]:
+    """A JSON number or `null` (a JSON integer such as `87` as float: the same value gRPC's
+    double gives)."""
+    return None if v is None else float(v)
 
 
 def _f64(v: Any) -> npt.NDArray[Any]:
@@ -102,7 +118,17 @@ def _velocity(d: Dict[str, Any]) -> InverseVelocityResult:
         sigma_min=_per_config(d["sigma_min"]),
         damping=float(d["damping"]),
         residual=_per_config(d["residual"]),
+        applied_damping=_per_config(d["applied_damping"]) if "applied_damping" in d else None,
+        scale=_per_config(d["scale"]) if "scale" in d else None,
+        limiting_joint=_joints(d["limiting_joint"]) if "limiting_joint" in d else None,
     )
+
+
+def _joints(v: Any) -> Union[List[Optional[str]], Optional[str]]:
+    """`limiting_joint`: a list of names or `null` (batched), or one (unbatched)."""
+    if isinstance(v, list):
+        return [None if x is None else str(x) for x in v]
+    return None if v is None else str(v)
 
 
 def _singularity(d: Dict[str, Any]) -> SingularityResult:

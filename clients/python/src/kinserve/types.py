@@ -8,8 +8,9 @@ every per-configuration array has a leading batch axis B; with a 1-D ``q`` of sh
 * poses: (B, K, 4, 4), ``T_base_frame`` (maps frame coordinates to base coordinates)
 * jacobians: (B, m, n), rows ``wx wy wz vx vy vz`` (or the rows asked for)
 * qdot, torque, gravity_torque, null_motion: (B, n); singular_values: (B, k)
-* lost_direction: (B, m); rank, sigma_min, residual, manipulability,
-  condition_number (``inf`` where sigma_min = 0), determinant, singular: (B,)
+* lost_direction: (B, m); rank, sigma_min, residual, applied_damping, scale,
+  manipulability, condition_number (``inf`` where sigma_min = 0), determinant,
+  singular: (B,); limiting_joint: a list of B joint names or ``None``
 * twists: (B, K, 6), ``[wx wy wz vx vy vz]`` of each frame at (q, q̇), v the velocity
   of the frame's origin
 * jacobian_derivatives: (B, m, n), J̇ (rows and columns as the Jacobian's); drift:
@@ -48,6 +49,8 @@ __all__ = [
     "StaticTorqueOptions",
     "FrameVelocityOptions",
     "JacobianDerivativeOptions",
+    "AdaptiveDamping",
+    "VelocityLimits",
     "Gravity",
 ]
 
@@ -57,6 +60,17 @@ Array = npt.NDArray[np.generic]
 ArrayLike = npt.ArrayLike
 #: ``True`` (0, 0, -9.81), ``False`` (none), or the gravity vector [gx, gy, gz].
 Gravity = Union[bool, Sequence[float], npt.NDArray[np.float64]]
+#: ``True`` (the model's joint velocity limits: every joint must have one), ``False``
+#: (none), or n limits > 0 (rad/s, m/s) in q order.
+VelocityLimits = Union[bool, Sequence[float], npt.NDArray[np.float64]]
+
+
+class AdaptiveDamping(TypedDict):
+    """Damping that grows as sigma_min falls: λ = ``max``·√(1 − (σ_min/``threshold``)²)
+    while σ_min < ``threshold``, else 0; both > 0."""
+
+    threshold: float
+    max: float
 
 
 @dataclass(frozen=True)
@@ -69,6 +83,11 @@ class Joint:
     #: Limits (rad, or m for prismatic joints); ``None`` when unlimited.
     lower: Optional[float]
     upper: Optional[float]
+    #: The model's velocity limit (rad/s or m/s); ``None`` when it gives none (a URDF
+    #: ``<limit velocity>`` of 0 or absent, a DH joint without ``velocity``).
+    velocity_limit: Optional[float] = None
+    #: The model's effort limit (N·m or N); ``None`` when it gives none.
+    effort_limit: Optional[float] = None
 
 
 @dataclass(frozen=True)
@@ -131,11 +150,23 @@ class InverseVelocityResult:
     rows: List[str]
     #: (B, n) or (n,).
     qdot: Array
-    #: (B,) or a scalar.
+    #: (B,) or a scalar. With ``joint_weights`` / ``task_weights``: rank and σ_min of
+    #: the weighted Jacobian W_x^½ J W_q^−½.
     rank: Array
     sigma_min: Array
+    #: The fixed λ, or λ_max with ``adaptive_damping``.
     damping: float
+    #: |J q̇ − ξ| of the q̇ returned (after any scaling; unweighted).
     residual: Array
+    #: With ``adaptive_damping``: (B,) or a scalar, the λ applied; else ``None``.
+    applied_damping: Optional[Array] = None
+    #: With ``velocity_limits``: (B,) or a scalar, the factor q̇ was scaled by (1 when
+    #: within every limit); else ``None``.
+    scale: Optional[Array] = None
+    #: With ``velocity_limits``: B names, the joint whose limit set ``scale`` or
+    #: ``None`` where it is 1 (for a 1-D q the one name or ``None``; tell "no limits
+    #: asked" by ``scale is None``); else ``None``.
+    limiting_joint: Optional[Union[List[Optional[str]], str]] = None
 
 
 @dataclass(frozen=True)
@@ -259,6 +290,10 @@ class InverseVelocityOptions(_InverseVelocityRequired, total=False):
     damping: float
     rank_tolerance: float
     nullspace: ArrayLike
+    joint_weights: ArrayLike
+    task_weights: ArrayLike
+    adaptive_damping: AdaptiveDamping
+    velocity_limits: VelocityLimits
 
 
 class SingularityOptions(TypedDict, total=False):
