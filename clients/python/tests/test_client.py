@@ -4,7 +4,7 @@
 from __future__ import annotations
 
 import math
-from typing import Any, Callable, Dict, List, Union
+from typing import Any, Callable, Dict, List, Tuple, Union
 
 import numpy as np
 import pytest
@@ -493,6 +493,202 @@ def test_compute_equals_the_single_calls(client: Client) -> None:
     assert only.jacobian is None and only.fk is not None and only.fk.poses.shape == (1, 4, 4)
 
 
+# ------------------------------------------------------------------ manipulability gradient, ellipsoids, objectives
+
+_GRADIENT_CASES = [("panda", PANDA_TCP), ("ur5e", "tool0")]
+
+
+def _unit_steps(q: np.ndarray, h: float) -> Tuple[np.ndarray, np.ndarray]:
+    """q ± h e_k for every configuration and joint: (B·n, n) each, k fastest."""
+    b, n = q.shape
+    steps = q[:, None, :] + h * np.eye(n)[None, :, :]
+    back = q[:, None, :] - h * np.eye(n)[None, :, :]
+    return steps.reshape(b * n, n), back.reshape(b * n, n)
+
+
+@pytest.mark.parametrize("robot,frame", _GRADIENT_CASES)
+def test_manipulability_gradient_is_the_derivative_of_the_manipulability(
+    client: Client, robot: str, frame: str
+) -> None:
+    q = random_q(client, robot, 5, seed=41)
+    b, n = q.shape
+    h = 1e-6
+    plus, minus = _unit_steps(q, h)
+    for kw in (
+        dict(frame=frame),
+        dict(frame=frame, rows=["vx", "vy", "vz"]),
+        dict(frame=frame, reference="frame", rows=["wx", "vy", "vz", "wz"]),
+    ):
+        opts: Dict[str, Any] = kw
+        r = client.singularity(robot, q, gradient=True, **opts)
+        assert r.manipulability_gradient is not None and r.ellipsoid_axes is None
+        assert r.manipulability_gradient.shape == (b, n) and r.manipulability_gradient.dtype == np.float64
+        # The other fields are those of the plain call.
+        plain = client.singularity(robot, q, **opts)
+        assert plain.manipulability_gradient is None and plain.ellipsoid_axes is None
+        np.testing.assert_array_equal(r.manipulability, plain.manipulability)
+        np.testing.assert_array_equal(r.singular_values, plain.singular_values)
+        wp = client.singularity(robot, plus, **opts).manipulability.reshape(b, n)
+        wm = client.singularity(robot, minus, **opts).manipulability.reshape(b, n)
+        np.testing.assert_allclose(r.manipulability_gradient, (wp - wm) / (2 * h), rtol=0, atol=1e-6, err_msg=str(kw))
+        assert np.abs(r.manipulability_gradient).max() > 1e-3, "a gradient worth checking"
+        # One configuration: (n,), the same numbers.
+        one = client.singularity(robot, q[2], gradient=True, **opts)
+        assert one.manipulability_gradient is not None and one.manipulability_gradient.shape == (n,)
+        np.testing.assert_array_equal(one.manipulability_gradient, r.manipulability_gradient[2])
+
+
+_ELLIPSOID_CASES = [
+    ("panda", dict(frame=PANDA_TCP)),
+    ("panda", dict(frame=PANDA_TCP, reference="frame")),
+    ("ur5e", dict(frame="tool0", rows=["vx", "vy", "vz"])),
+    ("planar_3r", dict(rows=["vx", "vy", "vz", "wz"])),  # m = 4 > n = 3: k = 3 axes
+]
+
+
+@pytest.mark.parametrize("robot,kw", _ELLIPSOID_CASES)
+def test_ellipsoid_axes_are_the_principal_axes(client: Client, robot: str, kw: Dict[str, Any]) -> None:
+    q = random_q(client, robot, 6, seed=51)
+    s = client.singularity(robot, q, ellipsoids=True, **kw)
+    assert s.ellipsoid_axes is not None and s.manipulability_gradient is None
+    b, k = s.singular_values.shape
+    m = len(s.rows)
+    assert k == min(m, q.shape[1])
+    A = s.ellipsoid_axes
+    assert A.shape == (b, k, m) and A.dtype == np.float64
+    # Orthonormal rows: A Aᵀ = I_k.
+    np.testing.assert_allclose(np.einsum("bim,bjm->bij", A, A), np.broadcast_to(np.eye(k), (b, k, k)), rtol=0,
+                               atol=1e-12)
+    # Eigenvectors of J Jᵀ with the client's own Jacobian: J Jᵀ uᵢ = σᵢ² uᵢ.
+    J = client.jacobian(robot, q, **kw).jacobians
+    assert J.shape == (b, m, q.shape[1])
+    JJt = np.einsum("bij,bkj->bik", J, J)
+    sigma2 = s.singular_values**2
+    np.testing.assert_allclose(np.einsum("bik,bjk->bji", JJt, A), sigma2[:, :, None] * A, rtol=0, atol=1e-12)
+    # The last axis is the lost direction, bit for bit.
+    np.testing.assert_array_equal(A[:, -1, :], s.lost_direction)
+    # One configuration: (k, m); with the gradient too, both there.
+    one = client.singularity(robot, q[1], ellipsoids=True, gradient=True, **kw)
+    assert one.ellipsoid_axes is not None and one.ellipsoid_axes.shape == (k, m)
+    np.testing.assert_array_equal(one.ellipsoid_axes, A[1])
+    assert one.manipulability_gradient is not None and one.manipulability_gradient.shape == (q.shape[1],)
+
+
+def test_singularity_parts_equal_the_single_calls(client: Client) -> None:
+    q = random_q(client, "ur5e", 4, seed=61)
+    opts: Dict[str, Any] = dict(frame="tool0", rows=["vx", "vy", "vz", "wz"], gradient=True, ellipsoids=True)
+    part = client.compute("ur5e", q, singularity=opts)
+    assert part.singularity is not None
+    _assert_same(part.singularity, client.singularity("ur5e", q, **opts), "compute")
+    off = client.compute("ur5e", q, singularity={"gradient": False, "ellipsoids": False})
+    assert off.singularity is not None
+    assert off.singularity.manipulability_gradient is None and off.singularity.ellipsoid_axes is None
+
+
+_OBJECTIVE_ROWS: List[Dict[str, Any]] = [dict(), dict(rows=["vx", "vy", "vz"]), dict(reference="frame", rows=["wz", "vx"])]
+
+
+@pytest.mark.parametrize("kw", _OBJECTIVE_ROWS)
+def test_the_manipulability_objective_climbs_w_with_the_hand_still(client: Client, kw: Dict[str, Any]) -> None:
+    q = random_q(client, "panda", 8, seed=71)
+    m = len(kw.get("rows", [])) or 6
+    still = np.zeros(m)
+    gain = 0.7
+    r = client.inverse_velocity("panda", q, still, frame=PANDA_TCP, nullspace_objective="manipulability",
+                                nullspace_gain=gain, **kw)
+    s = client.singularity("panda", q, frame=PANDA_TCP, gradient=True, **kw)
+    g = s.manipulability_gradient
+    assert g is not None
+    # The hand stays still and w climbs: ∇w·q̇ = k·∇wᵀ(I − J⁺J)∇w > 0.
+    np.testing.assert_allclose(r.residual, 0.0, rtol=0, atol=1e-12)
+    climb = np.einsum("bi,bi->b", g, r.qdot)
+    assert np.all(climb > 0.0), climb
+    ahead = client.singularity("panda", q + 1e-4 * r.qdot, frame=PANDA_TCP, **kw).manipulability
+    assert np.all(ahead > s.manipulability)
+    # It is the nullspace velocity gain·∇w given explicitly.
+    explicit = client.inverse_velocity("panda", q, still, frame=PANDA_TCP, nullspace=gain * g, **kw)
+    np.testing.assert_allclose(r.qdot, explicit.qdot, rtol=0, atol=1e-12)
+    # With a twist as well, and the default gain 1.
+    twist = np.linspace(-0.3, 0.4, m)
+    unit = client.inverse_velocity("panda", q, twist, frame=PANDA_TCP, nullspace_objective="manipulability", **kw)
+    given = client.inverse_velocity("panda", q, twist, frame=PANDA_TCP, nullspace=g, **kw)
+    np.testing.assert_allclose(unit.qdot, given.qdot, rtol=0, atol=1e-12)
+    # Gain 0 is no nullspace term.
+    zero = client.inverse_velocity("panda", q, twist, frame=PANDA_TCP, nullspace_objective="manipulability",
+                                   nullspace_gain=0.0, **kw)
+    np.testing.assert_allclose(zero.qdot, client.inverse_velocity("panda", q, twist, frame=PANDA_TCP, **kw).qdot,
+                               rtol=0, atol=1e-12)
+
+
+def test_the_joint_limits_objective_is_minus_the_gradient_of_h(client: Client) -> None:
+    # q̇₀ = −k ∂H/∂q, H = (1/2n) Σ ((q − q̄)/(q_max − q_min))², from the description's limits.
+    q = random_q(client, "panda", 8, seed=81)
+    n = q.shape[1]
+    joints = client.robot("panda").joints
+    lo = np.array([j.lower for j in joints], dtype=np.float64)
+    hi = np.array([j.upper for j in joints], dtype=np.float64)
+    dH = (q - (lo + hi) / 2) / (n * (hi - lo) ** 2)
+    gain = 0.05
+    for twist in (np.zeros(6), FAST_TWIST):
+        r = client.inverse_velocity("panda", q, twist, frame=PANDA_TCP, nullspace_objective="joint_limits",
+                                    nullspace_gain=gain)
+        explicit = client.inverse_velocity("panda", q, twist, frame=PANDA_TCP, nullspace=-gain * dH)
+        np.testing.assert_allclose(r.qdot, explicit.qdot, rtol=0, atol=1e-12)
+    # In a compute part, the same answer.
+    part = client.compute("panda", q, inverse_velocity={"twist": FAST_TWIST, "frame": PANDA_TCP,
+                                                        "nullspace_objective": "joint_limits",
+                                                        "nullspace_gain": gain})
+    assert part.inverse_velocity is not None
+    _assert_same(part.inverse_velocity, r, "compute")
+
+
+def test_bad_nullspace_objectives_are_invalid_arguments_naming_the_field(
+    http: kinserve.HttpClient, grpc: kinserve.GrpcClient
+) -> None:
+    q = panda_qs(http, 3)
+    n = q.shape[1]
+    cases: List[Any] = [
+        (dict(nullspace_objective="manipulability", nullspace_gain=-0.5), "invalid argument `nullspace_gain`"),
+        (dict(nullspace_objective="joint_limits", nullspace=np.ones(n)),
+         "give `nullspace` or `nullspace_objective`, not both"),
+        (dict(nullspace_gain=2.0), "invalid argument `nullspace_gain`: a gain needs a `nullspace_objective`"),
+    ]
+    unknown = (dict(nullspace_objective="elbow_up"),
+               'invalid argument `nullspace_objective`: `elbow_up` is not an objective; '
+               'use "manipulability" or "joint_limits"')
+    for kw, text in [*cases, unknown]:
+        for call in (
+            lambda c: c.inverse_velocity("panda", q, FAST_TWIST, frame=PANDA_TCP, **kw),
+            lambda c: c.compute("panda", q, inverse_velocity={"twist": FAST_TWIST, "frame": PANDA_TCP, **kw}),
+        ):
+            with pytest.raises(kinserve.InvalidArgument) as eh:
+                call(http)
+            with pytest.raises(kinserve.InvalidArgument) as eg:
+                call(grpc)
+            assert text in eh.value.message, f"{kw}: `{eh.value.message}` lacks `{text}`"
+            assert eh.value.message == eg.value.message, kw
+            assert eh.value.status == 400
+            if kw is unknown[0]:
+                # gRPC has an enum: the client refuses the name with the server's message.
+                assert eg.value.code == "client"
+            else:
+                assert eg.value.grpc_code == "INVALID_ARGUMENT"
+    # A NaN gain: gRPC carries it and the server names the field; HTTP refuses it here.
+    with pytest.raises(kinserve.InvalidArgument, match="nullspace_gain"):
+        grpc.inverse_velocity("panda", q, FAST_TWIST, frame=PANDA_TCP, nullspace_objective="manipulability",
+                              nullspace_gain=math.nan)
+    with pytest.raises(kinserve.InvalidArgument) as e:
+        http.inverse_velocity("panda", q, FAST_TWIST, frame=PANDA_TCP, nullspace_objective="manipulability",
+                              nullspace_gain=math.nan)
+    assert e.value.code == "client"
+    # Not a name at all: refused by the client on both.
+    for c in (http, grpc):
+        bad: Any = 1
+        with pytest.raises(kinserve.InvalidArgument) as e:
+            c.inverse_velocity("panda", q, FAST_TWIST, frame=PANDA_TCP, nullspace_objective=bad)
+        assert e.value.code == "client" and "nullspace_objective" in e.value.message
+
+
 # ------------------------------------------------------------------ the two transports
 
 def _assert_same(a: Any, b: Any, path: str = "") -> None:
@@ -535,6 +731,15 @@ def _calls(robot: str, frame: str, q: np.ndarray, twist: np.ndarray, wrench: np.
                                      task_weights=[1.0, 4.0, 9.0], joint_weights=wq, velocity_limits=limits),
         lambda c: c.singularity(robot, q, frame=frame),
         lambda c: c.singularity(robot, q, frame=frame, rows=["vx", "vy", "vz"], threshold=0.1),
+        lambda c: c.singularity(robot, q, frame=frame, gradient=True),
+        lambda c: c.singularity(robot, q, frame=frame, ellipsoids=True),
+        lambda c: c.singularity(robot, q, frame=frame, reference="frame", rows=["wx", "vy", "vz"], gradient=True,
+                                ellipsoids=True),
+        lambda c: c.inverse_velocity(robot, q, twist, frame=frame, nullspace_objective="manipulability"),
+        lambda c: c.inverse_velocity(robot, q, twist[..., 3:], frame=frame, rows=["vx", "vy", "vz"],
+                                     nullspace_objective="manipulability", nullspace_gain=0.3),
+        lambda c: c.inverse_velocity(robot, q, 5 * twist, frame=frame, nullspace_objective="joint_limits",
+                                     nullspace_gain=2.0, **shaped),
         lambda c: c.static_torque(robot, q),
         lambda c: c.static_torque(robot, q, wrench=wrench, frame=frame, gravity=[0.0, 0.0, -9.8]),
         lambda c: c.frame_velocity(robot, q, qdot),
@@ -559,6 +764,13 @@ def _calls(robot: str, frame: str, q: np.ndarray, twist: np.ndarray, wrench: np.
             jacobian={"frame": frame},
             inverse_velocity={"twist": 5 * twist, "frame": frame, "joint_weights": wq, "task_weights": wx,
                               "adaptive_damping": adaptive, "velocity_limits": limits},
+        ),
+        lambda c: c.compute(
+            robot,
+            q,
+            singularity={"frame": frame, "gradient": True, "ellipsoids": True},
+            inverse_velocity={"twist": twist, "frame": frame, "nullspace_objective": "manipulability",
+                              "nullspace_gain": 0.5},
         ),
     ]
 

@@ -133,6 +133,26 @@ def velocity_limits_value(value: Optional[VelocityLimits]) -> Any:
     return as_weights("velocity_limits", value)
 
 
+def objective_value(value: Optional[str]) -> Optional[str]:
+    """`nullspace_objective` as given: a name, which the server checks (over gRPC the
+    client maps it to the enum and refuses an unknown one with the server's message);
+    anything but a string is refused here on both transports."""
+    if value is None:
+        return None
+    raw: Any = value
+    if not isinstance(raw, str):
+        raise client_error(
+            f"nullspace_objective: expected \"manipulability\" or \"joint_limits\", got {type(raw).__name__}"
+        )
+    return raw
+
+
+def flag_value(value: Optional[bool]) -> Optional[bool]:
+    """An answer-extending flag (`gradient`, `ellipsoids`): ``True`` or not sent (the
+    server's default is false)."""
+    return True if value is not None and bool(value) else None
+
+
 def as_names(value: Optional[Sequence[str]]) -> Optional[List[str]]:
     if value is None:
         return None
@@ -188,6 +208,8 @@ def velocity_spec(opts: InverseVelocityOptions) -> Spec:
         "task_weights": as_weights("task_weights", opts.get("task_weights")),
         "adaptive_damping": adaptive_value(opts.get("adaptive_damping")),
         "velocity_limits": velocity_limits_value(opts.get("velocity_limits")),
+        "nullspace_objective": objective_value(opts.get("nullspace_objective")),
+        "nullspace_gain": opts.get("nullspace_gain"),
     }
 
 
@@ -197,6 +219,8 @@ def singularity_spec(opts: SingularityOptions) -> Spec:
         "rows": as_names(opts.get("rows")),
         "reference": opts.get("reference"),
         "threshold": opts.get("threshold"),
+        "gradient": flag_value(opts.get("gradient")),
+        "ellipsoids": flag_value(opts.get("ellipsoids")),
     }
 
 
@@ -336,6 +360,8 @@ class ClientBase(abc.ABC):
         task_weights: Optional[ArrayLike] = None,
         adaptive_damping: Optional[AdaptiveDamping] = None,
         velocity_limits: Optional[VelocityLimits] = None,
+        nullspace_objective: Optional[str] = None,
+        nullspace_gain: Optional[float] = None,
     ) -> InverseVelocityResult:
         """Joint velocities q̇ = J⁺ξ (damped least squares when ``damping`` > 0), plus
         ``nullspace`` projected through (I − J⁺J). ``twist``: (m,) for every
@@ -346,7 +372,16 @@ class ClientBase(abc.ABC):
         W_x^½ J W_q^−½. ``adaptive_damping`` ``{"threshold": ε, "max": λ_max}`` instead of
         ``damping``: λ = λ_max·√(1 − (σ_min/ε)²) below ε, else 0 (``applied_damping``).
         ``velocity_limits`` (``True``: the model's, or n limits) scales q̇ by one factor
-        so that every |q̇_i| is within its limit (``scale``, ``limiting_joint``)."""
+        so that every |q̇_i| is within its limit (``scale``, ``limiting_joint``).
+
+        ``nullspace_objective`` instead of ``nullspace`` (not both): the nullspace
+        velocity q̇₀ from an objective, projected as a given one is:
+        ``"manipulability"`` climbs the task's manipulability w (q̇₀ = k ∂w/∂q, the
+        ``manipulability_gradient`` that :meth:`singularity` answers for the same
+        frame, rows and reference), ``"joint_limits"`` moves the joints towards the
+        middle of their ranges (q̇₀ = −k ∂H/∂q, H = (1/2n) Σ ((q − q̄)/(q_max − q_min))²,
+        0 for joints without limits). ``nullspace_gain`` k ≥ 0 (default 1), only with an
+        objective."""
         qa, b = as_q(q)
         spec = {
             "twist": as_rows("twist", twist),
@@ -361,6 +396,8 @@ class ClientBase(abc.ABC):
             "task_weights": as_weights("task_weights", task_weights),
             "adaptive_damping": adaptive_value(adaptive_damping),
             "velocity_limits": velocity_limits_value(velocity_limits),
+            "nullspace_objective": objective_value(nullspace_objective),
+            "nullspace_gain": nullspace_gain,
         }
         r: InverseVelocityResult = self._call("inverse_velocity", robot, qa, b, spec)
         return r
@@ -374,11 +411,27 @@ class ClientBase(abc.ABC):
         rows: Optional[Sequence[str]] = None,
         reference: Optional[str] = None,
         threshold: Optional[float] = None,
+        gradient: bool = False,
+        ellipsoids: bool = False,
     ) -> SingularityResult:
         """Singular values, manipulability, condition number, det(J) when square, and
-        the lost and null directions of the (reduced) Jacobian."""
+        the lost and null directions of the (reduced) Jacobian.
+
+        ``gradient``: also ``manipulability_gradient`` ∂w/∂q (B, n) of w = ∏σᵢ
+        (Robotics Toolbox ``jacobm``; defined at singularities too). ``ellipsoids``:
+        also ``ellipsoid_axes`` (B, k, m), the unit principal axes uᵢ (left singular
+        vectors, σ descending, the last = ``lost_direction``): the velocity ellipsoid
+        {J q̇ : |q̇| ≤ 1} has semi-axes σᵢuᵢ, the force ellipsoid {w : |Jᵀw| ≤ 1}
+        (1/σᵢ)uᵢ. Both ``None`` when not asked."""
         qa, b = as_q(q)
-        spec = {"frame": frame, "rows": as_names(rows), "reference": reference, "threshold": threshold}
+        spec = {
+            "frame": frame,
+            "rows": as_names(rows),
+            "reference": reference,
+            "threshold": threshold,
+            "gradient": flag_value(gradient),
+            "ellipsoids": flag_value(ellipsoids),
+        }
         r: SingularityResult = self._call("singularity", robot, qa, b, spec)
         return r
 

@@ -45,6 +45,11 @@ _OUTCOME = {
 _REFERENCE_OUT = {pb.REFERENCE_BASE: "base", pb.REFERENCE_FRAME: "frame", pb.REFERENCE_UNSPECIFIED: "base"}
 
 
+_OBJECTIVE = {
+    "manipulability": pb.NULLSPACE_OBJECTIVE_MANIPULABILITY,
+    "joint_limits": pb.NULLSPACE_OBJECTIVE_JOINT_LIMITS,
+}
+
 _SELECT = {
     "seed": pb.IK_SELECT_SEED,
     "manipulability": pb.IK_SELECT_MANIPULABILITY,
@@ -60,6 +65,19 @@ def _reference(name: Optional[str]) -> int:
     if name == "frame":
         return int(pb.REFERENCE_FRAME)
     raise client_error(f"reference: unknown reference `{name}` (expected `base` or `frame`)")
+
+
+def _objective(name: Optional[str]) -> int:
+    """`nullspace_objective` as the enum; an unknown name is refused with the message
+    the server gives it over HTTP."""
+    if name is None:
+        return int(pb.NULLSPACE_OBJECTIVE_UNSPECIFIED)
+    if name in _OBJECTIVE:
+        return int(_OBJECTIVE[name])
+    raise client_error(
+        f"invalid argument `nullspace_objective`: `{name}` is not an objective; "
+        'use "manipulability" or "joint_limits"'
+    )
 
 
 def _robot(d: Any) -> Robot:
@@ -154,6 +172,9 @@ def _fill_velocity(msg: Any, s: Spec) -> None:
         msg.velocity_limits.model = True
     elif vl is not None:
         msg.velocity_limits.limits.extend(vl)
+    msg.nullspace_objective = _objective(s["nullspace_objective"])
+    if s["nullspace_gain"] is not None:
+        msg.nullspace_gain = float(s["nullspace_gain"])
 
 
 def _fill_singularity(msg: Any, s: Spec) -> None:
@@ -162,6 +183,8 @@ def _fill_singularity(msg: Any, s: Spec) -> None:
     msg.reference = _reference(s["reference"])
     if s["threshold"] is not None:
         msg.threshold = float(s["threshold"])
+    msg.gradient = bool(s["gradient"])
+    msg.ellipsoids = bool(s["ellipsoids"])
 
 
 def _fill_torque(msg: Any, s: Spec) -> None:
@@ -238,8 +261,9 @@ _RESULT_FIELD = {
 }
 
 
-def _parse(op: str, r: Any, b: int, n: int, batched: bool) -> Any:
-    """A result message as the client's result, shaped (B, ...) or unbatched."""
+def _parse(op: str, r: Any, b: int, n: int, batched: bool, spec: Spec) -> Any:
+    """A result message as the client's result, shaped (B, ...) or unbatched; `spec`
+    (the request's) tells the answers that are there only when asked."""
     if op == "fk":
         frames = list(r.frames)
         return FkResult(frames=frames, poses=_shaped(r.poses, b, (len(frames), 4, 4), batched))
@@ -268,17 +292,22 @@ def _parse(op: str, r: Any, b: int, n: int, batched: bool) -> Any:
             else None,
         )
     if op == "singularity":
+        k, m = int(r.k), len(r.rows)
         return SingularityResult(
             frame=r.frame,
             rows=list(r.rows),
             threshold=float(r.threshold),
-            singular_values=_shaped(r.singular_values, b, (int(r.k),), batched),
+            singular_values=_shaped(r.singular_values, b, (k,), batched),
             manipulability=_scalars(r.manipulability, batched),
             condition_number=_scalars(r.condition_number, batched),
             determinant=_scalars(r.determinant, batched) if len(r.determinant) else None,
             singular=_scalars(r.singular, batched, np.bool_),
-            lost_direction=_shaped(r.lost_direction, b, (len(r.rows),), batched),
+            lost_direction=_shaped(r.lost_direction, b, (m,), batched),
             null_motion=_shaped(r.null_motion, b, (n,), batched),
+            manipulability_gradient=_shaped(r.manipulability_gradient, b, (n,), batched)
+            if spec["gradient"]
+            else None,
+            ellipsoid_axes=_shaped(r.ellipsoid_axes, b, (k, m), batched) if spec["ellipsoids"] else None,
         )
     if op == "static_torque":
         return StaticTorqueResult(
@@ -392,7 +421,7 @@ class GrpcClient(ClientBase):
         self._q(req, q, batched)
         _FILL[op](req, spec)
         r = self._invoke(getattr(self._kin, _RPC[op]), req)
-        return _parse(op, getattr(r, _RESULT_FIELD[op]), int(r.batch_size), int(r.dof), batched)
+        return _parse(op, getattr(r, _RESULT_FIELD[op]), int(r.batch_size), int(r.dof), batched, spec)
 
     def _compute(
         self, robot: str, q: npt.NDArray[np.float64], batched: bool, specs: Dict[str, Spec]
@@ -405,7 +434,7 @@ class GrpcClient(ClientBase):
             _FILL[op](part, spec)
         r = self._invoke(self._kin.Compute, req)
         b, n = int(r.batch_size), int(r.dof)
-        parts = {op: _parse(op, getattr(r, op), b, n, batched) for op in specs if r.HasField(op)}
+        parts = {op: _parse(op, getattr(r, op), b, n, batched, specs[op]) for op in specs if r.HasField(op)}
         return ComputeResult(robot=r.robot, **parts)
 
     def _ik(self, robot: str, targets: npt.NDArray[np.float64], fmt: str, batched: bool, spec: Spec) -> IkResult:

@@ -144,6 +144,8 @@ def _singularity(d: Dict[str, Any]) -> SingularityResult:
         singular=_per_config(d["singular"], np.bool_),
         lost_direction=_f64(d["lost_direction"]),
         null_motion=_f64(d["null_motion"]),
+        manipulability_gradient=_f64(d["manipulability_gradient"]) if "manipulability_gradient" in d else None,
+        ellipsoid_axes=_f64(d["ellipsoid_axes"]) if "ellipsoid_axes" in d else None,
     )
 
 

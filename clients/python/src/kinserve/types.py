@@ -8,6 +8,8 @@ every per-configuration array has a leading batch axis B; with a 1-D ``q`` of sh
 * poses: (B, K, 4, 4), ``T_base_frame`` (maps frame coordinates to base coordinates)
 * jacobians: (B, m, n), rows ``wx wy wz vx vy vz`` (or the rows asked for)
 * qdot, torque, gravity_torque, null_motion: (B, n); singular_values: (B, k)
+* manipulability_gradient: (B, n), ∂w/∂q; ellipsoid_axes: (B, k, m), k unit axes
+  of m values (both only when asked)
 * lost_direction: (B, m); rank, sigma_min, residual, applied_damping, scale,
   manipulability, condition_number (``inf`` where sigma_min = 0), determinant,
   singular: (B,); limiting_joint: a list of B joint names or ``None``
@@ -186,6 +188,13 @@ class SingularityResult:
     lost_direction: Array
     #: (B, n).
     null_motion: Array
+    #: With ``gradient``: (B, n) or (n,), ∂w/∂q of ``manipulability`` (of the Jacobian
+    #: with these rows and reference); else ``None``.
+    manipulability_gradient: Optional[Array] = None
+    #: With ``ellipsoids``: (B, k, m) or (k, m), the k unit principal axes uᵢ of the
+    #: velocity ellipsoid (semi-axes σᵢuᵢ) and the force ellipsoid ((1/σᵢ)uᵢ), as rows
+    #: in σ order (the last is ``lost_direction``); else ``None``.
+    ellipsoid_axes: Optional[Array] = None
 
 
 @dataclass(frozen=True)
@@ -294,6 +303,9 @@ class InverseVelocityOptions(_InverseVelocityRequired, total=False):
     task_weights: ArrayLike
     adaptive_damping: AdaptiveDamping
     velocity_limits: VelocityLimits
+    #: "manipulability" or "joint_limits" (instead of ``nullspace``).
+    nullspace_objective: str
+    nullspace_gain: float
 
 
 class SingularityOptions(TypedDict, total=False):
@@ -301,6 +313,8 @@ class SingularityOptions(TypedDict, total=False):
     rows: Sequence[str]
     reference: str
     threshold: float
+    gradient: bool
+    ellipsoids: bool
 
 
 class StaticTorqueOptions(TypedDict, total=False):
