@@ -13,7 +13,7 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use kinserve::conformance::check_fixture;
+use kinserve::conformance::{QUANTITIES, check_fixture};
 use serde::Deserialize;
 
 const UPDATE_HINT: &str =
@@ -106,25 +106,24 @@ fn main() -> ExitCode {
         }
     };
     paths.sort();
-    println!(
-        "| robot | dof | samples | frames | max err pose | max err J | max err gravity | result |"
-    );
-    println!("|---|---|---|---|---|---|---|---|");
+    let columns = QUANTITIES.map(|q| format!(" max err {q} |")).concat();
+    println!("| robot | dof | samples | frames (twist, J̇) |{columns} result |");
+    println!("|---|---|---|---|{}---|", "---|".repeat(QUANTITIES.len()));
     let (mut ok, mut bad) = (0, 0);
     let mut compared = BTreeSet::new();
     for p in &paths {
         match check_fixture(p, root) {
             Ok(r) => {
                 let pass = r.failures.is_empty();
+                let errs = r.max_errors().map(|e| format!(" {e:.1e} |")).concat();
                 println!(
-                    "| {} | {} | {} | {} | {:.1e} | {:.1e} | {:.1e} | {} |",
+                    "| {} | {} | {} | {} ({}, {}) |{errs} {} |",
                     r.robot,
                     r.dof,
                     r.samples,
                     r.frames,
-                    r.max_err[0],
-                    r.max_err[1],
-                    r.max_err[2],
+                    r.velocity_frames,
+                    r.jacobian_dot_frames,
                     if pass { "agrees" } else { "DISAGREES" }
                 );
                 if pass {
@@ -140,8 +139,9 @@ fn main() -> ExitCode {
             Err(e) => {
                 bad += 1;
                 println!(
-                    "| {} | - | - | - | - | - | - | ERROR: {} |",
+                    "| {} | - | - | - |{} ERROR: {} |",
                     p.display(),
+                    " - |".repeat(QUANTITIES.len()),
                     e.replace('|', "/")
                 );
                 if let Some(stem) = p.file_stem() {

@@ -132,9 +132,9 @@ impl Report {
 }
 
 /// The tolerance every comparison is held to (absolute, scaled by max(1, |reference|)):
-/// the largest differences reached are ≤ 2.2e-13 on the bundled robots and ≤ 1.6e-14
-/// on example-robot-data's, so 1e-12 fails on any real change of the kinematics
-/// while leaving roundoff room. A fixture's own `tolerance` can only tighten it.
+/// the largest differences reached are ≤ 2.2e-13 on the bundled robots and ≤ 1.4e-13
+/// on example-robot-data's (twists, J̇ and J̇q̇: ≤ 9.4e-15 and ≤ 2.3e-14), so 1e-12
+/// fails on any real change of the kinematics while leaving roundoff room. A fixture's own `tolerance` can only tighten it.
 pub const TOLERANCE: f64 = 1e-12;
 
 fn err_scaled(a: f64, b: f64) -> f64 {

@@ -5,7 +5,7 @@
 
 use std::path::Path;
 
-use kinserve::conformance::{QUANTITIES, check_fixture};
+use kinserve::conformance::{QUANTITIES, Report, check_fixture};
 
 #[test]
 fn bundled_urdf_robots_agree_with_pinocchio() {
@@ -63,14 +63,18 @@ fn bundled_urdf_robots_agree_with_pinocchio() {
             .zip(r.max_errors())
             .map(|(q, e)| format!("{q} {e:.1e}"))
             .collect();
+        let Report {
+            robot,
+            dof,
+            samples,
+            frames,
+            velocity_frames: twists,
+            jacobian_dot_frames: jdots,
+            ..
+        } = &r;
         eprintln!(
-            "{:<16} dof {:>2} samples {:>2} frames {:>4} (twist {:>4}, J̇ {:>3})  max err {}",
-            r.robot,
-            r.dof,
-            r.samples,
-            r.frames,
-            r.velocity_frames,
-            r.jacobian_dot_frames,
+            "{robot:<16} dof {dof:>2} samples {samples:>2} frames {frames:>4} (twist {twists:>4}, \
+             J̇ {jdots:>3})  max err {}",
             errs.join(" ")
         );
         if !r.failures.is_empty() {

@@ -7,7 +7,10 @@ Usage:
 
 For each robot it writes DIR/<name>.json:
   robot, urdf (path as given), pinocchio_version, joint_names (kinserve q order), gravity,
-  tolerance, samples[{q, frames{link: {pose, jacobian_base, jacobian_frame}}, gravity_torque}]
+  tolerance, samples[{q, qdot, frames{link: {velocity_base, velocity_frame, drift_base, drift_frame,
+  [jacobian_dot_base, jacobian_dot_frame,] pose, jacobian_base, jacobian_frame}}, gravity_torque}]
+(the velocity-level fields came later and are written first in a frame, so that adding them left every
+older line of the committed fixtures as it was; readers must not require them).
 
 Conventions (docs/conventions.md):
   * q = actuated joints (revolute, continuous, prismatic; no fixed, no mimic) in depth-first order
@@ -16,10 +19,24 @@ Conventions (docs/conventions.md):
   * continuous joints are one angle θ in kinserve; Pinocchio stores (cos θ, sin θ) (nq=2, nv=1).
   * Jacobian rows [wx, wy, wz, vx, vy, vz]: Pinocchio's [v; w] rows swapped.
     jacobian_base = LOCAL_WORLD_ALIGNED, jacobian_frame = LOCAL.
+  * qdot: joint velocities per sample (kinserve q order, n values), uniform in [-1, 1], drawn from a
+    generator of their own, np.random.default_rng(seed + 1), so the q samples (seed) are unchanged.
+    Pinocchio's v = P qdot (P below); the mimic offset does not enter velocities.
+  * velocity_base / velocity_frame: the twist [w; v] of the link frame, v the velocity of its origin
+    (getFrameVelocity, LOCAL_WORLD_ALIGNED / LOCAL, after forwardKinematics(q, v, a = 0)).
+  * jacobian_dot_base / jacobian_dot_frame (6 x n): the time derivative of jacobian_base /
+    jacobian_frame along qdot (getFrameJacobianTimeVariation after computeJointJacobiansTimeVariation
+    (q, v)), rows swapped and folded like the Jacobians (Jdot_ours = Jdot_pin @ P; P is constant).
+    Stored only for the leaf links and one mid-chain link (halfway from the root to the deepest leaf)
+    among the links a sample carries: for every link the committed fixtures would be 8.4 MB instead
+    of 5.3 MB.
+  * drift_base / drift_frame: Jdot qdot, from Pinocchio's accelerations at a = 0 (not from Jdot):
+    base = getFrameClassicalAcceleration(LOCAL_WORLD_ALIGNED), the classical acceleration of the
+    origin; frame = getFrameAcceleration(LOCAL), spatial: the derivative of the frame-axes twist.
   * mimic joints: the Pinocchio model is built WITHOUT mimic support (mimic=False, so every mimic
     joint is an ordinary independent joint there); its value is set to multiplier*q_master+offset
     and its column (and gravity torque) is folded into the master's:
-        J_ours = J_pin @ P,  tau_ours = P^T @ tau_pin,
+        J_ours = J_pin @ P,  Jdot_ours = Jdot_pin @ P,  tau_ours = P^T @ tau_pin,  v_pin = P qdot,
     with P[v(master), k] = 1 and P[v(mimic), k(master)] = multiplier.
 
 In --example-robot-data mode robots that kinserve cannot take (floating/planar joints, not a tree,
@@ -135,9 +152,43 @@ class PinRobot:
         tau = pin.computeGeneralizedGravity(m, d, qp)
         return {"frames": frames, "gravity_torque": self.P.T @ tau}
 
+    def evaluate_motion(self, q: np.ndarray, qdot: np.ndarray, links: List[str], jdot_links: set) -> dict:
+        """Per link: velocity_{base,frame} and drift_{base,frame} ([w; v], 6 each), and for the
+        links in jdot_links jacobian_dot_{base,frame} (6 x n), at (q, qdot); base = LOCAL_WORLD_ALIGNED,
+        frame = LOCAL (module doc). Pinocchio's joint velocities are v = P qdot, its joint
+        accelerations P qddot = 0 (P is constant)."""
+        pin, m, d = self.pin, self.model, self.data
+        qp = self.pin_q(q)
+        vp = self.P @ qdot
+        lwa, local = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED, pin.ReferenceFrame.LOCAL
+        pin.forwardKinematics(m, d, qp, vp, np.zeros(m.nv))
+        pin.updateFramePlacements(m, d)
+        out = {}
+        for link in links:
+            fid = self.frame_ids[link]
+            out[link] = {
+                "velocity_base": swap_rows(pin.getFrameVelocity(m, d, fid, lwa).vector),
+                "velocity_frame": swap_rows(pin.getFrameVelocity(m, d, fid, local).vector),
+                # J-dot q-dot: the classical acceleration of the origin in base axes; in frame axes the
+                # derivative of the frame-axes twist, i.e. the spatial LOCAL acceleration.
+                "drift_base": swap_rows(pin.getFrameClassicalAcceleration(m, d, fid, lwa).vector),
+                "drift_frame": swap_rows(pin.getFrameAcceleration(m, d, fid, local).vector),
+            }
+        pin.computeJointJacobiansTimeVariation(m, d, qp, vp)
+        pin.updateFramePlacements(m, d)
+        for link in links:
+            if link not in jdot_links:
+                continue
+            fid = self.frame_ids[link]
+            out[link]["jacobian_dot_base"] = swap_rows(pin.getFrameJacobianTimeVariation(m, d, fid, lwa)) @ self.P
+            out[link]["jacobian_dot_frame"] = swap_rows(pin.getFrameJacobianTimeVariation(m, d, fid, local)) @ self.P
+        return out
+
 
 def swap_rows(J: np.ndarray) -> np.ndarray:
-    """Pinocchio [v; w] -> kinserve [w; v]."""
+    """Pinocchio [v; w] -> kinserve [w; v] (rows of a 6 x n matrix, or a 6-vector)."""
+    if J.ndim == 1:
+        return np.concatenate([J[3:6], J[0:3]])
     return np.vstack([J[3:6], J[0:3]])
 
 
@@ -148,6 +199,26 @@ def sample_configurations(tree: UrdfTree, samples: int, seed: int) -> List[np.nd
     for _ in range(1, samples):
         qs.append(rng.uniform(lo, hi))
     return qs
+
+
+def sample_velocities(tree: UrdfTree, samples: int, seed: int) -> List[np.ndarray]:
+    """qdot per sample, uniform in [-1, 1], from a generator of its own (seed + 1), so that adding
+    it left the q samples (seed) as they were."""
+    rng = np.random.default_rng(seed + 1)
+    return [rng.uniform(-1.0, 1.0, tree.dof) for _ in range(samples)]
+
+
+def jacobian_dot_links(tree: UrdfTree) -> set:
+    """The links whose J-dot a fixture stores: the leaf links and a mid-chain link, the one halfway
+    from the root to the deepest leaf (the first in depth-first order among the deepest)."""
+    def chain(link: str) -> List[str]:
+        path = [link]
+        while tree.parent_joint[path[-1]] is not None:
+            path.append(tree.joints[tree.parent_joint[path[-1]]].parent)
+        return path[::-1]  # root first
+
+    deepest = max((chain(l) for l in tree.leaf_links), key=len)  # max keeps the first of equals
+    return set(tree.leaf_links) | {deepest[len(deepest) // 2]}
 
 
 def frames_for_sample(tree: UrdfTree, index: int) -> List[str]:
@@ -162,9 +233,15 @@ def build_fixture(urdf_arg: str, name: str, samples: int, seed: int) -> Tuple[di
         raise UnsupportedUrdf("no actuated joint (nothing to compare)")
     robot = PinRobot(tree)
     out_samples = []
+    qdots = sample_velocities(tree, samples, seed)
+    jdot = jacobian_dot_links(tree)
     for i, q in enumerate(sample_configurations(tree, samples, seed)):
-        r = robot.evaluate(q, frames_for_sample(tree, i))
-        out_samples.append({"q": q, "frames": r["frames"], "gravity_torque": r["gravity_torque"]})
+        links = frames_for_sample(tree, i)
+        r = robot.evaluate(q, links)
+        motion = robot.evaluate_motion(q, qdots[i], links, jdot)
+        # the new fields go first, so the lines of the older fields stay as they were (a diff of pure additions)
+        frames = {link: {**motion[link], **fr} for link, fr in r["frames"].items()}
+        out_samples.append({"q": q, "qdot": qdots[i], "frames": frames, "gravity_torque": r["gravity_torque"]})
     fixture = {
         "robot": name,
         "urdf": urdf_arg,

@@ -15,8 +15,18 @@ the URDF (urdf_tree.py, no pinocchio):
                           (mimic joints move with multiplier * q_master + offset)   (tol 1e-6)
   * jacobian_frame     == blockdiag(R^T, R^T) jacobian_base       (tolerance 1e-9)
   * gravity_torque     == d/dq of the potential energy -sum m g.c(q) (finite differences, tol 1e-6)
+and, for a sample with a qdot (fixtures older than it have none; those checks are then skipped):
+  * qdot has n values in [-1, 1];
+  * velocity_base/frame == jacobian_base/frame @ qdot                (tolerance 1e-9)
+  * jacobian_dot_base/frame (where stored) == the central difference along qdot of the Jacobians
+                          J_base, blockdiag(R^T, R^T) J_base, each itself central differences of FK:
+                          (J(q + h qdot) - J(q - h qdot)) / 2h, h = 1e-4   (tol 1e-6)
+  * drift_base/frame   == jacobian_dot @ qdot where J-dot is stored (tolerance 1e-9), and of every
+                          link == that finite-difference J-dot @ qdot            (tol 1e-6)
 and, where pinocchio's own mimic support (buildModelFromUrdf(path, mimic=True)) can load the URDF,
-that our folded columns and torques equal pinocchio's native mimic result (tolerance 1e-10).
+that our folded columns and torques, and the velocities and drifts, equal pinocchio's native mimic
+result (tolerance 1e-10). (Not J-dot: pinocchio 4.1.0's J-dot with native mimic joints disagrees with
+finite differences; see check_native_mimic.)
 Exit status 0 when every check passes.
 """
 
@@ -37,12 +47,66 @@ sys.path.insert(0, str(HERE))
 from urdf_tree import UrdfTree, forward_kinematics, joint_values, parse_urdf, rpy_matrix, sample_ranges  # noqa: E402
 
 H = 1e-6
+H_DOT = 1e-4  # steps of the nested differences for J-dot (inner and outer): roundoff ~ eps / H_DOT^2
 TOL_EXACT = 1e-9
 TOL_FD = 1e-6
 
 
+MOTION_FIELDS = ("velocity_base", "velocity_frame", "jacobian_dot_base", "jacobian_dot_frame",
+                 "drift_base", "drift_frame")
+
+
 def skew_to_vec(S: np.ndarray) -> np.ndarray:
     return 0.5 * np.array([S[2, 1] - S[1, 2], S[0, 2] - S[2, 0], S[1, 0] - S[0, 1]])
+
+
+def fk_steps(tree: UrdfTree, q: np.ndarray, step: float):
+    """FK at q + step e_k and q - step e_k for every k."""
+    n = tree.dof
+    Tp, Tm = [], []
+    for k in range(n):
+        dq = np.zeros(n)
+        dq[k] = step
+        Tp.append(forward_kinematics(tree, q + dq))
+        Tm.append(forward_kinematics(tree, q - dq))
+    return Tp, Tm
+
+
+def fd_jacobian(R: np.ndarray, Tp, Tm, link: str, step: float) -> np.ndarray:
+    """Central differences of FK (from fk_steps): rows [w; v], w from dR R^T, v = dp (base axes)."""
+    n = len(Tp)
+    J = np.zeros((6, n))
+    for k in range(n):
+        dR = (Tp[k][link][:3, :3] - Tm[k][link][:3, :3]) / (2 * step)
+        J[:3, k] = skew_to_vec(dR @ R.T)
+        J[3:, k] = (Tp[k][link][:3, 3] - Tm[k][link][:3, 3]) / (2 * step)
+    return J
+
+
+def blockdiag_rt(R: np.ndarray) -> np.ndarray:
+    B = np.zeros((6, 6))
+    B[:3, :3] = R.T
+    B[3:, 3:] = R.T
+    return B
+
+
+def fd_jacobian_dot(tree: UrdfTree, q: np.ndarray, qdot: np.ndarray, links) -> Dict[str, tuple]:
+    """Per link (J-dot base, J-dot frame): central differences along qdot of the finite-difference
+    Jacobians J_base and blockdiag(R^T, R^T) J_base."""
+    J = {link: [] for link in links}
+    for sign in (1.0, -1.0):
+        qs = q + sign * H_DOT * qdot
+        T = forward_kinematics(tree, qs)
+        Tp, Tm = fk_steps(tree, qs, H_DOT)
+        for link in links:
+            R = T[link][:3, :3]
+            Jb = fd_jacobian(R, Tp, Tm, link, H_DOT)
+            J[link].append((Jb, blockdiag_rt(R) @ Jb))
+    return {link: tuple((plus - minus) / (2 * H_DOT) for plus, minus in zip(*J[link])) for link in links}
+
+
+def scaled_err(a: np.ndarray, ref: np.ndarray) -> float:
+    return float(np.abs(a - ref).max(initial=0.0)) / max(1.0, float(np.abs(ref).max(initial=0.0)))
 
 
 def potential(tree: UrdfTree, T: Dict[str, np.ndarray], g: np.ndarray) -> float:
@@ -91,12 +155,15 @@ def check_fixture(fx: dict, urdf_path: str, native: bool = True) -> Result:
         if si > 0 and (np.any(q < lo - 1e-12) or np.any(q > hi + 1e-12)):
             res.fail(f"sample {si}: q outside the sampling ranges")
         T0 = forward_kinematics(tree, q)
-        Tp, Tm = [], []
-        for k in range(n):
-            dq = np.zeros(n)
-            dq[k] = H
-            Tp.append(forward_kinematics(tree, q + dq))
-            Tm.append(forward_kinematics(tree, q - dq))
+        Tp, Tm = fk_steps(tree, q, H)
+        qdot = s.get("qdot")
+        if qdot is not None:
+            qdot = np.array(qdot, dtype=float)
+            if qdot.shape != (n,) or np.any(np.abs(qdot) > 1.0):
+                res.fail(f"sample {si}: qdot has shape {qdot.shape} (expected ({n},)) or values outside [-1, 1]")
+                qdot = None
+        jdot_fd = (fd_jacobian_dot(tree, q, qdot, [l for l in s["frames"] if l in link_set])
+                   if qdot is not None else {})
         for link, fr in s["frames"].items():
             where = f"sample {si} link {link}"
             if link not in link_set:
@@ -107,17 +174,31 @@ def check_fixture(fx: dict, urdf_path: str, native: bool = True) -> Result:
             Jf = np.array(fr["jacobian_frame"], dtype=float).reshape(6, n)
             res.record("pose_vs_fk", float(np.abs(pose - T0[link]).max()), TOL_EXACT, where)
             R = pose[:3, :3]
-            Jfd = np.zeros((6, n))
-            for k in range(n):
-                dR = (Tp[k][link][:3, :3] - Tm[k][link][:3, :3]) / (2 * H)
-                Jfd[:3, k] = skew_to_vec(dR @ R.T)
-                Jfd[3:, k] = (Tp[k][link][:3, 3] - Tm[k][link][:3, 3]) / (2 * H)
+            Jfd = fd_jacobian(R, Tp, Tm, link, H)
             scale = max(1.0, float(np.abs(Jb).max(initial=0.0)))
             res.record("jacobian_base_vs_fd", float(np.abs(Jb - Jfd).max(initial=0.0)) / scale, TOL_FD, where)
-            B = np.zeros((6, 6))
-            B[:3, :3] = R.T
-            B[3:, 3:] = R.T
+            B = blockdiag_rt(R)
             res.record("jacobian_frame_vs_rotated_base", float(np.abs(Jf - B @ Jb).max(initial=0.0)), TOL_EXACT, where)
+            if qdot is None:
+                if any(k in fr for k in MOTION_FIELDS):
+                    res.fail(f"{where}: velocities or J-dot but the sample has no qdot")
+                continue
+            missing = [k for k in ("velocity_base", "velocity_frame", "drift_base", "drift_frame") if k not in fr]
+            if missing or (("jacobian_dot_base" in fr) != ("jacobian_dot_frame" in fr)):
+                res.fail(f"{where}: motion fields missing ({missing}, or one J-dot without the other)")
+                continue
+            for ref, Jr, fd_dot in (("base", Jb, jdot_fd[link][0]), ("frame", Jf, jdot_fd[link][1])):
+                vel = np.array(fr[f"velocity_{ref}"], dtype=float)
+                drift = np.array(fr[f"drift_{ref}"], dtype=float)
+                if vel.shape != (6,) or drift.shape != (6,):
+                    res.fail(f"{where}: velocity_{ref} or drift_{ref} is not 6 values")
+                    continue
+                res.record("velocity_vs_jacobian_qdot", scaled_err(vel, Jr @ qdot), TOL_EXACT, where)
+                res.record("drift_vs_fd", scaled_err(drift, fd_dot @ qdot), TOL_FD, where)
+                if f"jacobian_dot_{ref}" in fr:
+                    Jd = np.array(fr[f"jacobian_dot_{ref}"], dtype=float).reshape(6, n)
+                    res.record("jacobian_dot_vs_fd", scaled_err(Jd, fd_dot), TOL_FD, where)
+                    res.record("drift_vs_jacobian_dot_qdot", scaled_err(drift, Jd @ qdot), TOL_EXACT, where)
         tau = np.array(s["gravity_torque"], dtype=float)
         tau_fd = np.array([(potential(tree, Tp[k], g) - potential(tree, Tm[k], g)) / (2 * H) for k in range(n)])
         scale = max(1.0, float(np.abs(tau).max(initial=0.0)))
@@ -178,6 +259,30 @@ def check_native_mimic(fx: dict, tree: UrdfTree, res: Result) -> None:
         tau = perm.T @ pin.computeGeneralizedGravity(m, d, qp)
         res.record("native_mimic_gravity", float(np.abs(tau - np.array(s["gravity_torque"])).max(initial=0.0)),
                    1e-10, f"sample {si}")
+        if "qdot" not in s:
+            continue
+        v = perm @ np.array(s["qdot"], dtype=float)
+        lwa, local = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED, pin.ReferenceFrame.LOCAL
+        pin.forwardKinematics(m, d, qp, v, np.zeros(m.nv))
+        pin.updateFramePlacements(m, d)
+        # Velocities and drifts only: J-dot with pinocchio 4.1.0's JointModelMimic
+        # (computeJointJacobiansTimeVariation + getFrameJacobianTimeVariation) is not a reference,
+        # it disagrees with finite differences of its own Jacobian (panda_rightfinger, LOCAL: 1.4 in
+        # the master's column, and on dual_arm in both references); the fixtures' J-dot, made with
+        # mimic=False, agrees with them (jacobian_dot_vs_fd above).
+        for link, fr in s["frames"].items():
+            fid = m.getFrameId(link, pin.FrameType.BODY)
+            native = {
+                "velocity_base": pin.getFrameVelocity(m, d, fid, lwa).vector,
+                "velocity_frame": pin.getFrameVelocity(m, d, fid, local).vector,
+                "drift_base": pin.getFrameClassicalAcceleration(m, d, fid, lwa).vector,
+                "drift_frame": pin.getFrameAcceleration(m, d, fid, local).vector,
+            }
+            for key, theirs in native.items():
+                if key in fr:
+                    theirs = np.concatenate([theirs[3:], theirs[:3]])  # [v; w] -> [w; v]
+                    res.record("native_mimic_motion", scaled_err(np.array(fr[key], dtype=float), theirs),
+                               1e-10, f"sample {si} link {link} {key}")
 
 
 def report(res: Result) -> bool:
