@@ -29,6 +29,10 @@ pub struct Workspace {
     pub(crate) jacobian_dot: Vec<f64>,
     /// A 6×dof Jacobian buffer (rows ω then v).
     pub jacobian: Matrix6xX<f64>,
+    /// The Jacobian of a payload's point (static torque), base axes.
+    pub(crate) point_jacobian: Matrix6xX<f64>,
+    /// Torque per kilogram at a point, dof values (static torque).
+    pub(crate) per_kg: Vec<f64>,
     /// Subtree masses (kg), one per moving joint (gravity pass).
     pub(crate) subtree_mass: Vec<f64>,
     /// Subtree first moments Σ m·c in the base frame, one per moving joint.
@@ -47,6 +51,8 @@ impl Workspace {
             joint_twist: vec![[0.0; 6]; nj],
             jacobian_dot: vec![0.0; 6 * model.dof()],
             jacobian: Matrix6xX::zeros(model.dof()),
+            point_jacobian: Matrix6xX::zeros(model.dof()),
+            per_kg: vec![0.0; model.dof()],
             subtree_mass: vec![0.0; nj],
             subtree_moment: vec![Vector3::zeros(); nj],
         }

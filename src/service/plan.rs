@@ -10,7 +10,9 @@ use nalgebra::{DMatrix, Vector3};
 use crate::algo::jacobian::{Reference, RowSet, frame_jacobian, frame_jacobian_lanes};
 use crate::algo::lanes::{self, LANES};
 use crate::algo::singularity::{DEFAULT_THRESHOLD, SingularityReport, analyze};
-use crate::algo::statics::{DEFAULT_GRAVITY, gravity_torque, wrench_torque};
+use crate::algo::statics::{
+    DEFAULT_GRAVITY, gravity_torque, load_ratios, payload_capacity, torque_per_kg, wrench_torque,
+};
 use crate::algo::velocity::{
     DEFAULT_RANK_TOLERANCE, VelocityOptions, VelocityReport, joint_velocity,
 };
@@ -183,16 +185,129 @@ fn torque_plan(model: &RobotModel, spec: &TorqueSpec, batch: usize) -> Result<To
             ))
         }
     };
+    // A payload and a payload capacity weigh something only under gravity: they turn
+    // the default (AUTO) on, also with a wrench, and are refused with gravity off.
+    let weighed = if spec.payload.is_some() {
+        Some("payload")
+    } else if spec.payload_capacity.is_some() {
+        Some("payload_capacity")
+    } else {
+        None
+    };
     let gravity = match spec.gravity {
         GravitySpec::Off => None,
-        GravitySpec::Auto if wrench.is_some() => None,
+        GravitySpec::Auto if wrench.is_some() && weighed.is_none() => None,
         GravitySpec::Auto | GravitySpec::On => Some(Vector3::from(DEFAULT_GRAVITY)),
         GravitySpec::Vector(g) => {
             crate::error::check_finite("gravity", &g)?;
             Some(Vector3::from(g))
         }
     };
-    Ok(TorquePlan { wrench, gravity })
+    if let (Some(field), None) = (weighed, gravity) {
+        return Err(Error::invalid(
+            field,
+            "needs gravity, but `gravity` is false (leave it out, or give true or a vector)",
+        ));
+    }
+    let payload = match &spec.payload {
+        None => None,
+        Some(p) => {
+            let mass = check_scalar("payload.mass", p.mass, 0.0)?;
+            Some((point_plan(model, "payload", &p.at, &spec.frame)?, mass))
+        }
+    };
+    let limits = match (&spec.effort_limits, &spec.payload_capacity) {
+        (Some(l), _) => Some(effort_limits(model, "effort_limits", l)?),
+        // The capacity needs limits: the model's unless the request gives them.
+        (None, Some(_)) => Some(effort_limits(
+            model,
+            "payload_capacity",
+            &EffortLimitsSpec::Model,
+        )?),
+        (None, None) => None,
+    };
+    let capacity = spec
+        .payload_capacity
+        .as_ref()
+        .map(|c| point_plan(model, "payload_capacity", c, &spec.frame))
+        .transpose()?;
+    Ok(TorquePlan {
+        wrench,
+        gravity,
+        payload,
+        limits,
+        capacity,
+    })
+}
+
+/// A payload's point (or the capacity's) resolved: its frame (`frame`, else the
+/// part's `frame`, else the single tip) and offset (`com`, else the origin).
+fn point_plan(
+    model: &RobotModel,
+    field: &str,
+    at: &PointSpec,
+    part_frame: &Option<String>,
+) -> Result<PointPlan> {
+    let frame = match &at.frame {
+        Some(f) => model.frame_id(f)?,
+        None => resolve_frame(model, part_frame)?,
+    };
+    let com = match &at.com {
+        None => Vector3::zeros(),
+        Some(c) => {
+            if c.len() != 3 {
+                return Err(Error::SizeMismatch {
+                    field: format!("{field}.com"),
+                    expected: 3,
+                    got: c.len(),
+                });
+            }
+            crate::error::check_finite(&format!("{field}.com"), c)?;
+            Vector3::new(c[0], c[1], c[2])
+        }
+    };
+    Ok(PointPlan { frame, com })
+}
+
+/// The effort limits (n values > 0, q order): the model's, or the request's.
+fn effort_limits(model: &RobotModel, field: &str, spec: &EffortLimitsSpec) -> Result<Vec<f64>> {
+    match spec {
+        EffortLimitsSpec::Model => model
+            .actuated
+            .iter()
+            .map(|j| {
+                j.effort_limit.ok_or_else(|| {
+                    Error::invalid(
+                        field,
+                        format!(
+                            "joint `{}` has no effort limit in the model; give the limits as an \
+                             array (`effort_limits`)",
+                            j.name
+                        ),
+                    )
+                })
+            })
+            .collect(),
+        EffortLimitsSpec::Values(v) => {
+            if v.len() != model.dof() {
+                return Err(Error::SizeMismatch {
+                    field: "effort_limits".into(),
+                    expected: model.dof(),
+                    got: v.len(),
+                });
+            }
+            for (i, &l) in v.iter().enumerate() {
+                let field = format!("effort_limits[{i}]");
+                if !crate::error::acceptable(l) {
+                    return Err(Error::NonFinite { field, value: l });
+                }
+                if l <= 0.0 {
+                    return Err(Error::invalid(field, format!("{l} must be > 0")));
+                }
+            }
+            Ok(v.clone())
+        }
+    }
 }
 
 struct JacPlan {
@@ -227,9 +342,20 @@ struct SingPlan {
     threshold: f64,
 }
 
+struct PointPlan {
+    frame: usize,
+    com: Vector3<f64>,
+}
+
 struct TorquePlan {
     wrench: Option<(usize, Reference, Matrix)>,
     gravity: Option<Vector3<f64>>,
+    /// The payload's point and mass (kg); gravity is on with one.
+    payload: Option<(PointPlan, f64)>,
+    /// Effort limits, n values > 0.
+    limits: Option<Vec<f64>>,
+    /// The capacity's point; gravity and limits are on with one.
+    capacity: Option<PointPlan>,
 }
 
 /// A request resolved against a model: frame indices, row sets, strides.
@@ -270,7 +396,7 @@ impl Plan {
         let torque = self
             .torque
             .as_ref()
-            .map_or(0, |t| n * (1 + usize::from(t.gravity.is_some())));
+            .map_or(0, |t| TorqueRow::of(t, n).len());
         let fvel = self.fvel.as_ref().map_or(0, |f| 6 * f.frames.len());
         // J̇ (m×n), then the drift (m).
         let jdot = self.jdot.as_ref().map_or(0, |d| d.jac.rows.len() * (n + 1));
@@ -457,8 +583,9 @@ impl Plan {
             SingularityRow::new(m, n).write(&mut out[l.singularity.clone()], &rep);
         }
         if let Some(tp) = &self.torque {
+            let slots = TorqueRow::of(tp, n);
             let dst = &mut out[l.torque.clone()];
-            let (tau, grav) = dst.split_at_mut(n);
+            let (tau, rest) = dst.split_at_mut(n);
             tau.iter_mut().for_each(|t| *t = 0.0);
             if let Some((frame, reference, w)) = &tp.wrench {
                 jacobian_of(ws, &mut j6, *frame, *reference);
@@ -467,11 +594,45 @@ impl Plan {
                 wrench_torque(&j6, &w6, tau);
             }
             if let Some(g) = &tp.gravity {
+                let grav = &mut rest[slots.gravity()];
                 gravity_torque(model, ws, g, grav);
                 for (t, gt) in tau.iter_mut().zip(grav.iter()) {
                     *t += gt;
                 }
             }
+            // The torque per kilogram at a point (base axes, under the plan's gravity,
+            // which a payload and a capacity have).
+            let g = tp.gravity.unwrap_or_else(Vector3::zeros);
+            let mut jp = std::mem::take(&mut ws.point_jacobian);
+            let mut u = std::mem::take(&mut ws.per_kg);
+            u.resize(n, 0.0);
+            let mut per_kg = |ws: &Workspace, p: &PointPlan, u: &mut [f64]| {
+                frame_jacobian(model, ws, p.frame, Some(&p.com), Reference::Base, &mut jp);
+                torque_per_kg(&jp, &g, u);
+            };
+            if let Some((pp, mass)) = &tp.payload {
+                let pt = &mut rest[slots.payload()];
+                per_kg(ws, pp, pt);
+                for (t, p) in tau.iter_mut().zip(pt.iter_mut()) {
+                    *p *= mass;
+                    *t += *p;
+                }
+            }
+            if let Some(limits) = &tp.limits {
+                let (ratio, tail) = rest[slots.limits()].split_at_mut(n);
+                let (max, joint) = load_ratios(tau, limits, ratio);
+                tail[0] = max;
+                tail[1] = joint as f64;
+                if let Some(cp) = &tp.capacity {
+                    per_kg(ws, cp, &mut u);
+                    let (mass, joint) = payload_capacity(tau, &u, limits);
+                    let c = &mut rest[slots.capacity()];
+                    c[0] = mass;
+                    c[1] = joint.map_or(-1.0, |j| j as f64);
+                }
+            }
+            ws.point_jacobian = jp;
+            ws.per_kg = u;
         }
         ws.jacobian = j6;
         // The joints' twists at this configuration's q̇ (computed once when both parts
@@ -788,13 +949,50 @@ impl Plan {
             s
         });
         let static_torque = self.torque.as_ref().map(|tp| {
+            let slots = TorqueRow::of(tp, n);
+            let joints = model.joint_names();
             let mut torque = Vec::with_capacity(self.batch * n);
             let mut grav = tp.gravity.map(|_| Vec::with_capacity(self.batch * n));
+            let mut payload = tp
+                .payload
+                .as_ref()
+                .map(|_| Vec::with_capacity(self.batch * n));
+            let mut limits = tp.limits.as_ref().map(|_| LoadOut {
+                load_ratio: Vec::with_capacity(self.batch * n),
+                max_load_ratio: Vec::with_capacity(self.batch),
+                limiting_joint: Vec::with_capacity(self.batch),
+                within_limits: Vec::with_capacity(self.batch),
+            });
+            let mut capacity = tp.capacity.as_ref().map(|_| CapacityOut {
+                payload_capacity: Vec::with_capacity(self.batch),
+                capacity_joint: Vec::with_capacity(self.batch),
+            });
             for row in out.chunks_exact(stride) {
                 let r = &row[l.torque.clone()];
                 torque.extend_from_slice(&r[..n]);
+                let rest = &r[n..];
                 if let Some(g) = grav.as_mut() {
-                    g.extend_from_slice(&r[n..2 * n]);
+                    g.extend_from_slice(&rest[slots.gravity()]);
+                }
+                if let Some(p) = payload.as_mut() {
+                    p.extend_from_slice(&rest[slots.payload()]);
+                }
+                if let Some(lo) = limits.as_mut() {
+                    let (ratio, tail) = rest[slots.limits()].split_at(n);
+                    lo.load_ratio.extend_from_slice(ratio);
+                    lo.max_load_ratio.push(tail[0]);
+                    lo.limiting_joint
+                        .push(joints.get(tail[1] as usize).cloned().unwrap_or_default());
+                    lo.within_limits.push(tail[0] <= 1.0);
+                }
+                if let Some(c) = capacity.as_mut() {
+                    let v = &rest[slots.capacity()];
+                    c.payload_capacity.push(v[0]);
+                    c.capacity_joint.push(if v[1] < 0.0 {
+                        None
+                    } else {
+                        joints.get(v[1] as usize).cloned()
+                    });
                 }
             }
             TorqueOut {
@@ -806,6 +1004,9 @@ impl Plan {
                 torque,
                 gravity_torque: grav,
                 gravity: tp.gravity.map(|g| [g.x, g.y, g.z]),
+                payload_torque: payload,
+                limits,
+                capacity,
             }
         });
         let jacobian_derivative = self.jdot.as_ref().map(|dp| {
@@ -959,6 +1160,68 @@ impl SingularityRow {
         s.lost_direction
             .extend_from_slice(&src[k + 4..k + 4 + self.m]);
         s.null_motion.extend_from_slice(&src[k + 4 + self.m..]);
+    }
+}
+
+/// The static-torque part of a row after its n torques: τ_g (n, with gravity), τ_p
+/// (n, with a payload), the load ratios (n), their largest and its joint index (with
+/// limits), the payload capacity and its joint index (−1 when unbounded). The one
+/// place their offsets (within the row after τ) are defined.
+struct TorqueRow {
+    n: usize,
+    gravity: bool,
+    payload: bool,
+    limits: bool,
+    capacity: bool,
+}
+
+impl TorqueRow {
+    fn of(tp: &TorquePlan, n: usize) -> Self {
+        Self {
+            n,
+            gravity: tp.gravity.is_some(),
+            payload: tp.payload.is_some(),
+            limits: tp.limits.is_some(),
+            capacity: tp.capacity.is_some(),
+        }
+    }
+
+    /// The lengths of the slots after τ: gravity, payload, limits, capacity.
+    fn lens(&self) -> [usize; 4] {
+        let n = self.n;
+        [
+            if self.gravity { n } else { 0 },
+            if self.payload { n } else { 0 },
+            if self.limits { n + 2 } else { 0 },
+            if self.capacity { 2 } else { 0 },
+        ]
+    }
+
+    fn slot(&self, k: usize) -> Range<usize> {
+        let lens = self.lens();
+        let start: usize = lens[..k].iter().sum();
+        start..start + lens[k]
+    }
+
+    /// The whole part's length, τ included.
+    fn len(&self) -> usize {
+        self.n + self.lens().iter().sum::<usize>()
+    }
+
+    fn gravity(&self) -> Range<usize> {
+        self.slot(0)
+    }
+
+    fn payload(&self) -> Range<usize> {
+        self.slot(1)
+    }
+
+    fn limits(&self) -> Range<usize> {
+        self.slot(2)
+    }
+
+    fn capacity(&self) -> Range<usize> {
+        self.slot(3)
     }
 }
 

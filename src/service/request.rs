@@ -194,6 +194,40 @@ pub struct TorqueSpec {
     pub reference: Reference,
     /// Gravity.
     pub gravity: GravitySpec,
+    /// A payload whose gravity torque is added to τ.
+    pub payload: Option<PayloadSpec>,
+    /// Effort limits to rate τ against.
+    pub effort_limits: Option<EffortLimitsSpec>,
+    /// The largest payload at a point that keeps every joint within its limit.
+    pub payload_capacity: Option<PointSpec>,
+}
+
+/// A point of a frame: the payload's centre of mass, or where the payload capacity
+/// is asked for.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct PointSpec {
+    /// Frame; `None` = the static-torque part's `frame`, else the single tip.
+    pub frame: Option<String>,
+    /// Offset `[x, y, z]` (m) from the frame origin in the frame's axes; `None` = the origin.
+    pub com: Option<Vec<f64>>,
+}
+
+/// A payload: a point mass at a point of a frame.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct PayloadSpec {
+    /// Mass (kg), finite and ≥ 0.
+    pub mass: f64,
+    /// Where its centre of mass is.
+    pub at: PointSpec,
+}
+
+/// Effort limits of the static-torque part.
+#[derive(Debug, Clone, PartialEq)]
+pub enum EffortLimitsSpec {
+    /// The model's (`JointInfo::effort_limit`); refused when a joint has none.
+    Model,
+    /// n values > 0 in q order (N·m, N).
+    Values(Vec<f64>),
 }
 
 /// Frame-velocity part: the twists of frames at (q, q̇).

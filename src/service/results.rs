@@ -85,6 +85,34 @@ pub struct TorqueOut {
     pub gravity_torque: Option<Vec<f64>>,
     /// Gravity vector used.
     pub gravity: Option<[f64; 3]>,
+    /// τ_p of the payload alone, B·n values, when a payload is given.
+    pub payload_torque: Option<Vec<f64>>,
+    /// The total torque against the effort limits, when limits are used.
+    pub limits: Option<LoadOut>,
+    /// The payload capacity, when asked for.
+    pub capacity: Option<CapacityOut>,
+}
+
+/// Load ratios of the total torque against the effort limits.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoadOut {
+    /// |τ_i| / τ_max,i, B·n values.
+    pub load_ratio: Vec<f64>,
+    /// The largest ratio per configuration, B values.
+    pub max_load_ratio: Vec<f64>,
+    /// The joint that has it (the first in q order on a tie), B names.
+    pub limiting_joint: Vec<String>,
+    /// `max_load_ratio <= 1`, B flags.
+    pub within_limits: Vec<bool>,
+}
+
+/// The largest payload mass at a point within the effort limits.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CapacityOut {
+    /// kg, B values; `+inf` when no joint bounds it, 0 when a joint is already over.
+    pub payload_capacity: Vec<f64>,
+    /// The joint that bounds it, B values; `None` when unbounded.
+    pub capacity_joint: Vec<Option<String>>,
 }
 
 /// Frame twists: `twists` is B×K×6, [ω; v] (rad/s, m/s).

@@ -568,6 +568,9 @@ async fn compute_parts_equal_the_single_rpcs_bit_for_bit() {
             frame: torque.frame,
             reference: torque.reference,
             gravity: torque.gravity,
+            payload: torque.payload,
+            effort_limits: torque.effort_limits,
+            payload_capacity: torque.payload_capacity,
         })
         .await
         .expect("torque")

@@ -24,4 +24,5 @@ mod notes_2r;
 mod openapi;
 mod pinocchio;
 mod scale_out;
+mod statics;
 mod transports;

@@ -157,6 +157,20 @@ impl AnswerWriter<'_> {
         if let Some(g) = &t.gravity {
             self.field("gravity", g)?;
         }
+        if let Some(p) = &t.payload_torque {
+            self.nested("payload_torque", p, &[self.r.dof])?;
+        }
+        if let Some(l) = &t.limits {
+            self.nested("load_ratio", &l.load_ratio, &[self.r.dof])?;
+            self.per_config("max_load_ratio", &l.max_load_ratio)?;
+            self.per_config("limiting_joint", &l.limiting_joint)?;
+            self.per_config("within_limits", &l.within_limits)?;
+        }
+        if let Some(c) = &t.capacity {
+            // `null` where no joint bounds it (+inf; serde_json writes it as `null`).
+            self.per_config("payload_capacity", &c.payload_capacity)?;
+            self.per_config("capacity_joint", &c.capacity_joint)?;
+        }
         self.w.end_object();
         Ok(())
     }
@@ -215,7 +229,13 @@ pub(super) fn write_answer(r: &ComputeResponse, key: Option<Op>) -> Result<Vec<u
             s.singular_values.len() + s.lost_direction.len() + s.null_motion.len() + 5 * r.batch
         })
         + r.static_torque.as_ref().map_or(0, |t| {
-            t.torque.len() + t.gravity_torque.as_ref().map_or(0, Vec::len)
+            t.torque.len()
+                + t.gravity_torque.as_ref().map_or(0, Vec::len)
+                + t.payload_torque.as_ref().map_or(0, Vec::len)
+                + t.limits
+                    .as_ref()
+                    .map_or(0, |l| l.load_ratio.len() + 3 * r.batch)
+                + t.capacity.as_ref().map_or(0, |_| 2 * r.batch)
         })
         + r.frame_velocity.as_ref().map_or(0, |f| f.twists.len())
         + r.jacobian_derivative

@@ -269,15 +269,91 @@ operation_body! {
         /// exerts **on** the environment at `frame`, in `reference` axes: B×6, or one
         /// 6-vector for every configuration. Omitted: no wrench (gravity only).
         wrench: Option<NumArray>,
-        /// Frame where the wrench acts; default: the model's single tip. Used only with
-        /// `wrench`.
+        /// Frame where the wrench acts; default: the model's single tip. Used with
+        /// `wrench`, and the default frame of `payload` and `payload_capacity`.
         frame: Option<String>,
         /// Axes of the wrench; default `base`. Used only with `wrench`.
         #[schema(value_type = Option<super::openapi::ReferenceName>)]
         reference: Option<String>,
         /// Include τ_g = −Σ J_{v,c}ᵀ m g: `true`, `false` or `[gx, gy, gz]`. Default: on
-        /// without a `wrench`, off with one.
+        /// without a `wrench` or with a `payload` / `payload_capacity`, else off. A
+        /// payload or a payload capacity with `false` is refused (400).
         gravity: Option<GravityJson>,
+        /// A payload (point mass) whose gravity torque τ_p = −J_v(point)ᵀ m g is added
+        /// to `torque` and answered alone as `payload_torque`.
+        payload: Option<PayloadJson>,
+        /// Effort limits to rate the total torque against: `true` (the model's, see
+        /// `GET /v1/robots/{robot}` → `joints[].effort_limit`; refused when a joint has
+        /// none) or n values > 0 in q order (N·m, N). Answers `load_ratio`,
+        /// `max_load_ratio`, `limiting_joint`, `within_limits`.
+        effort_limits: Option<EffortLimitsJson>,
+        /// The largest payload mass at a point such that every joint stays within its
+        /// effort limit (`effort_limits`, else the model's), with the torque above
+        /// (wrench, gravity, payload). Answers `payload_capacity` and `capacity_joint`.
+        payload_capacity: Option<PointJson>,
+    }
+}
+
+/// A payload: a point mass fixed to a frame.
+#[derive(Deserialize, utoipa::ToSchema)]
+#[serde(deny_unknown_fields)]
+pub(super) struct PayloadJson {
+    /// Mass (kg), ≥ 0.
+    #[schema(minimum = 0)]
+    pub(super) mass: f64,
+    /// Frame it is fixed to; default: the part's `frame`, else the model's single tip.
+    pub(super) frame: Option<String>,
+    /// Its centre of mass `[x, y, z]` (m) from the frame origin, in the frame's axes;
+    /// default the origin.
+    #[schema(min_items = 3, max_items = 3)]
+    pub(super) com: Option<Vec<f64>>,
+}
+
+/// A point where the payload capacity is asked for.
+#[derive(Deserialize, utoipa::ToSchema)]
+#[serde(deny_unknown_fields)]
+pub(super) struct PointJson {
+    /// Frame; default: the part's `frame`, else the model's single tip.
+    pub(super) frame: Option<String>,
+    /// The payload's centre of mass `[x, y, z]` (m) from the frame origin, in the
+    /// frame's axes; default the origin.
+    #[schema(min_items = 3, max_items = 3)]
+    pub(super) com: Option<Vec<f64>>,
+}
+
+/// Effort limits: `true` (the model's), `false` (none) or n numbers > 0.
+#[derive(utoipa::ToSchema)]
+#[serde(untagged)]
+pub(super) enum EffortLimitsJson {
+    /// `true`: the model's limits; `false`: none.
+    Flag(bool),
+    /// n limits > 0 in q order (N·m for revolute joints, N for prismatic ones).
+    Values(Vec<f64>),
+}
+
+impl<'de> Deserialize<'de> for EffortLimitsJson {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = EffortLimitsJson;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("`effort_limits`: true, false or an array of n numbers")
+            }
+            fn visit_bool<E: serde::de::Error>(self, v: bool) -> Result<EffortLimitsJson, E> {
+                Ok(EffortLimitsJson::Flag(v))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> Result<EffortLimitsJson, A::Error> {
+                let mut v = Vec::new();
+                while let Some(x) = seq.next_element::<f64>()? {
+                    v.push(x);
+                }
+                Ok(EffortLimitsJson::Values(v))
+            }
+        }
+        d.deserialize_any(V)
     }
 }
 
@@ -424,6 +500,22 @@ impl TryFrom<TorquePart> for TorqueSpec {
                 Some(GravityJson::Flag(false)) => GravitySpec::Off,
                 Some(GravityJson::Vector(g)) => GravitySpec::Vector(g),
             },
+            payload: p.payload.map(|p| PayloadSpec {
+                mass: p.mass,
+                at: PointSpec {
+                    frame: p.frame,
+                    com: p.com,
+                },
+            }),
+            effort_limits: match p.effort_limits {
+                None | Some(EffortLimitsJson::Flag(false)) => None,
+                Some(EffortLimitsJson::Flag(true)) => Some(EffortLimitsSpec::Model),
+                Some(EffortLimitsJson::Values(v)) => Some(EffortLimitsSpec::Values(v)),
+            },
+            payload_capacity: p.payload_capacity.map(|c| PointSpec {
+                frame: c.frame,
+                com: c.com,
+            }),
         })
     }
 }

@@ -25,10 +25,10 @@ use crate::error::Error;
 use crate::model::ModelFormat;
 use crate::registry::{ModelEntry, UploadOutcome};
 use crate::service::{
-    ComputeRequest, ComputeResponse, FkOut, FkSpec, FrameVelocityOut, FrameVelocitySpec,
-    GravitySpec, JacobianDerivativeOut, JacobianDerivativeSpec, JacobianOut, JacobianSpec, Op,
-    Service, SingularityOut, SingularitySpec, TorqueOut, TorqueSpec, VelocityOut, VelocitySpec,
-    frames_from, record_request, reference_from, rows_from,
+    ComputeRequest, ComputeResponse, EffortLimitsSpec, FkOut, FkSpec, FrameVelocityOut,
+    FrameVelocitySpec, GravitySpec, JacobianDerivativeOut, JacobianDerivativeSpec, JacobianOut,
+    JacobianSpec, Op, PayloadSpec, PointSpec, Service, SingularityOut, SingularitySpec, TorqueOut,
+    TorqueSpec, VelocityOut, VelocitySpec, frames_from, record_request, reference_from, rows_from,
 };
 use answer::*;
 use bodies::*;

@@ -546,6 +546,25 @@ named_schema!(
 );
 
 named_schema!(
+    /// A string per configuration.
+    PerConfigString,
+    "PerConfigString",
+    per_config(ObjectBuilder::new().schema_type(Type::String).into(), "string")
+);
+
+named_schema!(
+    /// A nullable string per configuration.
+    PerConfigNullableString,
+    "PerConfigNullableString",
+    per_config(
+        ObjectBuilder::new()
+            .schema_type([Type::String, Type::Null].into_iter().collect::<utoipa::openapi::schema::SchemaType>())
+            .into(),
+        "string or null",
+    )
+);
+
+named_schema!(
     /// A boolean per configuration.
     PerConfigBool,
     "PerConfigBool",
@@ -762,6 +781,32 @@ pub struct TorqueResult {
     /// The gravity vector used (m/s², base axes); present only when gravity is included.
     #[schema(nullable = false, min_items = 3, max_items = 3)]
     pub gravity: Option<[f64; 3]>,
+    /// τ_p of the payload alone (included in `torque`); present only with a `payload`.
+    #[schema(nullable = false)]
+    pub payload_torque: Option<PerConfigVector>,
+    /// |τ_i| / τ_max,i of the total torque, n values; present only with effort limits
+    /// (`effort_limits`, or the model's that `payload_capacity` uses).
+    #[schema(nullable = false)]
+    pub load_ratio: Option<PerConfigVector>,
+    /// The largest load ratio; present only with effort limits.
+    #[schema(nullable = false)]
+    pub max_load_ratio: Option<PerConfigNumber>,
+    /// The joint that has it (the first in q order on a tie); present only with effort
+    /// limits.
+    #[schema(nullable = false)]
+    pub limiting_joint: Option<PerConfigString>,
+    /// `max_load_ratio <= 1`; present only with effort limits.
+    #[schema(nullable = false)]
+    pub within_limits: Option<PerConfigBool>,
+    /// The largest payload mass (kg) at the `payload_capacity` point such that every
+    /// mass up to it keeps every joint within its limit: 0 when a joint is already over
+    /// its limit, `null` when no joint bounds it; present only with `payload_capacity`.
+    #[schema(nullable = false)]
+    pub payload_capacity: Option<PerConfigNullableNumber>,
+    /// The joint that bounds the capacity (the over-limit one when it is 0), `null`
+    /// when unbounded; present only with `payload_capacity`.
+    #[schema(nullable = false)]
+    pub capacity_joint: Option<PerConfigNullableString>,
 }
 
 /// Frame twists.

@@ -11,9 +11,10 @@ use crate::error::Error;
 use crate::model::{JointType, ModelFormat};
 use crate::registry::ModelEntry;
 use crate::service::{
-    ComputeRequest, ComputeResponse, FkSpec, FrameVelocitySpec, GravitySpec, IkRequest, IkResponse,
-    JacobianDerivativeSpec, JacobianSpec, Matrix, Op, PoseFormat, Service, SingularitySpec,
-    TorqueSpec, VelocitySpec, frames_from, rows_from,
+    ComputeRequest, ComputeResponse, EffortLimitsSpec, FkSpec, FrameVelocitySpec, GravitySpec,
+    IkRequest, IkResponse, JacobianDerivativeSpec, JacobianSpec, Matrix, Op, PayloadSpec,
+    PointSpec, PoseFormat, Service, SingularitySpec, TorqueSpec, VelocitySpec, frames_from,
+    rows_from,
 };
 
 pub mod codec;
@@ -120,7 +121,9 @@ inverse_velocity: InverseVelocityOptions {
 single_op!(SingularityRequest => SingularityResponse, Op::Singularity,
     singularity: SingularityOptions { frame, rows, reference, threshold });
 single_op!(StaticTorqueRequest => StaticTorqueResponse, Op::StaticTorque,
-    static_torque: StaticTorqueOptions { wrench, wrench_rows, frame, reference, gravity });
+static_torque: StaticTorqueOptions {
+    wrench, wrench_rows, frame, reference, gravity, payload, effort_limits, payload_capacity,
+});
 single_op!(FrameVelocityRequest => FrameVelocityResponse, Op::FrameVelocity,
     frame_velocity: FrameVelocityOptions { frames, reference, qdot, qdot_rows });
 single_op!(JacobianDerivativeRequest => JacobianDerivativeResponse, Op::JacobianDerivative,
@@ -428,6 +431,31 @@ pub(crate) fn torque_spec(o: pb::StaticTorqueOptions) -> Result<TorqueSpec, Erro
         frame: non_empty(o.frame),
         reference: reference("reference", o.reference)?,
         gravity: gravity_spec(o.gravity)?,
+        payload: o.payload.map(|p| PayloadSpec {
+            mass: p.mass,
+            at: PointSpec {
+                frame: non_empty(p.frame),
+                com: non_empty_vec(p.com),
+            },
+        }),
+        effort_limits: match o.effort_limits {
+            None => None,
+            Some(l) => match (l.model, l.values.is_empty()) {
+                (true, true) => Some(EffortLimitsSpec::Model),
+                (false, false) => Some(EffortLimitsSpec::Values(l.values)),
+                (false, true) => None,
+                (true, false) => {
+                    return Err(Error::invalid(
+                        "effort_limits",
+                        "give `model` or `values`, not both",
+                    ));
+                }
+            },
+        },
+        payload_capacity: o.payload_capacity.map(|c| PointSpec {
+            frame: non_empty(c.frame),
+            com: non_empty_vec(c.com),
+        }),
     })
 }
 
@@ -530,6 +558,38 @@ pub(crate) fn description(e: &ModelEntry) -> pb::RobotDescription {
     }
 }
 
+fn torque_result(t: crate::service::TorqueOut) -> pb::StaticTorqueResult {
+    let limits = t.limits.unwrap_or(crate::service::LoadOut {
+        load_ratio: Vec::new(),
+        max_load_ratio: Vec::new(),
+        limiting_joint: Vec::new(),
+        within_limits: Vec::new(),
+    });
+    let capacity = t.capacity.unwrap_or(crate::service::CapacityOut {
+        payload_capacity: Vec::new(),
+        capacity_joint: Vec::new(),
+    });
+    pb::StaticTorqueResult {
+        frame: t.frame,
+        reference: pb_reference(t.reference),
+        torque: t.torque,
+        gravity_torque: t.gravity_torque.unwrap_or_default(),
+        gravity: t.gravity.map(|g| g.to_vec()).unwrap_or_default(),
+        payload_torque: t.payload_torque.unwrap_or_default(),
+        load_ratio: limits.load_ratio,
+        max_load_ratio: limits.max_load_ratio,
+        limiting_joint: limits.limiting_joint,
+        within_limits: limits.within_limits,
+        payload_capacity: capacity.payload_capacity,
+        // "" where no joint bounds the capacity (+inf).
+        capacity_joint: capacity
+            .capacity_joint
+            .into_iter()
+            .map(Option::unwrap_or_default)
+            .collect(),
+    }
+}
+
 /// The answer to a compute request, every part converted.
 pub(crate) fn compute_response(r: ComputeResponse) -> pb::ComputeResponse {
     pb::ComputeResponse {
@@ -571,13 +631,7 @@ pub(crate) fn compute_response(r: ComputeResponse) -> pb::ComputeResponse {
             null_motion: s.null_motion,
             threshold: s.threshold,
         }),
-        static_torque: r.static_torque.map(|t| pb::StaticTorqueResult {
-            frame: t.frame,
-            reference: pb_reference(t.reference),
-            torque: t.torque,
-            gravity_torque: t.gravity_torque.unwrap_or_default(),
-            gravity: t.gravity.map(|g| g.to_vec()).unwrap_or_default(),
-        }),
+        static_torque: r.static_torque.map(torque_result),
         frame_velocity: r.frame_velocity.map(|f| pb::FrameVelocityResult {
             frames: f.frames,
             reference: pb_reference(f.reference),
