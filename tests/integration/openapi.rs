@@ -536,6 +536,19 @@ fn examples(op: &str) -> Vec<(&'static str, Value)> {
                 json!({"q": [[0.3, 0.5], [0.1, 0.2]], "wrench": [[0, 0, 0, 0, 1, 0]],
                        "gravity": false}),
             ),
+            (
+                "planar_2r",
+                json!({"q": [[0.3, 0.5], [0.1, 0.2]], "frame": "tip", "gravity": [0.0, -9.81, 0.0],
+                       "payload": {"mass": 2.0, "frame": "tip", "com": [0.05, 0.0, 0.0]},
+                       "effort_limits": true,
+                       "payload_capacity": {"frame": "link1", "com": [0.1, 0.0, 0.0]}}),
+            ),
+            (
+                // Gravity along the joint axes: no torque per kilogram, an unbounded capacity.
+                "planar_2r",
+                json!({"q": [0.3, 0.5], "wrench": [0, 0, 0, 1, 0, 0], "payload": {"mass": 1.0},
+                       "effort_limits": [50.0, 20.0], "payload_capacity": {}}),
+            ),
         ],
         "frame_velocity" => vec![
             (
@@ -584,7 +597,10 @@ fn examples(op: &str) -> Vec<(&'static str, Value)> {
                     "singularity": {"frame": "tip", "rows": ["vx", "vy"], "reference": "base",
                                     "threshold": 1e-3},
                     "static_torque": {"wrench": [0, 0, 0, 1, 0, 0], "frame": "tip",
-                                      "reference": "frame", "gravity": [0.0, 0.0, -9.81]},
+                                      "reference": "frame", "gravity": [0.0, 0.0, -9.81],
+                                      "payload": {"mass": 0.5, "frame": "tip", "com": [0.0, 0.0, 0.0]},
+                                      "effort_limits": [100.0, 100.0],
+                                      "payload_capacity": {"frame": "tip", "com": [0.0, 0.0, 0.0]}},
                     "frame_velocity": {"qdot": [0.1, 0.2], "frames": ["tip"], "reference": "base"},
                     "jacobian_derivative": {"qdot": [[0.1, 0.2]], "frame": "tip",
                                             "reference": "base", "rows": ["vx", "vy"],

@@ -319,7 +319,10 @@ async fn http_and_grpc_give_the_same_bits_alone_in_compute_and_on_the_stream() {
             );
         }
         // Most random configurations are within the limits: the capacity was checked.
-        assert!(bounded >= 3, "{robot}: only {bounded} of 6 within the limits");
+        assert!(
+            bounded >= 3,
+            "{robot}: only {bounded} of 6 within the limits"
+        );
     }
     s.stop().await;
 }
