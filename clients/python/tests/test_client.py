@@ -213,6 +213,64 @@ def test_static_torque_matches_the_2r_closed_form(client: Client) -> None:
     np.testing.assert_allclose(tw.torque, np.einsum("bij,i->bj", Jv, w[3:5]), atol=1e-12)
 
 
+def test_payload_limits_and_capacity_match_the_2r_closed_form(client: Client) -> None:
+    q = q2r()
+    q1, q2 = q[:, 0], q[:, 1]
+    g, m = 9.81, 1.7
+    limits = np.array([60.0, 25.0])
+    t = client.static_torque(
+        "planar_2r", q, gravity=[0.0, -g, 0.0], payload={"mass": m}, effort_limits=limits, payload_capacity={}
+    )
+    # A point mass at the tip: tau_p = m g (a1 cos q1 + a2 cos(q1 + q2), a2 cos(q1 + q2)).
+    c1, c12 = np.cos(q1), np.cos(q1 + q2)
+    u = g * np.stack([A1 * c1 + A2 * c12, A2 * c12], axis=-1)
+    assert t.payload_torque is not None and t.gravity_torque is not None
+    np.testing.assert_allclose(t.payload_torque, m * u, atol=1e-12)
+    np.testing.assert_array_equal(t.torque, t.gravity_torque + t.payload_torque)
+    assert t.load_ratio is not None and t.max_load_ratio is not None and t.within_limits is not None
+    np.testing.assert_allclose(t.load_ratio, np.abs(t.torque) / limits, rtol=1e-15)
+    np.testing.assert_array_equal(t.max_load_ratio, t.load_ratio.max(axis=1))
+    np.testing.assert_array_equal(t.within_limits, t.max_load_ratio <= 1.0)
+    assert t.limiting_joint == [["joint1", "joint2"][i] for i in t.load_ratio.argmax(axis=1)]
+    # The capacity: the largest extra mass with |tau + m u| <= limits (closed form).
+    assert t.payload_capacity is not None and t.capacity_joint is not None
+    for b in range(len(q)):
+        tau = t.torque[b]
+        if t.max_load_ratio[b] > 1.0:
+            assert t.payload_capacity[b] == 0.0
+            continue
+        bounds = [
+            (limits[i] - tau[i]) / u[b, i] if u[b, i] > 0 else (limits[i] + tau[i]) / -u[b, i] if u[b, i] < 0 else math.inf
+            for i in range(2)
+        ]
+        assert t.payload_capacity[b] == pytest.approx(min(bounds), rel=1e-12)
+        assert t.capacity_joint[b] == ["joint1", "joint2"][int(np.argmin(bounds))]
+    # Gravity along the joint axes (the default): no torque per kilogram, unbounded.
+    one = client.static_torque("planar_2r", q[0], payload={"mass": m}, effort_limits=True, payload_capacity={})
+    assert one.payload_capacity == math.inf and one.capacity_joint is None
+    assert isinstance(one.limiting_joint, str)
+    with pytest.raises(kinserve.InvalidArgument, match="payload"):
+        client.static_torque("planar_2r", q, payload={"mass": m}, gravity=False)
+    with pytest.raises(kinserve.InvalidArgument, match=r"effort_limits\[1\]"):
+        client.static_torque("planar_2r", q, effort_limits=[10.0, 0.0])
+
+
+def test_payload_answers_agree_bit_for_bit(http: kinserve.HttpClient, grpc: kinserve.GrpcClient) -> None:
+    q = random_q(http, "panda", 5, seed=31)
+    kw: Dict[str, Any] = dict(
+        frame="panda_link8",
+        wrench=[0.0, 0.0, 0.0, 1.0, 2.0, -15.0],
+        payload={"mass": 2.0, "com": [0.0, 0.0, 0.05]},
+        effort_limits=True,
+        payload_capacity={"com": [0.0, 0.0, 0.1]},
+    )
+    a, b = http.static_torque("panda", q, **kw), grpc.static_torque("panda", q, **kw)
+    for name in ("torque", "gravity_torque", "payload_torque", "load_ratio", "max_load_ratio", "payload_capacity"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+    assert a.limiting_joint == b.limiting_joint and a.capacity_joint == b.capacity_joint
+    np.testing.assert_array_equal(a.within_limits, b.within_limits)
+
+
 # ------------------------------------------------------------------ velocities (q, q̇)
 
 _VELOCITY_CASES = [("planar_2r", "tip"), ("panda", "panda_link8"), ("ur5e", "tool0"), ("dual_arm", "left_tcp")]

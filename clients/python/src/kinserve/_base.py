@@ -25,6 +25,8 @@ from .types import (
     JacobianDerivativeResult,
     JacobianOptions,
     JacobianResult,
+    Payload,
+    PayloadPoint,
     Robot,
     SingularityOptions,
     SingularityResult,
@@ -161,12 +163,40 @@ def gravity_value(g: Optional[Gravity]) -> Any:
     return vec
 
 
+def point_value(field: str, p: Optional[Any], mass: bool = False) -> Any:
+    """A payload ({mass, frame?, com?}) or a capacity point ({frame?, com?}) with
+    the absent keys left out."""
+    if p is None:
+        return None
+    out: Dict[str, Any] = {}
+    if mass:
+        if "mass" not in p:
+            raise client_error(f"{field}: give its mass")
+        out["mass"] = float(p["mass"])
+    if p.get("frame") is not None:
+        out["frame"] = p["frame"]
+    com = as_vector(f"{field}.com", p.get("com"))
+    if com is not None:
+        out["com"] = [float(x) for x in com]
+    return out
+
+
+def effort_limits_value(v: Optional[Any]) -> Any:
+    if v is None or isinstance(v, (bool, np.bool_)):
+        return None if v is None else bool(v)
+    vec = as_vector("effort_limits", v)
+    return None if vec is None else [float(x) for x in vec]
+
+
 def torque_spec(opts: StaticTorqueOptions) -> Spec:
     return {
         "wrench": as_rows("wrench", opts.get("wrench"), 6),
         "frame": opts.get("frame"),
         "reference": opts.get("reference"),
         "gravity": gravity_value(opts.get("gravity")),
+        "payload": point_value("payload", opts.get("payload"), mass=True),
+        "effort_limits": effort_limits_value(opts.get("effort_limits")),
+        "payload_capacity": point_value("payload_capacity", opts.get("payload_capacity")),
     }
 
 
@@ -328,15 +358,24 @@ class ClientBase(abc.ABC):
         frame: Optional[str] = None,
         reference: Optional[str] = None,
         gravity: Optional[Gravity] = None,
+        payload: Optional[Payload] = None,
+        effort_limits: Optional[Any] = None,
+        payload_capacity: Optional[PayloadPoint] = None,
     ) -> StaticTorqueResult:
         """τ = Jᵀw for ``wrench`` = [n; f] (6 values, or (B, 6)) at ``frame``, plus the
-        gravity torque (default: on without a wrench, off with one)."""
+        gravity torque (default: on without a wrench or with a payload / capacity, off
+        with a wrench alone), plus a ``payload`` {mass, frame?, com?}'s gravity torque;
+        ``effort_limits`` (True = the model's, or n values) rate the total torque;
+        ``payload_capacity`` {frame?, com?} is the largest mass within every limit."""
         qa, b = as_q(q)
         spec = {
             "wrench": as_rows("wrench", wrench, 6),
             "frame": frame,
             "reference": reference,
             "gravity": gravity_value(gravity),
+            "payload": point_value("payload", payload, mass=True),
+            "effort_limits": effort_limits_value(effort_limits),
+            "payload_capacity": point_value("payload_capacity", payload_capacity),
         }
         r: StaticTorqueResult = self._call("static_torque", robot, qa, b, spec)
         return r

@@ -97,6 +97,10 @@ def _shaped(values: Sequence[float], b: int, shape: Sequence[int], batched: bool
     return unbatch(arr, batched)
 
 
+def _names(values: Sequence[Any], batched: bool) -> Any:
+    return list(values) if batched else values[0]
+
+
 def _scalars(values: Sequence[Any], batched: bool, dtype: Any = np.float64) -> Any:
     arr = np.asarray(values, dtype=dtype)
     return arr if batched else arr[0]
@@ -158,6 +162,22 @@ def _fill_torque(msg: Any, s: Spec) -> None:
         msg.gravity.mode = pb.GRAVITY_MODE_OFF
     elif g is not None:
         msg.gravity.vector.extend(g)
+    p = s.get("payload")
+    if p is not None:
+        msg.payload.SetInParent()
+        msg.payload.mass = p["mass"]
+        msg.payload.frame = p.get("frame", "")
+        msg.payload.com.extend(p.get("com", []))
+    el = s.get("effort_limits")
+    if el is True:
+        msg.effort_limits.model = True
+    elif el is not None and el is not False:
+        msg.effort_limits.values.extend(el)
+    c = s.get("payload_capacity")
+    if c is not None:
+        msg.payload_capacity.SetInParent()
+        msg.payload_capacity.frame = c.get("frame", "")
+        msg.payload_capacity.com.extend(c.get("com", []))
 
 
 def _fill_qdot(msg: Any, s: Spec) -> None:
@@ -262,6 +282,13 @@ def _parse(op: str, r: Any, b: int, n: int, batched: bool) -> Any:
             frame=r.frame if r.HasField("frame") else None,
             gravity_torque=_shaped(r.gravity_torque, b, (n,), batched) if len(r.gravity_torque) else None,
             gravity=np.asarray(r.gravity, dtype=np.float64) if len(r.gravity) else None,
+            payload_torque=_shaped(r.payload_torque, b, (n,), batched) if len(r.payload_torque) else None,
+            load_ratio=_shaped(r.load_ratio, b, (n,), batched) if len(r.load_ratio) else None,
+            max_load_ratio=_scalars(r.max_load_ratio, batched) if len(r.max_load_ratio) else None,
+            limiting_joint=_names(r.limiting_joint, batched) if len(r.limiting_joint) else None,
+            within_limits=_scalars(r.within_limits, batched, np.bool_) if len(r.within_limits) else None,
+            payload_capacity=_scalars(r.payload_capacity, batched) if len(r.payload_capacity) else None,
+            capacity_joint=_names([x or None for x in r.capacity_joint], batched) if len(r.capacity_joint) else None,
         )
     if op == "frame_velocity":
         frames = list(r.frames)

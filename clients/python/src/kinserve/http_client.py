@@ -130,6 +130,15 @@ def _torque(d: Dict[str, Any]) -> StaticTorqueResult:
         frame=d.get("frame"),
         gravity_torque=None if gt is None else _f64(gt),
         gravity=None if g is None else _f64(g),
+        payload_torque=None if d.get("payload_torque") is None else _f64(d["payload_torque"]),
+        load_ratio=None if "load_ratio" not in d else _f64(d["load_ratio"]),
+        max_load_ratio=None if "max_load_ratio" not in d else _per_config(d["max_load_ratio"]),
+        limiting_joint=d.get("limiting_joint"),
+        within_limits=None if "within_limits" not in d else _per_config(d["within_limits"], np.bool_),
+        payload_capacity=None
+        if "payload_capacity" not in d
+        else _per_config(d["payload_capacity"], null=math.inf),
+        capacity_joint=d.get("capacity_joint"),
     )
 
 

@@ -19,7 +19,7 @@ every per-configuration array has a leading batch axis B; with a 1-D ``q`` of sh
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import List, Optional, Sequence, TypedDict, Union
+from typing import Any, List, Optional, Sequence, TypedDict, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -49,6 +49,8 @@ __all__ = [
     "FrameVelocityOptions",
     "JacobianDerivativeOptions",
     "Gravity",
+    "Payload",
+    "PayloadPoint",
 ]
 
 #: A float64 (or bool / uint32) numpy array as returned by the clients.
@@ -169,6 +171,20 @@ class StaticTorqueResult:
     gravity_torque: Optional[Array]
     #: (3,) gravity vector used, when included.
     gravity: Optional[Array]
+    #: (B, n) payload torque alone (included in ``torque``), with a payload.
+    payload_torque: Optional[Array] = None
+    #: (B, n) |tau_i| / tau_max_i, with effort limits (or a payload capacity).
+    load_ratio: Optional[Array] = None
+    #: (B,) largest load ratio, with effort limits.
+    max_load_ratio: Optional[Array] = None
+    #: B joint names with the largest ratio (one name when unbatched), with effort limits.
+    limiting_joint: Optional[Any] = None
+    #: (B,) max_load_ratio <= 1, with effort limits.
+    within_limits: Optional[Array] = None
+    #: (B,) largest payload (kg) within every effort limit; inf when unbounded.
+    payload_capacity: Optional[Array] = None
+    #: B joint names bounding it (None when unbounded; one when unbatched).
+    capacity_joint: Optional[Any] = None
 
 
 @dataclass(frozen=True)
@@ -268,11 +284,29 @@ class SingularityOptions(TypedDict, total=False):
     threshold: float
 
 
+class Payload(TypedDict, total=False):
+    #: kg, >= 0 (required).
+    mass: float
+    #: default: the wrench frame (``frame``), else the single tip.
+    frame: str
+    #: [x, y, z] (m) from the frame origin in the frame's axes; default the origin.
+    com: ArrayLike
+
+
+class PayloadPoint(TypedDict, total=False):
+    frame: str
+    com: ArrayLike
+
+
 class StaticTorqueOptions(TypedDict, total=False):
     wrench: ArrayLike
     frame: str
     reference: str
     gravity: Gravity
+    payload: Payload
+    #: True (the model's limits) or n values > 0.
+    effort_limits: Union[bool, ArrayLike]
+    payload_capacity: PayloadPoint
 
 
 class _QdotRequired(TypedDict):

@@ -79,16 +79,20 @@ IK_SELECT_MANIPULABILITY: IkSelect
 IK_SELECT_LIMIT_MARGIN: IkSelect
 
 class JointDescription(_message.Message):
-    __slots__ = ("name", "type", "lower", "upper")
+    __slots__ = ("name", "type", "lower", "upper", "velocity_limit", "effort_limit")
     NAME_FIELD_NUMBER: _ClassVar[int]
     TYPE_FIELD_NUMBER: _ClassVar[int]
     LOWER_FIELD_NUMBER: _ClassVar[int]
     UPPER_FIELD_NUMBER: _ClassVar[int]
+    VELOCITY_LIMIT_FIELD_NUMBER: _ClassVar[int]
+    EFFORT_LIMIT_FIELD_NUMBER: _ClassVar[int]
     name: str
     type: JointType
     lower: float
     upper: float
-    def __init__(self, name: _Optional[str] = ..., type: _Optional[_Union[JointType, str]] = ..., lower: _Optional[float] = ..., upper: _Optional[float] = ...) -> None: ...
+    velocity_limit: float
+    effort_limit: float
+    def __init__(self, name: _Optional[str] = ..., type: _Optional[_Union[JointType, str]] = ..., lower: _Optional[float] = ..., upper: _Optional[float] = ..., velocity_limit: _Optional[float] = ..., effort_limit: _Optional[float] = ...) -> None: ...
 
 class RobotDescription(_message.Message):
     __slots__ = ("id", "name", "robot_name", "dof", "joints", "frames", "tips", "mass", "bundled", "format")
@@ -233,18 +237,50 @@ class Gravity(_message.Message):
     def __init__(self, mode: _Optional[_Union[GravityMode, str]] = ..., vector: _Optional[_Iterable[float]] = ...) -> None: ...
 
 class StaticTorqueOptions(_message.Message):
-    __slots__ = ("wrench", "wrench_rows", "frame", "reference", "gravity")
+    __slots__ = ("wrench", "wrench_rows", "frame", "reference", "gravity", "payload", "effort_limits", "payload_capacity")
     WRENCH_FIELD_NUMBER: _ClassVar[int]
     WRENCH_ROWS_FIELD_NUMBER: _ClassVar[int]
     FRAME_FIELD_NUMBER: _ClassVar[int]
     REFERENCE_FIELD_NUMBER: _ClassVar[int]
     GRAVITY_FIELD_NUMBER: _ClassVar[int]
+    PAYLOAD_FIELD_NUMBER: _ClassVar[int]
+    EFFORT_LIMITS_FIELD_NUMBER: _ClassVar[int]
+    PAYLOAD_CAPACITY_FIELD_NUMBER: _ClassVar[int]
     wrench: _containers.RepeatedScalarFieldContainer[float]
     wrench_rows: int
     frame: str
     reference: Reference
     gravity: Gravity
-    def __init__(self, wrench: _Optional[_Iterable[float]] = ..., wrench_rows: _Optional[int] = ..., frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., gravity: _Optional[_Union[Gravity, _Mapping]] = ...) -> None: ...
+    payload: Payload
+    effort_limits: EffortLimits
+    payload_capacity: PayloadCapacityOptions
+    def __init__(self, wrench: _Optional[_Iterable[float]] = ..., wrench_rows: _Optional[int] = ..., frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., gravity: _Optional[_Union[Gravity, _Mapping]] = ..., payload: _Optional[_Union[Payload, _Mapping]] = ..., effort_limits: _Optional[_Union[EffortLimits, _Mapping]] = ..., payload_capacity: _Optional[_Union[PayloadCapacityOptions, _Mapping]] = ...) -> None: ...
+
+class Payload(_message.Message):
+    __slots__ = ("mass", "frame", "com")
+    MASS_FIELD_NUMBER: _ClassVar[int]
+    FRAME_FIELD_NUMBER: _ClassVar[int]
+    COM_FIELD_NUMBER: _ClassVar[int]
+    mass: float
+    frame: str
+    com: _containers.RepeatedScalarFieldContainer[float]
+    def __init__(self, mass: _Optional[float] = ..., frame: _Optional[str] = ..., com: _Optional[_Iterable[float]] = ...) -> None: ...
+
+class PayloadCapacityOptions(_message.Message):
+    __slots__ = ("frame", "com")
+    FRAME_FIELD_NUMBER: _ClassVar[int]
+    COM_FIELD_NUMBER: _ClassVar[int]
+    frame: str
+    com: _containers.RepeatedScalarFieldContainer[float]
+    def __init__(self, frame: _Optional[str] = ..., com: _Optional[_Iterable[float]] = ...) -> None: ...
+
+class EffortLimits(_message.Message):
+    __slots__ = ("model", "values")
+    MODEL_FIELD_NUMBER: _ClassVar[int]
+    VALUES_FIELD_NUMBER: _ClassVar[int]
+    model: bool
+    values: _containers.RepeatedScalarFieldContainer[float]
+    def __init__(self, model: _Optional[bool] = ..., values: _Optional[_Iterable[float]] = ...) -> None: ...
 
 class FrameVelocityOptions(_message.Message):
     __slots__ = ("frames", "reference", "qdot", "qdot_rows")
@@ -341,18 +377,32 @@ class SingularityResult(_message.Message):
     def __init__(self, frame: _Optional[str] = ..., rows: _Optional[_Iterable[str]] = ..., k: _Optional[int] = ..., singular_values: _Optional[_Iterable[float]] = ..., manipulability: _Optional[_Iterable[float]] = ..., condition_number: _Optional[_Iterable[float]] = ..., determinant: _Optional[_Iterable[float]] = ..., singular: _Optional[_Iterable[bool]] = ..., lost_direction: _Optional[_Iterable[float]] = ..., null_motion: _Optional[_Iterable[float]] = ..., threshold: _Optional[float] = ...) -> None: ...
 
 class StaticTorqueResult(_message.Message):
-    __slots__ = ("frame", "reference", "torque", "gravity_torque", "gravity")
+    __slots__ = ("frame", "reference", "torque", "gravity_torque", "gravity", "payload_torque", "load_ratio", "max_load_ratio", "limiting_joint", "within_limits", "payload_capacity", "capacity_joint")
     FRAME_FIELD_NUMBER: _ClassVar[int]
     REFERENCE_FIELD_NUMBER: _ClassVar[int]
     TORQUE_FIELD_NUMBER: _ClassVar[int]
     GRAVITY_TORQUE_FIELD_NUMBER: _ClassVar[int]
     GRAVITY_FIELD_NUMBER: _ClassVar[int]
+    PAYLOAD_TORQUE_FIELD_NUMBER: _ClassVar[int]
+    LOAD_RATIO_FIELD_NUMBER: _ClassVar[int]
+    MAX_LOAD_RATIO_FIELD_NUMBER: _ClassVar[int]
+    LIMITING_JOINT_FIELD_NUMBER: _ClassVar[int]
+    WITHIN_LIMITS_FIELD_NUMBER: _ClassVar[int]
+    PAYLOAD_CAPACITY_FIELD_NUMBER: _ClassVar[int]
+    CAPACITY_JOINT_FIELD_NUMBER: _ClassVar[int]
     frame: str
     reference: Reference
     torque: _containers.RepeatedScalarFieldContainer[float]
     gravity_torque: _containers.RepeatedScalarFieldContainer[float]
     gravity: _containers.RepeatedScalarFieldContainer[float]
-    def __init__(self, frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., torque: _Optional[_Iterable[float]] = ..., gravity_torque: _Optional[_Iterable[float]] = ..., gravity: _Optional[_Iterable[float]] = ...) -> None: ...
+    payload_torque: _containers.RepeatedScalarFieldContainer[float]
+    load_ratio: _containers.RepeatedScalarFieldContainer[float]
+    max_load_ratio: _containers.RepeatedScalarFieldContainer[float]
+    limiting_joint: _containers.RepeatedScalarFieldContainer[str]
+    within_limits: _containers.RepeatedScalarFieldContainer[bool]
+    payload_capacity: _containers.RepeatedScalarFieldContainer[float]
+    capacity_joint: _containers.RepeatedScalarFieldContainer[str]
+    def __init__(self, frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., torque: _Optional[_Iterable[float]] = ..., gravity_torque: _Optional[_Iterable[float]] = ..., gravity: _Optional[_Iterable[float]] = ..., payload_torque: _Optional[_Iterable[float]] = ..., load_ratio: _Optional[_Iterable[float]] = ..., max_load_ratio: _Optional[_Iterable[float]] = ..., limiting_joint: _Optional[_Iterable[str]] = ..., within_limits: _Optional[_Iterable[bool]] = ..., payload_capacity: _Optional[_Iterable[float]] = ..., capacity_joint: _Optional[_Iterable[str]] = ...) -> None: ...
 
 class FrameVelocityResult(_message.Message):
     __slots__ = ("frames", "reference", "twists")
@@ -523,7 +573,7 @@ class SingularityResponse(_message.Message):
     def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., singularity: _Optional[_Union[SingularityResult, _Mapping]] = ...) -> None: ...
 
 class StaticTorqueRequest(_message.Message):
-    __slots__ = ("robot", "q", "batch_size", "wrench", "wrench_rows", "frame", "reference", "gravity")
+    __slots__ = ("robot", "q", "batch_size", "wrench", "wrench_rows", "frame", "reference", "gravity", "payload", "effort_limits", "payload_capacity")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     Q_FIELD_NUMBER: _ClassVar[int]
     BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
@@ -532,6 +582,9 @@ class StaticTorqueRequest(_message.Message):
     FRAME_FIELD_NUMBER: _ClassVar[int]
     REFERENCE_FIELD_NUMBER: _ClassVar[int]
     GRAVITY_FIELD_NUMBER: _ClassVar[int]
+    PAYLOAD_FIELD_NUMBER: _ClassVar[int]
+    EFFORT_LIMITS_FIELD_NUMBER: _ClassVar[int]
+    PAYLOAD_CAPACITY_FIELD_NUMBER: _ClassVar[int]
     robot: str
     q: _containers.RepeatedScalarFieldContainer[float]
     batch_size: int
@@ -540,7 +593,10 @@ class StaticTorqueRequest(_message.Message):
     frame: str
     reference: Reference
     gravity: Gravity
-    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., wrench: _Optional[_Iterable[float]] = ..., wrench_rows: _Optional[int] = ..., frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., gravity: _Optional[_Union[Gravity, _Mapping]] = ...) -> None: ...
+    payload: Payload
+    effort_limits: EffortLimits
+    payload_capacity: PayloadCapacityOptions
+    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., wrench: _Optional[_Iterable[float]] = ..., wrench_rows: _Optional[int] = ..., frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., gravity: _Optional[_Union[Gravity, _Mapping]] = ..., payload: _Optional[_Union[Payload, _Mapping]] = ..., effort_limits: _Optional[_Union[EffortLimits, _Mapping]] = ..., payload_capacity: _Optional[_Union[PayloadCapacityOptions, _Mapping]] = ...) -> None: ...
 
 class StaticTorqueResponse(_message.Message):
     __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "static_torque")
