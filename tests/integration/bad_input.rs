@@ -2157,9 +2157,23 @@ fn json_nulls(v: &Value, path: &str, out: &mut Vec<String>) {
         }
         Value::Object(o) => {
             for (k, x) in o {
-                // condition_number is null (+inf) when σ_min = 0, documented; `lower` and
-                // `upper` of a robot description are null for unlimited joints.
-                if k == "condition_number" || (x.is_null() && (k == "lower" || k == "upper")) {
+                // condition_number is null (+inf) when σ_min = 0, documented, as are the
+                // static torque's payload_capacity and capacity_joint when no joint bounds
+                // the capacity; `lower` and `upper` of a robot description are null for
+                // unlimited joints, `velocity_limit` and `effort_limit` when the model
+                // gives none.
+                if k == "condition_number"
+                    || (x.is_null()
+                        && matches!(
+                            k.as_str(),
+                            "lower"
+                                | "upper"
+                                | "velocity_limit"
+                                | "effort_limit"
+                                | "payload_capacity"
+                                | "capacity_joint"
+                        ))
+                {
                     continue;
                 }
                 let p = if path.is_empty() {
