@@ -24,5 +24,6 @@ mod notes_2r;
 mod openapi;
 mod pinocchio;
 mod scale_out;
+mod statics;
 mod transports;
 mod velocity_shaping;
