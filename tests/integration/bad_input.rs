@@ -2162,15 +2162,19 @@ fn json_nulls(v: &Value, path: &str, out: &mut Vec<String>) {
         }
         Value::Object(o) => {
             for (k, x) in o {
-                // condition_number is null (+inf) when σ_min = 0, documented; `lower`,
-                // `upper`, `velocity_limit` and `effort_limit` of a robot description are
-                // null for unlimited joints, `limiting_joint` when no limit binds.
+                // condition_number is null (+inf) when σ_min = 0, documented, as are the
+                // static torque's payload_capacity and capacity_joint when no joint bounds
+                // the capacity; `lower`, `upper`, `velocity_limit` and `effort_limit` of a
+                // robot description are null for unlimited joints, `limiting_joint` when no
+                // limit binds.
                 let nullable = [
                     "lower",
                     "upper",
                     "velocity_limit",
                     "effort_limit",
                     "limiting_joint",
+                    "payload_capacity",
+                    "capacity_joint",
                 ];
                 if k == "condition_number" || (x.is_null() && nullable.contains(&k.as_str())) {
                     continue;
