@@ -9,7 +9,8 @@
 //
 // Models are loaded with Model::loadFromBinary from files written by gen_models.py, so
 // no URDF parser (urdfdom headers) is needed. Each model is first checked against the
-// reference values gen_models.py computed in Python (tip pose, Jacobian, gravity).
+// reference values gen_models.py computed in Python (tip pose, Jacobian, gravity, tip
+// twist and Jacobian time derivative at (q, q̇)).
 //
 // Output: one JSON object per line,
 //   {"variant", "robot", "op", "ns", "min_ns", "max_ns", "reps", "iters", "items"}
@@ -179,10 +180,27 @@ static void check_robots(const std::string & dir, std::vector<Robot> & robots)
       pinocchio::computeFrameJacobian(r.model, data, q, r.fid, pinocchio::LOCAL_WORLD_ALIGNED, J);
       Eigen::Matrix<double, 4, 4, Eigen::RowMajor> pose = data.oMf[r.fid].toHomogeneousMatrix();
       Eigen::VectorXd tau = pinocchio::computeGeneralizedGravity(r.model, data, q);
+      std::vector<double> vv = parse_list(f.size() > 5 ? f[5] : "");
+      if (vv.size() != (size_t)r.nv)
+      {
+        std::cerr << r.label << ": check.tsv has no qdot (re-run gen_models.py)\n";
+        std::exit(3);
+      }
+      Eigen::VectorXd v = Eigen::Map<Eigen::VectorXd>(vv.data(), r.nv);
+      pinocchio::forwardKinematics(r.model, data, q, v);
+      Eigen::Matrix<double, 6, 1> twist =
+        pinocchio::getFrameVelocity(r.model, data, r.fid, pinocchio::LOCAL_WORLD_ALIGNED)
+          .toVector();
+      Data::Matrix6x dJ = Data::Matrix6x::Zero(6, r.nv);
+      pinocchio::computeJointJacobiansTimeVariation(r.model, data, q, v);
+      pinocchio::getFrameJacobianTimeVariation(
+        r.model, data, r.fid, pinocchio::LOCAL_WORLD_ALIGNED, dJ);
       double e = std::max(
         {max_abs_diff(pose.data(), parse_list(f[2]), 16),
          max_abs_diff(J.data(), parse_list(f[3]), (size_t)(6 * r.nv)),
-         max_abs_diff(tau.data(), parse_list(f[4]), (size_t)r.nv)});
+         max_abs_diff(tau.data(), parse_list(f[4]), (size_t)r.nv),
+         max_abs_diff(twist.data(), parse_list(f[6]), 6),
+         max_abs_diff(dJ.data(), parse_list(f[7]), (size_t)(6 * r.nv))});
       if (!(e < 1e-9))
       {
         std::cerr << r.label << ": loaded model disagrees with Python by " << e << "\n";
@@ -215,6 +233,23 @@ static std::vector<Eigen::VectorXd> random_qs(const Robot & r, size_t n, uint64_
     qs.push_back(q);
   }
   return qs;
+}
+
+// Seeded random joint velocities, components uniform in [-1, 1) as benches/core.rs's
+// `qdots` (the generators differ: only the distribution is the same).
+static std::vector<Eigen::VectorXd> random_vs(const Robot & r, size_t n, uint64_t seed)
+{
+  std::mt19937_64 gen(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<Eigen::VectorXd> vs;
+  for (size_t k = 0; k < n; ++k)
+  {
+    Eigen::VectorXd v(r.nv);
+    for (int i = 0; i < r.nv; ++i)
+      v[i] = u(gen);
+    vs.push_back(v);
+  }
+  return vs;
 }
 
 struct Options
@@ -317,6 +352,53 @@ static void bench_robot(const Options & o, const Robot & r, uint64_t seed)
     escape(svd.singularValues().data());
     escape(svd.matrixU().data());
     escape(svd.matrixV().data());
+  });
+
+  // Tip twist at (q, q̇), LOCAL_WORLD_ALIGNED ([v; ω], v of the frame's origin): FK of
+  // all joints with their velocities, then the frame's twist from its joint's. This is
+  // the cheapest correct sequence: getFrameVelocity reads oMi and v of the parent joint
+  // and the frame's fixed placement, not data.oMf, so no updateFramePlacement.
+  const auto vs = random_vs(r, NUM_CONFIGS, seed + 500);
+  run(o, r.label, "frame_velocity", 1, [&] {
+    const size_t k = (i++) % NUM_CONFIGS;
+    pinocchio::forwardKinematics(model, data, qs[k], vs[k]);
+    const pinocchio::Motion tw =
+      pinocchio::getFrameVelocity(model, data, fid, pinocchio::LOCAL_WORLD_ALIGNED);
+    escape(&tw);
+  });
+
+  // Informational: the same with the tip placement updated as well (oMf[tip]).
+  run(o, r.label, "frame_velocity_with_placement", 1, [&] {
+    const size_t k = (i++) % NUM_CONFIGS;
+    pinocchio::forwardKinematics(model, data, qs[k], vs[k]);
+    const auto & M = pinocchio::updateFramePlacement(model, data, fid);
+    const pinocchio::Motion tw =
+      pinocchio::getFrameVelocity(model, data, fid, pinocchio::LOCAL_WORLD_ALIGNED);
+    escape(&M);
+    escape(&tw);
+  });
+
+  // Tip Jacobian time derivative at (q, q̇), LOCAL_WORLD_ALIGNED: placements,
+  // velocities, J and dJ of all joints, then the tip's dJ. The cheapest correct
+  // sequence: getFrameJacobianTimeVariation sets data.oMf[tip] itself, so no
+  // updateFramePlacements.
+  Data::Matrix6x dJ = Data::Matrix6x::Zero(6, model.nv);
+  run(o, r.label, "jacobian_derivative", 1, [&] {
+    const size_t k = (i++) % NUM_CONFIGS;
+    pinocchio::computeJointJacobiansTimeVariation(model, data, qs[k], vs[k]);
+    pinocchio::getFrameJacobianTimeVariation(
+      model, data, fid, pinocchio::LOCAL_WORLD_ALIGNED, dJ);
+    escape(dJ.data());
+  });
+
+  // Informational: the same with every frame's placement updated in between.
+  run(o, r.label, "jacobian_derivative_all_frames", 1, [&] {
+    const size_t k = (i++) % NUM_CONFIGS;
+    pinocchio::computeJointJacobiansTimeVariation(model, data, qs[k], vs[k]);
+    pinocchio::updateFramePlacements(model, data);
+    pinocchio::getFrameJacobianTimeVariation(
+      model, data, fid, pinocchio::LOCAL_WORLD_ALIGNED, dJ);
+    escape(dJ.data());
   });
 
   // SVD only, of precomputed tip Jacobians.

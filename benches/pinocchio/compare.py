@@ -35,6 +35,14 @@ ROWS = [
     ("FK + Jacobian", "ur5e", ("ur5e", "fk_jacobian"), "fk_jacobian/ur5e", 1, 0.5, ""),
     ("gravity", "panda", ("panda", "gravity"), "gravity/panda", 1, 0.5, ""),
     ("gravity", "ur5e", ("ur5e", "gravity"), "gravity/ur5e", 1, 0.5, ""),
+    ("frame velocity (tip twist)", "panda", ("panda", "frame_velocity"), "frame_velocity/panda",
+     1, 0.5, ""),
+    ("frame velocity (tip twist)", "ur5e", ("ur5e", "frame_velocity"), "frame_velocity/ur5e",
+     1, 0.5, ""),
+    ("Jacobian derivative (tip J̇)", "panda", ("panda", "jacobian_derivative"),
+     "jacobian_derivative/panda", 1, 0.5, "kinserve also returns J̇q̇"),
+    ("Jacobian derivative (tip J̇)", "ur5e", ("ur5e", "jacobian_derivative"),
+     "jacobian_derivative/ur5e", 1, 0.5, "kinserve also returns J̇q̇"),
     ("SVD 6x7 (U, S, V)", "random", ("random", "svd_6x7"), "svd/6x7", 1, 0.5,
      "random entries in [-1, 1)"),
     ("singular values 6x7", "random", ("random", "singular_values_6x7"),
@@ -59,6 +67,8 @@ ARM7 = {
     "fk/panda": ("panda_arm7", "fk"),
     "fk_jacobian/panda": ("panda_arm7", "fk_jacobian"),
     "gravity/panda": ("panda_arm7", "gravity"),
+    "frame_velocity/panda": ("panda_arm7", "frame_velocity"),
+    "jacobian_derivative/panda": ("panda_arm7", "jacobian_derivative"),
     "singularity/panda": ("panda_arm7", "singularity"),
     "batch_fk/panda/1024": ("panda_arm7", "batch_fk_1024"),
     "batch_fk/panda/16384": ("panda_arm7", "batch_fk_16384"),
@@ -66,12 +76,14 @@ ARM7 = {
     "batch_fk_jacobian/panda/16384": ("panda_arm7", "batch_fk_jacobian_16384"),
 }
 
-NOMIMIC = {"fk/panda", "fk_jacobian/panda", "gravity/panda", "batch_fk/panda/1024",
+NOMIMIC = {"fk/panda", "fk_jacobian/panda", "gravity/panda", "frame_velocity/panda",
+           "jacobian_derivative/panda", "batch_fk/panda/1024",
            "batch_fk/panda/16384", "batch_fk_jacobian/panda/1024",
            "batch_fk_jacobian/panda/16384"}
 
 # Pinocchio timings listed below the table (no kinserve counterpart).
-INFO_OPS = re.compile(r"^(fk_jacobian_all_joints|svd_jacobian_.*)$")
+INFO_OPS = re.compile(r"^(fk_jacobian_all_joints|svd_jacobian_.*|frame_velocity_with_placement"
+                      r"|jacobian_derivative_all_frames)$")
 
 
 def load_pinocchio(path):
@@ -240,7 +252,8 @@ def main():
     md += ["Times are medians per configuration (per matrix for the SVD rows), single thread"
            + (f", median over {len(rounds)} rounds" if multi else "") + ". "
            "Pinocchio ns is the faster of its two builds (inline / lib) and, for the Panda FK, "
-           "FK + Jacobian, gravity and batch rows, of its two Panda models (mimic joint, "
+           "FK + Jacobian, gravity, frame velocity, J̇ and batch rows, of its two Panda models "
+           "(mimic joint, "
            "nq = 8 as kinserve; mimic=False, nq = 9). "
            "\"vs Pinocchio 7-DOF arm\": kinserve's 8-DOF panda.urdf against Pinocchio on the "
            "arm with the fingers locked (less work for Pinocchio).", ""]

@@ -8,9 +8,14 @@ Writes, into OUT_DIR (default target/pinocchio-bench):
   models.tsv          label, file, tip frame, tip frame id, nq, nv, lower limits, upper limits
                       (comma-separated), one robot per line — read by bench.cpp
   check.tsv           label, q, tip pose (4x4 row-major), tip Jacobian (LOCAL_WORLD_ALIGNED,
-                      6 x nv column-major, rows [v; w]), gravity torque — computed here in
-                      Python; bench.cpp recomputes them from the loaded binary model and
-                      refuses to time a model that disagrees (> 1e-9)
+                      6 x nv column-major, rows [v; w]), gravity torque, qdot, tip twist at
+                      (q, qdot) (getFrameVelocity, LOCAL_WORLD_ALIGNED, [v; w]), tip dJ/dt at
+                      (q, qdot) (getFrameJacobianTimeVariation, LOCAL_WORLD_ALIGNED, 6 x nv
+                      column-major, rows [v; w]), the joint name of each q entry — computed
+                      here in Python; bench.cpp recomputes them from the loaded binary model
+                      and refuses to time a model that disagrees (> 1e-9), and benches/core.rs
+                      checks kinserve against the `panda` and `ur5e` lines when run.sh sets
+                      KINSERVE_PINOCCHIO_CHECK
 
 Robots (same URDF and the same tip frame as kinserve's benches/core.rs):
   panda       robots/panda.urdf, mimic=True: 7 arm joints + panda_finger_joint1, with
@@ -79,6 +84,7 @@ def main():
     lines = []
     checks = []
     rng = np.random.default_rng(7)
+    rng_v = np.random.default_rng(8)  # qdot, apart so that q stays as it was
     for label, file, tip, model in models:
         path = os.path.join(args.out, f"{label}.bin")
         model.saveToBinary(path)
@@ -89,11 +95,23 @@ def main():
         J = pin.computeFrameJacobian(model, d, qc, fid, pin.LOCAL_WORLD_ALIGNED)
         pose = d.oMf[fid].homogeneous
         tau = pin.computeGeneralizedGravity(model, d, qc)
+        vc = rng_v.uniform(-1.0, 1.0, model.nv)
+        pin.forwardKinematics(model, d, qc, vc)
+        twist = pin.getFrameVelocity(model, d, fid, pin.LOCAL_WORLD_ALIGNED).vector
+        pin.computeJointJacobiansTimeVariation(model, d, qc, vc)
+        dJ = pin.getFrameJacobianTimeVariation(model, d, fid, pin.LOCAL_WORLD_ALIGNED)
+        # The joint of each q entry (nq = 1 each here; a mimic joint has none).
+        qnames = [""] * model.nq
+        for i in range(1, model.njoints):
+            for k in range(model.joints[i].nq):
+                qnames[model.joints[i].idx_q + k] = model.names[i]
         checks.append(
             "\t".join(
                 [label]
                 + [",".join(repr(float(x)) for x in v)
-                   for v in (qc, pose.reshape(-1), J.reshape(-1, order="F"), tau)]
+                   for v in (qc, pose.reshape(-1), J.reshape(-1, order="F"), tau, vc, twist,
+                             dJ.reshape(-1, order="F"))]
+                + [",".join(qnames)]
             )
         )
         lines.append(

@@ -81,7 +81,7 @@ fi
   echo "kinserve RAYON_NUM_THREADS=$THREADS; rounds $ROUNDS; load average before: $(cut -d' ' -f1-3 /proc/loadavg)"
 } > "$OUT/machine.txt"
 
-FILTER='^(fk|fk_jacobian|gravity|singularity)/(panda|ur5e)$|^(svd|singular_values)/6x7$|^batch_fk(_jacobian)?/panda/(1024|16384)$'
+FILTER='^(fk|fk_jacobian|gravity|frame_velocity|jacobian_derivative|singularity)/(panda|ur5e)$|^(svd|singular_values)/6x7$|^batch_fk(_jacobian)?/panda/(1024|16384)$'
 rm -rf "$OUT"/pinocchio-r*.jsonl "$OUT"/criterion-r*
 for r in $(seq 1 "$ROUNDS"); do
   echo "== round $r/$ROUNDS: Pinocchio baseline"
@@ -91,8 +91,10 @@ for r in $(seq 1 "$ROUNDS"); do
   done
   if [ -z "${SKIP_KINSERVE:-}" ]; then
     echo "== round $r/$ROUNDS: kinserve benches (RAYON_NUM_THREADS=$THREADS)"
+    # KINSERVE_PINOCCHIO_CHECK: the bench first checks kinserve's results against
+    # Pinocchio's (check.tsv, from gen_models.py) and exits if they differ.
     (cd "$ROOT" && RAYON_NUM_THREADS="$THREADS" CRITERION_HOME="$OUT/criterion-r$r" \
-      cargo bench --bench core -- "$FILTER")
+      KINSERVE_PINOCCHIO_CHECK="$OUT/check.tsv" cargo bench --bench core -- "$FILTER")
   fi
 done
 echo "load average after: $(cut -d' ' -f1-3 /proc/loadavg)" >> "$OUT/machine.txt"
