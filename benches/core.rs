@@ -384,7 +384,8 @@ fn check_against_pinocchio(path: &str, robots: &[Bench]) {
             ("J̇", max_abs_diff(&dj, &pin_cols(&parse_list(f[7])))),
         ];
         for (what, e) in errs {
-            if !(e <= 1e-9) {
+            // Also a NaN (which `e > 1e-9` would let through).
+            if e.is_nan() || e > 1e-9 {
                 eprintln!(
                     "{}: kinserve's {what} differs from Pinocchio's by {e:e}",
                     b.label
