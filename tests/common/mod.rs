@@ -96,3 +96,4 @@ pub async fn start_http(
 }
 
 pub mod grpc_raw;
+pub mod servers;

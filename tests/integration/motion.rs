@@ -5,90 +5,11 @@
 //! transports. (Agreement with Pinocchio: the fixtures of `pinocchio.rs`.)
 
 use crate::common;
-
-use std::path::PathBuf;
+use crate::common::servers::{Servers, nums, same_bits};
 
 use kinserve::api::grpc::pb;
-use kinserve::server::{ServerConfig, start};
-use pb::kinematics_client::KinematicsClient;
 use serde_json::{Value, json};
 use tonic::Code;
-use tonic::transport::Channel;
-
-fn flatten(v: &Value, out: &mut Vec<f64>) {
-    match v {
-        Value::Array(a) => a.iter().for_each(|x| flatten(x, out)),
-        Value::Number(n) => out.push(n.as_f64().expect("f64")),
-        other => panic!("unexpected {other}"),
-    }
-}
-
-fn nums(v: &Value) -> Vec<f64> {
-    let mut out = Vec::new();
-    flatten(v, &mut out);
-    out
-}
-
-fn same_bits(what: &str, a: &[f64], b: &[f64]) {
-    assert_eq!(a.len(), b.len(), "{what}: lengths");
-    for (i, (x, y)) in a.iter().zip(b).enumerate() {
-        assert_eq!(x.to_bits(), y.to_bits(), "{what}[{i}]: {x} vs {y}");
-    }
-}
-
-struct Servers {
-    running: kinserve::server::Running,
-    http: reqwest::Client,
-    base: String,
-    grpc: KinematicsClient<Channel>,
-}
-
-impl Servers {
-    async fn start() -> Servers {
-        let running = start(ServerConfig {
-            http_addr: "127.0.0.1:0".parse().expect("addr"),
-            grpc_addr: "127.0.0.1:0".parse().expect("addr"),
-            robots_dir: Some(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("robots")),
-            threads: 2,
-            ..ServerConfig::default()
-        })
-        .await
-        .expect("start");
-        let base = format!("http://{}", running.http_addr);
-        let grpc = KinematicsClient::connect(format!("http://{}", running.grpc_addr))
-            .await
-            .expect("connect");
-        Servers {
-            running,
-            http: reqwest::Client::new(),
-            base,
-            grpc,
-        }
-    }
-
-    /// POSTs `body` to `/v1/robots/{robot}/{op}`: (status, JSON answer).
-    async fn post(&self, robot: &str, op: &str, body: &Value) -> (u16, Value) {
-        let r = self
-            .http
-            .post(format!("{}/v1/robots/{robot}/{op}", self.base))
-            .json(body)
-            .send()
-            .await
-            .expect("http");
-        let status = r.status().as_u16();
-        (status, r.json().await.expect("json"))
-    }
-
-    async fn ok(&self, robot: &str, op: &str, body: &Value) -> Value {
-        let (status, v) = self.post(robot, op, body).await;
-        assert_eq!(status, 200, "{op}: {v}");
-        v
-    }
-
-    async fn stop(self) {
-        self.running.shutdown().await.expect("shutdown");
-    }
-}
 
 fn batch(model: &kinserve::model::RobotModel, seed: u64, b: usize) -> Vec<Vec<f64>> {
     let mut rng = common::rng(seed);

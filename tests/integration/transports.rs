@@ -3,6 +3,7 @@
 //! JSON gives back the exact doubles). Both servers run from one `server::start`.
 
 use crate::common;
+use crate::common::servers::{nums, same_bits};
 
 use std::path::PathBuf;
 
@@ -10,33 +11,6 @@ use kinserve::api::grpc::pb;
 use kinserve::server::{ServerConfig, start};
 use pb::kinematics_client::KinematicsClient;
 use serde_json::{Value, json};
-
-fn flatten(v: &Value, out: &mut Vec<f64>) {
-    match v {
-        Value::Array(a) => a.iter().for_each(|x| flatten(x, out)),
-        Value::Number(n) => out.push(n.as_f64().expect("f64")),
-        Value::Bool(b) => out.push(f64::from(u8::from(*b))),
-        Value::Null => out.push(f64::INFINITY), // condition number of a singular J
-        other => panic!("unexpected {other}"),
-    }
-}
-
-fn nums(v: &Value) -> Vec<f64> {
-    let mut out = Vec::new();
-    flatten(v, &mut out);
-    out
-}
-
-fn same_bits(what: &str, http: &[f64], grpc: &[f64]) {
-    assert_eq!(http.len(), grpc.len(), "{what}: lengths");
-    for (i, (a, b)) in http.iter().zip(grpc).enumerate() {
-        assert_eq!(
-            a.to_bits(),
-            b.to_bits(),
-            "{what}[{i}]: HTTP {a} vs gRPC {b}"
-        );
-    }
-}
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn http_and_grpc_agree_bit_for_bit() {

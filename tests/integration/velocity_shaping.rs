@@ -3,51 +3,16 @@
 //! `velocity_limits`) over both transports on real sockets: the same bits on HTTP and
 //! gRPC, what each option promises, and every bad value named on both.
 
-use std::path::PathBuf;
-
 use kinserve::api::grpc::pb;
-use kinserve::server::{ServerConfig, start};
-use pb::kinematics_client::KinematicsClient;
 use serde_json::{Value, json};
 use tonic::Code;
 
 use crate::common;
-
-fn nums(v: &Value) -> Vec<f64> {
-    match v {
-        Value::Array(a) => a.iter().flat_map(nums).collect(),
-        Value::Number(n) => vec![n.as_f64().expect("f64")],
-        other => panic!("unexpected {other}"),
-    }
-}
-
-async fn post(http: &reqwest::Client, base: &str, robot: &str, body: &Value) -> (u16, Value) {
-    let r = http
-        .post(format!("{base}/v1/robots/{robot}/inverse-velocity"))
-        .json(body)
-        .send()
-        .await
-        .expect("http");
-    let status = r.status().as_u16();
-    (status, r.json().await.expect("json"))
-}
+use crate::common::servers::{Servers, nums};
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn shaped_joint_velocities_keep_their_promises_on_both_transports() {
-    let running = start(ServerConfig {
-        http_addr: "127.0.0.1:0".parse().expect("addr"),
-        grpc_addr: "127.0.0.1:0".parse().expect("addr"),
-        robots_dir: Some(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("robots")),
-        threads: 2,
-        ..ServerConfig::default()
-    })
-    .await
-    .expect("start");
-    let http = reqwest::Client::new();
-    let base = format!("http://{}", running.http_addr);
-    let mut grpc = KinematicsClient::connect(format!("http://{}", running.grpc_addr))
-        .await
-        .expect("connect");
+    let mut s = Servers::start().await;
 
     // Panda: a batch with the arm stretched (joint 4 at its limit nearest straight,
     // σ_min ≈ 0.05) and random configurations; a fast twist so that the model's
@@ -63,9 +28,10 @@ async fn shaped_joint_velocities_keep_their_promises_on_both_transports() {
     let body = json!({"q": qs, "frame": "panda_hand_tcp", "twist": twist, "joint_weights": wq,
                       "task_weights": wx, "adaptive_damping": {"threshold": 0.1, "max": 0.1},
                       "velocity_limits": true});
-    let (status, h) = post(&http, &base, "panda", &body).await;
+    let (status, h) = s.post("panda", "inverse-velocity", &body).await;
     assert_eq!(status, 200, "{h}");
-    let g = grpc
+    let g = s
+        .grpc
         .inverse_velocity(pb::InverseVelocityRequest {
             robot: "panda".into(),
             q: qs.concat(),
@@ -158,14 +124,14 @@ async fn shaped_joint_velocities_keep_their_promises_on_both_transports() {
 
     // The same request without limits and with unit weights: the plain adaptive answer;
     // the limited one is that answer scaled (direction kept).
-    let (_, free) = post(
-        &http,
-        &base,
-        "panda",
-        &json!({"q": qs, "frame": "panda_hand_tcp", "twist": twist, "joint_weights": wq,
+    let (_, free) = s
+        .post(
+            "panda",
+            "inverse-velocity",
+            &json!({"q": qs, "frame": "panda_hand_tcp", "twist": twist, "joint_weights": wq,
                 "task_weights": wx, "adaptive_damping": {"threshold": 0.1, "max": 0.1}}),
-    )
-    .await;
+        )
+        .await;
     let free = nums(&free["qdot"]);
     for b in 0..qs.len() {
         for i in 0..n {
@@ -229,14 +195,14 @@ async fn shaped_joint_velocities_keep_their_promises_on_both_transports() {
             "max",
         ),
     ] {
-        let (st, v) = post(&http, &base, "panda", &body).await;
+        let (st, v) = s.post("panda", "inverse-velocity", &body).await;
         assert_eq!(st, status, "{body}: {v}");
         let msg = v["error"]["message"].as_str().expect("message");
         assert!(msg.contains(text), "{body}: `{msg}` lacks `{text}`");
     }
     let mut both = with("adaptive_damping", json!({"threshold": 0.1, "max": 0.1}));
     both["damping"] = json!(0.01);
-    let (st, v) = post(&http, &base, "panda", &both).await;
+    let (st, v) = s.post("panda", "inverse-velocity", &both).await;
     assert_eq!(st, 400);
     assert!(
         v["error"]["message"]
@@ -246,14 +212,14 @@ async fn shaped_joint_velocities_keep_their_promises_on_both_transports() {
         "{v}"
     );
     // A DH model gives no velocity limits: `true` names the joint.
-    let (st, v) = post(
-        &http,
-        &base,
-        "planar_2r_dh",
-        &json!({"q": [0.3, 0.5], "rows": ["vx", "vy"],
+    let (st, v) = s
+        .post(
+            "planar_2r_dh",
+            "inverse-velocity",
+            &json!({"q": [0.3, 0.5], "rows": ["vx", "vy"],
                 "twist": [1.0, 0.0], "velocity_limits": true}),
-    )
-    .await;
+        )
+        .await;
     assert_eq!(st, 400, "{v}");
     let msg = v["error"]["message"].as_str().expect("message");
     assert!(msg.contains("has no velocity limit in the model"), "{msg}");
@@ -308,7 +274,7 @@ async fn shaped_joint_velocities_keep_their_promises_on_both_transports() {
             "not both",
         ),
     ] {
-        let e = grpc.inverse_velocity(r).await.expect_err("refused");
+        let e = s.grpc.inverse_velocity(r).await.expect_err("refused");
         assert_eq!(e.code(), Code::InvalidArgument, "{e:?}");
         assert!(
             e.message().contains(text),
@@ -322,32 +288,32 @@ async fn shaped_joint_velocities_keep_their_promises_on_both_transports() {
     // climbs w (∇w · q̇ ≥ 0) without moving the hand.
     let q = qs[2].clone();
     let zero = [0.0; 6];
-    let (_, sing) = post_op(
-        &http,
-        &base,
-        "singularity",
-        &json!({"q": q, "frame": "panda_hand_tcp", "gradient": true}),
-    )
-    .await;
+    let (_, sing) = s
+        .post(
+            "panda",
+            "singularity",
+            &json!({"q": q, "frame": "panda_hand_tcp", "gradient": true}),
+        )
+        .await;
     let grad = nums(&sing["manipulability_gradient"]);
     let k = 0.7;
-    let (st, obj) = post(
-        &http,
-        &base,
-        "panda",
-        &json!({"q": q, "frame": "panda_hand_tcp", "twist": zero,
+    let (st, obj) = s
+        .post(
+            "panda",
+            "inverse-velocity",
+            &json!({"q": q, "frame": "panda_hand_tcp", "twist": zero,
                 "nullspace_objective": "manipulability", "nullspace_gain": k}),
-    )
-    .await;
+        )
+        .await;
     assert_eq!(st, 200, "{obj}");
     let given: Vec<f64> = grad.iter().map(|g| g * k).collect();
-    let (_, explicit) = post(
-        &http,
-        &base,
-        "panda",
-        &json!({"q": q, "frame": "panda_hand_tcp", "twist": zero, "nullspace": given}),
-    )
-    .await;
+    let (_, explicit) = s
+        .post(
+            "panda",
+            "inverse-velocity",
+            &json!({"q": q, "frame": "panda_hand_tcp", "twist": zero, "nullspace": given}),
+        )
+        .await;
     let (a, b) = (nums(&obj["qdot"]), nums(&explicit["qdot"]));
     for (x, y) in a.iter().zip(&b) {
         assert!((x - y).abs() <= 1e-14 * (1.0 + y.abs()), "{x} vs {y}");
@@ -356,14 +322,14 @@ async fn shaped_joint_velocities_keep_their_promises_on_both_transports() {
     assert!(climb > 0.0, "∇w·q̇ = {climb}");
     assert!(obj["residual"].as_f64().expect("residual") < 1e-12, "{obj}");
     // Joint limits: −k ∂H/∂q from the description's limits.
-    let (st, jl) = post(
-        &http,
-        &base,
-        "panda",
-        &json!({"q": q, "frame": "panda_hand_tcp", "twist": zero,
+    let (st, jl) = s
+        .post(
+            "panda",
+            "inverse-velocity",
+            &json!({"q": q, "frame": "panda_hand_tcp", "twist": zero,
                 "nullspace_objective": "joint_limits"}),
-    )
-    .await;
+        )
+        .await;
     assert_eq!(st, 200, "{jl}");
     let push: Vec<f64> = model
         .actuated
@@ -374,13 +340,13 @@ async fn shaped_joint_velocities_keep_their_promises_on_both_transports() {
             -(qi - 0.5 * (j.upper + j.lower)) / (n as f64 * r * r)
         })
         .collect();
-    let (_, explicit) = post(
-        &http,
-        &base,
-        "panda",
-        &json!({"q": q, "frame": "panda_hand_tcp", "twist": zero, "nullspace": push}),
-    )
-    .await;
+    let (_, explicit) = s
+        .post(
+            "panda",
+            "inverse-velocity",
+            &json!({"q": q, "frame": "panda_hand_tcp", "twist": zero, "nullspace": push}),
+        )
+        .await;
     for (x, y) in nums(&jl["qdot"]).iter().zip(&nums(&explicit["qdot"])) {
         assert!((x - y).abs() <= 1e-14 * (1.0 + y.abs()), "{x} vs {y}");
     }
@@ -404,12 +370,13 @@ async fn shaped_joint_velocities_keep_their_promises_on_both_transports() {
             "nullspace_gain",
         ),
     ] {
-        let (st, v) = post(&http, &base, "panda", &body).await;
+        let (st, v) = s.post("panda", "inverse-velocity", &body).await;
         assert_eq!(st, 400, "{body}: {v}");
         let msg = v["error"]["message"].as_str().expect("message");
         assert!(msg.contains(text), "{body}: `{msg}` lacks `{text}`");
     }
-    let e = grpc
+    let e = s
+        .grpc
         .inverse_velocity(pb::InverseVelocityRequest {
             robot: "panda".into(),
             q: q.clone(),
@@ -426,7 +393,8 @@ async fn shaped_joint_velocities_keep_their_promises_on_both_transports() {
         "{}",
         e.message()
     );
-    let g = grpc
+    let g = s
+        .grpc
         .inverse_velocity(pb::InverseVelocityRequest {
             robot: "panda".into(),
             q: q.clone(),
@@ -444,16 +412,5 @@ async fn shaped_joint_velocities_keep_their_promises_on_both_transports() {
     for (x, y) in a.iter().zip(&g.qdot) {
         assert_eq!(x.to_bits(), y.to_bits(), "HTTP {x} vs gRPC {y}");
     }
-    running.shutdown().await.expect("shutdown");
-}
-
-async fn post_op(http: &reqwest::Client, base: &str, op: &str, body: &Value) -> (u16, Value) {
-    let r = http
-        .post(format!("{base}/v1/robots/panda/{op}"))
-        .json(body)
-        .send()
-        .await
-        .expect("http");
-    let status = r.status().as_u16();
-    (status, r.json().await.expect("json"))
+    s.stop().await;
 }
