@@ -215,6 +215,23 @@ try {
   near(Number(manipText), sing.manipulability, 1e-4 * Math.abs(sing.manipulability) + 1e-12, 'manipulability');
   assert.equal(await warningVisible(), sing.singular);
 
+  log('the statics panel has the gravity torque, the load ratios and the payload capacity of the API');
+  await waitForQ('#statics', q);
+  const st = await api('POST', '/v1/robots/ur5e/static-torque', {
+    q, gravity: true, effort_limits: true, payload_capacity: { frame },
+  });
+  const srows = await page.$$eval('#statics tbody tr', (trs) =>
+    trs.map((tr) => [tr.cells[0].textContent, Number(tr.cells[1].textContent), tr.cells[3].textContent]),
+  );
+  assert.deepEqual(srows.map((r) => r[0]), ur5e.joints.map((j) => j.name));
+  srows.forEach((r, i) => {
+    near(r[1], st.torque[i], 1e-3 * Math.abs(st.torque[i]) + 1e-3, `τ_g[${i}]`);
+    near(parseFloat(r[2]), 100 * st.load_ratio[i], 0.051, `load[${i}] %`);
+  });
+  const sinfo = await page.locator('#statics-info').textContent();
+  assert.ok(sinfo.includes(`(${st.limiting_joint})`), sinfo);
+  assert.ok(sinfo.includes(`bounded by ${st.capacity_joint}`), sinfo);
+
   log('the 3D view is drawn and rotates with a mouse drag');
   const v0 = await canvasStats('#view');
   assert.ok(v0.colours >= 6, `3D view: ${v0.colours} colours`);

@@ -491,6 +491,7 @@
       fk: { frames: state.desc.frames },
       jacobian: { frame },
       singularity: { frame, rows: state.rows, threshold: threshold() },
+      static_torque: staticsPart(frame),
     };
     try {
       const res = await api('POST', robotPath('/compute'), body);
@@ -507,11 +508,22 @@
     }
   }
 
+  // Gravity torque; with effort limits on every joint of the model, their load ratios
+  // and the payload capacity at the chosen frame.
+  function staticsPart(frame) {
+    const joints = state.desc.joints;
+    const limited = joints.length > 0 && joints.every((j) => j.effort_limit != null);
+    return limited
+      ? { gravity: true, effort_limits: true, payload_capacity: { frame } }
+      : { gravity: true };
+  }
+
   function render() {
     if (state.ik.follow || state.ik.key !== `${state.robot}|${state.last.frame}`) fillIkFromPose();
     renderPose();
     renderJacobian();
     renderSingularity();
+    renderStatics();
     drawView();
     drawMap();
   }
@@ -561,6 +573,53 @@
       tr.append(th);
       for (const x of j.jacobians[i]) tr.insertCell().textContent = fmt(x, 4);
     });
+  }
+
+  function renderStatics() {
+    const t = state.last.res.static_torque;
+    const table = $('statics');
+    table.textContent = '';
+    const head = table.createTHead().insertRow();
+    for (const h of ['joint', 'τ_g', 'limit', 'load |τ|/τ_max']) {
+      const th = document.createElement('th');
+      th.textContent = h;
+      th.scope = 'col';
+      head.append(th);
+    }
+    const tbody = table.createTBody();
+    state.desc.joints.forEach((j, i) => {
+      const tr = tbody.insertRow();
+      const th = document.createElement('th');
+      th.textContent = j.name;
+      th.scope = 'row';
+      tr.append(th);
+      tr.insertCell().textContent = fmt(t.torque[i], 3);
+      tr.insertCell().textContent = j.effort_limit != null ? fmt(j.effort_limit, 1) : '–';
+      const cell = tr.insertCell();
+      if (t.load_ratio) {
+        const r = t.load_ratio[i];
+        const bar = document.createElement('span');
+        bar.className = r > 1 ? 'load-bar over' : 'load-bar';
+        bar.style.width = `${Math.min(r, 1) * 100}%`;
+        const box = document.createElement('span');
+        box.className = 'load';
+        box.append(bar);
+        cell.append(box, document.createTextNode(` ${(r * 100).toFixed(1)} %`));
+      } else {
+        cell.textContent = '–';
+      }
+    });
+    const info = $('statics-info');
+    if (t.load_ratio) {
+      const cap = t.payload_capacity;
+      const capText = cap == null ? 'unbounded' : `${fmt(cap, 3)} kg (bounded by ${t.capacity_joint})`;
+      info.textContent =
+        `largest load ${(t.max_load_ratio * 100).toFixed(1)} % (${t.limiting_joint})` +
+        `${t.within_limits ? '' : ' — over a limit'}; payload capacity at ${state.last.frame}: ${capText}`;
+    } else {
+      info.textContent = 'the model gives no effort limits: gravity torque only (N·m, N for prismatic joints)';
+    }
+    table.dataset.q = JSON.stringify(state.last.q);
   }
 
   function renderSingularity() {
