@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""kinserve's manipulability and its gradient against Robotics Toolbox (`manipulability`, `jacobm`).
+"""kinserve's manipulability and its gradient against Robotics Toolbox (`manipulability`, `jacobm`),
+and its gravity torque and payload capacity against RTB's `payload_capacity`.
 
 Usage:
   python rtb_conformance.py [--server PATH] [--count 20] [--seed 11] [--tol 1e-9]
@@ -41,8 +42,38 @@ RTB's conventions, and how they are handled:
   internally; with J given, the swapped ets() call still runs and prints "multiple end-effectors
   present, ambiguous" for the panda, which is swallowed). Noted in case it is fixed upstream.
 
-Output: one line per robot (dof, frame, configurations, max absolute and relative errors of w and
-∂w/∂q, largest w); on any disagreement the robot, configuration index, q (kinserve's order) and both
+Statics (payload capacity). The same configurations go in ONE batched
+`POST /v1/robots/{robot}/static-torque` with `{"q": [...], "gravity": true, "effort_limits": true,
+"payload_capacity": {"frame": F}}`; the limits are the model's (`GET /v1/robots/{robot}` →
+joints[i].effort_limit; a mimic follower, which kinserve does not expose, gets +inf on RTB's side).
+RTB's `payload_capacity(q, tau_m, w=[0, 0, -9.81, 0, 0, 0], frame="base")` gives the per-joint
+capacities s_i = (bound_i − τ_g,i)/τ_p,i with τ_p = −jacob0(q)ᵀ w (+inf where |τ_p,i| ≤ 1e-10, NaN
+where τ_g alone is over the limit); kinserve's `payload_capacity` must equal min_i s_i over the joints
+of the chain to F (+inf ignored; NaN taken as 0, kinserve's answer when a joint is already over; the
+drawn configurations never are), `capacity_joint` the argmin (on a tie, either joint within the
+tolerance), and `gravity_torque` RTB's τ_g (a kinserve joint's entry = its RTB joint's + multiplier ×
+each mimic follower's), all within tol·(1 + |value|). Two of RTB 1.5.0's own pieces need help:
+* `payload_capacity` calls `self.jacob0(q)` without `end`, i.e. RTB's default end-effector (ambiguous
+  on the panda, whose fingers are end links too). `jacob0` is therefore replaced on the robot
+  instance by `jacob0(q, end=F)`, its columns put at their RTB joint indices and 0 for the joints that
+  do not move F (the panda's fingers; without that, RTB's own code fails: 7 columns against gravload's
+  9 entries). F is thus kinserve's frame on all three arms.
+* `gravload` (Robot.rne) is NOT the gravity torque of these URDF models (checked against ∂V/∂q of
+  RTB's own model by central differences, 2026-12-17): on the ur5e it answers 0 for every joint
+  (URDF_read makes each jointed link a massless "<link>_proximal" joint link plus the URDF link with
+  its mass as a fixed child; those masses do not reach rne's answer); on the iiwa14 it has the wrong sign at
+  iiwa_joint_4, whose URDF axis is 0 −1 0 (rne ignores the ET's flip; every other entry is right);
+  on the panda (a tree, fixed hand and finger links) it is off by up to ~0.2 N·m. So RTB's τ_g is
+  computed from RTB's model itself instead: τ_g = −Σ_links m J_v(c)ᵀ g, with
+  J_v(c) = jacob0(q, end=link, tool=SE3(link.r)) (the link's centre of mass, its columns at their RTB
+  joint indices) and RTB's link masses; that replaces `gravload` on the instance, so
+  `payload_capacity` (its formula, bounds and τ_p) runs RTB's code on it. The largest difference
+  between RTB's raw gravload and that τ_g is printed per robot (a diagnostic, not checked) so an
+  upstream fix shows. All three arms, panda included, are checked that way.
+
+Output: two lines per robot (dof, frame, configurations, max absolute and relative errors of w and
+∂w/∂q, largest w; then the max errors of τ_g and of the payload capacity, its range and the bounding
+joints, and the raw-gravload diagnostic); on any disagreement the robot, configuration index, q (kinserve's order) and both
 values are printed, and the exit status is 1. Exit status 2 when the server cannot be started.
 
 Cost (measured 2026-12-17 on the development machine): the check itself ~3 s (plus ~10 s for
@@ -208,6 +239,118 @@ def check_robot(base: str, name: str, urdf: Path, frame: str, count: int, seed: 
     print(f"{name:8s} {n} dof (RTB {robot.n}, {len(chain)} on the chain)  frame {frame:15s} {count} q  "
           f"max |Δw| {err_w:.1e} (rel {rel_w:.1e})  max |Δ∂w/∂q| {err_g:.1e} (rel {rel_g:.1e})  "
           f"max w {w_max:.3e}" + (f"  off-chain (RTB gradient 0): {', '.join(off_chain)}" if off_chain else ""))
+
+    # --- gravity torque and payload capacity: static-torque against gravload / payload_capacity ---
+    limits = [j.get("effort_limit") for j in desc["joints"]]
+    if any(lim is None for lim in limits):
+        return failures + [f"{name}: kinserve reports no effort_limit for some joint: {limits}"]
+    tau_max = np.asarray(limits, dtype=np.float64)
+    ans = call(base, "POST", f"/v1/robots/{name}/static-torque",
+               {"q": qs.tolist(), "gravity": True, "effort_limits": True,
+                "payload_capacity": {"frame": frame}})
+    ks_tg = np.asarray(ans["gravity_torque"], dtype=np.float64).reshape(count, n)
+    ks_cap = [math.inf if v is None else float(v) for v in ans["payload_capacity"]]
+    ks_cj = list(ans["capacity_joint"])
+    # RTB's limits in its own joint order; a mimic follower gets +inf (it is not on the chain to F
+    # and kinserve has no joint of its own for it).
+    tau_m_rtb = np.full(robot.n, np.inf)
+    for jn, i in ks_pos.items():
+        tau_m_rtb[rtb_index[jn]] = tau_max[i]
+    # payload_capacity(q, tau_m, w, frame="base") calls self.jacob0(q) with no `end` (RTB's default
+    # end-effector, ambiguous on the panda): an instance attribute bound to end=F makes it F's
+    # Jacobian, its columns at their RTB joint indices and 0 for the joints that do not move F (the
+    # panda's fingers; jacob0(end=F) alone has 7 columns against gravload's 9 entries).
+    def jacob0_f(q_: Any, *a: Any, _j: Any = type(robot).jacob0, **kw: Any) -> np.ndarray:
+        Jc = np.asarray(_j(robot, q_, *a, end=frame, **kw), dtype=np.float64)
+        J = np.zeros((6, robot.n))
+        J[:, chain] = Jc
+        return J
+    robot.jacob0 = jacob0_f
+    # RTB 1.5.0's gravload (Robot.rne) is not the gravity torque of these URDF models (see the module
+    # docstring): it is kept as a printed diagnostic only, and RTB's τ_g is computed from RTB's own
+    # model instead, τ_g = −Σ_links m J_v(c)ᵀ g with J_v(c) = jacob0(q, end=link, tool=centre of mass)
+    # (its columns scattered to RTB joint indices), the link masses and centres of mass being those
+    # URDF_read gave RTB's links. gravload is an instance attribute, so payload_capacity uses it too.
+    from spatialmath import SE3
+    g_vec = np.array([0.0, 0.0, -9.81])
+    massive = []  # (link, tool SE3 at its centre of mass, RTB joint indices of its chain)
+    for link in robot.links:
+        if link.m and float(link.m) > 0:
+            idx = [int(k) for k in robot.ets(end=link).jindices]
+            if idx:  # a mass with no joint below it (the base) exerts no joint torque
+                massive.append((link, SE3(*[float(x) for x in np.asarray(link.r, dtype=np.float64)]), idx))
+    raw_gravload = type(robot).gravload
+
+    def gravload_model(q_: Any = None, *a: Any, **kw: Any) -> np.ndarray:
+        tg_ = np.zeros(robot.n)
+        for link, tool, idx in massive:
+            Jv = np.asarray(type(robot).jacob0(robot, q_, end=link, tool=tool), dtype=np.float64)[:3]
+            tg_[idx] += -float(link.m) * (Jv.T @ g_vec)
+        return tg_
+    robot.gravload = gravload_model
+    err_raw = 0.0  # RTB's gravload against gravload_model (diagnostic)
+    w_kg = np.array([0.0, 0.0, -9.81, 0.0, 0.0, 0.0])
+    err_t = rel_t = err_c = rel_c = 0.0
+    cap_min, cap_max, bound_joints = math.inf, 0.0, set()
+    for c in range(count):
+        q = qs[c]
+        q_rtb = np.zeros(robot.n)
+        for jn, i in ks_pos.items():
+            q_rtb[rtb_index[jn]] = q[i]
+        for ji, i, mult, offset in followers:
+            q_rtb[ji] = mult * q[i] + offset
+        tg_rtb = np.asarray(robot.gravload(q_rtb), dtype=np.float64).reshape(robot.n)
+        err_raw = max(err_raw, float(np.max(np.abs(
+            np.asarray(raw_gravload(robot, q_rtb), dtype=np.float64).reshape(robot.n) - tg_rtb))))
+        # generalised force of kinserve's joint: its own RTB joint's, plus mult × each follower's
+        tg = np.array([tg_rtb[rtb_index[jn]] for jn in ks_names])
+        for ji, i, mult, _ in followers:
+            tg[i] += mult * tg_rtb[ji]
+        s = np.asarray(robot.payload_capacity(q_rtb, tau_m_rtb, w_kg, frame="base"),
+                       dtype=np.float64).reshape(robot.n)
+        s_chain = np.array([s[ji] for ji in chain])  # per chain joint, kinserve index chain_ks[k]
+        # NaN: gravity alone already over that joint's limit -> capacity 0, as kinserve answers
+        s_chain = np.where(np.isnan(s_chain), 0.0, s_chain)
+        finite = np.isfinite(s_chain)
+        if finite.any():
+            k = int(np.argmin(np.where(finite, s_chain, np.inf)))
+            cap, cap_joint = float(s_chain[k]), ks_names[chain_ks[k]]
+        else:
+            cap, cap_joint = math.inf, None
+
+        dt = np.abs(ks_tg[c] - tg)
+        err_t = max(err_t, float(dt.max()))
+        rel_t = max(rel_t, float(np.max(dt / (1 + np.abs(tg)))))
+        bad_t = dt > tol * (1 + np.abs(tg))
+        what = []
+        for i in np.flatnonzero(bad_t):
+            what.append(f"gravity torque {ks_names[i]}: kinserve {float(ks_tg[c][i])!r}, RTB {float(tg[i])!r} "
+                        f"(|Δ| {dt[i]:.3e})")
+        if math.isinf(cap) or math.isinf(ks_cap[c]):
+            dc = 0.0 if cap == ks_cap[c] else math.inf
+        else:
+            dc = abs(ks_cap[c] - cap)
+        err_c = max(err_c, dc)
+        rel_c = max(rel_c, dc / (1 + abs(cap)) if math.isfinite(cap) else dc)
+        if dc > tol * (1 + abs(cap)) or (math.isinf(dc)):
+            what.append(f"payload capacity (kg): kinserve {ks_cap[c]!r}, RTB {cap!r} (|Δ| {dc:.3e})")
+        if ks_cj[c] != cap_joint:
+            # a tie (two joints' capacities equal within the tolerance) may name either
+            other = None if ks_cj[c] not in ks_pos or ks_pos[ks_cj[c]] not in chain_ks \
+                else float(s_chain[chain_ks.index(ks_pos[ks_cj[c]])])
+            if other is None or not abs(other - cap) <= tol * (1 + abs(cap)):
+                what.append(f"capacity joint: kinserve {ks_cj[c]!r}, RTB {cap_joint!r} "
+                            f"(RTB's capacities {dict(zip([ks_names[i] for i in chain_ks], s_chain.tolist()))})")
+        if what:
+            failures.append(f"{name} configuration {c} (statics), q = {q.tolist()} ({', '.join(ks_names)}):\n      "
+                            + "\n      ".join(what))
+        if math.isfinite(cap):
+            cap_min, cap_max = min(cap_min, cap), max(cap_max, cap)
+        bound_joints.add(cap_joint)
+    print(f"{'':8s} statics at {frame}: max |Δτ_g| {err_t:.1e} (rel {rel_t:.1e})  "
+          f"max |Δ payload capacity| {err_c:.1e} kg (rel {rel_c:.1e})  capacity {cap_min:.3g} … {cap_max:.3g} kg, "
+          f"bounded by {', '.join(sorted(str(j) for j in bound_joints))}  "
+          f"(RTB gravload differs from its model's τ_g by up to {err_raw:.1e})")
     return failures
 
 
@@ -266,7 +409,7 @@ def main(argv: Optional[List[str]] = None) -> int:
         for f in failures[:50]:
             print("  " + f)
         return 1
-    print(f"RTB conformance: manipulability and jacobm agree on {len(ARMS)} arms "
+    print(f"RTB conformance: manipulability, jacobm, gravity torque and payload capacity agree on {len(ARMS)} arms "
           f"({args.count} configurations each, tolerance {args.tol:g})")
     return 0
 
