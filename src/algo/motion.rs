@@ -184,24 +184,6 @@ pub fn jacobian_derivative(
     drift
 }
 
-/// ∂J/∂q_k, the derivative of the Jacobian (as [`jacobian_derivative`] takes it) along
-/// joint k alone: J̇ at q̇ = e_k, into `out` (6·dof, column-major). Overwrites
-/// `ws.joint_twist`. Requires FK at q.
-pub fn jacobian_partial(
-    model: &RobotModel,
-    ws: &mut Workspace,
-    frame: usize,
-    point: Option<&Vector3<f64>>,
-    reference: Reference,
-    k: usize,
-    out: &mut [f64],
-) {
-    let mut unit = vec![0.0; model.dof()];
-    unit[k] = 1.0;
-    joint_twists(model, ws, &unit);
-    jacobian_derivative(model, ws, frame, point, reference, &unit, out);
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

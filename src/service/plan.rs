@@ -150,42 +150,21 @@ fn vel_plan(model: &RobotModel, spec: &VelocitySpec, batch: usize) -> Result<Vel
             max: check_positive("adaptive_damping.max", max)?,
         }),
     };
-    let positive = |field: &str, v: &Option<Vec<f64>>, len: usize| -> Result<Option<Vec<f64>>> {
-        let Some(v) = v else { return Ok(None) };
-        if v.len() != len {
-            return Err(Error::SizeMismatch {
-                field: field.into(),
-                expected: len,
-                got: v.len(),
-            });
-        }
-        for (i, &x) in v.iter().enumerate() {
-            check_positive(&format!("{field}[{i}]"), x)?;
-        }
-        Ok(Some(v.clone()))
-    };
-    let velocity_limits = match &spec.velocity_limits {
-        None => None,
-        Some(VelocityLimitsSpec::Given(l)) => positive("velocity_limits", &Some(l.clone()), n)?,
-        Some(VelocityLimitsSpec::Model) => Some(
-            model
-                .actuated
-                .iter()
-                .map(|j| {
-                    j.velocity_limit.ok_or_else(|| {
-                        Error::invalid(
-                            "velocity_limits",
-                            format!(
-                                "joint `{}` has no velocity limit in the model; give the limits \
-                                 as an array of {n} numbers",
-                                j.name
-                            ),
-                        )
-                    })
-                })
-                .collect::<Result<Vec<f64>>>()?,
-        ),
-    };
+    let velocity_limits = spec
+        .velocity_limits
+        .as_ref()
+        .map(|l| {
+            let limit_of = |j: &crate::model::JointInfo| j.velocity_limit;
+            joint_limits(
+                model,
+                "velocity_limits",
+                "velocity_limits",
+                l,
+                limit_of,
+                "velocity",
+            )
+        })
+        .transpose()?;
     Ok(VelPlan {
         frames,
         rows,
@@ -213,8 +192,16 @@ fn vel_plan(model: &RobotModel, spec: &VelocitySpec, batch: usize) -> Result<Vel
                 check_scalar("nullspace_gain", spec.nullspace_gain.unwrap_or(1.0), 0.0)?,
             )),
         },
-        joint_weights: positive("joint_weights", &spec.joint_weights, n)?,
-        task_weights: positive("task_weights", &spec.task_weights, m)?,
+        joint_weights: spec
+            .joint_weights
+            .as_deref()
+            .map(|w| positive_values("joint_weights", w, n))
+            .transpose()?,
+        task_weights: spec
+            .task_weights
+            .as_deref()
+            .map(|w| positive_values("task_weights", w, m))
+            .transpose()?,
         velocity_limits,
         opts: VelocityOptions {
             damping,
@@ -222,6 +209,46 @@ fn vel_plan(model: &RobotModel, spec: &VelocitySpec, batch: usize) -> Result<Vel
             adaptive,
         },
     })
+}
+
+/// ∂w/∂q (n, into `out`) of the manipulability of the task Jacobian `j`: the `rows` of
+/// each of `frames`, stacked frame-major, in `reference` axes ([`manipulability_gradient`]).
+/// ∂J/∂q_k is J̇ at q̇ = e_k ([`motion::jacobian_derivative`]), the joints' twists
+/// computed once per k for every frame. Requires FK at q; overwrites `ws.joint_twist`.
+#[allow(clippy::too_many_arguments)]
+fn task_manipulability_gradient(
+    model: &RobotModel,
+    ws: &mut Workspace,
+    j: &DMatrix<f64>,
+    frames: &[usize],
+    rows: &RowSet,
+    reference: Reference,
+    out: &mut [f64],
+) -> Result<()> {
+    let n = model.dof();
+    let m_per = rows.len();
+    let mut dj = std::mem::take(&mut ws.jacobian_dot);
+    let mut unit = vec![0.0; n];
+    let result = manipulability_gradient(
+        j,
+        |k, d| {
+            unit.iter_mut()
+                .enumerate()
+                .for_each(|(i, x)| *x = if i == k { 1.0 } else { 0.0 });
+            motion::joint_twists(model, ws, &unit);
+            for (fi, &f) in frames.iter().enumerate() {
+                motion::jacobian_derivative(model, ws, f, None, reference, &unit, &mut dj);
+                for (r, &row) in rows.indices().iter().enumerate() {
+                    for c in 0..n {
+                        d[(fi * m_per + r, c)] = dj[6 * c + row];
+                    }
+                }
+            }
+        },
+        out,
+    );
+    ws.jacobian_dot = dj;
+    result
 }
 
 /// −k ∂H/∂q for H = (1/2n) Σᵢ ((qᵢ − q̄ᵢ)/(q_max,i − q_min,i))² (Liégeois): each joint
@@ -243,13 +270,67 @@ fn joint_limit_descent(model: &RobotModel, q: &[f64], k: f64) -> Vec<f64> {
         .collect()
 }
 
-/// `v` when finite and > 0.
+/// `v` when finite (within ±1e9) and > 0.
 fn check_positive(field: &str, v: f64) -> Result<f64> {
-    let v = check_scalar(field, v, 0.0)?;
-    if v == 0.0 {
-        return Err(Error::invalid(field, "0 must be > 0"));
+    if !crate::error::acceptable(v) {
+        return Err(Error::NonFinite {
+            field: field.into(),
+            value: v,
+        });
+    }
+    if v <= 0.0 {
+        return Err(Error::invalid(field, format!("{v} must be > 0")));
     }
     Ok(v)
+}
+
+/// `values` when there are `len` of them, each finite and > 0 (`field[i]` names a bad
+/// one).
+fn positive_values(field: &str, values: &[f64], len: usize) -> Result<Vec<f64>> {
+    if values.len() != len {
+        return Err(Error::SizeMismatch {
+            field: field.into(),
+            expected: len,
+            got: values.len(),
+        });
+    }
+    for (i, &x) in values.iter().enumerate() {
+        check_positive(&format!("{field}[{i}]"), x)?;
+    }
+    Ok(values.to_vec())
+}
+
+/// Per-joint limits (n, q order): the given ones ([`positive_values`], named
+/// `array_field`), or the model's, `limit_of` each actuated joint, refused naming `field`
+/// and the first joint without one (`what`: "velocity", "effort").
+fn joint_limits(
+    model: &RobotModel,
+    field: &str,
+    array_field: &str,
+    spec: &JointLimitsSpec,
+    limit_of: impl Fn(&crate::model::JointInfo) -> Option<f64>,
+    what: &str,
+) -> Result<Vec<f64>> {
+    let n = model.dof();
+    match spec {
+        JointLimitsSpec::Given(v) => positive_values(array_field, v, n),
+        JointLimitsSpec::Model => model
+            .actuated
+            .iter()
+            .map(|j| {
+                limit_of(j).ok_or_else(|| {
+                    Error::invalid(
+                        field,
+                        format!(
+                            "joint `{}` has no {what} limit in the model; give the limits as an \
+                             array of {n} numbers (`{array_field}`)",
+                            j.name
+                        ),
+                    )
+                })
+            })
+            .collect(),
+    }
 }
 
 /// The singularity part resolved.
@@ -324,13 +405,9 @@ fn torque_plan(model: &RobotModel, spec: &TorqueSpec, batch: usize) -> Result<To
         }
     };
     let limits = match (&spec.effort_limits, &spec.payload_capacity) {
-        (Some(l), _) => Some(effort_limits(model, "effort_limits", l)?),
+        (Some(l), _) => Some(effort(model, "effort_limits", l)?),
         // The capacity needs limits: the model's unless the request gives them.
-        (None, Some(_)) => Some(effort_limits(
-            model,
-            "payload_capacity",
-            &EffortLimitsSpec::Model,
-        )?),
+        (None, Some(_)) => Some(effort(model, "payload_capacity", &JointLimitsSpec::Model)?),
         (None, None) => None,
     };
     let capacity = spec
@@ -376,45 +453,16 @@ fn point_plan(
     Ok(PointPlan { frame, com })
 }
 
-/// The effort limits (n values > 0, q order): the model's, or the request's.
-fn effort_limits(model: &RobotModel, field: &str, spec: &EffortLimitsSpec) -> Result<Vec<f64>> {
-    match spec {
-        EffortLimitsSpec::Model => model
-            .actuated
-            .iter()
-            .map(|j| {
-                j.effort_limit.ok_or_else(|| {
-                    Error::invalid(
-                        field,
-                        format!(
-                            "joint `{}` has no effort limit in the model; give the limits as an \
-                             array (`effort_limits`)",
-                            j.name
-                        ),
-                    )
-                })
-            })
-            .collect(),
-        EffortLimitsSpec::Values(v) => {
-            if v.len() != model.dof() {
-                return Err(Error::SizeMismatch {
-                    field: "effort_limits".into(),
-                    expected: model.dof(),
-                    got: v.len(),
-                });
-            }
-            for (i, &l) in v.iter().enumerate() {
-                let field = format!("effort_limits[{i}]");
-                if !crate::error::acceptable(l) {
-                    return Err(Error::NonFinite { field, value: l });
-                }
-                if l <= 0.0 {
-                    return Err(Error::invalid(field, format!("{l} must be > 0")));
-                }
-            }
-            Ok(v.clone())
-        }
-    }
+/// The effort limits of the static-torque part ([`joint_limits`]).
+fn effort(model: &RobotModel, field: &str, spec: &JointLimitsSpec) -> Result<Vec<f64>> {
+    joint_limits(
+        model,
+        field,
+        "effort_limits",
+        spec,
+        |j| j.effort_limit,
+        "effort",
+    )
 }
 
 struct JacPlan {
@@ -689,30 +737,15 @@ impl Plan {
                 }
                 Some((NullspaceObjective::Manipulability, k)) => {
                     let mut g = vec![0.0; n];
-                    let mut dj = std::mem::take(&mut ws.jacobian_dot);
-                    manipulability_gradient(
+                    task_manipulability_gradient(
+                        model,
+                        ws,
                         &j,
-                        |c, d| {
-                            for (fi, &f) in vp.frames.iter().enumerate() {
-                                motion::jacobian_partial(
-                                    model,
-                                    ws,
-                                    f,
-                                    None,
-                                    vp.reference,
-                                    c,
-                                    &mut dj,
-                                );
-                                for (r, &row) in vp.rows.indices().iter().enumerate() {
-                                    for col in 0..n {
-                                        d[(fi * m_per + r, col)] = dj[6 * col + row];
-                                    }
-                                }
-                            }
-                        },
+                        &vp.frames,
+                        &vp.rows,
+                        vp.reference,
                         &mut g,
                     )?;
-                    ws.jacobian_dot = dj;
                     g.iter_mut().for_each(|x| *x *= k);
                     Some(g)
                 }
@@ -741,29 +774,15 @@ impl Plan {
             let dst = &mut out[l.singularity.clone()];
             slots.write(dst, &rep);
             if sp.gradient {
-                let mut dj = std::mem::take(&mut ws.jacobian_dot);
-                let rows = jp.rows.indices();
-                manipulability_gradient(
+                task_manipulability_gradient(
+                    model,
+                    ws,
                     &j,
-                    |k, d| {
-                        motion::jacobian_partial(
-                            model,
-                            ws,
-                            jp.frame,
-                            None,
-                            jp.reference,
-                            k,
-                            &mut dj,
-                        );
-                        for (r, &row) in rows.iter().enumerate() {
-                            for c in 0..n {
-                                d[(r, c)] = dj[6 * c + row];
-                            }
-                        }
-                    },
+                    &[jp.frame],
+                    &jp.rows,
+                    jp.reference,
                     slots.gradient_mut(dst),
                 )?;
-                ws.jacobian_dot = dj;
             }
         }
         if let Some(tp) = &self.torque {

@@ -161,7 +161,7 @@ pub struct VelocitySpec {
     /// λ from σ_min instead of a fixed `damping`: (threshold ε, λ_max).
     pub adaptive_damping: Option<(f64, f64)>,
     /// Joint velocity limits to scale q̇ into.
-    pub velocity_limits: Option<VelocityLimitsSpec>,
+    pub velocity_limits: Option<JointLimitsSpec>,
     /// A nullspace velocity from an objective instead of a given q̇₀.
     pub nullspace_objective: Option<NullspaceObjective>,
     /// Its gain k ≥ 0 (default 1).
@@ -194,12 +194,14 @@ impl NullspaceObjective {
     }
 }
 
-/// Where an inverse-velocity request's joint velocity limits come from.
+/// Per-joint limits a request uses (velocity limits of `inverse_velocity`, effort
+/// limits of `static_torque`).
 #[derive(Debug, Clone, PartialEq)]
-pub enum VelocityLimitsSpec {
-    /// The model's (URDF `<limit velocity>`, DH `velocity`): every joint must have one.
+pub enum JointLimitsSpec {
+    /// The model's (URDF `<limit velocity effort>`, DH `velocity` / `effort`): every
+    /// joint must have one.
     Model,
-    /// These, n values > 0 (rad/s or m/s).
+    /// These, n values > 0 in q order (rad/s or m/s; N·m or N).
     Given(Vec<f64>),
 }
 
@@ -248,7 +250,7 @@ pub struct TorqueSpec {
     /// A payload whose gravity torque is added to τ.
     pub payload: Option<PayloadSpec>,
     /// Effort limits to rate τ against.
-    pub effort_limits: Option<EffortLimitsSpec>,
+    pub effort_limits: Option<JointLimitsSpec>,
     /// The largest payload at a point that keeps every joint within its limit.
     pub payload_capacity: Option<PointSpec>,
 }
@@ -270,15 +272,6 @@ pub struct PayloadSpec {
     pub mass: f64,
     /// Where its centre of mass is.
     pub at: PointSpec,
-}
-
-/// Effort limits of the static-torque part.
-#[derive(Debug, Clone, PartialEq)]
-pub enum EffortLimitsSpec {
-    /// The model's (`JointInfo::effort_limit`); refused when a joint has none.
-    Model,
-    /// n values > 0 in q order (N·m, N).
-    Values(Vec<f64>),
 }
 
 /// Frame-velocity part: the twists of frames at (q, q̇).

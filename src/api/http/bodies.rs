@@ -560,8 +560,8 @@ impl TryFrom<VelocityPart> for VelocitySpec {
             nullspace_gain: p.nullspace_gain,
             velocity_limits: match p.velocity_limits {
                 None | Some(VelocityLimitsJson::Model(false)) => None,
-                Some(VelocityLimitsJson::Model(true)) => Some(VelocityLimitsSpec::Model),
-                Some(VelocityLimitsJson::Given(l)) => Some(VelocityLimitsSpec::Given(l)),
+                Some(VelocityLimitsJson::Model(true)) => Some(JointLimitsSpec::Model),
+                Some(VelocityLimitsJson::Given(l)) => Some(JointLimitsSpec::Given(l)),
             },
         })
     }
@@ -603,8 +603,8 @@ impl TryFrom<TorquePart> for TorqueSpec {
             }),
             effort_limits: match p.effort_limits {
                 None | Some(EffortLimitsJson::Flag(false)) => None,
-                Some(EffortLimitsJson::Flag(true)) => Some(EffortLimitsSpec::Model),
-                Some(EffortLimitsJson::Values(v)) => Some(EffortLimitsSpec::Values(v)),
+                Some(EffortLimitsJson::Flag(true)) => Some(JointLimitsSpec::Model),
+                Some(EffortLimitsJson::Values(v)) => Some(JointLimitsSpec::Given(v)),
             },
             payload_capacity: p.payload_capacity.map(|c| PointSpec {
                 frame: c.frame,

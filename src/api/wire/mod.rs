@@ -11,10 +11,10 @@ use crate::error::Error;
 use crate::model::{JointType, ModelFormat};
 use crate::registry::ModelEntry;
 use crate::service::{
-    ComputeRequest, ComputeResponse, EffortLimitsSpec, FkSpec, FrameVelocitySpec, GravitySpec,
-    IkRequest, IkResponse, JacobianDerivativeSpec, JacobianSpec, Matrix, NullspaceObjective, Op,
-    PayloadSpec, PointSpec, PoseFormat, Service, SingularitySpec, TorqueSpec, VelocityLimitsSpec,
-    VelocitySpec, frames_from, rows_from,
+    ComputeRequest, ComputeResponse, FkSpec, FrameVelocitySpec, GravitySpec, IkRequest, IkResponse,
+    JacobianDerivativeSpec, JacobianSpec, JointLimitsSpec, Matrix, NullspaceObjective, Op,
+    PayloadSpec, PointSpec, PoseFormat, Service, SingularitySpec, TorqueSpec, VelocitySpec,
+    frames_from, rows_from,
 };
 
 pub mod codec;
@@ -395,8 +395,8 @@ pub(crate) fn velocity_spec(o: pb::InverseVelocityOptions) -> Result<VelocitySpe
         velocity_limits: match o.velocity_limits {
             None => None,
             Some(l) => Some(match (l.model, l.limits.is_empty()) {
-                (true, true) => VelocityLimitsSpec::Model,
-                (false, false) => VelocityLimitsSpec::Given(l.limits),
+                (true, true) => JointLimitsSpec::Model,
+                (false, false) => JointLimitsSpec::Given(l.limits),
                 (true, false) => {
                     return Err(Error::invalid(
                         "velocity_limits",
@@ -481,8 +481,8 @@ pub(crate) fn torque_spec(o: pb::StaticTorqueOptions) -> Result<TorqueSpec, Erro
         effort_limits: match o.effort_limits {
             None => None,
             Some(l) => match (l.model, l.values.is_empty()) {
-                (true, true) => Some(EffortLimitsSpec::Model),
-                (false, false) => Some(EffortLimitsSpec::Values(l.values)),
+                (true, true) => Some(JointLimitsSpec::Model),
+                (false, false) => Some(JointLimitsSpec::Given(l.values)),
                 (false, true) => None,
                 (true, false) => {
                     return Err(Error::invalid(
