@@ -373,18 +373,24 @@ fn torque_plan(model: &RobotModel, spec: &TorqueSpec, batch: usize) -> Result<To
             ))
         }
     };
-    // A payload and a payload capacity weigh something only under gravity: they turn
-    // the default (AUTO) on, also with a wrench, and are refused with gravity off.
+    // A payload and a payload capacity turn the default (AUTO) gravity on, also with a
+    // wrench; the ones that weigh something (a payload, a capacity in kg) need it and
+    // are refused with gravity off. A capacity for a given load does not.
     let weighed = if spec.payload.is_some() {
         Some("payload")
-    } else if spec.payload_capacity.is_some() {
+    } else if spec
+        .payload_capacity
+        .as_ref()
+        .is_some_and(|c| c.load.is_none())
+    {
         Some("payload_capacity")
     } else {
         None
     };
+    let auto_on = weighed.is_some() || spec.payload_capacity.is_some();
     let gravity = match spec.gravity {
         GravitySpec::Off => None,
-        GravitySpec::Auto if wrench.is_some() && weighed.is_none() => None,
+        GravitySpec::Auto if wrench.is_some() && !auto_on => None,
         GravitySpec::Auto | GravitySpec::On => Some(Vector3::from(DEFAULT_GRAVITY)),
         GravitySpec::Vector(g) => {
             crate::error::check_finite("gravity", &g)?;
@@ -413,7 +419,7 @@ fn torque_plan(model: &RobotModel, spec: &TorqueSpec, batch: usize) -> Result<To
     let capacity = spec
         .payload_capacity
         .as_ref()
-        .map(|c| point_plan(model, "payload_capacity", c, &spec.frame))
+        .map(|c| capacity_plan(model, c, &spec.frame))
         .transpose()?;
     Ok(TorquePlan {
         wrench,
@@ -451,6 +457,45 @@ fn point_plan(
         }
     };
     Ok(PointPlan { frame, com })
+}
+
+/// The payload-capacity question resolved: its point and unit load, `[n; f]` (a force
+/// alone has n = 0), or `None` for 1 kg under gravity.
+fn capacity_plan(
+    model: &RobotModel,
+    spec: &CapacitySpec,
+    part_frame: &Option<String>,
+) -> Result<CapacityPlan> {
+    let point = point_plan(model, "payload_capacity", &spec.at, part_frame)?;
+    let load = match &spec.load {
+        None => None,
+        Some(w) => {
+            let field = "payload_capacity.load";
+            crate::error::check_finite(field, w)?;
+            let mut nf = [0.0; 6];
+            match w.len() {
+                3 => nf[3..].copy_from_slice(w),
+                6 => nf.copy_from_slice(w),
+                n => {
+                    return Err(Error::invalid(
+                        field,
+                        format!(
+                            "expected 3 values (a force [fx, fy, fz]) or 6 (a wrench \
+                             [nx, ny, nz, fx, fy, fz]), got {n}"
+                        ),
+                    ));
+                }
+            }
+            if nf.iter().all(|v| *v == 0.0) {
+                return Err(Error::invalid(
+                    field,
+                    "is zero: give the load whose largest multiple is asked for",
+                ));
+            }
+            Some((nf, spec.reference))
+        }
+    };
+    Ok(CapacityPlan { point, load })
 }
 
 /// The effort limits of the static-torque part ([`joint_limits`]).
@@ -516,8 +561,16 @@ struct TorquePlan {
     payload: Option<(PointPlan, f64)>,
     /// Effort limits, n values > 0.
     limits: Option<Vec<f64>>,
-    /// The capacity's point; gravity and limits are on with one.
-    capacity: Option<PointPlan>,
+    /// The capacity's question; limits are on with one.
+    capacity: Option<CapacityPlan>,
+}
+
+/// A payload capacity: its point and unit load ([`capacity_plan`]).
+struct CapacityPlan {
+    point: PointPlan,
+    /// `[n; f]` applied to the robot at the point, in these axes; `None` = 1 kg under
+    /// the part's gravity.
+    load: Option<([f64; 6], Reference)>,
 }
 
 /// A request resolved against a model: frame indices, row sets, strides.
@@ -827,7 +880,16 @@ impl Plan {
                 tail[0] = max;
                 tail[1] = joint as f64;
                 if let Some(cp) = &tp.capacity {
-                    per_kg(ws, cp, &mut u);
+                    match &cp.load {
+                        None => per_kg(ws, &cp.point, &mut u),
+                        // The torque that holds the unit load: u = −J(point)ᵀ [n; f].
+                        Some((w, reference)) => {
+                            let p = &cp.point;
+                            frame_jacobian(model, ws, p.frame, Some(&p.com), *reference, &mut jp);
+                            wrench_torque(&jp, w, &mut u);
+                            u.iter_mut().for_each(|x| *x = -*x);
+                        }
+                    }
                     let (mass, joint) = payload_capacity(tau, &u, limits);
                     let c = &mut rest[slots.capacity()];
                     c[0] = mass;

@@ -252,7 +252,22 @@ pub struct TorqueSpec {
     /// Effort limits to rate τ against.
     pub effort_limits: Option<JointLimitsSpec>,
     /// The largest payload at a point that keeps every joint within its limit.
-    pub payload_capacity: Option<PointSpec>,
+    pub payload_capacity: Option<CapacitySpec>,
+}
+
+/// The payload-capacity question: the largest multiple s ≥ 0 of a unit load at a
+/// point such that the total torque stays within every effort limit.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct CapacitySpec {
+    /// Where the load acts.
+    pub at: PointSpec,
+    /// The unit load: the force `[fx, fy, fz]` (N) or wrench `[nx, ny, nz, fx, fy, fz]`
+    /// (N·m, N) the load applies **to** the robot at the point, in `reference` axes;
+    /// `None` = the weight of 1 kg under the part's gravity (s in kg).
+    pub load: Option<Vec<f64>>,
+    /// Axes of `load`: base (a load fixed in the world) or the frame (one that turns
+    /// with the frame, such as a push along the tool axis).
+    pub reference: Reference,
 }
 
 /// A point of a frame: the payload's centre of mass, or where the payload capacity
@@ -324,6 +339,14 @@ pub struct ComputeRequest {
 /// `reference` as a transport gave it: absent = [`Reference::Base`].
 pub fn reference_from(name: Option<&str>) -> Result<Reference> {
     name.map_or(Ok(Reference::Base), Reference::parse)
+}
+
+/// [`reference_from`] for a field other than `reference` (named in the error).
+pub fn reference_field(field: &str, name: Option<String>) -> Result<Reference> {
+    reference_from(name.as_deref()).map_err(|e| match e {
+        Error::InvalidArgument { message, .. } => Error::invalid(field, message),
+        other => other,
+    })
 }
 
 /// `rows` as a transport gave them: absent = all six.

@@ -36,6 +36,17 @@ pub fn bundled_models() -> Vec<(String, RobotModel)> {
     out
 }
 
+/// The registry's name of a bundled file: `x.urdf` → `x`; `x.dh.json` → `x`, or
+/// `x_dh` beside an `x.urdf`.
+pub fn served_name(file: &str) -> String {
+    let stem = file.split('.').next().expect("stem").to_string();
+    if file.ends_with(".dh.json") && robots_dir().join(format!("{stem}.urdf")).exists() {
+        format!("{stem}_dh")
+    } else {
+        stem
+    }
+}
+
 /// Loads one bundled robot by file name.
 pub fn bundled(file: &str) -> RobotModel {
     load_model_file(&robots_dir().join(file)).unwrap_or_else(|e| panic!("{file}: {e}"))

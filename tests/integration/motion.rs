@@ -235,16 +235,7 @@ async fn served_twists_and_derivatives_agree_with_the_served_jacobian() {
     let s = Servers::start().await;
     let h = 1e-6;
     for (file, model) in common::bundled_models() {
-        // The registry's names: `x.urdf` → `x`; `x.dh.json` → `x`, or `x_dh` beside an
-        // `x.urdf`.
-        let stem = file.split('.').next().expect("stem").to_string();
-        let robot = if file.ends_with(".dh.json")
-            && common::robots_dir().join(format!("{stem}.urdf")).exists()
-        {
-            format!("{stem}_dh")
-        } else {
-            stem
-        };
+        let robot = common::served_name(&file);
         let n = model.dof();
         let frame = model.frames[model.tips[0]].name.clone();
         let q = batch(&model, 3, 1).remove(0);
@@ -556,14 +547,7 @@ async fn manipulability_gradient_is_the_finite_difference_of_the_served_manipula
     let mut s = Servers::start().await;
     let h = 1e-6;
     for (file, model) in common::bundled_models() {
-        let stem = file.split('.').next().expect("stem").to_string();
-        let robot = if file.ends_with(".dh.json")
-            && common::robots_dir().join(format!("{stem}.urdf")).exists()
-        {
-            format!("{stem}_dh")
-        } else {
-            stem
-        };
+        let robot = common::served_name(&file);
         let n = model.dof();
         let frame = model.frames[model.tips[0]].name.clone();
         let q = batch(&model, 11, 1).remove(0);

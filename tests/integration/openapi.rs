@@ -565,6 +565,13 @@ fn examples(op: &str) -> Vec<(&'static str, Value)> {
                 json!({"q": [0.3, 0.5], "wrench": [0, 0, 0, 1, 0, 0], "payload": {"mass": 1.0},
                        "effort_limits": [50.0, 20.0], "payload_capacity": {}}),
             ),
+            (
+                // How hard the tip may push along its own x axis (a multiple of 1 N).
+                "planar_2r",
+                json!({"q": [0.3, 0.5], "effort_limits": [50.0, 20.0],
+                       "payload_capacity": {"frame": "tip", "load": [-1.0, 0.0, 0.0],
+                                            "reference": "frame"}}),
+            ),
         ],
         "frame_velocity" => vec![
             (
@@ -618,7 +625,9 @@ fn examples(op: &str) -> Vec<(&'static str, Value)> {
                                       "reference": "frame", "gravity": [0.0, 0.0, -9.81],
                                       "payload": {"mass": 0.5, "frame": "tip", "com": [0.0, 0.0, 0.0]},
                                       "effort_limits": [100.0, 100.0],
-                                      "payload_capacity": {"frame": "tip", "com": [0.0, 0.0, 0.0]}},
+                                      "payload_capacity": {"frame": "tip", "com": [0.0, 0.0, 0.0],
+                                                           "load": [0, 0, 0, 0, 0, -9.81],
+                                                           "reference": "base"}},
                     "frame_velocity": {"qdot": [0.1, 0.2], "frames": ["tip"], "reference": "base"},
                     "jacobian_derivative": {"qdot": [[0.1, 0.2]], "frame": "tip",
                                             "reference": "base", "rows": ["vx", "vy"],

@@ -247,6 +247,224 @@ async fn http_and_grpc_give_the_same_bits_alone_in_compute_and_on_the_stream() {
     s.stop().await;
 }
 
+/// The torque u (per unit of the load) that holds a load applied to the robot at a
+/// point of a frame, by Richardson-extrapolated central differences of the library's
+/// forward kinematics (no Jacobian): u_i = −(f_bᵀ ∂p/∂q_i + n_bᵀ vee(∂R/∂q_i Rᵀ)), the
+/// load `[n; f]` taken to base axes (f_b = R f in frame axes, the R of q).
+fn holding_torque_by_differences(
+    model: &kinserve::model::RobotModel,
+    q: &[f64],
+    frame: &str,
+    com: [f64; 3],
+    load: [f64; 6],
+    in_frame: bool,
+) -> Vec<f64> {
+    use kinserve::algo::{forward_kinematics, frame_pose};
+    use kinserve::workspace::Workspace;
+    use nalgebra::{Matrix3, Vector3};
+    let id = model.frame_id(frame).expect("frame");
+    let mut ws = Workspace::new(model);
+    let mut at = |q: &[f64]| -> (Vector3<f64>, Matrix3<f64>) {
+        forward_kinematics(model, &mut ws, q).expect("fk");
+        let pose = frame_pose(model, &ws, id);
+        (pose.pos + pose.rot * Vector3::from(com), pose.rot)
+    };
+    let (_, r0) = at(q);
+    let (mut n, mut f) = (
+        Vector3::new(load[0], load[1], load[2]),
+        Vector3::new(load[3], load[4], load[5]),
+    );
+    if in_frame {
+        (n, f) = (r0 * n, r0 * f);
+    }
+    let h = 1e-3;
+    (0..q.len())
+        .map(|i| {
+            let mut moved = |d: f64| {
+                let mut qq = q.to_vec();
+                qq[i] += d;
+                at(&qq)
+            };
+            let ((p1, r1), (m1, s1), (p2, r2), (m2, s2)) =
+                (moved(h), moved(-h), moved(2.0 * h), moved(-2.0 * h));
+            let dp = (8.0 * (p1 - m1) - (p2 - m2)) / (12.0 * h);
+            let dr = (8.0 * (r1 - s1) - (r2 - s2)) / (12.0 * h);
+            let w = dr * r0.transpose();
+            let dtheta = Vector3::new(w[(2, 1)], w[(0, 2)], w[(1, 0)]);
+            -(f.dot(&dp) + n.dot(&dtheta))
+        })
+        .collect()
+}
+
+/// The payload capacity on every bundled robot, for the weight of 1 kg (kg), a force
+/// fixed in the world and a wrench that turns with the frame (multiples), against the
+/// holding torque by differences of the forward kinematics: at the served capacity s
+/// every joint is within its limit and the named one is at it, pushed outward (so no
+/// larger multiple is within); the weight given as a load is the capacity in kg, the
+/// same load in either axes the same capacity, and gRPC answers HTTP's bits.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn capacity_on_every_bundled_robot_against_differences_of_the_kinematics() {
+    let mut s = Servers::start().await;
+    let com = [0.02, -0.01, 0.05];
+    let weight = [0.0, 0.0, 0.0, 0.0, 0.0, -9.81];
+    let push = [0.0, 0.0, 0.0, 0.6, -0.48, -0.64];
+    let twist_and_push = [0.05, -0.02, 0.03, 0.3, 0.4, -0.5];
+    let mut bounded = 0;
+    for (file, model) in common::bundled_models() {
+        let robot = common::served_name(&file);
+        let n = model.dof();
+        let frame = model.frames[model.tips[0]].name.clone();
+        let names = model.joint_names();
+        // The model's limits, or 40 (N·m, N) where it has none.
+        let limits: Vec<f64> = model
+            .actuated
+            .iter()
+            .map(|j| j.effort_limit.unwrap_or(40.0))
+            .collect();
+        let mut rng = common::rng(23);
+        let qs: Vec<Vec<f64>> = (0..4).map(|_| common::random_q(&model, &mut rng)).collect();
+        let flat: Vec<f64> = qs.iter().flatten().copied().collect();
+        let ask = |load: Option<&[f64]>, reference: &str| {
+            let mut c = json!({"frame": frame, "com": com, "reference": reference});
+            if let Some(l) = load {
+                c["load"] = json!(l);
+            }
+            json!({"q": qs, "effort_limits": limits, "payload_capacity": c})
+        };
+        let mut caps = Vec::new();
+        for (what, load, in_frame) in [
+            ("1 kg", None, false),
+            ("push", Some(push), false),
+            ("twist and push", Some(twist_and_push), true),
+        ] {
+            let reference = if in_frame { "frame" } else { "base" };
+            let a = s
+                .ok(
+                    &robot,
+                    "static-torque",
+                    &ask(load.as_ref().map(|l| &l[..]), reference),
+                )
+                .await;
+            let tau = nums(&a["torque"]);
+            let cap = nums(&a["payload_capacity"]);
+            let joint = strings(&a["capacity_joint"]);
+            for (b, q) in qs.iter().enumerate() {
+                let u = holding_torque_by_differences(
+                    &model,
+                    q,
+                    &frame,
+                    com,
+                    load.unwrap_or(weight),
+                    in_frame,
+                );
+                let tau = &tau[b * n..(b + 1) * n];
+                let (c, at) = (cap[b], &joint[b]);
+                let ctx = format!("{robot} {what} configuration {b}: capacity {c} at `{at}`");
+                if c.is_infinite() {
+                    assert_eq!(at, "", "{ctx}");
+                    for (i, ui) in u.iter().enumerate() {
+                        assert!(ui.abs() < 1e-9, "{ctx}: joint {i} holds {ui} per unit");
+                    }
+                    continue;
+                }
+                let k = names.iter().position(|x| x == at).expect("capacity joint");
+                if c == 0.0 && tau[k].abs() > limits[k] {
+                    continue; // already over its limit without the load
+                }
+                // the differences are good to ~1e-11 per unit of the load
+                let slack = 1e-9 + c * 1e-10;
+                for i in 0..n {
+                    let t = (tau[i] + c * u[i]).abs();
+                    assert!(
+                        t <= limits[i] * (1.0 + 1e-9) + slack,
+                        "{ctx}: joint {i} {t}"
+                    );
+                }
+                let t = tau[k] + c * u[k];
+                assert!(
+                    (t.abs() - limits[k]).abs() <= limits[k] * 1e-9 + slack,
+                    "{ctx}: {t} vs its limit {}",
+                    limits[k]
+                );
+                assert!(t * u[k] > 0.0, "{ctx}: a larger multiple stays within");
+                bounded += 1;
+            }
+            caps.push(cap);
+        }
+        // The weight given as a load (a 3-vector force) is the capacity in kg; the
+        // push given in frame axes (Rᵀ f per configuration) is the push in base axes.
+        let a = s
+            .ok(
+                &robot,
+                "static-torque",
+                &ask(Some(&[0.0, 0.0, -9.81]), "base"),
+            )
+            .await;
+        for (b, (x, y)) in nums(&a["payload_capacity"])
+            .iter()
+            .zip(&caps[0])
+            .enumerate()
+        {
+            assert!(
+                (x - y).abs() <= 1e-12 * (1.0 + y.abs()) || x == y,
+                "{robot} {b}: weight as a load {x}, in kg {y}"
+            );
+        }
+        let fk = s
+            .ok(&robot, "fk", &json!({"q": qs, "frames": [frame]}))
+            .await;
+        let poses = nums(&fk["poses"]);
+        for (b, q) in qs.iter().enumerate() {
+            let r = &poses[16 * b..16 * b + 12];
+            let f = &push[3..];
+            // Rᵀ f, R's rows being r[0..3], r[4..7], r[8..11]
+            let local: Vec<f64> = (0..3)
+                .map(|c| (0..3).map(|row| r[4 * row + c] * f[row]).sum())
+                .collect();
+            let one = json!({"q": q, "effort_limits": limits,
+                "payload_capacity": {"frame": frame, "com": com, "load": local, "reference": "frame"}});
+            let x = s.ok(&robot, "static-torque", &one).await["payload_capacity"]
+                .as_f64()
+                .unwrap_or(f64::INFINITY);
+            let y = caps[1][b];
+            assert!(
+                (x - y).abs() <= 1e-10 * (1.0 + y.abs()) || x == y,
+                "{robot} {b}: push in frame axes {x}, in base axes {y}"
+            );
+        }
+        // gRPC: HTTP's bits.
+        let g = s
+            .grpc
+            .static_torque(pb::StaticTorqueRequest {
+                robot: robot.clone(),
+                q: flat,
+                batch_size: 4,
+                effort_limits: Some(pb::EffortLimits {
+                    values: limits.clone(),
+                    ..Default::default()
+                }),
+                payload_capacity: Some(pb::PayloadCapacityOptions {
+                    frame: frame.clone(),
+                    com: com.to_vec(),
+                    load: twist_and_push.to_vec(),
+                    reference: pb::Reference::Frame as i32,
+                }),
+                ..Default::default()
+            })
+            .await
+            .expect("grpc")
+            .into_inner()
+            .static_torque
+            .expect("static_torque");
+        same_bits(&format!("{robot} capacity"), &g.payload_capacity, &caps[2]);
+    }
+    assert!(
+        bounded >= 40,
+        "only {bounded} finite capacities were checked"
+    );
+    s.stop().await;
+}
+
 /// A robot whose joints' axes are along gravity: no torque per kilogram, an
 /// unbounded capacity (`null` / +inf, no joint), on both transports; limits given
 /// as an array; the unbatched answer has scalars.
@@ -304,6 +522,35 @@ async fn unbounded_capacity_and_given_limits() {
     assert_eq!(h["within_limits"], json!([false, false]));
     assert_eq!(h["payload_capacity"], json!([0.0, 0.0]));
     assert_eq!(h["capacity_joint"], json!(["joint2", "joint2"]));
+
+    // A given load needs no gravity: the stretched arm (tip at x = L) pushed along −y
+    // holds L N·m per newton at joint 1, so 10 N·m allow 10 / L newtons.
+    let fk = s
+        .ok(
+            "planar_2r",
+            "fk",
+            &json!({"q": [0.0, 0.0], "frames": ["tip"]}),
+        )
+        .await;
+    let reach = nums(&fk["poses"])[3];
+    for reference in ["base", "frame"] {
+        let h = s
+            .ok(
+                "planar_2r",
+                "static-torque",
+                &json!({"q": [0.0, 0.0], "gravity": false, "effort_limits": [10.0, 1e6],
+                        "payload_capacity": {"frame": "tip", "load": [0.0, -1.0, 0.0],
+                                             "reference": reference}}),
+            )
+            .await;
+        let c = h["payload_capacity"].as_f64().expect("finite");
+        assert!(
+            (c - 10.0 / reach).abs() < 1e-12 * c,
+            "{reference}: {c} vs {}",
+            10.0 / reach
+        );
+        assert_eq!(h["capacity_joint"], "joint1");
+    }
     s.stop().await;
 }
 
@@ -506,6 +753,51 @@ async fn bad_input_is_named_on_both_transports() {
             "nope",
         ),
     ];
+    // A capacity for a given load: its length, values, zero and axes.
+    let load = |load: Vec<f64>, reference: i32| pb::StaticTorqueRequest {
+        effort_limits: limits(false, vec![5.0, 5.0]),
+        payload_capacity: Some(pb::PayloadCapacityOptions {
+            load,
+            reference,
+            ..Default::default()
+        }),
+        ..base()
+    };
+    let mut cases = cases;
+    for (json_load, grpc_load, text) in [
+        (
+            json!([1.0, 0.0, 0.0, 0.0]),
+            vec![1.0, 0.0, 0.0, 0.0],
+            "`payload_capacity.load`: expected 3 values (a force [fx, fy, fz]) or 6",
+        ),
+        (
+            json!([0.0, 2e9, 0.0]),
+            vec![0.0, f64::NAN, 0.0],
+            "payload_capacity.load[1]",
+        ),
+        (
+            json!([0.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
+            vec![0.0; 6],
+            "`payload_capacity.load`: is zero",
+        ),
+    ] {
+        cases.push((
+            "planar_2r",
+            json!({"effort_limits": [5.0, 5.0], "payload_capacity": {"load": json_load}}),
+            load(grpc_load, 0),
+            400,
+            Code::InvalidArgument,
+            text,
+        ));
+    }
+    cases.push((
+        "planar_2r",
+        json!({"effort_limits": [5.0, 5.0], "payload_capacity": {"load": [1.0, 0.0, 0.0], "reference": "world"}}),
+        load(vec![1.0, 0.0, 0.0], 7),
+        400,
+        Code::InvalidArgument,
+        "payload_capacity.reference",
+    ));
     for (robot, part, req, status, code, text) in cases {
         let mut body = part.clone();
         body["q"] = json!(q);

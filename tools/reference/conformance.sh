@@ -90,11 +90,11 @@ check "release server for the IK check (cargo build --release --bin kinserve)" \
 check "kinserve's position IK on the example-robot-data arms, every answer re-checked by Pinocchio (ik_conformance.py)" \
   "$VENV/bin/python" tools/reference/ik_conformance.py --fixtures "$OUT" --server "${CARGO_TARGET_DIR:-target}/release/kinserve"
 
-# Robotics Toolbox's manipulability / jacobm vs the release server (docstring of rtb_conformance.py); own venv: CONFORMANCE_RTB_VENV
+# Robotics Toolbox's manipulability / jacobm / payload_capacity vs the release server (docstring of rtb_conformance.py); own venv: CONFORMANCE_RTB_VENV
 RTB_VENV="${CONFORMANCE_RTB_VENV:-target/conformance/rtb-venv}"
 [[ -x "$RTB_VENV/bin/python" ]] || run "$PYTHON" -m venv "$RTB_VENV"
 run "$RTB_VENV/bin/python" -m pip install --disable-pip-version-check -q -r tools/reference/requirements-rtb.txt
-check "kinserve's manipulability and its gradient vs Robotics Toolbox manipulability / jacobm on panda, ur5e, iiwa14 (rtb_conformance.py)" \
+check "kinserve's manipulability and its gradient, gravity torque and payload capacity (1 kg, a force, a wrench) vs Robotics Toolbox manipulability / jacobm / payload_capacity on panda, ur5e, iiwa14 (rtb_conformance.py)" \
   "$RTB_VENV/bin/python" tools/reference/rtb_conformance.py --server "${KINSERVE_BIN:-${CARGO_TARGET_DIR:-target}/release/kinserve}"
 
 finished=1

@@ -70,6 +70,10 @@ each mimic follower's), all within tol·(1 + |value|). Two of RTB 1.5.0's own pi
   `payload_capacity` (its formula, bounds and τ_p) runs RTB's code on it. The largest difference
   between RTB's raw gravload and that τ_g is printed per robot (a diagnostic, not checked) so an
   upstream fix shows. All three arms, panda included, are checked that way.
+The capacity along a given load is compared the same way, from one more batched call per load: a force
+[0.6, −0.48, −0.64] in base axes (`"load": f, "reference": "base"` against RTB's w = [f; 0], frame="base")
+and a wrench in F's axes (`"load": [n; f], "reference": "frame"` against w = [f; n], frame="ee", for which
+RTB calls `jacobe`, bound to end=F like `jacob0`).
 
 Output: two lines per robot (dof, frame, configurations, max absolute and relative errors of w and
 ∂w/∂q, largest w; then the max errors of τ_g and of the payload capacity, its range and the bounding
@@ -245,12 +249,25 @@ def check_robot(base: str, name: str, urdf: Path, frame: str, count: int, seed: 
     if any(lim is None for lim in limits):
         return failures + [f"{name}: kinserve reports no effort_limit for some joint: {limits}"]
     tau_max = np.asarray(limits, dtype=np.float64)
-    ans = call(base, "POST", f"/v1/robots/{name}/static-torque",
-               {"q": qs.tolist(), "gravity": True, "effort_limits": True,
-                "payload_capacity": {"frame": frame}})
-    ks_tg = np.asarray(ans["gravity_torque"], dtype=np.float64).reshape(count, n)
-    ks_cap = [math.inf if v is None else float(v) for v in ans["payload_capacity"]]
-    ks_cj = list(ans["capacity_joint"])
+    # The loads whose capacity is compared: (label, kinserve's `load` [n; f] or None for
+    # 1 kg, its reference, RTB's w = [f; n] (the load on the robot), RTB's frame).
+    loads = [
+        ("1 kg", None, "base", [0.0, 0.0, -9.81, 0.0, 0.0, 0.0], "base"),
+        ("a force in base axes", [0.6, -0.48, -0.64], "base", [0.6, -0.48, -0.64, 0.0, 0.0, 0.0], "base"),
+        ("a wrench in F's axes", [0.05, -0.02, 0.03, 0.3, 0.4, -0.5], "frame",
+         [0.3, 0.4, -0.5, 0.05, -0.02, 0.03], "ee"),
+    ]
+    ks_caps = []  # per load: (capacities, capacity joints)
+    for _, load, reference, _, _ in loads:
+        point: Dict[str, Any] = {"frame": frame, "reference": reference}
+        if load is not None:
+            point["load"] = load
+        ans = call(base, "POST", f"/v1/robots/{name}/static-torque",
+                   {"q": qs.tolist(), "gravity": True, "effort_limits": True, "payload_capacity": point})
+        ks_caps.append(([math.inf if v is None else float(v) for v in ans["payload_capacity"]],
+                        list(ans["capacity_joint"])))
+        if load is None:
+            ks_tg = np.asarray(ans["gravity_torque"], dtype=np.float64).reshape(count, n)
     # RTB's limits in its own joint order; a mimic follower gets +inf (it is not on the chain to F
     # and kinserve has no joint of its own for it).
     tau_m_rtb = np.full(robot.n, np.inf)
@@ -266,6 +283,14 @@ def check_robot(base: str, name: str, urdf: Path, frame: str, count: int, seed: 
         J[:, chain] = Jc
         return J
     robot.jacob0 = jacob0_f
+
+    # frame="ee" calls self.jacobe(q) the same way: bound to end=F too.
+    def jacobe_f(q_: Any, *a: Any, _j: Any = type(robot).jacobe, **kw: Any) -> np.ndarray:
+        Jc = np.asarray(_j(robot, q_, *a, end=frame, **kw), dtype=np.float64)
+        J = np.zeros((6, robot.n))
+        J[:, chain] = Jc
+        return J
+    robot.jacobe = jacobe_f
     # RTB 1.5.0's gravload (Robot.rne) is not the gravity torque of these URDF models (see the module
     # docstring): it is kept as a printed diagnostic only, and RTB's τ_g is computed from RTB's own
     # model instead, τ_g = −Σ_links m J_v(c)ᵀ g with J_v(c) = jacob0(q, end=link, tool=centre of mass)
@@ -289,8 +314,9 @@ def check_robot(base: str, name: str, urdf: Path, frame: str, count: int, seed: 
         return tg_
     robot.gravload = gravload_model
     err_raw = 0.0  # RTB's gravload against gravload_model (diagnostic)
-    w_kg = np.array([0.0, 0.0, -9.81, 0.0, 0.0, 0.0])
-    err_t = rel_t = err_c = rel_c = 0.0
+    err_t = rel_t = 0.0
+    err_c = [0.0] * len(loads)
+    rel_c = [0.0] * len(loads)
     cap_min, cap_max, bound_joints = math.inf, 0.0, set()
     for c in range(count):
         q = qs[c]
@@ -306,18 +332,6 @@ def check_robot(base: str, name: str, urdf: Path, frame: str, count: int, seed: 
         tg = np.array([tg_rtb[rtb_index[jn]] for jn in ks_names])
         for ji, i, mult, _ in followers:
             tg[i] += mult * tg_rtb[ji]
-        s = np.asarray(robot.payload_capacity(q_rtb, tau_m_rtb, w_kg, frame="base"),
-                       dtype=np.float64).reshape(robot.n)
-        s_chain = np.array([s[ji] for ji in chain])  # per chain joint, kinserve index chain_ks[k]
-        # NaN: gravity alone already over that joint's limit -> capacity 0, as kinserve answers
-        s_chain = np.where(np.isnan(s_chain), 0.0, s_chain)
-        finite = np.isfinite(s_chain)
-        if finite.any():
-            k = int(np.argmin(np.where(finite, s_chain, np.inf)))
-            cap, cap_joint = float(s_chain[k]), ks_names[chain_ks[k]]
-        else:
-            cap, cap_joint = math.inf, None
-
         dt = np.abs(ks_tg[c] - tg)
         err_t = max(err_t, float(dt.max()))
         rel_t = max(rel_t, float(np.max(dt / (1 + np.abs(tg)))))
@@ -326,31 +340,47 @@ def check_robot(base: str, name: str, urdf: Path, frame: str, count: int, seed: 
         for i in np.flatnonzero(bad_t):
             what.append(f"gravity torque {ks_names[i]}: kinserve {float(ks_tg[c][i])!r}, RTB {float(tg[i])!r} "
                         f"(|Δ| {dt[i]:.3e})")
-        if math.isinf(cap) or math.isinf(ks_cap[c]):
-            dc = 0.0 if cap == ks_cap[c] else math.inf
-        else:
-            dc = abs(ks_cap[c] - cap)
-        err_c = max(err_c, dc)
-        rel_c = max(rel_c, dc / (1 + abs(cap)) if math.isfinite(cap) else dc)
-        if dc > tol * (1 + abs(cap)) or (math.isinf(dc)):
-            what.append(f"payload capacity (kg): kinserve {ks_cap[c]!r}, RTB {cap!r} (|Δ| {dc:.3e})")
-        if ks_cj[c] != cap_joint:
-            # a tie (two joints' capacities equal within the tolerance) may name either
-            other = None if ks_cj[c] not in ks_pos or ks_pos[ks_cj[c]] not in chain_ks \
-                else float(s_chain[chain_ks.index(ks_pos[ks_cj[c]])])
-            if other is None or not abs(other - cap) <= tol * (1 + abs(cap)):
-                what.append(f"capacity joint: kinserve {ks_cj[c]!r}, RTB {cap_joint!r} "
-                            f"(RTB's capacities {dict(zip([ks_names[i] for i in chain_ks], s_chain.tolist()))})")
+        for li, (label, _, _, w_rtb, rtb_frame) in enumerate(loads):
+            ks_cap, ks_cj = ks_caps[li]
+            s = np.asarray(robot.payload_capacity(q_rtb, tau_m_rtb, w_rtb, frame=rtb_frame),
+                           dtype=np.float64).reshape(robot.n)
+            s_chain = np.array([s[ji] for ji in chain])  # per chain joint, kinserve index chain_ks[k]
+            # NaN: gravity alone already over that joint's limit -> capacity 0, as kinserve answers
+            s_chain = np.where(np.isnan(s_chain), 0.0, s_chain)
+            finite = np.isfinite(s_chain)
+            if finite.any():
+                k = int(np.argmin(np.where(finite, s_chain, np.inf)))
+                cap, cap_joint = float(s_chain[k]), ks_names[chain_ks[k]]
+            else:
+                cap, cap_joint = math.inf, None
+            if math.isinf(cap) or math.isinf(ks_cap[c]):
+                dc = 0.0 if cap == ks_cap[c] else math.inf
+            else:
+                dc = abs(ks_cap[c] - cap)
+            err_c[li] = max(err_c[li], dc)
+            rel_c[li] = max(rel_c[li], dc / (1 + abs(cap)) if math.isfinite(cap) else dc)
+            if dc > tol * (1 + abs(cap)) or (math.isinf(dc)):
+                what.append(f"payload capacity ({label}): kinserve {ks_cap[c]!r}, RTB {cap!r} (|Δ| {dc:.3e})")
+            if ks_cj[c] != cap_joint:
+                # a tie (two joints' capacities equal within the tolerance) may name either
+                other = None if ks_cj[c] not in ks_pos or ks_pos[ks_cj[c]] not in chain_ks \
+                    else float(s_chain[chain_ks.index(ks_pos[ks_cj[c]])])
+                if other is None or not abs(other - cap) <= tol * (1 + abs(cap)):
+                    what.append(f"capacity joint ({label}): kinserve {ks_cj[c]!r}, RTB {cap_joint!r} (RTB's "
+                                f"capacities {dict(zip([ks_names[i] for i in chain_ks], s_chain.tolist()))})")
+            if li == 0:
+                if math.isfinite(cap):
+                    cap_min, cap_max = min(cap_min, cap), max(cap_max, cap)
+                bound_joints.add(cap_joint)
         if what:
             failures.append(f"{name} configuration {c} (statics), q = {q.tolist()} ({', '.join(ks_names)}):\n      "
                             + "\n      ".join(what))
-        if math.isfinite(cap):
-            cap_min, cap_max = min(cap_min, cap), max(cap_max, cap)
-        bound_joints.add(cap_joint)
     print(f"{'':8s} statics at {frame}: max |Δτ_g| {err_t:.1e} (rel {rel_t:.1e})  "
-          f"max |Δ payload capacity| {err_c:.1e} kg (rel {rel_c:.1e})  capacity {cap_min:.3g} … {cap_max:.3g} kg, "
+          f"max |Δ payload capacity| {err_c[0]:.1e} kg (rel {rel_c[0]:.1e})  capacity {cap_min:.3g} … {cap_max:.3g} kg, "
           f"bounded by {', '.join(sorted(str(j) for j in bound_joints))}  "
           f"(RTB gravload differs from its model's τ_g by up to {err_raw:.1e})")
+    print(f"{'':8s} capacity along loads: " + ", ".join(
+        f"{label} max |Δ| {err_c[li]:.1e} (rel {rel_c[li]:.1e})" for li, (label, *_) in enumerate(loads) if li))
     return failures
 
 
@@ -409,7 +439,8 @@ def main(argv: Optional[List[str]] = None) -> int:
         for f in failures[:50]:
             print("  " + f)
         return 1
-    print(f"RTB conformance: manipulability, jacobm, gravity torque and payload capacity agree on {len(ARMS)} arms "
+    print(f"RTB conformance: manipulability, jacobm, gravity torque and payload capacity (1 kg, a force, a wrench in "
+          f"F's axes) agree on {len(ARMS)} arms "
           f"({args.count} configurations each, tolerance {args.tol:g})")
     return 0
 

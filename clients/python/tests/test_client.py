@@ -271,6 +271,40 @@ def test_payload_limits_and_capacity_match_the_2r_closed_form(client: Client) ->
         client.static_torque("planar_2r", q, effort_limits=[10.0, 0.0])
 
 
+def test_capacity_for_a_given_load_is_its_largest_multiple(client: Client) -> None:
+    q = q2r()
+    q1, q2 = q[:, 0], q[:, 1]
+    limits = np.array([30.0, 12.0])
+    # A unit push along the tip's own y axis (frame axes), no gravity: that axis is
+    # (-sin(q1+q2), cos(q1+q2)), so u = -J_v^T y = (-a1 cos q2 - a2, -a2) per newton.
+    t = client.static_torque(
+        "planar_2r",
+        q,
+        gravity=False,
+        effort_limits=limits,
+        payload_capacity={"frame": "tip", "load": [0.0, 1.0, 0.0], "reference": "frame"},
+    )
+    u = np.stack([-(A1 * np.cos(q2) + A2), np.full_like(q2, -A2)], axis=-1)
+    want = np.min(limits / np.abs(u), axis=1)
+    assert t.payload_capacity is not None and t.capacity_joint is not None
+    np.testing.assert_allclose(t.payload_capacity, want, rtol=1e-12)
+    assert t.capacity_joint == [["joint1", "joint2"][int(i)] for i in np.argmin(limits / np.abs(u), axis=1)]
+    # The same push in base axes: the same multiples.
+    y = np.stack([-np.sin(q1 + q2), np.cos(q1 + q2)], axis=-1)
+    for b in range(len(q)):
+        one = client.static_torque(
+            "planar_2r", q[b], gravity=False, effort_limits=limits,
+            payload_capacity={"frame": "tip", "load": [y[b, 0], y[b, 1], 0.0]},
+        )
+        assert one.payload_capacity == pytest.approx(want[b], rel=1e-12)
+    with pytest.raises(kinserve.InvalidArgument, match=r"payload_capacity\.load"):
+        client.static_torque("planar_2r", q, effort_limits=limits, payload_capacity={"load": [0.0, 0.0]})
+    with pytest.raises(kinserve.InvalidArgument, match=r"payload_capacity\.reference"):
+        client.static_torque(
+            "planar_2r", q, effort_limits=limits, payload_capacity={"load": [1.0, 0.0, 0.0], "reference": "tool"}
+        )
+
+
 def test_payload_answers_agree_bit_for_bit(http: kinserve.HttpClient, grpc: kinserve.GrpcClient) -> None:
     q = random_q(http, "panda", 5, seed=31)
     kw: Dict[str, Any] = dict(
@@ -281,6 +315,10 @@ def test_payload_answers_agree_bit_for_bit(http: kinserve.HttpClient, grpc: kins
         payload_capacity={"com": [0.0, 0.0, 0.1]},
     )
     a, b = http.static_torque("panda", q, **kw), grpc.static_torque("panda", q, **kw)
+    pushed = dict(kw, payload_capacity={"com": [0.0, 0.0, 0.1], "load": [0.1, 0.0, 0.0, 0.0, 0.0, 1.0], "reference": "frame"})
+    pa, pb_ = http.static_torque("panda", q, **pushed), grpc.static_torque("panda", q, **pushed)
+    np.testing.assert_array_equal(pa.payload_capacity, pb_.payload_capacity)
+    assert pa.capacity_joint == pb_.capacity_joint
     for name in ("torque", "gravity_torque", "payload_torque", "load_ratio", "max_load_ratio", "payload_capacity"):
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
     assert a.limiting_joint == b.limiting_joint and a.capacity_joint == b.capacity_joint

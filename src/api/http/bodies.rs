@@ -368,7 +368,7 @@ operation_body! {
         /// The largest payload mass at a point such that every joint stays within its
         /// effort limit (`effort_limits`, else the model's), with the torque above
         /// (wrench, gravity, payload). Answers `payload_capacity` and `capacity_joint`.
-        payload_capacity: Option<PointJson>,
+        payload_capacity: Option<CapacityJson>,
     }
 }
 
@@ -387,16 +387,27 @@ pub(super) struct PayloadJson {
     pub(super) com: Option<Vec<f64>>,
 }
 
-/// A point where the payload capacity is asked for.
+/// The payload capacity: the largest multiple s ≥ 0 of a unit load at a point such
+/// that every multiple up to it keeps every joint within its effort limit.
 #[derive(Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
-pub(super) struct PointJson {
+pub(super) struct CapacityJson {
     /// Frame; default: the part's `frame`, else the model's single tip.
     pub(super) frame: Option<String>,
-    /// The payload's centre of mass `[x, y, z]` (m) from the frame origin, in the
-    /// frame's axes; default the origin.
+    /// The point where the load acts (a payload's centre of mass) `[x, y, z]` (m) from
+    /// the frame origin, in the frame's axes; default the origin.
     #[schema(min_items = 3, max_items = 3)]
     pub(super) com: Option<Vec<f64>>,
+    /// The unit load the payload applies **to** the robot at the point: a force
+    /// `[fx, fy, fz]` (N) or a wrench `[nx, ny, nz, fx, fy, fz]` (N·m, N), in
+    /// `reference` axes; the capacity is then its largest multiple (with a unit force,
+    /// in N). Default: the weight of 1 kg under the part's gravity (the capacity in kg).
+    #[schema(min_items = 3, max_items = 6)]
+    pub(super) load: Option<Vec<f64>>,
+    /// Axes of `load`: `base` (default: a load fixed in the world, such as a weight)
+    /// or `frame` (one that turns with the frame, such as a push along the tool axis).
+    #[schema(value_type = Option<super::openapi::ReferenceName>)]
+    pub(super) reference: Option<String>,
 }
 
 /// Effort limits: `true` (the model's), `false` (none) or n numbers > 0.
@@ -606,10 +617,19 @@ impl TryFrom<TorquePart> for TorqueSpec {
                 Some(EffortLimitsJson::Flag(true)) => Some(JointLimitsSpec::Model),
                 Some(EffortLimitsJson::Values(v)) => Some(JointLimitsSpec::Given(v)),
             },
-            payload_capacity: p.payload_capacity.map(|c| PointSpec {
-                frame: c.frame,
-                com: c.com,
-            }),
+            payload_capacity: p
+                .payload_capacity
+                .map(|c| {
+                    Ok::<_, Error>(CapacitySpec {
+                        at: PointSpec {
+                            frame: c.frame,
+                            com: c.com,
+                        },
+                        load: c.load,
+                        reference: reference_field("payload_capacity.reference", c.reference)?,
+                    })
+                })
+                .transpose()?,
         })
     }
 }

@@ -25,11 +25,11 @@ use crate::error::Error;
 use crate::model::ModelFormat;
 use crate::registry::{ModelEntry, UploadOutcome};
 use crate::service::{
-    ComputeRequest, ComputeResponse, FkOut, FkSpec, FrameVelocityOut, FrameVelocitySpec,
-    GravitySpec, JacobianDerivativeOut, JacobianDerivativeSpec, JacobianOut, JacobianSpec,
-    JointLimitsSpec, NullspaceObjective, Op, PayloadSpec, PointSpec, Service, SingularityOut,
-    SingularitySpec, TorqueOut, TorqueSpec, VelocityOut, VelocitySpec, frames_from, record_request,
-    reference_from, rows_from,
+    CapacitySpec, ComputeRequest, ComputeResponse, FkOut, FkSpec, FrameVelocityOut,
+    FrameVelocitySpec, GravitySpec, JacobianDerivativeOut, JacobianDerivativeSpec, JacobianOut,
+    JacobianSpec, JointLimitsSpec, NullspaceObjective, Op, PayloadSpec, PointSpec, Service,
+    SingularityOut, SingularitySpec, TorqueOut, TorqueSpec, VelocityOut, VelocitySpec, frames_from,
+    record_request, reference_field, reference_from, rows_from,
 };
 use answer::*;
 use bodies::*;

@@ -11,10 +11,10 @@ use crate::error::Error;
 use crate::model::{JointType, ModelFormat};
 use crate::registry::ModelEntry;
 use crate::service::{
-    ComputeRequest, ComputeResponse, FkSpec, FrameVelocitySpec, GravitySpec, IkRequest, IkResponse,
-    JacobianDerivativeSpec, JacobianSpec, JointLimitsSpec, Matrix, NullspaceObjective, Op,
-    PayloadSpec, PointSpec, PoseFormat, Service, SingularitySpec, TorqueSpec, VelocitySpec,
-    frames_from, rows_from,
+    CapacitySpec, ComputeRequest, ComputeResponse, FkSpec, FrameVelocitySpec, GravitySpec,
+    IkRequest, IkResponse, JacobianDerivativeSpec, JacobianSpec, JointLimitsSpec, Matrix,
+    NullspaceObjective, Op, PayloadSpec, PointSpec, PoseFormat, Service, SingularitySpec,
+    TorqueSpec, VelocitySpec, frames_from, rows_from,
 };
 
 pub mod codec;
@@ -492,10 +492,19 @@ pub(crate) fn torque_spec(o: pb::StaticTorqueOptions) -> Result<TorqueSpec, Erro
                 }
             },
         },
-        payload_capacity: o.payload_capacity.map(|c| PointSpec {
-            frame: non_empty(c.frame),
-            com: non_empty_vec(c.com),
-        }),
+        payload_capacity: o
+            .payload_capacity
+            .map(|c| {
+                Ok::<_, Error>(CapacitySpec {
+                    at: PointSpec {
+                        frame: non_empty(c.frame),
+                        com: non_empty_vec(c.com),
+                    },
+                    load: non_empty_vec(c.load),
+                    reference: reference("payload_capacity.reference", c.reference)?,
+                })
+            })
+            .transpose()?,
     })
 }
 

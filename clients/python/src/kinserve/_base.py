@@ -27,6 +27,7 @@ from .types import (
     JacobianOptions,
     JacobianResult,
     Payload,
+    PayloadCapacity,
     PayloadPoint,
     Robot,
     SingularityOptions,
@@ -253,6 +254,20 @@ def point_value(field: str, p: Optional[Any], mass: bool = False) -> Any:
     return out
 
 
+def capacity_value(c: Optional[Any]) -> Any:
+    """A payload-capacity question ({frame?, com?, load?, reference?}) with the absent
+    keys left out."""
+    if c is None:
+        return None
+    out = point_value("payload_capacity", c)
+    load = as_vector("payload_capacity.load", c.get("load"))
+    if load is not None:
+        out["load"] = load
+    if c.get("reference") is not None:
+        out["reference"] = c["reference"]
+    return out
+
+
 def effort_limits_value(v: Optional[Any]) -> Any:
     if v is None or isinstance(v, (bool, np.bool_)):
         return None if v is None else bool(v)
@@ -268,7 +283,7 @@ def torque_spec(opts: StaticTorqueOptions) -> Spec:
         "gravity": gravity_value(opts.get("gravity")),
         "payload": point_value("payload", opts.get("payload"), mass=True),
         "effort_limits": effort_limits_value(opts.get("effort_limits")),
-        "payload_capacity": point_value("payload_capacity", opts.get("payload_capacity")),
+        "payload_capacity": capacity_value(opts.get("payload_capacity")),
     }
 
 
@@ -476,13 +491,15 @@ class ClientBase(abc.ABC):
         gravity: Optional[Gravity] = None,
         payload: Optional[Payload] = None,
         effort_limits: Optional[Any] = None,
-        payload_capacity: Optional[PayloadPoint] = None,
+        payload_capacity: Optional[PayloadCapacity] = None,
     ) -> StaticTorqueResult:
         """τ = Jᵀw for ``wrench`` = [n; f] (6 values, or (B, 6)) at ``frame``, plus the
         gravity torque (default: on without a wrench or with a payload / capacity, off
         with a wrench alone), plus a ``payload`` {mass, frame?, com?}'s gravity torque;
         ``effort_limits`` (True = the model's, or n values) rate the total torque;
-        ``payload_capacity`` {frame?, com?} is the largest mass within every limit."""
+        ``payload_capacity`` {frame?, com?, load?, reference?} is the largest mass
+        within every limit (with a ``load``, a force [f] or wrench [n; f] the payload
+        applies to the robot, in ``reference`` axes: its largest multiple)."""
         qa, b = as_q(q)
         spec = {
             "wrench": as_rows("wrench", wrench, 6),
@@ -491,7 +508,7 @@ class ClientBase(abc.ABC):
             "gravity": gravity_value(gravity),
             "payload": point_value("payload", payload, mass=True),
             "effort_limits": effort_limits_value(effort_limits),
-            "payload_capacity": point_value("payload_capacity", payload_capacity),
+            "payload_capacity": capacity_value(payload_capacity),
         }
         r: StaticTorqueResult = self._call("static_torque", robot, qa, b, spec)
         return r

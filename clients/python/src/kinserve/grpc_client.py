@@ -57,14 +57,14 @@ _SELECT = {
 }
 
 
-def _reference(name: Optional[str]) -> int:
+def _reference(name: Optional[str], field: str = "reference") -> int:
     if name is None:
         return int(pb.REFERENCE_UNSPECIFIED)
     if name == "base":
         return int(pb.REFERENCE_BASE)
     if name == "frame":
         return int(pb.REFERENCE_FRAME)
-    raise client_error(f"reference: unknown reference `{name}` (expected `base` or `frame`)")
+    raise client_error(f"{field}: unknown reference `{name}` (expected `base` or `frame`)")
 
 
 def _objective(name: Optional[str]) -> int:
@@ -220,6 +220,9 @@ def _fill_torque(msg: Any, s: Spec) -> None:
         msg.payload_capacity.SetInParent()
         msg.payload_capacity.frame = c.get("frame", "")
         msg.payload_capacity.com.extend(c.get("com", []))
+        msg.payload_capacity.load.extend(c.get("load", []))
+        if c.get("reference") is not None:
+            msg.payload_capacity.reference = _reference(c["reference"], "payload_capacity.reference")
 
 
 def _fill_qdot(msg: Any, s: Spec) -> None:

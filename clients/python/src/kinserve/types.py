@@ -55,6 +55,7 @@ __all__ = [
     "VelocityLimits",
     "Gravity",
     "Payload",
+    "PayloadCapacity",
     "PayloadPoint",
 ]
 
@@ -347,6 +348,14 @@ class PayloadPoint(TypedDict, total=False):
     com: ArrayLike
 
 
+class PayloadCapacity(PayloadPoint, total=False):
+    #: The unit load the payload applies to the robot: a force [fx, fy, fz] (N) or a
+    #: wrench [nx, ny, nz, fx, fy, fz]; absent = the weight of 1 kg (capacity in kg).
+    load: ArrayLike
+    #: Axes of ``load``: "base" (default) or "frame".
+    reference: str
+
+
 class StaticTorqueOptions(TypedDict, total=False):
     wrench: ArrayLike
     frame: str
@@ -355,7 +364,7 @@ class StaticTorqueOptions(TypedDict, total=False):
     payload: Payload
     #: True (the model's limits) or n values > 0.
     effort_limits: Union[bool, ArrayLike]
-    payload_capacity: PayloadPoint
+    payload_capacity: PayloadCapacity
 
 
 class _QdotRequired(TypedDict):

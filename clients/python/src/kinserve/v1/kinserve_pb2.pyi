@@ -308,12 +308,16 @@ class Payload(_message.Message):
     def __init__(self, mass: _Optional[float] = ..., frame: _Optional[str] = ..., com: _Optional[_Iterable[float]] = ...) -> None: ...
 
 class PayloadCapacityOptions(_message.Message):
-    __slots__ = ("frame", "com")
+    __slots__ = ("frame", "com", "load", "reference")
     FRAME_FIELD_NUMBER: _ClassVar[int]
     COM_FIELD_NUMBER: _ClassVar[int]
+    LOAD_FIELD_NUMBER: _ClassVar[int]
+    REFERENCE_FIELD_NUMBER: _ClassVar[int]
     frame: str
     com: _containers.RepeatedScalarFieldContainer[float]
-    def __init__(self, frame: _Optional[str] = ..., com: _Optional[_Iterable[float]] = ...) -> None: ...
+    load: _containers.RepeatedScalarFieldContainer[float]
+    reference: Reference
+    def __init__(self, frame: _Optional[str] = ..., com: _Optional[_Iterable[float]] = ..., load: _Optional[_Iterable[float]] = ..., reference: _Optional[_Union[Reference, str]] = ...) -> None: ...
 
 class EffortLimits(_message.Message):
     __slots__ = ("model", "values")
