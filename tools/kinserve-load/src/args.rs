@@ -49,6 +49,15 @@ pub(crate) struct Args {
     /// configuration.
     #[arg(long, value_enum, default_value_t = Op::Fk)]
     pub(crate) op: Op,
+    /// Options of the operation's parts to turn on, comma-separated (fixed values,
+    /// the same on every transport): inverse velocity `weights`, `adaptive-damping`,
+    /// `velocity-limits` (the model's), `manipulability` or `joint-limits` (the
+    /// nullspace objective); singularity `gradient`, `ellipsoids`; static torque
+    /// `payload` (1.5 kg at the frame), `effort-limits` (the model's), `capacity`
+    /// (kg, at the frame). Each needs an op that has its part (compute: singularity
+    /// and static torque).
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pub(crate) with: Vec<Extra>,
     /// Robot name (or id) on the server.
     #[arg(long, default_value = "panda")]
     pub(crate) robot: String,
@@ -188,6 +197,58 @@ pub(crate) enum Part {
     FrameVelocity,
     JacobianDerivative,
     Ik,
+}
+
+/// An option of a part that `--with` turns on (see [`crate::workload::Extras`] for
+/// the values sent).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub(crate) enum Extra {
+    Weights,
+    AdaptiveDamping,
+    VelocityLimits,
+    Manipulability,
+    JointLimits,
+    Gradient,
+    Ellipsoids,
+    Payload,
+    EffortLimits,
+    Capacity,
+}
+
+impl Extra {
+    /// The part the option belongs to.
+    pub(crate) fn part(self) -> Part {
+        match self {
+            Extra::Weights
+            | Extra::AdaptiveDamping
+            | Extra::VelocityLimits
+            | Extra::Manipulability
+            | Extra::JointLimits => Part::Velocity,
+            Extra::Gradient | Extra::Ellipsoids => Part::Singularity,
+            Extra::Payload | Extra::EffortLimits | Extra::Capacity => Part::Torque,
+        }
+    }
+}
+
+/// The `--with` options, refused when the op has not their part, or when both
+/// nullspace objectives are asked for.
+pub(crate) fn check_extras(op: Op, with: &[Extra]) -> Result<(), String> {
+    for e in with {
+        if !op.parts().contains(&e.part()) {
+            let name = e
+                .to_possible_value()
+                .map_or_else(String::new, |v| v.get_name().to_string());
+            return Err(format!(
+                "--with {name} is an option of {:?}, which --op {} has not",
+                e.part(),
+                op.name()
+            ));
+        }
+    }
+    if with.contains(&Extra::Manipulability) && with.contains(&Extra::JointLimits) {
+        return Err("--with manipulability and joint-limits: one nullspace objective".into());
+    }
+    Ok(())
 }
 
 /// Body encoding of the HTTP transport.

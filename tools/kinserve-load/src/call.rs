@@ -163,6 +163,7 @@ mod tests {
             batch: 2,
             typed: 32,
             json: 0,
+            json_slack: 0,
         };
         assert!(check_typed(2, 32, &ex).is_ok());
         let f = check_typed(3, 32, &ex).expect_err("batch");

@@ -15,11 +15,11 @@ use prost::Message;
 use tonic::transport::{Channel, Endpoint};
 use tonic_health::pb::health_check_response::ServingStatus;
 
-use crate::args::Op;
+use crate::args::{Extra, Op};
 use crate::call::{Failure, check_typed};
 use crate::h2_unary;
 use crate::proto_count::{compute_values, fk_answer_counts};
-use crate::workload::{Expect, RobotInfo, TWIST, Workload, qdot};
+use crate::workload::{Expect, Extras, RobotInfo, TWIST, Workload, qdot};
 
 /// Largest gRPC message the client encodes or decodes.
 const MAX_GRPC_MESSAGE: usize = 1 << 30;
@@ -145,27 +145,47 @@ fn request(w: &Workload, q: Vec<f64>, batch_size: u32) -> Result<GrpcCall, Strin
             frame,
             ..Default::default()
         }),
-        Op::InverseVelocity => GrpcCall::Velocity(pb::InverseVelocityRequest {
-            robot,
-            q,
-            batch_size,
-            frame,
-            twist: TWIST.to_vec(),
-            ..Default::default()
-        }),
-        Op::Singularity => GrpcCall::Singularity(pb::SingularityRequest {
-            robot,
-            q,
-            batch_size,
-            frame,
-            ..Default::default()
-        }),
-        Op::StaticTorque => GrpcCall::Torque(pb::StaticTorqueRequest {
-            robot,
-            q,
-            batch_size,
-            ..Default::default()
-        }),
+        Op::InverseVelocity => {
+            let v = velocity_options(w);
+            GrpcCall::Velocity(pb::InverseVelocityRequest {
+                robot,
+                q,
+                batch_size,
+                frame,
+                twist: TWIST.to_vec(),
+                joint_weights: v.joint_weights,
+                task_weights: v.task_weights,
+                adaptive_damping: v.adaptive_damping,
+                velocity_limits: v.velocity_limits,
+                nullspace_objective: v.nullspace_objective,
+                ..Default::default()
+            })
+        }
+        Op::Singularity => {
+            let s = singularity_options(w, frame);
+            GrpcCall::Singularity(pb::SingularityRequest {
+                robot,
+                q,
+                batch_size,
+                frame: s.frame,
+                gradient: s.gradient,
+                ellipsoids: s.ellipsoids,
+                ..Default::default()
+            })
+        }
+        Op::StaticTorque => {
+            let t = torque_options(w);
+            GrpcCall::Torque(pb::StaticTorqueRequest {
+                robot,
+                q,
+                batch_size,
+                frame: t.frame,
+                payload: t.payload,
+                effort_limits: t.effort_limits,
+                payload_capacity: t.payload_capacity,
+                ..Default::default()
+            })
+        }
         // q̇: one n-vector for every configuration (qdot_rows 0).
         Op::FrameVelocity => GrpcCall::FrameVelocity(pb::FrameVelocityRequest {
             robot,
@@ -202,14 +222,81 @@ fn request(w: &Workload, q: Vec<f64>, batch_size: u32) -> Result<GrpcCall, Strin
                 ..Default::default()
             }),
             inverse_velocity: None,
-            singularity: Some(pb::SingularityOptions {
-                frame,
-                ..Default::default()
-            }),
-            static_torque: Some(pb::StaticTorqueOptions::default()),
+            singularity: Some(singularity_options(w, frame)),
+            static_torque: Some(torque_options(w)),
             ..Default::default()
         })),
     })
+}
+
+/// The `--with` options of the inverse-velocity part (the values of [`Extras`]).
+fn velocity_options(w: &Workload) -> pb::InverseVelocityOptions {
+    let (threshold, max) = Extras::ADAPTIVE_DAMPING;
+    let weights = w.has(Extra::Weights);
+    let objective = if w.has(Extra::Manipulability) {
+        pb::NullspaceObjective::Manipulability as i32
+    } else if w.has(Extra::JointLimits) {
+        pb::NullspaceObjective::JointLimits as i32
+    } else {
+        0
+    };
+    pb::InverseVelocityOptions {
+        joint_weights: if weights {
+            Extras::joint_weights(w.dof)
+        } else {
+            Vec::new()
+        },
+        task_weights: if weights {
+            Extras::TASK_WEIGHTS.to_vec()
+        } else {
+            Vec::new()
+        },
+        adaptive_damping: w
+            .has(Extra::AdaptiveDamping)
+            .then_some(pb::AdaptiveDamping { threshold, max }),
+        velocity_limits: w.has(Extra::VelocityLimits).then(|| pb::VelocityLimits {
+            model: true,
+            ..Default::default()
+        }),
+        nullspace_objective: objective,
+        ..Default::default()
+    }
+}
+
+/// The singularity part at `frame` with its `--with` options.
+fn singularity_options(w: &Workload, frame: String) -> pb::SingularityOptions {
+    pb::SingularityOptions {
+        frame,
+        gradient: w.has(Extra::Gradient),
+        ellipsoids: w.has(Extra::Ellipsoids),
+        ..Default::default()
+    }
+}
+
+/// The static-torque part with its `--with` options (at the workload's frame).
+fn torque_options(w: &Workload) -> pb::StaticTorqueOptions {
+    let (mass, com) = Extras::PAYLOAD;
+    let at_frame = w.has(Extra::Payload) || w.has(Extra::Capacity);
+    pb::StaticTorqueOptions {
+        frame: if at_frame {
+            w.frame.clone().unwrap_or_default()
+        } else {
+            String::new()
+        },
+        payload: w.has(Extra::Payload).then(|| pb::Payload {
+            mass,
+            com: com.to_vec(),
+            ..Default::default()
+        }),
+        effort_limits: w.has(Extra::EffortLimits).then(|| pb::EffortLimits {
+            model: true,
+            ..Default::default()
+        }),
+        payload_capacity: w
+            .has(Extra::Capacity)
+            .then(pb::PayloadCapacityOptions::default),
+        ..Default::default()
+    }
 }
 
 /// Sends `c` and checks the answer.
@@ -335,6 +422,7 @@ mod tests {
             fk_frames: Some(vec!["hand".into()]),
             fk_count: 1,
             frame: Some("hand".into()),
+            with: Vec::new(),
         }
     }
 

@@ -11,12 +11,12 @@ use prost::Message;
 use serde::Deserialize;
 use serde_json::json;
 
-use crate::args::{Args, HttpBody, Op};
+use crate::args::{Args, Extra, HttpBody, Op};
 use crate::call::{Failure, Prepared, check_typed};
 use crate::grpc::{self, GrpcCall};
 use crate::json_count::count_scalars;
 use crate::proto_count::count_proto;
-use crate::workload::{Expect, RobotInfo, TWIST, Workload, qdot};
+use crate::workload::{Expect, Extras, RobotInfo, TWIST, Workload, qdot};
 use kinserve::api::grpc_bulk;
 
 pub(crate) fn client(timeout: Duration) -> Result<reqwest::Client, String> {
@@ -153,18 +153,25 @@ fn options(w: &Workload, body: &mut serde_json::Map<String, serde_json::Value>) 
                 body.insert("frames".into(), json!(f));
             }
         }
-        Op::Jacobian | Op::Singularity | Op::Ik => {
+        Op::Jacobian | Op::Ik => {
             if let Some(f) = frame() {
                 body.insert("frame".into(), f);
             }
+        }
+        Op::Singularity => {
+            if let Some(f) = frame() {
+                body.insert("frame".into(), f);
+            }
+            singularity_extras(w, body);
         }
         Op::InverseVelocity => {
             if let Some(f) = frame() {
                 body.insert("frame".into(), f);
             }
             body.insert("twist".into(), json!(TWIST));
+            velocity_extras(w, body);
         }
-        Op::StaticTorque => {}
+        Op::StaticTorque => torque_extras(w, body),
         Op::FrameVelocity => {
             if let Some(f) = &w.fk_frames {
                 body.insert("frames".into(), json!(f));
@@ -188,9 +195,66 @@ fn options(w: &Workload, body: &mut serde_json::Map<String, serde_json::Value>) 
             }
             body.insert("fk".into(), fk.into());
             body.insert("jacobian".into(), part.clone().into());
+            singularity_extras(w, &mut part);
             body.insert("singularity".into(), part.into());
-            body.insert("static_torque".into(), json!({}));
+            let mut torque = serde_json::Map::new();
+            torque_extras(w, &mut torque);
+            body.insert("static_torque".into(), torque.into());
         }
+    }
+}
+
+/// The `--with` options of the inverse-velocity part.
+fn velocity_extras(w: &Workload, part: &mut serde_json::Map<String, serde_json::Value>) {
+    if w.has(Extra::Weights) {
+        part.insert("joint_weights".into(), json!(Extras::joint_weights(w.dof)));
+        part.insert("task_weights".into(), json!(Extras::TASK_WEIGHTS));
+    }
+    if w.has(Extra::AdaptiveDamping) {
+        let (threshold, max) = Extras::ADAPTIVE_DAMPING;
+        part.insert(
+            "adaptive_damping".into(),
+            json!({"threshold": threshold, "max": max}),
+        );
+    }
+    if w.has(Extra::VelocityLimits) {
+        part.insert("velocity_limits".into(), json!(true));
+    }
+    if w.has(Extra::Manipulability) {
+        part.insert("nullspace_objective".into(), json!("manipulability"));
+    }
+    if w.has(Extra::JointLimits) {
+        part.insert("nullspace_objective".into(), json!("joint_limits"));
+    }
+}
+
+/// The `--with` options of the singularity part.
+fn singularity_extras(w: &Workload, part: &mut serde_json::Map<String, serde_json::Value>) {
+    if w.has(Extra::Gradient) {
+        part.insert("gradient".into(), json!(true));
+    }
+    if w.has(Extra::Ellipsoids) {
+        part.insert("ellipsoids".into(), json!(true));
+    }
+}
+
+/// The `--with` options of the static-torque part (at the part's frame: the
+/// workload's, else the single tip).
+fn torque_extras(w: &Workload, part: &mut serde_json::Map<String, serde_json::Value>) {
+    if let Some(f) = &w.frame
+        && (w.has(Extra::Payload) || w.has(Extra::Capacity))
+    {
+        part.insert("frame".into(), json!(f));
+    }
+    if w.has(Extra::Payload) {
+        let (mass, com) = Extras::PAYLOAD;
+        part.insert("payload".into(), json!({"mass": mass, "com": com}));
+    }
+    if w.has(Extra::EffortLimits) {
+        part.insert("effort_limits".into(), json!(true));
+    }
+    if w.has(Extra::Capacity) {
+        part.insert("payload_capacity".into(), json!({}));
     }
 }
 
@@ -283,7 +347,9 @@ pub(crate) async fn call(
 fn check_json(bytes: &[u8], ex: &Expect) -> Result<(), Failure> {
     match count_scalars(bytes) {
         None => Err(Failure::new("mismatch", "the body is not a JSON object")),
-        Some(got) if got != ex.json => Err(Failure::mismatch("JSON scalars", ex.json, got)),
+        Some(got) if got < ex.json || got > ex.json + ex.json_slack => {
+            Err(Failure::mismatch("JSON scalars", ex.json, got))
+        }
         Some(_) => Ok(()),
     }
 }
@@ -328,6 +394,7 @@ mod tests {
             fk_frames: frame.map(|f| vec![f.to_string()]),
             fk_count: 1,
             frame: frame.map(str::to_string),
+            with: Vec::new(),
         }
     }
 
@@ -337,6 +404,50 @@ mod tests {
             .iter()
             .map(|b| serde_json::from_slice(b).expect("JSON"))
             .collect()
+    }
+
+    #[test]
+    fn json_bodies_carry_the_with_options() {
+        let with = |op: Op, with: Vec<Extra>| {
+            let w = Workload {
+                with,
+                ..workload(op, Some("hand"))
+            };
+            let b = json_bodies(&w, &[vec![0.5, -1.0, 2.0, 0.0]]).expect("encoded");
+            serde_json::from_slice::<serde_json::Value>(&b[0]).expect("JSON")
+        };
+        let v = with(
+            Op::InverseVelocity,
+            vec![
+                Extra::Weights,
+                Extra::AdaptiveDamping,
+                Extra::VelocityLimits,
+                Extra::JointLimits,
+            ],
+        );
+        assert_eq!(v["joint_weights"], json!([1.0, 2.0]));
+        assert_eq!(v["task_weights"], json!(Extras::TASK_WEIGHTS));
+        assert_eq!(
+            v["adaptive_damping"],
+            json!({"threshold": 0.05, "max": 0.1})
+        );
+        assert_eq!(
+            (&v["velocity_limits"], &v["nullspace_objective"]),
+            (&json!(true), &json!("joint_limits"))
+        );
+        let v = with(
+            Op::Compute,
+            vec![Extra::Gradient, Extra::Capacity, Extra::Payload],
+        );
+        assert_eq!(v["singularity"], json!({"frame": "hand", "gradient": true}));
+        assert_eq!(
+            v["static_torque"],
+            json!({"frame": "hand", "payload": {"mass": 1.5, "com": [0.0, 0.0, 0.1]}, "payload_capacity": {}})
+        );
+        assert_eq!(v["jacobian"], json!({"frame": "hand"}));
+        let v = with(Op::StaticTorque, vec![Extra::EffortLimits]);
+        assert_eq!(v.get("frame"), None);
+        assert_eq!(v["effort_limits"], json!(true));
     }
 
     #[test]
@@ -391,9 +502,18 @@ mod tests {
             batch: 1,
             typed: 0,
             json: 3,
+            json_slack: 0,
         };
         assert!(check_json(br#"{"poses":[1,2,3],"robot":"x"}"#, &ex).is_ok());
         let f = check_json(br#"{"poses":[1,2]}"#, &ex).expect_err("short");
+        // Names that may be `null`: up to json + json_slack.
+        let ex2 = Expect {
+            json_slack: 1,
+            ..ex
+        };
+        assert!(check_json(br#"{"p":[1,2,3],"joint":null}"#, &ex2).is_ok());
+        assert!(check_json(br#"{"p":[1,2,3],"joint":"j"}"#, &ex2).is_ok());
+        assert!(check_json(br#"{"p":[1,2,3,4],"joint":null}"#, &ex2).is_err());
         assert_eq!(f.message, "JSON scalars: expected 3 values, got 2");
         let f = check_json(b"[1,2,3]", &ex).expect_err("not an object");
         assert_eq!(f.message, "the body is not a JSON object");

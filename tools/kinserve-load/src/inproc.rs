@@ -4,13 +4,14 @@
 use std::sync::Arc;
 
 use kinserve::service::{
-    ComputeRequest, ComputeResponse, FkSpec, FrameVelocitySpec, IkRequest, JacobianDerivativeSpec,
-    JacobianSpec, Limits, Matrix, PoseFormat, Service, SingularitySpec, TorqueSpec, VelocitySpec,
+    CapacitySpec, ComputeRequest, ComputeResponse, FkSpec, FrameVelocitySpec, IkRequest,
+    JacobianDerivativeSpec, JacobianSpec, JointLimitsSpec, Limits, Matrix, NullspaceObjective,
+    PayloadSpec, PointSpec, PoseFormat, Service, SingularitySpec, TorqueSpec, VelocitySpec,
 };
 
-use crate::args::{Args, Op};
+use crate::args::{Args, Extra, Op};
 use crate::call::{Failure, check_typed};
-use crate::workload::{Expect, RobotInfo, TWIST, Workload, qdot};
+use crate::workload::{Expect, Extras, RobotInfo, TWIST, Workload, qdot};
 
 /// The service of `--transport inproc`, its robots loaded from `--robots-dir`.
 pub(crate) fn service(args: &Args) -> Result<Arc<Service>, String> {
@@ -71,6 +72,8 @@ pub(crate) fn requests(w: &Workload, batches: &[Vec<f64>]) -> Result<Vec<Compute
             };
             let sing = || SingularitySpec {
                 frame: w.frame.clone(),
+                gradient: w.has(Extra::Gradient),
+                ellipsoids: w.has(Extra::Ellipsoids),
                 ..Default::default()
             };
             match w.op {
@@ -78,7 +81,7 @@ pub(crate) fn requests(w: &Workload, batches: &[Vec<f64>]) -> Result<Vec<Compute
                 Op::Jacobian => req.jacobian = Some(jac()),
                 Op::InverseVelocity => req.inverse_velocity = Some(velocity(w)),
                 Op::Singularity => req.singularity = Some(sing()),
-                Op::StaticTorque => req.static_torque = Some(TorqueSpec::default()),
+                Op::StaticTorque => req.static_torque = Some(torque(w)),
                 Op::FrameVelocity => req.frame_velocity = Some(frame_velocity(w)),
                 Op::JacobianDerivative => req.jacobian_derivative = Some(jacobian_derivative(w)),
                 // Built by `ik_requests`.
@@ -87,7 +90,7 @@ pub(crate) fn requests(w: &Workload, batches: &[Vec<f64>]) -> Result<Vec<Compute
                     req.fk = Some(fk());
                     req.jacobian = Some(jac());
                     req.singularity = Some(sing());
-                    req.static_torque = Some(TorqueSpec::default());
+                    req.static_torque = Some(torque(w));
                 }
             }
             Ok(req)
@@ -169,12 +172,41 @@ fn velocity(w: &Workload) -> VelocitySpec {
         damping: None,
         rank_tolerance: None,
         nullspace: None,
-        joint_weights: None,
-        task_weights: None,
-        adaptive_damping: None,
-        velocity_limits: None,
-        nullspace_objective: None,
+        joint_weights: w.has(Extra::Weights).then(|| Extras::joint_weights(w.dof)),
+        task_weights: w.has(Extra::Weights).then(|| Extras::TASK_WEIGHTS.to_vec()),
+        adaptive_damping: w
+            .has(Extra::AdaptiveDamping)
+            .then_some(Extras::ADAPTIVE_DAMPING),
+        velocity_limits: w
+            .has(Extra::VelocityLimits)
+            .then_some(JointLimitsSpec::Model),
+        nullspace_objective: if w.has(Extra::Manipulability) {
+            Some(NullspaceObjective::Manipulability)
+        } else if w.has(Extra::JointLimits) {
+            Some(NullspaceObjective::JointLimits)
+        } else {
+            None
+        },
         nullspace_gain: None,
+    }
+}
+
+/// The static-torque part with the `--with` options (at the workload's frame).
+fn torque(w: &Workload) -> TorqueSpec {
+    let (mass, com) = Extras::PAYLOAD;
+    let at_frame = w.has(Extra::Payload) || w.has(Extra::Capacity);
+    TorqueSpec {
+        frame: w.frame.clone().filter(|_| at_frame),
+        payload: w.has(Extra::Payload).then(|| PayloadSpec {
+            mass,
+            at: PointSpec {
+                frame: None,
+                com: Some(com.to_vec()),
+            },
+        }),
+        effort_limits: w.has(Extra::EffortLimits).then_some(JointLimitsSpec::Model),
+        payload_capacity: w.has(Extra::Capacity).then(CapacitySpec::default),
+        ..Default::default()
     }
 }
 

@@ -215,6 +215,7 @@ mod tests {
             fk_frames: None,
             fk_count: 3,
             frame: None,
+            with: Vec::new(),
         }
     }
 
@@ -281,6 +282,7 @@ mod tests {
         let a = args(&["--transport", "http", "--frame", "hand", "--duration", "5s"]);
         let w = Workload {
             frame: Some("hand".into()),
+            with: Vec::new(),
             fk_frames: Some(vec!["hand".into()]),
             fk_count: 1,
             ..workload(Op::Fk)

@@ -59,6 +59,7 @@ fn time_cap(args: &Args) -> Duration {
 /// The whole run against a server reached as `args` say (or `spawned`); true when
 /// at least one request succeeded.
 pub(crate) async fn load(args: &Args, spawned: Option<&Running>) -> Result<bool, String> {
+    crate::args::check_extras(args.op, &args.with)?;
     let concurrency = args.concurrency as usize;
     let connections = args
         .connections

@@ -2,7 +2,7 @@
 //! shape ([`Workload`]) with the answer sizes it implies, and the random
 //! configurations (seeded, within the joint limits).
 
-use crate::args::{Args, Op, Part};
+use crate::args::{Args, Extra, Op, Part};
 
 /// Number of distinct random batches (request bodies) cycled through.
 pub(crate) const DISTINCT_BATCHES: usize = 8;
@@ -41,6 +41,32 @@ pub(crate) struct Workload {
     /// Frame of the Jacobian / velocity / singularity / Jacobian-derivative parts
     /// (`None`: the single tip).
     pub(crate) frame: Option<String>,
+    /// The `--with` options (their values: [`Extras`]).
+    pub(crate) with: Vec<Extra>,
+}
+
+/// The values the `--with` options send (one place for every transport).
+pub(crate) struct Extras;
+
+impl Extras {
+    /// Adaptive damping: threshold ε and the largest λ.
+    pub(crate) const ADAPTIVE_DAMPING: (f64, f64) = (0.05, 0.1);
+    /// Task weights of the six rows (angular, then linear).
+    pub(crate) const TASK_WEIGHTS: [f64; 6] = [1.0, 1.0, 1.0, 2.0, 2.0, 2.0];
+    /// The payload: mass (kg) and its centre in the frame's axes (m).
+    pub(crate) const PAYLOAD: (f64, [f64; 3]) = (1.5, [0.0, 0.0, 0.1]);
+
+    /// Joint weights of n joints: 1, 2, 1, 2, …
+    pub(crate) fn joint_weights(n: usize) -> Vec<f64> {
+        (0..n).map(|i| if i % 2 == 0 { 1.0 } else { 2.0 }).collect()
+    }
+}
+
+impl Workload {
+    /// Whether `--with e` was given.
+    pub(crate) fn has(&self, e: Extra) -> bool {
+        self.with.contains(&e)
+    }
 }
 
 /// What the response checks compare against.
@@ -49,8 +75,10 @@ pub(crate) struct Expect {
     pub(crate) batch: usize,
     /// Values in the result arrays (gRPC, HTTP protobuf, in process).
     pub(crate) typed: usize,
-    /// JSON scalars in an HTTP/JSON answer.
+    /// JSON scalars in an HTTP/JSON answer: at least `json`, at most `json` +
+    /// `json_slack`.
     pub(crate) json: usize,
+    pub(crate) json_slack: usize,
 }
 
 impl Workload {
@@ -69,12 +97,17 @@ impl Workload {
                 fk_frames: None,
                 fk_count: 0,
                 frame: None,
+                with: Vec::new(),
             };
             return (w, Vec::new());
         };
         let batch = args.batch as usize;
         let frame = args.frame.clone().or_else(|| {
-            let one_frame = !matches!(args.op, Op::Fk | Op::StaticTorque | Op::FrameVelocity);
+            // Static torque takes one with a payload or a capacity (at the frame).
+            let at_frame =
+                args.with.contains(&Extra::Payload) || args.with.contains(&Extra::Capacity);
+            let one_frame = !matches!(args.op, Op::Fk | Op::FrameVelocity)
+                && (args.op != Op::StaticTorque || at_frame);
             (info.tips.len() > 1 && one_frame)
                 .then(|| info.tips.first().cloned())
                 .flatten()
@@ -98,6 +131,7 @@ impl Workload {
             fk_count: fk_frames.as_ref().map_or(info.tips.len(), Vec::len),
             fk_frames,
             frame,
+            with: args.with.clone(),
         };
         let batches = random_batches(info, batch, args.seed, DISTINCT_BATCHES);
         (w, batches)
@@ -119,19 +153,39 @@ impl Workload {
         }
     }
 
-    /// Number of JSON scalars (numbers, booleans, nulls) of a part in an HTTP answer.
+    /// Number of JSON scalars (numbers, booleans, nulls) of a part in an HTTP answer
+    /// (the least: see [`Workload::json_slack`]).
     pub(crate) fn json_scalars(&self, p: Part) -> usize {
         let (b, n, m) = (self.batch, self.dof, 6);
+        let k = m.min(n);
+        let with = |e: Extra, count: usize| if self.has(e) { count } else { 0 };
         match p {
             Part::Fk => b * self.fk_count * 16,
             Part::Jacobian => b * m * n,
-            // qdot, rank, sigma_min, residual per configuration; damping once.
-            Part::Velocity => b * (n + 3) + 1,
+            // qdot, rank, sigma_min, residual per configuration; damping once; the
+            // applied damping, the velocity-limit scale per configuration.
+            Part::Velocity => {
+                b * (n + 3) + 1 + with(Extra::AdaptiveDamping, b) + with(Extra::VelocityLimits, b)
+            }
             // threshold once; singular values, manipulability, condition number,
-            // singular flag, lost direction, null motion (and det when square).
-            Part::Singularity => 1 + b * (m.min(n) + 3 + m + n + usize::from(m == n)),
-            // torque and gravity torque (gravity is on without a wrench), gravity vector.
-            Part::Torque => 2 * b * n + 3,
+            // singular flag, lost direction, null motion (and det when square); the
+            // gradient, the k ellipsoid axes of m values.
+            Part::Singularity => {
+                1 + b * (k + 3 + m + n + usize::from(m == n))
+                    + with(Extra::Gradient, b * n)
+                    + with(Extra::Ellipsoids, b * k * m)
+            }
+            // torque and gravity torque (gravity is on without a wrench), gravity vector;
+            // the payload torque; the load ratios, largest ratio and within flag (with
+            // effort limits or a capacity), the capacity.
+            Part::Torque => {
+                let rated = self.has(Extra::EffortLimits) || self.has(Extra::Capacity);
+                2 * b * n
+                    + 3
+                    + with(Extra::Payload, b * n)
+                    + if rated { b * n + 2 * b } else { 0 }
+                    + with(Extra::Capacity, b)
+            }
             // K twists per configuration.
             Part::FrameVelocity => b * self.fk_count * 6,
             // J̇ (m×n) and the drift (m) per configuration.
@@ -150,12 +204,28 @@ impl Workload {
         self.op.parts().iter().map(|&p| self.json_scalars(p)).sum()
     }
 
+    /// JSON values beyond [`Workload::expected_json`] that an answer may have: names
+    /// that are `null` when nothing binds (the velocity limit's joint, the capacity's).
+    pub(crate) fn json_slack(&self) -> usize {
+        let parts = self.op.parts();
+        let b = self.batch;
+        let mut slack = 0;
+        if parts.contains(&Part::Velocity) && self.has(Extra::VelocityLimits) {
+            slack += b;
+        }
+        if parts.contains(&Part::Torque) && self.has(Extra::Capacity) {
+            slack += b;
+        }
+        slack
+    }
+
     /// What every answer is checked against.
     pub(crate) fn expect(&self) -> Expect {
         Expect {
             batch: self.batch,
             typed: self.expected_typed(),
             json: self.expected_json(),
+            json_slack: self.json_slack(),
         }
     }
 }
@@ -255,6 +325,7 @@ mod tests {
             fk_frames: None,
             fk_count: 2,
             frame: None,
+            with: Vec::new(),
         };
         assert_eq!(w.expected_typed(), 10 * 2 * 16 + 10 * 36 + 10 * 6 + 10 * 6);
         // singularity: threshold + B * (k + 3 + m + n + det)
@@ -279,8 +350,69 @@ mod tests {
             Expect {
                 batch: 10,
                 typed: w.expected_typed(),
-                json: w.expected_json()
+                json: w.expected_json(),
+                json_slack: 0,
             }
+        );
+    }
+
+    #[test]
+    fn expected_counts_with_options() {
+        let w = |op: Op, with: Vec<Extra>| Workload {
+            op,
+            robot: "r".into(),
+            batch: 10,
+            dof: 7,
+            fk_frames: None,
+            fk_count: 1,
+            frame: None,
+            with,
+        };
+        let plain = w(Op::Compute, vec![]);
+        let all = w(
+            Op::Compute,
+            vec![
+                Extra::Gradient,
+                Extra::Ellipsoids,
+                Extra::Payload,
+                Extra::Capacity,
+            ],
+        );
+        // gradient B·n, ellipsoids B·k·m; payload torque B·n, ratios B·n + 2B, capacity B
+        assert_eq!(
+            all.expected_json() - plain.expected_json(),
+            70 + 10 * 6 * 6 + 70 + (70 + 20) + 10
+        );
+        // the capacity's joint may be `null`
+        assert_eq!((plain.json_slack(), all.json_slack()), (0, 10));
+        assert_eq!(all.expected_typed(), plain.expected_typed());
+        let v = w(
+            Op::InverseVelocity,
+            vec![Extra::AdaptiveDamping, Extra::VelocityLimits],
+        );
+        assert_eq!(v.expected_json(), 10 * (7 + 3) + 1 + 10 + 10);
+        assert_eq!(v.json_slack(), 10);
+        let limits = w(Op::StaticTorque, vec![Extra::EffortLimits]);
+        assert_eq!(limits.expected_json(), 2 * 70 + 3 + 70 + 20);
+        assert_eq!(limits.json_slack(), 0);
+    }
+
+    #[test]
+    fn with_options_need_their_part() {
+        use crate::args::check_extras;
+        assert!(check_extras(Op::Compute, &[Extra::Gradient, Extra::Capacity]).is_ok());
+        let e = check_extras(Op::Fk, &[Extra::Gradient]).expect_err("no singularity part");
+        assert_eq!(
+            e,
+            "--with gradient is an option of Singularity, which --op fk has not"
+        );
+        assert!(check_extras(Op::Compute, &[Extra::Weights]).is_err());
+        assert!(
+            check_extras(
+                Op::InverseVelocity,
+                &[Extra::Manipulability, Extra::JointLimits]
+            )
+            .is_err()
         );
     }
 
@@ -324,6 +456,15 @@ mod tests {
         let (w, _) = Workload::resolve(&args(&["--frame", "right"]), Some(&two_tips));
         assert_eq!(w.fk_frames, Some(vec!["right".to_string()]));
         assert_eq!((w.fk_count, w.frame.as_deref()), (1, Some("right")));
+        // Static torque: no frame, unless a payload or capacity is asked for.
+        let (w, _) = Workload::resolve(&args(&["--op", "static-torque"]), Some(&two_tips));
+        assert_eq!(w.frame, None);
+        let (w, _) = Workload::resolve(
+            &args(&["--op", "static-torque", "--with", "effort-limits,capacity"]),
+            Some(&two_tips),
+        );
+        assert_eq!(w.frame.as_deref(), Some("left"));
+        assert_eq!(w.with, vec![Extra::EffortLimits, Extra::Capacity]);
         // Health: nothing to send.
         let (w, b) = Workload::resolve(&args(&["--op", "health"]), None);
         assert_eq!((w.batch, w.dof, w.fk_count, b.len()), (1, 0, 0, 0));
@@ -332,7 +473,8 @@ mod tests {
             Expect {
                 batch: 1,
                 typed: 0,
-                json: 0
+                json: 0,
+                json_slack: 0,
             }
         );
     }
