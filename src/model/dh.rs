@@ -18,7 +18,7 @@
 //!
 //! θ = q + offset for revolute joints (then `theta` must be absent and `d` is the
 //! constant), d = q + offset for prismatic joints (then `d` must be absent and
-//! `theta` is the constant). Frame i (named by `link`, default `link<i>`) is the frame
+//! `theta` is the constant); with `"flip": true`, θ = −q + offset (d = −q + offset). Frame i (named by `link`, default `link<i>`) is the frame
 //! after A_i; `com` is given in it. `base` maps the base frame to DH frame 0, `tool`
 //! maps frame n to the tool frame. A revolute joint without limits is continuous.
 
@@ -71,6 +71,10 @@ pub struct DhJoint {
     /// Added to q to give the joint variable.
     #[serde(default)]
     pub offset: f64,
+    /// The joint moves the other way: θ = −q + offset (prismatic: d = −q + offset),
+    /// Robotics Toolbox's `flip` (its Kinova Jaco and Mico use it). Limits stay in q.
+    #[serde(default)]
+    pub flip: bool,
     /// Lower limit (rad or m).
     pub lower: Option<f64>,
     /// Upper limit (rad or m).
@@ -258,7 +262,8 @@ pub(crate) fn build_dh(t: &DhTable) -> Result<RobotModel> {
             parent: prev,
             child: link.clone(),
             origin,
-            axis: Vector3::z(),
+            // θ = ±q + offset: the motion about (along) z, or −z when flipped.
+            axis: if j.flip { -Vector3::z() } else { Vector3::z() },
             after,
             lower,
             upper,
@@ -310,6 +315,52 @@ mod tests {
             r#"{{"name": "r", "convention": "standard", "joints": [
                 {{"type": "revolute", "a": 1.0, "alpha": 0.0, "d": 0.0, "lower": -1, "upper": 1 {extra}}}]}}"#
         )
+    }
+
+    /// A flipped joint at q is the unflipped one at −q, revolute and prismatic, in
+    /// both conventions (its limits stay in q); its Jacobian column changes sign.
+    #[test]
+    fn a_flipped_joint_moves_the_other_way() {
+        use crate::algo::jacobian::{Reference, frame_jacobian};
+        use crate::algo::{forward_kinematics, frame_pose};
+        use crate::workspace::Workspace;
+        for convention in ["standard", "modified"] {
+            let t = |flip: bool| {
+                format!(
+                    r#"{{"name": "r", "convention": "{convention}", "tool": [[1,0,0,0.1],[0,1,0,0],[0,0,1,0.05],[0,0,0,1]], "joints": [
+                    {{"type": "revolute", "a": 0.3, "alpha": 0.7, "d": 0.2, "offset": 0.4, "flip": {flip}, "lower": -1, "upper": 2}},
+                    {{"type": "prismatic", "a": 0.1, "alpha": -0.5, "theta": 0.3, "offset": 0.1, "flip": {flip}, "lower": -0.5, "upper": 0.2}},
+                    {{"type": "revolute", "a": 0.2, "alpha": 1.1, "d": -0.1}}]}}"#
+                )
+            };
+            let (flipped, plain) = (
+                parse_dh_json(&t(true)).expect("dh"),
+                parse_dh_json(&t(false)).expect("dh"),
+            );
+            assert_eq!(
+                (flipped.actuated[0].lower, flipped.actuated[0].upper),
+                (-1.0, 2.0)
+            );
+            let q = [0.37, -0.21, 0.9];
+            let pose = |m: &RobotModel, q: &[f64]| {
+                let mut ws = Workspace::new(m);
+                forward_kinematics(m, &mut ws, q).expect("fk");
+                let tool = m.frame_id("tool").expect("tool");
+                let mut j = nalgebra::Matrix6xX::zeros(3);
+                frame_jacobian(m, &ws, tool, None, Reference::Base, &mut j);
+                (frame_pose(m, &ws, tool), j)
+            };
+            let (a, ja) = pose(&flipped, &q);
+            let (b, jb) = pose(&plain, &[-q[0], -q[1], q[2]]);
+            assert!((a.rot - b.rot).norm() < 1e-15 && (a.pos - b.pos).norm() < 1e-15);
+            for c in 0..3 {
+                let sign = if c < 2 { -1.0 } else { 1.0 };
+                assert!(
+                    (ja.column(c) - sign * jb.column(c)).norm() < 1e-15,
+                    "{convention} {c}"
+                );
+            }
+        }
     }
 
     #[test]

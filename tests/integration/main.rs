@@ -8,6 +8,7 @@
 mod common;
 
 mod bad_input;
+mod dh_vs_rtb;
 mod dh_vs_urdf;
 mod dockerfile;
 mod fuzz_regressions;

@@ -96,6 +96,8 @@ RTB_VENV="${CONFORMANCE_RTB_VENV:-target/conformance/rtb-venv}"
 run "$RTB_VENV/bin/python" -m pip install --disable-pip-version-check -q -r tools/reference/requirements-rtb.txt
 check "kinserve's manipulability and its gradient, gravity torque and payload capacity (1 kg, a force, a wrench) vs Robotics Toolbox manipulability / jacobm / payload_capacity on panda, ur5e, iiwa14 (rtb_conformance.py)" \
   "$RTB_VENV/bin/python" tools/reference/rtb_conformance.py --server "${KINSERVE_BIN:-${CARGO_TARGET_DIR:-target}/release/kinserve}"
+check "kinserve's DH tables (flipped joints included) vs Robotics Toolbox fkine / jacob0 on its 24 DH models (rtb_dh.py)" \
+  "$RTB_VENV/bin/python" tools/reference/rtb_dh.py --server "${KINSERVE_BIN:-${CARGO_TARGET_DIR:-target}/release/kinserve}"
 
 finished=1
 if [[ ${#failed[@]} -eq 0 ]]; then

@@ -102,7 +102,7 @@ import urllib.request
 import warnings
 import xml.etree.ElementTree as ET
 from pathlib import Path
-from typing import Any, Dict, List, Optional, Tuple
+from typing import Any, Dict, Iterator, List, Optional, Tuple
 
 import numpy as np
 
@@ -131,6 +131,43 @@ def call(base: str, method: str, path: str, body: Optional[dict] = None) -> Any:
             return json.loads(r.read())
     except urllib.error.HTTPError as e:
         raise RuntimeError(f"{method} {path}: {e.code} {e.read()[:400]!r}") from None
+
+
+class ServerFailed(Exception):
+    """The server exited or did not become ready."""
+
+
+@contextlib.contextmanager
+def kinserve_server(server_path: Path) -> Iterator[str]:
+    """A kinserve on free loopback ports with the bundled robots; yields its HTTP base URL
+    once /readyz answers, and stops it after."""
+    http, grpc = free_port(), free_port()
+    while grpc == http:
+        grpc = free_port()
+    base = f"http://127.0.0.1:{http}"
+    server = subprocess.Popen([str(server_path), "--http-addr", f"127.0.0.1:{http}",
+                               "--grpc-addr", f"127.0.0.1:{grpc}", "--robots-dir", "robots"],
+                              cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    try:
+        for _ in range(300):
+            if server.poll() is not None:
+                err = server.stderr.read().decode(errors="replace") if server.stderr else ""
+                raise ServerFailed(f"kinserve exited with status {server.returncode}:\n{err[-2000:]}")
+            try:
+                call(base, "GET", "/readyz")
+                break
+            except Exception:
+                time.sleep(0.1)
+        else:
+            raise ServerFailed("the server did not become ready in 30 s")
+        yield base
+    finally:
+        server.terminate()
+        try:
+            server.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            server.kill()
+            server.wait()
 
 
 def urdf_joints(path: Path) -> Dict[str, Dict[str, Any]]:
@@ -400,40 +437,17 @@ def main(argv: Optional[List[str]] = None) -> int:
         print(f"no kinserve binary at {server_path} (cargo build --release --bins, or set KINSERVE_BIN)",
               file=sys.stderr)
         return 2
-    http, grpc = free_port(), free_port()
-    while grpc == http:
-        grpc = free_port()
-    base = f"http://127.0.0.1:{http}"
-    server = subprocess.Popen([str(server_path), "--http-addr", f"127.0.0.1:{http}",
-                               "--grpc-addr", f"127.0.0.1:{grpc}", "--robots-dir", "robots"],
-                              cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     failures: List[str] = []
     try:
-        for _ in range(300):
-            if server.poll() is not None:
-                err = server.stderr.read().decode(errors="replace") if server.stderr else ""
-                print(f"kinserve exited with status {server.returncode}:\n{err[-2000:]}", file=sys.stderr)
-                return 2
-            try:
-                call(base, "GET", "/readyz")
-                break
-            except Exception:
-                time.sleep(0.1)
-        else:
-            print("the server did not become ready in 30 s", file=sys.stderr)
-            return 2
-        for name, urdf, frame in ARMS:
-            try:
-                failures += check_robot(base, name, ROOT / urdf, frame, args.count, args.seed, args.tol)
-            except Exception as e:  # one robot's error does not hide the others
-                failures.append(f"{name}: {type(e).__name__}: {e}")
-    finally:
-        server.terminate()
-        try:
-            server.wait(timeout=30)
-        except subprocess.TimeoutExpired:
-            server.kill()
-            server.wait()
+        with kinserve_server(server_path) as base:
+            for name, urdf, frame in ARMS:
+                try:
+                    failures += check_robot(base, name, ROOT / urdf, frame, args.count, args.seed, args.tol)
+                except Exception as e:  # one robot's error does not hide the others
+                    failures.append(f"{name}: {type(e).__name__}: {e}")
+    except ServerFailed as e:
+        print(e, file=sys.stderr)
+        return 2
     if failures:
         print(f"\n{len(failures)} failure(s) (tolerance {args.tol:g}·(1 + |value|)):")
         for f in failures[:50]:
