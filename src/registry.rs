@@ -139,8 +139,13 @@ impl Registry {
         {
             return Ok(e.clone());
         }
+        let near = crate::error::nearest(key, models.keys().map(String::as_str));
         Err(Error::UnknownRobot {
             name: key.to_string(),
+            hint: format!(
+                "{} (the cached robots: GET /v1/robots, gRPC Robots.List)",
+                crate::error::did_you_mean(&near)
+            ),
         })
     }
 
@@ -237,6 +242,7 @@ impl Registry {
             // Replaced or deleted concurrently: report what the caller asked for.
             _ => Err(Error::UnknownRobot {
                 name: key.to_string(),
+                hint: " (it was deleted or replaced concurrently)".into(),
             }),
         }
     }

@@ -146,7 +146,7 @@ pub const fn code_of(e: &Error) -> ErrorCode {
         Error::InvalidDh { .. } => ErrorCode::InvalidDh,
         Error::InvalidModel { .. } => ErrorCode::InvalidModel,
         Error::UnsupportedJoint { .. } => ErrorCode::UnsupportedJoint,
-        Error::SizeMismatch { .. } => ErrorCode::SizeMismatch,
+        Error::SizeMismatch { .. } | Error::JointCount { .. } => ErrorCode::SizeMismatch,
         Error::NonFinite { .. } => ErrorCode::NonFinite,
         Error::InvalidArgument { .. } => ErrorCode::InvalidArgument,
         Error::AmbiguousFrame { .. } => ErrorCode::FrameRequired,
@@ -202,7 +202,10 @@ mod tests {
         let cases = [
             (Error::invalid("f", "m"), 400, Code::InvalidArgument),
             (
-                Error::UnknownRobot { name: "x".into() },
+                Error::UnknownRobot {
+                    name: "x".into(),
+                    hint: String::new(),
+                },
                 404,
                 Code::NotFound,
             ),

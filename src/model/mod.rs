@@ -188,7 +188,31 @@ impl RobotModel {
             .ok_or_else(|| Error::UnknownFrame {
                 robot: self.name.clone(),
                 name: name.to_string(),
+                hint: format!(
+                    "{} (the robot's frames: GET /v1/robots/{{robot}}, gRPC Robots.Get)",
+                    crate::error::did_you_mean(&crate::error::nearest(
+                        name,
+                        self.frames.iter().map(|f| f.name.as_str())
+                    ))
+                ),
             })
+    }
+
+    /// The actuated joints' names in q order for a message: all of them up to 12,
+    /// else the first 10 and how many more.
+    pub(crate) fn joint_list(&self) -> String {
+        let n = self.actuated.len();
+        let shown = if n <= 12 { n } else { 10 };
+        let mut s: Vec<&str> = self.actuated[..shown]
+            .iter()
+            .map(|j| j.name.as_str())
+            .collect();
+        let more;
+        if shown < n {
+            more = format!("… and {} more", n - shown);
+            s.push(&more);
+        }
+        s.join(", ")
     }
 
     /// The frame used when a request names none: the single tip, or an error naming
@@ -232,10 +256,12 @@ impl RobotModel {
     /// Checks a configuration: length `dof` and finite values.
     pub(crate) fn check_q(&self, q: &[f64]) -> Result<()> {
         if q.len() != self.dof() {
-            return Err(Error::SizeMismatch {
+            return Err(Error::JointCount {
                 field: "q".into(),
                 expected: self.dof(),
                 got: q.len(),
+                joints: self.joint_list(),
+                hint: String::new(),
             });
         }
         crate::error::check_finite("q", q)

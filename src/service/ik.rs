@@ -238,7 +238,8 @@ impl IkPlan {
         let seeds = match &req.seeds {
             None => default_seed(model).repeat(b),
             Some(s) => {
-                s.check_per_config("seeds", n, b)?;
+                s.check_per_config("seeds", n, b)
+                    .map_err(|e| super::plan::per_joint(model, e))?;
                 (0..b).flat_map(|r| s.for_config(r).to_vec()).collect()
             }
         };

@@ -129,7 +129,8 @@ fn vel_plan(model: &RobotModel, spec: &VelocitySpec, batch: usize) -> Result<Vel
     let m = rows.len() * frames.len();
     spec.twist.check_per_config("twist", m, batch)?;
     if let Some(ns) = &spec.nullspace {
-        ns.check_per_config("nullspace", n, batch)?;
+        ns.check_per_config("nullspace", n, batch)
+            .map_err(|e| per_joint(model, e))?;
     }
     let damping = check_scalar("damping", spec.damping.unwrap_or(0.0), 0.0)?;
     let rank_tolerance = check_scalar(
@@ -195,7 +196,7 @@ fn vel_plan(model: &RobotModel, spec: &VelocitySpec, batch: usize) -> Result<Vel
         joint_weights: spec
             .joint_weights
             .as_deref()
-            .map(|w| positive_values("joint_weights", w, n))
+            .map(|w| positive_values("joint_weights", w, n).map_err(|e| per_joint(model, e)))
             .transpose()?,
         task_weights: spec
             .task_weights
@@ -284,6 +285,49 @@ fn check_positive(field: &str, v: f64) -> Result<f64> {
     Ok(v)
 }
 
+/// The error for a q whose rows do not have one value per joint: the joints listed,
+/// and for a flat vector of k·n values the two ways to send k configurations.
+pub(super) fn q_size(model: &RobotModel, q: &Matrix) -> Error {
+    let n = model.dof();
+    let hint = if !q.batched && n > 0 && q.cols > n && q.cols.is_multiple_of(n) {
+        let k = q.cols / n;
+        format!(
+            ": {k} configurations? Send them as rows (HTTP/JSON: `[[…], […]]`) or set \
+             `batch_size: {k}` (gRPC)"
+        )
+    } else if q.batched {
+        format!(" in each row (over gRPC, q holds batch_size × {n} values)")
+    } else {
+        String::new()
+    };
+    Error::JointCount {
+        field: if q.batched { "q[0]".into() } else { "q".into() },
+        expected: n,
+        got: q.cols,
+        joints: model.joint_list(),
+        hint,
+    }
+}
+
+/// A size error of a per-joint vector with the model's joint names (any other error
+/// unchanged).
+pub(super) fn per_joint(model: &RobotModel, e: Error) -> Error {
+    match e {
+        Error::SizeMismatch {
+            field,
+            expected,
+            got,
+        } if expected == model.dof() && !field.ends_with("(rows)") => Error::JointCount {
+            field,
+            expected,
+            got,
+            joints: model.joint_list(),
+            hint: String::new(),
+        },
+        other => other,
+    }
+}
+
 /// `values` when there are `len` of them, each finite and > 0 (`field[i]` names a bad
 /// one).
 fn positive_values(field: &str, values: &[f64], len: usize) -> Result<Vec<f64>> {
@@ -313,7 +357,9 @@ fn joint_limits(
 ) -> Result<Vec<f64>> {
     let n = model.dof();
     match spec {
-        JointLimitsSpec::Given(v) => positive_values(array_field, v, n),
+        JointLimitsSpec::Given(v) => {
+            positive_values(array_field, v, n).map_err(|e| per_joint(model, e))
+        }
         JointLimitsSpec::Model => model
             .actuated
             .iter()
@@ -629,11 +675,7 @@ impl Plan {
             return Err(Error::invalid("q", "the batch is empty"));
         }
         if q.cols != n {
-            return Err(Error::SizeMismatch {
-                field: if q.batched { "q[0]".into() } else { "q".into() },
-                expected: n,
-                got: q.cols,
-            });
+            return Err(q_size(&model, q));
         }
         q.check_finite("q")?;
         let batch = q.rows;
@@ -666,7 +708,9 @@ impl Plan {
             .frame_velocity
             .as_ref()
             .map(|s| -> Result<FrameVelPlan> {
-                s.qdot.check_per_config("qdot", n, batch)?;
+                s.qdot
+                    .check_per_config("qdot", n, batch)
+                    .map_err(|e| per_joint(&model, e))?;
                 Ok(FrameVelPlan {
                     frames: frames_or_tips(&model, &s.frames)?,
                     reference: s.reference,
@@ -679,7 +723,9 @@ impl Plan {
             .as_ref()
             .map(|s| -> Result<JacDotPlan> {
                 let jac = jac_plan(&model, &s.frame, &s.point, s.reference, &s.rows)?;
-                s.qdot.check_per_config("qdot", n, batch)?;
+                s.qdot
+                    .check_per_config("qdot", n, batch)
+                    .map_err(|e| per_joint(&model, e))?;
                 Ok(JacDotPlan {
                     jac,
                     qdot: s.qdot.clone(),

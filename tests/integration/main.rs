@@ -26,5 +26,6 @@ mod openapi;
 mod pinocchio;
 mod scale_out;
 mod statics;
+mod teaching;
 mod transports;
 mod velocity_shaping;

@@ -342,7 +342,13 @@ mod tests {
     fn every_error_has_a_code() {
         let cases = [
             (Error::invalid("q", "x"), Code::InvalidArgument),
-            (Error::UnknownRobot { name: "r".into() }, Code::NotFound),
+            (
+                Error::UnknownRobot {
+                    name: "r".into(),
+                    hint: String::new(),
+                },
+                Code::NotFound,
+            ),
             (
                 Error::LimitExceeded {
                     what: "w".into(),
