@@ -408,8 +408,24 @@ mod tests {
                 frames: vec!["a".into(), "tip".into()],
                 poses: (0..64).map(|i| f64::from(i) * 0.25 - 3.0).collect(),
             }),
+            ..Default::default()
         };
         assert_eq!(joined(codec::split_fk(fk.clone())), fk.encode_to_vec());
+        // With joint values outside their limits (fields after the poses): whole.
+        let warned = pb::ForwardKinematicsResponse {
+            out_of_limits: vec![pb::LimitViolation {
+                configuration: 1,
+                joint: "j4".into(),
+                value: -120.0,
+                lower: -3.0,
+                upper: 0.0,
+            }],
+            out_of_limits_total: 1,
+            ..fk.clone()
+        };
+        let split = codec::split_fk(warned.clone());
+        assert!(split.values.is_empty());
+        assert_eq!(joined(split), warned.encode_to_vec());
         for empty in [
             pb::ForwardKinematicsResponse::default(),
             pb::ForwardKinematicsResponse {
@@ -435,6 +451,7 @@ mod tests {
                 columns: vec!["j1".into()],
                 jacobians: vec![1.5, -2.0e-300, f64::MAX],
             }),
+            ..Default::default()
         };
         assert_eq!(joined(codec::split_jacobian(j.clone())), j.encode_to_vec());
         let no_values = pb::JacobianResponse {
@@ -469,6 +486,7 @@ mod tests {
             q: (0..24).map(|i| f64::from(i) / 7.0).collect(),
             batch_size: 3,
             frames: vec!["panda_hand".into()],
+            ..Default::default()
         };
         let bytes = framed(&req);
         for cut in 0..=bytes.len() {
@@ -486,6 +504,7 @@ mod tests {
             q: vec![0.5; 16],
             batch_size: 2,
             frames: vec![],
+            ..Default::default()
         };
         let good = framed(&req);
         let check =

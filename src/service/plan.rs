@@ -636,6 +636,8 @@ pub struct Plan {
     /// frames and the Jacobian's frame hang from comes before that (depth-first
     /// order), so e.g. a gripper's finger joints after the arm's tip are skipped.
     lane_joints: usize,
+    /// q values outside their limits (listed, counted), with `limits: warn`.
+    out_of_limits: (Vec<LimitViolation>, usize),
 }
 
 impl Plan {
@@ -678,6 +680,7 @@ impl Plan {
             return Err(q_size(&model, q));
         }
         q.check_finite("q")?;
+        let out_of_limits = limit_check(&model, q, req.limits)?;
         let batch = q.rows;
         let fk = req
             .fk
@@ -758,6 +761,7 @@ impl Plan {
             jdot,
             layout: RowLayout::default(),
             lane_joints: 0,
+            out_of_limits,
         };
         let frames = plan
             .fk
@@ -1373,7 +1377,80 @@ impl Plan {
             static_torque,
             frame_velocity,
             jacobian_derivative,
+            out_of_limits: self.out_of_limits.0.clone(),
+            out_of_limits_total: self.out_of_limits.1,
         }
+    }
+}
+
+/// The q values of `q` outside their joints' limits under `mode`: none checked
+/// (ignore), listed (the first [`MAX_LIMIT_REPORTS`]) and counted (warn), or the first
+/// one refused, naming `q[b][i]`, the joint and its limits (error).
+fn limit_check(
+    model: &RobotModel,
+    q: &Matrix,
+    mode: LimitsMode,
+) -> Result<(Vec<LimitViolation>, usize)> {
+    let mut found = (Vec::new(), 0);
+    if mode == LimitsMode::Ignore {
+        return Ok(found);
+    }
+    let limited: Vec<(usize, f64, f64)> = model
+        .actuated
+        .iter()
+        .enumerate()
+        .filter(|(_, j)| j.lower.is_finite() || j.upper.is_finite())
+        .map(|(i, j)| (i, j.lower, j.upper))
+        .collect();
+    if limited.is_empty() {
+        return Ok(found);
+    }
+    for b in 0..q.rows {
+        let row = q.row(b);
+        for &(i, lower, upper) in &limited {
+            let v = row[i];
+            if v >= lower - LIMIT_SLACK && v <= upper + LIMIT_SLACK {
+                continue;
+            }
+            let joint = &model.actuated[i].name;
+            if mode == LimitsMode::Error {
+                let field = if q.batched {
+                    format!("q[{b}][{i}]")
+                } else {
+                    format!("q[{i}]")
+                };
+                return Err(Error::invalid(
+                    field,
+                    format!(
+                        "joint `{joint}` = {v} is outside its limits [{lower}, {upper}]{}; \
+                         send `limits: \"warn\"` (or \"ignore\") to compute anyway",
+                        degrees_hint(v, lower, upper)
+                    ),
+                ));
+            }
+            if found.0.len() < MAX_LIMIT_REPORTS {
+                found.0.push(LimitViolation {
+                    configuration: b,
+                    joint: joint.clone(),
+                    value: v,
+                    lower,
+                    upper,
+                });
+            }
+            found.1 += 1;
+        }
+    }
+    Ok(found)
+}
+
+/// `" (q is in radians: v° would be x rad, within them)"` when a value read as degrees
+/// falls within the limits, else `""`.
+fn degrees_hint(v: f64, lower: f64, upper: f64) -> String {
+    let rad = v.to_radians();
+    if v.abs() > std::f64::consts::TAU && (lower..=upper).contains(&rad) {
+        format!(" (q is in radians: {v}° would be {rad:.6} rad, within them)")
+    } else {
+        String::new()
     }
 }
 

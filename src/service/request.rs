@@ -334,6 +334,40 @@ pub struct ComputeRequest {
     pub frame_velocity: Option<FrameVelocitySpec>,
     /// Jacobian time derivative.
     pub jacobian_derivative: Option<JacobianDerivativeSpec>,
+    /// What to do with joint values outside the model's limits.
+    pub limits: LimitsMode,
+}
+
+/// What a request does with q values outside the joints' limits (continuous joints
+/// have none; a value within [`LIMIT_SLACK`] of a limit is within it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LimitsMode {
+    /// Not checked.
+    Ignore,
+    /// Computed, and each joint outside its limits reported in the answer.
+    #[default]
+    Warn,
+    /// Refused (400 / INVALID_ARGUMENT) naming the first such joint.
+    Error,
+}
+
+/// How far (rad or m) beyond a limit a joint value still counts as within it: the
+/// rounding of a limit written in decimal, or of a value computed near it.
+pub const LIMIT_SLACK: f64 = 1e-9;
+
+impl LimitsMode {
+    /// Parses `"ignore"` / `"warn"` / `"error"`; `None` = warn.
+    pub fn parse(name: Option<&str>) -> Result<Self> {
+        match name {
+            None | Some("warn") => Ok(Self::Warn),
+            Some("ignore") => Ok(Self::Ignore),
+            Some("error") => Ok(Self::Error),
+            Some(other) => Err(Error::invalid(
+                "limits",
+                format!("`{other}` is not a limits mode; use \"ignore\", \"warn\" or \"error\""),
+            )),
+        }
+    }
 }
 
 /// `reference` as a transport gave it: absent = [`Reference::Base`].

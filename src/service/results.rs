@@ -181,4 +181,27 @@ pub struct ComputeResponse {
     pub frame_velocity: Option<FrameVelocityOut>,
     /// Jacobian time derivative.
     pub jacobian_derivative: Option<JacobianDerivativeOut>,
+    /// Joint values outside their limits (`limits: warn`), the first
+    /// [`MAX_LIMIT_REPORTS`] in configuration then q order.
+    pub out_of_limits: Vec<LimitViolation>,
+    /// How many (configuration, joint) pairs are outside their limits in all.
+    pub out_of_limits_total: usize,
+}
+
+/// Most joint values outside their limits an answer lists one by one (the total is
+/// counted).
+pub const MAX_LIMIT_REPORTS: usize = 100;
+
+/// A joint value outside the joint's limits.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LimitViolation {
+    /// Configuration index (0 for an unbatched q).
+    pub configuration: usize,
+    /// Joint name.
+    pub joint: String,
+    /// Its value in q (rad or m).
+    pub value: f64,
+    /// The joint's limits.
+    pub lower: f64,
+    pub upper: f64,
 }

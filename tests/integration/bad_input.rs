@@ -617,6 +617,7 @@ fn fk(q: Vec<f64>, batch_size: u32) -> pb::ForwardKinematicsRequest {
         q,
         batch_size,
         frames: vec![],
+        ..Default::default()
     }
 }
 

@@ -154,6 +154,7 @@ async fn fk_planar_2r_matches_closed_form() {
             q,
             batch_size: 3,
             frames: vec!["tip".into(), "link2".into()],
+            ..Default::default()
         })
         .await
         .expect("fk")
@@ -210,6 +211,7 @@ async fn fk_panda_matches_the_core() {
             q: panda_batch(4),
             batch_size: 4,
             frames: vec![],
+            ..Default::default()
         })
         .await
         .expect("fk")
@@ -515,6 +517,7 @@ async fn compute_parts_equal_the_single_rpcs_bit_for_bit() {
             q: q.clone(),
             batch_size: batch as u32,
             frames: vec!["panda_link8".into(), "panda_leftfinger".into()],
+            ..Default::default()
         })
         .await
         .expect("fk")
@@ -528,6 +531,7 @@ async fn compute_parts_equal_the_single_rpcs_bit_for_bit() {
             reference: jac.reference,
             rows: jac.rows,
             point: jac.point,
+            ..Default::default()
         })
         .await
         .expect("jacobian")
@@ -571,6 +575,7 @@ async fn compute_parts_equal_the_single_rpcs_bit_for_bit() {
             payload: torque.payload,
             effort_limits: torque.effort_limits,
             payload_capacity: torque.payload_capacity,
+            ..Default::default()
         })
         .await
         .expect("torque")
@@ -628,6 +633,7 @@ async fn bulk_rpcs_on_multi_frame_requests_equal_compute() {
         q: q.clone(),
         batch_size: batch as u32,
         frames,
+        ..Default::default()
     });
     req.set_timeout(Duration::from_secs(60));
     req.metadata_mut()
@@ -646,6 +652,7 @@ async fn bulk_rpcs_on_multi_frame_requests_equal_compute() {
         reference: jac.reference,
         rows: jac.rows,
         point: jac.point,
+        ..Default::default()
     });
     req.set_timeout(Duration::from_secs(60));
     let j = kin.jacobian(req).await.expect("jacobian").into_inner();
@@ -1265,6 +1272,7 @@ async fn bad_inputs_get_the_right_code_and_name_the_field() {
         q,
         batch_size,
         frames: vec![],
+        ..Default::default()
     };
 
     // NaN in q: batched index [config][joint], unbatched [joint].
@@ -1523,6 +1531,7 @@ async fn batch_over_the_limit_is_out_of_range() {
             q: vec![0.1; 20],
             batch_size: 10,
             frames: vec![],
+            ..Default::default()
         })
         .await
         .expect("10 is within the limit")
@@ -1534,6 +1543,7 @@ async fn batch_over_the_limit_is_out_of_range() {
             q: vec![0.1; 22],
             batch_size: 11,
             frames: vec![],
+            ..Default::default()
         })
         .await,
         Code::OutOfRange,
@@ -1559,6 +1569,7 @@ async fn messages_over_the_size_limit_are_refused() {
             q: vec![0.1; 400],
             batch_size: 200,
             frames: vec![],
+            ..Default::default()
         })
         .await,
         Code::OutOfRange,

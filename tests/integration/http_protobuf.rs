@@ -64,6 +64,7 @@ async fn protobuf_fk_agrees_with_json_bit_for_bit() {
         q: q.clone(),
         batch_size: b as u32,
         frames: vec!["panda_link8".into(), "panda_hand".into()],
+        ..Default::default()
     };
     let (status, ct, body) = post_proto(&base, "/v1/robots/panda/fk", req.encode_to_vec()).await;
     assert_eq!(status, 200);

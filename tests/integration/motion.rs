@@ -121,6 +121,7 @@ async fn http_and_grpc_give_the_same_bits_alone_in_compute_and_on_the_stream() {
                 reference: fv_opts.reference,
                 qdot: fv_opts.qdot.clone(),
                 qdot_rows: 5,
+                ..Default::default()
             })
             .await
             .expect("grpc frame_velocity")
@@ -142,6 +143,7 @@ async fn http_and_grpc_give_the_same_bits_alone_in_compute_and_on_the_stream() {
                 point: jd_opts.point.clone(),
                 qdot: jd_opts.qdot.clone(),
                 qdot_rows: 5,
+                ..Default::default()
             })
             .await
             .expect("grpc jacobian_derivative")

@@ -442,6 +442,40 @@ fn concrete(path: &str, robot: &str) -> String {
 /// Valid requests of every operation with a body: (robot, body). Together they must
 /// use every documented property (at every level) and no other.
 fn examples(op: &str) -> Vec<(&'static str, Value)> {
+    let mut out = examples_of(op);
+    // Every operation over q: the first 2R example with q outside the limits (±π),
+    // warned about (default and explicit) and ignored.
+    let over_q = [
+        "fk",
+        "jacobian",
+        "inverse_velocity",
+        "singularity",
+        "static_torque",
+        "frame_velocity",
+        "jacobian_derivative",
+        "compute",
+    ];
+    if over_q.contains(&op)
+        && let Some((robot, body)) = out.iter().find(|(r, _)| *r == "planar_2r").cloned()
+    {
+        let rows = |b: &Value| b["q"].as_array().is_some_and(|q| q[0].is_array());
+        let q = if rows(&body) {
+            json!([[4.0, 0.5], [0.1, -3.5]])
+        } else {
+            json!([4.0, 0.5])
+        };
+        for limits in ["warn", "ignore"] {
+            let mut b = body.clone();
+            b["q"] = q.clone();
+            b["limits"] = json!(limits);
+            // q̇ and the like keep their shapes; batched parts stay batched.
+            out.push((robot, b));
+        }
+    }
+    out
+}
+
+fn examples_of(op: &str) -> Vec<(&'static str, Value)> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("robots");
     let urdf = std::fs::read_to_string(dir.join("planar_2r.urdf")).expect("urdf");
     let dh_text = std::fs::read_to_string(dir.join("planar_2r.dh.json")).expect("dh");

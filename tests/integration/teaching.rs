@@ -115,3 +115,158 @@ async fn unknown_names_get_the_nearest_ones_and_where_the_list_is() {
     );
     s.stop().await;
 }
+
+/// Degrees sent as radians: q far outside a joint's limits is flagged in the answer by
+/// default (`limits: warn`), refused with `error` (the degrees read as radians said),
+/// not checked with `ignore`; the same on HTTP/JSON, gRPC (the bulk FK route too),
+/// `compute` and the Stream.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn joint_values_outside_their_limits_are_flagged_refused_or_ignored() {
+    let mut s = Servers::start().await;
+    // panda_joint4 ∈ [−3.0718, −0.0698]: −120 (degrees) is far outside; the second
+    // configuration is within every limit.
+    let q = json!([
+        [0.0, 0.0, 0.0, -120.0, 0.0, 1.5, 0.0, 0.02],
+        [0.0, 0.0, 0.0, -1.5, 0.0, 1.5, 0.0, 0.02]
+    ]);
+    let flat: Vec<f64> = crate::common::servers::nums(&q);
+    for op in ["fk", "jacobian", "singularity"] {
+        let body = if op == "fk" {
+            json!({"q": q})
+        } else {
+            json!({"q": q, "frame": "panda_hand_tcp"})
+        };
+        let a = s.ok("panda", op, &body).await;
+        assert_eq!(a["out_of_limits_total"], 1, "{op}: {a}");
+        let v = &a["out_of_limits"][0];
+        assert_eq!(
+            (v["configuration"].as_u64(), v["joint"].as_str()),
+            (Some(0), Some("panda_joint4")),
+            "{op}"
+        );
+        assert_eq!(v["value"], -120.0);
+        assert!(
+            (v["lower"].as_f64().unwrap_or(0.0) + 3.0718).abs() < 1e-3,
+            "{v}"
+        );
+    }
+    // gRPC, the bulk FK route and Jacobian: the same report.
+    let fk = s
+        .grpc
+        .forward_kinematics(pb::ForwardKinematicsRequest {
+            robot: "panda".into(),
+            q: flat.clone(),
+            batch_size: 2,
+            ..Default::default()
+        })
+        .await
+        .expect("fk")
+        .into_inner();
+    assert_eq!(fk.out_of_limits_total, 1);
+    assert_eq!(fk.out_of_limits[0].joint, "panda_joint4");
+    assert_eq!(fk.fk.expect("fk").poses.len(), 2 * 3 * 16);
+    let c = s
+        .grpc
+        .compute(pb::ComputeRequest {
+            robot: "panda".into(),
+            q: flat.clone(),
+            batch_size: 2,
+            jacobian: Some(pb::JacobianOptions {
+                frame: "panda_hand_tcp".into(),
+                ..Default::default()
+            }),
+            ..Default::default()
+        })
+        .await
+        .expect("compute")
+        .into_inner();
+    assert_eq!((c.out_of_limits_total, c.out_of_limits.len()), (1, 1));
+    let msgs = vec![pb::StreamRequest {
+        settings: Some(pb::StreamSettings {
+            robot: "panda".into(),
+            fk: Some(pb::FkOptions::default()),
+            ..Default::default()
+        }),
+        q: flat.clone(),
+        batch_size: 2,
+        sequence: 1,
+        ..Default::default()
+    }];
+    let mut answers = s
+        .grpc
+        .stream(tokio_stream::iter(msgs))
+        .await
+        .expect("stream")
+        .into_inner();
+    let a = answers.message().await.expect("answer").expect("one");
+    assert_eq!(a.result.expect("result").out_of_limits_total, 1);
+    // error: refused, naming q[0][3], the joint, its limits, and the degrees.
+    let (st, msg) = refused(&s, "panda", "fk", json!({"q": q, "limits": "error"})).await;
+    assert_eq!(st, 400);
+    assert!(
+        msg.starts_with(
+            "invalid argument `q[0][3]`: joint `panda_joint4` = -120 is outside its limits ["
+        ),
+        "{msg}"
+    );
+    assert!(
+        msg.contains("(q is in radians: -120° would be -2.094395 rad, within them)"),
+        "{msg}"
+    );
+    let e = s
+        .grpc
+        .forward_kinematics(pb::ForwardKinematicsRequest {
+            robot: "panda".into(),
+            q: flat[..8].to_vec(),
+            limits: pb::LimitsMode::Error as i32,
+            ..Default::default()
+        })
+        .await
+        .expect_err("refused");
+    assert_eq!(e.code(), Code::InvalidArgument);
+    assert!(
+        e.message().starts_with("invalid argument `q[3]`"),
+        "{}",
+        e.message()
+    );
+    // ignore: nothing said; within the limits: nothing said either.
+    let a = s
+        .ok("panda", "fk", &json!({"q": q, "limits": "ignore"}))
+        .await;
+    assert!(
+        a.get("out_of_limits").is_none() && a.get("out_of_limits_total").is_none(),
+        "{a}"
+    );
+    let a = s
+        .ok("panda", "fk", &json!({"q": q[1], "limits": "error"}))
+        .await;
+    assert!(a.get("out_of_limits").is_none(), "{a}");
+    // A large batch: the first 100 listed, all counted.
+    let many: Vec<Vec<f64>> = (0..150)
+        .map(|_| vec![0.0, 0.0, 0.0, -120.0, 0.0, 9.0, 0.0, 0.02])
+        .collect();
+    let a = s.ok("panda", "fk", &json!({"q": many})).await;
+    assert_eq!(a["out_of_limits_total"], 300);
+    assert_eq!(a["out_of_limits"].as_array().map(Vec::len), Some(100));
+    assert_eq!(a["out_of_limits"][99]["configuration"], 49);
+    // A mode that is not one.
+    let (st, msg) = refused(&s, "panda", "fk", json!({"q": q, "limits": "sometimes"})).await;
+    assert_eq!(st, 400);
+    assert!(msg.contains("`sometimes` is not a limits mode"), "{msg}");
+    let e = s
+        .grpc
+        .forward_kinematics(pb::ForwardKinematicsRequest {
+            robot: "panda".into(),
+            q: flat[..8].to_vec(),
+            limits: 9,
+            ..Default::default()
+        })
+        .await
+        .expect_err("refused");
+    assert!(
+        e.message().contains("9 is not a LimitsMode"),
+        "{}",
+        e.message()
+    );
+    s.stop().await;
+}

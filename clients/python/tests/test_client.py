@@ -157,6 +157,24 @@ def test_a_single_configuration_is_answered_unbatched(client: Client) -> None:
     assert d.jacobian_derivatives.shape == (2, 2) and d.drift.shape == (2,)
 
 
+def test_joint_values_outside_their_limits_are_reported_refused_or_ignored(client: Client) -> None:
+    # panda_joint4 in [-3.07, -0.07]: -120 (degrees sent as radians) is far outside.
+    q = np.array([[0.0, 0.0, 0.0, -120.0, 0.0, 1.5, 0.0, 0.02], [0.0, 0.0, 0.0, -1.5, 0.0, 1.5, 0.0, 0.02]])
+    r = client.fk("panda", q)
+    assert r.out_of_limits_total == 1
+    (v,) = r.out_of_limits
+    assert (v.configuration, v.joint, v.value) == (0, "panda_joint4", -120.0)
+    assert v.lower == pytest.approx(-3.0718, abs=1e-4) and v.upper == pytest.approx(-0.0698, abs=1e-4)
+    c = client.compute("panda", q, jacobian={"frame": "panda_hand_tcp"})
+    assert c.out_of_limits_total == 1 and c.out_of_limits[0].joint == "panda_joint4"
+    assert client.jacobian("panda", q[1], frame="panda_hand_tcp").out_of_limits == []
+    assert client.fk("panda", q, limits="ignore").out_of_limits_total == 0
+    with pytest.raises(kinserve.InvalidArgument, match=r"q\[0\]\[3\].*-120° would be -2.094395 rad"):
+        client.fk("panda", q, limits="error")
+    with pytest.raises(kinserve.InvalidArgument, match="limits"):
+        client.singularity("panda", q, frame="panda_hand_tcp", limits="sometimes")
+
+
 def test_jacobian_and_determinant_match_the_2r_closed_form(client: Client) -> None:
     q = q2r()
     q1, q2 = q[:, 0], q[:, 1]
@@ -895,7 +913,9 @@ def test_http_and_grpc_agree_bit_for_bit(
 def test_unknown_robot_and_frame_are_not_found(client: Client) -> None:
     with pytest.raises(kinserve.NotFound) as e:
         client.fk("no_such_robot", [0.0, 0.0])
-    assert e.value.message == "unknown robot `no_such_robot`"
+    assert e.value.message == "unknown robot `no_such_robot` (the cached robots: GET /v1/robots, gRPC Robots.List)"
+    with pytest.raises(kinserve.NotFound, match="did you mean `planar_2r`"):
+        client.fk("planar_2R", [0.0, 0.0])
     with pytest.raises(kinserve.NotFound) as e:
         client.jacobian("planar_2r", [0.0, 0.0], frame="nowhere")
     assert "nowhere" in e.value.message

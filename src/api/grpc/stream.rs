@@ -129,6 +129,7 @@ pub(super) async fn stream_one(
         static_torque: s.static_torque.clone(),
         frame_velocity: s.frame_velocity.clone(),
         jacobian_derivative: s.jacobian_derivative.clone(),
+        limits: s.limits,
     };
     let no_part = |field: &str, part: &str| {
         Error::invalid(

@@ -81,11 +81,46 @@ impl AnswerWriter<'_> {
         self.field(key, &PerConfig(v, self.r.batched))
     }
 
+    /// The answer's own fields, at its top level (`robot` given): the robot, and the
+    /// joint values outside their limits when there are any.
     fn robot(&mut self, robot: Option<&str>) -> Result<(), WriteError> {
         match robot {
-            Some(r) => self.field("robot", r),
+            Some(r) => {
+                self.field("robot", r)?;
+                self.out_of_limits()
+            }
             None => Ok(()),
         }
+    }
+
+    /// `out_of_limits` (objects: configuration, joint, value, lower, upper) and
+    /// `out_of_limits_total`, when q has values outside their limits (`limits: warn`).
+    fn out_of_limits(&mut self) -> Result<(), WriteError> {
+        #[derive(Serialize)]
+        struct Violation<'a> {
+            configuration: usize,
+            joint: &'a str,
+            value: f64,
+            lower: f64,
+            upper: f64,
+        }
+        if self.r.out_of_limits_total == 0 {
+            return Ok(());
+        }
+        let list: Vec<Violation<'_>> = self
+            .r
+            .out_of_limits
+            .iter()
+            .map(|v| Violation {
+                configuration: v.configuration,
+                joint: &v.joint,
+                value: v.value,
+                lower: v.lower,
+                upper: v.upper,
+            })
+            .collect();
+        self.field("out_of_limits", &list)?;
+        self.field("out_of_limits_total", &self.r.out_of_limits_total)
     }
 
     fn fk(&mut self, fk: &FkOut, robot: Option<&str>) -> Result<(), WriteError> {
@@ -265,6 +300,7 @@ pub(super) fn write_answer(r: &ComputeResponse, key: Option<Op>) -> Result<Vec<u
         None => {
             a.w.begin_object();
             a.field("robot", &r.robot)?;
+            a.out_of_limits()?;
             if let Some(fk) = &r.fk {
                 a.w.key(Op::Fk.name());
                 a.fk(fk, None)?;

@@ -76,6 +76,10 @@ macro_rules! operation_body {
             /// Joint configurations, B×n, or one n-vector (then the answer is unbatched);
             /// n and the joint order are those of `GET /v1/robots/{robot}` → `joints`.
             pub(super) q: NumArray,
+            /// Joint values outside their limits: `warn` (default; listed in
+            /// `out_of_limits`), `ignore` or `error` (400).
+            #[schema(value_type = Option<super::openapi::LimitsName>)]
+            pub(super) limits: Option<String>,
             $( $(#[$field_meta])* pub(super) $field: $ty, )*
         }
 
@@ -96,10 +100,12 @@ macro_rules! operation_body {
         impl SingleOpBody for $body {
             const OP: Op = $op;
             fn into_request(self) -> Result<ComputeRequest, Error> {
+                let limits = LimitsMode::parse(self.limits.as_deref())?;
                 let (q, part) = self.split();
                 Ok(ComputeRequest {
                     q: Some(q.0),
                     $slot: Some(part.try_into()?),
+                    limits,
                     ..Default::default()
                 })
             }
@@ -505,6 +511,10 @@ operation_body! {
 pub(super) struct ComputeBody {
     /// Joint configurations, B×n, or one n-vector (then the answer is unbatched).
     pub(super) q: NumArray,
+    /// Joint values outside their limits: `warn` (default; listed in
+    /// `out_of_limits`), `ignore` or `error` (400).
+    #[schema(value_type = Option<super::openapi::LimitsName>)]
+    pub(super) limits: Option<String>,
     /// Poses (as `POST …/fk` without `q`).
     pub(super) fk: Option<FkPart>,
     /// Jacobian (as `POST …/jacobian` without `q`).

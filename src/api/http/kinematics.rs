@@ -212,6 +212,7 @@ pub(super) async fn compute(
             static_torque: b.static_torque.map(TryInto::try_into).transpose()?,
             frame_velocity: b.frame_velocity.map(TryInto::try_into).transpose()?,
             jacobian_derivative: b.jacobian_derivative.map(TryInto::try_into).transpose()?,
+            limits: LimitsMode::parse(b.limits.as_deref())?,
         };
         run(&st, &robot, req, None).await
     })

@@ -27,9 +27,9 @@ use crate::registry::{ModelEntry, UploadOutcome};
 use crate::service::{
     CapacitySpec, ComputeRequest, ComputeResponse, FkOut, FkSpec, FrameVelocityOut,
     FrameVelocitySpec, GravitySpec, JacobianDerivativeOut, JacobianDerivativeSpec, JacobianOut,
-    JacobianSpec, JointLimitsSpec, NullspaceObjective, Op, PayloadSpec, PointSpec, Service,
-    SingularityOut, SingularitySpec, TorqueOut, TorqueSpec, VelocityOut, VelocitySpec, frames_from,
-    record_request, reference_field, reference_from, rows_from,
+    JacobianSpec, JointLimitsSpec, LimitsMode, NullspaceObjective, Op, PayloadSpec, PointSpec,
+    Service, SingularityOut, SingularitySpec, TorqueOut, TorqueSpec, VelocityOut, VelocitySpec,
+    frames_from, record_request, reference_field, reference_from, rows_from,
 };
 use answer::*;
 use bodies::*;

@@ -470,6 +470,21 @@ pub enum ReferenceName {
     frame,
 }
 
+/// What to do with joint values outside their limits: `warn` (default: computed, and
+/// each one listed in `out_of_limits`), `ignore` (not checked) or `error` (400 naming
+/// the first one).
+#[derive(Serialize, ToSchema)]
+#[allow(non_camel_case_types)]
+#[schema(as = LimitsMode)]
+pub enum LimitsName {
+    /// Compute, and list the joints outside their limits.
+    warn,
+    /// Do not check.
+    ignore,
+    /// Refuse the request.
+    error,
+}
+
 // ---------- response schemas (documentation only) ----------
 
 named_schema!(
@@ -914,9 +929,38 @@ macro_rules! single_response {
             /// The robot's cache name.
             pub robot: String,
             #[serde(flatten)]
+            pub limits: OutOfLimits,
+            #[serde(flatten)]
             pub result: $part,
         }
     };
+}
+
+/// A joint value of q outside the joint's limits.
+#[derive(Serialize, ToSchema)]
+pub struct LimitViolation {
+    /// Configuration index (0 for an unbatched q).
+    pub configuration: usize,
+    /// The joint.
+    pub joint: String,
+    /// Its value in q (rad or m).
+    pub value: f64,
+    /// The joint's lower limit (`null`: none).
+    pub lower: Option<f64>,
+    /// The joint's upper limit (`null`: none).
+    pub upper: Option<f64>,
+}
+
+/// The joint values of q outside their limits (`limits: warn`, the default): present
+/// only when there are some.
+#[derive(Serialize, ToSchema)]
+pub struct OutOfLimits {
+    /// The first 100, in configuration then q order.
+    #[schema(nullable = false)]
+    pub out_of_limits: Option<Vec<LimitViolation>>,
+    /// How many (configuration, joint) pairs are outside their limits in all.
+    #[schema(nullable = false)]
+    pub out_of_limits_total: Option<usize>,
 }
 
 single_response!(
@@ -1051,6 +1095,8 @@ pub struct IkResult {
 pub struct ComputeResult {
     /// The robot's cache name.
     pub robot: String,
+    #[serde(flatten)]
+    pub limits: OutOfLimits,
     /// Present when requested.
     #[schema(nullable = false)]
     pub fk: Option<FkResult>,

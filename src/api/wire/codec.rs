@@ -281,16 +281,31 @@ impl SplitAnswer {
     }
 }
 
-/// [`SplitAnswer`] of a `ForwardKinematicsResponse`.
+/// [`SplitAnswer`] of a `ForwardKinematicsResponse`. An answer that reports joint
+/// values outside their limits (fields 7 and 8, after the poses) is encoded whole, as
+/// prost does, with no split values.
 pub fn split_fk(r: pb::ForwardKinematicsResponse) -> SplitAnswer {
+    if !r.out_of_limits.is_empty() || r.out_of_limits_total != 0 {
+        return SplitAnswer {
+            head: r.encode_to_vec(),
+            values: Vec::new(),
+        };
+    }
     let mut head = Vec::with_capacity(256);
     fk_head(&r, &mut head);
     let values = r.fk.map(|f| f.poses).unwrap_or_default();
     SplitAnswer { head, values }
 }
 
-/// [`SplitAnswer`] of a `JacobianResponse`.
+/// [`SplitAnswer`] of a `JacobianResponse` (whole when it reports joint values
+/// outside their limits, as [`split_fk`]).
 pub fn split_jacobian(r: pb::JacobianResponse) -> SplitAnswer {
+    if !r.out_of_limits.is_empty() || r.out_of_limits_total != 0 {
+        return SplitAnswer {
+            head: r.encode_to_vec(),
+            values: Vec::new(),
+        };
+    }
     let mut head = Vec::with_capacity(512);
     jacobian_head(&r, &mut head);
     let values = r.jacobian.map(|j| j.jacobians).unwrap_or_default();
@@ -451,6 +466,7 @@ mod tests {
                 frames: frames.iter().map(|f| f.to_string()).collect(),
                 poses,
             }),
+            ..Default::default()
         }
     }
 
@@ -490,6 +506,7 @@ mod tests {
                 columns: (0..7).map(|i| format!("j{i}")).collect(),
                 jacobians: values,
             }),
+            ..Default::default()
         };
         same_as_prost(&jac(1, "tip", many[..42 * 3].to_vec()));
         same_as_prost(&jac(2, "tip", many[..42].to_vec()));
@@ -548,6 +565,7 @@ mod tests {
             q: q.clone(),
             batch_size: 1000,
             frames: vec!["panda_link8".into()],
+            ..Default::default()
         };
         let bytes = fk.encode_to_vec();
         assert!(pb::ForwardKinematicsRequest::default().bulk_q().is_some());

@@ -12,8 +12,8 @@ use crate::model::{JointType, ModelFormat};
 use crate::registry::ModelEntry;
 use crate::service::{
     CapacitySpec, ComputeRequest, ComputeResponse, FkSpec, FrameVelocitySpec, GravitySpec,
-    IkRequest, IkResponse, JacobianDerivativeSpec, JacobianSpec, JointLimitsSpec, Matrix,
-    NullspaceObjective, Op, PayloadSpec, PointSpec, PoseFormat, Service, SingularitySpec,
+    IkRequest, IkResponse, JacobianDerivativeSpec, JacobianSpec, JointLimitsSpec, LimitsMode,
+    Matrix, NullspaceObjective, Op, PayloadSpec, PointSpec, PoseFormat, Service, SingularitySpec,
     TorqueSpec, VelocitySpec, frames_from, rows_from,
 };
 
@@ -92,6 +92,7 @@ macro_rules! single_op {
             fn into_request(self) -> Result<(String, ComputeRequest), Error> {
                 let parts = Parts {
                     $slot: Some(pb::$opts { $($field: self.$field),* }),
+                    limits: self.limits,
                     ..Parts::default()
                 };
                 Ok((self.robot, compute_request(self.q, self.batch_size, parts)?))
@@ -104,6 +105,8 @@ macro_rules! single_op {
                     batched: out.batched,
                     dof: out.dof,
                     $slot: out.$slot,
+                    out_of_limits: out.out_of_limits,
+                    out_of_limits_total: out.out_of_limits_total,
                 }
             }
         }
@@ -159,6 +162,7 @@ pub async fn compute_message(
         static_torque: r.static_torque,
         frame_velocity: r.frame_velocity,
         jacobian_derivative: r.jacobian_derivative,
+        limits: r.limits,
     };
     let creq = compute_request(r.q, r.batch_size, parts)?;
     Ok(compute_response(
@@ -538,6 +542,37 @@ pub(crate) struct Parts {
     pub(crate) static_torque: Option<pb::StaticTorqueOptions>,
     pub(crate) frame_velocity: Option<pb::FrameVelocityOptions>,
     pub(crate) jacobian_derivative: Option<pb::JacobianDerivativeOptions>,
+    /// The request's `LimitsMode` (0 = unspecified = warn).
+    pub(crate) limits: i32,
+}
+
+/// A proto `LimitsMode`.
+fn limits_mode(v: i32) -> Result<LimitsMode, Error> {
+    match pb::LimitsMode::try_from(v) {
+        Ok(pb::LimitsMode::Unspecified | pb::LimitsMode::Warn) => Ok(LimitsMode::Warn),
+        Ok(pb::LimitsMode::Ignore) => Ok(LimitsMode::Ignore),
+        Ok(pb::LimitsMode::Error) => Ok(LimitsMode::Error),
+        Err(_) => Err(Error::invalid(
+            "limits",
+            format!(
+                "{v} is not a LimitsMode (LIMITS_MODE_WARN = 1, LIMITS_MODE_IGNORE = 2, \
+                 LIMITS_MODE_ERROR = 3)"
+            ),
+        )),
+    }
+}
+
+/// The proto form of the joint values outside their limits.
+fn limit_violations(v: Vec<crate::service::LimitViolation>) -> Vec<pb::LimitViolation> {
+    v.into_iter()
+        .map(|v| pb::LimitViolation {
+            configuration: u32_of(v.configuration),
+            joint: v.joint,
+            value: v.value,
+            lower: v.lower,
+            upper: v.upper,
+        })
+        .collect()
 }
 
 pub(crate) fn compute_request(
@@ -557,6 +592,7 @@ pub(crate) fn compute_request(
             .jacobian_derivative
             .map(jacobian_derivative_spec)
             .transpose()?,
+        limits: limits_mode(parts.limits)?,
     })
 }
 
@@ -702,6 +738,8 @@ pub(crate) fn compute_response(r: ComputeResponse) -> pb::ComputeResponse {
             jacobian_derivatives: d.jacobian_derivatives,
             drift: d.drift,
         }),
+        out_of_limits: limit_violations(r.out_of_limits),
+        out_of_limits_total: r.out_of_limits_total as u64,
     }
 }
 

@@ -130,6 +130,7 @@ fn request(w: &Workload, q: Vec<f64>, batch_size: u32) -> Result<GrpcCall, Strin
                 q,
                 batch_size,
                 frames: fk_frames,
+                ..Default::default()
             };
             GrpcCall::Fk(grpc_bulk::frame_message(&request).ok_or_else(|| {
                 format!(
@@ -377,6 +378,7 @@ pub(crate) async fn fk_poses(
             q,
             batch_size: batch,
             frames: vec![frame.into()],
+            ..Default::default()
         })
         .await
         .map_err(|s| format!("the targets' FK: {:?}: {}", s.code(), s.message()))?
@@ -444,6 +446,7 @@ mod tests {
                 q: vec![1.0, 2.0],
                 batch_size: 2,
                 frames: vec!["hand".into()],
+                ..Default::default()
             }
         );
         let calls = calls_of(Op::InverseVelocity, &batches);

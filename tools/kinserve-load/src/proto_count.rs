@@ -99,6 +99,7 @@ mod tests {
                 frames: vec!["a".into(), "b".into()],
                 poses: (0..96).map(f64::from).collect(),
             }),
+            ..Default::default()
         };
         let framed = grpc_bulk::frame_message(&answer).expect("small");
         for cut in 0..=framed.len() {

@@ -357,18 +357,22 @@ class ClientBase(abc.ABC):
     # ---------------------------------------------------------------- kinematics
 
     @abc.abstractmethod
-    def _call(self, op: str, robot: str, q: npt.NDArray[np.float64], batched: bool, spec: Spec) -> Any: ...
+    def _call(
+        self, op: str, robot: str, q: npt.NDArray[np.float64], batched: bool, spec: Spec, limits: Optional[str]
+    ) -> Any: ...
 
     @abc.abstractmethod
     def _compute(
-        self, robot: str, q: npt.NDArray[np.float64], batched: bool, specs: Dict[str, Spec]
+        self, robot: str, q: npt.NDArray[np.float64], batched: bool, specs: Dict[str, Spec], limits: Optional[str]
     ) -> ComputeResult: ...
 
-    def fk(self, robot: str, q: ArrayLike, *, frames: Optional[Sequence[str]] = None) -> FkResult:
+    def fk(
+        self, robot: str, q: ArrayLike, *, frames: Optional[Sequence[str]] = None, limits: Optional[str] = None
+    ) -> FkResult:
         """Poses ``T_base_frame`` of ``frames`` (default: every tip): (B, K, 4, 4), or
         (K, 4, 4) for a 1-D q."""
         qa, b = as_q(q)
-        r: FkResult = self._call("fk", robot, qa, b, {"frames": as_names(frames)})
+        r: FkResult = self._call("fk", robot, qa, b, {"frames": as_names(frames)}, limits)
         return r
 
     def jacobian(
@@ -380,12 +384,13 @@ class ClientBase(abc.ABC):
         reference: Optional[str] = None,
         rows: Optional[Sequence[str]] = None,
         point: Optional[ArrayLike] = None,
+        limits: Optional[str] = None,
     ) -> JacobianResult:
         """Geometric Jacobian of ``frame`` (default: the single tip), rows ``[w; v]`` in
         ``reference`` ("base" or "frame") axes: (B, m, n), or (m, n) for a 1-D q."""
         qa, b = as_q(q)
         spec = {"frame": frame, "reference": reference, "rows": as_names(rows), "point": as_vector("point", point)}
-        r: JacobianResult = self._call("jacobian", robot, qa, b, spec)
+        r: JacobianResult = self._call("jacobian", robot, qa, b, spec, limits)
         return r
 
     def inverse_velocity(
@@ -407,6 +412,7 @@ class ClientBase(abc.ABC):
         velocity_limits: Optional[VelocityLimits] = None,
         nullspace_objective: Optional[str] = None,
         nullspace_gain: Optional[float] = None,
+        limits: Optional[str] = None,
     ) -> InverseVelocityResult:
         """Joint velocities q̇ = J⁺ξ (damped least squares when ``damping`` > 0), plus
         ``nullspace`` projected through (I − J⁺J). ``twist``: (m,) for every
@@ -444,7 +450,7 @@ class ClientBase(abc.ABC):
             "nullspace_objective": objective_value(nullspace_objective),
             "nullspace_gain": nullspace_gain,
         }
-        r: InverseVelocityResult = self._call("inverse_velocity", robot, qa, b, spec)
+        r: InverseVelocityResult = self._call("inverse_velocity", robot, qa, b, spec, limits)
         return r
 
     def singularity(
@@ -458,6 +464,7 @@ class ClientBase(abc.ABC):
         threshold: Optional[float] = None,
         gradient: bool = False,
         ellipsoids: bool = False,
+        limits: Optional[str] = None,
     ) -> SingularityResult:
         """Singular values, manipulability, condition number, det(J) when square, and
         the lost and null directions of the (reduced) Jacobian.
@@ -477,7 +484,7 @@ class ClientBase(abc.ABC):
             "gradient": flag_value(gradient),
             "ellipsoids": flag_value(ellipsoids),
         }
-        r: SingularityResult = self._call("singularity", robot, qa, b, spec)
+        r: SingularityResult = self._call("singularity", robot, qa, b, spec, limits)
         return r
 
     def static_torque(
@@ -492,6 +499,7 @@ class ClientBase(abc.ABC):
         payload: Optional[Payload] = None,
         effort_limits: Optional[Any] = None,
         payload_capacity: Optional[PayloadCapacity] = None,
+        limits: Optional[str] = None,
     ) -> StaticTorqueResult:
         """τ = Jᵀw for ``wrench`` = [n; f] (6 values, or (B, 6)) at ``frame``, plus the
         gravity torque (default: on without a wrench or with a payload / capacity, off
@@ -510,7 +518,7 @@ class ClientBase(abc.ABC):
             "effort_limits": effort_limits_value(effort_limits),
             "payload_capacity": capacity_value(payload_capacity),
         }
-        r: StaticTorqueResult = self._call("static_torque", robot, qa, b, spec)
+        r: StaticTorqueResult = self._call("static_torque", robot, qa, b, spec, limits)
         return r
 
     def frame_velocity(
@@ -521,6 +529,7 @@ class ClientBase(abc.ABC):
         *,
         frames: Optional[Sequence[str]] = None,
         reference: Optional[str] = None,
+        limits: Optional[str] = None,
     ) -> FrameVelocityResult:
         """Twists [ω; v] (rad/s, m/s) of ``frames`` (default: every tip) at joint
         velocities ``qdot``, v the velocity of each frame's origin, in ``reference``
@@ -528,7 +537,7 @@ class ClientBase(abc.ABC):
         every configuration or (B, n)."""
         qa, b = as_q(q)
         spec = {"qdot": as_rows("qdot", qdot), "frames": as_names(frames), "reference": reference}
-        r: FrameVelocityResult = self._call("frame_velocity", robot, qa, b, spec)
+        r: FrameVelocityResult = self._call("frame_velocity", robot, qa, b, spec, limits)
         return r
 
     def jacobian_derivative(
@@ -541,6 +550,7 @@ class ClientBase(abc.ABC):
         reference: Optional[str] = None,
         rows: Optional[Sequence[str]] = None,
         point: Optional[ArrayLike] = None,
+        limits: Optional[str] = None,
     ) -> JacobianDerivativeResult:
         """J̇, the time derivative at (q, ``qdot``) of the Jacobian that :meth:`jacobian`
         answers for the same ``frame``, ``reference``, ``rows`` and ``point``: (B, m, n),
@@ -554,7 +564,7 @@ class ClientBase(abc.ABC):
             "rows": as_names(rows),
             "point": as_vector("point", point),
         }
-        r: JacobianDerivativeResult = self._call("jacobian_derivative", robot, qa, b, spec)
+        r: JacobianDerivativeResult = self._call("jacobian_derivative", robot, qa, b, spec, limits)
         return r
 
     @abc.abstractmethod
@@ -617,6 +627,7 @@ class ClientBase(abc.ABC):
         static_torque: Optional[StaticTorqueOptions] = None,
         frame_velocity: Optional[FrameVelocityOptions] = None,
         jacobian_derivative: Optional[JacobianDerivativeOptions] = None,
+        limits: Optional[str] = None,
     ) -> ComputeResult:
         """Several outputs over the same q, one FK pass per configuration; each part
         (a dict of the single method's options, ``{}`` for the defaults) equals the
@@ -634,7 +645,7 @@ class ClientBase(abc.ABC):
         specs = {op: SPEC_OF[op](opts) for op, opts in parts.items() if opts is not None}
         if not specs:
             raise client_error("compute: ask for at least one part")
-        return self._compute(robot, qa, b, specs)
+        return self._compute(robot, qa, b, specs, limits)
 
     # ---------------------------------------------------------------- lifetime
 

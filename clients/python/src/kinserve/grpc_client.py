@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 import grpc as _grpc
@@ -21,6 +22,7 @@ from .types import (
     JacobianDerivativeResult,
     JacobianResult,
     Joint,
+    LimitViolation,
     Robot,
     SingularityResult,
     StaticTorqueResult,
@@ -55,6 +57,30 @@ _SELECT = {
     "manipulability": pb.IK_SELECT_MANIPULABILITY,
     "limit_margin": pb.IK_SELECT_LIMIT_MARGIN,
 }
+
+
+_LIMITS = {"warn": pb.LIMITS_MODE_WARN, "ignore": pb.LIMITS_MODE_IGNORE, "error": pb.LIMITS_MODE_ERROR}
+
+
+def _limits(name: Optional[str]) -> Any:
+    if name is None:
+        return pb.LIMITS_MODE_UNSPECIFIED
+    if name not in _LIMITS:
+        raise client_error(f"limits: `{name}` is not a limits mode (expected `warn`, `ignore` or `error`)")
+    return _LIMITS[name]
+
+
+def _limit_report(r: Any) -> Dict[str, Any]:
+    """The response's joint values outside their limits, as result fields."""
+    return {
+        "out_of_limits": [
+            LimitViolation(
+                configuration=int(v.configuration), joint=v.joint, value=v.value, lower=v.lower, upper=v.upper
+            )
+            for v in r.out_of_limits
+        ],
+        "out_of_limits_total": int(r.out_of_limits_total),
+    }
 
 
 def _reference(name: Optional[str], field: str = "reference") -> int:
@@ -446,17 +472,20 @@ class GrpcClient(ClientBase):
         req.q.extend(q.ravel().tolist())
         req.batch_size = int(q.shape[0]) if batched else 0
 
-    def _call(self, op: str, robot: str, q: npt.NDArray[np.float64], batched: bool, spec: Spec) -> Any:
-        req = _REQUEST[op](robot=robot)
+    def _call(
+        self, op: str, robot: str, q: npt.NDArray[np.float64], batched: bool, spec: Spec, limits: Optional[str]
+    ) -> Any:
+        req = _REQUEST[op](robot=robot, limits=_limits(limits))
         self._q(req, q, batched)
         _FILL[op](req, spec)
         r = self._invoke(getattr(self._kin, _RPC[op]), req)
-        return _parse(op, getattr(r, _RESULT_FIELD[op]), int(r.batch_size), int(r.dof), batched, spec)
+        out = _parse(op, getattr(r, _RESULT_FIELD[op]), int(r.batch_size), int(r.dof), batched, spec)
+        return dataclasses.replace(out, **_limit_report(r))
 
     def _compute(
-        self, robot: str, q: npt.NDArray[np.float64], batched: bool, specs: Dict[str, Spec]
+        self, robot: str, q: npt.NDArray[np.float64], batched: bool, specs: Dict[str, Spec], limits: Optional[str]
     ) -> ComputeResult:
-        req = pb.ComputeRequest(robot=robot)
+        req = pb.ComputeRequest(robot=robot, limits=_limits(limits))
         self._q(req, q, batched)
         for op, spec in specs.items():
             part = getattr(req, op)
@@ -465,7 +494,7 @@ class GrpcClient(ClientBase):
         r = self._invoke(self._kin.Compute, req)
         b, n = int(r.batch_size), int(r.dof)
         parts = {op: _parse(op, getattr(r, op), b, n, batched, specs[op]) for op in specs if r.HasField(op)}
-        return ComputeResult(robot=r.robot, **parts)
+        return ComputeResult(robot=r.robot, **parts, **_limit_report(r))
 
     def _ik(self, robot: str, targets: npt.NDArray[np.float64], fmt: str, batched: bool, spec: Spec) -> IkResult:
         seeds, seeds_rows = _rows(spec["seeds"])

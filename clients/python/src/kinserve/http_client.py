@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from typing import Any, Dict, List, Optional, Union
@@ -24,6 +25,7 @@ from .types import (
     JacobianDerivativeResult,
     JacobianResult,
     Joint,
+    LimitViolation,
     Robot,
     SingularityResult,
     StaticTorqueResult,
@@ -93,6 +95,23 @@ def _json_spec(spec: Spec) -> Dict[str, Any]:
             continue
         out[k] = v.tolist() if isinstance(v, np.ndarray) else v
     return out
+
+
+def _limit_report(d: Dict[str, Any]) -> Dict[str, Any]:
+    """The answer's joint values outside their limits, as result fields."""
+    return {
+        "out_of_limits": [
+            LimitViolation(
+                configuration=int(v["configuration"]),
+                joint=str(v["joint"]),
+                value=float(v["value"]),
+                lower=-math.inf if v["lower"] is None else float(v["lower"]),
+                upper=math.inf if v["upper"] is None else float(v["upper"]),
+            )
+            for v in d.get("out_of_limits", [])
+        ],
+        "out_of_limits_total": int(d.get("out_of_limits_total", 0)),
+    }
 
 
 def _fk(d: Dict[str, Any]) -> FkResult:
@@ -304,19 +323,25 @@ class HttpClient(ClientBase):
 
     # ---------------------------------------------------------------- kinematics
 
-    def _call(self, op: str, robot: str, q: npt.NDArray[np.float64], batched: bool, spec: Spec) -> Any:
-        body = {"q": q.tolist(), **_json_spec(spec)}
-        return _PARSE[op](self._request("POST", f"{self._p(robot)}/{_PATH[op]}", body))
+    def _call(
+        self, op: str, robot: str, q: npt.NDArray[np.float64], batched: bool, spec: Spec, limits: Optional[str]
+    ) -> Any:
+        body = {"q": q.tolist(), **_json_spec({**spec, "limits": limits})}
+        d = self._request("POST", f"{self._p(robot)}/{_PATH[op]}", body)
+        out: Any = _PARSE[op](d)
+        return dataclasses.replace(out, **_limit_report(d))
 
     def _compute(
-        self, robot: str, q: npt.NDArray[np.float64], batched: bool, specs: Dict[str, Spec]
+        self, robot: str, q: npt.NDArray[np.float64], batched: bool, specs: Dict[str, Spec], limits: Optional[str]
     ) -> ComputeResult:
         body: Dict[str, Any] = {"q": q.tolist()}
+        if limits is not None:
+            body["limits"] = limits
         for op, spec in specs.items():
             body[op] = _json_spec(spec)
         d = self._request("POST", f"{self._p(robot)}/compute", body)
         parts: Dict[str, Any] = {op: _PARSE[op](d[op]) for op in specs if op in d}
-        return ComputeResult(robot=d["robot"], **parts)
+        return ComputeResult(robot=d["robot"], **parts, **_limit_report(d))
 
     def _ik(self, robot: str, targets: npt.NDArray[np.float64], fmt: str, batched: bool, spec: Spec) -> IkResult:
         body: Dict[str, Any] = {"targets": targets.tolist()}

@@ -21,7 +21,7 @@ every per-configuration array has a leading batch axis B; with a 1-D ``q`` of sh
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, List, Optional, Sequence, TypedDict, Union
 
 import numpy as np
@@ -55,6 +55,7 @@ __all__ = [
     "VelocityLimits",
     "Gravity",
     "Payload",
+    "LimitViolation",
     "PayloadCapacity",
     "PayloadPoint",
 ]
@@ -132,10 +133,25 @@ class Deleted:
 
 
 @dataclass(frozen=True)
+class LimitViolation:
+    #: Configuration index (0 for a 1-D q).
+    configuration: int
+    joint: str
+    #: Its value in q (rad or m), and the joint's limits.
+    value: float
+    lower: float
+    upper: float
+
+
+@dataclass(frozen=True)
 class FkResult:
     frames: List[str]
     #: (B, K, 4, 4) or (K, 4, 4).
     poses: Array
+    #: Joint values of q outside their limits (``limits="warn"``, the default): the
+    #: first 100, and how many in all.
+    out_of_limits: List[LimitViolation] = field(default_factory=list)
+    out_of_limits_total: int = 0
 
 
 @dataclass(frozen=True)
@@ -147,6 +163,10 @@ class JacobianResult:
     columns: List[str]
     #: (B, m, n) or (m, n).
     jacobians: Array
+    #: Joint values of q outside their limits (``limits="warn"``, the default): the
+    #: first 100, and how many in all.
+    out_of_limits: List[LimitViolation] = field(default_factory=list)
+    out_of_limits_total: int = 0
 
 
 @dataclass(frozen=True)
@@ -172,6 +192,10 @@ class InverseVelocityResult:
     #: ``None`` where it is 1 (for a 1-D q the one name or ``None``; tell "no limits
     #: asked" by ``scale is None``); else ``None``.
     limiting_joint: Optional[Union[List[Optional[str]], str]] = None
+    #: Joint values of q outside their limits (``limits="warn"``, the default): the
+    #: first 100, and how many in all.
+    out_of_limits: List[LimitViolation] = field(default_factory=list)
+    out_of_limits_total: int = 0
 
 
 @dataclass(frozen=True)
@@ -198,6 +222,10 @@ class SingularityResult:
     #: velocity ellipsoid (semi-axes σᵢuᵢ) and the force ellipsoid ((1/σᵢ)uᵢ), as rows
     #: in σ order (the last is ``lost_direction``); else ``None``.
     ellipsoid_axes: Optional[Array] = None
+    #: Joint values of q outside their limits (``limits="warn"``, the default): the
+    #: first 100, and how many in all.
+    out_of_limits: List[LimitViolation] = field(default_factory=list)
+    out_of_limits_total: int = 0
 
 
 @dataclass(frozen=True)
@@ -226,6 +254,10 @@ class StaticTorqueResult:
     payload_capacity: Optional[Array] = None
     #: B joint names bounding it (None when unbounded; one when unbatched).
     capacity_joint: Optional[Any] = None
+    #: Joint values of q outside their limits (``limits="warn"``, the default): the
+    #: first 100, and how many in all.
+    out_of_limits: List[LimitViolation] = field(default_factory=list)
+    out_of_limits_total: int = 0
 
 
 @dataclass(frozen=True)
@@ -237,6 +269,10 @@ class FrameVelocityResult:
     #: (B, K, 6) or (K, 6): [wx wy wz vx vy vz] (rad/s, m/s), v the velocity of the
     #: frame's origin.
     twists: Array
+    #: Joint values of q outside their limits (``limits="warn"``, the default): the
+    #: first 100, and how many in all.
+    out_of_limits: List[LimitViolation] = field(default_factory=list)
+    out_of_limits_total: int = 0
 
 
 @dataclass(frozen=True)
@@ -250,6 +286,10 @@ class JacobianDerivativeResult:
     jacobian_derivatives: Array
     #: (B, m) or (m,): J̇q̇, the acceleration at zero joint acceleration.
     drift: Array
+    #: Joint values of q outside their limits (``limits="warn"``, the default): the
+    #: first 100, and how many in all.
+    out_of_limits: List[LimitViolation] = field(default_factory=list)
+    out_of_limits_total: int = 0
 
 
 @dataclass(frozen=True)
@@ -291,6 +331,10 @@ class ComputeResult:
     static_torque: Optional[StaticTorqueResult] = None
     frame_velocity: Optional[FrameVelocityResult] = None
     jacobian_derivative: Optional[JacobianDerivativeResult] = None
+    #: Joint values of q outside their limits (``limits="warn"``, the default): the
+    #: first 100, and how many in all.
+    out_of_limits: List[LimitViolation] = field(default_factory=list)
+    out_of_limits_total: int = 0
 
 
 class FkOptions(TypedDict, total=False):

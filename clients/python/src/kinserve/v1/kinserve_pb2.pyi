@@ -46,6 +46,13 @@ class GravityMode(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
     GRAVITY_MODE_OFF: _ClassVar[GravityMode]
     GRAVITY_MODE_ON: _ClassVar[GravityMode]
 
+class LimitsMode(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
+    __slots__ = ()
+    LIMITS_MODE_UNSPECIFIED: _ClassVar[LimitsMode]
+    LIMITS_MODE_WARN: _ClassVar[LimitsMode]
+    LIMITS_MODE_IGNORE: _ClassVar[LimitsMode]
+    LIMITS_MODE_ERROR: _ClassVar[LimitsMode]
+
 class PoseFormat(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
     __slots__ = ()
     POSE_FORMAT_UNSPECIFIED: _ClassVar[PoseFormat]
@@ -79,6 +86,10 @@ GRAVITY_MODE_UNSPECIFIED: GravityMode
 GRAVITY_MODE_AUTO: GravityMode
 GRAVITY_MODE_OFF: GravityMode
 GRAVITY_MODE_ON: GravityMode
+LIMITS_MODE_UNSPECIFIED: LimitsMode
+LIMITS_MODE_WARN: LimitsMode
+LIMITS_MODE_IGNORE: LimitsMode
+LIMITS_MODE_ERROR: LimitsMode
 POSE_FORMAT_UNSPECIFIED: PoseFormat
 POSE_FORMAT_MATRIX: PoseFormat
 POSE_FORMAT_XYZ_QUAT: PoseFormat
@@ -486,35 +497,41 @@ class JacobianDerivativeResult(_message.Message):
     def __init__(self, frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., rows: _Optional[_Iterable[str]] = ..., columns: _Optional[_Iterable[str]] = ..., jacobian_derivatives: _Optional[_Iterable[float]] = ..., drift: _Optional[_Iterable[float]] = ...) -> None: ...
 
 class ForwardKinematicsRequest(_message.Message):
-    __slots__ = ("robot", "q", "batch_size", "frames")
+    __slots__ = ("robot", "q", "batch_size", "frames", "limits")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     Q_FIELD_NUMBER: _ClassVar[int]
     BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
     FRAMES_FIELD_NUMBER: _ClassVar[int]
+    LIMITS_FIELD_NUMBER: _ClassVar[int]
     robot: str
     q: _containers.RepeatedScalarFieldContainer[float]
     batch_size: int
     frames: _containers.RepeatedScalarFieldContainer[str]
-    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frames: _Optional[_Iterable[str]] = ...) -> None: ...
+    limits: LimitsMode
+    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frames: _Optional[_Iterable[str]] = ..., limits: _Optional[_Union[LimitsMode, str]] = ...) -> None: ...
 
 class ForwardKinematicsResponse(_message.Message):
-    __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "fk")
+    __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "fk", "out_of_limits", "out_of_limits_total")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     ROBOT_ID_FIELD_NUMBER: _ClassVar[int]
     BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
     BATCHED_FIELD_NUMBER: _ClassVar[int]
     DOF_FIELD_NUMBER: _ClassVar[int]
     FK_FIELD_NUMBER: _ClassVar[int]
+    OUT_OF_LIMITS_FIELD_NUMBER: _ClassVar[int]
+    OUT_OF_LIMITS_TOTAL_FIELD_NUMBER: _ClassVar[int]
     robot: str
     robot_id: str
     batch_size: int
     batched: bool
     dof: int
     fk: FkResult
-    def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., fk: _Optional[_Union[FkResult, _Mapping]] = ...) -> None: ...
+    out_of_limits: _containers.RepeatedCompositeFieldContainer[LimitViolation]
+    out_of_limits_total: int
+    def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., fk: _Optional[_Union[FkResult, _Mapping]] = ..., out_of_limits: _Optional[_Iterable[_Union[LimitViolation, _Mapping]]] = ..., out_of_limits_total: _Optional[int] = ...) -> None: ...
 
 class JacobianRequest(_message.Message):
-    __slots__ = ("robot", "q", "batch_size", "frame", "reference", "rows", "point")
+    __slots__ = ("robot", "q", "batch_size", "frame", "reference", "rows", "point", "limits")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     Q_FIELD_NUMBER: _ClassVar[int]
     BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
@@ -522,6 +539,7 @@ class JacobianRequest(_message.Message):
     REFERENCE_FIELD_NUMBER: _ClassVar[int]
     ROWS_FIELD_NUMBER: _ClassVar[int]
     POINT_FIELD_NUMBER: _ClassVar[int]
+    LIMITS_FIELD_NUMBER: _ClassVar[int]
     robot: str
     q: _containers.RepeatedScalarFieldContainer[float]
     batch_size: int
@@ -529,26 +547,31 @@ class JacobianRequest(_message.Message):
     reference: Reference
     rows: _containers.RepeatedScalarFieldContainer[str]
     point: _containers.RepeatedScalarFieldContainer[float]
-    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., rows: _Optional[_Iterable[str]] = ..., point: _Optional[_Iterable[float]] = ...) -> None: ...
+    limits: LimitsMode
+    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., rows: _Optional[_Iterable[str]] = ..., point: _Optional[_Iterable[float]] = ..., limits: _Optional[_Union[LimitsMode, str]] = ...) -> None: ...
 
 class JacobianResponse(_message.Message):
-    __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "jacobian")
+    __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "jacobian", "out_of_limits", "out_of_limits_total")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     ROBOT_ID_FIELD_NUMBER: _ClassVar[int]
     BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
     BATCHED_FIELD_NUMBER: _ClassVar[int]
     DOF_FIELD_NUMBER: _ClassVar[int]
     JACOBIAN_FIELD_NUMBER: _ClassVar[int]
+    OUT_OF_LIMITS_FIELD_NUMBER: _ClassVar[int]
+    OUT_OF_LIMITS_TOTAL_FIELD_NUMBER: _ClassVar[int]
     robot: str
     robot_id: str
     batch_size: int
     batched: bool
     dof: int
     jacobian: JacobianResult
-    def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., jacobian: _Optional[_Union[JacobianResult, _Mapping]] = ...) -> None: ...
+    out_of_limits: _containers.RepeatedCompositeFieldContainer[LimitViolation]
+    out_of_limits_total: int
+    def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., jacobian: _Optional[_Union[JacobianResult, _Mapping]] = ..., out_of_limits: _Optional[_Iterable[_Union[LimitViolation, _Mapping]]] = ..., out_of_limits_total: _Optional[int] = ...) -> None: ...
 
 class InverseVelocityRequest(_message.Message):
-    __slots__ = ("robot", "q", "batch_size", "frame", "frames", "rows", "reference", "twist", "twist_rows", "damping", "rank_tolerance", "nullspace", "nullspace_rows", "joint_weights", "task_weights", "adaptive_damping", "velocity_limits", "nullspace_objective", "nullspace_gain")
+    __slots__ = ("robot", "q", "batch_size", "frame", "frames", "rows", "reference", "twist", "twist_rows", "damping", "rank_tolerance", "nullspace", "nullspace_rows", "joint_weights", "task_weights", "adaptive_damping", "velocity_limits", "nullspace_objective", "nullspace_gain", "limits")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     Q_FIELD_NUMBER: _ClassVar[int]
     BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
@@ -568,6 +591,7 @@ class InverseVelocityRequest(_message.Message):
     VELOCITY_LIMITS_FIELD_NUMBER: _ClassVar[int]
     NULLSPACE_OBJECTIVE_FIELD_NUMBER: _ClassVar[int]
     NULLSPACE_GAIN_FIELD_NUMBER: _ClassVar[int]
+    LIMITS_FIELD_NUMBER: _ClassVar[int]
     robot: str
     q: _containers.RepeatedScalarFieldContainer[float]
     batch_size: int
@@ -587,26 +611,31 @@ class InverseVelocityRequest(_message.Message):
     velocity_limits: VelocityLimits
     nullspace_objective: NullspaceObjective
     nullspace_gain: float
-    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frame: _Optional[str] = ..., frames: _Optional[_Iterable[str]] = ..., rows: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., twist: _Optional[_Iterable[float]] = ..., twist_rows: _Optional[int] = ..., damping: _Optional[float] = ..., rank_tolerance: _Optional[float] = ..., nullspace: _Optional[_Iterable[float]] = ..., nullspace_rows: _Optional[int] = ..., joint_weights: _Optional[_Iterable[float]] = ..., task_weights: _Optional[_Iterable[float]] = ..., adaptive_damping: _Optional[_Union[AdaptiveDamping, _Mapping]] = ..., velocity_limits: _Optional[_Union[VelocityLimits, _Mapping]] = ..., nullspace_objective: _Optional[_Union[NullspaceObjective, str]] = ..., nullspace_gain: _Optional[float] = ...) -> None: ...
+    limits: LimitsMode
+    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frame: _Optional[str] = ..., frames: _Optional[_Iterable[str]] = ..., rows: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., twist: _Optional[_Iterable[float]] = ..., twist_rows: _Optional[int] = ..., damping: _Optional[float] = ..., rank_tolerance: _Optional[float] = ..., nullspace: _Optional[_Iterable[float]] = ..., nullspace_rows: _Optional[int] = ..., joint_weights: _Optional[_Iterable[float]] = ..., task_weights: _Optional[_Iterable[float]] = ..., adaptive_damping: _Optional[_Union[AdaptiveDamping, _Mapping]] = ..., velocity_limits: _Optional[_Union[VelocityLimits, _Mapping]] = ..., nullspace_objective: _Optional[_Union[NullspaceObjective, str]] = ..., nullspace_gain: _Optional[float] = ..., limits: _Optional[_Union[LimitsMode, str]] = ...) -> None: ...
 
 class InverseVelocityResponse(_message.Message):
-    __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "inverse_velocity")
+    __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "inverse_velocity", "out_of_limits", "out_of_limits_total")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     ROBOT_ID_FIELD_NUMBER: _ClassVar[int]
     BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
     BATCHED_FIELD_NUMBER: _ClassVar[int]
     DOF_FIELD_NUMBER: _ClassVar[int]
     INVERSE_VELOCITY_FIELD_NUMBER: _ClassVar[int]
+    OUT_OF_LIMITS_FIELD_NUMBER: _ClassVar[int]
+    OUT_OF_LIMITS_TOTAL_FIELD_NUMBER: _ClassVar[int]
     robot: str
     robot_id: str
     batch_size: int
     batched: bool
     dof: int
     inverse_velocity: InverseVelocityResult
-    def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., inverse_velocity: _Optional[_Union[InverseVelocityResult, _Mapping]] = ...) -> None: ...
+    out_of_limits: _containers.RepeatedCompositeFieldContainer[LimitViolation]
+    out_of_limits_total: int
+    def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., inverse_velocity: _Optional[_Union[InverseVelocityResult, _Mapping]] = ..., out_of_limits: _Optional[_Iterable[_Union[LimitViolation, _Mapping]]] = ..., out_of_limits_total: _Optional[int] = ...) -> None: ...
 
 class SingularityRequest(_message.Message):
-    __slots__ = ("robot", "q", "batch_size", "frame", "rows", "reference", "threshold", "gradient", "ellipsoids")
+    __slots__ = ("robot", "q", "batch_size", "frame", "rows", "reference", "threshold", "gradient", "ellipsoids", "limits")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     Q_FIELD_NUMBER: _ClassVar[int]
     BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
@@ -616,6 +645,7 @@ class SingularityRequest(_message.Message):
     THRESHOLD_FIELD_NUMBER: _ClassVar[int]
     GRADIENT_FIELD_NUMBER: _ClassVar[int]
     ELLIPSOIDS_FIELD_NUMBER: _ClassVar[int]
+    LIMITS_FIELD_NUMBER: _ClassVar[int]
     robot: str
     q: _containers.RepeatedScalarFieldContainer[float]
     batch_size: int
@@ -625,26 +655,31 @@ class SingularityRequest(_message.Message):
     threshold: float
     gradient: bool
     ellipsoids: bool
-    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frame: _Optional[str] = ..., rows: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., threshold: _Optional[float] = ..., gradient: _Optional[bool] = ..., ellipsoids: _Optional[bool] = ...) -> None: ...
+    limits: LimitsMode
+    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frame: _Optional[str] = ..., rows: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., threshold: _Optional[float] = ..., gradient: _Optional[bool] = ..., ellipsoids: _Optional[bool] = ..., limits: _Optional[_Union[LimitsMode, str]] = ...) -> None: ...
 
 class SingularityResponse(_message.Message):
-    __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "singularity")
+    __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "singularity", "out_of_limits", "out_of_limits_total")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     ROBOT_ID_FIELD_NUMBER: _ClassVar[int]
     BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
     BATCHED_FIELD_NUMBER: _ClassVar[int]
     DOF_FIELD_NUMBER: _ClassVar[int]
     SINGULARITY_FIELD_NUMBER: _ClassVar[int]
+    OUT_OF_LIMITS_FIELD_NUMBER: _ClassVar[int]
+    OUT_OF_LIMITS_TOTAL_FIELD_NUMBER: _ClassVar[int]
     robot: str
     robot_id: str
     batch_size: int
     batched: bool
     dof: int
     singularity: SingularityResult
-    def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., singularity: _Optional[_Union[SingularityResult, _Mapping]] = ...) -> None: ...
+    out_of_limits: _containers.RepeatedCompositeFieldContainer[LimitViolation]
+    out_of_limits_total: int
+    def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., singularity: _Optional[_Union[SingularityResult, _Mapping]] = ..., out_of_limits: _Optional[_Iterable[_Union[LimitViolation, _Mapping]]] = ..., out_of_limits_total: _Optional[int] = ...) -> None: ...
 
 class StaticTorqueRequest(_message.Message):
-    __slots__ = ("robot", "q", "batch_size", "wrench", "wrench_rows", "frame", "reference", "gravity", "payload", "effort_limits", "payload_capacity")
+    __slots__ = ("robot", "q", "batch_size", "wrench", "wrench_rows", "frame", "reference", "gravity", "payload", "effort_limits", "payload_capacity", "limits")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     Q_FIELD_NUMBER: _ClassVar[int]
     BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
@@ -656,6 +691,7 @@ class StaticTorqueRequest(_message.Message):
     PAYLOAD_FIELD_NUMBER: _ClassVar[int]
     EFFORT_LIMITS_FIELD_NUMBER: _ClassVar[int]
     PAYLOAD_CAPACITY_FIELD_NUMBER: _ClassVar[int]
+    LIMITS_FIELD_NUMBER: _ClassVar[int]
     robot: str
     q: _containers.RepeatedScalarFieldContainer[float]
     batch_size: int
@@ -667,26 +703,31 @@ class StaticTorqueRequest(_message.Message):
     payload: Payload
     effort_limits: EffortLimits
     payload_capacity: PayloadCapacityOptions
-    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., wrench: _Optional[_Iterable[float]] = ..., wrench_rows: _Optional[int] = ..., frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., gravity: _Optional[_Union[Gravity, _Mapping]] = ..., payload: _Optional[_Union[Payload, _Mapping]] = ..., effort_limits: _Optional[_Union[EffortLimits, _Mapping]] = ..., payload_capacity: _Optional[_Union[PayloadCapacityOptions, _Mapping]] = ...) -> None: ...
+    limits: LimitsMode
+    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., wrench: _Optional[_Iterable[float]] = ..., wrench_rows: _Optional[int] = ..., frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., gravity: _Optional[_Union[Gravity, _Mapping]] = ..., payload: _Optional[_Union[Payload, _Mapping]] = ..., effort_limits: _Optional[_Union[EffortLimits, _Mapping]] = ..., payload_capacity: _Optional[_Union[PayloadCapacityOptions, _Mapping]] = ..., limits: _Optional[_Union[LimitsMode, str]] = ...) -> None: ...
 
 class StaticTorqueResponse(_message.Message):
-    __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "static_torque")
+    __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "static_torque", "out_of_limits", "out_of_limits_total")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     ROBOT_ID_FIELD_NUMBER: _ClassVar[int]
     BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
     BATCHED_FIELD_NUMBER: _ClassVar[int]
     DOF_FIELD_NUMBER: _ClassVar[int]
     STATIC_TORQUE_FIELD_NUMBER: _ClassVar[int]
+    OUT_OF_LIMITS_FIELD_NUMBER: _ClassVar[int]
+    OUT_OF_LIMITS_TOTAL_FIELD_NUMBER: _ClassVar[int]
     robot: str
     robot_id: str
     batch_size: int
     batched: bool
     dof: int
     static_torque: StaticTorqueResult
-    def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., static_torque: _Optional[_Union[StaticTorqueResult, _Mapping]] = ...) -> None: ...
+    out_of_limits: _containers.RepeatedCompositeFieldContainer[LimitViolation]
+    out_of_limits_total: int
+    def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., static_torque: _Optional[_Union[StaticTorqueResult, _Mapping]] = ..., out_of_limits: _Optional[_Iterable[_Union[LimitViolation, _Mapping]]] = ..., out_of_limits_total: _Optional[int] = ...) -> None: ...
 
 class FrameVelocityRequest(_message.Message):
-    __slots__ = ("robot", "q", "batch_size", "frames", "reference", "qdot", "qdot_rows")
+    __slots__ = ("robot", "q", "batch_size", "frames", "reference", "qdot", "qdot_rows", "limits")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     Q_FIELD_NUMBER: _ClassVar[int]
     BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
@@ -694,6 +735,7 @@ class FrameVelocityRequest(_message.Message):
     REFERENCE_FIELD_NUMBER: _ClassVar[int]
     QDOT_FIELD_NUMBER: _ClassVar[int]
     QDOT_ROWS_FIELD_NUMBER: _ClassVar[int]
+    LIMITS_FIELD_NUMBER: _ClassVar[int]
     robot: str
     q: _containers.RepeatedScalarFieldContainer[float]
     batch_size: int
@@ -701,26 +743,31 @@ class FrameVelocityRequest(_message.Message):
     reference: Reference
     qdot: _containers.RepeatedScalarFieldContainer[float]
     qdot_rows: int
-    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frames: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., qdot: _Optional[_Iterable[float]] = ..., qdot_rows: _Optional[int] = ...) -> None: ...
+    limits: LimitsMode
+    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frames: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., qdot: _Optional[_Iterable[float]] = ..., qdot_rows: _Optional[int] = ..., limits: _Optional[_Union[LimitsMode, str]] = ...) -> None: ...
 
 class FrameVelocityResponse(_message.Message):
-    __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "frame_velocity")
+    __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "frame_velocity", "out_of_limits", "out_of_limits_total")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     ROBOT_ID_FIELD_NUMBER: _ClassVar[int]
     BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
     BATCHED_FIELD_NUMBER: _ClassVar[int]
     DOF_FIELD_NUMBER: _ClassVar[int]
     FRAME_VELOCITY_FIELD_NUMBER: _ClassVar[int]
+    OUT_OF_LIMITS_FIELD_NUMBER: _ClassVar[int]
+    OUT_OF_LIMITS_TOTAL_FIELD_NUMBER: _ClassVar[int]
     robot: str
     robot_id: str
     batch_size: int
     batched: bool
     dof: int
     frame_velocity: FrameVelocityResult
-    def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., frame_velocity: _Optional[_Union[FrameVelocityResult, _Mapping]] = ...) -> None: ...
+    out_of_limits: _containers.RepeatedCompositeFieldContainer[LimitViolation]
+    out_of_limits_total: int
+    def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., frame_velocity: _Optional[_Union[FrameVelocityResult, _Mapping]] = ..., out_of_limits: _Optional[_Iterable[_Union[LimitViolation, _Mapping]]] = ..., out_of_limits_total: _Optional[int] = ...) -> None: ...
 
 class JacobianDerivativeRequest(_message.Message):
-    __slots__ = ("robot", "q", "batch_size", "frame", "reference", "rows", "point", "qdot", "qdot_rows")
+    __slots__ = ("robot", "q", "batch_size", "frame", "reference", "rows", "point", "qdot", "qdot_rows", "limits")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     Q_FIELD_NUMBER: _ClassVar[int]
     BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
@@ -730,6 +777,7 @@ class JacobianDerivativeRequest(_message.Message):
     POINT_FIELD_NUMBER: _ClassVar[int]
     QDOT_FIELD_NUMBER: _ClassVar[int]
     QDOT_ROWS_FIELD_NUMBER: _ClassVar[int]
+    LIMITS_FIELD_NUMBER: _ClassVar[int]
     robot: str
     q: _containers.RepeatedScalarFieldContainer[float]
     batch_size: int
@@ -739,26 +787,31 @@ class JacobianDerivativeRequest(_message.Message):
     point: _containers.RepeatedScalarFieldContainer[float]
     qdot: _containers.RepeatedScalarFieldContainer[float]
     qdot_rows: int
-    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., rows: _Optional[_Iterable[str]] = ..., point: _Optional[_Iterable[float]] = ..., qdot: _Optional[_Iterable[float]] = ..., qdot_rows: _Optional[int] = ...) -> None: ...
+    limits: LimitsMode
+    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., rows: _Optional[_Iterable[str]] = ..., point: _Optional[_Iterable[float]] = ..., qdot: _Optional[_Iterable[float]] = ..., qdot_rows: _Optional[int] = ..., limits: _Optional[_Union[LimitsMode, str]] = ...) -> None: ...
 
 class JacobianDerivativeResponse(_message.Message):
-    __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "jacobian_derivative")
+    __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "jacobian_derivative", "out_of_limits", "out_of_limits_total")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     ROBOT_ID_FIELD_NUMBER: _ClassVar[int]
     BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
     BATCHED_FIELD_NUMBER: _ClassVar[int]
     DOF_FIELD_NUMBER: _ClassVar[int]
     JACOBIAN_DERIVATIVE_FIELD_NUMBER: _ClassVar[int]
+    OUT_OF_LIMITS_FIELD_NUMBER: _ClassVar[int]
+    OUT_OF_LIMITS_TOTAL_FIELD_NUMBER: _ClassVar[int]
     robot: str
     robot_id: str
     batch_size: int
     batched: bool
     dof: int
     jacobian_derivative: JacobianDerivativeResult
-    def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., jacobian_derivative: _Optional[_Union[JacobianDerivativeResult, _Mapping]] = ...) -> None: ...
+    out_of_limits: _containers.RepeatedCompositeFieldContainer[LimitViolation]
+    out_of_limits_total: int
+    def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., jacobian_derivative: _Optional[_Union[JacobianDerivativeResult, _Mapping]] = ..., out_of_limits: _Optional[_Iterable[_Union[LimitViolation, _Mapping]]] = ..., out_of_limits_total: _Optional[int] = ...) -> None: ...
 
 class ComputeRequest(_message.Message):
-    __slots__ = ("robot", "q", "batch_size", "fk", "jacobian", "inverse_velocity", "singularity", "static_torque", "frame_velocity", "jacobian_derivative")
+    __slots__ = ("robot", "q", "batch_size", "fk", "jacobian", "inverse_velocity", "singularity", "static_torque", "frame_velocity", "jacobian_derivative", "limits")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     Q_FIELD_NUMBER: _ClassVar[int]
     BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
@@ -769,6 +822,7 @@ class ComputeRequest(_message.Message):
     STATIC_TORQUE_FIELD_NUMBER: _ClassVar[int]
     FRAME_VELOCITY_FIELD_NUMBER: _ClassVar[int]
     JACOBIAN_DERIVATIVE_FIELD_NUMBER: _ClassVar[int]
+    LIMITS_FIELD_NUMBER: _ClassVar[int]
     robot: str
     q: _containers.RepeatedScalarFieldContainer[float]
     batch_size: int
@@ -779,10 +833,11 @@ class ComputeRequest(_message.Message):
     static_torque: StaticTorqueOptions
     frame_velocity: FrameVelocityOptions
     jacobian_derivative: JacobianDerivativeOptions
-    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., fk: _Optional[_Union[FkOptions, _Mapping]] = ..., jacobian: _Optional[_Union[JacobianOptions, _Mapping]] = ..., inverse_velocity: _Optional[_Union[InverseVelocityOptions, _Mapping]] = ..., singularity: _Optional[_Union[SingularityOptions, _Mapping]] = ..., static_torque: _Optional[_Union[StaticTorqueOptions, _Mapping]] = ..., frame_velocity: _Optional[_Union[FrameVelocityOptions, _Mapping]] = ..., jacobian_derivative: _Optional[_Union[JacobianDerivativeOptions, _Mapping]] = ...) -> None: ...
+    limits: LimitsMode
+    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., fk: _Optional[_Union[FkOptions, _Mapping]] = ..., jacobian: _Optional[_Union[JacobianOptions, _Mapping]] = ..., inverse_velocity: _Optional[_Union[InverseVelocityOptions, _Mapping]] = ..., singularity: _Optional[_Union[SingularityOptions, _Mapping]] = ..., static_torque: _Optional[_Union[StaticTorqueOptions, _Mapping]] = ..., frame_velocity: _Optional[_Union[FrameVelocityOptions, _Mapping]] = ..., jacobian_derivative: _Optional[_Union[JacobianDerivativeOptions, _Mapping]] = ..., limits: _Optional[_Union[LimitsMode, str]] = ...) -> None: ...
 
 class ComputeResponse(_message.Message):
-    __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "fk", "jacobian", "inverse_velocity", "singularity", "static_torque", "frame_velocity", "jacobian_derivative")
+    __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "fk", "jacobian", "inverse_velocity", "singularity", "static_torque", "frame_velocity", "jacobian_derivative", "out_of_limits", "out_of_limits_total")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     ROBOT_ID_FIELD_NUMBER: _ClassVar[int]
     BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
@@ -795,6 +850,8 @@ class ComputeResponse(_message.Message):
     STATIC_TORQUE_FIELD_NUMBER: _ClassVar[int]
     FRAME_VELOCITY_FIELD_NUMBER: _ClassVar[int]
     JACOBIAN_DERIVATIVE_FIELD_NUMBER: _ClassVar[int]
+    OUT_OF_LIMITS_FIELD_NUMBER: _ClassVar[int]
+    OUT_OF_LIMITS_TOTAL_FIELD_NUMBER: _ClassVar[int]
     robot: str
     robot_id: str
     batch_size: int
@@ -807,10 +864,12 @@ class ComputeResponse(_message.Message):
     static_torque: StaticTorqueResult
     frame_velocity: FrameVelocityResult
     jacobian_derivative: JacobianDerivativeResult
-    def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., fk: _Optional[_Union[FkResult, _Mapping]] = ..., jacobian: _Optional[_Union[JacobianResult, _Mapping]] = ..., inverse_velocity: _Optional[_Union[InverseVelocityResult, _Mapping]] = ..., singularity: _Optional[_Union[SingularityResult, _Mapping]] = ..., static_torque: _Optional[_Union[StaticTorqueResult, _Mapping]] = ..., frame_velocity: _Optional[_Union[FrameVelocityResult, _Mapping]] = ..., jacobian_derivative: _Optional[_Union[JacobianDerivativeResult, _Mapping]] = ...) -> None: ...
+    out_of_limits: _containers.RepeatedCompositeFieldContainer[LimitViolation]
+    out_of_limits_total: int
+    def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., fk: _Optional[_Union[FkResult, _Mapping]] = ..., jacobian: _Optional[_Union[JacobianResult, _Mapping]] = ..., inverse_velocity: _Optional[_Union[InverseVelocityResult, _Mapping]] = ..., singularity: _Optional[_Union[SingularityResult, _Mapping]] = ..., static_torque: _Optional[_Union[StaticTorqueResult, _Mapping]] = ..., frame_velocity: _Optional[_Union[FrameVelocityResult, _Mapping]] = ..., jacobian_derivative: _Optional[_Union[JacobianDerivativeResult, _Mapping]] = ..., out_of_limits: _Optional[_Iterable[_Union[LimitViolation, _Mapping]]] = ..., out_of_limits_total: _Optional[int] = ...) -> None: ...
 
 class StreamSettings(_message.Message):
-    __slots__ = ("robot", "fk", "jacobian", "inverse_velocity", "singularity", "static_torque", "frame_velocity", "jacobian_derivative", "ik")
+    __slots__ = ("robot", "fk", "jacobian", "inverse_velocity", "singularity", "static_torque", "frame_velocity", "jacobian_derivative", "ik", "limits")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     FK_FIELD_NUMBER: _ClassVar[int]
     JACOBIAN_FIELD_NUMBER: _ClassVar[int]
@@ -820,6 +879,7 @@ class StreamSettings(_message.Message):
     FRAME_VELOCITY_FIELD_NUMBER: _ClassVar[int]
     JACOBIAN_DERIVATIVE_FIELD_NUMBER: _ClassVar[int]
     IK_FIELD_NUMBER: _ClassVar[int]
+    LIMITS_FIELD_NUMBER: _ClassVar[int]
     robot: str
     fk: FkOptions
     jacobian: JacobianOptions
@@ -829,7 +889,8 @@ class StreamSettings(_message.Message):
     frame_velocity: FrameVelocityOptions
     jacobian_derivative: JacobianDerivativeOptions
     ik: IkOptions
-    def __init__(self, robot: _Optional[str] = ..., fk: _Optional[_Union[FkOptions, _Mapping]] = ..., jacobian: _Optional[_Union[JacobianOptions, _Mapping]] = ..., inverse_velocity: _Optional[_Union[InverseVelocityOptions, _Mapping]] = ..., singularity: _Optional[_Union[SingularityOptions, _Mapping]] = ..., static_torque: _Optional[_Union[StaticTorqueOptions, _Mapping]] = ..., frame_velocity: _Optional[_Union[FrameVelocityOptions, _Mapping]] = ..., jacobian_derivative: _Optional[_Union[JacobianDerivativeOptions, _Mapping]] = ..., ik: _Optional[_Union[IkOptions, _Mapping]] = ...) -> None: ...
+    limits: LimitsMode
+    def __init__(self, robot: _Optional[str] = ..., fk: _Optional[_Union[FkOptions, _Mapping]] = ..., jacobian: _Optional[_Union[JacobianOptions, _Mapping]] = ..., inverse_velocity: _Optional[_Union[InverseVelocityOptions, _Mapping]] = ..., singularity: _Optional[_Union[SingularityOptions, _Mapping]] = ..., static_torque: _Optional[_Union[StaticTorqueOptions, _Mapping]] = ..., frame_velocity: _Optional[_Union[FrameVelocityOptions, _Mapping]] = ..., jacobian_derivative: _Optional[_Union[JacobianDerivativeOptions, _Mapping]] = ..., ik: _Optional[_Union[IkOptions, _Mapping]] = ..., limits: _Optional[_Union[LimitsMode, str]] = ...) -> None: ...
 
 class StreamRequest(_message.Message):
     __slots__ = ("settings", "q", "batch_size", "twist", "twist_rows", "nullspace", "nullspace_rows", "wrench", "wrench_rows", "sequence", "targets", "qdot", "qdot_rows")
@@ -870,6 +931,20 @@ class StreamResponse(_message.Message):
     result: ComputeResponse
     ik: InverseKinematicsResponse
     def __init__(self, sequence: _Optional[int] = ..., result: _Optional[_Union[ComputeResponse, _Mapping]] = ..., ik: _Optional[_Union[InverseKinematicsResponse, _Mapping]] = ...) -> None: ...
+
+class LimitViolation(_message.Message):
+    __slots__ = ("configuration", "joint", "value", "lower", "upper")
+    CONFIGURATION_FIELD_NUMBER: _ClassVar[int]
+    JOINT_FIELD_NUMBER: _ClassVar[int]
+    VALUE_FIELD_NUMBER: _ClassVar[int]
+    LOWER_FIELD_NUMBER: _ClassVar[int]
+    UPPER_FIELD_NUMBER: _ClassVar[int]
+    configuration: int
+    joint: str
+    value: float
+    lower: float
+    upper: float
+    def __init__(self, configuration: _Optional[int] = ..., joint: _Optional[str] = ..., value: _Optional[float] = ..., lower: _Optional[float] = ..., upper: _Optional[float] = ...) -> None: ...
 
 class InverseKinematicsRequest(_message.Message):
     __slots__ = ("robot", "targets", "batch_size", "format", "frame", "frames", "rows", "position_tolerance", "orientation_tolerance", "seeds", "seeds_rows", "max_iterations", "max_attempts", "rng_seed", "solutions", "select", "trajectory", "max_step")
