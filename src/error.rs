@@ -13,6 +13,10 @@ pub enum Error {
     /// The URDF document is not well-formed XML or misses required elements.
     #[error("invalid URDF: {message}")]
     InvalidUrdf { message: String },
+    /// The MJCF document is not well-formed XML, uses what kinserve does not support
+    /// (includes, ball and free joints) or misses required elements.
+    #[error("invalid MJCF: {message}")]
+    InvalidMjcf { message: String },
     /// The DH table is malformed.
     #[error("invalid DH table: {message}")]
     InvalidDh { message: String },

@@ -241,9 +241,10 @@ impl Registry {
         }
     }
 
-    /// Loads every `*.urdf` and `*.dh.json` of `dir` as bundled models, named by the
-    /// file name without its extension (a DH table whose URDF twin exists is named
-    /// `<stem>_dh`). Returns the names loaded.
+    /// Loads every `*.urdf`, `*.dh.json`, `*.mjcf` and `*.mjcf.xml` of `dir` as bundled
+    /// models, named by the file name without its extension (a DH table or MJCF
+    /// document whose URDF twin exists is named `<stem>_dh` / `<stem>_mjcf`). Returns
+    /// the names loaded.
     pub fn load_dir(&self, dir: &std::path::Path) -> Result<Vec<String>> {
         let mut paths: Vec<_> = std::fs::read_dir(dir)
             .map_err(|e| Error::model(format!("robots dir {}: {e}", dir.display())))?
@@ -257,17 +258,22 @@ impl Registry {
                 continue;
             };
             let file = p.file_name().and_then(|s| s.to_str()).unwrap_or_default();
-            // `x.urdf` → `x`; `x.dh.json` → `x`, or `x_dh` when `x.urdf` exists too.
+            // `x.urdf` → `x`; `x.dh.json` → `x`, or `x_dh` when `x.urdf` exists too;
+            // `x.mjcf` / `x.mjcf.xml` → `x`, or `x_mjcf` when `x.urdf` exists too.
+            let twin = |stem: &str, suffix: &str| {
+                if dir.join(format!("{stem}.urdf")).exists() {
+                    format!("{stem}_{suffix}")
+                } else {
+                    stem.to_string()
+                }
+            };
             let name = match format {
                 ModelFormat::Urdf => file.trim_end_matches(".urdf").to_string(),
-                ModelFormat::Dh => {
-                    let stem = file.trim_end_matches(".dh.json");
-                    if dir.join(format!("{stem}.urdf")).exists() {
-                        format!("{stem}_dh")
-                    } else {
-                        stem.to_string()
-                    }
-                }
+                ModelFormat::Dh => twin(file.trim_end_matches(".dh.json"), "dh"),
+                ModelFormat::Mjcf => twin(
+                    file.trim_end_matches(".xml").trim_end_matches(".mjcf"),
+                    "mjcf",
+                ),
             };
             let text = std::fs::read_to_string(&p)
                 .map_err(|e| Error::model(format!("{}: {e}", p.display())))?;

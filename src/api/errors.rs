@@ -80,6 +80,8 @@ error_codes! {
         "the robot has no frame of that name";
     InvalidUrdf = "invalid_urdf", BAD_REQUEST, InvalidArgument,
         "the URDF document does not parse or is inconsistent";
+    InvalidMjcf = "invalid_mjcf", BAD_REQUEST, InvalidArgument,
+        "the MJCF document does not parse, is inconsistent or uses what is not supported (`<include>`, `ball` / `free` joints)";
     InvalidDh = "invalid_dh", BAD_REQUEST, InvalidArgument,
         "the DH table does not parse or is inconsistent";
     InvalidModel = "invalid_model", BAD_REQUEST, InvalidArgument,
@@ -143,6 +145,7 @@ impl ToSchema for ErrorCode {
 pub const fn code_of(e: &Error) -> ErrorCode {
     match e {
         Error::InvalidUrdf { .. } => ErrorCode::InvalidUrdf,
+        Error::InvalidMjcf { .. } => ErrorCode::InvalidMjcf,
         Error::InvalidDh { .. } => ErrorCode::InvalidDh,
         Error::InvalidModel { .. } => ErrorCode::InvalidModel,
         Error::UnsupportedJoint { .. } => ErrorCode::UnsupportedJoint,

@@ -1,5 +1,6 @@
 //! The immutable robot model: a kinematic tree of moving joints with frames
-//! (links) attached to them, built from URDF ([`urdf`]) or DH tables ([`dh`]).
+//! (links) attached to them, built from URDF ([`urdf`]), MJCF ([`mjcf`]) or DH tables
+//! ([`dh`]).
 //!
 //! Internally every moving joint turns about (or slides along) the **z axis of its
 //! own joint frame**: an arbitrary URDF axis is absorbed into constant placements at
@@ -8,6 +9,7 @@
 //! placements and never become columns.
 
 pub mod dh;
+pub mod mjcf;
 mod tree;
 pub mod urdf;
 
@@ -123,7 +125,8 @@ pub struct JointInfo {
     pub name: String,
     /// Joint type.
     pub jtype: JointType,
-    /// Lower limit (rad or m); `-inf` for continuous joints.
+    /// Lower limit (rad or m); `-inf` for continuous joints and unlimited MJCF slide
+    /// joints.
     pub lower: f64,
     /// Upper limit (rad or m); `+inf` for continuous joints.
     pub upper: f64,
@@ -293,16 +296,21 @@ pub enum ModelFormat {
     Urdf,
     /// kinserve's DH table JSON ([`dh`]).
     Dh,
+    /// MuJoCo's MJCF XML ([`mjcf`]).
+    Mjcf,
 }
 
 impl ModelFormat {
-    /// The format of a model file, from its name: `*.urdf`, `*.dh.json`.
+    /// The format of a model file, from its name: `*.urdf`, `*.dh.json`, `*.mjcf` or
+    /// `*.mjcf.xml` (a bare `*.xml` could be either XML format, so it is not taken).
     pub fn from_path(path: &std::path::Path) -> Option<Self> {
         let name = path.file_name()?.to_str()?;
         if name.ends_with(".urdf") {
             Some(ModelFormat::Urdf)
         } else if name.ends_with(".dh.json") {
             Some(ModelFormat::Dh)
+        } else if name.ends_with(".mjcf") || name.ends_with(".mjcf.xml") {
+            Some(ModelFormat::Mjcf)
         } else {
             None
         }
@@ -314,15 +322,16 @@ pub(crate) fn parse_model(format: ModelFormat, text: &str) -> Result<RobotModel>
     match format {
         ModelFormat::Urdf => urdf::parse_urdf(text),
         ModelFormat::Dh => dh::parse_dh_json(text),
+        ModelFormat::Mjcf => mjcf::parse_mjcf(text),
     }
 }
 
-/// Loads a model file (`*.urdf` or `*.dh.json`). The file itself is the only one
-/// read: nothing it names (meshes, includes) is opened.
+/// Loads a model file (`*.urdf`, `*.dh.json`, `*.mjcf` or `*.mjcf.xml`). The file
+/// itself is the only one read: nothing it names (meshes, includes) is opened.
 pub fn load_model_file(path: &std::path::Path) -> Result<RobotModel> {
     let format = ModelFormat::from_path(path).ok_or_else(|| {
         Error::model(format!(
-            "{}: unknown model file type (expected .urdf or .dh.json)",
+            "{}: unknown model file type (expected .urdf, .dh.json, .mjcf or .mjcf.xml)",
             path.display()
         ))
     })?;

@@ -63,7 +63,8 @@ pub(crate) struct JointSpec {
     pub axis: Vector3<f64>,
     /// Constant transform after the motion (identity for URDF).
     pub after: Pose,
-    /// Lower limit (ignored for fixed and continuous joints).
+    /// Lower limit (ignored for fixed and continuous joints; −∞ with an upper +∞ for
+    /// an unlimited prismatic joint).
     pub lower: f64,
     /// Upper limit (ignored for fixed and continuous joints).
     pub upper: f64,
@@ -241,7 +242,11 @@ fn check_joint_numbers(j: &JointSpec) -> Result<()> {
             return Err(Error::model(format!("joint `{}` has a zero axis", j.name)));
         }
     }
-    if matches!(j.kind, JointSpecKind::Revolute | JointSpecKind::Prismatic) {
+    // An unlimited prismatic joint (MJCF `slide` without a range) has (−∞, +∞).
+    let unlimited = j.kind == JointSpecKind::Prismatic
+        && j.lower == f64::NEG_INFINITY
+        && j.upper == f64::INFINITY;
+    if matches!(j.kind, JointSpecKind::Revolute | JointSpecKind::Prismatic) && !unlimited {
         if !(j.lower.is_finite() && j.upper.is_finite()) {
             return Err(Error::model(format!(
                 "joint `{}` has non-finite limits [{}, {}]",

@@ -34,10 +34,11 @@ impl Robots for RobotsApi {
             let (format, text) = match r.model {
                 Some(pb::upload_request::Model::Urdf(t)) => (ModelFormat::Urdf, t),
                 Some(pb::upload_request::Model::DhJson(t)) => (ModelFormat::Dh, t),
+                Some(pb::upload_request::Model::Mjcf(t)) => (ModelFormat::Mjcf, t),
                 None => {
                     return Err(Error::invalid(
                         "model",
-                        "give the model document as `urdf` or `dh_json`",
+                        "give the model document as `urdf`, `mjcf` or `dh_json`",
                     ));
                 }
             };

@@ -9,7 +9,7 @@ use super::*;
 // OpenAPI document (`super::openapi`); `tests/integration/openapi.rs` checks them against the
 // server.
 
-/// Uploads a model into the cache: exactly one of `urdf` and `dh`.
+/// Uploads a model into the cache: exactly one of `urdf`, `mjcf` and `dh`.
 #[derive(Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub(super) struct UploadBody {
@@ -21,6 +21,10 @@ pub(super) struct UploadBody {
     /// `fixed` and `mimic` joints; `<inertial>` masses for gravity. Give `urdf` or `dh`,
     /// not both.
     pub(super) urdf: Option<String>,
+    /// The model as an MJCF document (MuJoCo XML text, includes inlined): `hinge` and
+    /// `slide` joints, sites as frames, `<default>` classes, `<inertial>` masses
+    /// (docs/conventions.md, MJCF). Give one of `urdf`, `mjcf`, `dh`.
+    pub(super) mjcf: Option<String>,
     /// The DH table: a JSON object (or a string holding it).
     #[schema(schema_with = super::openapi::dh_table_schema)]
     pub(super) dh: Option<serde_json::Value>,

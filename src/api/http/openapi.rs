@@ -94,6 +94,7 @@ pub const ERRORS: &[(Op, &[ErrorCode])] = {
                 InvalidJson,
                 InvalidArgument,
                 InvalidUrdf,
+                InvalidMjcf,
                 InvalidDh,
                 InvalidModel,
                 UnsupportedJoint,
@@ -680,6 +681,8 @@ pub enum ModelFormat {
     urdf,
     /// Denavit–Hartenberg table.
     dh,
+    /// MuJoCo MJCF.
+    mjcf,
 }
 
 /// A cached robot.

@@ -21,7 +21,9 @@ pub(super) fn description(e: &ModelEntry) -> serde_json::Value {
         "id": e.id, "name": e.name, "robot_name": m.name, "dof": m.dof(), "joints": joints,
         "frames": m.frame_names(), "tips": m.tip_names(), "mass": m.total_mass,
         "bundled": e.bundled,
-        "format": match e.format { ModelFormat::Urdf => "urdf", ModelFormat::Dh => "dh" },
+        "format": match e.format {
+            ModelFormat::Urdf => "urdf", ModelFormat::Dh => "dh", ModelFormat::Mjcf => "mjcf",
+        },
     })
 }
 
@@ -33,7 +35,7 @@ pub(super) fn description(e: &ModelEntry) -> serde_json::Value {
 
 #[utoipa::path(
     post, path = "/v1/robots", tag = "robots", operation_id = "upload",
-    summary = "Upload a robot model (URDF or DH table) into the cache",
+    summary = "Upload a robot model (URDF, MJCF or DH table) into the cache",
     description = "Parses, checks and caches a model under `name`. Sending the same content \
         again answers 200 with `outcome: \"unchanged\"`; different content under an existing \
         name needs `replace: true`. When the server has an admin token (`--admin-token`), \
@@ -54,17 +56,22 @@ pub(super) async fn upload(
     observed(Op::Upload, async move {
         check_admin(&st.opts, &headers)?;
         let AppJson(body) = body?;
-        let (format, text) = match (body.urdf, body.dh) {
-            (Some(u), None) => (ModelFormat::Urdf, u),
-            (None, Some(serde_json::Value::String(s))) => (ModelFormat::Dh, s),
-            (None, Some(v)) => (ModelFormat::Dh, v.to_string()),
-            (Some(_), Some(_)) => {
-                return Err(Error::invalid("urdf", "give `urdf` or `dh`, not both").into());
-            }
-            (None, None) => {
+        let (format, text) = match (body.urdf, body.dh, body.mjcf) {
+            (Some(u), None, None) => (ModelFormat::Urdf, u),
+            (None, Some(serde_json::Value::String(s)), None) => (ModelFormat::Dh, s),
+            (None, Some(v), None) => (ModelFormat::Dh, v.to_string()),
+            (None, None, Some(m)) => (ModelFormat::Mjcf, m),
+            (None, None, None) => {
                 return Err(Error::invalid(
                     "urdf",
-                    "give the model as `urdf` (string) or `dh` (object)",
+                    "give the model as `urdf` (string), `mjcf` (string) or `dh` (object)",
+                )
+                .into());
+            }
+            _ => {
+                return Err(Error::invalid(
+                    "urdf",
+                    "give `urdf` or `dh`, not both (or `mjcf` alone)",
                 )
                 .into());
             }

@@ -603,6 +603,7 @@ pub(crate) fn description(e: &ModelEntry) -> pb::RobotDescription {
         format: match e.format {
             ModelFormat::Urdf => pb::ModelFormat::Urdf,
             ModelFormat::Dh => pb::ModelFormat::DhJson,
+            ModelFormat::Mjcf => pb::ModelFormat::Mjcf,
         } as i32,
     }
 }

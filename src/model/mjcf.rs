@@ -1,0 +1,876 @@
+//! MJCF (MuJoCo's XML format) → [`RobotModel`].
+//!
+//! A reader over `roxmltree` with the options of the URDF reader (no DTDs, hence no
+//! entity expansion; nothing external is opened: `<include>` is refused, meshes and
+//! assets are ignored). The `<worldbody>` tree becomes links and joints for
+//! [`build_model`]:
+//!
+//! * the world body is the root link `world`; every `<body>` is a link (an unnamed
+//!   one is `body<i>`, i its MuJoCo body id: the pre-order index of the body, the
+//!   world being 0), placed in its parent by `pos` and one orientation specifier;
+//! * a body's `hinge` / `slide` joints (MuJoCo: `pos` and `axis` in the body frame,
+//!   applied after the body's placement, in document order) become moving joints:
+//!   `parent_from_body(q) = placement · T(pos) · motion(axis, q) · T(−pos)`, i.e.
+//!   origin `placement · T(pos)`, `after` = T(−pos). With k > 1 joints the k − 1
+//!   frames between them are massless links `<body>__j1` … `<body>__j<k−1>`. An
+//!   unnamed joint is `joint<i>`, i its MuJoCo joint id. A body without joints is
+//!   fixed to its parent;
+//! * `<site>`s are fixed frames of their body (unnamed: `site<i>`, i the site id);
+//! * masses: `<inertial mass pos>` only (see [`parse_mjcf`]).
+//!
+//! Every number is parsed and checked here, with errors that name the element (body,
+//! joint or site) and the attribute.
+
+use std::collections::HashMap;
+
+use nalgebra::{Matrix3, Quaternion, Rotation3, Unit, UnitQuaternion, Vector3};
+use roxmltree::{Document, Node, ParsingOptions};
+
+use super::RobotModel;
+use super::tree::{JointSpec, JointSpecKind, LinkSpec, build_model};
+use crate::error::{Error, Result};
+use crate::math::Pose;
+
+/// Most XML nodes an MJCF document may have (as for URDF).
+const MAX_NODES: u32 = 1_000_000;
+
+/// The root link's name (MuJoCo's world body).
+pub const WORLD: &str = "world";
+
+/// Norms below this count as zero (MuJoCo's `mjMINVAL`).
+const MIN_NORM: f64 = 1e-15;
+
+/// The orientation specifiers of a frame (at most one per element).
+const ORIENTATIONS: [&str; 5] = ["quat", "axisangle", "euler", "xyaxes", "zaxis"];
+
+fn err(message: impl Into<String>) -> Error {
+    Error::InvalidMjcf {
+        message: message.into(),
+    }
+}
+
+/// `N` finite numbers from `text`; `what` names the element and attribute.
+fn numbers<const N: usize>(what: &str, text: &str) -> Result<[f64; N]> {
+    let mut out = [0.0; N];
+    let mut it = text.split_ascii_whitespace();
+    for (i, slot) in out.iter_mut().enumerate() {
+        let tok = it
+            .next()
+            .ok_or_else(|| err(format!("{what}: expected {N} numbers, got {i} in `{text}`")))?;
+        let v: f64 = tok
+            .parse()
+            .map_err(|_| err(format!("{what}: `{tok}` is not a number")))?;
+        if !v.is_finite() {
+            return Err(err(format!("{what}: `{tok}` is not a finite number")));
+        }
+        *slot = v;
+    }
+    if it.next().is_some() {
+        return Err(err(format!("{what}: expected {N} numbers in `{text}`")));
+    }
+    Ok(out)
+}
+
+/// [`numbers`] that must also stay within [`crate::error::MAX_MAGNITUDE`] (geometry,
+/// masses, angles; joint and force ranges need only be finite, as in URDF).
+fn bounded<const N: usize>(what: &str, text: &str) -> Result<[f64; N]> {
+    let v = numbers::<N>(what, text)?;
+    match v.iter().find(|x| !crate::error::acceptable(**x)) {
+        None => Ok(v),
+        Some(x) => Err(err(format!(
+            "{what}: {x:e} exceeds the accepted magnitude 1e9"
+        ))),
+    }
+}
+
+fn vec3(v: [f64; 3]) -> Vector3<f64> {
+    Vector3::new(v[0], v[1], v[2])
+}
+
+fn boolean(what: &str, text: &str) -> Result<bool> {
+    match text {
+        "true" => Ok(true),
+        "false" => Ok(false),
+        other => Err(err(format!(
+            "{what}: `{other}` is not `true` or `false`"
+        ))),
+    }
+}
+
+/// MuJoCo's `limited`-style attributes: `true`, `false` or `auto`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Limited {
+    True,
+    False,
+    Auto,
+}
+
+fn limited(what: &str, text: Option<&str>) -> Result<Limited> {
+    match text {
+        None | Some("auto") => Ok(Limited::Auto),
+        Some("true") => Ok(Limited::True),
+        Some("false") => Ok(Limited::False),
+        Some(other) => Err(err(format!(
+            "{what}: `{other}` is not `true`, `false` or `auto`"
+        ))),
+    }
+}
+
+/// The `<compiler>` settings that change what the numbers mean.
+#[derive(Debug, Clone, Copy)]
+struct Compiler {
+    /// `angle="degree"` (MuJoCo's default): euler, axisangle and hinge ranges in degrees.
+    degree: bool,
+    /// `eulerseq`: lowercase = rotating (intrinsic) axes, uppercase = fixed (extrinsic).
+    eulerseq: [u8; 3],
+    /// `autolimits` (default true): `limited="auto"` means "limited iff a range is given".
+    autolimits: bool,
+    /// `inertiafromgeom="true"`: MuJoCo ignores `<inertial>` and takes every body's
+    /// mass from its geoms, which kinserve cannot integrate (masses are then 0).
+    inertia_from_geom: bool,
+}
+
+impl Compiler {
+    fn read(root: Node) -> Result<Self> {
+        let mut c = Compiler {
+            degree: true,
+            eulerseq: *b"xyz",
+            autolimits: true,
+            inertia_from_geom: false,
+        };
+        for node in root
+            .children()
+            .filter(|n| n.is_element() && n.tag_name().name() == "compiler")
+        {
+            if let Some(a) = node.attribute("angle") {
+                c.degree = match a {
+                    "degree" => true,
+                    "radian" => false,
+                    other => {
+                        return Err(err(format!(
+                            "<compiler> `angle`: `{other}` is not `degree` or `radian`"
+                        )));
+                    }
+                };
+            }
+            if let Some(s) = node.attribute("eulerseq") {
+                let b = s.as_bytes();
+                if b.len() != 3 || !b.iter().all(|ch| b"xyzXYZ".contains(ch)) {
+                    return Err(err(format!(
+                        "<compiler> `eulerseq`: `{s}` is not 3 characters of x y z X Y Z"
+                    )));
+                }
+                c.eulerseq = [b[0], b[1], b[2]];
+            }
+            if let Some(a) = node.attribute("autolimits") {
+                c.autolimits = boolean("<compiler> `autolimits`", a)?;
+            }
+            if let Some(a) = node.attribute("inertiafromgeom") {
+                c.inertia_from_geom = match a {
+                    "true" => true,
+                    "false" | "auto" => false,
+                    other => {
+                        return Err(err(format!(
+                            "<compiler> `inertiafromgeom`: `{other}` is not `true`, `false` or `auto`"
+                        )));
+                    }
+                };
+            }
+            if node.attribute("coordinate") == Some("global") {
+                return Err(err(
+                    "<compiler coordinate=\"global\"> is not supported (MuJoCo removed it): use local coordinates",
+                ));
+            }
+        }
+        Ok(c)
+    }
+
+    fn angle(&self, v: f64) -> f64 {
+        if self.degree { v.to_radians() } else { v }
+    }
+}
+
+/// The `<default>` classes: index 0 is `main` (the top-level `<default>`, if any);
+/// each class knows its parent, from which it inherits every attribute it does not
+/// set itself.
+struct Classes<'a, 'i> {
+    /// (the class's `<default>` element, parent class).
+    classes: Vec<(Option<Node<'a, 'i>>, Option<usize>)>,
+    by_name: HashMap<&'a str, usize>,
+}
+
+impl<'a, 'i> Classes<'a, 'i> {
+    fn read(root: Node<'a, 'i>) -> Result<Self> {
+        let mut tops = root
+            .children()
+            .filter(|n| n.is_element() && n.tag_name().name() == "default");
+        let top = tops.next();
+        if tops.next().is_some() {
+            return Err(err("more than one top-level <default>"));
+        }
+        let mut c = Classes {
+            classes: vec![(top, None)],
+            by_name: HashMap::new(),
+        };
+        c.by_name
+            .insert(top.and_then(|t| t.attribute("class")).unwrap_or("main"), 0);
+        let mut stack: Vec<(Node<'a, 'i>, usize)> = top.map(|t| (t, 0)).into_iter().collect();
+        while let Some((node, idx)) = stack.pop() {
+            for d in node
+                .children()
+                .filter(|n| n.is_element() && n.tag_name().name() == "default")
+            {
+                let name = d
+                    .attribute("class")
+                    .filter(|s| !s.is_empty())
+                    .ok_or_else(|| err("a nested <default> has no `class` attribute"))?;
+                let k = c.classes.len();
+                if c.by_name.insert(name, k).is_some() {
+                    return Err(err(format!("<default class=\"{name}\"> is defined twice")));
+                }
+                c.classes.push((Some(d), Some(idx)));
+                stack.push((d, k));
+            }
+        }
+        Ok(c)
+    }
+
+    /// The class named by `node`'s `attr` (`class` / `childclass`), else `inherited`.
+    fn class_of(&self, node: Node, attr: &str, what: &str, inherited: usize) -> Result<usize> {
+        match node.attribute(attr) {
+            None => Ok(inherited),
+            Some(name) => self.by_name.get(name).copied().ok_or_else(|| {
+                err(format!(
+                    "{what} `{attr}`: there is no <default class=\"{name}\">"
+                ))
+            }),
+        }
+    }
+
+    /// The `<tag>` elements of `class` and its ancestors, nearest first.
+    fn chain(&self, class: usize, tag: &str) -> Vec<Node<'a, 'i>> {
+        let mut out = Vec::new();
+        let mut c = Some(class);
+        while let Some(k) = c {
+            let (node, parent) = self.classes[k];
+            if let Some(n) = node {
+                out.extend(
+                    n.children()
+                        .filter(|e| e.is_element() && e.tag_name().name() == tag),
+                );
+            }
+            c = parent;
+        }
+        out
+    }
+}
+
+/// An element with its attributes resolved as MuJoCo does: its own attribute, else
+/// its class chain (its `class`, or the nearest `childclass`, up to `main`).
+struct Resolved<'a, 'i> {
+    /// The element itself, then the defaults of its class chain, nearest first.
+    sources: Vec<Node<'a, 'i>>,
+}
+
+impl<'a, 'i> Resolved<'a, 'i> {
+    fn new(node: Node<'a, 'i>, class: usize, classes: &Classes<'a, 'i>) -> Self {
+        let mut sources = vec![node];
+        sources.extend(classes.chain(class, node.tag_name().name()));
+        Self { sources }
+    }
+
+    /// Own attributes only (bodies have no class).
+    fn own(node: Node<'a, 'i>) -> Self {
+        Self {
+            sources: vec![node],
+        }
+    }
+
+    fn get(&self, attr: &str) -> Option<&'a str> {
+        self.sources.iter().find_map(|n| n.attribute(attr))
+    }
+
+    /// The orientation: the nearest source that gives any specifier, which must give
+    /// only one (identity when none does).
+    fn rotation(&self, what: &str, c: &Compiler) -> Result<Matrix3<f64>> {
+        for n in &self.sources {
+            let given: Vec<&str> = ORIENTATIONS
+                .iter()
+                .copied()
+                .filter(|a| n.attribute(*a).is_some())
+                .collect();
+            match given[..] {
+                [] => continue,
+                [one] => return rotation(one, n.attribute(one).unwrap_or_default(), what, c),
+                _ => {
+                    return Err(err(format!(
+                        "{what} has more than one orientation ({}): give one",
+                        given
+                            .iter()
+                            .map(|a| format!("`{a}`"))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    )));
+                }
+            }
+        }
+        Ok(Matrix3::identity())
+    }
+
+    /// `pos` and the orientation.
+    fn pose(&self, what: &str, c: &Compiler) -> Result<Pose> {
+        let pos = match self.get("pos") {
+            Some(t) => vec3(bounded::<3>(&format!("{what} `pos`"), t)?),
+            None => Vector3::zeros(),
+        };
+        Ok(Pose::new(self.rotation(what, c)?, pos))
+    }
+}
+
+/// The rotation that turns z onto the unit vector `v` by the smallest angle
+/// (MuJoCo's `zaxis`; a half turn about x when `v` is −z).
+fn rotation_from_z(v: &Vector3<f64>) -> Matrix3<f64> {
+    let z = Vector3::z();
+    let cross = z.cross(v);
+    let s = cross.norm();
+    let axis = if s < 1e-10 {
+        Vector3::x()
+    } else {
+        cross / s
+    };
+    let angle = s.atan2(v.z);
+    *Rotation3::from_axis_angle(&Unit::new_unchecked(axis), angle).matrix()
+}
+
+fn unit(what: &str, v: Vector3<f64>, name: &str) -> Result<Vector3<f64>> {
+    let n = v.norm();
+    if n < MIN_NORM {
+        return Err(err(format!("{what}: {name} is zero")));
+    }
+    Ok(v / n)
+}
+
+/// One orientation specifier `attr` = `text` as a rotation matrix.
+fn rotation(attr: &str, text: &str, what: &str, c: &Compiler) -> Result<Matrix3<f64>> {
+    let w = format!("{what} `{attr}`");
+    Ok(match attr {
+        "quat" => {
+            let q = bounded::<4>(&w, text)?;
+            let n = q.iter().map(|x| x * x).sum::<f64>().sqrt();
+            if n < MIN_NORM {
+                return Err(err(format!("{w}: the quaternion is zero")));
+            }
+            let u = UnitQuaternion::new_unchecked(Quaternion::new(
+                q[0] / n,
+                q[1] / n,
+                q[2] / n,
+                q[3] / n,
+            ));
+            *u.to_rotation_matrix().matrix()
+        }
+        "axisangle" => {
+            let v = bounded::<4>(&w, text)?;
+            let axis = unit(&w, Vector3::new(v[0], v[1], v[2]), "the axis")?;
+            *Rotation3::from_axis_angle(&Unit::new_unchecked(axis), c.angle(v[3])).matrix()
+        }
+        "euler" => {
+            let v = bounded::<3>(&w, text)?;
+            let mut r = Matrix3::identity();
+            for (i, &ch) in c.eulerseq.iter().enumerate() {
+                let axis = match ch.to_ascii_lowercase() {
+                    b'x' => Vector3::x_axis(),
+                    b'y' => Vector3::y_axis(),
+                    _ => Vector3::z_axis(),
+                };
+                let ri = *Rotation3::from_axis_angle(&axis, c.angle(v[i])).matrix();
+                // Rotating axes compose on the right, fixed axes on the left.
+                r = if ch.is_ascii_lowercase() {
+                    r * ri
+                } else {
+                    ri * r
+                };
+            }
+            r
+        }
+        "xyaxes" => {
+            let v = bounded::<6>(&w, text)?;
+            let x = unit(&w, Vector3::new(v[0], v[1], v[2]), "the x axis")?;
+            let y = Vector3::new(v[3], v[4], v[5]);
+            // Gram-Schmidt, as MuJoCo: y loses its component along x.
+            let y = unit(&w, y - x * x.dot(&y), "the y axis (parallel to x)")?;
+            let z = x.cross(&y).normalize();
+            Matrix3::from_columns(&[x, y, z])
+        }
+        _ => {
+            let v = bounded::<3>(&w, text)?;
+            rotation_from_z(&unit(&w, vec3(v), "the z axis")?)
+        }
+    })
+}
+
+/// A `<body>` (or `<frame>`) child element to place, with what it inherits.
+struct Pending<'a, 'i> {
+    node: Node<'a, 'i>,
+    /// The link it hangs from.
+    parent: String,
+    /// Frames (`<frame>` elements) between that link and the element.
+    frame: Pose,
+    /// The `childclass` in force.
+    class: usize,
+}
+
+/// What the walk collects.
+struct Specs {
+    links: Vec<LinkSpec>,
+    joints: Vec<JointSpec>,
+    bodies: usize,
+    joint_ids: usize,
+    sites: usize,
+}
+
+/// Parses an MJCF document into a validated model.
+///
+/// Supported: `<worldbody>` with nested `<body>`s, `hinge` and `slide` joints (with
+/// `range`, `limited`, `actuatorfrcrange` as the effort limit), `<site>`s, `<frame>`s,
+/// `<default>` classes, `<compiler angle eulerseq autolimits>`. Refused with an error
+/// naming the element: `<include>`, `ball` and `free` joints (and `<freejoint>`),
+/// unlimited `slide` joints, two orientation specifiers on one element.
+///
+/// Masses come from `<inertial mass pos>` only: a body without one weighs 0 here
+/// (MuJoCo would infer its mass from its geoms), and with `<compiler
+/// inertiafromgeom="true">` every mass is 0, since MuJoCo then ignores `<inertial>`.
+/// `<asset>`, `<actuator>`, `<sensor>`, `<tendon>`, `<equality>`, `<contact>`, geoms
+/// and the rest are ignored (an `<equality><joint>` coupling is not applied: both
+/// joints stay in q).
+pub fn parse_mjcf(text: &str) -> Result<RobotModel> {
+    let opts = ParsingOptions {
+        allow_dtd: false,
+        nodes_limit: MAX_NODES,
+        ..ParsingOptions::default()
+    };
+    let doc = Document::parse_with_options(text, opts).map_err(|e| err(format!("XML: {e}")))?;
+    let root = doc.root_element();
+    if root.tag_name().name() != "mujoco" {
+        return Err(err(format!(
+            "the root element is <{}>, expected <mujoco>",
+            root.tag_name().name()
+        )));
+    }
+    if let Some(inc) = root
+        .descendants()
+        .find(|n| n.is_element() && n.tag_name().name() == "include")
+    {
+        return Err(err(format!(
+            "<include file=\"{}\">: kinserve never opens other files; inline it first (e.g. with \
+             MuJoCo's mj_saveLastXML: python -c 'import mujoco; m = mujoco.MjModel.from_xml_path(\
+             \"model.xml\"); mujoco.mj_saveLastXML(\"flat.xml\", m)')",
+            inc.attribute("file").unwrap_or_default()
+        )));
+    }
+    let name = root
+        .attribute("model")
+        .filter(|s| !s.trim().is_empty())
+        .unwrap_or("MuJoCo Model");
+    let compiler = Compiler::read(root)?;
+    let classes = Classes::read(root)?;
+    let worlds: Vec<Node> = root
+        .children()
+        .filter(|n| n.is_element() && n.tag_name().name() == "worldbody")
+        .collect();
+    if worlds.is_empty() {
+        return Err(err("the document has no <worldbody>"));
+    }
+    let mut s = Specs {
+        links: vec![LinkSpec {
+            name: WORLD.to_string(),
+            mass: 0.0,
+            com: Vector3::zeros(),
+        }],
+        joints: Vec::new(),
+        bodies: 1,
+        joint_ids: 0,
+        sites: 0,
+    };
+    // The world body: its sites (fixed frames of the base), then its bodies; no joints.
+    let mut stack = Vec::new();
+    for w in &worlds {
+        if let Some(j) = w
+            .children()
+            .find(|n| n.is_element() && matches!(n.tag_name().name(), "joint" | "freejoint"))
+        {
+            return Err(err(format!(
+                "<worldbody> has a <{}>: the world body cannot move",
+                j.tag_name().name()
+            )));
+        }
+        let mut children = Vec::new();
+        expand(*w, WORLD, Pose::IDENTITY, 0, &classes, &compiler, &mut children)?;
+        add_sites(&children, &classes, &compiler, &mut s)?;
+        stack.extend(children.into_iter().filter(|p| p.node.tag_name().name() == "body"));
+    }
+    // Pre-order walk, children in document order: the order of MuJoCo's body ids.
+    stack.reverse();
+    while let Some(p) = stack.pop() {
+        let children = body(p, &classes, &compiler, &mut s)?;
+        stack.extend(children.into_iter().rev());
+    }
+    build_model(name, s.links, s.joints)
+}
+
+/// The `<body>` and `<site>` children of `node`, looking through `<frame>`s (whose
+/// placements and `childclass` they inherit), in document order.
+fn expand<'a, 'i>(
+    node: Node<'a, 'i>,
+    parent: &str,
+    frame: Pose,
+    class: usize,
+    classes: &Classes<'a, 'i>,
+    c: &Compiler,
+    out: &mut Vec<Pending<'a, 'i>>,
+) -> Result<()> {
+    // (element, frame pose, class) of the frames still to open.
+    let mut todo = vec![(node, frame, class)];
+    while let Some((n, f, k)) = todo.pop() {
+        for ch in n.children().filter(|e| e.is_element()) {
+            match ch.tag_name().name() {
+                "body" | "site" => out.push(Pending {
+                    node: ch,
+                    parent: parent.to_string(),
+                    frame: f,
+                    class: k,
+                }),
+                "frame" => {
+                    let what = format!("<frame> in `{parent}`");
+                    if let Some(j) = ch.children().find(|e| {
+                        e.is_element() && matches!(e.tag_name().name(), "joint" | "freejoint")
+                    }) {
+                        return Err(err(format!(
+                            "{what} has a <{}>: joints belong in a <body>",
+                            j.tag_name().name()
+                        )));
+                    }
+                    let place = f.mul(&Resolved::own(ch).pose(&what, c)?);
+                    todo.push((ch, place, classes.class_of(ch, "childclass", &what, k)?));
+                }
+                _ => {}
+            }
+        }
+    }
+    // Document order (a frame's elements were collected after its siblings').
+    out.sort_by_key(|p| p.node.range().start);
+    Ok(())
+}
+
+/// The sites among `items`: fixed frames of their link.
+fn add_sites(
+    items: &[Pending],
+    classes: &Classes,
+    c: &Compiler,
+    s: &mut Specs,
+) -> Result<()> {
+    for p in items.iter().filter(|p| p.node.tag_name().name() == "site") {
+        let id = s.sites;
+        s.sites += 1;
+        let name = match p.node.attribute("name").filter(|n| !n.is_empty()) {
+            Some(n) => n.to_string(),
+            None => format!("site{id}"),
+        };
+        let what = format!("site `{name}`");
+        let class = classes.class_of(p.node, "class", &what, p.class)?;
+        let r = Resolved::new(p.node, class, classes);
+        let pose = match r.get("fromto") {
+            // A segment: the site sits at its middle with z along it.
+            Some(t) => {
+                let v = bounded::<6>(&format!("{what} `fromto`"), t)?;
+                let (a, b) = (Vector3::new(v[0], v[1], v[2]), Vector3::new(v[3], v[4], v[5]));
+                let d = b - a;
+                let rot = if d.norm() < MIN_NORM {
+                    Matrix3::identity()
+                } else {
+                    rotation_from_z(&d.normalize())
+                };
+                Pose::new(rot, (a + b) * 0.5)
+            }
+            None => r.pose(&what, c)?,
+        };
+        s.links.push(LinkSpec {
+            name: name.clone(),
+            mass: 0.0,
+            com: Vector3::zeros(),
+        });
+        s.joints.push(fixed(
+            format!("{name}__site"),
+            &p.parent,
+            &name,
+            p.frame.mul(&pose),
+        ));
+    }
+    Ok(())
+}
+
+fn fixed(name: String, parent: &str, child: &str, origin: Pose) -> JointSpec {
+    JointSpec {
+        name,
+        kind: JointSpecKind::Fixed,
+        parent: parent.to_string(),
+        child: child.to_string(),
+        origin,
+        axis: Vector3::z(),
+        after: Pose::IDENTITY,
+        lower: 0.0,
+        upper: 0.0,
+        velocity: None,
+        effort: None,
+        mimic: None,
+    }
+}
+
+/// One `<body>`: its link (and the links between its joints), its joints, its sites;
+/// returns its child bodies.
+fn body<'a, 'i>(
+    p: Pending<'a, 'i>,
+    classes: &Classes<'a, 'i>,
+    c: &Compiler,
+    s: &mut Specs,
+) -> Result<Vec<Pending<'a, 'i>>> {
+    let node = p.node;
+    let id = s.bodies;
+    s.bodies += 1;
+    let name = match node.attribute("name").filter(|n| !n.is_empty()) {
+        Some(n) => n.to_string(),
+        None => format!("body{id}"),
+    };
+    let what = format!("body `{name}`");
+    let class = classes.class_of(node, "childclass", &what, p.class)?;
+    let placement = p.frame.mul(&Resolved::own(node).pose(&what, c)?);
+
+    // Joints, in document order.
+    let mut moving = Vec::new();
+    for j in node.children().filter(|e| e.is_element()) {
+        match j.tag_name().name() {
+            "freejoint" => {
+                let jid = s.joint_ids;
+                s.joint_ids += 1;
+                return Err(unsupported(&joint_name(j, jid), "free"));
+            }
+            "joint" => {
+                let jid = s.joint_ids;
+                s.joint_ids += 1;
+                moving.push(joint(j, joint_name(j, jid), class, classes, c)?);
+            }
+            _ => {}
+        }
+    }
+
+    // Mass.
+    let (mass, com) = match node
+        .children()
+        .find(|e| e.is_element() && e.tag_name().name() == "inertial")
+    {
+        None => (0.0, Vector3::zeros()),
+        Some(i) => {
+            let w = format!("{what} <inertial>");
+            let mass = match i.attribute("mass") {
+                Some(t) => bounded::<1>(&format!("{w} `mass`"), t)?[0],
+                None => return Err(err(format!("{w} has no `mass` attribute"))),
+            };
+            if mass < 0.0 {
+                return Err(err(format!("{w}: negative mass {mass}")));
+            }
+            let com = match i.attribute("pos") {
+                Some(t) => vec3(bounded::<3>(&format!("{w} `pos`"), t)?),
+                None => return Err(err(format!("{w} has no `pos` attribute"))),
+            };
+            if c.inertia_from_geom {
+                (0.0, Vector3::zeros())
+            } else {
+                (mass, com)
+            }
+        }
+    };
+
+    // The chain parent → [joint 1] → body__j1 → … → [joint k] → body.
+    let k = moving.len();
+    let mut parent = p.parent.clone();
+    if k == 0 {
+        s.joints
+            .push(fixed(format!("{name}__fixed"), &parent, &name, placement));
+    }
+    for (i, mut j) in moving.into_iter().enumerate() {
+        let child = if i + 1 == k {
+            name.clone()
+        } else {
+            format!("{name}__j{}", i + 1)
+        };
+        if i == 0 {
+            j.origin = placement.mul(&j.origin);
+        }
+        j.parent = parent.clone();
+        j.child = child.clone();
+        if i + 1 < k {
+            s.links.push(LinkSpec {
+                name: child.clone(),
+                mass: 0.0,
+                com: Vector3::zeros(),
+            });
+        }
+        parent = child;
+        s.joints.push(j);
+    }
+    s.links.push(LinkSpec {
+        name: name.clone(),
+        mass,
+        com,
+    });
+
+    let mut children = Vec::new();
+    expand(node, &name, Pose::IDENTITY, class, classes, c, &mut children)?;
+    add_sites(&children, classes, c, s)?;
+    Ok(children
+        .into_iter()
+        .filter(|p| p.node.tag_name().name() == "body")
+        .collect())
+}
+
+fn joint_name(j: Node, id: usize) -> String {
+    match j.attribute("name").filter(|n| !n.is_empty()) {
+        Some(n) => n.to_string(),
+        None => format!("joint{id}"),
+    }
+}
+
+fn unsupported(name: &str, kind: &str) -> Error {
+    err(format!(
+        "joint `{name}`: type `{kind}` is not supported yet (its configuration has more numbers \
+         than its velocity, nq ≠ nv; a floating base is a separate feature): only hinge and \
+         slide joints"
+    ))
+}
+
+/// A `<joint>` (hinge or slide) as a spec in its body's frame: origin T(pos), axis,
+/// after T(−pos); the caller sets the links and prepends the body's placement.
+fn joint(
+    node: Node,
+    name: String,
+    inherited: usize,
+    classes: &Classes,
+    c: &Compiler,
+) -> Result<JointSpec> {
+    let what = format!("joint `{name}`");
+    let class = classes.class_of(node, "class", &what, inherited)?;
+    let r = Resolved::new(node, class, classes);
+    let hinge = match r.get("type").unwrap_or("hinge") {
+        "hinge" => true,
+        "slide" => false,
+        kind @ ("ball" | "free") => return Err(unsupported(&name, kind)),
+        other => {
+            return Err(err(format!(
+                "{what} `type`: unknown joint type `{other}` (MJCF has hinge, slide, ball, free)"
+            )));
+        }
+    };
+    let pos = match r.get("pos") {
+        Some(t) => vec3(bounded::<3>(&format!("{what} `pos`"), t)?),
+        None => Vector3::zeros(),
+    };
+    let axis = match r.get("axis") {
+        Some(t) => unit(
+            &format!("{what} `axis`"),
+            vec3(bounded::<3>(&format!("{what} `axis`"), t)?),
+            "the axis",
+        )?,
+        None => Vector3::z(),
+    };
+    // kinserve's q is MuJoCo's qpos − ref (the joint's displacement from the model's
+    // pose); the range is shifted by ref to stay a range of q.
+    let unit_of = |v: f64| if hinge { c.angle(v) } else { v };
+    let reference = match r.get("ref") {
+        Some(t) => unit_of(bounded::<1>(&format!("{what} `ref`"), t)?[0]),
+        None => 0.0,
+    };
+    let range = match r.get("range") {
+        Some(t) => {
+            let v = numbers::<2>(&format!("{what} `range`"), t)?;
+            [unit_of(v[0]), unit_of(v[1])]
+        }
+        None => [0.0, 0.0],
+    };
+    let has_range = !(range[0] == 0.0 && range[1] == 0.0);
+    let is_limited = resolve_limited(
+        &what,
+        "limited",
+        "range",
+        limited(&format!("{what} `limited`"), r.get("limited"))?,
+        has_range,
+        c,
+    )?;
+    if is_limited && range[0] >= range[1] {
+        return Err(err(format!(
+            "{what} `range`: lower {} must be below upper {}",
+            range[0], range[1]
+        )));
+    }
+    let frc = match r.get("actuatorfrcrange") {
+        Some(t) => numbers::<2>(&format!("{what} `actuatorfrcrange`"), t)?,
+        None => [0.0, 0.0],
+    };
+    let frc_limited = resolve_limited(
+        &what,
+        "actuatorfrclimited",
+        "actuatorfrcrange",
+        limited(
+            &format!("{what} `actuatorfrclimited`"),
+            r.get("actuatorfrclimited"),
+        )?,
+        !(frc[0] == 0.0 && frc[1] == 0.0),
+        c,
+    )?;
+    // kinserve's effort limit is symmetric: |τ| ≤ the smaller bound.
+    let effort = (frc_limited && frc[0] < 0.0 && frc[1] > 0.0).then(|| (-frc[0]).min(frc[1]));
+    let kind = match (hinge, is_limited) {
+        (true, true) => JointSpecKind::Revolute,
+        (true, false) => JointSpecKind::Continuous,
+        (false, _) => JointSpecKind::Prismatic,
+    };
+    let (lower, upper) = if is_limited {
+        (range[0] - reference, range[1] - reference)
+    } else {
+        (f64::NEG_INFINITY, f64::INFINITY)
+    };
+    Ok(JointSpec {
+        name,
+        kind,
+        parent: String::new(),
+        child: String::new(),
+        origin: Pose::new(Matrix3::identity(), pos),
+        axis,
+        after: Pose::new(Matrix3::identity(), -pos),
+        lower,
+        upper,
+        velocity: None,
+        effort,
+        mimic: None,
+    })
+}
+
+/// MuJoCo's rule: `auto` is "limited iff the range is given" under `autolimits`;
+/// without it, a range needs an explicit `limited`.
+fn resolve_limited(
+    what: &str,
+    attr: &str,
+    range: &str,
+    l: Limited,
+    has_range: bool,
+    c: &Compiler,
+) -> Result<bool> {
+    match l {
+        Limited::True => Ok(true),
+        Limited::False => Ok(false),
+        Limited::Auto if c.autolimits => Ok(has_range),
+        Limited::Auto if has_range => Err(err(format!(
+            "{what} has `{range}` but no `{attr}`, and <compiler autolimits=\"false\">: give \
+             `{attr}=\"true\"` or `\"false\"`"
+        ))),
+        Limited::Auto => Ok(false),
+    }
+}
