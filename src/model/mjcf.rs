@@ -874,3 +874,318 @@ fn resolve_limited(
         Limited::Auto => Ok(false),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use std::f64::consts::FRAC_PI_2;
+
+    use super::*;
+    use crate::algo::fk::{forward_kinematics, frame_pose};
+    use crate::workspace::Workspace;
+
+    /// A model whose body `b` (on one hinge about z) carries `attrs`, with `head`
+    /// before the worldbody.
+    fn one_body(head: &str, attrs: &str) -> String {
+        format!(
+            r#"<mujoco model="t">{head}<worldbody>
+              <body name="b" {attrs}><joint name="j"/></body></worldbody></mujoco>"#
+        )
+    }
+
+    fn pose_at(text: &str, frame: &str, q: &[f64]) -> Pose {
+        let m = parse_mjcf(text).unwrap_or_else(|e| panic!("{e}\n{text}"));
+        let mut ws = Workspace::new(&m);
+        forward_kinematics(&m, &mut ws, q).expect("fk");
+        frame_pose(&m, &ws, m.frame_id(frame).expect("frame"))
+    }
+
+    fn rot(axis: Vector3<f64>, angle: f64) -> Matrix3<f64> {
+        *Rotation3::from_axis_angle(&Unit::new_normalize(axis), angle).matrix()
+    }
+
+    fn assert_close(a: &Matrix3<f64>, b: &Matrix3<f64>, what: &str) {
+        assert!((a - b).amax() < 1e-12, "{what}: {a} vs {b}");
+    }
+
+    fn rot_of(head: &str, attrs: &str) -> Matrix3<f64> {
+        pose_at(&one_body(head, attrs), "b", &[0.0]).rot
+    }
+
+    fn refused(text: &str, needles: &[&str]) {
+        let e = parse_mjcf(text).expect_err("must be refused");
+        let s = e.to_string();
+        for n in needles {
+            assert!(s.contains(n), "`{n}` not in: {s}");
+        }
+    }
+
+    #[test]
+    fn orientation_specifiers() {
+        let (x, y, z) = (Vector3::x(), Vector3::y(), Vector3::z());
+        // quat (w x y z), normalised: a quarter turn about z.
+        assert_close(&rot_of("", r#"quat="2 0 0 2""#), &rot(z, FRAC_PI_2), "quat");
+        // axisangle, in degrees by default.
+        assert_close(&rot_of("", r#"axisangle="0 0 3 90""#), &rot(z, FRAC_PI_2), "axisangle");
+        // xyaxes: x' = y, y' = −x (y given off-orthogonal: Gram-Schmidt keeps its
+        // part normal to x).
+        assert_close(&rot_of("", r#"xyaxes="0 2 0 -1 5 0""#), &rot(z, FRAC_PI_2), "xyaxes");
+        // zaxis: the smallest rotation taking z to x is a quarter turn about y; −z: a
+        // half turn about x.
+        assert_close(&rot_of("", r#"zaxis="3 0 0""#), &rot(y, FRAC_PI_2), "zaxis x");
+        assert_close(&rot_of("", r#"zaxis="0 0 -1""#), &rot(x, PI), "zaxis -z");
+        // euler, default sequence xyz (rotating axes): Rx(a) Ry(b) Rz(c).
+        let (a, b, c) = (30f64.to_radians(), 45f64.to_radians(), 60f64.to_radians());
+        let intrinsic = rot(x, a) * rot(y, b) * rot(z, c);
+        let extrinsic = rot(z, c) * rot(y, b) * rot(x, a);
+        assert_close(&rot_of("", r#"euler="30 45 60""#), &intrinsic, "euler xyz");
+        assert_close(
+            &rot_of(r#"<compiler eulerseq="XYZ"/>"#, r#"euler="30 45 60""#),
+            &extrinsic,
+            "euler XYZ",
+        );
+        assert!((intrinsic - extrinsic).amax() > 0.1);
+        // A mixed sequence: z rotating, then fixed X, then rotating y.
+        let mixed = rot(x, b) * rot(z, a) * rot(y, c);
+        assert_close(
+            &rot_of(r#"<compiler eulerseq="zXy"/>"#, r#"euler="30 45 60""#),
+            &mixed,
+            "euler zXy",
+        );
+        // Radians.
+        assert_close(
+            &rot_of(
+                r#"<compiler angle="radian"/>"#,
+                r#"euler="1.5707963267948966 0 0""#,
+            ),
+            &rot(x, FRAC_PI_2),
+            "euler radian",
+        );
+        assert_close(
+            &rot_of(r#"<compiler angle="radian"/>"#, r#"axisangle="1 0 0 0.5""#),
+            &rot(x, 0.5),
+            "axisangle radian",
+        );
+        // quat and xyaxes are never in degrees.
+        assert_close(
+            &rot_of(r#"<compiler angle="radian"/>"#, r#"quat="1 0 0 1""#),
+            &rot(z, FRAC_PI_2),
+            "quat radian",
+        );
+    }
+
+    #[test]
+    fn ranges_follow_the_angle_unit_and_autolimits() {
+        let m = parse_mjcf(
+            r#"<mujoco><worldbody><body><joint range="-90 45"/>
+               <body><joint type="slide" range="-0.5 0.25"/><body><joint/></body></body>
+               </body></worldbody></mujoco>"#,
+        )
+        .expect("mjcf");
+        let j = &m.actuated;
+        assert_eq!(m.joint_names(), ["joint0", "joint1", "joint2"]);
+        assert_eq!(j[0].jtype, super::super::JointType::Revolute);
+        assert!((j[0].lower + FRAC_PI_2).abs() < 1e-15 && (j[0].upper - PI / 4.0).abs() < 1e-15);
+        // Slide ranges are metres whatever the angle unit.
+        assert_eq!((j[1].lower, j[1].upper), (-0.5, 0.25));
+        // No range: unlimited (continuous).
+        assert_eq!(j[2].jtype, super::super::JointType::Continuous);
+        assert_eq!(
+            m.frame_names(),
+            ["world", "body1", "body2", "body3"],
+            "unnamed bodies are body<id>"
+        );
+        let radian = parse_mjcf(
+            r#"<mujoco><compiler angle="radian"/><worldbody><body>
+               <joint range="-1 2" limited="true" actuatorfrcrange="-5 7"/></body></worldbody></mujoco>"#,
+        )
+        .expect("mjcf");
+        assert_eq!((radian.actuated[0].lower, radian.actuated[0].upper), (-1.0, 2.0));
+        assert_eq!(radian.actuated[0].effort_limit, Some(5.0));
+        assert_eq!(radian.actuated[0].velocity_limit, None);
+        // limited="false" ignores the range; without autolimits a range needs `limited`.
+        let off = parse_mjcf(
+            r#"<mujoco><worldbody><body><joint range="-1 2" limited="false"/></body></worldbody></mujoco>"#,
+        )
+        .expect("mjcf");
+        assert_eq!(off.actuated[0].jtype, super::super::JointType::Continuous);
+        refused(
+            r#"<mujoco><compiler autolimits="false"/><worldbody><body><joint name="k" range="-1 2"/>
+               </body></worldbody></mujoco>"#,
+            &["joint `k`", "limited"],
+        );
+        refused(
+            r#"<mujoco><worldbody><body><joint name="k" range="2 1"/></body></worldbody></mujoco>"#,
+            &["joint `k` `range`"],
+        );
+    }
+
+    #[test]
+    fn default_classes() {
+        let text = r#"<mujoco>
+          <default>
+            <joint axis="1 0 0" range="-10 10"/>
+            <default class="a">
+              <joint axis="0 1 0"/>
+              <default class="b"><joint range="-20 20"/></default>
+            </default>
+            <default class="c"><joint axis="0 0 1" actuatorfrcrange="-3 3"/></default>
+          </default>
+          <worldbody>
+            <body name="b0"><joint name="main"/>
+              <body name="b1" childclass="b"><joint name="child"/>
+                <joint name="own" class="c" axis="1 1 0" range="-30 30"/>
+                <body name="b2"><joint name="inherits"/></body>
+              </body>
+            </body>
+          </worldbody></mujoco>"#;
+        let m = parse_mjcf(text).expect("mjcf");
+        let deg = |d: f64| d.to_radians();
+        let lim: Vec<(f64, f64)> = m.actuated.iter().map(|j| (j.lower, j.upper)).collect();
+        // main: the top-level default.
+        assert_eq!(lim[0], (deg(-10.0), deg(10.0)));
+        // childclass b: its range, its parent a's axis.
+        assert_eq!(lim[1], (deg(-20.0), deg(20.0)));
+        // Own class c and own attributes win over the class and the childclass.
+        assert_eq!(lim[2], (deg(-30.0), deg(30.0)));
+        assert_eq!(m.actuated[2].effort_limit, Some(3.0));
+        // The childclass reaches nested bodies.
+        assert_eq!(lim[3], (deg(-20.0), deg(20.0)));
+        // Axes: main x, child (class a's) y, own (1 1 0)/√2, inherits y: check by FK.
+        let q = [0.3, 0.0, 0.0, 0.0];
+        assert_close(&pose_at(text, "b0", &q).rot, &rot(Vector3::x(), 0.3), "main axis");
+        let q = [0.0, 0.3, 0.0, 0.0];
+        assert_close(&pose_at(text, "b1", &q).rot, &rot(Vector3::y(), 0.3), "childclass axis");
+        let q = [0.0, 0.0, 0.3, 0.0];
+        assert_close(
+            &pose_at(text, "b1", &q).rot,
+            &rot(Vector3::new(1.0, 1.0, 0.0), 0.3),
+            "own axis",
+        );
+        let q = [0.0, 0.0, 0.0, 0.3];
+        assert_close(&pose_at(text, "b2", &q).rot, &rot(Vector3::y(), 0.3), "nested axis");
+        refused(
+            r#"<mujoco><worldbody><body><joint name="k" class="nope"/></body></worldbody></mujoco>"#,
+            &["joint `k` `class`", "nope"],
+        );
+    }
+
+    #[test]
+    fn a_joint_off_the_body_origin() {
+        // The body sits at (1, 0, 0) turned a quarter about z; its hinge about the body's
+        // x axis passes through (0, 0.5, 0) in the body frame. By hand: body(q) =
+        // P · T(p) · Rx(q) · T(−p), p = (0, 0.5, 0).
+        let text = r#"<mujoco><worldbody>
+            <body name="b" pos="1 0 0" euler="0 0 90">
+              <joint name="j" pos="0 0.5 0" axis="1 0 0"/>
+              <site name="s" pos="0 1 0"/></body></worldbody></mujoco>"#;
+        let q = 0.7;
+        let place = Pose::new(rot(Vector3::z(), FRAC_PI_2), Vector3::new(1.0, 0.0, 0.0));
+        let p = Vector3::new(0.0, 0.5, 0.0);
+        let expect = place
+            .mul(&Pose::new(Matrix3::identity(), p))
+            .mul(&Pose::new(rot(Vector3::x(), q), Vector3::zeros()))
+            .mul(&Pose::new(Matrix3::identity(), -p));
+        let got = pose_at(text, "b", &[q]);
+        assert_close(&got.rot, &expect.rot, "rotation");
+        assert!((got.pos - expect.pos).amax() < 1e-12, "{} vs {}", got.pos, expect.pos);
+        // The body origin moves on a circle of radius 0.5 about the axis: at q the
+        // origin is at axis point + Rx(q)·(0, −0.5, 0), in the body's (turned) frame.
+        let by_hand = Vector3::new(1.0, 0.0, 0.0)
+            + rot(Vector3::z(), FRAC_PI_2)
+                * (p + Vector3::new(0.0, -0.5 * q.cos(), -0.5 * q.sin()));
+        assert!((got.pos - by_hand).amax() < 1e-12);
+        // The site rides along.
+        let s = pose_at(text, "s", &[q]);
+        assert!((s.pos - expect.transform_point(&Vector3::new(0.0, 1.0, 0.0))).amax() < 1e-12);
+    }
+
+    #[test]
+    fn two_joints_in_one_body() {
+        let text = r#"<mujoco><worldbody><body name="b" pos="0 0 1">
+              <joint name="j1" axis="0 0 1"/><joint name="j2" type="slide" axis="1 0 0"/>
+              <inertial pos="0.1 0 0" mass="2"/></body></worldbody></mujoco>"#;
+        let m = parse_mjcf(text).expect("mjcf");
+        assert_eq!(m.joint_names(), ["j1", "j2"]);
+        assert_eq!(m.frame_names(), ["world", "b__j1", "b"]);
+        assert_eq!(m.total_mass, 2.0);
+        // body(q) = T(0,0,1) · Rz(q1) · Tx(q2): the slide axis turned by the hinge.
+        let (q1, q2) = (0.4, 0.3);
+        let got = pose_at(text, "b", &[q1, q2]);
+        assert_close(&got.rot, &rot(Vector3::z(), q1), "rotation");
+        let want = Vector3::new(q2 * q1.cos(), q2 * q1.sin(), 1.0);
+        assert!((got.pos - want).amax() < 1e-12, "{} vs {want}", got.pos);
+    }
+
+    #[test]
+    fn frames_and_fromto_sites() {
+        let text = r#"<mujoco><worldbody><frame pos="0 0 1" euler="0 0 90">
+            <body name="b"><joint/><site name="s" fromto="0 0 0 2 0 0"/></body></frame>
+            </worldbody></mujoco>"#;
+        let b = pose_at(text, "b", &[0.0]);
+        assert!((b.pos - Vector3::new(0.0, 0.0, 1.0)).amax() < 1e-15);
+        assert_close(&b.rot, &rot(Vector3::z(), FRAC_PI_2), "frame");
+        let s = pose_at(text, "s", &[0.0]);
+        assert!((s.pos - Vector3::new(0.0, 1.0, 1.0)).amax() < 1e-12);
+        // z of the site along the segment (body x = world y).
+        assert!((s.rot.column(2) - Vector3::y()).amax() < 1e-12);
+    }
+
+    #[test]
+    fn refusals_name_the_element() {
+        refused(
+            r#"<mujoco><include file="arm.xml"/><worldbody/></mujoco>"#,
+            &["<include file=\"arm.xml\">", "never opens", "mj_saveLastXML"],
+        );
+        refused(&one_body("", "").replace(r#"<joint name="j"/>"#, r#"<joint name="j" type="ball"/>"#),
+            &["joint `j`", "`ball`", "not supported yet", "nq ≠ nv"]);
+        refused(
+            &one_body("", "").replace(r#"<joint name="j"/>"#, r#"<freejoint name="root"/>"#),
+            &["joint `root`", "`free`", "not supported yet"],
+        );
+        refused(
+            &one_body("", "").replace(r#"<joint name="j"/>"#, r#"<joint name="j" type="free"/>"#),
+            &["joint `j`", "`free`"],
+        );
+        refused(
+            &one_body("", "").replace(r#"<joint name="j"/>"#, r#"<joint name="j" type="screw"/>"#),
+            &["joint `j` `type`", "screw"],
+        );
+        refused(&one_body("", r#"quat="1 0 0 0" euler="0 0 0""#), &["body `b`", "`quat`", "`euler`"]);
+        refused(&one_body("", r#"quat="0 0 0 0""#), &["body `b` `quat`", "zero"]);
+        refused(&one_body("", r#"pos="0 NaN 0""#), &["body `b` `pos`", "NaN"]);
+        refused(&one_body("", r#"pos="0 1e10 0""#), &["body `b` `pos`", "1e9"]);
+        refused(&one_body("", r#"xyaxes="1 0 0 2 0 0""#), &["body `b` `xyaxes`", "parallel"]);
+        refused(
+            &one_body("", "").replace(r#"<joint name="j"/>"#, r#"<joint name="j" axis="0 0 0"/>"#),
+            &["joint `j` `axis`", "zero"],
+        );
+        refused(
+            &one_body("", "").replace(r#"<joint name="j"/>"#, r#"<joint name="j" pos="inf 0 0"/>"#),
+            &["joint `j` `pos`"],
+        );
+        refused(r#"<mujoco model="m"><option/></mujoco>"#, &["no <worldbody>"]);
+        refused(r#"<robot name="r"/>"#, &["<robot>", "<mujoco>"]);
+        refused(&one_body(r#"<compiler angle="grad"/>"#, ""), &["<compiler> `angle`", "grad"]);
+        refused(&one_body(r#"<compiler eulerseq="xyw"/>"#, ""), &["`eulerseq`", "xyw"]);
+        refused(
+            &one_body("", "").replace("</body>", r#"<inertial pos="0 0 0" mass="-1"/></body>"#),
+            &["body `b` <inertial>", "negative mass"],
+        );
+        refused(
+            r#"<mujoco><worldbody><body><geom size="1"/></body></worldbody></mujoco>"#,
+            &["no actuated joints"],
+        );
+    }
+
+    #[test]
+    fn masses_from_inertials_only() {
+        let text = r#"<mujoco><worldbody><body name="b"><joint/>
+            <inertial pos="0.5 0 0" mass="3" diaginertia="1 1 1"/><geom size="1" mass="7"/>
+            <body name="c"><joint/><geom size="1"/></body></body></worldbody></mujoco>"#;
+        assert_eq!(parse_mjcf(text).expect("mjcf").total_mass, 3.0);
+        let from_geoms = text.replace("<worldbody>", r#"<compiler inertiafromgeom="true"/><worldbody>"#);
+        assert_eq!(parse_mjcf(&from_geoms).expect("mjcf").total_mass, 0.0);
+    }
+
+    use std::f64::consts::PI;
+}

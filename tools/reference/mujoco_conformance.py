@@ -1,0 +1,252 @@
+#!/usr/bin/env python3
+"""kinserve's MJCF reader against MuJoCo itself: FK and Jacobians of every body and site.
+
+Usage:
+  python mujoco_conformance.py [--server PATH] [--count 10] [--seed 5] [--tol 1e-9] [MODEL.xml ...]
+
+  PATH: the kinserve binary; default $KINSERVE_BIN, else target/release/kinserve (relative to the
+  repo root). Python packages: tools/reference/requirements-mujoco.txt (mujoco, and gymnasium and
+  dm-control for the MJCF files their wheels ship; installed with --no-deps: only their files are
+  read, neither is imported). conformance.sh runs it in target/conformance/mujoco-venv.
+
+The models: without MODEL arguments, every MJCF file that gymnasium (envs/mujoco/assets) and
+dm_control (suite/, third_party/kinova/, mujoco/testing/assets/) ship, plus the repo's own
+robots/*.mjcf. MuJoCo Menagerie is not used: its PyPI package (mujoco-menagerie) downloads the
+models from GitHub at run time.
+
+For each model:
+* MuJoCo loads it (`MjModel.from_xml_path`; a model MuJoCo cannot load, e.g. for a missing mesh,
+  is skipped with MuJoCo's message) and writes it back flattened (`mj_saveLastXML`: includes
+  inlined, defaults kept) into a temporary file; that text is what kinserve gets
+  (`POST /v1/robots` with `mjcf`);
+* models with a ball or free joint are skipped (kinserve refuses them: nq ≠ nv), as are models
+  without a hinge or slide joint; every skip is printed with its reason. A model kinserve refuses
+  otherwise is a failure;
+* joints are matched by name (kinserve names an unnamed joint `joint<id>`, an unnamed body
+  `body<id>`, an unnamed site `site<id>`, MuJoCo's ids). kinserve's q is MuJoCo's qpos − qpos0
+  (qpos0 = the joint's `ref`); `count` configurations are drawn inside kinserve's limits (±π for
+  an unlimited hinge, ±0.5 m for an unlimited slide);
+* MuJoCo: `mj_kinematics` + `mj_comPos`; kinserve: one batched FK of every body and site, and
+  one batched Jacobian (`reference: "base"`) per body and site;
+* compared: positions data.xpos / data.site_xpos, rotations data.xmat / data.site_xmat against
+  the FK poses; `mj_jacBody` / `mj_jacSite` (jacp, jacr: world axes, the point = the body's
+  origin / the site) against kinserve's Jacobian rows [ω; v] = [jacr; jacp], MuJoCo's dof
+  columns put in kinserve's q order. All to `tol` (absolute).
+
+Output: one line per model (bodies, sites, dof, max FK and Jacobian errors), one per skip; exit 1
+when any model disagrees or fails, 2 when the server cannot be started.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import socket
+import subprocess
+import sys
+import sysconfig
+import tempfile
+import time
+import urllib.error
+import urllib.request
+from pathlib import Path
+from typing import Any, List, Optional, Tuple
+
+import mujoco
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def call(base: str, method: str, path: str, body: Optional[dict] = None) -> Any:
+    data = None if body is None else json.dumps(body).encode()
+    req = urllib.request.Request(base + path, data=data, method=method,
+                                 headers={"content-type": "application/json"})
+    try:
+        with urllib.request.urlopen(req, timeout=120) as r:
+            return json.loads(r.read())
+    except urllib.error.HTTPError as e:
+        raise RuntimeError(f"{method} {path}: {e.code} {e.read()[:600].decode(errors='replace')}") from None
+
+
+def default_models() -> List[Path]:
+    site = Path(sysconfig.get_paths()["purelib"])
+    out: List[Path] = []
+    for sub in ["gymnasium/envs/mujoco/assets", "dm_control/suite", "dm_control/third_party/kinova",
+                "dm_control/mujoco/testing/assets"]:
+        out += sorted((site / sub).glob("*.xml"))
+    out += sorted((ROOT / "robots").glob("*.mjcf"))
+    return out
+
+
+def label(path: Path) -> str:
+    parts = path.parts
+    for key in ("assets", "suite", "kinova", "robots"):
+        if key in parts:
+            i = parts.index(key)
+            return "/".join(parts[i - 1 if key == "assets" else i:])
+    return path.name
+
+
+def check_model(base: str, path: Path, idx: int, count: int, rng: np.random.Generator,
+                tol: float) -> Tuple[str, Optional[str]]:
+    """(line to print, failure or None)."""
+    name = label(path)
+    try:
+        m = mujoco.MjModel.from_xml_path(str(path))
+    except Exception as e:
+        return f"skip  {name}: MuJoCo cannot load it ({str(e).splitlines()[0][:120]})", None
+    bad = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j) or f"joint{j}"
+           for j in range(m.njnt) if m.jnt_type[j] in (mujoco.mjtJoint.mjJNT_FREE, mujoco.mjtJoint.mjJNT_BALL)]
+    if bad:
+        return f"skip  {name}: ball/free joints ({', '.join(bad[:3])}{'…' if len(bad) > 3 else ''}): not supported", None
+    if m.njnt == 0:
+        return f"skip  {name}: no joints", None
+    with tempfile.TemporaryDirectory() as tmp:
+        flat = Path(tmp) / "flat.xml"
+        mujoco.mj_saveLastXML(str(flat), m)
+        text = flat.read_text()
+    robot = f"mj{idx}"
+    try:
+        desc = call(base, "POST", "/v1/robots", {"name": robot, "mjcf": text})
+    except RuntimeError as e:
+        return f"FAIL  {name}: kinserve refused it: {e}", f"{name}: refused: {e}"
+    try:
+        return compare(base, robot, name, m, desc, count, rng, tol)
+    finally:
+        call(base, "DELETE", f"/v1/robots/{robot}")
+
+
+def compare(base: str, robot: str, name: str, m: Any, desc: dict, count: int,
+            rng: np.random.Generator, tol: float) -> Tuple[str, Optional[str]]:
+    jid = {(mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j) or f"joint{j}"): j for j in range(m.njnt)}
+    joints = desc["joints"]
+    n = len(joints)
+    ids = [jid[j["name"]] for j in joints]
+    if sorted(ids) != list(range(m.njnt)):
+        return f"FAIL  {name}: joints differ", f"{name}: kinserve joints {[j['name'] for j in joints]}"
+    qs = np.empty((count, n))
+    for i, j in enumerate(joints):
+        hinge = m.jnt_type[ids[i]] == mujoco.mjtJoint.mjJNT_HINGE
+        span = np.pi if hinge else 0.5
+        lo = j["lower"] if j["lower"] is not None else -span
+        hi = j["upper"] if j["upper"] is not None else span
+        qs[:, i] = rng.uniform(lo, hi, count)
+    bodies = [(mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b) or f"body{b}") for b in range(1, m.nbody)]
+    sites = [(mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_SITE, s) or f"site{s}") for s in range(m.nsite)]
+    frames = bodies + sites
+    fk = call(base, "POST", f"/v1/robots/{robot}/fk", {"q": qs.tolist(), "frames": frames})
+    poses = np.array(fk["poses"])  # (B, K, 4, 4)
+    jacs = {f: np.array(call(base, "POST", f"/v1/robots/{robot}/jacobian",
+                             {"q": qs.tolist(), "frame": f, "reference": "base"})["jacobians"])
+            for f in frames}
+    d = mujoco.MjData(m)
+    e_pos = e_rot = e_jac = 0.0
+    worst = ""
+    for b in range(count):
+        qpos = m.qpos0.copy()
+        for i, j in enumerate(ids):
+            qpos[m.jnt_qposadr[j]] += qs[b, i]
+        d.qpos[:] = qpos
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        for k, f in enumerate(frames):
+            if k < len(bodies):
+                bid = k + 1
+                p, r = d.xpos[bid], d.xmat[bid].reshape(3, 3)
+                jacp, jacr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+                mujoco.mj_jacBody(m, d, jacp, jacr, bid)
+            else:
+                sid = k - len(bodies)
+                p, r = d.site_xpos[sid], d.site_xmat[sid].reshape(3, 3)
+                jacp, jacr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+                mujoco.mj_jacSite(m, d, jacp, jacr, sid)
+            T = poses[b, k]
+            ep = float(np.abs(T[:3, 3] - p).max())
+            er = float(np.abs(T[:3, :3] - r).max())
+            ref = np.vstack([jacr, jacp])[:, [m.jnt_dofadr[j] for j in ids]]
+            ej = float(np.abs(jacs[f][b] - ref).max())
+            if max(ep, er, ej) > max(e_pos, e_rot, e_jac):
+                worst = f"{f} at q #{b}"
+            e_pos, e_rot, e_jac = max(e_pos, ep), max(e_rot, er), max(e_jac, ej)
+    line = (f"{'ok  ' if max(e_pos, e_rot, e_jac) <= tol else 'FAIL'}  {name}: {len(bodies)} bodies, "
+            f"{len(sites)} sites, dof {n}, {count} q: max |Δp| {e_pos:.1e}, |ΔR| {e_rot:.1e}, |ΔJ| {e_jac:.1e}")
+    failure = None if max(e_pos, e_rot, e_jac) <= tol else f"{name}: worst {worst}"
+    return line, failure
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--server", default=os.environ.get("KINSERVE_BIN") or "target/release/kinserve")
+    ap.add_argument("--count", type=int, default=10)
+    ap.add_argument("--seed", type=int, default=5)
+    ap.add_argument("--tol", type=float, default=1e-9)
+    ap.add_argument("models", nargs="*", type=Path)
+    args = ap.parse_args(argv)
+    server_path = Path(args.server)
+    if not server_path.is_absolute():
+        server_path = ROOT / server_path
+    if not server_path.is_file():
+        print(f"no kinserve binary at {server_path} (cargo build --release, or set KINSERVE_BIN)", file=sys.stderr)
+        return 2
+    models = args.models or default_models()
+    http, grpc = free_port(), free_port()
+    while grpc == http:
+        grpc = free_port()
+    base = f"http://127.0.0.1:{http}"
+    server = subprocess.Popen([str(server_path), "--http-addr", f"127.0.0.1:{http}",
+                               "--grpc-addr", f"127.0.0.1:{grpc}", "--robots-dir", "robots",
+                               "--max-model-bytes", str(16 << 20), "--max-body-bytes", str(32 << 20)],
+                              cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    failures: List[str] = []
+    compared = skipped = 0
+    try:
+        for _ in range(300):
+            if server.poll() is not None:
+                err = server.stderr.read().decode(errors="replace") if server.stderr else ""
+                print(f"kinserve exited with status {server.returncode}:\n{err[-2000:]}", file=sys.stderr)
+                return 2
+            try:
+                call(base, "GET", "/readyz")
+                break
+            except Exception:
+                time.sleep(0.1)
+        else:
+            print("the server did not become ready in 30 s", file=sys.stderr)
+            return 2
+        rng = np.random.default_rng(args.seed)
+        for i, path in enumerate(models):
+            try:
+                line, failure = check_model(base, path, i, args.count, rng, args.tol)
+            except Exception as e:  # one model's error does not hide the others
+                line, failure = f"FAIL  {label(path)}: {type(e).__name__}: {e}", f"{label(path)}: {e}"
+            print(line, flush=True)
+            if line.startswith("skip"):
+                skipped += 1
+            else:
+                compared += 1
+            if failure:
+                failures.append(failure)
+    finally:
+        server.terminate()
+        try:
+            server.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            server.kill()
+            server.wait()
+    print(f"MuJoCo {mujoco.__version__}: {compared} models compared, {skipped} skipped, "
+          f"{len(failures)} failed (tolerance {args.tol:g})")
+    for f in failures:
+        print("  " + f)
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
