@@ -37,11 +37,15 @@ pub fn bundled_models() -> Vec<(String, RobotModel)> {
 }
 
 /// The registry's name of a bundled file: `x.urdf` → `x`; `x.dh.json` → `x`, or
-/// `x_dh` beside an `x.urdf`.
+/// `x_dh` beside an `x.urdf`; `x.mjcf` / `x.mjcf.xml` → `x`, or `x_mjcf` beside an
+/// `x.urdf`.
 pub fn served_name(file: &str) -> String {
     let stem = file.split('.').next().expect("stem").to_string();
-    if file.ends_with(".dh.json") && robots_dir().join(format!("{stem}.urdf")).exists() {
+    let twin = robots_dir().join(format!("{stem}.urdf")).exists();
+    if file.ends_with(".dh.json") && twin {
         format!("{stem}_dh")
+    } else if (file.ends_with(".mjcf") || file.ends_with(".mjcf.xml")) && twin {
+        format!("{stem}_mjcf")
     } else {
         stem
     }

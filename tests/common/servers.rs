@@ -90,6 +90,16 @@ impl Servers {
         v
     }
 
+    /// A gRPC Robots (model cache) client of the running server.
+    pub async fn robots(&self) -> kinserve::api::grpc::pb::robots_client::RobotsClient<Channel> {
+        kinserve::api::grpc::pb::robots_client::RobotsClient::connect(format!(
+            "http://{}",
+            self.running.grpc_addr
+        ))
+        .await
+        .expect("connect")
+    }
+
     /// Shuts both servers down.
     pub async fn stop(self) {
         self.running.shutdown().await.expect("shutdown");

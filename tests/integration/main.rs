@@ -18,6 +18,7 @@ mod identities;
 mod ik;
 mod inspector;
 mod lifecycle;
+mod mjcf;
 mod model_validation;
 mod motion;
 mod notes_2r;
