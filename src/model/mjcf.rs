@@ -91,9 +91,7 @@ fn boolean(what: &str, text: &str) -> Result<bool> {
     match text {
         "true" => Ok(true),
         "false" => Ok(false),
-        other => Err(err(format!(
-            "{what}: `{other}` is not `true` or `false`"
-        ))),
+        other => Err(err(format!("{what}: `{other}` is not `true` or `false`"))),
     }
 }
 
@@ -333,11 +331,7 @@ fn rotation_from_z(v: &Vector3<f64>) -> Matrix3<f64> {
     let z = Vector3::z();
     let cross = z.cross(v);
     let s = cross.norm();
-    let axis = if s < 1e-10 {
-        Vector3::x()
-    } else {
-        cross / s
-    };
+    let axis = if s < 1e-10 { Vector3::x() } else { cross / s };
     let angle = s.atan2(v.z);
     *Rotation3::from_axis_angle(&Unit::new_unchecked(axis), angle).matrix()
 }
@@ -504,9 +498,21 @@ pub fn parse_mjcf(text: &str) -> Result<RobotModel> {
             )));
         }
         let mut children = Vec::new();
-        expand(*w, WORLD, Pose::IDENTITY, 0, &classes, &compiler, &mut children)?;
+        expand(
+            *w,
+            WORLD,
+            Pose::IDENTITY,
+            0,
+            &classes,
+            &compiler,
+            &mut children,
+        )?;
         add_sites(&children, &classes, &compiler, &mut s)?;
-        stack.extend(children.into_iter().filter(|p| p.node.tag_name().name() == "body"));
+        stack.extend(
+            children
+                .into_iter()
+                .filter(|p| p.node.tag_name().name() == "body"),
+        );
     }
     // Pre-order walk, children in document order: the order of MuJoCo's body ids.
     stack.reverse();
@@ -562,12 +568,7 @@ fn expand<'a, 'i>(
 }
 
 /// The sites among `items`: fixed frames of their link.
-fn add_sites(
-    items: &[Pending],
-    classes: &Classes,
-    c: &Compiler,
-    s: &mut Specs,
-) -> Result<()> {
+fn add_sites(items: &[Pending], classes: &Classes, c: &Compiler, s: &mut Specs) -> Result<()> {
     for p in items.iter().filter(|p| p.node.tag_name().name() == "site") {
         let id = s.sites;
         s.sites += 1;
@@ -582,7 +583,10 @@ fn add_sites(
             // A segment: the site sits at its middle with z along it.
             Some(t) => {
                 let v = bounded::<6>(&format!("{what} `fromto`"), t)?;
-                let (a, b) = (Vector3::new(v[0], v[1], v[2]), Vector3::new(v[3], v[4], v[5]));
+                let (a, b) = (
+                    Vector3::new(v[0], v[1], v[2]),
+                    Vector3::new(v[3], v[4], v[5]),
+                );
                 let d = b - a;
                 let rot = if d.norm() < MIN_NORM {
                     Matrix3::identity()
@@ -724,7 +728,15 @@ fn body<'a, 'i>(
     });
 
     let mut children = Vec::new();
-    expand(node, &name, Pose::IDENTITY, class, classes, c, &mut children)?;
+    expand(
+        node,
+        &name,
+        Pose::IDENTITY,
+        class,
+        classes,
+        c,
+        &mut children,
+    )?;
     add_sites(&children, classes, c, s)?;
     Ok(children
         .into_iter()
@@ -925,13 +937,25 @@ mod tests {
         // quat (w x y z), normalised: a quarter turn about z.
         assert_close(&rot_of("", r#"quat="2 0 0 2""#), &rot(z, FRAC_PI_2), "quat");
         // axisangle, in degrees by default.
-        assert_close(&rot_of("", r#"axisangle="0 0 3 90""#), &rot(z, FRAC_PI_2), "axisangle");
+        assert_close(
+            &rot_of("", r#"axisangle="0 0 3 90""#),
+            &rot(z, FRAC_PI_2),
+            "axisangle",
+        );
         // xyaxes: x' = y, y' = −x (y given off-orthogonal: Gram-Schmidt keeps its
         // part normal to x).
-        assert_close(&rot_of("", r#"xyaxes="0 2 0 -1 5 0""#), &rot(z, FRAC_PI_2), "xyaxes");
+        assert_close(
+            &rot_of("", r#"xyaxes="0 2 0 -1 5 0""#),
+            &rot(z, FRAC_PI_2),
+            "xyaxes",
+        );
         // zaxis: the smallest rotation taking z to x is a quarter turn about y; −z: a
         // half turn about x.
-        assert_close(&rot_of("", r#"zaxis="3 0 0""#), &rot(y, FRAC_PI_2), "zaxis x");
+        assert_close(
+            &rot_of("", r#"zaxis="3 0 0""#),
+            &rot(y, FRAC_PI_2),
+            "zaxis x",
+        );
         assert_close(&rot_of("", r#"zaxis="0 0 -1""#), &rot(x, PI), "zaxis -z");
         // euler, default sequence xyz (rotating axes): Rx(a) Ry(b) Rz(c).
         let (a, b, c) = (30f64.to_radians(), 45f64.to_radians(), 60f64.to_radians());
@@ -999,7 +1023,10 @@ mod tests {
                <joint range="-1 2" limited="true" actuatorfrcrange="-5 7"/></body></worldbody></mujoco>"#,
         )
         .expect("mjcf");
-        assert_eq!((radian.actuated[0].lower, radian.actuated[0].upper), (-1.0, 2.0));
+        assert_eq!(
+            (radian.actuated[0].lower, radian.actuated[0].upper),
+            (-1.0, 2.0)
+        );
         assert_eq!(radian.actuated[0].effort_limit, Some(5.0));
         assert_eq!(radian.actuated[0].velocity_limit, None);
         // limited="false" ignores the range; without autolimits a range needs `limited`.
@@ -1052,9 +1079,17 @@ mod tests {
         assert_eq!(lim[3], (deg(-20.0), deg(20.0)));
         // Axes: main x, child (class a's) y, own (1 1 0)/√2, inherits y: check by FK.
         let q = [0.3, 0.0, 0.0, 0.0];
-        assert_close(&pose_at(text, "b0", &q).rot, &rot(Vector3::x(), 0.3), "main axis");
+        assert_close(
+            &pose_at(text, "b0", &q).rot,
+            &rot(Vector3::x(), 0.3),
+            "main axis",
+        );
         let q = [0.0, 0.3, 0.0, 0.0];
-        assert_close(&pose_at(text, "b1", &q).rot, &rot(Vector3::y(), 0.3), "childclass axis");
+        assert_close(
+            &pose_at(text, "b1", &q).rot,
+            &rot(Vector3::y(), 0.3),
+            "childclass axis",
+        );
         let q = [0.0, 0.0, 0.3, 0.0];
         assert_close(
             &pose_at(text, "b1", &q).rot,
@@ -1062,7 +1097,11 @@ mod tests {
             "own axis",
         );
         let q = [0.0, 0.0, 0.0, 0.3];
-        assert_close(&pose_at(text, "b2", &q).rot, &rot(Vector3::y(), 0.3), "nested axis");
+        assert_close(
+            &pose_at(text, "b2", &q).rot,
+            &rot(Vector3::y(), 0.3),
+            "nested axis",
+        );
         refused(
             r#"<mujoco><worldbody><body><joint name="k" class="nope"/></body></worldbody></mujoco>"#,
             &["joint `k` `class`", "nope"],
@@ -1087,7 +1126,12 @@ mod tests {
             .mul(&Pose::new(Matrix3::identity(), -p));
         let got = pose_at(text, "b", &[q]);
         assert_close(&got.rot, &expect.rot, "rotation");
-        assert!((got.pos - expect.pos).amax() < 1e-12, "{} vs {}", got.pos, expect.pos);
+        assert!(
+            (got.pos - expect.pos).amax() < 1e-12,
+            "{} vs {}",
+            got.pos,
+            expect.pos
+        );
         // The body origin moves on a circle of radius 0.5 about the axis: at q the
         // origin is at axis point + Rx(q)·(0, −0.5, 0), in the body's (turned) frame.
         let by_hand = Vector3::new(1.0, 0.0, 0.0)
@@ -1134,10 +1178,16 @@ mod tests {
     fn refusals_name_the_element() {
         refused(
             r#"<mujoco><include file="arm.xml"/><worldbody/></mujoco>"#,
-            &["<include file=\"arm.xml\">", "never opens", "mj_saveLastXML"],
+            &[
+                "<include file=\"arm.xml\">",
+                "never opens",
+                "mj_saveLastXML",
+            ],
         );
-        refused(&one_body("", "").replace(r#"<joint name="j"/>"#, r#"<joint name="j" type="ball"/>"#),
-            &["joint `j`", "`ball`", "not supported yet", "nq ≠ nv"]);
+        refused(
+            &one_body("", "").replace(r#"<joint name="j"/>"#, r#"<joint name="j" type="ball"/>"#),
+            &["joint `j`", "`ball`", "not supported yet", "nq ≠ nv"],
+        );
         refused(
             &one_body("", "").replace(r#"<joint name="j"/>"#, r#"<freejoint name="root"/>"#),
             &["joint `root`", "`free`", "not supported yet"],
@@ -1150,11 +1200,26 @@ mod tests {
             &one_body("", "").replace(r#"<joint name="j"/>"#, r#"<joint name="j" type="screw"/>"#),
             &["joint `j` `type`", "screw"],
         );
-        refused(&one_body("", r#"quat="1 0 0 0" euler="0 0 0""#), &["body `b`", "`quat`", "`euler`"]);
-        refused(&one_body("", r#"quat="0 0 0 0""#), &["body `b` `quat`", "zero"]);
-        refused(&one_body("", r#"pos="0 NaN 0""#), &["body `b` `pos`", "NaN"]);
-        refused(&one_body("", r#"pos="0 1e10 0""#), &["body `b` `pos`", "1e9"]);
-        refused(&one_body("", r#"xyaxes="1 0 0 2 0 0""#), &["body `b` `xyaxes`", "parallel"]);
+        refused(
+            &one_body("", r#"quat="1 0 0 0" euler="0 0 0""#),
+            &["body `b`", "`quat`", "`euler`"],
+        );
+        refused(
+            &one_body("", r#"quat="0 0 0 0""#),
+            &["body `b` `quat`", "zero"],
+        );
+        refused(
+            &one_body("", r#"pos="0 NaN 0""#),
+            &["body `b` `pos`", "NaN"],
+        );
+        refused(
+            &one_body("", r#"pos="0 1e10 0""#),
+            &["body `b` `pos`", "1e9"],
+        );
+        refused(
+            &one_body("", r#"xyaxes="1 0 0 2 0 0""#),
+            &["body `b` `xyaxes`", "parallel"],
+        );
         refused(
             &one_body("", "").replace(r#"<joint name="j"/>"#, r#"<joint name="j" axis="0 0 0"/>"#),
             &["joint `j` `axis`", "zero"],
@@ -1163,10 +1228,19 @@ mod tests {
             &one_body("", "").replace(r#"<joint name="j"/>"#, r#"<joint name="j" pos="inf 0 0"/>"#),
             &["joint `j` `pos`"],
         );
-        refused(r#"<mujoco model="m"><option/></mujoco>"#, &["no <worldbody>"]);
+        refused(
+            r#"<mujoco model="m"><option/></mujoco>"#,
+            &["no <worldbody>"],
+        );
         refused(r#"<robot name="r"/>"#, &["<robot>", "<mujoco>"]);
-        refused(&one_body(r#"<compiler angle="grad"/>"#, ""), &["<compiler> `angle`", "grad"]);
-        refused(&one_body(r#"<compiler eulerseq="xyw"/>"#, ""), &["`eulerseq`", "xyw"]);
+        refused(
+            &one_body(r#"<compiler angle="grad"/>"#, ""),
+            &["<compiler> `angle`", "grad"],
+        );
+        refused(
+            &one_body(r#"<compiler eulerseq="xyw"/>"#, ""),
+            &["`eulerseq`", "xyw"],
+        );
         refused(
             &one_body("", "").replace("</body>", r#"<inertial pos="0 0 0" mass="-1"/></body>"#),
             &["body `b` <inertial>", "negative mass"],
@@ -1183,7 +1257,10 @@ mod tests {
             <inertial pos="0.5 0 0" mass="3" diaginertia="1 1 1"/><geom size="1" mass="7"/>
             <body name="c"><joint/><geom size="1"/></body></body></worldbody></mujoco>"#;
         assert_eq!(parse_mjcf(text).expect("mjcf").total_mass, 3.0);
-        let from_geoms = text.replace("<worldbody>", r#"<compiler inertiafromgeom="true"/><worldbody>"#);
+        let from_geoms = text.replace(
+            "<worldbody>",
+            r#"<compiler inertiafromgeom="true"/><worldbody>"#,
+        );
         assert_eq!(parse_mjcf(&from_geoms).expect("mjcf").total_mass, 0.0);
     }
 

@@ -92,9 +92,19 @@ async fn bundled_ur5e_mjcf_equals_the_urdf() {
             .collect::<Vec<_>>()
     ));
     assert_eq!(efforts, [150.0, 150.0, 150.0, 28.0, 28.0, 28.0]);
-    assert!((d["mass"].as_f64().expect("mass") - 17.7).abs() < 1e-12, "{d}");
+    assert!(
+        (d["mass"].as_f64().expect("mass") - 17.7).abs() < 1e-12,
+        "{d}"
+    );
     let frames = [
-        "base_link", "link1", "link2", "link3", "link4", "link5", "link6", "tool0",
+        "base_link",
+        "link1",
+        "link2",
+        "link3",
+        "link4",
+        "link5",
+        "link6",
+        "tool0",
     ];
     let qs = configurations("ur5e.urdf", 16, 41);
     same_kinematics(&s, "ur5e_mjcf", "ur5e", &frames, &qs).await;
@@ -223,7 +233,11 @@ async fn bad_mjcf_is_refused_naming_the_element() {
         assert_eq!(st.code(), Code::InvalidArgument, "{label}: {st:?}");
         for n in needles {
             assert!(msg.contains(n), "{label}: `{n}` not in {msg}");
-            assert!(st.message().contains(n), "{label}: `{n}` not in {}", st.message());
+            assert!(
+                st.message().contains(n),
+                "{label}: `{n}` not in {}",
+                st.message()
+            );
         }
     }
     // Two model documents at once.

@@ -459,6 +459,11 @@ fn examples(op: &str) -> Vec<(&'static str, Value)> {
                     "",
                     json!({"name": "openapi_planar_2r", "dh": dh_text, "replace": false}),
                 ),
+                (
+                    "",
+                    json!({"name": "openapi_ur5e_mjcf", "mjcf": std::fs::read_to_string(
+                        dir.join("ur5e.mjcf")).expect("mjcf")}),
+                ),
             ];
             // Every bundled DH table, as an object (they must match the documented
             // `DhTable`), and one with the `offset` none of them uses.

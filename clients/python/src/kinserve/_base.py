@@ -340,15 +340,15 @@ class ClientBase(abc.ABC):
         urdf: Optional[str] = None,
         dh: Optional[str] = None,
         replace: bool = False,
+        mjcf: Optional[str] = None,
     ) -> UploadResult:
-        """Caches a model under ``name``: a URDF document or a DH table (JSON text).
-        Needs the admin token when the server has one."""
-        if (urdf is None) == (dh is None):
-            raise client_error("upload: give `urdf` or `dh` (exactly one)")
-        if urdf is not None:
-            return self._upload(name, "urdf", urdf, replace)
-        assert dh is not None
-        return self._upload(name, "dh", dh, replace)
+        """Caches a model under ``name``: a URDF document, an MJCF (MuJoCo XML) document
+        with its includes inlined, or a DH table (JSON text). Needs the admin token when
+        the server has one."""
+        given = [(f, t) for f, t in (("urdf", urdf), ("dh", dh), ("mjcf", mjcf)) if t is not None]
+        if len(given) != 1:
+            raise client_error("upload: give `urdf`, `mjcf` or `dh` (exactly one)")
+        return self._upload(name, given[0][0], given[0][1], replace)
 
     @abc.abstractmethod
     def delete(self, robot: str) -> Deleted:

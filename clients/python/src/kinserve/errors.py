@@ -114,6 +114,7 @@ class Internal(KinserveError):
 # The server's HTTP error codes (src/api/http.rs `status_of`), most precise first.
 _BY_HTTP_CODE: Dict[str, Type[KinserveError]] = {
     "invalid_urdf": InvalidArgument,
+    "invalid_mjcf": InvalidArgument,
     "invalid_dh": InvalidArgument,
     "invalid_model": InvalidArgument,
     "unsupported_joint": InvalidArgument,

@@ -36,7 +36,7 @@ _JOINT_TYPE = {
     pb.JOINT_TYPE_CONTINUOUS: "continuous",
     pb.JOINT_TYPE_PRISMATIC: "prismatic",
 }
-_FORMAT = {pb.MODEL_FORMAT_URDF: "urdf", pb.MODEL_FORMAT_DH_JSON: "dh"}
+_FORMAT = {pb.MODEL_FORMAT_URDF: "urdf", pb.MODEL_FORMAT_DH_JSON: "dh", pb.MODEL_FORMAT_MJCF: "mjcf"}
 _OUTCOME = {
     pb.UPLOAD_OUTCOME_CREATED: "created",
     pb.UPLOAD_OUTCOME_UNCHANGED: "unchanged",
@@ -430,6 +430,8 @@ class GrpcClient(ClientBase):
         req = pb.UploadRequest(name=name, replace=replace)
         if format == "urdf":
             req.urdf = text
+        elif format == "mjcf":
+            req.mjcf = text
         else:
             req.dh_json = text
         r = self._invoke(self._robots.Upload, req, admin=True)

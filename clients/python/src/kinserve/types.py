@@ -110,7 +110,7 @@ class Robot:
     tips: List[str]
     mass: float
     bundled: bool
-    #: "urdf" or "dh".
+    #: "urdf", "dh" or "mjcf".
     format: str
 
 

@@ -25,6 +25,7 @@ class ModelFormat(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
     MODEL_FORMAT_UNSPECIFIED: _ClassVar[ModelFormat]
     MODEL_FORMAT_URDF: _ClassVar[ModelFormat]
     MODEL_FORMAT_DH_JSON: _ClassVar[ModelFormat]
+    MODEL_FORMAT_MJCF: _ClassVar[ModelFormat]
 
 class UploadOutcome(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
     __slots__ = ()
@@ -68,6 +69,7 @@ JOINT_TYPE_PRISMATIC: JointType
 MODEL_FORMAT_UNSPECIFIED: ModelFormat
 MODEL_FORMAT_URDF: ModelFormat
 MODEL_FORMAT_DH_JSON: ModelFormat
+MODEL_FORMAT_MJCF: ModelFormat
 UPLOAD_OUTCOME_UNSPECIFIED: UploadOutcome
 UPLOAD_OUTCOME_CREATED: UploadOutcome
 UPLOAD_OUTCOME_UNCHANGED: UploadOutcome
@@ -128,16 +130,18 @@ class RobotDescription(_message.Message):
     def __init__(self, id: _Optional[str] = ..., name: _Optional[str] = ..., robot_name: _Optional[str] = ..., dof: _Optional[int] = ..., joints: _Optional[_Iterable[_Union[JointDescription, _Mapping]]] = ..., frames: _Optional[_Iterable[str]] = ..., tips: _Optional[_Iterable[str]] = ..., mass: _Optional[float] = ..., bundled: _Optional[bool] = ..., format: _Optional[_Union[ModelFormat, str]] = ...) -> None: ...
 
 class UploadRequest(_message.Message):
-    __slots__ = ("name", "urdf", "dh_json", "replace")
+    __slots__ = ("name", "urdf", "dh_json", "mjcf", "replace")
     NAME_FIELD_NUMBER: _ClassVar[int]
     URDF_FIELD_NUMBER: _ClassVar[int]
     DH_JSON_FIELD_NUMBER: _ClassVar[int]
+    MJCF_FIELD_NUMBER: _ClassVar[int]
     REPLACE_FIELD_NUMBER: _ClassVar[int]
     name: str
     urdf: str
     dh_json: str
+    mjcf: str
     replace: bool
-    def __init__(self, name: _Optional[str] = ..., urdf: _Optional[str] = ..., dh_json: _Optional[str] = ..., replace: _Optional[bool] = ...) -> None: ...
+    def __init__(self, name: _Optional[str] = ..., urdf: _Optional[str] = ..., dh_json: _Optional[str] = ..., mjcf: _Optional[str] = ..., replace: _Optional[bool] = ...) -> None: ...
 
 class UploadResponse(_message.Message):
     __slots__ = ("robot", "outcome", "created")
