@@ -97,6 +97,14 @@ run "$RTB_VENV/bin/python" -m pip install --disable-pip-version-check -q -r tool
 check "kinserve's manipulability and its gradient, gravity torque and payload capacity (1 kg, a force, a wrench) vs Robotics Toolbox manipulability / jacobm / payload_capacity on panda, ur5e, iiwa14 (rtb_conformance.py)" \
   "$RTB_VENV/bin/python" tools/reference/rtb_conformance.py --server "${KINSERVE_BIN:-${CARGO_TARGET_DIR:-target}/release/kinserve}"
 
+# kinserve's MJCF reader vs MuJoCo's own FK and Jacobians on the MJCF models gymnasium and dm_control ship
+# (docstring of mujoco_conformance.py); own venv: CONFORMANCE_MUJOCO_VENV
+MUJOCO_VENV="${CONFORMANCE_MUJOCO_VENV:-target/conformance/mujoco-venv}"
+[[ -x "$MUJOCO_VENV/bin/python" ]] || run "$PYTHON" -m venv "$MUJOCO_VENV"
+run "$MUJOCO_VENV/bin/python" -m pip install --disable-pip-version-check -q --no-deps -r tools/reference/requirements-mujoco.txt
+check "kinserve's MJCF FK and Jacobians of every body and site vs MuJoCo mj_kinematics / mj_jacBody / mj_jacSite (mujoco_conformance.py)" \
+  "$MUJOCO_VENV/bin/python" tools/reference/mujoco_conformance.py --server "${KINSERVE_BIN:-${CARGO_TARGET_DIR:-target}/release/kinserve}"
+
 finished=1
 if [[ ${#failed[@]} -eq 0 ]]; then
   step "conformance: passed"
