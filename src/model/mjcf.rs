@@ -15,7 +15,8 @@
 //!   frames between them are massless links `<body>__j1` … `<body>__j<k−1>`. An
 //!   unnamed joint is `joint<i>`, i its MuJoCo joint id. A body without joints is
 //!   fixed to its parent;
-//! * `<site>`s are fixed frames of their body (unnamed: `site<i>`, i the site id);
+//! * `<site>`s are fixed frames of their body (unnamed: `site<i>`, i the site id; a
+//!   site named like a body: `<name>__site`);
 //! * masses: `<inertial mass pos>` only (see [`parse_mjcf`]).
 //!
 //! Every number is parsed and checked here, with errors that name the element (body,
@@ -420,6 +421,9 @@ struct Specs {
     bodies: usize,
     joint_ids: usize,
     sites: usize,
+    /// The named bodies (MuJoCo lets a site share a body's name; kinserve's frames
+    /// are one namespace, so such a site is the frame `<name>__site`).
+    body_names: std::collections::HashSet<String>,
 }
 
 /// Parses an MJCF document into a validated model.
@@ -484,6 +488,13 @@ pub fn parse_mjcf(text: &str) -> Result<RobotModel> {
         bodies: 1,
         joint_ids: 0,
         sites: 0,
+        body_names: worlds
+            .iter()
+            .flat_map(|w| w.descendants())
+            .filter(|n| n.is_element() && n.tag_name().name() == "body")
+            .filter_map(|n| n.attribute("name"))
+            .map(str::to_string)
+            .collect(),
     };
     // The world body: its sites (fixed frames of the base), then its bodies; no joints.
     let mut stack = Vec::new();
@@ -573,6 +584,7 @@ fn add_sites(items: &[Pending], classes: &Classes, c: &Compiler, s: &mut Specs) 
         let id = s.sites;
         s.sites += 1;
         let name = match p.node.attribute("name").filter(|n| !n.is_empty()) {
+            Some(n) if s.body_names.contains(n) => format!("{n}__site"),
             Some(n) => n.to_string(),
             None => format!("site{id}"),
         };
@@ -1249,6 +1261,16 @@ mod tests {
             r#"<mujoco><worldbody><body><geom size="1"/></body></worldbody></mujoco>"#,
             &["no actuated joints"],
         );
+    }
+
+    #[test]
+    fn a_site_named_like_a_body_gets_its_own_frame_name() {
+        let m = parse_mjcf(
+            r#"<mujoco><worldbody><body name="cup"><joint/><site name="cup"/><site/></body>
+               </worldbody></mujoco>"#,
+        )
+        .expect("mjcf");
+        assert_eq!(m.frame_names(), ["world", "cup", "cup__site", "site1"]);
     }
 
     #[test]

@@ -18,12 +18,15 @@ For each model:
 * MuJoCo loads it (`MjModel.from_xml_path`; a model MuJoCo cannot load, e.g. for a missing mesh,
   is skipped with MuJoCo's message) and writes it back flattened (`mj_saveLastXML`: includes
   inlined, defaults kept) into a temporary file; that text is what kinserve gets
-  (`POST /v1/robots` with `mjcf`);
+  (`POST /v1/robots` with `mjcf`). mj_saveLastXML rounds numbers to 6 digits (a normalised
+  quat differs from the original by ~1e-7), so the reference is MuJoCo's model compiled from
+  that flattened text (links to the original directory's entries beside it resolve meshes);
 * models with a ball or free joint are skipped (kinserve refuses them: nq ≠ nv), as are models
   without a hinge or slide joint; every skip is printed with its reason. A model kinserve refuses
   otherwise is a failure;
 * joints are matched by name (kinserve names an unnamed joint `joint<id>`, an unnamed body
-  `body<id>`, an unnamed site `site<id>`, MuJoCo's ids). kinserve's q is MuJoCo's qpos − qpos0
+  `body<id>`, an unnamed site `site<id>`, MuJoCo's ids, and a site named like a body
+  `<name>__site`). kinserve's q is MuJoCo's qpos − qpos0
   (qpos0 = the joint's `ref`); `count` configurations are drawn inside kinserve's limits (±π for
   an unlimited hinge, ±0.5 m for an unlimited slide);
 * MuJoCo: `mj_kinematics` + `mj_comPos`; kinserve: one batched FK of every body and site, and
@@ -103,16 +106,26 @@ def check_model(base: str, path: Path, idx: int, count: int, rng: np.random.Gene
         m = mujoco.MjModel.from_xml_path(str(path))
     except Exception as e:
         return f"skip  {name}: MuJoCo cannot load it ({str(e).splitlines()[0][:120]})", None
+    multi = (int(mujoco.mjtJoint.mjJNT_FREE), int(mujoco.mjtJoint.mjJNT_BALL))
     bad = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j) or f"joint{j}"
-           for j in range(m.njnt) if m.jnt_type[j] in (mujoco.mjtJoint.mjJNT_FREE, mujoco.mjtJoint.mjJNT_BALL)]
+           for j in range(m.njnt) if int(m.jnt_type[j]) in multi]
     if bad:
         return f"skip  {name}: ball/free joints ({', '.join(bad[:3])}{'…' if len(bad) > 3 else ''}): not supported", None
     if m.njnt == 0:
         return f"skip  {name}: no joints", None
     with tempfile.TemporaryDirectory() as tmp:
-        flat = Path(tmp) / "flat.xml"
+        # The flattened text rounds numbers (6 digits), so MuJoCo's reference is the model
+        # compiled from that same text; beside it, links to the original directory's entries
+        # let the meshes and assets it names resolve.
+        for entry in path.parent.iterdir():
+            os.symlink(entry, Path(tmp) / entry.name)
+        flat = Path(tmp) / "kinserve_flat.xml"
         mujoco.mj_saveLastXML(str(flat), m)
         text = flat.read_text()
+        try:
+            m = mujoco.MjModel.from_xml_path(str(flat))
+        except Exception as e:
+            return f"FAIL  {name}: MuJoCo cannot load its own flattened XML ({str(e).splitlines()[0][:120]})", name
     robot = f"mj{idx}"
     try:
         desc = call(base, "POST", "/v1/robots", {"name": robot, "mjcf": text})
@@ -134,13 +147,14 @@ def compare(base: str, robot: str, name: str, m: Any, desc: dict, count: int,
         return f"FAIL  {name}: joints differ", f"{name}: kinserve joints {[j['name'] for j in joints]}"
     qs = np.empty((count, n))
     for i, j in enumerate(joints):
-        hinge = m.jnt_type[ids[i]] == mujoco.mjtJoint.mjJNT_HINGE
+        hinge = int(m.jnt_type[ids[i]]) == int(mujoco.mjtJoint.mjJNT_HINGE)
         span = np.pi if hinge else 0.5
         lo = j["lower"] if j["lower"] is not None else -span
         hi = j["upper"] if j["upper"] is not None else span
         qs[:, i] = rng.uniform(lo, hi, count)
     bodies = [(mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b) or f"body{b}") for b in range(1, m.nbody)]
     sites = [(mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_SITE, s) or f"site{s}") for s in range(m.nsite)]
+    sites = [f"{s}__site" if s in bodies else s for s in sites]  # kinserve's name of a site named like a body
     frames = bodies + sites
     fk = call(base, "POST", f"/v1/robots/{robot}/fk", {"q": qs.tolist(), "frames": frames})
     poses = np.array(fk["poses"])  # (B, K, 4, 4)
