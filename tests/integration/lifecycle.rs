@@ -570,14 +570,16 @@ mod grpc {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_full_cache_is_a_clear_422() {
+    // As many as there are bundled robots (every file of robots/).
+    let bundled = common::bundled_models().len();
     let running = server(Limits {
-        max_models: 13,
+        max_models: bundled,
         ..Limits::default()
     })
     .await;
     assert_eq!(
         running.bundled.len(),
-        13,
+        bundled,
         "the bound counts the bundled robots"
     );
     let base = format!("http://{}", running.http_addr);
@@ -597,7 +599,7 @@ async fn a_full_cache_is_a_clear_422() {
         b["error"]["message"]
             .as_str()
             .unwrap_or_default()
-            .contains("13 models")
+            .contains(&format!("{bundled} models"))
     );
     running.shutdown().await.expect("shutdown");
 }
