@@ -47,6 +47,10 @@ def robot_names():
             stem = f[: -len(".dh.json")]
             twin = os.path.exists(os.path.join(ROBOTS, stem + ".urdf"))
             names.append(stem + "_dh" if twin else stem)
+        elif f.endswith(".mjcf") or f.endswith(".mjcf.xml"):
+            stem = f.removesuffix(".xml").removesuffix(".mjcf")
+            twin = os.path.exists(os.path.join(ROBOTS, stem + ".urdf"))
+            names.append(stem + "_mjcf" if twin else stem)
     names.sort()
     return names + ["<id>", "no_such_robot"]
 
