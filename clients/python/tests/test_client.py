@@ -105,6 +105,21 @@ def test_dh_upload(client: Client) -> None:
     client.delete(name)
 
 
+def test_mjcf_upload(client: Client) -> None:
+    name = f"py_ur5e_mjcf_{type(client).__name__}"
+    mjcf = (REPO / "robots" / "ur5e.mjcf").read_text()
+    up = client.upload(name, mjcf=mjcf)
+    assert up.robot.format == "mjcf" and up.robot.dof == 6 and up.robot.tips == ["tool0"]
+    q = np.array([0.1, -1.2, 1.5, -1.9, -1.57, 0.3])
+    np.testing.assert_allclose(client.fk(name, q).poses, client.fk("ur5e", q).poses, atol=1e-12)
+    client.delete(name)
+    with pytest.raises(kinserve.InvalidArgument, match="joint `root`"):
+        client.upload(name, mjcf=mjcf.replace('<joint name="shoulder_pan_joint" axis="0 1 0"/>',
+                                              '<freejoint name="root"/>'))
+    with pytest.raises(kinserve.KinserveError, match="exactly one"):
+        client.upload(name, mjcf=mjcf, urdf="<robot/>")
+
+
 def test_admin_token_is_needed(server: Any) -> None:
     urdf = (REPO / "robots" / "planar_3r.urdf").read_text()
     for c in (kinserve.HttpClient(server.http_url), kinserve.GrpcClient(server.grpc_target)):
