@@ -84,7 +84,7 @@ async fn unknown_names_get_the_nearest_ones_and_where_the_list_is() {
     );
     let (st, msg) = refused(&s, "UR5e", "fk", json!({"q": vec![0.0; 6]})).await;
     assert_eq!(st, 404);
-    assert!(msg.contains("did you mean `ur5e` or `ur5e_dh`?"), "{msg}");
+    assert!(msg.contains("did you mean `ur5e`, `ur5e_dh` or `ur5e_mjcf`?"), "{msg}");
     let q = [0.0; 8];
     let (st, msg) = refused(&s, "panda", "jacobian", json!({"q": q, "frame": "tcp"})).await;
     assert_eq!(st, 404);

@@ -99,6 +99,14 @@ check "kinserve's manipulability and its gradient, gravity torque and payload ca
 check "kinserve's DH tables (flipped joints included) vs Robotics Toolbox fkine / jacob0 on its 24 DH models (rtb_dh.py)" \
   "$RTB_VENV/bin/python" tools/reference/rtb_dh.py --server "${KINSERVE_BIN:-${CARGO_TARGET_DIR:-target}/release/kinserve}"
 
+# kinserve's MJCF reader vs MuJoCo's own FK and Jacobians on the MJCF models gymnasium and dm_control ship
+# (docstring of mujoco_conformance.py); own venv: CONFORMANCE_MUJOCO_VENV
+MUJOCO_VENV="${CONFORMANCE_MUJOCO_VENV:-target/conformance/mujoco-venv}"
+[[ -x "$MUJOCO_VENV/bin/python" ]] || run "$PYTHON" -m venv "$MUJOCO_VENV"
+run "$MUJOCO_VENV/bin/python" -m pip install --disable-pip-version-check -q --no-deps -r tools/reference/requirements-mujoco.txt
+check "kinserve's MJCF FK and Jacobians of every body and site vs MuJoCo mj_kinematics / mj_jacBody / mj_jacSite (mujoco_conformance.py)" \
+  "$MUJOCO_VENV/bin/python" tools/reference/mujoco_conformance.py --server "${KINSERVE_BIN:-${CARGO_TARGET_DIR:-target}/release/kinserve}"
+
 finished=1
 if [[ ${#failed[@]} -eq 0 ]]; then
   step "conformance: passed"
