@@ -70,7 +70,10 @@ pub enum Error {
         hint: String,
     },
     /// A different model is already cached under this name.
-    #[error("robot `{name}` already exists with different content (id {id}); ask to replace it")]
+    #[error(
+        "robot `{name}` already exists with different content (id {id}); to replace it send \
+         `\"replace\": true` (gRPC: replace = true; a raw body: ?replace=true)"
+    )]
     AlreadyExists { name: String, id: String },
     /// The operation is not allowed on this robot (e.g. deleting a bundled robot).
     #[error("{message}")]

@@ -345,11 +345,48 @@ impl ModelFormat {
 
 /// Parses a model from text in the given format.
 pub(crate) fn parse_model(format: ModelFormat, text: &str) -> Result<RobotModel> {
+    check_not_a_path(format, text)?;
     match format {
         ModelFormat::Urdf => urdf::parse_urdf(text),
         ModelFormat::Dh => dh::parse_dh_json(text),
         ModelFormat::Mjcf => mjcf::parse_mjcf(text),
     }
+}
+
+/// Refuses a document that is a file path (one short line, no markup) rather than the
+/// file's text, saying how to send the contents.
+fn check_not_a_path(format: ModelFormat, text: &str) -> Result<()> {
+    let t = text.trim();
+    let path_like = !t.is_empty()
+        && t.len() <= 4096
+        && !t.contains('\n')
+        && !t.starts_with('<')
+        && !t.starts_with('{')
+        && (t.contains('/')
+            || t.contains('\\')
+            || [".urdf", ".xml", ".mjcf", ".json", ".xacro"]
+                .iter()
+                .any(|e| t.to_ascii_lowercase().ends_with(e)));
+    if !path_like {
+        return Ok(());
+    }
+    let (field, flag) = match format {
+        ModelFormat::Urdf => ("urdf", "u"),
+        ModelFormat::Dh => ("dh", "d"),
+        ModelFormat::Mjcf => ("mjcf", "m"),
+    };
+    let message = format!(
+        "`{t}` looks like a file path, not the model's text: kinserve never opens files a \
+         request names. Send the file's contents, e.g. `jq -n --rawfile {flag} {t} \
+         '{{name: \"my_robot\", {field}: ${flag}}}'` as the JSON body, or the file itself: `curl \
+         --data-binary @{t} -H 'content-type: application/xml' \
+         'localhost:8080/v1/robots?name=my_robot'`"
+    );
+    Err(match format {
+        ModelFormat::Urdf => Error::InvalidUrdf { message },
+        ModelFormat::Dh => Error::InvalidDh { message },
+        ModelFormat::Mjcf => Error::InvalidMjcf { message },
+    })
 }
 
 /// Loads a model file (`*.urdf`, `*.dh.json`, `*.mjcf` or `*.mjcf.xml`). The file

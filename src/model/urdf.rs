@@ -118,7 +118,8 @@ pub fn parse_urdf(text: &str) -> Result<RobotModel> {
                 .is_some_and(|ns| ns.contains("xacro"))
     }) {
         return Err(err(
-            "the document uses xacro; expand it to plain URDF first (kinserve never runs xacro)",
+            "the document uses xacro; expand it to plain URDF first (kinserve never runs xacro): \
+             `xacro robot.urdf.xacro > robot.urdf` (ROS), or `python -m xacro …` after `pip install xacro`",
         ));
     }
     let name = required_attr(robot, "name", "<robot>")?;

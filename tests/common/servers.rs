@@ -83,6 +83,19 @@ impl Servers {
         (status, r.json().await.expect("json"))
     }
 
+    /// POSTs `body` to `/v1/robots` (an upload): (status, JSON answer).
+    pub async fn post_robots(&self, body: &Value) -> (u16, Value) {
+        let r = self
+            .http
+            .post(format!("{}/v1/robots", self.base))
+            .json(body)
+            .send()
+            .await
+            .expect("http");
+        let status = r.status().as_u16();
+        (status, r.json().await.expect("json"))
+    }
+
     /// [`Servers::post`], asserting a 200.
     pub async fn ok(&self, robot: &str, op: &str, body: &Value) -> Value {
         let (status, v) = self.post(robot, op, body).await;

@@ -84,7 +84,10 @@ async fn unknown_names_get_the_nearest_ones_and_where_the_list_is() {
     );
     let (st, msg) = refused(&s, "UR5e", "fk", json!({"q": vec![0.0; 6]})).await;
     assert_eq!(st, 404);
-    assert!(msg.contains("did you mean `ur5e`, `ur5e_dh` or `ur5e_mjcf`?"), "{msg}");
+    assert!(
+        msg.contains("did you mean `ur5e`, `ur5e_dh` or `ur5e_mjcf`?"),
+        "{msg}"
+    );
     let q = [0.0; 8];
     let (st, msg) = refused(&s, "panda", "jacobian", json!({"q": q, "frame": "tcp"})).await;
     assert_eq!(st, 404);
@@ -267,6 +270,134 @@ async fn joint_values_outside_their_limits_are_flagged_refused_or_ignored() {
         e.message().contains("9 is not a LimitsMode"),
         "{}",
         e.message()
+    );
+    s.stop().await;
+}
+
+/// Uploads as users try them first: the URDF file itself as the body (name and
+/// replace in the query), a file path sent instead of the text, a second upload
+/// under a taken name, a xacro file.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn uploads_take_the_file_itself_and_explain_what_went_wrong() {
+    let s = Servers::start().await;
+    let dir = crate::common::robots_dir();
+    let urdf = std::fs::read_to_string(dir.join("planar_2r.urdf")).expect("urdf");
+    let raw = |query: &str, body: String, ctype: &'static str| {
+        s.http
+            .post(format!("{}/v1/robots{query}", s.base))
+            .header("content-type", ctype)
+            .body(body)
+            .send()
+    };
+    let r = raw("?name=raw_2r", urdf.clone(), "application/xml")
+        .await
+        .expect("upload");
+    assert_eq!(r.status().as_u16(), 201);
+    let v: serde_json::Value = r.json().await.expect("json");
+    assert_eq!(
+        (
+            v["name"].as_str(),
+            v["format"].as_str(),
+            v["outcome"].as_str()
+        ),
+        (Some("raw_2r"), Some("urdf"), Some("created"))
+    );
+    s.ok("raw_2r", "fk", &json!({"q": [0.1, 0.2]})).await;
+    let r = raw("?name=raw_2r", urdf.clone(), "text/xml; charset=utf-8")
+        .await
+        .expect("again");
+    assert_eq!(r.status().as_u16(), 200);
+    // Different content under the taken name: the 409 says how to replace it.
+    let other = std::fs::read_to_string(dir.join("planar_3r.urdf")).expect("3r");
+    let r = raw("?name=raw_2r", other.clone(), "application/xml")
+        .await
+        .expect("taken");
+    assert_eq!(r.status().as_u16(), 409);
+    let v: serde_json::Value = r.json().await.expect("json");
+    let msg = v["error"]["message"].as_str().unwrap_or_default();
+    assert!(
+        msg.contains("send `\"replace\": true` (gRPC: replace = true; a raw body: ?replace=true)"),
+        "{msg}"
+    );
+    let r = raw("?name=raw_2r&replace=true", other, "application/xml")
+        .await
+        .expect("replace");
+    assert_eq!(r.status().as_u16(), 200);
+    let v: serde_json::Value = r.json().await.expect("json");
+    assert_eq!(
+        (v["outcome"].as_str(), v["dof"].as_u64()),
+        (Some("replaced"), Some(3))
+    );
+    // MJCF, told by its root element.
+    let mjcf = std::fs::read_to_string(dir.join("ur5e.mjcf")).expect("mjcf");
+    let r = raw("?name=raw_ur5e", mjcf, "application/xml")
+        .await
+        .expect("mjcf");
+    assert_eq!(r.status().as_u16(), 201);
+    let v: serde_json::Value = r.json().await.expect("json");
+    assert_eq!(v["format"], "mjcf");
+    // The query's mistakes, named.
+    for (query, text) in [
+        (
+            "",
+            "`name`: missing: a raw XML upload names the robot in the query",
+        ),
+        (
+            "?name=x&replace=maybe",
+            "`replace`: `maybe` is not true or false",
+        ),
+        (
+            "?name=x&format=sdf",
+            "`format`: `sdf` is not an XML model format",
+        ),
+    ] {
+        let r = raw(query, urdf.clone(), "application/xml")
+            .await
+            .expect("bad query");
+        assert_eq!(r.status().as_u16(), 400, "{query}");
+        let v: serde_json::Value = r.json().await.expect("json");
+        let msg = v["error"]["message"].as_str().unwrap_or_default();
+        assert!(msg.contains(text), "{query}: {msg}");
+    }
+    // A file path instead of the document: recognised and explained, on both transports.
+    let (st, v) = s
+        .post_robots(&json!({"name": "p", "urdf": "robots/panda.urdf"}))
+        .await;
+    assert_eq!(st, 400);
+    assert_eq!(v["error"]["code"], "invalid_urdf");
+    let msg = v["error"]["message"].as_str().unwrap_or_default();
+    assert!(
+        msg.contains("`robots/panda.urdf` looks like a file path, not the model's text"),
+        "{msg}"
+    );
+    assert!(msg.contains("jq -n --rawfile u robots/panda.urdf"), "{msg}");
+    let e = s
+        .robots()
+        .await
+        .upload(pb::UploadRequest {
+            name: "p".into(),
+            model: Some(pb::upload_request::Model::Mjcf("/home/me/arm.xml".into())),
+            ..Default::default()
+        })
+        .await
+        .expect_err("refused");
+    assert_eq!(e.code(), Code::InvalidArgument);
+    assert!(
+        e.message()
+            .contains("`/home/me/arm.xml` looks like a file path"),
+        "{}",
+        e.message()
+    );
+    // xacro: the command that expands it.
+    let xacro = r#"<robot name="r" xmlns:xacro="http://www.ros.org/wiki/xacro"><xacro:property name="x" value="1"/><link name="a"/></robot>"#;
+    let r = raw("?name=x", xacro.into(), "application/xml")
+        .await
+        .expect("xacro");
+    let v: serde_json::Value = r.json().await.expect("json");
+    let msg = v["error"]["message"].as_str().unwrap_or_default();
+    assert!(
+        msg.contains("`xacro robot.urdf.xacro > robot.urdf`"),
+        "{msg}"
     );
     s.stop().await;
 }

@@ -237,9 +237,66 @@ impl Modify for Fixups {
             {
                 describe_robot_param(op);
                 add_errors(op);
+                if op.operation_id.as_deref() == Some(Op::Upload.name()) {
+                    raw_xml_upload(op);
+                }
             }
         }
     }
+}
+
+/// The upload's second form: the URDF or MJCF file itself as an XML body, its name,
+/// `replace` and `format` in the query.
+fn raw_xml_upload(op: &mut Operation) {
+    use utoipa::openapi::Required;
+    use utoipa::openapi::path::{Parameter, ParameterBuilder};
+    if let Some(RefOr::T(body)) = op.request_body.as_mut() {
+        body.content.insert(
+            "application/xml".into(),
+            RefOr::T(
+                ContentBuilder::new()
+                    .schema(Some(Schema::Object(
+                        ObjectBuilder::new()
+                            .schema_type(Type::String)
+                            .description(Some(
+                                "The URDF (`<robot>`) or MJCF (`<mujoco>`) document itself, e.g. \
+                             `curl --data-binary @robot.urdf -H 'content-type: application/xml' \
+                             '…/v1/robots?name=my_robot'`",
+                            ))
+                            .build(),
+                    )))
+                    .build(),
+            ),
+        );
+    }
+    let param = |name: &str, ty: Type, desc: &str| -> RefOr<Parameter> {
+        RefOr::T(
+            ParameterBuilder::new()
+                .name(name)
+                .parameter_in(ParameterIn::Query)
+                .required(Required::False)
+                .description(Some(desc))
+                .schema(Some(ObjectBuilder::new().schema_type(ty).build()))
+                .build(),
+        )
+    };
+    op.parameters.get_or_insert_with(Vec::new).extend([
+        param(
+            "name",
+            Type::String,
+            "With an XML body (required then): the cache name, as `name` of a JSON body",
+        ),
+        param(
+            "replace",
+            Type::Boolean,
+            "With an XML body: as `replace` of a JSON body (default false)",
+        ),
+        param(
+            "format",
+            Type::String,
+            "With an XML body: `urdf` or `mjcf`; default from the root element",
+        ),
+    ]);
 }
 
 /// The `{robot}` path parameter (derived by `axum_extras` from `Path(robot)`).

@@ -51,34 +51,54 @@ pub(super) fn description(e: &ModelEntry) -> serde_json::Value {
 pub(super) async fn upload(
     State(st): State<AppState>,
     headers: HeaderMap,
-    body: Result<AppJson<UploadBody>, ApiError>,
+    query: axum::extract::RawQuery,
+    req: Request,
 ) -> Response {
     observed(Op::Upload, async move {
         check_admin(&st.opts, &headers)?;
-        let AppJson(body) = body?;
-        let (format, text) = match (body.urdf, body.dh, body.mjcf) {
-            (Some(u), None, None) => (ModelFormat::Urdf, u),
-            (None, Some(serde_json::Value::String(s)), None) => (ModelFormat::Dh, s),
-            (None, Some(v), None) => (ModelFormat::Dh, v.to_string()),
-            (None, None, Some(m)) => (ModelFormat::Mjcf, m),
-            (None, None, None) => {
+        let (name, replace, format, text) = if is_xml(&headers) {
+            let q = UploadQuery::parse(query.0.as_deref())?;
+            let bytes = read_body(req, ErrorCode::InvalidArgument).await?;
+            let text = String::from_utf8(bytes.to_vec())
+                .map_err(|_| Error::invalid("body", "the document is not UTF-8 text"))?;
+            let format = q.format_of(&text)?;
+            (q.name, q.replace, format, text)
+        } else {
+            if query.0.as_deref().is_some_and(|q| !q.is_empty()) {
                 return Err(Error::invalid(
-                    "urdf",
-                    "give the model as `urdf` (string), `mjcf` (string) or `dh` (object)",
+                    "query",
+                    "query parameters (name, replace, format) go with a raw XML body \
+                     (Content-Type: application/xml); a JSON body carries them itself",
                 )
                 .into());
             }
-            _ => {
-                return Err(Error::invalid(
-                    "urdf",
-                    "give `urdf` or `dh`, not both (or `mjcf` alone)",
-                )
-                .into());
-            }
+            let AppJson(body) = AppJson::<UploadBody>::from_request(req, &st).await?;
+            let (format, text) = match (body.urdf, body.dh, body.mjcf) {
+                (Some(u), None, None) => (ModelFormat::Urdf, u),
+                (None, Some(serde_json::Value::String(s)), None) => (ModelFormat::Dh, s),
+                (None, Some(v), None) => (ModelFormat::Dh, v.to_string()),
+                (None, None, Some(m)) => (ModelFormat::Mjcf, m),
+                (None, None, None) => {
+                    return Err(Error::invalid(
+                        "urdf",
+                        "give the model as `urdf` (string), `mjcf` (string) or `dh` (object), \
+                         or send the URDF / MJCF file itself with Content-Type: application/xml \
+                         and ?name=…",
+                    )
+                    .into());
+                }
+                _ => {
+                    return Err(Error::invalid(
+                        "urdf",
+                        "give `urdf` or `dh`, not both (or `mjcf` alone)",
+                    )
+                    .into());
+                }
+            };
+            (body.name, body.replace, format, text)
         };
         // Parsing a large document is CPU work: keep it off the async workers.
         let service = st.service.clone();
-        let (name, replace) = (body.name, body.replace);
         let (entry, outcome) =
             tokio::task::spawn_blocking(move || service.upload(&name, format, &text, replace))
                 .await
@@ -101,6 +121,132 @@ pub(super) async fn upload(
         Ok((status, Json(d)).into_response())
     })
     .await
+}
+
+/// True for an XML body (`application/xml`, `text/xml`, or a `+xml` type).
+fn is_xml(headers: &HeaderMap) -> bool {
+    headers
+        .get(header::CONTENT_TYPE)
+        .and_then(|v| v.to_str().ok())
+        .and_then(|v| v.split(';').next())
+        .map(|v| v.trim().to_ascii_lowercase())
+        .is_some_and(|v| v == "application/xml" || v == "text/xml" || v.ends_with("+xml"))
+}
+
+/// The query of a raw-body upload: `name` (required), `replace` (`true` / `false`),
+/// `format` (`urdf` / `mjcf`; default: from the root element).
+#[derive(Debug, PartialEq)]
+struct UploadQuery {
+    name: String,
+    replace: bool,
+    format: Option<ModelFormat>,
+}
+
+impl UploadQuery {
+    fn parse(query: Option<&str>) -> Result<Self, Error> {
+        let (mut name, mut replace, mut format) = (None, false, None);
+        for pair in query.unwrap_or("").split('&').filter(|p| !p.is_empty()) {
+            let (k, v) = pair.split_once('=').unwrap_or((pair, ""));
+            let v = percent_decode(v)
+                .ok_or_else(|| Error::invalid(k, "is not valid percent-encoded UTF-8"))?;
+            match k {
+                "name" => name = Some(v),
+                "replace" => {
+                    replace = match v.as_str() {
+                        "true" | "1" | "" => true,
+                        "false" | "0" => false,
+                        other => {
+                            return Err(Error::invalid(
+                                "replace",
+                                format!("`{other}` is not true or false"),
+                            ));
+                        }
+                    }
+                }
+                "format" => {
+                    format = Some(match v.as_str() {
+                        "urdf" => ModelFormat::Urdf,
+                        "mjcf" => ModelFormat::Mjcf,
+                        other => {
+                            return Err(Error::invalid(
+                                "format",
+                                format!(
+                                    "`{other}` is not an XML model format (urdf, mjcf; a DH \
+                                     table goes in a JSON body's `dh`)"
+                                ),
+                            ));
+                        }
+                    })
+                }
+                other => {
+                    return Err(Error::invalid(
+                        other,
+                        "is not a query parameter of an upload (name, replace, format)",
+                    ));
+                }
+            }
+        }
+        let name = name.ok_or_else(|| {
+            Error::invalid(
+                "name",
+                "missing: a raw XML upload names the robot in the query, \
+                 POST /v1/robots?name=my_robot",
+            )
+        })?;
+        Ok(Self {
+            name,
+            replace,
+            format,
+        })
+    }
+
+    /// The format asked for, else the document's: `<robot>` is URDF, `<mujoco>` MJCF.
+    fn format_of(&self, text: &str) -> Result<ModelFormat, Error> {
+        if let Some(f) = self.format {
+            return Ok(f);
+        }
+        let root = roxmltree::Document::parse(text)
+            .ok()
+            .map(|d| d.root_element().tag_name().name().to_string());
+        match root.as_deref() {
+            Some("robot") => Ok(ModelFormat::Urdf),
+            Some("mujoco") => Ok(ModelFormat::Mjcf),
+            Some(other) => Err(Error::invalid(
+                "body",
+                format!(
+                    "the root element is `<{other}>`: expected `<robot>` (URDF) or `<mujoco>` \
+                     (MJCF), or say ?format=urdf|mjcf"
+                ),
+            )),
+            // Not XML: the URDF parser says where.
+            None => Ok(ModelFormat::Urdf),
+        }
+    }
+}
+
+/// `%XX` and `+` decoding of a query value; `None` when not UTF-8 or malformed.
+fn percent_decode(v: &str) -> Option<String> {
+    let b = v.as_bytes();
+    let mut out = Vec::with_capacity(b.len());
+    let mut i = 0;
+    while i < b.len() {
+        match b[i] {
+            b'%' => {
+                let hex = std::str::from_utf8(b.get(i + 1..i + 3)?).ok()?;
+                out.push(u8::from_str_radix(hex, 16).ok()?);
+                i += 3;
+            }
+            b'+' => {
+                out.push(b' ');
+                i += 1;
+            }
+            c => {
+                out.push(c);
+                i += 1;
+            }
+        }
+    }
+    String::from_utf8(out).ok()
 }
 
 #[utoipa::path(
@@ -154,4 +300,41 @@ pub(super) async fn delete_robot(
         Ok(Json(serde_json::json!({"deleted": e.name, "id": e.id})).into_response())
     })
     .await
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn upload_queries() {
+        let q = UploadQuery::parse(Some("name=my%20arm&replace=true")).expect("ok");
+        assert_eq!(
+            q,
+            UploadQuery {
+                name: "my arm".into(),
+                replace: true,
+                format: None
+            }
+        );
+        let q = UploadQuery::parse(Some("format=mjcf&name=x")).expect("ok");
+        assert_eq!((q.replace, q.format), (false, Some(ModelFormat::Mjcf)));
+        for (bad, field) in [
+            (None, "name"),
+            (Some("name=x&replace=maybe"), "replace"),
+            (Some("name=x&format=dh"), "format"),
+            (Some("name=x&colour=red"), "colour"),
+            (Some("name=%ZZ"), "name"),
+        ] {
+            match UploadQuery::parse(bad) {
+                Err(Error::InvalidArgument { field: f, .. }) => assert_eq!(f, field, "{bad:?}"),
+                other => panic!("{bad:?}: {other:?}"),
+            }
+        }
+        let q = UploadQuery::parse(Some("name=x")).expect("ok");
+        assert_eq!(q.format_of("<robot name='a'/>"), Ok(ModelFormat::Urdf));
+        assert_eq!(q.format_of("<mujoco model='a'/>"), Ok(ModelFormat::Mjcf));
+        assert!(q.format_of("<sdf/>").is_err());
+        assert_eq!(q.format_of("not xml"), Ok(ModelFormat::Urdf));
+    }
 }
