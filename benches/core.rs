@@ -540,6 +540,7 @@ fn bench_batch_fk(c: &mut Criterion, robots: &[Bench]) {
                 q: Some(Matrix::batch("q", q.clone(), batch).expect("q")),
                 fk: Some(FkSpec {
                     frames: Some(vec![tip.clone()]),
+                    ..Default::default()
                 }),
                 jacobian: with_jacobian.then(|| JacobianSpec {
                     frame: Some(tip.clone()),

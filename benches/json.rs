@@ -111,7 +111,10 @@ fn fixture() -> Fixture {
     let frames: Vec<String> = model.tip_names().iter().map(|s| s.to_string()).collect();
     let req = ComputeRequest {
         q: Some(Matrix::batch("q", q.clone(), BATCH).expect("q")),
-        fk: Some(FkSpec { frames: None }),
+        fk: Some(FkSpec {
+            frames: None,
+            ..Default::default()
+        }),
         ..Default::default()
     };
     let plan = Plan::resolve(model.clone(), &req).expect("plan");

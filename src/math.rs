@@ -5,7 +5,7 @@
 //! in frame `b` to coordinates in frame `a`; its rotation's columns are `b`'s axes
 //! expressed in `a`, its translation is `b`'s origin expressed in `a`.
 
-use nalgebra::{Matrix3, Matrix4, Rotation3, Unit, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, Matrix4, Rotation3, Unit, Vector3};
 
 pub(crate) mod lanes;
 
@@ -141,15 +141,70 @@ impl Pose {
         (last_ok && ortho && det_ok).then_some(Pose { rot, pos })
     }
 
-    /// Unit quaternion `[w, x, y, z]` of the rotation, with `w ≥ 0`.
+    /// Unit quaternion `[w, x, y, z]` of the rotation, with `w ≥ 0`: Shepperd's closed
+    /// form (the largest of 4w², 4x², 4y², 4z² from the trace and diagonal, the others
+    /// from the off-diagonal sums), for an orthonormal `rot` (no iteration; nalgebra's
+    /// `from_matrix` projects iteratively and costs ~10× more).
     pub fn quaternion_wxyz(&self) -> [f64; 4] {
-        let q = UnitQuaternion::from_matrix(&self.rot);
-        let (w, x, y, z) = (q.w, q.i, q.j, q.k);
-        if w < 0.0 {
-            [-w, -x, -y, -z]
+        let r = &self.rot;
+        let (m00, m11, m22) = (r[(0, 0)], r[(1, 1)], r[(2, 2)]);
+        let trace = m00 + m11 + m22;
+        let q = if trace >= m00.max(m11).max(m22) {
+            let s = 2.0 * (1.0 + trace).sqrt(); // 4w
+            [
+                0.25 * s,
+                (r[(2, 1)] - r[(1, 2)]) / s,
+                (r[(0, 2)] - r[(2, 0)]) / s,
+                (r[(1, 0)] - r[(0, 1)]) / s,
+            ]
+        } else if m00 >= m11 && m00 >= m22 {
+            let s = 2.0 * (1.0 + m00 - m11 - m22).sqrt(); // 4x
+            [
+                (r[(2, 1)] - r[(1, 2)]) / s,
+                0.25 * s,
+                (r[(0, 1)] + r[(1, 0)]) / s,
+                (r[(0, 2)] + r[(2, 0)]) / s,
+            ]
+        } else if m11 >= m22 {
+            let s = 2.0 * (1.0 + m11 - m00 - m22).sqrt(); // 4y
+            [
+                (r[(0, 2)] - r[(2, 0)]) / s,
+                (r[(0, 1)] + r[(1, 0)]) / s,
+                0.25 * s,
+                (r[(1, 2)] + r[(2, 1)]) / s,
+            ]
         } else {
-            [w, x, y, z]
+            let s = 2.0 * (1.0 + m22 - m00 - m11).sqrt(); // 4z
+            [
+                (r[(1, 0)] - r[(0, 1)]) / s,
+                (r[(0, 2)] + r[(2, 0)]) / s,
+                (r[(1, 2)] + r[(2, 1)]) / s,
+                0.25 * s,
+            ]
+        };
+        if q[0] < 0.0 { q.map(|v| -v) } else { q }
+    }
+}
+
+/// How far from 1 the norm of a given quaternion may be (it is then normalised): IK
+/// targets and DH base / tool transforms as `[x, y, z, w, qx, qy, qz]`.
+pub const QUATERNION_NORM_TOLERANCE: f64 = 1e-3;
+
+impl Pose {
+    /// The pose `[x, y, z, w, qx, qy, qz]`, its quaternion normalised; `Err(norm)` when
+    /// the quaternion's norm is farther than [`QUATERNION_NORM_TOLERANCE`] from 1.
+    pub fn from_xyz_quat(v: &[f64; 7]) -> std::result::Result<Pose, f64> {
+        let norm = (v[3] * v[3] + v[4] * v[4] + v[5] * v[5] + v[6] * v[6]).sqrt();
+        if norm.is_nan() || (norm - 1.0).abs() > QUATERNION_NORM_TOLERANCE {
+            return Err(norm);
         }
+        let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+            v[3], v[4], v[5], v[6],
+        ));
+        Ok(Pose::new(
+            *q.to_rotation_matrix().matrix(),
+            Vector3::new(v[0], v[1], v[2]),
+        ))
     }
 }
 
@@ -314,6 +369,50 @@ mod tests {
         assert_eq!(p.to_matrix()[(0, 3)], p.pos.x);
         let q = p.quaternion_wxyz();
         assert!(q[0] >= 0.0 && (q.iter().map(|v| v * v).sum::<f64>() - 1.0).abs() < 1e-12);
+    }
+
+    /// Shepperd's quaternion is nalgebra's (up to sign) on random rotations and on the
+    /// half turns, where each branch is taken.
+    #[test]
+    fn quaternions_of_rotations() {
+        use nalgebra::UnitQuaternion;
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let mut rots: Vec<Matrix3<f64>> = (0..200).map(|_| rand_rot(&mut rng)).collect();
+        for axis in [
+            Vector3::x(),
+            Vector3::y(),
+            Vector3::z(),
+            Vector3::new(1.0, 1.0, 0.0),
+        ] {
+            let ax = nalgebra::Unit::new_normalize(axis);
+            for angle in [std::f64::consts::PI, 3.0, -2.9, 1e-9, 0.0] {
+                rots.push(*nalgebra::Rotation3::from_axis_angle(&ax, angle).matrix());
+            }
+        }
+        for r in rots {
+            let q = Pose::new(r, Vector3::zeros()).quaternion_wxyz();
+            let n = UnitQuaternion::from_matrix(&r);
+            let s = if n.w < 0.0 { -1.0 } else { 1.0 };
+            let want = [s * n.w, s * n.i, s * n.j, s * n.k];
+            let d = q
+                .iter()
+                .zip(&want)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            // at w = 0 either sign is right
+            let flip = q
+                .iter()
+                .zip(&want)
+                .map(|(a, b)| (a + b).abs())
+                .fold(0.0, f64::max);
+            assert!(
+                q[0] >= 0.0 && (d < 1e-14 || (q[0].abs() < 1e-14 && flip < 1e-14)),
+                "{q:?} vs {want:?}"
+            );
+            let back =
+                UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[0], q[1], q[2], q[3]));
+            assert!((back.to_rotation_matrix().matrix() - r).amax() < 1e-14);
+        }
     }
 
     #[test]

@@ -407,6 +407,7 @@ mod tests {
             fk: Some(pb::FkResult {
                 frames: vec!["a".into(), "tip".into()],
                 poses: (0..64).map(|i| f64::from(i) * 0.25 - 3.0).collect(),
+                ..Default::default()
             }),
             ..Default::default()
         };

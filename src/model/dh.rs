@@ -112,10 +112,10 @@ pub struct DhTable {
     pub convention: DhConvention,
     /// Name of the base frame (default `base`).
     pub base_frame: Option<String>,
-    /// base → DH frame 0, 4×4 rows first.
-    pub base: Option<[[f64; 4]; 4]>,
-    /// frame n → tool, 4×4 rows first.
-    pub tool: Option<[[f64; 4]; 4]>,
+    /// base → DH frame 0: 4×4 rows first, or `[x, y, z, w, qx, qy, qz]`.
+    pub base: Option<DhTransform>,
+    /// frame n → tool: 4×4 rows first, or `[x, y, z, w, qx, qy, qz]`.
+    pub tool: Option<DhTransform>,
     /// Name of the tool frame (default `tool`).
     pub tool_frame: Option<String>,
     /// The rows of the table.
@@ -128,10 +128,83 @@ fn dh_err(message: impl Into<String>) -> Error {
     }
 }
 
-fn transform(what: &str, rows: &Option<[[f64; 4]; 4]>) -> Result<Pose> {
-    match rows {
+/// A base or tool transform of a DH table.
+#[derive(Debug, Clone, PartialEq)]
+pub enum DhTransform {
+    /// A 4×4 homogeneous matrix, rows first.
+    Matrix([[f64; 4]; 4]),
+    /// Position and unit quaternion `[x, y, z, w, qx, qy, qz]` (normalised when its norm
+    /// is within 1e-3 of 1).
+    XyzQuat([f64; 7]),
+}
+
+impl utoipa::PartialSchema for DhTransform {
+    fn schema() -> utoipa::openapi::RefOr<utoipa::openapi::schema::Schema> {
+        use utoipa::openapi::schema::{ArrayBuilder, ObjectBuilder, OneOfBuilder, Type};
+        let number = || ObjectBuilder::new().schema_type(Type::Number);
+        let row = ArrayBuilder::new()
+            .items(number())
+            .min_items(Some(4))
+            .max_items(Some(4));
+        OneOfBuilder::new()
+            .item(
+                ArrayBuilder::new()
+                    .items(row)
+                    .min_items(Some(4))
+                    .max_items(Some(4))
+                    .description(Some("A 4×4 homogeneous transform, rows first")),
+            )
+            .item(
+                ArrayBuilder::new()
+                    .items(number())
+                    .min_items(Some(7))
+                    .max_items(Some(7))
+                    .description(Some(
+                        "[x, y, z, w, qx, qy, qz]: position, then the unit quaternion \
+                         (normalised when its norm is within 1e-3 of 1)",
+                    )),
+            )
+            .into()
+    }
+}
+
+impl utoipa::ToSchema for DhTransform {}
+
+impl<'de> Deserialize<'de> for DhTransform {
+    /// Seven numbers are `[x, y, z, w, qx, qy, qz]`; anything else must be the 4×4 rows
+    /// (and is refused with serde's own words for them: "invalid length 3, expected an
+    /// array of length 4").
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        let v = serde_json::Value::deserialize(d)?;
+        let seven = v
+            .as_array()
+            .is_some_and(|a| a.len() == 7 && a.iter().all(serde_json::Value::is_number));
+        if seven {
+            serde_json::from_value(v).map(DhTransform::XyzQuat)
+        } else {
+            serde_json::from_value(v).map(DhTransform::Matrix)
+        }
+        .map_err(serde::de::Error::custom)
+    }
+}
+
+fn transform(what: &str, t: &Option<DhTransform>) -> Result<Pose> {
+    match t {
         None => Ok(Pose::IDENTITY),
-        Some(r) => {
+        Some(DhTransform::XyzQuat(v)) => {
+            if !v.iter().all(|x| crate::error::acceptable(*x)) {
+                return Err(dh_err(format!(
+                    "`{what}` has a non-finite number or one whose magnitude exceeds 1e9"
+                )));
+            }
+            Pose::from_xyz_quat(v).map_err(|norm| {
+                dh_err(format!(
+                    "`{what}`: the quaternion [w, x, y, z] has norm {norm}, not 1 (within {})",
+                    crate::math::QUATERNION_NORM_TOLERANCE
+                ))
+            })
+        }
+        Some(DhTransform::Matrix(r)) => {
             if !r.iter().flatten().all(|v| crate::error::acceptable(*v)) {
                 return Err(dh_err(format!(
                     "`{what}` has a non-finite number or one whose magnitude exceeds 1e9"
@@ -318,12 +391,10 @@ mod tests {
     }
 
     /// A flipped joint at q is the unflipped one at −q, revolute and prismatic, in
-    /// both conventions (its limits stay in q); its Jacobian column changes sign.
+    /// both conventions (its limits stay in q). (Its Jacobian column's sign: the RTB
+    /// Jaco and Mico of tests/integration/dh_vs_rtb.rs.)
     #[test]
     fn a_flipped_joint_moves_the_other_way() {
-        use crate::algo::jacobian::{Reference, frame_jacobian};
-        use crate::algo::{forward_kinematics, frame_pose};
-        use crate::workspace::Workspace;
         for convention in ["standard", "modified"] {
             let t = |flip: bool| {
                 format!(
@@ -341,26 +412,57 @@ mod tests {
                 (flipped.actuated[0].lower, flipped.actuated[0].upper),
                 (-1.0, 2.0)
             );
-            let q = [0.37, -0.21, 0.9];
-            let pose = |m: &RobotModel, q: &[f64]| {
-                let mut ws = Workspace::new(m);
-                forward_kinematics(m, &mut ws, q).expect("fk");
-                let tool = m.frame_id("tool").expect("tool");
-                let mut j = nalgebra::Matrix6xX::zeros(3);
-                frame_jacobian(m, &ws, tool, None, Reference::Base, &mut j);
-                (frame_pose(m, &ws, tool), j)
-            };
-            let (a, ja) = pose(&flipped, &q);
-            let (b, jb) = pose(&plain, &[-q[0], -q[1], q[2]]);
-            assert!((a.rot - b.rot).norm() < 1e-15 && (a.pos - b.pos).norm() < 1e-15);
-            for c in 0..3 {
-                let sign = if c < 2 { -1.0 } else { 1.0 };
+            let tool = flipped.frame_id("tool").expect("tool");
+            for q in [[0.37, -0.21, 0.9], [-0.8, 0.15, -2.0], [1.9, -0.4, 0.3]] {
+                let a = flipped.reference_pose(&q, tool);
+                let b = plain.reference_pose(&[-q[0], -q[1], q[2]], tool);
                 assert!(
-                    (ja.column(c) - sign * jb.column(c)).norm() < 1e-15,
-                    "{convention} {c}"
+                    (a.rot - b.rot).norm() < 1e-15 && (a.pos - b.pos).norm() < 1e-15,
+                    "{convention} {q:?}"
                 );
+                // and the flip matters
+                let c = plain.reference_pose(&q, tool);
+                assert!((a.pos - c.pos).norm() > 1e-3, "{convention} {q:?}");
             }
         }
+    }
+
+    /// A tool (and base) given as `[x, y, z, w, qx, qy, qz]` is the same transform as
+    /// its 4×4 matrix; a quaternion far from unit norm is refused.
+    #[test]
+    fn transforms_as_xyzquat() {
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        let t = |base: &str, tool: &str| {
+            format!(
+                r#"{{"name": "r", "convention": "standard", "base": {base}, "tool": {tool}, "joints": [
+                {{"type": "revolute", "a": 0.3, "alpha": 0.7, "d": 0.2}}]}}"#
+            )
+        };
+        // a quarter turn about z at (0.1, 0.2, 0.3); a half turn about x at (0, 0, 0.05)
+        let matrices = t(
+            "[[0,-1,0,0.1],[1,0,0,0.2],[0,0,1,0.3],[0,0,0,1]]",
+            "[[1,0,0,0],[0,-1,0,0],[0,0,-1,0.05],[0,0,0,1]]",
+        );
+        let quats = t(
+            &format!("[0.1, 0.2, 0.3, {h}, 0, 0, {h}]"),
+            "[0, 0, 0.05, 0, 1, 0, 0]",
+        );
+        let (a, b) = (
+            parse_dh_json(&matrices).expect("matrices"),
+            parse_dh_json(&quats).expect("quaternions"),
+        );
+        let tool = a.frame_id("tool").expect("tool");
+        for q in [0.0, 0.7, -2.1] {
+            let (pa, pb) = (a.reference_pose(&[q], tool), b.reference_pose(&[q], tool));
+            assert!((pa.rot - pb.rot).amax() < 1e-15 && (pa.pos - pb.pos).amax() < 1e-15);
+        }
+        let e = parse_dh_json(&t("[0, 0, 0, 2, 0, 0, 0]", "[0, 0, 0, 1, 0, 0, 0]"))
+            .expect_err("norm 2");
+        assert!(
+            e.to_string()
+                .contains("`base`: the quaternion [w, x, y, z] has norm 2"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -904,8 +904,6 @@ mod tests {
     use std::f64::consts::FRAC_PI_2;
 
     use super::*;
-    use crate::algo::fk::{forward_kinematics, frame_pose};
-    use crate::workspace::Workspace;
 
     /// A model whose body `b` (on one hinge about z) carries `attrs`, with `head`
     /// before the worldbody.
@@ -918,9 +916,7 @@ mod tests {
 
     fn pose_at(text: &str, frame: &str, q: &[f64]) -> Pose {
         let m = parse_mjcf(text).unwrap_or_else(|e| panic!("{e}\n{text}"));
-        let mut ws = Workspace::new(&m);
-        forward_kinematics(&m, &mut ws, q).expect("fk");
-        frame_pose(&m, &ws, m.frame_id(frame).expect("frame"))
+        m.reference_pose(q, m.frame_id(frame).expect("frame"))
     }
 
     fn rot(axis: Vector3<f64>, angle: f64) -> Matrix3<f64> {

@@ -256,6 +256,26 @@ impl RobotModel {
         }
     }
 
+    /// `base_from_frame` at `q` by the plain recursion over the joints (T_k = T_parent ·
+    /// placement · motion(multiplier·q + offset), frame = T_joint · placement): the
+    /// model's own reference for the format parsers' tests, which may not use `algo`.
+    #[cfg(test)]
+    pub(crate) fn reference_pose(&self, q: &[f64], frame: usize) -> Pose {
+        let mut t: Vec<Pose> = Vec::with_capacity(self.joints.len());
+        for j in &self.joints {
+            let v = j.multiplier * q[j.q_index] + j.offset;
+            let motion = if j.jtype.is_rotational() {
+                Pose::rot_z(v)
+            } else {
+                Pose::translation(0.0, 0.0, v)
+            };
+            let parent = j.parent.map_or(Pose::IDENTITY, |p| t[p]);
+            t.push(parent.mul(&j.placement).mul(&motion));
+        }
+        let f = &self.frames[frame];
+        f.parent.map_or(Pose::IDENTITY, |p| t[p]).mul(&f.placement)
+    }
+
     /// Checks a configuration: length `dof` and finite values.
     pub(crate) fn check_q(&self, q: &[f64]) -> Result<()> {
         if q.len() != self.dof() {

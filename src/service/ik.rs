@@ -4,10 +4,9 @@
 use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use rayon::prelude::*;
 
-use super::request::Matrix;
+use super::request::{Matrix, PoseFormat};
 use crate::algo::ik::{self, IkOptions, IkOutcome, IkSolver, IkTask, Select};
 use crate::algo::jacobian::RowSet;
 use crate::batch::Cancel;
@@ -26,29 +25,10 @@ pub const MAX_SOLUTIONS_CAP: u32 = 16;
 /// Default step limit between neighbouring targets of a trajectory (rad or m, per joint).
 pub const DEFAULT_TRAJECTORY_STEP: f64 = 0.5;
 /// A quaternion whose norm is within this of 1 is normalised; a farther one is refused.
-pub const QUATERNION_NORM_TOLERANCE: f64 = 1e-3;
+pub use crate::math::QUATERNION_NORM_TOLERANCE;
 /// Tolerance of a target rotation's orthonormality and determinant (the one of
 /// [`Pose::from_rows`]).
 pub use crate::math::ROTATION_TOLERANCE;
-
-/// How each target pose is written.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum PoseFormat {
-    /// A 4×4 homogeneous matrix, rows first (16 values).
-    Matrix,
-    /// `[x, y, z, w, qx, qy, qz]` (7 values).
-    XyzQuat,
-}
-
-impl PoseFormat {
-    /// Values per pose.
-    pub fn width(self) -> usize {
-        match self {
-            PoseFormat::Matrix => 16,
-            PoseFormat::XyzQuat => 7,
-        }
-    }
-}
 
 /// An IK request as a transport decoded it.
 #[derive(Debug, Clone, PartialEq)]
@@ -167,20 +147,16 @@ pub(super) fn read_pose(v: &[f64], format: PoseFormat, field: &str) -> Result<Po
             })
         }
         PoseFormat::XyzQuat => {
-            let norm = (v[3] * v[3] + v[4] * v[4] + v[5] * v[5] + v[6] * v[6]).sqrt();
-            if (norm - 1.0).abs() > QUATERNION_NORM_TOLERANCE {
-                return Err(Error::invalid(
+            let v: [f64; 7] = std::array::from_fn(|i| v[i]);
+            Pose::from_xyz_quat(&v).map_err(|norm| {
+                Error::invalid(
                     field,
                     format!(
                         "the quaternion [w, x, y, z] has norm {norm}, not 1 (within \
                          {QUATERNION_NORM_TOLERANCE}; smaller deviations are normalised)"
                     ),
-                ));
-            }
-            let q =
-                UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(v[3], v[4], v[5], v[6]));
-            let rot: Matrix3<f64> = *q.to_rotation_matrix().matrix();
-            Ok(Pose::new(rot, Vector3::new(v[0], v[1], v[2])))
+                )
+            })
         }
     }
 }

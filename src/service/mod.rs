@@ -15,7 +15,7 @@ mod plan;
 mod request;
 mod results;
 
-pub use ik::{IkRequest, IkResponse, PoseFormat, default_seed};
+pub use ik::{IkRequest, IkResponse, default_seed};
 pub use op::Op;
 pub use plan::Plan;
 pub use request::*;

@@ -638,6 +638,8 @@ pub struct Plan {
     lane_joints: usize,
     /// q values outside their limits (listed, counted), with `limits: warn`.
     out_of_limits: (Vec<LimitViolation>, usize),
+    /// How the FK part's poses are answered (computed as 4×4 either way).
+    fk_format: PoseFormat,
 }
 
 impl Plan {
@@ -762,6 +764,7 @@ impl Plan {
             layout: RowLayout::default(),
             lane_joints: 0,
             out_of_limits,
+            fk_format: req.fk.as_ref().map_or(PoseFormat::Matrix, |f| f.format),
         };
         let frames = plan
             .fk
@@ -1194,7 +1197,8 @@ impl Plan {
         };
         let fk = self.fk.as_ref().map(|frames| FkOut {
             frames: names(frames),
-            poses: part(l.fk.clone()),
+            poses: self.fk_format.from_matrices(part(l.fk.clone())),
+            format: self.fk_format,
         });
         let jacobian = self.jac.as_ref().map(|jp| JacobianOut {
             frame: model.frames[jp.frame].name.clone(),
@@ -1735,6 +1739,7 @@ mod tests {
                     q: Some(Matrix::batch("q", qs.clone(), b).expect("q")),
                     fk: Some(FkSpec {
                         frames: Some(frames.clone()),
+                        ..Default::default()
                     }),
                     jacobian: Some(JacobianSpec {
                         frame: Some(tip.clone()),

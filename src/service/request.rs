@@ -2,6 +2,8 @@
 
 use crate::algo::jacobian::{Reference, RowSet};
 use crate::error::{Error, Result};
+use crate::math::Pose;
+use nalgebra::{Matrix3, Vector3};
 
 /// A row-major matrix of numbers from a request: `rows` × `cols`. `batched` is false
 /// when the client sent a single flat vector (then `rows == 1` and the answer is
@@ -122,6 +124,8 @@ impl Matrix {
 pub struct FkSpec {
     /// Frames whose poses to return; `None` = every tip.
     pub frames: Option<Vec<String>>,
+    /// How the poses are written in the answer.
+    pub format: PoseFormat,
 }
 
 /// Jacobian part.
@@ -402,5 +406,62 @@ pub fn frames_from(frame: Option<String>, frames: Option<Vec<String>>) -> Result
         }
         (None, Some(fs)) => Ok(fs),
         (None, None) => Ok(Vec::new()),
+    }
+}
+
+/// How a pose is written (IK targets, FK answers).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum PoseFormat {
+    /// A 4×4 homogeneous matrix, rows first (16 values).
+    #[default]
+    Matrix,
+    /// `[x, y, z, w, qx, qy, qz]` (7 values).
+    XyzQuat,
+}
+
+impl PoseFormat {
+    /// Values per pose.
+    pub fn width(self) -> usize {
+        match self {
+            PoseFormat::Matrix => 16,
+            PoseFormat::XyzQuat => 7,
+        }
+    }
+
+    /// Parses `"matrix"` / `"xyzquat"` (`field` names it in the error); `None` = matrix.
+    pub fn parse(field: &str, name: Option<&str>) -> Result<Self> {
+        match name {
+            None | Some("matrix") => Ok(Self::Matrix),
+            Some("xyzquat") => Ok(Self::XyzQuat),
+            Some(other) => Err(Error::invalid(
+                field,
+                format!("`{other}` is not a pose format; use \"matrix\" or \"xyzquat\""),
+            )),
+        }
+    }
+
+    /// `"matrix"` / `"xyzquat"`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            PoseFormat::Matrix => "matrix",
+            PoseFormat::XyzQuat => "xyzquat",
+        }
+    }
+
+    /// B·K poses of 16 values (4×4 rows first) rewritten in this format: the same
+    /// buffer for `Matrix`; for `XyzQuat`, `[x, y, z, w, qx, qy, qz]` with w ≥ 0.
+    pub fn from_matrices(self, poses: Vec<f64>) -> Vec<f64> {
+        match self {
+            PoseFormat::Matrix => poses,
+            PoseFormat::XyzQuat => poses
+                .chunks_exact(16)
+                .flat_map(|m| {
+                    let rot = Matrix3::new(m[0], m[1], m[2], m[4], m[5], m[6], m[8], m[9], m[10]);
+                    let pose = Pose::new(rot, Vector3::new(m[3], m[7], m[11]));
+                    let [w, x, y, z] = pose.quaternion_wxyz();
+                    [m[3], m[7], m[11], w, x, y, z]
+                })
+                .collect(),
+        }
     }
 }

@@ -7,8 +7,10 @@ use crate::algo::jacobian::Reference;
 pub struct FkOut {
     /// Frame names, K.
     pub frames: Vec<String>,
-    /// B·K·16 values.
+    /// B·K·w values: w = 16 (4×4 rows first) or 7 (`[x, y, z, w, qx, qy, qz]`).
     pub poses: Vec<f64>,
+    /// How the poses are written.
+    pub format: super::PoseFormat,
 }
 
 /// Jacobians: B×m×n, row-major.

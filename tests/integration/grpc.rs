@@ -500,6 +500,7 @@ async fn compute_parts_equal_the_single_rpcs_bit_for_bit() {
             batch_size: batch as u32,
             fk: Some(pb::FkOptions {
                 frames: vec!["panda_link8".into(), "panda_leftfinger".into()],
+                ..Default::default()
             }),
             jacobian: Some(jac.clone()),
             inverse_velocity: Some(vel.clone()),
@@ -621,6 +622,7 @@ async fn bulk_rpcs_on_multi_frame_requests_equal_compute() {
             batch_size: batch as u32,
             fk: Some(pb::FkOptions {
                 frames: frames.clone(),
+                ..Default::default()
             }),
             jacobian: Some(jac.clone()),
             ..Default::default()

@@ -25,6 +25,7 @@ mod motion;
 mod notes_2r;
 mod openapi;
 mod pinocchio;
+mod pose_formats;
 mod scale_out;
 mod statics;
 mod teaching;

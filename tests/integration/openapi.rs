@@ -522,6 +522,9 @@ fn examples_of(op: &str) -> Vec<(&'static str, Value)> {
             let mut offset = dh.clone();
             offset["joints"][1]["offset"] = json!(0.25);
             out.push(("", json!({"name": "openapi_2r_offset", "dh": offset})));
+            let mut quat_tool = dh.clone();
+            quat_tool["tool"] = json!([0.1, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]);
+            out.push(("", json!({"name": "openapi_2r_quat_tool", "dh": quat_tool})));
             out
         }
         "fk" => vec![
@@ -529,6 +532,14 @@ fn examples_of(op: &str) -> Vec<(&'static str, Value)> {
             (
                 "planar_2r",
                 json!({"q": [0.3, -1.1], "frames": ["base_link", "tip"]}),
+            ),
+            (
+                "planar_2r",
+                json!({"q": [[0.3, -1.1], [0.0, 0.0]], "pose_format": "xyzquat"}),
+            ),
+            (
+                "planar_2r",
+                json!({"q": [0.3, -1.1], "pose_format": "matrix"}),
             ),
         ],
         "jacobian" => vec![
@@ -650,7 +661,7 @@ fn examples_of(op: &str) -> Vec<(&'static str, Value)> {
                 "planar_2r",
                 json!({
                     "q": [[0.3, 0.5]],
-                    "fk": {"frames": ["tip"]},
+                    "fk": {"frames": ["tip"], "pose_format": "xyzquat"},
                     "jacobian": {"frame": "tip", "reference": "base", "rows": ["vx", "vy"],
                                  "point": [0, 0, 0]},
                     "inverse_velocity": {"twist": [0.1, 0.0], "frame": "tip", "rows": ["vx", "vy"],

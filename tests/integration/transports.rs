@@ -63,6 +63,7 @@ async fn http_and_grpc_agree_bit_for_bit() {
             batch_size: qs.len() as u32,
             fk: Some(pb::FkOptions {
                 frames: vec![frame.into()],
+                ..Default::default()
             }),
             jacobian: Some(pb::JacobianOptions {
                 frame: frame.into(),

@@ -151,6 +151,28 @@ def test_fk_matches_the_2r_closed_form(client: Client) -> None:
     np.testing.assert_array_equal(T[:, 3], np.tile([0.0, 0.0, 0.0, 1.0], (len(q), 1)))
 
 
+def test_xyzquat_poses_are_the_matrices(client: Client) -> None:
+    q = random_q(client, "panda", 4, seed=41)
+    m = client.fk("panda", q, frames=["panda_hand_tcp", "panda_link8"])
+    x = client.fk("panda", q, frames=["panda_hand_tcp", "panda_link8"], pose_format="xyzquat")
+    assert (m.pose_format, x.pose_format, x.poses.shape) == ("matrix", "xyzquat", (4, 2, 7))
+    np.testing.assert_array_equal(x.poses[..., :3], m.poses[..., :3, 3])
+    w, v = x.poses[..., 3], x.poses[..., 4:]
+    assert (w >= 0).all()
+    # R = (w² - |v|²) I + 2 v vᵀ + 2 w [v]×
+    for b in range(4):
+        for k in range(2):
+            qw, qv = w[b, k], v[b, k]
+            skew = np.array([[0, -qv[2], qv[1]], [qv[2], 0, -qv[0]], [-qv[1], qv[0], 0]])
+            r = (qw**2 - qv @ qv) * np.eye(3) + 2 * np.outer(qv, qv) + 2 * qw * skew
+            np.testing.assert_allclose(r, m.poses[b, k, :3, :3], atol=1e-15)
+    c = client.compute("panda", q, fk={"frames": ["panda_hand_tcp"], "pose_format": "xyzquat"})
+    assert c.fk is not None
+    np.testing.assert_array_equal(c.fk.poses, x.poses[:, :1])
+    with pytest.raises(kinserve.InvalidArgument, match="pose_format"):
+        client.fk("panda", q, pose_format="euler")
+
+
 def test_a_single_configuration_is_answered_unbatched(client: Client) -> None:
     q = np.array([0.3, -1.1])
     fk = client.fk("planar_2r", q, frames=["tip", "link1"])

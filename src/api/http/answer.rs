@@ -127,7 +127,13 @@ impl AnswerWriter<'_> {
         self.w.begin_object();
         self.robot(robot)?;
         self.field("frames", &fk.frames)?;
-        self.nested("poses", &fk.poses, &[fk.frames.len(), 4, 4])?;
+        match fk.format {
+            PoseFormat::Matrix => self.nested("poses", &fk.poses, &[fk.frames.len(), 4, 4])?,
+            PoseFormat::XyzQuat => {
+                self.field("pose_format", fk.format.as_str())?;
+                self.nested("poses", &fk.poses, &[fk.frames.len(), 7])?;
+            }
+        }
         self.w.end_object();
         Ok(())
     }

@@ -129,6 +129,10 @@ operation_body! {
         /// default: every tip of the model.
         #[schema(min_items = 1)]
         frames: Option<Vec<String>>,
+        /// How the poses are answered: `matrix` (default: 4×4, rows first) or `xyzquat`
+        /// (`[x, y, z, w, qx, qy, qz]`, w ≥ 0: 7 numbers instead of 16).
+        #[schema(value_type = Option<super::openapi::PoseFormatName>)]
+        pose_format: Option<String>,
     }
 }
 
@@ -547,7 +551,10 @@ impl JsonBody for UploadBody {}
 impl TryFrom<FkPart> for FkSpec {
     type Error = Error;
     fn try_from(p: FkPart) -> Result<Self, Error> {
-        Ok(FkSpec { frames: p.frames })
+        Ok(FkSpec {
+            frames: p.frames,
+            format: PoseFormat::parse("pose_format", p.pose_format.as_deref())?,
+        })
     }
 }
 

@@ -28,8 +28,8 @@ use crate::service::{
     CapacitySpec, ComputeRequest, ComputeResponse, FkOut, FkSpec, FrameVelocityOut,
     FrameVelocitySpec, GravitySpec, JacobianDerivativeOut, JacobianDerivativeSpec, JacobianOut,
     JacobianSpec, JointLimitsSpec, LimitsMode, NullspaceObjective, Op, PayloadSpec, PointSpec,
-    Service, SingularityOut, SingularitySpec, TorqueOut, TorqueSpec, VelocityOut, VelocitySpec,
-    frames_from, record_request, reference_field, reference_from, rows_from,
+    PoseFormat, Service, SingularityOut, SingularitySpec, TorqueOut, TorqueSpec, VelocityOut,
+    VelocitySpec, frames_from, record_request, reference_field, reference_from, rows_from,
 };
 use answer::*;
 use bodies::*;

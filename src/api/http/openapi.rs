@@ -528,6 +528,18 @@ pub enum ReferenceName {
     frame,
 }
 
+/// How poses are written: `matrix` (4×4, rows first) or `xyzquat` (`[x, y, z, w, qx,
+/// qy, qz]`, the quaternion with w ≥ 0).
+#[derive(Serialize, ToSchema)]
+#[allow(non_camel_case_types)]
+#[schema(as = PoseFormat)]
+pub enum PoseFormatName {
+    /// 4×4 homogeneous matrices, rows first.
+    matrix,
+    /// Position, then the unit quaternion w, x, y, z.
+    xyzquat,
+}
+
 /// What to do with joint values outside their limits: `warn` (default: computed, and
 /// each one listed in `out_of_limits`), `ignore` (not checked) or `error` (400 naming
 /// the first one).
@@ -825,8 +837,31 @@ pub struct DeleteResponse {
 pub struct FkResult {
     /// The K frames, in the order of `poses`.
     pub frames: Vec<String>,
-    /// K×4×4 (B×K×4×4 for a batch) `base_from_frame`, rows first.
+    /// `xyzquat` when asked for (absent: matrices).
+    #[schema(nullable = false, value_type = Option<PoseFormatName>)]
+    pub pose_format: Option<String>,
+    /// K×4×4 (B×K×4×4 for a batch) `base_from_frame`, rows first; with `pose_format:
+    /// "xyzquat"`, K×7 (B×K×7) `[x, y, z, w, qx, qy, qz]`.
+    #[schema(schema_with = fk_poses)]
     pub poses: Poses,
+}
+
+/// FK poses: matrices, or `[x, y, z, w, qx, qy, qz]` rows.
+fn fk_poses() -> Schema {
+    OneOfBuilder::new()
+        .item(<Poses as PartialSchema>::schema())
+        .item(batched_or_not(
+            array(
+                array(number(), Some(7), "[x, y, z, w, qx, qy, qz]"),
+                None,
+                "",
+            ),
+            "Poses as position and unit quaternion (w ≥ 0) of the K `frames`: K×7 for an \
+             unbatched `q`, B×K×7 for a batch",
+            "K×7",
+            "B×K×7",
+        ))
+        .into()
 }
 
 /// Jacobians.

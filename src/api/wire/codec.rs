@@ -282,10 +282,13 @@ impl SplitAnswer {
 }
 
 /// [`SplitAnswer`] of a `ForwardKinematicsResponse`. An answer that reports joint
-/// values outside their limits (fields 7 and 8, after the poses) is encoded whole, as
-/// prost does, with no split values.
+/// values outside their limits (fields 7 and 8, after the poses) or has poses in
+/// another format (FkResult field 3) is encoded whole, as prost does, with no split
+/// values.
 pub fn split_fk(r: pb::ForwardKinematicsResponse) -> SplitAnswer {
-    if !r.out_of_limits.is_empty() || r.out_of_limits_total != 0 {
+    // Fields after the poses (7, 8; FkResult's 3): encoded whole.
+    let xyzquat = r.fk.as_ref().is_some_and(|f| f.pose_format != 0);
+    if xyzquat || !r.out_of_limits.is_empty() || r.out_of_limits_total != 0 {
         return SplitAnswer {
             head: r.encode_to_vec(),
             values: Vec::new(),
@@ -465,6 +468,7 @@ mod tests {
             fk: with.then(|| pb::FkResult {
                 frames: frames.iter().map(|f| f.to_string()).collect(),
                 poses,
+                ..Default::default()
             }),
             ..Default::default()
         }

@@ -113,7 +113,8 @@ macro_rules! single_op {
     };
 }
 
-single_op!(ForwardKinematicsRequest => ForwardKinematicsResponse, Op::Fk, fk: FkOptions { frames });
+single_op!(ForwardKinematicsRequest => ForwardKinematicsResponse, Op::Fk,
+    fk: FkOptions { frames, pose_format });
 single_op!(JacobianRequest => JacobianResponse, Op::Jacobian,
     jacobian: JacobianOptions { frame, reference, rows, point });
 single_op!(InverseVelocityRequest => InverseVelocityResponse, Op::InverseVelocity,
@@ -195,19 +196,7 @@ pub async fn inverse_kinematics_message(
 /// The domain request of an `InverseKinematicsRequest`.
 pub(crate) fn ik_request(r: pb::InverseKinematicsRequest) -> Result<IkRequest, Error> {
     use crate::algo::ik::Select;
-    let format = match pb::PoseFormat::try_from(r.format) {
-        Ok(pb::PoseFormat::Unspecified | pb::PoseFormat::Matrix) => PoseFormat::Matrix,
-        Ok(pb::PoseFormat::XyzQuat) => PoseFormat::XyzQuat,
-        Err(_) => {
-            return Err(Error::invalid(
-                "format",
-                format!(
-                    "{} is not a PoseFormat (POSE_FORMAT_MATRIX = 1, POSE_FORMAT_XYZ_QUAT = 2)",
-                    r.format
-                ),
-            ));
-        }
-    };
+    let format = pose_format("format", r.format)?;
     let select = match pb::IkSelect::try_from(r.select) {
         Ok(pb::IkSelect::Unspecified | pb::IkSelect::Seed) => Select::Seed,
         Ok(pb::IkSelect::Manipulability) => Select::Manipulability,
@@ -354,10 +343,31 @@ fn rows(names: &[String]) -> Result<RowSet, Error> {
     rows_from((!names.is_empty()).then_some(names))
 }
 
-pub(crate) fn fk_spec(o: pb::FkOptions) -> FkSpec {
-    FkSpec {
-        frames: non_empty_vec(o.frames),
+/// A proto `PoseFormat` (unspecified = matrix).
+fn pose_format(field: &str, v: i32) -> Result<PoseFormat, Error> {
+    match pb::PoseFormat::try_from(v) {
+        Ok(pb::PoseFormat::Unspecified | pb::PoseFormat::Matrix) => Ok(PoseFormat::Matrix),
+        Ok(pb::PoseFormat::XyzQuat) => Ok(PoseFormat::XyzQuat),
+        Err(_) => Err(Error::invalid(
+            field,
+            format!("{v} is not a PoseFormat (POSE_FORMAT_MATRIX = 1, POSE_FORMAT_XYZ_QUAT = 2)"),
+        )),
     }
+}
+
+/// The proto `PoseFormat` of a domain one.
+fn pb_pose_format(f: PoseFormat) -> i32 {
+    match f {
+        PoseFormat::Matrix => pb::PoseFormat::Matrix as i32,
+        PoseFormat::XyzQuat => pb::PoseFormat::XyzQuat as i32,
+    }
+}
+
+pub(crate) fn fk_spec(o: pb::FkOptions) -> Result<FkSpec, Error> {
+    Ok(FkSpec {
+        frames: non_empty_vec(o.frames),
+        format: pose_format("pose_format", o.pose_format)?,
+    })
 }
 
 pub(crate) fn jacobian_spec(o: pb::JacobianOptions) -> Result<JacobianSpec, Error> {
@@ -582,7 +592,7 @@ pub(crate) fn compute_request(
 ) -> Result<ComputeRequest, Error> {
     Ok(ComputeRequest {
         q: Some(matrix("q", "batch_size", q, batch_size)?),
-        fk: parts.fk.map(fk_spec),
+        fk: parts.fk.map(fk_spec).transpose()?,
         jacobian: parts.jacobian.map(jacobian_spec).transpose()?,
         inverse_velocity: parts.inverse_velocity.map(velocity_spec).transpose()?,
         singularity: parts.singularity.map(singularity_spec).transpose()?,
@@ -687,6 +697,11 @@ pub(crate) fn compute_response(r: ComputeResponse) -> pb::ComputeResponse {
         fk: r.fk.map(|f| pb::FkResult {
             frames: f.frames,
             poses: f.poses,
+            // Unspecified (matrix) unless asked: the bulk route's answer keeps its shape.
+            pose_format: match f.format {
+                PoseFormat::Matrix => 0,
+                other => pb_pose_format(other),
+            },
         }),
         jacobian: r.jacobian.map(|j| pb::JacobianResult {
             frame: j.frame,

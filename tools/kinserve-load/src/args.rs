@@ -58,6 +58,10 @@ pub(crate) struct Args {
     /// and static torque).
     #[arg(long, value_enum, value_delimiter = ',')]
     pub(crate) with: Vec<Extra>,
+    /// How FK answers write poses (fk, compute): `matrix` (4×4, 16 numbers) or
+    /// `xyzquat` (x y z w qx qy qz: 7 numbers).
+    #[arg(long, value_enum, default_value_t = PoseFormatArg::Matrix)]
+    pub(crate) pose_format: PoseFormatArg,
     /// Robot name (or id) on the server.
     #[arg(long, default_value = "panda")]
     pub(crate) robot: String,
@@ -197,6 +201,23 @@ pub(crate) enum Part {
     FrameVelocity,
     JacobianDerivative,
     Ik,
+}
+
+/// `--pose-format`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub(crate) enum PoseFormatArg {
+    Matrix,
+    Xyzquat,
+}
+
+impl PoseFormatArg {
+    /// Numbers per pose.
+    pub(crate) fn width(self) -> usize {
+        match self {
+            PoseFormatArg::Matrix => 16,
+            PoseFormatArg::Xyzquat => 7,
+        }
+    }
 }
 
 /// An option of a part that `--with` turns on (see [`crate::workload::Extras`] for

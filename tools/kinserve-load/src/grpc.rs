@@ -130,6 +130,7 @@ fn request(w: &Workload, q: Vec<f64>, batch_size: u32) -> Result<GrpcCall, Strin
                 q,
                 batch_size,
                 frames: fk_frames,
+                pose_format: pose_format(w),
                 ..Default::default()
             };
             GrpcCall::Fk(grpc_bulk::frame_message(&request).ok_or_else(|| {
@@ -217,7 +218,10 @@ fn request(w: &Workload, q: Vec<f64>, batch_size: u32) -> Result<GrpcCall, Strin
             robot,
             q,
             batch_size,
-            fk: Some(pb::FkOptions { frames: fk_frames }),
+            fk: Some(pb::FkOptions {
+                frames: fk_frames,
+                pose_format: pose_format(w),
+            }),
             jacobian: Some(pb::JacobianOptions {
                 frame: frame.clone(),
                 ..Default::default()
@@ -228,6 +232,14 @@ fn request(w: &Workload, q: Vec<f64>, batch_size: u32) -> Result<GrpcCall, Strin
             ..Default::default()
         })),
     })
+}
+
+/// The proto pose format of `--pose-format`.
+fn pose_format(w: &Workload) -> i32 {
+    match w.pose_format {
+        crate::args::PoseFormatArg::Matrix => 0,
+        crate::args::PoseFormatArg::Xyzquat => pb::PoseFormat::XyzQuat as i32,
+    }
 }
 
 /// The `--with` options of the inverse-velocity part (the values of [`Extras`]).
@@ -425,6 +437,7 @@ mod tests {
             fk_count: 1,
             frame: Some("hand".into()),
             with: Vec::new(),
+            pose_format: crate::args::PoseFormatArg::Matrix,
         }
     }
 

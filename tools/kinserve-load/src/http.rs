@@ -11,7 +11,7 @@ use prost::Message;
 use serde::Deserialize;
 use serde_json::json;
 
-use crate::args::{Args, Extra, HttpBody, Op};
+use crate::args::{Args, Extra, HttpBody, Op, PoseFormatArg};
 use crate::call::{Failure, Prepared, check_typed};
 use crate::grpc::{self, GrpcCall};
 use crate::json_count::count_scalars;
@@ -152,6 +152,9 @@ fn options(w: &Workload, body: &mut serde_json::Map<String, serde_json::Value>) 
             if let Some(f) = &w.fk_frames {
                 body.insert("frames".into(), json!(f));
             }
+            if w.pose_format == PoseFormatArg::Xyzquat {
+                body.insert("pose_format".into(), json!("xyzquat"));
+            }
         }
         Op::Jacobian | Op::Ik => {
             if let Some(f) = frame() {
@@ -188,6 +191,9 @@ fn options(w: &Workload, body: &mut serde_json::Map<String, serde_json::Value>) 
             let mut fk = serde_json::Map::new();
             if let Some(f) = &w.fk_frames {
                 fk.insert("frames".into(), json!(f));
+            }
+            if w.pose_format == PoseFormatArg::Xyzquat {
+                fk.insert("pose_format".into(), json!("xyzquat"));
             }
             let mut part = serde_json::Map::new();
             if let Some(f) = frame() {
@@ -395,6 +401,7 @@ mod tests {
             fk_count: 1,
             frame: frame.map(str::to_string),
             with: Vec::new(),
+            pose_format: crate::args::PoseFormatArg::Matrix,
         }
     }
 

@@ -65,6 +65,10 @@ pub(crate) fn requests(w: &Workload, batches: &[Vec<f64>]) -> Result<Vec<Compute
             };
             let fk = || FkSpec {
                 frames: w.fk_frames.clone(),
+                format: match w.pose_format {
+                    crate::args::PoseFormatArg::Matrix => PoseFormat::Matrix,
+                    crate::args::PoseFormatArg::Xyzquat => PoseFormat::XyzQuat,
+                },
             };
             let jac = || JacobianSpec {
                 frame: w.frame.clone(),
@@ -152,6 +156,7 @@ pub(crate) async fn fk_poses(
         q: Some(Matrix::batch("q", q.to_vec(), batch).map_err(|e| e.to_string())?),
         fk: Some(FkSpec {
             frames: Some(vec![frame.to_string()]),
+            format: PoseFormat::Matrix,
         }),
         ..Default::default()
     };

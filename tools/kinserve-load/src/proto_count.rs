@@ -98,6 +98,7 @@ mod tests {
             fk: Some(pb::FkResult {
                 frames: vec!["a".into(), "b".into()],
                 poses: (0..96).map(f64::from).collect(),
+                ..Default::default()
             }),
             ..Default::default()
         };

@@ -216,6 +216,7 @@ mod tests {
             fk_count: 3,
             frame: None,
             with: Vec::new(),
+            pose_format: crate::args::PoseFormatArg::Matrix,
         }
     }
 
@@ -283,6 +284,7 @@ mod tests {
         let w = Workload {
             frame: Some("hand".into()),
             with: Vec::new(),
+            pose_format: crate::args::PoseFormatArg::Matrix,
             fk_frames: Some(vec!["hand".into()]),
             fk_count: 1,
             ..workload(Op::Fk)

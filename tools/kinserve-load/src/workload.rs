@@ -2,7 +2,7 @@
 //! shape ([`Workload`]) with the answer sizes it implies, and the random
 //! configurations (seeded, within the joint limits).
 
-use crate::args::{Args, Extra, Op, Part};
+use crate::args::{Args, Extra, Op, Part, PoseFormatArg};
 
 /// Number of distinct random batches (request bodies) cycled through.
 pub(crate) const DISTINCT_BATCHES: usize = 8;
@@ -43,6 +43,8 @@ pub(crate) struct Workload {
     pub(crate) frame: Option<String>,
     /// The `--with` options (their values: [`Extras`]).
     pub(crate) with: Vec<Extra>,
+    /// How FK answers write poses.
+    pub(crate) pose_format: PoseFormatArg,
 }
 
 /// The values the `--with` options send (one place for every transport).
@@ -98,6 +100,7 @@ impl Workload {
                 fk_count: 0,
                 frame: None,
                 with: Vec::new(),
+                pose_format: crate::args::PoseFormatArg::Matrix,
             };
             return (w, Vec::new());
         };
@@ -132,6 +135,7 @@ impl Workload {
             fk_frames,
             frame,
             with: args.with.clone(),
+            pose_format: args.pose_format,
         };
         let batches = random_batches(info, batch, args.seed, DISTINCT_BATCHES);
         (w, batches)
@@ -141,7 +145,7 @@ impl Workload {
     pub(crate) fn typed_len(&self, p: Part) -> usize {
         let (b, n) = (self.batch, self.dof);
         match p {
-            Part::Fk => b * self.fk_count * 16,
+            Part::Fk => b * self.fk_count * self.pose_format.width(),
             Part::Jacobian => b * 6 * n,
             Part::Velocity | Part::Torque => b * n,
             Part::Singularity => b * 6.min(n),
@@ -160,7 +164,7 @@ impl Workload {
         let k = m.min(n);
         let with = |e: Extra, count: usize| if self.has(e) { count } else { 0 };
         match p {
-            Part::Fk => b * self.fk_count * 16,
+            Part::Fk => b * self.fk_count * self.pose_format.width(),
             Part::Jacobian => b * m * n,
             // qdot, rank, sigma_min, residual per configuration; damping once; the
             // applied damping, the velocity-limit scale per configuration.
@@ -326,6 +330,7 @@ mod tests {
             fk_count: 2,
             frame: None,
             with: Vec::new(),
+            pose_format: crate::args::PoseFormatArg::Matrix,
         };
         assert_eq!(w.expected_typed(), 10 * 2 * 16 + 10 * 36 + 10 * 6 + 10 * 6);
         // singularity: threshold + B * (k + 3 + m + n + det)
@@ -367,6 +372,7 @@ mod tests {
             fk_count: 1,
             frame: None,
             with,
+            pose_format: crate::args::PoseFormatArg::Matrix,
         };
         let plain = w(Op::Compute, vec![]);
         let all = w(
@@ -392,6 +398,12 @@ mod tests {
         );
         assert_eq!(v.expected_json(), 10 * (7 + 3) + 1 + 10 + 10);
         assert_eq!(v.json_slack(), 10);
+        // xyzquat poses: 7 numbers instead of 16.
+        let quat = Workload {
+            pose_format: PoseFormatArg::Xyzquat,
+            ..w(Op::Fk, vec![])
+        };
+        assert_eq!((quat.expected_typed(), quat.expected_json()), (70, 70));
         let limits = w(Op::StaticTorque, vec![Extra::EffortLimits]);
         assert_eq!(limits.expected_json(), 2 * 70 + 3 + 70 + 20);
         assert_eq!(limits.json_slack(), 0);

@@ -185,7 +185,7 @@ def as_targets(targets: ArrayLike, frames: int) -> Tuple[npt.NDArray[np.float64]
 
 
 def fk_spec(opts: FkOptions) -> Spec:
-    return {"frames": as_names(opts.get("frames"))}
+    return {"frames": as_names(opts.get("frames")), "pose_format": opts.get("pose_format")}
 
 
 def jacobian_spec(opts: JacobianOptions) -> Spec:
@@ -367,12 +367,19 @@ class ClientBase(abc.ABC):
     ) -> ComputeResult: ...
 
     def fk(
-        self, robot: str, q: ArrayLike, *, frames: Optional[Sequence[str]] = None, limits: Optional[str] = None
+        self,
+        robot: str,
+        q: ArrayLike,
+        *,
+        frames: Optional[Sequence[str]] = None,
+        pose_format: Optional[str] = None,
+        limits: Optional[str] = None,
     ) -> FkResult:
         """Poses ``T_base_frame`` of ``frames`` (default: every tip): (B, K, 4, 4), or
-        (K, 4, 4) for a 1-D q."""
+        (K, 4, 4) for a 1-D q; with ``pose_format="xyzquat"`` (B, K, 7) rows x, y, z, w,
+        qx, qy, qz."""
         qa, b = as_q(q)
-        r: FkResult = self._call("fk", robot, qa, b, {"frames": as_names(frames)}, limits)
+        r: FkResult = self._call("fk", robot, qa, b, {"frames": as_names(frames), "pose_format": pose_format}, limits)
         return r
 
     def jacobian(

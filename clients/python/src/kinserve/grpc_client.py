@@ -163,6 +163,11 @@ def _scalars_of(values: List[Any], batched: bool) -> Any:
 
 def _fill_fk(msg: Any, s: Spec) -> None:
     msg.frames.extend(s["frames"] or [])
+    fmt = s.get("pose_format")
+    if fmt is not None:
+        if fmt not in ("matrix", "xyzquat"):
+            raise client_error(f"pose_format: `{fmt}` is not a pose format (expected `matrix` or `xyzquat`)")
+        msg.pose_format = pb.POSE_FORMAT_MATRIX if fmt == "matrix" else pb.POSE_FORMAT_XYZ_QUAT
 
 
 def _fill_jacobian(msg: Any, s: Spec) -> None:
@@ -315,6 +320,10 @@ def _parse(op: str, r: Any, b: int, n: int, batched: bool, spec: Spec) -> Any:
     (the request's) tells the answers that are there only when asked."""
     if op == "fk":
         frames = list(r.frames)
+        if r.pose_format == pb.POSE_FORMAT_XYZ_QUAT:
+            return FkResult(
+                frames=frames, poses=_shaped(r.poses, b, (len(frames), 7), batched), pose_format="xyzquat"
+            )
         return FkResult(frames=frames, poses=_shaped(r.poses, b, (len(frames), 4, 4), batched))
     if op == "jacobian":
         return JacobianResult(

@@ -115,7 +115,7 @@ def _limit_report(d: Dict[str, Any]) -> Dict[str, Any]:
 
 
 def _fk(d: Dict[str, Any]) -> FkResult:
-    return FkResult(frames=list(d["frames"]), poses=_f64(d["poses"]))
+    return FkResult(frames=list(d["frames"]), poses=_f64(d["poses"]), pose_format=d.get("pose_format", "matrix"))
 
 
 def _jacobian(d: Dict[str, Any]) -> JacobianResult:

@@ -146,8 +146,11 @@ class LimitViolation:
 @dataclass(frozen=True)
 class FkResult:
     frames: List[str]
-    #: (B, K, 4, 4) or (K, 4, 4).
+    #: (B, K, 4, 4) or (K, 4, 4); with ``pose_format="xyzquat"`` (B, K, 7) or (K, 7):
+    #: x, y, z, w, qx, qy, qz.
     poses: Array
+    #: "matrix" or "xyzquat".
+    pose_format: str = "matrix"
     #: Joint values of q outside their limits (``limits="warn"``, the default): the
     #: first 100, and how many in all.
     out_of_limits: List[LimitViolation] = field(default_factory=list)
@@ -339,6 +342,8 @@ class ComputeResult:
 
 class FkOptions(TypedDict, total=False):
     frames: Sequence[str]
+    #: "matrix" (default) or "xyzquat".
+    pose_format: str
 
 
 class JacobianOptions(TypedDict, total=False):

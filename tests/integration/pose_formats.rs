@@ -1,0 +1,162 @@
+//! `pose_format: "xyzquat"` on real sockets: FK answers `[x, y, z, w, qx, qy, qz]`
+//! (w ≥ 0) instead of 4×4 matrices — the same pose (position bit for bit, the
+//! quaternion's rotation within 1e-15 of the matrix) on HTTP/JSON, gRPC (the bulk FK
+//! route too), `compute` and the Stream; such poses go back into IK as targets; a bad
+//! format is refused on both transports.
+
+use crate::common::servers::{Servers, nums, same_bits};
+
+use kinserve::api::grpc::pb;
+use nalgebra::{Matrix3, Quaternion, UnitQuaternion};
+use serde_json::json;
+use tonic::Code;
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn xyzquat_poses_are_the_matrices_on_every_path() {
+    let mut s = Servers::start().await;
+    let q = json!([
+        [0.3, -0.5, 0.2, -2.0, 0.4, 1.8, 0.8, 0.02],
+        [2.5, 1.2, -2.0, -0.3, 2.7, 0.1, -2.6, 0.03]
+    ]);
+    let flat = nums(&q);
+    let frames = json!(["panda_link8", "panda_hand_tcp", "panda_leftfinger"]);
+    let m = s
+        .ok("panda", "fk", &json!({"q": q, "frames": frames}))
+        .await;
+    let x = s
+        .ok(
+            "panda",
+            "fk",
+            &json!({"q": q, "frames": frames, "pose_format": "xyzquat"}),
+        )
+        .await;
+    assert_eq!(x["pose_format"], "xyzquat");
+    assert!(m.get("pose_format").is_none());
+    let (m, xq) = (nums(&m["poses"]), nums(&x["poses"]));
+    assert_eq!((m.len(), xq.len()), (2 * 3 * 16, 2 * 3 * 7));
+    for (mat, p) in m.chunks(16).zip(xq.chunks(7)) {
+        assert_eq!([p[0], p[1], p[2]], [mat[3], mat[7], mat[11]]);
+        assert!(p[3] >= 0.0, "w ≥ 0: {p:?}");
+        let uq = UnitQuaternion::from_quaternion(Quaternion::new(p[3], p[4], p[5], p[6]));
+        let r = Matrix3::new(
+            mat[0], mat[1], mat[2], mat[4], mat[5], mat[6], mat[8], mat[9], mat[10],
+        );
+        assert!(
+            (uq.to_rotation_matrix().matrix() - r).amax() < 1e-15,
+            "{p:?}"
+        );
+        assert!((Quaternion::new(p[3], p[4], p[5], p[6]).norm() - 1.0).abs() < 1e-15);
+    }
+    // gRPC (the bulk FK route), compute and the Stream: the same bits.
+    let g = s
+        .grpc
+        .forward_kinematics(pb::ForwardKinematicsRequest {
+            robot: "panda".into(),
+            q: flat.clone(),
+            batch_size: 2,
+            frames: vec![
+                "panda_link8".into(),
+                "panda_hand_tcp".into(),
+                "panda_leftfinger".into(),
+            ],
+            pose_format: pb::PoseFormat::XyzQuat as i32,
+            ..Default::default()
+        })
+        .await
+        .expect("fk")
+        .into_inner()
+        .fk
+        .expect("fk");
+    assert_eq!(g.pose_format, pb::PoseFormat::XyzQuat as i32);
+    same_bits("gRPC xyzquat", &g.poses, &xq);
+    let opts = pb::FkOptions {
+        frames: g.frames.clone(),
+        pose_format: pb::PoseFormat::XyzQuat as i32,
+    };
+    let c = s
+        .grpc
+        .compute(pb::ComputeRequest {
+            robot: "panda".into(),
+            q: flat.clone(),
+            batch_size: 2,
+            fk: Some(opts.clone()),
+            ..Default::default()
+        })
+        .await
+        .expect("compute")
+        .into_inner();
+    same_bits("compute xyzquat", &c.fk.expect("fk").poses, &xq);
+    let hc = s
+        .ok(
+            "panda",
+            "compute",
+            &json!({"q": q, "fk": {"frames": frames, "pose_format": "xyzquat"}}),
+        )
+        .await;
+    same_bits("HTTP compute xyzquat", &nums(&hc["fk"]["poses"]), &xq);
+    let msgs = vec![pb::StreamRequest {
+        settings: Some(pb::StreamSettings {
+            robot: "panda".into(),
+            fk: Some(opts),
+            ..Default::default()
+        }),
+        q: flat.clone(),
+        batch_size: 2,
+        sequence: 1,
+        ..Default::default()
+    }];
+    let mut answers = s
+        .grpc
+        .stream(tokio_stream::iter(msgs))
+        .await
+        .expect("stream")
+        .into_inner();
+    let a = answers.message().await.expect("answer").expect("one");
+    same_bits(
+        "stream xyzquat",
+        &a.result.expect("result").fk.expect("fk").poses,
+        &xq,
+    );
+    // The poses go back into IK as targets (format xyzquat) and are reached.
+    let tcp: Vec<Vec<f64>> = xq
+        .chunks(7)
+        .skip(1)
+        .step_by(3)
+        .map(<[f64]>::to_vec)
+        .collect();
+    let ik = s
+        .ok(
+            "panda",
+            "ik",
+            &json!({"targets": tcp, "frame": "panda_hand_tcp"}),
+        )
+        .await;
+    assert_eq!(ik["converged"], json!([true, true]), "{ik}");
+    // A format that is not one, on both transports.
+    let (st, v) = s
+        .post("panda", "fk", &json!({"q": q, "pose_format": "euler"}))
+        .await;
+    assert_eq!(st, 400);
+    let msg = v["error"]["message"].as_str().unwrap_or_default();
+    assert!(
+        msg.contains("`pose_format`: `euler` is not a pose format"),
+        "{msg}"
+    );
+    let e = s
+        .grpc
+        .forward_kinematics(pb::ForwardKinematicsRequest {
+            robot: "panda".into(),
+            q: flat[..8].to_vec(),
+            pose_format: 5,
+            ..Default::default()
+        })
+        .await
+        .expect_err("refused");
+    assert_eq!(e.code(), Code::InvalidArgument);
+    assert!(
+        e.message().contains("5 is not a PoseFormat"),
+        "{}",
+        e.message()
+    );
+    s.stop().await;
+}
