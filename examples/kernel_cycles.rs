@@ -64,6 +64,7 @@ fn main() {
                 q: Some(Matrix::batch("q", qs.clone(), 1024).expect("q")),
                 fk: Some(FkSpec {
                     frames: Some(vec![name.clone()]),
+                    ..Default::default()
                 }),
                 jacobian: (mode == "batch_fk_jacobian").then(|| JacobianSpec {
                     frame: Some(name),
