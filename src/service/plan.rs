@@ -640,6 +640,9 @@ pub struct Plan {
     out_of_limits: (Vec<LimitViolation>, usize),
     /// How the FK part's poses are answered (computed as 4×4 either way).
     fk_format: PoseFormat,
+    /// Poses relative to FK frame `.0` (its index in `fk`), `.1` = appended (not asked
+    /// for, so not answered).
+    fk_relative: Option<(usize, bool)>,
 }
 
 impl Plan {
@@ -684,11 +687,29 @@ impl Plan {
         q.check_finite("q")?;
         let out_of_limits = limit_check(&model, q, req.limits)?;
         let batch = q.rows;
-        let fk = req
+        let mut fk = req
             .fk
             .as_ref()
             .map(|s| frames_or_tips(&model, &s.frames))
             .transpose()?;
+        // Poses relative to a frame B: B's own pose is computed too (appended when it is
+        // not one of the frames asked for, and dropped from the answer).
+        let fk_relative = match (
+            req.fk.as_ref().and_then(|s| s.relative_to.as_ref()),
+            &mut fk,
+        ) {
+            (Some(name), Some(frames)) => {
+                let b = model.frame_id(name)?;
+                Some(match frames.iter().position(|&f| f == b) {
+                    Some(k) => (k, false),
+                    None => {
+                        frames.push(b);
+                        (frames.len() - 1, true)
+                    }
+                })
+            }
+            _ => None,
+        };
         let jac = req
             .jacobian
             .as_ref()
@@ -765,6 +786,7 @@ impl Plan {
             lane_joints: 0,
             out_of_limits,
             fk_format: req.fk.as_ref().map_or(PoseFormat::Matrix, |f| f.format),
+            fk_relative,
         };
         let frames = plan
             .fk
@@ -1195,10 +1217,23 @@ impl Plan {
         let names = |ids: &[usize]| -> Vec<String> {
             ids.iter().map(|&f| model.frames[f].name.clone()).collect()
         };
-        let fk = self.fk.as_ref().map(|frames| FkOut {
-            frames: names(frames),
-            poses: self.fk_format.from_matrices(part(l.fk.clone())),
-            format: self.fk_format,
+        let fk = self.fk.as_ref().map(|frames| {
+            let mut poses = part(l.fk.clone());
+            let mut frames = &frames[..];
+            let mut relative_to = None;
+            if let Some((k, appended)) = self.fk_relative {
+                poses = relative_poses(&poses, frames.len(), k, appended);
+                relative_to = Some(model.frames[frames[k]].name.clone());
+                if appended {
+                    frames = &frames[..frames.len() - 1];
+                }
+            }
+            FkOut {
+                frames: names(frames),
+                poses: self.fk_format.from_matrices(poses),
+                format: self.fk_format,
+                relative_to,
+            }
         });
         let jacobian = self.jac.as_ref().map(|jp| JacobianOut {
             frame: model.frames[jp.frame].name.clone(),
@@ -1385,6 +1420,28 @@ impl Plan {
             out_of_limits_total: self.out_of_limits.1,
         }
     }
+}
+
+/// B×K poses (4×4 rows first) made relative to the k-th of each configuration's K:
+/// T_k⁻¹ T_i for every i (the k-th left out when `drop_k`, which must then be the last).
+fn relative_poses(poses: &[f64], per_config: usize, k: usize, drop_k: bool) -> Vec<f64> {
+    let kept = per_config - usize::from(drop_k);
+    let mut out = Vec::with_capacity(poses.len() / per_config.max(1) * kept * 16);
+    let read = |m: &[f64]| {
+        crate::math::Pose::new(
+            nalgebra::Matrix3::new(m[0], m[1], m[2], m[4], m[5], m[6], m[8], m[9], m[10]),
+            Vector3::new(m[3], m[7], m[11]),
+        )
+    };
+    let mut buf = [0.0; 16];
+    for config in poses.chunks_exact(16 * per_config) {
+        let inv = read(&config[16 * k..16 * k + 16]).inverse();
+        for pose in config.chunks_exact(16).take(kept) {
+            inv.mul(&read(pose)).write_row_major(&mut buf);
+            out.extend_from_slice(&buf);
+        }
+    }
+    out
 }
 
 /// The q values of `q` outside their joints' limits under `mode`: none checked

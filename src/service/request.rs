@@ -126,6 +126,9 @@ pub struct FkSpec {
     pub frames: Option<Vec<String>>,
     /// How the poses are written in the answer.
     pub format: PoseFormat,
+    /// Answer the poses relative to this frame (T_B_frame = T_base_B⁻¹ T_base_frame);
+    /// `None` = the base.
+    pub relative_to: Option<String>,
 }
 
 /// Jacobian part.

@@ -11,6 +11,8 @@ pub struct FkOut {
     pub poses: Vec<f64>,
     /// How the poses are written.
     pub format: super::PoseFormat,
+    /// The frame the poses are relative to (`None`: the base).
+    pub relative_to: Option<String>,
 }
 
 /// Jacobians: B×m×n, row-major.

@@ -541,6 +541,10 @@ fn examples_of(op: &str) -> Vec<(&'static str, Value)> {
                 "planar_2r",
                 json!({"q": [0.3, -1.1], "pose_format": "matrix"}),
             ),
+            (
+                "planar_2r",
+                json!({"q": [[0.3, -1.1]], "frames": ["tip"], "relative_to": "link1"}),
+            ),
         ],
         "jacobian" => vec![
             (
@@ -661,7 +665,7 @@ fn examples_of(op: &str) -> Vec<(&'static str, Value)> {
                 "planar_2r",
                 json!({
                     "q": [[0.3, 0.5]],
-                    "fk": {"frames": ["tip"], "pose_format": "xyzquat"},
+                    "fk": {"frames": ["tip"], "pose_format": "xyzquat", "relative_to": "link1"},
                     "jacobian": {"frame": "tip", "reference": "base", "rows": ["vx", "vy"],
                                  "point": [0, 0, 0]},
                     "inverse_velocity": {"twist": [0.1, 0.0], "frame": "tip", "rows": ["vx", "vy"],

@@ -72,6 +72,7 @@ async fn xyzquat_poses_are_the_matrices_on_every_path() {
     let opts = pb::FkOptions {
         frames: g.frames.clone(),
         pose_format: pb::PoseFormat::XyzQuat as i32,
+        ..Default::default()
     };
     let c = s
         .grpc
@@ -157,6 +158,94 @@ async fn xyzquat_poses_are_the_matrices_on_every_path() {
         e.message().contains("5 is not a PoseFormat"),
         "{}",
         e.message()
+    );
+    s.stop().await;
+}
+
+/// `relative_to`: poses of frames in another frame B, T_B⁻¹ T_A of the base poses, B
+/// among the frames or not, with either pose format, on both transports.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn poses_relative_to_a_frame() {
+    let mut s = Servers::start().await;
+    let q = json!([
+        [0.3, -0.5, 0.2, -2.0, 0.4, 1.8, 0.8, 0.02],
+        [2.5, 1.2, -2.0, -0.3, 2.7, 0.1, -2.6, 0.03]
+    ]);
+    let flat = nums(&q);
+    let all = json!(["panda_hand_tcp", "panda_link8", "panda_link4"]);
+    let base = nums(&s.ok("panda", "fk", &json!({"q": q, "frames": all})).await["poses"]);
+    let pose = |m: &[f64]| nalgebra::Matrix4::from_row_slice(m);
+    // B = panda_link4, not among the frames asked for: answered for the two asked.
+    let r = s
+        .ok("panda", "fk", &json!({"q": q, "frames": ["panda_hand_tcp", "panda_link8"], "relative_to": "panda_link4"}))
+        .await;
+    assert_eq!(
+        (
+            r["relative_to"].as_str(),
+            r["frames"].as_array().map(Vec::len)
+        ),
+        (Some("panda_link4"), Some(2))
+    );
+    let rel = nums(&r["poses"]);
+    assert_eq!(rel.len(), 2 * 2 * 16);
+    for b in 0..2 {
+        let tb = pose(&base[48 * b + 32..48 * b + 48]);
+        let inv = tb.try_inverse().expect("rigid");
+        for k in 0..2 {
+            let want = inv * pose(&base[48 * b + 16 * k..48 * b + 16 * k + 16]);
+            let got = pose(&rel[32 * b + 16 * k..32 * b + 16 * k + 16]);
+            assert!((got - want).amax() < 1e-14, "{b} {k}: {got} vs {want}");
+            assert_eq!(got[(3, 3)], 1.0);
+        }
+    }
+    // B among the frames: its own pose is the identity (to rounding).
+    let r = s
+        .ok(
+            "panda",
+            "fk",
+            &json!({"q": q, "frames": all, "relative_to": "panda_link8"}),
+        )
+        .await;
+    let own = nums(&r["poses"]);
+    let id = pose(&own[16..32]);
+    assert!((id - nalgebra::Matrix4::identity()).amax() < 1e-15, "{id}");
+    // gRPC (the bulk route, whole), xyzquat: HTTP's bits.
+    let g = s
+        .grpc
+        .forward_kinematics(pb::ForwardKinematicsRequest {
+            robot: "panda".into(),
+            q: flat.clone(),
+            batch_size: 2,
+            frames: vec!["panda_hand_tcp".into(), "panda_link8".into()],
+            relative_to: "panda_link4".into(),
+            pose_format: pb::PoseFormat::XyzQuat as i32,
+            ..Default::default()
+        })
+        .await
+        .expect("fk")
+        .into_inner()
+        .fk
+        .expect("fk");
+    assert_eq!(g.relative_to, "panda_link4");
+    let h = s
+        .ok("panda", "fk", &json!({"q": q, "frames": ["panda_hand_tcp", "panda_link8"], "relative_to": "panda_link4", "pose_format": "xyzquat"}))
+        .await;
+    same_bits("relative xyzquat", &g.poses, &nums(&h["poses"]));
+    // An unknown B: 404 with the nearest names.
+    let (st, v) = s
+        .post(
+            "panda",
+            "fk",
+            &json!({"q": q, "relative_to": "panda_link44"}),
+        )
+        .await;
+    assert_eq!(st, 404);
+    assert!(
+        v["error"]["message"]
+            .as_str()
+            .unwrap_or_default()
+            .contains("did you mean `panda_link4`"),
+        "{v}"
     );
     s.stop().await;
 }

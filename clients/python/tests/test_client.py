@@ -171,6 +171,12 @@ def test_xyzquat_poses_are_the_matrices(client: Client) -> None:
     np.testing.assert_array_equal(c.fk.poses, x.poses[:, :1])
     with pytest.raises(kinserve.InvalidArgument, match="pose_format"):
         client.fk("panda", q, pose_format="euler")
+    # relative_to: T_B^-1 T_A of the base poses
+    both = client.fk("panda", q, frames=["panda_hand_tcp", "panda_link4"])
+    rel = client.fk("panda", q, frames=["panda_hand_tcp"], relative_to="panda_link4")
+    assert rel.relative_to == "panda_link4" and both.relative_to is None
+    want = np.linalg.inv(both.poses[:, 1]) @ both.poses[:, 0]
+    np.testing.assert_allclose(rel.poses[:, 0], want, atol=1e-14)
 
 
 def test_a_single_configuration_is_answered_unbatched(client: Client) -> None:

@@ -127,6 +127,9 @@ impl AnswerWriter<'_> {
         self.w.begin_object();
         self.robot(robot)?;
         self.field("frames", &fk.frames)?;
+        if let Some(b) = &fk.relative_to {
+            self.field("relative_to", b)?;
+        }
         match fk.format {
             PoseFormat::Matrix => self.nested("poses", &fk.poses, &[fk.frames.len(), 4, 4])?,
             PoseFormat::XyzQuat => {

@@ -133,6 +133,9 @@ operation_body! {
         /// (`[x, y, z, w, qx, qy, qz]`, w ≥ 0: 7 numbers instead of 16).
         #[schema(value_type = Option<super::openapi::PoseFormatName>)]
         pose_format: Option<String>,
+        /// Answer the poses relative to this frame B (T_B_frame = T_base_B⁻¹
+        /// T_base_frame) instead of the base; B need not be one of `frames`.
+        relative_to: Option<String>,
     }
 }
 
@@ -554,6 +557,7 @@ impl TryFrom<FkPart> for FkSpec {
         Ok(FkSpec {
             frames: p.frames,
             format: PoseFormat::parse("pose_format", p.pose_format.as_deref())?,
+            relative_to: p.relative_to,
         })
     }
 }

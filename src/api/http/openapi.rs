@@ -837,6 +837,9 @@ pub struct DeleteResponse {
 pub struct FkResult {
     /// The K frames, in the order of `poses`.
     pub frames: Vec<String>,
+    /// The frame the poses are relative to, when asked for (absent: the base).
+    #[schema(nullable = false)]
+    pub relative_to: Option<String>,
     /// `xyzquat` when asked for (absent: matrices).
     #[schema(nullable = false, value_type = Option<PoseFormatName>)]
     pub pose_format: Option<String>,

@@ -286,8 +286,10 @@ impl SplitAnswer {
 /// another format (FkResult field 3) is encoded whole, as prost does, with no split
 /// values.
 pub fn split_fk(r: pb::ForwardKinematicsResponse) -> SplitAnswer {
-    // Fields after the poses (7, 8; FkResult's 3): encoded whole.
-    let xyzquat = r.fk.as_ref().is_some_and(|f| f.pose_format != 0);
+    // Fields after the poses (7, 8; FkResult's 3, 4): encoded whole.
+    let xyzquat =
+        r.fk.as_ref()
+            .is_some_and(|f| f.pose_format != 0 || !f.relative_to.is_empty());
     if xyzquat || !r.out_of_limits.is_empty() || r.out_of_limits_total != 0 {
         return SplitAnswer {
             head: r.encode_to_vec(),

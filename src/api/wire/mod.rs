@@ -114,7 +114,7 @@ macro_rules! single_op {
 }
 
 single_op!(ForwardKinematicsRequest => ForwardKinematicsResponse, Op::Fk,
-    fk: FkOptions { frames, pose_format });
+    fk: FkOptions { frames, pose_format, relative_to });
 single_op!(JacobianRequest => JacobianResponse, Op::Jacobian,
     jacobian: JacobianOptions { frame, reference, rows, point });
 single_op!(InverseVelocityRequest => InverseVelocityResponse, Op::InverseVelocity,
@@ -367,6 +367,7 @@ pub(crate) fn fk_spec(o: pb::FkOptions) -> Result<FkSpec, Error> {
     Ok(FkSpec {
         frames: non_empty_vec(o.frames),
         format: pose_format("pose_format", o.pose_format)?,
+        relative_to: non_empty(o.relative_to),
     })
 }
 
@@ -702,6 +703,7 @@ pub(crate) fn compute_response(r: ComputeResponse) -> pb::ComputeResponse {
                 PoseFormat::Matrix => 0,
                 other => pb_pose_format(other),
             },
+            relative_to: f.relative_to.unwrap_or_default(),
         }),
         jacobian: r.jacobian.map(|j| pb::JacobianResult {
             frame: j.frame,

@@ -221,6 +221,7 @@ fn request(w: &Workload, q: Vec<f64>, batch_size: u32) -> Result<GrpcCall, Strin
             fk: Some(pb::FkOptions {
                 frames: fk_frames,
                 pose_format: pose_format(w),
+                ..Default::default()
             }),
             jacobian: Some(pb::JacobianOptions {
                 frame: frame.clone(),

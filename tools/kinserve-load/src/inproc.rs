@@ -69,6 +69,7 @@ pub(crate) fn requests(w: &Workload, batches: &[Vec<f64>]) -> Result<Vec<Compute
                     crate::args::PoseFormatArg::Matrix => PoseFormat::Matrix,
                     crate::args::PoseFormatArg::Xyzquat => PoseFormat::XyzQuat,
                 },
+                ..Default::default()
             };
             let jac = || JacobianSpec {
                 frame: w.frame.clone(),
@@ -157,6 +158,7 @@ pub(crate) async fn fk_poses(
         fk: Some(FkSpec {
             frames: Some(vec![frame.to_string()]),
             format: PoseFormat::Matrix,
+            ..Default::default()
         }),
         ..Default::default()
     };

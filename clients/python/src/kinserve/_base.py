@@ -185,7 +185,11 @@ def as_targets(targets: ArrayLike, frames: int) -> Tuple[npt.NDArray[np.float64]
 
 
 def fk_spec(opts: FkOptions) -> Spec:
-    return {"frames": as_names(opts.get("frames")), "pose_format": opts.get("pose_format")}
+    return {
+        "frames": as_names(opts.get("frames")),
+        "pose_format": opts.get("pose_format"),
+        "relative_to": opts.get("relative_to"),
+    }
 
 
 def jacobian_spec(opts: JacobianOptions) -> Spec:
@@ -373,13 +377,15 @@ class ClientBase(abc.ABC):
         *,
         frames: Optional[Sequence[str]] = None,
         pose_format: Optional[str] = None,
+        relative_to: Optional[str] = None,
         limits: Optional[str] = None,
     ) -> FkResult:
         """Poses ``T_base_frame`` of ``frames`` (default: every tip): (B, K, 4, 4), or
         (K, 4, 4) for a 1-D q; with ``pose_format="xyzquat"`` (B, K, 7) rows x, y, z, w,
-        qx, qy, qz."""
+        qx, qy, qz; with ``relative_to`` the poses ``T_B_frame`` in that frame B."""
         qa, b = as_q(q)
-        r: FkResult = self._call("fk", robot, qa, b, {"frames": as_names(frames), "pose_format": pose_format}, limits)
+        spec = {"frames": as_names(frames), "pose_format": pose_format, "relative_to": relative_to}
+        r: FkResult = self._call("fk", robot, qa, b, spec, limits)
         return r
 
     def jacobian(

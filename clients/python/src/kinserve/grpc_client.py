@@ -163,6 +163,7 @@ def _scalars_of(values: List[Any], batched: bool) -> Any:
 
 def _fill_fk(msg: Any, s: Spec) -> None:
     msg.frames.extend(s["frames"] or [])
+    msg.relative_to = s.get("relative_to") or ""
     fmt = s.get("pose_format")
     if fmt is not None:
         if fmt not in ("matrix", "xyzquat"):
@@ -322,9 +323,14 @@ def _parse(op: str, r: Any, b: int, n: int, batched: bool, spec: Spec) -> Any:
         frames = list(r.frames)
         if r.pose_format == pb.POSE_FORMAT_XYZ_QUAT:
             return FkResult(
-                frames=frames, poses=_shaped(r.poses, b, (len(frames), 7), batched), pose_format="xyzquat"
+                frames=frames,
+                poses=_shaped(r.poses, b, (len(frames), 7), batched),
+                pose_format="xyzquat",
+                relative_to=r.relative_to or None,
             )
-        return FkResult(frames=frames, poses=_shaped(r.poses, b, (len(frames), 4, 4), batched))
+        return FkResult(
+            frames=frames, poses=_shaped(r.poses, b, (len(frames), 4, 4), batched), relative_to=r.relative_to or None
+        )
     if op == "jacobian":
         return JacobianResult(
             frame=r.frame,

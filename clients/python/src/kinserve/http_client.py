@@ -115,7 +115,12 @@ def _limit_report(d: Dict[str, Any]) -> Dict[str, Any]:
 
 
 def _fk(d: Dict[str, Any]) -> FkResult:
-    return FkResult(frames=list(d["frames"]), poses=_f64(d["poses"]), pose_format=d.get("pose_format", "matrix"))
+    return FkResult(
+        frames=list(d["frames"]),
+        poses=_f64(d["poses"]),
+        pose_format=d.get("pose_format", "matrix"),
+        relative_to=d.get("relative_to"),
+    )
 
 
 def _jacobian(d: Dict[str, Any]) -> JacobianResult:

@@ -151,6 +151,8 @@ class FkResult:
     poses: Array
     #: "matrix" or "xyzquat".
     pose_format: str = "matrix"
+    #: The frame the poses are relative to (``None``: the base).
+    relative_to: Optional[str] = None
     #: Joint values of q outside their limits (``limits="warn"``, the default): the
     #: first 100, and how many in all.
     out_of_limits: List[LimitViolation] = field(default_factory=list)
@@ -344,6 +346,8 @@ class FkOptions(TypedDict, total=False):
     frames: Sequence[str]
     #: "matrix" (default) or "xyzquat".
     pose_format: str
+    #: A frame B: the poses T_B_frame instead of T_base_frame.
+    relative_to: str
 
 
 class JacobianOptions(TypedDict, total=False):

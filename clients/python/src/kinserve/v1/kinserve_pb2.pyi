@@ -199,12 +199,14 @@ class DeleteResponse(_message.Message):
     def __init__(self, robot: _Optional[_Union[RobotDescription, _Mapping]] = ...) -> None: ...
 
 class FkOptions(_message.Message):
-    __slots__ = ("frames", "pose_format")
+    __slots__ = ("frames", "pose_format", "relative_to")
     FRAMES_FIELD_NUMBER: _ClassVar[int]
     POSE_FORMAT_FIELD_NUMBER: _ClassVar[int]
+    RELATIVE_TO_FIELD_NUMBER: _ClassVar[int]
     frames: _containers.RepeatedScalarFieldContainer[str]
     pose_format: PoseFormat
-    def __init__(self, frames: _Optional[_Iterable[str]] = ..., pose_format: _Optional[_Union[PoseFormat, str]] = ...) -> None: ...
+    relative_to: str
+    def __init__(self, frames: _Optional[_Iterable[str]] = ..., pose_format: _Optional[_Union[PoseFormat, str]] = ..., relative_to: _Optional[str] = ...) -> None: ...
 
 class JacobianOptions(_message.Message):
     __slots__ = ("frame", "reference", "rows", "point")
@@ -373,14 +375,16 @@ class JacobianDerivativeOptions(_message.Message):
     def __init__(self, frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., rows: _Optional[_Iterable[str]] = ..., point: _Optional[_Iterable[float]] = ..., qdot: _Optional[_Iterable[float]] = ..., qdot_rows: _Optional[int] = ...) -> None: ...
 
 class FkResult(_message.Message):
-    __slots__ = ("frames", "poses", "pose_format")
+    __slots__ = ("frames", "poses", "pose_format", "relative_to")
     FRAMES_FIELD_NUMBER: _ClassVar[int]
     POSES_FIELD_NUMBER: _ClassVar[int]
     POSE_FORMAT_FIELD_NUMBER: _ClassVar[int]
+    RELATIVE_TO_FIELD_NUMBER: _ClassVar[int]
     frames: _containers.RepeatedScalarFieldContainer[str]
     poses: _containers.RepeatedScalarFieldContainer[float]
     pose_format: PoseFormat
-    def __init__(self, frames: _Optional[_Iterable[str]] = ..., poses: _Optional[_Iterable[float]] = ..., pose_format: _Optional[_Union[PoseFormat, str]] = ...) -> None: ...
+    relative_to: str
+    def __init__(self, frames: _Optional[_Iterable[str]] = ..., poses: _Optional[_Iterable[float]] = ..., pose_format: _Optional[_Union[PoseFormat, str]] = ..., relative_to: _Optional[str] = ...) -> None: ...
 
 class JacobianResult(_message.Message):
     __slots__ = ("frame", "reference", "rows", "columns", "jacobians")
@@ -505,20 +509,22 @@ class JacobianDerivativeResult(_message.Message):
     def __init__(self, frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., rows: _Optional[_Iterable[str]] = ..., columns: _Optional[_Iterable[str]] = ..., jacobian_derivatives: _Optional[_Iterable[float]] = ..., drift: _Optional[_Iterable[float]] = ...) -> None: ...
 
 class ForwardKinematicsRequest(_message.Message):
-    __slots__ = ("robot", "q", "batch_size", "frames", "limits", "pose_format")
+    __slots__ = ("robot", "q", "batch_size", "frames", "limits", "pose_format", "relative_to")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     Q_FIELD_NUMBER: _ClassVar[int]
     BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
     FRAMES_FIELD_NUMBER: _ClassVar[int]
     LIMITS_FIELD_NUMBER: _ClassVar[int]
     POSE_FORMAT_FIELD_NUMBER: _ClassVar[int]
+    RELATIVE_TO_FIELD_NUMBER: _ClassVar[int]
     robot: str
     q: _containers.RepeatedScalarFieldContainer[float]
     batch_size: int
     frames: _containers.RepeatedScalarFieldContainer[str]
     limits: LimitsMode
     pose_format: PoseFormat
-    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frames: _Optional[_Iterable[str]] = ..., limits: _Optional[_Union[LimitsMode, str]] = ..., pose_format: _Optional[_Union[PoseFormat, str]] = ...) -> None: ...
+    relative_to: str
+    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frames: _Optional[_Iterable[str]] = ..., limits: _Optional[_Union[LimitsMode, str]] = ..., pose_format: _Optional[_Union[PoseFormat, str]] = ..., relative_to: _Optional[str] = ...) -> None: ...
 
 class ForwardKinematicsResponse(_message.Message):
     __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "fk", "out_of_limits", "out_of_limits_total")
