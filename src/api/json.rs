@@ -123,6 +123,50 @@ impl<'de> Deserialize<'de> for NumArray {
     }
 }
 
+/// A request's `q`: a number array ([`NumArray`]), or an object of joint values by name
+/// (`{"panda_joint1": 0.3, …}`, one configuration).
+#[derive(Debug, Clone, PartialEq)]
+pub enum QJson {
+    /// `[…]` or `[[…], …]`.
+    Values(NumArray),
+    /// `{"joint": value, …}` in document order.
+    Named(Vec<(String, f64)>),
+}
+
+impl Default for QJson {
+    fn default() -> Self {
+        QJson::Values(NumArray(Matrix::vector(Vec::new())))
+    }
+}
+
+struct QVisitor;
+
+impl<'de> Visitor<'de> for QVisitor {
+    type Value = QJson;
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str(
+            "an array of numbers, an array of equal-length arrays of numbers, or an object of \
+             joint values by name",
+        )
+    }
+    fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<QJson, A::Error> {
+        ArrayVisitor.visit_seq(seq).map(QJson::Values)
+    }
+    fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<QJson, A::Error> {
+        let mut out = Vec::with_capacity(map.size_hint().unwrap_or(8));
+        while let Some((k, v)) = map.next_entry::<String, f64>()? {
+            out.push((k, v));
+        }
+        Ok(QJson::Named(out))
+    }
+}
+
+impl<'de> Deserialize<'de> for QJson {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        d.deserialize_any(QVisitor)
+    }
+}
+
 /// Serialises `data` as nested arrays of `shape` (row-major). Non-finite numbers
 /// become `null` (serde_json's rule); the service never produces them except
 /// `condition_number = +inf`, documented as `null`.

@@ -6,13 +6,12 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use rayon::prelude::*;
 
-use super::request::{Matrix, PoseFormat};
+use super::request::{Matrix, PoseFormat, default_seed};
 use crate::algo::ik::{self, IkOptions, IkOutcome, IkSolver, IkTask, Select};
 use crate::algo::jacobian::RowSet;
 use crate::batch::Cancel;
 use crate::error::{Error, Result};
 use crate::math::Pose;
-use crate::model::RobotModel;
 use crate::registry::ModelEntry;
 use crate::workspace::Workspace;
 
@@ -159,21 +158,6 @@ pub(super) fn read_pose(v: &[f64], format: PoseFormat, field: &str) -> Result<Po
             })
         }
     }
-}
-
-/// The default seed: the middle of each joint's limits, 0 for an unlimited joint.
-pub fn default_seed(model: &RobotModel) -> Vec<f64> {
-    model
-        .actuated
-        .iter()
-        .map(|j| {
-            if j.lower.is_finite() && j.upper.is_finite() {
-                0.5 * (j.lower + j.upper)
-            } else {
-                0.0
-            }
-        })
-        .collect()
 }
 
 impl IkPlan {

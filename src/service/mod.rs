@@ -15,7 +15,7 @@ mod plan;
 mod request;
 mod results;
 
-pub use ik::{IkRequest, IkResponse, default_seed};
+pub use ik::{IkRequest, IkResponse};
 pub use op::Op;
 pub use plan::Plan;
 pub use request::*;
@@ -250,10 +250,27 @@ impl Service {
             });
         }
         let entry = self.registry.get(robot)?;
+        let mut req = req;
+        if let Some(names) = req.joint_names.take()
+            && let Some(q) = req.q.take()
+        {
+            req.q = Some(joints_by_name(
+                &entry.model,
+                q,
+                &names,
+                req.fill_from.as_deref(),
+            )?);
+        } else if let Some(state) = &req.fill_from {
+            return Err(Error::invalid(
+                "fill_from",
+                format!(
+                    "`{state}` fills the joints `joint_names` leaves out: give joint_names too"
+                ),
+            ));
+        }
         let plan = Plan::resolve(entry.model.clone(), &req)?;
         let (permit, deadline) = self.admit(deadline)?;
-        let batched = q.batched;
-        let mut req = req;
+        let batched = req.q.as_ref().is_some_and(|q| q.batched);
         let qdata = req.q.take().map(|m| m.data).unwrap_or_default();
         let configs = plan.batch as u64;
         if plan.is_small() {

@@ -343,6 +343,128 @@ pub struct ComputeRequest {
     pub jacobian_derivative: Option<JacobianDerivativeSpec>,
     /// What to do with joint values outside the model's limits.
     pub limits: LimitsMode,
+    /// q's columns are these joints, in this order (else the model's q order).
+    pub joint_names: Option<Vec<String>>,
+    /// The named state ([`STATES`]) that gives the joints `joint_names` leaves out.
+    pub fill_from: Option<String>,
+}
+
+/// The named states every model has: `zero` (every joint at 0) and `middle` (each
+/// joint at the middle of its limits, 0 where it has none; IK's default seed).
+pub const STATES: [&str; 2] = ["zero", "middle"];
+
+/// The configuration of a named state ([`STATES`]), or `None` for another name.
+pub fn named_state(model: &crate::model::RobotModel, name: &str) -> Option<Vec<f64>> {
+    match name {
+        "zero" => Some(vec![0.0; model.dof()]),
+        "middle" => Some(default_seed(model)),
+        _ => None,
+    }
+}
+
+/// The default seed: the middle of each joint's limits, 0 for an unlimited joint.
+pub fn default_seed(model: &crate::model::RobotModel) -> Vec<f64> {
+    model
+        .actuated
+        .iter()
+        .map(|j| {
+            if j.lower.is_finite() && j.upper.is_finite() {
+                0.5 * (j.lower + j.upper)
+            } else {
+                0.0
+            }
+        })
+        .collect()
+}
+
+/// `q` (columns named by `joint_names`) rewritten in the model's q order, the joints
+/// it leaves out from the state `fill_from`; errors name the unknown, repeated or
+/// missing joints (with the nearest names and the robot's joints).
+pub fn joints_by_name(
+    model: &crate::model::RobotModel,
+    q: Matrix,
+    joint_names: &[String],
+    fill_from: Option<&str>,
+) -> Result<Matrix> {
+    let n = model.dof();
+    let names = model.joint_names();
+    if q.cols != joint_names.len() {
+        return Err(Error::invalid(
+            "q",
+            format!(
+                "{} values per configuration, but `joint_names` names {} joints",
+                q.cols,
+                joint_names.len()
+            ),
+        ));
+    }
+    let mut column = Vec::with_capacity(joint_names.len());
+    let mut seen = vec![false; n];
+    for (k, j) in joint_names.iter().enumerate() {
+        let Some(i) = names.iter().position(|x| x == j) else {
+            return Err(Error::invalid(
+                format!("joint_names[{k}]"),
+                format!(
+                    "`{j}` is not a joint of the robot{} (its joints, in q order: {})",
+                    crate::error::did_you_mean(&crate::error::nearest(
+                        j,
+                        names.iter().map(String::as_str)
+                    )),
+                    model.joint_list()
+                ),
+            ));
+        };
+        if std::mem::replace(&mut seen[i], true) {
+            return Err(Error::invalid(
+                format!("joint_names[{k}]"),
+                format!("`{j}` is named twice"),
+            ));
+        }
+        column.push(i);
+    }
+    let missing: Vec<&str> = names
+        .iter()
+        .zip(&seen)
+        .filter(|(_, s)| !**s)
+        .map(|(x, _)| x.as_str())
+        .collect();
+    let fill = match (fill_from, missing.is_empty()) {
+        (_, true) => vec![0.0; n],
+        (Some(state), false) => named_state(model, state).ok_or_else(|| {
+            Error::invalid(
+                "fill_from",
+                format!(
+                    "`{state}` is not a named state of the robot (states: {})",
+                    STATES.join(", ")
+                ),
+            )
+        })?,
+        (None, false) => {
+            return Err(Error::invalid(
+                "q",
+                format!(
+                    "no value for the joints {}: give them, or `fill_from` a named state ({})",
+                    missing.join(", "),
+                    STATES.join(", ")
+                ),
+            ));
+        }
+    };
+    let mut data = Vec::with_capacity(q.rows * n);
+    for r in 0..q.rows {
+        let row = q.row(r);
+        let start = data.len();
+        data.extend_from_slice(&fill);
+        for (v, &i) in row.iter().zip(&column) {
+            data[start + i] = *v;
+        }
+    }
+    Ok(Matrix {
+        data,
+        rows: q.rows,
+        cols: n,
+        batched: q.batched,
+    })
 }
 
 /// What a request does with q values outside the joints' limits (continuous joints

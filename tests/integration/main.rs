@@ -18,6 +18,7 @@ mod http_protobuf;
 mod identities;
 mod ik;
 mod inspector;
+mod joints_by_name;
 mod lifecycle;
 mod mjcf;
 mod model_validation;

@@ -471,6 +471,37 @@ fn examples(op: &str) -> Vec<(&'static str, Value)> {
             // q̇ and the like keep their shapes; batched parts stay batched.
             out.push((robot, b));
         }
+        // Joints by name: the columns reversed with joint_names; joint2 alone with a
+        // named state for joint1; an unbatched q as an object.
+        let q = body["q"].clone();
+        let pick = |f: &dyn Fn(&[Value]) -> Value| match q.as_array() {
+            Some(r) if r.first().is_some_and(Value::is_array) => {
+                json!(
+                    r.iter()
+                        .map(|row| f(row.as_array().map_or(&[][..], Vec::as_slice)))
+                        .collect::<Vec<_>>()
+                )
+            }
+            Some(r) => f(r),
+            None => q.clone(),
+        };
+        let mut b = body.clone();
+        b["q"] = pick(&|r| json!([r[1], r[0]]));
+        b["joint_names"] = json!(["joint2", "joint1"]);
+        out.push((robot, b));
+        let mut b = body.clone();
+        b["q"] = pick(&|r| json!([r[1]]));
+        b["joint_names"] = json!(["joint2"]);
+        b["fill_from"] = json!("middle");
+        out.push((robot, b));
+        if let Some(r) = q
+            .as_array()
+            .filter(|r| r.first().is_some_and(Value::is_number))
+        {
+            let mut b = body.clone();
+            b["q"] = json!({"joint2": r[1], "joint1": r[0]});
+            out.push((robot, b));
+        }
     }
     out
 }

@@ -151,6 +151,28 @@ def test_fk_matches_the_2r_closed_form(client: Client) -> None:
     np.testing.assert_array_equal(T[:, 3], np.tile([0.0, 0.0, 0.0, 1.0], (len(q), 1)))
 
 
+def test_joints_by_name(client: Client) -> None:
+    q = random_q(client, "panda", 3, seed=43)
+    names = [j.name for j in client.robot("panda").joints]
+    order = [7, 3, 0, 5, 1, 6, 2, 4]
+    want = client.jacobian("panda", q, frame="panda_hand_tcp").jacobians
+    got = client.jacobian("panda", q[:, order], frame="panda_hand_tcp", joint_names=[names[i] for i in order])
+    np.testing.assert_array_equal(got.jacobians, want)
+    one = client.fk("panda", {names[i]: float(q[0, i]) for i in reversed(range(8))})
+    np.testing.assert_array_equal(one.poses, client.fk("panda", q[0]).poses)
+    arm = {names[i]: float(q[0, i]) for i in range(7)}
+    with pytest.raises(kinserve.InvalidArgument, match="panda_finger_joint1"):
+        client.fk("panda", arm)
+    mid = q[0].copy()
+    mid[7] = 0.02
+    np.testing.assert_array_equal(client.fk("panda", arm, fill_from="middle").poses, client.fk("panda", mid).poses)
+    c = client.compute("panda", arm, fill_from="middle", fk={})
+    assert c.fk is not None
+    np.testing.assert_array_equal(c.fk.poses, client.fk("panda", mid).poses)
+    with pytest.raises(kinserve.InvalidArgument, match="did you mean `panda_joint1`"):
+        client.fk("panda", {"panda_joint9": 0.1}, fill_from="middle")
+
+
 def test_xyzquat_poses_are_the_matrices(client: Client) -> None:
     q = random_q(client, "panda", 4, seed=41)
     m = client.fk("panda", q, frames=["panda_hand_tcp", "panda_link8"])

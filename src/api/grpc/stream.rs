@@ -130,6 +130,8 @@ pub(super) async fn stream_one(
         frame_velocity: s.frame_velocity.clone(),
         jacobian_derivative: s.jacobian_derivative.clone(),
         limits: s.limits,
+        joint_names: s.joint_names.clone(),
+        fill_from: s.fill_from.clone(),
     };
     let no_part = |field: &str, part: &str| {
         Error::invalid(

@@ -2,6 +2,7 @@
 //! document, and their conversions into the service's typed requests.
 
 use super::*;
+use crate::service::Matrix;
 
 // ---------- request bodies ----------
 //
@@ -78,8 +79,15 @@ macro_rules! operation_body {
         #[serde(deny_unknown_fields)]
         pub(super) struct $body {
             /// Joint configurations, B×n, or one n-vector (then the answer is unbatched);
-            /// n and the joint order are those of `GET /v1/robots/{robot}` → `joints`.
-            pub(super) q: NumArray,
+            /// n and the joint order are those of `GET /v1/robots/{robot}` → `joints`, or
+            /// of `joint_names`. Or one configuration by name: `{"joint": value, …}`.
+            pub(super) q: QJson,
+            /// The joints of q's columns, in order (default: every joint, in q order);
+            /// the others come from `fill_from`.
+            pub(super) joint_names: Option<Vec<String>>,
+            /// The named state that gives the joints q leaves out: `zero` or `middle`
+            /// (of the limits).
+            pub(super) fill_from: Option<String>,
             /// Joint values outside their limits: `warn` (default; listed in
             /// `out_of_limits`), `ignore` or `error` (400).
             #[schema(value_type = Option<super::openapi::LimitsName>)]
@@ -90,26 +98,30 @@ macro_rules! operation_body {
         impl JsonBody for $body {
             const HAS_Q: bool = true;
             fn q_slot(&mut self) -> Option<&mut NumArray> {
-                Some(&mut self.q)
+                self.q.values()
             }
         }
 
         impl $body {
             /// `q` and the operation's part.
-            pub(super) fn split(self) -> (NumArray, $part) {
+            pub(super) fn split(self) -> (QJson, $part) {
                 (self.q, $part { $( $field: self.$field, )* })
             }
         }
 
         impl SingleOpBody for $body {
             const OP: Op = $op;
-            fn into_request(self) -> Result<ComputeRequest, Error> {
+            fn into_request(mut self) -> Result<ComputeRequest, Error> {
                 let limits = LimitsMode::parse(self.limits.as_deref())?;
+                let (names, fill_from) = (self.joint_names.take(), self.fill_from.take());
                 let (q, part) = self.split();
+                let (q, joint_names) = q.into_matrix(names)?;
                 Ok(ComputeRequest {
-                    q: Some(q.0),
+                    q: Some(q),
                     $slot: Some(part.try_into()?),
                     limits,
+                    joint_names,
+                    fill_from,
                     ..Default::default()
                 })
             }
@@ -520,8 +532,13 @@ operation_body! {
 #[derive(Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub(super) struct ComputeBody {
-    /// Joint configurations, B×n, or one n-vector (then the answer is unbatched).
-    pub(super) q: NumArray,
+    /// Joint configurations, B×n, or one n-vector (then the answer is unbatched), in q
+    /// order or that of `joint_names`; or one configuration by name.
+    pub(super) q: QJson,
+    /// The joints of q's columns, in order (default: every joint, in q order).
+    pub(super) joint_names: Option<Vec<String>>,
+    /// The named state (`zero`, `middle`) that gives the joints q leaves out.
+    pub(super) fill_from: Option<String>,
     /// Joint values outside their limits: `warn` (default; listed in
     /// `out_of_limits`), `ignore` or `error` (400).
     #[schema(value_type = Option<super::openapi::LimitsName>)]
@@ -545,7 +562,37 @@ pub(super) struct ComputeBody {
 impl JsonBody for ComputeBody {
     const HAS_Q: bool = true;
     fn q_slot(&mut self) -> Option<&mut NumArray> {
-        Some(&mut self.q)
+        self.q.values()
+    }
+}
+
+impl QJson {
+    /// The number array, when `q` is one.
+    pub(super) fn values(&mut self) -> Option<&mut NumArray> {
+        match self {
+            QJson::Values(a) => Some(a),
+            QJson::Named(_) => None,
+        }
+    }
+
+    /// The matrix and its columns' joints: `joint_names` with a number array, the
+    /// object's names (one unbatched configuration) with an object.
+    pub(super) fn into_matrix(
+        self,
+        joint_names: Option<Vec<String>>,
+    ) -> Result<(Matrix, Option<Vec<String>>), Error> {
+        match (self, joint_names) {
+            (QJson::Values(a), names) => Ok((a.0, names)),
+            (QJson::Named(_), Some(_)) => Err(Error::invalid(
+                "joint_names",
+                "q is an object of joint values by name already: give joint_names with a \
+                 number array q",
+            )),
+            (QJson::Named(pairs), None) => {
+                let (names, values): (Vec<String>, Vec<f64>) = pairs.into_iter().unzip();
+                Ok((Matrix::vector(values), Some(names)))
+            }
+        }
     }
 }
 

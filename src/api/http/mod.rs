@@ -11,7 +11,7 @@ use axum::{Json, Router};
 use serde::{Deserialize, Serialize};
 
 use super::errors::{ErrorCode, code_of};
-use super::json::{self, JsonWriter, NumArray, batch_shape};
+use super::json::{self, JsonWriter, NumArray, QJson, batch_shape};
 use super::wire::codec::WireMessage;
 mod answer;
 mod bodies;

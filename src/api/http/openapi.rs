@@ -24,7 +24,7 @@ use utoipa::openapi::{ContentBuilder, HeaderBuilder, Ref, RefOr, ResponseBuilder
 use utoipa::{Modify, OpenApi, PartialSchema, ToSchema};
 
 use crate::api::errors::ErrorCode;
-use crate::api::json::NumArray;
+use crate::api::json::{NumArray, QJson};
 use crate::service::Op;
 
 /// The document (built once).
@@ -455,6 +455,36 @@ impl PartialSchema for NumArray {
 impl ToSchema for NumArray {
     fn name() -> Cow<'static, str> {
         Cow::Borrowed("NumArray")
+    }
+}
+
+impl PartialSchema for QJson {
+    fn schema() -> RefOr<Schema> {
+        OneOfBuilder::new()
+            .item(Ref::from_schema_name("NumArray"))
+            .item(
+                ObjectBuilder::new()
+                    .schema_type(Type::Object)
+                    .additional_properties(Some(ObjectBuilder::new().schema_type(Type::Number)))
+                    .description(Some(
+                        "One configuration as joint values by name (`{\"joint\": value}`); \
+                         joints left out come from `fill_from`",
+                    )),
+            )
+            .description(Some(
+                "Joint configurations: B×n rows (or one n-vector, answered unbatched) in q \
+                 order, or in the order of `joint_names`; or one configuration by name",
+            ))
+            .into()
+    }
+}
+
+impl ToSchema for QJson {
+    fn name() -> Cow<'static, str> {
+        Cow::Borrowed("Q")
+    }
+    fn schemas(schemas: &mut Vec<(String, RefOr<Schema>)>) {
+        schemas.push(("NumArray".into(), <NumArray as PartialSchema>::schema()));
     }
 }
 

@@ -586,7 +586,8 @@ mod tests {
             }
             .encode_to_vec(),
         );
-        more.extend([9 << 3, 150, 1]);
+        // An unknown varint field (99: key 99 << 3 = 792, varint 0x98 0x06), skipped.
+        more.extend([0x98, 0x06, 150, 1]);
         for v in [3.25f64, -0.0] {
             more.push((2 << 3) | 1);
             more.extend(v.to_le_bytes());

@@ -93,6 +93,8 @@ macro_rules! single_op {
                 let parts = Parts {
                     $slot: Some(pb::$opts { $($field: self.$field),* }),
                     limits: self.limits,
+                    joint_names: self.joint_names,
+                    fill_from: self.fill_from,
                     ..Parts::default()
                 };
                 Ok((self.robot, compute_request(self.q, self.batch_size, parts)?))
@@ -164,6 +166,8 @@ pub async fn compute_message(
         frame_velocity: r.frame_velocity,
         jacobian_derivative: r.jacobian_derivative,
         limits: r.limits,
+        joint_names: r.joint_names,
+        fill_from: r.fill_from,
     };
     let creq = compute_request(r.q, r.batch_size, parts)?;
     Ok(compute_response(
@@ -555,6 +559,9 @@ pub(crate) struct Parts {
     pub(crate) jacobian_derivative: Option<pb::JacobianDerivativeOptions>,
     /// The request's `LimitsMode` (0 = unspecified = warn).
     pub(crate) limits: i32,
+    /// q's columns by joint (empty: q order) and the state for the others.
+    pub(crate) joint_names: Vec<String>,
+    pub(crate) fill_from: String,
 }
 
 /// A proto `LimitsMode`.
@@ -604,6 +611,8 @@ pub(crate) fn compute_request(
             .map(jacobian_derivative_spec)
             .transpose()?,
         limits: limits_mode(parts.limits)?,
+        joint_names: non_empty_vec(parts.joint_names),
+        fill_from: non_empty(parts.fill_from),
     })
 }
 

@@ -69,6 +69,28 @@ def as_q(q: ArrayLike) -> Tuple[npt.NDArray[np.float64], bool]:
     raise client_error(f"q: expected shape (B, n) or (n,), got {arr.shape}")
 
 
+def as_named_q(q: Any) -> Tuple[npt.NDArray[np.float64], bool, Optional[List[str]]]:
+    """As :func:`as_q`, and a dict ``{joint: value}`` (one configuration) as its values
+    and their joint names."""
+    if isinstance(q, dict):
+        names = [str(k) for k in q]
+        arr, _ = as_q([q[k] for k in q])
+        return arr, False, names
+    arr, b = as_q(q)
+    return arr, b, None
+
+
+def q_options(
+    limits: Optional[str], joint_names: Optional[Sequence[str]], fill_from: Optional[str], named: Optional[List[str]]
+) -> Dict[str, Any]:
+    """The request-wide options over q: ``limits``, ``joint_names`` (q's columns; from a
+    dict q), ``fill_from``."""
+    if named is not None and joint_names is not None:
+        raise client_error("joint_names: q is a dict of joint values by name already")
+    names = named if named is not None else as_names(joint_names)
+    return {"limits": limits, "joint_names": names, "fill_from": fill_from}
+
+
 def as_rows(name: str, value: Optional[ArrayLike], width: Optional[int] = None) -> Optional[npt.NDArray[np.float64]]:
     """A per-configuration input (twist, wrench, nullspace, qdot): (m,) for every
     configuration or (B, m) / (1, m), as float64."""
@@ -362,12 +384,12 @@ class ClientBase(abc.ABC):
 
     @abc.abstractmethod
     def _call(
-        self, op: str, robot: str, q: npt.NDArray[np.float64], batched: bool, spec: Spec, limits: Optional[str]
+        self, op: str, robot: str, q: npt.NDArray[np.float64], batched: bool, spec: Spec, common: Dict[str, Any]
     ) -> Any: ...
 
     @abc.abstractmethod
     def _compute(
-        self, robot: str, q: npt.NDArray[np.float64], batched: bool, specs: Dict[str, Spec], limits: Optional[str]
+        self, robot: str, q: npt.NDArray[np.float64], batched: bool, specs: Dict[str, Spec], common: Dict[str, Any]
     ) -> ComputeResult: ...
 
     def fk(
@@ -379,13 +401,16 @@ class ClientBase(abc.ABC):
         pose_format: Optional[str] = None,
         relative_to: Optional[str] = None,
         limits: Optional[str] = None,
+        joint_names: Optional[Sequence[str]] = None,
+        fill_from: Optional[str] = None,
     ) -> FkResult:
         """Poses ``T_base_frame`` of ``frames`` (default: every tip): (B, K, 4, 4), or
         (K, 4, 4) for a 1-D q; with ``pose_format="xyzquat"`` (B, K, 7) rows x, y, z, w,
         qx, qy, qz; with ``relative_to`` the poses ``T_B_frame`` in that frame B."""
-        qa, b = as_q(q)
+        qa, b, named = as_named_q(q)
+        common = q_options(limits, joint_names, fill_from, named)
         spec = {"frames": as_names(frames), "pose_format": pose_format, "relative_to": relative_to}
-        r: FkResult = self._call("fk", robot, qa, b, spec, limits)
+        r: FkResult = self._call("fk", robot, qa, b, spec, common)
         return r
 
     def jacobian(
@@ -398,12 +423,15 @@ class ClientBase(abc.ABC):
         rows: Optional[Sequence[str]] = None,
         point: Optional[ArrayLike] = None,
         limits: Optional[str] = None,
+        joint_names: Optional[Sequence[str]] = None,
+        fill_from: Optional[str] = None,
     ) -> JacobianResult:
         """Geometric Jacobian of ``frame`` (default: the single tip), rows ``[w; v]`` in
         ``reference`` ("base" or "frame") axes: (B, m, n), or (m, n) for a 1-D q."""
-        qa, b = as_q(q)
+        qa, b, named = as_named_q(q)
+        common = q_options(limits, joint_names, fill_from, named)
         spec = {"frame": frame, "reference": reference, "rows": as_names(rows), "point": as_vector("point", point)}
-        r: JacobianResult = self._call("jacobian", robot, qa, b, spec, limits)
+        r: JacobianResult = self._call("jacobian", robot, qa, b, spec, common)
         return r
 
     def inverse_velocity(
@@ -426,6 +454,8 @@ class ClientBase(abc.ABC):
         nullspace_objective: Optional[str] = None,
         nullspace_gain: Optional[float] = None,
         limits: Optional[str] = None,
+        joint_names: Optional[Sequence[str]] = None,
+        fill_from: Optional[str] = None,
     ) -> InverseVelocityResult:
         """Joint velocities q̇ = J⁺ξ (damped least squares when ``damping`` > 0), plus
         ``nullspace`` projected through (I − J⁺J). ``twist``: (m,) for every
@@ -446,7 +476,8 @@ class ClientBase(abc.ABC):
         middle of their ranges (q̇₀ = −k ∂H/∂q, H = (1/2n) Σ ((q − q̄)/(q_max − q_min))²,
         0 for joints without limits). ``nullspace_gain`` k ≥ 0 (default 1), only with an
         objective."""
-        qa, b = as_q(q)
+        qa, b, named = as_named_q(q)
+        common = q_options(limits, joint_names, fill_from, named)
         spec = {
             "twist": as_rows("twist", twist),
             "frame": frame,
@@ -463,7 +494,7 @@ class ClientBase(abc.ABC):
             "nullspace_objective": objective_value(nullspace_objective),
             "nullspace_gain": nullspace_gain,
         }
-        r: InverseVelocityResult = self._call("inverse_velocity", robot, qa, b, spec, limits)
+        r: InverseVelocityResult = self._call("inverse_velocity", robot, qa, b, spec, common)
         return r
 
     def singularity(
@@ -478,6 +509,8 @@ class ClientBase(abc.ABC):
         gradient: bool = False,
         ellipsoids: bool = False,
         limits: Optional[str] = None,
+        joint_names: Optional[Sequence[str]] = None,
+        fill_from: Optional[str] = None,
     ) -> SingularityResult:
         """Singular values, manipulability, condition number, det(J) when square, and
         the lost and null directions of the (reduced) Jacobian.
@@ -488,7 +521,8 @@ class ClientBase(abc.ABC):
         vectors, σ descending, the last = ``lost_direction``): the velocity ellipsoid
         {J q̇ : |q̇| ≤ 1} has semi-axes σᵢuᵢ, the force ellipsoid {w : |Jᵀw| ≤ 1}
         (1/σᵢ)uᵢ. Both ``None`` when not asked."""
-        qa, b = as_q(q)
+        qa, b, named = as_named_q(q)
+        common = q_options(limits, joint_names, fill_from, named)
         spec = {
             "frame": frame,
             "rows": as_names(rows),
@@ -497,7 +531,7 @@ class ClientBase(abc.ABC):
             "gradient": flag_value(gradient),
             "ellipsoids": flag_value(ellipsoids),
         }
-        r: SingularityResult = self._call("singularity", robot, qa, b, spec, limits)
+        r: SingularityResult = self._call("singularity", robot, qa, b, spec, common)
         return r
 
     def static_torque(
@@ -513,6 +547,8 @@ class ClientBase(abc.ABC):
         effort_limits: Optional[Any] = None,
         payload_capacity: Optional[PayloadCapacity] = None,
         limits: Optional[str] = None,
+        joint_names: Optional[Sequence[str]] = None,
+        fill_from: Optional[str] = None,
     ) -> StaticTorqueResult:
         """τ = Jᵀw for ``wrench`` = [n; f] (6 values, or (B, 6)) at ``frame``, plus the
         gravity torque (default: on without a wrench or with a payload / capacity, off
@@ -521,7 +557,8 @@ class ClientBase(abc.ABC):
         ``payload_capacity`` {frame?, com?, load?, reference?} is the largest mass
         within every limit (with a ``load``, a force [f] or wrench [n; f] the payload
         applies to the robot, in ``reference`` axes: its largest multiple)."""
-        qa, b = as_q(q)
+        qa, b, named = as_named_q(q)
+        common = q_options(limits, joint_names, fill_from, named)
         spec = {
             "wrench": as_rows("wrench", wrench, 6),
             "frame": frame,
@@ -531,7 +568,7 @@ class ClientBase(abc.ABC):
             "effort_limits": effort_limits_value(effort_limits),
             "payload_capacity": capacity_value(payload_capacity),
         }
-        r: StaticTorqueResult = self._call("static_torque", robot, qa, b, spec, limits)
+        r: StaticTorqueResult = self._call("static_torque", robot, qa, b, spec, common)
         return r
 
     def frame_velocity(
@@ -543,14 +580,17 @@ class ClientBase(abc.ABC):
         frames: Optional[Sequence[str]] = None,
         reference: Optional[str] = None,
         limits: Optional[str] = None,
+        joint_names: Optional[Sequence[str]] = None,
+        fill_from: Optional[str] = None,
     ) -> FrameVelocityResult:
         """Twists [ω; v] (rad/s, m/s) of ``frames`` (default: every tip) at joint
         velocities ``qdot``, v the velocity of each frame's origin, in ``reference``
         ("base" or "frame") axes: (B, K, 6), or (K, 6) for a 1-D q. ``qdot``: (n,) for
         every configuration or (B, n)."""
-        qa, b = as_q(q)
+        qa, b, named = as_named_q(q)
+        common = q_options(limits, joint_names, fill_from, named)
         spec = {"qdot": as_rows("qdot", qdot), "frames": as_names(frames), "reference": reference}
-        r: FrameVelocityResult = self._call("frame_velocity", robot, qa, b, spec, limits)
+        r: FrameVelocityResult = self._call("frame_velocity", robot, qa, b, spec, common)
         return r
 
     def jacobian_derivative(
@@ -564,12 +604,15 @@ class ClientBase(abc.ABC):
         rows: Optional[Sequence[str]] = None,
         point: Optional[ArrayLike] = None,
         limits: Optional[str] = None,
+        joint_names: Optional[Sequence[str]] = None,
+        fill_from: Optional[str] = None,
     ) -> JacobianDerivativeResult:
         """J̇, the time derivative at (q, ``qdot``) of the Jacobian that :meth:`jacobian`
         answers for the same ``frame``, ``reference``, ``rows`` and ``point``: (B, m, n),
         or (m, n) for a 1-D q; and the drift J̇q̇ (B, m), so that ẍ = J q̈ + J̇q̇.
         ``qdot``: (n,) for every configuration or (B, n)."""
-        qa, b = as_q(q)
+        qa, b, named = as_named_q(q)
+        common = q_options(limits, joint_names, fill_from, named)
         spec = {
             "qdot": as_rows("qdot", qdot),
             "frame": frame,
@@ -577,7 +620,7 @@ class ClientBase(abc.ABC):
             "rows": as_names(rows),
             "point": as_vector("point", point),
         }
-        r: JacobianDerivativeResult = self._call("jacobian_derivative", robot, qa, b, spec, limits)
+        r: JacobianDerivativeResult = self._call("jacobian_derivative", robot, qa, b, spec, common)
         return r
 
     @abc.abstractmethod
@@ -641,11 +684,14 @@ class ClientBase(abc.ABC):
         frame_velocity: Optional[FrameVelocityOptions] = None,
         jacobian_derivative: Optional[JacobianDerivativeOptions] = None,
         limits: Optional[str] = None,
+        joint_names: Optional[Sequence[str]] = None,
+        fill_from: Optional[str] = None,
     ) -> ComputeResult:
         """Several outputs over the same q, one FK pass per configuration; each part
         (a dict of the single method's options, ``{}`` for the defaults) equals the
         single method's answer."""
-        qa, b = as_q(q)
+        qa, b, named = as_named_q(q)
+        common = q_options(limits, joint_names, fill_from, named)
         parts: Dict[str, Any] = {
             "fk": fk,
             "jacobian": jacobian,
@@ -658,7 +704,7 @@ class ClientBase(abc.ABC):
         specs = {op: SPEC_OF[op](opts) for op, opts in parts.items() if opts is not None}
         if not specs:
             raise client_error("compute: ask for at least one part")
-        return self._compute(robot, qa, b, specs, limits)
+        return self._compute(robot, qa, b, specs, common)
 
     # ---------------------------------------------------------------- lifetime
 

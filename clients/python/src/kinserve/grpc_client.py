@@ -70,6 +70,13 @@ def _limits(name: Optional[str]) -> Any:
     return _LIMITS[name]
 
 
+def _fill_common(msg: Any, common: Dict[str, Any]) -> None:
+    """The request-wide options over q: limits, joint_names, fill_from."""
+    msg.limits = _limits(common.get("limits"))
+    msg.joint_names.extend(common.get("joint_names") or [])
+    msg.fill_from = common.get("fill_from") or ""
+
+
 def _limit_report(r: Any) -> Dict[str, Any]:
     """The response's joint values outside their limits, as result fields."""
     return {
@@ -490,9 +497,10 @@ class GrpcClient(ClientBase):
         req.batch_size = int(q.shape[0]) if batched else 0
 
     def _call(
-        self, op: str, robot: str, q: npt.NDArray[np.float64], batched: bool, spec: Spec, limits: Optional[str]
+        self, op: str, robot: str, q: npt.NDArray[np.float64], batched: bool, spec: Spec, common: Dict[str, Any]
     ) -> Any:
-        req = _REQUEST[op](robot=robot, limits=_limits(limits))
+        req = _REQUEST[op](robot=robot)
+        _fill_common(req, common)
         self._q(req, q, batched)
         _FILL[op](req, spec)
         r = self._invoke(getattr(self._kin, _RPC[op]), req)
@@ -500,9 +508,10 @@ class GrpcClient(ClientBase):
         return dataclasses.replace(out, **_limit_report(r))
 
     def _compute(
-        self, robot: str, q: npt.NDArray[np.float64], batched: bool, specs: Dict[str, Spec], limits: Optional[str]
+        self, robot: str, q: npt.NDArray[np.float64], batched: bool, specs: Dict[str, Spec], common: Dict[str, Any]
     ) -> ComputeResult:
-        req = pb.ComputeRequest(robot=robot, limits=_limits(limits))
+        req = pb.ComputeRequest(robot=robot)
+        _fill_common(req, common)
         self._q(req, q, batched)
         for op, spec in specs.items():
             part = getattr(req, op)

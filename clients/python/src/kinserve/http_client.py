@@ -329,19 +329,17 @@ class HttpClient(ClientBase):
     # ---------------------------------------------------------------- kinematics
 
     def _call(
-        self, op: str, robot: str, q: npt.NDArray[np.float64], batched: bool, spec: Spec, limits: Optional[str]
+        self, op: str, robot: str, q: npt.NDArray[np.float64], batched: bool, spec: Spec, common: Dict[str, Any]
     ) -> Any:
-        body = {"q": q.tolist(), **_json_spec({**spec, "limits": limits})}
+        body = {"q": q.tolist(), **_json_spec({**spec, **common})}
         d = self._request("POST", f"{self._p(robot)}/{_PATH[op]}", body)
         out: Any = _PARSE[op](d)
         return dataclasses.replace(out, **_limit_report(d))
 
     def _compute(
-        self, robot: str, q: npt.NDArray[np.float64], batched: bool, specs: Dict[str, Spec], limits: Optional[str]
+        self, robot: str, q: npt.NDArray[np.float64], batched: bool, specs: Dict[str, Spec], common: Dict[str, Any]
     ) -> ComputeResult:
-        body: Dict[str, Any] = {"q": q.tolist()}
-        if limits is not None:
-            body["limits"] = limits
+        body: Dict[str, Any] = {"q": q.tolist(), **_json_spec(common)}
         for op, spec in specs.items():
             body[op] = _json_spec(spec)
         d = self._request("POST", f"{self._p(robot)}/compute", body)

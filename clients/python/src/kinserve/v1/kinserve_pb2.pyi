@@ -509,7 +509,7 @@ class JacobianDerivativeResult(_message.Message):
     def __init__(self, frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., rows: _Optional[_Iterable[str]] = ..., columns: _Optional[_Iterable[str]] = ..., jacobian_derivatives: _Optional[_Iterable[float]] = ..., drift: _Optional[_Iterable[float]] = ...) -> None: ...
 
 class ForwardKinematicsRequest(_message.Message):
-    __slots__ = ("robot", "q", "batch_size", "frames", "limits", "pose_format", "relative_to")
+    __slots__ = ("robot", "q", "batch_size", "frames", "limits", "pose_format", "relative_to", "joint_names", "fill_from")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     Q_FIELD_NUMBER: _ClassVar[int]
     BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
@@ -517,6 +517,8 @@ class ForwardKinematicsRequest(_message.Message):
     LIMITS_FIELD_NUMBER: _ClassVar[int]
     POSE_FORMAT_FIELD_NUMBER: _ClassVar[int]
     RELATIVE_TO_FIELD_NUMBER: _ClassVar[int]
+    JOINT_NAMES_FIELD_NUMBER: _ClassVar[int]
+    FILL_FROM_FIELD_NUMBER: _ClassVar[int]
     robot: str
     q: _containers.RepeatedScalarFieldContainer[float]
     batch_size: int
@@ -524,7 +526,9 @@ class ForwardKinematicsRequest(_message.Message):
     limits: LimitsMode
     pose_format: PoseFormat
     relative_to: str
-    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frames: _Optional[_Iterable[str]] = ..., limits: _Optional[_Union[LimitsMode, str]] = ..., pose_format: _Optional[_Union[PoseFormat, str]] = ..., relative_to: _Optional[str] = ...) -> None: ...
+    joint_names: _containers.RepeatedScalarFieldContainer[str]
+    fill_from: str
+    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frames: _Optional[_Iterable[str]] = ..., limits: _Optional[_Union[LimitsMode, str]] = ..., pose_format: _Optional[_Union[PoseFormat, str]] = ..., relative_to: _Optional[str] = ..., joint_names: _Optional[_Iterable[str]] = ..., fill_from: _Optional[str] = ...) -> None: ...
 
 class ForwardKinematicsResponse(_message.Message):
     __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "fk", "out_of_limits", "out_of_limits_total")
@@ -547,7 +551,7 @@ class ForwardKinematicsResponse(_message.Message):
     def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., fk: _Optional[_Union[FkResult, _Mapping]] = ..., out_of_limits: _Optional[_Iterable[_Union[LimitViolation, _Mapping]]] = ..., out_of_limits_total: _Optional[int] = ...) -> None: ...
 
 class JacobianRequest(_message.Message):
-    __slots__ = ("robot", "q", "batch_size", "frame", "reference", "rows", "point", "limits")
+    __slots__ = ("robot", "q", "batch_size", "frame", "reference", "rows", "point", "limits", "joint_names", "fill_from")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     Q_FIELD_NUMBER: _ClassVar[int]
     BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
@@ -556,6 +560,8 @@ class JacobianRequest(_message.Message):
     ROWS_FIELD_NUMBER: _ClassVar[int]
     POINT_FIELD_NUMBER: _ClassVar[int]
     LIMITS_FIELD_NUMBER: _ClassVar[int]
+    JOINT_NAMES_FIELD_NUMBER: _ClassVar[int]
+    FILL_FROM_FIELD_NUMBER: _ClassVar[int]
     robot: str
     q: _containers.RepeatedScalarFieldContainer[float]
     batch_size: int
@@ -564,7 +570,9 @@ class JacobianRequest(_message.Message):
     rows: _containers.RepeatedScalarFieldContainer[str]
     point: _containers.RepeatedScalarFieldContainer[float]
     limits: LimitsMode
-    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., rows: _Optional[_Iterable[str]] = ..., point: _Optional[_Iterable[float]] = ..., limits: _Optional[_Union[LimitsMode, str]] = ...) -> None: ...
+    joint_names: _containers.RepeatedScalarFieldContainer[str]
+    fill_from: str
+    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., rows: _Optional[_Iterable[str]] = ..., point: _Optional[_Iterable[float]] = ..., limits: _Optional[_Union[LimitsMode, str]] = ..., joint_names: _Optional[_Iterable[str]] = ..., fill_from: _Optional[str] = ...) -> None: ...
 
 class JacobianResponse(_message.Message):
     __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "jacobian", "out_of_limits", "out_of_limits_total")
@@ -587,7 +595,7 @@ class JacobianResponse(_message.Message):
     def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., jacobian: _Optional[_Union[JacobianResult, _Mapping]] = ..., out_of_limits: _Optional[_Iterable[_Union[LimitViolation, _Mapping]]] = ..., out_of_limits_total: _Optional[int] = ...) -> None: ...
 
 class InverseVelocityRequest(_message.Message):
-    __slots__ = ("robot", "q", "batch_size", "frame", "frames", "rows", "reference", "twist", "twist_rows", "damping", "rank_tolerance", "nullspace", "nullspace_rows", "joint_weights", "task_weights", "adaptive_damping", "velocity_limits", "nullspace_objective", "nullspace_gain", "limits")
+    __slots__ = ("robot", "q", "batch_size", "frame", "frames", "rows", "reference", "twist", "twist_rows", "damping", "rank_tolerance", "nullspace", "nullspace_rows", "joint_weights", "task_weights", "adaptive_damping", "velocity_limits", "nullspace_objective", "nullspace_gain", "limits", "joint_names", "fill_from")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     Q_FIELD_NUMBER: _ClassVar[int]
     BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
@@ -608,6 +616,8 @@ class InverseVelocityRequest(_message.Message):
     NULLSPACE_OBJECTIVE_FIELD_NUMBER: _ClassVar[int]
     NULLSPACE_GAIN_FIELD_NUMBER: _ClassVar[int]
     LIMITS_FIELD_NUMBER: _ClassVar[int]
+    JOINT_NAMES_FIELD_NUMBER: _ClassVar[int]
+    FILL_FROM_FIELD_NUMBER: _ClassVar[int]
     robot: str
     q: _containers.RepeatedScalarFieldContainer[float]
     batch_size: int
@@ -628,7 +638,9 @@ class InverseVelocityRequest(_message.Message):
     nullspace_objective: NullspaceObjective
     nullspace_gain: float
     limits: LimitsMode
-    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frame: _Optional[str] = ..., frames: _Optional[_Iterable[str]] = ..., rows: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., twist: _Optional[_Iterable[float]] = ..., twist_rows: _Optional[int] = ..., damping: _Optional[float] = ..., rank_tolerance: _Optional[float] = ..., nullspace: _Optional[_Iterable[float]] = ..., nullspace_rows: _Optional[int] = ..., joint_weights: _Optional[_Iterable[float]] = ..., task_weights: _Optional[_Iterable[float]] = ..., adaptive_damping: _Optional[_Union[AdaptiveDamping, _Mapping]] = ..., velocity_limits: _Optional[_Union[VelocityLimits, _Mapping]] = ..., nullspace_objective: _Optional[_Union[NullspaceObjective, str]] = ..., nullspace_gain: _Optional[float] = ..., limits: _Optional[_Union[LimitsMode, str]] = ...) -> None: ...
+    joint_names: _containers.RepeatedScalarFieldContainer[str]
+    fill_from: str
+    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frame: _Optional[str] = ..., frames: _Optional[_Iterable[str]] = ..., rows: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., twist: _Optional[_Iterable[float]] = ..., twist_rows: _Optional[int] = ..., damping: _Optional[float] = ..., rank_tolerance: _Optional[float] = ..., nullspace: _Optional[_Iterable[float]] = ..., nullspace_rows: _Optional[int] = ..., joint_weights: _Optional[_Iterable[float]] = ..., task_weights: _Optional[_Iterable[float]] = ..., adaptive_damping: _Optional[_Union[AdaptiveDamping, _Mapping]] = ..., velocity_limits: _Optional[_Union[VelocityLimits, _Mapping]] = ..., nullspace_objective: _Optional[_Union[NullspaceObjective, str]] = ..., nullspace_gain: _Optional[float] = ..., limits: _Optional[_Union[LimitsMode, str]] = ..., joint_names: _Optional[_Iterable[str]] = ..., fill_from: _Optional[str] = ...) -> None: ...
 
 class InverseVelocityResponse(_message.Message):
     __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "inverse_velocity", "out_of_limits", "out_of_limits_total")
@@ -651,7 +663,7 @@ class InverseVelocityResponse(_message.Message):
     def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., inverse_velocity: _Optional[_Union[InverseVelocityResult, _Mapping]] = ..., out_of_limits: _Optional[_Iterable[_Union[LimitViolation, _Mapping]]] = ..., out_of_limits_total: _Optional[int] = ...) -> None: ...
 
 class SingularityRequest(_message.Message):
-    __slots__ = ("robot", "q", "batch_size", "frame", "rows", "reference", "threshold", "gradient", "ellipsoids", "limits")
+    __slots__ = ("robot", "q", "batch_size", "frame", "rows", "reference", "threshold", "gradient", "ellipsoids", "limits", "joint_names", "fill_from")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     Q_FIELD_NUMBER: _ClassVar[int]
     BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
@@ -662,6 +674,8 @@ class SingularityRequest(_message.Message):
     GRADIENT_FIELD_NUMBER: _ClassVar[int]
     ELLIPSOIDS_FIELD_NUMBER: _ClassVar[int]
     LIMITS_FIELD_NUMBER: _ClassVar[int]
+    JOINT_NAMES_FIELD_NUMBER: _ClassVar[int]
+    FILL_FROM_FIELD_NUMBER: _ClassVar[int]
     robot: str
     q: _containers.RepeatedScalarFieldContainer[float]
     batch_size: int
@@ -672,7 +686,9 @@ class SingularityRequest(_message.Message):
     gradient: bool
     ellipsoids: bool
     limits: LimitsMode
-    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frame: _Optional[str] = ..., rows: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., threshold: _Optional[float] = ..., gradient: _Optional[bool] = ..., ellipsoids: _Optional[bool] = ..., limits: _Optional[_Union[LimitsMode, str]] = ...) -> None: ...
+    joint_names: _containers.RepeatedScalarFieldContainer[str]
+    fill_from: str
+    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frame: _Optional[str] = ..., rows: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., threshold: _Optional[float] = ..., gradient: _Optional[bool] = ..., ellipsoids: _Optional[bool] = ..., limits: _Optional[_Union[LimitsMode, str]] = ..., joint_names: _Optional[_Iterable[str]] = ..., fill_from: _Optional[str] = ...) -> None: ...
 
 class SingularityResponse(_message.Message):
     __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "singularity", "out_of_limits", "out_of_limits_total")
@@ -695,7 +711,7 @@ class SingularityResponse(_message.Message):
     def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., singularity: _Optional[_Union[SingularityResult, _Mapping]] = ..., out_of_limits: _Optional[_Iterable[_Union[LimitViolation, _Mapping]]] = ..., out_of_limits_total: _Optional[int] = ...) -> None: ...
 
 class StaticTorqueRequest(_message.Message):
-    __slots__ = ("robot", "q", "batch_size", "wrench", "wrench_rows", "frame", "reference", "gravity", "payload", "effort_limits", "payload_capacity", "limits")
+    __slots__ = ("robot", "q", "batch_size", "wrench", "wrench_rows", "frame", "reference", "gravity", "payload", "effort_limits", "payload_capacity", "limits", "joint_names", "fill_from")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     Q_FIELD_NUMBER: _ClassVar[int]
     BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
@@ -708,6 +724,8 @@ class StaticTorqueRequest(_message.Message):
     EFFORT_LIMITS_FIELD_NUMBER: _ClassVar[int]
     PAYLOAD_CAPACITY_FIELD_NUMBER: _ClassVar[int]
     LIMITS_FIELD_NUMBER: _ClassVar[int]
+    JOINT_NAMES_FIELD_NUMBER: _ClassVar[int]
+    FILL_FROM_FIELD_NUMBER: _ClassVar[int]
     robot: str
     q: _containers.RepeatedScalarFieldContainer[float]
     batch_size: int
@@ -720,7 +738,9 @@ class StaticTorqueRequest(_message.Message):
     effort_limits: EffortLimits
     payload_capacity: PayloadCapacityOptions
     limits: LimitsMode
-    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., wrench: _Optional[_Iterable[float]] = ..., wrench_rows: _Optional[int] = ..., frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., gravity: _Optional[_Union[Gravity, _Mapping]] = ..., payload: _Optional[_Union[Payload, _Mapping]] = ..., effort_limits: _Optional[_Union[EffortLimits, _Mapping]] = ..., payload_capacity: _Optional[_Union[PayloadCapacityOptions, _Mapping]] = ..., limits: _Optional[_Union[LimitsMode, str]] = ...) -> None: ...
+    joint_names: _containers.RepeatedScalarFieldContainer[str]
+    fill_from: str
+    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., wrench: _Optional[_Iterable[float]] = ..., wrench_rows: _Optional[int] = ..., frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., gravity: _Optional[_Union[Gravity, _Mapping]] = ..., payload: _Optional[_Union[Payload, _Mapping]] = ..., effort_limits: _Optional[_Union[EffortLimits, _Mapping]] = ..., payload_capacity: _Optional[_Union[PayloadCapacityOptions, _Mapping]] = ..., limits: _Optional[_Union[LimitsMode, str]] = ..., joint_names: _Optional[_Iterable[str]] = ..., fill_from: _Optional[str] = ...) -> None: ...
 
 class StaticTorqueResponse(_message.Message):
     __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "static_torque", "out_of_limits", "out_of_limits_total")
@@ -743,7 +763,7 @@ class StaticTorqueResponse(_message.Message):
     def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., static_torque: _Optional[_Union[StaticTorqueResult, _Mapping]] = ..., out_of_limits: _Optional[_Iterable[_Union[LimitViolation, _Mapping]]] = ..., out_of_limits_total: _Optional[int] = ...) -> None: ...
 
 class FrameVelocityRequest(_message.Message):
-    __slots__ = ("robot", "q", "batch_size", "frames", "reference", "qdot", "qdot_rows", "limits")
+    __slots__ = ("robot", "q", "batch_size", "frames", "reference", "qdot", "qdot_rows", "limits", "joint_names", "fill_from")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     Q_FIELD_NUMBER: _ClassVar[int]
     BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
@@ -752,6 +772,8 @@ class FrameVelocityRequest(_message.Message):
     QDOT_FIELD_NUMBER: _ClassVar[int]
     QDOT_ROWS_FIELD_NUMBER: _ClassVar[int]
     LIMITS_FIELD_NUMBER: _ClassVar[int]
+    JOINT_NAMES_FIELD_NUMBER: _ClassVar[int]
+    FILL_FROM_FIELD_NUMBER: _ClassVar[int]
     robot: str
     q: _containers.RepeatedScalarFieldContainer[float]
     batch_size: int
@@ -760,7 +782,9 @@ class FrameVelocityRequest(_message.Message):
     qdot: _containers.RepeatedScalarFieldContainer[float]
     qdot_rows: int
     limits: LimitsMode
-    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frames: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., qdot: _Optional[_Iterable[float]] = ..., qdot_rows: _Optional[int] = ..., limits: _Optional[_Union[LimitsMode, str]] = ...) -> None: ...
+    joint_names: _containers.RepeatedScalarFieldContainer[str]
+    fill_from: str
+    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frames: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., qdot: _Optional[_Iterable[float]] = ..., qdot_rows: _Optional[int] = ..., limits: _Optional[_Union[LimitsMode, str]] = ..., joint_names: _Optional[_Iterable[str]] = ..., fill_from: _Optional[str] = ...) -> None: ...
 
 class FrameVelocityResponse(_message.Message):
     __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "frame_velocity", "out_of_limits", "out_of_limits_total")
@@ -783,7 +807,7 @@ class FrameVelocityResponse(_message.Message):
     def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., frame_velocity: _Optional[_Union[FrameVelocityResult, _Mapping]] = ..., out_of_limits: _Optional[_Iterable[_Union[LimitViolation, _Mapping]]] = ..., out_of_limits_total: _Optional[int] = ...) -> None: ...
 
 class JacobianDerivativeRequest(_message.Message):
-    __slots__ = ("robot", "q", "batch_size", "frame", "reference", "rows", "point", "qdot", "qdot_rows", "limits")
+    __slots__ = ("robot", "q", "batch_size", "frame", "reference", "rows", "point", "qdot", "qdot_rows", "limits", "joint_names", "fill_from")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     Q_FIELD_NUMBER: _ClassVar[int]
     BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
@@ -794,6 +818,8 @@ class JacobianDerivativeRequest(_message.Message):
     QDOT_FIELD_NUMBER: _ClassVar[int]
     QDOT_ROWS_FIELD_NUMBER: _ClassVar[int]
     LIMITS_FIELD_NUMBER: _ClassVar[int]
+    JOINT_NAMES_FIELD_NUMBER: _ClassVar[int]
+    FILL_FROM_FIELD_NUMBER: _ClassVar[int]
     robot: str
     q: _containers.RepeatedScalarFieldContainer[float]
     batch_size: int
@@ -804,7 +830,9 @@ class JacobianDerivativeRequest(_message.Message):
     qdot: _containers.RepeatedScalarFieldContainer[float]
     qdot_rows: int
     limits: LimitsMode
-    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., rows: _Optional[_Iterable[str]] = ..., point: _Optional[_Iterable[float]] = ..., qdot: _Optional[_Iterable[float]] = ..., qdot_rows: _Optional[int] = ..., limits: _Optional[_Union[LimitsMode, str]] = ...) -> None: ...
+    joint_names: _containers.RepeatedScalarFieldContainer[str]
+    fill_from: str
+    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., rows: _Optional[_Iterable[str]] = ..., point: _Optional[_Iterable[float]] = ..., qdot: _Optional[_Iterable[float]] = ..., qdot_rows: _Optional[int] = ..., limits: _Optional[_Union[LimitsMode, str]] = ..., joint_names: _Optional[_Iterable[str]] = ..., fill_from: _Optional[str] = ...) -> None: ...
 
 class JacobianDerivativeResponse(_message.Message):
     __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "jacobian_derivative", "out_of_limits", "out_of_limits_total")
@@ -827,7 +855,7 @@ class JacobianDerivativeResponse(_message.Message):
     def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., jacobian_derivative: _Optional[_Union[JacobianDerivativeResult, _Mapping]] = ..., out_of_limits: _Optional[_Iterable[_Union[LimitViolation, _Mapping]]] = ..., out_of_limits_total: _Optional[int] = ...) -> None: ...
 
 class ComputeRequest(_message.Message):
-    __slots__ = ("robot", "q", "batch_size", "fk", "jacobian", "inverse_velocity", "singularity", "static_torque", "frame_velocity", "jacobian_derivative", "limits")
+    __slots__ = ("robot", "q", "batch_size", "fk", "jacobian", "inverse_velocity", "singularity", "static_torque", "frame_velocity", "jacobian_derivative", "limits", "joint_names", "fill_from")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     Q_FIELD_NUMBER: _ClassVar[int]
     BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
@@ -839,6 +867,8 @@ class ComputeRequest(_message.Message):
     FRAME_VELOCITY_FIELD_NUMBER: _ClassVar[int]
     JACOBIAN_DERIVATIVE_FIELD_NUMBER: _ClassVar[int]
     LIMITS_FIELD_NUMBER: _ClassVar[int]
+    JOINT_NAMES_FIELD_NUMBER: _ClassVar[int]
+    FILL_FROM_FIELD_NUMBER: _ClassVar[int]
     robot: str
     q: _containers.RepeatedScalarFieldContainer[float]
     batch_size: int
@@ -850,7 +880,9 @@ class ComputeRequest(_message.Message):
     frame_velocity: FrameVelocityOptions
     jacobian_derivative: JacobianDerivativeOptions
     limits: LimitsMode
-    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., fk: _Optional[_Union[FkOptions, _Mapping]] = ..., jacobian: _Optional[_Union[JacobianOptions, _Mapping]] = ..., inverse_velocity: _Optional[_Union[InverseVelocityOptions, _Mapping]] = ..., singularity: _Optional[_Union[SingularityOptions, _Mapping]] = ..., static_torque: _Optional[_Union[StaticTorqueOptions, _Mapping]] = ..., frame_velocity: _Optional[_Union[FrameVelocityOptions, _Mapping]] = ..., jacobian_derivative: _Optional[_Union[JacobianDerivativeOptions, _Mapping]] = ..., limits: _Optional[_Union[LimitsMode, str]] = ...) -> None: ...
+    joint_names: _containers.RepeatedScalarFieldContainer[str]
+    fill_from: str
+    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., fk: _Optional[_Union[FkOptions, _Mapping]] = ..., jacobian: _Optional[_Union[JacobianOptions, _Mapping]] = ..., inverse_velocity: _Optional[_Union[InverseVelocityOptions, _Mapping]] = ..., singularity: _Optional[_Union[SingularityOptions, _Mapping]] = ..., static_torque: _Optional[_Union[StaticTorqueOptions, _Mapping]] = ..., frame_velocity: _Optional[_Union[FrameVelocityOptions, _Mapping]] = ..., jacobian_derivative: _Optional[_Union[JacobianDerivativeOptions, _Mapping]] = ..., limits: _Optional[_Union[LimitsMode, str]] = ..., joint_names: _Optional[_Iterable[str]] = ..., fill_from: _Optional[str] = ...) -> None: ...
 
 class ComputeResponse(_message.Message):
     __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "fk", "jacobian", "inverse_velocity", "singularity", "static_torque", "frame_velocity", "jacobian_derivative", "out_of_limits", "out_of_limits_total")
@@ -885,7 +917,7 @@ class ComputeResponse(_message.Message):
     def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., fk: _Optional[_Union[FkResult, _Mapping]] = ..., jacobian: _Optional[_Union[JacobianResult, _Mapping]] = ..., inverse_velocity: _Optional[_Union[InverseVelocityResult, _Mapping]] = ..., singularity: _Optional[_Union[SingularityResult, _Mapping]] = ..., static_torque: _Optional[_Union[StaticTorqueResult, _Mapping]] = ..., frame_velocity: _Optional[_Union[FrameVelocityResult, _Mapping]] = ..., jacobian_derivative: _Optional[_Union[JacobianDerivativeResult, _Mapping]] = ..., out_of_limits: _Optional[_Iterable[_Union[LimitViolation, _Mapping]]] = ..., out_of_limits_total: _Optional[int] = ...) -> None: ...
 
 class StreamSettings(_message.Message):
-    __slots__ = ("robot", "fk", "jacobian", "inverse_velocity", "singularity", "static_torque", "frame_velocity", "jacobian_derivative", "ik", "limits")
+    __slots__ = ("robot", "fk", "jacobian", "inverse_velocity", "singularity", "static_torque", "frame_velocity", "jacobian_derivative", "ik", "limits", "joint_names", "fill_from")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     FK_FIELD_NUMBER: _ClassVar[int]
     JACOBIAN_FIELD_NUMBER: _ClassVar[int]
@@ -896,6 +928,8 @@ class StreamSettings(_message.Message):
     JACOBIAN_DERIVATIVE_FIELD_NUMBER: _ClassVar[int]
     IK_FIELD_NUMBER: _ClassVar[int]
     LIMITS_FIELD_NUMBER: _ClassVar[int]
+    JOINT_NAMES_FIELD_NUMBER: _ClassVar[int]
+    FILL_FROM_FIELD_NUMBER: _ClassVar[int]
     robot: str
     fk: FkOptions
     jacobian: JacobianOptions
@@ -906,7 +940,9 @@ class StreamSettings(_message.Message):
     jacobian_derivative: JacobianDerivativeOptions
     ik: IkOptions
     limits: LimitsMode
-    def __init__(self, robot: _Optional[str] = ..., fk: _Optional[_Union[FkOptions, _Mapping]] = ..., jacobian: _Optional[_Union[JacobianOptions, _Mapping]] = ..., inverse_velocity: _Optional[_Union[InverseVelocityOptions, _Mapping]] = ..., singularity: _Optional[_Union[SingularityOptions, _Mapping]] = ..., static_torque: _Optional[_Union[StaticTorqueOptions, _Mapping]] = ..., frame_velocity: _Optional[_Union[FrameVelocityOptions, _Mapping]] = ..., jacobian_derivative: _Optional[_Union[JacobianDerivativeOptions, _Mapping]] = ..., ik: _Optional[_Union[IkOptions, _Mapping]] = ..., limits: _Optional[_Union[LimitsMode, str]] = ...) -> None: ...
+    joint_names: _containers.RepeatedScalarFieldContainer[str]
+    fill_from: str
+    def __init__(self, robot: _Optional[str] = ..., fk: _Optional[_Union[FkOptions, _Mapping]] = ..., jacobian: _Optional[_Union[JacobianOptions, _Mapping]] = ..., inverse_velocity: _Optional[_Union[InverseVelocityOptions, _Mapping]] = ..., singularity: _Optional[_Union[SingularityOptions, _Mapping]] = ..., static_torque: _Optional[_Union[StaticTorqueOptions, _Mapping]] = ..., frame_velocity: _Optional[_Union[FrameVelocityOptions, _Mapping]] = ..., jacobian_derivative: _Optional[_Union[JacobianDerivativeOptions, _Mapping]] = ..., ik: _Optional[_Union[IkOptions, _Mapping]] = ..., limits: _Optional[_Union[LimitsMode, str]] = ..., joint_names: _Optional[_Iterable[str]] = ..., fill_from: _Optional[str] = ...) -> None: ...
 
 class StreamRequest(_message.Message):
     __slots__ = ("settings", "q", "batch_size", "twist", "twist_rows", "nullspace", "nullspace_rows", "wrench", "wrench_rows", "sequence", "targets", "qdot", "qdot_rows")
