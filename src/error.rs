@@ -17,6 +17,9 @@ pub enum Error {
     /// (includes, ball and free joints) or misses required elements.
     #[error("invalid MJCF: {message}")]
     InvalidMjcf { message: String },
+    /// The SRDF beside a model is malformed or does not fit the model.
+    #[error("invalid SRDF: {message}")]
+    InvalidSrdf { message: String },
     /// The DH table is malformed.
     #[error("invalid DH table: {message}")]
     InvalidDh { message: String },

@@ -83,6 +83,18 @@ pub(crate) fn content_id(model: &RobotModel) -> String {
             put_f(&mut h, *v);
         }
     }
+    let sem = &model.semantic;
+    for g in &sem.groups {
+        put_str(&mut h, &g.name);
+        g.joints.iter().for_each(|j| put_str(&mut h, j));
+        put_str(&mut h, g.tip.as_deref().unwrap_or(""));
+    }
+    for st in &sem.states {
+        put_str(&mut h, &st.name);
+        put_str(&mut h, &st.group);
+        st.q.iter().for_each(|v| put_f(&mut h, *v));
+    }
+    sem.passive.iter().for_each(|j| put_str(&mut h, j));
     format!("sha256:{}", hex::encode(h.finalize()))
 }
 
@@ -174,19 +186,30 @@ impl Registry {
         name: &str,
         format: ModelFormat,
         text: &str,
+        srdf: Option<&str>,
         replace: bool,
         bundled: bool,
     ) -> Result<(Arc<ModelEntry>, UploadOutcome)> {
         check_name(name)?;
-        if text.len() > self.max_model_bytes {
+        let size = text.len() + srdf.map_or(0, str::len);
+        if size > self.max_model_bytes {
             return Err(Error::LimitExceeded {
                 what: "model document size (bytes)".into(),
                 limit: self.max_model_bytes as u64,
-                got: text.len() as u64,
+                got: size as u64,
             });
         }
         // Parse outside the lock: it is the expensive part.
-        let model = parse_model(format, text)?;
+        let mut model = parse_model(format, text)?;
+        if let Some(s) = srdf {
+            if format == ModelFormat::Dh {
+                return Err(Error::invalid(
+                    "srdf",
+                    "an SRDF goes with a URDF or an MJCF model, not a DH table",
+                ));
+            }
+            model.semantic = crate::model::srdf::parse_srdf(s, &model)?;
+        }
         let id = content_id(&model);
         let entry = Arc::new(ModelEntry {
             name: name.to_string(),
@@ -283,7 +306,20 @@ impl Registry {
             };
             let text = std::fs::read_to_string(&p)
                 .map_err(|e| Error::model(format!("{}: {e}", p.display())))?;
-            self.upload(&name, format, &text, false, true)
+            // `x.srdf` beside `x.urdf` (or `x.mjcf`) is its semantic description.
+            let srdf_path = match format {
+                ModelFormat::Urdf => Some(dir.join(file.replace(".urdf", ".srdf"))),
+                ModelFormat::Mjcf => Some(dir.join(format!("{name}.srdf"))),
+                ModelFormat::Dh => None,
+            }
+            .filter(|p| p.is_file());
+            let srdf = srdf_path
+                .map(|sp| {
+                    std::fs::read_to_string(&sp)
+                        .map_err(|e| Error::model(format!("{}: {e}", sp.display())))
+                })
+                .transpose()?;
+            self.upload(&name, format, &text, srdf.as_deref(), false, true)
                 .map_err(|e| Error::model(format!("{}: {e}", p.display())))?;
             names.push(name);
         }

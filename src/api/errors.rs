@@ -82,6 +82,8 @@ error_codes! {
         "the URDF document does not parse or is inconsistent";
     InvalidMjcf = "invalid_mjcf", BAD_REQUEST, InvalidArgument,
         "the MJCF document does not parse, is inconsistent or uses what is not supported (`<include>`, `ball` / `free` joints)";
+    InvalidSrdf = "invalid_srdf", BAD_REQUEST, InvalidArgument,
+        "the SRDF beside a model does not parse or names groups, joints or links the model does not have";
     InvalidDh = "invalid_dh", BAD_REQUEST, InvalidArgument,
         "the DH table does not parse or is inconsistent";
     InvalidModel = "invalid_model", BAD_REQUEST, InvalidArgument,
@@ -146,6 +148,7 @@ pub const fn code_of(e: &Error) -> ErrorCode {
     match e {
         Error::InvalidUrdf { .. } => ErrorCode::InvalidUrdf,
         Error::InvalidMjcf { .. } => ErrorCode::InvalidMjcf,
+        Error::InvalidSrdf { .. } => ErrorCode::InvalidSrdf,
         Error::InvalidDh { .. } => ErrorCode::InvalidDh,
         Error::InvalidModel { .. } => ErrorCode::InvalidModel,
         Error::UnsupportedJoint { .. } => ErrorCode::UnsupportedJoint,

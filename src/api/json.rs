@@ -131,6 +131,8 @@ pub enum QJson {
     Values(NumArray),
     /// `{"joint": value, …}` in document order.
     Named(Vec<(String, f64)>),
+    /// `"ready"`: a named state of the robot.
+    State(String),
 }
 
 impl Default for QJson {
@@ -145,12 +147,15 @@ impl<'de> Visitor<'de> for QVisitor {
     type Value = QJson;
     fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
         f.write_str(
-            "an array of numbers, an array of equal-length arrays of numbers, or an object of \
-             joint values by name",
+            "an array of numbers, an array of equal-length arrays of numbers, an object of \
+             joint values by name, or the name of a state",
         )
     }
     fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<QJson, A::Error> {
         ArrayVisitor.visit_seq(seq).map(QJson::Values)
+    }
+    fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<QJson, E> {
+        Ok(QJson::State(v.to_string()))
     }
     fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<QJson, A::Error> {
         let mut out = Vec::with_capacity(map.size_hint().unwrap_or(8));

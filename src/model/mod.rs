@@ -10,6 +10,7 @@
 
 pub mod dh;
 pub mod mjcf;
+pub mod srdf;
 mod tree;
 pub mod urdf;
 
@@ -169,6 +170,10 @@ pub struct RobotModel {
     /// The moving joints that rotate, in order (the FK takes their sines and cosines
     /// four at a time).
     pub rotating: Vec<usize>,
+    /// Names of the source's fixed joints (folded into placements).
+    pub fixed_joints: Vec<String>,
+    /// Groups, named states and passive joints of an SRDF given with the model.
+    pub semantic: srdf::Semantic,
     frame_index: HashMap<String, usize>,
 }
 
@@ -276,6 +281,21 @@ impl RobotModel {
         f.parent.map_or(Pose::IDENTITY, |p| t[p]).mul(&f.placement)
     }
 
+    /// Each joint at the middle of its limits, 0 where it has none (IK's default seed,
+    /// the `middle` state).
+    pub fn middle_q(&self) -> Vec<f64> {
+        self.actuated
+            .iter()
+            .map(|j| {
+                if j.lower.is_finite() && j.upper.is_finite() {
+                    0.5 * (j.lower + j.upper)
+                } else {
+                    0.0
+                }
+            })
+            .collect()
+    }
+
     /// Checks a configuration: length `dof` and finite values.
     pub(crate) fn check_q(&self, q: &[f64]) -> Result<()> {
         if q.len() != self.dof() {
@@ -315,6 +335,8 @@ impl RobotModel {
             frames,
             tips,
             total_mass,
+            fixed_joints: Vec::new(),
+            semantic: srdf::Semantic::default(),
             frame_index,
         })
     }

@@ -136,7 +136,14 @@ pub(crate) fn build_model(
         .filter(|(_, l)| edges.children[**l].is_empty())
         .map(|(f, _)| f)
         .collect();
-    RobotModel::new_internal(name.to_string(), moving, actuated, frames, tips, total_mass)
+    let mut model =
+        RobotModel::new_internal(name.to_string(), moving, actuated, frames, tips, total_mass)?;
+    model.fixed_joints = joints
+        .iter()
+        .filter(|j| j.kind == JointSpecKind::Fixed)
+        .map(|j| j.name.clone())
+        .collect();
+    Ok(model)
 }
 
 /// The links by name, each checked (a name, unique, a finite mass ≥ 0, a finite

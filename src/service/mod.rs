@@ -251,6 +251,14 @@ impl Service {
         }
         let entry = self.registry.get(robot)?;
         let mut req = req;
+        // A q with no values and a state (gRPC's form of `"q": "ready"`) is the state.
+        let no_values = req
+            .q
+            .as_ref()
+            .is_some_and(|q| q.data.is_empty() && !q.batched);
+        if req.joint_names.is_none() && req.fill_from.is_some() && no_values {
+            req.joint_names = Some(Vec::new());
+        }
         if let Some(names) = req.joint_names.take()
             && let Some(q) = req.q.take()
         {
@@ -388,10 +396,13 @@ impl Service {
         name: &str,
         format: crate::model::ModelFormat,
         text: &str,
+        srdf: Option<&str>,
         replace: bool,
     ) -> Result<(Arc<ModelEntry>, crate::registry::UploadOutcome)> {
         self.check_accepting()?;
-        let res = self.registry.upload(name, format, text, replace, false);
+        let res = self
+            .registry
+            .upload(name, format, text, srdf, replace, false);
         metrics::gauge!("kinserve_models_cached").set(self.registry.len() as f64);
         res
     }

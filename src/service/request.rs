@@ -353,8 +353,12 @@ pub struct ComputeRequest {
 /// joint at the middle of its limits, 0 where it has none; IK's default seed).
 pub const STATES: [&str; 2] = ["zero", "middle"];
 
-/// The configuration of a named state ([`STATES`]), or `None` for another name.
+/// The configuration of a named state: the model's SRDF `group_state`s first, then
+/// [`STATES`]; `None` for another name.
 pub fn named_state(model: &crate::model::RobotModel, name: &str) -> Option<Vec<f64>> {
+    if let Some(s) = model.semantic.states.iter().find(|s| s.name == name) {
+        return Some(s.q.clone());
+    }
     match name {
         "zero" => Some(vec![0.0; model.dof()]),
         "middle" => Some(default_seed(model)),
@@ -362,19 +366,21 @@ pub fn named_state(model: &crate::model::RobotModel, name: &str) -> Option<Vec<f
     }
 }
 
+/// The names of the model's states, its SRDF's first, for messages.
+pub fn state_names(model: &crate::model::RobotModel) -> String {
+    model
+        .semantic
+        .states
+        .iter()
+        .map(|s| s.name.as_str())
+        .chain(STATES)
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 /// The default seed: the middle of each joint's limits, 0 for an unlimited joint.
 pub fn default_seed(model: &crate::model::RobotModel) -> Vec<f64> {
-    model
-        .actuated
-        .iter()
-        .map(|j| {
-            if j.lower.is_finite() && j.upper.is_finite() {
-                0.5 * (j.lower + j.upper)
-            } else {
-                0.0
-            }
-        })
-        .collect()
+    model.middle_q()
 }
 
 /// `q` (columns named by `joint_names`) rewritten in the model's q order, the joints
@@ -431,11 +437,30 @@ pub fn joints_by_name(
     let fill = match (fill_from, missing.is_empty()) {
         (_, true) => vec![0.0; n],
         (Some(state), false) => named_state(model, state).ok_or_else(|| {
+            // With no column given, the state was q itself (`"q": "ready"`).
+            let (field, what) = if joint_names.is_empty() {
+                (
+                    "q",
+                    "is not a number array, an object of joint values by name, or a named \
+                     state of the robot",
+                )
+            } else {
+                ("fill_from", "is not a named state of the robot")
+            };
             Error::invalid(
-                "fill_from",
+                field,
                 format!(
-                    "`{state}` is not a named state of the robot (states: {})",
-                    STATES.join(", ")
+                    "`{state}` {what}{} (states: {})",
+                    crate::error::did_you_mean(&crate::error::nearest(
+                        state,
+                        model
+                            .semantic
+                            .states
+                            .iter()
+                            .map(|s| s.name.as_str())
+                            .chain(STATES)
+                    )),
+                    state_names(model)
                 ),
             )
         })?,
@@ -445,7 +470,7 @@ pub fn joints_by_name(
                 format!(
                     "no value for the joints {}: give them, or `fill_from` a named state ({})",
                     missing.join(", "),
-                    STATES.join(", ")
+                    state_names(model)
                 ),
             ));
         }

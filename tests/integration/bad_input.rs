@@ -666,6 +666,7 @@ fn upload_urdf(name: &str, doc: &str) -> (Http, Rpc) {
             name: name.into(),
             model: Some(pb::upload_request::Model::Urdf(doc.into())),
             replace: false,
+            ..Default::default()
         }),
     )
 }
@@ -679,6 +680,7 @@ fn upload_dh(name: &str, text: &str) -> (Http, Rpc) {
             name: name.into(),
             model: Some(pb::upload_request::Model::DhJson(text.into())),
             replace: false,
+            ..Default::default()
         }),
     )
 }
@@ -997,7 +999,10 @@ fn cases() -> Vec<Case> {
                 }),
             ),
         )
-        .want_http(400, "q: invalid type: string")
+        .want_http(
+            400,
+            "`q`: `0.3 0.5` is not a number array, an object of joint values by name, or a named state",
+        )
         .want_grpc(Code::InvalidArgument, "ForwardKinematicsRequest.q"),
         case(
             "string inside q / invalid UTF-8 robot name",
@@ -1799,6 +1804,7 @@ fn cases() -> Vec<Case> {
                     name: "nothing".into(),
                     model: None,
                     replace: false,
+                    ..Default::default()
                 }),
             ),
         )

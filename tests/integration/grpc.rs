@@ -840,6 +840,7 @@ async fn robots_upload_get_list_delete() {
         name: name.into(),
         model: Some(pb::upload_request::Model::Urdf(urdf.into())),
         replace,
+        ..Default::default()
     };
     let r = robots
         .upload(upload("my_arm", &urdf_2r, false))
@@ -894,6 +895,7 @@ async fn robots_upload_get_list_delete() {
                 "planar_2r.dh.json",
             ))),
             replace: false,
+            ..Default::default()
         })
         .await
         .expect("dh upload")
@@ -1012,6 +1014,7 @@ async fn malformed_uploads_are_invalid_argument() {
         name: name.into(),
         model: Some(pb::upload_request::Model::Urdf(urdf.into())),
         replace: false,
+        ..Default::default()
     };
     expect_err(
         robots
@@ -1038,6 +1041,7 @@ async fn malformed_uploads_are_invalid_argument() {
                 name: "nothing".into(),
                 model: None,
                 replace: false,
+                ..Default::default()
             })
             .await,
         Code::InvalidArgument,
@@ -1049,6 +1053,7 @@ async fn malformed_uploads_are_invalid_argument() {
                 name: "bad_dh".into(),
                 model: Some(pb::upload_request::Model::DhJson("{\"joints\": 3}".into())),
                 replace: false,
+                ..Default::default()
             })
             .await,
         Code::InvalidArgument,
@@ -1074,6 +1079,7 @@ async fn admin_token_guards_uploads_and_deletes() {
             "planar_2r.urdf",
         ))),
         replace: false,
+        ..Default::default()
     };
     let s = expect_err(
         robots.upload(upload()).await,

@@ -88,7 +88,7 @@ async fn joints_by_name_are_q_in_q_order() {
     assert_eq!(st, 400);
     assert_eq!(
         message(&v),
-        "invalid argument `q`: no value for the joints panda_finger_joint1: give them, or `fill_from` a named state (zero, middle)"
+        "invalid argument `q`: no value for the joints panda_finger_joint1: give them, or `fill_from` a named state (ready, open, closed, zero, middle)"
     );
     let filled = s
         .ok("panda", "fk", &json!({"q": arm, "fill_from": "middle"}))
@@ -194,8 +194,8 @@ async fn bad_joint_names_are_named() {
             "invalid argument `q`: 2 values per configuration, but `joint_names` names 1 joints",
         ),
         (
-            json!({"q": {"panda_joint1": 0.1}, "fill_from": "ready"}),
-            "invalid argument `fill_from`: `ready` is not a named state of the robot (states: zero, middle)",
+            json!({"q": {"panda_joint1": 0.1}, "fill_from": "home"}),
+            "invalid argument `fill_from`: `home` is not a named state of the robot (states: ready, open, closed, zero, middle)",
         ),
         (
             json!({"q": q8, "fill_from": "middle"}),

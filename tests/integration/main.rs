@@ -28,6 +28,7 @@ mod openapi;
 mod pinocchio;
 mod pose_formats;
 mod scale_out;
+mod srdf;
 mod statics;
 mod teaching;
 mod transports;

@@ -133,6 +133,7 @@ async fn mjcf_uploads_over_http_and_grpc() {
             name: "mj_2r_grpc".into(),
             model: Some(pb::upload_request::Model::Mjcf(PLANAR_2R.into())),
             replace: false,
+            ..Default::default()
         })
         .await
         .expect("grpc upload")
@@ -228,6 +229,7 @@ async fn bad_mjcf_is_refused_naming_the_element() {
                 name: "bad".into(),
                 model: Some(pb::upload_request::Model::Mjcf(text.clone())),
                 replace: false,
+                ..Default::default()
             })
             .await
             .expect_err("refused");

@@ -151,6 +151,31 @@ def test_fk_matches_the_2r_closed_form(client: Client) -> None:
     np.testing.assert_array_equal(T[:, 3], np.tile([0.0, 0.0, 0.0, 1.0], (len(q), 1)))
 
 
+def test_srdf_states_and_groups(client: Client) -> None:
+    panda = client.robot("panda")
+    assert [g.name for g in panda.groups] == ["arm", "hand", "arm_and_hand"]
+    assert panda.groups[0].tip == "panda_hand_tcp" and panda.passive_joints == ["panda_finger_joint2"]
+    ready = next(st for st in panda.states if st.name == "ready")
+    np.testing.assert_array_equal(client.fk("panda", "ready").poses, client.fk("panda", ready.q).poses)
+    bent = np.array(ready.q)
+    bent[3] = -2.0
+    np.testing.assert_array_equal(
+        client.fk("panda", {"panda_joint4": -2.0}, fill_from="ready").poses, client.fk("panda", bent).poses
+    )
+    with pytest.raises(kinserve.InvalidArgument, match="did you mean `ready`"):
+        client.fk("panda", "reddy")
+    urdf = (REPO / "robots" / "planar_2r.urdf").read_text()
+    srdf = (
+        '<robot name="planar_2r"><group name="arm"><joint name="joint1"/></group>'
+        '<group_state name="up" group="arm"><joint name="joint1" value="0.5"/></group_state></robot>'
+    )
+    up = client.upload("py_2r_srdf", urdf=urdf, srdf=srdf, replace=True)
+    assert [st.name for st in up.robot.states] == ["up"]
+    np.testing.assert_array_equal(client.fk("py_2r_srdf", "up").poses, client.fk("planar_2r", [0.5, 0.0]).poses)
+    with pytest.raises(kinserve.InvalidArgument, match="invalid SRDF"):
+        client.upload("py_2r_bad", urdf=urdf, srdf='<robot name="other"/>')
+
+
 def test_joints_by_name(client: Client) -> None:
     q = random_q(client, "panda", 3, seed=43)
     names = [j.name for j in client.robot("panda").joints]

@@ -45,13 +45,15 @@ impl Robots for RobotsApi {
             let service = self.service.clone();
             let name = r.name;
             let replace = r.replace;
+            let srdf = (!r.srdf.is_empty()).then_some(r.srdf);
             // Parsing is CPU work: keep it off the async workers.
-            let (entry, outcome) =
-                tokio::task::spawn_blocking(move || service.upload(&name, format, &text, replace))
-                    .await
-                    .map_err(|e| Error::Unavailable {
-                        message: format!("the model parser task failed: {e}"),
-                    })??;
+            let (entry, outcome) = tokio::task::spawn_blocking(move || {
+                service.upload(&name, format, &text, srdf.as_deref(), replace)
+            })
+            .await
+            .map_err(|e| Error::Unavailable {
+                message: format!("the model parser task failed: {e}"),
+            })??;
             let (outcome, created) = match outcome {
                 UploadOutcome::Created => (pb::UploadOutcome::Created, true),
                 UploadOutcome::Unchanged => (pb::UploadOutcome::Unchanged, false),

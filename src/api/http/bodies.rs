@@ -29,6 +29,9 @@ pub(super) struct UploadBody {
     /// The DH table: a JSON object (or a string holding it).
     #[schema(schema_with = super::openapi::dh_table_schema)]
     pub(super) dh: Option<serde_json::Value>,
+    /// The model's SRDF (XML text), with `urdf` or `mjcf`: planning groups, named states
+    /// (`group_state`, usable as `fill_from` or as q itself) and passive joints.
+    pub(super) srdf: Option<String>,
     /// Replace a model with different content already cached under `name` (answer
     /// `outcome: "replaced"`). Default `false`: different content under an existing name
     /// is a 409 `already_exists`. Bundled robots are never replaced.
@@ -113,9 +116,9 @@ macro_rules! operation_body {
             const OP: Op = $op;
             fn into_request(mut self) -> Result<ComputeRequest, Error> {
                 let limits = LimitsMode::parse(self.limits.as_deref())?;
-                let (names, fill_from) = (self.joint_names.take(), self.fill_from.take());
+                let (names, mut fill_from) = (self.joint_names.take(), self.fill_from.take());
                 let (q, part) = self.split();
-                let (q, joint_names) = q.into_matrix(names)?;
+                let (q, joint_names) = q.into_matrix(names, &mut fill_from)?;
                 Ok(ComputeRequest {
                     q: Some(q),
                     $slot: Some(part.try_into()?),
@@ -571,7 +574,7 @@ impl QJson {
     pub(super) fn values(&mut self) -> Option<&mut NumArray> {
         match self {
             QJson::Values(a) => Some(a),
-            QJson::Named(_) => None,
+            QJson::Named(_) | QJson::State(_) => None,
         }
     }
 
@@ -580,8 +583,23 @@ impl QJson {
     pub(super) fn into_matrix(
         self,
         joint_names: Option<Vec<String>>,
+        fill_from: &mut Option<String>,
     ) -> Result<(Matrix, Option<Vec<String>>), Error> {
         match (self, joint_names) {
+            // A state: no column given, every joint from it.
+            (QJson::State(_), Some(_)) => Err(Error::invalid(
+                "joint_names",
+                "q names a state: give joint_names with a number array q",
+            )),
+            (QJson::State(state), None) => {
+                if fill_from.replace(state).is_some() {
+                    return Err(Error::invalid(
+                        "fill_from",
+                        "q names a state already: give fill_from with a partial q",
+                    ));
+                }
+                Ok((Matrix::vector(Vec::new()), Some(Vec::new())))
+            }
             (QJson::Values(a), names) => Ok((a.0, names)),
             (QJson::Named(_), Some(_)) => Err(Error::invalid(
                 "joint_names",

@@ -203,11 +203,12 @@ pub(super) async fn compute(
             return Ok(proto_response(&out));
         }
         let AppJson(b) = AppJson::<ComputeBody>::from_request(req, &st).await?;
-        let (q, joint_names) = b.q.into_matrix(b.joint_names)?;
+        let mut fill_from = b.fill_from;
+        let (q, joint_names) = b.q.into_matrix(b.joint_names, &mut fill_from)?;
         let req = ComputeRequest {
             q: Some(q),
             joint_names,
-            fill_from: b.fill_from,
+            fill_from,
             fk: b.fk.map(TryInto::try_into).transpose()?,
             jacobian: b.jacobian.map(TryInto::try_into).transpose()?,
             inverse_velocity: b.inverse_velocity.map(TryInto::try_into).transpose()?,

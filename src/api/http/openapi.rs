@@ -95,6 +95,7 @@ pub const ERRORS: &[(Op, &[ErrorCode])] = {
                 InvalidArgument,
                 InvalidUrdf,
                 InvalidMjcf,
+                InvalidSrdf,
                 InvalidDh,
                 InvalidModel,
                 UnsupportedJoint,
@@ -823,6 +824,36 @@ pub struct RobotDescription {
     pub bundled: bool,
     /// Source format.
     pub format: ModelFormat,
+    /// The SRDF's planning groups (empty without an SRDF).
+    pub groups: Vec<PlanningGroup>,
+    /// The SRDF's named states (usable as `fill_from` or as q; `zero` and `middle`
+    /// always exist and are not listed).
+    pub states: Vec<NamedState>,
+    /// The SRDF's passive joints.
+    pub passive_joints: Vec<String>,
+}
+
+/// An SRDF planning group.
+#[derive(Serialize, ToSchema)]
+pub struct PlanningGroup {
+    /// Group name.
+    pub name: String,
+    /// Its actuated joints, in q order.
+    pub joints: Vec<String>,
+    /// The frame its chain or end effector ends at (`null`: none).
+    pub tip: Option<String>,
+}
+
+/// An SRDF `group_state`.
+#[derive(Serialize, ToSchema)]
+pub struct NamedState {
+    /// State name.
+    pub name: String,
+    /// The group it was given for.
+    pub group: String,
+    /// n values in q order (the group's joints as given, the middle of the limits
+    /// elsewhere).
+    pub q: Vec<f64>,
 }
 
 /// What an upload did.

@@ -24,6 +24,13 @@ pub(super) fn description(e: &ModelEntry) -> serde_json::Value {
         "format": match e.format {
             ModelFormat::Urdf => "urdf", ModelFormat::Dh => "dh", ModelFormat::Mjcf => "mjcf",
         },
+        "groups": m.semantic.groups.iter().map(|g| serde_json::json!({
+            "name": g.name, "joints": g.joints, "tip": g.tip,
+        })).collect::<Vec<_>>(),
+        "states": m.semantic.states.iter().map(|st| serde_json::json!({
+            "name": st.name, "group": st.group, "q": st.q,
+        })).collect::<Vec<_>>(),
+        "passive_joints": m.semantic.passive,
     })
 }
 
@@ -56,13 +63,13 @@ pub(super) async fn upload(
 ) -> Response {
     observed(Op::Upload, async move {
         check_admin(&st.opts, &headers)?;
-        let (name, replace, format, text) = if is_xml(&headers) {
+        let (name, replace, format, text, srdf) = if is_xml(&headers) {
             let q = UploadQuery::parse(query.0.as_deref())?;
             let bytes = read_body(req, ErrorCode::InvalidArgument).await?;
             let text = String::from_utf8(bytes.to_vec())
                 .map_err(|_| Error::invalid("body", "the document is not UTF-8 text"))?;
             let format = q.format_of(&text)?;
-            (q.name, q.replace, format, text)
+            (q.name, q.replace, format, text, None)
         } else {
             if query.0.as_deref().is_some_and(|q| !q.is_empty()) {
                 return Err(Error::invalid(
@@ -95,16 +102,17 @@ pub(super) async fn upload(
                     .into());
                 }
             };
-            (body.name, body.replace, format, text)
+            (body.name, body.replace, format, text, body.srdf)
         };
         // Parsing a large document is CPU work: keep it off the async workers.
         let service = st.service.clone();
-        let (entry, outcome) =
-            tokio::task::spawn_blocking(move || service.upload(&name, format, &text, replace))
-                .await
-                .map_err(|e| Error::Unavailable {
-                    message: format!("upload task failed: {e}"),
-                })??;
+        let (entry, outcome) = tokio::task::spawn_blocking(move || {
+            service.upload(&name, format, &text, srdf.as_deref(), replace)
+        })
+        .await
+        .map_err(|e| Error::Unavailable {
+            message: format!("upload task failed: {e}"),
+        })??;
         let status = match outcome {
             UploadOutcome::Created => StatusCode::CREATED,
             UploadOutcome::Unchanged | UploadOutcome::Replaced => StatusCode::OK,

@@ -661,6 +661,27 @@ pub(crate) fn description(e: &ModelEntry) -> pb::RobotDescription {
             ModelFormat::Dh => pb::ModelFormat::DhJson,
             ModelFormat::Mjcf => pb::ModelFormat::Mjcf,
         } as i32,
+        groups: m
+            .semantic
+            .groups
+            .iter()
+            .map(|g| pb::PlanningGroup {
+                name: g.name.clone(),
+                joints: g.joints.clone(),
+                tip: g.tip.clone().unwrap_or_default(),
+            })
+            .collect(),
+        states: m
+            .semantic
+            .states
+            .iter()
+            .map(|st| pb::NamedState {
+                name: st.name.clone(),
+                group: st.group.clone(),
+                q: st.q.clone(),
+            })
+            .collect(),
+        passive_joints: m.semantic.passive.clone(),
     }
 }
 

@@ -76,6 +76,9 @@ def as_named_q(q: Any) -> Tuple[npt.NDArray[np.float64], bool, Optional[List[str
         names = [str(k) for k in q]
         arr, _ = as_q([q[k] for k in q])
         return arr, False, names
+    if isinstance(q, str):
+        # a named state: no column given, every joint from it
+        return np.zeros(0), False, None
     arr, b = as_q(q)
     return arr, b, None
 
@@ -89,6 +92,16 @@ def q_options(
         raise client_error("joint_names: q is a dict of joint values by name already")
     names = named if named is not None else as_names(joint_names)
     return {"limits": limits, "joint_names": names, "fill_from": fill_from}
+
+
+def with_state(q: Any, common: Dict[str, Any]) -> Dict[str, Any]:
+    """A q that names a state (``"ready"``) as ``fill_from`` for every joint."""
+    if isinstance(q, str):
+        if common.get("fill_from") is not None:
+            raise client_error("fill_from: q names a state already")
+        # gRPC: no values and the state as fill_from; HTTP sends "q": "<state>" itself.
+        return {**common, "joint_names": None, "fill_from": q, "q_state": q}
+    return common
 
 
 def as_rows(name: str, value: Optional[ArrayLike], width: Optional[int] = None) -> Optional[npt.NDArray[np.float64]]:
@@ -357,7 +370,9 @@ class ClientBase(abc.ABC):
         """One robot, by name or id."""
 
     @abc.abstractmethod
-    def _upload(self, name: str, format: str, text: str, replace: bool) -> UploadResult: ...
+    def _upload(
+        self, name: str, format: str, text: str, replace: bool, srdf: Optional[str] = None
+    ) -> UploadResult: ...
 
     def upload(
         self,
@@ -367,14 +382,16 @@ class ClientBase(abc.ABC):
         dh: Optional[str] = None,
         replace: bool = False,
         mjcf: Optional[str] = None,
+        srdf: Optional[str] = None,
     ) -> UploadResult:
         """Caches a model under ``name``: a URDF document, an MJCF (MuJoCo XML) document
-        with its includes inlined, or a DH table (JSON text). Needs the admin token when
-        the server has one."""
+        with its includes inlined, or a DH table (JSON text), with an optional ``srdf``
+        (groups, named states, passive joints) for a URDF or MJCF. Needs the admin token
+        when the server has one."""
         given = [(f, t) for f, t in (("urdf", urdf), ("dh", dh), ("mjcf", mjcf)) if t is not None]
         if len(given) != 1:
             raise client_error("upload: give `urdf`, `mjcf` or `dh` (exactly one)")
-        return self._upload(name, given[0][0], given[0][1], replace)
+        return self._upload(name, given[0][0], given[0][1], replace, srdf)
 
     @abc.abstractmethod
     def delete(self, robot: str) -> Deleted:
@@ -408,7 +425,7 @@ class ClientBase(abc.ABC):
         (K, 4, 4) for a 1-D q; with ``pose_format="xyzquat"`` (B, K, 7) rows x, y, z, w,
         qx, qy, qz; with ``relative_to`` the poses ``T_B_frame`` in that frame B."""
         qa, b, named = as_named_q(q)
-        common = q_options(limits, joint_names, fill_from, named)
+        common = with_state(q, q_options(limits, joint_names, fill_from, named))
         spec = {"frames": as_names(frames), "pose_format": pose_format, "relative_to": relative_to}
         r: FkResult = self._call("fk", robot, qa, b, spec, common)
         return r
@@ -429,7 +446,7 @@ class ClientBase(abc.ABC):
         """Geometric Jacobian of ``frame`` (default: the single tip), rows ``[w; v]`` in
         ``reference`` ("base" or "frame") axes: (B, m, n), or (m, n) for a 1-D q."""
         qa, b, named = as_named_q(q)
-        common = q_options(limits, joint_names, fill_from, named)
+        common = with_state(q, q_options(limits, joint_names, fill_from, named))
         spec = {"frame": frame, "reference": reference, "rows": as_names(rows), "point": as_vector("point", point)}
         r: JacobianResult = self._call("jacobian", robot, qa, b, spec, common)
         return r
@@ -477,7 +494,7 @@ class ClientBase(abc.ABC):
         0 for joints without limits). ``nullspace_gain`` k ≥ 0 (default 1), only with an
         objective."""
         qa, b, named = as_named_q(q)
-        common = q_options(limits, joint_names, fill_from, named)
+        common = with_state(q, q_options(limits, joint_names, fill_from, named))
         spec = {
             "twist": as_rows("twist", twist),
             "frame": frame,
@@ -522,7 +539,7 @@ class ClientBase(abc.ABC):
         {J q̇ : |q̇| ≤ 1} has semi-axes σᵢuᵢ, the force ellipsoid {w : |Jᵀw| ≤ 1}
         (1/σᵢ)uᵢ. Both ``None`` when not asked."""
         qa, b, named = as_named_q(q)
-        common = q_options(limits, joint_names, fill_from, named)
+        common = with_state(q, q_options(limits, joint_names, fill_from, named))
         spec = {
             "frame": frame,
             "rows": as_names(rows),
@@ -558,7 +575,7 @@ class ClientBase(abc.ABC):
         within every limit (with a ``load``, a force [f] or wrench [n; f] the payload
         applies to the robot, in ``reference`` axes: its largest multiple)."""
         qa, b, named = as_named_q(q)
-        common = q_options(limits, joint_names, fill_from, named)
+        common = with_state(q, q_options(limits, joint_names, fill_from, named))
         spec = {
             "wrench": as_rows("wrench", wrench, 6),
             "frame": frame,
@@ -588,7 +605,7 @@ class ClientBase(abc.ABC):
         ("base" or "frame") axes: (B, K, 6), or (K, 6) for a 1-D q. ``qdot``: (n,) for
         every configuration or (B, n)."""
         qa, b, named = as_named_q(q)
-        common = q_options(limits, joint_names, fill_from, named)
+        common = with_state(q, q_options(limits, joint_names, fill_from, named))
         spec = {"qdot": as_rows("qdot", qdot), "frames": as_names(frames), "reference": reference}
         r: FrameVelocityResult = self._call("frame_velocity", robot, qa, b, spec, common)
         return r
@@ -612,7 +629,7 @@ class ClientBase(abc.ABC):
         or (m, n) for a 1-D q; and the drift J̇q̇ (B, m), so that ẍ = J q̈ + J̇q̇.
         ``qdot``: (n,) for every configuration or (B, n)."""
         qa, b, named = as_named_q(q)
-        common = q_options(limits, joint_names, fill_from, named)
+        common = with_state(q, q_options(limits, joint_names, fill_from, named))
         spec = {
             "qdot": as_rows("qdot", qdot),
             "frame": frame,
@@ -691,7 +708,7 @@ class ClientBase(abc.ABC):
         (a dict of the single method's options, ``{}`` for the defaults) equals the
         single method's answer."""
         qa, b, named = as_named_q(q)
-        common = q_options(limits, joint_names, fill_from, named)
+        common = with_state(q, q_options(limits, joint_names, fill_from, named))
         parts: Dict[str, Any] = {
             "fk": fk,
             "jacobian": jacobian,

@@ -115,6 +115,7 @@ class Internal(KinserveError):
 _BY_HTTP_CODE: Dict[str, Type[KinserveError]] = {
     "invalid_urdf": InvalidArgument,
     "invalid_mjcf": InvalidArgument,
+    "invalid_srdf": InvalidArgument,
     "invalid_dh": InvalidArgument,
     "invalid_model": InvalidArgument,
     "unsupported_joint": InvalidArgument,

@@ -23,6 +23,8 @@ from .types import (
     JacobianResult,
     Joint,
     LimitViolation,
+    NamedState,
+    PlanningGroup,
     Robot,
     SingularityResult,
     StaticTorqueResult,
@@ -135,6 +137,9 @@ def _robot(d: Any) -> Robot:
         mass=float(d.mass),
         bundled=bool(d.bundled),
         format=_FORMAT.get(d.format, "unspecified"),
+        groups=[PlanningGroup(g.name, list(g.joints), g.tip or None) for g in d.groups],
+        states=[NamedState(st.name, st.group, list(st.q)) for st in d.states],
+        passive_joints=list(d.passive_joints),
     )
 
 
@@ -474,8 +479,8 @@ class GrpcClient(ClientBase):
     def robot(self, robot: str) -> Robot:
         return _robot(self._invoke(self._robots.Get, pb.GetRequest(robot=robot)).robot)
 
-    def _upload(self, name: str, format: str, text: str, replace: bool) -> UploadResult:
-        req = pb.UploadRequest(name=name, replace=replace)
+    def _upload(self, name: str, format: str, text: str, replace: bool, srdf: Optional[str] = None) -> UploadResult:
+        req = pb.UploadRequest(name=name, replace=replace, srdf=srdf or "")
         if format == "urdf":
             req.urdf = text
         elif format == "mjcf":

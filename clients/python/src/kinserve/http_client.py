@@ -26,6 +26,8 @@ from .types import (
     JacobianResult,
     Joint,
     LimitViolation,
+    NamedState,
+    PlanningGroup,
     Robot,
     SingularityResult,
     StaticTorqueResult,
@@ -67,6 +69,9 @@ def _robot(d: Dict[str, Any]) -> Robot:
         mass=float(d["mass"]),
         bundled=bool(d["bundled"]),
         format=d["format"],
+        groups=[PlanningGroup(g["name"], list(g["joints"]), g.get("tip")) for g in d.get("groups", [])],
+        states=[NamedState(st["name"], st["group"], [float(v) for v in st["q"]]) for st in d.get("states", [])],
+        passive_joints=list(d.get("passive_joints", [])),
     )
 
 
@@ -94,6 +99,14 @@ def _json_spec(spec: Spec) -> Dict[str, Any]:
         if v is None:
             continue
         out[k] = v.tolist() if isinstance(v, np.ndarray) else v
+    return out
+
+
+def _q_common(common: Dict[str, Any]) -> Dict[str, Any]:
+    """The request-wide options as JSON members (a state q is sent as q itself)."""
+    out = {k: v for k, v in common.items() if k != "q_state"}
+    if common.get("q_state") is not None:
+        out["fill_from"] = None
     return out
 
 
@@ -315,8 +328,10 @@ class HttpClient(ClientBase):
     def robot(self, robot: str) -> Robot:
         return _robot(self._request("GET", self._p(robot)))
 
-    def _upload(self, name: str, format: str, text: str, replace: bool) -> UploadResult:
+    def _upload(self, name: str, format: str, text: str, replace: bool, srdf: Optional[str] = None) -> UploadResult:
         body: Dict[str, Any] = {"name": name, format: text}
+        if srdf is not None:
+            body["srdf"] = srdf
         if replace:
             body["replace"] = True
         d = self._request("POST", "/v1/robots", body, admin=True)
@@ -331,7 +346,9 @@ class HttpClient(ClientBase):
     def _call(
         self, op: str, robot: str, q: npt.NDArray[np.float64], batched: bool, spec: Spec, common: Dict[str, Any]
     ) -> Any:
-        body = {"q": q.tolist(), **_json_spec({**spec, **common})}
+        body = {"q": q.tolist(), **_json_spec({**spec, **_q_common(common)})}
+        if common.get("q_state") is not None:
+            body["q"] = common["q_state"]
         d = self._request("POST", f"{self._p(robot)}/{_PATH[op]}", body)
         out: Any = _PARSE[op](d)
         return dataclasses.replace(out, **_limit_report(d))
@@ -339,7 +356,7 @@ class HttpClient(ClientBase):
     def _compute(
         self, robot: str, q: npt.NDArray[np.float64], batched: bool, specs: Dict[str, Spec], common: Dict[str, Any]
     ) -> ComputeResult:
-        body: Dict[str, Any] = {"q": q.tolist(), **_json_spec(common)}
+        body: Dict[str, Any] = {"q": common.get("q_state") or q.tolist(), **_json_spec(_q_common(common))}
         for op, spec in specs.items():
             body[op] = _json_spec(spec)
         d = self._request("POST", f"{self._p(robot)}/compute", body)

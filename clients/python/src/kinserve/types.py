@@ -56,6 +56,8 @@ __all__ = [
     "Gravity",
     "Payload",
     "LimitViolation",
+    "NamedState",
+    "PlanningGroup",
     "PayloadCapacity",
     "PayloadPoint",
 ]
@@ -113,6 +115,28 @@ class Robot:
     bundled: bool
     #: "urdf", "dh" or "mjcf".
     format: str
+    #: From the SRDF given with the model: planning groups, named states (usable as q
+    #: or fill_from; "zero" and "middle" always exist) and passive joints.
+    groups: List["PlanningGroup"] = field(default_factory=list)
+    states: List["NamedState"] = field(default_factory=list)
+    passive_joints: List[str] = field(default_factory=list)
+
+
+@dataclass(frozen=True)
+class PlanningGroup:
+    name: str
+    #: Its actuated joints, in q order.
+    joints: List[str]
+    #: The frame its chain or end effector ends at.
+    tip: Optional[str]
+
+
+@dataclass(frozen=True)
+class NamedState:
+    name: str
+    group: str
+    #: n values in q order.
+    q: List[float]
 
 
 @dataclass(frozen=True)

@@ -117,7 +117,7 @@ class JointDescription(_message.Message):
     def __init__(self, name: _Optional[str] = ..., type: _Optional[_Union[JointType, str]] = ..., lower: _Optional[float] = ..., upper: _Optional[float] = ..., velocity_limit: _Optional[float] = ..., effort_limit: _Optional[float] = ...) -> None: ...
 
 class RobotDescription(_message.Message):
-    __slots__ = ("id", "name", "robot_name", "dof", "joints", "frames", "tips", "mass", "bundled", "format")
+    __slots__ = ("id", "name", "robot_name", "dof", "joints", "frames", "tips", "mass", "bundled", "format", "groups", "states", "passive_joints")
     ID_FIELD_NUMBER: _ClassVar[int]
     NAME_FIELD_NUMBER: _ClassVar[int]
     ROBOT_NAME_FIELD_NUMBER: _ClassVar[int]
@@ -128,6 +128,9 @@ class RobotDescription(_message.Message):
     MASS_FIELD_NUMBER: _ClassVar[int]
     BUNDLED_FIELD_NUMBER: _ClassVar[int]
     FORMAT_FIELD_NUMBER: _ClassVar[int]
+    GROUPS_FIELD_NUMBER: _ClassVar[int]
+    STATES_FIELD_NUMBER: _ClassVar[int]
+    PASSIVE_JOINTS_FIELD_NUMBER: _ClassVar[int]
     id: str
     name: str
     robot_name: str
@@ -138,21 +141,46 @@ class RobotDescription(_message.Message):
     mass: float
     bundled: bool
     format: ModelFormat
-    def __init__(self, id: _Optional[str] = ..., name: _Optional[str] = ..., robot_name: _Optional[str] = ..., dof: _Optional[int] = ..., joints: _Optional[_Iterable[_Union[JointDescription, _Mapping]]] = ..., frames: _Optional[_Iterable[str]] = ..., tips: _Optional[_Iterable[str]] = ..., mass: _Optional[float] = ..., bundled: _Optional[bool] = ..., format: _Optional[_Union[ModelFormat, str]] = ...) -> None: ...
+    groups: _containers.RepeatedCompositeFieldContainer[PlanningGroup]
+    states: _containers.RepeatedCompositeFieldContainer[NamedState]
+    passive_joints: _containers.RepeatedScalarFieldContainer[str]
+    def __init__(self, id: _Optional[str] = ..., name: _Optional[str] = ..., robot_name: _Optional[str] = ..., dof: _Optional[int] = ..., joints: _Optional[_Iterable[_Union[JointDescription, _Mapping]]] = ..., frames: _Optional[_Iterable[str]] = ..., tips: _Optional[_Iterable[str]] = ..., mass: _Optional[float] = ..., bundled: _Optional[bool] = ..., format: _Optional[_Union[ModelFormat, str]] = ..., groups: _Optional[_Iterable[_Union[PlanningGroup, _Mapping]]] = ..., states: _Optional[_Iterable[_Union[NamedState, _Mapping]]] = ..., passive_joints: _Optional[_Iterable[str]] = ...) -> None: ...
+
+class PlanningGroup(_message.Message):
+    __slots__ = ("name", "joints", "tip")
+    NAME_FIELD_NUMBER: _ClassVar[int]
+    JOINTS_FIELD_NUMBER: _ClassVar[int]
+    TIP_FIELD_NUMBER: _ClassVar[int]
+    name: str
+    joints: _containers.RepeatedScalarFieldContainer[str]
+    tip: str
+    def __init__(self, name: _Optional[str] = ..., joints: _Optional[_Iterable[str]] = ..., tip: _Optional[str] = ...) -> None: ...
+
+class NamedState(_message.Message):
+    __slots__ = ("name", "group", "q")
+    NAME_FIELD_NUMBER: _ClassVar[int]
+    GROUP_FIELD_NUMBER: _ClassVar[int]
+    Q_FIELD_NUMBER: _ClassVar[int]
+    name: str
+    group: str
+    q: _containers.RepeatedScalarFieldContainer[float]
+    def __init__(self, name: _Optional[str] = ..., group: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ...) -> None: ...
 
 class UploadRequest(_message.Message):
-    __slots__ = ("name", "urdf", "dh_json", "mjcf", "replace")
+    __slots__ = ("name", "urdf", "dh_json", "mjcf", "replace", "srdf")
     NAME_FIELD_NUMBER: _ClassVar[int]
     URDF_FIELD_NUMBER: _ClassVar[int]
     DH_JSON_FIELD_NUMBER: _ClassVar[int]
     MJCF_FIELD_NUMBER: _ClassVar[int]
     REPLACE_FIELD_NUMBER: _ClassVar[int]
+    SRDF_FIELD_NUMBER: _ClassVar[int]
     name: str
     urdf: str
     dh_json: str
     mjcf: str
     replace: bool
-    def __init__(self, name: _Optional[str] = ..., urdf: _Optional[str] = ..., dh_json: _Optional[str] = ..., mjcf: _Optional[str] = ..., replace: _Optional[bool] = ...) -> None: ...
+    srdf: str
+    def __init__(self, name: _Optional[str] = ..., urdf: _Optional[str] = ..., dh_json: _Optional[str] = ..., mjcf: _Optional[str] = ..., replace: _Optional[bool] = ..., srdf: _Optional[str] = ...) -> None: ...
 
 class UploadResponse(_message.Message):
     __slots__ = ("robot", "outcome", "created")
