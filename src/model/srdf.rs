@@ -10,7 +10,9 @@
 //! `end_effector`'s `parent_link` for the group, else none. A `group_state` gives values
 //! for (some of) its group's joints; the state's configuration is the model's `middle`
 //! state with those values. Collisions, virtual joints and end-effector groups beyond
-//! the tip are ignored.
+//! the tip are ignored. Virtual joints (`<virtual_joint>`: how a mobile base attaches
+//! to the world) may be named in groups and states; they are not joints of the model
+//! and are skipped.
 
 use roxmltree::{Document, Node, ParsingOptions};
 
@@ -90,6 +92,16 @@ pub fn parse_srdf(text: &str, model: &RobotModel) -> Result<Semantic> {
             .children()
             .filter(move |n| n.is_element() && n.tag_name().name() == tag)
     };
+    // Virtual joints (the floating or planar joint that attaches a mobile robot to the
+    // world) are not joints of the model: groups and states may name them; skipped.
+    let mut virtual_joints = Vec::new();
+    for v in elements("virtual_joint") {
+        virtual_joints.push(attr(v, "name", "a <virtual_joint>")?.to_string());
+    }
+    let known = Known {
+        model,
+        virtual_joints: &virtual_joints,
+    };
     let groups_xml: Vec<Node> = elements("group").collect();
     let mut group_names = Vec::new();
     for g in &groups_xml {
@@ -110,7 +122,7 @@ pub fn parse_srdf(text: &str, model: &RobotModel) -> Result<Semantic> {
         let mut seen = vec![false; model.dof()];
         let mut tip = None;
         collect(
-            model,
+            &known,
             &groups_xml,
             &group_names,
             i,
@@ -169,9 +181,8 @@ pub fn parse_srdf(text: &str, model: &RobotModel) -> Result<Semantic> {
                 })?;
             match names.iter().position(|x| x == jn) {
                 Some(i) => q[i] = v,
-                // A fixed or mimic joint of the URDF: not a variable of q.
-                None if model.joints.iter().any(|m| m.name == jn) => {}
-                None if has_urdf_joint(model, jn) => {}
+                // A fixed, mimic or virtual joint: not a variable of q.
+                None if known.joint(jn) => {}
                 None => {
                     return Err(err(format!(
                         "joint `{jn}` of {what} is not a joint of the robot{}",
@@ -200,16 +211,25 @@ pub fn parse_srdf(text: &str, model: &RobotModel) -> Result<Semantic> {
     })
 }
 
-/// True when `name` is a joint of the source model that kinserve folded away (a fixed
-/// joint: its child frame is a frame of the model).
-fn has_urdf_joint(model: &RobotModel, name: &str) -> bool {
-    model.fixed_joints.iter().any(|j| j == name)
+/// The joints an SRDF may name: the model's (moving or fixed) and its own virtual
+/// joints.
+struct Known<'a> {
+    model: &'a RobotModel,
+    virtual_joints: &'a [String],
+}
+
+impl Known<'_> {
+    fn joint(&self, name: &str) -> bool {
+        self.model.joints.iter().any(|m| m.name == name)
+            || self.model.fixed_joints.iter().any(|j| j == name)
+            || self.virtual_joints.iter().any(|j| j == name)
+    }
 }
 
 /// Marks the actuated joints of group `i` (and its nested groups) in `seen`; `tip` is
 /// its chain's tip link.
 fn collect(
-    model: &RobotModel,
+    known: &Known<'_>,
     groups: &[Node],
     names: &[&str],
     i: usize,
@@ -228,6 +248,7 @@ fn collect(
         )));
     }
     path.push(i);
+    let model = known.model;
     let what = format!("group `{}`", names[i]);
     let actuated = model.joint_names();
     let mark = |seen: &mut [bool], joint: &str| {
@@ -239,7 +260,7 @@ fn collect(
         match c.tag_name().name() {
             "joint" => {
                 let j = attr(c, "name", &format!("a <joint> of {what}"))?;
-                if !model.joints.iter().any(|m| m.name == j) && !has_urdf_joint(model, j) {
+                if !known.joint(j) {
                     return Err(err(format!(
                         "{what} names joint `{j}`, which the robot does not have{}",
                         crate::error::did_you_mean(&crate::error::nearest(
@@ -300,7 +321,7 @@ fn collect(
                     err(format!("{what} includes group `{g}`, which is not defined"))
                 })?;
                 let mut inner_tip = None;
-                collect(model, groups, names, k, seen, &mut inner_tip, path)?;
+                collect(known, groups, names, k, seen, &mut inner_tip, path)?;
             }
             _ => {}
         }

@@ -132,7 +132,8 @@ async fn uploads_with_an_srdf_and_bad_ones() {
         std::fs::read_to_string(crate::common::robots_dir().join("planar_2r.urdf")).expect("urdf");
     let srdf = |body: &str| format!(r#"<robot name="planar_2r">{body}</robot>"#);
     let good = srdf(
-        r#"<group name="arm"><chain base_link="base_link" tip_link="tip"/></group>
+        r#"<virtual_joint name="world_joint" type="fixed" parent_frame="world" child_link="base_link"/>
+           <group name="arm"><joint name="world_joint"/><chain base_link="base_link" tip_link="tip"/></group>
            <group_state name="elbow_up" group="arm"><joint name="joint1" value="0.3"/><joint name="joint2" value="-1.1"/></group_state>"#,
     );
     let (st, v) = s

@@ -87,6 +87,8 @@ check "kinserve vs Pinocchio on example-robot-data, robots as tools/reference/ex
 
 check "release server for the IK check (cargo build --release --bin kinserve)" \
   cargo build --release --locked --bin kinserve
+check "kinserve's SRDF named states vs Pinocchio's loadReferenceConfigurations on the example-robot-data SRDFs (srdf_conformance.py)" \
+  "$VENV/bin/python" tools/reference/srdf_conformance.py --server "${KINSERVE_BIN:-${CARGO_TARGET_DIR:-target}/release/kinserve}"
 check "kinserve's position IK on the example-robot-data arms, every answer re-checked by Pinocchio (ik_conformance.py)" \
   "$VENV/bin/python" tools/reference/ik_conformance.py --fixtures "$OUT" --server "${CARGO_TARGET_DIR:-target}/release/kinserve"
 
