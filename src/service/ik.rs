@@ -77,6 +77,8 @@ pub struct IkResponse {
     pub dof: usize,
     /// The frames solved for.
     pub frames: Vec<String>,
+    /// The n joints of each q, in order (q order).
+    pub joint_names: Vec<String>,
     /// Rows that had to match.
     pub rows: Vec<String>,
     /// Tolerances used (m, rad).
@@ -320,6 +322,7 @@ impl IkPlan {
             robot_id: self.entry.id.clone(),
             batched: self.batched,
             dof: n,
+            joint_names: model.joint_names(),
             frames: self
                 .task
                 .frames

@@ -1251,6 +1251,7 @@ impl Plan {
         let inverse_velocity = self.vel.as_ref().map(|vp| {
             let mut v = VelocityOut {
                 frames: names(&vp.frames),
+                joint_names: model.joint_names(),
                 rows: if vp.frames.len() == 1 {
                     vp.rows.names()
                 } else {

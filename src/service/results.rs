@@ -35,6 +35,8 @@ pub struct JacobianOut {
 pub struct VelocityOut {
     /// Frames of the task, in stacking order.
     pub frames: Vec<String>,
+    /// The n joints of q̇, in order (q order).
+    pub joint_names: Vec<String>,
     /// Rows of the stacked task (`<frame>.<row>` when several frames).
     pub rows: Vec<String>,
     /// B·n values.

@@ -176,6 +176,65 @@ async fn joints_by_name_are_q_in_q_order() {
     s.stop().await;
 }
 
+/// The answers that return q or q̇ name their columns, on both transports.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn answers_name_their_columns() {
+    let mut s = Servers::start().await;
+    let q = [0.3, -0.5, 0.2, -2.0, 0.4, 1.8, 0.8, 0.02];
+    let v = s
+        .ok(
+            "panda",
+            "inverse-velocity",
+            &json!({"q": q, "frame": "panda_hand_tcp", "twist": [0, 0, 0, 0.1, 0, 0]}),
+        )
+        .await;
+    assert_eq!(v["joint_names"], json!(PANDA));
+    let fk = s
+        .ok(
+            "panda",
+            "fk",
+            &json!({"q": q, "frames": ["panda_hand_tcp"]}),
+        )
+        .await;
+    let ik = s
+        .ok(
+            "panda",
+            "ik",
+            &json!({"targets": fk["poses"][0], "frame": "panda_hand_tcp"}),
+        )
+        .await;
+    assert_eq!(ik["joint_names"], json!(PANDA));
+    let g = s
+        .grpc
+        .inverse_velocity(pb::InverseVelocityRequest {
+            robot: "panda".into(),
+            q: q.to_vec(),
+            frame: "panda_hand_tcp".into(),
+            twist: vec![0.0, 0.0, 0.0, 0.1, 0.0, 0.0],
+            ..Default::default()
+        })
+        .await
+        .expect("grpc")
+        .into_inner()
+        .inverse_velocity
+        .expect("velocity");
+    assert_eq!(g.joint_names, PANDA);
+    let targets = nums(&fk["poses"][0]);
+    let gi = s
+        .grpc
+        .inverse_kinematics(pb::InverseKinematicsRequest {
+            robot: "panda".into(),
+            targets,
+            frame: "panda_hand_tcp".into(),
+            ..Default::default()
+        })
+        .await
+        .expect("grpc ik")
+        .into_inner();
+    assert_eq!(gi.joint_names, PANDA);
+    s.stop().await;
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn bad_joint_names_are_named() {
     let mut s = Servers::start().await;

@@ -196,6 +196,8 @@ def test_joints_by_name(client: Client) -> None:
     np.testing.assert_array_equal(c.fk.poses, client.fk("panda", mid).poses)
     with pytest.raises(kinserve.InvalidArgument, match="did you mean `panda_joint1`"):
         client.fk("panda", {"panda_joint9": 0.1}, fill_from="middle")
+    v = client.inverse_velocity("panda", q, frame="panda_hand_tcp", twist=[0, 0, 0, 0.1, 0, 0])
+    assert v.joint_names == names
 
 
 def test_xyzquat_poses_are_the_matrices(client: Client) -> None:

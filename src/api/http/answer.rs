@@ -158,6 +158,7 @@ impl AnswerWriter<'_> {
         self.robot(robot)?;
         self.field("frames", &v.frames)?;
         self.field("rows", &v.rows)?;
+        self.field("joint_names", &v.joint_names)?;
         self.nested("qdot", &v.qdot, &[self.r.dof])?;
         self.per_config("rank", &v.rank)?;
         self.per_config("sigma_min", &v.sigma_min)?;

@@ -200,6 +200,7 @@ pub(super) fn ik_json(r: &IkResponse) -> Value {
         "robot_id": r.robot_id,
         "frames": r.frames,
         "rows": r.rows,
+        "joint_names": r.joint_names,
         "tolerance": {"position": r.position_tolerance, "orientation": r.orientation_tolerance},
         "q": per_target(r, |o| o.solutions[0].q.clone()),
         "converged": per_target(r, |o| o.converged),

@@ -950,6 +950,8 @@ pub struct VelocityResult {
     pub frames: Vec<String>,
     /// The m task rows: row names (`vx`, …), `<frame>.<row>` when several frames.
     pub rows: Vec<String>,
+    /// The n joints of q̇, in order (q order).
+    pub joint_names: Vec<String>,
     /// q̇ (rad/s, m/s): n values (B×n for a batch).
     pub qdot: PerConfigVector,
     /// Rank of the task Jacobian.
@@ -1227,6 +1229,8 @@ pub struct IkResult {
     pub frames: Vec<String>,
     /// The rows that had to match.
     pub rows: Vec<RowName>,
+    /// The n joints of each q, in order (q order).
+    pub joint_names: Vec<String>,
     /// The tolerances used.
     pub tolerance: IkToleranceJson,
     /// The solution (the best ranked), or the best attempt when none converged; n values

@@ -246,6 +246,7 @@ fn ik_solution(s: &crate::algo::ik::IkSolution) -> pb::IkSolution {
 pub(crate) fn ik_response(r: IkResponse) -> pb::InverseKinematicsResponse {
     let k = r.solutions_per_target;
     pb::InverseKinematicsResponse {
+        joint_names: r.joint_names.clone(),
         batch_size: u32_of(r.targets.len()),
         batched: r.batched,
         dof: u32_of(r.dof),
@@ -744,6 +745,7 @@ pub(crate) fn compute_response(r: ComputeResponse) -> pb::ComputeResponse {
         }),
         inverse_velocity: r.inverse_velocity.map(|v| pb::InverseVelocityResult {
             frames: v.frames,
+            joint_names: v.joint_names,
             rows: v.rows,
             qdot: v.qdot,
             rank: v.rank,

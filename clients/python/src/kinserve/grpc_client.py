@@ -366,6 +366,7 @@ def _parse(op: str, r: Any, b: int, n: int, batched: bool, spec: Spec) -> Any:
             limiting_joint=_scalars_of([j or None for j in r.limiting_joint], batched)
             if len(r.limiting_joint)
             else None,
+            joint_names=list(r.joint_names),
         )
     if op == "singularity":
         k, m = int(r.k), len(r.rows)
@@ -567,6 +568,7 @@ class GrpcClient(ClientBase):
             iterations=_scalars([t.iterations for t in ts], batched, dtype=np.int64),
             attempts=_scalars([t.attempts for t in ts], batched, dtype=np.int64),
             solutions=solutions,
+            joint_names=list(r.joint_names),
         )
 
     def close(self) -> None:

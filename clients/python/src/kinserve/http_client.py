@@ -158,6 +158,7 @@ def _velocity(d: Dict[str, Any]) -> InverseVelocityResult:
         applied_damping=_per_config(d["applied_damping"]) if "applied_damping" in d else None,
         scale=_per_config(d["scale"]) if "scale" in d else None,
         limiting_joint=_joints(d["limiting_joint"]) if "limiting_joint" in d else None,
+        joint_names=list(d.get("joint_names", [])),
     )
 
 
@@ -391,6 +392,7 @@ class HttpClient(ClientBase):
             iterations=_per_config(d["iterations"], dtype=np.int64),
             attempts=_per_config(d["attempts"], dtype=np.int64),
             solutions=solutions,
+            joint_names=list(d.get("joint_names", [])),
         )
 
     def close(self) -> None:

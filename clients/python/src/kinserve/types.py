@@ -225,6 +225,8 @@ class InverseVelocityResult:
     #: first 100, and how many in all.
     out_of_limits: List[LimitViolation] = field(default_factory=list)
     out_of_limits_total: int = 0
+    #: The n joints of the answer's columns (q order).
+    joint_names: List[str] = field(default_factory=list)
 
 
 @dataclass(frozen=True)
@@ -348,6 +350,8 @@ class IkResult:
     #: With ``solutions`` > 1: the ranked distinct solutions, a list per target (one
     #: list for a single target); else ``None``.
     solutions: Optional[Union[List[List[IkSolution]], List[IkSolution]]]
+    #: The n joints of the answer's columns (q order).
+    joint_names: List[str] = field(default_factory=list)
 
 
 @dataclass(frozen=True)

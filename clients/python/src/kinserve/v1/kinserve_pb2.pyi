@@ -429,7 +429,7 @@ class JacobianResult(_message.Message):
     def __init__(self, frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., rows: _Optional[_Iterable[str]] = ..., columns: _Optional[_Iterable[str]] = ..., jacobians: _Optional[_Iterable[float]] = ...) -> None: ...
 
 class InverseVelocityResult(_message.Message):
-    __slots__ = ("frames", "rows", "qdot", "rank", "sigma_min", "damping", "residual", "applied_damping", "scale", "limiting_joint")
+    __slots__ = ("frames", "rows", "qdot", "rank", "sigma_min", "damping", "residual", "applied_damping", "scale", "limiting_joint", "joint_names")
     FRAMES_FIELD_NUMBER: _ClassVar[int]
     ROWS_FIELD_NUMBER: _ClassVar[int]
     QDOT_FIELD_NUMBER: _ClassVar[int]
@@ -440,6 +440,7 @@ class InverseVelocityResult(_message.Message):
     APPLIED_DAMPING_FIELD_NUMBER: _ClassVar[int]
     SCALE_FIELD_NUMBER: _ClassVar[int]
     LIMITING_JOINT_FIELD_NUMBER: _ClassVar[int]
+    JOINT_NAMES_FIELD_NUMBER: _ClassVar[int]
     frames: _containers.RepeatedScalarFieldContainer[str]
     rows: _containers.RepeatedScalarFieldContainer[str]
     qdot: _containers.RepeatedScalarFieldContainer[float]
@@ -450,7 +451,8 @@ class InverseVelocityResult(_message.Message):
     applied_damping: _containers.RepeatedScalarFieldContainer[float]
     scale: _containers.RepeatedScalarFieldContainer[float]
     limiting_joint: _containers.RepeatedScalarFieldContainer[str]
-    def __init__(self, frames: _Optional[_Iterable[str]] = ..., rows: _Optional[_Iterable[str]] = ..., qdot: _Optional[_Iterable[float]] = ..., rank: _Optional[_Iterable[int]] = ..., sigma_min: _Optional[_Iterable[float]] = ..., damping: _Optional[float] = ..., residual: _Optional[_Iterable[float]] = ..., applied_damping: _Optional[_Iterable[float]] = ..., scale: _Optional[_Iterable[float]] = ..., limiting_joint: _Optional[_Iterable[str]] = ...) -> None: ...
+    joint_names: _containers.RepeatedScalarFieldContainer[str]
+    def __init__(self, frames: _Optional[_Iterable[str]] = ..., rows: _Optional[_Iterable[str]] = ..., qdot: _Optional[_Iterable[float]] = ..., rank: _Optional[_Iterable[int]] = ..., sigma_min: _Optional[_Iterable[float]] = ..., damping: _Optional[float] = ..., residual: _Optional[_Iterable[float]] = ..., applied_damping: _Optional[_Iterable[float]] = ..., scale: _Optional[_Iterable[float]] = ..., limiting_joint: _Optional[_Iterable[str]] = ..., joint_names: _Optional[_Iterable[str]] = ...) -> None: ...
 
 class SingularityResult(_message.Message):
     __slots__ = ("frame", "rows", "k", "singular_values", "manipulability", "condition_number", "determinant", "singular", "lost_direction", "null_motion", "threshold", "manipulability_gradient", "ellipsoid_axes")
@@ -1125,7 +1127,7 @@ class IkTargetResult(_message.Message):
     def __init__(self, q: _Optional[_Iterable[float]] = ..., converged: _Optional[bool] = ..., position_error: _Optional[float] = ..., orientation_error: _Optional[float] = ..., iterations: _Optional[int] = ..., attempts: _Optional[int] = ..., solutions: _Optional[_Iterable[_Union[IkSolution, _Mapping]]] = ...) -> None: ...
 
 class InverseKinematicsResponse(_message.Message):
-    __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "frames", "rows", "position_tolerance", "orientation_tolerance", "targets")
+    __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "frames", "rows", "position_tolerance", "orientation_tolerance", "targets", "joint_names")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     ROBOT_ID_FIELD_NUMBER: _ClassVar[int]
     BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
@@ -1136,6 +1138,7 @@ class InverseKinematicsResponse(_message.Message):
     POSITION_TOLERANCE_FIELD_NUMBER: _ClassVar[int]
     ORIENTATION_TOLERANCE_FIELD_NUMBER: _ClassVar[int]
     TARGETS_FIELD_NUMBER: _ClassVar[int]
+    JOINT_NAMES_FIELD_NUMBER: _ClassVar[int]
     robot: str
     robot_id: str
     batch_size: int
@@ -1146,4 +1149,5 @@ class InverseKinematicsResponse(_message.Message):
     position_tolerance: float
     orientation_tolerance: float
     targets: _containers.RepeatedCompositeFieldContainer[IkTargetResult]
-    def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., frames: _Optional[_Iterable[str]] = ..., rows: _Optional[_Iterable[str]] = ..., position_tolerance: _Optional[float] = ..., orientation_tolerance: _Optional[float] = ..., targets: _Optional[_Iterable[_Union[IkTargetResult, _Mapping]]] = ...) -> None: ...
+    joint_names: _containers.RepeatedScalarFieldContainer[str]
+    def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., frames: _Optional[_Iterable[str]] = ..., rows: _Optional[_Iterable[str]] = ..., position_tolerance: _Optional[float] = ..., orientation_tolerance: _Optional[float] = ..., targets: _Optional[_Iterable[_Union[IkTargetResult, _Mapping]]] = ..., joint_names: _Optional[_Iterable[str]] = ...) -> None: ...
