@@ -52,36 +52,13 @@ fn err(message: impl Into<String>) -> Error {
 
 /// `N` finite numbers from `text`; `what` names the element and attribute.
 fn numbers<const N: usize>(what: &str, text: &str) -> Result<[f64; N]> {
-    let mut out = [0.0; N];
-    let mut it = text.split_ascii_whitespace();
-    for (i, slot) in out.iter_mut().enumerate() {
-        let tok = it
-            .next()
-            .ok_or_else(|| err(format!("{what}: expected {N} numbers, got {i} in `{text}`")))?;
-        let v: f64 = tok
-            .parse()
-            .map_err(|_| err(format!("{what}: `{tok}` is not a number")))?;
-        if !v.is_finite() {
-            return Err(err(format!("{what}: `{tok}` is not a finite number")));
-        }
-        *slot = v;
-    }
-    if it.next().is_some() {
-        return Err(err(format!("{what}: expected {N} numbers in `{text}`")));
-    }
-    Ok(out)
+    super::numbers::numbers(what, text).map_err(err)
 }
 
 /// [`numbers`] that must also stay within [`crate::error::MAX_MAGNITUDE`] (geometry,
 /// masses, angles; joint and force ranges need only be finite, as in URDF).
 fn bounded<const N: usize>(what: &str, text: &str) -> Result<[f64; N]> {
-    let v = numbers::<N>(what, text)?;
-    match v.iter().find(|x| !crate::error::acceptable(**x)) {
-        None => Ok(v),
-        Some(x) => Err(err(format!(
-            "{what}: {x:e} exceeds the accepted magnitude 1e9"
-        ))),
-    }
+    super::numbers::bounded(what, numbers::<N>(what, text)?).map_err(err)
 }
 
 fn vec3(v: [f64; 3]) -> Vector3<f64> {

@@ -10,6 +10,7 @@
 
 pub mod dh;
 pub mod mjcf;
+mod numbers;
 pub mod srdf;
 mod tree;
 pub mod urdf;

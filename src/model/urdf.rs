@@ -24,36 +24,13 @@ fn err(message: impl Into<String>) -> Error {
 }
 
 fn parse_numbers<const N: usize>(what: &str, text: &str) -> Result<[f64; N]> {
-    let mut out = [0.0; N];
-    let mut it = text.split_ascii_whitespace();
-    for (i, slot) in out.iter_mut().enumerate() {
-        let tok = it
-            .next()
-            .ok_or_else(|| err(format!("{what}: expected {N} numbers, got {i} in `{text}`")))?;
-        let v: f64 = tok
-            .parse()
-            .map_err(|_| err(format!("{what}: `{tok}` is not a number")))?;
-        if !v.is_finite() {
-            return Err(err(format!("{what}: `{tok}` is not a finite number")));
-        }
-
-        *slot = v;
-    }
-    if it.next().is_some() {
-        return Err(err(format!("{what}: expected {N} numbers in `{text}`")));
-    }
-    Ok(out)
+    super::numbers::numbers(what, text).map_err(err)
 }
 
 /// Geometry and mass numbers must also stay within [`crate::error::MAX_MAGNITUDE`]
-/// (limits and inertias need not: they never enter a product).
+/// ([`super::numbers::bounded`]).
 fn bounded<const N: usize>(what: &str, v: [f64; N]) -> Result<[f64; N]> {
-    match v.iter().find(|x| !crate::error::acceptable(**x)) {
-        None => Ok(v),
-        Some(x) => Err(err(format!(
-            "{what}: {x:e} exceeds the accepted magnitude 1e9"
-        ))),
-    }
+    super::numbers::bounded(what, v).map_err(err)
 }
 
 fn attr_number(node: Node, attr: &str, what: &str, default: Option<f64>) -> Result<f64> {

@@ -113,6 +113,32 @@ impl Servers {
         .expect("connect")
     }
 
+    /// A Stream of one message (sequence 1) with `settings` and B = `batch`
+    /// configurations `q`: its one answer's compute result.
+    pub async fn stream_one(
+        &mut self,
+        settings: kinserve::api::grpc::pb::StreamSettings,
+        q: Vec<f64>,
+        batch: u32,
+    ) -> kinserve::api::grpc::pb::ComputeResponse {
+        let msgs = vec![kinserve::api::grpc::pb::StreamRequest {
+            settings: Some(settings),
+            q,
+            batch_size: batch,
+            sequence: 1,
+            ..Default::default()
+        }];
+        let mut answers = self
+            .grpc
+            .stream(tokio_stream::iter(msgs))
+            .await
+            .expect("stream")
+            .into_inner();
+        let a = answers.message().await.expect("answer").expect("one");
+        assert_eq!(a.sequence, 1);
+        a.result.expect("result")
+    }
+
     /// Shuts both servers down.
     pub async fn stop(self) {
         self.running.shutdown().await.expect("shutdown");

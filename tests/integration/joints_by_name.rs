@@ -142,35 +142,24 @@ async fn joints_by_name_are_q_in_q_order() {
         .jacobian
         .expect("jacobian");
     same_bits("gRPC", &g.jacobians, &nums(&want["jacobians"]));
-    let msgs = vec![pb::StreamRequest {
-        settings: Some(pb::StreamSettings {
-            robot: "panda".into(),
-            jacobian: Some(pb::JacobianOptions {
-                frame: "panda_hand_tcp".into(),
+    let a = s
+        .stream_one(
+            pb::StreamSettings {
+                robot: "panda".into(),
+                jacobian: Some(pb::JacobianOptions {
+                    frame: "panda_hand_tcp".into(),
+                    ..Default::default()
+                }),
+                joint_names: names.clone(),
                 ..Default::default()
-            }),
-            joint_names: names.clone(),
-            ..Default::default()
-        }),
-        q: flat,
-        batch_size: 2,
-        sequence: 1,
-        ..Default::default()
-    }];
-    let mut answers = s
-        .grpc
-        .stream(tokio_stream::iter(msgs))
-        .await
-        .expect("stream")
-        .into_inner();
-    let a = answers.message().await.expect("answer").expect("one");
+            },
+            flat,
+            2,
+        )
+        .await;
     same_bits(
         "stream",
-        &a.result
-            .expect("result")
-            .jacobian
-            .expect("jacobian")
-            .jacobians,
+        &a.jacobian.expect("jacobian").jacobians,
         &nums(&want["jacobians"]),
     );
     s.stop().await;

@@ -95,29 +95,18 @@ async fn xyzquat_poses_are_the_matrices_on_every_path() {
         )
         .await;
     same_bits("HTTP compute xyzquat", &nums(&hc["fk"]["poses"]), &xq);
-    let msgs = vec![pb::StreamRequest {
-        settings: Some(pb::StreamSettings {
-            robot: "panda".into(),
-            fk: Some(opts),
-            ..Default::default()
-        }),
-        q: flat.clone(),
-        batch_size: 2,
-        sequence: 1,
-        ..Default::default()
-    }];
-    let mut answers = s
-        .grpc
-        .stream(tokio_stream::iter(msgs))
-        .await
-        .expect("stream")
-        .into_inner();
-    let a = answers.message().await.expect("answer").expect("one");
-    same_bits(
-        "stream xyzquat",
-        &a.result.expect("result").fk.expect("fk").poses,
-        &xq,
-    );
+    let a = s
+        .stream_one(
+            pb::StreamSettings {
+                robot: "panda".into(),
+                fk: Some(opts),
+                ..Default::default()
+            },
+            flat.clone(),
+            2,
+        )
+        .await;
+    same_bits("stream xyzquat", &a.fk.expect("fk").poses, &xq);
     // The poses go back into IK as targets (format xyzquat) and are reached.
     let tcp: Vec<Vec<f64>> = xq
         .chunks(7)

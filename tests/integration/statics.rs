@@ -155,25 +155,18 @@ async fn http_and_grpc_give_the_same_bits_alone_in_compute_and_on_the_stream() {
         assert_eq!(gs, g, "gRPC single op = compute part");
 
         // The Stream: the settings carry the options.
-        let msgs = vec![pb::StreamRequest {
-            settings: Some(pb::StreamSettings {
-                robot: robot.into(),
-                static_torque: Some(opts.clone()),
-                ..Default::default()
-            }),
-            q: flat.clone(),
-            batch_size: 6,
-            sequence: 1,
-            ..Default::default()
-        }];
-        let mut answers = s
-            .grpc
-            .stream(tokio_stream::iter(msgs))
-            .await
-            .expect("stream")
-            .into_inner();
-        let a = answers.message().await.expect("answer").expect("one");
-        let st = a.result.expect("result").static_torque.expect("torque");
+        let a = s
+            .stream_one(
+                pb::StreamSettings {
+                    robot: robot.into(),
+                    static_torque: Some(opts.clone()),
+                    ..Default::default()
+                },
+                flat.clone(),
+                6,
+            )
+            .await;
+        let st = a.static_torque.expect("torque");
         assert_eq!(st, g, "stream = compute");
 
         // The definitions, on the served numbers.

@@ -184,25 +184,18 @@ async fn joint_values_outside_their_limits_are_flagged_refused_or_ignored() {
         .expect("compute")
         .into_inner();
     assert_eq!((c.out_of_limits_total, c.out_of_limits.len()), (1, 1));
-    let msgs = vec![pb::StreamRequest {
-        settings: Some(pb::StreamSettings {
-            robot: "panda".into(),
-            fk: Some(pb::FkOptions::default()),
-            ..Default::default()
-        }),
-        q: flat.clone(),
-        batch_size: 2,
-        sequence: 1,
-        ..Default::default()
-    }];
-    let mut answers = s
-        .grpc
-        .stream(tokio_stream::iter(msgs))
-        .await
-        .expect("stream")
-        .into_inner();
-    let a = answers.message().await.expect("answer").expect("one");
-    assert_eq!(a.result.expect("result").out_of_limits_total, 1);
+    let a = s
+        .stream_one(
+            pb::StreamSettings {
+                robot: "panda".into(),
+                fk: Some(pb::FkOptions::default()),
+                ..Default::default()
+            },
+            flat.clone(),
+            2,
+        )
+        .await;
+    assert_eq!(a.out_of_limits_total, 1);
     // error: refused, naming q[0][3], the joint, its limits, and the degrees.
     let (st, msg) = refused(&s, "panda", "fk", json!({"q": q, "limits": "error"})).await;
     assert_eq!(st, 400);

@@ -43,40 +43,18 @@ when any model disagrees or fails, 2 when the server cannot be started.
 from __future__ import annotations
 
 import argparse
-import json
 import os
-import socket
-import subprocess
 import sys
 import sysconfig
 import tempfile
-import time
-import urllib.error
-import urllib.request
 from pathlib import Path
 from typing import Any, List, Optional, Tuple
 
 import mujoco
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[2]
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
-def call(base: str, method: str, path: str, body: Optional[dict] = None) -> Any:
-    data = None if body is None else json.dumps(body).encode()
-    req = urllib.request.Request(base + path, data=data, method=method,
-                                 headers={"content-type": "application/json"})
-    try:
-        with urllib.request.urlopen(req, timeout=120) as r:
-            return json.loads(r.read())
-    except urllib.error.HTTPError as e:
-        raise RuntimeError(f"{method} {path}: {e.code} {e.read()[:600].decode(errors='replace')}") from None
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from rtb_conformance import ROOT, ServerFailed, call, kinserve_server  # noqa: E402
 
 
 def default_models() -> List[Path]:
@@ -211,50 +189,27 @@ def main(argv: Optional[List[str]] = None) -> int:
         print(f"no kinserve binary at {server_path} (cargo build --release, or set KINSERVE_BIN)", file=sys.stderr)
         return 2
     models = args.models or default_models()
-    http, grpc = free_port(), free_port()
-    while grpc == http:
-        grpc = free_port()
-    base = f"http://127.0.0.1:{http}"
-    server = subprocess.Popen([str(server_path), "--http-addr", f"127.0.0.1:{http}",
-                               "--grpc-addr", f"127.0.0.1:{grpc}", "--robots-dir", "robots",
-                               "--max-model-bytes", str(16 << 20), "--max-body-bytes", str(32 << 20)],
-                              cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     failures: List[str] = []
     compared = skipped = 0
+    extra = ("--max-model-bytes", str(16 << 20), "--max-body-bytes", str(32 << 20))
     try:
-        for _ in range(300):
-            if server.poll() is not None:
-                err = server.stderr.read().decode(errors="replace") if server.stderr else ""
-                print(f"kinserve exited with status {server.returncode}:\n{err[-2000:]}", file=sys.stderr)
-                return 2
-            try:
-                call(base, "GET", "/readyz")
-                break
-            except Exception:
-                time.sleep(0.1)
-        else:
-            print("the server did not become ready in 30 s", file=sys.stderr)
-            return 2
-        rng = np.random.default_rng(args.seed)
-        for i, path in enumerate(models):
-            try:
-                line, failure = check_model(base, path, i, args.count, rng, args.tol)
-            except Exception as e:  # one model's error does not hide the others
-                line, failure = f"FAIL  {label(path)}: {type(e).__name__}: {e}", f"{label(path)}: {e}"
-            print(line, flush=True)
-            if line.startswith("skip"):
-                skipped += 1
-            else:
-                compared += 1
-            if failure:
-                failures.append(failure)
-    finally:
-        server.terminate()
-        try:
-            server.wait(timeout=30)
-        except subprocess.TimeoutExpired:
-            server.kill()
-            server.wait()
+        with kinserve_server(server_path, extra) as base:
+            rng = np.random.default_rng(args.seed)
+            for i, path in enumerate(models):
+                try:
+                    line, failure = check_model(base, path, i, args.count, rng, args.tol)
+                except Exception as e:  # one model's error does not hide the others
+                    line, failure = f"FAIL  {label(path)}: {type(e).__name__}: {e}", f"{label(path)}: {e}"
+                print(line, flush=True)
+                if line.startswith("skip"):
+                    skipped += 1
+                else:
+                    compared += 1
+                if failure:
+                    failures.append(failure)
+    except ServerFailed as e:
+        print(e, file=sys.stderr)
+        return 2
     print(f"MuJoCo {mujoco.__version__}: {compared} models compared, {skipped} skipped, "
           f"{len(failures)} failed (tolerance {args.tol:g})")
     for f in failures:

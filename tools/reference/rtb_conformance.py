@@ -130,7 +130,7 @@ def call(base: str, method: str, path: str, body: Optional[dict] = None) -> Any:
         with urllib.request.urlopen(req, timeout=120) as r:
             return json.loads(r.read())
     except urllib.error.HTTPError as e:
-        raise RuntimeError(f"{method} {path}: {e.code} {e.read()[:400]!r}") from None
+        raise RuntimeError(f"{method} {path}: {e.code} {e.read()[:600].decode(errors='replace')}") from None
 
 
 class ServerFailed(Exception):
@@ -138,15 +138,15 @@ class ServerFailed(Exception):
 
 
 @contextlib.contextmanager
-def kinserve_server(server_path: Path) -> Iterator[str]:
-    """A kinserve on free loopback ports with the bundled robots; yields its HTTP base URL
-    once /readyz answers, and stops it after."""
+def kinserve_server(server_path: Path, extra_args: Tuple[str, ...] = ()) -> Iterator[str]:
+    """A kinserve on free loopback ports with the bundled robots (and `extra_args`); yields
+    its HTTP base URL once /readyz answers, and stops it after."""
     http, grpc = free_port(), free_port()
     while grpc == http:
         grpc = free_port()
     base = f"http://127.0.0.1:{http}"
     server = subprocess.Popen([str(server_path), "--http-addr", f"127.0.0.1:{http}",
-                               "--grpc-addr", f"127.0.0.1:{grpc}", "--robots-dir", "robots"],
+                               "--grpc-addr", f"127.0.0.1:{grpc}", "--robots-dir", "robots", *extra_args],
                               cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     try:
         for _ in range(300):
