@@ -134,6 +134,7 @@ fn main() {
     let task = IkTask {
         frames: vec![frame],
         rows: RowSet::all(),
+        ..Default::default()
     };
     let opts = IkOptions {
         rng_seed: input.rng_seed,

@@ -104,14 +104,17 @@ impl Select {
     }
 }
 
-/// What to solve: the frames (their targets are given in this order) and the rows of
-/// each frame's error that must match.
-#[derive(Debug, Clone)]
+/// What to solve: the frames (their targets are given in this order), the rows of
+/// each frame's error that must match and the joints that may move.
+#[derive(Debug, Clone, Default)]
 pub struct IkTask {
     /// Frame indices of the model.
     pub frames: Vec<usize>,
     /// Rows of the error twist `[ω; v]` that must match (all six = the full pose).
     pub rows: RowSet,
+    /// The joints IK may move (dim `model.dof()`, q order; e.g. a planning group's);
+    /// the others keep the seed's values. Empty = every joint.
+    pub movable: Vec<bool>,
 }
 
 /// Tolerances and budgets of a solve.
@@ -640,12 +643,15 @@ fn gram_rows<const M: usize>(j: &[f64], g: &mut [f64]) {
     }
 }
 
-/// The limits of the actuated joints, and which of them move any target frame.
+/// The limits of the actuated joints, which of them move any target frame and which
+/// are held at the seed.
 struct Joints {
     lower: Vec<f64>,
     upper: Vec<f64>,
     rotational: Vec<bool>,
     moves: Vec<bool>,
+    /// Not movable in the task: never stepped, kept at the seed by restarts.
+    held: Vec<bool>,
 }
 
 impl Joints {
@@ -660,6 +666,12 @@ impl Joints {
                 }
             }
         }
+        let held: Vec<bool> = (0..n)
+            .map(|i| task.movable.get(i).is_some_and(|m| !m))
+            .collect();
+        for (m, h) in moves.iter_mut().zip(&held) {
+            *m &= !h;
+        }
         Self {
             lower: model.actuated.iter().map(|j| j.lower).collect(),
             upper: model.actuated.iter().map(|j| j.upper).collect(),
@@ -669,6 +681,7 @@ impl Joints {
                 .map(|j| j.jtype.is_rotational())
                 .collect(),
             moves,
+            held,
         }
     }
 
@@ -1014,7 +1027,13 @@ fn limited_step(
     sc: &mut Scratch,
 ) -> bool {
     let (j, e) = (std::mem::take(&mut sc.j), std::mem::take(&mut sc.e));
-    sc.pinned.iter_mut().for_each(|p| *p = false);
+    // The held joints are pinned where they are; the others start free.
+    for (i, &h) in joints.held.iter().enumerate() {
+        sc.pinned[i] = h;
+        if h {
+            sc.fixed[i] = 0.0;
+        }
+    }
     let mut ok = damped_step(&j, &e, m, n, lambda, sc);
     for _ in 0..4 {
         if !ok {
@@ -1149,6 +1168,7 @@ mod tests {
         let task = IkTask {
             frames: frames.clone(),
             rows: RowSet::all(),
+            ..Default::default()
         };
         let opts = IkOptions::default();
         let mut ws = Workspace::new(&model);
@@ -1362,6 +1382,7 @@ mod tests {
         let task = IkTask {
             frames: vec![model.frame_id(frame).expect("frame")],
             rows: RowSet::all(),
+            ..Default::default()
         };
         (model, task)
     }
@@ -1417,6 +1438,7 @@ mod tests {
         let task = IkTask {
             frames: vec![tip],
             rows: RowSet::from_names(&["vx", "vy"]).expect("rows"),
+            ..Default::default()
         };
         let (a1, a2) = (1.0, 0.8);
         let opts = IkOptions {
@@ -1473,6 +1495,7 @@ mod tests {
         let task = IkTask {
             frames: vec![cam],
             rows: RowSet::all(),
+            ..Default::default()
         };
         let mut goal = mid_seed(&model);
         goal[pan] = 1.0;
@@ -1599,6 +1622,7 @@ mod tests {
             upper: vec![100.0; n],
             rotational: vec![true; n],
             moves: vec![true; n],
+            held: vec![false; n],
         };
         assert!(limited_step(&loose, &q, m, n, lambda, &mut sc));
         let free_step = sc.dq.clone();

@@ -6,12 +6,13 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use rayon::prelude::*;
 
-use super::request::{Matrix, PoseFormat, default_seed};
+use super::request::{Matrix, PoseFormat, default_seed, joints_by_name};
 use crate::algo::ik::{self, IkOptions, IkOutcome, IkSolver, IkTask, Select};
 use crate::algo::jacobian::RowSet;
 use crate::batch::Cancel;
 use crate::error::{Error, Result};
 use crate::math::Pose;
+use crate::model::srdf::Group;
 use crate::registry::ModelEntry;
 use crate::workspace::Workspace;
 
@@ -45,9 +46,19 @@ pub struct IkRequest {
     pub position_tolerance: Option<f64>,
     /// Orientation tolerance (rad); absent = 1e-6.
     pub orientation_tolerance: Option<f64>,
-    /// Seeds: one n-row for every target or B rows; absent = the middle of each
-    /// joint's limits (0 for an unlimited joint).
+    /// Seeds: one n-row for every target or B rows (columns: `seed_joint_names`, else
+    /// q order); absent = `seed_fill_from`, else the middle of each joint's limits (0
+    /// for an unlimited joint).
     pub seeds: Option<Matrix>,
+    /// The joints of the seeds' columns, in order (a subset: the others come from
+    /// `seed_fill_from`).
+    pub seed_joint_names: Option<Vec<String>>,
+    /// A named state: the seed of every target when `seeds` is absent, else the
+    /// values of the joints `seed_joint_names` leaves out (absent = `middle`).
+    pub seed_fill_from: Option<String>,
+    /// A planning group of the model's SRDF: its tip is the frame when none is given,
+    /// and only its joints move (the others keep the seed's values).
+    pub group: Option<String>,
     /// Iterations per attempt.
     pub max_iterations: Option<u32>,
     /// Attempts per target.
@@ -77,6 +88,8 @@ pub struct IkResponse {
     pub dof: usize,
     /// The frames solved for.
     pub frames: Vec<String>,
+    /// The planning group whose joints moved, when the request named one.
+    pub group: Option<String>,
     /// The n joints of each q, in order (q order).
     pub joint_names: Vec<String>,
     /// Rows that had to match.
@@ -95,6 +108,7 @@ pub struct IkResponse {
 pub(super) struct IkPlan {
     entry: Arc<ModelEntry>,
     task: IkTask,
+    group: Option<String>,
     /// B × F poses.
     poses: Vec<Pose>,
     /// B × n seeds.
@@ -162,12 +176,142 @@ pub(super) fn read_pose(v: &[f64], format: PoseFormat, field: &str) -> Result<Po
     }
 }
 
+/// The planning group `name` of the model's SRDF, or an error naming the groups there
+/// are.
+fn find_group<'m>(model: &'m crate::model::RobotModel, name: &str) -> Result<&'m Group> {
+    let groups = &model.semantic.groups;
+    groups.iter().find(|g| g.name == name).ok_or_else(|| {
+        let list = if groups.is_empty() {
+            "the robot has none: upload an SRDF with it".to_string()
+        } else {
+            format!(
+                "its groups: {}",
+                groups
+                    .iter()
+                    .map(|g| g.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        };
+        Error::invalid(
+            "group",
+            format!(
+                "`{name}` is not a planning group of the robot{} ({list})",
+                crate::error::did_you_mean(&crate::error::nearest(
+                    name,
+                    groups.iter().map(|g| g.name.as_str())
+                )),
+            ),
+        )
+    })
+}
+
+/// The seeds in q order: `seeds` (columns `seed_joint_names`, the joints it leaves out
+/// from `seed_fill_from`, else `middle`), or the state `seed_fill_from` alone; `None` =
+/// the default seed. Errors name the seed fields.
+fn seed_matrix(
+    model: &crate::model::RobotModel,
+    seeds: Option<Matrix>,
+    names: Option<Vec<String>>,
+    fill_from: Option<String>,
+) -> Result<Option<Matrix>> {
+    let rename = |e: Error| match e {
+        Error::InvalidArgument { field, message } => {
+            let field = if field == "q" {
+                "seeds".to_string()
+            } else if let Some(rest) = field.strip_prefix("joint_names") {
+                format!("seed_joint_names{rest}")
+            } else if field == "fill_from" {
+                "seed_fill_from".to_string()
+            } else {
+                field
+            };
+            Error::InvalidArgument { field, message }
+        }
+        other => other,
+    };
+    match (seeds, names, fill_from) {
+        (None, Some(_), _) => Err(Error::invalid(
+            "seed_joint_names",
+            "names the columns of `seeds`: give seeds too",
+        )),
+        (None, None, None) => Ok(None),
+        (None, None, Some(state)) => {
+            joints_by_name(model, Matrix::vector(Vec::new()), &[], Some(&state))
+                .map(Some)
+                .map_err(rename)
+        }
+        (Some(s), Some(names), fill) => {
+            joints_by_name(model, s, &names, Some(fill.as_deref().unwrap_or("middle")))
+                .map(Some)
+                .map_err(rename)
+        }
+        (Some(_), None, Some(state)) => Err(Error::invalid(
+            "seed_fill_from",
+            format!(
+                "`{state}` fills the joints `seed_joint_names` leaves out: give \
+                 seed_joint_names too, or leave out seeds to start from the state"
+            ),
+        )),
+        (Some(s), None, None) => Ok(Some(s)),
+    }
+}
+
 impl IkPlan {
     /// Checks `req` against the model of `entry`.
     pub(super) fn resolve(entry: Arc<ModelEntry>, req: IkRequest) -> Result<Self> {
         let model = &entry.model;
         let n = model.dof();
-        let frames = super::plan::task_frames(model, &req.frames)?;
+        let group = req
+            .group
+            .as_deref()
+            .map(|g| find_group(model, g))
+            .transpose()?;
+        let frames = match group {
+            Some(g) if req.frames.is_empty() => {
+                let tip = g.tip.as_ref().ok_or_else(|| {
+                    Error::invalid(
+                        "group",
+                        format!(
+                            "group `{}` has no tip (neither a chain nor an end effector ends \
+                             it): give `frame`",
+                            g.name
+                        ),
+                    )
+                })?;
+                vec![model.frame_id(tip)?]
+            }
+            _ => super::plan::task_frames(model, &req.frames)?,
+        };
+        let movable = match group {
+            None => Vec::new(),
+            Some(g) => {
+                let names = model.joint_names();
+                let movable: Vec<bool> = names.iter().map(|j| g.joints.contains(j)).collect();
+                let moves_a_frame = frames.iter().any(|&f| {
+                    model.support(f).any(|k| {
+                        movable[model.joints[k].q_index] && model.joints[k].multiplier != 0.0
+                    })
+                });
+                if !moves_a_frame {
+                    return Err(Error::invalid(
+                        "group",
+                        format!(
+                            "no joint of group `{}` ({}) moves {}",
+                            g.name,
+                            g.joints.join(", "),
+                            frames
+                                .iter()
+                                .map(|&f| format!("`{}`", model.frames[f].name))
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        ),
+                    ));
+                }
+                movable
+            }
+        };
+        let group_name = group.map(|g| g.name.clone());
         let f = frames.len();
         let width = req.format.width();
         let t = &req.targets;
@@ -197,7 +341,7 @@ impl IkPlan {
                 poses.push(read_pose(v, req.format, &field)?);
             }
         }
-        let seeds = match &req.seeds {
+        let seeds = match seed_matrix(model, req.seeds, req.seed_joint_names, req.seed_fill_from)? {
             None => default_seed(model).repeat(b),
             Some(s) => {
                 s.check_per_config("seeds", n, b)
@@ -246,7 +390,9 @@ impl IkPlan {
             task: IkTask {
                 frames,
                 rows: req.rows,
+                movable,
             },
+            group: group_name,
             poses,
             seeds,
             opts,
@@ -323,6 +469,7 @@ impl IkPlan {
             batched: self.batched,
             dof: n,
             joint_names: model.joint_names(),
+            group: self.group.clone(),
             frames: self
                 .task
                 .frames

@@ -694,6 +694,20 @@ fn examples_of(op: &str) -> Vec<(&'static str, Value)> {
                     json!({"targets": [eye.clone(), eye], "frames": ["tip"], "rows": ["vx", "vy"],
                            "trajectory": true, "max_step": 1.0}),
                 ),
+                (
+                    "panda",
+                    json!({"targets": [0.5, 0.1, 0.4, 0, 1, 0, 0], "group": "arm",
+                           "seeds": {"panda_joint4": -2.0}, "seed_fill_from": "ready"}),
+                ),
+                (
+                    "panda",
+                    json!({"targets": [[0.5, 0.1, 0.4, 0, 1, 0, 0]], "frame": "panda_hand_tcp",
+                           "seeds": [[-2.0]], "seed_joint_names": ["panda_joint4"]}),
+                ),
+                (
+                    "panda",
+                    json!({"targets": [0.5, 0.1, 0.4, 0, 1, 0, 0], "group": "arm", "seeds": "ready"}),
+                ),
             ]
         }
         "compute" => vec![

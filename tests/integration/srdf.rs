@@ -239,3 +239,236 @@ async fn uploads_with_an_srdf_and_bad_ones() {
     );
     s.stop().await;
 }
+
+/// The panda's hand TCP pose (HTTP FK) at `q`, as a 4×4 target.
+async fn tcp_at(s: &Servers, robot: &str, q: &[f64]) -> serde_json::Value {
+    let fk = s
+        .ok(robot, "fk", &json!({"q": q, "frames": ["panda_hand_tcp"]}))
+        .await;
+    fk["poses"][0].clone()
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn ik_with_a_group_and_seeds_by_name_or_state() {
+    let mut s = Servers::start().await;
+    let mut goal = READY;
+    goal[0] = 0.35;
+    goal[3] = -2.1;
+    goal[5] = 1.9;
+    let target = tcp_at(&s, "panda", &goal).await;
+    // The arm group: its tip is the frame, the finger (not in the group) keeps the seed.
+    let by_group = s
+        .ok(
+            "panda",
+            "ik",
+            &json!({"targets": target, "group": "arm", "seeds": "ready"}),
+        )
+        .await;
+    assert_eq!(by_group["converged"], json!(true), "{by_group}");
+    assert_eq!(by_group["frames"], json!(["panda_hand_tcp"]));
+    assert_eq!(by_group["group"], "arm");
+    let q = nums(&by_group["q"]);
+    assert_eq!(
+        q[7].to_bits(),
+        READY[7].to_bits(),
+        "finger held at the seed"
+    );
+    let reached = tcp_at(&s, "panda", &q).await;
+    for (a, b) in nums(&reached).iter().zip(nums(&target)) {
+        assert!((a - b).abs() < 1e-5, "{a} vs {b}");
+    }
+    // A state as the seed = its values as numbers; a seed by name, the rest from a state.
+    let numbers = s
+        .ok(
+            "panda",
+            "ik",
+            &json!({"targets": target, "frame": "panda_hand_tcp", "seeds": READY}),
+        )
+        .await;
+    let state = s
+        .ok(
+            "panda",
+            "ik",
+            &json!({"targets": target, "frame": "panda_hand_tcp", "seeds": "ready"}),
+        )
+        .await;
+    same_bits("seeds: ready", &nums(&state["q"]), &nums(&numbers["q"]));
+    let mut bent = READY;
+    bent[3] = -2.0;
+    let numbers = s
+        .ok(
+            "panda",
+            "ik",
+            &json!({"targets": target, "frame": "panda_hand_tcp", "seeds": bent}),
+        )
+        .await;
+    let named = s
+        .ok(
+            "panda",
+            "ik",
+            &json!({"targets": target, "frame": "panda_hand_tcp", "seeds": {"panda_joint4": -2.0}, "seed_fill_from": "ready"}),
+        )
+        .await;
+    same_bits("seeds by name", &nums(&named["q"]), &nums(&numbers["q"]));
+    let columns = s
+        .ok(
+            "panda",
+            "ik",
+            &json!({"targets": [target.clone(), target.clone()], "frame": "panda_hand_tcp", "seeds": [[-2.0], [-2.0]],
+                    "seed_joint_names": ["panda_joint4"], "seed_fill_from": "ready"}),
+        )
+        .await;
+    same_bits(
+        "seed columns",
+        &nums(&columns["q"][1]),
+        &nums(&numbers["q"]),
+    );
+    // gRPC: the same group and seeds give HTTP's bits.
+    let flat: Vec<f64> = nums(&target);
+    let g = s
+        .grpc
+        .inverse_kinematics(pb::InverseKinematicsRequest {
+            robot: "panda".into(),
+            targets: flat.clone(),
+            frame: "panda_hand_tcp".into(),
+            seeds: vec![-2.0],
+            seed_joint_names: vec!["panda_joint4".into()],
+            seed_fill_from: "ready".into(),
+            ..Default::default()
+        })
+        .await
+        .expect("ik")
+        .into_inner();
+    same_bits("gRPC seeds by name", &g.targets[0].q, &nums(&named["q"]));
+    let g = s
+        .grpc
+        .inverse_kinematics(pb::InverseKinematicsRequest {
+            robot: "panda".into(),
+            targets: flat.clone(),
+            seed_fill_from: "ready".into(),
+            group: "arm".into(),
+            ..Default::default()
+        })
+        .await
+        .expect("ik")
+        .into_inner();
+    assert_eq!(
+        (g.group.as_str(), g.frames[0].as_str()),
+        ("arm", "panda_hand_tcp")
+    );
+    same_bits("gRPC group", &g.targets[0].q, &q);
+
+    // A group of some joints only: the others stay exactly at the seed.
+    let urdf =
+        std::fs::read_to_string(crate::common::robots_dir().join("panda.urdf")).expect("urdf");
+    let srdf = r#"<robot name="panda"><group name="upper"><joint name="panda_joint1"/>
+        <joint name="panda_joint2"/><joint name="panda_joint3"/><joint name="panda_joint4"/></group>
+        <group name="fingers"><joint name="panda_finger_joint1"/></group></robot>"#;
+    let (st, v) = s
+        .post_robots(&json!({"name": "panda_upper", "urdf": urdf, "srdf": srdf}))
+        .await;
+    assert_eq!(st, 201, "{v}");
+    let mut goal = READY;
+    goal[0] = -0.4;
+    goal[1] = -0.5;
+    goal[3] = -2.4;
+    let target = tcp_at(&s, "panda_upper", &goal).await;
+    let a = s
+        .ok(
+            "panda_upper",
+            "ik",
+            &json!({"targets": target, "group": "upper", "frame": "panda_hand_tcp",
+                    "rows": ["vx", "vy", "vz"], "seeds": READY}),
+        )
+        .await;
+    assert_eq!(a["converged"], json!(true), "{a}");
+    let q = nums(&a["q"]);
+    same_bits("held joints", &q[4..], &READY[4..]);
+    assert!(
+        q[..4].iter().zip(&READY).any(|(x, r)| x != r),
+        "the group moved"
+    );
+
+    // Bad input names the field.
+    for (robot, body, field, text) in [
+        (
+            "panda",
+            json!({"targets": target, "group": "armm"}),
+            "group",
+            "`armm` is not a planning group of the robot; did you mean `arm`? (its groups: arm, hand, arm_and_hand)",
+        ),
+        (
+            "panda_upper",
+            json!({"targets": target, "group": "upper"}),
+            "group",
+            "group `upper` has no tip (neither a chain nor an end effector ends it): give `frame`",
+        ),
+        (
+            "panda_upper",
+            json!({"targets": target, "group": "fingers", "frame": "panda_link8"}),
+            "group",
+            "no joint of group `fingers` (panda_finger_joint1) moves `panda_link8`",
+        ),
+        (
+            "ur5e",
+            json!({"targets": target, "group": "arm"}),
+            "group",
+            "(the robot has none: upload an SRDF with it)",
+        ),
+        (
+            "panda",
+            json!({"targets": target, "frame": "panda_hand_tcp", "seed_joint_names": ["panda_joint1"]}),
+            "seed_joint_names",
+            "give seeds too",
+        ),
+        (
+            "panda",
+            json!({"targets": target, "frame": "panda_hand_tcp", "seeds": READY, "seed_fill_from": "ready"}),
+            "seed_fill_from",
+            "give seed_joint_names too",
+        ),
+        (
+            "panda",
+            json!({"targets": target, "frame": "panda_hand_tcp", "seeds": "reddy"}),
+            "seeds",
+            "did you mean `ready`?",
+        ),
+        (
+            "panda",
+            json!({"targets": target, "frame": "panda_hand_tcp", "seeds": {"panda_joint4": 0.1}, "seed_fill_from": "rdy"}),
+            "seed_fill_from",
+            "`rdy` is not a named state of the robot",
+        ),
+        (
+            "panda",
+            json!({"targets": target, "frame": "panda_hand_tcp", "seeds": {"panda_jiont4": 0.1}}),
+            "seed_joint_names[0]",
+            "`panda_jiont4` is not a joint of the robot; did you mean `panda_joint4`",
+        ),
+    ] {
+        let (st, v) = s.post(robot, "ik", &body).await;
+        assert_eq!(st, 400, "{body}: {v}");
+        let msg = v["error"]["message"].as_str().unwrap_or_default();
+        assert!(
+            msg.contains(&format!("invalid argument `{field}`")) && msg.contains(text),
+            "{body}: {msg}"
+        );
+    }
+    let e = s
+        .grpc
+        .inverse_kinematics(pb::InverseKinematicsRequest {
+            robot: "panda".into(),
+            targets: flat,
+            group: "armm".into(),
+            ..Default::default()
+        })
+        .await
+        .expect_err("unknown group");
+    assert_eq!(e.code(), Code::InvalidArgument);
+    assert!(
+        e.message().contains("did you mean `arm`"),
+        "{}",
+        e.message()
+    );
+    s.stop().await;
+}

@@ -1242,6 +1242,25 @@ def test_ik_both_elbows_and_agreement_across_transports(http: kinserve.HttpClien
         assert all(x.q.tobytes() == y.q.tobytes() for x, y in zip(sa, sb))
 
 
+def test_ik_with_a_group_and_named_seeds(client: Client) -> None:
+    ready = np.array(next(st for st in client.robot("panda").states if st.name == "ready").q)
+    goal = ready.copy()
+    goal[[0, 3, 5]] = [0.35, -2.1, 1.9]
+    target = _pose_of(client, "panda", "panda_hand_tcp", goal)
+    r = client.ik("panda", target, group="arm", seeds="ready")
+    assert bool(r.converged) and r.group == "arm" and r.frames == ["panda_hand_tcp"]
+    assert r.q[7] == ready[7]  # the finger is not in the group: it keeps the seed
+    np.testing.assert_allclose(_pose_of(client, "panda", "panda_hand_tcp", r.q), target, atol=1e-5)
+    by_numbers = client.ik("panda", target, frame="panda_hand_tcp", seeds=ready)
+    assert client.ik("panda", target, frame="panda_hand_tcp", seeds="ready").q.tobytes() == by_numbers.q.tobytes()
+    bent = ready.copy()
+    bent[3] = -2.0
+    named = client.ik("panda", target, frame="panda_hand_tcp", seeds={"panda_joint4": -2.0}, seed_fill_from="ready")
+    assert named.q.tobytes() == client.ik("panda", target, frame="panda_hand_tcp", seeds=bent).q.tobytes()
+    with pytest.raises(kinserve.InvalidArgument, match="is not a planning group"):
+        client.ik("panda", target, group="armm")
+
+
 def test_ik_bad_input_is_refused(client: Client) -> None:
     with pytest.raises(kinserve.InvalidArgument, match="norm"):
         client.ik("ur5e", [0.4, 0.2, 0.5, 0.5, 0, 0, 0])

@@ -238,6 +238,8 @@ async fn stream_ik(
         select: o.select,
         trajectory: o.trajectory,
         max_step: o.max_step,
+        group: o.group,
+        ..Default::default()
     };
     let out = crate::api::wire::inverse_kinematics_message(service, req, deadline).await?;
     if let Some(t) = out.targets.last().filter(|t| t.converged) {

@@ -38,10 +38,22 @@ pub(super) struct IkBody {
     rows: Option<Vec<String>>,
     /// Tolerances, checked separately.
     tolerance: Option<IkTolerance>,
-    /// Start points: one n-vector for every target, or B of them. Values outside a
-    /// joint's limits are clamped into them. Absent = the middle of each joint's
-    /// limits (0 for an unlimited joint).
-    seeds: Option<NumArray>,
+    /// Start points: one n-vector for every target, or B of them (columns in q order,
+    /// or those of `seed_joint_names`); one by name (`{"joint": value, …}`, the others
+    /// from `seed_fill_from`); or a named state (`"ready"`, `"middle"`). Values outside
+    /// a joint's limits are clamped into them. Absent = `seed_fill_from`, else the
+    /// middle of each joint's limits (0 for an unlimited joint).
+    seeds: Option<QJson>,
+    /// The joints of the seeds' columns, in order: a subset, the others from
+    /// `seed_fill_from`.
+    seed_joint_names: Option<Vec<String>>,
+    /// The named state that gives the joints the seeds leave out (absent = `middle`),
+    /// or, without seeds, the seed of every target.
+    seed_fill_from: Option<String>,
+    /// A planning group of the robot's SRDF (`GET /v1/robots/{robot}` → `groups`): its
+    /// tip is the frame when `frame` and `frames` are absent, and only its joints move
+    /// (the others keep the seed's values).
+    group: Option<String>,
     /// Iterations per attempt (1 … 1000; absent = 15).
     max_iterations: Option<u32>,
     /// Attempts per target: the first from the seed, the others from random points
@@ -135,6 +147,38 @@ fn flatten(v: &Value, shape: &[usize], depth: usize, out: &mut Vec<f64>) -> Resu
 impl IkBody {
     fn into_request(self) -> Result<IkRequest, Error> {
         let frames = frames_from(self.frame, self.frames)?;
+        let mut seed_fill_from = self.seed_fill_from;
+        let (seeds, seed_joint_names) = match self.seeds {
+            None => (None, self.seed_joint_names),
+            // A state as the seed: no values, the state gives every joint.
+            Some(QJson::State(state)) => {
+                if self.seed_joint_names.is_some() {
+                    return Err(Error::invalid(
+                        "seed_joint_names",
+                        "seeds names a state: give seed_joint_names with a number array",
+                    ));
+                }
+                if seed_fill_from.replace(state).is_some() {
+                    return Err(Error::invalid(
+                        "seed_fill_from",
+                        "seeds names a state already: give seed_fill_from with partial seeds",
+                    ));
+                }
+                (None, None)
+            }
+            Some(QJson::Values(a)) => (Some(a.0), self.seed_joint_names),
+            Some(QJson::Named(_)) if self.seed_joint_names.is_some() => {
+                return Err(Error::invalid(
+                    "seed_joint_names",
+                    "seeds is an object of joint values by name already: give \
+                     seed_joint_names with a number array",
+                ));
+            }
+            Some(QJson::Named(pairs)) => {
+                let (names, values): (Vec<String>, Vec<f64>) = pairs.into_iter().unzip();
+                (Some(Matrix::vector(values)), Some(names))
+            }
+        };
         let (targets, format) = read_targets(&self.targets, frames.len().max(1))?;
         let select = match self.select.as_deref() {
             None => Select::Seed,
@@ -158,7 +202,10 @@ impl IkBody {
             rows: rows_from(self.rows.as_deref())?,
             position_tolerance: tol.position,
             orientation_tolerance: tol.orientation,
-            seeds: self.seeds.map(|s| s.0),
+            seeds,
+            seed_joint_names,
+            seed_fill_from,
+            group: self.group,
             max_iterations: self.max_iterations,
             max_attempts: self.max_attempts,
             rng_seed: self.rng_seed,
@@ -209,6 +256,9 @@ pub(super) fn ik_json(r: &IkResponse) -> Value {
         "iterations": per_target(r, |o| o.iterations),
         "attempts": per_target(r, |o| o.attempts),
     });
+    if let Some(g) = &r.group {
+        out["group"] = serde_json::json!(g);
+    }
     if r.solutions_per_target > 1 {
         out["solutions"] = per_target(r, |o| {
             o.solutions.iter().map(solution_json).collect::<Vec<_>>()

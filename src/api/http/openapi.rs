@@ -472,9 +472,18 @@ impl PartialSchema for QJson {
                          joints left out come from `fill_from`",
                     )),
             )
+            .item(
+                ObjectBuilder::new()
+                    .schema_type(Type::String)
+                    .description(Some(
+                        "A named state (an SRDF `group_state`, `zero`, `middle`): every joint \
+                         from it",
+                    )),
+            )
             .description(Some(
                 "Joint configurations: B×n rows (or one n-vector, answered unbatched) in q \
-                 order, or in the order of `joint_names`; or one configuration by name",
+                 order, or in the order of `joint_names`; or one configuration by name; or a \
+                 named state",
             ))
             .into()
     }
@@ -1231,6 +1240,8 @@ pub struct IkResult {
     pub rows: Vec<RowName>,
     /// The n joints of each q, in order (q order).
     pub joint_names: Vec<String>,
+    /// The planning group whose joints moved (only when the request named one).
+    pub group: Option<String>,
     /// The tolerances used.
     pub tolerance: IkToleranceJson,
     /// The solution (the best ranked), or the best attempt when none converged; n values

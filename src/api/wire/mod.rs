@@ -231,6 +231,9 @@ pub(crate) fn ik_request(r: pb::InverseKinematicsRequest) -> Result<IkRequest, E
         select,
         trajectory: r.trajectory,
         max_step: r.max_step,
+        seed_joint_names: non_empty_vec(r.seed_joint_names),
+        seed_fill_from: non_empty(r.seed_fill_from),
+        group: non_empty(r.group),
     })
 }
 
@@ -247,6 +250,7 @@ pub(crate) fn ik_response(r: IkResponse) -> pb::InverseKinematicsResponse {
     let k = r.solutions_per_target;
     pb::InverseKinematicsResponse {
         joint_names: r.joint_names.clone(),
+        group: r.group.clone().unwrap_or_default(),
         batch_size: u32_of(r.targets.len()),
         batched: r.batched,
         dof: u32_of(r.dof),

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import abc
-from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -653,7 +653,10 @@ class ClientBase(abc.ABC):
         rows: Optional[Sequence[str]] = None,
         position_tolerance: Optional[float] = None,
         orientation_tolerance: Optional[float] = None,
-        seeds: Optional[ArrayLike] = None,
+        seeds: Optional[Union[ArrayLike, str, Dict[str, float]]] = None,
+        seed_joint_names: Optional[Sequence[str]] = None,
+        seed_fill_from: Optional[str] = None,
+        group: Optional[str] = None,
         max_iterations: Optional[int] = None,
         max_attempts: Optional[int] = None,
         rng_seed: Optional[int] = None,
@@ -666,7 +669,21 @@ class ClientBase(abc.ABC):
         ``targets``: poses ``T_base_frame`` as (4, 4) or ``[x, y, z, w, qx, qy, qz]``,
         (B, ...) for a batch, (B, F, ...) with several frames. ``converged`` is a checked
         fact about the q returned (inside every limit, both errors within tolerance,
-        default 1e-6 m / 1e-6 rad); an unreachable target is ``converged = False``."""
+        default 1e-6 m / 1e-6 rad); an unreachable target is ``converged = False``.
+        ``seeds``: (n,) for every target or (B, n) (columns ``seed_joint_names`` when
+        given, the other joints from the state ``seed_fill_from``, default ``middle``), a
+        dict ``{joint: value}`` or a state's name (``"ready"``). ``group``: a planning
+        group of the robot's SRDF: its tip is the frame when none is given, and only its
+        joints move."""
+        if isinstance(seeds, str):
+            if seed_fill_from is not None:
+                raise client_error("seed_fill_from: seeds names a state already")
+            seeds, seed_fill_from = None, seeds
+        elif isinstance(seeds, dict):
+            if seed_joint_names is not None:
+                raise client_error("seed_joint_names: seeds is a dict of joint values by name already")
+            seed_joint_names = [str(k) for k in seeds]
+            seeds = [float(seeds[k]) for k in seeds]
         if select is not None and select not in ("seed", "manipulability", "limit_margin"):
             raise client_error(f"select: `{select}` is not a rule; use seed, manipulability or limit_margin")
         names = as_names(frames)
@@ -678,6 +695,9 @@ class ClientBase(abc.ABC):
             "position_tolerance": position_tolerance,
             "orientation_tolerance": orientation_tolerance,
             "seeds": as_rows("seeds", seeds),
+            "seed_joint_names": as_names(seed_joint_names),
+            "seed_fill_from": seed_fill_from,
+            "group": group,
             "max_iterations": max_iterations,
             "max_attempts": max_attempts,
             "rng_seed": rng_seed,

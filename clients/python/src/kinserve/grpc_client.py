@@ -540,6 +540,9 @@ class GrpcClient(ClientBase):
             rows=spec["rows"] or [],
             seeds=seeds,
             seeds_rows=seeds_rows,
+            seed_joint_names=spec["seed_joint_names"] or [],
+            seed_fill_from=spec["seed_fill_from"] or "",
+            group=spec["group"] or "",
             select=_SELECT[spec["select"]] if spec["select"] is not None else pb.IK_SELECT_UNSPECIFIED,
             trajectory=bool(spec["trajectory"]),
         )
@@ -569,6 +572,7 @@ class GrpcClient(ClientBase):
             attempts=_scalars([t.attempts for t in ts], batched, dtype=np.int64),
             solutions=solutions,
             joint_names=list(r.joint_names),
+            group=r.group or None,
         )
 
     def close(self) -> None:

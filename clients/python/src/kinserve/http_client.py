@@ -393,6 +393,7 @@ class HttpClient(ClientBase):
             attempts=_per_config(d["attempts"], dtype=np.int64),
             solutions=solutions,
             joint_names=list(d.get("joint_names", [])),
+            group=d.get("group"),
         )
 
     def close(self) -> None:

@@ -352,6 +352,8 @@ class IkResult:
     solutions: Optional[Union[List[List[IkSolution]], List[IkSolution]]]
     #: The n joints of the answer's columns (q order).
     joint_names: List[str] = field(default_factory=list)
+    #: The planning group whose joints moved, when the request named one.
+    group: Optional[str] = None
 
 
 @dataclass(frozen=True)

@@ -1029,7 +1029,7 @@ class LimitViolation(_message.Message):
     def __init__(self, configuration: _Optional[int] = ..., joint: _Optional[str] = ..., value: _Optional[float] = ..., lower: _Optional[float] = ..., upper: _Optional[float] = ...) -> None: ...
 
 class InverseKinematicsRequest(_message.Message):
-    __slots__ = ("robot", "targets", "batch_size", "format", "frame", "frames", "rows", "position_tolerance", "orientation_tolerance", "seeds", "seeds_rows", "max_iterations", "max_attempts", "rng_seed", "solutions", "select", "trajectory", "max_step")
+    __slots__ = ("robot", "targets", "batch_size", "format", "frame", "frames", "rows", "position_tolerance", "orientation_tolerance", "seeds", "seeds_rows", "max_iterations", "max_attempts", "rng_seed", "solutions", "select", "trajectory", "max_step", "seed_joint_names", "seed_fill_from", "group")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     TARGETS_FIELD_NUMBER: _ClassVar[int]
     BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
@@ -1048,6 +1048,9 @@ class InverseKinematicsRequest(_message.Message):
     SELECT_FIELD_NUMBER: _ClassVar[int]
     TRAJECTORY_FIELD_NUMBER: _ClassVar[int]
     MAX_STEP_FIELD_NUMBER: _ClassVar[int]
+    SEED_JOINT_NAMES_FIELD_NUMBER: _ClassVar[int]
+    SEED_FILL_FROM_FIELD_NUMBER: _ClassVar[int]
+    GROUP_FIELD_NUMBER: _ClassVar[int]
     robot: str
     targets: _containers.RepeatedScalarFieldContainer[float]
     batch_size: int
@@ -1066,10 +1069,13 @@ class InverseKinematicsRequest(_message.Message):
     select: IkSelect
     trajectory: bool
     max_step: float
-    def __init__(self, robot: _Optional[str] = ..., targets: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., format: _Optional[_Union[PoseFormat, str]] = ..., frame: _Optional[str] = ..., frames: _Optional[_Iterable[str]] = ..., rows: _Optional[_Iterable[str]] = ..., position_tolerance: _Optional[float] = ..., orientation_tolerance: _Optional[float] = ..., seeds: _Optional[_Iterable[float]] = ..., seeds_rows: _Optional[int] = ..., max_iterations: _Optional[int] = ..., max_attempts: _Optional[int] = ..., rng_seed: _Optional[int] = ..., solutions: _Optional[int] = ..., select: _Optional[_Union[IkSelect, str]] = ..., trajectory: _Optional[bool] = ..., max_step: _Optional[float] = ...) -> None: ...
+    seed_joint_names: _containers.RepeatedScalarFieldContainer[str]
+    seed_fill_from: str
+    group: str
+    def __init__(self, robot: _Optional[str] = ..., targets: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., format: _Optional[_Union[PoseFormat, str]] = ..., frame: _Optional[str] = ..., frames: _Optional[_Iterable[str]] = ..., rows: _Optional[_Iterable[str]] = ..., position_tolerance: _Optional[float] = ..., orientation_tolerance: _Optional[float] = ..., seeds: _Optional[_Iterable[float]] = ..., seeds_rows: _Optional[int] = ..., max_iterations: _Optional[int] = ..., max_attempts: _Optional[int] = ..., rng_seed: _Optional[int] = ..., solutions: _Optional[int] = ..., select: _Optional[_Union[IkSelect, str]] = ..., trajectory: _Optional[bool] = ..., max_step: _Optional[float] = ..., seed_joint_names: _Optional[_Iterable[str]] = ..., seed_fill_from: _Optional[str] = ..., group: _Optional[str] = ...) -> None: ...
 
 class IkOptions(_message.Message):
-    __slots__ = ("format", "frame", "frames", "rows", "position_tolerance", "orientation_tolerance", "max_iterations", "max_attempts", "rng_seed", "solutions", "select", "trajectory", "max_step")
+    __slots__ = ("format", "frame", "frames", "rows", "position_tolerance", "orientation_tolerance", "max_iterations", "max_attempts", "rng_seed", "solutions", "select", "trajectory", "max_step", "group")
     FORMAT_FIELD_NUMBER: _ClassVar[int]
     FRAME_FIELD_NUMBER: _ClassVar[int]
     FRAMES_FIELD_NUMBER: _ClassVar[int]
@@ -1083,6 +1089,7 @@ class IkOptions(_message.Message):
     SELECT_FIELD_NUMBER: _ClassVar[int]
     TRAJECTORY_FIELD_NUMBER: _ClassVar[int]
     MAX_STEP_FIELD_NUMBER: _ClassVar[int]
+    GROUP_FIELD_NUMBER: _ClassVar[int]
     format: PoseFormat
     frame: str
     frames: _containers.RepeatedScalarFieldContainer[str]
@@ -1096,7 +1103,8 @@ class IkOptions(_message.Message):
     select: IkSelect
     trajectory: bool
     max_step: float
-    def __init__(self, format: _Optional[_Union[PoseFormat, str]] = ..., frame: _Optional[str] = ..., frames: _Optional[_Iterable[str]] = ..., rows: _Optional[_Iterable[str]] = ..., position_tolerance: _Optional[float] = ..., orientation_tolerance: _Optional[float] = ..., max_iterations: _Optional[int] = ..., max_attempts: _Optional[int] = ..., rng_seed: _Optional[int] = ..., solutions: _Optional[int] = ..., select: _Optional[_Union[IkSelect, str]] = ..., trajectory: _Optional[bool] = ..., max_step: _Optional[float] = ...) -> None: ...
+    group: str
+    def __init__(self, format: _Optional[_Union[PoseFormat, str]] = ..., frame: _Optional[str] = ..., frames: _Optional[_Iterable[str]] = ..., rows: _Optional[_Iterable[str]] = ..., position_tolerance: _Optional[float] = ..., orientation_tolerance: _Optional[float] = ..., max_iterations: _Optional[int] = ..., max_attempts: _Optional[int] = ..., rng_seed: _Optional[int] = ..., solutions: _Optional[int] = ..., select: _Optional[_Union[IkSelect, str]] = ..., trajectory: _Optional[bool] = ..., max_step: _Optional[float] = ..., group: _Optional[str] = ...) -> None: ...
 
 class IkSolution(_message.Message):
     __slots__ = ("q", "position_error", "orientation_error")
@@ -1127,7 +1135,7 @@ class IkTargetResult(_message.Message):
     def __init__(self, q: _Optional[_Iterable[float]] = ..., converged: _Optional[bool] = ..., position_error: _Optional[float] = ..., orientation_error: _Optional[float] = ..., iterations: _Optional[int] = ..., attempts: _Optional[int] = ..., solutions: _Optional[_Iterable[_Union[IkSolution, _Mapping]]] = ...) -> None: ...
 
 class InverseKinematicsResponse(_message.Message):
-    __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "frames", "rows", "position_tolerance", "orientation_tolerance", "targets", "joint_names")
+    __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "frames", "rows", "position_tolerance", "orientation_tolerance", "targets", "joint_names", "group")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     ROBOT_ID_FIELD_NUMBER: _ClassVar[int]
     BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
@@ -1139,6 +1147,7 @@ class InverseKinematicsResponse(_message.Message):
     ORIENTATION_TOLERANCE_FIELD_NUMBER: _ClassVar[int]
     TARGETS_FIELD_NUMBER: _ClassVar[int]
     JOINT_NAMES_FIELD_NUMBER: _ClassVar[int]
+    GROUP_FIELD_NUMBER: _ClassVar[int]
     robot: str
     robot_id: str
     batch_size: int
@@ -1150,4 +1159,5 @@ class InverseKinematicsResponse(_message.Message):
     orientation_tolerance: float
     targets: _containers.RepeatedCompositeFieldContainer[IkTargetResult]
     joint_names: _containers.RepeatedScalarFieldContainer[str]
-    def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., frames: _Optional[_Iterable[str]] = ..., rows: _Optional[_Iterable[str]] = ..., position_tolerance: _Optional[float] = ..., orientation_tolerance: _Optional[float] = ..., targets: _Optional[_Iterable[_Union[IkTargetResult, _Mapping]]] = ..., joint_names: _Optional[_Iterable[str]] = ...) -> None: ...
+    group: str
+    def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., frames: _Optional[_Iterable[str]] = ..., rows: _Optional[_Iterable[str]] = ..., position_tolerance: _Optional[float] = ..., orientation_tolerance: _Optional[float] = ..., targets: _Optional[_Iterable[_Union[IkTargetResult, _Mapping]]] = ..., joint_names: _Optional[_Iterable[str]] = ..., group: _Optional[str] = ...) -> None: ...
