@@ -52,6 +52,8 @@ impl FrameRef {
                 &self.jacobian_dot_frame,
                 &self.drift_frame,
             ),
+            // The fixtures hold the two Pinocchio references only.
+            Reference::Of(_) => (&None, &None, &None),
         };
         MotionRef {
             twist: twist.as_deref(),

@@ -18,6 +18,9 @@ pub enum Reference {
     Base,
     /// The frame's own axes (Pinocchio's `LOCAL`).
     Frame,
+    /// The axes of another frame of the robot (this frame index); v is still the
+    /// velocity of the frame's (point's) origin.
+    Of(usize),
 }
 
 impl Reference {
@@ -33,11 +36,27 @@ impl Reference {
         }
     }
 
-    /// `"base"` or `"frame"`.
-    pub fn as_str(self) -> &'static str {
+    /// `"base"` or `"frame"`, or the name of the frame whose axes it is.
+    pub fn name(self, model: &RobotModel) -> &str {
         match self {
             Reference::Base => "base",
             Reference::Frame => "frame",
+            Reference::Of(f) => &model.frames[f].name,
+        }
+    }
+
+    /// The rotation (base axes) a twist, Jacobian or wrench of a point with pose
+    /// `pose` is expressed in: `None` for the base's own axes.
+    #[inline(always)]
+    fn axes<T: Real>(
+        self,
+        pose: &PoseL<T>,
+        frame_pose: impl Fn(usize) -> PoseL<T>,
+    ) -> Option<[T; 9]> {
+        match self {
+            Reference::Base => None,
+            Reference::Frame => Some(pose.r),
+            Reference::Of(f) => Some(frame_pose(f).r),
         }
     }
 }
@@ -146,12 +165,13 @@ pub fn frame_jacobian(
         *out = Matrix6xX::zeros(n);
     }
     let pose = offset_point(super::fk::frame_pose_l(model, ws, frame), point);
+    let axes = reference.axes(&pose, |f| super::fk::frame_pose_l(model, ws, f));
     jacobian_columns(
         model,
         |k| ws.base_from_joint[k],
         frame,
         &pose,
-        reference,
+        axes.as_ref(),
         out.as_mut_slice(),
     );
     pose.to_pose()
@@ -171,19 +191,21 @@ pub(crate) fn frame_jacobian_lanes(
     out: &mut [F4],
 ) -> PoseL<F4> {
     let pose = offset_point(super::fk::frame_pose_lanes(model, poses, frame), point);
-    jacobian_columns(model, |k| poses[k], frame, &pose, reference, out);
+    let axes = reference.axes(&pose, |f| super::fk::frame_pose_lanes(model, poses, f));
+    jacobian_columns(model, |k| poses[k], frame, &pose, axes.as_ref(), out);
     pose
 }
 
 /// The columns of the Jacobian of the point `pose` of frame `frame` (the kernel of
-/// [`frame_jacobian`] and [`frame_jacobian_lanes`]); `out` is 6×dof column-major.
+/// [`frame_jacobian`] and [`frame_jacobian_lanes`]); `out` is 6×dof column-major, in
+/// base axes, or in the axes `axes` (a rotation in base axes) when given.
 #[inline(always)]
 fn jacobian_columns<T: Real>(
     model: &RobotModel,
     joint_pose: impl Fn(usize) -> PoseL<T>,
     frame: usize,
     pose: &PoseL<T>,
-    reference: Reference,
+    axes: Option<&[T; 9]>,
     out: &mut [T],
 ) {
     out.iter_mut().for_each(|x| *x = T::splat(0.0));
@@ -211,9 +233,8 @@ fn jacobian_columns<T: Real>(
             }
         }
     }
-    if reference == Reference::Frame {
-        // [ω; v] in the frame's axes: Rᵀ ω, Rᵀ v.
-        let r = &pose.r;
+    if let Some(r) = axes {
+        // [ω; v] in those axes: Rᵀ ω, Rᵀ v.
         for c in out.chunks_exact_mut(6) {
             for b in [0, 3] {
                 let x = [c[b], c[b + 1], c[b + 2]];

@@ -100,6 +100,10 @@ pub fn frame_twist(
     let (w, v) = match reference {
         Reference::Base => (w, v),
         Reference::Frame => (rot_t(&pose.r, w), rot_t(&pose.r, v)),
+        Reference::Of(b) => {
+            let r = frame_pose_l(model, ws, b).r;
+            (rot_t(&r, w), rot_t(&r, v))
+        }
     };
     [w[0], w[1], w[2], v[0], v[1], v[2]]
 }
@@ -127,7 +131,8 @@ fn point_twist(ws: &Workspace, j: usize, p: V3) -> (V3, V3) {
 /// point's velocity: `[ż; ż × (p − p_k) + z × (ṗ − ṗ_k)]`; of a prismatic one `[0; ż]`;
 /// scaled by the mimic multiplier and summed into the master's column, as the Jacobian
 /// is. With `Reference::Frame` each 3-block b of a column becomes Rᵀ(ḃ − ω × b), the
-/// derivative of Rᵀb (Ṙ = [ω]×R).
+/// derivative of Rᵀb (Ṙ = [ω]×R); with `Reference::Of(B)` the same with B's rotation
+/// and angular velocity.
 pub fn jacobian_derivative(
     model: &RobotModel,
     ws: &Workspace,
@@ -144,7 +149,20 @@ pub fn jacobian_derivative(
     let pose = offset_point(frame_pose_l(model, ws, frame), point);
     let p = pose.p;
     let (w_f, v_pt) = point_twist(ws, parent, p);
-    let frame_axes = reference == Reference::Frame;
+    // The axes the columns are expressed in (a rotation in base axes) and their
+    // angular velocity; none for the base.
+    let axes = match reference {
+        Reference::Base => None,
+        Reference::Frame => Some((pose.r, w_f)),
+        Reference::Of(b) => {
+            let r = frame_pose_l(model, ws, b).r;
+            let w = model.frames[b].parent.map_or([0.0; 3], |jb| {
+                let t = ws.joint_twist[jb];
+                [t[0], t[1], t[2]]
+            });
+            Some((r, w))
+        }
+    };
     for k in model.support(frame) {
         let j = &model.joints[k];
         let jp = &ws.base_from_joint[k];
@@ -160,13 +178,12 @@ pub fn jacobian_derivative(
         } else {
             ([0.0; 3], z, [0.0; 3], zdot)
         };
-        let (dw, dv) = if frame_axes {
-            (
-                rot_t(&pose.r, sub(dcol_w, cross(w_f, col_w))),
-                rot_t(&pose.r, sub(dcol_v, cross(w_f, col_v))),
-            )
-        } else {
-            (dcol_w, dcol_v)
+        let (dw, dv) = match &axes {
+            Some((r, w_a)) => (
+                rot_t(r, sub(dcol_w, cross(*w_a, col_w))),
+                rot_t(r, sub(dcol_v, cross(*w_a, col_v))),
+            ),
+            None => (dcol_w, dcol_v),
         };
         let s = j.multiplier;
         let c = &mut out[6 * j.q_index..6 * j.q_index + 6];
@@ -246,9 +263,24 @@ mod tests {
             let mut ws = Workspace::new(&model);
             for k in 0..6 {
                 let (q, qd) = sample(&model, k);
+                // Another frame's axes: a mid-chain one (B's axes move too).
+                let b = model.frames.len() / 3;
                 for f in 0..model.frames.len() {
-                    for reference in [Reference::Base, Reference::Frame] {
+                    for reference in [Reference::Base, Reference::Frame, Reference::Of(b)] {
                         let j = jacobian_at(&model, &mut ws, &q, f, None, reference);
+                        if reference == Reference::Of(b) {
+                            // B's axes: each block of the base Jacobian rotated by R_Bᵀ.
+                            let jb = jacobian_at(&model, &mut ws, &q, f, None, Reference::Base);
+                            let rt = crate::algo::fk::frame_pose(&model, &ws, b).rot.transpose();
+                            for c in 0..model.dof() {
+                                for blk in [0, 3] {
+                                    let x = rt * jb.fixed_view::<3, 1>(blk, c);
+                                    for i in 0..3 {
+                                        assert!((j[(blk + i, c)] - x[i]).abs() <= 1e-14);
+                                    }
+                                }
+                            }
+                        }
                         joint_twists(&model, &mut ws, &qd);
                         let twist = frame_twist(&model, &ws, f, reference);
                         let want = &j * nalgebra::DVector::from_column_slice(&qd);
@@ -284,7 +316,8 @@ mod tests {
                 let plus: Vec<f64> = q.iter().zip(&qd).map(|(a, b)| a + h * b).collect();
                 let minus: Vec<f64> = q.iter().zip(&qd).map(|(a, b)| a - h * b).collect();
                 for &f in &frames {
-                    for reference in [Reference::Base, Reference::Frame] {
+                    let b = model.frames.len() / 3;
+                    for reference in [Reference::Base, Reference::Frame, Reference::Of(b)] {
                         for point in [None, Some(&pt)] {
                             let jp = jacobian_at(&model, &mut ws, &plus, f, point, reference);
                             let jm = jacobian_at(&model, &mut ws, &minus, f, point, reference);

@@ -451,6 +451,7 @@ mod tests {
                 rows: vec!["wx".into(), "vz".into()],
                 columns: vec!["j1".into()],
                 jacobians: vec![1.5, -2.0e-300, f64::MAX],
+                ..Default::default()
             }),
             ..Default::default()
         };

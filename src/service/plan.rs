@@ -97,7 +97,7 @@ fn jac_plan(
     model: &RobotModel,
     frame: &Option<String>,
     point: &Option<Vec<f64>>,
-    reference: Reference,
+    reference: &Axes,
     rows: &RowSet,
 ) -> Result<JacPlan> {
     Ok(JacPlan {
@@ -116,7 +116,7 @@ fn jac_plan(
                 Some(Vector3::new(p[0], p[1], p[2]))
             }
         },
-        reference,
+        reference: reference.resolve(model, "reference")?,
         rows: rows.clone(),
     })
 }
@@ -169,7 +169,7 @@ fn vel_plan(model: &RobotModel, spec: &VelocitySpec, batch: usize) -> Result<Vel
     Ok(VelPlan {
         frames,
         rows,
-        reference: spec.reference,
+        reference: spec.reference.resolve(model, "reference")?,
         twist: spec.twist.clone(),
         nullspace: spec.nullspace.clone(),
         objective: match spec.nullspace_objective {
@@ -385,7 +385,7 @@ fn sing_plan(model: &RobotModel, spec: &SingularitySpec) -> Result<SingPlan> {
         jac: JacPlan {
             frame: resolve_frame(model, &spec.frame)?,
             point: None,
-            reference: spec.reference,
+            reference: spec.reference.resolve(model, "reference")?,
             rows: spec.rows.clone(),
         },
         threshold: check_scalar(
@@ -402,19 +402,19 @@ fn sing_plan(model: &RobotModel, spec: &SingularitySpec) -> Result<SingPlan> {
 fn torque_plan(model: &RobotModel, spec: &TorqueSpec, batch: usize) -> Result<TorquePlan> {
     let wrench = match &spec.wrench {
         None => {
-            // The frame means nothing without a wrench, but a wrong one is
-            // still the client's mistake to hear about (as is a wrong
-            // reference, refused where the transport parses it).
+            // The frame and axes mean nothing without a wrench, but a wrong one
+            // is still the client's mistake to hear about.
             if let Some(f) = &spec.frame {
                 model.frame_id(f)?;
             }
+            spec.reference.resolve(model, "reference")?;
             None
         }
         Some(w) => {
             w.check_per_config("wrench", 6, batch)?;
             Some((
                 resolve_frame(model, &spec.frame)?,
-                spec.reference,
+                spec.reference.resolve(model, "reference")?,
                 w.clone(),
             ))
         }
@@ -538,7 +538,11 @@ fn capacity_plan(
                     "is zero: give the load whose largest multiple is asked for",
                 ));
             }
-            Some((nf, spec.reference))
+            Some((
+                nf,
+                spec.reference
+                    .resolve(model, "payload_capacity.reference")?,
+            ))
         }
     };
     Ok(CapacityPlan { point, load })
@@ -713,7 +717,7 @@ impl Plan {
         let jac = req
             .jacobian
             .as_ref()
-            .map(|s| jac_plan(&model, &s.frame, &s.point, s.reference, &s.rows))
+            .map(|s| jac_plan(&model, &s.frame, &s.point, &s.reference, &s.rows))
             .transpose()?;
         let vel = req
             .inverse_velocity
@@ -739,7 +743,7 @@ impl Plan {
                     .map_err(|e| per_joint(&model, e))?;
                 Ok(FrameVelPlan {
                     frames: frames_or_tips(&model, &s.frames)?,
-                    reference: s.reference,
+                    reference: s.reference.resolve(&model, "reference")?,
                     qdot: s.qdot.clone(),
                 })
             })
@@ -748,7 +752,7 @@ impl Plan {
             .jacobian_derivative
             .as_ref()
             .map(|s| -> Result<JacDotPlan> {
-                let jac = jac_plan(&model, &s.frame, &s.point, s.reference, &s.rows)?;
+                let jac = jac_plan(&model, &s.frame, &s.point, &s.reference, &s.rows)?;
                 s.qdot
                     .check_per_config("qdot", n, batch)
                     .map_err(|e| per_joint(&model, e))?;
@@ -788,11 +792,17 @@ impl Plan {
             fk_format: req.fk.as_ref().map_or(PoseFormat::Matrix, |f| f.format),
             fk_relative,
         };
+        // The Jacobian's axes may be another frame's: its joints are needed too.
+        let axes_frame = plan.jac.as_ref().and_then(|j| match &j.reference {
+            Reference::Of(b) => Some(b),
+            _ => None,
+        });
         let frames = plan
             .fk
             .iter()
             .flatten()
-            .chain(plan.jac.as_ref().map(|j| &j.frame));
+            .chain(plan.jac.as_ref().map(|j| &j.frame))
+            .chain(axes_frame);
         plan.lane_joints = frames
             .filter_map(|&f| plan.model.frames[f].parent)
             .map(|j| j + 1)
@@ -1237,14 +1247,14 @@ impl Plan {
         });
         let jacobian = self.jac.as_ref().map(|jp| JacobianOut {
             frame: model.frames[jp.frame].name.clone(),
-            reference: jp.reference,
+            reference: Axes::of(jp.reference, model),
             rows: jp.rows.names(),
             columns: model.joint_names(),
             jacobians: part(l.jacobian.clone()),
         });
         let frame_velocity = self.fvel.as_ref().map(|fp| FrameVelocityOut {
             frames: names(&fp.frames),
-            reference: fp.reference,
+            reference: Axes::of(fp.reference, model),
             twists: part(l.frame_velocity.clone()),
         });
         let out: &[f64] = whole.as_deref().unwrap_or_default();
@@ -1377,7 +1387,10 @@ impl Plan {
                     .wrench
                     .as_ref()
                     .map(|(f, _, _)| model.frames[*f].name.clone()),
-                reference: tp.wrench.as_ref().map_or(Reference::Base, |(_, r, _)| *r),
+                reference: tp
+                    .wrench
+                    .as_ref()
+                    .map_or(Axes::Base, |(_, r, _)| Axes::of(*r, model)),
                 torque,
                 gravity_torque: grav,
                 gravity: tp.gravity.map(|g| [g.x, g.y, g.z]),
@@ -1397,7 +1410,7 @@ impl Plan {
             }
             JacobianDerivativeOut {
                 frame: model.frames[dp.jac.frame].name.clone(),
-                reference: dp.jac.reference,
+                reference: Axes::of(dp.jac.reference, model),
                 rows: dp.jac.rows.names(),
                 columns: model.joint_names(),
                 jacobian_derivatives,
@@ -1788,10 +1801,12 @@ mod tests {
             let qs: Vec<f64> = (0..b * n).map(|_| rng.random_range(-4.0..4.0)).collect();
             let frames: Vec<String> = model.frames.iter().map(|f| f.name.clone()).collect();
             let tip = model.frames[model.tips[0]].name.clone();
+            let mid = model.frames[model.frames.len() / 2].name.clone();
             for (reference, rows, point) in [
                 ("base", None, None),
                 ("frame", None, Some(vec![0.1, -0.2, 0.3])),
                 ("base", Some(vec!["vz".to_string(), "wx".to_string()]), None),
+                (mid.as_str(), None, Some(vec![0.0, 0.1, 0.0])),
             ] {
                 let req = ComputeRequest {
                     q: Some(Matrix::batch("q", qs.clone(), b).expect("q")),
@@ -1801,7 +1816,7 @@ mod tests {
                     }),
                     jacobian: Some(JacobianSpec {
                         frame: Some(tip.clone()),
-                        reference: Reference::parse(reference).expect("reference"),
+                        reference: Axes::parse(reference),
                         rows: rows_from(rows.as_deref()).expect("rows"),
                         point,
                     }),

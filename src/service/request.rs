@@ -137,7 +137,7 @@ pub struct JacobianSpec {
     /// Frame; `None` = the single tip.
     pub frame: Option<String>,
     /// Axes of the rows.
-    pub reference: Reference,
+    pub reference: Axes,
     /// Row subset in order (all six by default).
     pub rows: RowSet,
     /// Point offset from the frame origin, in the frame's axes (3 values).
@@ -152,7 +152,7 @@ pub struct VelocitySpec {
     /// Rows kept for every frame.
     pub rows: RowSet,
     /// Axes of the twist.
-    pub reference: Reference,
+    pub reference: Axes,
     /// ξ: B×m or one m-row broadcast to every configuration.
     pub twist: Matrix,
     /// λ ≥ 0.
@@ -220,7 +220,7 @@ pub struct SingularitySpec {
     /// Row subset.
     pub rows: RowSet,
     /// Axes (singular values do not depend on them; directions do).
-    pub reference: Reference,
+    pub reference: Axes,
     /// Relative threshold for `singular`.
     pub threshold: Option<f64>,
     /// Also ∂w/∂q, the manipulability's gradient.
@@ -251,7 +251,7 @@ pub struct TorqueSpec {
     /// Frame where the wrench acts; `None` = the single tip.
     pub frame: Option<String>,
     /// Axes of the wrench.
-    pub reference: Reference,
+    pub reference: Axes,
     /// Gravity.
     pub gravity: GravitySpec,
     /// A payload whose gravity torque is added to τ.
@@ -274,7 +274,7 @@ pub struct CapacitySpec {
     pub load: Option<Vec<f64>>,
     /// Axes of `load`: base (a load fixed in the world) or the frame (one that turns
     /// with the frame, such as a push along the tool axis).
-    pub reference: Reference,
+    pub reference: Axes,
 }
 
 /// A point of a frame: the payload's centre of mass, or where the payload capacity
@@ -302,7 +302,7 @@ pub struct FrameVelocitySpec {
     /// Frames whose twists to return; `None` = every tip.
     pub frames: Option<Vec<String>>,
     /// Axes of the twists.
-    pub reference: Reference,
+    pub reference: Axes,
     /// q̇: B×n or one n-row broadcast to every configuration.
     pub qdot: Matrix,
 }
@@ -313,7 +313,7 @@ pub struct JacobianDerivativeSpec {
     /// Frame; `None` = the single tip.
     pub frame: Option<String>,
     /// Axes of the rows.
-    pub reference: Reference,
+    pub reference: Axes,
     /// Row subset in order (all six by default).
     pub rows: RowSet,
     /// Point offset from the frame origin, in the frame's axes (3 values).
@@ -524,17 +524,77 @@ impl LimitsMode {
     }
 }
 
-/// `reference` as a transport gave it: absent = [`Reference::Base`].
-pub fn reference_from(name: Option<&str>) -> Result<Reference> {
-    name.map_or(Ok(Reference::Base), Reference::parse)
+/// In which axes a part's twist, Jacobian or wrench is given or answered, as a request
+/// names them: `"base"`, `"frame"` or the name of any frame of the robot (its axes; v
+/// stays the velocity of the part's own point). Resolved against the model by
+/// [`Axes::resolve`].
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub enum Axes {
+    /// The base frame's axes.
+    #[default]
+    Base,
+    /// The part's own frame's axes.
+    Frame,
+    /// The axes of the frame of this name.
+    Named(String),
 }
 
-/// [`reference_from`] for a field other than `reference` (named in the error).
-pub fn reference_field(field: &str, name: Option<String>) -> Result<Reference> {
-    reference_from(name.as_deref()).map_err(|e| match e {
-        Error::InvalidArgument { message, .. } => Error::invalid(field, message),
-        other => other,
-    })
+impl Axes {
+    /// `"base"`, `"frame"`, else a frame name.
+    pub fn parse(name: &str) -> Self {
+        match name {
+            "base" => Axes::Base,
+            "frame" => Axes::Frame,
+            other => Axes::Named(other.to_string()),
+        }
+    }
+
+    /// The axes of a resolved reference, by name.
+    pub fn of(reference: Reference, model: &crate::model::RobotModel) -> Self {
+        match reference {
+            Reference::Base => Axes::Base,
+            Reference::Frame => Axes::Frame,
+            Reference::Of(f) => Axes::Named(model.frames[f].name.clone()),
+        }
+    }
+
+    /// `"base"`, `"frame"` or the frame's name.
+    pub fn as_str(&self) -> &str {
+        match self {
+            Axes::Base => "base",
+            Axes::Frame => "frame",
+            Axes::Named(n) => n,
+        }
+    }
+
+    /// The reference of the model's frame indices; an unknown name is refused naming
+    /// `field`, with the nearest of `base`, `frame` and the frame names.
+    pub fn resolve(&self, model: &crate::model::RobotModel, field: &str) -> Result<Reference> {
+        match self {
+            Axes::Base => Ok(Reference::Base),
+            Axes::Frame => Ok(Reference::Frame),
+            Axes::Named(name) => model.frame_id(name).map(Reference::Of).map_err(|_| {
+                Error::invalid(
+                    field,
+                    format!(
+                        "`{name}` is not a reference: use \"base\", \"frame\" or the name of a \
+                         frame of the robot (its axes){} (the frames: GET /v1/robots/{{robot}})",
+                        crate::error::did_you_mean(&crate::error::nearest(
+                            name,
+                            ["base", "frame"]
+                                .into_iter()
+                                .chain(model.frames.iter().map(|f| f.name.as_str()))
+                        )),
+                    ),
+                )
+            }),
+        }
+    }
+}
+
+/// `reference` as a transport gave it: absent = [`Axes::Base`].
+pub fn reference_from(name: Option<&str>) -> Result<Axes> {
+    Ok(name.map_or(Axes::Base, Axes::parse))
 }
 
 /// `rows` as a transport gave them: absent = all six.

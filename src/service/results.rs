@@ -1,6 +1,6 @@
 //! Typed results: what the service answers, before a transport encodes it.
 
-use crate::algo::jacobian::Reference;
+use super::request::Axes;
 
 /// Poses: `poses` is B×K×16 (each a 4×4 `base_from_frame`, rows first).
 #[derive(Debug, Clone, PartialEq)]
@@ -21,7 +21,7 @@ pub struct JacobianOut {
     /// Frame name.
     pub frame: String,
     /// Reference.
-    pub reference: Reference,
+    pub reference: Axes,
     /// Row names, m.
     pub rows: Vec<String>,
     /// Column (joint) names, n.
@@ -95,7 +95,7 @@ pub struct TorqueOut {
     /// Frame of the wrench, if one was given.
     pub frame: Option<String>,
     /// Reference of the wrench.
-    pub reference: Reference,
+    pub reference: Axes,
     /// τ = Jᵀw (+ τ_g when gravity is included), B·n values.
     pub torque: Vec<f64>,
     /// τ_g alone, B·n values, when gravity is included.
@@ -138,7 +138,7 @@ pub struct FrameVelocityOut {
     /// Frame names, K.
     pub frames: Vec<String>,
     /// Axes of the twists.
-    pub reference: Reference,
+    pub reference: Axes,
     /// B·K·6 values.
     pub twists: Vec<f64>,
 }
@@ -149,7 +149,7 @@ pub struct JacobianDerivativeOut {
     /// Frame name.
     pub frame: String,
     /// Reference.
-    pub reference: Reference,
+    pub reference: Axes,
     /// Row names, m.
     pub rows: Vec<String>,
     /// Column (joint) names, n.

@@ -470,6 +470,7 @@ async fn compute_parts_equal_the_single_rpcs_bit_for_bit() {
         reference: pb::Reference::Frame as i32,
         rows: vec![],
         point: vec![0.0, 0.01, 0.02],
+        ..Default::default()
     };
     let vel = pb::InverseVelocityOptions {
         frame: "panda_link8".into(),
@@ -614,6 +615,7 @@ async fn bulk_rpcs_on_multi_frame_requests_equal_compute() {
         reference: pb::Reference::Base as i32,
         rows: vec!["vx".into(), "wz".into()],
         point: vec![],
+        ..Default::default()
     };
     let all = kin
         .compute(pb::ComputeRequest {

@@ -51,6 +51,7 @@ async fn http_and_grpc_give_the_same_bits_alone_in_compute_and_on_the_stream() {
             reference: pb::Reference::Frame as i32,
             qdot: flat(&qds),
             qdot_rows: 5,
+            ..Default::default()
         };
         let jd_opts = pb::JacobianDerivativeOptions {
             frame: frame.into(),
@@ -59,6 +60,7 @@ async fn http_and_grpc_give_the_same_bits_alone_in_compute_and_on_the_stream() {
             point: vec![0.0, 0.02, 0.1],
             qdot: flat(&qds),
             qdot_rows: 5,
+            ..Default::default()
         };
         let g = s
             .grpc

@@ -589,6 +589,10 @@ fn examples_of(op: &str) -> Vec<(&'static str, Value)> {
                        "rows": ["vx", "vy"], "point": [0.1, 0.0, 0.0]}),
             ),
             ("planar_2r", json!({"q": [0.3, 0.5]})),
+            (
+                "planar_2r",
+                json!({"q": [0.3, 0.5], "frame": "tip", "reference": "link1"}),
+            ),
         ],
         "inverse_velocity" => vec![
             (
@@ -670,6 +674,10 @@ fn examples_of(op: &str) -> Vec<(&'static str, Value)> {
                        "frames": ["tip", "link1"], "reference": "frame"}),
             ),
             ("planar_2r", json!({"q": [0.3, 0.5], "qdot": [0.1, 0.2]})),
+            (
+                "planar_2r",
+                json!({"q": [0.3, 0.5], "qdot": [0.1, 0.2], "reference": "link1"}),
+            ),
         ],
         "jacobian_derivative" => vec![
             (

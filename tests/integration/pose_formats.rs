@@ -238,3 +238,168 @@ async fn poses_relative_to_a_frame() {
     );
     s.stop().await;
 }
+
+/// `reference: "<frame>"`: Jacobians, twists, J̇ and the twists and wrenches given in
+/// another frame's axes — the base-axes quantities rotated by R_Bᵀ (J̇: the derivative
+/// of that, by differences), the same on gRPC (`reference_frame`), bad names refused.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn jacobians_and_twists_in_another_frames_axes() {
+    let mut s = Servers::start().await;
+    let q = [0.1, -0.4, 0.3, -2.0, 0.2, 1.5, 0.7, 0.02];
+    let qdot = [0.3, -0.2, 0.5, 0.1, -0.4, 0.25, 0.6, 0.0];
+    let (tcp, b) = ("panda_hand_tcp", "panda_link3");
+    let fk = s.ok("panda", "fk", &json!({"q": q, "frames": [b]})).await;
+    let pb_ = nums(&fk["poses"]);
+    let r = Matrix3::from_fn(|i, j| pb_[4 * i + j]);
+    let rotate = |v: &[f64]| -> Vec<f64> {
+        // Each 3-block of each 6-vector (a column or a twist) by R_Bᵀ.
+        v.chunks(3)
+            .flat_map(|x| {
+                let y = r.transpose() * nalgebra::Vector3::new(x[0], x[1], x[2]);
+                [y.x, y.y, y.z]
+            })
+            .collect()
+    };
+    let close = |what: &str, a: &[f64], b: &[f64], tol: f64| {
+        assert_eq!(a.len(), b.len(), "{what}");
+        for (i, (x, y)) in a.iter().zip(b).enumerate() {
+            assert!((x - y).abs() <= tol, "{what}[{i}]: {x} vs {y}");
+        }
+    };
+    // Jacobian (column-major blocks from the row-major answer).
+    let col_major = |m: Vec<f64>| -> Vec<f64> {
+        (0..8)
+            .flat_map(|c| (0..6).map(move |r| (r, c)))
+            .map(|(r, c)| m[r * 8 + c])
+            .collect()
+    };
+    let named = s
+        .ok(
+            "panda",
+            "jacobian",
+            &json!({"q": q, "frame": tcp, "reference": b}),
+        )
+        .await;
+    assert_eq!(named["reference"], b);
+    let jn = col_major(nums(&named["jacobians"]));
+    let jb = col_major(nums(
+        &s.ok("panda", "jacobian", &json!({"q": q, "frame": tcp}))
+            .await["jacobians"],
+    ));
+    close("J in B's axes", &jn, &rotate(&jb), 1e-14);
+    // Twists.
+    let tw =
+        |reference: &str| json!({"q": q, "qdot": qdot, "frames": [tcp], "reference": reference});
+    let tn = nums(&s.ok("panda", "frame-velocity", &tw(b)).await["twists"]);
+    let tb = nums(&s.ok("panda", "frame-velocity", &tw("base")).await["twists"]);
+    close("twist in B's axes", &tn, &rotate(&tb), 1e-14);
+    // J̇ in B's axes is the derivative of J in B's axes: central differences along q̇.
+    let h = 1e-6;
+    let jac_at = |d: f64| {
+        let qq: Vec<f64> = q.iter().zip(&qdot).map(|(a, v)| a + d * v).collect();
+        json!({"q": qq, "frame": tcp, "reference": b})
+    };
+    let plus = nums(&s.ok("panda", "jacobian", &jac_at(h)).await["jacobians"]);
+    let minus = nums(&s.ok("panda", "jacobian", &jac_at(-h)).await["jacobians"]);
+    let fd: Vec<f64> = plus
+        .iter()
+        .zip(&minus)
+        .map(|(p, m)| (p - m) / (2.0 * h))
+        .collect();
+    let jd = s
+        .ok(
+            "panda",
+            "jacobian-derivative",
+            &json!({"q": q, "qdot": qdot, "frame": tcp, "reference": b}),
+        )
+        .await;
+    close(
+        "J̇ in B's axes",
+        &nums(&jd["jacobian_derivatives"]),
+        &fd,
+        1e-7,
+    );
+    // A twist given in B's axes is R_B times it in base axes; a wrench likewise.
+    let xi_b = [0.0, 0.1, -0.05, 0.02, 0.0, 0.03];
+    let xi_base: Vec<f64> = xi_b
+        .chunks(3)
+        .flat_map(|x| {
+            let y = r * nalgebra::Vector3::new(x[0], x[1], x[2]);
+            [y.x, y.y, y.z]
+        })
+        .collect();
+    let iv = |twist: &[f64], reference: &str| json!({"q": q, "frame": tcp, "twist": twist, "reference": reference});
+    let qa = nums(&s.ok("panda", "inverse-velocity", &iv(&xi_b, b)).await["qdot"]);
+    let qb = nums(
+        &s.ok("panda", "inverse-velocity", &iv(&xi_base, "base"))
+            .await["qdot"],
+    );
+    close("q̇ of a twist in B's axes", &qa, &qb, 1e-12);
+    let st = |w: &[f64], reference: &str| json!({"q": q, "frame": tcp, "wrench": w, "reference": reference});
+    let ta = nums(&s.ok("panda", "static-torque", &st(&xi_b, b)).await["torque"]);
+    let tb = nums(&s.ok("panda", "static-torque", &st(&xi_base, "base")).await["torque"]);
+    close("τ of a wrench in B's axes", &ta, &tb, 1e-12);
+    // gRPC: reference_frame gives HTTP's bits and answers REFERENCE_NAMED.
+    let g = s
+        .grpc
+        .jacobian(pb::JacobianRequest {
+            robot: "panda".into(),
+            q: q.to_vec(),
+            frame: tcp.into(),
+            reference_frame: b.into(),
+            ..Default::default()
+        })
+        .await
+        .expect("jacobian")
+        .into_inner()
+        .jacobian
+        .expect("result");
+    assert_eq!(
+        (g.reference, g.reference_frame.as_str()),
+        (pb::Reference::Named as i32, b)
+    );
+    same_bits(
+        "gRPC J in B's axes",
+        &g.jacobians,
+        &nums(&named["jacobians"]),
+    );
+    // Bad names and combinations.
+    let (st_, v) = s
+        .post(
+            "panda",
+            "jacobian",
+            &json!({"q": q, "frame": tcp, "reference": "panda_lnk3"}),
+        )
+        .await;
+    assert_eq!(st_, 400);
+    let msg = v["error"]["message"].as_str().unwrap_or_default();
+    assert!(
+        msg.contains("invalid argument `reference`: `panda_lnk3` is not a reference")
+            && msg.contains("did you mean `panda_link3`"),
+        "{msg}"
+    );
+    for (reference, frame, text) in [
+        (pb::Reference::Named, "", "REFERENCE_NAMED needs the frame"),
+        (
+            pb::Reference::Frame,
+            b,
+            "leave reference unspecified or REFERENCE_NAMED",
+        ),
+    ] {
+        let e = s
+            .grpc
+            .frame_velocity(pb::FrameVelocityRequest {
+                robot: "panda".into(),
+                q: q.to_vec(),
+                qdot: qdot.to_vec(),
+                reference: reference as i32,
+                reference_frame: frame.into(),
+                ..Default::default()
+            })
+            .await
+            .expect_err("refused");
+        assert_eq!(e.code(), Code::InvalidArgument);
+        assert!(e.message().contains(text), "{}", e.message());
+    }
+    s.stop().await;
+}

@@ -441,6 +441,7 @@ async fn capacity_on_every_bundled_robot_against_differences_of_the_kinematics()
                     com: com.to_vec(),
                     load: twist_and_push.to_vec(),
                     reference: pb::Reference::Frame as i32,
+                    ..Default::default()
                 }),
                 ..Default::default()
             })

@@ -70,6 +70,7 @@ async fn http_and_grpc_agree_bit_for_bit() {
                 reference: pb::Reference::Frame as i32,
                 rows: vec!["vz".into(), "wx".into(), "vx".into()],
                 point: vec![0.0, 0.0, 0.1],
+                ..Default::default()
             }),
             inverse_velocity: Some(pb::InverseVelocityOptions {
                 frame: frame.into(),

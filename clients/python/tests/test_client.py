@@ -1268,3 +1268,19 @@ def test_ik_bad_input_is_refused(client: Client) -> None:
         client.ik("ur5e", [0.4, 0.2, 0.5, 0, 1, 0, 0], seeds=[0, 0])
     with pytest.raises(kinserve.InvalidArgument, match="targets"):
         client.ik("ur5e", [[1, 2, 3]])
+
+
+def test_jacobians_and_twists_in_another_frames_axes(client: Client) -> None:
+    q = np.array([0.1, -0.4, 0.3, -2.0, 0.2, 1.5, 0.7, 0.02])
+    qdot = np.linspace(-0.5, 0.5, 8)
+    R = client.fk("panda", q, frames=["panda_link3"]).poses[0, :3, :3]
+    rot = np.kron(np.eye(2), R.T)  # each 3-block by R_Bᵀ
+    named = client.jacobian("panda", q, frame="panda_hand_tcp", reference="panda_link3")
+    assert named.reference == "panda_link3"
+    base = client.jacobian("panda", q, frame="panda_hand_tcp")
+    np.testing.assert_allclose(named.jacobians, rot @ base.jacobians, atol=1e-14)
+    tw = client.frame_velocity("panda", q, qdot, frames=["panda_hand_tcp"], reference="panda_link3")
+    tb = client.frame_velocity("panda", q, qdot, frames=["panda_hand_tcp"])
+    np.testing.assert_allclose(tw.twists, tb.twists @ rot.T, atol=1e-14)
+    with pytest.raises(kinserve.InvalidArgument, match="is not a reference"):
+        client.jacobian("panda", q, frame="panda_hand_tcp", reference="panda_lnk3")

@@ -716,7 +716,7 @@ impl TryFrom<TorquePart> for TorqueSpec {
                             com: c.com,
                         },
                         load: c.load,
-                        reference: reference_field("payload_capacity.reference", c.reference)?,
+                        reference: reference_from(c.reference.as_deref())?,
                     })
                 })
                 .transpose()?,

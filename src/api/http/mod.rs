@@ -29,7 +29,7 @@ use crate::service::{
     FrameVelocitySpec, GravitySpec, JacobianDerivativeOut, JacobianDerivativeSpec, JacobianOut,
     JacobianSpec, JointLimitsSpec, LimitsMode, NullspaceObjective, Op, PayloadSpec, PointSpec,
     PoseFormat, Service, SingularityOut, SingularitySpec, TorqueOut, TorqueSpec, VelocityOut,
-    VelocitySpec, frames_from, record_request, reference_field, reference_from, rows_from,
+    VelocitySpec, frames_from, record_request, reference_from, rows_from,
 };
 use answer::*;
 use bodies::*;

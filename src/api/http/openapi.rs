@@ -556,16 +556,30 @@ pub enum NullspaceObjectiveName {
     joint_limits,
 }
 
-/// Axes of a twist, Jacobian or wrench: `base` (base axes; v the velocity of the frame
-/// origin; Pinocchio `LOCAL_WORLD_ALIGNED`) or `frame` (the frame's own axes;
-/// Pinocchio `LOCAL`).
-#[derive(Serialize, ToSchema)]
-#[allow(non_camel_case_types)]
-pub enum ReferenceName {
-    /// Base axes.
-    base,
-    /// The frame's axes.
-    frame,
+/// Axes of a twist, Jacobian or wrench: `base`, `frame` or the name of any frame of
+/// the robot (a string; see the schema's description).
+#[derive(Serialize)]
+pub struct ReferenceName;
+
+impl PartialSchema for ReferenceName {
+    fn schema() -> RefOr<Schema> {
+        ObjectBuilder::new()
+            .schema_type(Type::String)
+            .description(Some(
+                "Axes of a twist, Jacobian or wrench: `base` (the default: base axes, v the \
+                 velocity of the frame's origin; Pinocchio `LOCAL_WORLD_ALIGNED`), `frame` (the \
+                 frame's own axes; Pinocchio `LOCAL`) or the name of any frame of the robot \
+                 (its axes; v still of the frame's own point)",
+            ))
+            .examples(["base", "frame", "panda_link0"])
+            .into()
+    }
+}
+
+impl ToSchema for ReferenceName {
+    fn name() -> Cow<'static, str> {
+        Cow::Borrowed("ReferenceName")
+    }
 }
 
 /// How poses are written: `matrix` (4×4, rows first) or `xyzquat` (`[x, y, z, w, qx,

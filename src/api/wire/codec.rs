@@ -347,6 +347,10 @@ fn jacobian_head(r: &pb::JacobianResponse, buf: &mut impl BufMut) {
         }
         encoding::string::encode_repeated(3, &j.rows, buf);
         encoding::string::encode_repeated(4, &j.columns, buf);
+        // Field 6 before field 5: the values must end the message.
+        if !j.reference_frame.is_empty() {
+            encoding::string::encode(6, &j.reference_frame, buf);
+        }
         if !j.jacobians.is_empty() {
             packed_key(5, &j.jacobians, buf);
         }
@@ -390,8 +394,14 @@ fn jacobian_fields_len(j: &pb::JacobianResult) -> usize {
     } else {
         encoding::int32::encoded_len(2, &j.reference)
     };
+    let reference_frame = if j.reference_frame.is_empty() {
+        0
+    } else {
+        encoding::string::encoded_len(6, &j.reference_frame)
+    };
     frame
         + reference
+        + reference_frame
         + encoding::string::encoded_len_repeated(3, &j.rows)
         + encoding::string::encoded_len_repeated(4, &j.columns)
         + packed_len(5, &j.jacobians)
@@ -511,12 +521,26 @@ mod tests {
                 rows: vec!["wx".into(), "vz".into()],
                 columns: (0..7).map(|i| format!("j{i}")).collect(),
                 jacobians: values,
+                ..Default::default()
             }),
             ..Default::default()
         };
         same_as_prost(&jac(1, "tip", many[..42 * 3].to_vec()));
         same_as_prost(&jac(2, "tip", many[..42].to_vec()));
         same_as_prost(&jac(0, "", vec![]));
+        // Axes of a named frame: field 6 is written before field 5 (the values end the
+        // message), so the bytes are prost's reordered; the message decodes the same.
+        let mut named = jac(3, "tip", many[..42].to_vec());
+        if let Some(j) = named.jacobian.as_mut() {
+            j.reference_frame = "panda_link0".into();
+        }
+        let mut ours = Vec::new();
+        assert!(named.encode_bulk(&mut ours));
+        assert_eq!(ours.len(), named.encode_to_vec().len());
+        assert_eq!(
+            pb::JacobianResponse::decode(ours.as_slice()).expect("decodes"),
+            named
+        );
         same_as_prost(&pb::JacobianResponse::default());
     }
 

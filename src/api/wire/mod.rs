@@ -6,12 +6,12 @@
 
 use std::time::Instant;
 
-use crate::algo::jacobian::{Reference, RowSet};
+use crate::algo::jacobian::RowSet;
 use crate::error::Error;
 use crate::model::{JointType, ModelFormat};
 use crate::registry::ModelEntry;
 use crate::service::{
-    CapacitySpec, ComputeRequest, ComputeResponse, FkSpec, FrameVelocitySpec, GravitySpec,
+    Axes, CapacitySpec, ComputeRequest, ComputeResponse, FkSpec, FrameVelocitySpec, GravitySpec,
     IkRequest, IkResponse, JacobianDerivativeSpec, JacobianSpec, JointLimitsSpec, LimitsMode,
     Matrix, NullspaceObjective, Op, PayloadSpec, PointSpec, PoseFormat, Service, SingularitySpec,
     TorqueSpec, VelocitySpec, frames_from, rows_from,
@@ -118,24 +118,27 @@ macro_rules! single_op {
 single_op!(ForwardKinematicsRequest => ForwardKinematicsResponse, Op::Fk,
     fk: FkOptions { frames, pose_format, relative_to });
 single_op!(JacobianRequest => JacobianResponse, Op::Jacobian,
-    jacobian: JacobianOptions { frame, reference, rows, point });
+    jacobian: JacobianOptions { frame, reference, rows, point, reference_frame });
 single_op!(InverseVelocityRequest => InverseVelocityResponse, Op::InverseVelocity,
 inverse_velocity: InverseVelocityOptions {
     frame, frames, rows, reference, twist, twist_rows, damping, rank_tolerance, nullspace,
     nullspace_rows, joint_weights, task_weights, adaptive_damping, velocity_limits,
-    nullspace_objective, nullspace_gain,
+    nullspace_objective, nullspace_gain, reference_frame,
 });
 single_op!(SingularityRequest => SingularityResponse, Op::Singularity,
-    singularity: SingularityOptions { frame, rows, reference, threshold, gradient, ellipsoids });
+    singularity: SingularityOptions {
+    frame, rows, reference, threshold, gradient, ellipsoids, reference_frame,
+});
 single_op!(StaticTorqueRequest => StaticTorqueResponse, Op::StaticTorque,
 static_torque: StaticTorqueOptions {
     wrench, wrench_rows, frame, reference, gravity, payload, effort_limits, payload_capacity,
+    reference_frame,
 });
 single_op!(FrameVelocityRequest => FrameVelocityResponse, Op::FrameVelocity,
-    frame_velocity: FrameVelocityOptions { frames, reference, qdot, qdot_rows });
+    frame_velocity: FrameVelocityOptions { frames, reference, qdot, qdot_rows, reference_frame });
 single_op!(JacobianDerivativeRequest => JacobianDerivativeResponse, Op::JacobianDerivative,
 jacobian_derivative: JacobianDerivativeOptions {
-    frame, reference, rows, point, qdot, qdot_rows,
+    frame, reference, rows, point, qdot, qdot_rows, reference_frame,
 });
 
 /// A single-operation request on a decoded message: the gRPC method's semantics,
@@ -336,13 +339,32 @@ pub(crate) fn non_empty_vec<T>(v: Vec<T>) -> Option<Vec<T>> {
     (!v.is_empty()).then_some(v)
 }
 
-pub(crate) fn reference(field: &str, v: i32) -> Result<Reference, Error> {
-    match pb::Reference::try_from(v) {
-        Ok(pb::Reference::Unspecified | pb::Reference::Base) => Ok(Reference::Base),
-        Ok(pb::Reference::Frame) => Ok(Reference::Frame),
-        Err(_) => Err(Error::invalid(
+/// The axes of a proto `Reference` and its message's `reference_frame` (`field` names
+/// the enum in errors, `frame_field` the name).
+pub(crate) fn reference(
+    field: &str,
+    v: i32,
+    frame_field: &str,
+    frame: String,
+) -> Result<Axes, Error> {
+    match (pb::Reference::try_from(v), frame.is_empty()) {
+        (Ok(pb::Reference::Unspecified | pb::Reference::Named), false) => Ok(Axes::Named(frame)),
+        (Ok(pb::Reference::Named), true) => Err(Error::invalid(
+            frame_field,
+            "REFERENCE_NAMED needs the frame whose axes to use",
+        )),
+        (Ok(pb::Reference::Unspecified | pb::Reference::Base), true) => Ok(Axes::Base),
+        (Ok(pb::Reference::Frame), true) => Ok(Axes::Frame),
+        (Ok(pb::Reference::Base | pb::Reference::Frame), false) => Err(Error::invalid(
+            frame_field,
+            format!("names the axes of `{frame}`: leave {field} unspecified or REFERENCE_NAMED"),
+        )),
+        (Err(_), _) => Err(Error::invalid(
             field,
-            format!("{v} is not a Reference (REFERENCE_BASE = 1, REFERENCE_FRAME = 2)"),
+            format!(
+                "{v} is not a Reference (REFERENCE_BASE = 1, REFERENCE_FRAME = 2, \
+                 REFERENCE_NAMED = 3)"
+            ),
         )),
     }
 }
@@ -383,7 +405,12 @@ pub(crate) fn fk_spec(o: pb::FkOptions) -> Result<FkSpec, Error> {
 pub(crate) fn jacobian_spec(o: pb::JacobianOptions) -> Result<JacobianSpec, Error> {
     Ok(JacobianSpec {
         frame: non_empty(o.frame),
-        reference: reference("reference", o.reference)?,
+        reference: reference(
+            "reference",
+            o.reference,
+            "reference_frame",
+            o.reference_frame,
+        )?,
         rows: rows(&o.rows)?,
         point: non_empty_vec(o.point),
     })
@@ -393,7 +420,12 @@ pub(crate) fn velocity_spec(o: pb::InverseVelocityOptions) -> Result<VelocitySpe
     Ok(VelocitySpec {
         frames: frames_from(non_empty(o.frame), non_empty_vec(o.frames))?,
         rows: rows(&o.rows)?,
-        reference: reference("reference", o.reference)?,
+        reference: reference(
+            "reference",
+            o.reference,
+            "reference_frame",
+            o.reference_frame,
+        )?,
         twist: matrix("twist", "twist_rows", o.twist, o.twist_rows)?,
         damping: o.damping,
         rank_tolerance: o.rank_tolerance,
@@ -442,7 +474,12 @@ pub(crate) fn singularity_spec(o: pb::SingularityOptions) -> Result<SingularityS
     Ok(SingularitySpec {
         frame: non_empty(o.frame),
         rows: rows(&o.rows)?,
-        reference: reference("reference", o.reference)?,
+        reference: reference(
+            "reference",
+            o.reference,
+            "reference_frame",
+            o.reference_frame,
+        )?,
         threshold: o.threshold,
         gradient: o.gradient,
         ellipsoids: o.ellipsoids,
@@ -493,7 +530,12 @@ pub(crate) fn torque_spec(o: pb::StaticTorqueOptions) -> Result<TorqueSpec, Erro
     Ok(TorqueSpec {
         wrench: optional_matrix("wrench", "wrench_rows", o.wrench, o.wrench_rows)?,
         frame: non_empty(o.frame),
-        reference: reference("reference", o.reference)?,
+        reference: reference(
+            "reference",
+            o.reference,
+            "reference_frame",
+            o.reference_frame,
+        )?,
         gravity: gravity_spec(o.gravity)?,
         payload: o.payload.map(|p| PayloadSpec {
             mass: p.mass,
@@ -525,7 +567,12 @@ pub(crate) fn torque_spec(o: pb::StaticTorqueOptions) -> Result<TorqueSpec, Erro
                         com: non_empty_vec(c.com),
                     },
                     load: non_empty_vec(c.load),
-                    reference: reference("payload_capacity.reference", c.reference)?,
+                    reference: reference(
+                        "payload_capacity.reference",
+                        c.reference,
+                        "payload_capacity.reference_frame",
+                        c.reference_frame,
+                    )?,
                 })
             })
             .transpose()?,
@@ -535,7 +582,12 @@ pub(crate) fn torque_spec(o: pb::StaticTorqueOptions) -> Result<TorqueSpec, Erro
 pub(crate) fn frame_velocity_spec(o: pb::FrameVelocityOptions) -> Result<FrameVelocitySpec, Error> {
     Ok(FrameVelocitySpec {
         frames: non_empty_vec(o.frames),
-        reference: reference("reference", o.reference)?,
+        reference: reference(
+            "reference",
+            o.reference,
+            "reference_frame",
+            o.reference_frame,
+        )?,
         qdot: matrix("qdot", "qdot_rows", o.qdot, o.qdot_rows)?,
     })
 }
@@ -545,7 +597,12 @@ pub(crate) fn jacobian_derivative_spec(
 ) -> Result<JacobianDerivativeSpec, Error> {
     Ok(JacobianDerivativeSpec {
         frame: non_empty(o.frame),
-        reference: reference("reference", o.reference)?,
+        reference: reference(
+            "reference",
+            o.reference,
+            "reference_frame",
+            o.reference_frame,
+        )?,
         rows: rows(&o.rows)?,
         point: non_empty_vec(o.point),
         qdot: matrix("qdot", "qdot_rows", o.qdot, o.qdot_rows)?,
@@ -627,10 +684,12 @@ pub(crate) fn u32_of(n: usize) -> u32 {
     u32::try_from(n).unwrap_or(u32::MAX)
 }
 
-pub(crate) fn pb_reference(r: Reference) -> i32 {
+/// The proto `Reference` and `reference_frame` of answered axes.
+pub(crate) fn pb_reference(r: &Axes) -> (i32, String) {
     match r {
-        Reference::Base => pb::Reference::Base as i32,
-        Reference::Frame => pb::Reference::Frame as i32,
+        Axes::Base => (pb::Reference::Base as i32, String::new()),
+        Axes::Frame => (pb::Reference::Frame as i32, String::new()),
+        Axes::Named(f) => (pb::Reference::Named as i32, f.clone()),
     }
 }
 
@@ -703,7 +762,8 @@ fn torque_result(t: crate::service::TorqueOut) -> pb::StaticTorqueResult {
     });
     pb::StaticTorqueResult {
         frame: t.frame,
-        reference: pb_reference(t.reference),
+        reference: pb_reference(&t.reference).0,
+        reference_frame: pb_reference(&t.reference).1,
         torque: t.torque,
         gravity_torque: t.gravity_torque.unwrap_or_default(),
         gravity: t.gravity.map(|g| g.to_vec()).unwrap_or_default(),
@@ -742,7 +802,8 @@ pub(crate) fn compute_response(r: ComputeResponse) -> pb::ComputeResponse {
         }),
         jacobian: r.jacobian.map(|j| pb::JacobianResult {
             frame: j.frame,
-            reference: pb_reference(j.reference),
+            reference: pb_reference(&j.reference).0,
+            reference_frame: pb_reference(&j.reference).1,
             rows: j.rows,
             columns: j.columns,
             jacobians: j.jacobians,
@@ -781,12 +842,14 @@ pub(crate) fn compute_response(r: ComputeResponse) -> pb::ComputeResponse {
         static_torque: r.static_torque.map(torque_result),
         frame_velocity: r.frame_velocity.map(|f| pb::FrameVelocityResult {
             frames: f.frames,
-            reference: pb_reference(f.reference),
+            reference: pb_reference(&f.reference).0,
+            reference_frame: pb_reference(&f.reference).1,
             twists: f.twists,
         }),
         jacobian_derivative: r.jacobian_derivative.map(|d| pb::JacobianDerivativeResult {
             frame: d.frame,
-            reference: pb_reference(d.reference),
+            reference: pb_reference(&d.reference).0,
+            reference_frame: pb_reference(&d.reference).1,
             rows: d.rows,
             columns: d.columns,
             jacobian_derivatives: d.jacobian_derivatives,

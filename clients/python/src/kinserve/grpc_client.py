@@ -92,14 +92,24 @@ def _limit_report(r: Any) -> Dict[str, Any]:
     }
 
 
-def _reference(name: Optional[str], field: str = "reference") -> int:
+def _set_reference(msg: Any, name: Optional[str]) -> None:
+    """``reference`` on a message: base, frame, or any frame's name (its axes:
+    ``reference_frame``, the enum left unspecified)."""
     if name is None:
-        return int(pb.REFERENCE_UNSPECIFIED)
-    if name == "base":
-        return int(pb.REFERENCE_BASE)
-    if name == "frame":
-        return int(pb.REFERENCE_FRAME)
-    raise client_error(f"{field}: unknown reference `{name}` (expected `base` or `frame`)")
+        msg.reference = pb.REFERENCE_UNSPECIFIED
+    elif name == "base":
+        msg.reference = pb.REFERENCE_BASE
+    elif name == "frame":
+        msg.reference = pb.REFERENCE_FRAME
+    else:
+        msg.reference_frame = name
+
+
+def _reference_out(r: Any) -> str:
+    """The answered axes: base, frame or the frame's name."""
+    if r.reference == pb.REFERENCE_NAMED:
+        return str(r.reference_frame)
+    return _REFERENCE_OUT.get(r.reference, "base")
 
 
 def _objective(name: Optional[str]) -> int:
@@ -185,7 +195,7 @@ def _fill_fk(msg: Any, s: Spec) -> None:
 
 def _fill_jacobian(msg: Any, s: Spec) -> None:
     msg.frame = s["frame"] or ""
-    msg.reference = _reference(s["reference"])
+    _set_reference(msg, s["reference"])
     msg.rows.extend(s["rows"] or [])
     msg.point.extend(s["point"] or [])
 
@@ -198,7 +208,7 @@ def _fill_velocity(msg: Any, s: Spec) -> None:
     msg.frame = s["frame"] or ""
     msg.frames.extend(s["frames"] or [])
     msg.rows.extend(s["rows"] or [])
-    msg.reference = _reference(s["reference"])
+    _set_reference(msg, s["reference"])
     twist, twist_rows = _rows(s["twist"])
     msg.twist.extend(twist)
     msg.twist_rows = twist_rows
@@ -228,7 +238,7 @@ def _fill_velocity(msg: Any, s: Spec) -> None:
 def _fill_singularity(msg: Any, s: Spec) -> None:
     msg.frame = s["frame"] or ""
     msg.rows.extend(s["rows"] or [])
-    msg.reference = _reference(s["reference"])
+    _set_reference(msg, s["reference"])
     if s["threshold"] is not None:
         msg.threshold = float(s["threshold"])
     msg.gradient = bool(s["gradient"])
@@ -240,7 +250,7 @@ def _fill_torque(msg: Any, s: Spec) -> None:
     msg.wrench.extend(wrench)
     msg.wrench_rows = rows
     msg.frame = s["frame"] or ""
-    msg.reference = _reference(s["reference"])
+    _set_reference(msg, s["reference"])
     g = s["gravity"]
     if g is True:
         msg.gravity.mode = pb.GRAVITY_MODE_ON
@@ -266,7 +276,7 @@ def _fill_torque(msg: Any, s: Spec) -> None:
         msg.payload_capacity.com.extend(c.get("com", []))
         msg.payload_capacity.load.extend(c.get("load", []))
         if c.get("reference") is not None:
-            msg.payload_capacity.reference = _reference(c["reference"], "payload_capacity.reference")
+            _set_reference(msg.payload_capacity, c["reference"])
 
 
 def _fill_qdot(msg: Any, s: Spec) -> None:
@@ -281,7 +291,7 @@ def _fill_frame_velocity(msg: Any, s: Spec) -> None:
         raise client_error("frames: give at least one frame (or omit it for the tips)")
     _fill_qdot(msg, s)
     msg.frames.extend(s["frames"] or [])
-    msg.reference = _reference(s["reference"])
+    _set_reference(msg, s["reference"])
 
 
 def _fill_jacobian_derivative(msg: Any, s: Spec) -> None:
@@ -346,7 +356,7 @@ def _parse(op: str, r: Any, b: int, n: int, batched: bool, spec: Spec) -> Any:
     if op == "jacobian":
         return JacobianResult(
             frame=r.frame,
-            reference=_REFERENCE_OUT.get(r.reference, "base"),
+            reference=_reference_out(r),
             rows=list(r.rows),
             columns=list(r.columns),
             jacobians=_shaped(r.jacobians, b, (len(r.rows), n), batched),
@@ -388,7 +398,7 @@ def _parse(op: str, r: Any, b: int, n: int, batched: bool, spec: Spec) -> Any:
         )
     if op == "static_torque":
         return StaticTorqueResult(
-            reference=_REFERENCE_OUT.get(r.reference, "base"),
+            reference=_reference_out(r),
             torque=_shaped(r.torque, b, (n,), batched),
             frame=r.frame if r.HasField("frame") else None,
             gravity_torque=_shaped(r.gravity_torque, b, (n,), batched) if len(r.gravity_torque) else None,
@@ -405,14 +415,14 @@ def _parse(op: str, r: Any, b: int, n: int, batched: bool, spec: Spec) -> Any:
         frames = list(r.frames)
         return FrameVelocityResult(
             frames=frames,
-            reference=_REFERENCE_OUT.get(r.reference, "base"),
+            reference=_reference_out(r),
             twists=_shaped(r.twists, b, (len(frames), 6), batched),
         )
     if op == "jacobian_derivative":
         m = len(r.rows)
         return JacobianDerivativeResult(
             frame=r.frame,
-            reference=_REFERENCE_OUT.get(r.reference, "base"),
+            reference=_reference_out(r),
             rows=list(r.rows),
             columns=list(r.columns),
             jacobian_derivatives=_shaped(r.jacobian_derivatives, b, (m, n), batched),

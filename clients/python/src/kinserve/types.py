@@ -186,7 +186,7 @@ class FkResult:
 @dataclass(frozen=True)
 class JacobianResult:
     frame: str
-    #: "base" or "frame".
+    #: "base", "frame" or the name of the frame whose axes the rows are in.
     reference: str
     rows: List[str]
     columns: List[str]
@@ -261,7 +261,7 @@ class SingularityResult:
 
 @dataclass(frozen=True)
 class StaticTorqueResult:
-    #: "base" or "frame".
+    #: "base", "frame" or the name of the frame whose axes the rows are in.
     reference: str
     #: (B, n): tau = J^T w (+ gravity torque when included).
     torque: Array
@@ -295,7 +295,7 @@ class StaticTorqueResult:
 class FrameVelocityResult:
     #: The K frames, in the order of ``twists``.
     frames: List[str]
-    #: "base" or "frame": the axes of the twists.
+    #: "base", "frame" or a frame's name: the axes of the twists.
     reference: str
     #: (B, K, 6) or (K, 6): [wx wy wz vx vy vz] (rad/s, m/s), v the velocity of the
     #: frame's origin.

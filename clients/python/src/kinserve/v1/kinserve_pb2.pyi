@@ -12,6 +12,7 @@ class Reference(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
     REFERENCE_UNSPECIFIED: _ClassVar[Reference]
     REFERENCE_BASE: _ClassVar[Reference]
     REFERENCE_FRAME: _ClassVar[Reference]
+    REFERENCE_NAMED: _ClassVar[Reference]
 
 class JointType(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
     __slots__ = ()
@@ -69,6 +70,7 @@ class IkSelect(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
 REFERENCE_UNSPECIFIED: Reference
 REFERENCE_BASE: Reference
 REFERENCE_FRAME: Reference
+REFERENCE_NAMED: Reference
 JOINT_TYPE_UNSPECIFIED: JointType
 JOINT_TYPE_REVOLUTE: JointType
 JOINT_TYPE_CONTINUOUS: JointType
@@ -237,19 +239,21 @@ class FkOptions(_message.Message):
     def __init__(self, frames: _Optional[_Iterable[str]] = ..., pose_format: _Optional[_Union[PoseFormat, str]] = ..., relative_to: _Optional[str] = ...) -> None: ...
 
 class JacobianOptions(_message.Message):
-    __slots__ = ("frame", "reference", "rows", "point")
+    __slots__ = ("frame", "reference", "rows", "point", "reference_frame")
     FRAME_FIELD_NUMBER: _ClassVar[int]
     REFERENCE_FIELD_NUMBER: _ClassVar[int]
     ROWS_FIELD_NUMBER: _ClassVar[int]
     POINT_FIELD_NUMBER: _ClassVar[int]
+    REFERENCE_FRAME_FIELD_NUMBER: _ClassVar[int]
     frame: str
     reference: Reference
     rows: _containers.RepeatedScalarFieldContainer[str]
     point: _containers.RepeatedScalarFieldContainer[float]
-    def __init__(self, frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., rows: _Optional[_Iterable[str]] = ..., point: _Optional[_Iterable[float]] = ...) -> None: ...
+    reference_frame: str
+    def __init__(self, frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., rows: _Optional[_Iterable[str]] = ..., point: _Optional[_Iterable[float]] = ..., reference_frame: _Optional[str] = ...) -> None: ...
 
 class InverseVelocityOptions(_message.Message):
-    __slots__ = ("frame", "frames", "rows", "reference", "twist", "twist_rows", "damping", "rank_tolerance", "nullspace", "nullspace_rows", "joint_weights", "task_weights", "adaptive_damping", "velocity_limits", "nullspace_objective", "nullspace_gain")
+    __slots__ = ("frame", "frames", "rows", "reference", "twist", "twist_rows", "damping", "rank_tolerance", "nullspace", "nullspace_rows", "joint_weights", "task_weights", "adaptive_damping", "velocity_limits", "nullspace_objective", "nullspace_gain", "reference_frame")
     FRAME_FIELD_NUMBER: _ClassVar[int]
     FRAMES_FIELD_NUMBER: _ClassVar[int]
     ROWS_FIELD_NUMBER: _ClassVar[int]
@@ -266,6 +270,7 @@ class InverseVelocityOptions(_message.Message):
     VELOCITY_LIMITS_FIELD_NUMBER: _ClassVar[int]
     NULLSPACE_OBJECTIVE_FIELD_NUMBER: _ClassVar[int]
     NULLSPACE_GAIN_FIELD_NUMBER: _ClassVar[int]
+    REFERENCE_FRAME_FIELD_NUMBER: _ClassVar[int]
     frame: str
     frames: _containers.RepeatedScalarFieldContainer[str]
     rows: _containers.RepeatedScalarFieldContainer[str]
@@ -282,7 +287,8 @@ class InverseVelocityOptions(_message.Message):
     velocity_limits: VelocityLimits
     nullspace_objective: NullspaceObjective
     nullspace_gain: float
-    def __init__(self, frame: _Optional[str] = ..., frames: _Optional[_Iterable[str]] = ..., rows: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., twist: _Optional[_Iterable[float]] = ..., twist_rows: _Optional[int] = ..., damping: _Optional[float] = ..., rank_tolerance: _Optional[float] = ..., nullspace: _Optional[_Iterable[float]] = ..., nullspace_rows: _Optional[int] = ..., joint_weights: _Optional[_Iterable[float]] = ..., task_weights: _Optional[_Iterable[float]] = ..., adaptive_damping: _Optional[_Union[AdaptiveDamping, _Mapping]] = ..., velocity_limits: _Optional[_Union[VelocityLimits, _Mapping]] = ..., nullspace_objective: _Optional[_Union[NullspaceObjective, str]] = ..., nullspace_gain: _Optional[float] = ...) -> None: ...
+    reference_frame: str
+    def __init__(self, frame: _Optional[str] = ..., frames: _Optional[_Iterable[str]] = ..., rows: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., twist: _Optional[_Iterable[float]] = ..., twist_rows: _Optional[int] = ..., damping: _Optional[float] = ..., rank_tolerance: _Optional[float] = ..., nullspace: _Optional[_Iterable[float]] = ..., nullspace_rows: _Optional[int] = ..., joint_weights: _Optional[_Iterable[float]] = ..., task_weights: _Optional[_Iterable[float]] = ..., adaptive_damping: _Optional[_Union[AdaptiveDamping, _Mapping]] = ..., velocity_limits: _Optional[_Union[VelocityLimits, _Mapping]] = ..., nullspace_objective: _Optional[_Union[NullspaceObjective, str]] = ..., nullspace_gain: _Optional[float] = ..., reference_frame: _Optional[str] = ...) -> None: ...
 
 class AdaptiveDamping(_message.Message):
     __slots__ = ("threshold", "max")
@@ -301,20 +307,22 @@ class VelocityLimits(_message.Message):
     def __init__(self, model: _Optional[bool] = ..., limits: _Optional[_Iterable[float]] = ...) -> None: ...
 
 class SingularityOptions(_message.Message):
-    __slots__ = ("frame", "rows", "reference", "threshold", "gradient", "ellipsoids")
+    __slots__ = ("frame", "rows", "reference", "threshold", "gradient", "ellipsoids", "reference_frame")
     FRAME_FIELD_NUMBER: _ClassVar[int]
     ROWS_FIELD_NUMBER: _ClassVar[int]
     REFERENCE_FIELD_NUMBER: _ClassVar[int]
     THRESHOLD_FIELD_NUMBER: _ClassVar[int]
     GRADIENT_FIELD_NUMBER: _ClassVar[int]
     ELLIPSOIDS_FIELD_NUMBER: _ClassVar[int]
+    REFERENCE_FRAME_FIELD_NUMBER: _ClassVar[int]
     frame: str
     rows: _containers.RepeatedScalarFieldContainer[str]
     reference: Reference
     threshold: float
     gradient: bool
     ellipsoids: bool
-    def __init__(self, frame: _Optional[str] = ..., rows: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., threshold: _Optional[float] = ..., gradient: _Optional[bool] = ..., ellipsoids: _Optional[bool] = ...) -> None: ...
+    reference_frame: str
+    def __init__(self, frame: _Optional[str] = ..., rows: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., threshold: _Optional[float] = ..., gradient: _Optional[bool] = ..., ellipsoids: _Optional[bool] = ..., reference_frame: _Optional[str] = ...) -> None: ...
 
 class Gravity(_message.Message):
     __slots__ = ("mode", "vector")
@@ -325,7 +333,7 @@ class Gravity(_message.Message):
     def __init__(self, mode: _Optional[_Union[GravityMode, str]] = ..., vector: _Optional[_Iterable[float]] = ...) -> None: ...
 
 class StaticTorqueOptions(_message.Message):
-    __slots__ = ("wrench", "wrench_rows", "frame", "reference", "gravity", "payload", "effort_limits", "payload_capacity")
+    __slots__ = ("wrench", "wrench_rows", "frame", "reference", "gravity", "payload", "effort_limits", "payload_capacity", "reference_frame")
     WRENCH_FIELD_NUMBER: _ClassVar[int]
     WRENCH_ROWS_FIELD_NUMBER: _ClassVar[int]
     FRAME_FIELD_NUMBER: _ClassVar[int]
@@ -334,6 +342,7 @@ class StaticTorqueOptions(_message.Message):
     PAYLOAD_FIELD_NUMBER: _ClassVar[int]
     EFFORT_LIMITS_FIELD_NUMBER: _ClassVar[int]
     PAYLOAD_CAPACITY_FIELD_NUMBER: _ClassVar[int]
+    REFERENCE_FRAME_FIELD_NUMBER: _ClassVar[int]
     wrench: _containers.RepeatedScalarFieldContainer[float]
     wrench_rows: int
     frame: str
@@ -342,7 +351,8 @@ class StaticTorqueOptions(_message.Message):
     payload: Payload
     effort_limits: EffortLimits
     payload_capacity: PayloadCapacityOptions
-    def __init__(self, wrench: _Optional[_Iterable[float]] = ..., wrench_rows: _Optional[int] = ..., frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., gravity: _Optional[_Union[Gravity, _Mapping]] = ..., payload: _Optional[_Union[Payload, _Mapping]] = ..., effort_limits: _Optional[_Union[EffortLimits, _Mapping]] = ..., payload_capacity: _Optional[_Union[PayloadCapacityOptions, _Mapping]] = ...) -> None: ...
+    reference_frame: str
+    def __init__(self, wrench: _Optional[_Iterable[float]] = ..., wrench_rows: _Optional[int] = ..., frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., gravity: _Optional[_Union[Gravity, _Mapping]] = ..., payload: _Optional[_Union[Payload, _Mapping]] = ..., effort_limits: _Optional[_Union[EffortLimits, _Mapping]] = ..., payload_capacity: _Optional[_Union[PayloadCapacityOptions, _Mapping]] = ..., reference_frame: _Optional[str] = ...) -> None: ...
 
 class Payload(_message.Message):
     __slots__ = ("mass", "frame", "com")
@@ -355,16 +365,18 @@ class Payload(_message.Message):
     def __init__(self, mass: _Optional[float] = ..., frame: _Optional[str] = ..., com: _Optional[_Iterable[float]] = ...) -> None: ...
 
 class PayloadCapacityOptions(_message.Message):
-    __slots__ = ("frame", "com", "load", "reference")
+    __slots__ = ("frame", "com", "load", "reference", "reference_frame")
     FRAME_FIELD_NUMBER: _ClassVar[int]
     COM_FIELD_NUMBER: _ClassVar[int]
     LOAD_FIELD_NUMBER: _ClassVar[int]
     REFERENCE_FIELD_NUMBER: _ClassVar[int]
+    REFERENCE_FRAME_FIELD_NUMBER: _ClassVar[int]
     frame: str
     com: _containers.RepeatedScalarFieldContainer[float]
     load: _containers.RepeatedScalarFieldContainer[float]
     reference: Reference
-    def __init__(self, frame: _Optional[str] = ..., com: _Optional[_Iterable[float]] = ..., load: _Optional[_Iterable[float]] = ..., reference: _Optional[_Union[Reference, str]] = ...) -> None: ...
+    reference_frame: str
+    def __init__(self, frame: _Optional[str] = ..., com: _Optional[_Iterable[float]] = ..., load: _Optional[_Iterable[float]] = ..., reference: _Optional[_Union[Reference, str]] = ..., reference_frame: _Optional[str] = ...) -> None: ...
 
 class EffortLimits(_message.Message):
     __slots__ = ("model", "values")
@@ -375,32 +387,36 @@ class EffortLimits(_message.Message):
     def __init__(self, model: _Optional[bool] = ..., values: _Optional[_Iterable[float]] = ...) -> None: ...
 
 class FrameVelocityOptions(_message.Message):
-    __slots__ = ("frames", "reference", "qdot", "qdot_rows")
+    __slots__ = ("frames", "reference", "qdot", "qdot_rows", "reference_frame")
     FRAMES_FIELD_NUMBER: _ClassVar[int]
     REFERENCE_FIELD_NUMBER: _ClassVar[int]
     QDOT_FIELD_NUMBER: _ClassVar[int]
     QDOT_ROWS_FIELD_NUMBER: _ClassVar[int]
+    REFERENCE_FRAME_FIELD_NUMBER: _ClassVar[int]
     frames: _containers.RepeatedScalarFieldContainer[str]
     reference: Reference
     qdot: _containers.RepeatedScalarFieldContainer[float]
     qdot_rows: int
-    def __init__(self, frames: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., qdot: _Optional[_Iterable[float]] = ..., qdot_rows: _Optional[int] = ...) -> None: ...
+    reference_frame: str
+    def __init__(self, frames: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., qdot: _Optional[_Iterable[float]] = ..., qdot_rows: _Optional[int] = ..., reference_frame: _Optional[str] = ...) -> None: ...
 
 class JacobianDerivativeOptions(_message.Message):
-    __slots__ = ("frame", "reference", "rows", "point", "qdot", "qdot_rows")
+    __slots__ = ("frame", "reference", "rows", "point", "qdot", "qdot_rows", "reference_frame")
     FRAME_FIELD_NUMBER: _ClassVar[int]
     REFERENCE_FIELD_NUMBER: _ClassVar[int]
     ROWS_FIELD_NUMBER: _ClassVar[int]
     POINT_FIELD_NUMBER: _ClassVar[int]
     QDOT_FIELD_NUMBER: _ClassVar[int]
     QDOT_ROWS_FIELD_NUMBER: _ClassVar[int]
+    REFERENCE_FRAME_FIELD_NUMBER: _ClassVar[int]
     frame: str
     reference: Reference
     rows: _containers.RepeatedScalarFieldContainer[str]
     point: _containers.RepeatedScalarFieldContainer[float]
     qdot: _containers.RepeatedScalarFieldContainer[float]
     qdot_rows: int
-    def __init__(self, frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., rows: _Optional[_Iterable[str]] = ..., point: _Optional[_Iterable[float]] = ..., qdot: _Optional[_Iterable[float]] = ..., qdot_rows: _Optional[int] = ...) -> None: ...
+    reference_frame: str
+    def __init__(self, frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., rows: _Optional[_Iterable[str]] = ..., point: _Optional[_Iterable[float]] = ..., qdot: _Optional[_Iterable[float]] = ..., qdot_rows: _Optional[int] = ..., reference_frame: _Optional[str] = ...) -> None: ...
 
 class FkResult(_message.Message):
     __slots__ = ("frames", "poses", "pose_format", "relative_to")
@@ -415,18 +431,20 @@ class FkResult(_message.Message):
     def __init__(self, frames: _Optional[_Iterable[str]] = ..., poses: _Optional[_Iterable[float]] = ..., pose_format: _Optional[_Union[PoseFormat, str]] = ..., relative_to: _Optional[str] = ...) -> None: ...
 
 class JacobianResult(_message.Message):
-    __slots__ = ("frame", "reference", "rows", "columns", "jacobians")
+    __slots__ = ("frame", "reference", "rows", "columns", "jacobians", "reference_frame")
     FRAME_FIELD_NUMBER: _ClassVar[int]
     REFERENCE_FIELD_NUMBER: _ClassVar[int]
     ROWS_FIELD_NUMBER: _ClassVar[int]
     COLUMNS_FIELD_NUMBER: _ClassVar[int]
     JACOBIANS_FIELD_NUMBER: _ClassVar[int]
+    REFERENCE_FRAME_FIELD_NUMBER: _ClassVar[int]
     frame: str
     reference: Reference
     rows: _containers.RepeatedScalarFieldContainer[str]
     columns: _containers.RepeatedScalarFieldContainer[str]
     jacobians: _containers.RepeatedScalarFieldContainer[float]
-    def __init__(self, frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., rows: _Optional[_Iterable[str]] = ..., columns: _Optional[_Iterable[str]] = ..., jacobians: _Optional[_Iterable[float]] = ...) -> None: ...
+    reference_frame: str
+    def __init__(self, frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., rows: _Optional[_Iterable[str]] = ..., columns: _Optional[_Iterable[str]] = ..., jacobians: _Optional[_Iterable[float]] = ..., reference_frame: _Optional[str] = ...) -> None: ...
 
 class InverseVelocityResult(_message.Message):
     __slots__ = ("frames", "rows", "qdot", "rank", "sigma_min", "damping", "residual", "applied_damping", "scale", "limiting_joint", "joint_names")
@@ -485,7 +503,7 @@ class SingularityResult(_message.Message):
     def __init__(self, frame: _Optional[str] = ..., rows: _Optional[_Iterable[str]] = ..., k: _Optional[int] = ..., singular_values: _Optional[_Iterable[float]] = ..., manipulability: _Optional[_Iterable[float]] = ..., condition_number: _Optional[_Iterable[float]] = ..., determinant: _Optional[_Iterable[float]] = ..., singular: _Optional[_Iterable[bool]] = ..., lost_direction: _Optional[_Iterable[float]] = ..., null_motion: _Optional[_Iterable[float]] = ..., threshold: _Optional[float] = ..., manipulability_gradient: _Optional[_Iterable[float]] = ..., ellipsoid_axes: _Optional[_Iterable[float]] = ...) -> None: ...
 
 class StaticTorqueResult(_message.Message):
-    __slots__ = ("frame", "reference", "torque", "gravity_torque", "gravity", "payload_torque", "load_ratio", "max_load_ratio", "limiting_joint", "within_limits", "payload_capacity", "capacity_joint")
+    __slots__ = ("frame", "reference", "torque", "gravity_torque", "gravity", "payload_torque", "load_ratio", "max_load_ratio", "limiting_joint", "within_limits", "payload_capacity", "capacity_joint", "reference_frame")
     FRAME_FIELD_NUMBER: _ClassVar[int]
     REFERENCE_FIELD_NUMBER: _ClassVar[int]
     TORQUE_FIELD_NUMBER: _ClassVar[int]
@@ -498,6 +516,7 @@ class StaticTorqueResult(_message.Message):
     WITHIN_LIMITS_FIELD_NUMBER: _ClassVar[int]
     PAYLOAD_CAPACITY_FIELD_NUMBER: _ClassVar[int]
     CAPACITY_JOINT_FIELD_NUMBER: _ClassVar[int]
+    REFERENCE_FRAME_FIELD_NUMBER: _ClassVar[int]
     frame: str
     reference: Reference
     torque: _containers.RepeatedScalarFieldContainer[float]
@@ -510,33 +529,38 @@ class StaticTorqueResult(_message.Message):
     within_limits: _containers.RepeatedScalarFieldContainer[bool]
     payload_capacity: _containers.RepeatedScalarFieldContainer[float]
     capacity_joint: _containers.RepeatedScalarFieldContainer[str]
-    def __init__(self, frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., torque: _Optional[_Iterable[float]] = ..., gravity_torque: _Optional[_Iterable[float]] = ..., gravity: _Optional[_Iterable[float]] = ..., payload_torque: _Optional[_Iterable[float]] = ..., load_ratio: _Optional[_Iterable[float]] = ..., max_load_ratio: _Optional[_Iterable[float]] = ..., limiting_joint: _Optional[_Iterable[str]] = ..., within_limits: _Optional[_Iterable[bool]] = ..., payload_capacity: _Optional[_Iterable[float]] = ..., capacity_joint: _Optional[_Iterable[str]] = ...) -> None: ...
+    reference_frame: str
+    def __init__(self, frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., torque: _Optional[_Iterable[float]] = ..., gravity_torque: _Optional[_Iterable[float]] = ..., gravity: _Optional[_Iterable[float]] = ..., payload_torque: _Optional[_Iterable[float]] = ..., load_ratio: _Optional[_Iterable[float]] = ..., max_load_ratio: _Optional[_Iterable[float]] = ..., limiting_joint: _Optional[_Iterable[str]] = ..., within_limits: _Optional[_Iterable[bool]] = ..., payload_capacity: _Optional[_Iterable[float]] = ..., capacity_joint: _Optional[_Iterable[str]] = ..., reference_frame: _Optional[str] = ...) -> None: ...
 
 class FrameVelocityResult(_message.Message):
-    __slots__ = ("frames", "reference", "twists")
+    __slots__ = ("frames", "reference", "twists", "reference_frame")
     FRAMES_FIELD_NUMBER: _ClassVar[int]
     REFERENCE_FIELD_NUMBER: _ClassVar[int]
     TWISTS_FIELD_NUMBER: _ClassVar[int]
+    REFERENCE_FRAME_FIELD_NUMBER: _ClassVar[int]
     frames: _containers.RepeatedScalarFieldContainer[str]
     reference: Reference
     twists: _containers.RepeatedScalarFieldContainer[float]
-    def __init__(self, frames: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., twists: _Optional[_Iterable[float]] = ...) -> None: ...
+    reference_frame: str
+    def __init__(self, frames: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., twists: _Optional[_Iterable[float]] = ..., reference_frame: _Optional[str] = ...) -> None: ...
 
 class JacobianDerivativeResult(_message.Message):
-    __slots__ = ("frame", "reference", "rows", "columns", "jacobian_derivatives", "drift")
+    __slots__ = ("frame", "reference", "rows", "columns", "jacobian_derivatives", "drift", "reference_frame")
     FRAME_FIELD_NUMBER: _ClassVar[int]
     REFERENCE_FIELD_NUMBER: _ClassVar[int]
     ROWS_FIELD_NUMBER: _ClassVar[int]
     COLUMNS_FIELD_NUMBER: _ClassVar[int]
     JACOBIAN_DERIVATIVES_FIELD_NUMBER: _ClassVar[int]
     DRIFT_FIELD_NUMBER: _ClassVar[int]
+    REFERENCE_FRAME_FIELD_NUMBER: _ClassVar[int]
     frame: str
     reference: Reference
     rows: _containers.RepeatedScalarFieldContainer[str]
     columns: _containers.RepeatedScalarFieldContainer[str]
     jacobian_derivatives: _containers.RepeatedScalarFieldContainer[float]
     drift: _containers.RepeatedScalarFieldContainer[float]
-    def __init__(self, frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., rows: _Optional[_Iterable[str]] = ..., columns: _Optional[_Iterable[str]] = ..., jacobian_derivatives: _Optional[_Iterable[float]] = ..., drift: _Optional[_Iterable[float]] = ...) -> None: ...
+    reference_frame: str
+    def __init__(self, frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., rows: _Optional[_Iterable[str]] = ..., columns: _Optional[_Iterable[str]] = ..., jacobian_derivatives: _Optional[_Iterable[float]] = ..., drift: _Optional[_Iterable[float]] = ..., reference_frame: _Optional[str] = ...) -> None: ...
 
 class ForwardKinematicsRequest(_message.Message):
     __slots__ = ("robot", "q", "batch_size", "frames", "limits", "pose_format", "relative_to", "joint_names", "fill_from")
@@ -581,7 +605,7 @@ class ForwardKinematicsResponse(_message.Message):
     def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., fk: _Optional[_Union[FkResult, _Mapping]] = ..., out_of_limits: _Optional[_Iterable[_Union[LimitViolation, _Mapping]]] = ..., out_of_limits_total: _Optional[int] = ...) -> None: ...
 
 class JacobianRequest(_message.Message):
-    __slots__ = ("robot", "q", "batch_size", "frame", "reference", "rows", "point", "limits", "joint_names", "fill_from")
+    __slots__ = ("robot", "q", "batch_size", "frame", "reference", "rows", "point", "limits", "joint_names", "fill_from", "reference_frame")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     Q_FIELD_NUMBER: _ClassVar[int]
     BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
@@ -592,6 +616,7 @@ class JacobianRequest(_message.Message):
     LIMITS_FIELD_NUMBER: _ClassVar[int]
     JOINT_NAMES_FIELD_NUMBER: _ClassVar[int]
     FILL_FROM_FIELD_NUMBER: _ClassVar[int]
+    REFERENCE_FRAME_FIELD_NUMBER: _ClassVar[int]
     robot: str
     q: _containers.RepeatedScalarFieldContainer[float]
     batch_size: int
@@ -602,7 +627,8 @@ class JacobianRequest(_message.Message):
     limits: LimitsMode
     joint_names: _containers.RepeatedScalarFieldContainer[str]
     fill_from: str
-    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., rows: _Optional[_Iterable[str]] = ..., point: _Optional[_Iterable[float]] = ..., limits: _Optional[_Union[LimitsMode, str]] = ..., joint_names: _Optional[_Iterable[str]] = ..., fill_from: _Optional[str] = ...) -> None: ...
+    reference_frame: str
+    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., rows: _Optional[_Iterable[str]] = ..., point: _Optional[_Iterable[float]] = ..., limits: _Optional[_Union[LimitsMode, str]] = ..., joint_names: _Optional[_Iterable[str]] = ..., fill_from: _Optional[str] = ..., reference_frame: _Optional[str] = ...) -> None: ...
 
 class JacobianResponse(_message.Message):
     __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "jacobian", "out_of_limits", "out_of_limits_total")
@@ -625,7 +651,7 @@ class JacobianResponse(_message.Message):
     def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., jacobian: _Optional[_Union[JacobianResult, _Mapping]] = ..., out_of_limits: _Optional[_Iterable[_Union[LimitViolation, _Mapping]]] = ..., out_of_limits_total: _Optional[int] = ...) -> None: ...
 
 class InverseVelocityRequest(_message.Message):
-    __slots__ = ("robot", "q", "batch_size", "frame", "frames", "rows", "reference", "twist", "twist_rows", "damping", "rank_tolerance", "nullspace", "nullspace_rows", "joint_weights", "task_weights", "adaptive_damping", "velocity_limits", "nullspace_objective", "nullspace_gain", "limits", "joint_names", "fill_from")
+    __slots__ = ("robot", "q", "batch_size", "frame", "frames", "rows", "reference", "twist", "twist_rows", "damping", "rank_tolerance", "nullspace", "nullspace_rows", "joint_weights", "task_weights", "adaptive_damping", "velocity_limits", "nullspace_objective", "nullspace_gain", "limits", "joint_names", "fill_from", "reference_frame")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     Q_FIELD_NUMBER: _ClassVar[int]
     BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
@@ -648,6 +674,7 @@ class InverseVelocityRequest(_message.Message):
     LIMITS_FIELD_NUMBER: _ClassVar[int]
     JOINT_NAMES_FIELD_NUMBER: _ClassVar[int]
     FILL_FROM_FIELD_NUMBER: _ClassVar[int]
+    REFERENCE_FRAME_FIELD_NUMBER: _ClassVar[int]
     robot: str
     q: _containers.RepeatedScalarFieldContainer[float]
     batch_size: int
@@ -670,7 +697,8 @@ class InverseVelocityRequest(_message.Message):
     limits: LimitsMode
     joint_names: _containers.RepeatedScalarFieldContainer[str]
     fill_from: str
-    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frame: _Optional[str] = ..., frames: _Optional[_Iterable[str]] = ..., rows: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., twist: _Optional[_Iterable[float]] = ..., twist_rows: _Optional[int] = ..., damping: _Optional[float] = ..., rank_tolerance: _Optional[float] = ..., nullspace: _Optional[_Iterable[float]] = ..., nullspace_rows: _Optional[int] = ..., joint_weights: _Optional[_Iterable[float]] = ..., task_weights: _Optional[_Iterable[float]] = ..., adaptive_damping: _Optional[_Union[AdaptiveDamping, _Mapping]] = ..., velocity_limits: _Optional[_Union[VelocityLimits, _Mapping]] = ..., nullspace_objective: _Optional[_Union[NullspaceObjective, str]] = ..., nullspace_gain: _Optional[float] = ..., limits: _Optional[_Union[LimitsMode, str]] = ..., joint_names: _Optional[_Iterable[str]] = ..., fill_from: _Optional[str] = ...) -> None: ...
+    reference_frame: str
+    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frame: _Optional[str] = ..., frames: _Optional[_Iterable[str]] = ..., rows: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., twist: _Optional[_Iterable[float]] = ..., twist_rows: _Optional[int] = ..., damping: _Optional[float] = ..., rank_tolerance: _Optional[float] = ..., nullspace: _Optional[_Iterable[float]] = ..., nullspace_rows: _Optional[int] = ..., joint_weights: _Optional[_Iterable[float]] = ..., task_weights: _Optional[_Iterable[float]] = ..., adaptive_damping: _Optional[_Union[AdaptiveDamping, _Mapping]] = ..., velocity_limits: _Optional[_Union[VelocityLimits, _Mapping]] = ..., nullspace_objective: _Optional[_Union[NullspaceObjective, str]] = ..., nullspace_gain: _Optional[float] = ..., limits: _Optional[_Union[LimitsMode, str]] = ..., joint_names: _Optional[_Iterable[str]] = ..., fill_from: _Optional[str] = ..., reference_frame: _Optional[str] = ...) -> None: ...
 
 class InverseVelocityResponse(_message.Message):
     __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "inverse_velocity", "out_of_limits", "out_of_limits_total")
@@ -693,7 +721,7 @@ class InverseVelocityResponse(_message.Message):
     def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., inverse_velocity: _Optional[_Union[InverseVelocityResult, _Mapping]] = ..., out_of_limits: _Optional[_Iterable[_Union[LimitViolation, _Mapping]]] = ..., out_of_limits_total: _Optional[int] = ...) -> None: ...
 
 class SingularityRequest(_message.Message):
-    __slots__ = ("robot", "q", "batch_size", "frame", "rows", "reference", "threshold", "gradient", "ellipsoids", "limits", "joint_names", "fill_from")
+    __slots__ = ("robot", "q", "batch_size", "frame", "rows", "reference", "threshold", "gradient", "ellipsoids", "limits", "joint_names", "fill_from", "reference_frame")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     Q_FIELD_NUMBER: _ClassVar[int]
     BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
@@ -706,6 +734,7 @@ class SingularityRequest(_message.Message):
     LIMITS_FIELD_NUMBER: _ClassVar[int]
     JOINT_NAMES_FIELD_NUMBER: _ClassVar[int]
     FILL_FROM_FIELD_NUMBER: _ClassVar[int]
+    REFERENCE_FRAME_FIELD_NUMBER: _ClassVar[int]
     robot: str
     q: _containers.RepeatedScalarFieldContainer[float]
     batch_size: int
@@ -718,7 +747,8 @@ class SingularityRequest(_message.Message):
     limits: LimitsMode
     joint_names: _containers.RepeatedScalarFieldContainer[str]
     fill_from: str
-    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frame: _Optional[str] = ..., rows: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., threshold: _Optional[float] = ..., gradient: _Optional[bool] = ..., ellipsoids: _Optional[bool] = ..., limits: _Optional[_Union[LimitsMode, str]] = ..., joint_names: _Optional[_Iterable[str]] = ..., fill_from: _Optional[str] = ...) -> None: ...
+    reference_frame: str
+    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frame: _Optional[str] = ..., rows: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., threshold: _Optional[float] = ..., gradient: _Optional[bool] = ..., ellipsoids: _Optional[bool] = ..., limits: _Optional[_Union[LimitsMode, str]] = ..., joint_names: _Optional[_Iterable[str]] = ..., fill_from: _Optional[str] = ..., reference_frame: _Optional[str] = ...) -> None: ...
 
 class SingularityResponse(_message.Message):
     __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "singularity", "out_of_limits", "out_of_limits_total")
@@ -741,7 +771,7 @@ class SingularityResponse(_message.Message):
     def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., singularity: _Optional[_Union[SingularityResult, _Mapping]] = ..., out_of_limits: _Optional[_Iterable[_Union[LimitViolation, _Mapping]]] = ..., out_of_limits_total: _Optional[int] = ...) -> None: ...
 
 class StaticTorqueRequest(_message.Message):
-    __slots__ = ("robot", "q", "batch_size", "wrench", "wrench_rows", "frame", "reference", "gravity", "payload", "effort_limits", "payload_capacity", "limits", "joint_names", "fill_from")
+    __slots__ = ("robot", "q", "batch_size", "wrench", "wrench_rows", "frame", "reference", "gravity", "payload", "effort_limits", "payload_capacity", "limits", "joint_names", "fill_from", "reference_frame")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     Q_FIELD_NUMBER: _ClassVar[int]
     BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
@@ -756,6 +786,7 @@ class StaticTorqueRequest(_message.Message):
     LIMITS_FIELD_NUMBER: _ClassVar[int]
     JOINT_NAMES_FIELD_NUMBER: _ClassVar[int]
     FILL_FROM_FIELD_NUMBER: _ClassVar[int]
+    REFERENCE_FRAME_FIELD_NUMBER: _ClassVar[int]
     robot: str
     q: _containers.RepeatedScalarFieldContainer[float]
     batch_size: int
@@ -770,7 +801,8 @@ class StaticTorqueRequest(_message.Message):
     limits: LimitsMode
     joint_names: _containers.RepeatedScalarFieldContainer[str]
     fill_from: str
-    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., wrench: _Optional[_Iterable[float]] = ..., wrench_rows: _Optional[int] = ..., frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., gravity: _Optional[_Union[Gravity, _Mapping]] = ..., payload: _Optional[_Union[Payload, _Mapping]] = ..., effort_limits: _Optional[_Union[EffortLimits, _Mapping]] = ..., payload_capacity: _Optional[_Union[PayloadCapacityOptions, _Mapping]] = ..., limits: _Optional[_Union[LimitsMode, str]] = ..., joint_names: _Optional[_Iterable[str]] = ..., fill_from: _Optional[str] = ...) -> None: ...
+    reference_frame: str
+    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., wrench: _Optional[_Iterable[float]] = ..., wrench_rows: _Optional[int] = ..., frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., gravity: _Optional[_Union[Gravity, _Mapping]] = ..., payload: _Optional[_Union[Payload, _Mapping]] = ..., effort_limits: _Optional[_Union[EffortLimits, _Mapping]] = ..., payload_capacity: _Optional[_Union[PayloadCapacityOptions, _Mapping]] = ..., limits: _Optional[_Union[LimitsMode, str]] = ..., joint_names: _Optional[_Iterable[str]] = ..., fill_from: _Optional[str] = ..., reference_frame: _Optional[str] = ...) -> None: ...
 
 class StaticTorqueResponse(_message.Message):
     __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "static_torque", "out_of_limits", "out_of_limits_total")
@@ -793,7 +825,7 @@ class StaticTorqueResponse(_message.Message):
     def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., static_torque: _Optional[_Union[StaticTorqueResult, _Mapping]] = ..., out_of_limits: _Optional[_Iterable[_Union[LimitViolation, _Mapping]]] = ..., out_of_limits_total: _Optional[int] = ...) -> None: ...
 
 class FrameVelocityRequest(_message.Message):
-    __slots__ = ("robot", "q", "batch_size", "frames", "reference", "qdot", "qdot_rows", "limits", "joint_names", "fill_from")
+    __slots__ = ("robot", "q", "batch_size", "frames", "reference", "qdot", "qdot_rows", "limits", "joint_names", "fill_from", "reference_frame")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     Q_FIELD_NUMBER: _ClassVar[int]
     BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
@@ -804,6 +836,7 @@ class FrameVelocityRequest(_message.Message):
     LIMITS_FIELD_NUMBER: _ClassVar[int]
     JOINT_NAMES_FIELD_NUMBER: _ClassVar[int]
     FILL_FROM_FIELD_NUMBER: _ClassVar[int]
+    REFERENCE_FRAME_FIELD_NUMBER: _ClassVar[int]
     robot: str
     q: _containers.RepeatedScalarFieldContainer[float]
     batch_size: int
@@ -814,7 +847,8 @@ class FrameVelocityRequest(_message.Message):
     limits: LimitsMode
     joint_names: _containers.RepeatedScalarFieldContainer[str]
     fill_from: str
-    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frames: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., qdot: _Optional[_Iterable[float]] = ..., qdot_rows: _Optional[int] = ..., limits: _Optional[_Union[LimitsMode, str]] = ..., joint_names: _Optional[_Iterable[str]] = ..., fill_from: _Optional[str] = ...) -> None: ...
+    reference_frame: str
+    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frames: _Optional[_Iterable[str]] = ..., reference: _Optional[_Union[Reference, str]] = ..., qdot: _Optional[_Iterable[float]] = ..., qdot_rows: _Optional[int] = ..., limits: _Optional[_Union[LimitsMode, str]] = ..., joint_names: _Optional[_Iterable[str]] = ..., fill_from: _Optional[str] = ..., reference_frame: _Optional[str] = ...) -> None: ...
 
 class FrameVelocityResponse(_message.Message):
     __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "frame_velocity", "out_of_limits", "out_of_limits_total")
@@ -837,7 +871,7 @@ class FrameVelocityResponse(_message.Message):
     def __init__(self, robot: _Optional[str] = ..., robot_id: _Optional[str] = ..., batch_size: _Optional[int] = ..., batched: _Optional[bool] = ..., dof: _Optional[int] = ..., frame_velocity: _Optional[_Union[FrameVelocityResult, _Mapping]] = ..., out_of_limits: _Optional[_Iterable[_Union[LimitViolation, _Mapping]]] = ..., out_of_limits_total: _Optional[int] = ...) -> None: ...
 
 class JacobianDerivativeRequest(_message.Message):
-    __slots__ = ("robot", "q", "batch_size", "frame", "reference", "rows", "point", "qdot", "qdot_rows", "limits", "joint_names", "fill_from")
+    __slots__ = ("robot", "q", "batch_size", "frame", "reference", "rows", "point", "qdot", "qdot_rows", "limits", "joint_names", "fill_from", "reference_frame")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     Q_FIELD_NUMBER: _ClassVar[int]
     BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
@@ -850,6 +884,7 @@ class JacobianDerivativeRequest(_message.Message):
     LIMITS_FIELD_NUMBER: _ClassVar[int]
     JOINT_NAMES_FIELD_NUMBER: _ClassVar[int]
     FILL_FROM_FIELD_NUMBER: _ClassVar[int]
+    REFERENCE_FRAME_FIELD_NUMBER: _ClassVar[int]
     robot: str
     q: _containers.RepeatedScalarFieldContainer[float]
     batch_size: int
@@ -862,7 +897,8 @@ class JacobianDerivativeRequest(_message.Message):
     limits: LimitsMode
     joint_names: _containers.RepeatedScalarFieldContainer[str]
     fill_from: str
-    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., rows: _Optional[_Iterable[str]] = ..., point: _Optional[_Iterable[float]] = ..., qdot: _Optional[_Iterable[float]] = ..., qdot_rows: _Optional[int] = ..., limits: _Optional[_Union[LimitsMode, str]] = ..., joint_names: _Optional[_Iterable[str]] = ..., fill_from: _Optional[str] = ...) -> None: ...
+    reference_frame: str
+    def __init__(self, robot: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., frame: _Optional[str] = ..., reference: _Optional[_Union[Reference, str]] = ..., rows: _Optional[_Iterable[str]] = ..., point: _Optional[_Iterable[float]] = ..., qdot: _Optional[_Iterable[float]] = ..., qdot_rows: _Optional[int] = ..., limits: _Optional[_Union[LimitsMode, str]] = ..., joint_names: _Optional[_Iterable[str]] = ..., fill_from: _Optional[str] = ..., reference_frame: _Optional[str] = ...) -> None: ...
 
 class JacobianDerivativeResponse(_message.Message):
     __slots__ = ("robot", "robot_id", "batch_size", "batched", "dof", "jacobian_derivative", "out_of_limits", "out_of_limits_total")
