@@ -12,7 +12,6 @@ use crate::algo::jacobian::RowSet;
 use crate::batch::Cancel;
 use crate::error::{Error, Result};
 use crate::math::Pose;
-use crate::model::srdf::Group;
 use crate::registry::ModelEntry;
 use crate::workspace::Workspace;
 
@@ -176,36 +175,6 @@ pub(super) fn read_pose(v: &[f64], format: PoseFormat, field: &str) -> Result<Po
     }
 }
 
-/// The planning group `name` of the model's SRDF, or an error naming the groups there
-/// are.
-fn find_group<'m>(model: &'m crate::model::RobotModel, name: &str) -> Result<&'m Group> {
-    let groups = &model.semantic.groups;
-    groups.iter().find(|g| g.name == name).ok_or_else(|| {
-        let list = if groups.is_empty() {
-            "the robot has none: upload an SRDF with it".to_string()
-        } else {
-            format!(
-                "its groups: {}",
-                groups
-                    .iter()
-                    .map(|g| g.name.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            )
-        };
-        Error::invalid(
-            "group",
-            format!(
-                "`{name}` is not a planning group of the robot{} ({list})",
-                crate::error::did_you_mean(&crate::error::nearest(
-                    name,
-                    groups.iter().map(|g| g.name.as_str())
-                )),
-            ),
-        )
-    })
-}
-
 /// The seeds in q order: `seeds` (columns `seed_joint_names`, the joints it leaves out
 /// from `seed_fill_from`, else `middle`), or the state `seed_fill_from` alone; `None` =
 /// the default seed. Errors name the seed fields.
@@ -262,56 +231,9 @@ impl IkPlan {
     pub(super) fn resolve(entry: Arc<ModelEntry>, req: IkRequest) -> Result<Self> {
         let model = &entry.model;
         let n = model.dof();
-        let group = req
-            .group
-            .as_deref()
-            .map(|g| find_group(model, g))
-            .transpose()?;
-        let frames = match group {
-            Some(g) if req.frames.is_empty() => {
-                let tip = g.tip.as_ref().ok_or_else(|| {
-                    Error::invalid(
-                        "group",
-                        format!(
-                            "group `{}` has no tip (neither a chain nor an end effector ends \
-                             it): give `frame`",
-                            g.name
-                        ),
-                    )
-                })?;
-                vec![model.frame_id(tip)?]
-            }
-            _ => super::plan::task_frames(model, &req.frames)?,
-        };
-        let movable = match group {
-            None => Vec::new(),
-            Some(g) => {
-                let names = model.joint_names();
-                let movable: Vec<bool> = names.iter().map(|j| g.joints.contains(j)).collect();
-                let moves_a_frame = frames.iter().any(|&f| {
-                    model.support(f).any(|k| {
-                        movable[model.joints[k].q_index] && model.joints[k].multiplier != 0.0
-                    })
-                });
-                if !moves_a_frame {
-                    return Err(Error::invalid(
-                        "group",
-                        format!(
-                            "no joint of group `{}` ({}) moves {}",
-                            g.name,
-                            g.joints.join(", "),
-                            frames
-                                .iter()
-                                .map(|&f| format!("`{}`", model.frames[f].name))
-                                .collect::<Vec<_>>()
-                                .join(", ")
-                        ),
-                    ));
-                }
-                movable
-            }
-        };
-        let group_name = group.map(|g| g.name.clone());
+        let (frames, movable, group_name) =
+            super::plan::group_task(model, req.group.as_deref(), &req.frames)?;
+        let movable = movable.unwrap_or_default();
         let f = frames.len();
         let width = req.format.width();
         let t = &req.targets;

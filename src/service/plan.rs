@@ -91,6 +91,93 @@ fn frames_or_tips(model: &RobotModel, frames: &Option<Vec<String>>) -> Result<Ve
     })
 }
 
+/// The planning group `name` of the model's SRDF, or an error naming the groups there
+/// are.
+fn find_group<'m>(model: &'m RobotModel, name: &str) -> Result<&'m crate::model::srdf::Group> {
+    let groups = &model.semantic.groups;
+    groups.iter().find(|g| g.name == name).ok_or_else(|| {
+        let list = if groups.is_empty() {
+            "the robot has none: upload an SRDF with it".to_string()
+        } else {
+            format!(
+                "its groups: {}",
+                groups
+                    .iter()
+                    .map(|g| g.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        };
+        Error::invalid(
+            "group",
+            format!(
+                "`{name}` is not a planning group of the robot{} ({list})",
+                crate::error::did_you_mean(&crate::error::nearest(
+                    name,
+                    groups.iter().map(|g| g.name.as_str())
+                )),
+            ),
+        )
+    })
+}
+
+/// The task of a request that may name a planning group: the frames (the group's tip
+/// when `frames` is empty, else as [`task_frames`]), which joints may move (q order;
+/// `None` without a group: all) and the group's name. A group none of whose joints
+/// moves any of the frames is refused.
+pub(super) fn group_task(
+    model: &RobotModel,
+    group: Option<&str>,
+    frames: &[String],
+) -> Result<(Vec<usize>, Option<Vec<bool>>, Option<String>)> {
+    let Some(name) = group else {
+        return Ok((task_frames(model, frames)?, None, None));
+    };
+    let g = find_group(model, name)?;
+    let frames = if frames.is_empty() {
+        let tip = g.tip.as_ref().ok_or_else(|| {
+            Error::invalid(
+                "group",
+                format!(
+                    "group `{}` has no tip (neither a chain nor an end effector ends it): give \
+                     `frame`",
+                    g.name
+                ),
+            )
+        })?;
+        vec![model.frame_id(tip)?]
+    } else {
+        task_frames(model, frames)?
+    };
+    let movable: Vec<bool> = model
+        .actuated
+        .iter()
+        .map(|j| g.joints.contains(&j.name))
+        .collect();
+    let moves_a_frame = frames.iter().any(|&f| {
+        model.support(f).any(|k| {
+            let j = &model.joints[k];
+            movable[j.q_index] && j.multiplier != 0.0
+        })
+    });
+    if !moves_a_frame {
+        return Err(Error::invalid(
+            "group",
+            format!(
+                "no joint of group `{}` ({}) moves {}",
+                g.name,
+                g.joints.join(", "),
+                frames
+                    .iter()
+                    .map(|&f| format!("`{}`", model.frames[f].name))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        ));
+    }
+    Ok((frames, Some(movable), Some(g.name.clone())))
+}
+
 /// A Jacobian's frame, point, axes and rows resolved (the Jacobian and
 /// Jacobian-derivative parts).
 fn jac_plan(
@@ -124,7 +211,7 @@ fn jac_plan(
 /// The inverse-velocity part resolved against the model and a batch of `batch`.
 fn vel_plan(model: &RobotModel, spec: &VelocitySpec, batch: usize) -> Result<VelPlan> {
     let n = model.dof();
-    let frames = task_frames(model, &spec.frames)?;
+    let (frames, movable, group) = group_task(model, spec.group.as_deref(), &spec.frames)?;
     let rows = spec.rows.clone();
     let m = rows.len() * frames.len();
     spec.twist.check_per_config("twist", m, batch)?;
@@ -168,6 +255,8 @@ fn vel_plan(model: &RobotModel, spec: &VelocitySpec, batch: usize) -> Result<Vel
         .transpose()?;
     Ok(VelPlan {
         frames,
+        movable,
+        group,
         rows,
         reference: spec.reference.resolve(model, "reference")?,
         twist: spec.twist.clone(),
@@ -569,6 +658,9 @@ struct JacPlan {
 
 struct VelPlan {
     frames: Vec<usize>,
+    /// A group's joints (q order): the others' columns are left out (q̇ = 0 for them).
+    movable: Option<Vec<bool>>,
+    group: Option<String>,
     rows: RowSet,
     reference: Reference,
     twist: Matrix,
@@ -888,10 +980,27 @@ impl Plan {
                     Some(g)
                 }
             };
-            let ns = match &from_objective {
-                Some(v) => Some(v.as_slice()),
-                None => vp.nullspace.as_ref().map(|m| m.for_config(b)),
+            let mut ns = match &from_objective {
+                Some(v) => Some(std::borrow::Cow::Borrowed(v.as_slice())),
+                None => vp
+                    .nullspace
+                    .as_ref()
+                    .map(|m| std::borrow::Cow::Borrowed(m.for_config(b))),
             };
+            // A group: the other joints' columns are zero, so q̇ (the minimum-norm
+            // solution) and the projected q̇₀ leave them still.
+            if let Some(movable) = &vp.movable {
+                for (c, _) in movable.iter().enumerate().filter(|(_, m)| !**m) {
+                    j.column_mut(c).fill(0.0);
+                }
+                if let Some(v) = ns.as_mut() {
+                    let v = v.to_mut();
+                    for (x, _) in v.iter_mut().zip(movable).filter(|(_, m)| !**m) {
+                        *x = 0.0;
+                    }
+                }
+            }
+            let ns = ns.as_deref();
             let dst = &mut out[l.velocity.clone()];
             let (qd, rest) = dst.split_at_mut(n);
             let shaping = Shaping {
@@ -1262,6 +1371,7 @@ impl Plan {
             let mut v = VelocityOut {
                 frames: names(&vp.frames),
                 joint_names: model.joint_names(),
+                group: vp.group.clone(),
                 rows: if vp.frames.len() == 1 {
                     vp.rows.names()
                 } else {

@@ -173,6 +173,9 @@ pub struct VelocitySpec {
     pub nullspace_objective: Option<NullspaceObjective>,
     /// Its gain k ≥ 0 (default 1).
     pub nullspace_gain: Option<f64>,
+    /// A planning group of the model's SRDF: its tip is the frame when none is given,
+    /// and only its joints move (q̇ = 0 for the others).
+    pub group: Option<String>,
 }
 
 /// The objective whose gradient gives the nullspace velocity q̇₀ = ±k ∇.

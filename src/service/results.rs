@@ -37,6 +37,8 @@ pub struct VelocityOut {
     pub frames: Vec<String>,
     /// The n joints of q̇, in order (q order).
     pub joint_names: Vec<String>,
+    /// The planning group whose joints alone moved, when the request named one.
+    pub group: Option<String>,
     /// Rows of the stacked task (`<frame>.<row>` when several frames).
     pub rows: Vec<String>,
     /// B·n values.

@@ -619,6 +619,11 @@ fn examples_of(op: &str) -> Vec<(&'static str, Value)> {
                 json!({"q": q17, "frame": "left_tcp", "twist": [0.0, 0.0, 0.1, 0.0, 0.0, -0.1],
                        "velocity_limits": true}),
             ),
+            (
+                "panda",
+                json!({"q": [0.1, -0.4, 0.3, -2.0, 0.2, 1.5, 0.7, 0.02],
+                             "twist": [0, 0, 0, 0.05, 0, 0], "group": "arm"}),
+            ),
         ],
         "singularity" => vec![
             (
@@ -719,6 +724,11 @@ fn examples_of(op: &str) -> Vec<(&'static str, Value)> {
             ]
         }
         "compute" => vec![
+            (
+                "panda",
+                json!({"q": [0.1, -0.4, 0.3, -2.0, 0.2, 1.5, 0.7, 0.02],
+                       "inverse_velocity": {"twist": [0, 0, 0, 0.05, 0, 0], "group": "arm"}}),
+            ),
             (
                 "planar_2r",
                 json!({

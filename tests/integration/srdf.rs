@@ -472,3 +472,94 @@ async fn ik_with_a_group_and_seeds_by_name_or_state() {
     );
     s.stop().await;
 }
+
+/// `group` on inverse velocity: only the group's joints move (q̇ = 0 exactly for the
+/// others) and J q̇ = ξ still holds with their columns; the tip is the default frame;
+/// gRPC gives HTTP's bits.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn inverse_velocity_with_a_group() {
+    let mut s = Servers::start().await;
+    let q = [0.1, -0.4, 0.3, -2.0, 0.2, 1.5, 0.7, 0.02];
+    let twist = [0.0, 0.02, 0.0, 0.05, -0.03, 0.01];
+    let a = s
+        .ok(
+            "panda",
+            "inverse-velocity",
+            &json!({"q": q, "twist": twist, "group": "arm"}),
+        )
+        .await;
+    assert_eq!(
+        (a["group"].as_str(), a["frames"][0].as_str()),
+        (Some("arm"), Some("panda_hand_tcp"))
+    );
+    let qd = nums(&a["qdot"]);
+    assert_eq!(
+        qd[7].to_bits(),
+        0.0f64.to_bits(),
+        "the finger is not in the group"
+    );
+    let j = nums(
+        &s.ok(
+            "panda",
+            "jacobian",
+            &json!({"q": q, "frame": "panda_hand_tcp"}),
+        )
+        .await["jacobians"],
+    );
+    for r in 0..6 {
+        let v: f64 = (0..8).map(|c| j[r * 8 + c] * qd[c]).sum();
+        assert!((v - twist[r]).abs() < 1e-12, "row {r}: {v} vs {}", twist[r]);
+    }
+    // A group of four joints, position only: the others stay still.
+    let urdf =
+        std::fs::read_to_string(crate::common::robots_dir().join("panda.urdf")).expect("urdf");
+    let srdf = r#"<robot name="panda"><group name="upper"><joint name="panda_joint1"/>
+        <joint name="panda_joint2"/><joint name="panda_joint3"/><joint name="panda_joint4"/></group></robot>"#;
+    let (st, v) = s
+        .post_robots(&json!({"name": "panda_upper_v", "urdf": urdf, "srdf": srdf}))
+        .await;
+    assert_eq!(st, 201, "{v}");
+    let body = json!({"q": q, "twist": [0.05, -0.03, 0.01], "rows": ["vx", "vy", "vz"],
+                      "frame": "panda_hand_tcp", "group": "upper", "nullspace": [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]});
+    let a = s.ok("panda_upper_v", "inverse-velocity", &body).await;
+    let qd = nums(&a["qdot"]);
+    assert!(qd[4..].iter().all(|x| *x == 0.0), "{qd:?}");
+    for (r, want) in [(3, 0.05), (4, -0.03), (5, 0.01)] {
+        let v: f64 = (0..8).map(|c| j[r * 8 + c] * qd[c]).sum();
+        assert!((v - want).abs() < 1e-12, "row {r}: {v} vs {want}");
+    }
+    let g = s
+        .grpc
+        .inverse_velocity(pb::InverseVelocityRequest {
+            robot: "panda".into(),
+            q: q.to_vec(),
+            twist: twist.to_vec(),
+            group: "arm".into(),
+            ..Default::default()
+        })
+        .await
+        .expect("inverse velocity")
+        .into_inner()
+        .inverse_velocity
+        .expect("result");
+    assert_eq!(g.group, "arm");
+    let http = s
+        .ok(
+            "panda",
+            "inverse-velocity",
+            &json!({"q": q, "twist": twist, "group": "arm"}),
+        )
+        .await;
+    same_bits("gRPC group", &g.qdot, &nums(&http["qdot"]));
+    let (st, v) = s
+        .post(
+            "panda",
+            "inverse-velocity",
+            &json!({"q": q, "twist": twist, "group": "hand"}),
+        )
+        .await;
+    assert_eq!(st, 400);
+    let msg = v["error"]["message"].as_str().unwrap_or_default();
+    assert!(msg.contains("no joint of group `hand`"), "{msg}");
+    s.stop().await;
+}

@@ -1259,6 +1259,8 @@ def test_ik_with_a_group_and_named_seeds(client: Client) -> None:
     assert named.q.tobytes() == client.ik("panda", target, frame="panda_hand_tcp", seeds=bent).q.tobytes()
     with pytest.raises(kinserve.InvalidArgument, match="is not a planning group"):
         client.ik("panda", target, group="armm")
+    v = client.inverse_velocity("panda", ready, [0, 0, 0, 0.05, 0, 0], group="arm")
+    assert v.group == "arm" and v.frames == ["panda_hand_tcp"] and v.qdot[7] == 0.0
 
 
 def test_ik_bad_input_is_refused(client: Client) -> None:

@@ -159,6 +159,9 @@ impl AnswerWriter<'_> {
         self.field("frames", &v.frames)?;
         self.field("rows", &v.rows)?;
         self.field("joint_names", &v.joint_names)?;
+        if let Some(g) = &v.group {
+            self.field("group", g)?;
+        }
         self.nested("qdot", &v.qdot, &[self.r.dof])?;
         self.per_config("rank", &v.rank)?;
         self.per_config("sigma_min", &v.sigma_min)?;

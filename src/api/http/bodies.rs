@@ -245,6 +245,9 @@ operation_body! {
         /// The objective's gain k ≥ 0; default 1.
         #[schema(minimum = 0.0)]
         nullspace_gain: Option<f64>,
+        /// A planning group of the robot's SRDF: its tip is the frame when `frame` and
+        /// `frames` are absent, and only its joints move (q̇ = 0 for the others).
+        group: Option<String>,
     }
 }
 
@@ -659,6 +662,7 @@ impl TryFrom<VelocityPart> for VelocitySpec {
                 .map(NullspaceObjective::parse)
                 .transpose()?,
             nullspace_gain: p.nullspace_gain,
+            group: p.group,
             velocity_limits: match p.velocity_limits {
                 None | Some(VelocityLimitsJson::Model(false)) => None,
                 Some(VelocityLimitsJson::Model(true)) => Some(JointLimitsSpec::Model),

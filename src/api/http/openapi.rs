@@ -975,6 +975,8 @@ pub struct VelocityResult {
     pub rows: Vec<String>,
     /// The n joints of q̇, in order (q order).
     pub joint_names: Vec<String>,
+    /// The planning group whose joints alone moved (only when the request named one).
+    pub group: Option<String>,
     /// q̇ (rad/s, m/s): n values (B×n for a batch).
     pub qdot: PerConfigVector,
     /// Rank of the task Jacobian.

@@ -123,7 +123,7 @@ single_op!(InverseVelocityRequest => InverseVelocityResponse, Op::InverseVelocit
 inverse_velocity: InverseVelocityOptions {
     frame, frames, rows, reference, twist, twist_rows, damping, rank_tolerance, nullspace,
     nullspace_rows, joint_weights, task_weights, adaptive_damping, velocity_limits,
-    nullspace_objective, nullspace_gain, reference_frame,
+    nullspace_objective, nullspace_gain, reference_frame, group,
 });
 single_op!(SingularityRequest => SingularityResponse, Op::Singularity,
     singularity: SingularityOptions {
@@ -448,6 +448,7 @@ pub(crate) fn velocity_spec(o: pb::InverseVelocityOptions) -> Result<VelocitySpe
             }
         },
         nullspace_gain: o.nullspace_gain,
+        group: non_empty(o.group),
         velocity_limits: match o.velocity_limits {
             None => None,
             Some(l) => Some(match (l.model, l.limits.is_empty()) {
@@ -811,6 +812,7 @@ pub(crate) fn compute_response(r: ComputeResponse) -> pb::ComputeResponse {
         inverse_velocity: r.inverse_velocity.map(|v| pb::InverseVelocityResult {
             frames: v.frames,
             joint_names: v.joint_names,
+            group: v.group.unwrap_or_default(),
             rows: v.rows,
             qdot: v.qdot,
             rank: v.rank,

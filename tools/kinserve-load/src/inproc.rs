@@ -198,6 +198,7 @@ fn velocity(w: &Workload) -> VelocitySpec {
             None
         },
         nullspace_gain: None,
+        group: None,
     }
 }
 

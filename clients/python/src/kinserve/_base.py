@@ -470,6 +470,7 @@ class ClientBase(abc.ABC):
         velocity_limits: Optional[VelocityLimits] = None,
         nullspace_objective: Optional[str] = None,
         nullspace_gain: Optional[float] = None,
+        group: Optional[str] = None,
         limits: Optional[str] = None,
         joint_names: Optional[Sequence[str]] = None,
         fill_from: Optional[str] = None,
@@ -492,7 +493,8 @@ class ClientBase(abc.ABC):
         frame, rows and reference), ``"joint_limits"`` moves the joints towards the
         middle of their ranges (q̇₀ = −k ∂H/∂q, H = (1/2n) Σ ((q − q̄)/(q_max − q_min))²,
         0 for joints without limits). ``nullspace_gain`` k ≥ 0 (default 1), only with an
-        objective."""
+        objective. ``group``: a planning group of the robot's SRDF; its tip is the frame
+        when none is given, and only its joints move (q̇ = 0 for the others)."""
         qa, b, named = as_named_q(q)
         common = with_state(q, q_options(limits, joint_names, fill_from, named))
         spec = {
@@ -510,6 +512,7 @@ class ClientBase(abc.ABC):
             "velocity_limits": velocity_limits_value(velocity_limits),
             "nullspace_objective": objective_value(nullspace_objective),
             "nullspace_gain": nullspace_gain,
+            "group": group,
         }
         r: InverseVelocityResult = self._call("inverse_velocity", robot, qa, b, spec, common)
         return r

@@ -233,6 +233,8 @@ def _fill_velocity(msg: Any, s: Spec) -> None:
     msg.nullspace_objective = _objective(s["nullspace_objective"])
     if s["nullspace_gain"] is not None:
         msg.nullspace_gain = float(s["nullspace_gain"])
+    if s.get("group") is not None:
+        msg.group = s["group"]
 
 
 def _fill_singularity(msg: Any, s: Spec) -> None:
@@ -377,6 +379,7 @@ def _parse(op: str, r: Any, b: int, n: int, batched: bool, spec: Spec) -> Any:
             if len(r.limiting_joint)
             else None,
             joint_names=list(r.joint_names),
+            group=r.group or None,
         )
     if op == "singularity":
         k, m = int(r.k), len(r.rows)

@@ -159,6 +159,7 @@ def _velocity(d: Dict[str, Any]) -> InverseVelocityResult:
         scale=_per_config(d["scale"]) if "scale" in d else None,
         limiting_joint=_joints(d["limiting_joint"]) if "limiting_joint" in d else None,
         joint_names=list(d.get("joint_names", [])),
+        group=d.get("group"),
     )
 
 

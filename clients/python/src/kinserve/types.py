@@ -227,6 +227,8 @@ class InverseVelocityResult:
     out_of_limits_total: int = 0
     #: The n joints of the answer's columns (q order).
     joint_names: List[str] = field(default_factory=list)
+    #: The planning group whose joints alone moved, when the request named one.
+    group: Optional[str] = None
 
 
 @dataclass(frozen=True)
