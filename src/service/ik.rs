@@ -231,8 +231,11 @@ impl IkPlan {
     pub(super) fn resolve(entry: Arc<ModelEntry>, req: IkRequest) -> Result<Self> {
         let model = &entry.model;
         let n = model.dof();
-        let (frames, movable, group_name) =
-            super::plan::group_task(model, req.group.as_deref(), &req.frames)?;
+        let super::plan::GroupTask {
+            frames,
+            movable,
+            group: group_name,
+        } = super::plan::group_task(model, req.group.as_deref(), &req.frames)?;
         let movable = movable.unwrap_or_default();
         let f = frames.len();
         let width = req.format.width();

@@ -129,9 +129,13 @@ pub(super) fn group_task(
     model: &RobotModel,
     group: Option<&str>,
     frames: &[String],
-) -> Result<(Vec<usize>, Option<Vec<bool>>, Option<String>)> {
+) -> Result<GroupTask> {
     let Some(name) = group else {
-        return Ok((task_frames(model, frames)?, None, None));
+        return Ok(GroupTask {
+            frames: task_frames(model, frames)?,
+            movable: None,
+            group: None,
+        });
     };
     let g = find_group(model, name)?;
     let frames = if frames.is_empty() {
@@ -175,7 +179,21 @@ pub(super) fn group_task(
             ),
         ));
     }
-    Ok((frames, Some(movable), Some(g.name.clone())))
+    Ok(GroupTask {
+        frames,
+        movable: Some(movable),
+        group: Some(g.name.clone()),
+    })
+}
+
+/// What [`group_task`] resolves.
+pub(super) struct GroupTask {
+    /// Frame indices of the task.
+    pub(super) frames: Vec<usize>,
+    /// The joints that may move (q order); `None` = all.
+    pub(super) movable: Option<Vec<bool>>,
+    /// The group's name.
+    pub(super) group: Option<String>,
 }
 
 /// A Jacobian's frame, point, axes and rows resolved (the Jacobian and
@@ -211,7 +229,11 @@ fn jac_plan(
 /// The inverse-velocity part resolved against the model and a batch of `batch`.
 fn vel_plan(model: &RobotModel, spec: &VelocitySpec, batch: usize) -> Result<VelPlan> {
     let n = model.dof();
-    let (frames, movable, group) = group_task(model, spec.group.as_deref(), &spec.frames)?;
+    let GroupTask {
+        frames,
+        movable,
+        group,
+    } = group_task(model, spec.group.as_deref(), &spec.frames)?;
     let rows = spec.rows.clone();
     let m = rows.len() * frames.len();
     spec.twist.check_per_config("twist", m, batch)?;
