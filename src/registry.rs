@@ -26,6 +26,19 @@ pub struct ModelEntry {
     pub bundled: bool,
     /// Source format.
     pub format: ModelFormat,
+    /// What loading skipped (an SRDF's elements naming what the model lacks, with
+    /// `lenient`), for the uploader to read.
+    pub warnings: Vec<String>,
+}
+
+/// An SRDF given with a model.
+#[derive(Debug, Clone, Copy)]
+pub struct Srdf<'a> {
+    /// The document.
+    pub text: &'a str,
+    /// Skip (with a warning) the elements that name joints or links the model lacks,
+    /// instead of refusing the document.
+    pub lenient: bool,
 }
 
 /// What an upload did.
@@ -186,12 +199,12 @@ impl Registry {
         name: &str,
         format: ModelFormat,
         text: &str,
-        srdf: Option<&str>,
+        srdf: Option<Srdf<'_>>,
         replace: bool,
         bundled: bool,
     ) -> Result<(Arc<ModelEntry>, UploadOutcome)> {
         check_name(name)?;
-        let size = text.len() + srdf.map_or(0, str::len);
+        let size = text.len() + srdf.map_or(0, |s| s.text.len());
         if size > self.max_model_bytes {
             return Err(Error::LimitExceeded {
                 what: "model document size (bytes)".into(),
@@ -201,6 +214,7 @@ impl Registry {
         }
         // Parse outside the lock: it is the expensive part.
         let mut model = parse_model(format, text)?;
+        let mut warnings = Vec::new();
         if let Some(s) = srdf {
             if format == ModelFormat::Dh {
                 return Err(Error::invalid(
@@ -208,7 +222,10 @@ impl Registry {
                     "an SRDF goes with a URDF or an MJCF model, not a DH table",
                 ));
             }
-            model.semantic = crate::model::srdf::parse_srdf(s, &model)?;
+            let (semantic, skipped) =
+                crate::model::srdf::parse_srdf_with(s.text, &model, s.lenient)?;
+            model.semantic = semantic;
+            warnings = skipped;
         }
         let id = content_id(&model);
         let entry = Arc::new(ModelEntry {
@@ -217,6 +234,7 @@ impl Registry {
             model: Arc::new(model),
             bundled,
             format,
+            warnings,
         });
         let mut models = self.write();
         let outcome = match models.get(name) {
@@ -319,7 +337,11 @@ impl Registry {
                         .map_err(|e| Error::model(format!("{}: {e}", sp.display())))
                 })
                 .transpose()?;
-            self.upload(&name, format, &text, srdf.as_deref(), false, true)
+            let srdf = srdf.as_deref().map(|text| Srdf {
+                text,
+                lenient: false,
+            });
+            self.upload(&name, format, &text, srdf, false, true)
                 .map_err(|e| Error::model(format!("{}: {e}", p.display())))?;
             names.push(name);
         }

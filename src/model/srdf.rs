@@ -63,8 +63,22 @@ fn attr<'a>(node: Node<'a, '_>, name: &str, what: &str) -> Result<&'a str> {
         .ok_or_else(|| err(format!("{what} has no `{name}` attribute")))
 }
 
-/// The SRDF `text` of `model` (the robot names must match).
+/// The SRDF `text` of `model` (the robot names must match); an element naming a joint
+/// or link the model lacks is refused.
 pub fn parse_srdf(text: &str, model: &RobotModel) -> Result<Semantic> {
+    parse_srdf_with(text, model, false).map(|(s, _)| s)
+}
+
+/// [`parse_srdf`]; with `lenient`, what names something the model or the SRDF lacks —
+/// a group's joint, link, chain or nested group, a state's joint value, a state's
+/// group (or its missing `group` attribute) — is skipped instead, each with a warning
+/// (as Pinocchio loads an SRDF written for a fuller model). Malformed XML, numbers and
+/// elements, a robot-name mismatch and cyclic groups stay errors.
+pub fn parse_srdf_with(
+    text: &str,
+    model: &RobotModel,
+    lenient: bool,
+) -> Result<(Semantic, Vec<String>)> {
     let doc = Document::parse_with_options(
         text,
         ParsingOptions {
@@ -101,6 +115,8 @@ pub fn parse_srdf(text: &str, model: &RobotModel) -> Result<Semantic> {
     let known = Known {
         model,
         virtual_joints: &virtual_joints,
+        lenient,
+        warnings: std::cell::RefCell::new(Vec::new()),
     };
     let groups_xml: Vec<Node> = elements("group").collect();
     let mut group_names = Vec::new();
@@ -153,11 +169,20 @@ pub fn parse_srdf(text: &str, model: &RobotModel) -> Result<Semantic> {
     for s in elements("group_state") {
         let sname = attr(s, "name", "a <group_state>")?;
         let what = format!("group_state `{sname}`");
-        let group = attr(s, "group", &what)?;
-        if !group_names.contains(&group) {
-            return Err(err(format!(
+        // Lenient: a state without a group, or of an undefined one, is kept (its joint
+        // values are what it gives).
+        let group = match s.attribute("group") {
+            Some(g) => g,
+            None if lenient => {
+                known.unknown(format!("{what} has no `group` attribute"))?;
+                ""
+            }
+            None => attr(s, "group", &what)?,
+        };
+        if !group.is_empty() && !group_names.contains(&group) {
+            known.unknown(format!(
                 "{what} names group `{group}`, which is not defined"
-            )));
+            ))?;
         }
         if states.iter().any(|x| x.name == sname) {
             continue;
@@ -183,15 +208,13 @@ pub fn parse_srdf(text: &str, model: &RobotModel) -> Result<Semantic> {
                 Some(i) => q[i] = v,
                 // A fixed, mimic or virtual joint: not a variable of q.
                 None if known.joint(jn) => {}
-                None => {
-                    return Err(err(format!(
-                        "joint `{jn}` of {what} is not a joint of the robot{}",
-                        crate::error::did_you_mean(&crate::error::nearest(
-                            jn,
-                            names.iter().map(String::as_str)
-                        ))
-                    )));
-                }
+                None => known.unknown(format!(
+                    "joint `{jn}` of {what} is not a joint of the robot{}",
+                    crate::error::did_you_mean(&crate::error::nearest(
+                        jn,
+                        names.iter().map(String::as_str)
+                    ))
+                ))?,
             }
         }
         states.push(State {
@@ -204,11 +227,14 @@ pub fn parse_srdf(text: &str, model: &RobotModel) -> Result<Semantic> {
     for p in elements("passive_joint") {
         passive.push(attr(p, "name", "a <passive_joint>")?.to_string());
     }
-    Ok(Semantic {
-        groups,
-        states,
-        passive,
-    })
+    Ok((
+        Semantic {
+            groups,
+            states,
+            passive,
+        },
+        known.warnings.into_inner(),
+    ))
 }
 
 /// The joints an SRDF may name: the model's (moving or fixed) and its own virtual
@@ -216,9 +242,24 @@ pub fn parse_srdf(text: &str, model: &RobotModel) -> Result<Semantic> {
 struct Known<'a> {
     model: &'a RobotModel,
     virtual_joints: &'a [String],
+    /// Skip what names a missing joint or link (with a warning) instead of refusing.
+    lenient: bool,
+    warnings: std::cell::RefCell<Vec<String>>,
 }
 
 impl Known<'_> {
+    /// An element naming what the model lacks: an error, or (lenient) a warning and
+    /// `Ok` (the caller skips the element).
+    fn unknown(&self, message: String) -> Result<()> {
+        if !self.lenient {
+            return Err(err(message));
+        }
+        self.warnings
+            .borrow_mut()
+            .push(format!("{message}: skipped"));
+        Ok(())
+    }
+
     fn joint(&self, name: &str) -> bool {
         self.model.joints.iter().any(|m| m.name == name)
             || self.model.fixed_joints.iter().any(|j| j == name)
@@ -261,23 +302,25 @@ fn collect(
             "joint" => {
                 let j = attr(c, "name", &format!("a <joint> of {what}"))?;
                 if !known.joint(j) {
-                    return Err(err(format!(
+                    known.unknown(format!(
                         "{what} names joint `{j}`, which the robot does not have{}",
                         crate::error::did_you_mean(&crate::error::nearest(
                             j,
                             model.joints.iter().map(|m| m.name.as_str())
                         ))
-                    )));
+                    ))?;
+                    continue;
                 }
                 mark(seen, j);
             }
             "link" => {
                 let l = attr(c, "name", &format!("a <link> of {what}"))?;
-                let f = model.frame_id(l).map_err(|_| {
-                    err(format!(
+                let Ok(f) = model.frame_id(l) else {
+                    known.unknown(format!(
                         "{what} names link `{l}`, which the robot does not have"
-                    ))
-                })?;
+                    ))?;
+                    continue;
+                };
                 if let Some(p) = model.frames[f].parent {
                     mark(seen, &model.joints[p].name);
                 }
@@ -285,16 +328,18 @@ fn collect(
             "chain" => {
                 let w = format!("the <chain> of {what}");
                 let (base, tip_link) = (attr(c, "base_link", &w)?, attr(c, "tip_link", &w)?);
-                let b = model.frame_id(base).map_err(|_| {
-                    err(format!(
+                let Ok(b) = model.frame_id(base) else {
+                    known.unknown(format!(
                         "{w}: base_link `{base}` is not a link of the robot"
-                    ))
-                })?;
-                let t = model.frame_id(tip_link).map_err(|_| {
-                    err(format!(
+                    ))?;
+                    continue;
+                };
+                let Ok(t) = model.frame_id(tip_link) else {
+                    known.unknown(format!(
                         "{w}: tip_link `{tip_link}` is not a link of the robot"
-                    ))
-                })?;
+                    ))?;
+                    continue;
+                };
                 let stop = model.frames[b].parent;
                 let mut on_chain = Vec::new();
                 let mut reached = stop.is_none();
@@ -317,9 +362,10 @@ fn collect(
             }
             "group" => {
                 let g = attr(c, "name", &format!("a <group> of {what}"))?;
-                let k = names.iter().position(|x| *x == g).ok_or_else(|| {
-                    err(format!("{what} includes group `{g}`, which is not defined"))
-                })?;
+                let Some(k) = names.iter().position(|x| *x == g) else {
+                    known.unknown(format!("{what} includes group `{g}`, which is not defined"))?;
+                    continue;
+                };
                 let mut inner_tip = None;
                 collect(known, groups, names, k, seen, &mut inner_tip, path)?;
             }

@@ -396,7 +396,7 @@ impl Service {
         name: &str,
         format: crate::model::ModelFormat,
         text: &str,
-        srdf: Option<&str>,
+        srdf: Option<crate::registry::Srdf<'_>>,
         replace: bool,
     ) -> Result<(Arc<ModelEntry>, crate::registry::UploadOutcome)> {
         self.check_accepting()?;

@@ -558,6 +558,11 @@ fn examples_of(op: &str) -> Vec<(&'static str, Value)> {
                 json!({"name": "openapi_2r_srdf", "urdf": urdf, "srdf":
                     r#"<robot name="planar_2r"><group name="arm"><chain base_link="base_link" tip_link="tip"/></group><group_state name="up" group="arm"><joint name="joint1" value="0.3"/></group_state><passive_joint name="joint2"/></robot>"#}),
             ));
+            out.push((
+                "",
+                json!({"name": "openapi_2r_srdf_lenient", "urdf": urdf, "srdf_lenient": true, "srdf":
+                    r#"<robot name="planar_2r"><group name="arm"><joint name="joint1"/><joint name="gripper"/></group></robot>"#}),
+            ));
             let mut quat_tool = dh.clone();
             quat_tool["tool"] = json!([0.1, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]);
             out.push(("", json!({"name": "openapi_2r_quat_tool", "dh": quat_tool})));

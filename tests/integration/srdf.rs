@@ -563,3 +563,112 @@ async fn inverse_velocity_with_a_group() {
     assert!(msg.contains("no joint of group `hand`"), "{msg}");
     s.stop().await;
 }
+
+/// `srdf_lenient`: an SRDF naming what the model lacks is refused by default and
+/// loaded with it — each such element skipped with a warning, the rest as given; on
+/// both transports. Without an SRDF the option is refused.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn lenient_srdf_uploads_skip_what_the_model_lacks_with_warnings() {
+    let mut s = Servers::start().await;
+    let urdf =
+        std::fs::read_to_string(crate::common::robots_dir().join("planar_2r.urdf")).expect("urdf");
+    let srdf = r#"<robot name="planar_2r">
+        <group name="arm"><joint name="joint1"/><joint name="joint3"/><link name="link9"/>
+          <chain base_link="base_link" tip_link="tip"/><group name="legs"/></group>
+        <group_state name="up" group="arm"><joint name="joint2" value="0.7"/><joint name="joint3" value="1"/></group_state>
+        <group_state name="free"><joint name="joint1" value="-0.2"/></group_state>
+        <group_state name="other" group="torso"><joint name="joint1" value="0.4"/></group_state>
+      </robot>"#;
+    let (st, v) = s
+        .post_robots(&json!({"name": "lenient_2r", "urdf": urdf, "srdf": srdf}))
+        .await;
+    assert_eq!(st, 400, "{v}");
+    let (st, v) = s
+        .post_robots(
+            &json!({"name": "lenient_2r", "urdf": urdf, "srdf": srdf, "srdf_lenient": true}),
+        )
+        .await;
+    assert_eq!(st, 201, "{v}");
+    let warnings: Vec<&str> = v["warnings"]
+        .as_array()
+        .expect("warnings")
+        .iter()
+        .filter_map(|w| w.as_str())
+        .collect();
+    for text in [
+        "group `arm` names joint `joint3`, which the robot does not have; did you mean `joint1`",
+        "group `arm` names link `link9`, which the robot does not have",
+        "group `arm` includes group `legs`, which is not defined",
+        "joint `joint3` of group_state `up` is not a joint of the robot",
+        "group_state `free` has no `group` attribute",
+        "group_state `other` names group `torso`, which is not defined",
+    ] {
+        assert!(
+            warnings
+                .iter()
+                .any(|w| w.starts_with(text) && w.ends_with(": skipped")),
+            "{text} not in {warnings:?}"
+        );
+    }
+    assert_eq!(warnings.len(), 6, "{warnings:?}");
+    assert_eq!(
+        v["groups"][0],
+        json!({"name": "arm", "joints": ["joint1", "joint2"], "tip": "tip"})
+    );
+    let states = &v["states"];
+    assert_eq!(
+        (states[0]["name"].as_str(), nums(&states[0]["q"])[1]),
+        (Some("up"), 0.7)
+    );
+    assert_eq!(nums(&states[1]["q"])[0], -0.2);
+    assert_eq!(states[2]["group"], "torso");
+    // The same warnings in the description, and on gRPC.
+    let d = s
+        .http
+        .get(format!("{}/v1/robots/lenient_2r", s.base))
+        .send()
+        .await
+        .expect("get")
+        .json::<serde_json::Value>()
+        .await
+        .expect("json");
+    assert_eq!(d["warnings"], v["warnings"]);
+    let up = s
+        .robots()
+        .await
+        .upload(pb::UploadRequest {
+            name: "lenient_2r_grpc".into(),
+            model: Some(pb::upload_request::Model::Urdf(urdf.clone())),
+            srdf: srdf.into(),
+            srdf_lenient: true,
+            ..Default::default()
+        })
+        .await
+        .expect("upload")
+        .into_inner();
+    assert_eq!(up.robot.expect("robot").warnings.len(), 6);
+    // Without an SRDF the option means nothing: refused.
+    let (st, v) = s
+        .post_robots(&json!({"name": "lenient_none", "urdf": urdf, "srdf_lenient": true}))
+        .await;
+    assert_eq!(st, 400);
+    assert!(
+        v["error"]["message"]
+            .as_str()
+            .is_some_and(|m| m.contains("invalid argument `srdf_lenient`: applies to an SRDF")),
+        "{v}"
+    );
+    let e = s
+        .robots()
+        .await
+        .upload(pb::UploadRequest {
+            name: "lenient_none".into(),
+            model: Some(pb::upload_request::Model::Urdf(urdf)),
+            srdf_lenient: true,
+            ..Default::default()
+        })
+        .await
+        .expect_err("refused");
+    assert_eq!(e.code(), Code::InvalidArgument);
+    s.stop().await;
+}

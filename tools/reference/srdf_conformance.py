@@ -3,8 +3,9 @@
 
 Every `*.srdf` of the example-robot-data package is paired with the URDFs of the same package whose
 `<robot name>` is the SRDF's. Each pair is uploaded to a release kinserve (started here on free ports, like
-rtb_conformance.py) with `{"urdf": …, "srdf": …}`; pairs kinserve refuses (a floating or planar joint, an
-SRDF naming a link the URDF lacks, …) are listed as skipped with kinserve's message. For the others,
+rtb_conformance.py) with `{"urdf": …, "srdf": …}`; a pair refused because the SRDF names joints or links the
+URDF lacks is uploaded again with `"srdf_lenient": true` (those elements skipped, as Pinocchio skips them);
+pairs kinserve still refuses (a floating or planar joint, …) are listed as skipped with kinserve's message. For the others,
 Pinocchio builds the same URDF (fixed base, as kinserve does) and `pin.loadReferenceConfigurations` reads
 the SRDF; for every group_state kinserve lists, each joint value the SRDF gives must be Pinocchio's
 reference configuration's (a continuous joint's angle from its cos/sin pair) to --tol. Joints a state does
@@ -81,12 +82,20 @@ def main(argv: Optional[List[str]] = None) -> int:
             for k, (urdf, srdf) in enumerate(pairs()):
                 label = f"{urdf.name} + {srdf.name}"
                 name = f"srdf_{k}"
+                doc = {"name": name, "urdf": urdf.read_text(), "srdf": srdf.read_text()}
+                lenient = ""
                 try:
-                    d = call(base, "POST", "/v1/robots",
-                             {"name": name, "urdf": urdf.read_text(), "srdf": srdf.read_text()})
-                except RuntimeError as e:
-                    print(f"{label:55s} skipped: kinserve refuses it: {str(e)[:160]}")
-                    continue
+                    d = call(base, "POST", "/v1/robots", doc)
+                except RuntimeError as strict:
+                    # An SRDF written for a fuller model: loaded with srdf_lenient, the elements
+                    # naming what the URDF lacks skipped (as Pinocchio skips them).
+                    try:
+                        d = call(base, "POST", "/v1/robots", {**doc, "srdf_lenient": True})
+                        lenient = f" (srdf_lenient: {len(d['warnings'])} skipped)"
+                    except RuntimeError as e:
+                        print(f"{label:55s} skipped: kinserve refuses it: {str(e)[:160]} "
+                              f"(strict: {str(strict)[:80]})")
+                        continue
                 try:
                     model = pin.buildModelFromUrdf(str(urdf))
                     pin.loadReferenceConfigurations(model, str(srdf), False)
@@ -130,7 +139,7 @@ def main(argv: Optional[List[str]] = None) -> int:
                     states_checked += 1
                 compared += 1
                 print(f"{label:55s} {len(d['groups'])} groups, {len(d['states'])} states, "
-                      f"max |Δ| {worst:.1e}")
+                      f"max |Δ| {worst:.1e}{lenient}")
                 call(base, "DELETE", f"/v1/robots/{name}")
     except ServerFailed as e:
         print(e, file=sys.stderr)

@@ -1,6 +1,7 @@
 //! `kinserve.v1.Robots`: upload, list, get, delete.
 
 use super::*;
+use crate::registry::Srdf;
 
 // ---------------------------------------------------------------- Robots
 
@@ -46,9 +47,11 @@ impl Robots for RobotsApi {
             let name = r.name;
             let replace = r.replace;
             let srdf = (!r.srdf.is_empty()).then_some(r.srdf);
+            let lenient = crate::api::wire::srdf_lenient(r.srdf_lenient, srdf.is_some())?;
             // Parsing is CPU work: keep it off the async workers.
             let (entry, outcome) = tokio::task::spawn_blocking(move || {
-                service.upload(&name, format, &text, srdf.as_deref(), replace)
+                let srdf = srdf.as_deref().map(|text| Srdf { text, lenient });
+                service.upload(&name, format, &text, srdf, replace)
             })
             .await
             .map_err(|e| Error::Unavailable {

@@ -32,6 +32,11 @@ pub(super) struct UploadBody {
     /// The model's SRDF (XML text), with `urdf` or `mjcf`: planning groups, named states
     /// (`group_state`, usable as `fill_from` or as q itself) and passive joints.
     pub(super) srdf: Option<String>,
+    /// Skip, with a warning (`warnings` in the answer), the SRDF's group members and
+    /// state values that name joints or links the model lacks, instead of refusing it
+    /// (as Pinocchio and MoveIt load an SRDF written for a fuller model).
+    #[serde(default)]
+    pub(super) srdf_lenient: bool,
     /// Replace a model with different content already cached under `name` (answer
     /// `outcome: "replaced"`). Default `false`: different content under an existing name
     /// is a 409 `already_exists`. Bundled robots are never replaced.

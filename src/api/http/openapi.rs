@@ -854,6 +854,9 @@ pub struct RobotDescription {
     pub states: Vec<NamedState>,
     /// The SRDF's passive joints.
     pub passive_joints: Vec<String>,
+    /// What loading skipped (an SRDF uploaded with `srdf_lenient`: its elements naming
+    /// joints or links the model lacks), one message each; empty when nothing was.
+    pub warnings: Vec<String>,
 }
 
 /// An SRDF planning group.

@@ -2,6 +2,7 @@
 //! /v1/robots/{robot}`.
 
 use super::*;
+use crate::registry::Srdf;
 
 pub(super) fn description(e: &ModelEntry) -> serde_json::Value {
     let m = &e.model;
@@ -31,6 +32,7 @@ pub(super) fn description(e: &ModelEntry) -> serde_json::Value {
             "name": st.name, "group": st.group, "q": st.q,
         })).collect::<Vec<_>>(),
         "passive_joints": m.semantic.passive,
+        "warnings": e.warnings,
     })
 }
 
@@ -102,12 +104,23 @@ pub(super) async fn upload(
                     .into());
                 }
             };
-            (body.name, body.replace, format, text, body.srdf)
+            let lenient = crate::api::wire::srdf_lenient(body.srdf_lenient, body.srdf.is_some())?;
+            (
+                body.name,
+                body.replace,
+                format,
+                text,
+                body.srdf.map(|s| (s, lenient)),
+            )
         };
         // Parsing a large document is CPU work: keep it off the async workers.
         let service = st.service.clone();
         let (entry, outcome) = tokio::task::spawn_blocking(move || {
-            service.upload(&name, format, &text, srdf.as_deref(), replace)
+            let srdf = srdf.as_ref().map(|(text, lenient)| Srdf {
+                text,
+                lenient: *lenient,
+            });
+            service.upload(&name, format, &text, srdf, replace)
         })
         .await
         .map_err(|e| Error::Unavailable {

@@ -331,6 +331,17 @@ pub(crate) fn optional_matrix(
     matrix(field, rows_field, data, rows).map(Some)
 }
 
+/// The upload's `srdf_lenient`, which needs an SRDF.
+pub(crate) fn srdf_lenient(lenient: bool, has_srdf: bool) -> Result<bool, Error> {
+    if lenient && !has_srdf {
+        return Err(Error::invalid(
+            "srdf_lenient",
+            "applies to an SRDF: give `srdf` too",
+        ));
+    }
+    Ok(lenient)
+}
+
 pub(crate) fn non_empty(s: String) -> Option<String> {
     (!s.is_empty()).then_some(s)
 }
@@ -721,6 +732,7 @@ pub(crate) fn description(e: &ModelEntry) -> pb::RobotDescription {
         tips: m.tip_names(),
         mass: m.total_mass,
         bundled: e.bundled,
+        warnings: e.warnings.clone(),
         format: match e.format {
             ModelFormat::Urdf => pb::ModelFormat::Urdf,
             ModelFormat::Dh => pb::ModelFormat::DhJson,
