@@ -569,7 +569,7 @@ async fn inverse_velocity_with_a_group() {
 /// both transports. Without an SRDF the option is refused.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn lenient_srdf_uploads_skip_what_the_model_lacks_with_warnings() {
-    let mut s = Servers::start().await;
+    let s = Servers::start().await;
     let urdf =
         std::fs::read_to_string(crate::common::robots_dir().join("planar_2r.urdf")).expect("urdf");
     let srdf = r#"<robot name="planar_2r">
