@@ -72,6 +72,13 @@ pub enum Error {
         /// The nearest names and where the list is (or empty).
         hint: String,
     },
+    /// A content id (`sha256:…`) that no cached robot has: the robot was replaced or
+    /// deleted, or uploaded to another server (upload it again, or name it).
+    #[error(
+        "unknown robot id `{id}`: no cached robot has this content (it was replaced or \
+         deleted, or uploaded to another server); upload the model again or name the robot"
+    )]
+    UnknownRobotId { id: String },
     /// A different model is already cached under this name.
     #[error(
         "robot `{name}` already exists with different content (id {id}); to replace it send \
@@ -93,6 +100,10 @@ pub enum Error {
     /// The server is shutting down or not ready.
     #[error("server unavailable: {message}")]
     Unavailable { message: String },
+    /// The model store (`--model-store`) could not record a change: the change was not
+    /// made.
+    #[error("model store unavailable: {message}")]
+    StoreUnavailable { message: String },
     /// The request's deadline passed before the work finished.
     #[error("deadline exceeded after {done} of {total} configurations")]
     DeadlineExceeded { done: usize, total: usize },

@@ -31,6 +31,9 @@
 //!   * [`algo::velocity`] — joint velocities from a twist (pseudo-inverse or damped).
 //! * [`batch`] — the CPU pool that runs one computation over many configurations.
 //! * [`registry`] — the model cache, by name and by content id.
+//! * [`store`] — the model store: uploads written durably before they are answered
+//!   (`--model-store`), the [`store::ModelStore`] seam and its directory implementation.
+//!   * [`store::restore`] — the store's records into the cache at start.
 //! * [`conformance`] — comparison against the Pinocchio reference fixtures.
 //! * [`auth`] — the admin-token check shared by both transports.
 //! * [`telemetry`] — the Prometheus recorder.
@@ -86,4 +89,5 @@ pub mod conformance;
 pub mod registry;
 pub mod server;
 pub mod service;
+pub mod store;
 pub mod telemetry;

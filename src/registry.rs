@@ -6,12 +6,13 @@
 //! `Arc` of their entry, so deleting or replacing a model while they compute is safe.
 
 use std::collections::BTreeMap;
-use std::sync::{Arc, RwLock};
+use std::sync::{Arc, Mutex, OnceLock, RwLock};
 
 use sha2::{Digest, Sha256};
 
 use crate::error::{Error, Result};
 use crate::model::{ModelFormat, RobotModel, parse_model};
+use crate::store::{ModelStore, StoredModel};
 
 /// A cached model.
 #[derive(Debug)]
@@ -45,6 +46,13 @@ pub struct Registry {
     models: RwLock<BTreeMap<String, Arc<ModelEntry>>>,
     max_models: usize,
     max_model_bytes: usize,
+    /// Where uploads, replacements and deletions are recorded before they are made
+    /// (`--model-store`; see [`crate::store`]).
+    store: OnceLock<Box<dyn ModelStore>>,
+    /// Held across a change's checks, its store write and its change of the cache, so
+    /// that the checks still hold when it is made and the store records what the cache
+    /// holds.
+    changes: Mutex<()>,
 }
 
 /// The normalised content hash of a model.
@@ -122,7 +130,22 @@ impl Registry {
             models: RwLock::new(BTreeMap::new()),
             max_models,
             max_model_bytes,
+            store: OnceLock::new(),
+            changes: Mutex::new(()),
         }
+    }
+
+    /// From now on, every upload, replacement and deletion of a model that is not
+    /// bundled is written to `store` before it is made (`crate::store::restore::restore`
+    /// loads the store's records first, then calls this).
+    pub fn attach_store(&self, store: Box<dyn ModelStore>) -> Result<()> {
+        self.store.set(store).map_err(|_| Error::Unavailable {
+            message: "a model store is attached already".into(),
+        })
+    }
+
+    fn change(&self) -> std::sync::MutexGuard<'_, ()> {
+        self.changes.lock().unwrap_or_else(|e| e.into_inner())
     }
 
     /// Largest accepted model document (bytes).
@@ -146,10 +169,13 @@ impl Registry {
         if let Some(e) = models.get(key) {
             return Ok(e.clone());
         }
-        if key.starts_with("sha256:")
-            && let Some(e) = models.values().find(|e| e.id == key)
-        {
-            return Ok(e.clone());
+        if key.starts_with("sha256:") {
+            return match models.values().find(|e| e.id == key) {
+                Some(e) => Ok(e.clone()),
+                None => Err(Error::UnknownRobotId {
+                    id: key.to_string(),
+                }),
+            };
         }
         let near = crate::error::nearest(key, models.keys().map(String::as_str));
         Err(Error::UnknownRobot {
@@ -218,7 +244,8 @@ impl Registry {
             bundled,
             format,
         });
-        let mut models = self.write();
+        let _change = self.change();
+        let models = self.read();
         let outcome = match models.get(name) {
             Some(old) if old.id == entry.id => return Ok((old.clone(), UploadOutcome::Unchanged)),
             Some(old) if old.bundled => {
@@ -244,17 +271,32 @@ impl Registry {
                 UploadOutcome::Created
             }
         };
-        models.insert(name.to_string(), entry.clone());
+        drop(models);
+        // Recorded before it is cached: an upload that is answered is on disk.
+        if let (false, Some(store)) = (bundled, self.store.get()) {
+            store.put(&StoredModel {
+                name: name.to_string(),
+                format,
+                id: entry.id.clone(),
+                document: text.to_string(),
+                srdf: srdf.map(str::to_string),
+            })?;
+        }
+        self.write().insert(name.to_string(), entry.clone());
         Ok((entry, outcome))
     }
 
     /// Removes a model (by name or id). Bundled models are refused.
     pub fn delete(&self, key: &str) -> Result<Arc<ModelEntry>> {
+        let _change = self.change();
         let entry = self.get(key)?;
         if entry.bundled {
             return Err(Error::FailedPrecondition {
                 message: format!("robot `{}` is bundled and cannot be deleted", entry.name),
             });
+        }
+        if let Some(store) = self.store.get() {
+            store.remove(&entry.name)?;
         }
         let mut models = self.write();
         match models.get(&entry.name) {

@@ -60,6 +60,12 @@ pub struct ServerConfig {
         value_parser = trimmed_path
     )]
     pub extra_robots_dirs: Vec<PathBuf>,
+    /// Directory where uploaded robots are kept (one file per name, written and
+    /// fsynced before an upload, replacement or deletion is answered) and reloaded from
+    /// at start, after the bundled robots. Unset: uploads live in memory only.
+    // Its size is bounded by --max-models and --max-model-bytes (docs/model-store.md).
+    #[arg(long, env = "KINSERVE_MODEL_STORE")]
+    pub model_store: Option<PathBuf>,
     /// CPU worker threads for the kinematics (0 = one per core).
     #[arg(long, env = "KINSERVE_THREADS", default_value_t = DEFAULT_THREADS)]
     pub threads: usize,
@@ -108,6 +114,7 @@ impl Default for ServerConfig {
             grpc_addr: DEFAULT_GRPC_ADDR,
             robots_dir: Some(PathBuf::from(DEFAULT_ROBOTS_DIR)),
             extra_robots_dirs: Vec::new(),
+            model_store: None,
             threads: DEFAULT_THREADS,
             io_threads: DEFAULT_IO_THREADS,
             limits: Limits::default(),
@@ -176,6 +183,8 @@ pub struct Running {
     pub service: Arc<Service>,
     /// Names of the bundled robots loaded.
     pub bundled: Vec<String>,
+    /// Names of the uploaded robots loaded from the model store.
+    pub stored: Vec<String>,
     shutdown: watch::Sender<bool>,
     tasks: Vec<JoinHandle<std::result::Result<(), String>>>,
     grace: Duration,
@@ -193,6 +202,11 @@ pub async fn start(cfg: ServerConfig) -> Result<Running> {
     let mut bundled = Vec::new();
     for dir in cfg.robots_dir.iter().chain(&cfg.extra_robots_dirs) {
         bundled.extend(service.registry.load_dir(dir)?);
+    }
+    let mut stored = Vec::new();
+    if let Some(dir) = &cfg.model_store {
+        let store = crate::store::DirStore::open(dir)?;
+        stored = crate::store::restore::restore(&service.registry, Box::new(store))?.loaded;
     }
     metrics::gauge!("kinserve_models_cached").set(service.registry.len() as f64);
     let http_listener = TcpListener::bind(cfg.http_addr)
@@ -243,6 +257,7 @@ pub async fn start(cfg: ServerConfig) -> Result<Running> {
         grpc_addr,
         service,
         bundled,
+        stored,
         shutdown: tx,
         tasks: vec![http_task, grpc_task],
         grace: cfg.shutdown_grace,

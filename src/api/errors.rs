@@ -76,6 +76,8 @@ error_codes! {
         "the frame was omitted on a model with several tips (the message lists them)";
     UnknownRobot = "unknown_robot", NOT_FOUND, NotFound,
         "no cached robot has that name or id";
+    UnknownRobotId = "unknown_robot_id", NOT_FOUND, NotFound,
+        "no cached robot has that content id (`sha256:…`, the message carries it): it was replaced or deleted, or uploaded to another server; upload it again or name the robot";
     UnknownFrame = "unknown_frame", NOT_FOUND, NotFound,
         "the robot has no frame of that name";
     InvalidUrdf = "invalid_urdf", BAD_REQUEST, InvalidArgument,
@@ -104,6 +106,8 @@ error_codes! {
         "`--max-in-flight` compute requests are running; retry after `Retry-After` seconds";
     Unavailable = "unavailable", SERVICE_UNAVAILABLE, Unavailable,
         "the server is shutting down; retry elsewhere or later";
+    StoreUnavailable = "store_unavailable", SERVICE_UNAVAILABLE, Unavailable,
+        "the model store (`--model-store`) could not record the upload, replacement or deletion (a full disk, an I/O error): nothing was changed; retry later";
     DeadlineExceeded = "deadline_exceeded", GATEWAY_TIMEOUT, DeadlineExceeded,
         "computing took longer than `--request-timeout-ms` (or the client's gRPC deadline)";
     Numerical = "numerical", INTERNAL_SERVER_ERROR, Internal,
@@ -158,12 +162,14 @@ pub const fn code_of(e: &Error) -> ErrorCode {
         Error::AmbiguousFrame { .. } => ErrorCode::FrameRequired,
         Error::UnknownFrame { .. } => ErrorCode::UnknownFrame,
         Error::UnknownRobot { .. } => ErrorCode::UnknownRobot,
+        Error::UnknownRobotId { .. } => ErrorCode::UnknownRobotId,
         Error::AlreadyExists { .. } => ErrorCode::AlreadyExists,
         Error::FailedPrecondition { .. } => ErrorCode::FailedPrecondition,
         Error::LimitExceeded { .. } => ErrorCode::LimitExceeded,
         Error::CacheFull { .. } => ErrorCode::CacheFull,
         Error::Overloaded { .. } => ErrorCode::Overloaded,
         Error::Unavailable { .. } => ErrorCode::Unavailable,
+        Error::StoreUnavailable { .. } => ErrorCode::StoreUnavailable,
         Error::DeadlineExceeded { .. } => ErrorCode::DeadlineExceeded,
         Error::Unauthenticated { .. } => ErrorCode::Unauthenticated,
         Error::Numerical { .. } => ErrorCode::Numerical,

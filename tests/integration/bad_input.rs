@@ -551,7 +551,7 @@ const UPLOAD_PATH: &str = "/kinserve.v1.Robots/Upload";
 // ---------------------------------------------------------------- the table
 
 /// The number of kinds of bad input in [`cases`] (the README quotes it).
-const KINDS: usize = 177;
+const KINDS: usize = 178;
 
 struct Case {
     name: String,
@@ -1447,7 +1447,18 @@ fn cases() -> Vec<Case> {
                 }),
             ),
         )
-        .want(404, Code::NotFound, "unknown robot `sha256:0000"),
+        .want(404, Code::NotFound, "unknown robot id `sha256:0000"),
+        case(
+            "unknown robot id (fk)",
+            (
+                post(&format!("/v1/robots/sha256:{}/fk", "f".repeat(64)), json!({"q": Q})),
+                Rpc::Fk(pb::ForwardKinematicsRequest {
+                    robot: format!("sha256:{}", "f".repeat(64)),
+                    ..fk(Q.to_vec(), 0)
+                }),
+            ),
+        )
+        .want(404, Code::NotFound, "unknown robot id `sha256:ffff"),
         case(
             "empty robot name",
             (

@@ -30,6 +30,7 @@ mod pose_formats;
 mod scale_out;
 mod srdf;
 mod statics;
+mod store;
 mod teaching;
 mod transports;
 mod velocity_shaping;

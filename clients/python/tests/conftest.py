@@ -14,7 +14,7 @@ import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterator, List
+from typing import Iterator, List, Optional, Tuple
 
 import pytest
 import requests
@@ -49,13 +49,15 @@ class Server:
     log: Path
 
 
-def start_server(tmp: Path, extra_args: List[str], name: str) -> Server:
+def start_server(tmp: Path, extra_args: List[str], name: str, ports: Optional[Tuple[int, int]] = None) -> Server:
+    """A kinserve on free loopback ports (or on ``ports``, HTTP and gRPC: e.g. those of a
+    server stopped before, to restart it where its clients are)."""
     binary = _binary()
     if not binary.exists():
         pytest.exit(f"kinserve binary not found at {binary}: build it (cargo build --release) or set KINSERVE_BIN", 2)
     last_error = ""
     for _attempt in range(5):
-        http_port, grpc_port = free_port(), free_port()
+        http_port, grpc_port = ports or (free_port(), free_port())
         log = tmp / f"{name}-{http_port}.log"
         args = [
             str(binary),

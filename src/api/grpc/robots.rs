@@ -105,7 +105,14 @@ impl Robots for RobotsApi {
         let r = req.into_inner();
         observe(Op::Delete, async {
             auth?;
-            let entry = self.service.delete(robot_key(&r.robot)?)?;
+            let key = robot_key(&r.robot)?.to_string();
+            // With a model store, a deletion waits for the disk: off the async workers.
+            let service = self.service.clone();
+            let entry = tokio::task::spawn_blocking(move || service.delete(&key))
+                .await
+                .map_err(|e| Error::Unavailable {
+                    message: format!("the delete task failed: {e}"),
+                })??;
             Ok(pb::DeleteResponse {
                 robot: Some(description(&entry)),
             })

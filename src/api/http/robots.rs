@@ -304,7 +304,13 @@ pub(super) async fn delete_robot(
 ) -> Response {
     observed(Op::Delete, async move {
         check_admin(&st.opts, &headers)?;
-        let e = st.service.delete(&robot)?;
+        // With a model store, a deletion waits for the disk: off the async workers.
+        let service = st.service.clone();
+        let e = tokio::task::spawn_blocking(move || service.delete(&robot))
+            .await
+            .map_err(|e| Error::Unavailable {
+                message: format!("delete task failed: {e}"),
+            })??;
         Ok(Json(serde_json::json!({"deleted": e.name, "id": e.id})).into_response())
     })
     .await

@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import abc
-from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple
+from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple, TypeVar
 
 import numpy as np
 import numpy.typing as npt
 
-from .errors import InvalidArgument
+from .errors import AlreadyExists, InvalidArgument, NotFound
 from .types import (
     AdaptiveDamping,
     ArrayLike,
@@ -40,6 +40,32 @@ from .types import (
 
 #: A normalised operation spec: option name -> value (None = not given).
 Spec = Dict[str, Any]
+
+T = TypeVar("T")
+
+
+class Kept:
+    """An upload this client made: what it sent (to send again) and the id it got."""
+
+    __slots__ = ("name", "format", "text", "srdf", "id")
+
+    def __init__(self, name: str, format: str, text: str, srdf: Optional[str], id: str) -> None:
+        self.name = name
+        self.format = format
+        self.text = text
+        self.srdf = srdf
+        self.id = id
+
+
+def is_unknown_robot(e: NotFound, robot: str) -> bool:
+    """True when ``e`` says the server does not have ``robot`` (a name or an id): over
+    HTTP the codes ``unknown_robot`` / ``unknown_robot_id``, over gRPC a NOT_FOUND whose
+    message is the server's ``unknown robot `…``` or ``unknown robot id `…```."""
+    if e.code in ("unknown_robot", "unknown_robot_id"):
+        return True
+    return e.grpc_code == "NOT_FOUND" and (
+        e.message.startswith(f"unknown robot `{robot}`") or e.message.startswith(f"unknown robot id `{robot}`")
+    )
 
 OPS = (
     "fk",
@@ -361,6 +387,21 @@ class ClientBase(abc.ABC):
 
     # ---------------------------------------------------------------- model cache
 
+    #: The documents this client uploaded, by name (see :meth:`upload`).
+    _kept_uploads: Dict[str, Kept]
+
+    def _kept(self) -> Dict[str, Kept]:
+        try:
+            return self._kept_uploads
+        except AttributeError:
+            self._kept_uploads = {}
+            return self._kept_uploads
+
+    def kept_uploads(self) -> List[str]:
+        """The names of the robots this client uploaded and would upload again (see
+        :meth:`upload`)."""
+        return sorted(self._kept())
+
     @abc.abstractmethod
     def robots(self) -> List[Robot]:
         """Every cached robot, sorted by name."""
@@ -387,15 +428,56 @@ class ClientBase(abc.ABC):
         """Caches a model under ``name``: a URDF document, an MJCF (MuJoCo XML) document
         with its includes inlined, or a DH table (JSON text), with an optional ``srdf``
         (groups, named states, passive joints) for a URDF or MJCF. Needs the admin token
-        when the server has one."""
+        when the server has one.
+
+        The client keeps what it uploaded: when a kinematics call on that robot (by name
+        or by the id this upload answered) gets ``unknown robot`` or ``unknown robot
+        id`` — a server restarted without a model store, another replica without a
+        shared one — it uploads the document again (without ``replace``) and retries
+        the call once; every kinematics call is a pure function, so the retry answers
+        what the first call would have. :meth:`delete` forgets the document."""
         given = [(f, t) for f, t in (("urdf", urdf), ("dh", dh), ("mjcf", mjcf)) if t is not None]
         if len(given) != 1:
             raise client_error("upload: give `urdf`, `mjcf` or `dh` (exactly one)")
-        return self._upload(name, given[0][0], given[0][1], replace, srdf)
+        fmt, text = given[0]
+        r = self._upload(name, fmt, text, replace, srdf)
+        self._kept()[name] = Kept(name, fmt, text, srdf, r.robot.id)
+        return r
+
+    def _reupload(self, robot: str) -> bool:
+        """Uploads again the kept document of ``robot`` (a name or a kept id); False
+        when this client did not upload it."""
+        kept = self._kept().get(robot) or next((k for k in self._kept().values() if k.id == robot), None)
+        if kept is None:
+            return False
+        try:
+            r = self._upload(kept.name, kept.format, kept.text, False, kept.srdf)
+            kept.id = r.robot.id
+        except AlreadyExists:
+            # Uploaded in between (another client, or the shared store): the retry
+            # answers with what the server holds now.
+            pass
+        return True
+
+    def _again(self, robot: str, call: Callable[[], T]) -> T:
+        """``call()``; when it finds that the server does not know ``robot`` and this
+        client uploaded it, the upload again and ``call()`` once more."""
+        try:
+            return call()
+        except NotFound as e:
+            if not is_unknown_robot(e, robot) or not self._reupload(robot):
+                raise
+        return call()
 
     @abc.abstractmethod
+    def _delete(self, robot: str) -> Deleted: ...
+
     def delete(self, robot: str) -> Deleted:
-        """Removes an uploaded robot (bundled robots cannot be deleted)."""
+        """Removes an uploaded robot (bundled robots cannot be deleted); the client
+        forgets its document (it will not upload it again)."""
+        d = self._delete(robot)
+        self._kept().pop(d.name, None)
+        return d
 
     # ---------------------------------------------------------------- kinematics
 
@@ -427,7 +509,7 @@ class ClientBase(abc.ABC):
         qa, b, named = as_named_q(q)
         common = with_state(q, q_options(limits, joint_names, fill_from, named))
         spec = {"frames": as_names(frames), "pose_format": pose_format, "relative_to": relative_to}
-        r: FkResult = self._call("fk", robot, qa, b, spec, common)
+        r: FkResult = self._again(robot, lambda: self._call("fk", robot, qa, b, spec, common))
         return r
 
     def jacobian(
@@ -448,7 +530,7 @@ class ClientBase(abc.ABC):
         qa, b, named = as_named_q(q)
         common = with_state(q, q_options(limits, joint_names, fill_from, named))
         spec = {"frame": frame, "reference": reference, "rows": as_names(rows), "point": as_vector("point", point)}
-        r: JacobianResult = self._call("jacobian", robot, qa, b, spec, common)
+        r: JacobianResult = self._again(robot, lambda: self._call("jacobian", robot, qa, b, spec, common))
         return r
 
     def inverse_velocity(
@@ -511,7 +593,7 @@ class ClientBase(abc.ABC):
             "nullspace_objective": objective_value(nullspace_objective),
             "nullspace_gain": nullspace_gain,
         }
-        r: InverseVelocityResult = self._call("inverse_velocity", robot, qa, b, spec, common)
+        r: InverseVelocityResult = self._again(robot, lambda: self._call("inverse_velocity", robot, qa, b, spec, common))
         return r
 
     def singularity(
@@ -548,7 +630,7 @@ class ClientBase(abc.ABC):
             "gradient": flag_value(gradient),
             "ellipsoids": flag_value(ellipsoids),
         }
-        r: SingularityResult = self._call("singularity", robot, qa, b, spec, common)
+        r: SingularityResult = self._again(robot, lambda: self._call("singularity", robot, qa, b, spec, common))
         return r
 
     def static_torque(
@@ -585,7 +667,7 @@ class ClientBase(abc.ABC):
             "effort_limits": effort_limits_value(effort_limits),
             "payload_capacity": capacity_value(payload_capacity),
         }
-        r: StaticTorqueResult = self._call("static_torque", robot, qa, b, spec, common)
+        r: StaticTorqueResult = self._again(robot, lambda: self._call("static_torque", robot, qa, b, spec, common))
         return r
 
     def frame_velocity(
@@ -607,7 +689,7 @@ class ClientBase(abc.ABC):
         qa, b, named = as_named_q(q)
         common = with_state(q, q_options(limits, joint_names, fill_from, named))
         spec = {"qdot": as_rows("qdot", qdot), "frames": as_names(frames), "reference": reference}
-        r: FrameVelocityResult = self._call("frame_velocity", robot, qa, b, spec, common)
+        r: FrameVelocityResult = self._again(robot, lambda: self._call("frame_velocity", robot, qa, b, spec, common))
         return r
 
     def jacobian_derivative(
@@ -637,7 +719,7 @@ class ClientBase(abc.ABC):
             "rows": as_names(rows),
             "point": as_vector("point", point),
         }
-        r: JacobianDerivativeResult = self._call("jacobian_derivative", robot, qa, b, spec, common)
+        r: JacobianDerivativeResult = self._again(robot, lambda: self._call("jacobian_derivative", robot, qa, b, spec, common))
         return r
 
     @abc.abstractmethod
@@ -686,7 +768,7 @@ class ClientBase(abc.ABC):
             "trajectory": trajectory,
             "max_step": max_step,
         }
-        return self._ik(robot, arr, fmt, batched, spec)
+        return self._again(robot, lambda: self._ik(robot, arr, fmt, batched, spec))
 
     def compute(
         self,
@@ -721,7 +803,7 @@ class ClientBase(abc.ABC):
         specs = {op: SPEC_OF[op](opts) for op, opts in parts.items() if opts is not None}
         if not specs:
             raise client_error("compute: ask for at least one part")
-        return self._compute(robot, qa, b, specs, common)
+        return self._again(robot, lambda: self._compute(robot, qa, b, specs, common))
 
     # ---------------------------------------------------------------- lifetime
 

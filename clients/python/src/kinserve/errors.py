@@ -74,7 +74,7 @@ class InvalidArgument(KinserveError):
 
 
 class NotFound(KinserveError):
-    """Unknown robot or frame (404 / NOT_FOUND)."""
+    """Unknown robot, robot id or frame (404 / NOT_FOUND)."""
 
 
 class AlreadyExists(KinserveError):
@@ -96,7 +96,8 @@ class ResourceExhausted(KinserveError):
 
 
 class Unavailable(KinserveError):
-    """The server is shutting down or cannot be reached (503 / UNAVAILABLE)."""
+    """The server is shutting down or cannot be reached, or its model store could not
+    record an upload or deletion (503 / UNAVAILABLE)."""
 
 
 class DeadlineExceeded(KinserveError):
@@ -127,6 +128,7 @@ _BY_HTTP_CODE: Dict[str, Type[KinserveError]] = {
     "unsupported_media_type": InvalidArgument,
     "unknown_frame": NotFound,
     "unknown_robot": NotFound,
+    "unknown_robot_id": NotFound,
     "not_found": NotFound,
     "already_exists": AlreadyExists,
     "failed_precondition": FailedPrecondition,
@@ -134,6 +136,7 @@ _BY_HTTP_CODE: Dict[str, Type[KinserveError]] = {
     "cache_full": ResourceExhausted,
     "overloaded": ResourceExhausted,
     "unavailable": Unavailable,
+    "store_unavailable": Unavailable,
     "deadline_exceeded": DeadlineExceeded,
     "unauthenticated": Unauthenticated,
     "numerical": Internal,

@@ -491,7 +491,7 @@ class GrpcClient(ClientBase):
         r = self._invoke(self._robots.Upload, req, admin=True)
         return UploadResult(robot=_robot(r.robot), outcome=_OUTCOME.get(r.outcome, "unspecified"))
 
-    def delete(self, robot: str) -> Deleted:
+    def _delete(self, robot: str) -> Deleted:
         r = self._invoke(self._robots.Delete, pb.DeleteRequest(robot=robot), admin=True)
         return Deleted(name=r.robot.name, id=r.robot.id)
 

@@ -338,7 +338,7 @@ class HttpClient(ClientBase):
         d = self._request("POST", "/v1/robots", body, admin=True)
         return UploadResult(robot=_robot(d), outcome=d["outcome"])
 
-    def delete(self, robot: str) -> Deleted:
+    def _delete(self, robot: str) -> Deleted:
         d = self._request("DELETE", self._p(robot), admin=True)
         return Deleted(name=d["deleted"], id=d["id"])
 
