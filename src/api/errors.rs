@@ -75,9 +75,9 @@ error_codes! {
     FrameRequired = "frame_required", BAD_REQUEST, InvalidArgument,
         "the frame was omitted on a model with several tips (the message lists them)";
     UnknownRobot = "unknown_robot", NOT_FOUND, NotFound,
-        "no cached robot has that name or id";
+        "no cached robot has that name";
     UnknownRobotId = "unknown_robot_id", NOT_FOUND, NotFound,
-        "no cached robot has that content id (`sha256:…`, the message carries it): it was replaced or deleted, or uploaded to another server; upload it again or name the robot";
+        "no cached robot has that content id (`sha256:…`, named in the message): it was replaced, deleted or uploaded to another server, so upload it again or name the robot";
     UnknownFrame = "unknown_frame", NOT_FOUND, NotFound,
         "the robot has no frame of that name";
     InvalidUrdf = "invalid_urdf", BAD_REQUEST, InvalidArgument,
@@ -107,7 +107,7 @@ error_codes! {
     Unavailable = "unavailable", SERVICE_UNAVAILABLE, Unavailable,
         "the server is shutting down; retry elsewhere or later";
     StoreUnavailable = "store_unavailable", SERVICE_UNAVAILABLE, Unavailable,
-        "the model store (`--model-store`) could not record the upload, replacement or deletion (a full disk, an I/O error): nothing was changed; retry later";
+        "the model store (`--model-store`) could not record the upload, replacement or deletion (a full disk, an I/O error), so nothing was changed: retry later";
     DeadlineExceeded = "deadline_exceeded", GATEWAY_TIMEOUT, DeadlineExceeded,
         "computing took longer than `--request-timeout-ms` (or the client's gRPC deadline)";
     Numerical = "numerical", INTERNAL_SERVER_ERROR, Internal,

@@ -47,6 +47,7 @@ def test_http_client_uploads_again_on_another_server(pair: Tuple[Server, Server]
     urdf = (REPO / "robots" / "planar_3r.urdf").read_text()
     q = np.array([[0.1, 0.2, 0.3], [0.4, -0.5, 0.6]])
     with kinserve.HttpClient(a.http_url) as c, kinserve.HttpClient(b.http_url) as on_b:
+        # With its SRDF: another content id than the bundled planar_3r.
         up = c.upload("py_moving_3r", urdf=urdf, srdf=SRDF)
         expected = c.fk("py_moving_3r", q).poses
         uploads = count_uploads(c)
@@ -84,7 +85,9 @@ def test_grpc_client_uploads_again_after_a_restart(pair: Tuple[Server, Server], 
     # A server of its own, restarted on the same ports (no model store: it forgets).
     srv = start_server(tmp_path, [], "restarted")
     ports = (int(srv.http_url.rsplit(":", 1)[1]), int(srv.grpc_target.rsplit(":", 1)[1]))
-    dh = (REPO / "robots" / "planar_2r.dh.json").read_text()
+    # The bundled 2R arm under another model name: another content id than the bundled
+    # one (which the restarted server has, so an id of the same content would be found).
+    dh = (REPO / "robots" / "planar_2r.dh.json").read_text().replace('"name": "planar_2r"', '"name": "py_2r"', 1)
     q = np.array([0.3, -0.7])
     with kinserve.GrpcClient(srv.grpc_target, timeout=10) as g:
         up = g.upload("py_restarted_2r", dh=dh)
