@@ -435,20 +435,28 @@ mod tests {
             }
             let mut longer = bytes.clone();
             longer.push(b' ');
-            assert!(decode(&longer, &m.name).unwrap_err().contains("extended"));
+            assert!(
+                decode(&longer, &m.name)
+                    .expect_err("refused")
+                    .contains("extended")
+            );
             let mut flipped = bytes.clone();
             let last = flipped.len() - 2;
             flipped[last] ^= 1;
-            assert!(decode(&flipped, &m.name).unwrap_err().contains("checksum"));
+            assert!(
+                decode(&flipped, &m.name)
+                    .expect_err("refused")
+                    .contains("checksum")
+            );
             assert!(
                 decode(&bytes, "other")
-                    .unwrap_err()
+                    .expect_err("refused")
                     .contains("not of `other`")
             );
         }
         assert!(
             decode(b"{\"x\":1}\n", "a")
-                .unwrap_err()
+                .expect_err("refused")
                 .contains("not a kinserve")
         );
     }

@@ -370,41 +370,46 @@ async fn check_restored(p: &Process, ledger: &Ledger) -> usize {
             )
         })
         .collect();
-    let mut l = ledger.lock().expect("ledger");
-    for (name, (_, bundled)) in &served {
-        assert!(
-            *bundled || l.contains_key(name),
-            "`{name}` was never uploaded"
-        );
-    }
-    let mut present = 0;
+    let mut present = Vec::new();
     let mut applied_unanswered = 0;
-    for (name, k) in l.iter_mut() {
-        let now = served.get(name).map(|(id, _)| id.clone());
-        let allowed = std::iter::once(&k.acked)
-            .chain(k.in_flight.as_ref())
-            .any(|s| *s == now);
-        assert!(
-            allowed,
-            "`{name}`: served {now:?}, acknowledged {:?}, in flight {:?}",
-            k.acked, k.in_flight
-        );
-        if k.in_flight.is_some() && k.acked != now {
-            applied_unanswered += 1;
+    {
+        let mut l = ledger.lock().expect("ledger");
+        for (name, (_, bundled)) in &served {
+            assert!(
+                *bundled || l.contains_key(name),
+                "`{name}` was never uploaded"
+            );
         }
-        k.acked = now.clone();
-        k.in_flight = None;
-        if now.is_some() {
-            present += 1;
-            let r = client
-                .post(format!("{}/v1/robots/{name}/fk", p.http))
-                .json(&json!({"q": [0.1, 0.2]}))
-                .send()
-                .await
-                .expect("fk");
-            assert_eq!(r.status().as_u16(), 200, "fk on `{name}`");
+        for (name, k) in l.iter_mut() {
+            let now = served.get(name).map(|(id, _)| id.clone());
+            let allowed = std::iter::once(&k.acked)
+                .chain(k.in_flight.as_ref())
+                .any(|s| *s == now);
+            assert!(
+                allowed,
+                "`{name}`: served {now:?}, acknowledged {:?}, in flight {:?}",
+                k.acked, k.in_flight
+            );
+            if k.in_flight.is_some() && k.acked != now {
+                applied_unanswered += 1;
+            }
+            k.acked = now.clone();
+            k.in_flight = None;
+            if now.is_some() {
+                present.push(name.clone());
+            }
         }
     }
+    for name in &present {
+        let r = client
+            .post(format!("{}/v1/robots/{name}/fk", p.http))
+            .json(&json!({"q": [0.1, 0.2]}))
+            .send()
+            .await
+            .expect("fk");
+        assert_eq!(r.status().as_u16(), 200, "fk on `{name}`");
+    }
+    let present = present.len();
     eprintln!(
         "restarted: {present} uploaded robots served, {applied_unanswered} of them changed by \
          a change in flight at the kill (written, not yet answered)"
