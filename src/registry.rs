@@ -206,7 +206,9 @@ impl Registry {
     ///
     /// Same content under the same name → [`UploadOutcome::Unchanged`]; different
     /// content under an existing name → [`Error::AlreadyExists`] unless `replace`;
-    /// bundled models are never replaced.
+    /// bundled models are never replaced. With a model store attached, a new or
+    /// replacing model is written to it first: a failed write is
+    /// [`Error::StoreUnavailable`] and leaves the cache as it was.
     pub fn upload(
         &self,
         name: &str,

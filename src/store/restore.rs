@@ -18,7 +18,7 @@ pub struct Restored {
 /// attaches the store to it. A record that cannot be read, no longer parses, names a
 /// bundled robot or does not fit the cache's limits is reported and skipped, never
 /// fatal; a record whose document now gives another content id is loaded under the
-/// new id and reported. Only a store that cannot be read at all is an error.
+/// new id, reported, and its record rewritten with the new id. Only a store that cannot be read at all is an error.
 ///
 /// Call it before serving: records are loaded without being written back, because the
 /// store is attached only at the end.
@@ -61,9 +61,18 @@ pub fn restore(registry: &Registry, store: Box<dyn ModelStore>) -> Result<Restor
                         record = %origin, stored_id = %m.id, id = %e.id,
                         "model store: `{}` now has another content id than when it was \
                          uploaded (this version reads its document differently); \
-                         serving it under the new id",
+                         serving it under the new id, and recording it",
                         m.name
                     );
+                    // The record says what the cache holds (a failure leaves the old id
+                    // there: reported again at the next start, nothing lost).
+                    let renewed = crate::store::StoredModel {
+                        id: e.id.clone(),
+                        ..m.clone()
+                    };
+                    if let Err(err) = store.put(&renewed) {
+                        tracing::warn!(record = %origin, "model store: cannot record the new id: {err}");
+                    }
                 }
                 names.push(m.name);
             }

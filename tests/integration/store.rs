@@ -665,6 +665,11 @@ async fn stored_records_that_clash_or_changed_are_reported() {
         registry.get("other_id").expect("loaded").id,
         id_of(&doc, None)
     );
+    let record = std::fs::read_to_string(dir.join("other_id.model")).expect("record");
+    assert!(
+        record.contains(&id_of(&doc, None)),
+        "the record now says the new id"
+    );
     let fine = registry.get("fine").expect("loaded");
     assert_eq!(fine.id, id_of(&doc, Some(SRDF)));
     assert_eq!(fine.model.semantic.states.len(), 1);
