@@ -196,7 +196,8 @@ fn io_err(what: &str, e: impl std::fmt::Display) -> Error {
     }
 }
 
-/// Loads the bundled robots, binds both listeners and starts serving.
+/// Loads the bundled robots, then those of the model store (`--model-store`), binds
+/// both listeners and starts serving.
 pub async fn start(cfg: ServerConfig) -> Result<Running> {
     let service = Arc::new(Service::new(cfg.limits.clone(), cfg.threads)?);
     let mut bundled = Vec::new();

@@ -731,3 +731,70 @@ async fn an_unknown_content_id_has_its_own_error() {
 fn _object_safe(s: &dyn ModelStore) -> String {
     s.describe()
 }
+
+/// Concurrent replacements and deletions of the same names: when they are done, the
+/// directory holds exactly what the cache holds (the change lock orders each name's
+/// store writes as its cache updates).
+#[test]
+fn the_directory_ends_as_the_cache_after_concurrent_changes() {
+    let dir = temp_dir("agree");
+    let registry = Arc::new(Registry::new(64, 1 << 24));
+    restore(&registry, Box::new(DirStore::open(&dir).expect("open"))).expect("attach");
+    let threads: Vec<_> = (0..4)
+        .map(|t| {
+            let registry = registry.clone();
+            std::thread::spawn(move || {
+                for step in 0..40 {
+                    let name = format!("shared_{}", step % 3);
+                    if (step + t) % 5 == 4 {
+                        let _ = registry.delete(&name);
+                    } else {
+                        let doc = arm(0.2 + (t * 100 + step) as f64 * 1e-4, 0);
+                        registry
+                            .upload(
+                                &name,
+                                kinserve::model::ModelFormat::Urdf,
+                                &doc,
+                                None,
+                                true,
+                                false,
+                            )
+                            .expect("upload");
+                    }
+                }
+            })
+        })
+        .collect();
+    for t in threads {
+        t.join().expect("thread");
+    }
+    let loaded = DirStore::open(&dir)
+        .map(|_| ())
+        .expect_err("still locked by the registry's store");
+    assert!(matches!(
+        loaded,
+        kinserve::error::Error::StoreUnavailable { .. }
+    ));
+    let on_disk: BTreeMap<String, String> = std::fs::read_dir(&dir)
+        .expect("dir")
+        .map(|e| e.expect("entry").path())
+        .filter(|p| p.extension().is_some_and(|e| e == "model"))
+        .map(|p| {
+            let text = std::fs::read_to_string(&p).expect("record");
+            let header: Value =
+                serde_json::from_str(text.lines().next().expect("header")).expect("json");
+            (
+                header["name"].as_str().expect("name").to_string(),
+                header["id"].as_str().expect("id").to_string(),
+            )
+        })
+        .collect();
+    let cached: BTreeMap<String, String> = registry
+        .list()
+        .iter()
+        .map(|e| (e.name.clone(), e.id.clone()))
+        .collect();
+    assert_eq!(on_disk, cached);
+    assert!(!cached.is_empty());
+    let _ = std::fs::remove_dir_all(&dir);
+}
