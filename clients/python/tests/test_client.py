@@ -174,6 +174,12 @@ def test_srdf_states_and_groups(client: Client) -> None:
     np.testing.assert_array_equal(client.fk("py_2r_srdf", "up").poses, client.fk("planar_2r", [0.5, 0.0]).poses)
     with pytest.raises(kinserve.InvalidArgument, match="invalid SRDF"):
         client.upload("py_2r_bad", urdf=urdf, srdf='<robot name="other"/>')
+    extra = '<robot name="planar_2r"><group name="arm"><joint name="joint1"/><joint name="joint9"/></group></robot>'
+    with pytest.raises(kinserve.InvalidArgument, match="joint9"):
+        client.upload("py_2r_lenient", urdf=urdf, srdf=extra)
+    lenient = client.upload("py_2r_lenient", urdf=urdf, srdf=extra, srdf_lenient=True, replace=True)
+    assert len(lenient.robot.warnings) == 1 and "joint9" in lenient.robot.warnings[0]
+    assert lenient.robot.groups[0].joints == ["joint1"]
 
 
 def test_joints_by_name(client: Client) -> None:

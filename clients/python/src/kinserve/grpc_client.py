@@ -150,6 +150,7 @@ def _robot(d: Any) -> Robot:
         groups=[PlanningGroup(g.name, list(g.joints), g.tip or None) for g in d.groups],
         states=[NamedState(st.name, st.group, list(st.q)) for st in d.states],
         passive_joints=list(d.passive_joints),
+        warnings=list(d.warnings),
     )
 
 
@@ -493,8 +494,10 @@ class GrpcClient(ClientBase):
     def robot(self, robot: str) -> Robot:
         return _robot(self._invoke(self._robots.Get, pb.GetRequest(robot=robot)).robot)
 
-    def _upload(self, name: str, format: str, text: str, replace: bool, srdf: Optional[str] = None) -> UploadResult:
-        req = pb.UploadRequest(name=name, replace=replace, srdf=srdf or "")
+    def _upload(
+        self, name: str, format: str, text: str, replace: bool, srdf: Optional[str] = None, srdf_lenient: bool = False
+    ) -> UploadResult:
+        req = pb.UploadRequest(name=name, replace=replace, srdf=srdf or "", srdf_lenient=srdf_lenient)
         if format == "urdf":
             req.urdf = text
         elif format == "mjcf":
@@ -504,7 +507,7 @@ class GrpcClient(ClientBase):
         r = self._invoke(self._robots.Upload, req, admin=True)
         return UploadResult(robot=_robot(r.robot), outcome=_OUTCOME.get(r.outcome, "unspecified"))
 
-    def delete(self, robot: str) -> Deleted:
+    def _delete(self, robot: str) -> Deleted:
         r = self._invoke(self._robots.Delete, pb.DeleteRequest(robot=robot), admin=True)
         return Deleted(name=r.robot.name, id=r.robot.id)
 

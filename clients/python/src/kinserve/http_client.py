@@ -72,6 +72,7 @@ def _robot(d: Dict[str, Any]) -> Robot:
         groups=[PlanningGroup(g["name"], list(g["joints"]), g.get("tip")) for g in d.get("groups", [])],
         states=[NamedState(st["name"], st["group"], [float(v) for v in st["q"]]) for st in d.get("states", [])],
         passive_joints=list(d.get("passive_joints", [])),
+        warnings=list(d.get("warnings", [])),
     )
 
 
@@ -330,16 +331,20 @@ class HttpClient(ClientBase):
     def robot(self, robot: str) -> Robot:
         return _robot(self._request("GET", self._p(robot)))
 
-    def _upload(self, name: str, format: str, text: str, replace: bool, srdf: Optional[str] = None) -> UploadResult:
+    def _upload(
+        self, name: str, format: str, text: str, replace: bool, srdf: Optional[str] = None, srdf_lenient: bool = False
+    ) -> UploadResult:
         body: Dict[str, Any] = {"name": name, format: text}
         if srdf is not None:
             body["srdf"] = srdf
+        if srdf_lenient:
+            body["srdf_lenient"] = True
         if replace:
             body["replace"] = True
         d = self._request("POST", "/v1/robots", body, admin=True)
         return UploadResult(robot=_robot(d), outcome=d["outcome"])
 
-    def delete(self, robot: str) -> Deleted:
+    def _delete(self, robot: str) -> Deleted:
         d = self._request("DELETE", self._p(robot), admin=True)
         return Deleted(name=d["deleted"], id=d["id"])
 

@@ -120,6 +120,8 @@ class Robot:
     groups: List["PlanningGroup"] = field(default_factory=list)
     states: List["NamedState"] = field(default_factory=list)
     passive_joints: List[str] = field(default_factory=list)
+    #: What loading skipped (an SRDF uploaded with ``srdf_lenient``), one message each.
+    warnings: List[str] = field(default_factory=list)
 
 
 @dataclass(frozen=True)

@@ -119,7 +119,7 @@ class JointDescription(_message.Message):
     def __init__(self, name: _Optional[str] = ..., type: _Optional[_Union[JointType, str]] = ..., lower: _Optional[float] = ..., upper: _Optional[float] = ..., velocity_limit: _Optional[float] = ..., effort_limit: _Optional[float] = ...) -> None: ...
 
 class RobotDescription(_message.Message):
-    __slots__ = ("id", "name", "robot_name", "dof", "joints", "frames", "tips", "mass", "bundled", "format", "groups", "states", "passive_joints")
+    __slots__ = ("id", "name", "robot_name", "dof", "joints", "frames", "tips", "mass", "bundled", "format", "groups", "states", "passive_joints", "warnings")
     ID_FIELD_NUMBER: _ClassVar[int]
     NAME_FIELD_NUMBER: _ClassVar[int]
     ROBOT_NAME_FIELD_NUMBER: _ClassVar[int]
@@ -133,6 +133,7 @@ class RobotDescription(_message.Message):
     GROUPS_FIELD_NUMBER: _ClassVar[int]
     STATES_FIELD_NUMBER: _ClassVar[int]
     PASSIVE_JOINTS_FIELD_NUMBER: _ClassVar[int]
+    WARNINGS_FIELD_NUMBER: _ClassVar[int]
     id: str
     name: str
     robot_name: str
@@ -146,7 +147,8 @@ class RobotDescription(_message.Message):
     groups: _containers.RepeatedCompositeFieldContainer[PlanningGroup]
     states: _containers.RepeatedCompositeFieldContainer[NamedState]
     passive_joints: _containers.RepeatedScalarFieldContainer[str]
-    def __init__(self, id: _Optional[str] = ..., name: _Optional[str] = ..., robot_name: _Optional[str] = ..., dof: _Optional[int] = ..., joints: _Optional[_Iterable[_Union[JointDescription, _Mapping]]] = ..., frames: _Optional[_Iterable[str]] = ..., tips: _Optional[_Iterable[str]] = ..., mass: _Optional[float] = ..., bundled: _Optional[bool] = ..., format: _Optional[_Union[ModelFormat, str]] = ..., groups: _Optional[_Iterable[_Union[PlanningGroup, _Mapping]]] = ..., states: _Optional[_Iterable[_Union[NamedState, _Mapping]]] = ..., passive_joints: _Optional[_Iterable[str]] = ...) -> None: ...
+    warnings: _containers.RepeatedScalarFieldContainer[str]
+    def __init__(self, id: _Optional[str] = ..., name: _Optional[str] = ..., robot_name: _Optional[str] = ..., dof: _Optional[int] = ..., joints: _Optional[_Iterable[_Union[JointDescription, _Mapping]]] = ..., frames: _Optional[_Iterable[str]] = ..., tips: _Optional[_Iterable[str]] = ..., mass: _Optional[float] = ..., bundled: _Optional[bool] = ..., format: _Optional[_Union[ModelFormat, str]] = ..., groups: _Optional[_Iterable[_Union[PlanningGroup, _Mapping]]] = ..., states: _Optional[_Iterable[_Union[NamedState, _Mapping]]] = ..., passive_joints: _Optional[_Iterable[str]] = ..., warnings: _Optional[_Iterable[str]] = ...) -> None: ...
 
 class PlanningGroup(_message.Message):
     __slots__ = ("name", "joints", "tip")
@@ -169,20 +171,22 @@ class NamedState(_message.Message):
     def __init__(self, name: _Optional[str] = ..., group: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ...) -> None: ...
 
 class UploadRequest(_message.Message):
-    __slots__ = ("name", "urdf", "dh_json", "mjcf", "replace", "srdf")
+    __slots__ = ("name", "urdf", "dh_json", "mjcf", "replace", "srdf", "srdf_lenient")
     NAME_FIELD_NUMBER: _ClassVar[int]
     URDF_FIELD_NUMBER: _ClassVar[int]
     DH_JSON_FIELD_NUMBER: _ClassVar[int]
     MJCF_FIELD_NUMBER: _ClassVar[int]
     REPLACE_FIELD_NUMBER: _ClassVar[int]
     SRDF_FIELD_NUMBER: _ClassVar[int]
+    SRDF_LENIENT_FIELD_NUMBER: _ClassVar[int]
     name: str
     urdf: str
     dh_json: str
     mjcf: str
     replace: bool
     srdf: str
-    def __init__(self, name: _Optional[str] = ..., urdf: _Optional[str] = ..., dh_json: _Optional[str] = ..., mjcf: _Optional[str] = ..., replace: _Optional[bool] = ..., srdf: _Optional[str] = ...) -> None: ...
+    srdf_lenient: bool
+    def __init__(self, name: _Optional[str] = ..., urdf: _Optional[str] = ..., dh_json: _Optional[str] = ..., mjcf: _Optional[str] = ..., replace: _Optional[bool] = ..., srdf: _Optional[str] = ..., srdf_lenient: _Optional[bool] = ...) -> None: ...
 
 class UploadResponse(_message.Message):
     __slots__ = ("robot", "outcome", "created")
