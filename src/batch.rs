@@ -123,7 +123,7 @@ impl Engine {
     /// (`math::lanes`) take more (`group` divides [`CHUNK`]; the last group
     /// of a batch may be shorter).
     ///
-    /// * `q` — B·dof values, configuration-major.
+    /// * `q` — B·nq values, configuration-major.
     /// * `out` — B·`stride` values; `out_b` is the b-th `stride`-long slice. The
     ///   elements may be `MaybeUninit<f64>`, for kernels that write every value of
     ///   their rows.
@@ -148,7 +148,7 @@ impl Engine {
         O: Send,
         F: Fn(&mut Workspace, usize, &[f64], &mut [O]) -> Result<()> + Sync,
     {
-        let n = model.dof();
+        let n = model.nq(); // q entries per configuration
         let batch = q.len().checked_div(n).unwrap_or(0);
         if q.len() != batch * n || out.len() != batch * stride {
             return Err(Error::SizeMismatch {

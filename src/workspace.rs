@@ -20,18 +20,18 @@ pub struct Workspace {
     pub(crate) joint_trig: Vec<[f64; 3]>,
     /// `base_from_joint` of four configurations at once (the batch kernels).
     pub(crate) lanes: Vec<PoseL<F4>>,
-    /// A 6×dof Jacobian of four configurations at once, column-major.
+    /// A 6×nv Jacobian of four configurations at once, column-major.
     pub(crate) jacobian_lanes: Vec<F4>,
     /// `[ω; v]` of every moving joint's frame (base axes, v of its origin) at the
     /// last [`crate::algo::motion::joint_twists`].
     pub(crate) joint_twist: Vec<[f64; 6]>,
-    /// A 6×dof Jacobian derivative, column-major (entry (row, column) at `6·column + row`).
+    /// A 6×nv Jacobian derivative, column-major (entry (row, column) at `6·column + row`).
     pub(crate) jacobian_dot: Vec<f64>,
-    /// A 6×dof Jacobian buffer (rows ω then v).
+    /// A 6×nv Jacobian buffer (rows ω then v).
     pub jacobian: Matrix6xX<f64>,
     /// The Jacobian of a payload's point (static torque), base axes.
     pub(crate) point_jacobian: Matrix6xX<f64>,
-    /// Torque per kilogram at a point, dof values (static torque).
+    /// Torque per kilogram at a point, nv values (static torque).
     pub(crate) per_kg: Vec<f64>,
     /// Subtree masses (kg), one per moving joint (gravity pass).
     pub(crate) subtree_mass: Vec<f64>,
@@ -43,16 +43,18 @@ impl Workspace {
     /// A workspace sized for `model`.
     pub fn new(model: &RobotModel) -> Self {
         let nj = model.num_moving_joints();
+        // Everything that holds columns or torques has one per velocity entry.
+        let nv = model.nv();
         Self {
             base_from_joint: vec![PoseL::from_pose(&Pose::IDENTITY); nj],
             joint_trig: vec![[0.0, 0.0, 1.0]; nj],
             lanes: vec![PoseL::default(); nj],
-            jacobian_lanes: vec![F4::default(); 6 * model.dof()],
+            jacobian_lanes: vec![F4::default(); 6 * nv],
             joint_twist: vec![[0.0; 6]; nj],
-            jacobian_dot: vec![0.0; 6 * model.dof()],
-            jacobian: Matrix6xX::zeros(model.dof()),
-            point_jacobian: Matrix6xX::zeros(model.dof()),
-            per_kg: vec![0.0; model.dof()],
+            jacobian_dot: vec![0.0; 6 * nv],
+            jacobian: Matrix6xX::zeros(nv),
+            point_jacobian: Matrix6xX::zeros(nv),
+            per_kg: vec![0.0; nv],
             subtree_mass: vec![0.0; nj],
             subtree_moment: vec![Vector3::zeros(); nj],
         }
@@ -61,7 +63,7 @@ impl Workspace {
     /// Makes the buffers fit `model` (no allocation when they already do).
     pub fn fit(&mut self, model: &RobotModel) {
         if self.base_from_joint.len() != model.num_moving_joints()
-            || self.jacobian.ncols() != model.dof()
+            || self.jacobian.ncols() != model.nv()
         {
             *self = Self::new(model);
         }

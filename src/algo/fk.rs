@@ -3,16 +3,17 @@
 use crate::error::Result;
 use crate::math::lanes::{self, F4, LANES, Real};
 use crate::math::{Pose, PoseL};
-use crate::model::{Joint, PlacementShape, RobotModel};
+use crate::model::{Joint, JointType, PlacementShape, RobotModel};
 use crate::workspace::Workspace;
 
 /// Computes the pose of every moving joint at configuration `q` into
 /// `ws.base_from_joint`.
 ///
-/// * `q` — the joint configuration (dim `model.dof()`, q order of the model).
+/// * `q` — the joint configuration (dim `model.nq()`, q order of the model; a ball's
+///   quaternion is normalised on the fly, so it need not be exactly unit).
 ///
 /// # Errors
-/// [`crate::Error::SizeMismatch`] when `q.len() != model.dof()`,
+/// [`crate::Error::JointCount`] when `q.len() != model.nq()`,
 /// [`crate::Error::NonFinite`] when q has NaN/Inf.
 pub fn forward_kinematics(model: &RobotModel, ws: &mut Workspace, q: &[f64]) -> Result<()> {
     model.check_q(q)?;
@@ -21,7 +22,7 @@ pub fn forward_kinematics(model: &RobotModel, ws: &mut Workspace, q: &[f64]) -> 
     Ok(())
 }
 
-/// [`forward_kinematics`] without the checks: `q.len() == model.dof()` and `ws` fits.
+/// [`forward_kinematics`] without the checks: `q.len() == model.nq()` and `ws` fits.
 ///
 /// The joint angles' sines and cosines are computed four at a time
 /// (`lanes::sin_cos4`), then the poses are composed by `compose_joint`: the
@@ -70,10 +71,16 @@ fn fk_scalar(model: &RobotModel, ws: &mut Workspace, q: &[f64]) {
     for (k, j) in joints.iter().enumerate() {
         let [value, s, c] = trig[k];
         let mut pose = PoseL::default();
-        match j.parent {
-            Some(p) if p + 1 == k => compose_joint(j, Some(&prev), value, s, c, &mut pose),
+        let parent = match j.parent {
+            Some(p) if p + 1 == k => Some(&prev),
             // Parents come before their children (depth-first order).
-            p => compose_joint(j, p.map(|p| &poses[p]), value, s, c, &mut pose),
+            p => p.map(|p| &poses[p]),
+        };
+        if j.jtype == JointType::Ball {
+            let w: [f64; 4] = std::array::from_fn(|i| q[j.q_index + i]);
+            compose_ball(j, parent, w, quaternion_scale(&w), &mut pose);
+        } else {
+            compose_joint(j, parent, value, s, c, &mut pose);
         }
         poses[k] = pose;
         prev = pose;
@@ -257,6 +264,57 @@ pub(crate) fn compose_joint<T: Real>(
     }
 }
 
+/// `2 / ‖w‖²` of a quaternion `w` (0 for the zero quaternion, which then gives the
+/// identity): the scale that makes [`compose_ball`]'s rotation that of `w / ‖w‖`.
+#[inline(always)]
+fn quaternion_scale(w: &[f64; 4]) -> f64 {
+    let n2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2] + w[3] * w[3];
+    if n2 > 0.0 { 2.0 / n2 } else { 0.0 }
+}
+
+/// `base_from_joint` of ball joint `j` into `out`: `parent · placement · R(w)`, R the
+/// rotation of the quaternion `w = [qw, qx, qy, qz]` scaled by `s` = 2/‖w‖²
+/// (`R = I + s·(w₀[v]× + [v]×²)`, v = (qx, qy, qz): exactly a rotation for any
+/// non-zero w).
+#[inline(always)]
+pub(crate) fn compose_ball<T: Real>(
+    j: &Joint,
+    parent: Option<&PoseL<T>>,
+    w: [T; 4],
+    s: T,
+    out: &mut PoseL<T>,
+) {
+    let [qw, x, y, z] = w;
+    let one = T::splat(1.0);
+    let (xx, yy, zz) = (x * x, y * y, z * z);
+    let (xy, xz, yz) = (x * y, x * z, y * z);
+    let (wx, wy, wz) = (qw * x, qw * y, qw * z);
+    let r = [
+        [one - s * (yy + zz), s * (xy + wz), s * (xz - wy)],
+        [s * (xy - wz), one - s * (xx + zz), s * (yz + wx)],
+        [s * (xz + wy), s * (yz - wx), one - s * (xx + yy)],
+    ];
+    let pl = &j.placement;
+    let pr: [T; 9] = std::array::from_fn(|k| T::splat(pl.rot[(k % 3, k / 3)]));
+    let local = splat3::<T>(&pl.pos);
+    let m: [[T; 3]; 3] = std::array::from_fn(|c| rot_vec(&pr, r[c]));
+    match parent {
+        None => {
+            for (c, v) in m.into_iter().enumerate() {
+                set_col(&mut out.r, c, v);
+            }
+            out.p = local;
+        }
+        Some(pp) => {
+            for (c, v) in m.into_iter().enumerate() {
+                set_col(&mut out.r, c, rot_vec(&pp.r, v));
+            }
+            let t = rot_vec(&pp.r, local);
+            out.p = [t[0] + pp.p[0], t[1] + pp.p[1], t[2] + pp.p[2]];
+        }
+    }
+}
+
 #[inline(always)]
 fn set_col<T: Copy>(r: &mut [T; 9], c: usize, v: [T; 3]) {
     r[3 * c] = v[0];
@@ -267,7 +325,7 @@ fn set_col<T: Copy>(r: &mut [T; 9], c: usize, v: [T; 3]) {
 /// Forward kinematics of up to four configurations at once, lane i = configuration
 /// i: `poses[k]` = `base_from_joint` of moving joint k in every lane.
 ///
-/// * `qs` — `count`·dof values, configuration-major, `1 ≤ count ≤ 4`; lanes past
+/// * `qs` — `count`·nq values, configuration-major, `1 ≤ count ≤ 4`; lanes past
 ///   `count` repeat the last configuration.
 /// * `poses` — one entry per joint computed: joints `0..poses.len()`, at most
 ///   `model.num_moving_joints()` (a prefix holds every ancestor of its joints).
@@ -280,9 +338,19 @@ pub(crate) fn forward_kinematics_lanes(
     count: usize,
     poses: &mut [PoseL<F4>],
 ) {
-    let n = model.dof();
+    let n = model.nq();
     let last = count.clamp(1, LANES) - 1;
     for (k, j) in model.joints.iter().enumerate().take(poses.len()) {
+        if j.jtype == JointType::Ball {
+            let at = |i: usize, c: usize| qs[i.min(last) * n + j.q_index + c];
+            let w: [F4; 4] = std::array::from_fn(|c| F4(std::array::from_fn(|i| at(i, c))));
+            let s = F4(std::array::from_fn(|i| {
+                quaternion_scale(&std::array::from_fn(|c| at(i, c)))
+            }));
+            let (done, rest) = poses.split_at_mut(k);
+            compose_ball(j, j.parent.map(|p| &done[p]), w, s, &mut rest[0]);
+            continue;
+        }
         let qv = F4(std::array::from_fn(|i| qs[i.min(last) * n + j.q_index]));
         let v = joint_value(j, qv);
         let (s, c) = if j.jtype.is_rotational() {
@@ -337,6 +405,7 @@ mod tests {
             } else {
                 Pose::translation(0.0, 0.0, v)
             };
+            assert!(j.jtype != JointType::Ball, "bundled robots have no ball");
             let local = j.placement.mul(&motion);
             poses.push(match j.parent {
                 Some(p) => poses[p].mul(&local),
@@ -359,7 +428,7 @@ mod tests {
             let model = load_model_file(&path).expect("bundled model loads");
             let mut ws = Workspace::new(&model);
             for k in 0..20 {
-                let q: Vec<f64> = (0..model.dof())
+                let q: Vec<f64> = (0..model.nq())
                     .map(|i| ((k * 7 + i * 3) as f64 * 0.731).sin() * 2.5)
                     .collect();
                 forward_kinematics(&model, &mut ws, &q).expect("fk");

@@ -6,7 +6,7 @@ use super::fk::rot_vec;
 use crate::error::{Error, Result};
 use crate::math::lanes::{F4, Real};
 use crate::math::{Pose, PoseL};
-use crate::model::RobotModel;
+use crate::model::{JointType, RobotModel};
 use crate::workspace::Workspace;
 
 /// In which axes a twist, a Jacobian or a wrench is expressed.
@@ -125,14 +125,16 @@ pub(crate) fn offset_point<T: Real>(mut pose: PoseL<T>, point: Option<&Vector3<f
     pose
 }
 
-/// The 6×dof geometric Jacobian of a point of frame `frame` (its origin moved by
+/// The 6×nv geometric Jacobian of a point of frame `frame` (its origin moved by
 /// `point`, given in the frame's own axes), rows [ω; v], written into `out` (resized
 /// if needed). Requires [`super::forward_kinematics`] at the configuration first.
 ///
 /// Column j, for a joint that supports the frame: revolute `[ẑ_j; ẑ_j × (p − p_j)]`,
 /// prismatic `[0; ẑ_j]`, scaled by the mimic multiplier and summed into the master's
-/// column; zero for joints that do not move the frame. With `Reference::Frame` both
-/// blocks are expressed in the frame's axes.
+/// column; a ball has three columns, revolute ones about the x, y and z axes of its
+/// moving frame (its velocity is the angular velocity in those axes); zero for joints
+/// that do not move the frame. With `Reference::Frame` both blocks are expressed in
+/// the frame's axes.
 pub fn frame_jacobian(
     model: &RobotModel,
     ws: &Workspace,
@@ -141,7 +143,7 @@ pub fn frame_jacobian(
     reference: Reference,
     out: &mut Matrix6xX<f64>,
 ) -> Pose {
-    let n = model.dof();
+    let n = model.nv();
     if out.ncols() != n {
         *out = Matrix6xX::zeros(n);
     }
@@ -158,7 +160,7 @@ pub fn frame_jacobian(
 }
 
 /// [`frame_jacobian`] of four configurations at once after
-/// [`super::fk::forward_kinematics_lanes`]: `out` = 6·dof lanes, column-major (entry
+/// [`super::fk::forward_kinematics_lanes`]: `out` = 6·nv lanes, column-major (entry
 /// (row, column) at `6·column + row`). Lane i is bit-identical to [`frame_jacobian`]
 /// of configuration i.
 #[inline(always)]
@@ -176,7 +178,7 @@ pub(crate) fn frame_jacobian_lanes(
 }
 
 /// The columns of the Jacobian of the point `pose` of frame `frame` (the kernel of
-/// [`frame_jacobian`] and [`frame_jacobian_lanes`]); `out` is 6×dof column-major.
+/// [`frame_jacobian`] and [`frame_jacobian_lanes`]); `out` is 6×nv column-major.
 #[inline(always)]
 fn jacobian_columns<T: Real>(
     model: &RobotModel,
@@ -191,9 +193,27 @@ fn jacobian_columns<T: Real>(
     for k in model.support(frame) {
         let j = &model.joints[k];
         let jp = joint_pose(k);
+        if j.jtype == JointType::Ball {
+            // Revolute columns about the moving frame's x, y, z.
+            let d = [p[0] - jp.p[0], p[1] - jp.p[1], p[2] - jp.p[2]];
+            for a in 0..3 {
+                let z = [jp.r[3 * a], jp.r[3 * a + 1], jp.r[3 * a + 2]];
+                let c = &mut out[6 * (j.v_index + a)..6 * (j.v_index + a) + 6];
+                let v = [
+                    z[1] * d[2] - z[2] * d[1],
+                    z[2] * d[0] - z[0] * d[2],
+                    z[0] * d[1] - z[1] * d[0],
+                ];
+                for i in 0..3 {
+                    c[i] = c[i] + z[i];
+                    c[3 + i] = c[3 + i] + v[i];
+                }
+            }
+            continue;
+        }
         let z = [jp.r[6], jp.r[7], jp.r[8]];
         let s = T::splat(j.multiplier);
-        let c = &mut out[6 * j.q_index..6 * j.q_index + 6];
+        let c = &mut out[6 * j.v_index..6 * j.v_index + 6];
         if j.jtype.is_rotational() {
             let d = [p[0] - jp.p[0], p[1] - jp.p[1], p[2] - jp.p[2]];
             let v = [

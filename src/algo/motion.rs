@@ -16,7 +16,7 @@ use nalgebra::Vector3;
 
 use super::fk::frame_pose_l;
 use super::jacobian::{Reference, offset_point};
-use crate::model::RobotModel;
+use crate::model::{JointType, RobotModel};
 use crate::workspace::Workspace;
 
 type V3 = [f64; 3];
@@ -52,10 +52,11 @@ fn rot_t(r: &[f64; 9], x: V3) -> V3 {
 }
 
 /// The twist [ω; v] (base axes, v of the origin) of every moving joint's frame at
-/// joint velocities `qdot` (dim `model.dof()`, q order), into `ws.joint_twist`, in one
-/// pass from the base: a joint's frame moves with its parent's, plus its own rate
-/// θ̇ = multiplier·q̇ about (rotating) or along (prismatic) its axis z:
-/// ω_k = ω_p + θ̇ z, v_k = v_p + ω_p × (p_k − p_p) (+ θ̇ z when prismatic).
+/// joint velocities `qdot` (dim `model.nv()`, velocity order), into `ws.joint_twist`,
+/// in one pass from the base: a joint's frame moves with its parent's, plus its own
+/// rate θ̇ = multiplier·q̇ about (rotating) or along (prismatic) its axis z:
+/// ω_k = ω_p + θ̇ z, v_k = v_p + ω_p × (p_k − p_p) (+ θ̇ z when prismatic); a ball
+/// adds R_k ω_b, ω_b its three entries (the angular velocity in its moving axes).
 ///
 /// Requires [`super::forward_kinematics`] at q first (it reads `ws.base_from_joint`).
 pub fn joint_twists(model: &RobotModel, ws: &mut Workspace, qdot: &[f64]) {
@@ -64,7 +65,7 @@ pub fn joint_twists(model: &RobotModel, ws: &mut Workspace, qdot: &[f64]) {
     for (k, j) in model.joints.iter().enumerate() {
         let pose = &poses[k];
         let z = [pose.r[6], pose.r[7], pose.r[8]];
-        let rate = j.multiplier * qdot[j.q_index];
+        let rate = j.multiplier * qdot[j.v_index];
         let (w_p, v_p, p_p) = match j.parent {
             Some(p) => {
                 let t = twists[p];
@@ -74,7 +75,10 @@ pub fn joint_twists(model: &RobotModel, ws: &mut Workspace, qdot: &[f64]) {
         };
         let mut w = w_p;
         let mut v = add(v_p, cross(w_p, sub(pose.p, p_p)));
-        if j.jtype.is_rotational() {
+        if j.jtype == JointType::Ball {
+            let wb = [qdot[j.v_index], qdot[j.v_index + 1], qdot[j.v_index + 2]];
+            w = add(w, super::fk::rot_vec(&pose.r, wb));
+        } else if j.jtype.is_rotational() {
             w = add(w, scale(z, rate));
         } else {
             v = add(v, scale(z, rate));
@@ -117,16 +121,18 @@ fn point_twist(ws: &Workspace, j: usize, p: V3) -> (V3, V3) {
     (w, v)
 }
 
-/// J̇, the time derivative at (q, q̇) of the 6×dof geometric Jacobian of a point of
+/// J̇, the time derivative at (q, q̇) of the 6×nv geometric Jacobian of a point of
 /// frame `frame` (its origin moved by `point`, in the frame's axes) in `reference`'s
-/// axes, written column-major into `out` (6·dof values: entry (row, column) at
+/// axes, written column-major into `out` (6·nv values: entry (row, column) at
 /// `6·column + row`); returns the drift J̇q̇ (6 values, same axes). Requires
 /// [`joint_twists`] at that q̇ (after FK at q).
 ///
 /// Column of a rotating joint k that supports the frame, with ż = ω_k × z and ṗ the
 /// point's velocity: `[ż; ż × (p − p_k) + z × (ṗ − ṗ_k)]`; of a prismatic one `[0; ż]`;
 /// scaled by the mimic multiplier and summed into the master's column, as the Jacobian
-/// is. With `Reference::Frame` each 3-block b of a column becomes Rᵀ(ḃ − ω × b), the
+/// is. A ball's three columns are those of rotating joints about its moving x, y, z
+/// axes a, each turning with the joint frame's whole ω_k (ȧ = ω_k × a). With
+/// `Reference::Frame` each 3-block b of a column becomes Rᵀ(ḃ − ω × b), the
 /// derivative of Rᵀb (Ṙ = [ω]×R).
 pub fn jacobian_derivative(
     model: &RobotModel,
@@ -150,29 +156,41 @@ pub fn jacobian_derivative(
         let jp = &ws.base_from_joint[k];
         let t = ws.joint_twist[k];
         let w_k = [t[0], t[1], t[2]];
-        let z = [jp.r[6], jp.r[7], jp.r[8]];
-        let zdot = cross(w_k, z);
-        // The column (base axes) and its derivative.
-        let (col_w, col_v, dcol_w, dcol_v) = if j.jtype.is_rotational() {
-            let d = sub(p, jp.p);
-            let dv = add(cross(zdot, d), cross(z, sub(v_pt, [t[3], t[4], t[5]])));
-            (z, cross(z, d), zdot, dv)
+        let v_k = [t[3], t[4], t[5]];
+        // (column of the joint pose that is the axis, offset from v_index): a ball
+        // turns about its moving x, y, z, any other joint about or along its z.
+        let axes: &[(usize, usize)] = if j.jtype == JointType::Ball {
+            &[(0, 0), (1, 1), (2, 2)]
         } else {
-            ([0.0; 3], z, [0.0; 3], zdot)
+            &[(2, 0)]
         };
-        let (dw, dv) = if frame_axes {
-            (
-                rot_t(&pose.r, sub(dcol_w, cross(w_f, col_w))),
-                rot_t(&pose.r, sub(dcol_v, cross(w_f, col_v))),
-            )
-        } else {
-            (dcol_w, dcol_v)
-        };
-        let s = j.multiplier;
-        let c = &mut out[6 * j.q_index..6 * j.q_index + 6];
-        for i in 0..3 {
-            c[i] += dw[i] * s;
-            c[3 + i] += dv[i] * s;
+        let rotating = j.jtype != JointType::Prismatic;
+        let s = j.multiplier; // 1 for a ball (never mimic)
+        for &(a, dv_off) in axes {
+            let z = [jp.r[3 * a], jp.r[3 * a + 1], jp.r[3 * a + 2]];
+            let zdot = cross(w_k, z);
+            // The column (base axes) and its derivative.
+            let (col_w, col_v, dcol_w, dcol_v) = if rotating {
+                let d = sub(p, jp.p);
+                let dv = add(cross(zdot, d), cross(z, sub(v_pt, v_k)));
+                (z, cross(z, d), zdot, dv)
+            } else {
+                ([0.0; 3], z, [0.0; 3], zdot)
+            };
+            let (dw, dv) = if frame_axes {
+                (
+                    rot_t(&pose.r, sub(dcol_w, cross(w_f, col_w))),
+                    rot_t(&pose.r, sub(dcol_v, cross(w_f, col_v))),
+                )
+            } else {
+                (dcol_w, dcol_v)
+            };
+            let col = j.v_index + dv_off;
+            let c = &mut out[6 * col..6 * col + 6];
+            for i in 0..3 {
+                c[i] += dw[i] * s;
+                c[3 + i] += dv[i] * s;
+            }
         }
     }
     let mut drift = [0.0; 6];
@@ -214,6 +232,7 @@ mod tests {
 
     /// A deterministic q and q̇ of sample `k`.
     fn sample(model: &RobotModel, k: usize) -> (Vec<f64>, Vec<f64>) {
+        assert!(!model.has_ball());
         let n = model.dof();
         let q = (0..n)
             .map(|i| ((k * 7 + i * 3) as f64 * 0.731).sin() * 2.0)

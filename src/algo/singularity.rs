@@ -176,9 +176,9 @@ mod tests {
         let tip = model.frame_id(tip).expect("tip");
         let mut ws = Workspace::new(&model);
         forward_kinematics(&model, &mut ws, q).expect("fk");
-        let mut j6 = nalgebra::Matrix6xX::zeros(model.dof());
+        let mut j6 = nalgebra::Matrix6xX::zeros(model.nv());
         frame_jacobian(&model, &ws, tip, None, Reference::Base, &mut j6);
-        DMatrix::from_column_slice(6, model.dof(), j6.as_slice())
+        DMatrix::from_column_slice(6, model.nv(), j6.as_slice())
     }
 
     /// A robot file, its tip frame and a configuration at distance δ from a singularity.

@@ -2,15 +2,15 @@
 
 use nalgebra::{Matrix6xX, Vector3};
 
-use crate::model::RobotModel;
+use crate::model::{JointType, RobotModel};
 use crate::workspace::Workspace;
 
 /// Standard gravity in the base frame (m/s²).
 pub const DEFAULT_GRAVITY: [f64; 3] = [0.0, 0.0, -9.81];
 
-/// τ = Jᵀ w, written into `tau` (dof values).
+/// τ = Jᵀ w, written into `tau` (nv values).
 ///
-/// * `j` — 6×dof Jacobian in the reference the wrench is expressed in.
+/// * `j` — 6×nv Jacobian in the reference the wrench is expressed in.
 /// * `wrench` — w = [n; f], moment about the frame's point and force, that the robot
 ///   exerts on the environment.
 pub fn wrench_torque(j: &Matrix6xX<f64>, wrench: &[f64; 6], tau: &mut [f64]) {
@@ -23,7 +23,10 @@ pub fn wrench_torque(j: &Matrix6xX<f64>, wrench: &[f64; 6], tau: &mut [f64]) {
 /// frame, m/s²): τ_g = −Σ_links J_{v,c}ᵀ m g, Pinocchio's
 /// `computeGeneralizedGravity`. One backward O(n) pass over subtree masses and
 /// first moments; requires [`super::forward_kinematics`] at the configuration.
-/// Writes `tau` (dof values).
+/// Writes `tau` (nv values). A ball's three entries are the torques about its moving
+/// x, y, z axes; so a free-flyer's six are the force along the parent's (the world's)
+/// x, y, z that holds the whole subtree up (−M g) and the torque about the body's
+/// axes.
 pub fn gravity_torque(model: &RobotModel, ws: &mut Workspace, g: &Vector3<f64>, tau: &mut [f64]) {
     tau.iter_mut().for_each(|t| *t = 0.0);
     let nj = model.joints.len();
@@ -38,13 +41,20 @@ pub fn gravity_torque(model: &RobotModel, ws: &mut Workspace, g: &Vector3<f64>, 
         let pose = ws.base_from_joint[k].to_pose();
         let mass = ws.subtree_mass[k];
         let moment = ws.subtree_moment[k];
-        let z: Vector3<f64> = pose.rot.column(2).into_owned();
-        let t = if j.jtype.is_rotational() {
-            -z.dot(&(moment - pose.pos * mass).cross(g))
+        if j.jtype == JointType::Ball {
+            let n = (moment - pose.pos * mass).cross(g);
+            for a in 0..3 {
+                tau[j.v_index + a] -= pose.rot.column(a).dot(&n);
+            }
         } else {
-            -mass * z.dot(g)
-        };
-        tau[j.q_index] += j.multiplier * t;
+            let z: Vector3<f64> = pose.rot.column(2).into_owned();
+            let t = if j.jtype.is_rotational() {
+                -z.dot(&(moment - pose.pos * mass).cross(g))
+            } else {
+                -mass * z.dot(g)
+            };
+            tau[j.v_index] += j.multiplier * t;
+        }
         if let Some(p) = j.parent {
             ws.subtree_mass[p] += mass;
             ws.subtree_moment[p] += moment;
@@ -56,7 +66,7 @@ pub fn gravity_torque(model: &RobotModel, ws: &mut Workspace, g: &Vector3<f64>, 
 /// so a mass m at the point adds τ_p = m·u, the gravity-holding torque of a link of
 /// that mass at that point (the sign convention of [`gravity_torque`]).
 ///
-/// * `j` — the 6×dof Jacobian of the point in **base** axes (rows 3–5 linear).
+/// * `j` — the 6×nv Jacobian of the point in **base** axes (rows 3–5 linear).
 /// * `g` — gravity (base frame, m/s²).
 pub fn torque_per_kg(j: &Matrix6xX<f64>, g: &Vector3<f64>, u: &mut [f64]) {
     for (u, col) in u.iter_mut().zip(j.column_iter()) {

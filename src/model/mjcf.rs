@@ -27,8 +27,8 @@ use std::collections::HashMap;
 use nalgebra::{Matrix3, Quaternion, Rotation3, Unit, UnitQuaternion, Vector3};
 use roxmltree::{Document, Node, ParsingOptions};
 
-use super::RobotModel;
 use super::tree::{JointSpec, JointSpecKind, LinkSpec, build_model};
+use super::{LoadOptions, RobotModel};
 use crate::error::{Error, Result};
 use crate::math::Pose;
 
@@ -407,9 +407,10 @@ struct Specs {
 ///
 /// Supported: `<worldbody>` with nested `<body>`s, `hinge` and `slide` joints (with
 /// `range`, `limited`, `actuatorfrcrange` as the effort limit), `<site>`s, `<frame>`s,
-/// `<default>` classes, `<compiler angle eulerseq autolimits>`. Refused with an error
-/// naming the element: `<include>`, `ball` and `free` joints (and `<freejoint>`),
-/// unlimited `slide` joints, two orientation specifiers on one element.
+/// `<default>` classes, `<compiler angle eulerseq autolimits>`, `ball` joints and
+/// `free` joints (`<freejoint>`; see [`free_joint`] and [`joint`] for their q and
+/// velocity: MuJoCo's qpos and qvel). Refused with an error naming the element:
+/// `<include>`, unlimited `slide` joints, two orientation specifiers on one element.
 ///
 /// Masses come from `<inertial mass pos>` only: a body without one weighs 0 here
 /// (MuJoCo would infer its mass from its geoms), and with `<compiler
@@ -418,6 +419,18 @@ struct Specs {
 /// and the rest are ignored (an `<equality><joint>` coupling is not applied: both
 /// joints stay in q).
 pub fn parse_mjcf(text: &str) -> Result<RobotModel> {
+    parse_mjcf_with(text, &LoadOptions::default())
+}
+
+/// [`parse_mjcf`] with load options: `floating_base` is refused (the root of an MJCF
+/// model is the world; a floating body has a `<freejoint>`).
+pub fn parse_mjcf_with(text: &str, options: &LoadOptions) -> Result<RobotModel> {
+    if options.floating_base {
+        return Err(err(
+            "floating_base is for URDF models: in MJCF the root is the world body; give the \
+             floating body a <freejoint/> instead",
+        ));
+    }
     let opts = ParsingOptions {
         allow_dtd: false,
         nodes_limit: MAX_NODES,
@@ -644,7 +657,7 @@ fn body<'a, 'i>(
             "freejoint" => {
                 let jid = s.joint_ids;
                 s.joint_ids += 1;
-                return Err(unsupported(&joint_name(j, jid), "free"));
+                moving.push(free_joint(joint_name(j, jid)));
             }
             "joint" => {
                 let jid = s.joint_ids;
@@ -682,6 +695,30 @@ fn body<'a, 'i>(
         }
     };
 
+    // A free joint: the body's only joint, in a child of the world; its q is the body
+    // frame's pose in the world (MuJoCo's qpos), so the body's own pos/quat (MuJoCo's
+    // qpos0) do not enter the placement.
+    if let Some(f) = moving
+        .iter_mut()
+        .find(|j| j.kind == JointSpecKind::Floating)
+    {
+        if p.parent != WORLD {
+            return Err(err(format!(
+                "joint `{}`: a free joint must be in a child of <worldbody> (MuJoCo's rule), \
+                 not in a child of `{}`",
+                f.name, p.parent
+            )));
+        }
+        f.origin = Pose::IDENTITY;
+    }
+    if moving.len() > 1 && moving.iter().any(|j| j.kind == JointSpecKind::Floating) {
+        return Err(err(format!(
+            "{what}: a free joint must be the body's only joint (MuJoCo's rule)"
+        )));
+    }
+    let free = moving
+        .first()
+        .is_some_and(|j| j.kind == JointSpecKind::Floating);
     // The chain parent → [joint 1] → body__j1 → … → [joint k] → body.
     let k = moving.len();
     let mut parent = p.parent.clone();
@@ -695,7 +732,7 @@ fn body<'a, 'i>(
         } else {
             format!("{name}__j{}", i + 1)
         };
-        if i == 0 {
+        if i == 0 && !free {
             j.origin = placement.mul(&j.origin);
         }
         j.parent = parent.clone();
@@ -740,16 +777,35 @@ fn joint_name(j: Node, id: usize) -> String {
     }
 }
 
-fn unsupported(name: &str, kind: &str) -> Error {
-    err(format!(
-        "joint `{name}`: type `{kind}` is not supported yet (its configuration has more numbers \
-         than its velocity, nq ≠ nv; a floating base is a separate feature): only hinge and \
-         slide joints"
-    ))
+/// A free joint (`<freejoint>`, `<joint type="free">`): a free-flyer, q
+/// `[x, y, z, qw, qx, qy, qz]` = MuJoCo's qpos (the body frame's pose in the world),
+/// velocity `[vx, vy, vz, wx, wy, wz]` = MuJoCo's qvel (linear in world axes, angular
+/// in the body's). The caller checks MuJoCo's rules (a child of the world, the only
+/// joint) and sets the links.
+fn free_joint(name: String) -> JointSpec {
+    JointSpec {
+        name,
+        kind: JointSpecKind::Floating,
+        parent: String::new(),
+        child: String::new(),
+        origin: Pose::IDENTITY,
+        axis: Vector3::z(),
+        after: Pose::IDENTITY,
+        lower: f64::NEG_INFINITY,
+        upper: f64::INFINITY,
+        velocity: None,
+        effort: None,
+        mimic: None,
+    }
 }
 
-/// A `<joint>` (hinge or slide) as a spec in its body's frame: origin T(pos), axis,
-/// after T(−pos); the caller sets the links and prepends the body's placement.
+/// A `<joint>` (hinge, slide, ball or free) as a spec in its body's frame: origin
+/// T(pos), axis, after T(−pos); the caller sets the links and prepends the body's
+/// placement. A ball's q is MuJoCo's qpos quaternion `[qw, qx, qy, qz]` (the rotation
+/// of the body about the joint's `pos`, in the body's axes), its velocity MuJoCo's
+/// qvel (angular velocity in the body's axes); its `axis` is ignored and its `range`
+/// (MuJoCo's largest rotation angle, a cone limit) is not kept: kinserve's limits are
+/// per coordinate and a ball has none.
 fn joint(
     node: Node,
     name: String,
@@ -763,7 +819,19 @@ fn joint(
     let hinge = match r.get("type").unwrap_or("hinge") {
         "hinge" => true,
         "slide" => false,
-        kind @ ("ball" | "free") => return Err(unsupported(&name, kind)),
+        "free" => return Ok(free_joint(name)),
+        "ball" => {
+            let pos = match r.get("pos") {
+                Some(t) => vec3(bounded::<3>(&format!("{what} `pos`"), t)?),
+                None => Vector3::zeros(),
+            };
+            return Ok(JointSpec {
+                kind: JointSpecKind::Ball,
+                origin: Pose::new(Matrix3::identity(), pos),
+                after: Pose::new(Matrix3::identity(), -pos),
+                ..free_joint(name)
+            });
+        }
         other => {
             return Err(err(format!(
                 "{what} `type`: unknown joint type `{other}` (MJCF has hinge, slide, ball, free)"
@@ -1159,6 +1227,46 @@ mod tests {
         assert!((s.rot.column(2) - Vector3::y()).amax() < 1e-12);
     }
 
+    /// A free joint's q is the body's pose in the world (MuJoCo's qpos: the body's own
+    /// pos/quat are only qpos0); a ball turns its body about the joint's `pos`.
+    #[test]
+    fn free_and_ball_joints() {
+        let text = r#"<mujoco model="t"><worldbody>
+              <body name="torso" pos="1 2 3" euler="0 0 90"><freejoint name="root"/>
+                <body name="arm" pos="0 0 1"><joint name="sh" type="ball" pos="0 0 0.5"/>
+                  <site name="tip" pos="0 0 1"/></body></body></worldbody></mujoco>"#;
+        let m = parse_mjcf(text).expect("mjcf");
+        assert_eq!(
+            m.q_names(),
+            [
+                "root/x", "root/y", "root/z", "root/qw", "root/qx", "root/qy", "root/qz", "sh/qw",
+                "sh/qx", "sh/qy", "sh/qz"
+            ]
+        );
+        assert_eq!(
+            m.v_names(),
+            [
+                "root/x", "root/y", "root/z", "root/wx", "root/wy", "root/wz", "sh/wx", "sh/wy",
+                "sh/wz"
+            ]
+        );
+        assert_eq!((m.nq(), m.nv()), (11, 9));
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        // Torso at (0.5, 0, 0) turned a quarter about z; the arm's ball a quarter about
+        // its x: the tip (1 above the arm, the ball 0.5 above it) swings to -y of the
+        // arm, which is +x of the world after the torso's turn.
+        let q = [0.5, 0.0, 0.0, h, 0.0, 0.0, h, h, h, 0.0, 0.0];
+        let torso = pose_at(text, "torso", &q);
+        assert!((torso.pos - Vector3::new(0.5, 0.0, 0.0)).amax() < 1e-15);
+        assert!((torso.rot - rot(Vector3::z(), FRAC_PI_2)).amax() < 1e-15);
+        let tip = pose_at(text, "tip", &q);
+        assert!(
+            (tip.pos - Vector3::new(1.0, 0.0, 1.5)).amax() < 1e-15,
+            "{}",
+            tip.pos
+        );
+    }
+
     #[test]
     fn refusals_name_the_element() {
         refused(
@@ -1170,17 +1278,25 @@ mod tests {
             ],
         );
         refused(
-            &one_body("", "").replace(r#"<joint name="j"/>"#, r#"<joint name="j" type="ball"/>"#),
-            &["joint `j`", "`ball`", "not supported yet", "nq ≠ nv"],
+            r#"<mujoco><worldbody><body name="a"><joint name="h"/>
+              <body name="b"><freejoint name="root"/></body></body></worldbody></mujoco>"#,
+            &["joint `root`", "free joint", "child of <worldbody>", "`a`"],
         );
         refused(
-            &one_body("", "").replace(r#"<joint name="j"/>"#, r#"<freejoint name="root"/>"#),
-            &["joint `root`", "`free`", "not supported yet"],
+            &one_body("", "").replace(
+                r#"<joint name="j"/>"#,
+                r#"<joint name="j" type="free"/><joint name="h"/>"#,
+            ),
+            &["body `b`", "the body's only joint"],
         );
-        refused(
-            &one_body("", "").replace(r#"<joint name="j"/>"#, r#"<joint name="j" type="free"/>"#),
-            &["joint `j`", "`free`"],
-        );
+        let e = parse_mjcf_with(
+            &one_body("", ""),
+            &LoadOptions {
+                floating_base: true,
+            },
+        )
+        .expect_err("floating_base is for URDF");
+        assert!(e.to_string().contains("<freejoint/>"), "{e}");
         refused(
             &one_body("", "").replace(r#"<joint name="j"/>"#, r#"<joint name="j" type="screw"/>"#),
             &["joint `j` `type`", "screw"],

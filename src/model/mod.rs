@@ -7,6 +7,18 @@
 //! load time, so the per-configuration work is one `sin_cos` and a few fused
 //! multiplications per joint. Fixed joints are folded into constant frame
 //! placements and never become columns.
+//!
+//! One joint type is irregular: a [`JointType::Ball`] turns freely about its joint
+//! frame's origin, its configuration a unit quaternion `[qw, qx, qy, qz]` (4 entries
+//! of q) and its velocity the angular velocity in its moving frame's axes (3 entries
+//! of the velocity, 3 Jacobian columns). Everything else with more than one degree of
+//! freedom is built from the regular types: a free-flyer (URDF `floating`, MJCF
+//! `free`, the `floating_base` load option) is three prismatic joints along the
+//! parent's x, y, z then a ball, a URDF `planar` joint two prismatic joints and a
+//! revolute. So the model has two sizes: [`RobotModel::nq`] (length of q) and
+//! [`RobotModel::nv`] (length of q̇, Jacobian columns, torques); each joint has a
+//! `q_index` into q and a `v_index` into the velocity. They differ only when the model
+//! has a ball ([`RobotModel::has_ball`]).
 
 pub mod dh;
 pub mod mjcf;
@@ -31,6 +43,11 @@ pub enum JointType {
     Continuous,
     /// Translation along an axis.
     Prismatic,
+    /// Free rotation about the joint frame's origin: q = a unit quaternion
+    /// `[qw, qx, qy, qz]` (4 entries), velocity = angular velocity `[wx, wy, wz]` in
+    /// the joint's moving frame (3 entries and Jacobian columns). The rotation part of
+    /// a free-flyer; MJCF `ball`.
+    Ball,
 }
 
 impl JointType {
@@ -40,12 +57,31 @@ impl JointType {
             JointType::Revolute => "revolute",
             JointType::Continuous => "continuous",
             JointType::Prismatic => "prismatic",
+            JointType::Ball => "ball",
         }
     }
 
-    /// True for revolute and continuous joints.
+    /// True for revolute and continuous joints (one angle about the joint's z); false
+    /// for prismatic and ball joints.
     pub fn is_rotational(self) -> bool {
-        !matches!(self, JointType::Prismatic)
+        matches!(self, JointType::Revolute | JointType::Continuous)
+    }
+
+    /// Entries of q of one joint of this type: 4 for a ball, else 1.
+    pub fn nq(self) -> usize {
+        match self {
+            JointType::Ball => 4,
+            _ => 1,
+        }
+    }
+
+    /// Entries of the velocity (Jacobian columns) of one joint of this type: 3 for a
+    /// ball, else 1.
+    pub fn nv(self) -> usize {
+        match self {
+            JointType::Ball => 3,
+            _ => 1,
+        }
     }
 }
 
@@ -97,7 +133,8 @@ impl PlacementShape {
 pub struct Joint {
     /// Joint name from the source model.
     pub name: String,
-    /// Revolute/continuous rotate about local z; prismatic slide along local z.
+    /// Revolute/continuous rotate about local z; prismatic slide along local z; a ball
+    /// turns about the local origin by the rotation of its quaternion.
     pub jtype: JointType,
     /// Index of the parent moving joint, `None` when attached to the base.
     pub parent: Option<usize>,
@@ -106,9 +143,13 @@ pub struct Joint {
     pub placement: Pose,
     /// The zeros and ones of `placement`.
     pub shape: PlacementShape,
-    /// Column of q that drives this joint.
+    /// First entry of q that drives this joint (a ball: 4 entries from here).
     pub q_index: usize,
-    /// Joint value = `multiplier * q[q_index] + offset` (1 and 0 unless mimic).
+    /// First entry of the velocity (and Jacobian column) of this joint (a ball: 3
+    /// entries from here). Equals `q_index` in a model without balls.
+    pub v_index: usize,
+    /// Joint value = `multiplier * q[q_index] + offset` (1 and 0 unless mimic; a ball
+    /// is never mimic nor mimicked).
     pub multiplier: f64,
     /// See `multiplier`.
     pub offset: f64,
@@ -120,15 +161,25 @@ pub struct Joint {
     pub first_moment: Vector3<f64>,
 }
 
-/// An actuated joint as the model description lists it (in q order).
+/// An actuated joint as the model description lists it (in q order). The joints a
+/// free-flyer or a planar joint expands into are listed one by one: `<joint>/x`,
+/// `<joint>/y`, `<joint>/z` (prismatic, no limits) and `<joint>` (the ball) for a
+/// free-flyer, `<joint>/x`, `<joint>/y` (prismatic) and `<joint>/theta` (continuous)
+/// for a planar joint.
 #[derive(Debug, Clone, PartialEq)]
 pub struct JointInfo {
-    /// Joint name.
+    /// Joint name (a ball's q entries are named `<name>/qw` … by
+    /// [`RobotModel::q_names`], its velocity entries `<name>/wx` … by
+    /// [`RobotModel::v_names`]).
     pub name: String,
     /// Joint type.
     pub jtype: JointType,
-    /// Lower limit (rad or m); `-inf` for continuous joints and unlimited MJCF slide
-    /// joints.
+    /// First entry of q of this joint.
+    pub q_index: usize,
+    /// First entry of the velocity of this joint.
+    pub v_index: usize,
+    /// Lower limit (rad or m); `-inf` for continuous joints, unlimited MJCF slide
+    /// joints, the parts of free-flyers and planar joints, and balls (no limits).
     pub lower: f64,
     /// Upper limit (rad or m); `+inf` for continuous joints.
     pub upper: f64,
@@ -176,12 +227,85 @@ pub struct RobotModel {
     /// Groups, named states and passive joints of an SRDF given with the model.
     pub semantic: srdf::Semantic,
     frame_index: HashMap<String, usize>,
+    nq: usize,
+    nv: usize,
 }
 
+/// Options of building a model from a document.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct LoadOptions {
+    /// Add a free-flyer joint `root_joint` from a new fixed root frame `world` to the
+    /// document's root link (Pinocchio's `JointModelFreeFlyer` root, MoveIt's floating
+    /// virtual joint): q starts `[x, y, z, qw, qx, qy, qz]`, the velocity
+    /// `[vx, vy, vz, wx, wy, wz]` (linear in world axes, angular in the root link's).
+    pub floating_base: bool,
+}
+
+/// How far from 1 the norm of a ball joint's quaternion in a given q may be (it is
+/// then normalised, [`RobotModel::normalize_quaternions`]): the service's check.
+pub const Q_QUATERNION_NORM_TOLERANCE: f64 = 1e-3;
+
 impl RobotModel {
-    /// Number of actuated joints (length of q).
+    /// Number of actuated joints of the internal tree: `actuated.len()` (a free-flyer
+    /// counts 4, a planar joint 3). Equals [`RobotModel::nq`] and [`RobotModel::nv`]
+    /// in a model without balls — the only models the service serves so far, whose
+    /// code still sizes q, q̇ and Jacobians by it.
     pub fn dof(&self) -> usize {
         self.actuated.len()
+    }
+
+    /// Length of q (a ball counts 4).
+    pub fn nq(&self) -> usize {
+        self.nq
+    }
+
+    /// Length of the velocity q̇: Jacobian columns, torques (a ball counts 3).
+    pub fn nv(&self) -> usize {
+        self.nv
+    }
+
+    /// True when some joint is a ball (then `nq() != nv()`).
+    pub fn has_ball(&self) -> bool {
+        self.nq != self.nv
+    }
+
+    /// The first ball joint's name, if any (for messages).
+    pub fn first_ball(&self) -> Option<&str> {
+        self.actuated
+            .iter()
+            .find(|j| j.jtype == JointType::Ball)
+            .map(|j| j.name.as_str())
+    }
+
+    /// Names of the entries of q, in order: an actuated joint's name, a ball's
+    /// `<name>/qw`, `<name>/qx`, `<name>/qy`, `<name>/qz` (so a free-flyer `root` gives
+    /// `root/x root/y root/z root/qw root/qx root/qy root/qz`).
+    pub fn q_names(&self) -> Vec<String> {
+        let mut out = Vec::with_capacity(self.nq);
+        for j in &self.actuated {
+            match j.jtype {
+                JointType::Ball => {
+                    out.extend(["qw", "qx", "qy", "qz"].map(|c| format!("{}/{c}", j.name)))
+                }
+                _ => out.push(j.name.clone()),
+            }
+        }
+        out
+    }
+
+    /// Names of the entries of the velocity (the Jacobian's columns, the torques), in
+    /// order: an actuated joint's name, a ball's `<name>/wx`, `<name>/wy`, `<name>/wz`.
+    pub fn v_names(&self) -> Vec<String> {
+        let mut out = Vec::with_capacity(self.nv);
+        for j in &self.actuated {
+            match j.jtype {
+                JointType::Ball => {
+                    out.extend(["wx", "wy", "wz"].map(|c| format!("{}/{c}", j.name)))
+                }
+                _ => out.push(j.name.clone()),
+            }
+        }
+        out
     }
 
     /// Number of moving joints, actuated and mimic.
@@ -244,7 +368,10 @@ impl RobotModel {
             .collect()
     }
 
-    /// Names of the actuated joints in q order (the Jacobian's columns).
+    /// Names of the actuated joints in q order, one per actuated joint of the internal
+    /// tree (`actuated`, [`RobotModel::dof`] of them): the q names and the Jacobian's
+    /// columns in a model without balls (a ball is one name here, 4 q entries and 3
+    /// columns: use [`RobotModel::q_names`] / [`RobotModel::v_names`]).
     pub fn joint_names(&self) -> Vec<String> {
         self.actuated.iter().map(|j| j.name.clone()).collect()
     }
@@ -270,10 +397,16 @@ impl RobotModel {
         let mut t: Vec<Pose> = Vec::with_capacity(self.joints.len());
         for j in &self.joints {
             let v = j.multiplier * q[j.q_index] + j.offset;
-            let motion = if j.jtype.is_rotational() {
-                Pose::rot_z(v)
-            } else {
-                Pose::translation(0.0, 0.0, v)
+            let motion = match j.jtype {
+                JointType::Ball => {
+                    let w = &q[j.q_index..j.q_index + 4];
+                    let r = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+                        w[0], w[1], w[2], w[3],
+                    ));
+                    Pose::new(*r.to_rotation_matrix().matrix(), Vector3::zeros())
+                }
+                t if t.is_rotational() => Pose::rot_z(v),
+                _ => Pose::translation(0.0, 0.0, v),
             };
             let parent = j.parent.map_or(Pose::IDENTITY, |p| t[p]);
             t.push(parent.mul(&j.placement).mul(&motion));
@@ -282,33 +415,107 @@ impl RobotModel {
         f.parent.map_or(Pose::IDENTITY, |p| t[p]).mul(&f.placement)
     }
 
-    /// Each joint at the middle of its limits, 0 where it has none (IK's default seed,
-    /// the `middle` state).
+    /// Each joint at the middle of its limits, 0 where it has none, a ball at the
+    /// identity quaternion `[1, 0, 0, 0]` (IK's default seed, the `middle` state);
+    /// [`RobotModel::nq`] values.
     pub fn middle_q(&self) -> Vec<f64> {
-        self.actuated
-            .iter()
-            .map(|j| {
-                if j.lower.is_finite() && j.upper.is_finite() {
-                    0.5 * (j.lower + j.upper)
-                } else {
-                    0.0
-                }
-            })
-            .collect()
+        let mut q = Vec::with_capacity(self.nq);
+        for j in &self.actuated {
+            if j.jtype == JointType::Ball {
+                q.extend([1.0, 0.0, 0.0, 0.0]);
+            } else if j.lower.is_finite() && j.upper.is_finite() {
+                q.push(0.5 * (j.lower + j.upper));
+            } else {
+                q.push(0.0);
+            }
+        }
+        q
     }
 
-    /// Checks a configuration: length `dof` and finite values.
+    /// Checks a configuration: length [`RobotModel::nq`] and finite values (not the
+    /// quaternions' norms: [`RobotModel::check_quaternions`]).
     pub(crate) fn check_q(&self, q: &[f64]) -> Result<()> {
-        if q.len() != self.dof() {
+        if q.len() != self.nq() {
             return Err(Error::JointCount {
                 field: "q".into(),
-                expected: self.dof(),
+                expected: self.nq(),
                 got: q.len(),
                 joints: self.joint_list(),
                 hint: String::new(),
             });
         }
         crate::error::check_finite("q", q)
+    }
+
+    /// Checks that every ball's quaternion in `q` (length [`RobotModel::nq`]) has a
+    /// norm within [`Q_QUATERNION_NORM_TOLERANCE`] of 1; the error names the joint.
+    pub fn check_quaternions(&self, field: &str, q: &[f64]) -> Result<()> {
+        for j in self.actuated.iter().filter(|j| j.jtype == JointType::Ball) {
+            let w = &q[j.q_index..j.q_index + 4];
+            let norm = w.iter().map(|x| x * x).sum::<f64>().sqrt();
+            if !((norm - 1.0).abs() <= Q_QUATERNION_NORM_TOLERANCE) {
+                return Err(Error::invalid(
+                    format!("{field}[{}..{}]", j.q_index, j.q_index + 4),
+                    format!(
+                        "the quaternion [qw, qx, qy, qz] of joint `{}` has norm {norm}, not 1 \
+                         (within {Q_QUATERNION_NORM_TOLERANCE})",
+                        j.name
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Normalises every ball's quaternion in `q` (length [`RobotModel::nq`]) to unit
+    /// norm with `qw ≥ 0` (the same rotation). A zero quaternion becomes the identity.
+    pub fn normalize_quaternions(&self, q: &mut [f64]) {
+        for j in self.actuated.iter().filter(|j| j.jtype == JointType::Ball) {
+            normalize_quaternion(&mut q[j.q_index..j.q_index + 4]);
+        }
+    }
+
+    /// `q ⊕ step·dv`: the configuration reached from `q` (nq values) moving with
+    /// velocity `dv` (nv values) for `step`: every regular entry adds `step·dv`, a
+    /// ball's quaternion becomes `quat ⊗ exp(step·ω/2)`, ω = its three entries of dv
+    /// (the rotation by `step·ω` about the ball's moving axes, body axes). The result
+    /// has unit quaternions with `qw ≥ 0`.
+    pub fn integrate(&self, q: &[f64], dv: &[f64], step: f64) -> Vec<f64> {
+        let mut out = q.to_vec();
+        for j in &self.actuated {
+            let (iq, iv) = (j.q_index, j.v_index);
+            if j.jtype == JointType::Ball {
+                let r = quat(&q[iq..iq + 4])
+                    * nalgebra::UnitQuaternion::from_scaled_axis(
+                        Vector3::new(dv[iv], dv[iv + 1], dv[iv + 2]) * step,
+                    );
+                let w = r.into_inner();
+                out[iq..iq + 4].copy_from_slice(&[w.w, w.i, w.j, w.k]);
+                normalize_quaternion(&mut out[iq..iq + 4]);
+            } else {
+                out[iq] = q[iq] + step * dv[iv];
+            }
+        }
+        out
+    }
+
+    /// The velocity `v` (nv values) that [`RobotModel::integrate`] takes from `q0` to
+    /// `q1` in unit time: `q1 = q0 ⊕ v`. Regular entries subtract; a ball's entries are
+    /// `log(quat0⁻¹ ⊗ quat1)` (rotation vector in body axes, the shorter way round, so
+    /// of angle ≤ π).
+    pub fn difference(&self, q0: &[f64], q1: &[f64]) -> Vec<f64> {
+        let mut v = vec![0.0; self.nv];
+        for j in &self.actuated {
+            let (iq, iv) = (j.q_index, j.v_index);
+            if j.jtype == JointType::Ball {
+                let r = quat(&q0[iq..iq + 4]).inverse() * quat(&q1[iq..iq + 4]);
+                let w = r.scaled_axis();
+                v[iv..iv + 3].copy_from_slice(&[w.x, w.y, w.z]);
+            } else {
+                v[iv] = q1[iq] - q0[iq];
+            }
+        }
+        v
     }
 
     pub(crate) fn new_internal(
@@ -328,7 +535,11 @@ impl RobotModel {
         let rotating = (0..joints.len())
             .filter(|&k| joints[k].jtype.is_rotational())
             .collect();
+        let nq = actuated.iter().map(|j| j.jtype.nq()).sum();
+        let nv = actuated.iter().map(|j| j.jtype.nv()).sum();
         Ok(Self {
+            nq,
+            nv,
             name,
             rotating,
             joints,
@@ -341,6 +552,23 @@ impl RobotModel {
             frame_index,
         })
     }
+}
+
+/// The unit quaternion of `w` = `[qw, qx, qy, qz]` (normalised).
+fn quat(w: &[f64]) -> nalgebra::UnitQuaternion<f64> {
+    nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w[0], w[1], w[2], w[3]))
+}
+
+/// Normalises a quaternion `[qw, qx, qy, qz]` in place to unit norm with `qw ≥ 0`;
+/// a zero (or non-finite) one becomes the identity `[1, 0, 0, 0]`.
+pub fn normalize_quaternion(w: &mut [f64]) {
+    let norm = w.iter().map(|x| x * x).sum::<f64>().sqrt();
+    if !(norm.is_finite() && norm > 0.0) {
+        w.copy_from_slice(&[1.0, 0.0, 0.0, 0.0]);
+        return;
+    }
+    let s = if w[0] < 0.0 { -1.0 / norm } else { 1.0 / norm };
+    w.iter_mut().for_each(|x| *x *= s);
 }
 
 /// Iterator over the moving joints supporting a frame, nearest first.
@@ -388,11 +616,26 @@ impl ModelFormat {
 
 /// Parses a model from text in the given format.
 pub(crate) fn parse_model(format: ModelFormat, text: &str) -> Result<RobotModel> {
+    parse_model_with(format, text, &LoadOptions::default())
+}
+
+/// [`parse_model`] with load options ([`LoadOptions::floating_base`]: URDF and MJCF;
+/// a DH table has no root link to float and refuses it).
+pub fn parse_model_with(
+    format: ModelFormat,
+    text: &str,
+    options: &LoadOptions,
+) -> Result<RobotModel> {
     check_not_a_path(format, text)?;
     match format {
-        ModelFormat::Urdf => urdf::parse_urdf(text),
+        ModelFormat::Urdf => urdf::parse_urdf_with(text, options),
+        ModelFormat::Dh if options.floating_base => Err(Error::InvalidDh {
+            message: "floating_base is for URDF and MJCF models (a DH table is a fixed-base \
+                      arm; give a base transform instead)"
+                .into(),
+        }),
         ModelFormat::Dh => dh::parse_dh_json(text),
-        ModelFormat::Mjcf => mjcf::parse_mjcf(text),
+        ModelFormat::Mjcf => mjcf::parse_mjcf_with(text, options),
     }
 }
 
@@ -435,6 +678,11 @@ fn check_not_a_path(format: ModelFormat, text: &str) -> Result<()> {
 /// Loads a model file (`*.urdf`, `*.dh.json`, `*.mjcf` or `*.mjcf.xml`). The file
 /// itself is the only one read: nothing it names (meshes, includes) is opened.
 pub fn load_model_file(path: &std::path::Path) -> Result<RobotModel> {
+    load_model_file_with(path, &LoadOptions::default())
+}
+
+/// [`load_model_file`] with load options.
+pub fn load_model_file_with(path: &std::path::Path, options: &LoadOptions) -> Result<RobotModel> {
     let format = ModelFormat::from_path(path).ok_or_else(|| {
         Error::model(format!(
             "{}: unknown model file type (expected .urdf, .dh.json, .mjcf or .mjcf.xml)",
@@ -443,7 +691,7 @@ pub fn load_model_file(path: &std::path::Path) -> Result<RobotModel> {
     })?;
     let text = std::fs::read_to_string(path)
         .map_err(|e| Error::model(format!("{}: {e}", path.display())))?;
-    parse_model(format, &text)
+    parse_model_with(format, &text, options)
 }
 
 #[cfg(test)]

@@ -6,7 +6,7 @@ use std::collections::HashMap;
 
 use nalgebra::Vector3;
 
-use super::{Frame, Joint, JointInfo, JointType, PlacementShape, RobotModel};
+use super::{Frame, Joint, JointInfo, JointType, LoadOptions, PlacementShape, RobotModel};
 use crate::error::{Error, Result};
 use crate::math::{Pose, rotation_aligning_z_to};
 
@@ -32,7 +32,31 @@ pub(crate) enum JointSpecKind {
     Continuous,
     /// Translation with limits.
     Prismatic,
+    /// A free-flyer (URDF `floating`, MJCF `free`): three prismatic joints along the
+    /// origin frame's x, y, z then a ball (the axis is ignored).
+    Floating,
+    /// URDF `planar`: in the plane ⟂ to the axis, two prismatic joints along the x
+    /// and y of the joint frame whose z is the axis, then a revolute about that z.
+    Planar,
+    /// MJCF `ball`: free rotation about the origin (the axis is ignored).
+    Ball,
 }
+
+impl JointSpecKind {
+    /// True for the kinds without limits or axis of their own that expand into
+    /// several joints or a ball (floating, planar, ball).
+    fn is_multi(self) -> bool {
+        matches!(
+            self,
+            JointSpecKind::Floating | JointSpecKind::Planar | JointSpecKind::Ball
+        )
+    }
+}
+
+/// Name of the free-flyer joint the `floating_base` option adds.
+pub(crate) const FLOATING_BASE_JOINT: &str = "root_joint";
+/// Name of the fixed root frame the `floating_base` option adds.
+pub(crate) const FLOATING_BASE_ROOT: &str = "world";
 
 /// `value = multiplier * value(joint) + offset`.
 #[derive(Debug, Clone, PartialEq)]
@@ -96,6 +120,21 @@ pub(crate) fn build_model(
     links: Vec<LinkSpec>,
     joints: Vec<JointSpec>,
 ) -> Result<RobotModel> {
+    build_model_with(name, links, joints, &LoadOptions::default())
+}
+
+/// [`build_model`] with load options: `floating_base` adds the free-flyer
+/// [`FLOATING_BASE_JOINT`] from a new root link [`FLOATING_BASE_ROOT`] to the
+/// document's root link before the tree is built (so it comes first in q).
+pub(crate) fn build_model_with(
+    name: &str,
+    mut links: Vec<LinkSpec>,
+    mut joints: Vec<JointSpec>,
+    options: &LoadOptions,
+) -> Result<RobotModel> {
+    if options.floating_base {
+        add_floating_base(&mut links, &mut joints)?;
+    }
     if name.trim().is_empty() {
         return Err(Error::model("the robot has no name"));
     }
@@ -144,6 +183,56 @@ pub(crate) fn build_model(
         .map(|j| j.name.clone())
         .collect();
     Ok(model)
+}
+
+/// Adds the free-flyer of the `floating_base` option above the one root link; when
+/// the document has no single root, adds nothing (the tree's own checks then say
+/// what is wrong).
+fn add_floating_base(links: &mut Vec<LinkSpec>, joints: &mut Vec<JointSpec>) -> Result<()> {
+    let roots: Vec<&LinkSpec> = links
+        .iter()
+        .filter(|l| !joints.iter().any(|j| j.child == l.name))
+        .collect();
+    let [root] = roots[..] else {
+        return Ok(());
+    };
+    if links.iter().any(|l| l.name == FLOATING_BASE_ROOT) {
+        return Err(Error::model(format!(
+            "floating_base: the robot already has a link `{FLOATING_BASE_ROOT}`, the name of the \
+             fixed root frame the option adds (remove the option if `{FLOATING_BASE_ROOT}` is \
+             meant as the world, or rename the link)"
+        )));
+    }
+    if joints.iter().any(|j| j.name == FLOATING_BASE_JOINT) {
+        return Err(Error::model(format!(
+            "floating_base: the robot already has a joint `{FLOATING_BASE_JOINT}`, the name of \
+             the free-flyer the option adds"
+        )));
+    }
+    let spec = JointSpec {
+        name: FLOATING_BASE_JOINT.to_string(),
+        kind: JointSpecKind::Floating,
+        parent: FLOATING_BASE_ROOT.to_string(),
+        child: root.name.clone(),
+        origin: Pose::IDENTITY,
+        axis: Vector3::z(),
+        after: Pose::IDENTITY,
+        lower: f64::NEG_INFINITY,
+        upper: f64::INFINITY,
+        velocity: None,
+        effort: None,
+        mimic: None,
+    };
+    links.insert(
+        0,
+        LinkSpec {
+            name: FLOATING_BASE_ROOT.to_string(),
+            mass: 0.0,
+            com: Vector3::zeros(),
+        },
+    );
+    joints.insert(0, spec);
+    Ok(())
 }
 
 /// The links by name, each checked (a name, unique, a finite mass ≥ 0, a finite
@@ -238,7 +327,18 @@ fn connect(
 fn check_joint_numbers(j: &JointSpec) -> Result<()> {
     check_pose(&format!("joint `{}` origin", j.name), &j.origin)?;
     check_pose(&format!("joint `{}` transform", j.name), &j.after)?;
-    if j.kind != JointSpecKind::Fixed {
+    if j.kind.is_multi() && j.mimic.is_some() {
+        return Err(Error::model(format!(
+            "joint `{}` is {} and has a mimic relation: only revolute, continuous and \
+             prismatic joints can mimic",
+            j.name,
+            kind_name(j.kind)
+        )));
+    }
+    if !matches!(
+        j.kind,
+        JointSpecKind::Fixed | JointSpecKind::Floating | JointSpecKind::Ball
+    ) {
         if !j.axis.iter().all(|v| v.is_finite()) {
             return Err(Error::model(format!(
                 "joint `{}` has a non-finite axis",
@@ -276,6 +376,18 @@ fn check_joint_numbers(j: &JointSpec) -> Result<()> {
         )));
     }
     Ok(())
+}
+
+fn kind_name(k: JointSpecKind) -> &'static str {
+    match k {
+        JointSpecKind::Fixed => "fixed",
+        JointSpecKind::Revolute => "revolute",
+        JointSpecKind::Continuous => "continuous",
+        JointSpecKind::Prismatic => "prismatic",
+        JointSpecKind::Floating => "floating",
+        JointSpecKind::Planar => "planar",
+        JointSpecKind::Ball => "a ball joint",
+    }
 }
 
 /// The one link without a parent joint; an error naming the cycle when there is
@@ -339,7 +451,7 @@ struct Walk {
 
 /// Depth-first walk from the root; children in document order. Fixed joints fold
 /// into the placement of their child link; every other joint becomes a moving joint
-/// ([`moving_joint`]). Fails when a link is not reached (a cycle off the root).
+/// ([`moving_joints`]). Fails when a link is not reached (a cycle off the root).
 fn walk(
     links: &[LinkSpec],
     joints: &[JointSpec],
@@ -365,11 +477,11 @@ fn walk(
             let child_attach = if j.kind == JointSpecKind::Fixed {
                 (pj, pplace.mul(&j.origin).mul(&j.after))
             } else {
-                let k = w.moving.len();
-                let (joint, joint_from_link) = moving_joint(j, pj, &pplace, &mut w.actuated);
-                w.moving.push(joint);
-                w.moving_src.push(ji);
-                (Some(k), joint_from_link)
+                let first = w.moving.len();
+                let joint_from_link = moving_joints(j, pj, &pplace, &mut w.moving, &mut w.actuated);
+                let added = w.moving.len() - first;
+                w.moving_src.extend(std::iter::repeat_n(ji, added));
+                (Some(w.moving.len() - 1), joint_from_link)
             };
             w.attach[l] = Some(child_attach);
         }
@@ -393,60 +505,159 @@ fn walk(
     Ok(w)
 }
 
-/// The moving joint of spec `j` (not fixed), attached to moving joint `pj` (`None`:
-/// the base) at `pplace`, with its axis turned onto z; appends it to `actuated`
-/// unless it mimics another. Returns the joint and the child link's
-/// `joint_from_link`.
-fn moving_joint(
+/// `A_x`: the rotation whose z is the x axis (columns y, z, x): a prismatic joint
+/// along x of the frame it is placed in.
+fn z_onto_x() -> nalgebra::Matrix3<f64> {
+    nalgebra::Matrix3::new(0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0)
+}
+
+/// `A_y`: the rotation whose z is the y axis (columns z, x, y).
+fn z_onto_y() -> nalgebra::Matrix3<f64> {
+    nalgebra::Matrix3::new(0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0)
+}
+
+/// The first q and velocity index after the actuated joints so far.
+fn next_indices(actuated: &[JointInfo]) -> (usize, usize) {
+    actuated.last().map_or((0, 0), |a| {
+        (a.q_index + a.jtype.nq(), a.v_index + a.jtype.nv())
+    })
+}
+
+/// The moving joints of spec `j` (not fixed), attached to moving joint `pj` (`None`:
+/// the base) at `pplace`, appended to `moving` (each attached to the one before) and,
+/// unless they mimic another, to `actuated`. Returns the child link's
+/// `joint_from_link` (the child is attached to the last joint appended).
+///
+/// Revolute, continuous, prismatic: one joint, its axis turned onto z. Floating: the
+/// prismatic joints `<name>/x`, `/y`, `/z` along the origin frame's axes, then the
+/// ball `<name>`. Planar: `<name>/x`, `/y` along the x and y of the origin frame
+/// turned so that z is the axis, then the continuous `<name>/theta` about that z.
+/// Ball: one ball `<name>` at the origin.
+fn moving_joints(
     j: &JointSpec,
     pj: Option<usize>,
     pplace: &Pose,
+    moving: &mut Vec<Joint>,
     actuated: &mut Vec<JointInfo>,
-) -> (Joint, Pose) {
-    let axis = j.axis.normalize();
-    let align = rotation_aligning_z_to(&axis);
-    let placement = pplace
-        .mul(&j.origin)
-        .mul(&Pose::new(align, Vector3::zeros()));
-    let jtype = match j.kind {
-        JointSpecKind::Revolute => JointType::Revolute,
-        JointSpecKind::Continuous => JointType::Continuous,
-        _ => JointType::Prismatic,
+) -> Pose {
+    let rot = |m: nalgebra::Matrix3<f64>| Pose::new(m, Vector3::zeros());
+    let at_origin = pplace.mul(&j.origin);
+    // (name, type, placement relative to the previous one, lower, upper, rates)
+    let parts: Vec<(String, JointType, Pose, f64, f64, bool)> = match j.kind {
+        JointSpecKind::Floating => {
+            let (ax, ay) = (z_onto_x(), z_onto_y());
+            vec![
+                part(&j.name, "/x", JointType::Prismatic, at_origin.mul(&rot(ax))),
+                part(
+                    &j.name,
+                    "/y",
+                    JointType::Prismatic,
+                    rot(ax.transpose() * ay),
+                ),
+                part(&j.name, "/z", JointType::Prismatic, rot(ay.transpose())),
+                part(&j.name, "", JointType::Ball, Pose::IDENTITY),
+            ]
+        }
+        JointSpecKind::Planar => {
+            let align = rotation_aligning_z_to(&j.axis.normalize());
+            let (ax, ay) = (z_onto_x(), z_onto_y());
+            let frame = at_origin.mul(&rot(align));
+            vec![
+                part(&j.name, "/x", JointType::Prismatic, frame.mul(&rot(ax))),
+                part(
+                    &j.name,
+                    "/y",
+                    JointType::Prismatic,
+                    rot(ax.transpose() * ay),
+                ),
+                part(
+                    &j.name,
+                    "/theta",
+                    JointType::Continuous,
+                    rot(ay.transpose()),
+                ),
+            ]
+        }
+        JointSpecKind::Ball => vec![part(&j.name, "", JointType::Ball, at_origin)],
+        _ => {
+            let align = rotation_aligning_z_to(&j.axis.normalize());
+            let jtype = match j.kind {
+                JointSpecKind::Revolute => JointType::Revolute,
+                JointSpecKind::Continuous => JointType::Continuous,
+                _ => JointType::Prismatic,
+            };
+            let (lower, upper) = match jtype {
+                JointType::Continuous => (f64::NEG_INFINITY, f64::INFINITY),
+                _ => (j.lower, j.upper),
+            };
+            vec![(
+                j.name.clone(),
+                jtype,
+                at_origin.mul(&rot(align)),
+                lower,
+                upper,
+                true,
+            )]
+        }
     };
     let mimic = j.mimic.is_some();
-    let q_index = if mimic {
-        usize::MAX // resolved by resolve_mimics
-    } else {
-        let (lower, upper) = match jtype {
-            JointType::Continuous => (f64::NEG_INFINITY, f64::INFINITY),
-            _ => (j.lower, j.upper),
+    let mut parent = pj;
+    for (name, jtype, placement, lower, upper, rates) in parts {
+        let (q_index, v_index) = if mimic {
+            (usize::MAX, usize::MAX) // resolved by resolve_mimics
+        } else {
+            let (q_index, v_index) = next_indices(actuated);
+            actuated.push(JointInfo {
+                name: name.clone(),
+                jtype,
+                q_index,
+                v_index,
+                lower,
+                upper,
+                velocity_limit: if rates { j.velocity } else { None },
+                effort_limit: if rates { j.effort } else { None },
+            });
+            (q_index, v_index)
         };
-        actuated.push(JointInfo {
-            name: j.name.clone(),
+        moving.push(Joint {
+            name,
             jtype,
-            lower,
-            upper,
-            velocity_limit: j.velocity,
-            effort_limit: j.effort,
+            parent,
+            shape: PlacementShape::of(&placement),
+            placement,
+            q_index,
+            v_index,
+            multiplier: 1.0,
+            offset: 0.0,
+            mimic,
+            mass: 0.0,
+            first_moment: Vector3::zeros(),
         });
-        actuated.len() - 1
-    };
-    let joint = Joint {
-        name: j.name.clone(),
-        jtype,
-        parent: pj,
-        shape: PlacementShape::of(&placement),
-        placement,
-        q_index,
-        multiplier: 1.0,
-        offset: 0.0,
-        mimic,
-        mass: 0.0,
-        first_moment: Vector3::zeros(),
-    };
+        parent = Some(moving.len() - 1);
+    }
+    match j.kind {
+        JointSpecKind::Floating | JointSpecKind::Ball => j.after,
+        _ => {
+            let align = rotation_aligning_z_to(&j.axis.normalize());
+            Pose::new(align.transpose(), Vector3::zeros()).mul(&j.after)
+        }
+    }
+}
+
+/// One part of an expanded joint: unlimited, without velocity or effort limits.
+fn part(
+    name: &str,
+    suffix: &str,
+    jtype: JointType,
+    placement: Pose,
+) -> (String, JointType, Pose, f64, f64, bool) {
     (
-        joint,
-        Pose::new(align.transpose(), Vector3::zeros()).mul(&j.after),
+        format!("{name}{suffix}"),
+        jtype,
+        placement,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        false,
     )
 }
 
@@ -476,6 +687,13 @@ fn resolve_mimics(joints: &[JointSpec], moving: &mut [Joint], moving_src: &[usiz
                     moving[cur].name, spec.joint
                 ))
             })?;
+            if moving[master].jtype == JointType::Ball {
+                return Err(Error::model(format!(
+                    "joint `{}` mimics `{}`, a ball or floating joint: only revolute, \
+                     continuous and prismatic joints can be mimicked",
+                    moving[cur].name, spec.joint
+                )));
+            }
             // value(cur) = m * value(master) + o
             off += mult * spec.offset;
             mult *= spec.multiplier;
@@ -494,9 +712,10 @@ fn resolve_mimics(joints: &[JointSpec], moving: &mut [Joint], moving_src: &[usiz
                 moving[k].name
             )));
         }
-        let q_index = moving[cur].q_index;
+        let (q_index, v_index) = (moving[cur].q_index, moving[cur].v_index);
         let j = &mut moving[k];
         j.q_index = q_index;
+        j.v_index = v_index;
         j.multiplier = mult;
         j.offset = off;
     }

@@ -9,8 +9,8 @@
 use nalgebra::Vector3;
 use roxmltree::{Document, Node, ParsingOptions};
 
-use super::RobotModel;
-use super::tree::{JointSpec, JointSpecKind, LinkSpec, MimicSpec, build_model};
+use super::tree::{JointSpec, JointSpecKind, LinkSpec, MimicSpec, build_model_with};
+use super::{LoadOptions, RobotModel};
 use crate::error::{Error, Result};
 use crate::math::Pose;
 
@@ -71,10 +71,20 @@ fn required_attr<'a>(node: Node<'a, '_>, attr: &str, what: &str) -> Result<&'a s
 
 /// Parses a URDF document into a validated model.
 ///
-/// Supported joints: `revolute`, `continuous`, `prismatic`, `fixed`, and `mimic`
-/// relations on moving joints. `floating` and `planar` (and unknown types) are
-/// rejected with an error naming the joint.
+/// Supported joints: `revolute`, `continuous`, `prismatic`, `fixed`, `mimic`
+/// relations on those, `floating` (a free-flyer: q `[x, y, z, qw, qx, qy, qz]` of the
+/// child in the joint's origin frame, velocity `[vx, vy, vz, wx, wy, wz]`, linear in
+/// the origin frame's axes, angular in the child's; the axis is ignored) and `planar`
+/// (q `[x, y, θ]`: along the x and y of the origin frame turned so that its z is the
+/// URDF axis — the origin frame's own x and y for the axis `0 0 1` — then a turn
+/// about that axis; no limits). Unknown types are rejected with an error naming the
+/// joint.
 pub fn parse_urdf(text: &str) -> Result<RobotModel> {
+    parse_urdf_with(text, &LoadOptions::default())
+}
+
+/// [`parse_urdf`] with load options ([`LoadOptions::floating_base`]).
+pub fn parse_urdf_with(text: &str, options: &LoadOptions) -> Result<RobotModel> {
     let opts = ParsingOptions {
         allow_dtd: false,
         nodes_limit: MAX_NODES,
@@ -110,7 +120,7 @@ pub fn parse_urdf(text: &str) -> Result<RobotModel> {
             _ => {} // material, transmission, gazebo, ...: not kinematics
         }
     }
-    build_model(name, links, joints)
+    build_model_with(name, links, joints, options)
 }
 
 fn parse_link(node: Node) -> Result<LinkSpec> {
@@ -154,6 +164,8 @@ fn parse_joint(node: Node) -> Result<JointSpec> {
         "continuous" => JointSpecKind::Continuous,
         "prismatic" => JointSpecKind::Prismatic,
         "fixed" => JointSpecKind::Fixed,
+        "floating" => JointSpecKind::Floating,
+        "planar" => JointSpecKind::Planar,
         other => {
             return Err(Error::UnsupportedJoint {
                 joint: name,

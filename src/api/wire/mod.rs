@@ -646,6 +646,8 @@ pub(crate) fn description(e: &ModelEntry) -> pb::RobotDescription {
                     JointType::Revolute => pb::JointType::Revolute,
                     JointType::Continuous => pb::JointType::Continuous,
                     JointType::Prismatic => pb::JointType::Prismatic,
+                    // Not served yet: the registry refuses models with a ball joint.
+                    JointType::Ball => pb::JointType::Unspecified,
                 } as i32,
                 lower: j.lower.is_finite().then_some(j.lower),
                 upper: j.upper.is_finite().then_some(j.upper),
