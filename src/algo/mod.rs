@@ -4,6 +4,8 @@
 //! first; the `*_unchecked` variants used by the batch engine assume the caller did.
 
 pub mod fk;
+#[cfg(test)]
+mod floating_tests;
 pub mod ik;
 pub mod jacobi;
 pub mod jacobian;

@@ -21,6 +21,8 @@
 //! has a ball ([`RobotModel::has_ball`]).
 
 pub mod dh;
+#[cfg(test)]
+pub(crate) mod floating_tests;
 pub mod mjcf;
 mod numbers;
 pub mod srdf;
