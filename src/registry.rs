@@ -11,7 +11,7 @@ use std::sync::{Arc, RwLock};
 use sha2::{Digest, Sha256};
 
 use crate::error::{Error, Result};
-use crate::model::{ModelFormat, RobotModel, parse_model};
+use crate::model::{LoadOptions, ModelFormat, RobotModel, parse_model_with};
 
 /// A cached model.
 #[derive(Debug)]
@@ -61,6 +61,7 @@ pub(crate) fn content_id(model: &RobotModel) -> String {
         put_str(&mut h, j.jtype.as_str());
         h.update((j.parent.map_or(u64::MAX, |p| p as u64)).to_le_bytes());
         h.update((j.q_index as u64).to_le_bytes());
+        h.update((j.v_index as u64).to_le_bytes());
         for v in j.placement.rot.iter().chain(j.placement.pos.iter()) {
             put_f(&mut h, *v);
         }
@@ -96,6 +97,25 @@ pub(crate) fn content_id(model: &RobotModel) -> String {
     }
     sem.passive.iter().for_each(|j| put_str(&mut h, j));
     format!("sha256:{}", hex::encode(h.finalize()))
+}
+
+/// The one check of what the service can serve: not yet a model with a ball joint
+/// (its q has more entries than its velocity, and the request and answer paths still
+/// size both by `dof`).
+pub(crate) fn admit(model: &RobotModel) -> Result<()> {
+    match model.first_ball() {
+        None => Ok(()),
+        Some(joint) => Err(Error::FailedPrecondition {
+            message: format!(
+                "robot `{}`: joint `{joint}` is a ball joint or a floating base (q has {} \
+                 entries, the velocity {}): floating bases and ball joints load but are not \
+                 served yet",
+                model.name,
+                model.nq(),
+                model.nv()
+            ),
+        }),
+    }
 }
 
 /// Checks a cache name: 1–128 characters of `[A-Za-z0-9_.-]`, not starting with `sha256:`.
@@ -190,6 +210,34 @@ impl Registry {
         replace: bool,
         bundled: bool,
     ) -> Result<(Arc<ModelEntry>, UploadOutcome)> {
+        self.upload_with(
+            name,
+            format,
+            text,
+            srdf,
+            &LoadOptions::default(),
+            replace,
+            bundled,
+        )
+    }
+
+    /// [`Registry::upload`] with load options ([`LoadOptions::floating_base`]).
+    ///
+    /// Until the service handles configurations longer than their velocities
+    /// (nq ≠ nv), a model with a ball joint — a floating base, a URDF `floating` or an
+    /// MJCF `free` or `ball` joint — is refused here ([`admit`]); planar joints
+    /// (nq = nv) are served.
+    #[allow(clippy::too_many_arguments)]
+    pub fn upload_with(
+        &self,
+        name: &str,
+        format: ModelFormat,
+        text: &str,
+        srdf: Option<&str>,
+        options: &LoadOptions,
+        replace: bool,
+        bundled: bool,
+    ) -> Result<(Arc<ModelEntry>, UploadOutcome)> {
         check_name(name)?;
         let size = text.len() + srdf.map_or(0, str::len);
         if size > self.max_model_bytes {
@@ -200,7 +248,8 @@ impl Registry {
             });
         }
         // Parse outside the lock: it is the expensive part.
-        let mut model = parse_model(format, text)?;
+        let mut model = parse_model_with(format, text, options)?;
+        admit(&model)?;
         if let Some(s) = srdf {
             if format == ModelFormat::Dh {
                 return Err(Error::invalid(
@@ -324,5 +373,48 @@ impl Registry {
             names.push(name);
         }
         Ok(names)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const PLANAR: &str = r#"<robot name="p"><link name="a"/><link name="b"/>
+      <joint name="pl" type="planar"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/></joint>
+    </robot>"#;
+
+    /// Floating bases and ball joints are refused with the joint's name; planar joints
+    /// are served.
+    #[test]
+    fn ball_joints_are_refused_and_planar_ones_served() {
+        let r = Registry::new(10, 1 << 20);
+        let (e, _) = r
+            .upload("p", ModelFormat::Urdf, PLANAR, None, false, false)
+            .expect("planar");
+        assert_eq!(e.model.joint_names(), ["pl/x", "pl/y", "pl/theta"]);
+        let float = LoadOptions {
+            floating_base: true,
+        };
+        let e = r
+            .upload_with("f", ModelFormat::Urdf, PLANAR, None, &float, false, false)
+            .expect_err("a floating base");
+        let msg = e.to_string();
+        assert!(
+            msg.contains("joint `root_joint`") && msg.contains("not served yet"),
+            "{msg}"
+        );
+        let floating = PLANAR.replace(r#"type="planar""#, r#"type="floating""#);
+        let e = r
+            .upload("g", ModelFormat::Urdf, &floating, None, false, false)
+            .expect_err("a floating joint");
+        assert!(e.to_string().contains("joint `pl`"), "{e}");
+        let ball = r#"<mujoco><worldbody><body name="b"><joint name="sh" type="ball"/>
+            </body></worldbody></mujoco>"#;
+        let e = r
+            .upload("m", ModelFormat::Mjcf, ball, None, false, false)
+            .expect_err("a ball joint");
+        assert!(e.to_string().contains("joint `sh`"), "{e}");
+        assert_eq!(r.len(), 1);
     }
 }

@@ -616,12 +616,7 @@ impl ModelFormat {
     }
 }
 
-/// Parses a model from text in the given format.
-pub(crate) fn parse_model(format: ModelFormat, text: &str) -> Result<RobotModel> {
-    parse_model_with(format, text, &LoadOptions::default())
-}
-
-/// [`parse_model`] with load options ([`LoadOptions::floating_base`]: URDF and MJCF;
+/// Parses a model from text in the given format, with load options ([`LoadOptions::floating_base`]: URDF and MJCF;
 /// a DH table has no root link to float and refuses it).
 pub fn parse_model_with(
     format: ModelFormat,
