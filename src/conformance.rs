@@ -14,7 +14,7 @@ use crate::algo::jacobian::{Reference, frame_jacobian};
 use crate::algo::motion::{frame_twist, jacobian_derivative, joint_twists};
 use crate::algo::statics::gravity_torque;
 use crate::algo::{forward_kinematics, frame_pose};
-use crate::model::{RobotModel, load_model_file};
+use crate::model::{LoadOptions, RobotModel, load_model_file_with};
 use crate::workspace::Workspace;
 
 #[derive(Deserialize)]
@@ -80,6 +80,10 @@ struct Sample {
 struct Fixture {
     robot: String,
     urdf: String,
+    /// Load the URDF with a free-flyer root (`tools/reference/floating_fixtures.py`):
+    /// q, velocities, Jacobian columns and torques are then kinserve's nq / nv ones.
+    #[serde(default)]
+    floating_base: bool,
     pinocchio_version: String,
     joint_names: Vec<String>,
     gravity: [f64; 3],
@@ -96,7 +100,7 @@ pub struct Report {
     pub urdf: PathBuf,
     /// Pinocchio version that made the fixture.
     pub pinocchio_version: String,
-    /// Degrees of freedom.
+    /// Degrees of freedom: the velocity's length nv (Jacobian columns, torques).
     pub dof: usize,
     /// Configurations compared.
     pub samples: usize,
@@ -182,17 +186,21 @@ fn check_fixture_text(text: &str, path: &Path, root: &Path) -> Result<Report, St
         let p = PathBuf::from(&fx.urdf);
         if p.is_absolute() { p } else { root.join(p) }
     };
-    let model = load_model_file(&urdf).map_err(|e| format!("{}: {e}", urdf.display()))?;
+    let options = LoadOptions {
+        floating_base: fx.floating_base,
+    };
+    let model =
+        load_model_file_with(&urdf, &options).map_err(|e| format!("{}: {e}", urdf.display()))?;
     let mut failures = Vec::new();
-    if model.joint_names() != fx.joint_names {
+    if model.q_names() != fx.joint_names {
         failures.push(format!(
             "q order differs: kinserve {:?}, fixture {:?}",
-            model.joint_names(),
+            model.q_names(),
             fx.joint_names
         ));
     }
     let tol = TOLERANCE.min(fx.tolerance);
-    let n = model.dof();
+    let n = model.nv();
     let g = Vector3::from(fx.gravity);
     let mut ws = Workspace::new(&model);
     let mut jb = Matrix6xX::zeros(n);
@@ -328,7 +336,7 @@ struct MotionErr {
 }
 
 /// Compares the motion references of frame `f` (`r`) at `qdot`, after FK and
-/// [`joint_twists`] at the sample; `djdt` is a 6·dof scratch buffer.
+/// [`joint_twists`] at the sample; `djdt` is a 6·nv scratch buffer.
 fn compare_motion(
     model: &RobotModel,
     ws: &Workspace,
@@ -337,7 +345,7 @@ fn compare_motion(
     qdot: &[f64],
     djdt: &mut [f64],
 ) -> Result<MotionErr, String> {
-    let n = model.dof();
+    let n = model.nv();
     let mut err = [0.0f64; 3];
     let mut compared = [true; 2];
     for reference in [Reference::Base, Reference::Frame] {
@@ -415,6 +423,36 @@ mod tests {
             .iter_mut()
             .flat_map(|s| s["frames"].as_object_mut().expect("frames").values_mut())
             .map(|f| f.as_object_mut().expect("a frame"))
+    }
+
+    /// example-robot-data's floating-base robots (solo12, ANYmal, Talos) with Pinocchio's
+    /// `JointModelFreeFlyer` root against kinserve's `floating_base`: poses, Jacobians
+    /// (both references, the 6 base columns included), twists, J̇, drifts and the
+    /// gravity torque with the base's 6 entries (`tools/reference/floating_fixtures.py`,
+    /// its docstring for the mapping of conventions).
+    #[test]
+    fn floating_base_fixtures_agree() {
+        let dir = root().join("tests/fixtures/pinocchio_floating");
+        let mut paths: Vec<_> = std::fs::read_dir(&dir)
+            .expect("tests/fixtures/pinocchio_floating")
+            .map(|e| e.expect("entry").path())
+            .filter(|p| p.extension().is_some_and(|e| e == "json"))
+            .collect();
+        paths.sort();
+        assert!(paths.len() >= 3, "{paths:?}");
+        let mut worst = [0.0f64; 6];
+        for p in &paths {
+            let r = check_fixture(p, root()).expect("a fixture");
+            assert!(r.failures.is_empty(), "{}: {:#?}", r.robot, r.failures);
+            assert!(r.dof > 6 && r.tolerance <= 1e-10, "{}", r.robot);
+            assert_eq!(r.motion_samples, r.samples, "{}", r.robot);
+            assert_eq!(r.jacobian_dot_frames, r.frames, "{}", r.robot);
+            for (w, e) in worst.iter_mut().zip(r.max_errors()) {
+                *w = w.max(e);
+            }
+            println!("{}: {:?}", r.robot, r.max_errors());
+        }
+        println!("largest differences {QUANTITIES:?}: {worst:?}");
     }
 
     #[test]
