@@ -26,6 +26,7 @@ mod motion;
 mod notes_2r;
 mod openapi;
 mod pinocchio;
+mod planar;
 mod pose_formats;
 mod scale_out;
 mod srdf;
