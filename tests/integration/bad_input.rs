@@ -2004,7 +2004,8 @@ fn cases() -> Vec<Case> {
             "URDF: floating joint",
             r#"<link name="a"/><link name="b"/><joint name="j" type="floating"><parent link="a"/><child link="b"/></joint>"#,
         )
-        .invalid("joint `j` has unsupported type `floating`"),
+        // Loads (a free-flyer), but the service does not serve nq ≠ nv yet.
+        .want(409, Code::FailedPrecondition, "joint `j` is a ball joint or a floating base"),
         urdf_case(
             "URDF: joint without a type",
             r#"<link name="a"/><link name="b"/><joint name="j"><parent link="a"/><child link="b"/></joint>"#,

@@ -445,8 +445,8 @@ async fn bad_input_gets_a_clear_error_and_the_server_keeps_serving() {
         (
             "/v1/robots",
             json!({"name": "fl", "urdf": "<robot name='r'><link name='a'/><link name='b'/><joint name='j' type='floating'><parent link='a'/><child link='b'/></joint></robot>"}),
-            400,
-            "joint `j` has unsupported type `floating`",
+            409,
+            "floating bases and ball joints load but are not served yet",
         ),
         (
             "/v1/robots",

@@ -185,17 +185,17 @@ async fn bad_mjcf_is_refused_naming_the_element() {
             &["<include file=\"arm.xml\">", "mj_saveLastXML"],
         ),
         (
-            "free joint",
+            "free joint in a nested body",
             PLANAR_2R.replace(r#"<joint name="joint1"/>"#, r#"<freejoint name="root"/>"#),
-            &["joint `root`", "free", "not supported yet"],
+            &["joint `root`", "free joint", "child of <worldbody>"],
         ),
         (
-            "ball joint",
+            "free joint beside another joint",
             PLANAR_2R.replace(
-                r#"<joint name="joint2"/>"#,
-                r#"<joint name="joint2" type="ball"/>"#,
+                r#"<body name="base_link">"#,
+                r#"<body name="base_link"><freejoint name="f"/><joint name="h"/>"#,
             ),
-            &["joint `joint2`", "ball"],
+            &["body `base_link`", "only joint"],
         ),
         (
             "two orientations",

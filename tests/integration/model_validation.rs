@@ -497,23 +497,25 @@ fn cases() -> Vec<Case> {
             &["`slide`", "prismatic", "<limit>"],
         ),
         // ---- joint types
+        // Floating and planar joints load (tests in src/model/floating_tests.rs); a
+        // mimic relation on them or a zero planar axis does not.
         urdf_case(
-            "floating joint",
+            "floating joint with a mimic relation",
             robot(format!(
                 "{base_tip}{}",
-                joint("free_j", "floating", "base", "tip", "")
+                joint("free_j", "floating", "base", "tip", r#"<mimic joint="x"/>"#)
             )),
-            V::Unsupported,
-            &["`free_j`", "floating"],
+            V::Model,
+            &["`free_j`", "floating", "mimic"],
         ),
         urdf_case(
-            "planar joint",
+            "planar joint with a zero axis",
             robot(format!(
                 "{base_tip}{}",
-                joint("plane_j", "planar", "base", "tip", r#"<axis xyz="0 0 1"/>"#)
+                joint("plane_j", "planar", "base", "tip", r#"<axis xyz="0 0 0"/>"#)
             )),
-            V::Unsupported,
-            &["`plane_j`", "planar"],
+            V::Model,
+            &["`plane_j`", "zero axis"],
         ),
         urdf_case(
             "unknown joint type \"ball\"",
@@ -525,15 +527,17 @@ fn cases() -> Vec<Case> {
             &["`ball_j`", "ball"],
         ),
         urdf_case(
-            "floating joint deep in an otherwise valid tree",
+            "a joint mimicking a floating joint deep in the tree",
             robot(format!(
-                "{base_tip}{}{}{}",
+                "{base_tip}{}{}{}{}{}",
                 link("mid"),
-                rev("j1", "base", "mid", ""),
-                joint("float_tip", "floating", "mid", "tip", "")
+                link("side"),
+                joint("float_mid", "floating", "base", "mid", ""),
+                rev("j1", "mid", "tip", r#"<mimic joint="float_mid"/>"#),
+                rev("j2", "mid", "side", ""),
             )),
-            V::Unsupported,
-            &["`float_tip`", "floating"],
+            V::Model,
+            &["`j1`", "`float_mid`", "ball or floating"],
         ),
         // ---- masses
         urdf_case(
@@ -974,10 +978,11 @@ fn malformed_hostile_and_unsupported_models_are_rejected_with_named_errors() {
 
 #[test]
 fn unsupported_joint_error_carries_joint_and_type() {
+    // (URDF `floating` and `planar` joints load: src/model/floating_tests.rs.)
     for (jtype, jname) in [
-        ("floating", "free_j"),
-        ("planar", "plane_j"),
         ("ball", "ball_j"),
+        ("spherical", "sph_j"),
+        ("screw", "screw_j"),
     ] {
         let text = robot(format!(
             "{}{}{}",
