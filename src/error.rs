@@ -26,9 +26,9 @@ pub enum Error {
     /// The kinematic tree is inconsistent (roots, cycles, dangling links, numbers...).
     #[error("invalid model: {message}")]
     InvalidModel { message: String },
-    /// A joint type kinserve does not support (floating, planar, ...).
+    /// A joint type kinserve does not support (`ball` in a URDF, `screw`, ...).
     #[error(
-        "joint `{joint}` has unsupported type `{kind}` (supported: revolute, continuous, prismatic, fixed)"
+        "joint `{joint}` has unsupported type `{kind}` (supported: revolute, continuous, prismatic, fixed, floating, planar)"
     )]
     UnsupportedJoint { joint: String, kind: String },
     /// A vector or batch has the wrong length.

@@ -14,7 +14,10 @@
 //!   origin `placement · T(pos)`, `after` = T(−pos). With k > 1 joints the k − 1
 //!   frames between them are massless links `<body>__j1` … `<body>__j<k−1>`. An
 //!   unnamed joint is `joint<i>`, i its MuJoCo joint id. A body without joints is
-//!   fixed to its parent;
+//!   fixed to its parent. A `ball` joint turns about its `pos` the same way; a `free`
+//!   joint (`<freejoint>`) is a free-flyer whose q is the body's pose in the world
+//!   (MuJoCo's qpos; the body's placement is only MuJoCo's qpos0), see
+//!   [`free_joint`];
 //! * `<site>`s are fixed frames of their body (unnamed: `site<i>`, i the site id; a
 //!   site named like a body: `<name>__site`);
 //! * masses: `<inertial mass pos>` only (see [`parse_mjcf`]).

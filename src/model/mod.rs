@@ -455,7 +455,7 @@ impl RobotModel {
         for j in self.actuated.iter().filter(|j| j.jtype == JointType::Ball) {
             let w = &q[j.q_index..j.q_index + 4];
             let norm = w.iter().map(|x| x * x).sum::<f64>().sqrt();
-            if !((norm - 1.0).abs() <= Q_QUATERNION_NORM_TOLERANCE) {
+            if norm.is_nan() || (norm - 1.0).abs() > Q_QUATERNION_NORM_TOLERANCE {
                 return Err(Error::invalid(
                     format!("{field}[{}..{}]", j.q_index, j.q_index + 4),
                     format!(
