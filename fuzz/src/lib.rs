@@ -57,7 +57,7 @@ fn finite(v: &[f64]) -> bool {
 /// any joint or frame pose is not finite.
 pub fn check_model(model: &RobotModel) {
     assert!(model.dof() > 0, "a parsed model has no actuated joint");
-    let q = vec![0.0; model.dof()];
+    let q = vec![0.0; model.nq()]; // a ball at the zero quaternion: FK takes the identity
     let mut ws = Workspace::new(model);
     algo::forward_kinematics(model, &mut ws, &q)
         .unwrap_or_else(|e| panic!("FK at q = 0 failed on a parsed model: {e}"));

@@ -40,7 +40,7 @@ fn check_model(what: &str, model: &RobotModel) {
         "{what}: a parsed model has no actuated joint"
     );
     let mut ws = Workspace::new(model);
-    algo::forward_kinematics(model, &mut ws, &vec![0.0; model.dof()])
+    algo::forward_kinematics(model, &mut ws, &vec![0.0; model.nq()])
         .unwrap_or_else(|e| panic!("{what}: FK at q = 0 failed on a parsed model: {e}"));
     for (k, p) in ws
         .base_from_joint
