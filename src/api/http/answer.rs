@@ -87,6 +87,7 @@ impl AnswerWriter<'_> {
         match robot {
             Some(r) => {
                 self.field("robot", r)?;
+                self.field("robot_id", &self.r.robot_id)?;
                 self.out_of_limits()
             }
             None => Ok(()),
@@ -313,6 +314,7 @@ pub(super) fn write_answer(r: &ComputeResponse, key: Option<Op>) -> Result<Vec<u
         None => {
             a.w.begin_object();
             a.field("robot", &r.robot)?;
+            a.field("robot_id", &r.robot_id)?;
             a.out_of_limits()?;
             if let Some(fk) = &r.fk {
                 a.w.key(Op::Fk.name());

@@ -1119,8 +1119,10 @@ macro_rules! single_response {
         $(#[$m])*
         #[derive(Serialize, ToSchema)]
         pub struct $ty {
-            /// The robot's cache name.
+            /// The robot's cache name (or the id the request named it by).
             pub robot: String,
+            /// The content id of the model the answer was computed with.
+            pub robot_id: String,
             #[serde(flatten)]
             pub limits: OutOfLimits,
             #[serde(flatten)]
@@ -1290,8 +1292,10 @@ pub struct IkResult {
 /// The answer of `compute`: the requested parts.
 #[derive(Serialize, ToSchema)]
 pub struct ComputeResult {
-    /// The robot's cache name.
+    /// The robot's cache name (or the id the request named it by).
     pub robot: String,
+    /// The content id of the model the answer was computed with.
+    pub robot_id: String,
     #[serde(flatten)]
     pub limits: OutOfLimits,
     /// Present when requested.
