@@ -982,6 +982,15 @@ impl Plan {
                     }
                 }
             }
+            // A group: the other joints' columns are zero, so q̇ (the minimum-norm
+            // solution), the manipulability objective (of the group's J: ∂w/∂q_k =
+            // w·tr((JJᵀ)⁻¹ ∂J/∂q_k Jᵀ), where the zero columns of J hide those of ∂J)
+            // and the projected q̇₀ leave them still.
+            if let Some(movable) = &vp.movable {
+                for (c, _) in movable.iter().enumerate().filter(|(_, m)| !**m) {
+                    j.column_mut(c).fill(0.0);
+                }
+            }
             let from_objective = match vp.objective {
                 None => None,
                 Some((NullspaceObjective::JointLimits, k)) => {
@@ -1009,17 +1018,10 @@ impl Plan {
                     .as_ref()
                     .map(|m| std::borrow::Cow::Borrowed(m.for_config(b))),
             };
-            // A group: the other joints' columns are zero, so q̇ (the minimum-norm
-            // solution) and the projected q̇₀ leave them still.
-            if let Some(movable) = &vp.movable {
-                for (c, _) in movable.iter().enumerate().filter(|(_, m)| !**m) {
-                    j.column_mut(c).fill(0.0);
-                }
-                if let Some(v) = ns.as_mut() {
-                    let v = v.to_mut();
-                    for (x, _) in v.iter_mut().zip(movable).filter(|(_, m)| !**m) {
-                        *x = 0.0;
-                    }
+            if let (Some(movable), Some(v)) = (&vp.movable, ns.as_mut()) {
+                let v = v.to_mut();
+                for (x, _) in v.iter_mut().zip(movable).filter(|(_, m)| !**m) {
+                    *x = 0.0;
                 }
             }
             let ns = ns.as_deref();

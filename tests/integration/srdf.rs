@@ -672,3 +672,66 @@ async fn lenient_srdf_uploads_skip_what_the_model_lacks_with_warnings() {
     assert_eq!(e.code(), Code::InvalidArgument);
     s.stop().await;
 }
+
+/// The manipulability objective with a group climbs the group's own manipulability:
+/// q̇ = (I − J_g⁺J_g) ∇w_g with J_g the Jacobian with the other joints' columns zeroed
+/// and ∇w_g from central differences of √det(J_g J_gᵀ) (HTTP Jacobians at q ± h e_k).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_groups_manipulability_objective_is_its_own() {
+    use nalgebra::DMatrix;
+    let s = Servers::start().await;
+    let urdf =
+        std::fs::read_to_string(crate::common::robots_dir().join("panda.urdf")).expect("urdf");
+    let srdf = r#"<robot name="panda"><group name="upper"><joint name="panda_joint1"/>
+        <joint name="panda_joint2"/><joint name="panda_joint3"/><joint name="panda_joint4"/></group></robot>"#;
+    let (st, v) = s
+        .post_robots(&json!({"name": "panda_upper_m", "urdf": urdf, "srdf": srdf}))
+        .await;
+    assert_eq!(st, 201, "{v}");
+    let q = [0.1, -0.4, 0.3, -2.0, 0.2, 1.5, 0.7, 0.02];
+    let jac = |qq: &[f64]| json!({"q": qq, "frame": "panda_hand_tcp", "rows": ["vx", "vy", "vz"]});
+    let masked = |v: Vec<f64>| {
+        // 3×8 row-major, the columns of joints 5… zeroed: the group's Jacobian.
+        DMatrix::from_fn(3, 8, |r, c| if c >= 4 { 0.0 } else { v[r * 8 + c] })
+    };
+    let w = |j: &DMatrix<f64>| (j * j.transpose()).determinant().sqrt();
+    let j0 = masked(nums(
+        &s.ok("panda", "jacobian", &jac(&q)).await["jacobians"],
+    ));
+    let h = 1e-6;
+    let mut grad = vec![0.0; 8];
+    for (k, g) in grad.iter_mut().enumerate().take(4) {
+        let (mut p, mut m) = (q, q);
+        p[k] += h;
+        m[k] -= h;
+        let jp = masked(nums(
+            &s.ok("panda", "jacobian", &jac(&p)).await["jacobians"],
+        ));
+        let jm = masked(nums(
+            &s.ok("panda", "jacobian", &jac(&m)).await["jacobians"],
+        ));
+        *g = (w(&jp) - w(&jm)) / (2.0 * h);
+    }
+    let pinv = j0.clone().pseudo_inverse(1e-12).expect("pinv");
+    let proj = DMatrix::identity(8, 8) - &pinv * &j0;
+    let want = proj * nalgebra::DVector::from_column_slice(&grad);
+    let a = s
+        .ok(
+            "panda_upper_m",
+            "inverse-velocity",
+            &json!({"q": q, "twist": [0, 0, 0], "rows": ["vx", "vy", "vz"],
+                    "frame": "panda_hand_tcp", "group": "upper",
+                    "nullspace_objective": "manipulability"}),
+        )
+        .await;
+    let got = nums(&a["qdot"]);
+    assert!(got[4..].iter().all(|x| *x == 0.0), "{got:?}");
+    assert!(
+        got[..4].iter().any(|x| x.abs() > 1e-3),
+        "the objective moves the group: {got:?}"
+    );
+    for (i, (g, w_)) in got.iter().zip(want.iter()).enumerate() {
+        assert!((g - w_).abs() < 1e-6, "q̇[{i}]: {g} vs {w_}");
+    }
+    s.stop().await;
+}
