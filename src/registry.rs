@@ -120,25 +120,6 @@ pub(crate) fn content_id(model: &RobotModel) -> String {
     format!("sha256:{}", hex::encode(h.finalize()))
 }
 
-/// The one check of what the service can serve: not yet a model with a ball joint
-/// (its q has more entries than its velocity, and the request and answer paths still
-/// size both by `dof`).
-pub(crate) fn admit(model: &RobotModel) -> Result<()> {
-    match model.first_ball() {
-        None => Ok(()),
-        Some(joint) => Err(Error::FailedPrecondition {
-            message: format!(
-                "robot `{}`: joint `{joint}` is a ball joint or a floating base (q has {} \
-                 entries, the velocity {}): floating bases and ball joints load but are not \
-                 served yet",
-                model.name,
-                model.nq(),
-                model.nv()
-            ),
-        }),
-    }
-}
-
 /// Checks a cache name: 1–128 characters of `[A-Za-z0-9_.-]`, not starting with `sha256:`.
 pub(crate) fn check_name(name: &str) -> Result<()> {
     let ok = !name.is_empty()
@@ -262,12 +243,9 @@ impl Registry {
         )
     }
 
-    /// [`Registry::upload`] with load options ([`LoadOptions::floating_base`]).
-    ///
-    /// Until the service handles configurations longer than their velocities
-    /// (nq ≠ nv), a model with a ball joint — a floating base, a URDF `floating` or an
-    /// MJCF `free` or `ball` joint — is refused here ([`admit`]); planar joints
-    /// (nq = nv) are served.
+    /// [`Registry::upload`] with load options ([`LoadOptions::floating_base`]). Models
+    /// with ball joints (a floating base, a URDF `floating`, an MJCF `free` or `ball`
+    /// joint; nq ≠ nv) and planar joints are served like any other.
     #[allow(clippy::too_many_arguments)]
     pub fn upload_with(
         &self,
@@ -290,7 +268,6 @@ impl Registry {
         }
         // Parse outside the lock: it is the expensive part.
         let mut model = parse_model_with(format, text, options)?;
-        admit(&model)?;
         let mut warnings = Vec::new();
         if let Some(s) = srdf {
             if format == ModelFormat::Dh {
@@ -350,6 +327,7 @@ impl Registry {
                 document: text.to_string(),
                 srdf: srdf.map(|s| s.text.to_string()),
                 srdf_lenient: srdf.is_some_and(|s| s.lenient),
+                floating_base: options.floating_base,
             })?;
         }
         self.write().insert(name.to_string(), entry.clone());
@@ -451,10 +429,9 @@ mod tests {
       <joint name="pl" type="planar"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/></joint>
     </robot>"#;
 
-    /// Floating bases and ball joints are refused with the joint's name; planar joints
-    /// are served.
+    /// Floating bases, ball and planar joints are served (nq and nv as the model says).
     #[test]
-    fn ball_joints_are_refused_and_planar_ones_served() {
+    fn ball_and_planar_joints_are_served() {
         let r = Registry::new(10, 1 << 20);
         let (e, _) = r
             .upload("p", ModelFormat::Urdf, PLANAR, None, false, false)
@@ -463,25 +440,22 @@ mod tests {
         let float = LoadOptions {
             floating_base: true,
         };
-        let e = r
+        let (e, _) = r
             .upload_with("f", ModelFormat::Urdf, PLANAR, None, &float, false, false)
-            .expect_err("a floating base");
-        let msg = e.to_string();
-        assert!(
-            msg.contains("joint `root_joint`") && msg.contains("not served yet"),
-            "{msg}"
-        );
+            .expect("a floating base");
+        assert_eq!((e.model.nq(), e.model.nv()), (10, 9));
+        assert_eq!(e.model.first_ball(), Some("root_joint"));
         let floating = PLANAR.replace(r#"type="planar""#, r#"type="floating""#);
-        let e = r
+        let (e, _) = r
             .upload("g", ModelFormat::Urdf, &floating, None, false, false)
-            .expect_err("a floating joint");
-        assert!(e.to_string().contains("joint `pl`"), "{e}");
+            .expect("a floating joint");
+        assert_eq!((e.model.nq(), e.model.nv()), (7, 6));
         let ball = r#"<mujoco><worldbody><body name="b"><joint name="sh" type="ball"/>
             </body></worldbody></mujoco>"#;
-        let e = r
+        let (e, _) = r
             .upload("m", ModelFormat::Mjcf, ball, None, false, false)
-            .expect_err("a ball joint");
-        assert!(e.to_string().contains("joint `sh`"), "{e}");
-        assert_eq!(r.len(), 1);
+            .expect("a ball joint");
+        assert_eq!(e.model.q_names(), ["sh/qw", "sh/qx", "sh/qy", "sh/qz"]);
+        assert_eq!(r.len(), 4);
     }
 }

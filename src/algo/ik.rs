@@ -112,8 +112,9 @@ pub struct IkTask {
     pub frames: Vec<usize>,
     /// Rows of the error twist `[ω; v]` that must match (all six = the full pose).
     pub rows: RowSet,
-    /// The joints IK may move (dim `model.dof()`, q order; e.g. a planning group's);
-    /// the others keep the seed's values. Empty = every joint.
+    /// The velocity entries IK may move (dim `model.nv()`, v order; e.g. a planning
+    /// group's, or all but a free-flyer's six when the base is held); the others keep
+    /// the seed's values. Empty = every joint.
     pub movable: Vec<bool>,
 }
 
@@ -161,7 +162,7 @@ impl Default for IkOptions {
 /// One joint vector and its errors.
 #[derive(Debug, Clone, PartialEq)]
 pub struct IkSolution {
-    /// Joint values (dim `model.dof()`).
+    /// Joint values (dim `model.nq()`; a ball's quaternion unit, `qw ≥ 0`).
     pub q: Vec<f64>,
     /// Position error (m), the largest over the frames.
     pub position_error: f64,
@@ -336,7 +337,7 @@ fn task_jacobian(
     full: &mut Matrix6xX<f64>,
     j: &mut [f64],
 ) {
-    let n = model.dof();
+    let n = model.nv();
     let rows = task.rows.indices();
     let r = rows.len();
     let m = task.frames.len() * r;
@@ -643,8 +644,10 @@ fn gram_rows<const M: usize>(j: &[f64], g: &mut [f64]) {
     }
 }
 
-/// The limits of the actuated joints, which of them move any target frame and which
-/// are held at the seed.
+/// The limits of the actuated joints' velocity entries (nv; a ball's three
+/// unlimited), which of them move any target frame and which are held at the seed.
+/// Where q has one entry per velocity entry, `q_of_v` maps them; a ball's quaternion
+/// is not clamped, wrapped or limited (its q and v positions are in `balls`).
 struct Joints {
     lower: Vec<f64>,
     upper: Vec<f64>,
@@ -652,17 +655,21 @@ struct Joints {
     moves: Vec<bool>,
     /// Not movable in the task: never stepped, kept at the seed by restarts.
     held: Vec<bool>,
+    /// q index of each velocity entry of a one-coordinate joint; `None` for a ball's.
+    q_of_v: Vec<Option<usize>>,
+    /// (q index, v index) of each ball.
+    balls: Vec<(usize, usize)>,
 }
 
 impl Joints {
     fn of(model: &RobotModel, task: &IkTask) -> Self {
-        let n = model.dof();
+        let n = model.nv();
         let mut moves = vec![false; n];
         for &f in &task.frames {
             for k in model.support(f) {
                 let j = &model.joints[k];
                 if j.multiplier != 0.0 {
-                    moves[j.q_index] = true;
+                    moves[j.v_index..j.v_index + j.jtype.nv()].fill(true);
                 }
             }
         }
@@ -672,29 +679,53 @@ impl Joints {
         for (m, h) in moves.iter_mut().zip(&held) {
             *m &= !h;
         }
+        let (mut lower, mut upper, mut rotational) = (vec![], vec![], vec![]);
+        let (mut q_of_v, mut balls) = (vec![], vec![]);
+        for j in &model.actuated {
+            if j.jtype == crate::model::JointType::Ball {
+                balls.push((j.q_index, j.v_index));
+                for _ in 0..3 {
+                    lower.push(f64::NEG_INFINITY);
+                    upper.push(f64::INFINITY);
+                    rotational.push(false);
+                    q_of_v.push(None);
+                }
+            } else {
+                lower.push(j.lower);
+                upper.push(j.upper);
+                rotational.push(j.jtype.is_rotational());
+                q_of_v.push(Some(j.q_index));
+            }
+        }
         Self {
-            lower: model.actuated.iter().map(|j| j.lower).collect(),
-            upper: model.actuated.iter().map(|j| j.upper).collect(),
-            rotational: model
-                .actuated
-                .iter()
-                .map(|j| j.jtype.is_rotational())
-                .collect(),
+            lower,
+            upper,
+            rotational,
             moves,
             held,
+            q_of_v,
+            balls,
         }
     }
 
+    /// Each one-coordinate joint clamped into its limits; a ball's quaternion
+    /// normalised.
     fn clamp(&self, q: &mut [f64]) {
-        for (i, x) in q.iter_mut().enumerate() {
-            *x = x.clamp(self.lower[i], self.upper[i]);
+        for (i, iq) in self.q_of_v.iter().enumerate() {
+            if let Some(iq) = *iq {
+                q[iq] = q[iq].clamp(self.lower[i], self.upper[i]);
+            }
+        }
+        for &(iq, _) in &self.balls {
+            crate::model::normalize_quaternion(&mut q[iq..iq + 4]);
         }
     }
 
     fn inside(&self, q: &[f64]) -> bool {
-        q.iter()
+        self.q_of_v
+            .iter()
             .enumerate()
-            .all(|(i, &x)| x >= self.lower[i] && x <= self.upper[i])
+            .all(|(i, iq)| iq.is_none_or(|iq| q[iq] >= self.lower[i] && q[iq] <= self.upper[i]))
     }
 
     /// Moves every rotational joint of `q` to its 2π-equivalent nearest `seed` among
@@ -703,16 +734,17 @@ impl Joints {
     fn wrap_near(&self, q: &mut [f64], seed: &[f64]) -> bool {
         use std::f64::consts::TAU;
         let mut moved = false;
-        for i in 0..q.len() {
-            if !self.rotational[i] {
+        for (v, iq) in self.q_of_v.iter().enumerate() {
+            let Some(i) = *iq else { continue };
+            if !self.rotational[v] {
                 continue;
             }
             let k0 = ((seed[i] - q[i]) / TAU).round();
             let mut best = q[i];
             for k in [k0 - 1.0, k0, k0 + 1.0] {
                 let c = q[i] + k * TAU;
-                if c >= self.lower[i]
-                    && c <= self.upper[i]
+                if c >= self.lower[v]
+                    && c <= self.upper[v]
                     && (c - seed[i]).abs() < (best - seed[i]).abs()
                 {
                     best = c;
@@ -725,22 +757,25 @@ impl Joints {
     }
 
     /// A restart point: uniform inside the limits (or within `max_step` of the seed)
-    /// for the joints that move a target frame, the seed for the others.
+    /// for the joints that move a target frame, the seed for the others; a ball that
+    /// moves a frame a random rotation (uniform, or the seed's turned by at most
+    /// `max_step` rad about a random axis).
     fn random(&self, seed: &[f64], max_step: Option<f64>, rng: &mut SplitMix64, q: &mut [f64]) {
         use std::f64::consts::PI;
-        for i in 0..q.len() {
+        for v in 0..self.q_of_v.len() {
             let u = rng.unit();
-            if !self.moves[i] {
+            let Some(i) = self.q_of_v[v] else { continue };
+            if !self.moves[v] {
                 q[i] = seed[i];
                 continue;
             }
-            let (mut lo, mut hi) = (self.lower[i], self.upper[i]);
+            let (mut lo, mut hi) = (self.lower[v], self.upper[v]);
             if let Some(step) = max_step {
                 lo = lo.max(seed[i] - step);
                 hi = hi.min(seed[i] + step);
             }
             if !lo.is_finite() || !hi.is_finite() {
-                let span = if self.rotational[i] {
+                let span = if self.rotational[v] {
                     PI
                 } else {
                     PRISMATIC_SPAN
@@ -750,12 +785,51 @@ impl Joints {
             }
             q[i] = lo + u * (hi - lo);
         }
+        for &(iq, iv) in &self.balls {
+            let w = &mut q[iq..iq + 4];
+            if !self.moves[iv..iv + 3].iter().any(|m| *m) {
+                w.copy_from_slice(&seed[iq..iq + 4]);
+                continue;
+            }
+            let quat = |w: &[f64]| {
+                nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+                    w[0], w[1], w[2], w[3],
+                ))
+            };
+            let r = match max_step {
+                // Shoemake's uniform random rotation.
+                None => {
+                    let (u1, u2, u3) = (rng.unit(), rng.unit(), rng.unit());
+                    let (a, b) = ((1.0 - u1).sqrt(), u1.sqrt());
+                    let (t2, t3) = (std::f64::consts::TAU * u2, std::f64::consts::TAU * u3);
+                    quat(&[b * t3.cos(), a * t2.sin(), a * t2.cos(), b * t3.sin()])
+                }
+                Some(step) => {
+                    let axis =
+                        Vector3::new(rng.unit(), rng.unit(), rng.unit()).map(|x| 2.0 * x - 1.0);
+                    let axis = if axis.norm() > 1e-9 {
+                        axis.normalize()
+                    } else {
+                        Vector3::x()
+                    };
+                    quat(&seed[iq..iq + 4])
+                        * nalgebra::UnitQuaternion::from_scaled_axis(
+                            axis * (step.min(PI) * rng.unit()),
+                        )
+                }
+            };
+            let c = r.into_inner();
+            w.copy_from_slice(&[c.w, c.i, c.j, c.k]);
+            crate::model::normalize_quaternion(w);
+        }
     }
 
     /// Smallest distance to a limit as a fraction of the range (1 when unlimited).
     fn margin(&self, q: &[f64]) -> f64 {
         let mut m = 1.0f64;
-        for (i, &x) in q.iter().enumerate() {
+        for (i, iq) in self.q_of_v.iter().enumerate() {
+            let Some(iq) = *iq else { continue };
+            let x = q[iq];
             let range = self.upper[i] - self.lower[i];
             if range.is_finite() && range > 0.0 {
                 m = m.min((x - self.lower[i]).min(self.upper[i] - x) / range);
@@ -802,15 +876,15 @@ pub struct IkSolver<'a> {
 impl<'a> IkSolver<'a> {
     /// A solver of `task` on `model`.
     pub fn new(model: &'a RobotModel, task: &'a IkTask) -> Self {
-        let n = model.dof();
+        let nq = model.nq();
         Self {
             model,
             task,
             joints: Joints::of(model, task),
-            sc: Scratch::new(task.frames.len() * task.rows.len(), n),
-            seed: vec![0.0; n],
-            q: vec![0.0; n],
-            q_try: vec![0.0; n],
+            sc: Scratch::new(task.frames.len() * task.rows.len(), model.nv()),
+            seed: vec![0.0; nq],
+            q: vec![0.0; nq],
+            q_try: vec![0.0; nq],
         }
     }
 
@@ -834,7 +908,7 @@ impl<'a> IkSolver<'a> {
             q_try,
         } = self;
         let (model, task) = (*model, *task);
-        let n = model.dof();
+        let n = model.nv();
         let m = task.frames.len() * task.rows.len();
         clamped.copy_from_slice(seed);
         joints.clamp(clamped);
@@ -867,9 +941,13 @@ impl<'a> IkSolver<'a> {
             } else {
                 errs
             };
-            let within_step = opts
-                .max_step
-                .is_none_or(|s| q.iter().zip(seed).all(|(a, b)| (a - b).abs() <= s));
+            let within_step = opts.max_step.is_none_or(|s| {
+                if model.has_ball() {
+                    model.difference(seed, q).iter().all(|d| d.abs() <= s)
+                } else {
+                    q.iter().zip(seed).all(|(a, b)| (a - b).abs() <= s)
+                }
+            });
             let inside = joints.inside(q);
             let sol = |q: &[f64]| IkSolution {
                 q: q.to_vec(),
@@ -878,7 +956,10 @@ impl<'a> IkSolver<'a> {
                 score: 0.0,
             };
             if ep <= tol.0 && eo <= tol.1 && inside && within_step {
-                if found.iter().all(|s| distance(&s.q, q) >= opts.min_distance) {
+                if found
+                    .iter()
+                    .all(|s| q_distance(model, &s.q, q) >= opts.min_distance)
+                {
                     found.push(sol(q));
                 }
             } else {
@@ -912,7 +993,7 @@ impl<'a> IkSolver<'a> {
         if solutions.len() > 1 {
             for s in &mut solutions {
                 s.score = match opts.select {
-                    Select::Seed => -distance(&s.q, seed),
+                    Select::Seed => -q_distance(model, &s.q, seed),
                     Select::LimitMargin => joints.margin(&s.q),
                     Select::Manipulability => {
                         evaluate(model, ws, task, targets, &s.q, &mut sc.e);
@@ -950,7 +1031,7 @@ fn descend(
     q_try: &mut [f64],
     sc: &mut Scratch,
 ) -> (usize, Errors) {
-    let n = model.dof();
+    let n = model.nv();
     let m = sc.e.len();
     let mut errs = evaluate(model, ws, task, targets, q, &mut sc.e);
     let mut energy = half_sq(&sc.e);
@@ -991,8 +1072,13 @@ fn descend(
         } else {
             1.0
         };
-        for i in 0..n {
-            q_try[i] = q[i] + scale * sc.dq[i];
+        if joints.balls.is_empty() {
+            for i in 0..n {
+                q_try[i] = q[i] + scale * sc.dq[i];
+            }
+        } else {
+            // q ⊕ scale·dq: a ball turns about its moving axes.
+            q_try.copy_from_slice(&model.integrate(q, &sc.dq, scale));
         }
         joints.clamp(q_try);
         let errs_try = evaluate(model, ws, task, targets, q_try, &mut sc.e_try);
@@ -1040,7 +1126,9 @@ fn limited_step(
             break;
         }
         let mut more = false;
-        for (i, &qi) in q.iter().enumerate() {
+        for (i, iq) in joints.q_of_v.iter().enumerate() {
+            let Some(iq) = *iq else { continue };
+            let qi = q[iq];
             let to = qi + sc.dq[i];
             if !sc.pinned[i] && (to < joints.lower[i] || to > joints.upper[i]) {
                 sc.pinned[i] = true;
@@ -1057,6 +1145,22 @@ fn limited_step(
     sc.j = j;
     sc.e = e;
     ok
+}
+
+/// The distance between two configurations: Euclidean over q, or in a model with
+/// balls the norm of their [`RobotModel::difference`] (a ball's part its rotation
+/// angle).
+fn q_distance(model: &RobotModel, a: &[f64], b: &[f64]) -> f64 {
+    if model.has_ball() {
+        model
+            .difference(a, b)
+            .iter()
+            .map(|x| x * x)
+            .sum::<f64>()
+            .sqrt()
+    } else {
+        distance(a, b)
+    }
 }
 
 /// Euclidean distance between two joint vectors.
@@ -1623,6 +1727,8 @@ mod tests {
             rotational: vec![true; n],
             moves: vec![true; n],
             held: vec![false; n],
+            q_of_v: (0..n).map(Some).collect(),
+            balls: Vec::new(),
         };
         assert!(limited_step(&loose, &q, m, n, lambda, &mut sc));
         let free_step = sc.dq.clone();

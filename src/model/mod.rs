@@ -336,18 +336,66 @@ impl RobotModel {
     /// The actuated joints' names in q order for a message: all of them up to 12,
     /// else the first 10 and how many more.
     pub(crate) fn joint_list(&self) -> String {
-        let n = self.actuated.len();
-        let shown = if n <= 12 { n } else { 10 };
-        let mut s: Vec<&str> = self.actuated[..shown]
-            .iter()
-            .map(|j| j.name.as_str())
-            .collect();
-        let more;
-        if shown < n {
-            more = format!("… and {} more", n - shown);
-            s.push(&more);
+        name_list(self.actuated.iter().map(|j| j.name.as_str()))
+    }
+
+    /// The names of q's entries ([`RobotModel::q_names`]) for a message, as
+    /// [`RobotModel::joint_list`]; the joint list itself in a model without balls.
+    pub(crate) fn q_list(&self) -> String {
+        if self.has_ball() {
+            name_list(self.q_names().iter().map(String::as_str))
+        } else {
+            self.joint_list()
         }
-        s.join(", ")
+    }
+
+    /// The names of the velocity's entries ([`RobotModel::v_names`]) for a message, as
+    /// [`RobotModel::q_list`].
+    pub(crate) fn v_list(&self) -> String {
+        if self.has_ball() {
+            name_list(self.v_names().iter().map(String::as_str))
+        } else {
+            self.joint_list()
+        }
+    }
+
+    /// Per velocity entry (nv): true for the entries that no model format gives a
+    /// limit — a ball's three, and the parts of a free-flyer (`j/x`, `j/y`, `j/z`
+    /// before the ball `j`) or of a planar joint (`j/x`, `j/y`, `j/theta`). The
+    /// service takes them as unlimited where the model's velocity or effort limits
+    /// are asked for.
+    pub fn unlimitable_v(&self) -> Vec<bool> {
+        let a = &self.actuated;
+        let mut out = Vec::with_capacity(self.nv);
+        for (k, j) in a.iter().enumerate() {
+            let part_of = |base: &str| {
+                j.name
+                    .strip_prefix(base)
+                    .and_then(|r| r.strip_prefix('/'))
+                    .is_some()
+            };
+            let unlimitable = match j.jtype {
+                JointType::Ball => true,
+                // A free-flyer's x, y, z: the ball `base` follows within three joints.
+                JointType::Prismatic => {
+                    a[k + 1..a.len().min(k + 4)]
+                        .iter()
+                        .any(|b| b.jtype == JointType::Ball && part_of(&b.name))
+                        || a[k + 1..a.len().min(k + 3)].iter().any(|t| {
+                            t.name.ends_with("/theta") && part_of(t.name.trim_end_matches("/theta"))
+                        })
+                }
+                // A planar joint's angle.
+                JointType::Continuous => {
+                    j.name.ends_with("/theta")
+                        && k >= 2
+                        && a[k - 2].name == format!("{}/x", j.name.trim_end_matches("/theta"))
+                }
+                JointType::Revolute => false,
+            };
+            out.extend(std::iter::repeat_n(unlimitable, j.jtype.nv()));
+        }
+        out
     }
 
     /// The frame used when a request names none: the single tip, or an error naming
@@ -442,7 +490,7 @@ impl RobotModel {
                 field: "q".into(),
                 expected: self.nq(),
                 got: q.len(),
-                joints: self.joint_list(),
+                joints: self.q_list(),
                 hint: String::new(),
             });
         }
@@ -571,6 +619,17 @@ pub fn normalize_quaternion(w: &mut [f64]) {
     }
     let s = if w[0] < 0.0 { -1.0 / norm } else { 1.0 / norm };
     w.iter_mut().for_each(|x| *x *= s);
+}
+
+/// Names for a message: all of them up to 12, else the first 10 and how many more.
+fn name_list<'a>(names: impl ExactSizeIterator<Item = &'a str>) -> String {
+    let n = names.len();
+    let shown = if n <= 12 { n } else { 10 };
+    let mut s: Vec<String> = names.take(shown).map(str::to_string).collect();
+    if shown < n {
+        s.push(format!("… and {} more", n - shown));
+    }
+    s.join(", ")
 }
 
 /// Iterator over the moving joints supporting a frame, nearest first.

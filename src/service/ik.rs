@@ -72,6 +72,39 @@ pub struct IkRequest {
     pub trajectory: bool,
     /// Step limit between neighbouring targets of a trajectory.
     pub max_step: Option<f64>,
+    /// A floating base (free-flyer) moves with the joints (`base: "free"`); false (the
+    /// default, `"fixed"`): its six velocity entries are held, so the base keeps the
+    /// seed's pose. Refused as true on a robot without a floating base.
+    pub free_base: bool,
+}
+
+/// The velocity range (6 entries) of the model's floating base: a free-flyer at the
+/// root (`j/x`, `j/y`, `j/z` prismatic, then the ball `j`, attached to the base frame),
+/// as `floating_base: true`, a URDF `floating` root joint or an MJCF `free` joint make.
+pub fn floating_base_v(model: &crate::model::RobotModel) -> Option<std::ops::Range<usize>> {
+    let a = &model.actuated;
+    let ball = a.get(3)?;
+    let named = |k: usize, c: &str| a[k].name == format!("{}/{c}", ball.name);
+    let root = model.joints.first().is_some_and(|j| j.parent.is_none());
+    (ball.jtype == crate::model::JointType::Ball
+        && root
+        && a[0].v_index == 0
+        && named(0, "x")
+        && named(1, "y")
+        && named(2, "z"))
+    .then_some(0..6)
+}
+
+/// Parses an IK request's `base`: `"fixed"` (absent, the default) or `"free"`.
+pub fn parse_base(s: Option<&str>) -> Result<bool> {
+    match s {
+        None | Some("" | "fixed") => Ok(false),
+        Some("free") => Ok(true),
+        Some(other) => Err(Error::invalid(
+            "base",
+            format!("`{other}` is not a base mode; use \"fixed\" (the default) or \"free\""),
+        )),
+    }
 }
 
 /// The answer: one outcome per target.
@@ -83,13 +116,13 @@ pub struct IkResponse {
     pub robot_id: String,
     /// False for a single target.
     pub batched: bool,
-    /// n.
+    /// nq: the length of each q (the joints' count in a model without ball joints).
     pub dof: usize,
     /// The frames solved for.
     pub frames: Vec<String>,
     /// The planning group whose joints moved, when the request named one.
     pub group: Option<String>,
-    /// The n joints of each q, in order (q order).
+    /// The names of each q's entries, in order ([`crate::model::RobotModel::q_names`]).
     pub joint_names: Vec<String>,
     /// Rows that had to match.
     pub rows: Vec<String>,
@@ -230,13 +263,45 @@ impl IkPlan {
     /// Checks `req` against the model of `entry`.
     pub(super) fn resolve(entry: Arc<ModelEntry>, req: IkRequest) -> Result<Self> {
         let model = &entry.model;
-        let n = model.dof();
+        let n = model.nq();
         let super::plan::GroupTask {
             frames,
             movable,
             group: group_name,
         } = super::plan::group_task(model, req.group.as_deref(), &req.frames)?;
-        let movable = movable.unwrap_or_default();
+        let mut movable = movable.unwrap_or_default();
+        match (floating_base_v(model), req.free_base) {
+            (Some(base), false) => {
+                if movable.is_empty() {
+                    movable = vec![true; model.nv()];
+                }
+                movable[base].fill(false);
+                let moves_a_frame = frames.iter().any(|&f| {
+                    model.support(f).any(|k| {
+                        let j = &model.joints[k];
+                        movable[j.v_index] && j.multiplier != 0.0
+                    })
+                });
+                if !moves_a_frame {
+                    return Err(Error::invalid(
+                        "base",
+                        "with the base fixed (the default) no joint moves the frames: \
+                         send `base: \"free\"` to move the floating base",
+                    ));
+                }
+            }
+            (None, true) => {
+                return Err(Error::invalid(
+                    "base",
+                    format!(
+                        "robot `{}` has no floating base to free (upload it with \
+                         `floating_base: true`)",
+                        model.name
+                    ),
+                ));
+            }
+            _ => {}
+        }
         let f = frames.len();
         let width = req.format.width();
         let t = &req.targets;
@@ -270,8 +335,11 @@ impl IkPlan {
             None => default_seed(model).repeat(b),
             Some(s) => {
                 s.check_per_config("seeds", n, b)
-                    .map_err(|e| super::plan::per_joint(model, e))?;
-                (0..b).flat_map(|r| s.for_config(r).to_vec()).collect()
+                    .map_err(|e| super::plan::per_q(model, e))?;
+                super::plan::check_quaternions(model, &s, "seeds")?;
+                let mut seeds: Vec<f64> = (0..b).flat_map(|r| s.for_config(r).to_vec()).collect();
+                super::plan::normalize_rows(model, &mut seeds);
+                seeds
             }
         };
         let opts = IkOptions {
@@ -329,7 +397,7 @@ impl IkPlan {
 
     /// Number of targets.
     pub(super) fn batch(&self) -> usize {
-        self.seeds.len() / self.entry.model.dof().max(1)
+        self.seeds.len() / self.entry.model.nq().max(1)
     }
 
     /// Solves every target (in parallel unless a trajectory) on the calling pool;
@@ -337,7 +405,7 @@ impl IkPlan {
     /// attempt of every target).
     pub(super) fn run(&self, cancel: Cancel<'_>) -> Result<IkResponse> {
         let model = &self.entry.model;
-        let n = model.dof();
+        let n = model.nq();
         let f = self.task.frames.len();
         let b = self.batch();
         let done = AtomicUsize::new(0);
@@ -393,7 +461,7 @@ impl IkPlan {
             robot_id: self.entry.id.clone(),
             batched: self.batched,
             dof: n,
-            joint_names: model.joint_names(),
+            joint_names: model.q_names(),
             group: self.group.clone(),
             frames: self
                 .task

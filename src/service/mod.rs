@@ -15,7 +15,7 @@ mod plan;
 mod request;
 mod results;
 
-pub use ik::{IkRequest, IkResponse};
+pub use ik::{IkRequest, IkResponse, floating_base_v, parse_base};
 pub use op::Op;
 pub use plan::Plan;
 pub use request::*;
@@ -279,7 +279,8 @@ impl Service {
         let plan = Plan::resolve(entry.model.clone(), &req)?;
         let (permit, deadline) = self.admit(deadline)?;
         let batched = req.q.as_ref().is_some_and(|q| q.batched);
-        let qdata = req.q.take().map(|m| m.data).unwrap_or_default();
+        let mut qdata = req.q.take().map(|m| m.data).unwrap_or_default();
+        plan::normalize_rows(&entry.model, &mut qdata);
         let configs = plan.batch as u64;
         if plan.is_small() {
             // A few microseconds of work: computed here, on the async worker, without
@@ -399,10 +400,23 @@ impl Service {
         srdf: Option<crate::registry::Srdf<'_>>,
         replace: bool,
     ) -> Result<(Arc<ModelEntry>, crate::registry::UploadOutcome)> {
+        self.upload_with(name, format, text, srdf, &Default::default(), replace)
+    }
+
+    /// [`Service::upload`] with load options (`floating_base`).
+    pub fn upload_with(
+        &self,
+        name: &str,
+        format: crate::model::ModelFormat,
+        text: &str,
+        srdf: Option<crate::registry::Srdf<'_>>,
+        options: &crate::model::LoadOptions,
+        replace: bool,
+    ) -> Result<(Arc<ModelEntry>, crate::registry::UploadOutcome)> {
         self.check_accepting()?;
         let res = self
             .registry
-            .upload(name, format, text, srdf, replace, false);
+            .upload_with(name, format, text, srdf, options, replace, false);
         metrics::gauge!("kinserve_models_cached").set(self.registry.len() as f64);
         res
     }

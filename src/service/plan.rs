@@ -153,15 +153,11 @@ pub(super) fn group_task(
     } else {
         task_frames(model, frames)?
     };
-    let movable: Vec<bool> = model
-        .actuated
-        .iter()
-        .map(|j| g.joints.contains(&j.name))
-        .collect();
+    let movable = group_movable(model, &g.joints);
     let moves_a_frame = frames.iter().any(|&f| {
         model.support(f).any(|k| {
             let j = &model.joints[k];
-            movable[j.q_index] && j.multiplier != 0.0
+            movable[j.v_index] && j.multiplier != 0.0
         })
     });
     if !moves_a_frame {
@@ -186,11 +182,26 @@ pub(super) fn group_task(
     })
 }
 
+/// Per velocity entry (nv): true when its joint is one of `joints` (a group's); the
+/// parts of a free-flyer or planar joint `j` (`j/x` …, the ball `j`) are in a group
+/// that names `j`.
+pub(super) fn group_movable(model: &RobotModel, joints: &[String]) -> Vec<bool> {
+    let mut out = Vec::with_capacity(model.nv());
+    for j in &model.actuated {
+        let named = joints.contains(&j.name)
+            || j.name
+                .rsplit_once('/')
+                .is_some_and(|(base, _)| joints.iter().any(|g| g == base));
+        out.extend(std::iter::repeat_n(named, j.jtype.nv()));
+    }
+    out
+}
+
 /// What [`group_task`] resolves.
 pub(super) struct GroupTask {
     /// Frame indices of the task.
     pub(super) frames: Vec<usize>,
-    /// The joints that may move (q order); `None` = all.
+    /// The velocity entries that may move (nv, v order); `None` = all.
     pub(super) movable: Option<Vec<bool>>,
     /// The group's name.
     pub(super) group: Option<String>,
@@ -228,7 +239,7 @@ fn jac_plan(
 
 /// The inverse-velocity part resolved against the model and a batch of `batch`.
 fn vel_plan(model: &RobotModel, spec: &VelocitySpec, batch: usize) -> Result<VelPlan> {
-    let n = model.dof();
+    let n = model.nv();
     let GroupTask {
         frames,
         movable,
@@ -337,7 +348,7 @@ fn task_manipulability_gradient(
     reference: Reference,
     out: &mut [f64],
 ) -> Result<()> {
-    let n = model.dof();
+    let n = model.nv();
     let m_per = rows.len();
     let mut dj = std::mem::take(&mut ws.jacobian_dot);
     let mut unit = vec![0.0; n];
@@ -364,22 +375,19 @@ fn task_manipulability_gradient(
 }
 
 /// −k ∂H/∂q for H = (1/2n) Σᵢ ((qᵢ − q̄ᵢ)/(q_max,i − q_min,i))² (Liégeois): each joint
-/// pushed towards the middle of its range; joints without finite limits get 0.
+/// pushed towards the middle of its range; joints without finite limits (a ball, a
+/// free-flyer's translation) get 0. nv values; n = nv.
 fn joint_limit_descent(model: &RobotModel, q: &[f64], k: f64) -> Vec<f64> {
-    let n = model.dof() as f64;
-    model
-        .actuated
-        .iter()
-        .zip(q)
-        .map(|(j, &qi)| {
-            let range = j.upper - j.lower;
-            if range.is_finite() && range > 0.0 {
-                -k * (qi - 0.5 * (j.upper + j.lower)) / (n * range * range)
-            } else {
-                0.0
-            }
-        })
-        .collect()
+    let n = model.nv() as f64;
+    let mut out = vec![0.0; model.nv()];
+    for j in &model.actuated {
+        let range = j.upper - j.lower;
+        if j.jtype.nv() == 1 && range.is_finite() && range > 0.0 {
+            let qi = q[j.q_index];
+            out[j.v_index] = -k * (qi - 0.5 * (j.upper + j.lower)) / (n * range * range);
+        }
+    }
+    out
 }
 
 /// `v` when finite (within ±1e9) and > 0.
@@ -399,7 +407,7 @@ fn check_positive(field: &str, v: f64) -> Result<f64> {
 /// The error for a q whose rows do not have one value per joint: the joints listed,
 /// and for a flat vector of k·n values the two ways to send k configurations.
 pub(super) fn q_size(model: &RobotModel, q: &Matrix) -> Error {
-    let n = model.dof();
+    let n = model.nq();
     let hint = if !q.batched && n > 0 && q.cols > n && q.cols.is_multiple_of(n) {
         let k = q.cols / n;
         format!(
@@ -415,7 +423,7 @@ pub(super) fn q_size(model: &RobotModel, q: &Matrix) -> Error {
         field: if q.batched { "q[0]".into() } else { "q".into() },
         expected: n,
         got: q.cols,
-        joints: model.joint_list(),
+        joints: model.q_list(),
         hint,
     }
 }
@@ -428,11 +436,30 @@ pub(super) fn per_joint(model: &RobotModel, e: Error) -> Error {
             field,
             expected,
             got,
-        } if expected == model.dof() && !field.ends_with("(rows)") => Error::JointCount {
+        } if expected == model.nv() && !field.ends_with("(rows)") => Error::JointCount {
             field,
             expected,
             got,
-            joints: model.joint_list(),
+            joints: model.v_list(),
+            hint: String::new(),
+        },
+        other => other,
+    }
+}
+
+/// A size error of a configuration-sized vector (a seed) with q's entries' names
+/// (any other error unchanged).
+pub(super) fn per_q(model: &RobotModel, e: Error) -> Error {
+    match e {
+        Error::SizeMismatch {
+            field,
+            expected,
+            got,
+        } if expected == model.nq() && !field.ends_with("(rows)") => Error::JointCount {
+            field,
+            expected,
+            got,
+            joints: model.q_list(),
             hint: String::new(),
         },
         other => other,
@@ -455,9 +482,11 @@ fn positive_values(field: &str, values: &[f64], len: usize) -> Result<Vec<f64>> 
     Ok(values.to_vec())
 }
 
-/// Per-joint limits (n, q order): the given ones ([`positive_values`], named
-/// `array_field`), or the model's, `limit_of` each actuated joint, refused naming `field`
-/// and the first joint without one (`what`: "velocity", "effort").
+/// Per-velocity-entry limits (nv, v order): the given ones ([`positive_values`], named
+/// `array_field`), or the model's, `limit_of` each actuated joint — the entries no
+/// model format limits (a ball's, a free-flyer's or planar joint's parts:
+/// [`RobotModel::unlimitable_v`]) unlimited (∞) — refused naming `field` and the
+/// first other joint without one (`what`: "velocity", "effort").
 fn joint_limits(
     model: &RobotModel,
     field: &str,
@@ -466,27 +495,34 @@ fn joint_limits(
     limit_of: impl Fn(&crate::model::JointInfo) -> Option<f64>,
     what: &str,
 ) -> Result<Vec<f64>> {
-    let n = model.dof();
+    let n = model.nv();
     match spec {
         JointLimitsSpec::Given(v) => {
             positive_values(array_field, v, n).map_err(|e| per_joint(model, e))
         }
-        JointLimitsSpec::Model => model
-            .actuated
-            .iter()
-            .map(|j| {
-                limit_of(j).ok_or_else(|| {
-                    Error::invalid(
-                        field,
-                        format!(
-                            "joint `{}` has no {what} limit in the model; give the limits as an \
-                             array of {n} numbers (`{array_field}`)",
-                            j.name
-                        ),
-                    )
-                })
-            })
-            .collect(),
+        JointLimitsSpec::Model => {
+            let free = model.unlimitable_v();
+            let mut out = Vec::with_capacity(n);
+            for j in &model.actuated {
+                for c in 0..j.jtype.nv() {
+                    if free[j.v_index + c] {
+                        out.push(f64::INFINITY);
+                        continue;
+                    }
+                    out.push(limit_of(j).ok_or_else(|| {
+                        Error::invalid(
+                            field,
+                            format!(
+                                "joint `{}` has no {what} limit in the model; give the limits as \
+                                 an array of {n} numbers (`{array_field}`, one per velocity entry)",
+                                j.name
+                            ),
+                        )
+                    })?);
+                }
+            }
+            Ok(out)
+        }
     }
 }
 
@@ -771,7 +807,7 @@ impl Plan {
     /// The length of each part's slot in a row: FK, Jacobian, velocity, singularity,
     /// torque, frame velocity, Jacobian derivative.
     fn sizes(&self) -> [usize; 7] {
-        let n = self.model.dof();
+        let n = self.model.nv();
         let fk = self.fk.as_ref().map_or(0, |f| f.len() * 16);
         let jac = self.jac.as_ref().map_or(0, |j| j.rows.len() * n);
         let vel = self.vel.as_ref().map_or(0, |_| VelocityRow::len(n));
@@ -791,7 +827,7 @@ impl Plan {
 
     /// Resolves `req` against `model` (checks every name and dimension).
     pub fn resolve(model: Arc<RobotModel>, req: &ComputeRequest) -> Result<Plan> {
-        let n = model.dof();
+        let n = model.nv();
         let q = req
             .q
             .as_ref()
@@ -799,10 +835,11 @@ impl Plan {
         if q.rows == 0 {
             return Err(Error::invalid("q", "the batch is empty"));
         }
-        if q.cols != n {
+        if q.cols != model.nq() {
             return Err(q_size(&model, q));
         }
         q.check_finite("q")?;
+        check_quaternions(&model, q, "q")?;
         let out_of_limits = limit_check(&model, q, req.limits)?;
         let batch = q.rows;
         let mut fk = req
@@ -929,7 +966,7 @@ impl Plan {
     /// Computes every requested output for configuration `b` into `out` (one stride).
     fn run_one(&self, ws: &mut Workspace, b: usize, q: &[f64], out: &mut [f64]) -> Result<()> {
         let model = &*self.model;
-        let n = model.dof();
+        let n = model.nv();
         fk::forward_kinematics_unchecked(model, ws, q);
         let l = &self.layout;
         if let Some(frames) = &self.fk {
@@ -1195,9 +1232,9 @@ impl Plan {
     #[inline(always)]
     fn run_lanes_generic(&self, ws: &mut Workspace, qs: &[f64], out: &mut [MaybeUninit<f64>]) {
         let model = &*self.model;
-        let n = model.dof();
+        let n = model.nv();
         let stride = self.stride();
-        let count = qs.len() / n.max(1);
+        let count = qs.len() / model.nq().max(1);
         let l = &self.layout;
         fk::forward_kinematics_lanes(model, qs, count, &mut ws.lanes[..self.lane_joints]);
         if let Some(frames) = &self.fk {
@@ -1254,7 +1291,7 @@ impl Plan {
         if self.lanes_serve() {
             self.batch <= crate::batch::CHUNK
         } else {
-            self.batch <= 2 && self.model.dof() <= 12
+            self.batch <= 2 && self.model.nv() <= 12
         }
     }
 
@@ -1273,7 +1310,7 @@ impl Plan {
         place: Place,
     ) -> Result<Vec<f64>> {
         let len = self.batch * self.stride();
-        if self.lanes_serve() && self.model.dof() > 0 {
+        if self.lanes_serve() && self.model.nq() > 0 {
             // Not zeroed first: the lane kernels write every value of their rows, and
             // zeroing the buffer (serially, before the pool starts) cost a tenth of a
             // batch FK + Jacobian.
@@ -1336,7 +1373,8 @@ impl Plan {
         out: Vec<f64>,
     ) -> ComputeResponse {
         let model = &*self.model;
-        let n = model.dof();
+        let n = model.nv();
+        let v_names = model.v_names();
         let stride = self.stride();
         let l = &self.layout;
         let mut whole = Some(out);
@@ -1380,7 +1418,7 @@ impl Plan {
             frame: model.frames[jp.frame].name.clone(),
             reference: Axes::of(jp.reference, model),
             rows: jp.rows.names(),
-            columns: model.joint_names(),
+            columns: v_names.clone(),
             jacobians: part(l.jacobian.clone()),
         });
         let frame_velocity = self.fvel.as_ref().map(|fp| FrameVelocityOut {
@@ -1392,7 +1430,7 @@ impl Plan {
         let inverse_velocity = self.vel.as_ref().map(|vp| {
             let mut v = VelocityOut {
                 frames: names(&vp.frames),
-                joint_names: model.joint_names(),
+                joint_names: v_names.clone(),
                 group: vp.group.clone(),
                 rows: if vp.frames.len() == 1 {
                     vp.rows.names()
@@ -1436,7 +1474,7 @@ impl Plan {
                     s.push(r.scale);
                 }
                 if let Some(j) = v.limiting_joint.as_mut() {
-                    j.push(r.limiting_joint.map(|k| model.actuated[k].name.clone()));
+                    j.push(r.limiting_joint.map(|k| v_names[k].clone()));
                 }
             }
             v
@@ -1469,7 +1507,7 @@ impl Plan {
         });
         let static_torque = self.torque.as_ref().map(|tp| {
             let slots = TorqueRow::of(tp, n);
-            let joints = model.joint_names();
+            let joints = &v_names;
             let mut torque = Vec::with_capacity(self.batch * n);
             let mut grav = tp.gravity.map(|_| Vec::with_capacity(self.batch * n));
             let mut payload = tp
@@ -1544,7 +1582,7 @@ impl Plan {
                 frame: model.frames[dp.jac.frame].name.clone(),
                 reference: Axes::of(dp.jac.reference, model),
                 rows: dp.jac.rows.names(),
-                columns: model.joint_names(),
+                columns: v_names.clone(),
                 jacobian_derivatives,
                 drift,
             }
@@ -1555,6 +1593,7 @@ impl Plan {
             batch: self.batch,
             batched,
             dof: n,
+            nq: model.nq(),
             fk,
             jacobian,
             inverse_velocity,
@@ -1602,24 +1641,25 @@ fn limit_check(
     if mode == LimitsMode::Ignore {
         return Ok(found);
     }
-    let limited: Vec<(usize, f64, f64)> = model
+    // (q index, lower, upper, actuated index)
+    let limited: Vec<(usize, f64, f64, usize)> = model
         .actuated
         .iter()
         .enumerate()
-        .filter(|(_, j)| j.lower.is_finite() || j.upper.is_finite())
-        .map(|(i, j)| (i, j.lower, j.upper))
+        .filter(|(_, j)| j.jtype.nq() == 1 && (j.lower.is_finite() || j.upper.is_finite()))
+        .map(|(i, j)| (j.q_index, j.lower, j.upper, i))
         .collect();
     if limited.is_empty() {
         return Ok(found);
     }
     for b in 0..q.rows {
         let row = q.row(b);
-        for &(i, lower, upper) in &limited {
+        for &(i, lower, upper, k) in &limited {
             let v = row[i];
             if v >= lower - LIMIT_SLACK && v <= upper + LIMIT_SLACK {
                 continue;
             }
-            let joint = &model.actuated[i].name;
+            let joint = &model.actuated[k].name;
             if mode == LimitsMode::Error {
                 let field = if q.batched {
                     format!("q[{b}][{i}]")
@@ -1648,6 +1688,47 @@ fn limit_check(
         }
     }
     Ok(found)
+}
+
+/// Every ball's quaternion in every row of `q` (nq columns) within
+/// [`crate::model::Q_QUATERNION_NORM_TOLERANCE`] of unit norm, else an error naming
+/// `field[b][i]` (`field[i]` for one configuration), i its `qw` entry, and the joint.
+/// (The quaternions are normalised before the kernels run: [`normalize_rows`].)
+pub(super) fn check_quaternions(model: &RobotModel, q: &Matrix, field: &str) -> Result<()> {
+    if !model.has_ball() {
+        return Ok(());
+    }
+    for b in 0..q.rows {
+        let name = if q.batched || q.rows > 1 {
+            format!("{field}[{b}]")
+        } else {
+            field.to_string()
+        };
+        if let Err(Error::InvalidArgument { field: f, message }) =
+            model.check_quaternions(&name, q.row(b))
+        {
+            // `name[i..i+4]` → `name[i]` (its qw), the range kept in the message.
+            let at = f.rsplit_once('[').map_or(f.as_str(), |(head, _)| head);
+            let i = f
+                .rsplit_once('[')
+                .and_then(|(_, t)| t.split("..").next())
+                .unwrap_or("0");
+            return Err(Error::invalid(
+                format!("{at}[{i}]"),
+                format!("{message}; entries {f} are [qw, qx, qy, qz]"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Normalises every ball's quaternion in each configuration of `q` (B·nq values).
+pub(super) fn normalize_rows(model: &RobotModel, q: &mut [f64]) {
+    if model.has_ball() {
+        for row in q.chunks_exact_mut(model.nq()) {
+            model.normalize_quaternions(row);
+        }
+    }
 }
 
 /// `" (q is in radians: v° would be x rad, within them)"` when a value read as degrees

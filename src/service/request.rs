@@ -363,10 +363,22 @@ pub fn named_state(model: &crate::model::RobotModel, name: &str) -> Option<Vec<f
         return Some(s.q.clone());
     }
     match name {
-        "zero" => Some(vec![0.0; model.dof()]),
+        "zero" => Some(zero_q(model)),
         "middle" => Some(default_seed(model)),
         _ => None,
     }
+}
+
+/// The `zero` state: every joint at 0, a ball (a free-flyer's rotation) at the
+/// identity quaternion `[1, 0, 0, 0]`; nq values.
+pub fn zero_q(model: &crate::model::RobotModel) -> Vec<f64> {
+    let mut q = vec![0.0; model.nq()];
+    for j in &model.actuated {
+        if j.jtype == crate::model::JointType::Ball {
+            q[j.q_index] = 1.0;
+        }
+    }
+    q
 }
 
 /// The names of the model's states, its SRDF's first, for messages.
@@ -388,15 +400,17 @@ pub fn default_seed(model: &crate::model::RobotModel) -> Vec<f64> {
 
 /// `q` (columns named by `joint_names`) rewritten in the model's q order, the joints
 /// it leaves out from the state `fill_from`; errors name the unknown, repeated or
-/// missing joints (with the nearest names and the robot's joints).
+/// missing joints (with the nearest names and the robot's joints). The names are q's
+/// entries' ([`crate::model::RobotModel::q_names`]): a free-flyer `root_joint` is
+/// `root_joint/x` … `root_joint/z`, `root_joint/qw` … `root_joint/qz`.
 pub fn joints_by_name(
     model: &crate::model::RobotModel,
     q: Matrix,
     joint_names: &[String],
     fill_from: Option<&str>,
 ) -> Result<Matrix> {
-    let n = model.dof();
-    let names = model.joint_names();
+    let n = model.nq();
+    let names = model.q_names();
     if q.cols != joint_names.len() {
         return Err(Error::invalid(
             "q",
@@ -419,7 +433,7 @@ pub fn joints_by_name(
                         j,
                         names.iter().map(String::as_str)
                     )),
-                    model.joint_list()
+                    model.q_list()
                 ),
             ));
         };

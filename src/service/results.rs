@@ -173,8 +173,11 @@ pub struct ComputeResponse {
     pub batch: usize,
     /// False when q was a single flat vector.
     pub batched: bool,
-    /// n.
+    /// nv: the width of every per-velocity row (Jacobian columns, q̇, torques); the
+    /// number of joints in a model without ball joints.
     pub dof: usize,
+    /// nq: the length of a configuration q (nv plus one per ball joint).
+    pub nq: usize,
     /// Poses.
     pub fk: Option<FkOut>,
     /// Jacobian.

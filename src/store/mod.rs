@@ -59,6 +59,8 @@ pub struct StoredModel {
     pub srdf: Option<String>,
     /// The SRDF was uploaded with `srdf_lenient` (read the same way again).
     pub srdf_lenient: bool,
+    /// The model was uploaded with `floating_base` (loaded the same way again).
+    pub floating_base: bool,
 }
 
 /// What [`ModelStore::load`] found: the records, each with where it came from (a file
@@ -109,6 +111,9 @@ struct Header {
     /// Absent (false) in records written before the option existed.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     srdf_lenient: bool,
+    /// Absent (false) in records written before the option existed.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    floating_base: bool,
     sha256: String,
 }
 
@@ -143,6 +148,7 @@ fn encode(m: &StoredModel) -> Vec<u8> {
         document_bytes: m.document.len(),
         srdf_bytes: srdf.map(str::len),
         srdf_lenient: m.srdf_lenient,
+        floating_base: m.floating_base,
         sha256: hex::encode(h.finalize()),
     };
     let mut out = serde_json::to_vec(&header).expect("a header serialises");
@@ -195,6 +201,7 @@ fn decode(bytes: &[u8], name: &str) -> std::result::Result<StoredModel, String> 
         document: text(doc, "document")?,
         srdf: header.srdf_bytes.map(|_| text(srdf, "SRDF")).transpose()?,
         srdf_lenient: header.srdf_lenient,
+        floating_base: header.floating_base,
     })
 }
 
@@ -425,6 +432,7 @@ mod tests {
             document: "<robot name=\"a\">é\n</robot>".into(),
             srdf: srdf.map(Into::into),
             srdf_lenient: false,
+            floating_base: false,
         }
     }
 

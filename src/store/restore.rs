@@ -47,7 +47,7 @@ pub fn restore(registry: &Registry, store: Box<dyn ModelStore>) -> Result<Restor
             skip(origin, why);
             continue;
         }
-        match registry.upload(
+        match registry.upload_with(
             &m.name,
             m.format,
             &m.document,
@@ -55,6 +55,9 @@ pub fn restore(registry: &Registry, store: Box<dyn ModelStore>) -> Result<Restor
                 text,
                 lenient: m.srdf_lenient,
             }),
+            &crate::model::LoadOptions {
+                floating_base: m.floating_base,
+            },
             false,
             false,
         ) {

@@ -288,6 +288,7 @@ async fn the_same_request_gives_the_same_bits_on_one_thread_and_two() {
         rng_seed: Some(9),
         solutions: None,
         select: Default::default(),
+        free_base: false,
         trajectory: false,
         max_step: None,
     };

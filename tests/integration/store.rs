@@ -634,6 +634,7 @@ async fn stored_records_that_clash_or_changed_are_reported() {
             document: doc.clone(),
             srdf: None,
             srdf_lenient: false,
+            floating_base: false,
         };
         store.put(&m).expect("put");
         m.name = "other_id".into();

@@ -51,7 +51,10 @@ impl Robots for RobotsApi {
             // Parsing is CPU work: keep it off the async workers.
             let (entry, outcome) = tokio::task::spawn_blocking(move || {
                 let srdf = srdf.as_deref().map(|text| Srdf { text, lenient });
-                service.upload(&name, format, &text, srdf, replace)
+                let options = crate::model::LoadOptions {
+                    floating_base: r.floating_base,
+                };
+                service.upload_with(&name, format, &text, srdf, &options, replace)
             })
             .await
             .map_err(|e| Error::Unavailable {

@@ -215,7 +215,7 @@ async fn stream_ik(
         (last.clone().unwrap_or_default(), 0)
     } else {
         // n values seed every target; more are one row per target.
-        let n = service.registry.get(robot)?.model.dof();
+        let n = service.registry.get(robot)?.model.nq();
         let rows = if msg.q.len() == n { 0 } else { msg.batch_size };
         (msg.q, rows)
     };
@@ -239,6 +239,7 @@ async fn stream_ik(
         trajectory: o.trajectory,
         max_step: o.max_step,
         group: o.group,
+        base: o.base,
         ..Default::default()
     };
     let out = crate::api::wire::inverse_kinematics_message(service, req, deadline).await?;

@@ -37,6 +37,13 @@ pub(super) struct UploadBody {
     /// (as Pinocchio and MoveIt load an SRDF written for a fuller model).
     #[serde(default)]
     pub(super) srdf_lenient: bool,
+    /// Add a floating base (URDF, MJCF; refused for a DH table): a free-flyer joint
+    /// `root_joint` from a new fixed frame `world` to the model's root link, as
+    /// Pinocchio's `JointModelFreeFlyer`. q then starts `[x, y, z, qw, qx, qy, qz]`
+    /// (nq = nv + 1), the velocity `[vx, vy, vz, wx, wy, wz]` (linear in world axes,
+    /// angular in the root link's); Jacobians are 6 × nv. Default `false`.
+    #[serde(default)]
+    pub(super) floating_base: bool,
     /// Replace a model with different content already cached under `name` (answer
     /// `outcome: "replaced"`). Default `false`: different content under an existing name
     /// is a 409 `already_exists`. Bundled robots are never replaced.

@@ -75,6 +75,9 @@ pub(super) struct IkBody {
     trajectory: Option<bool>,
     /// The trajectory's step limit per joint (rad or m; absent = 0.5).
     max_step: Option<f64>,
+    /// A robot with a floating base (`floating_base: true`): `"fixed"` (the default)
+    /// holds the base at the seed's pose, `"free"` moves it with the joints.
+    base: Option<String>,
 }
 
 impl JsonBody for IkBody {}
@@ -213,6 +216,7 @@ impl IkBody {
             select,
             trajectory: self.trajectory.unwrap_or(false),
             max_step: self.max_step,
+            free_base: crate::service::parse_base(self.base.as_deref())?,
         })
     }
 }

@@ -19,7 +19,9 @@ pub(super) fn description(e: &ModelEntry) -> serde_json::Value {
         })
         .collect();
     serde_json::json!({
-        "id": e.id, "name": e.name, "robot_name": m.name, "dof": m.dof(), "joints": joints,
+        "id": e.id, "name": e.name, "robot_name": m.name, "dof": m.dof(),
+        "nq": m.nq(), "nv": m.nv(), "q_names": m.q_names(), "v_names": m.v_names(),
+        "joints": joints,
         "frames": m.frame_names(), "tips": m.tip_names(), "mass": m.total_mass,
         "bundled": e.bundled,
         "format": match e.format {
@@ -65,13 +67,13 @@ pub(super) async fn upload(
 ) -> Response {
     observed(Op::Upload, async move {
         check_admin(&st.opts, &headers)?;
-        let (name, replace, format, text, srdf) = if is_xml(&headers) {
+        let (name, replace, format, text, srdf, floating_base) = if is_xml(&headers) {
             let q = UploadQuery::parse(query.0.as_deref())?;
             let bytes = read_body(req, ErrorCode::InvalidArgument).await?;
             let text = String::from_utf8(bytes.to_vec())
                 .map_err(|_| Error::invalid("body", "the document is not UTF-8 text"))?;
             let format = q.format_of(&text)?;
-            (q.name, q.replace, format, text, None)
+            (q.name, q.replace, format, text, None, q.floating_base)
         } else {
             if query.0.as_deref().is_some_and(|q| !q.is_empty()) {
                 return Err(Error::invalid(
@@ -111,6 +113,7 @@ pub(super) async fn upload(
                 format,
                 text,
                 body.srdf.map(|s| (s, lenient)),
+                body.floating_base,
             )
         };
         // Parsing a large document is CPU work: keep it off the async workers.
@@ -120,7 +123,8 @@ pub(super) async fn upload(
                 text,
                 lenient: *lenient,
             });
-            service.upload(&name, format, &text, srdf, replace)
+            let options = crate::model::LoadOptions { floating_base };
+            service.upload_with(&name, format, &text, srdf, &options, replace)
         })
         .await
         .map_err(|e| Error::Unavailable {
@@ -161,27 +165,34 @@ struct UploadQuery {
     name: String,
     replace: bool,
     format: Option<ModelFormat>,
+    floating_base: bool,
 }
 
 impl UploadQuery {
     fn parse(query: Option<&str>) -> Result<Self, Error> {
         let (mut name, mut replace, mut format) = (None, false, None);
+        let mut floating_base = false;
         for pair in query.unwrap_or("").split('&').filter(|p| !p.is_empty()) {
             let (k, v) = pair.split_once('=').unwrap_or((pair, ""));
             let v = percent_decode(v)
                 .ok_or_else(|| Error::invalid(k, "is not valid percent-encoded UTF-8"))?;
             match k {
                 "name" => name = Some(v),
-                "replace" => {
-                    replace = match v.as_str() {
+                "replace" | "floating_base" => {
+                    let b = match v.as_str() {
                         "true" | "1" | "" => true,
                         "false" | "0" => false,
                         other => {
                             return Err(Error::invalid(
-                                "replace",
+                                k,
                                 format!("`{other}` is not true or false"),
                             ));
                         }
+                    };
+                    if k == "replace" {
+                        replace = b;
+                    } else {
+                        floating_base = b;
                     }
                 }
                 "format" => {
@@ -202,7 +213,8 @@ impl UploadQuery {
                 other => {
                     return Err(Error::invalid(
                         other,
-                        "is not a query parameter of an upload (name, replace, format)",
+                        "is not a query parameter of an upload (name, replace, format, \
+                         floating_base)",
                     ));
                 }
             }
@@ -218,6 +230,7 @@ impl UploadQuery {
             name,
             replace,
             format,
+            floating_base,
         })
     }
 
@@ -341,9 +354,12 @@ mod tests {
             UploadQuery {
                 name: "my arm".into(),
                 replace: true,
-                format: None
+                format: None,
+                floating_base: false,
             }
         );
+        let q = UploadQuery::parse(Some("name=a&floating_base=true")).expect("ok");
+        assert!(q.floating_base && !q.replace);
         let q = UploadQuery::parse(Some("format=mjcf&name=x")).expect("ok");
         assert_eq!((q.replace, q.format), (false, Some(ModelFormat::Mjcf)));
         for (bad, field) in [

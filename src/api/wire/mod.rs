@@ -234,6 +234,7 @@ pub(crate) fn ik_request(r: pb::InverseKinematicsRequest) -> Result<IkRequest, E
         select,
         trajectory: r.trajectory,
         max_step: r.max_step,
+        free_base: crate::service::parse_base(Some(&r.base))?,
         seed_joint_names: non_empty_vec(r.seed_joint_names),
         seed_fill_from: non_empty(r.seed_fill_from),
         group: non_empty(r.group),
@@ -721,8 +722,7 @@ pub(crate) fn description(e: &ModelEntry) -> pb::RobotDescription {
                     JointType::Revolute => pb::JointType::Revolute,
                     JointType::Continuous => pb::JointType::Continuous,
                     JointType::Prismatic => pb::JointType::Prismatic,
-                    // Not served yet: the registry refuses models with a ball joint.
-                    JointType::Ball => pb::JointType::Unspecified,
+                    JointType::Ball => pb::JointType::Ball,
                 } as i32,
                 lower: j.lower.is_finite().then_some(j.lower),
                 upper: j.upper.is_finite().then_some(j.upper),
@@ -735,6 +735,10 @@ pub(crate) fn description(e: &ModelEntry) -> pb::RobotDescription {
         mass: m.total_mass,
         bundled: e.bundled,
         warnings: e.warnings.clone(),
+        nq: u32_of(m.nq()),
+        nv: u32_of(m.nv()),
+        q_names: m.q_names(),
+        v_names: m.v_names(),
         format: match e.format {
             ModelFormat::Urdf => pb::ModelFormat::Urdf,
             ModelFormat::Dh => pb::ModelFormat::DhJson,

@@ -126,6 +126,7 @@ pub(crate) fn ik_requests(w: &Workload, targets: &[Vec<f64>]) -> Result<Vec<IkRe
                 select: Default::default(),
                 trajectory: false,
                 max_step: None,
+                free_base: false,
             })
         })
         .collect()
