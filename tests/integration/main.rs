@@ -11,6 +11,7 @@ mod bad_input;
 mod dh_vs_rtb;
 mod dh_vs_urdf;
 mod dockerfile;
+mod floating;
 mod fuzz_regressions;
 mod grpc;
 mod http;

@@ -563,6 +563,10 @@ fn examples_of(op: &str) -> Vec<(&'static str, Value)> {
                 json!({"name": "openapi_2r_srdf_lenient", "urdf": urdf, "srdf_lenient": true, "srdf":
                     r#"<robot name="planar_2r"><group name="arm"><joint name="joint1"/><joint name="gripper"/></group></robot>"#}),
             ));
+            out.push((
+                "",
+                json!({"name": "openapi_2r_floating", "urdf": urdf, "floating_base": true}),
+            ));
             let mut quat_tool = dh.clone();
             quat_tool["tool"] = json!([0.1, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]);
             out.push(("", json!({"name": "openapi_2r_quat_tool", "dh": quat_tool})));
@@ -710,7 +714,7 @@ fn examples_of(op: &str) -> Vec<(&'static str, Value)> {
                 (
                     "planar_2r",
                     json!({"targets": [eye.clone(), eye], "frames": ["tip"], "rows": ["vx", "vy"],
-                           "trajectory": true, "max_step": 1.0}),
+                           "trajectory": true, "max_step": 1.0, "base": "fixed"}),
                 ),
                 (
                     "panda",

@@ -790,6 +790,9 @@ pub enum JointType {
     continuous,
     /// A prismatic joint (one displacement, m).
     prismatic,
+    /// A ball joint (a floating base's rotation): four entries of q (a unit quaternion
+    /// `qw qx qy qz`), three of the velocity (angular velocity in its moving axes).
+    ball,
 }
 
 /// An actuated joint (one entry of q).
@@ -836,8 +839,19 @@ pub struct RobotDescription {
     pub name: String,
     /// The name inside the model document (URDF `<robot name>`, DH `name`).
     pub robot_name: String,
-    /// Degrees of freedom n: the length of q.
+    /// The number of actuated joints (a floating base counts 4: its `x`, `y`, `z` parts
+    /// and the ball); = `nq` = `nv` without ball joints.
     pub dof: usize,
+    /// The length of q (a ball's quaternion counts 4).
+    pub nq: usize,
+    /// The length of q̇, of torques and the Jacobians' columns (a ball counts 3).
+    pub nv: usize,
+    /// The names of q's entries (`root_joint/x` … `root_joint/qz` for a floating base,
+    /// then the joints): the keys of q by name.
+    pub q_names: Vec<String>,
+    /// The names of the velocity's entries (`root_joint/x` … `root_joint/wz`, then the
+    /// joints): the Jacobians' `columns`.
+    pub v_names: Vec<String>,
     /// The actuated joints in q order (depth-first from the root, children in document
     /// order; fixed and mimic joints are not in q).
     pub joints: Vec<JointDescription>,
