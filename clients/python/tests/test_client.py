@@ -1292,3 +1292,35 @@ def test_jacobians_and_twists_in_another_frames_axes(client: Client) -> None:
     np.testing.assert_allclose(tw.twists, tb.twists @ rot.T, atol=1e-14)
     with pytest.raises(kinserve.InvalidArgument, match="is not a reference"):
         client.jacobian("panda", q, frame="panda_hand_tcp", reference="panda_lnk3")
+
+
+# ------------------------------------------------------------------ floating bases
+
+def test_floating_base_upload_fk_and_jacobian_match_pinocchio(client: Client) -> None:
+    """solo12 with ``floating_base``: q of nq = 19, Jacobians 6 × nv = 18, values of the
+    Pinocchio fixture (tests/fixtures/pinocchio_floating/solo12.json)."""
+    import json
+
+    fixtures = REPO / "tests" / "fixtures" / "pinocchio_floating"
+    fx = json.loads((fixtures / "solo12.json").read_text())
+    name = f"py_solo12_{type(client).__name__}"
+    up = client.upload(name, urdf=(fixtures / "solo12.urdf").read_text(), floating_base=True)
+    r = up.robot
+    assert (r.nq, r.nv, r.dof) == (19, 18, 16)
+    assert r.q_names == fx["joint_names"] and r.v_names[3:6] == ["root_joint/wx", "root_joint/wy", "root_joint/wz"]
+    assert r.joints[3].type == "ball"
+    qs = np.array([s["q"] for s in fx["samples"]])
+    foot = "FL_FOOT"
+    fk = client.fk(name, qs, frames=[foot])
+    assert fk.poses.shape == (len(qs), 1, 4, 4)
+    want = np.array([s["frames"][foot]["pose"] for s in fx["samples"]])
+    assert np.max(np.abs(fk.poses[:, 0] - want)) < 1e-10
+    j = client.jacobian(name, qs, frame=foot, reference="base")
+    assert j.jacobians.shape == (len(qs), 6, 18) and j.columns == r.v_names
+    want = np.array([s["frames"][foot]["jacobian_base"] for s in fx["samples"]])
+    assert np.max(np.abs(j.jacobians - want)) < 1e-10
+    # IK with the base free: q of nq values, its quaternion unit.
+    ik = client.ik(name, fk.poses[1, 0], frame=foot, rows=["vx", "vy", "vz"], seeds=qs[0], base="free")
+    assert bool(ik.converged) and ik.q.shape == (19,)
+    assert abs(np.linalg.norm(ik.q[3:7]) - 1.0) < 1e-12
+    client.delete(name)

@@ -47,10 +47,17 @@ T = TypeVar("T")
 class Kept:
     """An upload this client made: what it sent (to send again) and the id it got."""
 
-    __slots__ = ("name", "format", "text", "srdf", "id", "srdf_lenient")
+    __slots__ = ("name", "format", "text", "srdf", "id", "srdf_lenient", "floating_base")
 
     def __init__(
-        self, name: str, format: str, text: str, srdf: Optional[str], id: str, srdf_lenient: bool = False
+        self,
+        name: str,
+        format: str,
+        text: str,
+        srdf: Optional[str],
+        id: str,
+        srdf_lenient: bool = False,
+        floating_base: bool = False,
     ) -> None:
         self.name = name
         self.format = format
@@ -58,6 +65,7 @@ class Kept:
         self.srdf = srdf
         self.id = id
         self.srdf_lenient = srdf_lenient
+        self.floating_base = floating_base
 
 
 def is_unknown_robot(e: NotFound, robot: str) -> bool:
@@ -415,7 +423,14 @@ class ClientBase(abc.ABC):
 
     @abc.abstractmethod
     def _upload(
-        self, name: str, format: str, text: str, replace: bool, srdf: Optional[str] = None, srdf_lenient: bool = False
+        self,
+        name: str,
+        format: str,
+        text: str,
+        replace: bool,
+        srdf: Optional[str] = None,
+        srdf_lenient: bool = False,
+        floating_base: bool = False,
     ) -> UploadResult: ...
 
     def upload(
@@ -428,12 +443,17 @@ class ClientBase(abc.ABC):
         mjcf: Optional[str] = None,
         srdf: Optional[str] = None,
         srdf_lenient: bool = False,
+        floating_base: bool = False,
     ) -> UploadResult:
         """Caches a model under ``name``: a URDF document, an MJCF (MuJoCo XML) document
         with its includes inlined, or a DH table (JSON text), with an optional ``srdf``
         (groups, named states, passive joints) for a URDF or MJCF; ``srdf_lenient`` skips
         the SRDF's elements naming what the model lacks, listed in ``robot.warnings``,
-        instead of refusing it. Needs the admin token when the server has one.
+        instead of refusing it. ``floating_base`` (URDF, MJCF) adds a free-flyer
+        ``root_joint`` from a fixed frame ``world`` to the root link: q then has
+        ``robot.nq`` entries (``[x, y, z, qw, qx, qy, qz, joints…]``), q̇, torques and
+        Jacobian columns ``robot.nv`` (= nq − 1). Needs the admin token when the server
+        has one.
 
         The client keeps what it uploaded: when a kinematics call on that robot (by name
         or by the id this upload answered) gets ``unknown robot`` or ``unknown robot
@@ -445,8 +465,8 @@ class ClientBase(abc.ABC):
         if len(given) != 1:
             raise client_error("upload: give `urdf`, `mjcf` or `dh` (exactly one)")
         fmt, text = given[0]
-        r = self._upload(name, fmt, text, replace, srdf, srdf_lenient)
-        self._kept()[name] = Kept(name, fmt, text, srdf, r.robot.id, srdf_lenient)
+        r = self._upload(name, fmt, text, replace, srdf, srdf_lenient, floating_base)
+        self._kept()[name] = Kept(name, fmt, text, srdf, r.robot.id, srdf_lenient, floating_base)
         return r
 
     def _reupload(self, robot: str) -> bool:
@@ -456,7 +476,9 @@ class ClientBase(abc.ABC):
         if kept is None:
             return False
         try:
-            r = self._upload(kept.name, kept.format, kept.text, False, kept.srdf, kept.srdf_lenient)
+            r = self._upload(
+                kept.name, kept.format, kept.text, False, kept.srdf, kept.srdf_lenient, kept.floating_base
+            )
             kept.id = r.robot.id
         except AlreadyExists:
             # Uploaded in between (another client, or the shared store): the retry
@@ -754,6 +776,7 @@ class ClientBase(abc.ABC):
         select: Optional[str] = None,
         trajectory: bool = False,
         max_step: Optional[float] = None,
+        base: Optional[str] = None,
     ) -> IkResult:
         """Position IK: joint values that put ``frame`` (or all ``frames`` together) at
         ``targets``: poses ``T_base_frame`` as (4, 4) or ``[x, y, z, w, qx, qy, qz]``,
@@ -764,7 +787,11 @@ class ClientBase(abc.ABC):
         given, the other joints from the state ``seed_fill_from``, default ``middle``), a
         dict ``{joint: value}`` or a state's name (``"ready"``). ``group``: a planning
         group of the robot's SRDF: its tip is the frame when none is given, and only its
-        joints move."""
+        joints move. ``base`` (a robot uploaded with ``floating_base``): ``"fixed"`` (the
+        default) keeps the base at the seed's pose, ``"free"`` moves it too; each q has
+        ``robot.nq`` entries."""
+        if base is not None and base not in ("fixed", "free"):
+            raise client_error(f"base: `{base}` is not a base mode; use fixed or free")
         if isinstance(seeds, str):
             if seed_fill_from is not None:
                 raise client_error("seed_fill_from: seeds names a state already")
@@ -795,6 +822,7 @@ class ClientBase(abc.ABC):
             "select": select,
             "trajectory": trajectory,
             "max_step": max_step,
+            "base": base,
         }
         return self._again(robot, lambda: self._ik(robot, arr, fmt, batched, spec))
 

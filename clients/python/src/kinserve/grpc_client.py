@@ -39,6 +39,7 @@ _JOINT_TYPE = {
     pb.JOINT_TYPE_REVOLUTE: "revolute",
     pb.JOINT_TYPE_CONTINUOUS: "continuous",
     pb.JOINT_TYPE_PRISMATIC: "prismatic",
+    pb.JOINT_TYPE_BALL: "ball",
 }
 _FORMAT = {pb.MODEL_FORMAT_URDF: "urdf", pb.MODEL_FORMAT_DH_JSON: "dh", pb.MODEL_FORMAT_MJCF: "mjcf"}
 _OUTCOME = {
@@ -151,6 +152,10 @@ def _robot(d: Any) -> Robot:
         states=[NamedState(st.name, st.group, list(st.q)) for st in d.states],
         passive_joints=list(d.passive_joints),
         warnings=list(d.warnings),
+        nq=int(d.nq) or int(d.dof),
+        nv=int(d.nv) or int(d.dof),
+        q_names=list(d.q_names),
+        v_names=list(d.v_names),
     )
 
 
@@ -495,9 +500,18 @@ class GrpcClient(ClientBase):
         return _robot(self._invoke(self._robots.Get, pb.GetRequest(robot=robot)).robot)
 
     def _upload(
-        self, name: str, format: str, text: str, replace: bool, srdf: Optional[str] = None, srdf_lenient: bool = False
+        self,
+        name: str,
+        format: str,
+        text: str,
+        replace: bool,
+        srdf: Optional[str] = None,
+        srdf_lenient: bool = False,
+        floating_base: bool = False,
     ) -> UploadResult:
-        req = pb.UploadRequest(name=name, replace=replace, srdf=srdf or "", srdf_lenient=srdf_lenient)
+        req = pb.UploadRequest(
+            name=name, replace=replace, srdf=srdf or "", srdf_lenient=srdf_lenient, floating_base=floating_base
+        )
         if format == "urdf":
             req.urdf = text
         elif format == "mjcf":
@@ -559,6 +573,7 @@ class GrpcClient(ClientBase):
             seed_joint_names=spec["seed_joint_names"] or [],
             seed_fill_from=spec["seed_fill_from"] or "",
             group=spec["group"] or "",
+            base=spec["base"] or "",
             select=_SELECT[spec["select"]] if spec["select"] is not None else pb.IK_SELECT_UNSPECIFIED,
             trajectory=bool(spec["trajectory"]),
         )

@@ -73,6 +73,10 @@ def _robot(d: Dict[str, Any]) -> Robot:
         states=[NamedState(st["name"], st["group"], [float(v) for v in st["q"]]) for st in d.get("states", [])],
         passive_joints=list(d.get("passive_joints", [])),
         warnings=list(d.get("warnings", [])),
+        nq=int(d.get("nq", d["dof"])),
+        nv=int(d.get("nv", d["dof"])),
+        q_names=list(d.get("q_names", [])),
+        v_names=list(d.get("v_names", [])),
     )
 
 
@@ -332,13 +336,22 @@ class HttpClient(ClientBase):
         return _robot(self._request("GET", self._p(robot)))
 
     def _upload(
-        self, name: str, format: str, text: str, replace: bool, srdf: Optional[str] = None, srdf_lenient: bool = False
+        self,
+        name: str,
+        format: str,
+        text: str,
+        replace: bool,
+        srdf: Optional[str] = None,
+        srdf_lenient: bool = False,
+        floating_base: bool = False,
     ) -> UploadResult:
         body: Dict[str, Any] = {"name": name, format: text}
         if srdf is not None:
             body["srdf"] = srdf
         if srdf_lenient:
             body["srdf_lenient"] = True
+        if floating_base:
+            body["floating_base"] = True
         if replace:
             body["replace"] = True
         d = self._request("POST", "/v1/robots", body, admin=True)

@@ -106,7 +106,8 @@ class Robot:
     id: str
     name: str
     robot_name: str
-    #: n, the length of one configuration q.
+    #: The number of actuated joints (a floating base counts 4); = nq = nv without
+    #: ball joints.
     dof: int
     joints: List[Joint]
     frames: List[str]
@@ -122,6 +123,14 @@ class Robot:
     passive_joints: List[str] = field(default_factory=list)
     #: What loading skipped (an SRDF uploaded with ``srdf_lenient``), one message each.
     warnings: List[str] = field(default_factory=list)
+    #: The length of q (a ball joint's quaternion, e.g. a floating base's, counts 4).
+    nq: int = 0
+    #: The length of q̇, of torques and the Jacobians' columns (a ball counts 3).
+    nv: int = 0
+    #: The names of q's entries (``root_joint/x`` … ``root_joint/qz`` for a floating
+    #: base) and of the velocity's (``root_joint/x`` … ``root_joint/wz``).
+    q_names: List[str] = field(default_factory=list)
+    v_names: List[str] = field(default_factory=list)
 
 
 @dataclass(frozen=True)

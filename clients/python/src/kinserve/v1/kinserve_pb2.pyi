@@ -20,6 +20,7 @@ class JointType(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
     JOINT_TYPE_REVOLUTE: _ClassVar[JointType]
     JOINT_TYPE_CONTINUOUS: _ClassVar[JointType]
     JOINT_TYPE_PRISMATIC: _ClassVar[JointType]
+    JOINT_TYPE_BALL: _ClassVar[JointType]
 
 class ModelFormat(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
     __slots__ = ()
@@ -75,6 +76,7 @@ JOINT_TYPE_UNSPECIFIED: JointType
 JOINT_TYPE_REVOLUTE: JointType
 JOINT_TYPE_CONTINUOUS: JointType
 JOINT_TYPE_PRISMATIC: JointType
+JOINT_TYPE_BALL: JointType
 MODEL_FORMAT_UNSPECIFIED: ModelFormat
 MODEL_FORMAT_URDF: ModelFormat
 MODEL_FORMAT_DH_JSON: ModelFormat
@@ -119,7 +121,7 @@ class JointDescription(_message.Message):
     def __init__(self, name: _Optional[str] = ..., type: _Optional[_Union[JointType, str]] = ..., lower: _Optional[float] = ..., upper: _Optional[float] = ..., velocity_limit: _Optional[float] = ..., effort_limit: _Optional[float] = ...) -> None: ...
 
 class RobotDescription(_message.Message):
-    __slots__ = ("id", "name", "robot_name", "dof", "joints", "frames", "tips", "mass", "bundled", "format", "groups", "states", "passive_joints", "warnings")
+    __slots__ = ("id", "name", "robot_name", "dof", "joints", "frames", "tips", "mass", "bundled", "format", "groups", "states", "passive_joints", "warnings", "nq", "nv", "q_names", "v_names")
     ID_FIELD_NUMBER: _ClassVar[int]
     NAME_FIELD_NUMBER: _ClassVar[int]
     ROBOT_NAME_FIELD_NUMBER: _ClassVar[int]
@@ -134,6 +136,10 @@ class RobotDescription(_message.Message):
     STATES_FIELD_NUMBER: _ClassVar[int]
     PASSIVE_JOINTS_FIELD_NUMBER: _ClassVar[int]
     WARNINGS_FIELD_NUMBER: _ClassVar[int]
+    NQ_FIELD_NUMBER: _ClassVar[int]
+    NV_FIELD_NUMBER: _ClassVar[int]
+    Q_NAMES_FIELD_NUMBER: _ClassVar[int]
+    V_NAMES_FIELD_NUMBER: _ClassVar[int]
     id: str
     name: str
     robot_name: str
@@ -148,7 +154,11 @@ class RobotDescription(_message.Message):
     states: _containers.RepeatedCompositeFieldContainer[NamedState]
     passive_joints: _containers.RepeatedScalarFieldContainer[str]
     warnings: _containers.RepeatedScalarFieldContainer[str]
-    def __init__(self, id: _Optional[str] = ..., name: _Optional[str] = ..., robot_name: _Optional[str] = ..., dof: _Optional[int] = ..., joints: _Optional[_Iterable[_Union[JointDescription, _Mapping]]] = ..., frames: _Optional[_Iterable[str]] = ..., tips: _Optional[_Iterable[str]] = ..., mass: _Optional[float] = ..., bundled: _Optional[bool] = ..., format: _Optional[_Union[ModelFormat, str]] = ..., groups: _Optional[_Iterable[_Union[PlanningGroup, _Mapping]]] = ..., states: _Optional[_Iterable[_Union[NamedState, _Mapping]]] = ..., passive_joints: _Optional[_Iterable[str]] = ..., warnings: _Optional[_Iterable[str]] = ...) -> None: ...
+    nq: int
+    nv: int
+    q_names: _containers.RepeatedScalarFieldContainer[str]
+    v_names: _containers.RepeatedScalarFieldContainer[str]
+    def __init__(self, id: _Optional[str] = ..., name: _Optional[str] = ..., robot_name: _Optional[str] = ..., dof: _Optional[int] = ..., joints: _Optional[_Iterable[_Union[JointDescription, _Mapping]]] = ..., frames: _Optional[_Iterable[str]] = ..., tips: _Optional[_Iterable[str]] = ..., mass: _Optional[float] = ..., bundled: _Optional[bool] = ..., format: _Optional[_Union[ModelFormat, str]] = ..., groups: _Optional[_Iterable[_Union[PlanningGroup, _Mapping]]] = ..., states: _Optional[_Iterable[_Union[NamedState, _Mapping]]] = ..., passive_joints: _Optional[_Iterable[str]] = ..., warnings: _Optional[_Iterable[str]] = ..., nq: _Optional[int] = ..., nv: _Optional[int] = ..., q_names: _Optional[_Iterable[str]] = ..., v_names: _Optional[_Iterable[str]] = ...) -> None: ...
 
 class PlanningGroup(_message.Message):
     __slots__ = ("name", "joints", "tip")
@@ -171,7 +181,7 @@ class NamedState(_message.Message):
     def __init__(self, name: _Optional[str] = ..., group: _Optional[str] = ..., q: _Optional[_Iterable[float]] = ...) -> None: ...
 
 class UploadRequest(_message.Message):
-    __slots__ = ("name", "urdf", "dh_json", "mjcf", "replace", "srdf", "srdf_lenient")
+    __slots__ = ("name", "urdf", "dh_json", "mjcf", "replace", "srdf", "srdf_lenient", "floating_base")
     NAME_FIELD_NUMBER: _ClassVar[int]
     URDF_FIELD_NUMBER: _ClassVar[int]
     DH_JSON_FIELD_NUMBER: _ClassVar[int]
@@ -179,6 +189,7 @@ class UploadRequest(_message.Message):
     REPLACE_FIELD_NUMBER: _ClassVar[int]
     SRDF_FIELD_NUMBER: _ClassVar[int]
     SRDF_LENIENT_FIELD_NUMBER: _ClassVar[int]
+    FLOATING_BASE_FIELD_NUMBER: _ClassVar[int]
     name: str
     urdf: str
     dh_json: str
@@ -186,7 +197,8 @@ class UploadRequest(_message.Message):
     replace: bool
     srdf: str
     srdf_lenient: bool
-    def __init__(self, name: _Optional[str] = ..., urdf: _Optional[str] = ..., dh_json: _Optional[str] = ..., mjcf: _Optional[str] = ..., replace: _Optional[bool] = ..., srdf: _Optional[str] = ..., srdf_lenient: _Optional[bool] = ...) -> None: ...
+    floating_base: bool
+    def __init__(self, name: _Optional[str] = ..., urdf: _Optional[str] = ..., dh_json: _Optional[str] = ..., mjcf: _Optional[str] = ..., replace: _Optional[bool] = ..., srdf: _Optional[str] = ..., srdf_lenient: _Optional[bool] = ..., floating_base: _Optional[bool] = ...) -> None: ...
 
 class UploadResponse(_message.Message):
     __slots__ = ("robot", "outcome", "created")
@@ -1075,7 +1087,7 @@ class LimitViolation(_message.Message):
     def __init__(self, configuration: _Optional[int] = ..., joint: _Optional[str] = ..., value: _Optional[float] = ..., lower: _Optional[float] = ..., upper: _Optional[float] = ...) -> None: ...
 
 class InverseKinematicsRequest(_message.Message):
-    __slots__ = ("robot", "targets", "batch_size", "format", "frame", "frames", "rows", "position_tolerance", "orientation_tolerance", "seeds", "seeds_rows", "max_iterations", "max_attempts", "rng_seed", "solutions", "select", "trajectory", "max_step", "seed_joint_names", "seed_fill_from", "group")
+    __slots__ = ("robot", "targets", "batch_size", "format", "frame", "frames", "rows", "position_tolerance", "orientation_tolerance", "seeds", "seeds_rows", "max_iterations", "max_attempts", "rng_seed", "solutions", "select", "trajectory", "max_step", "seed_joint_names", "seed_fill_from", "group", "base")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     TARGETS_FIELD_NUMBER: _ClassVar[int]
     BATCH_SIZE_FIELD_NUMBER: _ClassVar[int]
@@ -1097,6 +1109,7 @@ class InverseKinematicsRequest(_message.Message):
     SEED_JOINT_NAMES_FIELD_NUMBER: _ClassVar[int]
     SEED_FILL_FROM_FIELD_NUMBER: _ClassVar[int]
     GROUP_FIELD_NUMBER: _ClassVar[int]
+    BASE_FIELD_NUMBER: _ClassVar[int]
     robot: str
     targets: _containers.RepeatedScalarFieldContainer[float]
     batch_size: int
@@ -1118,10 +1131,11 @@ class InverseKinematicsRequest(_message.Message):
     seed_joint_names: _containers.RepeatedScalarFieldContainer[str]
     seed_fill_from: str
     group: str
-    def __init__(self, robot: _Optional[str] = ..., targets: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., format: _Optional[_Union[PoseFormat, str]] = ..., frame: _Optional[str] = ..., frames: _Optional[_Iterable[str]] = ..., rows: _Optional[_Iterable[str]] = ..., position_tolerance: _Optional[float] = ..., orientation_tolerance: _Optional[float] = ..., seeds: _Optional[_Iterable[float]] = ..., seeds_rows: _Optional[int] = ..., max_iterations: _Optional[int] = ..., max_attempts: _Optional[int] = ..., rng_seed: _Optional[int] = ..., solutions: _Optional[int] = ..., select: _Optional[_Union[IkSelect, str]] = ..., trajectory: _Optional[bool] = ..., max_step: _Optional[float] = ..., seed_joint_names: _Optional[_Iterable[str]] = ..., seed_fill_from: _Optional[str] = ..., group: _Optional[str] = ...) -> None: ...
+    base: str
+    def __init__(self, robot: _Optional[str] = ..., targets: _Optional[_Iterable[float]] = ..., batch_size: _Optional[int] = ..., format: _Optional[_Union[PoseFormat, str]] = ..., frame: _Optional[str] = ..., frames: _Optional[_Iterable[str]] = ..., rows: _Optional[_Iterable[str]] = ..., position_tolerance: _Optional[float] = ..., orientation_tolerance: _Optional[float] = ..., seeds: _Optional[_Iterable[float]] = ..., seeds_rows: _Optional[int] = ..., max_iterations: _Optional[int] = ..., max_attempts: _Optional[int] = ..., rng_seed: _Optional[int] = ..., solutions: _Optional[int] = ..., select: _Optional[_Union[IkSelect, str]] = ..., trajectory: _Optional[bool] = ..., max_step: _Optional[float] = ..., seed_joint_names: _Optional[_Iterable[str]] = ..., seed_fill_from: _Optional[str] = ..., group: _Optional[str] = ..., base: _Optional[str] = ...) -> None: ...
 
 class IkOptions(_message.Message):
-    __slots__ = ("format", "frame", "frames", "rows", "position_tolerance", "orientation_tolerance", "max_iterations", "max_attempts", "rng_seed", "solutions", "select", "trajectory", "max_step", "group")
+    __slots__ = ("format", "frame", "frames", "rows", "position_tolerance", "orientation_tolerance", "max_iterations", "max_attempts", "rng_seed", "solutions", "select", "trajectory", "max_step", "group", "base")
     FORMAT_FIELD_NUMBER: _ClassVar[int]
     FRAME_FIELD_NUMBER: _ClassVar[int]
     FRAMES_FIELD_NUMBER: _ClassVar[int]
@@ -1136,6 +1150,7 @@ class IkOptions(_message.Message):
     TRAJECTORY_FIELD_NUMBER: _ClassVar[int]
     MAX_STEP_FIELD_NUMBER: _ClassVar[int]
     GROUP_FIELD_NUMBER: _ClassVar[int]
+    BASE_FIELD_NUMBER: _ClassVar[int]
     format: PoseFormat
     frame: str
     frames: _containers.RepeatedScalarFieldContainer[str]
@@ -1150,7 +1165,8 @@ class IkOptions(_message.Message):
     trajectory: bool
     max_step: float
     group: str
-    def __init__(self, format: _Optional[_Union[PoseFormat, str]] = ..., frame: _Optional[str] = ..., frames: _Optional[_Iterable[str]] = ..., rows: _Optional[_Iterable[str]] = ..., position_tolerance: _Optional[float] = ..., orientation_tolerance: _Optional[float] = ..., max_iterations: _Optional[int] = ..., max_attempts: _Optional[int] = ..., rng_seed: _Optional[int] = ..., solutions: _Optional[int] = ..., select: _Optional[_Union[IkSelect, str]] = ..., trajectory: _Optional[bool] = ..., max_step: _Optional[float] = ..., group: _Optional[str] = ...) -> None: ...
+    base: str
+    def __init__(self, format: _Optional[_Union[PoseFormat, str]] = ..., frame: _Optional[str] = ..., frames: _Optional[_Iterable[str]] = ..., rows: _Optional[_Iterable[str]] = ..., position_tolerance: _Optional[float] = ..., orientation_tolerance: _Optional[float] = ..., max_iterations: _Optional[int] = ..., max_attempts: _Optional[int] = ..., rng_seed: _Optional[int] = ..., solutions: _Optional[int] = ..., select: _Optional[_Union[IkSelect, str]] = ..., trajectory: _Optional[bool] = ..., max_step: _Optional[float] = ..., group: _Optional[str] = ..., base: _Optional[str] = ...) -> None: ...
 
 class IkSolution(_message.Message):
     __slots__ = ("q", "position_error", "orientation_error")
