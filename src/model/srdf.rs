@@ -205,7 +205,15 @@ pub fn parse_srdf_with(
                     ))
                 })?;
             match names.iter().position(|x| x == jn) {
-                Some(i) => q[i] = v,
+                // A ball's (a floating base's rotation) value is a quaternion, which a
+                // group_state's one number cannot give.
+                Some(i) if model.actuated[i].jtype == super::JointType::Ball => {
+                    known.unknown(format!(
+                        "joint `{jn}` of {what} is a ball joint (a quaternion in q): a \
+                         group_state value cannot set it"
+                    ))?
+                }
+                Some(i) => q[model.actuated[i].q_index] = v,
                 // A fixed, mimic or virtual joint: not a variable of q.
                 None if known.joint(jn) => {}
                 None => known.unknown(format!(

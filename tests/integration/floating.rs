@@ -529,3 +529,137 @@ async fn bad_floating_input_is_refused_naming_it() {
     assert_eq!(v["nq"], 19);
     s.stop().await;
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn srdf_states_groups_and_model_limits_on_a_floating_base() {
+    let s = Servers::start().await;
+    let srdf = r#"<robot name="solo"><group name="fl"><joint name="FL_HAA"/><joint name="FL_HFE"/>
+        <joint name="FL_KFE"/></group><group_state name="crouch" group="fl">
+        <joint name="FL_KFE" value="-1.2"/></group_state></robot>"#;
+    let (status, d) = s
+        .post_robots(
+            &json!({"name": "solo_srdf", "urdf": urdf("solo12"), "srdf": srdf,
+                             "floating_base": true}),
+        )
+        .await;
+    assert_eq!(status, 201, "{d}");
+    // The state's q: nq values, the identity quaternion, FL_KFE at q[9].
+    let sq = nums(&d["states"][0]["q"]);
+    assert_eq!(sq.len(), 19);
+    assert_eq!((sq[3], sq[9]), (1.0, -1.2));
+    let a = s
+        .ok(
+            "solo_srdf",
+            "fk",
+            &json!({"q": "crouch", "frames": ["FL_FOOT"]}),
+        )
+        .await;
+    let b = s
+        .ok("solo_srdf", "fk", &json!({"q": sq, "frames": ["FL_FOOT"]}))
+        .await;
+    assert_eq!(a["poses"], b["poses"]);
+    // IK of the group: only its joints move (the base is held, the other legs too).
+    let mut q = sq.clone();
+    q[7..10].copy_from_slice(&[0.1, 0.4, -0.9]);
+    let target = pose(&s, "solo_srdf", &q, "FL_FOOT").await;
+    let h = s
+        .ok(
+            "solo_srdf",
+            "ik",
+            &json!({"targets": target.chunks(4).collect::<Vec<_>>(), "group": "fl",
+                    "frame": "FL_FOOT", "rows": ["vx", "vy", "vz"], "seeds": "crouch"}),
+        )
+        .await;
+    assert_eq!(h["converged"], true, "{h}");
+    let sol = nums(&h["q"]);
+    assert_eq!(&sol[..7], &sq[..7]);
+    assert_eq!(&sol[10..], &sq[10..]);
+    // The model's limits: the base's six entries are unlimited, the joints' are the URDF's.
+    let h = s
+        .ok(
+            "solo_srdf",
+            "compute",
+            &json!({"q": sq, "static_torque": {"effort_limits": true},
+                    "inverse_velocity": {"frame": "FL_FOOT", "twist": [0, 0, 0, 0.1, 0, 0],
+                                         "velocity_limits": true}}),
+        )
+        .await;
+    let ratio = nums(&h["static_torque"]["load_ratio"]);
+    assert_eq!(ratio.len(), 18);
+    assert!(ratio[..6].iter().all(|r| *r == 0.0), "{ratio:?}");
+    assert!(
+        h["static_torque"]["limiting_joint"]
+            .as_str()
+            .is_some_and(|j| !j.starts_with("root"))
+    );
+    assert_eq!(nums(&h["inverse_velocity"]["qdot"]).len(), 18);
+    // Given limits: one per velocity entry (18), named so when the count is wrong.
+    let (status, v) = s
+        .post(
+            "solo_srdf",
+            "static-torque",
+            &json!({"q": sq, "effort_limits": vec![10.0; 19]}),
+        )
+        .await;
+    assert_eq!(status, 400, "{v}");
+    let msg = v["error"]["message"].as_str().unwrap_or_default();
+    assert!(
+        msg.contains("expected 18") && msg.contains("root_joint/wx"),
+        "{msg}"
+    );
+    s.stop().await;
+}
+
+/// A model uploaded with `floating_base` reloads from the model store as it was (the
+/// record keeps the option): the same id, nq and poses after a restart.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_stored_floating_base_reloads_the_same() {
+    use kinserve::server::{ServerConfig, start};
+    let dir = std::env::temp_dir().join(format!("kinserve-floating-store-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let config = || ServerConfig {
+        http_addr: "127.0.0.1:0".parse().expect("addr"),
+        grpc_addr: "127.0.0.1:0".parse().expect("addr"),
+        model_store: Some(dir.clone()),
+        threads: 2,
+        ..ServerConfig::default()
+    };
+    let client = reqwest::Client::new();
+    let q = nums(&fixture("solo12")["samples"][2]["q"]);
+    let mut seen = Vec::new();
+    for round in 0..2 {
+        let running = start(config()).await.expect("start");
+        let base = format!("http://{}", running.http_addr);
+        if round == 0 {
+            let r = client
+                .post(format!("{base}/v1/robots"))
+                .json(&json!({"name": "solo", "urdf": urdf("solo12"), "floating_base": true}))
+                .send()
+                .await
+                .expect("upload");
+            assert_eq!(r.status().as_u16(), 201);
+        }
+        let d: Value = client
+            .get(format!("{base}/v1/robots/solo"))
+            .send()
+            .await
+            .expect("get")
+            .json()
+            .await
+            .expect("json");
+        assert_eq!(d["nq"], 19, "round {round}: {d}");
+        let fk: Value = client
+            .post(format!("{base}/v1/robots/solo/fk"))
+            .json(&json!({"q": q, "frames": ["HL_FOOT"]}))
+            .send()
+            .await
+            .expect("fk")
+            .json()
+            .await
+            .expect("json");
+        seen.push((d["id"].clone(), fk["poses"].clone()));
+        running.shutdown().await.expect("shutdown");
+    }
+    assert_eq!(seen[0], seen[1]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
