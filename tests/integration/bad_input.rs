@@ -2011,12 +2011,12 @@ fn cases() -> Vec<Case> {
             r#"<link name="a"/><link name="b"/><joint name="j" type="spherical"><parent link="a"/><child link="b"/></joint>"#,
         )
         .invalid("joint `j` has unsupported type `spherical`"),
+        // A floating joint loads (a free-flyer, served: floating.rs); one mimicking it is refused.
         urdf_case(
-            "URDF: floating joint",
-            r#"<link name="a"/><link name="b"/><joint name="j" type="floating"><parent link="a"/><child link="b"/></joint>"#,
+            "URDF: a joint mimicking a floating joint",
+            r#"<link name="a"/><link name="b"/><link name="c"/><joint name="j" type="floating"><parent link="a"/><child link="b"/></joint><joint name="m" type="continuous"><parent link="b"/><child link="c"/><mimic joint="j"/></joint>"#,
         )
-        // Loads (a free-flyer), but the service does not serve nq ≠ nv yet.
-        .want(409, Code::FailedPrecondition, "joint `j` is a ball joint or a floating base"),
+        .invalid("mimics `j`, a ball or floating joint"),
         urdf_case(
             "URDF: joint without a type",
             r#"<link name="a"/><link name="b"/><joint name="j"><parent link="a"/><child link="b"/></joint>"#,

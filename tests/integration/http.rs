@@ -444,9 +444,9 @@ async fn bad_input_gets_a_clear_error_and_the_server_keeps_serving() {
         ),
         (
             "/v1/robots",
-            json!({"name": "fl", "urdf": "<robot name='r'><link name='a'/><link name='b'/><joint name='j' type='floating'><parent link='a'/><child link='b'/></joint></robot>"}),
-            409,
-            "floating bases and ball joints load but are not served yet",
+            json!({"name": "fl", "urdf": "<robot name='r'><link name='a'/><link name='b'/><joint name='j' type='floating'><parent link='a'/><child link='b'/></joint></robot>", "floating_base": "yes"}),
+            400,
+            "floating_base: invalid type",
         ),
         (
             "/v1/robots",

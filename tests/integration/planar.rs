@@ -82,18 +82,47 @@ async fn a_planar_joint_is_served() {
     s.stop().await;
 }
 
+/// A URDF `floating` joint is a free-flyer (nq 7, nv 6), served: the sled's pose is
+/// the joint's origin · (x, y, z, quaternion).
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn a_floating_joint_is_refused_until_served() {
+async fn a_floating_joint_is_served() {
     let s = Servers::start().await;
     let floating = SLED.replace(r#"type="planar""#, r#"type="floating""#);
     let (st, v) = s
         .post_robots(&json!({"name": "drone", "urdf": floating}))
         .await;
-    assert!((400..500).contains(&st), "{st} {v}");
-    let text = v.to_string();
-    assert!(
-        text.contains("joint `slide`") && text.contains("not served yet"),
-        "{text}"
+    assert_eq!(st, 201, "{v}");
+    assert_eq!(
+        (v["nq"].as_u64(), v["nv"].as_u64()),
+        (Some(7), Some(6)),
+        "{v}"
     );
+    assert_eq!(v["q_names"][3], "slide/qw");
+    // A quarter turn about z (w = z = √½) at (0.1, 0.2, 0.3) in the origin frame.
+    let h = std::f64::consts::FRAC_1_SQRT_2;
+    let b = s
+        .ok(
+            "drone",
+            "fk",
+            &json!({"q": [0.1, 0.2, 0.3, h, 0.0, 0.0, h], "frames": ["sled"]}),
+        )
+        .await;
+    let p = nums(&b["poses"]);
+    let (s0, c0) = 0.4f64.sin_cos();
+    let (sa, ca) = (0.4 + std::f64::consts::FRAC_PI_2).sin_cos();
+    let want = [
+        ca,
+        -sa,
+        0.0,
+        0.5 + c0 * 0.1 - s0 * 0.2,
+        sa,
+        ca,
+        0.0,
+        -0.25 + s0 * 0.1 + c0 * 0.2,
+    ];
+    for (k, w) in want.iter().enumerate() {
+        assert!((p[k] - w).abs() < 1e-15, "pose[{k}] = {} ≠ {w}", p[k]);
+    }
+    assert!((p[11] - 0.4).abs() < 1e-15);
     s.stop().await;
 }
