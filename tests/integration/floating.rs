@@ -409,6 +409,35 @@ async fn inverse_velocity_singularity_and_ik_with_the_base_fixed_and_free() {
     assert_eq!(h["converged"], true, "{h}");
     let got = pose(&s, "solo", &nums(&h["q"]), "FL_FOOT").await;
     assert!(worst("full pose", &got, &far) < 1e-5, "{got:?} vs {far:?}");
+    // The same over gRPC: IK answers of nq values, the base held by default.
+    let mut grpc = s.grpc.clone();
+    let req = |base: &str| pb::InverseKinematicsRequest {
+        robot: "solo".into(),
+        targets: far.clone(),
+        frame: "FL_FOOT".into(),
+        rows: rows.iter().map(|r| r.to_string()).collect(),
+        seeds: q.clone(),
+        base: base.into(),
+        ..Default::default()
+    };
+    let g = grpc
+        .inverse_kinematics(req(""))
+        .await
+        .expect("grpc ik")
+        .into_inner();
+    assert_eq!((g.dof as usize, g.joint_names.len()), (nq, nq));
+    assert!(!g.targets[0].converged);
+    assert_eq!(&g.targets[0].q[..7], &q[..7]);
+    let g = grpc
+        .inverse_kinematics(req("free"))
+        .await
+        .expect("grpc ik")
+        .into_inner();
+    assert!(g.targets[0].converged);
+    let got = pose(&s, "solo", &g.targets[0].q, "FL_FOOT").await;
+    for k in [3, 7, 11] {
+        assert!((got[k] - far[k]).abs() < 1e-6, "{got:?} vs {far:?}");
+    }
     // `base: "free"` on a fixed-base robot, and a bad base mode.
     let (status, v) = s
         .post(

@@ -197,6 +197,12 @@
     try {
       const desc = await api('GET', robotPath('', name));
       if (gen !== state.generation) return;
+      // One slider per entry of q: a ball joint's quaternion (a floating base) is not
+      // one value, so such robots are served by the API but not drawn here yet.
+      if (desc.nq !== undefined && desc.nq !== desc.nv) {
+        throw new Error(`robot \`${name}\` has a floating base or ball joint (nq = ${desc.nq}, nv = ${desc.nv}): ` +
+          'the inspector does not draw those yet; use the HTTP or gRPC API');
+      }
       state.robot = name;
       state.desc = desc;
       const ranges = desc.joints.map(jointRange);
