@@ -477,3 +477,44 @@ impl IkPlan {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{LoadOptions, ModelFormat, parse_model_with};
+
+    /// The floating base IK can hold: a free-flyer at the root (`floating_base`, a URDF
+    /// `floating` root joint, an MJCF `free` joint), not an inner one nor a ball.
+    #[test]
+    fn floating_bases_are_recognised() {
+        let urdf = r#"<robot name="r"><link name="a"/><link name="b"/><link name="c"/>
+          <joint name="j" type="floating"><parent link="a"/><child link="b"/></joint>
+          <joint name="k" type="continuous"><parent link="b"/><child link="c"/></joint></robot>"#;
+        let m = parse_model_with(ModelFormat::Urdf, urdf, &LoadOptions::default()).expect("urdf");
+        assert_eq!(floating_base_v(&m), Some(0..6));
+        let float = LoadOptions {
+            floating_base: true,
+        };
+        let fixed = urdf.replace(r#"type="floating""#, r#"type="fixed""#);
+        let m = parse_model_with(ModelFormat::Urdf, &fixed, &float).expect("urdf");
+        assert_eq!(floating_base_v(&m), Some(0..6));
+        assert_eq!(
+            m.unlimitable_v(),
+            [true, true, true, true, true, true, false]
+        );
+        let m = parse_model_with(ModelFormat::Urdf, &fixed, &LoadOptions::default()).expect("urdf");
+        assert_eq!(floating_base_v(&m), None);
+        let mjcf = r#"<mujoco><worldbody><body name="torso"><freejoint name="root"/>
+          <body name="arm"><joint name="sh" type="ball"/><joint name="el" type="hinge"/>
+          </body></body></worldbody></mujoco>"#;
+        let m = parse_model_with(ModelFormat::Mjcf, mjcf, &LoadOptions::default()).expect("mjcf");
+        assert_eq!(floating_base_v(&m), Some(0..6));
+        assert_eq!((m.nq(), m.nv()), (12, 10));
+        let inner = r#"<mujoco><worldbody><body name="torso"><joint name="sh" type="ball"/>
+          </body></worldbody></mujoco>"#;
+        let m = parse_model_with(ModelFormat::Mjcf, inner, &LoadOptions::default()).expect("mjcf");
+        assert_eq!(floating_base_v(&m), None);
+        assert!(parse_base(Some("free")).expect("free"));
+        assert!(parse_base(Some("floating")).is_err());
+    }
+}
