@@ -341,6 +341,25 @@ async fn inverse_velocity_singularity_and_ik_with_the_base_fixed_and_free() {
         assert!((v - xi[r]).abs() < 1e-9, "row {r}: {v} vs {}", xi[r]);
     }
     assert_eq!(h["rank"], 6);
+    // With the joint-limit objective in the nullspace (its base entries 0): still J q̇ = ξ.
+    for objective in ["joint_limits", "manipulability"] {
+        let h = s
+            .ok(
+                "solo",
+                "inverse-velocity",
+                &json!({"q": q, "frame": "FL_FOOT", "twist": xi, "nullspace_objective": objective}),
+            )
+            .await;
+        let qd = nums(&h["qdot"]);
+        for r in 0..6 {
+            let v: f64 = (0..nv).map(|c| j[r * nv + c] * qd[c]).sum();
+            assert!(
+                (v - xi[r]).abs() < 1e-9,
+                "{objective} row {r}: {v} vs {}",
+                xi[r]
+            );
+        }
+    }
     // Singularity: a free base gives every frame rank 6.
     let h = s
         .ok("solo", "singularity", &json!({"q": q, "frame": "HR_FOOT"}))
@@ -527,6 +546,26 @@ async fn bad_floating_input_is_refused_naming_it() {
         )
         .await;
     assert_eq!(nums(&by_name["poses"])[11], 0.5);
+    // The gRPC stream computes with nq-sized q too (the HTTP answer's bits).
+    let frames = vec!["FL_FOOT".to_string()];
+    let r = s
+        .stream_one(
+            pb::StreamSettings {
+                robot: "solo".into(),
+                fk: Some(pb::FkOptions {
+                    frames: frames.clone(),
+                    ..Default::default()
+                }),
+                ..Default::default()
+            },
+            [q.clone(), q.clone()].concat(),
+            2,
+        )
+        .await;
+    let h = s
+        .ok("solo", "fk", &json!({"q": [q, q], "frames": frames}))
+        .await;
+    assert_eq!(r.fk.expect("fk").poses, nums(&h["poses"]));
     // floating_base on a DH table.
     let dh = std::fs::read_to_string(root().join("robots/ur5e.dh.json")).expect("dh");
     let dh: Value = serde_json::from_str(&dh).expect("json");
