@@ -156,6 +156,79 @@ pub(crate) fn check_name(name: &str) -> Result<()> {
     }
 }
 
+/// Checks, parses and admits a model for the cache (no lock, no change): the expensive
+/// part of an upload, also run on the CPU side for models read from a shared store.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn prepare(
+    max_model_bytes: usize,
+    name: &str,
+    format: ModelFormat,
+    text: &str,
+    srdf: Option<Srdf<'_>>,
+    options: &LoadOptions,
+    bundled: bool,
+) -> Result<Arc<ModelEntry>> {
+    check_name(name)?;
+    let size = text.len() + srdf.map_or(0, |s| s.text.len());
+    if size > max_model_bytes {
+        return Err(Error::LimitExceeded {
+            what: "model document size (bytes)".into(),
+            limit: max_model_bytes as u64,
+            got: size as u64,
+        });
+    }
+    let mut model = parse_model_with(format, text, options)?;
+    admit(&model)?;
+    let mut warnings = Vec::new();
+    if let Some(s) = srdf {
+        if format == ModelFormat::Dh {
+            return Err(Error::invalid(
+                "srdf",
+                "an SRDF goes with a URDF or an MJCF model, not a DH table",
+            ));
+        }
+        let (semantic, skipped) = crate::model::srdf::parse_srdf_with(s.text, &model, s.lenient)?;
+        model.semantic = semantic;
+        warnings = skipped;
+    }
+    let id = content_id(&model);
+    Ok(Arc::new(ModelEntry {
+        name: name.to_string(),
+        id,
+        model: Arc::new(model),
+        bundled,
+        format,
+        warnings,
+    }))
+}
+
+/// A stored record parsed for the cache ([`prepare`] of its document).
+pub fn prepare_stored(max_model_bytes: usize, m: &StoredModel) -> Result<Arc<ModelEntry>> {
+    prepare(
+        max_model_bytes,
+        &m.name,
+        m.format,
+        &m.document,
+        m.srdf.as_deref().map(|text| Srdf {
+            text,
+            lenient: m.srdf_lenient,
+        }),
+        &LoadOptions::default(),
+        false,
+    )
+}
+
+/// What [`Registry::apply_synced`] did with a model another replica stored.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Synced {
+    /// Cached (new or replacing another version).
+    Applied,
+    /// The cache has this content already, or a newer change of the name.
+    Current,
+    /// Not cached, with why (a bundled robot of that name, the cache full).
+    Refused(String),
+}
+
 impl Registry {
     /// An empty cache with its limits.
     pub fn new(max_models: usize, max_model_bytes: usize) -> Self {
@@ -279,40 +352,15 @@ impl Registry {
         replace: bool,
         bundled: bool,
     ) -> Result<(Arc<ModelEntry>, UploadOutcome)> {
-        check_name(name)?;
-        let size = text.len() + srdf.map_or(0, |s| s.text.len());
-        if size > self.max_model_bytes {
-            return Err(Error::LimitExceeded {
-                what: "model document size (bytes)".into(),
-                limit: self.max_model_bytes as u64,
-                got: size as u64,
-            });
-        }
-        // Parse outside the lock: it is the expensive part.
-        let mut model = parse_model_with(format, text, options)?;
-        admit(&model)?;
-        let mut warnings = Vec::new();
-        if let Some(s) = srdf {
-            if format == ModelFormat::Dh {
-                return Err(Error::invalid(
-                    "srdf",
-                    "an SRDF goes with a URDF or an MJCF model, not a DH table",
-                ));
-            }
-            let (semantic, skipped) =
-                crate::model::srdf::parse_srdf_with(s.text, &model, s.lenient)?;
-            model.semantic = semantic;
-            warnings = skipped;
-        }
-        let id = content_id(&model);
-        let entry = Arc::new(ModelEntry {
-            name: name.to_string(),
-            id,
-            model: Arc::new(model),
-            bundled,
+        let entry = prepare(
+            self.max_model_bytes,
+            name,
             format,
-            warnings,
-        });
+            text,
+            srdf,
+            options,
+            bundled,
+        )?;
         let _change = self.change();
         let models = self.read();
         let outcome = match models.get(name) {
@@ -380,6 +428,52 @@ impl Registry {
                 hint: " (it was deleted or replaced concurrently)".into(),
             }),
         }
+    }
+
+    /// Caches `entry`, read from a shared store where another replica (or this one)
+    /// recorded it, without writing it back. Under the change lock, `newer()` says
+    /// whether the store's version is newer than the last change of the name this
+    /// replica applied (and, if so, records it); an older one is [`Synced::Current`].
+    pub fn apply_synced(&self, entry: Arc<ModelEntry>, newer: impl FnOnce() -> bool) -> Synced {
+        let _change = self.change();
+        let models = self.read();
+        match models.get(&entry.name) {
+            Some(old) if old.bundled => {
+                return Synced::Refused(format!(
+                    "`{}` is a bundled robot here (id {}); the shared store's `{}` (id {}) \
+                     is not served by this replica",
+                    entry.name, old.id, entry.name, entry.id
+                ));
+            }
+            None if models.len() >= self.max_models => {
+                return Synced::Refused(format!(
+                    "the cache is full ({} models, --max-models)",
+                    self.max_models
+                ));
+            }
+            _ => {}
+        }
+        let same = models
+            .get(&entry.name)
+            .is_some_and(|old| old.id == entry.id);
+        drop(models);
+        if !newer() || same {
+            return Synced::Current;
+        }
+        self.write().insert(entry.name.clone(), entry);
+        Synced::Applied
+    }
+
+    /// Removes the uploaded model `name` because the shared store no longer has it, if
+    /// `newer()` (under the change lock, as for [`Registry::apply_synced`]). True when
+    /// it was removed.
+    pub fn forget_synced(&self, name: &str, newer: impl FnOnce() -> bool) -> bool {
+        let _change = self.change();
+        let present = self.read().get(name).is_some_and(|e| !e.bundled);
+        if !present || !newer() {
+            return false;
+        }
+        self.write().remove(name).is_some()
     }
 
     /// Loads every `*.urdf`, `*.dh.json`, `*.mjcf` and `*.mjcf.xml` of `dir` as bundled

@@ -66,6 +66,18 @@ pub struct ServerConfig {
     // Its size is bounded by --max-models and --max-model-bytes (docs/model-store.md).
     #[arg(long, env = "KINSERVE_MODEL_STORE")]
     pub model_store: Option<PathBuf>,
+    /// Redis shared by every replica for uploaded robots (redis://[:password@]host:port/db):
+    /// uploads, replacements and deletions are written there before they are answered
+    /// and reach the other replicas; robots are loaded from it at start. Exclusive with
+    /// --model-store.
+    // docs/model-store.md: keys, propagation bound, what happens while it is down.
+    #[arg(
+        long,
+        env = "KINSERVE_SHARED_STORE",
+        hide_env_values = true,
+        conflicts_with = "model_store"
+    )]
+    pub shared_store: Option<String>,
     /// CPU worker threads for the kinematics (0 = one per core).
     #[arg(long, env = "KINSERVE_THREADS", default_value_t = DEFAULT_THREADS)]
     pub threads: usize,
@@ -115,6 +127,7 @@ impl Default for ServerConfig {
             robots_dir: Some(PathBuf::from(DEFAULT_ROBOTS_DIR)),
             extra_robots_dirs: Vec::new(),
             model_store: None,
+            shared_store: None,
             threads: DEFAULT_THREADS,
             io_threads: DEFAULT_IO_THREADS,
             limits: Limits::default(),
@@ -187,6 +200,8 @@ pub struct Running {
     pub stored: Vec<String>,
     shutdown: watch::Sender<bool>,
     tasks: Vec<JoinHandle<std::result::Result<(), String>>>,
+    /// Tasks stopped at shutdown (the shared store's subscriber).
+    background: Vec<tokio::task::AbortHandle>,
     grace: Duration,
 }
 
@@ -205,6 +220,52 @@ pub async fn start(cfg: ServerConfig) -> Result<Running> {
         bundled.extend(service.registry.load_dir(dir)?);
     }
     let mut stored = Vec::new();
+    let mut sync_task = None;
+    if let Some(url) = &cfg.shared_store {
+        if cfg.model_store.is_some() {
+            return Err(Error::invalid(
+                "--shared-store",
+                "--shared-store and --model-store are exclusive: the shared store is \
+                 the durable copy (give Redis persistence), a directory beside it would \
+                 be a second one to reconcile",
+            ));
+        }
+        let store = Arc::new(crate::store::shared::RedisStore::open(
+            url,
+            service.registry.max_model_bytes(),
+        )?);
+        // A first synchronisation before serving when the store answers (so a replica
+        // starts with every model); otherwise it serves the bundled robots and keeps
+        // trying in the background (uploads answer 503 meanwhile).
+        let first = {
+            let (s, r) = (store.clone(), service.registry.clone());
+            tokio::task::spawn_blocking(move || s.sync_all(&r)).await
+        };
+        match first {
+            Ok(Ok(())) => {
+                stored = service
+                    .registry
+                    .list()
+                    .iter()
+                    .filter(|e| !e.bundled)
+                    .map(|e| e.name.clone())
+                    .collect();
+                tracing::info!(store = %crate::store::ModelStore::describe(&*store), robots = ?stored,
+                    "loaded {} uploaded robots from the shared store", stored.len());
+            }
+            Ok(Err(e)) => tracing::warn!(
+                "shared store unreachable at start ({e}): serving the bundled robots, \
+                 uploads answer 503 until it answers; retrying in the background"
+            ),
+            Err(e) => tracing::warn!("shared store: first synchronisation failed: {e}"),
+        }
+        service.registry.attach_store(Box::new(store.clone()))?;
+        service.attach_shared(store.clone());
+        sync_task = Some(tokio::spawn(crate::store::shared::run_sync(
+            store,
+            service.registry.clone(),
+        )));
+    }
     if let Some(dir) = &cfg.model_store {
         let store = crate::store::DirStore::open(dir)?;
         stored = crate::store::restore::restore(&service.registry, Box::new(store))?.loaded;
@@ -225,6 +286,7 @@ pub async fn start(cfg: ServerConfig) -> Result<Running> {
     // Ready once the robots are loaded and both listeners are bound (before the
     // servers start, so that the gRPC health service starts out SERVING).
     service.set_ready(true);
+    let mut tasks_abort = Vec::new();
     let (tx, rx) = watch::channel(false);
     let wait = |mut rx: watch::Receiver<bool>| async move {
         // Resolves once shutdown is signalled (or the sender is gone).
@@ -253,6 +315,9 @@ pub async fn start(cfg: ServerConfig) -> Result<Running> {
                 .map_err(|e| e.to_string())
         }
     });
+    if let Some(t) = sync_task {
+        tasks_abort.push(t.abort_handle());
+    }
     Ok(Running {
         http_addr,
         grpc_addr,
@@ -261,6 +326,7 @@ pub async fn start(cfg: ServerConfig) -> Result<Running> {
         stored,
         shutdown: tx,
         tasks: vec![http_task, grpc_task],
+        background: tasks_abort,
         grace: cfg.shutdown_grace,
     })
 }
@@ -271,6 +337,9 @@ impl Running {
     pub async fn shutdown(self) -> Result<()> {
         self.service.start_draining();
         let _ = self.shutdown.send(true);
+        self.background
+            .iter()
+            .for_each(tokio::task::AbortHandle::abort);
         let deadline = tokio::time::Instant::now() + self.grace;
         for (name, task) in ["HTTP", "gRPC"].into_iter().zip(self.tasks) {
             match tokio::time::timeout_at(deadline, task).await {

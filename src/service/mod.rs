@@ -102,7 +102,9 @@ impl Drop for SetOnDrop {
 #[derive(Debug)]
 pub struct Service {
     /// The model cache.
-    pub registry: Registry,
+    pub registry: Arc<Registry>,
+    /// The shared store, if any (`--shared-store`).
+    shared: std::sync::OnceLock<Arc<crate::store::shared::RedisStore>>,
     engine: Arc<Engine>,
     /// Limits in force.
     pub limits: Limits,
@@ -149,14 +151,50 @@ impl Service {
     /// A service with an empty cache and a CPU pool of `threads` (0 = one per core).
     pub fn new(limits: Limits, threads: usize) -> Result<Self> {
         Ok(Self {
-            registry: Registry::new(limits.max_models, limits.max_model_bytes),
+            registry: Arc::new(Registry::new(limits.max_models, limits.max_model_bytes)),
             engine: Arc::new(Engine::new(threads)?),
             permits: Arc::new(Semaphore::new(limits.max_in_flight.max(1))),
             limits,
             ready: AtomicBool::new(false),
             draining: AtomicBool::new(false),
             abandoned: Arc::default(),
+            shared: std::sync::OnceLock::new(),
         })
+    }
+
+    /// Looks robots this replica does not hold up in `store` before answering
+    /// `unknown robot`, and reports its health in readiness.
+    pub fn attach_shared(&self, store: Arc<crate::store::shared::RedisStore>) {
+        let _ = self.shared.set(store);
+    }
+
+    /// What is degraded (readiness reports it; the service stays ready: it computes).
+    pub fn degraded(&self) -> Vec<String> {
+        self.shared
+            .get()
+            .and_then(|s| s.degraded())
+            .into_iter()
+            .collect()
+    }
+
+    /// The model named (or whose id is) `key`; a name this replica does not hold is
+    /// looked up in the shared store first (read and parsed on a blocking thread).
+    pub async fn robot(&self, key: &str) -> Result<Arc<ModelEntry>> {
+        match self.registry.get(key) {
+            Err(Error::UnknownRobot { .. })
+                if self.shared.get().is_some() && crate::registry::check_name(key).is_ok() =>
+            {
+                let store = self.shared.get().cloned().expect("checked");
+                let (registry, name) = (self.registry.clone(), key.to_string());
+                let looked =
+                    tokio::task::spawn_blocking(move || store.sync_name(&registry, &name)).await;
+                if let Ok(Err(e)) = looked {
+                    tracing::warn!("shared store: cannot look `{key}` up: {e}");
+                }
+                self.registry.get(key)
+            }
+            r => r,
+        }
     }
 
     /// Marks the service ready (bundled robots loaded).
@@ -249,7 +287,7 @@ impl Service {
                 got: q.rows as u64,
             });
         }
-        let entry = self.registry.get(robot)?;
+        let entry = self.robot(robot).await?;
         let mut req = req;
         // A q with no values and a state (gRPC's form of `"q": "ready"`) is the state.
         let no_values = req
@@ -375,7 +413,7 @@ impl Service {
                 got: req.targets.rows as u64,
             });
         }
-        let entry = self.registry.get(robot)?;
+        let entry = self.robot(robot).await?;
         let plan = ik::IkPlan::resolve(entry, req)?;
         let (permit, deadline) = self.admit(deadline)?;
         let targets = plan.batch() as u64;

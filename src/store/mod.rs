@@ -32,6 +32,7 @@
 //! kernel when it dies, SIGKILL included) keeps a second kinserve off the directory.
 
 pub mod restore;
+pub mod shared;
 
 use std::fs::{File, OpenOptions};
 use std::io::Write;
@@ -87,6 +88,21 @@ pub trait ModelStore: Send + Sync + std::fmt::Debug {
     fn load(&self) -> Result<Loaded>;
 }
 
+impl<T: ModelStore> ModelStore for std::sync::Arc<T> {
+    fn describe(&self) -> String {
+        (**self).describe()
+    }
+    fn put(&self, model: &StoredModel) -> Result<()> {
+        (**self).put(model)
+    }
+    fn remove(&self, name: &str) -> Result<()> {
+        (**self).remove(name)
+    }
+    fn load(&self) -> Result<Loaded> {
+        (**self).load()
+    }
+}
+
 /// Version of the record format (the header's `kinserve_model_store`).
 const FORMAT_VERSION: u32 = 1;
 /// Suffix of a record file.
@@ -130,7 +146,7 @@ fn format_of(name: &str) -> Option<ModelFormat> {
 }
 
 /// The bytes of a record file.
-fn encode(m: &StoredModel) -> Vec<u8> {
+pub(crate) fn encode(m: &StoredModel) -> Vec<u8> {
     let srdf = m.srdf.as_deref();
     let mut h = Sha256::new();
     h.update(m.document.as_bytes());
@@ -153,7 +169,7 @@ fn encode(m: &StoredModel) -> Vec<u8> {
 }
 
 /// A record file's bytes back, or why they are not a record (of `name`, the file's).
-fn decode(bytes: &[u8], name: &str) -> std::result::Result<StoredModel, String> {
+pub(crate) fn decode(bytes: &[u8], name: &str) -> std::result::Result<StoredModel, String> {
     let Some(nl) = bytes.iter().position(|b| *b == b'\n') else {
         return Err("not a kinserve model record (no header line)".into());
     };

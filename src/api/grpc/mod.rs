@@ -53,6 +53,11 @@ use pb::robots_server::{Robots, RobotsServer};
 /// Names the health service reports: the whole server and both kinserve services.
 pub const HEALTH_SERVICES: [&str; 3] = ["", "kinserve.v1.Kinematics", "kinserve.v1.Robots"];
 
+/// The health name of the shared store (`--shared-store`): NOT_SERVING while it is
+/// down (uploads and deletions refused), when the others stay SERVING (computing goes
+/// on); SERVING otherwise, and without a shared store.
+pub const HEALTH_STORE: &str = "kinserve.v1.ModelStore";
+
 /// How often [`serve_grpc`] mirrors [`Service::is_ready`] into the health service.
 pub const HEALTH_POLL: Duration = Duration::from_millis(200);
 
@@ -265,12 +270,30 @@ pub async fn serve_grpc(
     let (routes, reporter) = grpc_routes(service.clone(), &options);
     let mut serving = service.is_ready();
     set_health(&reporter, serving).await;
+    let store_status = |ok: bool| {
+        if ok {
+            ServingStatus::Serving
+        } else {
+            ServingStatus::NotServing
+        }
+    };
+    let mut store_ok = service.degraded().is_empty();
+    reporter
+        .set_service_status(HEALTH_STORE, store_status(store_ok))
+        .await;
     let poller = tokio::spawn({
         let reporter = reporter.clone();
         async move {
             let mut tick = tokio::time::interval(HEALTH_POLL);
             loop {
                 tick.tick().await;
+                let ok = service.degraded().is_empty();
+                if ok != store_ok {
+                    store_ok = ok;
+                    reporter
+                        .set_service_status(HEALTH_STORE, store_status(ok))
+                        .await;
+                }
                 let now = service.is_ready();
                 if now != serving {
                     serving = now;

@@ -92,7 +92,7 @@ impl Robots for RobotsApi {
     async fn get(&self, req: Request<pb::GetRequest>) -> Result<Response<pb::GetResponse>, Status> {
         let r = req.into_inner();
         observe(Op::Get, async {
-            let entry = self.service.registry.get(robot_key(&r.robot)?)?;
+            let entry = self.service.robot(robot_key(&r.robot)?).await?;
             Ok(pb::GetResponse {
                 robot: Some(description(&entry)),
             })

@@ -1343,6 +1343,10 @@ pub struct ReadyResponse {
     pub status: ReadyStatus,
     /// Number of cached robots.
     pub robots: usize,
+    /// What is degraded while the server still computes (the shared store down:
+    /// uploads and deletions answer 503); absent when nothing is.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub degraded: Option<Vec<String>>,
 }
 
 /// Readiness status.

@@ -21,8 +21,13 @@ pub(super) async fn healthz() -> Response {
 )]
 pub(super) async fn readyz(State(st): State<AppState>) -> Response {
     if st.service.is_ready() {
-        Json(serde_json::json!({"status": "ready", "robots": st.service.registry.len()}))
-            .into_response()
+        // Degraded (the shared store down) stays ready: the robots held are served.
+        let degraded = st.service.degraded();
+        let mut body = serde_json::json!({"status": "ready", "robots": st.service.registry.len()});
+        if !degraded.is_empty() {
+            body["degraded"] = degraded.into();
+        }
+        Json(body).into_response()
     } else {
         let status = if st.service.is_draining() {
             "draining"

@@ -296,7 +296,7 @@ pub(super) async fn list(State(st): State<AppState>) -> Response {
 )]
 pub(super) async fn get_robot(State(st): State<AppState>, Path(robot): Path<String>) -> Response {
     observed(Op::Get, async move {
-        let entry = st.service.registry.get(&robot)?;
+        let entry = st.service.robot(&robot).await?;
         Ok(Json(description(&entry)).into_response())
     })
     .await
