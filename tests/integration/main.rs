@@ -29,6 +29,7 @@ mod pinocchio;
 mod planar;
 mod pose_formats;
 mod scale_out;
+mod shared_store;
 mod srdf;
 mod statics;
 mod store;

@@ -29,7 +29,7 @@ fn temp_dir(tag: &str) -> PathBuf {
 
 /// A two-joint arm whose second link is `length` long (each length is another content
 /// id), padded with a comment to `pad` bytes so that writes take a while.
-fn arm(length: f64, pad: usize) -> String {
+pub(crate) fn arm(length: f64, pad: usize) -> String {
     let limit = r#"<limit lower="-3" upper="3" effort="10" velocity="2"/>"#;
     format!(
         r#"<robot name="arm"><!-- {} -->
@@ -47,15 +47,15 @@ const SRDF: &str = r#"<robot name="arm"><group name="arm"><chain base_link="base
 <group_state name="home" group="arm"><joint name="j1" value="0"/><joint name="j2" value="0.5"/></group_state></robot>"#;
 
 /// A kinserve process on port 0 with `args`; its log lines are collected.
-struct Process {
+pub(crate) struct Process {
     child: Child,
-    http: String,
-    grpc: String,
+    pub(crate) http: String,
+    pub(crate) grpc: String,
     log: Arc<Mutex<Vec<String>>>,
 }
 
 impl Process {
-    fn start(args: &[&str]) -> Process {
+    pub(crate) fn start(args: &[&str]) -> Process {
         let mut cmd = Command::new(env!("CARGO_BIN_EXE_kinserve"));
         for (k, _) in std::env::vars() {
             if k.starts_with("KINSERVE_") {
@@ -128,7 +128,7 @@ impl Process {
     }
 
     /// The log lines that contain `what`.
-    fn logged(&self, what: &str) -> Vec<String> {
+    pub(crate) fn logged(&self, what: &str) -> Vec<String> {
         self.log
             .lock()
             .expect("log")
@@ -139,7 +139,7 @@ impl Process {
     }
 
     /// SIGKILL, and wait for the process to be gone.
-    fn kill(mut self) {
+    pub(crate) fn kill(mut self) {
         self.child.kill().expect("SIGKILL");
         self.child.wait().expect("wait");
     }
