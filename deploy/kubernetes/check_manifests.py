@@ -27,12 +27,17 @@ def check(ok: bool, what: str) -> None:
         failures.append(what)
 
 
+def is_store(doc: Dict[str, Any]) -> bool:
+    return bool(doc["metadata"].get("labels", {}).get("app.kubernetes.io/component") == "store")
+
+
 def load(deploy: Path) -> Dict[str, Any]:
+    """The server's resources by kind (the shared store's, redis.yaml, under "store:<kind>")."""
     kust = yaml.safe_load((deploy / "kustomization.yaml").read_text())
     out: Dict[str, Any] = {}
     for f in kust["resources"]:
         for doc in yaml.safe_load_all((deploy / f).read_text()):
-            out[doc["kind"]] = doc
+            out[("store:" if is_store(doc) else "") + doc["kind"]] = doc
     return out
 
 
@@ -51,7 +56,7 @@ def main() -> None:
         doc
         for f in yaml.safe_load((deploy / "kustomization.yaml").read_text())["resources"]
         for doc in yaml.safe_load_all((deploy / f).read_text())
-        if doc["kind"] == "Service"
+        if doc["kind"] == "Service" and not is_store(doc)
     ]
     dep = res["Deployment"]
     pod = dep["spec"]["template"]["spec"]
@@ -104,6 +109,25 @@ def main() -> None:
     cm_vol = [n for n, v in vols.items() if v.get("configMap", {}).get("name") == cm["metadata"]["name"]]
     check(len(cm_vol) == 1 and mount.get(cm_vol[0]) == env["KINSERVE_EXTRA_ROBOTS_DIRS"]["value"],
           "the robots ConfigMap is mounted where KINSERVE_EXTRA_ROBOTS_DIRS points")
+
+    # The shared store: a Redis StatefulSet on a PVC, append-only and fsynced, which the
+    # server's KINSERVE_SHARED_STORE names through its Service.
+    sts, ssvc = res.get("store:StatefulSet"), res.get("store:Service")
+    check(sts is not None and ssvc is not None, "a StatefulSet and a Service for the shared store")
+    if sts is not None and ssvc is not None:
+        spod = sts["spec"]["template"]
+        (rc,) = spod["spec"]["containers"]
+        check(ssvc["spec"]["selector"].items() <= spod["metadata"]["labels"].items(), "the store's Service selects its pod")
+        check(not (ssvc["spec"]["selector"].items() <= labels.items()), "the store's Service does not select the server's pods")
+        check(sts["spec"]["replicas"] == 1, "one Redis primary")
+        check(any(t["metadata"]["name"] == m["name"] for t in sts["spec"]["volumeClaimTemplates"]
+                  for m in rc["volumeMounts"]), "the store's data is on a PersistentVolumeClaim")
+        args = rc["args"]
+        check("--appendonly" in args and args[args.index("--appendonly") + 1] == "yes", "Redis appendonly yes")
+        check("--appendfsync" in args and args[args.index("--appendfsync") + 1] == "always", "Redis appendfsync always")
+        sport = ssvc["spec"]["ports"][0]["port"]
+        want = f"redis://{ssvc['metadata']['name']}:{sport}/0"
+        check(env.get("KINSERVE_SHARED_STORE", {}).get("value") == want, f"KINSERVE_SHARED_STORE is {want}")
 
     binary = Path(os.environ.get("KINSERVE_BIN", repo / "target" / "release" / "kinserve"))
     if not binary.exists():

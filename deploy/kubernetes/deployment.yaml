@@ -1,9 +1,10 @@
 # kinserve: stateless apart from its model cache, so it scales horizontally. Every pod
 # loads the same robots at start-up (the image's bundled ones + the ConfigMap
 # kinserve-extra-robots), so any pod answers any request. Robots uploaded at run time
-# (POST /v1/robots, Robots.Upload) live in ONE pod's cache only: behind these Services
-# put shared robots into the ConfigMap instead, and set KINSERVE_ADMIN_TOKEN (from a
-# Secret) to keep the cache read-only for clients.
+# (POST /v1/robots, Robots.Upload) are written to the shared store (redis.yaml,
+# KINSERVE_SHARED_STORE) before they are answered and reach every pod from there
+# (docs/model-store.md); set KINSERVE_ADMIN_TOKEN (from a Secret) to keep uploads to
+# the operators.
 apiVersion: apps/v1
 kind: Deployment
 metadata:
@@ -100,6 +101,11 @@ spec:
             # start, naming the file).
             - name: KINSERVE_EXTRA_ROBOTS_DIRS
               value: /etc/kinserve/robots
+            # Uploaded robots: shared by every pod through the Redis of redis.yaml
+            # (a pod starting while it is down serves the bundled robots, answers
+            # uploads with 503 and catches up when it answers).
+            - name: KINSERVE_SHARED_STORE
+              value: redis://kinserve-redis:6379/0
             # One CPU worker per CPU of the limit: the batch pool then matches what
             # the pod may use (no oversubscription, no CFS throttling surprises).
             - name: KINSERVE_THREADS

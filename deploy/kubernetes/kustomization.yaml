@@ -8,6 +8,7 @@ resources:
   - service-grpc-headless.yaml
   - hpa.yaml
   - pdb.yaml
+  - redis.yaml
 images:
   # Point this at the image built from the repository's Dockerfile.
   - name: kinserve
