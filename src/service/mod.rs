@@ -197,6 +197,20 @@ impl Service {
         }
     }
 
+    /// Before a change of `name` this replica does not hold: reads it from the shared
+    /// store (blocking), so that an upload without `replace` of a name another replica
+    /// uploaded is refused as it would be there, and a deletion finds it. A store that
+    /// does not answer is left to the change itself (503).
+    fn catch_up(&self, name: &str) {
+        if let Some(store) = self.shared.get()
+            && crate::registry::check_name(name).is_ok()
+            && self.registry.get(name).is_err()
+            && let Err(e) = store.sync_name(&self.registry, name)
+        {
+            tracing::debug!("shared store: cannot look `{name}` up before changing it: {e}");
+        }
+    }
+
     /// Marks the service ready (bundled robots loaded).
     pub fn set_ready(&self, ready: bool) {
         self.ready.store(ready, Ordering::SeqCst);
@@ -438,6 +452,7 @@ impl Service {
         replace: bool,
     ) -> Result<(Arc<ModelEntry>, crate::registry::UploadOutcome)> {
         self.check_accepting()?;
+        self.catch_up(name);
         let res = self
             .registry
             .upload(name, format, text, srdf, replace, false);
@@ -448,6 +463,7 @@ impl Service {
     /// Deletes a model.
     pub fn delete(&self, key: &str) -> Result<Arc<ModelEntry>> {
         self.check_accepting()?;
+        self.catch_up(key);
         let res = self.registry.delete(key);
         metrics::gauge!("kinserve_models_cached").set(self.registry.len() as f64);
         res

@@ -211,6 +211,32 @@ async fn replicas_share_uploads_through_redis_and_survive_its_restart() {
         assert_eq!(st, 404, "{r}");
     }
 
+    // A replica that has not heard of a name yet still refuses to overwrite it without
+    // `replace`, and can delete it (it reads the name from the store first).
+    let (st, up) = upload(&c, &a, "fresh", &arm(0.4, 0)).await;
+    assert_eq!(st, 201, "{up}");
+    let r = c
+        .post(format!("{}/v1/robots", b.http))
+        .json(&json!({"name": "fresh", "urdf": arm(0.45, 0)}))
+        .send()
+        .await
+        .expect("upload");
+    assert_eq!(
+        r.status().as_u16(),
+        409,
+        "{}",
+        r.text().await.unwrap_or_default()
+    );
+    let del = c
+        .delete(format!("{}/v1/robots/fresh", c3.http))
+        .send()
+        .await
+        .expect("delete");
+    assert_eq!(del.status().as_u16(), 200);
+    for p in [&a, &b] {
+        converges(&c, p, "fresh", None).await;
+    }
+
     // Acknowledged uploads on every replica, held everywhere.
     let mut acked = Vec::new();
     for (k, p) in [&a, &b, &c3, &a, &b].into_iter().enumerate() {
