@@ -62,6 +62,9 @@ const FETCH: &str = r"
 return {redis.call('HGET', KEYS[1], 'record'), redis.call('HGET', KEYS[1], 'version'), redis.call('GET', KEYS[2])}
 ";
 
+/// A record's bytes and version (`None`: absent), and the counter when it was read.
+type Fetched = (Option<(Vec<u8>, u64)>, u64);
+
 /// The Redis store (see the module documentation).
 pub struct RedisStore {
     url: String,
@@ -229,7 +232,7 @@ impl RedisStore {
     }
 
     /// The record of `name` with its version, or `None` with the counter.
-    fn fetch(&self, name: &str) -> Result<(Option<(Vec<u8>, u64)>, u64)> {
+    fn fetch(&self, name: &str) -> Result<Fetched> {
         let (record, version, counter): (Option<Vec<u8>>, Option<u64>, Option<u64>) =
             self.with(&format!("cannot read `{name}`"), |c| {
                 redis::Script::new(FETCH)
@@ -334,7 +337,7 @@ impl ModelStore for RedisStore {
                         .invoke(c)
                 },
             )
-            .map_err(|e| not_applied(e, "the upload was not applied"))?;
+            .map_err(not_applied)?;
         self.note_applied(&model.name, v);
         Ok(())
     }
@@ -353,7 +356,7 @@ impl ModelStore for RedisStore {
                         .invoke(c)
                 },
             )
-            .map_err(|e| not_applied(e, "it was not deleted"))?;
+            .map_err(not_applied)?;
         self.note_applied(name, v);
         Ok(())
     }
@@ -364,12 +367,11 @@ impl ModelStore for RedisStore {
         })?;
         let mut out = Loaded::default();
         for name in names {
-            match self.fetch(&name)? {
-                (Some((bytes, _)), _) => match decode(&bytes, &name) {
+            if let (Some((bytes, _)), _) = self.fetch(&name)? {
+                match decode(&bytes, &name) {
                     Ok(m) => out.models.push((key(&name), m)),
                     Err(why) => out.problems.push((key(&name), why)),
-                },
-                (None, _) => {}
+                }
             }
         }
         Ok(out)
@@ -377,7 +379,7 @@ impl ModelStore for RedisStore {
 }
 
 /// A timeout may come after the script ran: say the change may be there.
-fn not_applied(e: Error, _what: &str) -> Error {
+fn not_applied(e: Error) -> Error {
     match e {
         Error::StoreUnavailable { message } if message.contains("timed out") => {
             Error::StoreUnavailable {

@@ -16,7 +16,38 @@ use std::time::{Duration, Instant};
 
 use serde_json::{Value, json};
 
+use kinserve::api::grpc::pb;
+use tonic_health::ServingStatus;
+use tonic_health::pb::HealthCheckRequest;
+use tonic_health::pb::health_client::HealthClient;
+
 use super::store::{Process, arm};
+
+/// The gRPC health status of `service` on `p`, once it is `want` (it mirrors the
+/// store's state every 200 ms) or after [`BOUND`].
+async fn health(p: &Process, service: &str, want: ServingStatus) -> i32 {
+    let channel = tonic::transport::Channel::from_shared(p.grpc.clone())
+        .expect("uri")
+        .connect()
+        .await
+        .expect("connect");
+    let mut h = HealthClient::new(channel);
+    let deadline = Instant::now() + BOUND;
+    loop {
+        let got = h
+            .check(HealthCheckRequest {
+                service: service.into(),
+            })
+            .await
+            .expect("health")
+            .into_inner()
+            .status;
+        if got == want as i32 || Instant::now() > deadline {
+            return got;
+        }
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+}
 
 /// The bound stated in docs/model-store.md (a change reaches every replica within
 /// about a second while the store is up), with slack for a loaded CI machine.
@@ -271,6 +302,37 @@ async fn replicas_share_uploads_through_redis_and_survive_its_restart() {
             .status()
             .as_u16();
         assert_eq!(st, 503);
+        // gRPC: the store's health name is NOT_SERVING, the others SERVING (the
+        // kubelet's probe of "" keeps the pod in rotation); an upload is UNAVAILABLE.
+        assert_eq!(
+            health(p, "kinserve.v1.ModelStore", ServingStatus::NotServing).await,
+            ServingStatus::NotServing as i32
+        );
+        for name in ["", "kinserve.v1.Kinematics", "kinserve.v1.Robots"] {
+            let st = health(p, name, ServingStatus::Serving).await;
+            assert_eq!(st, ServingStatus::Serving as i32, "{name}");
+        }
+        let mut robots = pb::robots_client::RobotsClient::connect(p.grpc.clone())
+            .await
+            .expect("connect");
+        let e = robots
+            .upload(pb::UploadRequest {
+                name: "during".into(),
+                model: Some(pb::upload_request::Model::Urdf(arm(0.9, 0))),
+                ..Default::default()
+            })
+            .await
+            .expect_err("store down");
+        assert_eq!(e.code(), tonic::Code::Unavailable, "{e:?}");
+        assert!(e.message().contains("shared store"), "{e:?}");
+        let got = robots
+            .get(pb::GetRequest {
+                robot: acked[0].0.clone(),
+            })
+            .await
+            .expect("a held robot is described")
+            .into_inner();
+        assert_eq!(got.robot.expect("robot").id, acked[0].1);
     }
     // A replica started while the store is down serves its bundled robots.
     let d = Process::start(&args);
@@ -296,6 +358,12 @@ async fn replicas_share_uploads_through_redis_and_survive_its_restart() {
             converges(&c, p, name, Some(id)).await;
         }
         converges(&c, p, "during", None).await;
+    }
+    for p in [&a, &d] {
+        assert_eq!(
+            health(p, "kinserve.v1.ModelStore", ServingStatus::Serving).await,
+            ServingStatus::Serving as i32
+        );
     }
     let (st, up) = upload(&c, &d, "after", &arm(0.7, 0)).await;
     assert_eq!(st, 201, "{up}");
