@@ -177,8 +177,9 @@ impl Service {
             .collect()
     }
 
-    /// The model named (or whose id is) `key`; a name this replica does not hold is
-    /// looked up in the shared store first (read and parsed on a blocking thread).
+    /// The model named (or whose id is) `key`; a name or an id this replica does not
+    /// hold is looked up in the shared store first (read and parsed on a blocking
+    /// thread).
     pub async fn robot(&self, key: &str) -> Result<Arc<ModelEntry>> {
         match self.registry.get(key) {
             Err(Error::UnknownRobot { .. })
@@ -190,6 +191,16 @@ impl Service {
                     tokio::task::spawn_blocking(move || store.sync_name(&registry, &name)).await;
                 if let Ok(Err(e)) = looked {
                     tracing::warn!("shared store: cannot look `{key}` up: {e}");
+                }
+                self.registry.get(key)
+            }
+            Err(Error::UnknownRobotId { .. }) if self.shared.get().is_some() => {
+                let store = self.shared.get().cloned().expect("checked");
+                let (registry, id) = (self.registry.clone(), key.to_string());
+                let looked =
+                    tokio::task::spawn_blocking(move || store.sync_id(&registry, &id)).await;
+                if let Ok(Err(e)) = looked {
+                    tracing::warn!("shared store: cannot look id `{key}` up: {e}");
                 }
                 self.registry.get(key)
             }

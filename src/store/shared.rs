@@ -4,8 +4,10 @@
 //! # Keys (prefix `kinserve:`)
 //! * `kinserve:model:<name>`: a hash, `record` = the same record bytes as a
 //!   [`super::DirStore`] file (header line, document, SRDF), `version` = the value of
-//!   the counter when it was written;
+//!   the counter when it was written, `id` = the content id;
 //! * `kinserve:names`: the set of names;
+//! * `kinserve:id:<id>`: the set of names whose record has content id `<id>` (for a
+//!   request naming a robot by id);
 //! * `kinserve:version`: a counter, incremented by every change;
 //! * channel `kinserve:changes`: every change publishes `<version> put|del <name>`.
 //!
@@ -44,7 +46,10 @@ const MAX_BACKOFF: Duration = Duration::from_secs(2);
 
 const PUT: &str = r"
 local v = redis.call('INCR', KEYS[3])
-redis.call('HSET', KEYS[1], 'record', ARGV[1], 'version', v)
+local old = redis.call('HGET', KEYS[1], 'id')
+if old then redis.call('SREM', ARGV[5] .. old, ARGV[2]) end
+redis.call('HSET', KEYS[1], 'record', ARGV[1], 'version', v, 'id', ARGV[4])
+redis.call('SADD', ARGV[5] .. ARGV[4], ARGV[2])
 redis.call('SADD', KEYS[2], ARGV[2])
 redis.call('PUBLISH', ARGV[3], v .. ' put ' .. ARGV[2])
 return v
@@ -52,6 +57,8 @@ return v
 
 const REMOVE: &str = r"
 local v = redis.call('INCR', KEYS[3])
+local old = redis.call('HGET', KEYS[1], 'id')
+if old then redis.call('SREM', ARGV[3] .. old, ARGV[1]) end
 redis.call('DEL', KEYS[1])
 redis.call('SREM', KEYS[2], ARGV[1])
 redis.call('PUBLISH', ARGV[2], v .. ' del ' .. ARGV[1])
@@ -96,6 +103,10 @@ fn names_key() -> String {
 }
 fn version_key() -> String {
     format!("{PREFIX}version")
+}
+/// Prefix of the sets of names by content id (`kinserve:id:<id>`).
+fn id_prefix() -> String {
+    format!("{PREFIX}id:")
 }
 /// The channel of changes.
 pub fn channel() -> String {
@@ -284,6 +295,20 @@ impl RedisStore {
         Ok(true)
     }
 
+    /// Brings the names the store has under content id `id` to the store's state
+    /// (blocking), for a request naming a robot by an id this replica does not hold.
+    pub fn sync_id(&self, registry: &Registry, id: &str) -> Result<()> {
+        let names: BTreeSet<String> = self.with(&format!("cannot look id `{id}` up"), |c| {
+            redis::cmd("SMEMBERS")
+                .arg(format!("{}{id}", id_prefix()))
+                .query(c)
+        })?;
+        for name in names {
+            self.sync_name(registry, &name)?;
+        }
+        Ok(())
+    }
+
     /// Brings every uploaded model of the cache to the store's state.
     pub fn sync_all(&self, registry: &Registry) -> Result<()> {
         let (counter, names): (Option<u64>, BTreeSet<String>) =
@@ -334,6 +359,8 @@ impl ModelStore for RedisStore {
                         .arg(encode(model))
                         .arg(&model.name)
                         .arg(channel())
+                        .arg(&model.id)
+                        .arg(id_prefix())
                         .invoke(c)
                 },
             )
@@ -353,6 +380,7 @@ impl ModelStore for RedisStore {
                         .key(version_key())
                         .arg(name)
                         .arg(channel())
+                        .arg(id_prefix())
                         .invoke(c)
                 },
             )

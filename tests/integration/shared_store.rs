@@ -221,6 +221,14 @@ async fn replicas_share_uploads_through_redis_and_survive_its_restart() {
         assert_eq!(r["robot_id"], id1.as_str(), "the answer says which version");
     }
 
+    // By content id too: a replica that does not hold it yet looks it up.
+    let (st, up) = upload(&c, &a, "byid", &arm(0.35, 0)).await;
+    assert_eq!(st, 201, "{up}");
+    let byid = up["id"].as_str().expect("id").to_string();
+    let (st, r) = fk(&c, &b, &byid).await;
+    assert_eq!(st, 200, "{r}");
+    assert_eq!(r["robot_id"], byid.as_str());
+
     // A replacement on B reaches A and C; a deletion on C reaches A and B.
     let (st, up) = upload(&c, &b, "gripper", &arm(0.5, 0)).await;
     assert_eq!(st, 200, "{up}");
@@ -266,6 +274,16 @@ async fn replicas_share_uploads_through_redis_and_survive_its_restart() {
     assert_eq!(del.status().as_u16(), 200);
     for p in [&a, &b] {
         converges(&c, p, "fresh", None).await;
+    }
+    let del = c
+        .delete(format!("{}/v1/robots/byid", b.http))
+        .send()
+        .await
+        .expect("delete");
+    assert_eq!(del.status().as_u16(), 200);
+    for p in [&a, &b, &c3] {
+        converges(&c, p, "byid", None).await;
+        assert_eq!(fk(&c, p, &byid).await.0, 404, "an id deleted everywhere");
     }
 
     // Acknowledged uploads on every replica, held everywhere.
