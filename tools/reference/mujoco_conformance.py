@@ -21,14 +21,17 @@ For each model:
   (`POST /v1/robots` with `mjcf`). mj_saveLastXML rounds numbers to 6 digits (a normalised
   quat differs from the original by ~1e-7), so the reference is MuJoCo's model compiled from
   that flattened text (links to the original directory's entries beside it resolve meshes);
-* models with a ball or free joint are skipped (kinserve refuses them: nq ≠ nv), as are models
-  without a hinge or slide joint; every skip is printed with its reason. A model kinserve refuses
-  otherwise is a failure;
+* models without joints are skipped; every skip is printed with its reason. A model kinserve
+  refuses is a failure;
 * joints are matched by name (kinserve names an unnamed joint `joint<id>`, an unnamed body
   `body<id>`, an unnamed site `site<id>`, MuJoCo's ids, and a site named like a body
-  `<name>__site`). kinserve's q is MuJoCo's qpos − qpos0
-  (qpos0 = the joint's `ref`); `count` configurations are drawn inside kinserve's limits (±π for
-  an unlimited hinge, ±0.5 m for an unlimited slide);
+  `<name>__site`), coordinates by kinserve's `q_names` / `v_names`. For a hinge or slide joint
+  kinserve's q is MuJoCo's qpos − qpos0 (qpos0 = the joint's `ref`), drawn inside kinserve's
+  limits (±π for an unlimited hinge, ±0.5 m for an unlimited slide); for a ball or free joint it
+  is MuJoCo's qpos itself (a free joint's world position, qpos0's plus N(0, 0.3²) m, and a
+  uniformly random unit quaternion w x y z; a ball's random unit quaternion), and the Jacobian's
+  columns are MuJoCo's qvel (a free joint's linear velocity in world axes, angular in body
+  axes; a ball's angular velocity in body axes);
 * MuJoCo: `mj_kinematics` + `mj_comPos`; kinserve: one batched FK of every body and site, and
   one batched Jacobian (`reference: "base"`) per body and site;
 * compared: positions data.xpos / data.site_xpos, rotations data.xmat / data.site_xmat against
@@ -84,11 +87,6 @@ def check_model(base: str, path: Path, idx: int, count: int, rng: np.random.Gene
         m = mujoco.MjModel.from_xml_path(str(path))
     except Exception as e:
         return f"skip  {name}: MuJoCo cannot load it ({str(e).splitlines()[0][:120]})", None
-    multi = (int(mujoco.mjtJoint.mjJNT_FREE), int(mujoco.mjtJoint.mjJNT_BALL))
-    bad = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j) or f"joint{j}"
-           for j in range(m.njnt) if int(m.jnt_type[j]) in multi]
-    if bad:
-        return f"skip  {name}: ball/free joints ({', '.join(bad[:3])}{'…' if len(bad) > 3 else ''}): not supported", None
     if m.njnt == 0:
         return f"skip  {name}: no joints", None
     with tempfile.TemporaryDirectory() as tmp:
@@ -117,19 +115,64 @@ def check_model(base: str, path: Path, idx: int, count: int, rng: np.random.Gene
 
 def compare(base: str, robot: str, name: str, m: Any, desc: dict, count: int,
             rng: np.random.Generator, tol: float) -> Tuple[str, Optional[str]]:
+    """kinserve's q and Jacobian columns are named coordinates (`q_names`, `v_names`): a hinge or
+    slide joint `j` is one (q = qpos − qpos0), a ball `j/qw … j/qz` (q = its qpos, the quaternion)
+    with velocity `j/wx … j/wz` (body axes, MuJoCo's qvel), a free joint `j/x … j/qz` (q = its qpos:
+    the world position and quaternion) with velocity `j/x j/y j/z` (world axes) and `j/wx … j/wz`
+    (body axes), as MuJoCo's qvel."""
+    FREE, BALL = int(mujoco.mjtJoint.mjJNT_FREE), int(mujoco.mjtJoint.mjJNT_BALL)
+    HINGE = int(mujoco.mjtJoint.mjJNT_HINGE)
     jid = {(mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j) or f"joint{j}"): j for j in range(m.njnt)}
-    joints = desc["joints"]
-    n = len(joints)
-    ids = [jid[j["name"]] for j in joints]
-    if sorted(ids) != list(range(m.njnt)):
-        return f"FAIL  {name}: joints differ", f"{name}: kinserve joints {[j['name'] for j in joints]}"
-    qs = np.empty((count, n))
-    for i, j in enumerate(joints):
-        hinge = int(m.jnt_type[ids[i]]) == int(mujoco.mjtJoint.mjJNT_HINGE)
-        span = np.pi if hinge else 0.5
-        lo = j["lower"] if j["lower"] is not None else -span
-        hi = j["upper"] if j["upper"] is not None else span
-        qs[:, i] = rng.uniform(lo, hi, count)
+    free_q = {"x": 0, "y": 1, "z": 2, "qw": 3, "qx": 4, "qy": 5, "qz": 6}
+    free_v = {"x": 0, "y": 1, "z": 2, "wx": 3, "wy": 4, "wz": 5}
+    ball_q = {"qw": 0, "qx": 1, "qy": 2, "qz": 3}
+    ball_v = {"wx": 0, "wy": 1, "wz": 2}
+
+    def coordinate(cname: str, velocity: bool) -> Tuple[int, int, bool]:
+        """(joint id, its qpos / qvel address, is an angle-free absolute coordinate)."""
+        joint, _, part = cname.rpartition("/")
+        if joint in jid and int(m.jnt_type[jid[joint]]) in (FREE, BALL):
+            j = jid[joint]
+            table = ({FREE: free_v, BALL: ball_v} if velocity else {FREE: free_q, BALL: ball_q})[int(m.jnt_type[j])]
+            adr = m.jnt_dofadr[j] if velocity else m.jnt_qposadr[j]
+            return j, int(adr) + table[part], True
+        j = jid[cname]
+        return j, int(m.jnt_dofadr[j] if velocity else m.jnt_qposadr[j]), False
+
+    q_names = desc.get("q_names") or [j["name"] for j in desc["joints"]]
+    v_names = desc.get("v_names") or q_names
+    try:
+        qmap = [coordinate(c, False) for c in q_names]
+        vmap = [coordinate(c, True) for c in v_names]
+    except KeyError as e:
+        return f"FAIL  {name}: joints differ", f"{name}: kinserve coordinate {e} is not MuJoCo's"
+    if sorted({j for j, _, _ in qmap}) != list(range(m.njnt)) or len(vmap) != m.nv:
+        return f"FAIL  {name}: joints differ", f"{name}: kinserve q {q_names}"
+    limits = {j["name"]: (j["lower"], j["upper"]) for j in desc["joints"]}
+    qs = np.empty((count, len(qmap)))
+    qpos_all = np.empty((count, m.nq))
+    for b in range(count):
+        qpos = m.qpos0.copy()
+        for j in range(m.njnt):
+            t, adr = int(m.jnt_type[j]), int(m.jnt_qposadr[j])
+            if t == FREE:
+                qpos[adr:adr + 3] += rng.normal(size=3) * 0.3
+                u = rng.normal(size=4)
+                qpos[adr + 3:adr + 7] = u / np.linalg.norm(u)
+            elif t == BALL:
+                u = rng.normal(size=4)
+                qpos[adr:adr + 4] = u / np.linalg.norm(u)
+            else:
+                jn = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j) or f"joint{j}"
+                span = np.pi if t == HINGE else 0.5
+                lo, hi = limits.get(jn, (None, None))
+                lo = lo if lo is not None else -span
+                hi = hi if hi is not None else span
+                qpos[adr] = m.qpos0[adr] + rng.uniform(lo, hi)
+        qpos_all[b] = qpos
+        for i, (_, adr, absolute) in enumerate(qmap):
+            qs[b, i] = qpos[adr] if absolute else qpos[adr] - m.qpos0[adr]
+    columns = [adr for _, adr, _ in vmap]
     bodies = [(mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b) or f"body{b}") for b in range(1, m.nbody)]
     sites = [(mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_SITE, s) or f"site{s}") for s in range(m.nsite)]
     sites = [f"{s}__site" if s in bodies else s for s in sites]  # kinserve's name of a site named like a body
@@ -143,10 +186,7 @@ def compare(base: str, robot: str, name: str, m: Any, desc: dict, count: int,
     e_pos = e_rot = e_jac = 0.0
     worst = ""
     for b in range(count):
-        qpos = m.qpos0.copy()
-        for i, j in enumerate(ids):
-            qpos[m.jnt_qposadr[j]] += qs[b, i]
-        d.qpos[:] = qpos
+        d.qpos[:] = qpos_all[b]
         mujoco.mj_kinematics(m, d)
         mujoco.mj_comPos(m, d)
         for k, f in enumerate(frames):
@@ -163,13 +203,16 @@ def compare(base: str, robot: str, name: str, m: Any, desc: dict, count: int,
             T = poses[b, k]
             ep = float(np.abs(T[:3, 3] - p).max())
             er = float(np.abs(T[:3, :3] - r).max())
-            ref = np.vstack([jacr, jacp])[:, [m.jnt_dofadr[j] for j in ids]]
+            ref = np.vstack([jacr, jacp])[:, columns]
             ej = float(np.abs(jacs[f][b] - ref).max())
             if max(ep, er, ej) > max(e_pos, e_rot, e_jac):
                 worst = f"{f} at q #{b}"
             e_pos, e_rot, e_jac = max(e_pos, ep), max(e_rot, er), max(e_jac, ej)
+    multi = sum(int(m.jnt_type[j]) in (FREE, BALL) for j in range(m.njnt))
+    kinds = f", {multi} ball/free" if multi else ""
     line = (f"{'ok  ' if max(e_pos, e_rot, e_jac) <= tol else 'FAIL'}  {name}: {len(bodies)} bodies, "
-            f"{len(sites)} sites, dof {n}, {count} q: max |Δp| {e_pos:.1e}, |ΔR| {e_rot:.1e}, |ΔJ| {e_jac:.1e}")
+            f"{len(sites)} sites, nq {m.nq}, nv {m.nv}{kinds}, {count} q: max |Δp| {e_pos:.1e}, "
+            f"|ΔR| {e_rot:.1e}, |ΔJ| {e_jac:.1e}")
     failure = None if max(e_pos, e_rot, e_jac) <= tol else f"{name}: worst {worst}"
     return line, failure
 
