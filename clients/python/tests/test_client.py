@@ -1278,6 +1278,15 @@ def test_ik_bad_input_is_refused(client: Client) -> None:
         client.ik("ur5e", [[1, 2, 3]])
 
 
+def test_answers_name_the_model_version(client: Client) -> None:
+    rid = client.robot("planar_2r").id
+    assert rid.startswith("sha256:")
+    assert client.fk("planar_2r", [0.3, 0.5]).robot_id == rid
+    c = client.compute("planar_2r", [[0.3, 0.5]], fk={}, jacobian={})
+    assert c.robot_id == rid and c.fk is not None and c.fk.robot_id == rid
+    assert client.ik("planar_2r", [1.2, 0.5, 0, 1, 0, 0, 0], rows=["vx", "vy"]).robot_id == rid
+
+
 def test_jacobians_and_twists_in_another_frames_axes(client: Client) -> None:
     q = np.array([0.1, -0.4, 0.3, -2.0, 0.2, 1.5, 0.7, 0.02])
     qdot = np.linspace(-0.5, 0.5, 8)

@@ -541,7 +541,7 @@ class GrpcClient(ClientBase):
         _FILL[op](req, spec)
         r = self._invoke(getattr(self._kin, _RPC[op]), req)
         out = _parse(op, getattr(r, _RESULT_FIELD[op]), int(r.batch_size), int(r.dof), batched, spec)
-        return dataclasses.replace(out, **_limit_report(r))
+        return dataclasses.replace(out, robot_id=r.robot_id, **_limit_report(r))
 
     def _compute(
         self, robot: str, q: npt.NDArray[np.float64], batched: bool, specs: Dict[str, Spec], common: Dict[str, Any]
@@ -556,7 +556,8 @@ class GrpcClient(ClientBase):
         r = self._invoke(self._kin.Compute, req)
         b, n = int(r.batch_size), int(r.dof)
         parts = {op: _parse(op, getattr(r, op), b, n, batched, specs[op]) for op in specs if r.HasField(op)}
-        return ComputeResult(robot=r.robot, **parts, **_limit_report(r))
+        parts = {op: dataclasses.replace(p, robot_id=r.robot_id) for op, p in parts.items()}
+        return ComputeResult(robot=r.robot, robot_id=r.robot_id, **parts, **_limit_report(r))
 
     def _ik(self, robot: str, targets: npt.NDArray[np.float64], fmt: str, batched: bool, spec: Spec) -> IkResult:
         seeds, seeds_rows = _rows(spec["seeds"])
@@ -591,6 +592,7 @@ class GrpcClient(ClientBase):
         if spec["solutions"] is not None and spec["solutions"] > 1:
             solutions = [sols(t) for t in ts] if batched else sols(ts[0])
         return IkResult(
+            robot_id=r.robot_id,
             frames=list(r.frames),
             rows=list(r.rows),
             position_tolerance=r.position_tolerance,

@@ -371,7 +371,7 @@ class HttpClient(ClientBase):
             body["q"] = common["q_state"]
         d = self._request("POST", f"{self._p(robot)}/{_PATH[op]}", body)
         out: Any = _PARSE[op](d)
-        return dataclasses.replace(out, **_limit_report(d))
+        return dataclasses.replace(out, robot_id=str(d.get("robot_id", "")), **_limit_report(d))
 
     def _compute(
         self, robot: str, q: npt.NDArray[np.float64], batched: bool, specs: Dict[str, Spec], common: Dict[str, Any]
@@ -381,7 +381,9 @@ class HttpClient(ClientBase):
             body[op] = _json_spec(spec)
         d = self._request("POST", f"{self._p(robot)}/compute", body)
         parts: Dict[str, Any] = {op: _PARSE[op](d[op]) for op in specs if op in d}
-        return ComputeResult(robot=d["robot"], **parts, **_limit_report(d))
+        rid = str(d.get("robot_id", ""))
+        parts = {op: dataclasses.replace(p, robot_id=rid) for op, p in parts.items()}
+        return ComputeResult(robot=d["robot"], robot_id=rid, **parts, **_limit_report(d))
 
     def _ik(self, robot: str, targets: npt.NDArray[np.float64], fmt: str, batched: bool, spec: Spec) -> IkResult:
         body: Dict[str, Any] = {"targets": targets.tolist()}
@@ -400,6 +402,7 @@ class HttpClient(ClientBase):
         if "solutions" in d:
             solutions = [sols(v) for v in d["solutions"]] if batched else sols(d["solutions"])
         return IkResult(
+            robot_id=str(d.get("robot_id", "")),
             frames=list(d["frames"]),
             rows=list(d["rows"]),
             position_tolerance=float(d["tolerance"]["position"]),

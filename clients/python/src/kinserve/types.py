@@ -192,6 +192,8 @@ class FkResult:
     #: first 100, and how many in all.
     out_of_limits: List[LimitViolation] = field(default_factory=list)
     out_of_limits_total: int = 0
+    #: The content id of the model the answer was computed with (``sha256:…``).
+    robot_id: str = ""
 
 
 @dataclass(frozen=True)
@@ -207,6 +209,8 @@ class JacobianResult:
     #: first 100, and how many in all.
     out_of_limits: List[LimitViolation] = field(default_factory=list)
     out_of_limits_total: int = 0
+    #: The content id of the model the answer was computed with (``sha256:…``).
+    robot_id: str = ""
 
 
 @dataclass(frozen=True)
@@ -236,6 +240,8 @@ class InverseVelocityResult:
     #: first 100, and how many in all.
     out_of_limits: List[LimitViolation] = field(default_factory=list)
     out_of_limits_total: int = 0
+    #: The content id of the model the answer was computed with (``sha256:…``).
+    robot_id: str = ""
     #: The n joints of the answer's columns (q order).
     joint_names: List[str] = field(default_factory=list)
     #: The planning group whose joints alone moved, when the request named one.
@@ -270,6 +276,8 @@ class SingularityResult:
     #: first 100, and how many in all.
     out_of_limits: List[LimitViolation] = field(default_factory=list)
     out_of_limits_total: int = 0
+    #: The content id of the model the answer was computed with (``sha256:…``).
+    robot_id: str = ""
 
 
 @dataclass(frozen=True)
@@ -302,6 +310,8 @@ class StaticTorqueResult:
     #: first 100, and how many in all.
     out_of_limits: List[LimitViolation] = field(default_factory=list)
     out_of_limits_total: int = 0
+    #: The content id of the model the answer was computed with (``sha256:…``).
+    robot_id: str = ""
 
 
 @dataclass(frozen=True)
@@ -317,6 +327,8 @@ class FrameVelocityResult:
     #: first 100, and how many in all.
     out_of_limits: List[LimitViolation] = field(default_factory=list)
     out_of_limits_total: int = 0
+    #: The content id of the model the answer was computed with (``sha256:…``).
+    robot_id: str = ""
 
 
 @dataclass(frozen=True)
@@ -334,6 +346,8 @@ class JacobianDerivativeResult:
     #: first 100, and how many in all.
     out_of_limits: List[LimitViolation] = field(default_factory=list)
     out_of_limits_total: int = 0
+    #: The content id of the model the answer was computed with (``sha256:…``).
+    robot_id: str = ""
 
 
 @dataclass(frozen=True)
@@ -367,6 +381,8 @@ class IkResult:
     joint_names: List[str] = field(default_factory=list)
     #: The planning group whose joints moved, when the request named one.
     group: Optional[str] = None
+    #: The content id of the model the answer was computed with (``sha256:…``).
+    robot_id: str = ""
 
 
 @dataclass(frozen=True)
@@ -383,6 +399,8 @@ class ComputeResult:
     #: first 100, and how many in all.
     out_of_limits: List[LimitViolation] = field(default_factory=list)
     out_of_limits_total: int = 0
+    #: The content id of the model the answer was computed with (``sha256:…``).
+    robot_id: str = ""
 
 
 class FkOptions(TypedDict, total=False):
