@@ -22,6 +22,7 @@
 
 use nalgebra::{Matrix3, Matrix6xX, Rotation3, UnitQuaternion, Vector3};
 
+use super::ik_closed::ThreeParallel;
 use super::jacobian::{Reference, RowSet, frame_jacobian};
 use crate::math::Pose;
 use crate::model::RobotModel;
@@ -871,6 +872,11 @@ pub struct IkSolver<'a> {
     seed: Vec<f64>,
     q: Vec<f64>,
     q_try: Vec<f64>,
+    /// The task's closed form, when the arm has one, its solutions of the current
+    /// target (nq each) and their order of use (distance to the seed, index).
+    closed: Option<ThreeParallel>,
+    starts: Vec<f64>,
+    order: Vec<(f64, usize)>,
 }
 
 impl<'a> IkSolver<'a> {
@@ -885,7 +891,32 @@ impl<'a> IkSolver<'a> {
             seed: vec![0.0; nq],
             q: vec![0.0; nq],
             q_try: vec![0.0; nq],
+            closed: ThreeParallel::of(model, task),
+            starts: Vec::new(),
+            order: Vec::new(),
         }
+    }
+
+    /// The closed form's solutions of `target` as starts: each moved to the
+    /// 2π-equivalents nearest the seed inside the limits, those outside a limit or
+    /// the step limit left out, nearest the seed first. Returns how many.
+    fn closed_starts(&mut self, target: &Pose, opts: &IkOptions) -> usize {
+        let Some(cf) = &self.closed else { return 0 };
+        let nq = self.seed.len();
+        let count = cf.solve(target, &self.seed, &mut self.starts);
+        self.order.clear();
+        for (i, s) in self.starts.chunks_mut(nq).take(count).enumerate() {
+            self.joints.wrap_near(s, &self.seed);
+            let within_step = opts
+                .max_step
+                .is_none_or(|m| s.iter().zip(&self.seed).all(|(a, b)| (a - b).abs() <= m));
+            if self.joints.inside(s) && within_step {
+                self.order.push((distance(s, &self.seed), i));
+            }
+        }
+        // Stable: equal distances keep the closed form's order.
+        self.order.sort_by(|a, b| a.0.total_cmp(&b.0));
+        self.order.len()
     }
 
     /// [`solve`] of one target of the task.
@@ -898,6 +929,31 @@ impl<'a> IkSolver<'a> {
         index: u64,
         stopped: &dyn Fn() -> bool,
     ) -> Option<IkOutcome> {
+        self.seed.copy_from_slice(seed);
+        self.joints.clamp(&mut self.seed);
+        // With a closed form: first the seed as it is (a solved seed is answered with
+        // its own bits), then the closed form's solutions, then the descent from the
+        // seed and the random restarts.
+        let closed = if self.closed.is_some() && targets.len() == 1 {
+            let seed_solves = {
+                let (ep, eo) = evaluate(
+                    self.model,
+                    ws,
+                    self.task,
+                    targets,
+                    &self.seed,
+                    &mut self.sc.e,
+                );
+                ep <= opts.position_tolerance && eo <= opts.orientation_tolerance
+            };
+            if seed_solves {
+                0
+            } else {
+                self.closed_starts(&targets[0], opts)
+            }
+        } else {
+            0
+        };
         let IkSolver {
             model,
             task,
@@ -906,13 +962,15 @@ impl<'a> IkSolver<'a> {
             seed: clamped,
             q,
             q_try,
+            starts,
+            order,
+            ..
         } = self;
         let (model, task) = (*model, *task);
         let n = model.nv();
         let m = task.frames.len() * task.rows.len();
-        clamped.copy_from_slice(seed);
-        joints.clamp(clamped);
         let seed: &[f64] = clamped;
+        let nq = seed.len();
         let mut rng = SplitMix64::new(opts.rng_seed, index);
         let tol = (opts.position_tolerance, opts.orientation_tolerance);
         let k = opts.solutions.max(1);
@@ -925,7 +983,10 @@ impl<'a> IkSolver<'a> {
             if stopped() {
                 return None;
             }
-            if attempts == 0 {
+            if attempts < closed {
+                let i = order[attempts].1;
+                q.copy_from_slice(&starts[i * nq..(i + 1) * nq]);
+            } else if attempts == closed {
                 q.copy_from_slice(seed);
             } else {
                 joints.random(seed, opts.max_step, &mut rng, q);
