@@ -15,8 +15,14 @@
 //!
 //! With several frames the reported errors are the largest over the frames.
 //!
-//! The same request gives the same bits whatever the thread: attempt 0 starts at the
-//! seed, attempt a ≥ 1 at a point drawn from a generator seeded by `rng_seed` and a
+//! On a 6R arm with a closed form (joints 2–4 parallel, axes 5 and 6 meeting: the UR
+//! family, `ik_closed`), a seed that does not already solve the target is followed by
+//! the closed form's solutions, nearest the seed first, each polished by the same
+//! descent and verified like any attempt; they are most of why a UR solve takes
+//! about a microsecond.
+//!
+//! The same request gives the same bits whatever the thread: the seed's attempt starts
+//! at the seed, the restarts at points drawn from a generator seeded by `rng_seed` and a
 //! stream number; the service takes [`restart_stream`] of the target itself (its poses
 //! and seed), so a target gets the same answer wherever it stands in whichever batch.
 
@@ -128,8 +134,9 @@ pub struct IkOptions {
     pub orientation_tolerance: f64,
     /// Iterations per attempt.
     pub max_iterations: usize,
-    /// Attempts per target: the first from the seed, the others from random points
-    /// inside the limits.
+    /// Attempts per target: the first from the seed (on an arm with a closed form,
+    /// the UR family of `ik_closed`, its solutions nearest the seed first, then the
+    /// seed), the others from random points inside the limits.
     pub max_attempts: usize,
     /// Distinct solutions wanted (k ≥ 1).
     pub solutions: usize,

@@ -56,8 +56,9 @@ pub(super) struct IkBody {
     group: Option<String>,
     /// Iterations per attempt (1 … 1000; absent = 15).
     max_iterations: Option<u32>,
-    /// Attempts per target: the first from the seed, the others from random points
-    /// inside the limits (1 … 1000; absent = 40).
+    /// Attempts per target: the first from the seed (on an arm with a closed form,
+    /// the UR family, its solutions nearest the seed come first), the others from
+    /// random points inside the limits (1 … 1000; absent = 40).
     max_attempts: Option<u32>,
     /// Seed of the random restarts (absent = 0), mixed with a hash of each target's
     /// own poses and seed: the same target gets the same answer in any request, batch
