@@ -28,7 +28,7 @@
 
 use nalgebra::{Matrix3, Matrix6xX, Rotation3, UnitQuaternion, Vector3};
 
-use super::ik_closed::ThreeParallel;
+use super::ik_closed::ClosedForm;
 use super::jacobian::{Reference, RowSet, frame_jacobian};
 use crate::math::Pose;
 use crate::model::RobotModel;
@@ -881,7 +881,7 @@ pub struct IkSolver<'a> {
     q_try: Vec<f64>,
     /// The task's closed form, when the arm has one, its solutions of the current
     /// target (nq each) and their order of use (distance to the seed, index).
-    closed: Option<ThreeParallel>,
+    closed: Option<ClosedForm>,
     starts: Vec<f64>,
     order: Vec<(f64, usize)>,
 }
@@ -898,7 +898,7 @@ impl<'a> IkSolver<'a> {
             seed: vec![0.0; nq],
             q: vec![0.0; nq],
             q_try: vec![0.0; nq],
-            closed: ThreeParallel::of(model, task),
+            closed: ClosedForm::of(model, task),
             starts: Vec::new(),
             order: Vec::new(),
         }
@@ -906,19 +906,27 @@ impl<'a> IkSolver<'a> {
 
     /// The closed form's solutions of `target` as starts: each moved to the
     /// 2π-equivalents nearest the seed inside the limits, those outside a limit or
-    /// the step limit left out, nearest the seed first. Returns how many.
+    /// the step limit left out, nearest the seed first; of the first branch (a 7R
+    /// arm's held joint at the seed's value, then at other values) that leaves any.
+    /// Returns how many.
     fn closed_starts(&mut self, target: &Pose, opts: &IkOptions) -> usize {
         let Some(cf) = &self.closed else { return 0 };
         let nq = self.seed.len();
-        let count = cf.solve(target, &self.seed, &mut self.starts);
         self.order.clear();
-        for (i, s) in self.starts.chunks_mut(nq).take(count).enumerate() {
-            self.joints.wrap_near(s, &self.seed);
-            let within_step = opts
-                .max_step
-                .is_none_or(|m| s.iter().zip(&self.seed).all(|(a, b)| (a - b).abs() <= m));
-            if self.joints.inside(s) && within_step {
-                self.order.push((distance(s, &self.seed), i));
+        let mut branch = 0;
+        while self.order.is_empty() {
+            let Some(count) = cf.solve(target, &self.seed, branch, &mut self.starts) else {
+                break;
+            };
+            branch += 1;
+            for (i, s) in self.starts.chunks_mut(nq).take(count).enumerate() {
+                self.joints.wrap_near(s, &self.seed);
+                let within_step = opts
+                    .max_step
+                    .is_none_or(|m| s.iter().zip(&self.seed).all(|(a, b)| (a - b).abs() <= m));
+                if self.joints.inside(s) && within_step {
+                    self.order.push((distance(s, &self.seed), i));
+                }
             }
         }
         // Stable: equal distances keep the closed form's order.
@@ -1744,7 +1752,18 @@ mod tests {
 
     #[test]
     fn one_reused_solver_gives_each_target_the_bits_of_a_fresh_one_in_any_order() {
-        let (model, task) = full_pose_task("iiwa14.urdf", "iiwa_link_ee");
+        // Panda: descents and restarts; iiwa14 and UR5e: closed-form starts.
+        for (file, frame) in [
+            ("panda.urdf", "panda_hand_tcp"),
+            ("iiwa14.urdf", "iiwa_link_ee"),
+            ("ur5e.urdf", "tool0"),
+        ] {
+            reused_solver_matches_fresh(file, frame);
+        }
+    }
+
+    fn reused_solver_matches_fresh(file: &str, frame: &str) {
+        let (model, task) = full_pose_task(file, frame);
         let ee = task.frames[0];
         let mut rng = SplitMix64::new(21, 22);
         let cases: Vec<(Vec<Pose>, Vec<f64>)> = (0..12)
@@ -1759,7 +1778,10 @@ mod tests {
             .enumerate()
             .map(|(i, (t, s))| solve_one_stream(&model, &task, t, s, &opts, i as u64))
             .collect();
-        assert!(fresh.iter().any(|o| o.attempts > 1), "restarts used");
+        if file == "panda.urdf" {
+            assert!(fresh.iter().any(|o| o.attempts > 1), "restarts used");
+        }
+        assert!(fresh.iter().all(|o| o.converged), "{file}");
         let mut solver = IkSolver::new(&model, &task);
         let mut ws = Workspace::new(&model);
         for order in [
@@ -1771,7 +1793,7 @@ mod tests {
                 let o = solver
                     .solve(&mut ws, t, s, &opts, i as u64, &|| false)
                     .expect("not stopped");
-                assert_eq!(o, fresh[i], "target {i}");
+                assert_eq!(o, fresh[i], "{file} target {i}");
             }
         }
     }

@@ -1,8 +1,15 @@
-//! Closed-form position IK of the 6R arms whose joints 2, 3 and 4 are parallel and
-//! whose axes 5 and 6 intersect: the Universal Robots family (UR3 … UR30, and any arm
-//! of that shape, from a URDF or a DH table). Up to eight solutions per pose, by
-//! Paden–Kahan subproblems on the arm's product of exponentials (the decomposition of
-//! Elias and Wen's IK-Geo, "three parallel axes"), in about a microsecond.
+//! Closed-form position IK of two families of arms, found from the model's geometry at
+//! zero joint values (URDF or DH, any multiplier and offset), in about a microsecond:
+//! * [`ThreeParallel`]: 6R arms whose joints 2, 3 and 4 are parallel and whose axes 5
+//!   and 6 meet: the Universal Robots family (UR3 … UR30);
+//! * [`SphericalWrist`]: arms whose axes 1 and 2 meet (a shoulder), then an elbow, then
+//!   a spherical wrist (three axes through one point): the PUMA 560 and other 6R
+//!   industrial arms, and with one more joint between shoulder and elbow, held at a
+//!   chosen value, the 7R S-R-S arms (KUKA LBR iiwa, LBR Med).
+//!
+//! Up to eight solutions per pose (per value of the held joint), by Paden–Kahan
+//! subproblems on the arm's product of exponentials (the decompositions of Elias and
+//! Wen's IK-Geo).
 //!
 //! The solutions are starts, not answers: [`super::ik::IkSolver`] takes them (nearest
 //! the seed first) before its seed and random restarts, runs its descent from each (none
@@ -13,12 +20,20 @@
 //!
 //! The arm at zero joint values, in base axes: joint i turns about the line through
 //! `c_i` with direction `h_i`, the tip sits at `T₀ = (R_T0, p_T0)`. Then
-//! `R(q) = R₁⋯R₆ R_T0` with `R_i = rot(h_i, θ_i)` and
-//! `p(q) = c₁ + R₁ p₁₂ + R₁R₂ p₂₃ + R₁R₂R₃ p₃₄ + R₁⋯R₄ p₄₅ + R₁⋯R₆ p₆T`
-//! (`p_ij = c_j − c_i`, `c₅ = c₆` = the intersection of axes 5 and 6, `p₆T = p_T0 − c₆`).
+//! `R(q) = R₁⋯R_n R_T0` with `R_i = rot(h_i, θ_i)`, and a point x of the tip moves to
+//! `e₁(e₂(⋯e_n(x)))`, `e_i(x) = R_i (x − c_i) + c_i`.
+//!
+//! Three parallel axes: with `c₅ = c₆` the intersection of axes 5 and 6, `p_ij = c_j − c_i`
+//! and `p₆T = p_T0 − c₆`, `p(q) = c₁ + R₁ p₁₂ + R₁R₂ p₂₃ + R₁R₂R₃ p₃₄ + R₁⋯R₄ p₄₅ + R₁⋯R₆ p₆T`.
 //! Rotations about h₂ leave h₂ fixed, so h₂ᵀR₂R₃R₄ = h₂ᵀ; that gives θ₁ (one
 //! subproblem 4), θ₅ (subproblem 4), θ₆ and θ₂+θ₃+θ₄ (subproblem 1), θ₃ (subproblem 3
 //! as 4) and θ₂ (subproblem 1).
+//!
+//! Spherical wrist: the wrist point w₀ does not move with the wrist joints, so the
+//! target's wrist point `w = p_t − R_t R_T0ᵀ (p_T0 − w₀)` fixes the elbow (its distance
+//! from the shoulder point, subproblem 3 as 4), then the shoulder pair (subproblem 2),
+//! then the wrist's first two joints (subproblem 2 on the last axis) and its last
+//! (subproblem 1).
 
 use nalgebra::{Matrix3, Vector3};
 
@@ -118,38 +133,16 @@ impl ThreeParallel {
     /// revolute or continuous, actuated (no mimic), free to move, with h₂ ∥ h₃ ∥ h₄,
     /// h₁ ∦ h₂, h₅ ∦ h₆ and axes 5 and 6 meeting, and nonzero upper arm and forearm.
     pub(crate) fn of(model: &RobotModel, task: &IkTask) -> Option<Self> {
-        if task.frames.len() != 1 || task.rows.len() != 6 || model.has_ball() {
-            return None;
-        }
-        let frame = task.frames[0];
-        let mut chain: Vec<usize> = model.support(frame).collect();
-        chain.reverse();
-        if chain.len() != 6 {
-            return None;
-        }
-        for &k in &chain {
-            let j = &model.joints[k];
-            if j.mimic
-                || !j.jtype.is_rotational()
-                || j.multiplier == 0.0
-                || task.movable.get(j.v_index).is_some_and(|m| !m)
-            {
-                return None;
-            }
-        }
-        // Every joint's frame at zero joint values (θ = 0), in base axes.
-        let mut at_zero: Vec<Pose> = Vec::with_capacity(model.joints.len());
-        for j in &model.joints {
-            let parent = j.parent.map_or(Pose::IDENTITY, |p| at_zero[p]);
-            at_zero.push(parent.mul(&j.placement));
-        }
-        let f = &model.frames[frame];
-        let tip = f
-            .parent
-            .map_or(Pose::IDENTITY, |p| at_zero[p])
-            .mul(&f.placement);
-        let h: [Vector3<f64>; 6] = std::array::from_fn(|i| at_zero[chain[i]].rot.column(2).into());
-        let c: [Vector3<f64>; 6] = std::array::from_fn(|i| at_zero[chain[i]].pos);
+        let Chain {
+            q_index,
+            multiplier,
+            offset,
+            h,
+            c,
+            tip,
+            ..
+        } = Chain::of(model, task, 6)?;
+        let h: [Vector3<f64>; 6] = std::array::from_fn(|i| h[i]);
         let parallel = |a: &Vector3<f64>, b: &Vector3<f64>| a.cross(b).norm() < GEOMETRY_TOLERANCE;
         if !parallel(&h[1], &h[2])
             || !parallel(&h[1], &h[3])
@@ -158,27 +151,16 @@ impl ThreeParallel {
         {
             return None;
         }
-        // The closest points of lines 5 and 6.
-        let w = c[4] - c[5];
-        let b = h[4].dot(&h[5]);
-        let (d, e) = (h[4].dot(&w), h[5].dot(&w));
-        let den = 1.0 - b * b;
-        let on5 = c[4] + h[4] * ((b * e - d) / den);
-        let on6 = c[5] + h[5] * ((e - b * d) / den);
-        if (on5 - on6).norm() > GEOMETRY_TOLERANCE {
-            return None;
-        }
-        let wrist = (on5 + on6) * 0.5;
+        let wrist = meet(&c[4], &h[4], &c[5], &h[5])?;
         let in_plane = |v: Vector3<f64>| (v - h[1] * h[1].dot(&v)).norm();
         let (p23, p34) = (c[2] - c[1], c[3] - c[2]);
         if in_plane(p23) < APART || in_plane(p34) < APART {
             return None;
         }
-        let joint = |i: usize| &model.joints[chain[i]];
         Some(Self {
-            q_index: std::array::from_fn(|i| joint(i).q_index),
-            multiplier: std::array::from_fn(|i| joint(i).multiplier),
-            offset: std::array::from_fn(|i| joint(i).offset),
+            q_index: std::array::from_fn(|i| q_index[i]),
+            multiplier: std::array::from_fn(|i| multiplier[i]),
+            offset: std::array::from_fn(|i| offset[i]),
             h,
             c1: c[0],
             p12: c[1] - c[0],
@@ -249,6 +231,338 @@ impl ThreeParallel {
     /// Joint i's angle θ at `q`.
     fn theta(&self, i: usize, q: &[f64]) -> f64 {
         self.multiplier[i] * q[self.q_index[i]] + self.offset[i]
+    }
+}
+
+/// The joints that move a task's single frame, at zero joint values.
+struct Chain {
+    /// Per joint, base to tip: q index, θ = multiplier·q + offset.
+    q_index: Vec<usize>,
+    multiplier: Vec<f64>,
+    offset: Vec<f64>,
+    /// Limits of q (from the model's actuated joints).
+    lower: Vec<f64>,
+    upper: Vec<f64>,
+    /// Axes (unit) and a point on each, base axes.
+    h: Vec<Vector3<f64>>,
+    c: Vec<Vector3<f64>>,
+    /// The frame at zero joint values.
+    tip: Pose,
+}
+
+impl Chain {
+    /// The chain of `task` when it has `len` joints and a closed form could apply: one
+    /// frame, all six rows, no balls, every joint revolute or continuous, actuated (not
+    /// mimic) and free to move.
+    fn of(model: &RobotModel, task: &IkTask, len: usize) -> Option<Self> {
+        if task.frames.len() != 1 || task.rows.len() != 6 || model.has_ball() {
+            return None;
+        }
+        let frame = task.frames[0];
+        let mut chain: Vec<usize> = model.support(frame).collect();
+        chain.reverse();
+        if chain.len() != len {
+            return None;
+        }
+        for &k in &chain {
+            let j = &model.joints[k];
+            if j.mimic
+                || !j.jtype.is_rotational()
+                || j.multiplier == 0.0
+                || task.movable.get(j.v_index).is_some_and(|m| !m)
+            {
+                return None;
+            }
+        }
+        // Every joint's frame at zero joint values (θ = 0), in base axes.
+        let mut at_zero: Vec<Pose> = Vec::with_capacity(model.joints.len());
+        for j in &model.joints {
+            let parent = j.parent.map_or(Pose::IDENTITY, |p| at_zero[p]);
+            at_zero.push(parent.mul(&j.placement));
+        }
+        let f = &model.frames[frame];
+        let joint = |k: usize| &model.joints[k];
+        let limit = |k: usize| {
+            let qi = joint(k).q_index;
+            model
+                .actuated
+                .iter()
+                .find(|a| a.q_index == qi)
+                .map_or((f64::NEG_INFINITY, f64::INFINITY), |a| (a.lower, a.upper))
+        };
+        Some(Self {
+            q_index: chain.iter().map(|&k| joint(k).q_index).collect(),
+            multiplier: chain.iter().map(|&k| joint(k).multiplier).collect(),
+            offset: chain.iter().map(|&k| joint(k).offset).collect(),
+            lower: chain.iter().map(|&k| limit(k).0).collect(),
+            upper: chain.iter().map(|&k| limit(k).1).collect(),
+            h: chain
+                .iter()
+                .map(|&k| at_zero[k].rot.column(2).into())
+                .collect(),
+            c: chain.iter().map(|&k| at_zero[k].pos).collect(),
+            tip: f
+                .parent
+                .map_or(Pose::IDENTITY, |p| at_zero[p])
+                .mul(&f.placement),
+        })
+    }
+}
+
+/// The point where the lines (`ca`, `ha`) and (`cb`, `hb`) meet (the middle of their
+/// closest points), when they are [`APART`] from parallel and within
+/// [`GEOMETRY_TOLERANCE`] of each other.
+fn meet(
+    ca: &Vector3<f64>,
+    ha: &Vector3<f64>,
+    cb: &Vector3<f64>,
+    hb: &Vector3<f64>,
+) -> Option<Vector3<f64>> {
+    if ha.cross(hb).norm() < APART {
+        return None;
+    }
+    let w = ca - cb;
+    let b = ha.dot(hb);
+    let (d, e) = (ha.dot(&w), hb.dot(&w));
+    let den = 1.0 - b * b;
+    let on_a = ca + ha * ((b * e - d) / den);
+    let on_b = cb + hb * ((e - b * d) / den);
+    ((on_a - on_b).norm() <= GEOMETRY_TOLERANCE).then(|| (on_a + on_b) * 0.5)
+}
+
+/// Distance from the point `x` to the line (`c`, unit `h`).
+fn off_line(x: &Vector3<f64>, c: &Vector3<f64>, h: &Vector3<f64>) -> f64 {
+    let r = x - c;
+    (r - h * h.dot(&r)).norm()
+}
+
+/// Subproblem 2: the (θ₁, θ₂) with `rot(k1, θ₁) rot(k2, θ₂) p1 = p2` for unit axes
+/// that are not parallel (two pairs, one when tangent, none when out of reach).
+fn sp2(
+    k1: &Vector3<f64>,
+    k2: &Vector3<f64>,
+    p1: &Vector3<f64>,
+    p2: &Vector3<f64>,
+    out: &mut Vec<(f64, f64)>,
+) {
+    out.clear();
+    // z = rot(k2, θ₂) p1 = rot(k1, −θ₁) p2 = α k1 + β k2 + γ (k1 × k2).
+    let c = k1.dot(k2);
+    let det = 1.0 - c * c;
+    let (a1, a2) = (k1.dot(p2), k2.dot(p1));
+    let alpha = (a1 - c * a2) / det;
+    let beta = (a2 - c * a1) / det;
+    let n = k1.cross(k2);
+    let norm2 = p1.norm_squared();
+    let g2 = (norm2 - alpha * alpha - beta * beta - 2.0 * alpha * beta * c) / n.norm_squared();
+    if g2 < -TANGENT * norm2.max(1e-300) {
+        return;
+    }
+    let g = g2.max(0.0).sqrt();
+    let gammas: &[f64] = if g > 0.0 { &[g, -g] } else { &[0.0] };
+    for &gamma in gammas {
+        let z = k1 * alpha + k2 * beta + n * gamma;
+        let t2 = sp1(k2, p1, &z).unwrap_or(0.0);
+        let t1 = sp1(k1, &z, p2).unwrap_or(0.0);
+        out.push((t1, t2));
+    }
+}
+
+/// Values tried for the held joint of a 7R [`SphericalWrist`] arm after the seed's:
+/// these fractions of its range (a continuous joint: of −π … π).
+const HELD_FRACTIONS: [f64; 6] = [0.5, 0.25, 0.75, 0.1, 0.9, 0.4];
+
+/// The closed form of an arm with a shoulder (axes 1 and 2 meet), an elbow and a
+/// spherical wrist, with at most one joint between shoulder and elbow that is held at
+/// a chosen value (found by [`SphericalWrist::of`]).
+#[derive(Debug, Clone)]
+pub(crate) struct SphericalWrist {
+    /// Per joint, base to tip (6 or 7): q index, θ = multiplier·q + offset, q limits.
+    q_index: Vec<usize>,
+    multiplier: Vec<f64>,
+    offset: Vec<f64>,
+    lower: Vec<f64>,
+    upper: Vec<f64>,
+    /// Axes at zero joint values (unit, base axes), of the same joints.
+    h: Vec<Vector3<f64>>,
+    /// The held joint's index (2 in a 7R arm) and a point on its axis.
+    held: Option<usize>,
+    c_held: Vector3<f64>,
+    /// Shoulder point (on axes 1 and 2), a point on the elbow's axis, wrist point.
+    shoulder: Vector3<f64>,
+    c_elbow: Vector3<f64>,
+    wrist: Vector3<f64>,
+    /// The tip at zero joint values: its rotation and its origin from the wrist point.
+    r_t0: Matrix3<f64>,
+    p_wt: Vector3<f64>,
+}
+
+impl SphericalWrist {
+    /// The closed form of `task` on `model`, when it has one: one frame, all six rows,
+    /// a fixed base without balls and six or seven revolute or continuous joints moving
+    /// the frame (actuated, free to move) with axes 1 and 2 meeting, the last three
+    /// meeting in one point, and in a 7R arm the third joint between them held.
+    pub(crate) fn of(model: &RobotModel, task: &IkTask) -> Option<Self> {
+        let chain = Chain::of(model, task, 6).or_else(|| Chain::of(model, task, 7))?;
+        let n = chain.h.len();
+        let (h, c) = (&chain.h, &chain.c);
+        let shoulder = meet(&c[0], &h[0], &c[1], &h[1])?;
+        let wrist = meet(&c[n - 3], &h[n - 3], &c[n - 2], &h[n - 2])?;
+        if off_line(&wrist, &c[n - 1], &h[n - 1]) > GEOMETRY_TOLERANCE
+            || h[n - 2].cross(&h[n - 1]).norm() < APART
+        {
+            return None;
+        }
+        let elbow = n - 4;
+        // The elbow must move the wrist point relative to the shoulder.
+        if off_line(&wrist, &c[elbow], &h[elbow]) < APART
+            || off_line(&shoulder, &c[elbow], &h[elbow]) < APART
+        {
+            return None;
+        }
+        Some(Self {
+            q_index: chain.q_index.clone(),
+            multiplier: chain.multiplier.clone(),
+            offset: chain.offset.clone(),
+            lower: chain.lower.clone(),
+            upper: chain.upper.clone(),
+            h: h.clone(),
+            held: (n == 7).then_some(2),
+            c_held: c[2],
+            shoulder,
+            c_elbow: c[elbow],
+            wrist,
+            r_t0: chain.tip.rot,
+            p_wt: chain.tip.pos - wrist,
+        })
+    }
+
+    /// Branches of [`SphericalWrist::solve`]: one per value of the held joint.
+    fn branches(&self) -> usize {
+        if self.held.is_some() {
+            1 + HELD_FRACTIONS.len()
+        } else {
+            1
+        }
+    }
+
+    /// Writes the solutions of branch `branch` (0: the held joint at the seed's value;
+    /// then the [`HELD_FRACTIONS`] of its range) into `out`, as
+    /// [`ThreeParallel::solve`] does; `None` past the last branch.
+    fn solve(
+        &self,
+        target: &Pose,
+        seed: &[f64],
+        branch: usize,
+        out: &mut Vec<f64>,
+    ) -> Option<usize> {
+        if branch >= self.branches() {
+            return None;
+        }
+        out.clear();
+        let n = self.h.len();
+        let h = &self.h;
+        let (i1, i2, ie) = (0, 1, n - 4);
+        let (i5, i6, i7) = (n - 3, n - 2, n - 1);
+        // The held joint's motion E (identity in a 6R arm) and its q value.
+        let (r_e, held_q) = match self.held {
+            None => (Matrix3::identity(), 0.0),
+            Some(k) => {
+                let q = if branch == 0 {
+                    seed[self.q_index[k]]
+                } else {
+                    let (lo, hi) = (self.lower[k], self.upper[k]);
+                    let (lo, hi) = if lo.is_finite() && hi.is_finite() {
+                        (lo, hi)
+                    } else {
+                        (-std::f64::consts::PI, std::f64::consts::PI)
+                    };
+                    lo + HELD_FRACTIONS[branch - 1] * (hi - lo)
+                };
+                (rot(&h[k], self.multiplier[k] * q + self.offset[k]), q)
+            }
+        };
+        let e = |x: Vector3<f64>| r_e * (x - self.c_held) + self.c_held;
+        let e_inv = |x: Vector3<f64>| r_e.transpose() * (x - self.c_held) + self.c_held;
+        let r0 = target.rot * self.r_t0.transpose();
+        let w_t = target.pos - r0 * self.p_wt;
+        // Elbow: ‖R_e a − b‖ = ‖w_t − shoulder‖, a = w₀ − c_e, b = E⁻¹(shoulder) − c_e.
+        let a = self.wrist - self.c_elbow;
+        let b = e_inv(self.shoulder) - self.c_elbow;
+        let d = (w_t - self.shoulder).norm_squared();
+        let (mut elbows, mut shoulders, mut wrists) = (Vec::new(), Vec::new(), Vec::new());
+        sp4(
+            &b,
+            &a,
+            &h[ie],
+            (a.norm_squared() + b.norm_squared() - d) * 0.5,
+            &mut elbows,
+        );
+        let mut count = 0;
+        for &te in &elbows {
+            let r_el = rot(&h[ie], te);
+            let u = e(r_el * a + self.c_elbow) - self.shoulder;
+            sp2(&h[i1], &h[i2], &u, &(w_t - self.shoulder), &mut shoulders);
+            for &(t1, t2) in &shoulders {
+                let arm = rot(&h[i1], t1) * rot(&h[i2], t2) * r_e * r_el;
+                let m = arm.transpose() * r0;
+                sp2(&h[i5], &h[i6], &h[i7], &(m * h[i7]), &mut wrists);
+                for &(t5, t6) in &wrists {
+                    let v = h[i7].cross(&least_aligned(&h[i7])).normalize();
+                    let r56 = rot(&h[i5], t5) * rot(&h[i6], t6);
+                    let t7 = sp1(&h[i7], &v, &(r56.transpose() * m * v)).unwrap_or_else(|| {
+                        self.multiplier[i7] * seed[self.q_index[i7]] + self.offset[i7]
+                    });
+                    let start = out.len();
+                    out.extend_from_slice(seed);
+                    let mut put = |i: usize, t: f64| {
+                        out[start + self.q_index[i]] =
+                            (wrap_pi(t) - self.offset[i]) / self.multiplier[i];
+                    };
+                    for (i, t) in [(i1, t1), (i2, t2), (ie, te), (i5, t5), (i6, t6), (i7, t7)] {
+                        put(i, t);
+                    }
+                    if let Some(k) = self.held {
+                        out[start + self.q_index[k]] = held_q;
+                    }
+                    count += 1;
+                }
+            }
+        }
+        Some(count)
+    }
+}
+
+/// A closed form of a task, when its arm has one.
+#[derive(Debug, Clone)]
+pub(crate) enum ClosedForm {
+    ThreeParallel(ThreeParallel),
+    SphericalWrist(SphericalWrist),
+}
+
+impl ClosedForm {
+    /// The closed form of `task` on `model`, if any.
+    pub(crate) fn of(model: &RobotModel, task: &IkTask) -> Option<Self> {
+        ThreeParallel::of(model, task)
+            .map(ClosedForm::ThreeParallel)
+            .or_else(|| SphericalWrist::of(model, task).map(ClosedForm::SphericalWrist))
+    }
+
+    /// The solutions for the frame at `target` of branch `branch` (a 7R arm's held
+    /// joint at one value; one branch otherwise), written into `out` (each a copy of
+    /// `seed` with the chain's q entries set, angles wrapped into (−π, π] before the
+    /// multiplier and offset): how many, or `None` past the last branch.
+    pub(crate) fn solve(
+        &self,
+        target: &Pose,
+        seed: &[f64],
+        branch: usize,
+        out: &mut Vec<f64>,
+    ) -> Option<usize> {
+        match self {
+            ClosedForm::ThreeParallel(t) => (branch == 0).then(|| t.solve(target, seed, out)),
+            ClosedForm::SphericalWrist(s) => s.solve(target, seed, branch, out),
+        }
     }
 }
 
@@ -356,12 +670,95 @@ mod tests {
         }
     }
 
+    /// Random configurations inside the limits (±3 where unlimited) of `file`'s tip.
+    fn configurations(model: &RobotModel, count: usize) -> Vec<Vec<f64>> {
+        let mut rng = SplitMix64::new(5, 2);
+        (0..count)
+            .map(|_| {
+                model
+                    .actuated
+                    .iter()
+                    .map(|j| {
+                        let (lo, hi) = if j.lower.is_finite() && j.upper.is_finite() {
+                            (j.lower, j.upper)
+                        } else {
+                            (-3.0, 3.0)
+                        };
+                        lo + rng.unit() * (hi - lo)
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn spherical_wrist_poses_give_their_configuration_among_exact_solutions() {
+        for (file, frame, joints) in [
+            ("puma560.dh.json", "", 6),
+            ("iiwa14.urdf", "iiwa_link_ee", 7),
+        ] {
+            let model = robot(file);
+            let frame = if frame.is_empty() {
+                *model.tips.last().expect("a tip")
+            } else {
+                model.frame_id(frame).expect("frame")
+            };
+            let t = IkTask {
+                frames: vec![frame],
+                rows: RowSet::all(),
+                movable: vec![],
+            };
+            let cf = ClosedForm::of(&model, &t).expect("a closed form");
+            assert!(
+                matches!(cf, ClosedForm::SphericalWrist(ref s) if s.h.len() == joints),
+                "{file}"
+            );
+            let mut ws = Workspace::new(&model);
+            let mut out = Vec::new();
+            let n = model.nq();
+            for q in configurations(&model, 300) {
+                forward_kinematics(&model, &mut ws, &q).expect("fk");
+                let target = frame_pose(&model, &ws, frame);
+                // Branch 0 holds a 7R arm's third joint at the seed's value: q's own.
+                let count = cf.solve(&target, &q, 0, &mut out).expect("branch 0");
+                assert_eq!(count * n, out.len());
+                let mut found = false;
+                for s in out.chunks(n) {
+                    forward_kinematics(&model, &mut ws, s).expect("fk");
+                    let e = pose_error(&frame_pose(&model, &ws, frame), &target);
+                    assert!(e < 1e-9, "{file}: a solution misses by {e:e} ({count})");
+                    found |= s.iter().zip(&q).all(|(a, b)| {
+                        let d = (a - b).rem_euclid(std::f64::consts::TAU);
+                        d.min(std::f64::consts::TAU - d) < 1e-7
+                    });
+                }
+                assert!(
+                    found,
+                    "{file}: q = {q:?} is not among the {count} solutions"
+                );
+                // The other branches hold the third joint elsewhere; their solutions
+                // (when there are) reach the target too.
+                for branch in 1.. {
+                    let Some(count) = cf.solve(&target, &q, branch, &mut out) else {
+                        assert_eq!(branch, if joints == 7 { 7 } else { 1 });
+                        break;
+                    };
+                    for s in out.chunks(n).take(count) {
+                        forward_kinematics(&model, &mut ws, s).expect("fk");
+                        let e = pose_error(&frame_pose(&model, &ws, frame), &target);
+                        assert!(e < 1e-9, "{file} branch {branch}: misses by {e:e}");
+                    }
+                }
+            }
+        }
+    }
+
     #[test]
     fn other_arms_and_tasks_have_no_closed_form() {
         for (file, frame) in [
             ("panda.urdf", "panda_hand_tcp"),
-            ("iiwa14.urdf", "iiwa_link_ee"),
             ("planar_3r.urdf", ""),
+            ("stanford_arm.dh.json", ""),
         ] {
             let model = robot(file);
             let t = if frame.is_empty() {
@@ -373,17 +770,17 @@ mod tests {
             } else {
                 task(&model, frame)
             };
-            assert!(ThreeParallel::of(&model, &t).is_none(), "{file}");
+            assert!(ClosedForm::of(&model, &t).is_none(), "{file}");
         }
         let model = robot("ur5e.urdf");
         let mut t = task(&model, "tool0");
         t.rows = RowSet::from_names(&["vx", "vy", "vz"]).expect("rows");
-        assert!(ThreeParallel::of(&model, &t).is_none(), "position only");
+        assert!(ClosedForm::of(&model, &t).is_none(), "position only");
         let mut t = task(&model, "tool0");
         t.movable = vec![true, true, false, true, true, true];
-        assert!(ThreeParallel::of(&model, &t).is_none(), "a joint held");
+        assert!(ClosedForm::of(&model, &t).is_none(), "a joint held");
         // A frame before the wrist is moved by fewer than six joints.
         let t = task(&model, "link5");
-        assert!(ThreeParallel::of(&model, &t).is_none(), "five joints");
+        assert!(ClosedForm::of(&model, &t).is_none(), "five joints");
     }
 }
