@@ -630,6 +630,23 @@ mod tests {
                 out.iter()
                     .any(|&t| (rot(&k, t) - rot(&k, theta)).norm() < 1e-9)
             );
+            // Subproblem 2: every pair maps p onto its image; the true pair is among them.
+            let k2 = unit();
+            let theta2 = 1.5 * (h.z - k.y);
+            let image = rot(&k, theta) * rot(&k2, theta2) * p;
+            let mut pairs = Vec::new();
+            sp2(&k, &k2, &p, &image, &mut pairs);
+            assert!(!pairs.is_empty());
+            for &(a, b) in &pairs {
+                assert!(
+                    (rot(&k, a) * rot(&k2, b) * p - image).norm() < 1e-9,
+                    "{a} {b}"
+                );
+            }
+            assert!(pairs.iter().any(|&(a, b)| {
+                (rot(&k, a) - rot(&k, theta)).norm() < 1e-7
+                    && (rot(&k2, b) - rot(&k2, theta2)).norm() < 1e-7
+            }));
         }
     }
 
