@@ -1260,12 +1260,12 @@ fn manipulability(j: &[f64], m: usize, n: usize) -> f64 {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::algo::{forward_kinematics, frame_pose};
     use crate::model::load_model_file;
 
-    fn robot(file: &str) -> RobotModel {
+    pub(crate) fn robot(file: &str) -> RobotModel {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("robots")
             .join(file);
@@ -1273,7 +1273,7 @@ mod tests {
     }
 
     /// A configuration uniform inside the limits (±π where unlimited).
-    fn random_q(model: &RobotModel, rng: &mut SplitMix64) -> Vec<f64> {
+    pub(crate) fn random_q(model: &RobotModel, rng: &mut SplitMix64) -> Vec<f64> {
         model
             .actuated
             .iter()

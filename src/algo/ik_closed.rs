@@ -54,10 +54,8 @@ const APART: f64 = 1e-3;
 /// The closed form of one arm and tip frame (found by [`ThreeParallel::of`]).
 #[derive(Debug, Clone)]
 pub(crate) struct ThreeParallel {
-    /// q index, multiplier and offset of each joint (θ = multiplier·q + offset).
-    q_index: [usize; 6],
-    multiplier: [f64; 6],
-    offset: [f64; 6],
+    /// The six joints.
+    chain: Chain,
     /// Joint axes at zero joint values (unit, base axes).
     h: [Vector3<f64>; 6],
     /// Point on axis 1 and the offsets p₁₂ … p₄₅ (base axes, m).
@@ -133,16 +131,9 @@ impl ThreeParallel {
     /// revolute or continuous, actuated (no mimic), free to move, with h₂ ∥ h₃ ∥ h₄,
     /// h₁ ∦ h₂, h₅ ∦ h₆ and axes 5 and 6 meeting, and nonzero upper arm and forearm.
     pub(crate) fn of(model: &RobotModel, task: &IkTask) -> Option<Self> {
-        let Chain {
-            q_index,
-            multiplier,
-            offset,
-            h,
-            c,
-            tip,
-            ..
-        } = Chain::of(model, task, 6)?;
-        let h: [Vector3<f64>; 6] = std::array::from_fn(|i| h[i]);
+        let chain = Chain::of(model, task, 6)?;
+        let (c, tip) = (&chain.c, chain.tip);
+        let h: [Vector3<f64>; 6] = std::array::from_fn(|i| chain.h[i]);
         let parallel = |a: &Vector3<f64>, b: &Vector3<f64>| a.cross(b).norm() < GEOMETRY_TOLERANCE;
         if !parallel(&h[1], &h[2])
             || !parallel(&h[1], &h[3])
@@ -158,9 +149,6 @@ impl ThreeParallel {
             return None;
         }
         Some(Self {
-            q_index: std::array::from_fn(|i| q_index[i]),
-            multiplier: std::array::from_fn(|i| multiplier[i]),
-            offset: std::array::from_fn(|i| offset[i]),
             h,
             c1: c[0],
             p12: c[1] - c[0],
@@ -171,6 +159,7 @@ impl ThreeParallel {
             r_t0: tip.rot,
             s3: h[1].dot(&h[2]).signum(),
             s4: h[1].dot(&h[3]).signum(),
+            chain,
         })
     }
 
@@ -196,7 +185,7 @@ impl ThreeParallel {
                 let r5h2 = r5.transpose() * h[1];
                 // A singular wrist (h₆ along h₂) leaves θ₆ free: keep the seed's.
                 let t6 = sp1(&h[5], &(r06.transpose() * r1h2), &r5h2)
-                    .unwrap_or_else(|| self.theta(5, seed));
+                    .unwrap_or_else(|| self.chain.theta(5, seed));
                 let r6 = rot(&h[5], t6);
                 let m = r1.transpose() * r06 * r6.transpose() * r5.transpose();
                 let v = h[1].cross(&least_aligned(&h[1])).normalize();
@@ -218,8 +207,7 @@ impl ThreeParallel {
                     let start = out.len();
                     out.extend_from_slice(seed);
                     for (i, t) in theta.into_iter().enumerate() {
-                        out[start + self.q_index[i]] =
-                            (wrap_pi(t) - self.offset[i]) / self.multiplier[i];
+                        self.chain.put(&mut out[start..], i, t);
                     }
                     count += 1;
                 }
@@ -227,14 +215,10 @@ impl ThreeParallel {
         }
         count
     }
-
-    /// Joint i's angle θ at `q`.
-    fn theta(&self, i: usize, q: &[f64]) -> f64 {
-        self.multiplier[i] * q[self.q_index[i]] + self.offset[i]
-    }
 }
 
 /// The joints that move a task's single frame, at zero joint values.
+#[derive(Debug, Clone)]
 struct Chain {
     /// Per joint, base to tip: q index, θ = multiplier·q + offset.
     q_index: Vec<usize>,
@@ -309,6 +293,19 @@ impl Chain {
     }
 }
 
+impl Chain {
+    /// Joint i's angle θ at `q`.
+    fn theta(&self, i: usize, q: &[f64]) -> f64 {
+        self.multiplier[i] * q[self.q_index[i]] + self.offset[i]
+    }
+
+    /// Sets joint i's entry of the configuration `q` to the angle `theta` (wrapped into
+    /// (−π, π] first).
+    fn put(&self, q: &mut [f64], i: usize, theta: f64) {
+        q[self.q_index[i]] = (wrap_pi(theta) - self.offset[i]) / self.multiplier[i];
+    }
+}
+
 /// The point where the lines (`ca`, `ha`) and (`cb`, `hb`) meet (the middle of their
 /// closest points), when they are [`APART`] from parallel and within
 /// [`GEOMETRY_TOLERANCE`] of each other.
@@ -377,14 +374,8 @@ const HELD_FRACTIONS: [f64; 6] = [0.5, 0.25, 0.75, 0.1, 0.9, 0.4];
 /// a chosen value (found by [`SphericalWrist::of`]).
 #[derive(Debug, Clone)]
 pub(crate) struct SphericalWrist {
-    /// Per joint, base to tip (6 or 7): q index, θ = multiplier·q + offset, q limits.
-    q_index: Vec<usize>,
-    multiplier: Vec<f64>,
-    offset: Vec<f64>,
-    lower: Vec<f64>,
-    upper: Vec<f64>,
-    /// Axes at zero joint values (unit, base axes), of the same joints.
-    h: Vec<Vector3<f64>>,
+    /// The 6 or 7 joints (their axes `chain.h`).
+    chain: Chain,
     /// The held joint's index (2 in a 7R arm) and a point on its axis.
     held: Option<usize>,
     c_held: Vector3<f64>,
@@ -421,12 +412,6 @@ impl SphericalWrist {
             return None;
         }
         Some(Self {
-            q_index: chain.q_index.clone(),
-            multiplier: chain.multiplier.clone(),
-            offset: chain.offset.clone(),
-            lower: chain.lower.clone(),
-            upper: chain.upper.clone(),
-            h: h.clone(),
             held: (n == 7).then_some(2),
             c_held: c[2],
             shoulder,
@@ -434,6 +419,7 @@ impl SphericalWrist {
             wrist,
             r_t0: chain.tip.rot,
             p_wt: chain.tip.pos - wrist,
+            chain,
         })
     }
 
@@ -460,8 +446,16 @@ impl SphericalWrist {
             return None;
         }
         out.clear();
-        let n = self.h.len();
-        let h = &self.h;
+        let Chain {
+            q_index,
+            multiplier,
+            offset,
+            lower,
+            upper,
+            h,
+            ..
+        } = &self.chain;
+        let n = h.len();
         let (i1, i2, ie) = (0, 1, n - 4);
         let (i5, i6, i7) = (n - 3, n - 2, n - 1);
         // The held joint's motion E (identity in a 6R arm) and its q value.
@@ -469,9 +463,9 @@ impl SphericalWrist {
             None => (Matrix3::identity(), 0.0),
             Some(k) => {
                 let q = if branch == 0 {
-                    seed[self.q_index[k]]
+                    seed[q_index[k]]
                 } else {
-                    let (lo, hi) = (self.lower[k], self.upper[k]);
+                    let (lo, hi) = (lower[k], upper[k]);
                     let (lo, hi) = if lo.is_finite() && hi.is_finite() {
                         (lo, hi)
                     } else {
@@ -479,7 +473,7 @@ impl SphericalWrist {
                     };
                     lo + HELD_FRACTIONS[branch - 1] * (hi - lo)
                 };
-                (rot(&h[k], self.multiplier[k] * q + self.offset[k]), q)
+                (rot(&h[k], multiplier[k] * q + offset[k]), q)
             }
         };
         let e = |x: Vector3<f64>| r_e * (x - self.c_held) + self.c_held;
@@ -510,20 +504,15 @@ impl SphericalWrist {
                 for &(t5, t6) in &wrists {
                     let v = h[i7].cross(&least_aligned(&h[i7])).normalize();
                     let r56 = rot(&h[i5], t5) * rot(&h[i6], t6);
-                    let t7 = sp1(&h[i7], &v, &(r56.transpose() * m * v)).unwrap_or_else(|| {
-                        self.multiplier[i7] * seed[self.q_index[i7]] + self.offset[i7]
-                    });
+                    let t7 = sp1(&h[i7], &v, &(r56.transpose() * m * v))
+                        .unwrap_or_else(|| self.chain.theta(i7, seed));
                     let start = out.len();
                     out.extend_from_slice(seed);
-                    let mut put = |i: usize, t: f64| {
-                        out[start + self.q_index[i]] =
-                            (wrap_pi(t) - self.offset[i]) / self.multiplier[i];
-                    };
                     for (i, t) in [(i1, t1), (i2, t2), (ie, te), (i5, t5), (i6, t6), (i7, t7)] {
-                        put(i, t);
+                        self.chain.put(&mut out[start..], i, t);
                     }
                     if let Some(k) = self.held {
-                        out[start + self.q_index[k]] = held_q;
+                        out[start + q_index[k]] = held_q;
                     }
                     count += 1;
                 }
@@ -582,15 +571,10 @@ fn least_aligned(v: &Vector3<f64>) -> Vector3<f64> {
 mod tests {
     use super::*;
     use crate::algo::ik::SplitMix64;
+    use crate::algo::ik::tests::{random_q, robot};
     use crate::algo::jacobian::RowSet;
     use crate::algo::{forward_kinematics, frame_pose};
-    use crate::model::load_model_file;
     use crate::workspace::Workspace;
-
-    fn robot(file: &str) -> RobotModel {
-        let path = format!("{}/robots/{file}", env!("CARGO_MANIFEST_DIR"));
-        load_model_file(std::path::Path::new(&path)).expect("bundled robot loads")
-    }
 
     fn task(model: &RobotModel, frame: &str) -> IkTask {
         IkTask {
@@ -602,6 +586,30 @@ mod tests {
 
     fn pose_error(a: &Pose, b: &Pose) -> f64 {
         (a.pos - b.pos).norm() + (a.rot - b.rot).norm()
+    }
+
+    /// Asserts that every solution (nq each) in `solutions` puts `frame` at `target`;
+    /// true when one of them is `q` up to 2π.
+    fn all_exact_one_is(
+        model: &RobotModel,
+        ws: &mut Workspace,
+        frame: usize,
+        target: &Pose,
+        solutions: &[f64],
+        q: &[f64],
+        what: &str,
+    ) -> bool {
+        let mut found = false;
+        for s in solutions.chunks(model.nq()) {
+            forward_kinematics(model, ws, s).expect("fk");
+            let e = pose_error(&frame_pose(model, ws, frame), target);
+            assert!(e < 1e-9, "{what}: a solution misses by {e:e}");
+            found |= s.iter().zip(q).all(|(a, b)| {
+                let d = (a - b).rem_euclid(std::f64::consts::TAU);
+                d.min(std::f64::consts::TAU - d) < 1e-7
+            });
+        }
+        found
     }
 
     #[test]
@@ -672,40 +680,10 @@ mod tests {
                 let count = cf.solve(&target, &q, &mut out);
                 assert_eq!(count * n, out.len());
                 assert!(count >= 2, "{file}: {count} solutions");
-                let mut found = false;
-                for s in out.chunks(n) {
-                    forward_kinematics(&model, &mut ws, s).expect("fk");
-                    let e = pose_error(&frame_pose(&model, &ws, frame), &target);
-                    assert!(e < 1e-9, "{file}: a solution misses by {e:e} ({count})");
-                    found |= s.iter().zip(&q).all(|(a, b)| {
-                        let d = (a - b).rem_euclid(std::f64::consts::TAU);
-                        d.min(std::f64::consts::TAU - d) < 1e-7
-                    });
-                }
+                let found = all_exact_one_is(&model, &mut ws, frame, &target, &out, &q, file);
                 assert!(found, "{file}: q = {q:?} is not among the solutions");
             }
         }
-    }
-
-    /// Random configurations inside the limits (±3 where unlimited) of `file`'s tip.
-    fn configurations(model: &RobotModel, count: usize) -> Vec<Vec<f64>> {
-        let mut rng = SplitMix64::new(5, 2);
-        (0..count)
-            .map(|_| {
-                model
-                    .actuated
-                    .iter()
-                    .map(|j| {
-                        let (lo, hi) = if j.lower.is_finite() && j.upper.is_finite() {
-                            (j.lower, j.upper)
-                        } else {
-                            (-3.0, 3.0)
-                        };
-                        lo + rng.unit() * (hi - lo)
-                    })
-                    .collect()
-            })
-            .collect()
     }
 
     #[test]
@@ -727,28 +705,21 @@ mod tests {
             };
             let cf = ClosedForm::of(&model, &t).expect("a closed form");
             assert!(
-                matches!(cf, ClosedForm::SphericalWrist(ref s) if s.h.len() == joints),
+                matches!(cf, ClosedForm::SphericalWrist(ref s) if s.chain.h.len() == joints),
                 "{file}"
             );
             let mut ws = Workspace::new(&model);
             let mut out = Vec::new();
             let n = model.nq();
-            for q in configurations(&model, 300) {
+            let mut rng = SplitMix64::new(5, 2);
+            for _ in 0..300 {
+                let q = random_q(&model, &mut rng);
                 forward_kinematics(&model, &mut ws, &q).expect("fk");
                 let target = frame_pose(&model, &ws, frame);
                 // Branch 0 holds a 7R arm's third joint at the seed's value: q's own.
                 let count = cf.solve(&target, &q, 0, &mut out).expect("branch 0");
                 assert_eq!(count * n, out.len());
-                let mut found = false;
-                for s in out.chunks(n) {
-                    forward_kinematics(&model, &mut ws, s).expect("fk");
-                    let e = pose_error(&frame_pose(&model, &ws, frame), &target);
-                    assert!(e < 1e-9, "{file}: a solution misses by {e:e} ({count})");
-                    found |= s.iter().zip(&q).all(|(a, b)| {
-                        let d = (a - b).rem_euclid(std::f64::consts::TAU);
-                        d.min(std::f64::consts::TAU - d) < 1e-7
-                    });
-                }
+                let found = all_exact_one_is(&model, &mut ws, frame, &target, &out, &q, file);
                 assert!(
                     found,
                     "{file}: q = {q:?} is not among the {count} solutions"
@@ -760,11 +731,7 @@ mod tests {
                         assert_eq!(branch, if joints == 7 { 7 } else { 1 });
                         break;
                     };
-                    for s in out.chunks(n).take(count) {
-                        forward_kinematics(&model, &mut ws, s).expect("fk");
-                        let e = pose_error(&frame_pose(&model, &ws, frame), &target);
-                        assert!(e < 1e-9, "{file} branch {branch}: misses by {e:e}");
-                    }
+                    all_exact_one_is(&model, &mut ws, frame, &target, &out[..count * n], &q, file);
                 }
             }
         }
