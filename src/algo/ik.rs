@@ -15,11 +15,11 @@
 //!
 //! With several frames the reported errors are the largest over the frames.
 //!
-//! On a 6R arm with a closed form (joints 2–4 parallel, axes 5 and 6 meeting: the UR
-//! family, `ik_closed`), a seed that does not already solve the target is followed by
-//! the closed form's solutions, nearest the seed first, each polished by the same
-//! descent and verified like any attempt; they are most of why a UR solve takes
-//! about a microsecond.
+//! On an arm with a closed form (`ik_closed`: the UR family, and shoulder–elbow–
+//! spherical-wrist arms of six or seven joints), the closed form's solutions, nearest
+//! the seed first, come before the seed's descent (after it when the seed already
+//! solves the target), each polished by the same descent and verified like any
+//! attempt; on such arms a solve takes a few microseconds and no iteration.
 //!
 //! The same request gives the same bits whatever the thread: the seed's attempt starts
 //! at the seed, the restarts at points drawn from a generator seeded by `rng_seed` and a
@@ -134,9 +134,9 @@ pub struct IkOptions {
     pub orientation_tolerance: f64,
     /// Iterations per attempt.
     pub max_iterations: usize,
-    /// Attempts per target: the first from the seed (on an arm with a closed form,
-    /// the UR family of `ik_closed`, its solutions nearest the seed first, then the
-    /// seed), the others from random points inside the limits.
+    /// Attempts per target: the first from the seed (on an arm with a closed form of
+    /// `ik_closed`, the UR family or a spherical wrist, its solutions nearest the seed
+    /// first, then the seed), the others from random points inside the limits.
     pub max_attempts: usize,
     /// Distinct solutions wanted (k ≥ 1).
     pub solutions: usize,
@@ -949,6 +949,7 @@ impl<'a> IkSolver<'a> {
         // With a closed form: first the seed as it is (a solved seed is answered with
         // its own bits), then the closed form's solutions, then the descent from the
         // seed and the random restarts.
+        let mut seed_first = true;
         let closed = if self.closed.is_some() && targets.len() == 1 {
             let seed_solves = {
                 let (ep, eo) = evaluate(
@@ -961,7 +962,8 @@ impl<'a> IkSolver<'a> {
                 );
                 ep <= opts.position_tolerance && eo <= opts.orientation_tolerance
             };
-            if seed_solves {
+            seed_first = seed_solves;
+            if seed_solves && opts.solutions <= 1 {
                 0
             } else {
                 self.closed_starts(&targets[0], opts)
@@ -969,6 +971,9 @@ impl<'a> IkSolver<'a> {
         } else {
             0
         };
+        // A closed form of a 6R arm gives all of its finitely many solutions: once
+        // they are tried and one holds, restarts could only find them again.
+        let closed_complete = self.closed.as_ref().is_some_and(ClosedForm::complete);
         let IkSolver {
             model,
             task,
@@ -998,11 +1003,21 @@ impl<'a> IkSolver<'a> {
             if stopped() {
                 return None;
             }
-            if attempts < closed {
-                let i = order[attempts].1;
-                q.copy_from_slice(&starts[i * nq..(i + 1) * nq]);
-            } else if attempts == closed {
+            // The seed, then the closed form's starts, when the seed solves the target
+            // as it is; else the starts, then the seed; then random restarts.
+            let (seed_at, first_start) = if seed_first { (0, 1) } else { (closed, 0) };
+            if closed > 0
+                && closed_complete
+                && !found.is_empty()
+                && attempts >= first_start + closed
+            {
+                break;
+            }
+            if attempts == seed_at {
                 q.copy_from_slice(seed);
+            } else if attempts >= first_start && attempts < first_start + closed {
+                let i = order[attempts - first_start].1;
+                q.copy_from_slice(&starts[i * nq..(i + 1) * nq]);
             } else {
                 joints.random(seed, opts.max_step, &mut rng, q);
             }

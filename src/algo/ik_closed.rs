@@ -537,6 +537,16 @@ impl ClosedForm {
             .or_else(|| SphericalWrist::of(model, task).map(ClosedForm::SphericalWrist))
     }
 
+    /// True when the solutions of all branches are all the arm's solutions of a
+    /// pose (apart from singular ones): a 6R arm's; not a 7R arm's, whose held joint
+    /// could take any value.
+    pub(crate) fn complete(&self) -> bool {
+        match self {
+            ClosedForm::ThreeParallel(_) => true,
+            ClosedForm::SphericalWrist(s) => s.held.is_none(),
+        }
+    }
+
     /// The solutions for the frame at `target` of branch `branch` (a 7R arm's held
     /// joint at one value; one branch otherwise), written into `out` (each a copy of
     /// `seed` with the chain's q entries set, angles wrapped into (−π, π] before the

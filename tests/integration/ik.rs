@@ -798,3 +798,94 @@ async fn a_target_gets_the_same_bits_in_any_batch_and_position() {
     // Restarts were used, so the check covers their seeding.
     assert!(restarted > 0, "no target needed a restart");
 }
+
+/// The arms with closed-form starts (UR5e: three parallel axes; iiwa14 and the PUMA 560:
+/// a spherical wrist): k = 8 gives their distinct branches, each re-verified here by FK
+/// and the limits; the UR5e needs no iteration; a UR5e path keeps its branch.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn closed_form_arms_answer_their_branches_and_keep_one_along_a_path() {
+    let (base, _stop) = common::start_http(Limits::default(), None, true).await;
+    let mut rng = common::rng(41);
+    for (robot, file, frame, branches) in [
+        ("ur5e", "ur5e.urdf", "tool0", 4),
+        ("ur5e_dh", "ur5e.dh.json", "tool0", 4),
+        ("iiwa14", "iiwa14.urdf", "iiwa_link_ee", 2),
+        ("puma560", "puma560.dh.json", "", 2),
+    ] {
+        let model = common::bundled(file);
+        let frame = if frame.is_empty() {
+            model.frames[*model.tips.last().expect("a tip")]
+                .name
+                .clone()
+        } else {
+            frame.to_string()
+        };
+        for _ in 0..5 {
+            let goal = common::random_q(&model, &mut rng);
+            let target = pose_of(&model, &frame, &goal);
+            let (s, a) = post(
+                &base,
+                &format!("/v1/robots/{robot}/ik"),
+                &json!({"targets": matrix_json(&target), "frame": frame, "solutions": 8}),
+            )
+            .await;
+            assert_eq!(s, 200, "{robot}: {a}");
+            assert_eq!(a["converged"], json!(true), "{robot}: {a}");
+            let sols: Vec<Vec<f64>> = a["solutions"]
+                .as_array()
+                .expect("solutions")
+                .iter()
+                .map(|s| as_vec(&s["q"]))
+                .collect();
+            assert!(sols.len() >= branches, "{robot}: {} solutions", sols.len());
+            for (k, q) in sols.iter().enumerate() {
+                let (ep, eo) = errors(&model, &frame, q, &target);
+                assert!(
+                    ep <= 1e-6 && eo <= 1e-6,
+                    "{robot} solution {k}: ({ep}, {eo})"
+                );
+                assert!(inside_limits(&model, q), "{robot} solution {k}: {q:?}");
+                for other in &sols[..k] {
+                    let d = q
+                        .iter()
+                        .zip(other)
+                        .map(|(x, y)| (x - y) * (x - y))
+                        .sum::<f64>()
+                        .sqrt();
+                    assert!(d >= 1e-3, "{robot}: solutions {k} repeats one ({d})");
+                }
+            }
+            if robot.starts_with("ur5e") {
+                assert_eq!(a["iterations"], json!(0), "{robot}: {a}");
+            }
+        }
+    }
+
+    // A UR5e path from a seed on it: each target seeded from the previous answer,
+    // every one solved, neighbours close (the nearest closed-form branch is kept).
+    let ur5e = common::bundled("ur5e.urdf");
+    let path: Vec<Vec<f64>> = (0..40)
+        .map(|k| {
+            let s = k as f64 / 39.0;
+            vec![0.3 + s, -1.2 + 0.4 * s, 1.5 - s, -1.9, -1.57 + s, 0.2 * s]
+        })
+        .collect();
+    let targets: Vec<_> = path.iter().map(|q| pose_of(&ur5e, "tool0", q)).collect();
+    let ts: Vec<Value> = targets.iter().map(matrix_json).collect();
+    let body = json!({"targets": ts, "frame": "tool0", "trajectory": true, "seeds": path[0]});
+    let (s, a) = post(&base, "/v1/robots/ur5e/ik", &body).await;
+    assert_eq!(s, 200, "{a}");
+    assert_eq!(verify(&ur5e, "tool0", &targets, &a), targets.len(), "{a}");
+    for (k, q) in path.iter().enumerate() {
+        let got = as_vec(&a["q"][k]);
+        let off = got
+            .iter()
+            .zip(q)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max);
+        assert!(
+            off < 1e-6,
+            "target {k}: left the path's branch by {off} rad"
+        );
+    }
+}

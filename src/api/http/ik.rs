@@ -57,15 +57,17 @@ pub(super) struct IkBody {
     /// Iterations per attempt (1 … 1000; absent = 15).
     max_iterations: Option<u32>,
     /// Attempts per target: the first from the seed (on an arm with a closed form,
-    /// the UR family, its solutions nearest the seed come first), the others from
-    /// random points inside the limits (1 … 1000; absent = 40).
+    /// the UR family or a spherical wrist, its solutions nearest the seed come first),
+    /// the others from random points inside the limits (1 … 1000; absent = 40).
     max_attempts: Option<u32>,
     /// Seed of the random restarts (absent = 0), mixed with a hash of each target's
     /// own poses and seed: the same target gets the same answer in any request, batch
     /// and position.
     rng_seed: Option<u64>,
     /// Distinct solutions wanted per target (1 … 16; absent = 1); with more than one
-    /// the answer lists them, ranked, under `solutions`.
+    /// the answer lists them, ranked, under `solutions` (a 6R arm with a closed form,
+    /// the UR family or a spherical wrist, answers all of its solutions inside the
+    /// limits when it has fewer).
     solutions: Option<u32>,
     /// Ranking of the solutions: `seed` (nearest the seed first, the default),
     /// `manipulability` (largest first) or `limit_margin` (farthest from the limits
