@@ -1561,7 +1561,7 @@ pub(crate) mod tests {
         }
     }
 
-    fn solve_one(
+    pub(crate) fn solve_one(
         model: &RobotModel,
         task: &IkTask,
         targets: &[Pose],

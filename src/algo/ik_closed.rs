@@ -580,8 +580,9 @@ fn least_aligned(v: &Vector3<f64>) -> Vector3<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::algo::ik::IkOptions;
     use crate::algo::ik::SplitMix64;
-    use crate::algo::ik::tests::{random_q, robot};
+    use crate::algo::ik::tests::{random_q, robot, solve_one};
     use crate::algo::jacobian::RowSet;
     use crate::algo::{forward_kinematics, frame_pose};
     use crate::workspace::Workspace;
@@ -742,6 +743,70 @@ mod tests {
                         break;
                     };
                     all_exact_one_is(&model, &mut ws, frame, &target, &out[..count * n], &q, file);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn singular_poses_are_solved_and_verified() {
+        // Stretched elbows (subproblem 4 tangent), wrists with axes 6 and 2 aligned
+        // (θ₆ free), wrist points on axis 1 (θ₁ free), from random seeds: each a
+        // verified success with its own errors, through the closed form or the descent.
+        let cases: [(&str, &str, &[&[f64]]); 3] = [
+            (
+                "ur5e.urdf",
+                "tool0",
+                &[
+                    &[0.0; 6],
+                    &[0.4, -1.0, 0.0, -1.0, 0.5, 0.3],
+                    &[0.4, -1.0, 1.2, -1.0, 0.0, 0.3],
+                    &[0.4, -1.0, 1.2, -1.0, std::f64::consts::PI, 0.3],
+                ],
+            ),
+            (
+                "iiwa14.urdf",
+                "iiwa_link_ee",
+                &[
+                    &[0.0; 7],
+                    &[0.3, 0.5, -0.2, 0.0, 0.4, 0.8, 0.1],
+                    &[0.3, 0.5, -0.2, 1.1, 0.4, 0.0, 0.1],
+                    &[0.3, 0.0, -0.2, 1.1, 0.4, 0.7, 0.1],
+                ],
+            ),
+            (
+                "puma560.dh.json",
+                "",
+                &[&[0.0; 6], &[0.3, 0.5, -0.2, 0.4, 0.0, 0.6]],
+            ),
+        ];
+        let mut rng = SplitMix64::new(8, 8);
+        for (file, frame, qs) in cases {
+            let model = robot(file);
+            let frame = if frame.is_empty() {
+                *model.tips.last().expect("a tip")
+            } else {
+                model.frame_id(frame).expect("frame")
+            };
+            let t = IkTask {
+                frames: vec![frame],
+                rows: RowSet::all(),
+                movable: vec![],
+            };
+            assert!(ClosedForm::of(&model, &t).is_some(), "{file}");
+            let mut ws = Workspace::new(&model);
+            for q in qs {
+                forward_kinematics(&model, &mut ws, q).expect("fk");
+                let target = frame_pose(&model, &ws, frame);
+                for _ in 0..5 {
+                    let seed = random_q(&model, &mut rng);
+                    let out = solve_one(&model, &t, &[target], &seed, &IkOptions::default());
+                    assert!(out.converged, "{file} {q:?} from {seed:?}: {out:?}");
+                    let s = &out.solutions[0];
+                    forward_kinematics(&model, &mut ws, &s.q).expect("fk");
+                    let e = pose_error(&frame_pose(&model, &ws, frame), &target);
+                    assert!(e < 1e-5, "{file} {q:?}: {e:e}");
+                    assert!(s.position_error <= 1e-6 && s.orientation_error <= 1e-6);
                 }
             }
         }
