@@ -17,9 +17,12 @@
 //!   * `math::lanes` — the same arithmetic on one value or four at once, a four-lane
 //!     sin/cos (crate-internal, also reachable as `algo::lanes`).
 //! * [`model`] — the immutable [`RobotModel`], its joints and frames, loaded by format.
+//!   * `model::numbers` — the number and vector attributes of the XML formats.
 //!   * `model::tree` — builds and validates a model from links and joints.
 //!   * [`model::urdf`] — URDF → model.
+//!   * [`model::mjcf`] — MJCF (MuJoCo) → model.
 //!   * [`model::dh`] — DH tables → model.
+//!   * [`model::srdf`] — SRDF groups, named states and passive joints.
 //! * [`workspace`] — per-thread scratch ([`Workspace`]).
 //! * [`algo`] — the computations as free functions:
 //!   * [`algo::fk`] — forward kinematics, one configuration or four.
@@ -29,11 +32,15 @@
 //!   * [`algo::linalg`] — SVD (Jacobi or faer) and damped least squares.
 //!   * [`algo::singularity`] — singular values, rank, manipulability, null space.
 //!   * [`algo::velocity`] — joint velocities from a twist (pseudo-inverse or damped).
+//!   * [`algo::motion`] — frame twists, Jacobian time derivatives and their drift.
+//!   * [`algo::ik`] — position IK (damped least squares, restarts, verification);
+//!     `algo::ik::closed`, the closed forms of UR-type and spherical-wrist arms.
 //! * [`batch`] — the CPU pool that runs one computation over many configurations.
 //! * [`registry`] — the model cache, by name and by content id.
 //! * [`store`] — the model store: uploads written durably before they are answered
 //!   (`--model-store`), the [`store::ModelStore`] seam and its directory implementation.
 //!   * [`store::restore`] — the store's records into the cache at start.
+//!   * [`store::shared`] — the store shared by replicas through Redis (`--shared-store`).
 //! * [`conformance`] — comparison against the Pinocchio reference fixtures.
 //! * [`auth`] — the admin-token check shared by both transports.
 //! * [`telemetry`] — the Prometheus recorder.
@@ -42,6 +49,7 @@
 //!   * `service::request` — the typed requests a transport decodes into.
 //!   * `service::results` — the typed results a transport encodes.
 //!   * `service::plan` — a request resolved against a model, run over a batch, unpacked.
+//!   * `service::ik` — IK requests checked and their targets run on the CPU pool.
 //! * [`api`] — the transports over the service:
 //!   * [`api::errors`] — the one table of error codes (HTTP status, gRPC code, meaning).
 //!   * [`api::json`] — batched JSON arrays in and out without intermediate values.

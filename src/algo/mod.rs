@@ -7,7 +7,6 @@ pub mod fk;
 #[cfg(test)]
 mod floating_tests;
 pub mod ik;
-mod ik_closed;
 pub mod jacobi;
 pub mod jacobian;
 pub mod linalg;

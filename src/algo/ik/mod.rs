@@ -15,7 +15,7 @@
 //!
 //! With several frames the reported errors are the largest over the frames.
 //!
-//! On an arm with a closed form (`ik_closed`: the UR family, and shoulder–elbow–
+//! On an arm with a closed form (`closed`: the UR family, and shoulder–elbow–
 //! spherical-wrist arms of six or seven joints), the closed form's solutions, nearest
 //! the seed first, come before the seed's descent (after it when the seed already
 //! solves the target), each polished by the same descent and verified like any
@@ -28,7 +28,9 @@
 
 use nalgebra::{Matrix3, Matrix6xX, Rotation3, UnitQuaternion, Vector3};
 
-use super::ik_closed::ClosedForm;
+mod closed;
+
+use self::closed::ClosedForm;
 use super::jacobian::{Reference, RowSet, frame_jacobian};
 use crate::math::Pose;
 use crate::model::RobotModel;
@@ -135,7 +137,7 @@ pub struct IkOptions {
     /// Iterations per attempt.
     pub max_iterations: usize,
     /// Attempts per target: the first from the seed (on an arm with a closed form of
-    /// `ik_closed`, the UR family or a spherical wrist, its solutions nearest the seed
+    /// `closed`, the UR family or a spherical wrist, its solutions nearest the seed
     /// first, then the seed), the others from random points inside the limits.
     pub max_attempts: usize,
     /// Distinct solutions wanted (k ≥ 1).
@@ -1275,7 +1277,7 @@ fn manipulability(j: &[f64], m: usize, n: usize) -> f64 {
 }
 
 #[cfg(test)]
-pub(crate) mod tests {
+mod tests {
     use super::*;
     use crate::algo::{forward_kinematics, frame_pose};
     use crate::model::load_model_file;

@@ -11,7 +11,7 @@
 //! subproblems on the arm's product of exponentials (the decompositions of Elias and
 //! Wen's IK-Geo).
 //!
-//! The solutions are starts, not answers: [`super::ik::IkSolver`] takes them (nearest
+//! The solutions are starts, not answers: [`super::IkSolver`] takes them (nearest
 //! the seed first) before its seed and random restarts, runs its descent from each (none
 //! is needed when the geometry is exact, one or two iterations when the model's axes
 //! are parallel only to its detection tolerance) and verifies the q it returns as for
@@ -37,7 +37,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::ik::IkTask;
+use super::IkTask;
 use crate::math::Pose;
 use crate::model::RobotModel;
 
@@ -579,10 +579,9 @@ fn least_aligned(v: &Vector3<f64>) -> Vector3<f64> {
 
 #[cfg(test)]
 mod tests {
+    use super::super::tests::{random_q, robot, solve_one};
+    use super::super::{IkOptions, SplitMix64};
     use super::*;
-    use crate::algo::ik::IkOptions;
-    use crate::algo::ik::SplitMix64;
-    use crate::algo::ik::tests::{random_q, robot, solve_one};
     use crate::algo::jacobian::RowSet;
     use crate::algo::{forward_kinematics, frame_pose};
     use crate::workspace::Workspace;
