@@ -209,7 +209,7 @@ impl Pose {
 }
 
 /// Tolerance of a given rotation matrix's orthonormality (‖RᵀR − I‖_max) and of
-/// det R = 1 ([`Pose::from_rows`]: DH base/tool transforms, IK targets).
+/// det R = 1 (`Pose::from_rows`: DH base/tool transforms, IK targets).
 pub const ROTATION_TOLERANCE: f64 = 1e-6;
 
 /// A rotation whose third column is the unit vector `axis` (so that the rotation maps

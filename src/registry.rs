@@ -182,7 +182,7 @@ pub(crate) fn prepare(
     }))
 }
 
-/// A stored record parsed for the cache ([`prepare`] of its document).
+/// A stored record parsed for the cache (`prepare` of its document).
 pub fn prepare_stored(max_model_bytes: usize, m: &StoredModel) -> Result<Arc<ModelEntry>> {
     prepare(
         max_model_bytes,

@@ -66,7 +66,7 @@ pub struct ServerConfig {
     // Its size is bounded by --max-models and --max-model-bytes (docs/model-store.md).
     #[arg(long, env = "KINSERVE_MODEL_STORE")]
     pub model_store: Option<PathBuf>,
-    /// Redis shared by every replica for uploaded robots (redis://[:password@]host:port/db):
+    /// Redis shared by every replica for uploaded robots (`redis://[:password@]host:port/db`):
     /// uploads, replacements and deletions are written there before they are answered
     /// and reach the other replicas; robots are loaded from it at start. Exclusive with
     /// --model-store.

@@ -137,7 +137,7 @@ fn point_twist(ws: &Workspace, j: usize, p: V3) -> (V3, V3) {
 /// is. A ball's three columns are those of rotating joints about its moving x, y, z
 /// axes a, each turning with the joint frame's whole ω_k (ȧ = ω_k × a). With
 /// `Reference::Frame` each 3-block b of a column becomes Rᵀ(ḃ − ω × b), the
-/// derivative of Rᵀb (Ṙ = [ω]×R); with `Reference::Of(B)` the same with B's rotation
+/// derivative of Rᵀb (Ṙ = \[ω\]×R); with `Reference::Of(B)` the same with B's rotation
 /// and angular velocity.
 pub fn jacobian_derivative(
     model: &RobotModel,

@@ -1,5 +1,5 @@
 //! The one table of error codes: each stable code with its HTTP status, its gRPC
-//! code and what it means, declared once in [`error_codes!`]. The HTTP answers
+//! code and what it means, declared once in `error_codes!`. The HTTP answers
 //! (`{"error": {"code", "message"}}`), the gRPC statuses, the metrics labels and the
 //! OpenAPI document all take their codes from here, and [`code_of`] is the one
 //! mapping of a service [`Error`] to its code (an exhaustive match: a new variant

@@ -3,7 +3,7 @@
 //! A reader over `roxmltree` with the options of the URDF reader (no DTDs, hence no
 //! entity expansion; nothing external is opened: `<include>` is refused, meshes and
 //! assets are ignored). The `<worldbody>` tree becomes links and joints for
-//! [`build_model`]:
+//! `build_model`:
 //!
 //! * the world body is the root link `world`; every `<body>` is a link (an unnamed
 //!   one is `body<i>`, i its MuJoCo body id: the pre-order index of the body, the
@@ -17,7 +17,7 @@
 //!   fixed to its parent. A `ball` joint turns about its `pos` the same way; a `free`
 //!   joint (`<freejoint>`) is a free-flyer whose q is the body's pose in the world
 //!   (MuJoCo's qpos; the body's placement is only MuJoCo's qpos0), see
-//!   [`free_joint`];
+//!   `free_joint`;
 //! * `<site>`s are fixed frames of their body (unnamed: `site<i>`, i the site id; a
 //!   site named like a body: `<name>__site`);
 //! * masses: `<inertial mass pos>` only (see [`parse_mjcf`]).
@@ -411,7 +411,7 @@ struct Specs {
 /// Supported: `<worldbody>` with nested `<body>`s, `hinge` and `slide` joints (with
 /// `range`, `limited`, `actuatorfrcrange` as the effort limit), `<site>`s, `<frame>`s,
 /// `<default>` classes, `<compiler angle eulerseq autolimits>`, `ball` joints and
-/// `free` joints (`<freejoint>`; see [`free_joint`] and [`joint`] for their q and
+/// `free` joints (`<freejoint>`; see `free_joint` and `joint` for their q and
 /// velocity: MuJoCo's qpos and qvel). Refused with an error naming the element:
 /// `<include>`, unlimited `slide` joints, two orientation specifiers on one element.
 ///

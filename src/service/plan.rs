@@ -1288,7 +1288,7 @@ impl Plan {
 
     /// True when the whole plan costs a few microseconds (FK / Jacobians of at most
     /// one chunk, or one or two configurations of anything on a small robot): then
-    /// [`Service::compute`] runs it where the request is, not on the CPU pool.
+    /// [`crate::service::Service::compute`] runs it where the request is, not on the CPU pool.
     pub fn is_small(&self) -> bool {
         if self.lanes_serve() {
             self.batch <= crate::batch::CHUNK

@@ -162,7 +162,7 @@ pub struct JacobianDerivativeOut {
     pub drift: Vec<f64>,
 }
 
-/// The answer to a [`ComputeRequest`].
+/// The answer to a [`crate::service::ComputeRequest`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct ComputeResponse {
     /// Robot name.

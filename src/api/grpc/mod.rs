@@ -3,7 +3,7 @@
 //! reflection (v1 and v1alpha, so `grpcurl -plaintext HOST:PORT list` works).
 //!
 //! Thin handlers: proto → [`crate::service`] request → proto. Every request becomes a
-//! [`ComputeRequest`] with only the relevant part set and goes through
+//! [`crate::service::ComputeRequest`] with only the relevant part set and goes through
 //! [`Service::compute`], which validates every number (finiteness, shapes, limits)
 //! and computes on the CPU pool, never on the async workers. Model uploads parse on
 //! a blocking thread. Errors are mapped once, in [`status_from_error`], with an

@@ -1,7 +1,7 @@
 //! The OpenAPI 3.1 document of the HTTP API, served at `GET /openapi.json`.
 //!
 //! utoipa builds it from the `#[utoipa::path]` annotations of the handlers and the
-//! `ToSchema` request bodies in [`super::http`]. The response types below describe the
+//! `ToSchema` request bodies in [`crate::api::http`]. The response types below describe the
 //! JSON that the answer writer (`answer.rs`, which streams numbers without building
 //! values) and the robot and health handlers produce; they exist only for the document.
 //! [`ERRORS`] lists the error codes of every operation (statuses and meanings from the
@@ -502,7 +502,7 @@ impl ToSchema for QJson {
     }
 }
 
-/// The `dh` property of an upload: a [`DhTable`] object, or a string holding its JSON.
+/// The `dh` property of an upload: a [`crate::model::dh::DhTable`] object, or a string holding its JSON.
 pub fn dh_table_schema() -> Schema {
     let text = ObjectBuilder::new()
         .schema_type(Type::String)

@@ -235,7 +235,7 @@ fn merge_packed_doubles(out: &mut Vec<f64>, buf: &mut impl Buf) -> Result<(), St
     Ok(())
 }
 
-/// A [`ProstEncoder`] that writes the bulk answers with [`encode_bulk`].
+/// A [`ProstEncoder`] that writes the bulk answers with [`WireMessage::encode_bulk`].
 #[derive(Debug)]
 pub struct BulkEncoder<T>(ProstEncoder<T>);
 
@@ -261,7 +261,7 @@ impl<T: WireMessage> Encoder for BulkEncoder<T> {
 
 /// A bulk answer cut where its packed doubles begin (the last bytes of the
 /// message): `head` holds every byte before them, `values` the doubles, so that
-/// `head` + the values little-endian is exactly what [`encode_bulk`] (and prost)
+/// `head` + the values little-endian is exactly what [`WireMessage::encode_bulk`] (and prost)
 /// writes. For sending the values without copying them (`grpc_bulk`).
 #[derive(Debug)]
 pub struct SplitAnswer {
