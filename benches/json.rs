@@ -35,13 +35,13 @@ use std::time::Duration;
 
 use criterion::{Criterion, Throughput};
 use json_count::count_scalars;
-use kinserve::api::json::{JsonWriter, Nested, NumArray, split_q};
+use kinserve::api::json::{JsonWriter, NumArray, split_q};
 use kinserve::batch::{Cancel, Engine};
 use kinserve::model::load_model_file;
 use kinserve::service::{ComputeRequest, FkSpec, Matrix, Plan};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use serde::{Deserialize, Serialize};
+use serde::{Deserialize, Serialize, Serializer, ser::SerializeSeq};
 
 /// The load tool's answer check, compiled into this bench from its source file (the
 /// tool is a binary crate; the file depends on nothing but `memchr`). Its unit tests
@@ -59,6 +59,39 @@ const BATCH: usize = 1000;
 struct FkBody {
     q: NumArray,
     frames: Option<Vec<String>>,
+}
+
+/// `data` as nested arrays of `shape` (row-major), by serde: how the server wrote its
+/// answers before `JsonWriter` (non-finite numbers as `null`, serde_json's rule).
+struct Nested<'a> {
+    data: &'a [f64],
+    shape: Vec<usize>,
+}
+
+impl Serialize for Nested<'_> {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match &self.shape[..] {
+            [] => s.serialize_f64(self.data.first().copied().unwrap_or(0.0)),
+            [n] => {
+                let mut seq = s.serialize_seq(Some(*n))?;
+                for v in &self.data[..*n] {
+                    seq.serialize_element(&v.is_finite().then_some(*v))?;
+                }
+                seq.end()
+            }
+            [n, rest @ ..] => {
+                let inner: usize = rest.iter().product();
+                let mut seq = s.serialize_seq(Some(*n))?;
+                for i in 0..*n {
+                    seq.serialize_element(&Nested {
+                        data: &self.data[i * inner..(i + 1) * inner],
+                        shape: rest.to_vec(),
+                    })?;
+                }
+                seq.end()
+            }
+        }
+    }
 }
 
 /// The server's FK answer as it was serialised before `JsonWriter`.

@@ -4,7 +4,6 @@
 use std::fmt;
 
 use serde::de::{self, Deserializer, SeqAccess, Visitor};
-use serde::ser::{SerializeSeq, Serializer};
 use serde::{Deserialize, Serialize};
 
 use crate::service::Matrix;
@@ -169,50 +168,6 @@ impl<'de> Visitor<'de> for QVisitor {
 impl<'de> Deserialize<'de> for QJson {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         d.deserialize_any(QVisitor)
-    }
-}
-
-/// Serialises `data` as nested arrays of `shape` (row-major). Non-finite numbers
-/// become `null` (serde_json's rule); the service never produces them except
-/// `condition_number = +inf`, documented as `null`.
-pub struct Nested<'a> {
-    /// Row-major values.
-    pub data: &'a [f64],
-    /// Dimensions, outermost first; their product is `data.len()`.
-    pub shape: Vec<usize>,
-}
-
-impl Serialize for Nested<'_> {
-    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        serialize_nested(self.data, &self.shape, s)
-    }
-}
-
-fn serialize_nested<S: Serializer>(data: &[f64], shape: &[usize], s: S) -> Result<S::Ok, S::Error> {
-    match shape {
-        [] => s.serialize_f64(data.first().copied().unwrap_or(0.0)),
-        [n] => {
-            let mut seq = s.serialize_seq(Some(*n))?;
-            for v in &data[..*n] {
-                if v.is_finite() {
-                    seq.serialize_element(v)?;
-                } else {
-                    seq.serialize_element(&Option::<f64>::None)?;
-                }
-            }
-            seq.end()
-        }
-        [n, rest @ ..] => {
-            let inner: usize = rest.iter().product();
-            let mut seq = s.serialize_seq(Some(*n))?;
-            for i in 0..*n {
-                seq.serialize_element(&Nested {
-                    data: &data[i * inner..(i + 1) * inner],
-                    shape: rest.to_vec(),
-                })?;
-            }
-            seq.end()
-        }
     }
 }
 
@@ -613,8 +568,8 @@ impl JsonWriter {
         Ok(())
     }
 
-    /// Writes `data` as nested arrays of `shape` (row-major; as [`Nested`] but every
-    /// number must be finite). `field` names the array in the error.
+    /// Writes `data` as nested arrays of `shape` (row-major; every number must be
+    /// finite). `field` names the array in the error.
     pub fn nested(
         &mut self,
         field: &str,
@@ -762,21 +717,26 @@ mod tests {
         assert!(serde_json::from_str::<NumArray>("[1e999]").is_err());
     }
 
-    #[test]
-    fn nests_output() {
-        let d = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0];
-        let s = serde_json::to_string(&Nested {
-            data: &d,
-            shape: vec![3, 2],
-        })
-        .expect("json");
-        assert_eq!(s, "[[1.0,2.0],[3.0,4.0],[5.0,6.0]]");
-        let s = serde_json::to_string(&Nested {
-            data: &[f64::INFINITY],
-            shape: vec![1],
-        })
-        .expect("json");
-        assert_eq!(s, "[null]");
+    /// `data` (row-major) as serde_json nested arrays of `shape`: the reference the
+    /// writer must match byte for byte.
+    fn nested_value(data: &[f64], shape: &[usize]) -> serde_json::Value {
+        match shape {
+            [] => serde_json::json!(data.first().copied().unwrap_or(0.0)),
+            [n, rest @ ..] => {
+                let inner: usize = rest.iter().product();
+                serde_json::Value::Array(
+                    (0..*n)
+                        .map(|i| {
+                            if rest.is_empty() {
+                                serde_json::json!(data[i])
+                            } else {
+                                nested_value(&data[i * inner..(i + 1) * inner], rest)
+                            }
+                        })
+                        .collect(),
+                )
+            }
+        }
     }
 
     /// Text forms of numbers: shortest round-trip, scientific, fixed, long and odd.
@@ -1046,11 +1006,7 @@ mod tests {
         ] {
             let count: usize = shape.iter().product();
             let d = &data[..count.max(1)];
-            let old = serde_json::to_vec(&Nested {
-                data: d,
-                shape: shape.clone(),
-            })
-            .expect("serde");
+            let old = serde_json::to_vec(&nested_value(d, &shape)).expect("serde");
             let mut w = JsonWriter::with_capacity(0);
             w.nested("x", d, &shape).expect("finite");
             assert_eq!(
@@ -1067,11 +1023,7 @@ mod tests {
             .cycle()
             .take(9000)
             .collect();
-        let old = serde_json::to_vec(&Nested {
-            data: &many,
-            shape: vec![9, 1000],
-        })
-        .expect("serde");
+        let old = serde_json::to_vec(&nested_value(&many, &[9, 1000])).expect("serde");
         let mut w = JsonWriter::with_capacity(0);
         w.nested("x", &many, &[9, 1000]).expect("finite");
         assert!(w.into_bytes() == old, "9000 numbers");
