@@ -586,9 +586,15 @@ mod tests {
     use crate::algo::{forward_kinematics, frame_pose};
     use crate::workspace::Workspace;
 
+    /// The full-pose task of `frame` (empty: the model's last tip).
     fn task(model: &RobotModel, frame: &str) -> IkTask {
+        let frame = if frame.is_empty() {
+            *model.tips.last().expect("a tip")
+        } else {
+            model.frame_id(frame).expect("frame exists")
+        };
         IkTask {
-            frames: vec![model.frame_id(frame).expect("frame exists")],
+            frames: vec![frame],
             rows: RowSet::all(),
             movable: vec![],
         }
@@ -672,12 +678,8 @@ mod tests {
     fn ur5e_poses_give_their_configuration_among_eight_exact_solutions() {
         for file in ["ur5e.urdf", "ur5e.dh.json"] {
             let model = robot(file);
-            let frame = *model.tips.last().expect("a tip");
-            let t = IkTask {
-                frames: vec![frame],
-                rows: RowSet::all(),
-                movable: vec![],
-            };
+            let t = task(&model, "");
+            let frame = t.frames[0];
             let cf = ThreeParallel::of(&model, &t).expect("the UR5e has the closed form");
             let mut ws = Workspace::new(&model);
             let mut rng = SplitMix64::new(3, 9);
@@ -703,16 +705,8 @@ mod tests {
             ("iiwa14.urdf", "iiwa_link_ee", 7),
         ] {
             let model = robot(file);
-            let frame = if frame.is_empty() {
-                *model.tips.last().expect("a tip")
-            } else {
-                model.frame_id(frame).expect("frame")
-            };
-            let t = IkTask {
-                frames: vec![frame],
-                rows: RowSet::all(),
-                movable: vec![],
-            };
+            let t = task(&model, frame);
+            let frame = t.frames[0];
             let cf = ClosedForm::of(&model, &t).expect("a closed form");
             assert!(
                 matches!(cf, ClosedForm::SphericalWrist(ref s) if s.chain.h.len() == joints),
@@ -782,16 +776,8 @@ mod tests {
         let mut rng = SplitMix64::new(8, 8);
         for (file, frame, qs) in cases {
             let model = robot(file);
-            let frame = if frame.is_empty() {
-                *model.tips.last().expect("a tip")
-            } else {
-                model.frame_id(frame).expect("frame")
-            };
-            let t = IkTask {
-                frames: vec![frame],
-                rows: RowSet::all(),
-                movable: vec![],
-            };
+            let t = task(&model, frame);
+            let frame = t.frames[0];
             assert!(ClosedForm::of(&model, &t).is_some(), "{file}");
             let mut ws = Workspace::new(&model);
             for q in qs {
@@ -819,15 +805,7 @@ mod tests {
             ("stanford_arm.dh.json", ""),
         ] {
             let model = robot(file);
-            let t = if frame.is_empty() {
-                IkTask {
-                    frames: vec![*model.tips.last().expect("a tip")],
-                    rows: RowSet::all(),
-                    movable: vec![],
-                }
-            } else {
-                task(&model, frame)
-            };
+            let t = task(&model, frame);
             assert!(ClosedForm::of(&model, &t).is_none(), "{file}");
         }
         let model = robot("ur5e.urdf");
