@@ -54,19 +54,16 @@ const APART: f64 = 1e-3;
 /// The closed form of one arm and tip frame (found by [`ThreeParallel::of`]).
 #[derive(Debug, Clone)]
 pub(crate) struct ThreeParallel {
-    /// The six joints.
+    /// The six joints (their axes `chain.h`, the tip `chain.tip`).
     chain: Chain,
-    /// Joint axes at zero joint values (unit, base axes).
-    h: [Vector3<f64>; 6],
     /// Point on axis 1 and the offsets p₁₂ … p₄₅ (base axes, m).
     c1: Vector3<f64>,
     p12: Vector3<f64>,
     p23: Vector3<f64>,
     p34: Vector3<f64>,
     p45: Vector3<f64>,
-    /// The tip from the wrist point c₆ at zero joint values, and its rotation.
+    /// The tip from the wrist point c₆ at zero joint values.
     p6t: Vector3<f64>,
-    r_t0: Matrix3<f64>,
     /// h₃ = s₃ h₂, h₄ = s₄ h₂ (±1).
     s3: f64,
     s4: f64,
@@ -90,32 +87,52 @@ fn sp1(k: &Vector3<f64>, p1: &Vector3<f64>, p2: &Vector3<f64>) -> Option<f64> {
     Some(k.dot(&a.cross(&b)).atan2(a.dot(&b)))
 }
 
+/// The zero, one or two solutions of a subproblem (no allocation).
+#[derive(Debug, Clone, Copy)]
+struct Roots<T: Copy + Default> {
+    v: [T; 2],
+    n: usize,
+}
+
+impl<T: Copy + Default> Roots<T> {
+    fn of(v: &[T]) -> Self {
+        let mut r = Roots {
+            v: [T::default(); 2],
+            n: v.len(),
+        };
+        r.v[..v.len()].copy_from_slice(v);
+        r
+    }
+
+    fn as_slice(&self) -> &[T] {
+        &self.v[..self.n]
+    }
+}
+
 /// Subproblem 4: the θ with `hᵀ rot(k, θ) p = d` (two, one when tangent to within
 /// [`TANGENT`]). Empty when no θ reaches d or hᵀ rot(k, θ) p does not depend on θ.
-fn sp4(h: &Vector3<f64>, p: &Vector3<f64>, k: &Vector3<f64>, d: f64, out: &mut Vec<f64>) {
-    out.clear();
+fn sp4(h: &Vector3<f64>, p: &Vector3<f64>, k: &Vector3<f64>, d: f64) -> Roots<f64> {
     let hk = h.dot(k) * k.dot(p);
     let a = h.dot(p) - hk;
     let b = h.dot(&k.cross(p));
     let r = a.hypot(b);
     if r < 1e-12 {
-        return;
+        return Roots::of(&[]);
     }
     let phi = b.atan2(a);
     let c = (d - hk) / r;
     if c.abs() > 1.0 + TANGENT {
-        return;
+        return Roots::of(&[]);
     }
     if c.abs() >= 1.0 {
-        out.push(if c > 0.0 {
+        return Roots::of(&[if c > 0.0 {
             phi
         } else {
             phi + std::f64::consts::PI
-        });
-        return;
+        }]);
     }
     let w = c.acos();
-    out.extend([phi + w, phi - w]);
+    Roots::of(&[phi + w, phi - w])
 }
 
 /// The angle in (−π, π] of `x`.
@@ -132,8 +149,7 @@ impl ThreeParallel {
     /// h₁ ∦ h₂, h₅ ∦ h₆ and axes 5 and 6 meeting, and nonzero upper arm and forearm.
     pub(crate) fn of(model: &RobotModel, task: &IkTask) -> Option<Self> {
         let chain = Chain::of(model, task, 6)?;
-        let (c, tip) = (&chain.c, chain.tip);
-        let h: [Vector3<f64>; 6] = std::array::from_fn(|i| chain.h[i]);
+        let (h, c, tip) = (&chain.h, &chain.c, chain.tip);
         let parallel = |a: &Vector3<f64>, b: &Vector3<f64>| a.cross(b).norm() < GEOMETRY_TOLERANCE;
         if !parallel(&h[1], &h[2])
             || !parallel(&h[1], &h[3])
@@ -148,39 +164,37 @@ impl ThreeParallel {
         if in_plane(p23) < APART || in_plane(p34) < APART {
             return None;
         }
+        let (s3, s4) = (h[1].dot(&h[2]).signum(), h[1].dot(&h[3]).signum());
         Some(Self {
-            h,
             c1: c[0],
             p12: c[1] - c[0],
             p23,
             p34,
             p45: wrist - c[3],
             p6t: tip.pos - wrist,
-            r_t0: tip.rot,
-            s3: h[1].dot(&h[2]).signum(),
-            s4: h[1].dot(&h[3]).signum(),
+            s3,
+            s4,
             chain,
         })
     }
 
     /// Writes the solutions for the tip at `target` into `out` (each a copy of `seed`,
     /// dim `model.nq()`, with the six joints' q entries set, angles in (−π, π] before
-    /// the multiplier and offset) and returns how many (0 … 8). A pose out of reach
-    /// gives the nearest-to-reaching configurations, which the caller's check refuses.
+    /// the multiplier and offset) and returns how many (0 … 8; none for a pose out of
+    /// reach).
     pub(crate) fn solve(&self, target: &Pose, seed: &[f64], out: &mut Vec<f64>) -> usize {
-        let h = &self.h;
+        let h = &self.chain.h;
         out.clear();
-        let r06 = target.rot * self.r_t0.transpose();
+        let r06 = target.rot * self.chain.tip.rot.transpose();
         let p16 = target.pos - self.c1 - r06 * self.p6t;
         let d1 = h[1].dot(&(self.p12 + self.p23 + self.p34 + self.p45));
-        let (mut t1s, mut t5s, mut t3s) = (Vec::new(), Vec::new(), Vec::new());
-        sp4(&p16, &h[1], &h[0], d1, &mut t1s);
+        // Any unit vector across h₂, to read θ₂+θ₃+θ₄ off a rotation about it.
+        let v = h[1].cross(&least_aligned(&h[1])).normalize();
         let mut count = 0;
-        for &t1 in &t1s {
+        for &t1 in sp4(&p16, &h[1], &h[0], d1).as_slice() {
             let r1 = rot(&h[0], t1);
             let r1h2 = r1 * h[1];
-            sp4(&h[1], &h[5], &h[4], r1h2.dot(&(r06 * h[5])), &mut t5s);
-            for &t5 in &t5s {
+            for &t5 in sp4(&h[1], &h[5], &h[4], r1h2.dot(&(r06 * h[5]))).as_slice() {
                 let r5 = rot(&h[4], t5);
                 let r5h2 = r5.transpose() * h[1];
                 // A singular wrist (h₆ along h₂) leaves θ₆ free: keep the seed's.
@@ -188,7 +202,6 @@ impl ThreeParallel {
                     .unwrap_or_else(|| self.chain.theta(5, seed));
                 let r6 = rot(&h[5], t6);
                 let m = r1.transpose() * r06 * r6.transpose() * r5.transpose();
-                let v = h[1].cross(&least_aligned(&h[1])).normalize();
                 let Some(t234) = sp1(&h[1], &v, &(m * v)) else {
                     continue;
                 };
@@ -196,8 +209,7 @@ impl ThreeParallel {
                 let delta = r1.transpose() * p16 - self.p12 - r234 * self.p45;
                 let d3 = (delta.norm_squared() - self.p23.norm_squared() - self.p34.norm_squared())
                     * 0.5;
-                sp4(&self.p23, &self.p34, &h[2], d3, &mut t3s);
-                for &t3 in &t3s {
+                for &t3 in sp4(&self.p23, &self.p34, &h[2], d3).as_slice() {
                     let arm = self.p23 + rot(&h[2], t3) * self.p34;
                     let Some(t2) = sp1(&h[1], &arm, &delta) else {
                         continue;
@@ -340,9 +352,7 @@ fn sp2(
     k2: &Vector3<f64>,
     p1: &Vector3<f64>,
     p2: &Vector3<f64>,
-    out: &mut Vec<(f64, f64)>,
-) {
-    out.clear();
+) -> Roots<(f64, f64)> {
     // z = rot(k2, θ₂) p1 = rot(k1, −θ₁) p2 = α k1 + β k2 + γ (k1 × k2).
     let c = k1.dot(k2);
     let det = 1.0 - c * c;
@@ -353,15 +363,20 @@ fn sp2(
     let norm2 = p1.norm_squared();
     let g2 = (norm2 - alpha * alpha - beta * beta - 2.0 * alpha * beta * c) / n.norm_squared();
     if g2 < -TANGENT * norm2.max(1e-300) {
-        return;
+        return Roots::of(&[]);
     }
     let g = g2.max(0.0).sqrt();
-    let gammas: &[f64] = if g > 0.0 { &[g, -g] } else { &[0.0] };
-    for &gamma in gammas {
+    let pair = |gamma: f64| {
         let z = k1 * alpha + k2 * beta + n * gamma;
-        let t2 = sp1(k2, p1, &z).unwrap_or(0.0);
-        let t1 = sp1(k1, &z, p2).unwrap_or(0.0);
-        out.push((t1, t2));
+        (
+            sp1(k1, &z, p2).unwrap_or(0.0),
+            sp1(k2, p1, &z).unwrap_or(0.0),
+        )
+    };
+    if g > 0.0 {
+        Roots::of(&[pair(g), pair(-g)])
+    } else {
+        Roots::of(&[pair(0.0)])
     }
 }
 
@@ -383,8 +398,7 @@ pub(crate) struct SphericalWrist {
     shoulder: Vector3<f64>,
     c_elbow: Vector3<f64>,
     wrist: Vector3<f64>,
-    /// The tip at zero joint values: its rotation and its origin from the wrist point.
-    r_t0: Matrix3<f64>,
+    /// The tip's origin at zero joint values from the wrist point.
     p_wt: Vector3<f64>,
 }
 
@@ -417,7 +431,6 @@ impl SphericalWrist {
             shoulder,
             c_elbow: c[elbow],
             wrist,
-            r_t0: chain.tip.rot,
             p_wt: chain.tip.pos - wrist,
             chain,
         })
@@ -478,31 +491,28 @@ impl SphericalWrist {
         };
         let e = |x: Vector3<f64>| r_e * (x - self.c_held) + self.c_held;
         let e_inv = |x: Vector3<f64>| r_e.transpose() * (x - self.c_held) + self.c_held;
-        let r0 = target.rot * self.r_t0.transpose();
+        let r0 = target.rot * self.chain.tip.rot.transpose();
         let w_t = target.pos - r0 * self.p_wt;
         // Elbow: ‖R_e a − b‖ = ‖w_t − shoulder‖, a = w₀ − c_e, b = E⁻¹(shoulder) − c_e.
         let a = self.wrist - self.c_elbow;
         let b = e_inv(self.shoulder) - self.c_elbow;
         let d = (w_t - self.shoulder).norm_squared();
-        let (mut elbows, mut shoulders, mut wrists) = (Vec::new(), Vec::new(), Vec::new());
-        sp4(
+        let elbows = sp4(
             &b,
             &a,
             &h[ie],
             (a.norm_squared() + b.norm_squared() - d) * 0.5,
-            &mut elbows,
         );
+        // Any unit vector across the last axis, to read θ₇ off a rotation about it.
+        let v = h[i7].cross(&least_aligned(&h[i7])).normalize();
         let mut count = 0;
-        for &te in &elbows {
+        for &te in elbows.as_slice() {
             let r_el = rot(&h[ie], te);
             let u = e(r_el * a + self.c_elbow) - self.shoulder;
-            sp2(&h[i1], &h[i2], &u, &(w_t - self.shoulder), &mut shoulders);
-            for &(t1, t2) in &shoulders {
+            for &(t1, t2) in sp2(&h[i1], &h[i2], &u, &(w_t - self.shoulder)).as_slice() {
                 let arm = rot(&h[i1], t1) * rot(&h[i2], t2) * r_e * r_el;
                 let m = arm.transpose() * r0;
-                sp2(&h[i5], &h[i6], &h[i7], &(m * h[i7]), &mut wrists);
-                for &(t5, t6) in &wrists {
-                    let v = h[i7].cross(&least_aligned(&h[i7])).normalize();
+                for &(t5, t6) in sp2(&h[i5], &h[i6], &h[i7], &(m * h[i7])).as_slice() {
                     let r56 = rot(&h[i5], t5) * rot(&h[i6], t6);
                     let t7 = sp1(&h[i7], &v, &(r56.transpose() * m * v))
                         .unwrap_or_else(|| self.chain.theta(i7, seed));
@@ -635,7 +645,6 @@ mod tests {
             let v = Vector3::new(rng.unit(), rng.unit(), rng.unit()).map(|x| 2.0 * x - 1.0);
             v.normalize()
         };
-        let mut out = Vec::new();
         for _ in 0..200 {
             let (k, p, h) = (unit(), unit() * 0.7, unit());
             let theta = 2.0 * (k.x + p.y);
@@ -645,9 +654,10 @@ mod tests {
             assert!((rot(&k, t) * p - turned).norm() < 1e-12);
             // Subproblem 4: both angles satisfy the equation; the true one is among them.
             let d = h.dot(&turned);
-            sp4(&h, &p, &k, d, &mut out);
+            let roots = sp4(&h, &p, &k, d);
+            let out = roots.as_slice();
             assert!(!out.is_empty());
-            for &t in &out {
+            for &t in out {
                 assert!((h.dot(&(rot(&k, t) * p)) - d).abs() < 1e-12, "{t}");
             }
             assert!(
@@ -658,10 +668,10 @@ mod tests {
             let k2 = unit();
             let theta2 = 1.5 * (h.z - k.y);
             let image = rot(&k, theta) * rot(&k2, theta2) * p;
-            let mut pairs = Vec::new();
-            sp2(&k, &k2, &p, &image, &mut pairs);
+            let roots2 = sp2(&k, &k2, &p, &image);
+            let pairs = roots2.as_slice();
             assert!(!pairs.is_empty());
-            for &(a, b) in &pairs {
+            for &(a, b) in pairs {
                 assert!(
                     (rot(&k, a) * rot(&k2, b) * p - image).norm() < 1e-9,
                     "{a} {b}"
